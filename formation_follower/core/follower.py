@@ -1,0 +1,380 @@
+"""One UAV's control step: the three laws of the thesis behind one deterministic ``step``.
+
+``FollowerCore(params).step(inputs, dt) -> FollowerOutput`` runs, for one UAV
+and one tick (25 Hz):
+
+1. the target measurement: pixel error and magnitude (1), sign rule (3)-(6)
+   (original); reprojection (40)-(45), optional slope correction (52)-(56),
+   offset from the ideal relative position, magnitude (46) and direction
+   (47)-(48) (exact, mixing);
+2. thrust to the world frame (7), derivative (8)-(9), candidate velocity
+   (10)-(11) with the anti-windup (32);
+3. velocity agreement (12)-(13) and the candidate point (14)/(23);
+4. the intersection rule (15)/(24) with its fall-backs, shape verification
+   (16)-(18)/(34) with the hysteresis of 2.2.5, the choice (19)/(26)
+   (original, exact) or the mixing (49)-(51);
+5. deadband (33), beta (27), exponential filter (31), the length bound;
+6. the heading rule (20)-(22) (or an alternative) scaled by gamma.
+
+Frames: inputs in the world frame (ENU); the setpoint is relative to the UAV
+with world axes (frame ``uav<i>/relative``); the heading frame is the level
+body frame (docs/architecture.md).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from .camera import CameraIntrinsics, CameraModel, CameraMount
+from .formation import (
+    ShapeHysteresis,
+    circumradius,
+    closer_intersection,
+    heading_change,
+    shape_errors,
+    shape_is_bad,
+    yaw_formation_centre,
+    yaw_neighbours_midpoint,
+    yaw_to_point,
+)
+from .geometry import rotate2
+from .kalman import ConstantVelocityKF
+from .params import FollowerParams
+from .shaping import ExponentialFilter, clamp_length, deadband, mix, scale
+from .slope import slope_corrected_target
+from .thrust import exact_rule, magnitude, sign_rule
+from .velocity import ThrustHistory, agree_velocity, candidate_velocity, limit_speed
+
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
+
+
+@dataclass
+class NeighbourInput:
+    """What this UAV knows of one neighbour at this tick.
+
+    Attributes
+    ----------
+    rel : (float, float, float)
+        Neighbour position relative to this UAV, world axes, metres.
+    predicted_velocity : (float, float) or None
+        Its shared v' (world frame, m/s); None when stale, missing, or it does not see
+        the target (13).
+    """
+
+    rel: Vec3
+    predicted_velocity: Vec2 | None = None
+
+
+@dataclass
+class FollowerInputs:
+    """One tick's inputs of one UAV (all fresh; the node drops stale data before this).
+
+    Attributes
+    ----------
+    t : float
+        Time, seconds (simulated or wall).
+    position : (float, float, float)
+        Own position, world frame, metres.
+    roll, pitch, yaw : float
+        Own attitude (ZYX), radians.
+    pixel : (float, float) or None
+        Target detection (u, v), raw image pixels, origin top-left; None when not seen.
+    height : float or None
+        Measured height above the ground under the UAV (range sensor), metres.
+    left, right : NeighbourInput or None
+        The two neighbours; None when unknown or stale.
+    velocity : (float, float) or None
+        Own measured horizontal velocity, world frame, m/s (odometry).
+    """
+
+    t: float
+    position: Vec3
+    roll: float = 0.0
+    pitch: float = 0.0
+    yaw: float = 0.0
+    pixel: Vec2 | None = None
+    height: float | None = None
+    left: NeighbourInput | None = None
+    right: NeighbourInput | None = None
+    velocity: Vec2 | None = None
+
+
+@dataclass
+class FollowerOutput:
+    """One tick's result.
+
+    Attributes
+    ----------
+    setpoint : (float, float, float)
+        Relative setpoint, metres, world axes, origin at the UAV ((26)/(27)/(49)).
+    heading_change : float
+        Requested change of heading, radians (gamma-scaled).
+    predicted_velocity : (float, float) or None
+        v' to share with the neighbours; None while the target is not seen.
+    target_estimate : (float, float, float) or None
+        Reprojected target position, world frame, metres.
+    mode : str
+        'target', 'intersection', 'mixing', 'hold'.
+    magnitude : float or None
+        m of (1)/(46) when the target is seen.
+    """
+
+    setpoint: Vec3
+    heading_change: float
+    predicted_velocity: Vec2 | None
+    target_estimate: Vec3 | None
+    mode: str
+    magnitude: float | None = None
+    intersection: Vec2 | None = None
+    intersection_kind: str = "none"
+    shape_bad: bool = False
+    zeta: tuple[float | None, float | None] = (None, None)
+
+
+@dataclass
+class FollowerState:
+    """Everything one UAV's controller remembers between ticks."""
+
+    history: ThrustHistory
+    filt: ExponentialFilter
+    hysteresis: ShapeHysteresis
+    v_prev: Vec2 = (0.0, 0.0)
+    last_t: float | None = None
+    last_target: Vec3 | None = None
+    target_kf: ConstantVelocityKF | None = None
+    target_t: float | None = None
+    neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)
+    ticks: int = 0
+
+
+def default_camera(params: FollowerParams,
+                   intrinsics: CameraIntrinsics | None = None) -> CameraModel:
+    """The camera of the parameters (mount cx..cyaw) with the given or thesis intrinsics."""
+    mount = CameraMount(t=(params.cx, params.cy, params.cz), roll=params.croll,
+                        pitch=params.cpitch, yaw=params.cyaw)
+    return CameraModel(intrinsics or CameraIntrinsics.thesis_default(), mount)
+
+
+class FollowerCore:
+    """The control core of one UAV.
+
+    Parameters
+    ----------
+    params : FollowerParams
+        Validated parameters (thesis keys).
+    camera : CameraModel, optional
+        The camera (intrinsics from camera_info); the thesis camera by default.
+    """
+
+    def __init__(self, params: FollowerParams, camera: CameraModel | None = None) -> None:
+        self.params = params
+        self.camera = camera or default_camera(params)
+        self.state = self._fresh_state()
+
+    # -- configuration ------------------------------------------------------
+    def _fresh_state(self) -> FollowerState:
+        p = self.params
+        return FollowerState(history=ThrustHistory(p.tau_a), filt=ExponentialFilter(
+            p.expFiltConst), hysteresis=ShapeHysteresis(p.distanceTimeout))
+
+    def reset(self) -> None:
+        """Forget every memory (a simulation reset or a backwards time jump)."""
+        self.state = self._fresh_state()
+
+    def set_params(self, params: FollowerParams) -> None:
+        """Apply new parameters, keeping the state where the structure allows it."""
+        old = self.params
+        self.params = params
+        if params.tau_a != old.tau_a or params.distanceTimeout != old.distanceTimeout:
+            self.state.history = ThrustHistory(params.tau_a)
+            self.state.hysteresis = ShapeHysteresis(params.distanceTimeout)
+        self.state.filt.q = params.expFiltConst
+        if (params.cx, params.cy, params.cz, params.croll, params.cpitch, params.cyaw) != (
+                old.cx, old.cy, old.cz, old.croll, old.cpitch, old.cyaw):
+            self.camera = default_camera(params, self.camera.intrinsics)
+
+    def set_camera(self, intrinsics: CameraIntrinsics) -> None:
+        """Use new intrinsics (a camera_info that differs from the current one)."""
+        self.camera = CameraModel(intrinsics, self.camera.mount)
+
+    def ideal_offset(self, h: float) -> Vec2:
+        """The ideal relative target position, heading frame (DESIGN.md section 5), metres."""
+        p = self.params
+        if p.idealTarget == "formation_centre":
+            n = p.formationSize
+            return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
+        x, y, _ = self.camera.ideal_point(h)
+        return x, y
+
+    # -- the step --------------------------------------------------------------
+    def step(self, inp: FollowerInputs, dt: float | None = None) -> FollowerOutput:
+        """Advance one tick.
+
+        Parameters
+        ----------
+        inp : FollowerInputs
+            This tick's fresh inputs.
+        dt : float, optional
+            Delta_k, seconds; defaults to 1 / rate.
+        """
+        p, s = self.params, self.state
+        dt = p.dt if dt is None else dt
+        if s.last_t is not None and inp.t < s.last_t:
+            self.reset()  # time ran backwards: a simulation reset
+            s = self.state
+        s.last_t = inp.t
+        s.ticks += 1
+        omega = inp.yaw
+        own = inp.position
+        left = self._neighbour("left", inp.left, own, dt)
+        right = self._neighbour("right", inp.right, own, dt)
+
+        # ---- 1. the target measurement
+        h_ground = inp.height if (p.useLASER and inp.height is not None) else p.formationAltitude
+        h = h_ground - p.supposedInitialHeight
+        m, a_h, offset_r, estimate = self._measure(inp, h, left, right)
+        sees = m is not None
+
+        # ---- 2. thrust to the world frame and candidate velocity
+        a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
+        a_dot = s.history.push(a_w[0], a_w[1])  # (8)-(9)
+        v_cand = limit_speed(candidate_velocity(a_w, a_dot, s.v_prev, p.alpha), p.maxVelocity)
+        shared = v_cand if sees else None
+
+        # ---- 3. agreement (12)-(13), candidate point (23)
+        v = agree_velocity(left.predicted_velocity if left else None,
+                           right.predicted_velocity if right else None, shared)
+        if v is not None:
+            v = limit_speed(v, p.maxVelocity)  # (32)
+            s.v_prev = v
+        else:
+            s.v_prev = inp.velocity if inp.velocity is not None else (0.0, 0.0)
+        x_c = (v[0] * dt, v[1] * dt) if v is not None else (0.0, 0.0)  # (23)
+
+        # ---- 4. formation: intersection (24), verification (16)-(18)/(34)
+        c_l = (left.rel[0], left.rel[1]) if left else None
+        c_r = (right.rel[0], right.rel[1]) if right else None
+        p_c, kind = closer_intersection(x_c, c_l, p.d_left, c_r, p.d_right,
+                                      own=(0.0, 0.0))  # (24), 2.2.7
+        own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
+        zeta = shape_errors(own_ref, c_l, c_r, p.d_left, p.d_right)  # (16)-(17)
+        bad = (c_l is not None or c_r is not None) and shape_is_bad(
+            zeta[0], zeta[1], p.distanceThreshold, p.intersectionRule)
+        follow_p = s.hysteresis.update(bad, inp.t)
+
+        if p.law == "mixing":
+            x_r = mix(offset_r if sees else None, p_c, p.formationShapeWeight, 1.0)  # (49)-(51)
+            mode = "mixing" if (sees or p_c is not None) else "hold"
+        elif v is not None and not follow_p:
+            x_r, mode = x_c, "target"  # (26), first case
+        elif p_c is not None:
+            x_r, mode = p_c, "intersection"  # (26), second case
+        else:
+            x_r, mode = (0.0, 0.0), "hold"  # 2.2.7: stay in place
+
+        # ---- 5. shaping: (33), (27), (31), bound
+        x_r = deadband(x_r, m, p.noDoZone)  # (33)
+        x_r = scale(x_r, p.beta)  # (27) / the beta of (49)
+        x_r = s.filt(x_r)  # (31)
+        x_r = clamp_length(x_r, p.maxSetpoint)
+
+        # ---- 6. heading
+        dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
+        return FollowerOutput(
+            setpoint=(x_r[0], x_r[1], 0.0), heading_change=dpsi, predicted_velocity=shared,
+            target_estimate=estimate, mode=mode, magnitude=m, intersection=p_c,
+            intersection_kind=kind, shape_bad=bad, zeta=zeta)
+
+    # -- pieces ------------------------------------------------------------------
+    def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
+                   dt: float) -> NeighbourInput | None:
+        """Optionally smooth (and predict) a neighbour with its Kalman filter."""
+        p, s = self.params, self.state
+        if not p.useNeighboursKalman:
+            return nb
+        kf = s.neighbour_kf.get(side)
+        if kf is None:
+            kf = s.neighbour_kf[side] = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.1)
+        if kf.initialised:
+            kf.predict(dt)
+        if nb is None:
+            return None
+        kf.update((own[0] + nb.rel[0], own[1] + nb.rel[1], own[2] + nb.rel[2]))
+        pos = kf.predicted_position(dt) if p.usePositionPrediction else kf.position
+        rel = (pos[0] - own[0], pos[1] - own[1], pos[2] - own[2])
+        return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
+
+    def _measure(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
+                 right: NeighbourInput | None):
+        """The target term: (m, thrust in the heading frame, offset (r frame), world estimate)."""
+        p, s = self.params, self.state
+        if inp.pixel is None or h <= 0.0:
+            return None, (0.0, 0.0), None, None
+        u, v = inp.pixel
+        cam = self.camera
+        if p.undistortTarget:
+            (u, v), = cam.undistort_pixels(((u, v),))
+            u, v = float(u), float(v)
+        omega = inp.yaw
+        x_t = cam.reproject(u, v, inp.roll, inp.pitch, h)  # (40)-(45), heading frame
+        if x_t is not None and p.useCorrectedTarget and left is not None and right is not None:
+            l_h = rotate2(left.rel[0], left.rel[1], -omega) + (left.rel[2],)
+            r_h = rotate2(right.rel[0], right.rel[1], -omega) + (right.rel[2],)
+            origin = cam.optical_centre_heading(inp.roll, inp.pitch)  # the ray's start
+            x_t = slope_corrected_target(x_t, l_h, r_h, h, origin=origin) or x_t  # (52)-(56)
+        estimate = None
+        if x_t is not None:
+            rx, ry = rotate2(x_t[0], x_t[1], omega)
+            own = inp.position
+            estimate = (own[0] + rx, own[1] + ry, own[2] + x_t[2])
+            if p.useTargetKalman:
+                estimate = self._filter_target(estimate, inp.t)
+                rx, ry = estimate[0] - own[0], estimate[1] - own[1]
+                x_t = rotate2(rx, ry, -omega) + (x_t[2],)
+            s.last_target = estimate
+        if p.law == "original":
+            ex, ey = u - cam.intrinsics.cx, v - cam.intrinsics.cy  # centred error, 2.1.3
+            m = magnitude(ex, ey, p.sigma_inv)  # (1)
+            return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
+        if x_t is None:
+            return None, (0.0, 0.0), None, None
+        ix, iy = self.ideal_offset(h)
+        ox, oy = x_t[0] - ix, x_t[1] - iy  # offset from the ideal relative position
+        m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
+        a_h = exact_rule(ox, oy, m)  # (47)-(48)
+        return m, a_h, rotate2(ox, oy, omega), estimate
+
+    def _filter_target(self, z: Vec3, t: float) -> Vec3:
+        s = self.state
+        kf = s.target_kf
+        if kf is None:
+            kf = s.target_kf = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.2)
+        if kf.initialised and s.target_t is not None:
+            kf.predict(max(0.0, t - s.target_t))
+        s.target_t = t
+        kf.update(z)
+        return kf.position
+
+    def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
+                        lost: bool) -> float:
+        """Heading rule (20)-(22) or an alternative, scaled by gamma (2.2.5).
+
+        While neither this UAV nor its neighbours see the target (``lost``), it turns
+        towards the last target estimate it had; with no neighbours it always does.
+        """
+        p, s = self.params, self.state
+        psi = None
+        if c_l is not None and c_r is not None and not (lost and s.last_target is not None):
+            if p.yawRule == "neighbours_midpoint":
+                psi = yaw_neighbours_midpoint(c_l, c_r)  # (20)-(22)
+            elif p.yawRule == "formation_centre":
+                psi = yaw_formation_centre(c_l, c_r)
+        if psi is None and s.last_target is not None:
+            tgt = s.last_target
+            psi = yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
+        if psi is None:
+            return 0.0
+        dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
+        return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))

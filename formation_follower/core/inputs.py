@@ -1,0 +1,184 @@
+"""The follower's input buffer: the newest valid sample of every stream, checked and aged.
+
+Shared by the ROS node and the lockstep simulator, so both see the same inputs:
+every sample is validated on arrival (finite numbers, a stamp neither from the
+future nor older than ``delayThreshold``, in order, a usable quaternion, a
+pixel inside the image); a bad one is dropped and counted by kind. At each
+control tick :meth:`InputBuffer.assemble` builds the
+:class:`~formation_follower.core.follower.FollowerInputs` from what is fresh.
+
+Neighbours: the buffer knows the ring order of the UAVs around this one
+(``left`` = the nearest live UAV before it, ``right`` the nearest live after it).
+When a neighbour stops publishing for ``delayThreshold`` it is skipped and the
+next one in the ring takes its place: the ring closes (DESIGN.md, issue
+"reliability").
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from dataclasses import dataclass
+
+from .follower import FollowerInputs, NeighbourInput
+from .geometry import euler_from_quat
+
+FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps
+
+
+@dataclass
+class Sample:
+    """One stamped sample; ``value`` is a tuple of floats."""
+
+    stamp: float
+    value: tuple
+
+
+class InputBuffer:
+    """Newest valid samples of one UAV's input streams.
+
+    Parameters
+    ----------
+    delay_threshold : float
+        delayThreshold, seconds: older data is ignored.
+    detection_timeout : float
+        A detection older than this counts as "not seen", seconds (a few frames).
+    left_ring, right_ring : sequence of str
+        Names of the UAVs to this UAV's left (nearest first) and right.
+    image_size : (int, int)
+        Width and height of the image, pixels (detections outside are refused).
+    """
+
+    def __init__(self, delay_threshold: float, detection_timeout: float = 0.1,
+                 left_ring: tuple[str, ...] = (), right_ring: tuple[str, ...] = (),
+                 image_size: tuple[int, int] = (1280, 720)) -> None:
+        self.delay_threshold = delay_threshold
+        self.detection_timeout = detection_timeout
+        self.left_ring = tuple(left_ring)
+        self.right_ring = tuple(right_ring)
+        self.image_size = image_size
+        self.rejected: Counter[str] = Counter()
+        self.last_reason: str = ""
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every sample (a backwards jump of the clock)."""
+        self.own: Sample | None = None
+        self.detection: Sample | None = None
+        self.height: Sample | None = None
+        self.odom: dict[str, Sample] = {}
+        self.vel: dict[str, Sample] = {}
+
+    # -- arrival ------------------------------------------------------------------
+    def _check(self, kind: str, stamp: float, now: float, values: tuple,
+               last: Sample | None) -> str | None:
+        if not all(math.isfinite(v) for v in values) or not math.isfinite(stamp):
+            return "NaN or Inf in the message"
+        if stamp > now + FUTURE_TOLERANCE:
+            return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"
+        if now - stamp > self.delay_threshold:
+            return f"stamp {stamp:.3f} s is older than delayThreshold {self.delay_threshold} s"
+        if last is not None and stamp < last.stamp:
+            return f"out of order (stamp {stamp:.3f} s < previous {last.stamp:.3f} s)"
+        return None
+
+    def _reject(self, kind: str, reason: str) -> str:
+        self.rejected[kind] += 1
+        self.last_reason = reason
+        return reason
+
+    def add_odometry(self, stamp: float, now: float, pos: tuple, quat: tuple,
+                     vel: tuple) -> str | None:
+        """Own odometry: position (m, world), quaternion (x, y, z, w), velocity (m/s, world).
+
+        Returns None when accepted, else the reason it was dropped.
+        """
+        why = self._check("odometry", stamp, now, pos + quat + vel, self.own)
+        if why is None and math.fsum(c * c for c in quat) < 1e-6:
+            why = "zero quaternion"
+        if why:
+            return self._reject("odometry", why)
+        roll, pitch, yaw = euler_from_quat(*quat)
+        self.own = Sample(stamp, (pos, (roll, pitch, yaw), (vel[0], vel[1])))
+        return None
+
+    def add_detection(self, stamp: float, now: float, u: float, v: float) -> str | None:
+        """A target detection (u, v), raw pixels, origin top-left."""
+        why = self._check("detection", stamp, now, (u, v), self.detection)
+        w, h = self.image_size
+        if why is None and not (0.0 <= u < w and 0.0 <= v < h):
+            why = f"pixel ({u:.1f}, {v:.1f}) outside the {w}x{h} image"
+        if why:
+            return self._reject("detection", why)
+        self.detection = Sample(stamp, (u, v))
+        return None
+
+    def add_height(self, stamp: float, now: float, h: float) -> str | None:
+        """A range measurement: height above the ground under the UAV, metres."""
+        why = self._check("range", stamp, now, (h,), self.height)
+        if why is None and not h > 0.0:
+            why = f"height {h} m is not positive"
+        if why:
+            return self._reject("range", why)
+        self.height = Sample(stamp, (h,))
+        return None
+
+    def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: tuple,
+                               ) -> str | None:
+        """A ring member's position, world frame, metres."""
+        why = self._check("neighbour_odometry", stamp, now, pos, self.odom.get(name))
+        if why:
+            return self._reject("neighbour_odometry", why)
+        self.odom[name] = Sample(stamp, pos)
+        return None
+
+    def add_neighbour_velocity(self, name: str, stamp: float, now: float, v: tuple,
+                               ) -> str | None:
+        """A ring member's shared predicted velocity (world frame, m/s)."""
+        why = self._check("predicted_velocity", stamp, now, v, self.vel.get(name))
+        if why:
+            return self._reject("predicted_velocity", why)
+        self.vel[name] = Sample(stamp, (v[0], v[1]))
+        return None
+
+    # -- ticks ----------------------------------------------------------------------
+    def fresh(self, s: Sample | None, now: float, max_age: float | None = None) -> bool:
+        """Is the sample there and younger than ``max_age`` (delayThreshold by default)?"""
+        return s is not None and now - s.stamp <= (
+            self.delay_threshold if max_age is None else max_age)
+
+    def _live(self, ring: tuple[str, ...], now: float) -> str | None:
+        for name in ring:
+            if self.fresh(self.odom.get(name), now):
+                return name
+        return None
+
+    def neighbours(self, now: float) -> tuple[str | None, str | None]:
+        """Names of the current left and right neighbours (nearest live ones), or None."""
+        left, right = self._live(self.left_ring, now), self._live(self.right_ring, now)
+        if left is not None and left == right:
+            right = None  # two UAVs left: one neighbour
+        return left, right
+
+    def assemble(self, now: float) -> FollowerInputs | None:
+        """The inputs of a tick at time ``now``; None when the own odometry is missing or stale."""
+        if not self.fresh(self.own, now):
+            return None
+        pos, (roll, pitch, yaw), vel = self.own.value
+        det = self.detection if self.fresh(self.detection, now, self.detection_timeout) else None
+        hgt = self.height.value[0] if self.fresh(self.height, now) else None
+        left, right = self.neighbours(now)
+        return FollowerInputs(
+            t=now, position=pos, roll=roll, pitch=pitch, yaw=yaw,
+            pixel=det.value if det else None, height=hgt,
+            left=self._neighbour(left, pos, now), right=self._neighbour(right, pos, now),
+            velocity=vel)
+
+    def _neighbour(self, name: str | None, own: tuple, now: float) -> NeighbourInput | None:
+        if name is None:
+            return None
+        q = self.odom[name].value
+        vs = self.vel.get(name)
+        v = vs.value if self.fresh(vs, now) else None  # stale or missing: not usable (13)
+        return NeighbourInput(rel=(q[0] - own[0], q[1] - own[1], q[2] - own[2]),
+                              predicted_velocity=v)

@@ -1,0 +1,448 @@
+"""The follower's parameters: one typed, validated object with the thesis's key names.
+
+Every key of Table 4 and of the thesis's parameter files (figures 33-35) is
+accepted under its printed name. Each has a type, a default, a unit, a valid
+range and a description (``PARAM_SPECS``); the ROS node declares its parameters
+from the same table. Keys the thesis prints but whose meaning it never gives
+(``samplingTime``, ``partialMoveRatio``, ...) are accepted and reported as
+having no effect. Unknown keys are warned about and never used.
+
+Where the text and the files disagree (DESIGN.md section 5), the defaults are
+the text's: ``defaultDistance`` 6 m (files: 10), camera offset (36)
+``cx, cz = 0.211, -0.05`` (files: 0.22, -0.07), ``tau_a`` 5 (text: 20; the
+files, which ran, say 5).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+ALGORITHMS = ("original", "exact", "mixing")
+# Table 4: the three laws as (controlInput, controlOutput).
+LAW_KEYS = {
+    "original": ("cameraCoords", "velocity"),
+    "exact": ("relativeDifference", "velocity"),
+    "mixing": ("relativeDifference", "relativeMove"),
+}
+
+
+class ParameterError(ValueError):
+    """A parameter value, file or combination that cannot be used; the message is one line."""
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """Type, default, unit, range and meaning of one parameter."""
+
+    name: str
+    type: type
+    default: Any
+    unit: str
+    description: str
+    min: float | None = None
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    runtime: bool = False  # may change while the node runs
+    effect: bool = True  # False: printed by the thesis, accepted, no effect here
+    min_open: bool = False  # True: the minimum itself is not allowed
+
+    def check(self, value: Any, where: str = "") -> Any:
+        """Coerce ``value`` to this parameter's type and check its range.
+
+        Raises
+        ------
+        ParameterError
+            Naming ``where``, the key, the value and the reason.
+        """
+        prefix = f"{where}: " if where else ""
+        bad = f"{prefix}{self.name} = {value!r}"
+        v = _coerce(self.type, value)
+        if v is None:
+            raise ParameterError(f"{bad}: expected {self.type.__name__}")
+        if self.type in (int, float):
+            if not math.isfinite(v):
+                raise ParameterError(f"{bad}: must be finite")
+            if self.min is not None and (v < self.min or (self.min_open and v == self.min)):
+                op = ">" if self.min_open else ">="
+                raise ParameterError(f"{bad}: must be {op} {self.min} {self.unit}".rstrip())
+            if self.max is not None and v > self.max:
+                raise ParameterError(f"{bad}: must be <= {self.max} {self.unit}".rstrip())
+        if self.choices is not None and v not in self.choices:
+            raise ParameterError(f"{bad}: must be one of {', '.join(self.choices)}")
+        return v
+
+
+def _coerce(t: type, value: Any) -> Any:
+    """Return ``value`` as type ``t``, or None when it cannot be read as one."""
+    if t is bool:
+        if isinstance(value, bool):
+            return value
+        if isinstance(value, str) and value.strip().lower() in ("yes", "true", "on", "1"):
+            return True
+        if isinstance(value, str) and value.strip().lower() in ("no", "false", "off", "0"):
+            return False
+        return None
+    if t is int:
+        if isinstance(value, bool):
+            return None
+        if isinstance(value, int):
+            return value
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        return None
+    if t is float:
+        if isinstance(value, bool):
+            return None
+        if isinstance(value, (int, float)):
+            return float(value)
+        if isinstance(value, str):  # YAML 1.1 reads 1e3 as a string
+            try:
+                return float(value)
+            except ValueError:
+                return None
+        return None
+    if t is str:
+        return value if isinstance(value, str) else None
+    raise TypeError(t)
+
+
+def _S(name, t, default, unit, desc, **kw) -> ParamSpec:
+    return ParamSpec(name, t, default, unit, desc, **kw)
+
+
+PARAM_SPECS: tuple[ParamSpec, ...] = (
+    # --- formation (Table 4) ---
+    _S("formationSize", int, 3, "", "N, the number of UAVs in the formation", min=1, max=1000),
+    _S("formationAltitude", float, 7.0, "m", "h, height the UAVs keep above the ground",
+       min=0.0, min_open=True),
+    _S("supposedInitialHeight", float, 3.0, "m",
+       "height of the target above the ground (figures 34-35)", min=0.0),
+    _S("defaultDistance", float, 6.0, "m", "a, initial distance between neighbours",
+       min=0.0, min_open=True),
+    _S("leftDistance", float, 0.0, "m",
+       "d_L,init, initial distance to the left neighbour; 0 = defaultDistance", min=0.0),
+    _S("rightDistance", float, 0.0, "m",
+       "d_R,init, initial distance to the right neighbour; 0 = defaultDistance", min=0.0),
+    _S("targetName", str, "target", "", "name of the followed object (informational)"),
+    # --- camera mounting (36) ---
+    _S("cx", float, 0.211, "m", "camera x offset in the body frame (36)"),
+    _S("cy", float, 0.0, "m", "camera y offset in the body frame (36)"),
+    _S("cz", float, -0.05, "m", "camera z offset in the body frame (36)"),
+    _S("croll", float, 0.0, "rad", "camera roll in the body frame", min=-math.pi, max=math.pi),
+    _S("cpitch", float, 0.7, "rad", "camera pitch (downward tilt) in the body frame (36)",
+       min=-math.pi, max=math.pi),
+    _S("cyaw", float, 0.0, "rad", "camera yaw in the body frame", min=-math.pi, max=math.pi),
+    # --- control type (Table 4) ---
+    _S("algorithm", str, "", "", "original | exact | mixing; empty = from controlInput and "
+       "controlOutput", choices=("",) + ALGORITHMS),
+    _S("controlInput", str, "", "", "cameraCoords (original) | relativeDifference (exact, "
+       "mixing)", choices=("", "cameraCoords", "relativeDifference")),
+    _S("controlOutput", str, "", "", "velocity (original, exact) | relativeMove (mixing)",
+       choices=("", "velocity", "relativeMove")),
+    _S("intersectionRule", str, "naive", "", "shape verification: original (18) or naive (34)",
+       choices=("original", "naive")),
+    _S("whyconSet", str, "target_only", "", "what the detector provides: all | target_only",
+       choices=("all", "target_only")),
+    _S("useTargetKalman", bool, False, "", "smooth and predict the target with a Kalman filter"),
+    _S("useNeighboursKalman", bool, False, "", "smooth and predict the neighbours with Kalman "
+       "filters"),
+    _S("usePositionPrediction", bool, False, "", "use predicted positions in (14)-(17) instead "
+       "of the current ones (2.2.4 omits the prediction)"),
+    _S("useCorrectedTarget", bool, False, "", "refine the target on a slanted plane (52)-(56)"),
+    _S("undistortTarget", bool, False, "", "undistort the detected pixel (section 4.4)"),
+    _S("useLASER", bool, True, "", "use the downward distance sensor (range) as the height"),
+    _S("idealTarget", str, "optical_axis", "", "zero error of the exact and mixing laws: "
+       "optical_axis | formation_centre (DESIGN.md 5)",
+       choices=("optical_axis", "formation_centre")),
+    _S("yawRule", str, "neighbours_midpoint", "", "heading rule: neighbours_midpoint (20)-(22) "
+       "| formation_centre | target", choices=("neighbours_midpoint", "formation_centre",
+                                               "target")),
+    # --- original algorithm constants ---
+    _S("rate", float, 25.0, "Hz", "processing rate of the control loop", min=0.0,
+       min_open=True, max=1000.0),
+    _S("tau_a", int, 5, "samples", "tau_a of (8)-(9)", min=1, max=1000),
+    _S("c11", float, 80000.0, "px^2 | mm^2", "Sigma_m[0,0] of (1)/(46)"),
+    _S("c12", float, 0.0, "px^2 | mm^2", "Sigma_m[0,1]"),
+    _S("c21", float, 0.0, "px^2 | mm^2", "Sigma_m[1,0]"),
+    _S("c22", float, 24000.0, "px^2 | mm^2", "Sigma_m[1,1]"),
+    _S("distanceThreshold", float, 2.0, "m", "epsilon of (18)/(34)", min=0.0, min_open=True,
+       runtime=True),
+    _S("alpha", float, 1.5, "m/s", "alpha of (10)-(11)", min=0.0, max=100.0, runtime=True),
+    # --- additional parameters (2.2.5) ---
+    _S("noDoZone", float, 0.0, "", "deadband on the magnitude m of (33)", min=0.0, max=1.0,
+       runtime=True),
+    _S("formationShapeWeight", float, 0.5, "", "w of (49)", min=-1.0, max=1.0, runtime=True),
+    _S("yawDifferenceConstant", float, 0.13, "", "gamma, heading change scale", min=0.0,
+       max=1.0, runtime=True),
+    _S("distanceTimeout", float, 0.3, "s", "hysteresis of the shape verification (2.2.5)",
+       min=0.0),
+    _S("maxVelocity", float, 100.0, "m/s", "v_max, anti-windup of (32)", min=0.0,
+       min_open=True, runtime=True),
+    _S("beta", float, 1.0, "", "beta of (27)/(49)", min=0.0, max=100.0, runtime=True),
+    _S("expFiltConst", float, 0.2, "", "q of (31)", min=0.0, min_open=True, max=1.0,
+       runtime=True),
+    _S("maxSetpoint", float, 5.0, "m", "safety bound on the length of the relative setpoint",
+       min=0.0, min_open=True, runtime=True),
+    _S("maxHeadingChange", float, 0.5, "rad", "safety bound on the heading change per tick",
+       min=0.0, max=math.pi, runtime=True),
+    _S("delayThreshold", float, 0.8, "s", "data older than this is ignored", min=0.0,
+       min_open=True),
+    # --- sources (informational here) ---
+    _S("targetPositionType", str, "fake", "", "fake (camera simulator) | whycon (detector)",
+       choices=("fake", "whycon")),
+    _S("neighbourPositionType", str, "odometry", "", "odometry | whycon",
+       choices=("odometry", "whycon")),
+    _S("neighboursPxOffset", float, 100.0, "px", "detector grouping: pixel offset", min=0.0),
+    _S("neighboursMOffset", float, 2.0, "m", "detector grouping: metric offset", min=0.0),
+    _S("NNpxRadius", float, 80.0, "px", "detector grouping: pixel radius", min=0.0),
+    _S("NNmRadius", float, 1.0, "m", "detector grouping: metric radius", min=0.0),
+    # --- printed by the thesis, meaning not given: accepted, no effect ---
+    _S("samplingTime", float, 0.0, "ms", "printed in figure 33; the step uses 1/rate",
+       effect=False),
+    _S("partialMoveRatio", float, 0.5, "", "printed in figures 34-35, never explained",
+       effect=False),
+    _S("addNoise", bool, False, "", "simulator noise switch; use the scenario's camera.noise_px",
+       effect=False),
+    _S("odometryDelay", float, 0.0, "s", "printed in figures 33-35, never explained",
+       effect=False),
+    _S("trajectoryLength", float, 1.0, "", "printed in figure 33 (trajectory output)",
+       effect=False),
+)
+SPEC_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in PARAM_SPECS}
+RUNTIME_KEYS: tuple[str, ...] = tuple(s.name for s in PARAM_SPECS if s.runtime)
+
+
+@dataclass(frozen=True)
+class FollowerParams:
+    """All follower parameters, validated. Field names are the thesis keys (Table 4).
+
+    Build it with :func:`make_params` or :func:`load_params_file`; the
+    constructor alone does not validate.
+    """
+
+    values: Mapping[str, Any] = field(default_factory=dict)
+
+    def __getattr__(self, name: str) -> Any:
+        try:
+            return self.values[name]
+        except KeyError:
+            raise AttributeError(name) from None
+
+    # derived quantities -------------------------------------------------
+    @property
+    def law(self) -> str:
+        """The control law: 'original', 'exact' or 'mixing'."""
+        return self.values["algorithm"]
+
+    @property
+    def dt(self) -> float:
+        """Delta_k, the control period, seconds (1 / rate)."""
+        return 1.0 / self.values["rate"]
+
+    @property
+    def d_left(self) -> float:
+        """d_L,init, metres."""
+        return self.values["leftDistance"] or self.values["defaultDistance"]
+
+    @property
+    def d_right(self) -> float:
+        """d_R,init, metres."""
+        return self.values["rightDistance"] or self.values["defaultDistance"]
+
+    @property
+    def sigma_inv(self) -> tuple[float, float, float, float]:
+        """Sigma_m^-1 of (1)/(46) as (i11, i12, i21, i22)."""
+        c11, c12, c21, c22 = (self.values[k] for k in ("c11", "c12", "c21", "c22"))
+        det = c11 * c22 - c12 * c21
+        return c22 / det, -c12 / det, -c21 / det, c11 / det
+
+    @property
+    def target_depth(self) -> float:
+        """Height of the UAV above the target plane, metres (formation minus target height)."""
+        return self.values["formationAltitude"] - self.values["supposedInitialHeight"]
+
+    def replace(self, where: str = "", **changes: Any) -> FollowerParams:
+        """A new validated object with ``changes`` applied (thesis key names)."""
+        return make_params({**self.values, **changes}, where=where)
+
+    def as_dict(self) -> dict[str, Any]:
+        """A plain dict of every key and its value."""
+        return dict(self.values)
+
+
+def make_params(values: Mapping[str, Any] | None = None, where: str = "",
+                warnings: list[str] | None = None) -> FollowerParams:
+    """Validate ``values`` (thesis key names) over the defaults.
+
+    Parameters
+    ----------
+    values : mapping, optional
+        Keys of Table 4 (and this project's additions); missing keys take defaults.
+    where : str
+        Names the source in error messages (a file path, "override", ...).
+    warnings : list, optional
+        Receives one line per unknown key (never used) and per key without effect.
+
+    Raises
+    ------
+    ParameterError
+        One line naming ``where``, the key, the value and the reason.
+    """
+    values = dict(values or {})
+    out: dict[str, Any] = {}
+    for key in values:
+        if key not in SPEC_BY_NAME and warnings is not None:
+            warnings.append(f"{where or 'parameters'}: unknown key {key!r} ignored")
+    for spec in PARAM_SPECS:
+        if spec.name in values:
+            out[spec.name] = spec.check(values[spec.name], where)
+            if not spec.effect and warnings is not None:
+                warnings.append(f"{where or 'parameters'}: {spec.name} has no effect here "
+                                f"({spec.description})")
+        else:
+            out[spec.name] = spec.default
+    _resolve_law(out, where)
+    _check_combinations(out, where)
+    return FollowerParams(out)
+
+
+def _resolve_law(out: dict[str, Any], where: str) -> None:
+    """Make ``algorithm``, ``controlInput`` and ``controlOutput`` agree (Table 4)."""
+    prefix = f"{where}: " if where else ""
+    algo, cin, cout = out["algorithm"], out["controlInput"], out["controlOutput"]
+    if algo:
+        want_in, want_out = LAW_KEYS[algo]
+        if (cin and cin != want_in) or (cout and cout != want_out):
+            raise ParameterError(
+                f"{prefix}algorithm = {algo!r}: contradicts controlInput = {cin!r} and "
+                f"controlOutput = {cout!r} (Table 4: {algo} = {want_in} + {want_out})")
+    else:
+        cin = cin or "relativeDifference"
+        cout = cout or "relativeMove"
+        for name, keys in LAW_KEYS.items():
+            if keys == (cin, cout):
+                algo = name
+        if not algo:
+            raise ParameterError(
+                f"{prefix}controlInput = {cin!r}, controlOutput = {cout!r}: not one of the "
+                "three laws (original = cameraCoords + velocity, exact = relativeDifference "
+                "+ velocity, mixing = relativeDifference + relativeMove)")
+    out["algorithm"] = algo
+    out["controlInput"], out["controlOutput"] = LAW_KEYS[algo]
+
+
+def _check_combinations(out: dict[str, Any], where: str) -> None:
+    prefix = f"{where}: " if where else ""
+    c11, c12, c21, c22 = out["c11"], out["c12"], out["c21"], out["c22"]
+    if c12 != c21:
+        raise ParameterError(f"{prefix}c12 = {c12}, c21 = {c21}: Sigma_m must be symmetric")
+    if not (c11 > 0 and c11 * c22 - c12 * c21 > 0):
+        raise ParameterError(
+            f"{prefix}c11..c22 = {c11}, {c12}, {c21}, {c22}: Sigma_m must be positive definite")
+    if out["formationAltitude"] <= out["supposedInitialHeight"]:
+        raise ParameterError(
+            f"{prefix}formationAltitude = {out['formationAltitude']}: must be above "
+            f"supposedInitialHeight = {out['supposedInitialHeight']} m")
+
+
+# ---------------------------------------------------------------------- files
+def _yaml_error_line(path: Path, text: str, err: yaml.YAMLError) -> str:
+    """One line for a YAML syntax error, naming the key and the raw value of that line."""
+    mark = getattr(err, "problem_mark", None)
+    if mark is None:
+        return f"{path}: not valid YAML ({err})"
+    lines = text.splitlines()
+    raw = lines[mark.line] if mark.line < len(lines) else ""
+    m = re.match(r"\s*([^:#]+?)\s*:\s*(.*?)\s*(#.*)?$", raw)
+    if m:
+        return (f"{path}: {m.group(1)} = {m.group(2)!r} (line {mark.line + 1}): not a valid "
+                f"value ({getattr(err, 'problem', err)})")
+    return f"{path}: line {mark.line + 1}: not valid YAML ({getattr(err, 'problem', err)})"
+
+
+def extract_ros_parameters(doc: Any, node_name: str | None = None) -> dict[str, Any]:
+    """The parameter mapping of a ROS 2 parameter file, or of a flat thesis-style file.
+
+    ROS 2 form: ``{<node or /** or /ns/node>: {ros__parameters: {...}}}``; every
+    section whose name matches (``/**``, the node name, any namespace ending in
+    it) is merged in file order. Flat form: the mapping itself.
+    """
+    if not isinstance(doc, dict):
+        raise ParameterError("parameter file: top level must be a mapping")
+    sections = [(k, v) for k, v in doc.items()
+                if isinstance(v, dict) and "ros__parameters" in v]
+    if not sections:
+        return dict(doc)
+    merged: dict[str, Any] = {}
+    for key, sec in sections:
+        key = str(key)
+        if key in ("/**", "**") or node_name is None or key.rstrip("/").split("/")[-1] in (
+                node_name, "**"):
+            params = sec["ros__parameters"] or {}
+            if not isinstance(params, dict):
+                raise ParameterError(f"parameter file: {key}.ros__parameters must be a mapping")
+            merged.update(params)
+    return merged
+
+
+def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
+                     warnings: list[str] | None = None,
+                     node_name: str | None = "follower") -> FollowerParams:
+    """Read and validate a parameter file (ROS 2 form or the thesis's flat form).
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    overrides : mapping, optional
+        Values (thesis key names) applied over the file's.
+    warnings : list, optional
+        Receives the unknown-key and no-effect lines.
+    node_name : str, optional
+        Which ROS 2 section to read besides ``/**``.
+
+    Raises
+    ------
+    ParameterError
+        A missing file, a YAML syntax error (naming the key and its raw value), or a
+        bad value (naming the key, the value and the reason); always one line.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParameterError(f"{path}: no such parameter file") from None
+    except OSError as e:
+        raise ParameterError(f"{path}: cannot read ({e.strerror})") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ParameterError(_yaml_error_line(path, text, e)) from None
+    if doc is None:
+        doc = {}
+    try:
+        values = extract_ros_parameters(doc, node_name)
+    except ParameterError as e:
+        raise ParameterError(f"{path}: {e}") from None
+    params = make_params(values, where=str(path), warnings=warnings)
+    if overrides:
+        params = make_params({**params.values, **overrides}, where=f"{path} (overrides)",
+                             warnings=warnings)
+    return params
+
+
+def format_params(params: FollowerParams) -> str:
+    """A readable table of every resolved parameter with unit and description."""
+    rows = []
+    for spec in PARAM_SPECS:
+        v = params.values[spec.name]
+        flag = " (runtime)" if spec.runtime else ("" if spec.effect else " (no effect)")
+        rows.append(f"{spec.name:24s} {v!s:>22s} {spec.unit:12s} {spec.description}{flag}")
+    return "\n".join(rows)

@@ -1,0 +1,210 @@
+"""Shared pieces of the rclpy adapters: QoS, message conversion, parameters, rejects.
+
+No algorithm lives here: messages become floats and tuples, and back.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import sys
+import time
+from collections import Counter
+from collections.abc import Callable, Sequence
+
+import rclpy
+from geometry_msgs.msg import PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import (
+    FloatingPointRange,
+    IntegerRange,
+    ParameterDescriptor,
+    SetParametersResult,
+)
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.time import Time
+
+from ..core.geometry import quat_from_euler
+from ..core.params import PARAM_SPECS, ParamSpec
+
+# Sensor streams: the newest sample matters, a lost one does not.
+SENSOR_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
+# Commands and shared state: reliable, shallow.
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+
+
+def finite(*values: float) -> bool:
+    """True when every value is a finite float."""
+    return all(math.isfinite(v) for v in values)
+
+
+def stamp_seconds(stamp) -> float:
+    """builtin_interfaces/Time to seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def time_msg(t: float):
+    """Seconds to builtin_interfaces/Time."""
+    return Time(nanoseconds=int(round(t * 1e9))).to_msg()
+
+
+def odometry_pose(msg: Odometry) -> tuple[tuple[float, float, float],
+                                          tuple[float, float, float, float],
+                                          tuple[float, float, float]]:
+    """(position, quaternion xyzw, linear velocity) of an Odometry, as floats."""
+    p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+    return (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), (v.x, v.y, v.z)
+
+
+def fill_odometry(msg: Odometry, t: float, frame: str, child: str,
+                  pos: Sequence[float], quat: Sequence[float], vel: Sequence[float]) -> Odometry:
+    """Write pose and twist (world frame velocity) into an Odometry message."""
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = frame
+    msg.child_frame_id = child
+    pp, qq, vv = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+    pp.x, pp.y, pp.z = (float(c) for c in pos)
+    qq.x, qq.y, qq.z, qq.w = (float(c) for c in quat)
+    vv.x, vv.y, vv.z = (float(c) for c in vel)
+    return msg
+
+
+def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float) -> PoseStamped:
+    """The relative setpoint as a PoseStamped (position = offset, yaw = heading change)."""
+    msg = PoseStamped()
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = frame
+    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(c) for c in setpoint)
+    q = quat_from_euler(0.0, 0.0, dheading)
+    o = msg.pose.orientation
+    o.x, o.y, o.z, o.w = q
+    return msg
+
+
+def velocity_msg(t: float, frame: str, v: Sequence[float]) -> TwistStamped:
+    """A shared predicted velocity (world frame) as a TwistStamped."""
+    msg = TwistStamped()
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = frame
+    msg.twist.linear.x, msg.twist.linear.y = float(v[0]), float(v[1])
+    return msg
+
+
+def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
+    """A ParameterDescriptor with description, unit and range from a ParamSpec.
+
+    Dynamic typing is on so that a thesis file's ``c11: 80000`` (an integer) is
+    accepted for a double; the project's own validation then checks it.
+    """
+    unit = f" [{spec.unit}]" if spec.unit else ""
+    choices = f" ({' | '.join(c for c in spec.choices if c)})" if spec.choices else ""
+    d = ParameterDescriptor(description=spec.description + unit + choices,
+                            read_only=read_only, dynamic_typing=True)
+    if spec.min is not None and spec.max is not None:
+        if spec.type is int:
+            d.integer_range = [IntegerRange(from_value=int(spec.min), to_value=int(spec.max))]
+        elif spec.type is float:
+            d.floating_point_range = [FloatingPointRange(from_value=float(spec.min),
+                                                         to_value=float(spec.max))]
+    return d
+
+
+def declare_core_parameters(node: Node) -> dict:
+    """Declare every follower parameter of PARAM_SPECS; return {name: value given}."""
+    values = {}
+    for spec in PARAM_SPECS:
+        p = node.declare_parameter(spec.name, spec.default, descriptor(spec))
+        values[spec.name] = p.value
+    return values
+
+
+def declare(node: Node, name: str, default, description: str, **range_kw):
+    """Declare one adapter parameter with a description (and optional range); return its value."""
+    d = ParameterDescriptor(description=description, dynamic_typing=True)
+    if "min" in range_kw and "max" in range_kw:
+        if isinstance(default, int) and not isinstance(default, bool):
+            d.integer_range = [IntegerRange(from_value=range_kw["min"], to_value=range_kw["max"])]
+        else:
+            d.floating_point_range = [FloatingPointRange(from_value=float(range_kw["min"]),
+                                                         to_value=float(range_kw["max"]))]
+    return node.declare_parameter(name, default, d).value
+
+
+def uav_index(namespace: str, default: int = 1) -> int:
+    """The i of a ``/uav<i>`` namespace (the default when there is none)."""
+    m = re.search(r"uav(\d+)", namespace)
+    return int(m.group(1)) if m else default
+
+
+class Rejects:
+    """Counts dropped inputs per kind and warns at most once a second per kind.
+
+    Parameters
+    ----------
+    node : Node
+        For the logger and the clock of the throttling.
+    counts : Counter, optional
+        The counter to add to (shared with an input buffer); a new one by default.
+    """
+
+    def __init__(self, node: Node, counts: Counter | None = None) -> None:
+        self.node = node
+        self.counts: Counter[str] = Counter() if counts is None else counts
+        self._last: dict[str, float] = {}
+
+    def __call__(self, kind: str, why: str) -> None:
+        """Count and warn about one dropped input of ``kind``."""
+        self.counts[kind] += 1
+        self.warn(kind, why)
+
+    def warn(self, kind: str, why: str) -> None:
+        """Warn about a drop already counted; at most once a second (wall time) per kind."""
+        now = time.monotonic()
+        if now - self._last.get(kind, -1e9) >= 1.0:
+            self._last[kind] = now
+            self.node.get_logger().warning(
+                f"dropped {kind}: {why} ({self.counts[kind]} so far)")
+
+
+def runtime_parameter_callback(apply: Callable[[dict], str | None],
+                               allowed: Sequence[str]):
+    """A set-parameters callback: ``allowed`` keys go to ``apply``; the rest are refused.
+
+    ``apply(changes)`` returns None on success or the reason of a refusal.
+    """
+
+    def callback(params) -> SetParametersResult:
+        changes = {p.name: p.value for p in params}
+        if "use_sim_time" in changes and len(changes) == 1:
+            return SetParametersResult(successful=True)
+        refused = [k for k in changes if k not in allowed and k != "use_sim_time"]
+        if refused:
+            return SetParametersResult(
+                successful=False,
+                reason=f"{', '.join(refused)}: cannot change while running (runtime keys: "
+                       f"{', '.join(allowed)})")
+        reason = apply({k: v for k, v in changes.items() if k != "use_sim_time"})
+        return SetParametersResult(successful=reason is None, reason=reason or "")
+
+    return callback
+
+
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Create a node and spin it until Ctrl-C or shutdown; clean exit either way."""
+    rclpy.init(args=args if args is not None else sys.argv)
+    node = None
+    try:
+        node = factory()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        pass
+    except ValueError as e:  # ParameterError, ScenarioError: one line, no traceback
+        print(f"{sys.argv[0]}: {e}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        if rclpy.ok():
+            rclpy.shutdown()
+    return 0

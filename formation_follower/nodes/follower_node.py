@@ -1,0 +1,240 @@
+"""``follower``: one UAV's controller node, a thin adapter over ``core.follower``.
+
+Subscribes (namespace ``/uav<i>``): ``odometry``, ``target_detection``,
+``camera_info``, ``range``, and for the ring members on each side
+``/<name>/odometry`` and ``/<name>/formation/predicted_velocity``.
+Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
+``formation/predicted_velocity`` (TwistStamped, world, only while it sees the
+target), ``~/target_estimate`` (PointStamped, world) and ``~/debug``
+(MarkerArray).
+
+Run: ``ros2 run formation_follower follower --ros-args --params-file
+config/mixing.yaml -r __ns:=/uav1``.
+"""
+
+from __future__ import annotations
+
+from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import CameraInfo, Range
+from visualization_msgs.msg import Marker, MarkerArray
+
+from ..core.camera import CameraIntrinsics
+from ..core.follower import FollowerCore
+from ..core.formation import ring_names
+from ..core.inputs import InputBuffer
+from ..core.params import RUNTIME_KEYS, ParameterError, make_params
+from .common import (
+    SENSOR_QOS,
+    STATE_QOS,
+    Rejects,
+    declare,
+    declare_core_parameters,
+    odometry_pose,
+    reference_msg,
+    runtime_parameter_callback,
+    spin_node,
+    stamp_seconds,
+    time_msg,
+    uav_index,
+    velocity_msg,
+)
+
+
+class FollowerNode(Node):
+    """The follower of one UAV (DESIGN.md section 2).
+
+    Parameters
+    ----------
+    qos_sensor, qos_state : QoSProfile
+        QoS of the sensor streams and of the commands / shared state.
+    """
+
+    def __init__(self, qos_sensor: QoSProfile = SENSOR_QOS, qos_state: QoSProfile = STATE_QOS,
+                 **kwargs) -> None:
+        super().__init__("follower", **kwargs)
+        values = declare_core_parameters(self)
+        self.params = make_params(values, where=f"{self.get_fully_qualified_name()} parameters")
+        ns_index = uav_index(self.get_namespace())
+        self.uav = declare(self, "uav_name", f"uav{ns_index}", "this UAV's name (namespace)")
+        reach = declare(self, "ring_reach", 2, "ring members watched on each side (the next "
+                        "ones take over when a neighbour is lost)", min=1, max=50)
+        default_l, default_r = ring_names(ns_index, self.params.formationSize, reach)
+        left = declare(self, "left_neighbours", list(default_l) or [""],
+                       "left ring members, nearest first")
+        right = declare(self, "right_neighbours", list(default_r) or [""],
+                        "right ring members, nearest first")
+        det_timeout = declare(self, "detection_timeout", 0.1, "a detection older than this "
+                              "counts as not seen [s]", min=0.0, max=10.0)
+        self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
+                                   "shared velocity")
+        self.frame_rel = f"{self.uav}/relative"
+        self.core = FollowerCore(self.params)
+        self.inputs = InputBuffer(self.params.delayThreshold, det_timeout,
+                                  tuple(n for n in left if n), tuple(n for n in right if n))
+        self.rejects = Rejects(self, self.inputs.rejected)
+        self._camera_info_key = None
+        self.last_output = None
+
+        self.pub_ref = self.create_publisher(PoseStamped, "reference", qos_state)
+        self.pub_vel = self.create_publisher(TwistStamped, "formation/predicted_velocity",
+                                             qos_state)
+        self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
+        self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", 1)
+        self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor)
+        self.create_subscription(PointStamped, "target_detection", self._on_detection,
+                                 qos_sensor)
+        self.create_subscription(CameraInfo, "camera_info", self._on_camera_info, qos_state)
+        self.create_subscription(Range, "range", self._on_range, qos_sensor)
+        for name in self.inputs.left_ring + self.inputs.right_ring:
+            self.create_subscription(Odometry, f"/{name}/odometry",
+                                     lambda m, n=name: self._on_neighbour_odometry(n, m),
+                                     qos_sensor)
+            self.create_subscription(TwistStamped, f"/{name}/formation/predicted_velocity",
+                                     lambda m, n=name: self._on_neighbour_velocity(n, m),
+                                     qos_state)
+        self.add_on_set_parameters_callback(
+            runtime_parameter_callback(self._apply_runtime, RUNTIME_KEYS))
+        self.timer = self.create_timer(self.params.dt, self._tick)
+        self._last_now = None
+        self.get_logger().info(
+            f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
+            f"right {self.inputs.right_ring}")
+
+    # -- helpers ----------------------------------------------------------------
+    def now(self) -> float:
+        """The node clock (simulated under use_sim_time), seconds."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _drop(self, kind: str, why: str | None) -> None:
+        if why:  # already counted by the input buffer
+            self.rejects.warn(kind, why)
+
+    def _frame_ok(self, kind: str, frame: str, expected: tuple[str, ...]) -> bool:
+        if frame and frame not in expected:
+            self.rejects(kind, f"unexpected frame_id {frame!r} (expected {expected[0]!r})")
+            return False
+        return True
+
+    # -- callbacks ------------------------------------------------------------------
+    def _on_odometry(self, msg: Odometry) -> None:
+        if not self._frame_ok("odometry", msg.header.frame_id, (self.frame_world, "map")):
+            return
+        pos, quat, vel = odometry_pose(msg)
+        self._drop("odometry", self.inputs.add_odometry(stamp_seconds(msg.header.stamp),
+                                                        self.now(), pos, quat, vel))
+
+    def _on_detection(self, msg: PointStamped) -> None:
+        self._drop("detection", self.inputs.add_detection(
+            stamp_seconds(msg.header.stamp), self.now(), msg.point.x, msg.point.y))
+
+    def _on_range(self, msg: Range) -> None:
+        self._drop("range", self.inputs.add_height(stamp_seconds(msg.header.stamp), self.now(),
+                                                   msg.range))
+
+    def _on_camera_info(self, msg: CameraInfo) -> None:
+        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
+        if key == self._camera_info_key:
+            return
+        try:
+            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
+                                                     list(msg.d))
+        except ValueError as e:
+            self.rejects("camera_info", str(e))
+            return
+        self._camera_info_key = key
+        self.core.set_camera(intr)
+        self.inputs.image_size = (intr.width, intr.height)
+
+    def _on_neighbour_odometry(self, name: str, msg: Odometry) -> None:
+        if not self._frame_ok("neighbour_odometry", msg.header.frame_id,
+                              (self.frame_world, "map")):
+            return
+        pos, _, _ = odometry_pose(msg)
+        self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
+            name, stamp_seconds(msg.header.stamp), self.now(), pos))
+
+    def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
+        v = msg.twist.linear
+        self._drop("predicted_velocity", self.inputs.add_neighbour_velocity(
+            name, stamp_seconds(msg.header.stamp), self.now(), (v.x, v.y)))
+
+    def _apply_runtime(self, changes: dict) -> str | None:
+        try:
+            new = self.params.replace(where="set_parameters", **changes)
+        except ParameterError as e:
+            return str(e)
+        self.params = new
+        self.core.set_params(new)
+        self.get_logger().info(f"parameters changed: {changes}")
+        return None
+
+    # -- the 25 Hz tick -------------------------------------------------------------
+    def _tick(self) -> None:
+        now = self.now()
+        if self._last_now is not None and now < self._last_now:
+            self.get_logger().warning(f"clock jumped back {self._last_now:.3f} -> {now:.3f} s: "
+                                      "state reset")
+            self.core.reset()
+            self.inputs.reset()
+        self._last_now = now
+        inp = self.inputs.assemble(now)
+        if inp is None:
+            self.get_logger().warning("no fresh own odometry: no setpoint",
+                                      throttle_duration_sec=1.0,
+                                      throttle_time_source_type=self.get_clock())
+            return
+        out = self.core.step(inp)
+        self.last_output = out
+        self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
+                                           out.heading_change))
+        if out.predicted_velocity is not None:
+            self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
+        if out.target_estimate is not None:
+            est = PointStamped()
+            est.header.stamp = time_msg(now)
+            est.header.frame_id = self.frame_world
+            est.point.x, est.point.y, est.point.z = out.target_estimate
+            self.pub_est.publish(est)
+        if self.pub_dbg.get_subscription_count():
+            self.pub_dbg.publish(self._markers(now, inp.position, out))
+
+    def _markers(self, now: float, own, out) -> MarkerArray:
+        """Setpoint arrow, intersection point and target estimate for RViz / Foxglove."""
+        arr = MarkerArray()
+        pts = [("setpoint", Marker.ARROW, (own[0] + out.setpoint[0], own[1] + out.setpoint[1],
+                                           own[2]), (0.1, 0.8, 0.2))]
+        if out.intersection is not None:
+            pts.append(("intersection", Marker.SPHERE, (own[0] + out.intersection[0],
+                                                        own[1] + out.intersection[1], own[2]),
+                        (0.9, 0.6, 0.1)))
+        if out.target_estimate is not None:
+            pts.append(("target_estimate", Marker.SPHERE, out.target_estimate, (0.9, 0.1, 0.1)))
+        for i, (ns, kind, p, rgb) in enumerate(pts):
+            m = Marker()
+            m.header.stamp = time_msg(now)
+            m.header.frame_id = self.frame_world
+            m.ns, m.id, m.type, m.action = ns, i, kind, Marker.ADD
+            m.scale.x = m.scale.y = m.scale.z = 0.3
+            m.color.r, m.color.g, m.color.b, m.color.a = (*rgb, 1.0)
+            if kind == Marker.ARROW:
+                m.scale.x, m.scale.y, m.scale.z = 0.08, 0.15, 0.15
+                m.points = [Point(x=float(own[0]), y=float(own[1]), z=float(own[2])),
+                            Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))]
+            else:
+                m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(c) for c in p)
+                m.pose.orientation.w = 1.0
+            arr.markers.append(m)
+        return arr
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``follower``."""
+    return spin_node(FollowerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+

@@ -1,0 +1,108 @@
+"""The camera simulator of thesis 2.3.2 as a ROS-free model.
+
+Given the UAV's full pose and the target's position it returns the pixel a
+detector would report (raw image, origin top-left), or None when the target is
+not inside the image or not in front of the camera; and the downward distance
+sensor's reading (height above the terrain under the UAV). Optional pixel noise,
+lens distortion and the faults of the scenario (lost detections, outliers).
+The node ``camera_simulator`` and the lockstep simulator both call it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.camera import CameraModel
+from ..core.geometry import quat_to_matrix
+from .terrain import Terrain
+
+
+@dataclass(frozen=True)
+class CameraSimConfig:
+    """Options of the simulated camera.
+
+    Attributes
+    ----------
+    noise_px : float
+        Standard deviation of Gaussian pixel noise, pixels.
+    distort : bool
+        Apply the lens distortion D (the follower then needs undistortTarget).
+    range_noise : float
+        Standard deviation of the range sensor's noise, metres.
+    drop_rate : float
+        Fraction of detections lost (faults.drop_rate).
+    outlier_rate : float
+        Fraction of detections replaced by a uniformly random pixel (faults.outlier_rate).
+    """
+
+    noise_px: float = 0.0
+    distort: bool = False
+    range_noise: float = 0.0
+    drop_rate: float = 0.0
+    outlier_rate: float = 0.0
+
+
+class CameraSimulator:
+    """Projects the target into one UAV's camera.
+
+    Parameters
+    ----------
+    camera : CameraModel
+        Intrinsics (K, D, size) and mounting.
+    terrain : Terrain
+        For the range sensor.
+    config : CameraSimConfig
+        Noise, distortion and faults.
+    rng : numpy.random.Generator
+        The only source of randomness.
+    """
+
+    def __init__(self, camera: CameraModel, terrain: Terrain, config: CameraSimConfig,
+                 rng: np.random.Generator) -> None:
+        self.camera = camera
+        self.terrain = terrain
+        self.config = config
+        self.rng = rng
+
+    def detect(self, pos: tuple, quat: tuple, target: tuple) -> tuple[float, float] | None:
+        """The detected pixel (u, v) of the target, or None.
+
+        Parameters
+        ----------
+        pos : (float, float, float)
+            UAV position, world frame, metres.
+        quat : (float, float, float, float)
+            UAV attitude quaternion (x, y, z, w), body to world.
+        target : (float, float, float)
+            Target position, world frame, metres.
+        """
+        cfg = self.config
+        R_wb = quat_to_matrix(*quat)
+        uv, front = self.camera.project(np.asarray(target, dtype=float),
+                                        np.asarray(pos, dtype=float), R_wb, distort=cfg.distort)
+        if not self.camera.in_image(uv, front)[0]:
+            return None
+        u, v = float(uv[0, 0]), float(uv[0, 1])
+        # draw every random number on every call, so that a fault rate does not shift
+        # the noise sequence of the other draws (runs stay comparable)
+        noise = self.rng.normal(0.0, 1.0, 2) * cfg.noise_px
+        drop, outlier = self.rng.random(2)
+        rand_px = self.rng.random(2)
+        if drop < cfg.drop_rate:
+            return None
+        ins = self.camera.intrinsics
+        if outlier < cfg.outlier_rate:
+            return float(rand_px[0] * (ins.width - 1)), float(rand_px[1] * (ins.height - 1))
+        u, v = u + float(noise[0]), v + float(noise[1])
+        if not (0.0 <= u < ins.width and 0.0 <= v < ins.height):
+            return None
+        return u, v
+
+    def height(self, pos: tuple) -> float:
+        """The range sensor: height above the terrain directly below the UAV, metres."""
+        h = pos[2] - self.terrain.height(pos[0], pos[1])
+        if self.config.range_noise > 0.0:
+            h += float(self.rng.normal(0.0, self.config.range_noise))
+        return h

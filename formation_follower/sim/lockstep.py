@@ -1,0 +1,235 @@
+"""The lockstep simulator: the very core, MPC, camera, target and terrain objects the
+nodes wrap, stepped in one loop without DDS. The simulator owns time.
+
+Schedule (the same as the nodes' timers, in integer nanoseconds): the target and
+every tracker at 100 Hz, every camera at ``camera.rate``, every follower at its
+``rate``; each timer fires first one period after t = 0. At an instant, every
+component that is due reads only what was delivered before that instant, then all
+their outputs are delivered: exactly what one SingleThreadedExecutor does when the
+clock is advanced to the instant and drained (all timers ready at once run before
+the messages they publish are taken). So the ROS mode, driven the same way,
+reproduces these trajectories.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.camera import CameraModel
+from ..core.follower import FollowerCore
+from ..core.inputs import InputBuffer
+from .camera_sim import CameraSimConfig, CameraSimulator
+from .metrics import RunLog
+from .recording import StreamRecorder
+from .scenario import Scenario
+from .uav_model import PointMassUAV, RelativeReferenceTracker, UAVState, attitude_quaternion
+from .world import MPC_RATE, TARGET_RATE, World, build_world
+
+NS = 1_000_000_000
+DETECTION_TIMEOUT = 0.1  # s, as the follower node's default
+REFERENCE_TIMEOUT = 0.5  # s, the tracker hovers on older references
+
+
+def period_ns(rate: float) -> int:
+    """A timer period in integer nanoseconds, as rclpy computes it."""
+    return int(round(NS / rate))
+
+
+@dataclass
+class Agent:
+    """One simulated UAV: tracker, camera and follower with their buffers."""
+
+    index: int
+    name: str
+    uav: PointMassUAV
+    state: UAVState
+    tracker: RelativeReferenceTracker
+    camera: CameraSimulator
+    core: FollowerCore
+    inputs: InputBuffer
+    kill_at: float = math.inf
+    last_odometry: tuple | None = None  # (pos, quat) delivered to its camera
+    pending_ref: tuple | None = None  # (stamp, offset, dpsi)
+    delayed: list = field(default_factory=list)  # (deliver_t, stamp, u, v)
+
+
+class LockstepSim:
+    """Run a scenario without DDS.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    world : World, optional
+        Prebuilt models (built from the scenario by default).
+    """
+
+    def __init__(self, scenario: Scenario, world: World | None = None) -> None:
+        self.scenario = scenario
+        self.world = world or build_world(scenario)
+        w = self.world
+        seeds = np.random.SeedSequence(scenario.seed).spawn(w.size + 1)
+        self.rng_faults = np.random.default_rng(seeds[-1])
+        cfg = CameraSimConfig(noise_px=scenario.camera.noise_px,
+                              drop_rate=scenario.faults.drop_rate,
+                              outlier_rate=scenario.faults.outlier_rate)
+        kills = dict(scenario.faults.kill)
+        self.agents: list[Agent] = []
+        for u, seed in zip(w.uavs, seeds[:-1], strict=False):
+            core = FollowerCore(u.params)
+            cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
+                                  np.random.default_rng(seed))
+            x, y, z, yaw = u.start
+            self.agents.append(Agent(
+                index=u.index, name=u.name,
+                uav=PointMassUAV(w.constraints), state=UAVState.at_rest((x, y, z), yaw),
+                tracker=RelativeReferenceTracker(REFERENCE_TIMEOUT), camera=cam, core=core,
+                inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
+                                   u.right_ring, (w.intrinsics.width, w.intrinsics.height)),
+                kill_at=kills.get(u.index, math.inf)))
+        self.by_name = {a.name: a for a in self.agents}
+        self.watchers = {a.name: [b for b in self.agents
+                                  if a.name in b.inputs.left_ring + b.inputs.right_ring]
+                         for a in self.agents}
+        self.recorder = StreamRecorder(w.size)
+        self.target_pos: tuple | None = None
+
+    # -- one instant ------------------------------------------------------------------
+    def _dropped(self) -> bool:
+        rate = self.scenario.faults.drop_rate
+        return rate > 0.0 and self.rng_faults.random() < rate
+
+    def _tracker_tick(self, a: Agent, t: float, out: list) -> None:
+        dt = t - a.state.time
+        if dt > 0.0:
+            goal, heading = a.tracker.goal(a.state, a.state.time)
+            ground = self.world.terrain.height(a.state.position[0], a.state.position[1])
+            a.state = a.uav.step(a.state, goal, heading, dt, ground_height=ground,
+                                 altitude=self.scenario.formation.altitude)
+        if a.pending_ref is not None:
+            stamp, offset, dpsi = a.pending_ref
+            a.tracker.set_reference(offset, dpsi, stamp, a.state)
+            a.pending_ref = None
+        pos = tuple(float(c) for c in a.state.position)
+        quat = attitude_quaternion(a.state)
+        vel = tuple(float(c) for c in a.state.velocity)
+        out.append(("odometry", a, t, pos, quat, vel))
+
+    def _camera_tick(self, a: Agent, t: float, out: list) -> None:
+        if a.last_odometry is None or self.target_pos is None:
+            return
+        pos, quat = a.last_odometry
+        px = a.camera.detect(pos, quat, self.target_pos)
+        out.append(("range", a, t, a.camera.height(pos)))
+        if px is not None:
+            out.append(("detection", a, t, px))
+
+    def _follower_tick(self, a: Agent, t: float, out: list) -> None:
+        inp = a.inputs.assemble(t)
+        if inp is None:
+            return
+        o = a.core.step(inp)
+        out.append(("reference", a, t, o.setpoint, o.heading_change))
+        if o.predicted_velocity is not None:
+            out.append(("velocity", a, t, o.predicted_velocity))
+        if o.target_estimate is not None:
+            self.recorder.add("estimate", a.index, t, *o.target_estimate)
+
+    def _deliver(self, t: float, out: list) -> None:
+        rec = self.recorder
+        latency = self.scenario.faults.latency
+        for item in out:
+            kind, a = item[0], item[1]
+            if kind == "target":
+                self.target_pos = item[2]
+                rec.add_target(t, *item[2])
+            elif kind == "odometry":
+                _, _, stamp, pos, quat, vel = item
+                rec.add("odometry", a.index, stamp, *pos)
+                a.last_odometry = (pos, quat)
+                a.inputs.add_odometry(stamp, t, pos, quat, vel)
+                for b in self.watchers[a.name]:
+                    if not self._dropped():
+                        b.inputs.add_neighbour_odometry(a.name, stamp, t, pos)
+            elif kind == "range":
+                a.inputs.add_height(item[2], t, item[3])
+            elif kind == "detection":
+                _, _, stamp, (u, v) = item
+                if latency > 0.0:
+                    a.delayed.append((stamp + latency, stamp, u, v))
+                else:
+                    rec.add("detection", a.index, stamp, u, v)
+                    a.inputs.add_detection(stamp, t, u, v)
+            elif kind == "reference":
+                _, _, stamp, sp, dpsi = item
+                rec.add("reference", a.index, stamp, *sp)
+                a.pending_ref = (stamp, sp, dpsi)
+            elif kind == "velocity":
+                _, _, stamp, v = item
+                for b in self.watchers[a.name]:
+                    if not self._dropped():
+                        b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
+
+    def _deliver_delayed(self, t: float) -> None:
+        for a in self.agents:
+            keep = []
+            for d in a.delayed:
+                if d[0] <= t + 1e-12:
+                    self.recorder.add("detection", a.index, d[1], d[2], d[3])
+                    a.inputs.add_detection(d[1], t, d[2], d[3])
+                else:
+                    keep.append(d)
+            a.delayed = keep
+
+    # -- the run ----------------------------------------------------------------------
+    def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
+        """Simulate the whole scenario; return the log sampled at the control ticks."""
+        sc, w = self.scenario, self.world
+        wall0 = time.perf_counter()
+        end = int(round(sc.duration * NS))
+        rate = w.uavs[0].params.rate
+        p_mpc, p_tgt = period_ns(MPC_RATE), period_ns(TARGET_RATE)
+        p_cam, p_ctl = period_ns(sc.camera.rate), period_ns(rate)
+        nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl}
+        periods = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl}
+        last_report = 0.0
+        while True:
+            t_ns = min(nxt.values())
+            if t_ns > end:
+                break
+            t = t_ns / NS
+            due = [k for k, v in nxt.items() if v == t_ns]
+            for k in due:
+                nxt[k] += periods[k]
+            out: list = []
+            live = [a for a in self.agents if t < a.kill_at]
+            if "target" in due:
+                out.append(("target", None, w.target_at(t)))
+            if "mpc" in due:
+                for a in live:
+                    self._tracker_tick(a, t, out)
+            if "camera" in due:
+                for a in live:
+                    self._camera_tick(a, t, out)
+            if "follower" in due:
+                for a in live:
+                    self._follower_tick(a, t, out)
+            self._deliver(t, out)
+            if sc.faults.latency > 0.0:
+                self._deliver_delayed(t)
+            if progress is not None and t - last_report >= 1.0:
+                last_report = t
+                progress(t)
+        ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
+        rejected: dict[str, int] = {}
+        for a in self.agents:
+            for k, v in a.inputs.rejected.items():
+                rejected[k] = rejected.get(k, 0) + v
+        return self.recorder.to_runlog(
+            ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
+            rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)

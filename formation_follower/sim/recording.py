@@ -1,0 +1,108 @@
+"""Stamped message streams of a run, and the one way they become a ``RunLog``.
+
+Every mode records the same streams (the lockstep simulator directly, the ROS modes
+through the recorder node): per UAV its odometry, detections, references and target
+estimates, and the target's odometry. :meth:`StreamRecorder.to_runlog` samples them
+at the control ticks, so the metrics of every mode come from one computation:
+
+- position at tick t: the newest odometry stamped <= t;
+- alive at t: an odometry stamped within ``alive_timeout`` before t;
+- detected at t: a detection stamped in (t - detection_timeout, t) (what the follower
+  could use at that tick; one stamped exactly t is not yet delivered);
+- setpoint and estimate at t: the reference and estimate stamped t.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+import numpy as np
+
+from .metrics import RunLog
+
+KINDS = ("odometry", "detection", "reference", "estimate", "velocity")
+
+
+class StreamRecorder:
+    """Stamped samples per (kind, UAV index); the target under index 0.
+
+    Parameters
+    ----------
+    size : int
+        N, UAVs 1..N.
+    """
+
+    def __init__(self, size: int) -> None:
+        self.size = size
+        self.streams: dict[tuple[str, int], list[tuple]] = defaultdict(list)
+        self.target: list[tuple] = []
+
+    def add(self, kind: str, uav: int, stamp: float, *values: float) -> None:
+        """Record one sample (``uav`` 1..N) of ``kind`` (see KINDS)."""
+        self.streams[(kind, uav)].append((stamp, *values))
+
+    def add_target(self, stamp: float, x: float, y: float, z: float) -> None:
+        """Record one target position (world, metres)."""
+        self.target.append((stamp, x, y, z))
+
+    def _array(self, kind: str, uav: int, width: int) -> np.ndarray:
+        rows = self.streams.get((kind, uav), [])
+        if not rows:
+            return np.empty((0, width + 1))
+        a = np.asarray(rows, dtype=float)
+        return a[np.argsort(a[:, 0], kind="stable")]
+
+    def to_runlog(self, ticks: np.ndarray, side: float, principal_point: tuple[float, float],
+                  detection_timeout: float = 0.1, alive_timeout: float = 0.5,
+                  rejected: dict | None = None, sim_time: float = 0.0,
+                  wall_time: float = 0.0) -> RunLog:
+        """Sample every stream at the control ticks.
+
+        Parameters
+        ----------
+        ticks : numpy.ndarray, shape (T,)
+            The control tick times, seconds.
+        side : float
+            a, metres.
+        principal_point : (float, float)
+            c_x, c_y of the camera, pixels (for the centred pixel error).
+        """
+        T, N = len(ticks), self.size
+        dt = float(ticks[1] - ticks[0]) if T > 1 else 0.04
+        log = RunLog.empty(T, N, side=side, dt=dt)
+        log.t = np.asarray(ticks, dtype=float)
+        eps = 1e-6
+        tgt = np.asarray(self.target, dtype=float).reshape(-1, 4)
+        if len(tgt):
+            tgt = tgt[np.argsort(tgt[:, 0], kind="stable")]
+            k = np.searchsorted(tgt[:, 0], ticks + eps, side="right") - 1
+            log.target = np.where(k[:, None] >= 0, tgt[np.maximum(k, 0), 1:4], np.nan)
+        for j in range(N):
+            odo = self._array("odometry", j + 1, 3)
+            if len(odo):
+                k = np.searchsorted(odo[:, 0], ticks + eps, side="right") - 1
+                ok = k >= 0
+                log.positions[:, j] = np.where(ok[:, None], odo[np.maximum(k, 0), 1:4], np.nan)
+                age = ticks - odo[np.maximum(k, 0), 0]
+                log.alive[:, j] = ok & (age <= alive_timeout)
+            else:
+                log.alive[:, j] = False
+            det = self._array("detection", j + 1, 2)
+            if len(det):
+                k = np.searchsorted(det[:, 0], ticks - eps, side="right") - 1
+                ok = (k >= 0) & (ticks - det[np.maximum(k, 0), 0] <= detection_timeout + eps)
+                ok &= log.alive[:, j]
+                uv = det[np.maximum(k, 0), 1:3] - np.asarray(principal_point)
+                log.detected[:, j] = ok
+                log.pixel_error[:, j] = np.where(ok[:, None], uv, np.nan)
+            for kind, field, width in (("reference", "setpoint", 3),
+                                       ("estimate", "target_estimate", 3)):
+                a = self._array(kind, j + 1, width)
+                if len(a):
+                    k = np.searchsorted(a[:, 0], ticks + eps, side="right") - 1
+                    ok = (k >= 0) & (np.abs(ticks - a[np.maximum(k, 0), 0]) <= eps)
+                    getattr(log, field)[:, j] = np.where(ok[:, None],
+                                                         a[np.maximum(k, 0), 1:1 + width], np.nan)
+        log.rejected = dict(rejected or {})
+        log.sim_time, log.wall_time = sim_time, wall_time
+        return log

@@ -1,0 +1,101 @@
+"""What a scenario builds, for every mode: the UAVs' parameters and start poses, the
+terrain, the target path, the camera and the tracker settings.
+
+The lockstep simulator uses these objects directly; the ROS modes write the same
+values into per-UAV parameter files.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..core.camera import CameraIntrinsics
+from ..core.formation import ring_names
+from ..core.params import FollowerParams, load_params_file
+from .mpc import Constraints
+from .scenario import Scenario, initial_formation
+from .target_path import TargetPath, target_position
+from .terrain import Terrain
+
+# Rates of the stand-ins (DESIGN.md section 2).
+MPC_RATE = 100.0  # Hz, the tracker loop and its odometry
+TARGET_RATE = 100.0  # Hz, /target/odometry
+CAMERA_INFO_PERIOD = 1.0  # s
+
+
+@dataclass(frozen=True)
+class UAVSetup:
+    """One UAV of the scenario.
+
+    Attributes
+    ----------
+    index : int
+        i, 1-based (ring order, counter-clockwise).
+    name : str
+        ``uav<i>``, its namespace.
+    start : (float, float, float, float)
+        x, y, z (metres, world) and yaw (radians) at t = 0.
+    params : FollowerParams
+        Its validated follower parameters.
+    left_ring, right_ring : tuple of str
+        Ring members to its left (i-1, i-2, ...) and right, nearest first.
+    """
+
+    index: int
+    name: str
+    start: tuple[float, float, float, float]
+    params: FollowerParams
+    left_ring: tuple[str, ...]
+    right_ring: tuple[str, ...]
+
+
+def follower_values(scenario: Scenario) -> dict:
+    """Follower parameter overrides a scenario implies (thesis keys), before its own overrides.
+
+    The formation of the scenario is the truth of the world: size, side, altitude and
+    the target's height replace what the parameter file says.
+    """
+    return {
+        "formationSize": scenario.formation.size,
+        "defaultDistance": scenario.formation.side,
+        "formationAltitude": scenario.formation.altitude,
+        "supposedInitialHeight": scenario.target.height,
+    }
+
+
+@dataclass
+class World:
+    """The built scenario."""
+
+    scenario: Scenario
+    terrain: Terrain
+    path: TargetPath
+    uavs: list[UAVSetup]
+    intrinsics: CameraIntrinsics
+    constraints: Constraints
+
+    @property
+    def size(self) -> int:
+        """N."""
+        return len(self.uavs)
+
+    def target_at(self, t: float) -> tuple[float, float, float]:
+        """The target's position at time t, world frame, metres."""
+        return target_position(self.path, self.terrain, self.scenario.target.height, t)
+
+
+def build_world(scenario: Scenario, reach: int = 2,
+                warnings: list[str] | None = None) -> World:
+    """Build every model of a scenario (parameters validated here: ParameterError)."""
+    terrain = scenario.build_terrain()
+    path = scenario.build_path()
+    n = scenario.formation.size
+    overrides = {**follower_values(scenario), **scenario.follower.overrides}
+    params = load_params_file(scenario.follower.file, overrides, warnings=warnings)
+    uavs = []
+    for i, (x, y, yaw) in enumerate(initial_formation(scenario), start=1):
+        z = terrain.height(x, y) + scenario.formation.altitude
+        left, right = ring_names(i, n, reach)
+        uavs.append(UAVSetup(i, f"uav{i}", (x, y, z, yaw), params, left, right))
+    return World(scenario, terrain, path, uavs, CameraIntrinsics.thesis_default(),
+                 Constraints.named(scenario.tracker.constraints))

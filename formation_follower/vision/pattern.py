@@ -1,0 +1,292 @@
+"""WhyCon-style circular patterns: geometry, the ID necklace and a placed marker.
+
+A pattern is a black ring (outer diameter ``D_o``, inner diameter ``D_i``) around a
+white disc, printed on a white square sheet (thesis 4.5, figure 16). The defaults
+follow WhyCon's printed pattern, whose inner diameter is 50/122 of the outer one
+(``D_i / D_o = 0.41``, so the white disc holds 16.8 % of the pattern's area). The
+thesis printed the UGV's pattern with "the outer radius of the black circle being
+40 cm"; this package takes ``outer_diameter = 0.4`` m by default (the issue's
+number) and keeps it a parameter, so the 0.8 m reading of the thesis is one
+argument away.
+
+The ID variant (thesis figure 18) carries ``id_bits`` sectors of equal angle in an
+annulus inside the black ring, radii ``id_band`` (fractions of the outer radius,
+default 0.6-0.8, so a black band of 0.19 R_o stays on either side and the ring is
+always one connected dark region). Sector k covers the in-plane angles
+``[2 pi k / n, 2 pi (k + 1) / n)`` counter-clockwise seen from the front; bit k of
+the code is 1 where the sector is black (ring material) and 0 where it is white.
+The in-plane rotation of a marker rotates the code cyclically, so the ID is the
+canonical (smallest) rotation of the code read as an integer (bit k = 2**k), and only
+necklaces whose n rotations are all distinct are IDs (``valid_ids``); this excludes
+the all-white and all-black codes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import lru_cache
+
+import numpy as np
+
+#: WhyCon's printed proportion: 50 mm white disc in a 122 mm black ring.
+WHYCON_INNER_RATIO = 50.0 / 122.0
+MIN_ID_BITS = 3
+MAX_ID_BITS = 16
+
+
+def _rotations(codes: np.ndarray, bits: int) -> np.ndarray:
+    """All cyclic rotations of ``bits``-bit codes.
+
+    Parameters
+    ----------
+    codes : np.ndarray, shape (M,), int64
+        Codes, bit k = sector k.
+    bits : int
+        Necklace length n.
+
+    Returns
+    -------
+    np.ndarray, shape (M, n), int64
+        Column j holds the code rotated by j sectors.
+    """
+    mask = (1 << bits) - 1
+    j = np.arange(bits, dtype=np.int64)[None, :]
+    c = codes.astype(np.int64)[:, None]
+    return ((c >> j) | (c << (bits - j))) & mask
+
+
+def canonical_rotation(code: int, bits: int) -> int:
+    """The smallest of the ``bits`` cyclic rotations of ``code`` (rotation-invariant ID).
+
+    Parameters
+    ----------
+    code : int
+        Code read from a necklace, 0 <= code < 2**bits, bit k = sector k.
+    bits : int
+        Necklace length n.
+    """
+    _check_bits(bits)
+    if not 0 <= int(code) < (1 << bits):
+        raise ValueError(f"code {code} does not fit in {bits} bits")
+    return int(_rotations(np.array([int(code)]), bits).min())
+
+
+def _check_bits(bits: int) -> None:
+    if not MIN_ID_BITS <= int(bits) <= MAX_ID_BITS:
+        raise ValueError(f"id_bits {bits} out of range [{MIN_ID_BITS}, {MAX_ID_BITS}]")
+
+
+@lru_cache(maxsize=16)
+def _valid_ids_cached(bits: int) -> tuple[int, ...]:
+    codes = np.arange(1 << bits, dtype=np.int64)
+    rot = _rotations(codes, bits)
+    canonical = rot.min(axis=1) == codes
+    # Aperiodic: no rotation by 1..n-1 sectors gives the code back.
+    aperiodic = ~np.any(rot[:, 1:] == codes[:, None], axis=1)
+    return tuple(int(c) for c in codes[canonical & aperiodic])
+
+
+def valid_ids(bits: int) -> list[int]:
+    """IDs of ``bits``-sector necklaces whose rotations are all distinct.
+
+    Parameters
+    ----------
+    bits : int
+        Necklace length n, 3..16.
+
+    Returns
+    -------
+    list of int
+        Sorted canonical codes (Lyndon words; 30 for n = 8, 126 for n = 10).
+    """
+    _check_bits(bits)
+    return list(_valid_ids_cached(int(bits)))
+
+
+def id_sectors(id_: int, bits: int) -> np.ndarray:
+    """Sector colours of an ID.
+
+    Parameters
+    ----------
+    id_ : int
+        A canonical code from ``valid_ids(bits)``.
+    bits : int
+        Necklace length n.
+
+    Returns
+    -------
+    np.ndarray, shape (n,), bool
+        True where sector k is black.
+    """
+    return ((int(id_) >> np.arange(bits)) & 1).astype(bool)
+
+
+@dataclass(frozen=True)
+class WhyconPattern:
+    """A WhyCon-style pattern.
+
+    Parameters
+    ----------
+    outer_diameter : float
+        Outer diameter of the black ring, metres (default 0.4).
+    inner_diameter : float or None
+        Diameter of the white centre disc, metres; None gives WhyCon's 50/122 of the
+        outer diameter (0.164 m for 0.4 m).
+    id_bits : int
+        Sectors of the ID necklace; 0 = the plain (non-ID) pattern.
+    id : int or None
+        The ID, one of ``valid_ids(id_bits)``; required when ``id_bits > 0``.
+    id_band : tuple of float
+        Inner and outer radius of the sector annulus, fractions of the outer radius.
+    paper : float
+        Side of the white square sheet the pattern is printed on, in outer diameters;
+        0 = no sheet (the black ring's edge is then against the scene).
+    """
+
+    outer_diameter: float = 0.4
+    inner_diameter: float | None = None
+    id_bits: int = 0
+    id: int | None = None
+    id_band: tuple[float, float] = (0.6, 0.8)
+    paper: float = 1.25
+    _sectors: np.ndarray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.outer_diameter) or self.outer_diameter <= 0.0:
+            raise ValueError(f"outer_diameter {self.outer_diameter} must be > 0 m")
+        inner = (
+            WHYCON_INNER_RATIO * self.outer_diameter
+            if self.inner_diameter is None
+            else float(self.inner_diameter)
+        )
+        if not 0.0 < inner < self.outer_diameter:
+            raise ValueError(f"inner_diameter {inner} must be in (0, outer_diameter)")
+        object.__setattr__(self, "inner_diameter", inner)
+        lo, hi = (float(x) for x in self.id_band)
+        if self.id_bits:
+            _check_bits(self.id_bits)
+            if not inner / self.outer_diameter < lo < hi < 1.0:
+                raise ValueError(
+                    f"id_band {self.id_band} must lie inside the black ring "
+                    f"({inner / self.outer_diameter:.3f}, 1)"
+                )
+            if self.id not in _valid_ids_cached(int(self.id_bits)):
+                raise ValueError(
+                    f"id {self.id} is not a valid {self.id_bits}-bit necklace (see valid_ids)"
+                )
+            sectors = id_sectors(self.id, self.id_bits)
+        else:
+            if self.id is not None:
+                raise ValueError(f"id {self.id} given for a pattern with id_bits 0")
+            sectors = np.zeros(0, dtype=bool)
+        if self.paper != 0.0 and self.paper < 1.0:
+            raise ValueError(f"paper {self.paper} must be 0 (none) or >= 1 outer diameter")
+        object.__setattr__(self, "id_band", (lo, hi))
+        object.__setattr__(self, "_sectors", sectors)
+
+    @property
+    def outer_radius(self) -> float:
+        """Outer radius of the black ring, metres."""
+        return 0.5 * self.outer_diameter
+
+    @property
+    def inner_radius(self) -> float:
+        """Radius of the white centre disc, metres."""
+        return 0.5 * float(self.inner_diameter)
+
+    @property
+    def area_ratio(self) -> float:
+        """Area of the white disc over the area of the whole pattern, (D_i / D_o)**2."""
+        return (float(self.inner_diameter) / self.outer_diameter) ** 2
+
+    @property
+    def half_extent(self) -> float:
+        """Half side of the square that holds the pattern and its sheet, metres."""
+        return 0.5 * self.outer_diameter * max(self.paper, 1.0)
+
+    def reflectance(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Reflectance of the printed sheet at in-plane points.
+
+        Parameters
+        ----------
+        a, b : np.ndarray, same shape
+            In-plane coordinates from the pattern centre along the marker's first and
+            second in-plane axes, metres.
+
+        Returns
+        -------
+        white : np.ndarray, bool, same shape
+            True where the point is white (the disc, white sectors, the sheet).
+        inside : np.ndarray, bool, same shape
+            True where the point is on the pattern or its sheet.
+        """
+        r2 = a * a + b * b
+        ro, ri = self.outer_radius, self.inner_radius
+        black = (r2 >= ri * ri) & (r2 < ro * ro)
+        if self.id_bits:
+            lo, hi = self.id_band[0] * ro, self.id_band[1] * ro
+            band = (r2 >= lo * lo) & (r2 < hi * hi)
+            phi = np.mod(np.arctan2(b, a), 2.0 * np.pi)
+            k = np.minimum((phi * (self.id_bits / (2.0 * np.pi))).astype(np.int64),
+                           self.id_bits - 1)
+            black &= ~band | self._sectors[k]
+        if self.paper:
+            h = self.half_extent
+            inside = (np.abs(a) <= h) & (np.abs(b) <= h)
+        else:
+            inside = r2 < ro * ro
+        return ~black, inside
+
+
+@dataclass
+class Marker:
+    """A pattern placed in the world.
+
+    Parameters
+    ----------
+    pattern : WhyconPattern
+        What is printed.
+    centre : np.ndarray, shape (3,)
+        Pattern centre in the world frame (ENU), metres.
+    normal : np.ndarray, shape (3,)
+        Unit normal of the printed face in the world frame (up, (0, 0, 1), for a
+        ground target); only the front face is visible.
+    angle : float
+        In-plane rotation about the normal, radians, counter-clockwise seen from the
+        front, from the reference axis (world x projected on the plane, or world y
+        when the normal is along x).
+    black, white : float
+        Grey levels (0-255) of the ink and the paper under the scene's light.
+    """
+
+    pattern: WhyconPattern
+    centre: np.ndarray
+    normal: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
+    angle: float = 0.0
+    black: float = 20.0
+    white: float = 230.0
+
+    def __post_init__(self) -> None:
+        self.centre = np.asarray(self.centre, dtype=float).reshape(3)
+        n = np.asarray(self.normal, dtype=float).reshape(3)
+        norm = float(np.linalg.norm(n))
+        if not np.all(np.isfinite(self.centre)) or not np.isfinite(norm) or norm < 1e-9:
+            raise ValueError(f"marker centre {self.centre} / normal {n} must be finite, n != 0")
+        self.normal = n / norm
+
+    def axes(self) -> np.ndarray:
+        """The marker's frame in the world.
+
+        Returns
+        -------
+        np.ndarray, shape (3, 3)
+            Rows e1, e2, n (world frame, right-handed: e1 x e2 = n); in-plane
+            coordinates are ``a = e1 . (X - centre)``, ``b = e2 . (X - centre)``.
+        """
+        n = self.normal
+        ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+        e1 = ref - n * float(n @ ref)
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(n, e1)
+        c, s = np.cos(self.angle), np.sin(self.angle)
+        return np.stack([c * e1 + s * e2, -s * e1 + c * e2, n])

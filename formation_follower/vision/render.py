@@ -1,0 +1,393 @@
+"""Rendering of WhyCon-style markers into a mono8 camera image with known ground truth.
+
+Camera: ``K`` (3, 3), ``D`` (5,) plumb_bob, ``width`` x ``height`` pixels; pose: the
+optical centre ``p_c`` (3,) in the world (ENU, metres) and ``R_w_cv`` (3, 3), the
+rotation from the optical frame (z forward, x right, y down) to the world.
+Pixel coordinates are OpenCV's: the centre of pixel (row i, column j) is (u, v) = (j, i).
+
+Method: each marker is ray-traced in the ideal pinhole image (no distortion) over its
+bounding box, with ``supersample`` x ``supersample`` rays per pixel (box-filter
+anti-aliasing, so edges and centres are unbiased); the patch, premultiplied by its
+coverage, is then pulled into the raw (distorted) image with ``cv2.remap`` through a
+per-camera map that gives, for every raw pixel, its undistorted source pixel
+(``cv2.undistortPoints`` on the pixel grid, iterated to convergence, cached). Then the
+optional Gaussian blur (the optics) and additive Gaussian noise (the sensor).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import cv2
+import numpy as np
+
+from .pattern import Marker
+
+#: cv2.undistortPoints: iterate to convergence (the default 5 iterations leave pixels of
+#: error in the corners of the thesis camera).
+_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-10)
+
+
+@dataclass(frozen=True)
+class UndistortionGrid:
+    """Undistorted coordinates of every raw pixel of one camera (read-only arrays).
+
+    Attributes
+    ----------
+    x_n, y_n : np.ndarray, shape (H, W), float64
+        Normalised undistorted coordinates (x/z, y/z in the optical frame) of each raw
+        pixel centre.
+    map_u, map_v : np.ndarray, shape (H, W), float32
+        The same as ideal (pinhole, ``K``) pixel coordinates: the ``cv2.remap`` maps.
+    jac : np.ndarray, shape (H, W), float64
+        Area of each raw pixel in the normalised undistorted plane (Jacobian determinant).
+    extent : tuple of float
+        (u_min, u_max, v_min, v_max) of ``map_u``, ``map_v``: the ideal image the raw one sees.
+    """
+
+    x_n: np.ndarray
+    y_n: np.ndarray
+    map_u: np.ndarray
+    map_v: np.ndarray
+    jac: np.ndarray
+    extent: tuple[float, float, float, float]
+
+
+def check_camera(K: np.ndarray, D: np.ndarray | None, width: int, height: int):
+    """Validate and normalise a camera.
+
+    Returns
+    -------
+    K : np.ndarray, shape (3, 3), float64
+    D : np.ndarray, shape (5,), float64 (zeros when None)
+    """
+    K = np.asarray(K, dtype=float)
+    if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
+        raise ValueError(f"camera matrix K must be a finite (3, 3) with fx, fy > 0, got {K!r}")
+    D = np.zeros(5) if D is None else np.asarray(D, dtype=float).reshape(-1)
+    if D.shape != (5,) or not np.all(np.isfinite(D)):
+        raise ValueError(f"distortion D must be 5 finite plumb_bob coefficients, got {D!r}")
+    if int(width) < 8 or int(height) < 8:
+        raise ValueError(f"image size {width} x {height} must be at least 8 x 8 pixels")
+    return K, D
+
+
+def undistortion_grid(K: np.ndarray, D: np.ndarray | None, width: int, height: int):
+    """The cached ``UndistortionGrid`` of a camera.
+
+    Parameters
+    ----------
+    K : np.ndarray, shape (3, 3)
+        Camera matrix, pixels.
+    D : np.ndarray, shape (5,) or None
+        plumb_bob distortion (k1, k2, p1, p2, k3).
+    width, height : int
+        Image size, pixels.
+    """
+    K, D = check_camera(K, D, width, height)
+    return _grid(tuple(K.ravel()), tuple(D), int(width), int(height))
+
+
+@lru_cache(maxsize=8)
+def _grid(Kt: tuple, Dt: tuple, width: int, height: int) -> UndistortionGrid:
+    K = np.array(Kt).reshape(3, 3)
+    D = np.array(Dt)
+    uu, vv = np.meshgrid(np.arange(width, dtype=float), np.arange(height, dtype=float))
+    pts = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
+    if np.any(D != 0.0):
+        xy = cv2.undistortPoints(pts, K, D, criteria=_UNDISTORT_CRITERIA).reshape(-1, 2)
+    else:
+        xy = (np.linalg.solve(K, np.stack([uu.ravel(), vv.ravel(), np.ones(uu.size)]))[:2]).T
+    x_n = xy[:, 0].reshape(height, width)
+    y_n = xy[:, 1].reshape(height, width)
+    map_u = (K[0, 0] * x_n + K[0, 1] * y_n + K[0, 2]).astype(np.float32)
+    map_v = (K[1, 1] * y_n + K[1, 2]).astype(np.float32)
+    dxu, dxv = np.gradient(x_n, axis=1), np.gradient(x_n, axis=0)
+    dyu, dyv = np.gradient(y_n, axis=1), np.gradient(y_n, axis=0)
+    jac = np.abs(dxu * dyv - dxv * dyu)
+    for a in (x_n, y_n, map_u, map_v, jac):
+        a.flags.writeable = False
+    extent = (float(map_u.min()), float(map_u.max()), float(map_v.min()), float(map_v.max()))
+    return UndistortionGrid(x_n, y_n, map_u, map_v, jac, extent)
+
+
+def project_points(K: np.ndarray, D: np.ndarray | None, X_cv: np.ndarray) -> np.ndarray:
+    """Raw (distorted) pixels of points given in the optical frame.
+
+    Parameters
+    ----------
+    K : np.ndarray, shape (3, 3)
+    D : np.ndarray, shape (5,) or None
+    X_cv : np.ndarray, shape (N, 3)
+        Points in the optical frame, metres, z > 0.
+
+    Returns
+    -------
+    np.ndarray, shape (N, 2)
+        (u, v) pixels of the raw image.
+    """
+    X = np.ascontiguousarray(np.asarray(X_cv, dtype=float).reshape(-1, 1, 3))
+    D = np.zeros(5) if D is None else np.asarray(D, dtype=float)
+    uv, _ = cv2.projectPoints(X, np.zeros(3), np.zeros(3), np.asarray(K, float), D)
+    return uv.reshape(-1, 2)
+
+
+def world_to_optical(p_c: np.ndarray, R_w_cv: np.ndarray, X_w: np.ndarray) -> np.ndarray:
+    """Points from the world to the optical frame: ``X_cv = R_w_cv^T (X_w - p_c)``.
+
+    Parameters
+    ----------
+    p_c : np.ndarray, shape (3,)
+    R_w_cv : np.ndarray, shape (3, 3)
+    X_w : np.ndarray, shape (N, 3) or (3,)
+
+    Returns
+    -------
+    np.ndarray, shape (N, 3)
+    """
+    X_w = np.asarray(X_w, dtype=float).reshape(-1, 3)
+    return (X_w - np.asarray(p_c, dtype=float).reshape(1, 3)) @ np.asarray(R_w_cv, float)
+
+
+def true_pixel(
+    K: np.ndarray, D: np.ndarray | None, p_c: np.ndarray, R_w_cv: np.ndarray, X_w: np.ndarray
+) -> np.ndarray:
+    """Ground-truth raw pixel of world points (``cv2.projectPoints`` with ``K``, ``D``).
+
+    Parameters
+    ----------
+    K : np.ndarray, shape (3, 3)
+    D : np.ndarray, shape (5,) or None
+    p_c : np.ndarray, shape (3,)
+        Optical centre in the world, metres.
+    R_w_cv : np.ndarray, shape (3, 3)
+        Optical frame to world rotation.
+    X_w : np.ndarray, shape (3,) or (N, 3)
+        World points (a marker centre), metres.
+
+    Returns
+    -------
+    np.ndarray, shape (2,) or (N, 2)
+        (u, v), pixels; NaN for points not in front of the camera.
+    """
+    single = np.asarray(X_w).ndim == 1
+    X_cv = world_to_optical(p_c, R_w_cv, X_w)
+    uv = project_points(K, D, X_cv)
+    uv[X_cv[:, 2] <= 0.0] = np.nan
+    return uv[0] if single else uv
+
+
+def _check_pose(p_c: np.ndarray, R_w_cv: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    p_c = np.asarray(p_c, dtype=float).reshape(-1)
+    R = np.asarray(R_w_cv, dtype=float)
+    if p_c.shape != (3,) or not np.all(np.isfinite(p_c)):
+        raise ValueError(f"camera position p_c must be 3 finite numbers, got {p_c!r}")
+    if R.shape != (3, 3) or not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
+        raise ValueError("camera rotation R_w_cv must be a (3, 3) rotation matrix")
+    return p_c, R
+
+
+def _ideal_patch(
+    Kinv: np.ndarray, marker: Marker, c: np.ndarray, axes: np.ndarray,
+    u0: int, v0: int, w: int, h: int, ss: int, max_samples: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Ray-trace one marker over an ideal-image box.
+
+    Parameters
+    ----------
+    Kinv : np.ndarray, shape (3, 3)
+        Inverse camera matrix.
+    marker : Marker
+    c : np.ndarray, shape (3,)
+        Marker centre in the optical frame, metres.
+    axes : np.ndarray, shape (3, 3)
+        Rows e1, e2, n of the marker in the optical frame.
+    u0, v0, w, h : int
+        Box: ideal pixels u0..u0+w-1, v0..v0+h-1.
+    ss : int
+        Rays per pixel along each axis.
+    max_samples : int
+        Rays traced at once (memory bound); rows are processed in chunks.
+
+    Returns
+    -------
+    value : np.ndarray, shape (h, w), float32
+        Grey level times coverage (premultiplied).
+    alpha : np.ndarray, shape (h, w), float32
+        Coverage of the pixel by the sheet, 0..1.
+    """
+    e1, e2, n = axes
+    off = (np.arange(ss) + 0.5) / ss - 0.5
+    us = (u0 + np.arange(w)[:, None] + off[None, :]).ravel()
+    value = np.empty((h, w), np.float32)
+    alpha = np.empty((h, w), np.float32)
+    # ray d = Kinv [u, v, 1] (linear in u, v); plane n.(X - c) = 0 -> t = n.c / n.d
+    nc, e1c, e2c = float(n @ c), float(e1 @ c), float(e2 @ c)
+    gu, gv, g0 = (Kinv.T @ np.stack([n, e1, e2], axis=1))  # rows: d/du, d/dv, const of (n.d, e1.d, e2.d)
+    rows = max(1, int(max_samples // max(1, w * ss * ss)))
+    for r0 in range(0, h, rows):
+        r1 = min(h, r0 + rows)
+        vs = (v0 + np.arange(r0, r1)[:, None] + off[None, :]).ravel()
+        U = us[None, :]
+        V = vs[:, None]
+        nd = gu[0] * U + gv[0] * V + g0[0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = nc / nd
+        ok = t > 0.0
+        a = t * (gu[1] * U + gv[1] * V + g0[1]) - e1c
+        b = t * (gu[2] * U + gv[2] * V + g0[2]) - e2c
+        a = np.where(ok, a, 1e9)
+        b = np.where(ok, b, 1e9)
+        white, inside = marker.pattern.reflectance(a, b)
+        grey = np.where(white, marker.white, marker.black)
+        cov = inside.astype(np.float32)
+        shp = (r1 - r0, ss, w, ss)
+        alpha[r0:r1] = cov.reshape(shp).mean(axis=(1, 3))
+        value[r0:r1] = (grey * cov).reshape(shp).mean(axis=(1, 3))
+    return value, alpha
+
+
+def render_frame(
+    K: np.ndarray,
+    D: np.ndarray | None,
+    width: int,
+    height: int,
+    p_c: np.ndarray,
+    R_w_cv: np.ndarray,
+    markers: list[Marker],
+    *,
+    background: float | np.ndarray = 128.0,
+    blur_sigma: float = 0.0,
+    noise_std: float = 0.0,
+    rng: np.random.Generator | None = None,
+    distort: bool = True,
+    supersample: int = 4,
+    max_samples: int = 2_000_000,
+) -> np.ndarray:
+    """Render markers into a raw camera image.
+
+    Parameters
+    ----------
+    K : np.ndarray, shape (3, 3)
+        Camera matrix, pixels.
+    D : np.ndarray, shape (5,) or None
+        plumb_bob distortion (k1, k2, p1, p2, k3).
+    width, height : int
+        Image size, pixels.
+    p_c : np.ndarray, shape (3,)
+        Optical centre in the world (ENU), metres.
+    R_w_cv : np.ndarray, shape (3, 3)
+        Rotation from the optical frame to the world.
+    markers : list of Marker
+        Painted far to near; only front faces are drawn.
+    background : float or np.ndarray, shape (H, W)
+        Grey level(s) of the raw image behind the markers (used as is, undistorted).
+    blur_sigma : float
+        Standard deviation of the Gaussian blur, pixels (0 = none).
+    noise_std : float
+        Standard deviation of additive Gaussian noise, grey levels (needs ``rng``).
+    rng : np.random.Generator or None
+        Source of the noise.
+    distort : bool
+        Apply the lens distortion ``D``; False renders the pinhole image (``D`` ignored).
+    supersample : int
+        Rays per pixel along each axis (anti-aliasing).
+    max_samples : int
+        Rays traced at once per chunk (bounds memory).
+
+    Returns
+    -------
+    np.ndarray, shape (H, W), uint8
+        The mono8 image.
+    """
+    K, D = check_camera(K, D, width, height)
+    p_c, R = _check_pose(p_c, R_w_cv)
+    width, height = int(width), int(height)
+    if blur_sigma < 0.0 or noise_std < 0.0 or not np.isfinite(blur_sigma + noise_std):
+        raise ValueError(f"blur_sigma {blur_sigma} and noise_std {noise_std} must be >= 0")
+    if noise_std > 0.0 and rng is None:
+        raise ValueError("noise_std > 0 needs rng, a numpy Generator")
+    if int(supersample) < 1:
+        raise ValueError(f"supersample {supersample} must be >= 1")
+    if np.ndim(background) == 0:
+        img = np.full((height, width), float(background), np.float32)
+    else:
+        img = np.array(background, dtype=np.float32)
+        if img.shape != (height, width):
+            raise ValueError(f"background shape {img.shape} != image ({height}, {width})")
+    distort = bool(distort) and bool(np.any(D != 0.0))
+    grid = undistortion_grid(K, D, width, height) if distort else None
+    if grid is not None:
+        ext = grid.extent
+    else:
+        ext = (0.0, width - 1.0, 0.0, height - 1.0)
+    Kinv = np.linalg.inv(K)
+
+    items = []
+    for m in markers:
+        c = world_to_optical(p_c, R, m.centre)[0]
+        axes = m.axes() @ R  # rows e1, e2, n in the optical frame
+        if float(axes[2] @ c) >= 0.0:  # back face (or edge-on) towards the camera
+            continue
+        items.append((float(np.linalg.norm(c)), m, c, axes))
+    items.sort(key=lambda it: -it[0])
+
+    for _, m, c, axes in items:
+        hx = m.pattern.half_extent
+        corners = c[None, :] + hx * np.array(
+            [[1, 1], [1, -1], [-1, -1], [-1, 1]], float) @ axes[:2]
+        u_lo, u_hi, v_lo, v_hi = ext[0] - 2, ext[1] + 2, ext[2] - 2, ext[3] + 2
+        if np.all(corners[:, 2] > 1e-6):
+            pu = corners @ K.T
+            pu = pu[:, :2] / pu[:, 2:3]
+            u_lo, u_hi = max(u_lo, pu[:, 0].min() - 1), min(u_hi, pu[:, 0].max() + 1)
+            v_lo, v_hi = max(v_lo, pu[:, 1].min() - 1), min(v_hi, pu[:, 1].max() + 1)
+        elif np.all(corners[:, 2] <= 0.0):
+            continue
+        if u_lo >= u_hi or v_lo >= v_hi:
+            continue
+        iu0, iv0 = int(np.floor(u_lo)), int(np.floor(v_lo))
+        iu1, iv1 = int(np.ceil(u_hi)), int(np.ceil(v_hi))
+        w, h = iu1 - iu0 + 1, iv1 - iv0 + 1
+        val, alp = _ideal_patch(Kinv, m, c, axes, iu0, iv0, w, h, int(supersample), max_samples)
+        if grid is None:
+            # pinhole: the ideal box is the raw box
+            x0, y0 = max(0, iu0), max(0, iv0)
+            x1, y1 = min(width, iu1 + 1), min(height, iv1 + 1)
+            if x0 >= x1 or y0 >= y1:
+                continue
+            A = alp[y0 - iv0:y1 - iv0, x0 - iu0:x1 - iu0]
+            P = val[y0 - iv0:y1 - iv0, x0 - iu0:x1 - iu0]
+        else:
+            # raw box: the distorted image of the ideal box's perimeter
+            s = np.linspace(0.0, 1.0, 65)
+            per = np.concatenate([
+                np.stack([iu0 + s * (w - 1), np.full_like(s, iv0)], 1),
+                np.stack([iu0 + s * (w - 1), np.full_like(s, iv1)], 1),
+                np.stack([np.full_like(s, iu0), iv0 + s * (h - 1)], 1),
+                np.stack([np.full_like(s, iu1), iv0 + s * (h - 1)], 1),
+            ])
+            ray = np.concatenate([per, np.ones((per.shape[0], 1))], 1) @ Kinv.T
+            raw = project_points(K, D, ray)
+            x0 = max(0, int(np.floor(raw[:, 0].min())) - 2)
+            y0 = max(0, int(np.floor(raw[:, 1].min())) - 2)
+            x1 = min(width, int(np.ceil(raw[:, 0].max())) + 3)
+            y1 = min(height, int(np.ceil(raw[:, 1].max())) + 3)
+            if x0 >= x1 or y0 >= y1:
+                continue
+            mu = grid.map_u[y0:y1, x0:x1] - np.float32(iu0)
+            mv = grid.map_v[y0:y1, x0:x1] - np.float32(iv0)
+            A = cv2.remap(alp, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                          borderValue=0)
+            P = cv2.remap(val, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                          borderValue=0)
+        roi = img[y0:y1, x0:x1]
+        roi *= 1.0 - A
+        roi += P
+
+    if blur_sigma > 0.0:
+        img = cv2.GaussianBlur(img, (0, 0), float(blur_sigma), borderType=cv2.BORDER_REPLICATE)
+    if noise_std > 0.0:
+        img = img + rng.normal(0.0, noise_std, img.shape).astype(np.float32)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
