@@ -23,7 +23,6 @@ body frame (docs/architecture.md).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 from .camera import CameraIntrinsics, CameraModel, CameraMount

@@ -230,8 +230,10 @@ class FollowerParams:
     values: Mapping[str, Any] = field(default_factory=dict)
 
     def __getattr__(self, name: str) -> Any:
+        # not self.values: during unpickling/copy ``values`` is not set yet and that
+        # lookup would recurse into __getattr__ forever
         try:
-            return self.values[name]
+            return self.__dict__["values"][name]
         except KeyError:
             raise AttributeError(name) from None
 

@@ -62,7 +62,10 @@ def sign_rule(ex: float, ey: float, m: float, cyaw: float = 0.0) -> tuple[float,
     if cyaw != 0.0:
         c, s = math.cos(cyaw), math.sin(cyaw)
         # (5)-(6) project on e_x = R_c [1,0], e_y = R_c [0,1]
+        tol = 1e-12 * (abs(f) + abs(lft))  # cos(pi/2) = 6e-17: rounding is no sign
         f, lft = c * f - s * lft, s * f + c * lft
+        f = 0.0 if abs(f) <= tol else f
+        lft = 0.0 if abs(lft) <= tol else lft
     # (3) a_x = sgn(x~) m ; (4) a_y = sgn(y~) m
     return _sgn(f) * m, _sgn(lft) * m
 

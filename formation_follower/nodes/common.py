@@ -21,8 +21,9 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.time import Time
 
 from ..core.geometry import quat_from_euler
@@ -32,6 +33,39 @@ from ..core.params import PARAM_SPECS, ParamSpec
 SENSOR_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 # Commands and shared state: reliable, shallow.
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+# Latched: a late subscriber still gets the camera's intrinsics.
+CAMERA_INFO_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+
+class FFNode(Node):
+    """Base of the package's nodes.
+
+    Parameters
+    ----------
+    node_name : str
+        The node's name.
+    qos_events : bool
+        False: no QoS event handlers (incompatible-QoS warnings) on publishers and
+        subscriptions. The in-process simulation turns them off: each handler is a
+        waitable that every executor wait has to rebuild.
+    """
+
+    def __init__(self, node_name: str, *, qos_events: bool = True, **kwargs) -> None:
+        self._qos_events = qos_events
+        super().__init__(node_name, **kwargs)
+
+    def create_publisher(self, *args, **kwargs):  # noqa: D102 - as Node.create_publisher
+        if not getattr(self, "_qos_events", True):
+            kwargs.setdefault("event_callbacks",
+                              PublisherEventCallbacks(use_default_callbacks=False))
+        return super().create_publisher(*args, **kwargs)
+
+    def create_subscription(self, *args, **kwargs):  # noqa: D102
+        if not getattr(self, "_qos_events", True):
+            kwargs.setdefault("event_callbacks",
+                              SubscriptionEventCallbacks(use_default_callbacks=False))
+        return super().create_subscription(*args, **kwargs)
 
 
 def finite(*values: float) -> bool:

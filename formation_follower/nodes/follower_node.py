@@ -14,9 +14,11 @@ config/mixing.yaml -r __ns:=/uav1``.
 
 from __future__ import annotations
 
+import random
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.node import Node
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import Marker, MarkerArray
@@ -27,8 +29,10 @@ from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
 from ..core.params import RUNTIME_KEYS, ParameterError, make_params
 from .common import (
+    CAMERA_INFO_QOS,
     SENSOR_QOS,
     STATE_QOS,
+    FFNode,
     Rejects,
     declare,
     declare_core_parameters,
@@ -43,7 +47,7 @@ from .common import (
 )
 
 
-class FollowerNode(Node):
+class FollowerNode(FFNode):
     """The follower of one UAV (DESIGN.md section 2).
 
     Parameters
@@ -68,6 +72,10 @@ class FollowerNode(Node):
                         "right ring members, nearest first")
         det_timeout = declare(self, "detection_timeout", 0.1, "a detection older than this "
                               "counts as not seen [s]", min=0.0, max=10.0)
+        self.fault_drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of "
+                                        "neighbour messages (tests)", min=0.0, max=1.0))
+        self.fault_rng = random.Random(int(declare(self, "fault_seed", 0, "seed of the "
+                                                   "simulated loss", min=0, max=2**31 - 1)))
         self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
                                    "shared velocity")
         self.frame_rel = f"{self.uav}/relative"
@@ -86,9 +94,10 @@ class FollowerNode(Node):
         self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor)
         self.create_subscription(PointStamped, "target_detection", self._on_detection,
                                  qos_sensor)
-        self.create_subscription(CameraInfo, "camera_info", self._on_camera_info, qos_state)
+        self.create_subscription(CameraInfo, "camera_info", self._on_camera_info,
+                                 CAMERA_INFO_QOS)
         self.create_subscription(Range, "range", self._on_range, qos_sensor)
-        for name in self.inputs.left_ring + self.inputs.right_ring:
+        for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
             self.create_subscription(Odometry, f"/{name}/odometry",
                                      lambda m, n=name: self._on_neighbour_odometry(n, m),
                                      qos_sensor)
@@ -97,7 +106,9 @@ class FollowerNode(Node):
                                      qos_state)
         self.add_on_set_parameters_callback(
             runtime_parameter_callback(self._apply_runtime, RUNTIME_KEYS))
+        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos_state)
         self.timer = self.create_timer(self.params.dt, self._tick)
+        self.diag_timer = self.create_timer(1.0, self._diagnostics)
         self._last_now = None
         self.get_logger().info(
             f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
@@ -148,7 +159,13 @@ class FollowerNode(Node):
         self.core.set_camera(intr)
         self.inputs.image_size = (intr.width, intr.height)
 
+    def _lost(self) -> bool:
+        """A simulated message loss (scenario faults.drop_rate)."""
+        return self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop
+
     def _on_neighbour_odometry(self, name: str, msg: Odometry) -> None:
+        if self._lost():
+            return
         if not self._frame_ok("neighbour_odometry", msg.header.frame_id,
                               (self.frame_world, "map")):
             return
@@ -157,6 +174,8 @@ class FollowerNode(Node):
             name, stamp_seconds(msg.header.stamp), self.now(), pos))
 
     def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
+        if self._lost():
+            return
         v = msg.twist.linear
         self._drop("predicted_velocity", self.inputs.add_neighbour_velocity(
             name, stamp_seconds(msg.header.stamp), self.now(), (v.x, v.y)))
@@ -170,6 +189,18 @@ class FollowerNode(Node):
         self.core.set_params(new)
         self.get_logger().info(f"parameters changed: {changes}")
         return None
+
+    def _diagnostics(self) -> None:
+        """Publish the reject counts per kind (read by the recorder and the metrics)."""
+        arr = DiagnosticArray()
+        arr.header.stamp = time_msg(self.now())
+        counts = self.inputs.rejected
+        st = DiagnosticStatus(name=f"{self.uav}/follower/rejected", hardware_id=self.uav,
+                              message=f"{sum(counts.values())} inputs dropped",
+                              level=DiagnosticStatus.WARN if counts else DiagnosticStatus.OK)
+        st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
+        arr.status = [st]
+        self.pub_diag.publish(arr)
 
     # -- the 25 Hz tick -------------------------------------------------------------
     def _tick(self) -> None:

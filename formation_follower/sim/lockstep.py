@@ -14,6 +14,7 @@ reproduces these trajectories.
 from __future__ import annotations
 
 import math
+import random
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -22,12 +23,14 @@ import numpy as np
 
 from ..core.camera import CameraModel
 from ..core.follower import FollowerCore
+from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import InputBuffer
 from .camera_sim import CameraSimConfig, CameraSimulator
 from .metrics import RunLog
 from .recording import StreamRecorder
 from .scenario import Scenario
-from .uav_model import PointMassUAV, RelativeReferenceTracker, UAVState, attitude_quaternion
+from .tracker import TrackerLoop
+from .uav_model import PointMassUAV
 from .world import MPC_RATE, TARGET_RATE, World, build_world
 
 NS = 1_000_000_000
@@ -46,16 +49,14 @@ class Agent:
 
     index: int
     name: str
-    uav: PointMassUAV
-    state: UAVState
-    tracker: RelativeReferenceTracker
+    tracker: TrackerLoop
     camera: CameraSimulator
     core: FollowerCore
     inputs: InputBuffer
     kill_at: float = math.inf
     last_odometry: tuple | None = None  # (pos, quat) delivered to its camera
-    pending_ref: tuple | None = None  # (stamp, offset, dpsi)
     delayed: list = field(default_factory=list)  # (deliver_t, stamp, u, v)
+    drop_rng: random.Random | None = None  # simulated loss of neighbour messages
 
 
 class LockstepSim:
@@ -73,25 +74,25 @@ class LockstepSim:
         self.scenario = scenario
         self.world = world or build_world(scenario)
         w = self.world
-        seeds = np.random.SeedSequence(scenario.seed).spawn(w.size + 1)
-        self.rng_faults = np.random.default_rng(seeds[-1])
         cfg = CameraSimConfig(noise_px=scenario.camera.noise_px,
                               drop_rate=scenario.faults.drop_rate,
                               outlier_rate=scenario.faults.outlier_rate)
         kills = dict(scenario.faults.kill)
         self.agents: list[Agent] = []
-        for u, seed in zip(w.uavs, seeds[:-1], strict=False):
+        for u in w.uavs:
             core = FollowerCore(u.params)
+            # the same seeds as the ROS nodes get (world.node_parameters)
             cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
-                                  np.random.default_rng(seed))
-            x, y, z, yaw = u.start
+                                  np.random.default_rng(scenario.seed * 1000 + u.index))
             self.agents.append(Agent(
                 index=u.index, name=u.name,
-                uav=PointMassUAV(w.constraints), state=UAVState.at_rest((x, y, z), yaw),
-                tracker=RelativeReferenceTracker(REFERENCE_TIMEOUT), camera=cam, core=core,
+                tracker=TrackerLoop(PointMassUAV(w.constraints), u.start, w.terrain,
+                                    scenario.formation.altitude, REFERENCE_TIMEOUT),
+                camera=cam, core=core,
                 inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
                                    u.right_ring, (w.intrinsics.width, w.intrinsics.height)),
-                kill_at=kills.get(u.index, math.inf)))
+                kill_at=kills.get(u.index, math.inf),
+                drop_rng=random.Random(scenario.seed + u.index)))
         self.by_name = {a.name: a for a in self.agents}
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
@@ -100,45 +101,34 @@ class LockstepSim:
         self.target_pos: tuple | None = None
 
     # -- one instant ------------------------------------------------------------------
-    def _dropped(self) -> bool:
+    def _dropped(self, receiver: Agent) -> bool:
         rate = self.scenario.faults.drop_rate
-        return rate > 0.0 and self.rng_faults.random() < rate
+        return rate > 0.0 and receiver.drop_rng.random() < rate
 
-    def _tracker_tick(self, a: Agent, t: float, out: list) -> None:
-        dt = t - a.state.time
-        if dt > 0.0:
-            goal, heading = a.tracker.goal(a.state, a.state.time)
-            ground = self.world.terrain.height(a.state.position[0], a.state.position[1])
-            a.state = a.uav.step(a.state, goal, heading, dt, ground_height=ground,
-                                 altitude=self.scenario.formation.altitude)
-        if a.pending_ref is not None:
-            stamp, offset, dpsi = a.pending_ref
-            a.tracker.set_reference(offset, dpsi, stamp, a.state)
-            a.pending_ref = None
-        pos = tuple(float(c) for c in a.state.position)
-        quat = attitude_quaternion(a.state)
-        vel = tuple(float(c) for c in a.state.velocity)
-        out.append(("odometry", a, t, pos, quat, vel))
+    def _tracker_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
+        pos, quat, vel = a.tracker.tick(t)
+        out.append(("odometry", a, stamp, tuple(float(c) for c in pos), quat,
+                    tuple(float(c) for c in vel)))
 
-    def _camera_tick(self, a: Agent, t: float, out: list) -> None:
+    def _camera_tick(self, a: Agent, stamp: float, out: list) -> None:
         if a.last_odometry is None or self.target_pos is None:
             return
         pos, quat = a.last_odometry
+        out.append(("range", a, stamp, a.camera.height(pos)))
         px = a.camera.detect(pos, quat, self.target_pos)
-        out.append(("range", a, t, a.camera.height(pos)))
         if px is not None:
-            out.append(("detection", a, t, px))
+            out.append(("detection", a, stamp, px))
 
-    def _follower_tick(self, a: Agent, t: float, out: list) -> None:
+    def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
         inp = a.inputs.assemble(t)
         if inp is None:
             return
         o = a.core.step(inp)
-        out.append(("reference", a, t, o.setpoint, o.heading_change))
+        out.append(("reference", a, stamp, o.setpoint, o.heading_change))
         if o.predicted_velocity is not None:
-            out.append(("velocity", a, t, o.predicted_velocity))
+            out.append(("velocity", a, stamp, o.predicted_velocity))
         if o.target_estimate is not None:
-            self.recorder.add("estimate", a.index, t, *o.target_estimate)
+            self.recorder.add("estimate", a.index, stamp, *o.target_estimate)
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
@@ -146,15 +136,15 @@ class LockstepSim:
         for item in out:
             kind, a = item[0], item[1]
             if kind == "target":
-                self.target_pos = item[2]
-                rec.add_target(t, *item[2])
+                self.target_pos = item[3]
+                rec.add_target(item[2], *item[3])
             elif kind == "odometry":
                 _, _, stamp, pos, quat, vel = item
                 rec.add("odometry", a.index, stamp, *pos)
                 a.last_odometry = (pos, quat)
                 a.inputs.add_odometry(stamp, t, pos, quat, vel)
                 for b in self.watchers[a.name]:
-                    if not self._dropped():
+                    if not self._dropped(b):
                         b.inputs.add_neighbour_odometry(a.name, stamp, t, pos)
             elif kind == "range":
                 a.inputs.add_height(item[2], t, item[3])
@@ -168,11 +158,13 @@ class LockstepSim:
             elif kind == "reference":
                 _, _, stamp, sp, dpsi = item
                 rec.add("reference", a.index, stamp, *sp)
-                a.pending_ref = (stamp, sp, dpsi)
+                # the heading change travels as a quaternion (PoseStamped), as in the nodes
+                a.tracker.receive(stamp, sp, yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi)))
             elif kind == "velocity":
                 _, _, stamp, v = item
+                rec.add("velocity", a.index, stamp, *v)
                 for b in self.watchers[a.name]:
-                    if not self._dropped():
+                    if not self._dropped(b):
                         b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
 
     def _deliver_delayed(self, t: float) -> None:
@@ -202,26 +194,27 @@ class LockstepSim:
             t_ns = min(nxt.values())
             if t_ns > end:
                 break
-            t = t_ns / NS
+            t = t_ns * 1e-9  # as a node's clock reads it
+            stamp = t_ns // NS + (t_ns % NS) * 1e-9  # as a header stamp reads back
             due = [k for k, v in nxt.items() if v == t_ns]
             for k in due:
                 nxt[k] += periods[k]
             out: list = []
             live = [a for a in self.agents if t < a.kill_at]
             if "target" in due:
-                out.append(("target", None, w.target_at(t)))
+                out.append(("target", None, stamp, w.target_at(t)))
             if "mpc" in due:
                 for a in live:
-                    self._tracker_tick(a, t, out)
+                    self._tracker_tick(a, t, stamp, out)
             if "camera" in due:
                 for a in live:
-                    self._camera_tick(a, t, out)
+                    self._camera_tick(a, stamp, out)
             if "follower" in due:
                 for a in live:
-                    self._follower_tick(a, t, out)
+                    self._follower_tick(a, t, stamp, out)
             self._deliver(t, out)
-            if sc.faults.latency > 0.0:
-                self._deliver_delayed(t)
+            if sc.faults.latency > 0.0 and "mpc" in due:
+                self._deliver_delayed(t)  # the camera node flushes at 100 Hz
             if progress is not None and t - last_report >= 1.0:
                 last_report = t
                 progress(t)

@@ -37,11 +37,24 @@ warm-started from the previous active set. Both paths return the exact QP optimu
 If the current velocity is already outside the limits (a start state or a changed
 constraint set), the velocity bounds are relaxed to what a straight deceleration at the
 acceleration limit can reach, so the QP stays feasible.
+
+Default weights (``MPCWeights``), measured with ``PointMassUAV`` at 100 Hz: a 10 m step
+overshoots by less than 0.05 % (4 mm) with every constraint set, along an axis, a
+diagonal or in 3-D, and a 0.2 m step (no limit active) by 0.08 %; with ``q_vel = 0.5``,
+``r_acc = 0.25`` the fast set overshot a 10 m step by 12 cm. In the linear range the
+closed loop is about critically damped: a small step is at 50 % after 0.86 s, 90 % after
+1.87 s, 98 % after 2.62 s.
+
+Cost (``scripts/bench_mpc.py``, medians on a shared 2-core machine, microseconds):
+fast path about 8 per solve; constrained and warm-started (consecutive 100 Hz ticks)
+about 30; a cold constrained solve 0.6 to 1.1 ms (20 to 40 active-set steps); over a
+whole 10 m step the constrained ticks take 30 to 45. ``PointMassUAV.step`` about 15.
 """
 
 from __future__ import annotations
 
 import math
+import numbers
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -58,8 +71,12 @@ CONSTRAINT_SETS: dict[str, tuple[float, float, float, float]] = {
 HEADING_RATES: dict[str, float] = {"slow": 0.5, "medium": 1.0, "fast": 2.0}
 
 
+def _number(value: object) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
+
+
 def _positive(owner: str, name: str, value: float) -> None:
-    if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+    if not (_number(value) and math.isfinite(value) and value > 0):
         raise ValueError(f"{owner}.{name}={value!r}: must be a finite number > 0")
 
 
@@ -109,15 +126,16 @@ class MPCWeights:
     Attributes
     ----------
     q_pos : float
-        Position error weight, 1/s^5 relative to ``r_acc`` (per second of horizon).
+        Weight of the squared position error (m^2), per second of horizon.
     q_vel : float
-        Velocity weight, per second of horizon.
+        Weight of the squared velocity ((m/s)^2), per second of horizon.
     r_acc : float
-        Acceleration weight, per second of horizon (> 0: keeps the QP strictly convex).
+        Weight of the squared acceleration ((m/s^2)^2), per second of horizon
+        (> 0: keeps the QP strictly convex). Only the ratios of the weights matter.
     q_terminal : float
-        Weight of the position error at the end of the horizon.
+        Weight of the squared position error at the end of the horizon.
     q_terminal_vel : float
-        Weight of the velocity at the end of the horizon.
+        Weight of the squared velocity at the end of the horizon.
     horizon : int
         Number of ``dt_step`` steps after the first one (the QP has ``horizon + 1``
         accelerations per axis).
@@ -130,8 +148,8 @@ class MPCWeights:
     """
 
     q_pos: float = 1.0
-    q_vel: float = 0.5
-    r_acc: float = 0.25
+    q_vel: float = 1.0
+    r_acc: float = 0.1
     q_terminal: float = 1.0
     q_terminal_vel: float = 2.0
     horizon: int = 8
@@ -142,23 +160,16 @@ class MPCWeights:
     def __post_init__(self) -> None:
         for name in ("q_pos", "q_vel", "q_terminal", "q_terminal_vel"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+            if not (_number(value) and math.isfinite(value) and value >= 0):
                 raise ValueError(f"MPCWeights.{name}={value!r}: must be a finite number >= 0")
         for name in ("r_acc", "dt_first", "dt_step"):
             _positive("MPCWeights", name, getattr(self, name))
-        if not (isinstance(self.horizon, int) and self.horizon >= 1):
+        if not (isinstance(self.horizon, numbers.Integral) and self.horizon >= 1):
             raise ValueError(f"MPCWeights.horizon={self.horizon!r}: must be an integer >= 1")
-        if not (isinstance(self.polygon_sides, int) and self.polygon_sides >= 4):
+        if not (isinstance(self.polygon_sides, numbers.Integral) and self.polygon_sides >= 4):
             raise ValueError(
                 f"MPCWeights.polygon_sides={self.polygon_sides!r}: must be an integer >= 4"
             )
-
-
-def _drop(Minv: np.ndarray, k: int) -> np.ndarray:
-    """Inverse of a symmetric matrix without row and column ``k``, from its inverse ``Minv``."""
-    keep = np.arange(Minv.shape[0]) != k
-    col = Minv[keep, k]
-    return Minv[np.ix_(keep, keep)] - np.outer(col, col) / Minv[k, k]
 
 
 class ActiveSetQP:
@@ -168,9 +179,10 @@ class ActiveSetQP:
     optimum, or the optimum on a warm-start active set with non-negative multipliers) and
     adds the most violated constraint (violation scaled by the row's norm in the ``H^-1``
     metric) until none is violated, dropping constraints whose multipliers would turn
-    negative. ``H`` and ``C`` are fixed at construction; ``H^-1``, ``H^-1 C'`` and
-    ``C H^-1 C'`` are precomputed, and the inverse of the active block of ``C H^-1 C'`` is
-    updated by rank-one formulas as constraints enter and leave.
+    negative; the active rows stay linearly independent. ``H`` and ``C`` are fixed at
+    construction; ``H^-1``, ``H^-1 C'`` and ``C H^-1 C'`` are precomputed, and the inverse
+    of the active block of ``C H^-1 C'`` is updated by rank-one formulas in preallocated
+    buffers as constraints enter and leave (so one object solves one problem at a time).
 
     Parameters
     ----------
@@ -200,9 +212,28 @@ class ActiveSetQP:
             raise ValueError("ActiveSetQP.C: has a zero row")
         self._scale = 1.0 / np.sqrt(diag)
         self.tol = tol
-        self.max_iterations = 10 * (C.shape[0] + C.shape[1])
-        self._cache_key: tuple[int, ...] = ()  # the last active set and its Minv
-        self._cache_Minv = np.empty((0, 0))
+        n = H.shape[0]
+        self.max_iterations = 10 * (C.shape[0] + n)
+        # Active-set buffers, the first q entries in use (at most n independent rows).
+        self._act = np.zeros(n + 1, dtype=np.intp)
+        self._lam = np.zeros(n + 1)
+        self._GA = np.zeros((n + 1, n))  # rows G[act]
+        self._Minv = np.zeros((n + 1, n + 1))  # inverse of CHC[act][:, act]
+        self._cache_key: tuple[int, ...] = ()  # the last active set and its inverse
+        self._cache_Minv = np.zeros((0, 0))
+
+    def _drop(self, q: int, k: int) -> int:
+        """Remove entry ``k`` of the ``q`` active ones (the last takes its slot)."""
+        Minv, last = self._Minv, q - 1
+        col = Minv[:q, k].copy()
+        Minv[:q, :q] -= np.outer(col, col) / col[k]  # row and column k become zero
+        if k != last:
+            Minv[k, :q] = Minv[last, :q]  # includes Minv[k, last] = Minv[last, last]
+            Minv[:last, k] = Minv[:last, last]
+            self._act[k] = self._act[last]
+            self._lam[k] = self._lam[last]
+            self._GA[k] = self._GA[last]
+        return last
 
     def solve(
         self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...] = ()
@@ -230,35 +261,33 @@ class ActiveSetQP:
             Number of steps after the warm start.
         """
         C, G, CHC, tol, scale = self.C, self.G, self.CHC, self.tol, self._scale
-        active = list(warm)
-        lam = np.empty(0)
-        Minv = np.empty((0, 0))  # inverse of CHC[active][:, active]
+        act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
         x = x_unc
-        if active:  # warm start: optimum on the guessed set, drop negative multipliers
-            key = tuple(active)
-            if self._cache_key == key:
-                Minv = self._cache_Minv
+        q = len(warm) if len(warm) < act.size else 0
+        if q:  # warm start: optimum on the guessed set, drop negative multipliers
+            act[:q] = warm
+            if self._cache_key == tuple(warm):
+                Minv[:q, :q] = self._cache_Minv
             else:
                 try:
-                    Minv = np.linalg.inv(CHC[np.ix_(active, active)])
+                    Minv[:q, :q] = np.linalg.inv(CHC[np.ix_(act[:q], act[:q])])
                 except np.linalg.LinAlgError:
-                    active = []
-        while active:
-            lam = Minv @ (C[active] @ x_unc - d[active])
-            j = int(np.argmin(lam))
+                    q = 0
+            GA[:q] = G[act[:q]]
+        while q:
+            lam[:q] = Minv[:q, :q] @ (C[act[:q]] @ x_unc - d[act[:q]])
+            j = int(np.argmin(lam[:q]))
             if lam[j] >= 0.0:
-                x = x_unc - lam @ G[active]
+                x = x_unc - lam[:q] @ GA[:q]
                 break
-            Minv = _drop(Minv, j)
-            del active[j]
-            lam = np.empty(0)
+            q = self._drop(q, j)
         iterations = 0
         while True:
             s = C @ x - d
             p = int(np.argmax(s * scale))
             if s[p] <= tol:
-                self._cache_key, self._cache_Minv = tuple(active), Minv
-                return x, active, lam, iterations
+                self._cache_key, self._cache_Minv = tuple(act[:q].tolist()), Minv[:q, :q].copy()
+                return x, act[:q].tolist(), lam[:q].copy(), iterations
             lam_p = 0.0
             c_pp = CHC[p, p]
             while True:  # move along the dual ray of p until p is active
@@ -267,43 +296,42 @@ class ActiveSetQP:
                     raise RuntimeError(
                         f"ActiveSetQP: no convergence after {iterations} iterations"
                     )
-                if active:
-                    b = CHC[active, p]
-                    r = Minv @ b  # the active multipliers fall by t r
-                    z = r @ G[active] - G[p]  # primal direction
-                    curvature = c_pp - b @ r  # -c_p . z
-                else:
-                    r = lam
-                    z = -G[p]
-                    curvature = c_pp
                 t1, k = math.inf, -1
-                if r.size:
+                if q:
+                    b = CHC[act[:q], p]
+                    r = Minv[:q, :q] @ b  # the active multipliers fall by t r
+                    z = r @ GA[:q] - G[p]  # primal direction
+                    curvature = c_pp - b @ r  # -c_p . z
                     positive = r > 1e-12
                     if positive.any():
-                        ratios = np.where(positive, lam / np.where(positive, r, 1.0), math.inf)
+                        ratios = np.full(q, math.inf)
+                        np.divide(lam[:q], r, out=ratios, where=positive)
                         k = int(np.argmin(ratios))
                         t1 = float(ratios[k])
+                else:
+                    z = -G[p]
+                    curvature = c_pp
                 dependent = curvature <= 1e-10 * c_pp
                 t2 = math.inf if dependent else float(C[p] @ x - d[p]) / curvature
                 if math.isinf(t1) and math.isinf(t2):
                     raise RuntimeError(f"ActiveSetQP: constraint {p} cannot be met (infeasible)")
                 if t2 <= t1:  # full step: p becomes active
                     x = x + t2 * z
-                    q = len(active)
-                    grown = np.empty((q + 1, q + 1))
-                    grown[:q, :q] = Minv + np.outer(r, r) / curvature
-                    grown[:q, q] = grown[q, :q] = -r / curvature
-                    grown[q, q] = 1.0 / curvature
-                    Minv = grown
-                    lam = np.append(lam - t2 * r, lam_p + t2)
-                    active.append(p)
+                    if q:
+                        lam[:q] -= t2 * r
+                        Minv[:q, :q] += np.outer(r, r) / curvature
+                        Minv[:q, q] = Minv[q, :q] = -r / curvature
+                    Minv[q, q] = 1.0 / curvature
+                    lam[q] = lam_p + t2
+                    act[q] = p
+                    GA[q] = G[p]
+                    q += 1
                     break
                 if not dependent:  # partial step: constraint k leaves
                     x = x + t1 * z
-                lam = np.delete(lam - t1 * r, k)
+                lam[:q] -= t1 * r
                 lam_p += t1
-                Minv = _drop(Minv, k)
-                del active[k]
+                q = self._drop(q, k)
 
 
 def double_integrator_matrices(
@@ -348,9 +376,9 @@ class PointMassMPC:
     Attributes
     ----------
     constrained : bool
-        Whether the last solve needed the active-set solver (either problem).
+        Whether a constraint is active in the last solution (either problem).
     iterations : int
-        Active-set changes of the last solve.
+        Active-set solver steps of the last solve (0 on the fast path).
     """
 
     def __init__(self, constraints: Constraints, weights: MPCWeights | None = None) -> None:
@@ -458,6 +486,11 @@ class PointMassMPC:
         """
         velocity = np.asarray(velocity, dtype=float)
         E = np.array([np.subtract(position, goal, dtype=float), velocity])  # (2, 3)
+        if not math.isfinite(E.sum()):
+            raise ValueError(
+                f"MPC input position={position!r}, velocity={velocity!r}, goal={goal!r}: "
+                "not finite"
+            )
         AV = self._KV @ E  # (2n, 3): unconstrained a_0..a_{n-1}, then v_1..v_n
         A = AV[: self.n]
         tol = self._qp_h.tol
@@ -471,23 +504,21 @@ class PointMassMPC:
             abs(velocity[2]) <= self.constraints.v_z
             and (np.abs(AV[:, 2]) - self._limits_z).max() <= tol
         )
-        self.constrained = not (ok_h and ok_z)
+        self.constrained = False
         self.iterations = 0
-        if ok_h:
-            self._warm_h = ()
-        if ok_z:
-            self._warm_z = ()
         if ok_h and ok_z:
             return A
         d_h, d_z = self._bounds(velocity)
         if not ok_h:
             x_h, active, _, it = self._qp_h.solve(A[:, :2].T.ravel(), d_h, self._warm_h)
             self._warm_h = tuple(active)
+            self.constrained = bool(active)
             self.iterations += it
             A[:, 0], A[:, 1] = x_h[: self.n], x_h[self.n :]
         if not ok_z:
             x_z, active, _, it = self._qp_z.solve(A[:, 2].copy(), d_z, self._warm_z)
             self._warm_z = tuple(active)
+            self.constrained = self.constrained or bool(active)
             self.iterations += it
             A[:, 2] = x_z
         return A

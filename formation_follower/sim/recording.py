@@ -106,3 +106,32 @@ class StreamRecorder:
         log.rejected = dict(rejected or {})
         log.sim_time, log.wall_time = sim_time, wall_time
         return log
+
+    def shifted(self, offset: float) -> StreamRecorder:
+        """A copy with every stamp moved by ``offset`` seconds (``stamp + offset``)."""
+        out = StreamRecorder(self.size)
+        for key, rows in self.streams.items():
+            out.streams[key] = [(r[0] + offset, *r[1:]) for r in rows]
+        out.target = [(r[0] + offset, *r[1:]) for r in self.target]
+        return out
+
+    def save(self, path) -> None:
+        """Write the streams to a ``.npz`` file (no pickles); see :meth:`load`."""
+        arrays = {"size": np.array(self.size), "target": np.asarray(self.target,
+                                                                    dtype=float).reshape(-1, 4)}
+        for (kind, uav), rows in self.streams.items():
+            arrays[f"{kind}.{uav}"] = np.asarray(rows, dtype=float).reshape(len(rows), -1)
+        with open(path, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    @classmethod
+    def load(cls, path) -> StreamRecorder:
+        """Read streams written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as data:
+            out = cls(int(data["size"]))
+            out.target = [tuple(r) for r in data["target"].tolist()]
+            for name in data.files:
+                if "." in name:
+                    kind, uav = name.rsplit(".", 1)
+                    out.streams[(kind, int(uav))] = [tuple(r) for r in data[name].tolist()]
+        return out

@@ -13,16 +13,20 @@ never the last goal plus the offset (DESIGN.md section 5), held until the next r
 a reference older than the timeout means hover where the UAV was when it went stale.
 
 Speed per metre of offset (``speed_per_metre``: the reference re-sent every 0.04 s with
-the same offset d, 100 Hz steps, default ``MPCWeights``; steady horizontal speed in m/s)::
+the same offset d along x, 100 Hz steps, default ``MPCWeights``; steady horizontal speed,
+m/s, measured)::
 
     d (m)      0.1     0.5     1.0     2.0
-    slow      0.174   0.870   1.000   1.000
-    medium    0.174   0.870   1.739   3.479
-    fast      0.174   0.870   1.739   3.479
+    slow      0.100   0.498   0.997   1.000
+    medium    0.100   0.498   0.997   1.993
+    fast      0.100   0.498   0.997   1.993
 
-In the linear range the UAV flies at 1.74 m/s per metre of offset (the thesis's beta of
-(27) scales exactly this); ``v_h`` caps it (the slow set from 0.58 m on, medium from
-2.3 m, fast from 4.6 m). The stand-in has no dead zone: unlike the thesis's remark
+So the UAV flies at 0.997 m/s per metre of offset (the thesis's beta of (27) scales
+exactly this) until the speed limit bends it: medium gives 2.90 m/s at 3 m, 3.51 at 4 m
+and 4.0 from 6 m on; fast 7.01 m/s at 8 m; slow reaches its 1 m/s at 1.1 m. The value
+follows from the first row of the unconstrained gain, ``a_0 = k_e (p - g) + k_v v``:
+``v / d = k_e / (k_v + 0.015 k_e)`` for four 0.01 s steps per reference (the test
+derives it independently). The stand-in has no dead zone: unlike the thesis's remark
 after (26), tiny setpoints do move it, proportionally.
 """
 
@@ -168,7 +172,10 @@ class PointMassUAV:
         MPC weights; ``dt_first`` is replaced by each step's ``dt`` (rounded to
         ``dt_resolution``), so the first predicted step is the integrated one.
     dt_resolution : float
-        Step lengths are rounded to this (s) to pick a cached MPC.
+        Step lengths are rounded to this (s) to pick a cached MPC (building one takes
+        about 2 ms; a jittery real-time ``dt`` then reuses a few). The integration uses
+        the exact ``dt``; the first predicted step differs from it by at most half of
+        this, so the speed can pass ``v_h`` by at most ``a_h * dt_resolution / 2``.
     cache_size : int
         Number of MPCs (one per distinct rounded ``dt``) kept.
     """
@@ -177,8 +184,8 @@ class PointMassUAV:
         self,
         constraints: Constraints,
         weights: MPCWeights | None = None,
-        dt_resolution: float = 1e-4,
-        cache_size: int = 16,
+        dt_resolution: float = 1e-3,
+        cache_size: int = 32,
     ) -> None:
         self.constraints = constraints
         self.weights = MPCWeights() if weights is None else weights
@@ -244,7 +251,7 @@ class PointMassUAV:
         goal_heading = _finite("goal_heading", goal_heading)
         if altitude is not None:
             goal[2] = _finite("ground_height", ground_height) + _finite("altitude", altitude)
-        a = self.mpc_for(dt).solve(state.position, state.velocity, goal)[0]
+        a = self.mpc_for(dt).solve(state.position, state.velocity, goal)[0].copy()
         position = state.position + state.velocity * dt + 0.5 * dt * dt * a
         velocity = state.velocity + dt * a
         turn = wrap_angle(goal_heading - state.heading)
@@ -266,9 +273,9 @@ class RelativeReferenceTracker:
     """
 
     def __init__(self, timeout: float = 0.5) -> None:
-        if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
-            raise ValueError(f"timeout={timeout!r}: must be a finite number > 0")
-        self.timeout = float(timeout)
+        self.timeout = _finite("timeout", timeout)
+        if not self.timeout > 0.0:
+            raise ValueError(f"timeout={timeout!r}: must be > 0")
         self._goal: np.ndarray | None = None
         self._goal_heading = 0.0
         self._stamp = -math.inf

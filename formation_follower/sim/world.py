@@ -19,7 +19,7 @@ from .terrain import Terrain
 
 # Rates of the stand-ins (DESIGN.md section 2).
 MPC_RATE = 100.0  # Hz, the tracker loop and its odometry
-TARGET_RATE = 100.0  # Hz, /target/odometry
+TARGET_RATE = 50.0  # Hz, /target/odometry
 CAMERA_INFO_PERIOD = 1.0  # s
 
 
@@ -99,3 +99,37 @@ def build_world(scenario: Scenario, reach: int = 2,
         uavs.append(UAVSetup(i, f"uav{i}", (x, y, z, yaw), params, left, right))
     return World(scenario, terrain, path, uavs, CameraIntrinsics.thesis_default(),
                  Constraints.named(scenario.tracker.constraints))
+
+
+def _yaml_inline(value) -> str:
+    """A compact YAML text of a mapping (passed to nodes as a string parameter)."""
+    import json
+
+    return json.dumps(value)  # JSON is YAML
+
+
+def node_parameters(world: World, index: int) -> dict[str, dict]:
+    """ROS parameters of uav<index>'s three nodes, by node name (for files or overrides)."""
+    sc = world.scenario
+    u = world.uavs[index - 1]
+    terrain = _yaml_inline(sc.terrain.raw)
+    mount = {k: u.params.values[k] for k in ("cx", "cy", "cz", "croll", "cpitch", "cyaw")}
+    follower = dict(u.params.values)
+    follower.update(uav_name=u.name, left_neighbours=list(u.left_ring) or [""],
+                    right_neighbours=list(u.right_ring) or [""],
+                    fault_drop_rate=float(sc.faults.drop_rate), fault_seed=int(sc.seed + index))
+    camera = dict(mount, uav_name=u.name, camera_rate=float(sc.camera.rate),
+                  noise_px=float(sc.camera.noise_px), drop_rate=float(sc.faults.drop_rate),
+                  outlier_rate=float(sc.faults.outlier_rate), latency=float(sc.faults.latency),
+                  seed=int(sc.seed * 1000 + index), terrain=terrain)
+    tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
+                   constraints=sc.tracker.constraints,
+                   formationAltitude=float(sc.formation.altitude), terrain=terrain)
+    return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker}
+
+
+def target_parameters(world: World) -> dict:
+    """ROS parameters of the target node."""
+    sc = world.scenario
+    return {"path": _yaml_inline(sc.target.path), "terrain": _yaml_inline(sc.terrain.raw),
+            "height": float(sc.target.height), "rate": TARGET_RATE}

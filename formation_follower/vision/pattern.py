@@ -148,7 +148,7 @@ class WhyconPattern:
     id_bits: int = 0
     id: int | None = None
     id_band: tuple[float, float] = (0.6, 0.8)
-    paper: float = 1.25
+    paper: float = 1.5
     _sectors: np.ndarray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:

@@ -1,0 +1,157 @@
+"""``camera_simulator``: the target as pixels in this UAV's camera (thesis 2.3.2).
+
+Subscribes its own ``odometry`` (full attitude) and ``/target/odometry``; publishes
+``target_detection`` (PointStamped: x = u, y = v, raw pixels, origin top-left; only
+while the target is inside the image and in front of the camera), ``camera_info``
+and ``range`` (height above the terrain under the UAV, the downward distance
+sensor). Optional noise, lens distortion and the scenario's detection faults.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+import yaml
+from geometry_msgs.msg import PointStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import CameraInfo, Range
+
+from ..core.camera import CameraIntrinsics, CameraModel, CameraMount
+from ..sim.camera_sim import CameraSimConfig, CameraSimulator
+from ..sim.terrain import make_terrain
+from .common import (
+    CAMERA_INFO_QOS,
+    SENSOR_QOS,
+    FFNode,
+    Rejects,
+    declare,
+    odometry_pose,
+    spin_node,
+    time_msg,
+    uav_index,
+)
+
+
+def camera_info_msg(intr: CameraIntrinsics, frame: str, t: float) -> CameraInfo:
+    """A CameraInfo of the intrinsics (plumb_bob; P = [K | 0], R = I)."""
+    msg = CameraInfo()
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = frame
+    msg.width, msg.height = intr.width, intr.height
+    msg.distortion_model = "plumb_bob"
+    msg.d = [float(c) for c in intr.D]
+    msg.k = [float(c) for c in intr.K.ravel()]
+    msg.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    K = intr.K
+    msg.p = [K[0, 0], 0.0, K[0, 2], 0.0, 0.0, K[1, 1], K[1, 2], 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
+
+
+class CameraSimulatorNode(FFNode):
+    """Projects the target with the core camera model at the camera rate."""
+
+    def __init__(self, qos: QoSProfile = SENSOR_QOS, **kwargs) -> None:
+        super().__init__("camera_simulator", **kwargs)
+        i = uav_index(self.get_namespace())
+        self.uav = declare(self, "uav_name", f"uav{i}", "this UAV's name")
+        rate = float(declare(self, "camera_rate", 30.0, "frames per second [Hz]", min=0.1,
+                             max=1000.0))
+        mount = CameraMount(t=tuple(float(declare(self, k, d, f"camera offset {k} [m]"))
+                                    for k, d in (("cx", 0.211), ("cy", 0.0), ("cz", -0.05))),
+                            roll=float(declare(self, "croll", 0.0, "camera roll [rad]")),
+                            pitch=float(declare(self, "cpitch", 0.7, "camera pitch [rad]")),
+                            yaw=float(declare(self, "cyaw", 0.0, "camera yaw [rad]")))
+        distort = bool(declare(self, "distort", False, "apply the lens distortion D (58)"))
+        intr = CameraIntrinsics.thesis_default()
+        self.intrinsics = intr if distort else intr.undistorted()
+        cfg = CameraSimConfig(
+            noise_px=float(declare(self, "noise_px", 0.0, "pixel noise std [px]", min=0.0,
+                                   max=1000.0)),
+            distort=distort,
+            range_noise=float(declare(self, "range_noise", 0.0, "range noise std [m]", min=0.0,
+                                      max=100.0)),
+            drop_rate=float(declare(self, "drop_rate", 0.0, "fraction of detections lost",
+                                    min=0.0, max=1.0)),
+            outlier_rate=float(declare(self, "outlier_rate", 0.0, "fraction of detections "
+                                       "replaced by a random pixel", min=0.0, max=1.0)))
+        self.latency = float(declare(self, "latency", 0.0, "delay added to every detection "
+                                     "[s]", min=0.0, max=10.0))
+        seed = int(declare(self, "seed", i, "seed of the noise and faults", min=0,
+                           max=2**31 - 1))
+        terrain = make_terrain(yaml.safe_load(declare(
+            self, "terrain", "{type: flat}", "terrain model (YAML of the scenario's terrain)")))
+        self.sim = CameraSimulator(CameraModel(intr, mount), terrain, cfg,
+                                   np.random.default_rng(seed))
+        self.frame = f"{self.uav}/camera"
+        self.own = None
+        self.target = None
+        self.queue: deque = deque()
+        self.rejects = Rejects(self)
+        self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
+        self.pub_info = self.create_publisher(CameraInfo, "camera_info", CAMERA_INFO_QOS)
+        self.pub_range = self.create_publisher(Range, "range", qos)
+        self.create_subscription(Odometry, "odometry", self._on_own, qos)
+        self.create_subscription(Odometry, "/target/odometry", self._on_target, qos)
+        self.timer = self.create_timer(1.0 / rate, self._tick)
+        if self.latency > 0.0:
+            self.flush_timer = self.create_timer(0.01, self._flush)
+        self.pub_info.publish(camera_info_msg(self.intrinsics, self.frame, self._now()))
+        self.info_timer = self.create_timer(1.0, lambda: self.pub_info.publish(
+            camera_info_msg(self.intrinsics, self.frame, self._now())))
+
+    def _now(self) -> float:
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_own(self, msg: Odometry) -> None:
+        pos, quat, _ = odometry_pose(msg)
+        if sum(c * c for c in quat) < 1e-6:
+            self.rejects("odometry", "zero quaternion")
+            return
+        self.own = (pos, quat)
+
+    def _on_target(self, msg: Odometry) -> None:
+        self.target, _, _ = odometry_pose(msg)
+
+    def _tick(self) -> None:
+        if self.own is None or self.target is None:
+            return
+        t = self._now()
+        pos, quat = self.own
+        rng = Range()
+        rng.header.stamp = time_msg(t)
+        rng.header.frame_id = f"{self.uav}/range"
+        rng.radiation_type = Range.INFRARED
+        rng.field_of_view, rng.min_range, rng.max_range = 0.05, 0.1, 100.0
+        rng.range = float(self.sim.height(pos))
+        self.pub_range.publish(rng)
+        px = self.sim.detect(pos, quat, self.target)
+        if px is None:
+            return
+        if self.latency > 0.0:
+            self.queue.append((t + self.latency, t, px))
+        else:
+            self._publish(t, px)
+
+    def _publish(self, stamp: float, px) -> None:
+        msg = PointStamped()
+        msg.header.stamp = time_msg(stamp)
+        msg.header.frame_id = self.frame
+        msg.point.x, msg.point.y = float(px[0]), float(px[1])
+        self.pub_det.publish(msg)
+
+    def _flush(self) -> None:
+        t = self._now()
+        while self.queue and self.queue[0][0] <= t + 1e-9:
+            _, stamp, px = self.queue.popleft()
+            self._publish(stamp, px)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``camera_simulator``."""
+    return spin_node(CameraSimulatorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

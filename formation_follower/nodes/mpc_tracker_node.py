@@ -1,0 +1,94 @@
+"""``mpc_tracker``: the point-mass stand-in for the MRS MPC tracker, as a node.
+
+Subscribes ``reference`` (PoseStamped, relative setpoint of the follower);
+publishes ``odometry`` (nav_msgs/Odometry, world frame) at 100 Hz with the tilt a
+multirotor needs for its acceleration (the tilt the exact law compensates). The
+UAV keeps ``formationAltitude`` above the terrain under it (thesis 2.5).
+"""
+
+from __future__ import annotations
+
+import yaml
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile
+
+from ..core.geometry import yaw_from_quat
+from ..sim.mpc import Constraints
+from ..sim.terrain import make_terrain
+from ..sim.tracker import TrackerLoop
+from ..sim.uav_model import PointMassUAV
+from .common import (
+    SENSOR_QOS,
+    STATE_QOS,
+    FFNode,
+    Rejects,
+    declare,
+    fill_odometry,
+    finite,
+    spin_node,
+    stamp_seconds,
+    uav_index,
+)
+
+
+class MpcTrackerNode(FFNode):
+    """A point mass driven by a box-constrained MPC (``sim.mpc``)."""
+
+    def __init__(self, qos_odom: QoSProfile = SENSOR_QOS, qos_ref: QoSProfile = STATE_QOS,
+                 **kwargs) -> None:
+        super().__init__("mpc_tracker", **kwargs)
+        i = uav_index(self.get_namespace())
+        self.uav = declare(self, "uav_name", f"uav{i}", "this UAV's name")
+        pose = declare(self, "initial_pose", [0.0, 0.0, 7.0, 0.0],
+                       "start x, y, z [m, world] and yaw [rad]")
+        cset = declare(self, "constraints", "medium", "MRS constraint set: slow | medium | fast")
+        self.altitude = float(declare(self, "formationAltitude", 7.0, "height kept above the "
+                                      "terrain [m]", min=0.0, max=1000.0))
+        rate = float(declare(self, "tracker_rate", 100.0, "loop and odometry rate [Hz]",
+                             min=1.0, max=1000.0))
+        timeout = float(declare(self, "reference_timeout", 0.5, "older references mean hover "
+                                "[s]", min=0.01, max=60.0))
+        self.terrain = make_terrain(yaml.safe_load(declare(
+            self, "terrain", "{type: flat}", "terrain model (YAML of the scenario's terrain)")))
+        self.frame = declare(self, "world_frame", "world", "frame of the odometry")
+        if len(pose) != 4 or not finite(*pose):
+            raise ValueError(f"initial_pose = {list(pose)}: expected 4 finite numbers")
+        self.loop = TrackerLoop(PointMassUAV(Constraints.named(cset)), pose, self.terrain,
+                                self.altitude, timeout)
+        self.rejects = Rejects(self)
+        self._msg = Odometry()
+        self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
+        self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref)
+        self.timer = self.create_timer(1.0 / rate, self._tick)
+        self.state_time = None
+
+    def now(self) -> float:
+        """Node clock, seconds."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _on_reference(self, msg: PoseStamped) -> None:
+        p, q = msg.pose.position, msg.pose.orientation
+        if not finite(p.x, p.y, p.z, q.x, q.y, q.z, q.w):
+            self.rejects("reference", "NaN or Inf")
+            return
+        if q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w < 1e-6:
+            self.rejects("reference", "zero quaternion")
+            return
+        self.loop.receive(stamp_seconds(msg.header.stamp), (p.x, p.y, p.z),
+                          yaw_from_quat(q.x, q.y, q.z, q.w))
+
+    def _tick(self) -> None:
+        t = self.now()
+        pos, quat, vel = self.loop.tick(t)
+        self.pub.publish(fill_odometry(self._msg, t, self.frame, f"{self.uav}/fcu", pos, quat,
+                                       vel))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``mpc_tracker``."""
+    return spin_node(MpcTrackerNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

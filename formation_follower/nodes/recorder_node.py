@@ -1,0 +1,188 @@
+"""``recorder``: records a formation run to a rosbag2 MCAP bag and to the metric streams.
+
+Subscribes, for uav1..uavN, ``odometry``, ``target_detection``, ``reference``,
+``formation/predicted_velocity``, ``follower/target_estimate``, ``range`` and
+``camera_info``, plus ``/target/odometry`` and ``/diagnostics`` (the followers'
+reject counts). Every message goes into the bag (written with ``rosbags``, no
+rosbag2_py needed); the stamped values also go into a
+:class:`~formation_follower.sim.recording.StreamRecorder`, from which the metrics
+of every mode are computed the same way.
+
+The bag is a rosbag2 folder ``<out>/run/`` (``run.mcap`` + ``metadata.yaml``,
+readable by ``rosbags`` and ``ros2 bag``) and ``<out>/run.mcap``, a hard link to the
+same file, for Foxglove and PlotJuggler.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
+from nav_msgs.msg import Odometry
+from rclpy.serialization import serialize_message
+from sensor_msgs.msg import CameraInfo, Range
+
+from ..sim.recording import StreamRecorder
+from .common import (
+    CAMERA_INFO_QOS,
+    SENSOR_QOS,
+    STATE_QOS,
+    FFNode,
+    declare,
+    spin_node,
+    stamp_seconds,
+)
+
+# topic suffix -> (message class, rosbags type name, QoS, stream kind)
+UAV_TOPICS = {
+    "odometry": (Odometry, "nav_msgs/msg/Odometry", SENSOR_QOS, "odometry"),
+    "target_detection": (PointStamped, "geometry_msgs/msg/PointStamped", SENSOR_QOS,
+                         "detection"),
+    "reference": (PoseStamped, "geometry_msgs/msg/PoseStamped", STATE_QOS, "reference"),
+    "formation/predicted_velocity": (TwistStamped, "geometry_msgs/msg/TwistStamped",
+                                     STATE_QOS, "velocity"),
+    "follower/target_estimate": (PointStamped, "geometry_msgs/msg/PointStamped", STATE_QOS,
+                                 "estimate"),
+    "range": (Range, "sensor_msgs/msg/Range", SENSOR_QOS, None),
+    "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", CAMERA_INFO_QOS, None),
+}
+
+
+def stream_values(kind: str, msg) -> tuple[float, ...]:
+    """The values a stream keeps of a message."""
+    if kind == "odometry":
+        p = msg.pose.pose.position
+        return p.x, p.y, p.z
+    if kind in ("detection", "estimate"):
+        return msg.point.x, msg.point.y, msg.point.z
+    if kind == "reference":
+        p = msg.pose.position
+        return p.x, p.y, p.z
+    if kind == "velocity":
+        return msg.twist.linear.x, msg.twist.linear.y
+    raise KeyError(kind)
+
+
+class BagWriter:
+    """A rosbag2 MCAP bag written with ``rosbags`` from rclpy messages.
+
+    Parameters
+    ----------
+    out_dir : Path
+        The run's folder; the bag goes to ``out_dir/run/`` and ``out_dir/run.mcap``.
+    """
+
+    def __init__(self, out_dir: Path) -> None:
+        from rosbags.rosbag2 import StoragePlugin, Writer
+        from rosbags.typesys import Stores, get_typestore
+
+        self.out_dir = Path(out_dir)
+        self.folder = self.out_dir / "run"
+        if self.folder.exists():
+            shutil.rmtree(self.folder)
+        self.out_dir.mkdir(parents=True, exist_ok=True)
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.writer = Writer(self.folder, version=9, storage_plugin=StoragePlugin.MCAP)
+        self.writer.open()
+        self.connections: dict[str, object] = {}
+        self.count = 0
+
+    def write(self, topic: str, msgtype: str, msg, t_ns: int) -> None:
+        """Append one message (receive time ``t_ns``, nanoseconds)."""
+        conn = self.connections.get(topic)
+        if conn is None:
+            conn = self.connections[topic] = self.writer.add_connection(
+                topic, msgtype, typestore=self.typestore)
+        self.writer.write(conn, t_ns, serialize_message(msg))
+        self.count += 1
+
+    def close(self) -> Path:
+        """Finish the bag; return the path of ``run.mcap``."""
+        self.writer.close()
+        link = self.out_dir / "run.mcap"
+        if link.exists():
+            link.unlink()
+        try:
+            os.link(self.folder / "run.mcap", link)
+        except OSError:
+            shutil.copyfile(self.folder / "run.mcap", link)
+        return link
+
+
+class RecorderNode(FFNode):
+    """Subscribes to every topic of the formation; records them."""
+
+    def __init__(self, size: int | None = None, out_dir: str | None = None, **kwargs) -> None:
+        super().__init__("recorder", **kwargs)
+        self.size = int(declare(self, "formationSize", 3 if size is None else size,
+                                "N, the UAVs to record", min=1, max=1000))
+        out = declare(self, "out_dir", out_dir or "", "folder of the bag; empty: no bag")
+        self.streams = StreamRecorder(self.size)
+        self.rejected: dict[str, dict[str, int]] = {}
+        self.bag = BagWriter(Path(out)) if out else None
+        for i in range(1, self.size + 1):
+            for suffix, (cls, typename, qos, kind) in UAV_TOPICS.items():
+                topic = f"/uav{i}/{suffix}"
+                self.create_subscription(
+                    cls, topic, lambda m, t=topic, n=typename, k=kind, j=i: self._on(t, n, k, j,
+                                                                                     m), qos)
+        self.create_subscription(Odometry, "/target/odometry", self._on_target, SENSOR_QOS)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, STATE_QOS)
+
+    def _t_ns(self) -> int:
+        return self.get_clock().now().nanoseconds
+
+    def _on(self, topic: str, typename: str, kind: str | None, uav: int, msg) -> None:
+        if self.bag is not None:
+            self.bag.write(topic, typename, msg, self._t_ns())
+        if kind is not None:
+            self.streams.add(kind, uav, stamp_seconds(msg.header.stamp), *stream_values(kind,
+                                                                                        msg))
+
+    def _on_target(self, msg: Odometry) -> None:
+        if self.bag is not None:
+            self.bag.write("/target/odometry", "nav_msgs/msg/Odometry", msg, self._t_ns())
+        p = msg.pose.pose.position
+        self.streams.add_target(stamp_seconds(msg.header.stamp), p.x, p.y, p.z)
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        if self.bag is not None:
+            self.bag.write("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", msg,
+                           self._t_ns())
+        for st in msg.status:
+            if st.name.endswith("/follower/rejected"):
+                self.rejected[st.name] = {kv.key: int(kv.value) for kv in st.values}
+
+    def rejected_total(self) -> dict[str, int]:
+        """Rejected inputs by kind, summed over the followers."""
+        total: dict[str, int] = {}
+        for counts in self.rejected.values():
+            for k, v in counts.items():
+                total[k] = total.get(k, 0) + v
+        return total
+
+    def close(self) -> Path | None:
+        """Finish the bag."""
+        return self.bag.close() if self.bag is not None else None
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``recorder`` (the bag is finished on Ctrl-C)."""
+    holder: list[RecorderNode] = []
+
+    def make() -> RecorderNode:
+        holder.append(RecorderNode())
+        return holder[0]
+
+    try:
+        return spin_node(make, args)
+    finally:
+        if holder:
+            holder[0].close()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

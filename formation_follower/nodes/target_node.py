@@ -1,0 +1,56 @@
+"""``target``: the followed object moving along a scenario path over the terrain.
+
+Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame) at ``rate``.
+"""
+
+from __future__ import annotations
+
+import yaml
+from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile
+
+from ..sim.target_path import make_path, target_position, target_velocity
+from ..sim.terrain import make_terrain
+from .common import SENSOR_QOS, FFNode, declare, fill_odometry, spin_node
+
+DEFAULT_PATH = "{type: waypoints, points: [[0, 0], [32, 0], [0, 0]], speed: 0.8, " \
+               "pauses: [[40.0, 10.0]]}"
+
+
+class TargetNode(FFNode):
+    """Moves a point along a path (waypoints, circle, figure8) at a height above the terrain."""
+
+    def __init__(self, qos: QoSProfile = SENSOR_QOS, **kwargs) -> None:
+        super().__init__("target", **kwargs)
+        self.path = make_path(yaml.safe_load(declare(
+            self, "path", DEFAULT_PATH, "the scenario's target.path block as YAML")))
+        self.terrain = make_terrain(yaml.safe_load(declare(
+            self, "terrain", "{type: flat}", "terrain model (YAML of the scenario's terrain)")))
+        self.height = float(declare(self, "height", 3.0, "height above the ground [m]",
+                                    min=0.0, max=1000.0))
+        rate = float(declare(self, "rate", 100.0, "publication rate [Hz]", min=1.0, max=1000.0))
+        self.frame = declare(self, "world_frame", "world", "frame of the odometry")
+        self.start_time = float(declare(self, "start_time", 0.0, "clock time of the path's "
+                                        "t = 0 (wall seconds in the multi-process mode); "
+                                        "the target waits at its start before it [s]"))
+        self._msg = Odometry()
+        self.pub = self.create_publisher(Odometry, "/target/odometry", qos)
+        self.timer = self.create_timer(1.0 / rate, self._tick)
+
+    def _tick(self) -> None:
+        now = self.get_clock().now().nanoseconds * 1e-9
+        t = max(0.0, now - self.start_time)  # path time
+        pos = target_position(self.path, self.terrain, self.height, t)
+        vel = (target_velocity(self.path, self.terrain, t) if now >= self.start_time
+               else (0.0, 0.0, 0.0))
+        self.pub.publish(fill_odometry(self._msg, now, self.frame, "target", pos,
+                                       (0.0, 0.0, 0.0, 1.0), vel))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``target``."""
+    return spin_node(TargetNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

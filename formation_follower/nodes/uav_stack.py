@@ -1,0 +1,147 @@
+"""``uav_stack``: one UAV's ``follower``, ``camera_simulator`` and ``mpc_tracker`` in one
+process, on one executor (or several UAVs' stacks, see ``--uavs``).
+
+One UAV (what the multi-process launcher starts per UAV)::
+
+    uav_stack --ros-args --params-file out/params/uav1.yaml -r __ns:=/uav1
+
+The three nodes get the same ``--ros-args``: the ``/**`` section of the parameter
+file applies to all three (each takes the keys it declares), the namespace remap too.
+
+Several UAVs in one process (fewer processes, one DDS participant for all of them)::
+
+    uav_stack --uavs 1,2,3 --params-dir out/params --ros-args ...
+
+creates, for each i, the three nodes in namespace ``/uav<i>`` with the parameters of
+``DIR/uav<i>.yaml`` (the ``ros__parameters`` of its ``/**`` section). Do not remap
+``__ns`` then: a global namespace remap would put every UAV in the same namespace.
+
+Runs until Ctrl-C, SIGINT or SIGTERM, then destroys the nodes and exits 0. A bad
+parameter (or a missing parameter file) is one line on stderr and exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import rclpy
+import yaml
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.utilities import remove_ros_args
+
+from .camera_simulator_node import CameraSimulatorNode
+from .follower_node import FollowerNode
+from .mpc_tracker_node import MpcTrackerNode
+
+PROG = "uav_stack"
+
+
+def make_stack(**kwargs) -> list[Node]:
+    """The three nodes of one UAV (tracker, camera, follower); ``kwargs`` go to each."""
+    nodes: list[Node] = []
+    try:
+        for cls in (MpcTrackerNode, CameraSimulatorNode, FollowerNode):
+            nodes.append(cls(**kwargs))
+    except BaseException:
+        for n in nodes:
+            n.destroy_node()
+        raise
+    return nodes
+
+
+def read_parameter_file(path: Path) -> dict:
+    """The ``ros__parameters`` of the ``/**`` section of a ROS 2 parameter file."""
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"parameter file {path}: not found") from None
+    except yaml.YAMLError as e:
+        raise ValueError(f"parameter file {path}: invalid YAML "
+                         f"({str(e).splitlines()[0]})") from None
+    try:
+        values = doc["/**"]["ros__parameters"]
+    except (KeyError, TypeError):
+        raise ValueError(f"parameter file {path}: expected a '/**: ros__parameters:' "
+                         "section") from None
+    if not isinstance(values, dict):
+        raise ValueError(f"parameter file {path}: ros__parameters must be a mapping")
+    return values
+
+
+def parse_uavs(text: str) -> list[int]:
+    """``"1,2,3"`` -> [1, 2, 3] (also ranges: ``"1-4,7"``)."""
+    out: list[int] = []
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        lo, sep, hi = part.partition("-")
+        try:
+            ids = range(int(lo), int(hi) + 1) if sep else [int(lo)]
+        except ValueError:
+            raise ValueError(f"--uavs {text!r}: expected indices like 1,2,3 or 1-3") from None
+        out += list(ids)
+    if not out or min(out) < 1 or len(set(out)) != len(out):
+        raise ValueError(f"--uavs {text!r}: expected distinct indices >= 1")
+    return out
+
+
+def build_nodes(uavs: list[int] | None, params_dir: Path | None) -> list[Node]:
+    """One stack from the global ``--ros-args``, or one per UAV index from ``params_dir``."""
+    if not uavs:
+        return make_stack()
+    if params_dir is None:
+        raise ValueError("--uavs needs --params-dir DIR (holding uav<i>.yaml)")
+    nodes: list[Node] = []
+    try:
+        for i in uavs:
+            values = read_parameter_file(params_dir / f"uav{i}.yaml")
+            nodes += make_stack(namespace=f"/uav{i}", parameter_overrides=[
+                Parameter(k, value=v) for k, v in values.items()])
+    except BaseException:
+        for n in nodes:
+            n.destroy_node()
+        raise
+    return nodes
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``uav_stack``; ``args`` as ``sys.argv`` (program name first)."""
+    argv = list(sys.argv if args is None else args)
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    ap.add_argument("--uavs", default="", help="several UAVs in this process: 1,2,3")
+    ap.add_argument("--params-dir", type=Path, default=None,
+                    help="folder of uav<i>.yaml parameter files (with --uavs)")
+    opts = ap.parse_args(remove_ros_args(argv)[1:])
+    try:
+        uavs = parse_uavs(opts.uavs) if opts.uavs else None
+    except ValueError as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
+    nodes: list[Node] = []
+    executor = SingleThreadedExecutor()
+    code = 0
+    try:
+        nodes = build_nodes(uavs, opts.params_dir)
+        for n in nodes:
+            executor.add_node(n)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as e:  # ParameterError and friends: one line, no traceback
+        print(f"{PROG}: {e}", file=sys.stderr)
+        code = 2
+    finally:
+        executor.shutdown()
+        for n in nodes:
+            n.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

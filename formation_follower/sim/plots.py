@@ -1,0 +1,505 @@
+"""Plots of a run (DESIGN.md section 4): what ``formation-sim`` writes next to ``metrics.json``.
+
+:func:`write_plots` draws a :class:`~formation_follower.sim.metrics.RunLog` into four
+PNG files:
+
+- ``trajectories.png``: the target's path, the formation centre's path (centroid of
+  the live UAVs) and every UAV's path in the world x-y plane, with start / end / kill
+  markers (thesis figures 11 and 13a);
+- ``setpoints.png``: uav1's relative setpoint x and y over time (thesis figure 13b);
+- ``neighbour_distances.png``: the distance of each pair of ring neighbours among the
+  live UAVs over time, with the ideal side a dashed (thesis figure 36d);
+- ``pixel_error.png``: each UAV's pixel error norm over time (gaps where it does not
+  detect the target) and the fraction of live UAVs detecting it.
+
+:func:`plot_comparison` plots metrics against a parameter (typically N) with one line
+per law, for the results document.
+
+Only the object-oriented matplotlib API is used (:class:`matplotlib.figure.Figure`
+with an Agg canvas): no pyplot, no global figure state, no display. A killed UAV
+(``alive`` false) is drawn as NaN (a gap) from its kill on; every plot copes with
+all-NaN data and with N = 1.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from formation_follower.sim.metrics import RunLog
+
+__all__ = [
+    "PLOT_NAMES",
+    "build_figures",
+    "formation_centre",
+    "live_positions",
+    "neighbour_distances",
+    "plot_comparison",
+    "write_plots",
+]
+
+#: The plots of :func:`write_plots`, in order (file stem of each PNG).
+PLOT_NAMES = ("trajectories", "setpoints", "neighbour_distances", "pixel_error")
+
+_DPI = 120
+_TIME_FIGSIZE = (8.0, 4.5)
+
+#: Units of the metric keys of ``metrics.json`` (axis labels of :func:`plot_comparison`).
+_METRIC_UNITS = {
+    "target_visible_any": "fraction",
+    "target_visible_all": "fraction",
+    "lost_time_max": "s",
+    "pixel_error_rms": "px",
+    "centroid_error_rms": "m",
+    "centroid_error_max": "m",
+    "formation_error_rms": "m",
+    "min_separation": "m",
+    "target_estimate_error_rms": "m",
+    "setpoint_jerk_rms": "m",
+    "sim_time": "s",
+    "wall_time": "s",
+    "realtime_factor": "sim s / wall s",
+}
+
+
+# ----------------------------------------------------------------------------- data
+
+
+def live_positions(log: RunLog) -> np.ndarray:
+    """UAV positions with NaN where the UAV is not live, shape (T, N, 3), metres."""
+    return np.where(log.alive[..., None], log.positions, np.nan)
+
+
+def formation_centre(log: RunLog) -> np.ndarray:
+    """Centroid of the live UAVs at each tick, shape (T, 3), metres, world frame.
+
+    The mean over the live UAVs whose position is finite; NaN at ticks without one.
+    """
+    pos = live_positions(log)
+    ok = np.isfinite(pos).all(axis=2)  # (T, N)
+    count = ok.sum(axis=1)  # (T,)
+    total = np.where(ok[..., None], pos, 0.0).sum(axis=1)  # (T, 3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centre = total / count[:, None]
+    centre[count == 0] = np.nan
+    return centre
+
+
+def neighbour_distances(log: RunLog) -> dict[tuple[int, int], np.ndarray]:
+    """The distance of each pair of ring neighbours among the live UAVs, over time.
+
+    At each tick the live UAVs, in ring order, make the pairs ``(l0, l1), (l1, l2),
+    ..., (l_{m-1}, l0)`` (the survivors' ring closes when UAVs are lost); two live UAVs
+    make one pair, fewer make none. This is the pairing of ``formation_error_rms``.
+
+    Returns
+    -------
+    dict of (i, j) to numpy.ndarray, shape (T,)
+        Keyed by the 0-based UAV indices of the pair (``i`` first in ring order, so the
+        closing pair is ``(last, first)``), in order of first appearance; the 3-D
+        distance in metres where the two are neighbours, NaN elsewhere.
+    """
+    T = log.ticks
+    out: dict[tuple[int, int], np.ndarray] = {}
+    for k in range(T):
+        live = np.flatnonzero(log.alive[k])
+        m = live.size
+        if m < 2:
+            continue
+        pairs = [(int(live[0]), int(live[1]))] if m == 2 else [
+            (int(live[q]), int(live[(q + 1) % m])) for q in range(m)
+        ]
+        for i, j in pairs:
+            line = out.get((i, j))
+            if line is None:
+                line = out[(i, j)] = np.full(T, np.nan)
+            line[k] = float(np.linalg.norm(log.positions[k, i] - log.positions[k, j]))
+    return out
+
+
+def _kills(log: RunLog) -> list[tuple[int, float]]:
+    """(0-based UAV index, time in s of its first non-live tick after a live one)."""
+    out = []
+    for i in range(log.size):
+        a = log.alive[:, i]
+        drops = np.flatnonzero(a[:-1] & ~a[1:])
+        if drops.size:
+            out.append((i, float(log.t[drops[0] + 1])))
+    return out
+
+
+def _uav_colours(n: int) -> list[Any]:
+    from matplotlib import colormaps
+
+    if n <= 10:
+        cmap = colormaps["tab10"]
+        return [cmap(i) for i in range(n)]
+    cmap = colormaps["turbo"]
+    return [cmap(x) for x in np.linspace(0.05, 0.95, n)]
+
+
+#: Line styles cycled over UAVs / pairs so that coinciding lines stay visible.
+_STYLES = ("-", "--", "-.", (0, (1, 1.2)))
+
+
+def _style(k: int) -> Any:
+    return _STYLES[k % len(_STYLES)]
+
+
+def _new_figure(figsize: tuple[float, float], title: str, kind: str) -> Figure:
+    fig = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    fig.suptitle(f"{title}: {kind}" if title else kind, fontsize=12)
+    return fig
+
+
+def _no_data(ax: Any, text: str) -> None:
+    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center",
+            fontsize=13, color="0.3")
+
+
+def _mark_kills(ax: Any, log: RunLog, with_label: bool) -> None:
+    for i, t in _kills(log):
+        ax.axvline(t, color="0.45", linestyle=":", linewidth=1.2,
+                   label=f"uav{i + 1} killed" if with_label else None, gid=f"kill uav{i + 1}")
+
+
+def _time_axis(ax: Any, log: RunLog) -> None:
+    ax.set_xlabel("time [s]")
+    if log.ticks and np.isfinite(log.t).any():
+        t0, t1 = float(np.nanmin(log.t)), float(np.nanmax(log.t))
+        if t1 > t0:
+            ax.set_xlim(t0, t1)
+    ax.grid(True, alpha=0.35)
+
+
+def _legend(ax: Any, n_entries: int) -> None:
+    """A legend inside the axes for a few entries, else outside on the right."""
+    if n_entries <= 6:
+        ax.legend(loc="best", fontsize=8)
+    else:
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
+                  ncol=1 if n_entries <= 14 else 2)
+
+
+def _finite(*arrays: np.ndarray) -> bool:
+    return any(np.isfinite(a).any() for a in arrays)
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def _trajectories(log: RunLog, title: str) -> Figure:
+    pos = live_positions(log)
+    centre = formation_centre(log)
+    target = log.target
+    xy = np.concatenate([pos[..., :2].reshape(-1, 2), target[:, :2], centre[:, :2]])
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    if xy.size:
+        w, h = np.ptp(xy, axis=0) + 2.0  # a 1 m margin each side
+        ratio = float(np.clip(h / w, 0.3, 1.0))
+    else:
+        ratio = 0.75
+    # Size the figure to the data (equal aspect), legend below: axes ~7.9 in wide.
+    n_entries = 2 + (log.size if log.size <= 8 else 1) + 3
+    legend_rows = math.ceil(n_entries / 5)
+    fig = _new_figure((9.0, 7.9 * ratio + 1.1 + 0.28 * legend_rows), title,
+                      "trajectories (x-y plane)")
+    ax = fig.add_subplot()
+    colours = _uav_colours(log.size)
+    handles: list[Any] = []
+    per_uav_legend = log.size <= 8
+
+    for i in range(log.size):
+        (line,) = ax.plot(pos[:, i, 0], pos[:, i, 1], color=colours[i], linewidth=0.9,
+                          alpha=0.55, label=f"uav{i + 1}", gid=f"uav{i + 1}", zorder=2)
+        if per_uav_legend:
+            handles.append(line)
+    if not per_uav_legend and log.size:
+        handles.append(Line2D([], [], color="0.5", linewidth=0.9, alpha=0.7,
+                              label=f"uav1..uav{log.size}"))
+
+    (tl,) = ax.plot(target[:, 0], target[:, 1], color="black", linewidth=2.0,
+                    label="target", gid="target", zorder=4)
+    (cl,) = ax.plot(centre[:, 0], centre[:, 1], color="tab:red", linewidth=1.8,
+                    linestyle="--", label="formation centre (live UAVs)", gid="centroid",
+                    zorder=5)
+    handles[:0] = [tl, cl]
+
+    # Start / end markers: the first and last finite point of each path.
+    def ends(track: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        ok = np.flatnonzero(np.isfinite(track[:, :2]).all(axis=1))
+        if not ok.size:
+            return None
+        return track[ok[0], :2], track[ok[-1], :2]
+
+    killed = {i for i, _ in _kills(log)}
+    starts, finals, kills = [], [], []
+    for track in [target, centre]:
+        e = ends(track)
+        if e:
+            starts.append(e[0])
+            finals.append(e[1])
+    for i in range(log.size):
+        e = ends(pos[:, i])
+        if e:
+            starts.append(e[0])
+            (kills if i in killed else finals).append(e[1])
+    mk = {"linestyle": "none", "markersize": 7, "zorder": 6}
+    if starts:
+        s = np.array(starts)
+        ax.plot(s[:, 0], s[:, 1], marker="o", markerfacecolor="white",
+                markeredgecolor="black", gid="start", **mk)
+        handles.append(Line2D([], [], marker="o", markerfacecolor="white",
+                              markeredgecolor="black", label="start", **mk))
+    if finals:
+        f = np.array(finals)
+        ax.plot(f[:, 0], f[:, 1], marker="s", color="black", gid="end", **mk)
+        handles.append(Line2D([], [], marker="s", color="black", label="end", **mk))
+    if kills:
+        q = np.array(kills)
+        ax.plot(q[:, 0], q[:, 1], marker="X", color="tab:red", markeredgecolor="black",
+                gid="killed", **{**mk, "markersize": 9})
+        handles.append(Line2D([], [], marker="X", color="tab:red", markeredgecolor="black",
+                              label="killed", **{**mk, "markersize": 9}))
+
+    ax.set_xlabel("x (east) [m]")
+    ax.set_ylabel("y (north) [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.35)
+    if not xy.size:
+        _no_data(ax, "no position data")
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5),
+               fontsize=9, frameon=False)
+    return fig
+
+
+def _setpoints(log: RunLog, title: str) -> Figure:
+    fig = _new_figure(_TIME_FIGSIZE, title, "uav1 relative setpoint")
+    ax = fig.add_subplot()
+    if log.size:
+        sp = np.where(log.alive[:, :1], log.setpoint[:, 0, :2], np.nan)
+    else:
+        sp = np.full((log.ticks, 2), np.nan)
+    ax.plot(log.t, sp[:, 0], color="tab:blue", linewidth=1.3, label="x", gid="setpoint x")
+    ax.plot(log.t, sp[:, 1], color="tab:orange", linewidth=1.3, label="y", gid="setpoint y")
+    ax.axhline(0.0, color="0.6", linewidth=0.8)
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylabel("setpoint in frame uav1/relative [m]")
+    _time_axis(ax, log)
+    if not _finite(sp):
+        _no_data(ax, "no setpoints from uav1")
+    ax.legend(loc="best", fontsize=9)
+    return fig
+
+
+def _neighbours(log: RunLog, title: str) -> Figure:
+    fig = _new_figure(_TIME_FIGSIZE, title, "mutual neighbour distances")
+    ax = fig.add_subplot()
+    _time_axis(ax, log)
+    if log.size < 2:
+        _no_data(ax, "single UAV: no neighbours")
+        ax.set_ylabel("distance [m]")
+        return fig
+    dists = neighbour_distances(log)
+    # One colour per pair, in order of appearance (the ring's pairs, then those that
+    # close the ring after a loss).
+    colours = _uav_colours(len(dists))
+    for q, ((i, j), d) in enumerate(dists.items()):
+        ax.plot(log.t, d, color=colours[q], linestyle=_style(q), linewidth=1.3,
+                label=f"uav{i + 1}-uav{j + 1}", gid=f"uav{i + 1}-uav{j + 1}")
+    ax.axhline(log.side, color="black", linestyle="--", linewidth=1.2,
+               label=f"ideal a = {log.side:g} m", gid="ideal")
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylabel("distance between neighbours [m]")
+    if not dists or not _finite(*dists.values()):
+        _no_data(ax, "fewer than two live UAVs")
+    _legend(ax, len(dists) + 1 + len(_kills(log)))
+    return fig
+
+
+def _pixel_error(log: RunLog, title: str) -> Figure:
+    fig = _new_figure((8.0, 6.0), title, "pixel error and detection")
+    ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1.0))
+    colours = _uav_colours(log.size)
+    seen = log.detected & log.alive
+    norm = np.where(seen, np.linalg.norm(log.pixel_error, axis=2), np.nan)  # (T, N)
+    for i in range(log.size):
+        ax.plot(log.t, norm[:, i], color=colours[i], linestyle=_style(i), linewidth=1.0,
+                label=f"uav{i + 1}",
+                gid=f"uav{i + 1}")
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylabel("|pixel error| [px]")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(True, alpha=0.35)
+    if not _finite(norm):
+        _no_data(ax, "no detections")
+    if log.size:
+        _legend(ax, log.size + len(_kills(log)))
+
+    n_live = log.alive.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(n_live > 0, seen.sum(axis=1) / n_live, np.nan)
+    ax2.plot(log.t, frac, color="tab:green", linewidth=1.3, gid="fraction detecting",
+             label="fraction of live UAVs detecting")
+    ax2.fill_between(log.t, 0.0, np.nan_to_num(frac), color="tab:green", alpha=0.15,
+                     linewidth=0)
+    _mark_kills(ax2, log, with_label=False)
+    ax2.set_ylim(-0.05, 1.05)
+    ax2.set_ylabel("detecting [fraction]")
+    _time_axis(ax2, log)
+    ax.tick_params(labelbottom=False)
+    return fig
+
+
+def build_figures(log: RunLog, title: str = "") -> dict[str, Figure]:
+    """The figures of :func:`write_plots`, not saved, keyed by :data:`PLOT_NAMES`.
+
+    Each line carries a ``gid``: ``"target"``, ``"centroid"``, ``"uav<i>"`` (1-based;
+    the UAV paths of ``trajectories`` and the error norms of ``pixel_error``),
+    ``"setpoint x"`` / ``"setpoint y"``, ``"uav<i>-uav<j>"`` and ``"ideal"`` (neighbour
+    distances), ``"fraction detecting"``, ``"start"`` / ``"end"`` / ``"killed"`` (markers).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN reductions
+        return {
+            "trajectories": _trajectories(log, title),
+            "setpoints": _setpoints(log, title),
+            "neighbour_distances": _neighbours(log, title),
+            "pixel_error": _pixel_error(log, title),
+        }
+
+
+def write_plots(log: RunLog, out_dir: str | os.PathLike[str], title: str = "") -> dict[str, Path]:
+    """Write the plots of a run as PNG files.
+
+    Parameters
+    ----------
+    log : RunLog
+        The run.
+    out_dir : str or path-like
+        Output folder (created).
+    title : str, optional
+        Names the run (scenario, law, N) in every figure's title.
+
+    Returns
+    -------
+    dict of str to Path
+        ``{name: out_dir / f"{name}.png"}`` for each name of :data:`PLOT_NAMES`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths: dict[str, Path] = {}
+    for name, fig in build_figures(log, title).items():
+        p = out / f"{name}.png"
+        fig.savefig(p, format="png", dpi=_DPI)
+        paths[name] = p
+    return paths
+
+
+# ----------------------------------------------------------------------------- comparison
+
+
+def _number(value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return v if math.isfinite(v) else math.nan
+
+
+def comparison_series(
+    rows: Sequence[Mapping[str, Any]], x_key: str, y_key: str, group_key: str = "law"
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per group (law): the rows' ``x_key`` values sorted, and ``y_key`` (NaN where
+    missing or None), in order of first appearance of the group."""
+    groups: dict[str, list[tuple[float, float]]] = {}
+    for row in rows:
+        g = str(row.get(group_key, ""))
+        groups.setdefault(g, []).append((_number(row.get(x_key)), _number(row.get(y_key))))
+    out = {}
+    for g, pts in groups.items():
+        pts = sorted((p for p in pts if not math.isnan(p[0])), key=lambda p: p[0])
+        arr = np.array(pts, dtype=float).reshape(-1, 2)
+        out[g] = (arr[:, 0], arr[:, 1])
+    return out
+
+
+def _axis_label(key: str) -> str:
+    unit = _METRIC_UNITS.get(key)
+    if key == "N":
+        return "N (formation size)"
+    return f"{key} [{unit}]" if unit else key
+
+
+def plot_comparison(
+    rows: Sequence[Mapping[str, Any]],
+    out_path: str | os.PathLike[str],
+    x_key: str,
+    y_keys: str | Sequence[str],
+    title: str,
+    group_key: str = "law",
+) -> Path:
+    """Plot metrics against a parameter with one line per law.
+
+    Parameters
+    ----------
+    rows : sequence of Mapping
+        One per run, e.g. ``{"law": "mixing", "N": 6, "formation_error_rms": 0.8, ...}``.
+        Missing or None values leave a gap in the line.
+    out_path : str or path-like
+        The PNG to write (its folder is created).
+    x_key : str
+        The row key on the x axis (``"N"``).
+    y_keys : str or sequence of str
+        The metric key(s); one panel each, stacked, sharing the x axis.
+    title : str
+        Figure title.
+    group_key : str, optional
+        The row key naming a line (default ``"law"``).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    keys = [y_keys] if isinstance(y_keys, str) else list(y_keys)
+    if not keys:
+        raise ValueError("plot_comparison y_keys = []: must name at least one metric")
+    fig = Figure(figsize=(7.5, 1.0 + 2.6 * len(keys)), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    fig.suptitle(title, fontsize=12)
+    axes = np.atleast_1d(fig.subplots(len(keys), 1, sharex=True, squeeze=False)[:, 0])
+    xs_all: list[float] = []
+    markers = "osD^v<>ph*"
+    for ax, key in zip(axes, keys, strict=True):
+        series = comparison_series(rows, x_key, key, group_key)
+        for n, (g, (x, y)) in enumerate(series.items()):
+            xs_all.extend(x.tolist())
+            # NaN (missing) values leave a gap; hollow markers and distinct dashes keep
+            # coinciding laws visible.
+            ax.plot(x, y, marker=markers[n % len(markers)], markerfacecolor="none",
+                    markersize=7 + 1.5 * (n % 3), linestyle=_style(n), linewidth=1.4,
+                    label=g, gid=g)
+        ax.set_ylabel(_axis_label(key))
+        ax.grid(True, alpha=0.35)
+        if series:
+            ax.legend(title=group_key, fontsize=9, title_fontsize=9, loc="best")
+        else:
+            _no_data(ax, "no data")
+    axes[-1].set_xlabel(_axis_label(x_key))
+    if xs_all and all(float(x).is_integer() for x in xs_all):
+        axes[-1].set_xticks(sorted(set(xs_all)))
+    p = Path(out_path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, format="png", dpi=_DPI)
+    return p

@@ -1,0 +1,153 @@
+"""``formation-sim SCENARIO.yaml --out DIR [--mode lockstep|ros|multiprocess] [--set k=v]...``
+
+Runs a scenario (DESIGN.md sections 3-4) and writes ``DIR/metrics.json``, the plots
+(``trajectories.png``, ``setpoints.png``, ``neighbour_distances.png``,
+``pixel_error.png``), ``DIR/log.npz`` (the sampled run) and, in the ROS modes,
+``DIR/run.mcap`` (a rosbag2 MCAP bag; ``DIR/run/`` is the same bag as a rosbag2
+folder). A wrong scenario or parameter file is refused before anything runs,
+with one line naming the key and the reason (exit status 2).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+import time
+from pathlib import Path
+
+from ..core.params import ParameterError
+from ..sim.metrics import compute_metrics, write_metrics
+from ..sim.scenario import ScenarioError, load_scenario
+from ..sim.world import build_world
+
+MODES = ("lockstep", "ros", "multiprocess")
+
+
+class Progress:
+    """A one-line progress bar on stderr; silent when stderr is not a terminal.
+
+    Parameters
+    ----------
+    total : float
+        Simulated seconds of the run.
+    stream : file, optional
+        Where to draw (stderr).
+    min_wall : float
+        Nothing is drawn during the first ``min_wall`` wall seconds (short runs stay quiet).
+    """
+
+    def __init__(self, total: float, stream=None, min_wall: float = 2.0) -> None:
+        self.total = total
+        self.stream = stream or sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.t0 = time.perf_counter()
+        self.min_wall = min_wall
+        self.drawn = False
+
+    def __call__(self, t: float) -> None:
+        if not self.enabled:
+            return
+        wall = time.perf_counter() - self.t0
+        if wall < self.min_wall:
+            return
+        frac = min(1.0, t / self.total) if self.total > 0 else 1.0
+        n = int(30 * frac)
+        eta = wall / frac - wall if frac > 0 else 0.0
+        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {t:6.1f}/{self.total:.0f} s sim, "
+                          f"{wall:5.1f} s wall, eta {eta:4.0f} s ")
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self) -> None:
+        """End the line."""
+        if self.drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
+                 domain_id: int | None = None):
+    """Run ``scenario`` in ``mode``; return (metrics dict, RunLog, extra info)."""
+    world = build_world(scenario)
+    info: dict = {"mode": mode}
+    if mode == "lockstep":
+        if scenario.camera.render:
+            from ..vision.loop import RenderedLockstepSim
+
+            log = RenderedLockstepSim(scenario, world).run(progress)
+        else:
+            from ..sim.lockstep import LockstepSim
+
+            log = LockstepSim(scenario, world).run(progress)
+    elif mode == "ros":
+        from ..nodes.inprocess import InProcessRun
+
+        run = InProcessRun(world, out_dir=out, domain_id=domain_id)
+        try:
+            log = run.run(progress)
+        finally:
+            bag = run.close()
+        info["bag"] = str(bag) if bag else None
+        info["callbacks"] = run.callbacks
+    elif mode == "multiprocess":
+        from .launch import run_multiprocess
+
+        log, mp_info = run_multiprocess(world, out, domain_id=domain_id, progress=progress)
+        info.update(mp_info)
+    else:
+        raise ValueError(f"--mode {mode!r}: must be one of {', '.join(MODES)}")
+    return compute_metrics(log), log, info
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``formation-sim``."""
+    ap = argparse.ArgumentParser(prog="formation-sim", description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", help="scenario YAML (DESIGN.md section 3)")
+    ap.add_argument("--out", required=True, help="output folder")
+    ap.add_argument("--mode", default="lockstep", choices=MODES)
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="dotted scenario key, e.g. formation.size=6 (repeatable)")
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID for the ROS modes (0..101)")
+    ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    args = ap.parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario, args.sets)
+        build_world(scenario)  # validates the follower file and overrides before running
+    except (ScenarioError, ParameterError, FileNotFoundError) as e:
+        print(f"formation-sim: {e}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    domain = args.domain_id
+    if domain is None and args.mode != "lockstep":
+        domain = int(os.environ.get("ROS_DOMAIN_ID", 1 + os.getpid() % 100))
+    bar = Progress(scenario.duration)
+    try:
+        metrics, log, info = run_scenario(scenario, out, args.mode, bar, domain)
+    except KeyboardInterrupt:
+        bar.close()
+        print("formation-sim: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        bar.close()
+    log.save(out / "log.npz")
+    write_metrics(out / "metrics.json", metrics,
+                  extra={"scenario": scenario.to_dict(), "run": info})
+    if not args.no_plots:
+        from ..sim.plots import write_plots
+
+        law = build_world(scenario).uavs[0].params.law
+        title = f"{Path(args.scenario).stem} ({law}, N={scenario.formation.size})"
+        write_plots(log, out, title=title)
+    print(f"formation-sim: {args.mode} run of {scenario.duration:g} s in "
+          f"{metrics['wall_time']:.1f} s wall -> {out}/metrics.json")
+    keys = ("target_visible_any", "centroid_error_rms", "formation_error_rms", "min_separation")
+    print("  " + ", ".join(f"{k} {metrics[k]:.3g}" if isinstance(metrics[k], float) else
+                           f"{k} {metrics[k]}" for k in keys))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

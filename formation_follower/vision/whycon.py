@@ -1,0 +1,810 @@
+"""A WhyCon-style detector of circular patterns and the role rules of thesis 2.6.
+
+Method (after Krajnik et al.'s WhyCon, thesis 2.6 / 4.4 / 4.5):
+
+1. Threshold (Otsu over the searched region) and label the dark regions
+   (``cv2.connectedComponentsWithStats``); keep those of a ring's size and fill whose
+   centroid is not dark (the white centre).
+2. For each candidate, re-threshold its box at the midpoint between the ring's grey
+   level and the paper's around it; take the ring, the pixels it encloses (the filled
+   pattern) and the bright centre component.
+3. Tests: contrast; the filled region is an ellipse (its area against ``pi a b`` of its
+   second moments, and the pixels outside a one-pixel band around that ellipse); the
+   centre disc is an ellipse of the same roundness, concentric within a fraction of the
+   size, and its area over the filled area is the pattern's ``(D_i / D_o)**2``.
+4. The moments of the filled region and of the centre disc are taken in the undistorted
+   normalised image plane (every raw pixel weighted by its undistorted area,
+   ``cv2.undistortPoints`` on the pixel grid, section 4.4), giving the two conics of the
+   projected circles exactly (up to pixelisation).
+5. Pose of the outer circle from its conic (the WhyCon eigen-decomposition: the distance
+   follows from the known outer diameter, two solutions for the plane); the inner
+   circle's centre picks the solution. The centre pixel is the projection of the 3-D
+   centre with ``K`` and ``D`` (not the ellipse's centroid, which is off the projected
+   centre by up to several pixels for a large tilted pattern).
+6. With ``id_bits`` the necklace is sampled on three circles of the sector annulus
+   (projected with the pose), read at the phase that separates the sectors best and
+   turned into the rotation-invariant ID.
+
+A search window around the last detections is tried first, the full frame when it
+finds nothing. All coordinates: pixels (u right, v down) of the raw image; 3-D in the
+optical frame (z forward, x right, y down), metres.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from .pattern import WhyconPattern, canonical_rotation, valid_ids
+from .render import check_camera, project_points, undistortion_grid
+
+
+@dataclass(frozen=True)
+class WhyconConfig:
+    """Tunables of the detector (all have defaults measured on rendered frames).
+
+    Parameters
+    ----------
+    min_diameter_px : float
+        Smallest outer major axis accepted, pixels.
+    min_minor_px : float
+        Smallest outer minor axis accepted, pixels.
+    min_contrast : float
+        Smallest paper-minus-ink grey level difference.
+    ellipse_tolerance : float
+        Largest ``|area / (pi a b) - 1|`` of the filled region and of the centre disc.
+    shape_tolerance : float
+        Largest fraction of the filled area found outside a band of ``band_px`` around
+        its moment ellipse (either side).
+    band_px : float
+        Half width of that band, pixels.
+    ratio_tolerance : float
+        Largest relative deviation of area(disc) / area(filled) from ``(D_i / D_o)**2``.
+    concentricity : float
+        Largest distance of the disc's centroid from the pattern's, in outer semi-major axes.
+    roundness_tolerance : float
+        Largest difference of minor/major between the disc and the whole pattern.
+    max_candidates : int
+        Dark regions verified per searched region, largest first.
+    window_scale : float
+        Search window half size in outer semi-major axes of the last detection.
+    window_margin_px : int
+        Added to the search window on every side, pixels.
+    full_frame_period : int
+        Search the full frame every this many calls even when a window finds patterns
+        (0 = only when the windows find nothing).
+    id_samples_per_bit : int
+        Necklace samples per sector on each of the three sampling circles.
+    id_min_margin : float
+        Smallest gap between the grey levels of the black and the white sectors, in
+        paper-minus-ink contrasts, for the ID to count as read.
+    """
+
+    min_diameter_px: float = 10.0
+    min_minor_px: float = 6.0
+    min_contrast: float = 30.0
+    ellipse_tolerance: float = 0.06
+    shape_tolerance: float = 0.04
+    band_px: float = 1.0
+    ratio_tolerance: float = 0.35
+    concentricity: float = 0.2
+    roundness_tolerance: float = 0.25
+    max_candidates: int = 64
+    window_scale: float = 2.0
+    window_margin_px: int = 16
+    full_frame_period: int = 0
+    local_window_px: int = 81
+    id_samples_per_bit: int = 12
+    id_min_margin: float = 0.2
+
+    def __post_init__(self) -> None:
+        for name in ("min_diameter_px", "min_minor_px", "ellipse_tolerance", "shape_tolerance",
+                     "band_px", "ratio_tolerance", "concentricity", "roundness_tolerance",
+                     "window_scale"):
+            v = getattr(self, name)
+            if not np.isfinite(v) or v <= 0.0:
+                raise ValueError(f"WhyconConfig.{name} {v} must be > 0")
+        if self.max_candidates < 1 or self.id_samples_per_bit < 4:
+            raise ValueError("WhyconConfig.max_candidates >= 1, id_samples_per_bit >= 4")
+        if self.full_frame_period < 0 or self.window_margin_px < 0:
+            raise ValueError("WhyconConfig.full_frame_period, window_margin_px must be >= 0")
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One detected pattern.
+
+    Attributes
+    ----------
+    u, v : float
+        Pixel of the pattern's centre in the raw (distorted) image.
+    position : np.ndarray, shape (3,)
+        Centre in the optical frame, metres.
+    normal : np.ndarray, shape (3,)
+        Unit normal of the pattern plane in the optical frame, towards the camera.
+    id : int or None
+        Decoded ID (None: no ID pattern or not readable).
+    area_px : int
+        Pixels of the whole pattern (ring and what it encloses) in the raw image.
+    major_px, minor_px : float
+        Full axes of the pattern's moment ellipse in the raw image, pixels.
+    roundness : float
+        minor_px / major_px.
+    bbox : tuple of int
+        (x0, y0, x1, y1) of the pattern in the raw image, end exclusive.
+    """
+
+    u: float
+    v: float
+    position: np.ndarray
+    normal: np.ndarray
+    id: int | None
+    area_px: int
+    major_px: float
+    minor_px: float
+    roundness: float
+    bbox: tuple[int, int, int, int]
+
+
+def conic_from_moments(m: np.ndarray) -> np.ndarray:
+    """Conic of the ellipse with the moments of a filled region.
+
+    Parameters
+    ----------
+    m : np.ndarray, shape (6,)
+        (area, mean x, mean y, var x, cov xy, var y) of the region (any plane units).
+
+    Returns
+    -------
+    np.ndarray, shape (3, 3)
+        Q with ``[x, y, 1] Q [x, y, 1]^T = 0`` on the ellipse and < 0 inside; a uniform
+        ellipse with semi-axes a, b has covariance eigenvalues a**2 / 4, b**2 / 4.
+    """
+    mu = m[1:3]
+    S = np.linalg.inv(4.0 * np.array([[m[3], m[4]], [m[4], m[5]]]))
+    Q = np.empty((3, 3))
+    Q[:2, :2] = S
+    Q[:2, 2] = Q[2, :2] = -S @ mu
+    Q[2, 2] = float(mu @ S @ mu) - 1.0
+    return Q
+
+
+def circle_poses(Q: np.ndarray, radius: float) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The two circles of known radius whose image is a conic (WhyCon's method).
+
+    Parameters
+    ----------
+    Q : np.ndarray, shape (3, 3)
+        Image conic in normalised (undistorted) coordinates of the optical frame.
+    radius : float
+        Circle radius, metres.
+
+    Returns
+    -------
+    list of (centre, normal)
+        centre (3,) in the optical frame, metres, z > 0; unit normal (3,) towards the
+        camera. Empty when Q is not the image of a circle in front of the camera.
+
+    Notes
+    -----
+    With the eigenvalues ``l1 >= l2 > 0 > l3`` of the cone ``X^T Q X = 0`` and
+    eigenvectors V, ``Q - l2 I`` splits into two planes, so every plane parallel to
+    them cuts a circle: normal ``n' = (+-sqrt((l1 - l2)/(l1 - l3)), 0,
+    sqrt((l2 - l3)/(l1 - l3)))`` in the eigenbasis, distance
+    ``d = r l2 / sqrt(-l1 l3)`` and centre ``S' + d (l1 + l3) / (2 l2) n'`` with the
+    sphere centre ``S' = -sqrt(l1 - l3) d m' / (2 l2)``,
+    ``m' = (+-sqrt(l1 - l2), 0, -sqrt(l2 - l3))``.
+    """
+    lam, V = np.linalg.eigh(Q)
+    if np.sum(lam > 0) == 1:
+        lam = -lam
+    order = np.argsort(-lam)
+    l1, l2, l3 = lam[order]
+    V = V[:, order]
+    if not (l2 > 0.0 > l3):
+        return []
+    d = radius * l2 / np.sqrt(-l1 * l3)
+    g = np.sqrt(max(l1 - l2, 0.0))
+    h = np.sqrt(l2 - l3)
+    k = np.sqrt(l1 - l3)
+    out = []
+    for s1 in ((1.0, -1.0) if g > 0.0 else (1.0,)):
+        n_e = np.array([s1 * g, 0.0, h]) / k
+        m_e = np.array([s1 * g, 0.0, -h])
+        S_e = -k * d * m_e / (2.0 * l2)
+        C = V @ (S_e + d * (l1 + l3) / (2.0 * l2) * n_e)
+        n = V @ n_e
+        if C[2] < 0.0:
+            C, n = -C, -n
+        if float(n @ C) > 0.0:
+            n = -n
+        out.append((C, n))
+    return out
+
+
+def circle_image_centre(C: np.ndarray, n: np.ndarray, radius: float) -> np.ndarray:
+    """Centre of the image ellipse of a circle (normalised undistorted coordinates).
+
+    Parameters
+    ----------
+    C : np.ndarray, shape (3,)
+        Circle centre, optical frame, metres.
+    n : np.ndarray, shape (3,)
+        Unit normal.
+    radius : float
+        Radius, metres.
+
+    Returns
+    -------
+    np.ndarray, shape (2,)
+    """
+    e1 = np.cross(n, [0.0, 1.0, 0.0] if abs(n[1]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(n, e1)
+    H = np.stack([radius * e1, radius * e2, C], axis=1)  # plane (a, b, 1) -> ray
+    Hi = np.linalg.inv(H)
+    Qi = Hi.T @ np.diag([1.0, 1.0, -1.0]) @ Hi
+    return -np.linalg.solve(Qi[:2, :2], Qi[:2, 2])
+
+
+def _ellipse_axes(cov: np.ndarray) -> tuple[float, float]:
+    """Semi-axes (a >= b) of the uniform ellipse with covariance ``cov`` (2, 2)."""
+    ev = np.linalg.eigvalsh(cov)
+    return 2.0 * float(np.sqrt(max(ev[1], 0.0))), 2.0 * float(np.sqrt(max(ev[0], 0.0)))
+
+
+def _pixel_moments(mask: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Area (pixels), centroid (2,) (x, y in mask pixels) and covariance (2, 2) of a mask."""
+    M = cv2.moments(mask.view(np.uint8), binaryImage=True)
+    a = M["m00"]
+    if a <= 0:
+        return 0.0, np.zeros(2), np.zeros((2, 2))
+    mu = np.array([M["m10"] / a, M["m01"] / a])
+    cov = np.array([[M["mu20"], M["mu11"]], [M["mu11"], M["mu02"]]]) / a
+    return float(a), mu, cov
+
+
+class WhyconDetector:
+    """Detects WhyCon-style patterns in mono8 images of one camera.
+
+    Parameters
+    ----------
+    K : np.ndarray, shape (3, 3)
+        Camera matrix, pixels.
+    D : np.ndarray, shape (5,) or None
+        plumb_bob distortion.
+    width, height : int
+        Image size, pixels.
+    outer_diameter : float
+        Outer diameter of the black ring, metres.
+    inner_diameter : float or None
+        Diameter of the white disc, metres (None: WhyCon's 50/122 of the outer).
+    id_bits : int
+        Sectors of the ID necklace (0: plain patterns, no ID decoding).
+    id_band : tuple of float
+        Sector annulus, fractions of the outer radius (as in ``WhyconPattern``).
+    config : WhyconConfig or None
+        Tunables.
+    """
+
+    def __init__(
+        self,
+        K: np.ndarray,
+        D: np.ndarray | None,
+        width: int,
+        height: int,
+        outer_diameter: float = 0.4,
+        inner_diameter: float | None = None,
+        id_bits: int = 0,
+        *,
+        id_band: tuple[float, float] = (0.6, 0.8),
+        config: WhyconConfig | None = None,
+    ) -> None:
+        self.K, self.D = check_camera(K, D, width, height)
+        self.width, self.height = int(width), int(height)
+        # validates the geometry (the id is irrelevant to the detector)
+        geo = WhyconPattern(outer_diameter, inner_diameter, id_bits,
+                            valid_ids(id_bits)[0] if id_bits else None, id_band)
+        self.pattern = geo
+        self.config = config if config is not None else WhyconConfig()
+        self.grid = undistortion_grid(self.K, self.D, self.width, self.height)
+        self._valid = frozenset(valid_ids(id_bits)) if id_bits else frozenset()
+        self._windows: list[tuple[int, int, int, int]] = []
+        self._calls = 0
+        #: set to a list to collect (reason, candidate box) of rejected candidates
+        self.rejections: list[tuple[str, tuple[int, ...]]] | None = None
+
+    @classmethod
+    def from_pattern(cls, K, D, width, height, pattern: WhyconPattern,
+                     config: WhyconConfig | None = None) -> WhyconDetector:
+        """A detector for the geometry of ``pattern`` (its ``id`` is ignored)."""
+        return cls(K, D, width, height, pattern.outer_diameter, pattern.inner_diameter,
+                   pattern.id_bits, id_band=pattern.id_band, config=config)
+
+    def reset(self) -> None:
+        """Forget the search windows: the next call searches the full frame."""
+        self._windows = []
+        self._calls = 0
+
+    # ------------------------------------------------------------------ search
+    def detect(self, image: np.ndarray) -> list[Detection]:
+        """Detect the patterns in one frame.
+
+        Parameters
+        ----------
+        image : np.ndarray, shape (H, W), uint8
+            The raw mono8 image.
+
+        Returns
+        -------
+        list of Detection
+            Possibly empty, largest first.
+        """
+        img = np.asarray(image)
+        if img.dtype != np.uint8 or img.shape != (self.height, self.width):
+            raise ValueError(
+                f"image must be uint8 ({self.height}, {self.width}), "
+                f"got {img.dtype} {img.shape}")
+        self._calls += 1
+        cfg = self.config
+        dets: list[Detection] = []
+        periodic = cfg.full_frame_period and self._calls % cfg.full_frame_period == 0
+        if self._windows and not periodic:
+            for win in self._windows:
+                dets.extend(self._detect_region(img, win))
+            dets = _dedupe(dets)
+        if not dets:
+            dets = self._detect_region(img, (0, 0, self.width, self.height))
+        self._windows = [self._window(d) for d in dets]
+        return dets
+
+    def _window(self, d: Detection) -> tuple[int, int, int, int]:
+        cfg = self.config
+        x0, y0, x1, y1 = d.bbox
+        cx, cy = 0.5 * (x0 + x1), 0.5 * (y0 + y1)
+        half = cfg.window_scale * 0.5 * max(x1 - x0, y1 - y0) + cfg.window_margin_px
+        return (max(0, int(cx - half)), max(0, int(cy - half)),
+                min(self.width, int(np.ceil(cx + half))),
+                min(self.height, int(np.ceil(cy + half))))
+
+    def _detect_region(self, img: np.ndarray, win: tuple[int, int, int, int]) -> list[Detection]:
+        cfg = self.config
+        x0, y0, x1, y1 = win
+        sub = img[y0:y1, x0:x1]
+        if sub.size < 16:
+            return []
+        dark = _local_dark(sub, cfg.local_window_px, cfg.min_contrast)
+        n, lab, st, cen = cv2.connectedComponentsWithStats(dark, connectivity=8)
+        if n <= 1:
+            return []
+        st, cen = st[1:], cen[1:]
+        w, h, area = st[:, 2], st[:, 3], st[:, 4]
+        ratio = self.pattern.area_ratio
+        big = np.maximum(w, h)
+        ok = (big >= cfg.min_diameter_px) & (np.minimum(w, h) >= cfg.min_minor_px)
+        # ring area over its box: pi/4 (1 - ratio) for a circle, lower when rotated
+        fill = area / np.maximum(w * h, 1)
+        ok &= (fill > 0.2) & (fill < np.pi / 4 * (1.0 - ratio) * (1.0 + cfg.ratio_tolerance))
+        # the centroid of a ring lies in its (bright) centre
+        ci = np.clip(np.rint(cen[:, 1]).astype(int), 0, sub.shape[0] - 1)
+        cj = np.clip(np.rint(cen[:, 0]).astype(int), 0, sub.shape[1] - 1)
+        ok &= dark[ci, cj] == 0
+        # not cut by the searched region's border
+        ok &= (st[:, 0] > 0) & (st[:, 1] > 0) & (st[:, 0] + w < sub.shape[1]) & (
+            st[:, 1] + h < sub.shape[0])
+        idx = np.flatnonzero(ok)
+        idx = idx[np.argsort(-area[idx])][: cfg.max_candidates]
+        out = []
+        for i in idx:
+            d = self._verify(img, lab, int(i) + 1, st[i], (x0, y0))
+            if d is not None:
+                out.append(d)
+        return _dedupe(out)
+
+    # ------------------------------------------------------------ verification
+    def _verify(self, img, lab, k, st, origin) -> Detection | None:
+        cfg = self.config
+        ox, oy = origin
+        bx, by, bw, bh = (int(s) for s in st[:4])
+        m = max(3, int(0.15 * max(bw, bh)) + 2)
+        # ROI in the labelled region and in the full image
+        lx0, ly0 = max(0, bx - m), max(0, by - m)
+        lx1, ly1 = min(lab.shape[1], bx + bw + m), min(lab.shape[0], by + bh + m)
+        rx0, ry0 = lx0 + ox, ly0 + oy
+        roi = img[ry0:ry0 + (ly1 - ly0), rx0:rx0 + (lx1 - lx0)]
+        ring0 = lab[ly0:ly1, lx0:lx1] == k
+        B = float(np.median(roi[ring0]))
+        # paper level: just outside the ring, in the component around it
+        n0, L0 = cv2.connectedComponents((~ring0).view(np.uint8), connectivity=4)
+        outside = np.isin(L0, _border_labels(L0)) & ~ring0
+        band = cv2.dilate(ring0.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool) & outside
+        if not band.any():
+            return self._reject("not band.any()", st)
+        Wp = float(np.median(roi[band]))
+        if Wp - B < cfg.min_contrast:
+            return self._reject("Wp - B < cfg.min_contrast", st)
+        T = 0.5 * (B + Wp)
+        dark = (roi < T).view(np.uint8)
+        n2, L2 = cv2.connectedComponents(dark, connectivity=8)
+        votes = np.bincount(L2[ring0 & (dark > 0)], minlength=n2)
+        votes[0] = 0
+        if votes.max() == 0:
+            return self._reject("votes.max() == 0", st)
+        ring = L2 == int(votes.argmax())
+        if ring[0].any() or ring[-1].any() or ring[:, 0].any() or ring[:, -1].any():
+            return self._reject("ring[0].any() or ring[-1].any() or ring[:, 0].any() or ring[", st)
+        n3, L3 = cv2.connectedComponents((~ring).view(np.uint8), connectivity=4)
+        outer_labels = _border_labels(L3)
+        filled = ~np.isin(L3, outer_labels)  # ring and everything it encloses
+        A, mu, cov = _pixel_moments(filled)
+        a, b = _ellipse_axes(cov)
+        if 2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px:
+            return self._reject("2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px", st)
+        if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance:
+            return self._reject("abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance", st)
+        if _off_ellipse(filled, mu, cov, cfg.band_px) > cfg.shape_tolerance * A:
+            return self._reject("_off_ellipse(filled, mu, cov, cfg.band_px) > cfg.shape_t", st)
+        # the centre disc: the enclosed component at the centroid
+        ci, cj = int(round(mu[1])), int(round(mu[0]))
+        lc = int(L3[ci, cj])
+        if lc in outer_labels or ring[ci, cj]:
+            return self._reject("lc in outer_labels or ring[ci, cj]", st)
+        disc = L3 == lc
+        Ad, mud, covd = _pixel_moments(disc)
+        if abs(Ad / A / self.pattern.area_ratio - 1.0) > cfg.ratio_tolerance:
+            return self._reject("abs(Ad / A / self.pattern.area_ratio - 1.0) > cfg.ratio_tole", st)
+        if np.hypot(*(mud - mu)) > cfg.concentricity * a:
+            return self._reject("np.hypot(*(mud - mu)) > cfg.concentricity * a", st)
+        ad, bd = _ellipse_axes(covd)
+        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > 2.0 * cfg.ellipse_tolerance:
+            return self._reject("bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > 2.0 * cfg.e", st)
+        if abs(bd / ad - b / a) > cfg.roundness_tolerance:
+            return self._reject("abs(bd / ad - b / a) > cfg.roundness_tolerance", st)
+        rest = float(np.count_nonzero(filled & ~ring & ~disc))
+        if self.pattern.id_bits:
+            lo, hi = self.pattern.id_band
+            if rest > (hi * hi - lo * lo) * A * (1.0 + cfg.ratio_tolerance):
+                return self._reject("rest > (hi * hi - lo * lo) * A * (1.0 + cfg.ratio_tolerance)", st)
+        elif rest > 0.02 * A + 2.0:
+            return self._reject("elrest > 0.02 * A + 2.0", st)
+        # undistorted moments -> conics -> pose
+        sl = (slice(ry0, ry0 + roi.shape[0]), slice(rx0, rx0 + roi.shape[1]))
+        g = self.grid
+        xs, ys, jac = g.x_n[sl], g.y_n[sl], g.jac[sl]
+        Q = conic_from_moments(_weighted_moments(filled, xs, ys, jac))
+        mdi = _weighted_moments(disc, xs, ys, jac)
+        poses = circle_poses(Q, self.pattern.outer_radius)
+        if not poses:
+            return self._reject("not poses", st)
+        ri = self.pattern.inner_radius
+        errs = [np.hypot(*(circle_image_centre(C, nrm, ri) - mdi[1:3])) for C, nrm in poses]
+        C, nrm = poses[int(np.argmin(errs))]
+        uv = project_points(self.K, self.D, C[None, :])[0]
+        ident = self._decode(img, C, nrm, Wp - B) if self.pattern.id_bits else None
+        ys_, xs_ = np.nonzero(filled)
+        bbox = (int(xs_.min()) + rx0, int(ys_.min()) + ry0,
+                int(xs_.max()) + rx0 + 1, int(ys_.max()) + ry0 + 1)
+        return Detection(float(uv[0]), float(uv[1]), C, nrm, ident, int(A),
+                         2.0 * a, 2.0 * b, b / a, bbox)
+
+    def _reject(self, reason: str, st) -> None:
+        if self.rejections is not None:
+            self.rejections.append((reason, tuple(int(x) for x in st[:4])))
+        return None
+
+    def _decode(self, img: np.ndarray, C: np.ndarray, nrm: np.ndarray,
+                contrast: float) -> int | None:
+        """Read the necklace of a pattern.
+
+        Three circles of the sector annulus are projected with the pose and sampled
+        (bilinear); the phase whose sectors differ most (largest variance of the sector
+        means) is taken, and the sector means are split at their largest gap.
+
+        Parameters
+        ----------
+        img : np.ndarray, shape (H, W), uint8
+        C, nrm : np.ndarray, shape (3,)
+            Centre and normal (towards the camera) in the optical frame.
+        contrast : float
+            Paper minus ink grey level around the pattern.
+
+        Returns
+        -------
+        int or None
+            The canonical ID, None when no valid necklace is read.
+        """
+        bits = self.pattern.id_bits
+        S = self.config.id_samples_per_bit
+        lo, hi = self.pattern.id_band
+        ro = self.pattern.outer_radius
+        e1 = np.cross(nrm, [0.0, 1.0, 0.0] if abs(nrm[1]) < 0.9 else [1.0, 0.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(nrm, e1)  # e1 x e2 = n: counter-clockwise seen from the front
+        phi = 2.0 * np.pi * (np.arange(bits * S) + 0.5) / (bits * S)
+        radii = ro * (lo + (hi - lo) * np.array([0.35, 0.5, 0.65]))
+        circ = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2  # (N, 3)
+        P = C[None, None, :] + radii[:, None, None] * circ[None, :, :]
+        uv = project_points(self.K, self.D, P.reshape(-1, 3)).astype(np.float32)
+        vals = cv2.remap(img, uv[:, 0].reshape(1, -1), uv[:, 1].reshape(1, -1),
+                         cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        grey = vals.reshape(3, -1).astype(float).mean(axis=0)  # (bits * S,)
+        g = max(1, S // 6)
+        j = (np.arange(S)[:, None, None] + S * np.arange(bits)[None, :, None]
+             + np.arange(g, S - g)[None, None, :]) % (bits * S)
+        seg = grey[j].mean(axis=2)  # (phase, sector) mean grey level
+        best = seg[int(np.argmax(seg.var(axis=1)))]
+        order = np.sort(best)
+        gaps = np.diff(order)
+        kgap = int(np.argmax(gaps))
+        if gaps[kgap] < self.config.id_min_margin * contrast:
+            return None
+        black = best < 0.5 * (order[kgap] + order[kgap + 1])
+        code = int(np.sum(black.astype(np.int64) << np.arange(bits)))
+        ident = canonical_rotation(code, bits)
+        return ident if ident in self._valid else None
+
+def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray:
+    """Pixels darker than the middle of their neighbourhood's grey range (Bernsen).
+
+    Parameters
+    ----------
+    img : np.ndarray, shape (h, w), uint8
+    window : int
+        Side of the square neighbourhood, pixels (larger than a ring's width).
+    min_contrast : float
+        Neighbourhoods with a smaller max - min grey range count as flat (not dark).
+
+    Returns
+    -------
+    np.ndarray, shape (h, w), uint8
+        1 where dark.
+    """
+    kx = cv2.getStructuringElement(cv2.MORPH_RECT, (window, 1))
+    ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, window))
+    hi = cv2.dilate(cv2.dilate(img, kx), ky)
+    lo = cv2.erode(cv2.erode(img, kx), ky)
+    mid = cv2.addWeighted(hi, 0.5, lo, 0.5, 0.0)
+    dark = (img < mid) & (cv2.subtract(hi, lo) >= min_contrast)
+    return dark.view(np.uint8)
+
+
+def _border_labels(L: np.ndarray) -> np.ndarray:
+    """Labels found on the border of a label image."""
+    return np.unique(np.concatenate([L[0], L[-1], L[:, 0], L[:, -1]]))
+
+
+def _off_ellipse(mask: np.ndarray, mu: np.ndarray, cov: np.ndarray, band: float) -> float:
+    """Shape error of a region against its moment ellipse.
+
+    Parameters
+    ----------
+    mask : np.ndarray, shape (h, w), bool
+    mu : np.ndarray, shape (2,)
+        Centroid (x, y), pixels of the mask.
+    cov : np.ndarray, shape (2, 2)
+        Covariance, pixels**2 (ellipse semi-axes 2 sqrt(eigenvalues)).
+    band : float
+        Tolerated radial distance from the ellipse, pixels.
+
+    Returns
+    -------
+    float
+        Pixels of the mask farther than ``band`` outside the ellipse plus pixels not in
+        the mask farther than ``band`` inside it (distance along the ray from the centre).
+    """
+    S = np.linalg.inv(4.0 * cov)
+    y, x = np.mgrid[0:mask.shape[0], 0:mask.shape[1]]
+    dx, dy = x - mu[0], y - mu[1]
+    s = np.sqrt(S[0, 0] * dx * dx + 2.0 * S[0, 1] * dx * dy + S[1, 1] * dy * dy)
+    rho = np.hypot(dx, dy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        gap = rho - rho / s  # > 0 outside the ellipse, pixels along the ray
+    return float(np.count_nonzero(mask & (gap > band)) + np.count_nonzero(~mask & (gap < -band)))
+
+
+def _weighted_moments(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray,
+                      jac: np.ndarray) -> np.ndarray:
+    """Moments of a raw-image region in the undistorted normalised plane.
+
+    Parameters
+    ----------
+    mask : np.ndarray, shape (h, w), bool
+    xs, ys : np.ndarray, shape (h, w)
+        Undistorted normalised coordinates of the pixels.
+    jac : np.ndarray, shape (h, w)
+        Undistorted area of each pixel.
+
+    Returns
+    -------
+    np.ndarray, shape (6,)
+        (area, mean x, mean y, var x, cov xy, var y).
+    """
+    w = jac[mask]
+    x = xs[mask]
+    y = ys[mask]
+    s = w.sum()
+    mx = (w * x).sum() / s
+    my = (w * y).sum() / s
+    dx, dy = x - mx, y - my
+    return np.array([s, mx, my, (w * dx * dx).sum() / s, (w * dx * dy).sum() / s,
+                     (w * dy * dy).sum() / s])
+
+
+def _dedupe(dets: list[Detection]) -> list[Detection]:
+    """Drop detections whose centre lies within another (larger) one's minor semi-axis."""
+    dets = sorted(dets, key=lambda d: -d.area_px)
+    out: list[Detection] = []
+    for d in dets:
+        if all(np.hypot(d.u - o.u, d.v - o.v) > 0.5 * o.minor_px for o in out):
+            out.append(d)
+    return out
+
+
+# ---------------------------------------------------------------- roles (2.6)
+@dataclass(frozen=True)
+class RoleAreas:
+    """The image areas of thesis 2.6, as angles from the horizon.
+
+    Parameters
+    ----------
+    split_angle : float
+        Rays more than this below the horizon are in the target area, radians.
+    above_angle : float
+        Neighbours may appear up to this above the horizon, radians; higher is an error.
+    min_separation : float
+        A neighbour closer than this (angle between the rays) to the target is an error
+        (the thesis's "a neighbour is too close to the target"), radians.
+    """
+
+    split_angle: float = 0.35
+    above_angle: float = 0.35
+    min_separation: float = 0.05
+
+
+def pixel_rays_level(
+    uv: np.ndarray, K: np.ndarray, D: np.ndarray | None, tilt: float, roll: float = 0.0
+) -> np.ndarray:
+    """Unit rays of raw pixels in the camera's level frame.
+
+    Parameters
+    ----------
+    uv : np.ndarray, shape (N, 2)
+        Raw pixels.
+    K : np.ndarray, shape (3, 3)
+    D : np.ndarray, shape (5,) or None
+    tilt : float
+        Angle of the optical axis below the horizontal, radians (camera pitch + UAV pitch).
+    roll : float
+        Rotation of the camera about its optical axis, radians, positive right side down.
+
+    Returns
+    -------
+    np.ndarray, shape (N, 3)
+        Unit rays in the level frame (x right, y down along gravity, z forward horizontal).
+    """
+    uv = np.asarray(uv, dtype=float).reshape(-1, 1, 2)
+    D = np.zeros(5) if D is None else np.asarray(D, dtype=float)
+    xy = cv2.undistortPoints(uv, np.asarray(K, float), D).reshape(-1, 2)
+    ray = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)
+    cr, sr = np.cos(roll), np.sin(roll)
+    ct, st = np.cos(tilt), np.sin(tilt)
+    Rz = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, ct, st], [0.0, -st, ct]])  # z_cv -> (0, sin, cos)
+    ray = ray @ (Rx @ Rz).T
+    return ray / np.linalg.norm(ray, axis=1, keepdims=True)
+
+
+def assign_roles(
+    detections: list[Detection],
+    K: np.ndarray,
+    tilt: float,
+    *,
+    roll: float = 0.0,
+    D: np.ndarray | None = None,
+    areas: RoleAreas | None = None,
+) -> tuple[Detection | None, Detection | None, Detection | None, list[str]]:
+    """Target, left and right neighbour among non-ID patterns by image area (thesis 2.6).
+
+    The target is expected in the lower part of the image (more than ``split_angle``
+    below the horizon), the left neighbour in the upper left and the right neighbour in
+    the upper right (left / right of the vertical through the optical axis); the areas
+    follow the inclination (``tilt``, ``roll``). A role with more than one candidate is
+    left empty and reported; so is a pattern above the neighbour area or a neighbour
+    closer than ``min_separation`` to the target.
+
+    Parameters
+    ----------
+    detections : list of Detection
+        Uses ``u``, ``v`` (raw pixels).
+    K : np.ndarray, shape (3, 3)
+        Camera matrix.
+    tilt : float
+        Angle of the optical axis below the horizontal, radians.
+    roll : float
+        Camera roll about the optical axis, radians, positive right side down.
+    D : np.ndarray, shape (5,) or None
+        Distortion of the raw pixels (None: none).
+    areas : RoleAreas or None
+
+    Returns
+    -------
+    target, left, right : Detection or None
+    errors : list of str
+        One line each; empty when the assignment is clean.
+    """
+    areas = areas if areas is not None else RoleAreas()
+    errors: list[str] = []
+    if not detections:
+        return None, None, None, errors
+    uv = np.array([[d.u, d.v] for d in detections])
+    ray = pixel_rays_level(uv, K, D, tilt, roll)
+    depression = np.arctan2(ray[:, 1], np.hypot(ray[:, 0], ray[:, 2]))
+    groups: dict[str, list[int]] = {"target": [], "left": [], "right": []}
+    for i, dep in enumerate(depression):
+        if dep > areas.split_angle:
+            groups["target"].append(i)
+        elif dep < -areas.above_angle:
+            errors.append(f"pattern at ({uv[i, 0]:.0f}, {uv[i, 1]:.0f}) px is above the "
+                          "neighbour areas")
+        else:
+            groups["left" if ray[i, 0] < 0.0 else "right"].append(i)
+    chosen: dict[str, int | None] = {}
+    for role, idx in groups.items():
+        if len(idx) > 1:
+            errors.append(f"{len(idx)} patterns in the {role} area")
+        chosen[role] = idx[0] if len(idx) == 1 else None
+    t = chosen["target"]
+    if t is not None:
+        for role in ("left", "right"):
+            j = chosen[role]
+            if j is not None and np.arccos(np.clip(ray[j] @ ray[t], -1, 1)) < areas.min_separation:
+                errors.append(f"{role} neighbour too close to the target")
+                chosen[role] = None
+
+    def pick(i):
+        return None if i is None else detections[i]
+
+    return pick(t), pick(chosen["left"]), pick(chosen["right"]), errors
+
+
+def assign_by_id(
+    detections: list[Detection], target_id: int | None, left_id: int | None,
+    right_id: int | None,
+) -> tuple[Detection | None, Detection | None, Detection | None, list[str]]:
+    """Target, left and right neighbour by decoded ID.
+
+    Parameters
+    ----------
+    detections : list of Detection
+    target_id, left_id, right_id : int or None
+        The IDs of each role (None: that role is not looked for).
+
+    Returns
+    -------
+    target, left, right : Detection or None
+    errors : list of str
+        An ID seen more than once (its role is then left empty), patterns with an ID of
+        no role or with no readable ID.
+    """
+    roles = {"target": target_id, "left": left_id, "right": right_id}
+    wanted = {v for v in roles.values() if v is not None}
+    if len(wanted) != sum(v is not None for v in roles.values()):
+        raise ValueError(f"role ids {roles} must be distinct")
+    errors: list[str] = []
+    by_id: dict[int, list[Detection]] = {}
+    for d in detections:
+        if d.id is None:
+            errors.append(f"pattern at ({d.u:.0f}, {d.v:.0f}) px has no readable id")
+        elif d.id not in wanted:
+            errors.append(f"pattern at ({d.u:.0f}, {d.v:.0f}) px has id {d.id} of no role")
+        else:
+            by_id.setdefault(d.id, []).append(d)
+    out = []
+    for role, ident in roles.items():
+        found = by_id.get(ident, []) if ident is not None else []
+        if len(found) > 1:
+            errors.append(f"id {ident} ({role}) seen {len(found)} times")
+        out.append(found[0] if len(found) == 1 else None)
+    return out[0], out[1], out[2], errors
