@@ -31,7 +31,7 @@ SIGMA_INV = (1.0 / 80000.0, 0.0, 0.0, 1.0 / 24000.0)
 
 
 def close(a, b, tol=1e-12):
-    return all(math.isclose(x, y, rel_tol=tol, abs_tol=tol) for x, y in zip(a, b))
+    return all(math.isclose(x, y, rel_tol=tol, abs_tol=tol) for x, y in zip(a, b, strict=True))
 
 
 # --------------------------------------------------------------------------- (1)/(46)
@@ -206,7 +206,7 @@ def test_exponential_filter_unit_step_by_hand():
     f = ExponentialFilter(0.2)
     ys = [f((1.0, -1.0)) for _ in range(4)]
     # y1 = 0.2; y2 = 0.2 + 0.8 * 0.2 = 0.36; y3 = 0.2 + 0.8 * 0.36 = 0.488; y4 = 0.5904
-    for y, e in zip(ys, (0.2, 0.36, 0.488, 0.5904)):
+    for y, e in zip(ys, (0.2, 0.36, 0.488, 0.5904), strict=True):
         assert math.isclose(y[0], e) and math.isclose(y[1], -e)
     f.reset()
     assert math.isclose(f((1.0, 0.0))[0], 0.2)

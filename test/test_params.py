@@ -176,7 +176,7 @@ def test_law_from_control_keys(cin, cout, law):
 def test_sigma_not_positive_definite(c):
     keys = ("c11", "c12", "c21", "c22")
     with pytest.raises(ParameterError) as ei:
-        make_params(dict(zip(keys, c)))
+        make_params(dict(zip(keys, c, strict=True)))
     assert "positive definite" in _one_line(str(ei.value))
 
 

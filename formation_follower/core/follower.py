@@ -198,13 +198,20 @@ class FollowerCore:
         """Use new intrinsics (a camera_info that differs from the current one)."""
         self.camera = CameraModel(intrinsics, self.camera.mount)
 
-    def ideal_offset(self, h: float) -> Vec2:
-        """The ideal relative target position, heading frame (DESIGN.md section 5), metres."""
+    def ideal_offset(self, h: float) -> Vec2 | None:
+        """The ideal relative target position, heading frame (DESIGN.md section 5), metres.
+
+        None when the optical axis never meets the target plane ahead (a camera not
+        tilted down, or the plane less than -cz below the UAV).
+        """
         p = self.params
         if p.idealTarget == "formation_centre":
             n = p.formationSize
             return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
-        x, y, _ = self.camera.ideal_point(h)
+        try:
+            x, y, _ = self.camera.ideal_point(h)
+        except ValueError:
+            return None
         return x, y
 
     # -- the step --------------------------------------------------------------
@@ -339,7 +346,10 @@ class FollowerCore:
             return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
         if x_t is None:
             return None, (0.0, 0.0), None, None
-        ix, iy = self.ideal_offset(h)
+        ideal = self.ideal_offset(h)
+        if ideal is None:  # no zero error defined: the target term is not usable
+            return None, (0.0, 0.0), None, estimate
+        ix, iy = ideal
         ox, oy = x_t[0] - ix, x_t[1] - iy  # offset from the ideal relative position
         m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
         a_h = exact_rule(ox, oy, m)  # (47)-(48)

@@ -65,7 +65,7 @@ class InProcessRun:
         self.world = world
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
-        kw = {"context": self.context, "qos_events": False}
+        kw = {"context": self.context, "qos_events": False, "start_parameter_services": False}
         self.nodes: list = []
         self.followers: list[FollowerNode] = []
         self.trackers: list[MpcTrackerNode] = []

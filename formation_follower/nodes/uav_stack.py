@@ -16,6 +16,9 @@ creates, for each i, the three nodes in namespace ``/uav<i>`` with the parameter
 ``DIR/uav<i>.yaml`` (the ``ros__parameters`` of its ``/**`` section). Do not remap
 ``__ns`` then: a global namespace remap would put every UAV in the same namespace.
 
+``--no-qos-events`` leaves out the QoS event handlers (the incompatible-QoS warnings;
+each handler is a waitable that every executor wait rebuilds): less CPU per message.
+
 Runs until Ctrl-C, SIGINT or SIGTERM, then destroys the nodes and exits 0. A bad
 parameter (or a missing parameter file) is one line on stderr and exit status 2.
 """
@@ -28,6 +31,7 @@ from pathlib import Path
 
 import rclpy
 import yaml
+from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -89,10 +93,11 @@ def parse_uavs(text: str) -> list[int]:
     return out
 
 
-def build_nodes(uavs: list[int] | None, params_dir: Path | None) -> list[Node]:
-    """One stack from the global ``--ros-args``, or one per UAV index from ``params_dir``."""
+def build_nodes(uavs: list[int] | None, params_dir: Path | None, **kwargs) -> list[Node]:
+    """One stack from the global ``--ros-args``, or one per UAV index from ``params_dir``;
+    ``kwargs`` go to every node."""
     if not uavs:
-        return make_stack()
+        return make_stack(**kwargs)
     if params_dir is None:
         raise ValueError("--uavs needs --params-dir DIR (holding uav<i>.yaml)")
     nodes: list[Node] = []
@@ -100,7 +105,7 @@ def build_nodes(uavs: list[int] | None, params_dir: Path | None) -> list[Node]:
         for i in uavs:
             values = read_parameter_file(params_dir / f"uav{i}.yaml")
             nodes += make_stack(namespace=f"/uav{i}", parameter_overrides=[
-                Parameter(k, value=v) for k, v in values.items()])
+                Parameter(k, value=v) for k, v in values.items()], **kwargs)
     except BaseException:
         for n in nodes:
             n.destroy_node()
@@ -115,6 +120,9 @@ def main(args: list[str] | None = None) -> int:
     ap.add_argument("--uavs", default="", help="several UAVs in this process: 1,2,3")
     ap.add_argument("--params-dir", type=Path, default=None,
                     help="folder of uav<i>.yaml parameter files (with --uavs)")
+    ap.add_argument("--no-qos-events", action="store_true",
+                    help="no QoS event handlers (incompatible-QoS warnings): less work per "
+                         "executor wait")
     opts = ap.parse_args(remove_ros_args(argv)[1:])
     try:
         uavs = parse_uavs(opts.uavs) if opts.uavs else None
@@ -126,14 +134,14 @@ def main(args: list[str] | None = None) -> int:
     executor = SingleThreadedExecutor()
     code = 0
     try:
-        nodes = build_nodes(uavs, opts.params_dir)
+        nodes = build_nodes(uavs, opts.params_dir, qos_events=not opts.no_qos_events)
         for n in nodes:
             executor.add_node(n)
         executor.spin()
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as e:  # ParameterError and friends: one line, no traceback
-        print(f"{PROG}: {e}", file=sys.stderr)
+    except (ValueError, ParameterException) as e:  # a bad parameter: one line, no traceback
+        print(f"{PROG}: {' '.join(str(e).split())}", file=sys.stderr)
         code = 2
     finally:
         executor.shutdown()

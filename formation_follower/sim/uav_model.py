@@ -44,12 +44,14 @@ from formation_follower.sim.mpc import Constraints, MPCWeights, PointMassMPC
 
 
 def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
-    """``value`` as a finite float array (3,), else ``ValueError`` naming ``name``."""
+    """``value`` as a new finite float array (3,), else ``ValueError`` naming ``name``."""
     try:
-        v = np.array(value, dtype=float).reshape(3)
+        v = np.array(value, dtype=float)
+        if v.shape != (3,):
+            v = v.reshape(3)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r}: expected 3 numbers") from None
-    if not np.isfinite(v).all():
+    if not math.isfinite(v[0] + v[1] + v[2]):  # a NaN or an infinity makes the sum so
         raise ValueError(f"{name}={tuple(v.tolist())}: not finite")
     return v
 

@@ -224,7 +224,8 @@ def _ideal_patch(
     alpha = np.empty((h, w), np.float32)
     # ray d = Kinv [u, v, 1] (linear in u, v); plane n.(X - c) = 0 -> t = n.c / n.d
     nc, e1c, e2c = float(n @ c), float(e1 @ c), float(e2 @ c)
-    gu, gv, g0 = (Kinv.T @ np.stack([n, e1, e2], axis=1))  # rows: d/du, d/dv, const of (n.d, e1.d, e2.d)
+    # rows: d/du, d/dv and the constant of (n.d, e1.d, e2.d)
+    gu, gv, g0 = Kinv.T @ np.stack([n, e1, e2], axis=1)
     rows = max(1, int(max_samples // max(1, w * ss * ss)))
     for r0 in range(0, h, rows):
         r1 = min(h, r0 + rows)

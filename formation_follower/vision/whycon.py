@@ -404,72 +404,90 @@ class WhyconDetector:
         return _dedupe(out)
 
     # ------------------------------------------------------------ verification
-    def _verify(self, img, lab, k, st, origin) -> Detection | None:
+    def _verify(self, img: np.ndarray, lab: np.ndarray, k: int, st: np.ndarray,
+                origin: tuple[int, int]) -> Detection | None:
+        """Verify one dark region and measure it.
+
+        Parameters
+        ----------
+        img : np.ndarray, shape (H, W), uint8
+            The whole raw image.
+        lab : np.ndarray
+            Labels of the searched region; ``k`` is the candidate.
+        st : np.ndarray, shape (5,)
+            Its stats (x, y, w, h, area) in the searched region.
+        origin : tuple of int
+            (x, y) of the searched region in the image.
+        """
         cfg = self.config
         ox, oy = origin
         bx, by, bw, bh = (int(s) for s in st[:4])
         m = max(3, int(0.15 * max(bw, bh)) + 2)
-        # ROI in the labelled region and in the full image
         lx0, ly0 = max(0, bx - m), max(0, by - m)
         lx1, ly1 = min(lab.shape[1], bx + bw + m), min(lab.shape[0], by + bh + m)
-        rx0, ry0 = lx0 + ox, ly0 + oy
+        rx0, ry0 = lx0 + ox, ly0 + oy  # the box in the image
         roi = img[ry0:ry0 + (ly1 - ly0), rx0:rx0 + (lx1 - lx0)]
         ring0 = lab[ly0:ly1, lx0:lx1] == k
+        # grey levels: the ink, and the paper just outside the ring
         B = float(np.median(roi[ring0]))
-        # paper level: just outside the ring, in the component around it
-        n0, L0 = cv2.connectedComponents((~ring0).view(np.uint8), connectivity=4)
+        _, L0 = cv2.connectedComponents((~ring0).view(np.uint8), connectivity=4)
         outside = np.isin(L0, _border_labels(L0)) & ~ring0
-        band = cv2.dilate(ring0.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool) & outside
-        if not band.any():
-            return self._reject("not band.any()", st)
-        Wp = float(np.median(roi[band]))
+        near = cv2.dilate(ring0.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool) & outside
+        if not near.any():
+            return self._reject("no paper around the ring", st)
+        Wp = float(np.median(roi[near]))
         if Wp - B < cfg.min_contrast:
-            return self._reject("Wp - B < cfg.min_contrast", st)
+            return self._reject("contrast too low", st)
         T = 0.5 * (B + Wp)
+        # re-threshold at the midpoint: the ring, what it encloses (filled), the centre
         dark = (roi < T).view(np.uint8)
         n2, L2 = cv2.connectedComponents(dark, connectivity=8)
         votes = np.bincount(L2[ring0 & (dark > 0)], minlength=n2)
         votes[0] = 0
         if votes.max() == 0:
-            return self._reject("votes.max() == 0", st)
+            return self._reject("ring lost at the local threshold", st)
         ring = L2 == int(votes.argmax())
         if ring[0].any() or ring[-1].any() or ring[:, 0].any() or ring[:, -1].any():
-            return self._reject("ring[0].any() or ring[-1].any() or ring[:, 0].any() or ring[", st)
-        n3, L3 = cv2.connectedComponents((~ring).view(np.uint8), connectivity=4)
+            return self._reject("ring reaches the box edge (merged or cut)", st)
+        _, L3 = cv2.connectedComponents((~ring).view(np.uint8), connectivity=4)
         outer_labels = _border_labels(L3)
-        filled = ~np.isin(L3, outer_labels)  # ring and everything it encloses
+        filled = ~np.isin(L3, outer_labels)
         A, mu, cov = _pixel_moments(filled)
         a, b = _ellipse_axes(cov)
         if 2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px:
-            return self._reject("2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px", st)
+            return self._reject("too small", st)
         if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance:
-            return self._reject("abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance", st)
-        if _off_ellipse(filled, mu, cov, cfg.band_px) > cfg.shape_tolerance * A:
-            return self._reject("_off_ellipse(filled, mu, cov, cfg.band_px) > cfg.shape_t", st)
-        # the centre disc: the enclosed component at the centroid
+            return self._reject("pattern area is not its ellipse's", st)
+        s_out, gap_out = _ellipse_coords(filled.shape, mu, cov)
+        if _off_ellipse(filled, gap_out, cfg.band_px) > cfg.shape_tolerance * A:
+            return self._reject("pattern is not an ellipse", st)
         ci, cj = int(round(mu[1])), int(round(mu[0]))
         lc = int(L3[ci, cj])
         if lc in outer_labels or ring[ci, cj]:
-            return self._reject("lc in outer_labels or ring[ci, cj]", st)
+            return self._reject("no bright centre", st)
         disc = L3 == lc
         Ad, mud, covd = _pixel_moments(disc)
         if abs(Ad / A / self.pattern.area_ratio - 1.0) > cfg.ratio_tolerance:
-            return self._reject("abs(Ad / A / self.pattern.area_ratio - 1.0) > cfg.ratio_tole", st)
+            return self._reject("wrong centre/pattern area ratio", st)
         if np.hypot(*(mud - mu)) > cfg.concentricity * a:
-            return self._reject("np.hypot(*(mud - mu)) > cfg.concentricity * a", st)
+            return self._reject("centre not concentric", st)
         ad, bd = _ellipse_axes(covd)
         if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > 2.0 * cfg.ellipse_tolerance:
-            return self._reject("bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > 2.0 * cfg.e", st)
+            return self._reject("centre area is not its ellipse's", st)
         if abs(bd / ad - b / a) > cfg.roundness_tolerance:
-            return self._reject("abs(bd / ad - b / a) > cfg.roundness_tolerance", st)
-        rest = float(np.count_nonzero(filled & ~ring & ~disc))
+            return self._reject("centre and pattern differ in roundness", st)
+        _, gap_in = _ellipse_coords(disc.shape, mud, covd)
+        if _off_ellipse(disc, gap_in, cfg.band_px) > 2.0 * cfg.shape_tolerance * Ad + 1.0:
+            return self._reject("centre is not an ellipse", st)
+        rest = filled & ~ring & ~disc  # white sectors of an ID necklace, else nothing
         if self.pattern.id_bits:
             lo, hi = self.pattern.id_band
-            if rest > (hi * hi - lo * lo) * A * (1.0 + cfg.ratio_tolerance):
-                return self._reject("rest > (hi * hi - lo * lo) * A * (1.0 + cfg.ratio_tolerance)", st)
-        elif rest > 0.02 * A + 2.0:
-            return self._reject("elrest > 0.02 * A + 2.0", st)
-        # undistorted moments -> conics -> pose
+            stray = rest & ((s_out < lo - 0.15) | (s_out > hi + 0.15))
+            if np.count_nonzero(stray) > 0.01 * A + 2.0:
+                return self._reject("bright parts outside the necklace", st)
+        elif np.count_nonzero(rest) > 0.02 * A + 2.0:
+            return self._reject("bright parts in the ring", st)
+        # undistorted moments -> conics -> pose (4.4)
         sl = (slice(ry0, ry0 + roi.shape[0]), slice(rx0, rx0 + roi.shape[1]))
         g = self.grid
         xs, ys, jac = g.x_n[sl], g.y_n[sl], g.jac[sl]
@@ -477,7 +495,7 @@ class WhyconDetector:
         mdi = _weighted_moments(disc, xs, ys, jac)
         poses = circle_poses(Q, self.pattern.outer_radius)
         if not poses:
-            return self._reject("not poses", st)
+            return self._reject("conic is not a circle's image", st)
         ri = self.pattern.inner_radius
         errs = [np.hypot(*(circle_image_centre(C, nrm, ri) - mdi[1:3])) for C, nrm in poses]
         C, nrm = poses[int(np.argmin(errs))]
@@ -546,7 +564,8 @@ class WhyconDetector:
         return ident if ident in self._valid else None
 
 def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray:
-    """Pixels darker than the middle of their neighbourhood's grey range (Bernsen).
+    """Pixels darker than the middle of their neighbourhood's grey range (Bernsen), on
+    the image smoothed by a 3 x 3 box.
 
     Parameters
     ----------
@@ -561,12 +580,13 @@ def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray
     np.ndarray, shape (h, w), uint8
         1 where dark.
     """
+    sm = cv2.blur(img, (3, 3))  # the grey range of sensor noise alone stays small
     kx = cv2.getStructuringElement(cv2.MORPH_RECT, (window, 1))
     ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, window))
-    hi = cv2.dilate(cv2.dilate(img, kx), ky)
-    lo = cv2.erode(cv2.erode(img, kx), ky)
+    hi = cv2.dilate(cv2.dilate(sm, kx), ky)
+    lo = cv2.erode(cv2.erode(sm, kx), ky)
     mid = cv2.addWeighted(hi, 0.5, lo, 0.5, 0.0)
-    dark = (img < mid) & (cv2.subtract(hi, lo) >= min_contrast)
+    dark = (sm < mid) & (cv2.subtract(hi, lo) >= min_contrast)
     return dark.view(np.uint8)
 
 
@@ -575,33 +595,39 @@ def _border_labels(L: np.ndarray) -> np.ndarray:
     return np.unique(np.concatenate([L[0], L[-1], L[:, 0], L[:, -1]]))
 
 
-def _off_ellipse(mask: np.ndarray, mu: np.ndarray, cov: np.ndarray, band: float) -> float:
-    """Shape error of a region against its moment ellipse.
+def _ellipse_coords(shape: tuple[int, int], mu: np.ndarray,
+                    cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Elliptic radius and radial distance to a moment ellipse on a pixel grid.
 
     Parameters
     ----------
-    mask : np.ndarray, shape (h, w), bool
+    shape : tuple of int
+        (h, w) of the grid.
     mu : np.ndarray, shape (2,)
-        Centroid (x, y), pixels of the mask.
+        Centroid (x, y), pixels of the grid.
     cov : np.ndarray, shape (2, 2)
-        Covariance, pixels**2 (ellipse semi-axes 2 sqrt(eigenvalues)).
-    band : float
-        Tolerated radial distance from the ellipse, pixels.
+        Covariance, pixels**2 (semi-axes 2 sqrt(eigenvalues)).
 
     Returns
     -------
-    float
-        Pixels of the mask farther than ``band`` outside the ellipse plus pixels not in
-        the mask farther than ``band`` inside it (distance along the ray from the centre).
+    s : np.ndarray, shape (h, w)
+        Elliptic radius (1 on the ellipse).
+    gap : np.ndarray, shape (h, w)
+        Distance outside the ellipse along the ray from the centre, pixels (< 0 inside).
     """
     S = np.linalg.inv(4.0 * cov)
-    y, x = np.mgrid[0:mask.shape[0], 0:mask.shape[1]]
+    y, x = np.mgrid[0:shape[0], 0:shape[1]]
     dx, dy = x - mu[0], y - mu[1]
     s = np.sqrt(S[0, 0] * dx * dx + 2.0 * S[0, 1] * dx * dy + S[1, 1] * dy * dy)
-    rho = np.hypot(dx, dy)
     with np.errstate(divide="ignore", invalid="ignore"):
-        gap = rho - rho / s  # > 0 outside the ellipse, pixels along the ray
-    return float(np.count_nonzero(mask & (gap > band)) + np.count_nonzero(~mask & (gap < -band)))
+        gap = np.where(s > 0.0, np.hypot(dx, dy) * (1.0 - 1.0 / s), -np.inf)
+    return s, gap
+
+
+def _off_ellipse(mask: np.ndarray, gap: np.ndarray, band: float) -> int:
+    """Pixels of ``mask`` more than ``band`` outside its ellipse plus pixels not in it more
+    than ``band`` inside (``gap`` from ``_ellipse_coords``): the shape error, pixels."""
+    return int(np.count_nonzero(mask & (gap > band)) + np.count_nonzero(~mask & (gap < -band)))
 
 
 def _weighted_moments(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray,

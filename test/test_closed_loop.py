@@ -1,0 +1,94 @@
+"""The closed loop on the thesis scenario (DESIGN.md section 3 example), every law.
+
+a = 6 m, altitude 7 m, target at 3 m going 0.8 m/s for 40 s, a 10 s pause, back.
+Lockstep and the real nodes on one executor (/clock-driven) must both follow the
+target, and give the same trajectories.
+"""
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from formation_follower.paths import config_dir
+from formation_follower.sim.lockstep import LockstepSim
+from formation_follower.sim.metrics import compute_metrics
+from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.world import build_world
+
+LAWS = ("original", "exact", "mixing")
+SCENARIO = config_dir() / "scenarios" / "default.yaml"
+
+
+def thesis_scenario(law: str, *sets: str):
+    return load_scenario(SCENARIO, [f"follower.file={law}.yaml", *sets])
+
+
+def final_centroid_error(log) -> float:
+    live = log.alive[-1]
+    c = log.positions[-1, live, :2].mean(axis=0)
+    return float(np.hypot(*(c - log.target[-1, :2])))
+
+
+def check_follows(log) -> dict:
+    m = compute_metrics(log)
+    assert m["target_visible_any"] >= 0.95, m
+    assert m["min_separation"] >= 3.0, m
+    assert final_centroid_error(log) <= 5.0, m
+    return m
+
+
+def test_scenario_is_the_thesis_run():
+    sc = thesis_scenario("mixing")
+    assert (sc.formation.size, sc.formation.side, sc.formation.altitude) == (3, 6.0, 7.0)
+    assert sc.target.height == 3.0 and sc.duration == 60.0
+    path = sc.build_path()
+    # 0.8 m/s out: at 20 s, 16 m; paused from 40 to 50 s at 32 m; 8 m back by 60 s
+    assert path.position(20.0) == pytest.approx((16.0, 0.0))
+    assert path.position(45.0) == pytest.approx((32.0, 0.0))
+    assert path.position(60.0) == pytest.approx((24.0, 0.0))
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_lockstep_follows_the_target(law):
+    log = LockstepSim(thesis_scenario(law)).run()
+    m = check_follows(log)
+    # the formation moved with the target (not a formation that stayed at the start)
+    assert np.nanmax(log.positions[:, :, 0]) > 20.0, m
+
+
+def test_lockstep_is_deterministic():
+    a = LockstepSim(thesis_scenario("mixing", "camera.noise_px=2.0", "duration=10")).run()
+    b = LockstepSim(thesis_scenario("mixing", "camera.noise_px=2.0", "duration=10")).run()
+    np.testing.assert_array_equal(a.positions, b.positions)
+    c = LockstepSim(thesis_scenario("mixing", "camera.noise_px=2.0", "duration=10",
+                                    "seed=1")).run()
+    assert not np.array_equal(a.positions, c.positions)
+
+
+def test_single_uav_follows_without_neighbours():
+    """Formation size 1 (thesis section 5.1): pure target following."""
+    log = LockstepSim(thesis_scenario("mixing", "formation.size=1")).run()
+    m = compute_metrics(log)
+    assert m["target_visible_all"] >= 0.95, m
+    assert final_centroid_error(log) <= 6.0, m
+
+
+@pytest.mark.parametrize("law", LAWS)
+def test_ros_nodes_follow_and_match_lockstep(law):
+    """The real nodes on one SingleThreadedExecutor, simulated time, one process."""
+    from formation_follower.nodes.inprocess import InProcessRun
+
+    sc = thesis_scenario(law)
+    run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        ros = run.run()
+    finally:
+        run.close()
+    check_follows(ros)
+    lock = LockstepSim(sc).run()
+    d = np.linalg.norm(ros.positions - lock.positions, axis=2)
+    rms = math.sqrt(float(np.nanmean(d**2)))
+    assert rms <= 0.1, rms
+    assert ros.wall_time < 60.0

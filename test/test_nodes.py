@@ -1,0 +1,111 @@
+"""The nodes as a user starts them: console scripts with --ros-args, parameters at run time."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+import rclpy
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import Parameter as ParameterMsg
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
+from sensor_msgs.msg import CameraInfo
+
+from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS
+from formation_follower.paths import config_dir
+
+CONFIG = config_dir()
+NODES = {
+    # module, topic it publishes, message type, QoS
+    "follower": ("follower_node", "/diagnostics", None, None),
+    "camera_simulator": ("camera_simulator_node", "/uav1/camera_info", CameraInfo,
+                         CAMERA_INFO_QOS),
+    "mpc_tracker": ("mpc_tracker_node", "/uav1/odometry", Odometry, SENSOR_QOS),
+    "target": ("target_node", "/target/odometry", Odometry, SENSOR_QOS),
+}
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(CONFIG.parent), env.get("PYTHONPATH", "")])
+    return env
+
+
+@pytest.fixture()
+def listener():
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    node = rclpy.create_node("test_listener", context=ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    yield node, ex
+    ex.shutdown()
+    node.destroy_node()
+    rclpy.shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("name", sorted(NODES))
+def test_console_script_starts_with_params_file_and_namespace(name, listener):
+    node, ex = listener
+    module, topic, msgtype, qos = NODES[name]
+    if msgtype is None:
+        from diagnostic_msgs.msg import DiagnosticArray as msgtype  # noqa: N813
+        from formation_follower.nodes.common import STATE_QOS as qos
+    got = []
+    node.create_subscription(msgtype, topic, got.append, qos)
+    cmd = [sys.executable, "-m", f"formation_follower.nodes.{module}", "--ros-args",
+           "--params-file", str(CONFIG / "mixing.yaml"), "-r", "__ns:=/uav1"]
+    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        deadline = time.monotonic() + 30.0
+        while not got and time.monotonic() < deadline and proc.poll() is None:
+            ex.spin_once(timeout_sec=0.1)
+        assert got, f"{name}: nothing on {topic}; exit {proc.poll()}"
+    finally:
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=20)
+    assert proc.returncode == 0, out
+    assert "Traceback" not in out, out
+
+
+def test_bad_parameter_file_is_one_line_exit_2(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("/**:\n  ros__parameters:\n    algorithm: sideways\n")
+    proc = subprocess.run([sys.executable, "-m", "formation_follower.nodes.follower_node",
+                           "--ros-args", "--params-file", str(bad)], env=_env(),
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr
+    err = [line for line in proc.stderr.splitlines() if "algorithm" in line]
+    assert len(err) == 1 and "sideways" in err[0] and "original" in err[0], proc.stderr
+
+
+def test_runtime_parameters_are_validated():
+    from formation_follower.nodes.follower_node import FollowerNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        node = FollowerNode(context=ctx, namespace="/uav2",
+                            parameter_overrides=[Parameter("algorithm", value="exact")])
+        assert node.params.law == "exact"
+        # default neighbours of a regular polygon: uav1 left, uav3 right (N = 3)
+        assert node.inputs.left_ring[0] == "uav1" and node.inputs.right_ring[0] == "uav3"
+        ok = node.set_parameters([Parameter("alpha", value=2.0),
+                                  Parameter("formationShapeWeight", value=-0.5)])
+        assert all(r.successful for r in ok)
+        assert node.core.params.alpha == 2.0 and node.core.params.formationShapeWeight == -0.5
+        bad = node.set_parameters([Parameter("expFiltConst", value=1.5)])
+        assert not bad[0].successful and "expFiltConst" in bad[0].reason
+        assert node.core.params.expFiltConst == 0.2
+        frozen = node.set_parameters([Parameter("tau_a", value=7)])
+        assert not frozen[0].successful and "cannot change while running" in frozen[0].reason
+        assert isinstance(ParameterMsg(), ParameterMsg)
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
