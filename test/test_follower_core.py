@@ -280,6 +280,18 @@ def test_neighbour_too_far_goes_to_the_intersection_with_hysteresis(law):
     assert out.mode == "target"
 
 
+def test_neighbours_lost_during_the_hysteresis_follows_the_target():
+    # bad shape at t0, then both neighbours vanish within distanceTimeout: there is no
+    # intersection to follow, so the candidate of (26) (the target) is used, not 'hold'
+    core = FollowerCore(params("original"))
+    px = (PP[0], PP[1] - 60.0)
+    assert core.step(inputs(t=1.0, pixel=px, nb=ideal_neighbours(left_scale=1.5))).mode == (
+        "intersection")
+    out = core.step(inputs(t=1.0 + DT, pixel=px))
+    assert out.mode == "target"
+    assert out.setpoint[0] > 0.0
+
+
 def test_shape_rules_too_close():
     close_nb = ideal_neighbours(left_scale=0.5)  # 3 m: zeta_L = -3
     naive = FollowerCore(params("original", intersectionRule="naive"))

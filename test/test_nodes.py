@@ -8,6 +8,7 @@ import time
 
 import pytest
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.context import Context
@@ -15,13 +16,13 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import CameraInfo
 
-from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS
+from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS, STATE_QOS
 from formation_follower.paths import config_dir
 
 CONFIG = config_dir()
 NODES = {
     # module, topic it publishes, message type, QoS
-    "follower": ("follower_node", "/diagnostics", None, None),
+    "follower": ("follower_node", "/diagnostics", DiagnosticArray, STATE_QOS),
     "camera_simulator": ("camera_simulator_node", "/uav1/camera_info", CameraInfo,
                          CAMERA_INFO_QOS),
     "mpc_tracker": ("mpc_tracker_node", "/uav1/odometry", Odometry, SENSOR_QOS),
@@ -52,9 +53,6 @@ def listener():
 def test_console_script_starts_with_params_file_and_namespace(name, listener):
     node, ex = listener
     module, topic, msgtype, qos = NODES[name]
-    if msgtype is None:
-        from diagnostic_msgs.msg import DiagnosticArray as msgtype  # noqa: N813
-        from formation_follower.nodes.common import STATE_QOS as qos
     got = []
     node.create_subscription(msgtype, topic, got.append, qos)
     cmd = [sys.executable, "-m", f"formation_follower.nodes.{module}", "--ros-args",

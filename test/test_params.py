@@ -266,6 +266,34 @@ def test_overrides_apply_over_the_file():
     assert "overrides" in msg and "beta" in msg
 
 
+def test_overrides_warn_only_about_themselves():
+    warnings: list[str] = []
+    load_params_file(CONFIG / "original.yaml", overrides={"alpha": 1.0}, warnings=warnings)
+    assert warnings == []  # the file has no unknown or no-effect key, alpha has an effect
+    warnings = []
+    load_params_file(CONFIG / "original.yaml", overrides={"alfa": 1.0, "samplingTime": 40.0},
+                     warnings=warnings)
+    assert len(warnings) == 2, warnings
+    assert "alfa" in warnings[0] and "samplingTime" in warnings[1]
+    # the file's own no-effect keys are reported once, not again for the overrides
+    warnings = []
+    load_params_file(CONFIG / "thesis_fig34.yaml", overrides={"alpha": 1.0}, warnings=warnings)
+    assert len(warnings) == 3, warnings
+
+
+def test_override_of_control_input_changes_the_law():
+    # figure 34 names the law by controlInput + controlOutput only: overriding one of
+    # them picks another law (the resolved 'algorithm' must not pin the old one)
+    p = load_params_file(CONFIG / "thesis_fig34.yaml",
+                         overrides={"controlInput": "relativeDifference"})
+    assert p.law == "exact"
+    p = load_params_file(CONFIG / "thesis_fig34.yaml", overrides={"algorithm": "original"})
+    assert p.law == "original"
+    # a file that states 'algorithm' keeps it: a contradicting override is refused
+    with pytest.raises(ParameterError):
+        load_params_file(CONFIG / "original.yaml", overrides={"controlInput": "relativeDifference"})
+
+
 def test_replace_validates():
     p = make_params({"algorithm": "exact"})
     assert p.replace(alpha=0.5).alpha == 0.5

@@ -23,6 +23,8 @@ body frame (docs/architecture.md).
 
 from __future__ import annotations
 
+import math
+from collections import Counter
 from dataclasses import dataclass, field
 
 from .camera import CameraIntrinsics, CameraModel, CameraMount
@@ -40,6 +42,7 @@ from .formation import (
 from .geometry import rotate2
 from .kalman import ConstantVelocityKF
 from .params import FollowerParams
+from .safety import geofence, keep_separation
 from .shaping import ExponentialFilter, clamp_length, deadband, mix, scale
 from .slope import slope_corrected_target
 from .thrust import exact_rule, magnitude, sign_rule
@@ -80,6 +83,9 @@ class FollowerInputs:
         Own attitude (ZYX), radians.
     pixel : (float, float) or None
         Target detection (u, v), raw image pixels, origin top-left; None when not seen.
+    pixel_pose : ((x, y, z), (roll, pitch, yaw)) or None
+        The UAV's pose when that image was taken (metres, world; radians); None: the
+        current pose.
     height : float or None
         Measured height above the ground under the UAV (range sensor), metres.
     left, right : NeighbourInput or None
@@ -94,6 +100,7 @@ class FollowerInputs:
     pitch: float = 0.0
     yaw: float = 0.0
     pixel: Vec2 | None = None
+    pixel_pose: tuple[Vec3, Vec3] | None = None
     height: float | None = None
     left: NeighbourInput | None = None
     right: NeighbourInput | None = None
@@ -144,6 +151,8 @@ class FollowerState:
     last_target: Vec3 | None = None
     target_kf: ConstantVelocityKF | None = None
     target_t: float | None = None
+    last_target_t: float | None = None
+    outlier_run: int = 0
     neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)
     ticks: int = 0
 
@@ -167,10 +176,12 @@ class FollowerCore:
         The camera (intrinsics from camera_info); the thesis camera by default.
     """
 
-    def __init__(self, params: FollowerParams, camera: CameraModel | None = None) -> None:
+    def __init__(self, params: FollowerParams, camera: CameraModel | None = None,
+                 rejected: Counter | None = None) -> None:
         self.params = params
         self.camera = camera or default_camera(params)
         self.state = self._fresh_state()
+        self.rejected: Counter[str] = Counter() if rejected is None else rejected
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
@@ -273,7 +284,7 @@ class FollowerCore:
         if p.law == "mixing":
             x_r = mix(offset_r if sees else None, p_c, p.formationShapeWeight, 1.0)  # (49)-(51)
             mode = "mixing" if (sees or p_c is not None) else "hold"
-        elif v is not None and not follow_p:
+        elif v is not None and (not follow_p or p_c is None):  # no point: target
             x_r, mode = x_c, "target"  # (26), first case
         elif p_c is not None:
             x_r, mode = p_c, "intersection"  # (26), second case
@@ -285,6 +296,9 @@ class FollowerCore:
         x_r = scale(x_r, p.beta)  # (27) / the beta of (49)
         x_r = s.filt(x_r)  # (31)
         x_r = clamp_length(x_r, p.maxSetpoint)
+        x_r = keep_separation(x_r, [c for c in (c_l, c_r) if c is not None], p.safetyDistance)
+        x_r = geofence(x_r, (own[0], own[1]), (p.geofenceMinX, p.geofenceMaxX, p.geofenceMinY,
+                                               p.geofenceMaxY))
 
         # ---- 6. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
@@ -324,21 +338,26 @@ class FollowerCore:
             (u, v), = cam.undistort_pixels(((u, v),))
             u, v = float(u), float(v)
         omega = inp.yaw
-        x_t = cam.reproject(u, v, inp.roll, inp.pitch, h)  # (40)-(45), heading frame
+        own = inp.position
+        # the pose when the image was taken: the tilt to compensate is that one (2.3.1)
+        img_pos, (roll, pitch, yaw_img) = inp.pixel_pose or (own, (inp.roll, inp.pitch, omega))
+        x_t = cam.reproject(u, v, roll, pitch, h)  # (40)-(45), heading frame
         if x_t is not None and p.useCorrectedTarget and left is not None and right is not None:
-            l_h = rotate2(left.rel[0], left.rel[1], -omega) + (left.rel[2],)
-            r_h = rotate2(right.rel[0], right.rel[1], -omega) + (right.rel[2],)
-            origin = cam.optical_centre_heading(inp.roll, inp.pitch)  # the ray's start
+            l_h = rotate2(left.rel[0], left.rel[1], -yaw_img) + (left.rel[2],)
+            r_h = rotate2(right.rel[0], right.rel[1], -yaw_img) + (right.rel[2],)
+            origin = cam.optical_centre_heading(roll, pitch)  # the ray's start
             x_t = slope_corrected_target(x_t, l_h, r_h, h, origin=origin) or x_t  # (52)-(56)
         estimate = None
         if x_t is not None:
-            rx, ry = rotate2(x_t[0], x_t[1], omega)
-            own = inp.position
-            estimate = (own[0] + rx, own[1] + ry, own[2] + x_t[2])
+            rx, ry = rotate2(x_t[0], x_t[1], yaw_img)
+            estimate = (img_pos[0] + rx, img_pos[1] + ry, img_pos[2] + x_t[2])
+            if self._is_outlier(estimate, inp.t):
+                return None, (0.0, 0.0), None, None
             if p.useTargetKalman:
                 estimate = self._filter_target(estimate, inp.t)
-                rx, ry = estimate[0] - own[0], estimate[1] - own[1]
-                x_t = rotate2(rx, ry, -omega) + (x_t[2],)
+            # the target relative to the UAV now, heading frame
+            rx, ry = estimate[0] - own[0], estimate[1] - own[1]
+            x_t = rotate2(rx, ry, -omega) + (estimate[2] - own[2],)
             s.last_target = estimate
         if p.law == "original":
             ex, ey = u - cam.intrinsics.cx, v - cam.intrinsics.cy  # centred error, 2.1.3
@@ -354,6 +373,25 @@ class FollowerCore:
         m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
         a_h = exact_rule(ox, oy, m)  # (47)-(48)
         return m, a_h, rotate2(ox, oy, omega), estimate
+
+    def _is_outlier(self, estimate: Vec3, t: float) -> bool:
+        """The jump gate: an estimate implausibly far from the last accepted one.
+
+        A single bad pixel would otherwise become a bad setpoint (DESIGN.md section 5).
+        After ``maxOutlierRun`` rejections in a row the estimate is taken: the target did
+        move (or the last one was the wrong one).
+        """
+        p, s = self.params, self.state
+        last, t_last = s.last_target, s.last_target_t
+        if last is not None and t_last is not None and s.outlier_run < p.maxOutlierRun:
+            radius = p.targetGate + p.maxTargetSpeed * max(0.0, t - t_last)
+            if math.hypot(estimate[0] - last[0], estimate[1] - last[1]) > radius:
+                s.outlier_run += 1
+                self.rejected["outlier"] += 1
+                return True
+        s.outlier_run = 0
+        s.last_target_t = t
+        return False
 
     def _filter_target(self, z: Vec3, t: float) -> Vec3:
         s = self.state

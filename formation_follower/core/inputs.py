@@ -17,7 +17,7 @@ next one in the ring takes its place: the ring closes (DESIGN.md, issue
 from __future__ import annotations
 
 import math
-from collections import Counter
+from collections import Counter, deque
 from dataclasses import dataclass
 
 from .follower import FollowerInputs, NeighbourInput
@@ -47,23 +47,28 @@ class InputBuffer:
         Names of the UAVs to this UAV's left (nearest first) and right.
     image_size : (int, int)
         Width and height of the image, pixels (detections outside are refused).
+    rejected : Counter, optional
+        The counter of dropped inputs by kind (shared with the core's outlier gate).
     """
 
     def __init__(self, delay_threshold: float, detection_timeout: float = 0.1,
                  left_ring: tuple[str, ...] = (), right_ring: tuple[str, ...] = (),
-                 image_size: tuple[int, int] = (1280, 720)) -> None:
+                 image_size: tuple[int, int] = (1280, 720),
+                 rejected: Counter | None = None) -> None:
         self.delay_threshold = delay_threshold
         self.detection_timeout = detection_timeout
         self.left_ring = tuple(left_ring)
         self.right_ring = tuple(right_ring)
         self.image_size = image_size
-        self.rejected: Counter[str] = Counter()
+        self.rejected: Counter[str] = Counter() if rejected is None else rejected
+        self.pose_history = 128  # own poses kept, to look up the pose of an image
         self.last_reason: str = ""
         self.reset()
 
     def reset(self) -> None:
         """Forget every sample (a backwards jump of the clock)."""
         self.own: Sample | None = None
+        self.poses: deque[tuple] = deque(maxlen=self.pose_history)
         self.detection: Sample | None = None
         self.height: Sample | None = None
         self.odom: dict[str, Sample] = {}
@@ -100,6 +105,7 @@ class InputBuffer:
             return self._reject("odometry", why)
         roll, pitch, yaw = euler_from_quat(*quat)
         self.own = Sample(stamp, (pos, (roll, pitch, yaw), (vel[0], vel[1])))
+        self.poses.append((stamp, pos, (roll, pitch, yaw)))
         return None
 
     def add_detection(self, stamp: float, now: float, u: float, v: float) -> str | None:
@@ -170,9 +176,17 @@ class InputBuffer:
         left, right = self.neighbours(now)
         return FollowerInputs(
             t=now, position=pos, roll=roll, pitch=pitch, yaw=yaw,
-            pixel=det.value if det else None, height=hgt,
+            pixel=det.value if det else None, pixel_pose=self.pose_at(det.stamp) if det else None,
+            height=hgt,
             left=self._neighbour(left, pos, now), right=self._neighbour(right, pos, now),
             velocity=vel)
+
+    def pose_at(self, stamp: float) -> tuple | None:
+        """Own (position, (roll, pitch, yaw)) stamped at or just before ``stamp``, or None."""
+        for t, pos, rpy in reversed(self.poses):
+            if t <= stamp + 1e-9:
+                return pos, rpy
+        return None
 
     def _neighbour(self, name: str | None, own: tuple, now: float) -> NeighbourInput | None:
         if name is None:

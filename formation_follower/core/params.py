@@ -192,6 +192,19 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        min=0.0, min_open=True, runtime=True),
     _S("maxHeadingChange", float, 0.5, "rad", "safety bound on the heading change per tick",
        min=0.0, max=math.pi, runtime=True),
+    _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
+       "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
+    _S("geofenceMinX", float, -1.0e4, "m", "geofence box, world frame: minimum x"),
+    _S("geofenceMaxX", float, 1.0e4, "m", "geofence box, world frame: maximum x"),
+    _S("geofenceMinY", float, -1.0e4, "m", "geofence box, world frame: minimum y"),
+    _S("geofenceMaxY", float, 1.0e4, "m", "geofence box, world frame: maximum y"),
+    _S("targetGate", float, 1.5, "m", "a target estimate farther than this (plus "
+       "maxTargetSpeed times the time since the last one) from the last is an outlier",
+       min=0.0, min_open=True),
+    _S("maxTargetSpeed", float, 5.0, "m/s", "fastest plausible target speed (outlier gate)",
+       min=0.0),
+    _S("maxOutlierRun", int, 5, "samples", "after this many gated detections in a row the "
+       "next is accepted (the target did move)", min=0, max=1000),
     _S("delayThreshold", float, 0.8, "s", "data older than this is ignored", min=0.0,
        min_open=True),
     # --- sources (informational here) ---
@@ -348,6 +361,12 @@ def _check_combinations(out: dict[str, Any], where: str) -> None:
     if not (c11 > 0 and c11 * c22 - c12 * c21 > 0):
         raise ParameterError(
             f"{prefix}c11..c22 = {c11}, {c12}, {c21}, {c22}: Sigma_m must be positive definite")
+    if not (out["geofenceMinX"] < out["geofenceMaxX"]
+            and out["geofenceMinY"] < out["geofenceMaxY"]):
+        raise ParameterError(
+            f"{prefix}geofence x [{out['geofenceMinX']}, {out['geofenceMaxX']}], y "
+            f"[{out['geofenceMinY']}, {out['geofenceMaxY']}]: each minimum must be below its "
+            "maximum")
     if out["formationAltitude"] <= out["supposedInitialHeight"]:
         raise ParameterError(
             f"{prefix}formationAltitude = {out['formationAltitude']}: must be above "
@@ -433,10 +452,19 @@ def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = Non
         values = extract_ros_parameters(doc, node_name)
     except ParameterError as e:
         raise ParameterError(f"{path}: {e}") from None
-    params = make_params(values, where=str(path), warnings=warnings)
+    found: list[str] = []
+    params = make_params(values, where=str(path), warnings=found)
     if overrides:
-        params = make_params({**params.values, **overrides}, where=f"{path} (overrides)",
-                             warnings=warnings)
+        # over the file's own values, not the resolved ones: those hold every key (each
+        # no-effect key would warn again) and a resolved algorithm (an override of
+        # controlInput alone would contradict it)
+        more: list[str] = []
+        params = make_params({**values, **overrides}, where=f"{path} (overrides)",
+                             warnings=more)
+        seen = {w.removeprefix(f"{path}: ") for w in found}
+        found += [w for w in more if w.removeprefix(f"{path} (overrides): ") not in seen]
+    if warnings is not None:
+        warnings.extend(found)
     return params
 
 

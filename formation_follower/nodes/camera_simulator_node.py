@@ -29,6 +29,7 @@ from .common import (
     declare,
     odometry_pose,
     spin_node,
+    stamp_seconds,
     time_msg,
     uav_index,
 )
@@ -109,7 +110,7 @@ class CameraSimulatorNode(FFNode):
         if sum(c * c for c in quat) < 1e-6:
             self.rejects("odometry", "zero quaternion")
             return
-        self.own = (pos, quat)
+        self.own = (pos, quat, stamp_seconds(msg.header.stamp))
 
     def _on_target(self, msg: Odometry) -> None:
         self.target, _, _ = odometry_pose(msg)
@@ -117,8 +118,8 @@ class CameraSimulatorNode(FFNode):
     def _tick(self) -> None:
         if self.own is None or self.target is None:
             return
-        t = self._now()
-        pos, quat = self.own
+        # the image is stamped with the pose it was taken from (its exposure time)
+        pos, quat, t = self.own
         rng = Range()
         rng.header.stamp = time_msg(t)
         rng.header.frame_id = f"{self.uav}/range"
@@ -130,7 +131,7 @@ class CameraSimulatorNode(FFNode):
         if px is None:
             return
         if self.latency > 0.0:
-            self.queue.append((t + self.latency, t, px))
+            self.queue.append((self._now() + self.latency, t, px))
         else:
             self._publish(t, px)
 

@@ -79,9 +79,9 @@ class FollowerNode(FFNode):
         self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
                                    "shared velocity")
         self.frame_rel = f"{self.uav}/relative"
-        self.core = FollowerCore(self.params)
         self.inputs = InputBuffer(self.params.delayThreshold, det_timeout,
                                   tuple(n for n in left if n), tuple(n for n in right if n))
+        self.core = FollowerCore(self.params, rejected=self.inputs.rejected)
         self.rejects = Rejects(self, self.inputs.rejected)
         self._camera_info_key = None
         self.last_output = None

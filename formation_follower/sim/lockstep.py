@@ -54,7 +54,7 @@ class Agent:
     core: FollowerCore
     inputs: InputBuffer
     kill_at: float = math.inf
-    last_odometry: tuple | None = None  # (pos, quat) delivered to its camera
+    last_odometry: tuple | None = None  # (pos, quat, stamp) delivered to its camera
     delayed: list = field(default_factory=list)  # (deliver_t, stamp, u, v)
     drop_rng: random.Random | None = None  # simulated loss of neighbour messages
 
@@ -90,7 +90,8 @@ class LockstepSim:
                                     scenario.formation.altitude, REFERENCE_TIMEOUT),
                 camera=cam, core=core,
                 inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
-                                   u.right_ring, (w.intrinsics.width, w.intrinsics.height)),
+                                   u.right_ring, (w.intrinsics.width, w.intrinsics.height),
+                                   rejected=core.rejected),
                 kill_at=kills.get(u.index, math.inf),
                 drop_rng=random.Random(scenario.seed + u.index)))
         self.by_name = {a.name: a for a in self.agents}
@@ -110,14 +111,15 @@ class LockstepSim:
         out.append(("odometry", a, stamp, tuple(float(c) for c in pos), quat,
                     tuple(float(c) for c in vel)))
 
-    def _camera_tick(self, a: Agent, stamp: float, out: list) -> None:
+    def _camera_tick(self, a: Agent, out: list) -> None:
         if a.last_odometry is None or self.target_pos is None:
             return
-        pos, quat = a.last_odometry
-        out.append(("range", a, stamp, a.camera.height(pos)))
+        pos, quat, pose_stamp = a.last_odometry
+        # the image is stamped with the pose it was taken from (its exposure time)
+        out.append(("range", a, pose_stamp, a.camera.height(pos)))
         px = a.camera.detect(pos, quat, self.target_pos)
         if px is not None:
-            out.append(("detection", a, stamp, px))
+            out.append(("detection", a, pose_stamp, px))
 
     def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
         inp = a.inputs.assemble(t)
@@ -141,7 +143,7 @@ class LockstepSim:
             elif kind == "odometry":
                 _, _, stamp, pos, quat, vel = item
                 rec.add("odometry", a.index, stamp, *pos)
-                a.last_odometry = (pos, quat)
+                a.last_odometry = (pos, quat, stamp)
                 a.inputs.add_odometry(stamp, t, pos, quat, vel)
                 for b in self.watchers[a.name]:
                     if not self._dropped(b):
@@ -151,7 +153,7 @@ class LockstepSim:
             elif kind == "detection":
                 _, _, stamp, (u, v) = item
                 if latency > 0.0:
-                    a.delayed.append((stamp + latency, stamp, u, v))
+                    a.delayed.append((t + latency, stamp, u, v))
                 else:
                     rec.add("detection", a.index, stamp, u, v)
                     a.inputs.add_detection(stamp, t, u, v)
@@ -208,7 +210,7 @@ class LockstepSim:
                     self._tracker_tick(a, t, stamp, out)
             if "camera" in due:
                 for a in live:
-                    self._camera_tick(a, stamp, out)
+                    self._camera_tick(a, out)
             if "follower" in due:
                 for a in live:
                     self._follower_tick(a, t, stamp, out)

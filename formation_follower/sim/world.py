@@ -95,7 +95,8 @@ def build_world(scenario: Scenario, reach: int = 2,
     uavs = []
     for i, (x, y, yaw) in enumerate(initial_formation(scenario), start=1):
         z = terrain.height(x, y) + scenario.formation.altitude
-        left, right = ring_names(i, n, reach)
+        # a follower told formationSize 1 flies alone (the baseline): no ring members
+        left, right = ring_names(i, n, reach) if params.formationSize > 1 else ((), ())
         uavs.append(UAVSetup(i, f"uav{i}", (x, y, z, yaw), params, left, right))
     return World(scenario, terrain, path, uavs, CameraIntrinsics.thesis_default(),
                  Constraints.named(scenario.tracker.constraints))

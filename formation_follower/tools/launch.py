@@ -9,7 +9,7 @@ calls :func:`run_multiprocess` too). It
    the UAV's follower, camera simulator and tracker merged) and ``DIR/params/target.yaml``;
 2. starts one ``uav_stack`` process per UAV (``--ros-args --params-file
    DIR/params/uav<i>.yaml -r __ns:=/uav<i>``; or K UAVs per process with
-   ``--uavs-per-process K``), one ``target_node`` and one recorder (the
+   ``--uavs-per-process K``), one target (``TargetNode``) and one recorder (the
    ``recorder_node``'s :class:`RecorderNode` wrapped by :func:`recorder_main`, which also
    saves the metric streams on exit), each in its own session (process group), with
    its output in ``DIR/logs/<name>.log``;
@@ -44,7 +44,7 @@ import sys
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +61,12 @@ PACKAGE_PARENT = Path(__file__).resolve().parents[2]
 #: The recorder child: ``RecorderNode`` plus the discovery check and the stream file.
 RECORDER_CODE = ("import sys; from formation_follower.tools.launch import recorder_main; "
                  "sys.exit(recorder_main(sys.argv))")
+#: The target child: ``TargetNode`` spun by ``uav_stack.run_nodes`` (an ordered shutdown on
+#: SIGINT; ``spin_node`` of ``nodes/common.py`` lets rclpy's signal handler invalidate the
+#: context under a publishing timer callback, which can end the process with status 1).
+TARGET_CODE = ("import sys; from formation_follower.nodes.uav_stack import run_nodes; "
+               "from formation_follower.nodes.target_node import TargetNode; "
+               "sys.exit(run_nodes(lambda: [TargetNode()], sys.argv, 'target'))")
 STREAMS_FILE = "streams.npz"
 REJECTED_FILE = "rejected.json"
 READY_FILE = "ready.json"
@@ -162,11 +168,10 @@ def recorder_main(args: list[str] | None = None) -> int:
     ``--expect FILE`` (JSON of :func:`discovery_expectations`) and ``--ready FILE``: once
     the graph holds what FILE expects, the wall-clock time is written to the ready file.
     """
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
     from rclpy.utilities import remove_ros_args
 
     from ..nodes.recorder_node import RecorderNode
+    from ..nodes.uav_stack import run_nodes
 
     argv = list(sys.argv if args is None else args)
     ap = argparse.ArgumentParser(prog="recorder")
@@ -175,53 +180,51 @@ def recorder_main(args: list[str] | None = None) -> int:
     ap.add_argument("--no-qos-events", action="store_true")
     opts = ap.parse_args(remove_ros_args(argv)[1:])
     expect = json.loads(opts.expect.read_text()) if opts.expect else None
-    rclpy.init(args=argv)
-    node = None
-    code = 0
-    try:
+
+    def make() -> list:
         node = RecorderNode(qos_events=not opts.no_qos_events)
-        if expect is not None and opts.ready is not None:
-            t0 = time.time()
-            state = {"last_log": t0}
+        if expect is None or opts.ready is None:
+            return [node]
+        t0 = time.time()
+        last_log = [t0]
 
-            def check() -> None:
-                miss = _missing(node, expect)
-                now = time.time()
-                if not miss:
-                    tmp = opts.ready.with_suffix(".tmp")
-                    tmp.write_text(json.dumps({"time": now, "waited": now - t0}))
-                    tmp.replace(opts.ready)  # atomic: the launcher never reads half a file
-                    node.get_logger().info(f"discovery complete after {now - t0:.2f} s")
-                    timer.cancel()
-                elif now - state["last_log"] >= 2.0:
-                    state["last_log"] = now
-                    node.get_logger().info(f"waiting for {len(miss)}: {'; '.join(miss[:4])}")
+        def check() -> None:
+            miss = _missing(node, expect)
+            now = time.time()
+            if not miss:
+                tmp = opts.ready.with_suffix(".tmp")
+                tmp.write_text(json.dumps({"time": now, "waited": now - t0}))
+                tmp.replace(opts.ready)  # atomic: the launcher never reads half a file
+                node.get_logger().info(f"discovery complete after {now - t0:.2f} s")
+                timer.cancel()
+            elif now - last_log[0] >= 2.0:
+                last_log[0] = now
+                node.get_logger().info(f"waiting for {len(miss)}: {'; '.join(miss[:4])}")
 
-            timer = node.create_timer(0.05, check)
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as e:
-        print(f"recorder: {e}", file=sys.stderr)
-        code = 2
-    finally:
-        if node is not None:
-            node.close()
-            out = node.get_parameter("out_dir").value
-            if out:
-                node.streams.save(Path(out) / STREAMS_FILE)
-                (Path(out) / REJECTED_FILE).write_text(json.dumps(
-                    {"total": node.rejected_total(), "by_follower": node.rejected}))
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+        timer = node.create_timer(0.05, check)
+        return [node]
+
+    def save(nodes: list) -> None:
+        if not nodes:
+            return
+        node = nodes[0]
+        node.close()  # the bag
+        out = node.get_parameter("out_dir").value
+        if out:
+            node.streams.save(Path(out) / STREAMS_FILE)
+            (Path(out) / REJECTED_FILE).write_text(json.dumps(
+                {"total": node.rejected_total(), "by_follower": node.rejected}))
+
+    return run_nodes(make, argv, "recorder", on_exit=save)
 
 
 # ----------------------------------------------------------------------- children
 
 
-def _pdeathsig() -> None:  # pragma: no cover - runs in the child between fork and exec
-    """Ask the kernel for SIGTERM when the launcher dies (Linux)."""
+def _child_setup() -> None:  # pragma: no cover - runs in the child between fork and exec
+    """Default SIGINT (a launcher started in the background ignores it, and the child
+    would inherit that); SIGTERM from the kernel when the launcher dies (Linux)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     try:
         ctypes.CDLL(None, use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     except Exception:
@@ -312,24 +315,27 @@ class Child:
                else f"exit status {self.returncode}")
         return f"{self.name} (pid {self.pid}) {how}; {self.log}:\n{self.tail()}"
 
-    def summary(self, run_seconds: float) -> dict:
-        """Exit code, CPU and memory figures for the info dict."""
+    def summary(self, start_time: float, stop_time: float) -> dict:
+        """Exit code, CPU and memory figures for the info dict; ``run_*`` cover the run
+        window from ``start_time`` to ``stop_time`` (wall clock) or to its end."""
         ru = self.rusage
         cpu = (ru.ru_utime + ru.ru_stime) if ru is not None else None
         life = (self.ended or time.time()) - self.started
-        run_cpu = (self.cpu_at_stop - self.cpu_at_start
-                   if self.cpu_at_start is not None and self.cpu_at_stop is not None else None)
+        stop_cpu = self.cpu_at_stop if self.cpu_at_stop is not None else cpu
+        run_cpu = (stop_cpu - self.cpu_at_start
+                   if self.cpu_at_start is not None and stop_cpu is not None else None)
+        run_s = min(stop_time, self.ended or stop_time) - start_time
         return {
             "pid": self.pid,
             "uavs": list(self.uavs),
             "exit_code": self.returncode,
             "died_early": self.died_early,
             "fault_killed_at": self.fault_killed_at,
-            "cpu_s": cpu,  # whole life, startup included
+            "cpu_s": cpu,  # whole life, startup and shutdown included
             "cpu_percent": 100.0 * cpu / life if cpu is not None and life > 0 else None,
-            "run_cpu_s": run_cpu,  # start time .. stop (or its kill)
-            "run_cpu_percent": (100.0 * run_cpu / run_seconds
-                                if run_cpu is not None and run_seconds > 0 else None),
+            "run_cpu_s": run_cpu,
+            "run_cpu_percent": (100.0 * run_cpu / run_s
+                                if run_cpu is not None and run_s > 0 else None),
             "peak_rss_mb": ru.ru_maxrss / 1024.0 if ru is not None else None,  # KiB on Linux
             "wall_s": life,
             "log": str(self.log),
@@ -360,7 +366,7 @@ class ProcessSet:
             child.popen = subprocess.Popen(
                 child.argv, stdin=subprocess.DEVNULL, stdout=fh, stderr=subprocess.STDOUT,
                 env=self.env, start_new_session=True,
-                preexec_fn=_pdeathsig if sys.platform.startswith("linux") else None)
+                preexec_fn=_child_setup if sys.platform.startswith("linux") else None)
         child.started = time.time()
         self.children.append(child)
         return child
@@ -571,7 +577,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
                 argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params)]
             child = procs.spawn(name, argv, g)
             by_uav.update({i: child for i in g})
-        procs.spawn("target", [py, "-m", "formation_follower.nodes.target_node", "--ros-args",
+        procs.spawn("target", [py, "-c", TARGET_CODE, "--ros-args",
                                "--params-file", str(files["target"])])
 
         # -- discovery
@@ -625,6 +631,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
                 progress(min(t, duration))
             next_kill = start_time + kills[0][0] if kills else end
             time.sleep(max(0.0, min(0.05, next_kill - time.time(), end - time.time())))
+        stop_time = time.time()
         for c in procs.running():
             c.cpu_at_stop = proc_cpu_seconds(c.pid)
         procs.stop()
@@ -635,8 +642,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     info["exit_codes"] = {c.name: c.returncode for c in procs.children}
     info["died_early"] = [c.name for c in procs.children if c.died_early]
     for c in procs.children:
-        run_s = (c.fault_killed_at if c.fault_killed_at is not None else duration + extra_time)
-        info["processes"][c.name] = c.summary(run_s)
+        info["processes"][c.name] = c.summary(start_time, stop_time)
     if not (out / STREAMS_FILE).exists():
         raise LaunchError(f"the recorder saved no {STREAMS_FILE}: {recorder.report()}")
     streams = StreamRecorder.load(out / STREAMS_FILE).shifted(-start_time)
@@ -646,7 +652,8 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     snap_to_ticks(streams, rate)
     ticks = np.arange(1, int(round(duration * rate)) + 1) / rate
     info["bag"] = str(out / "run.mcap") if (out / "run.mcap").exists() else None
-    info["wall_time"] = time.time() - wall0
+    info["run_wall_s"] = stop_time - start_time  # duration + extra_time (+ loop jitter)
+    info["wall_time"] = time.time() - wall0  # launch to results: startup, run, shutdown
     log = streams.to_runlog(ticks, sc.formation.side, (world.intrinsics.cx, world.intrinsics.cy),
                             DETECTION_TIMEOUT, rejected=rejected.get("total", {}),
                             sim_time=duration, wall_time=info["wall_time"])

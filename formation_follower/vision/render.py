@@ -616,3 +616,75 @@ def render_scene(K, D, width, height, scene: Scene, rng: np.random.Generator,
     return render_frame(K, D, width, height, scene.p_c, scene.R_w_cv, scene.markers,
                         background=scene.background, blur_sigma=scene.blur_sigma,
                         noise_std=scene.noise_std, rng=rng, **kwargs)
+
+
+@dataclass
+class FrameTruth:
+    """Detections of one frame against its ground truth.
+
+    Attributes
+    ----------
+    size_px : np.ndarray, shape (M,)
+        Largest extent of each pattern's outer circle, pixels.
+    found : np.ndarray, shape (M,), bool
+        A detection lies within ``max(3, 0.25 size)`` px of the true centre pixel.
+    centre_err_px : np.ndarray, shape (M,)
+        Distance of the matched detection's (u, v) from ``true_pixel``, pixels (NaN if
+        not found).
+    range_err : np.ndarray, shape (M,)
+        ``|position - truth| / |truth|`` of the matched detection (optical frame).
+    id_ok : np.ndarray, shape (M,), bool
+        The matched detection's id equals the pattern's id.
+    false_positives : int
+        Detections matched to no pattern.
+    """
+
+    size_px: np.ndarray
+    found: np.ndarray
+    centre_err_px: np.ndarray
+    range_err: np.ndarray
+    id_ok: np.ndarray
+    false_positives: int
+
+
+def match_truth(K: np.ndarray, D: np.ndarray | None, scene: Scene, detections: list) -> FrameTruth:
+    """Match detections (objects with ``u``, ``v``, ``position``, ``id``) to a scene's truth.
+
+    Parameters
+    ----------
+    K, D
+        The camera.
+    scene : Scene
+    detections : list
+        Detector output.
+
+    Returns
+    -------
+    FrameTruth
+    """
+    M = len(scene.markers)
+    found = np.zeros(M, bool)
+    cerr = np.full(M, np.nan)
+    rerr = np.full(M, np.nan)
+    id_ok = np.zeros(M, bool)
+    used = set()
+    if M:
+        C = np.array([m.centre for m in scene.markers])
+        uv = true_pixel(K, D, scene.p_c, scene.R_w_cv, C)
+        X = world_to_optical(scene.p_c, scene.R_w_cv, C)
+        for j, m in enumerate(scene.markers):
+            best, bi = max(3.0, 0.25 * float(scene.size_px[j])), None
+            for i, d in enumerate(detections):
+                e = float(np.hypot(d.u - uv[j, 0], d.v - uv[j, 1]))
+                if i not in used and e < best:
+                    best, bi = e, i
+            if bi is None:
+                continue
+            used.add(bi)
+            d = detections[bi]
+            found[j] = True
+            cerr[j] = best
+            rerr[j] = float(np.linalg.norm(np.asarray(d.position) - X[j]) / np.linalg.norm(X[j]))
+            id_ok[j] = d.id == m.pattern.id
+    return FrameTruth(np.asarray(scene.size_px, float), found, cerr, rerr, id_ok,
+                      len(detections) - len(used))

@@ -315,6 +315,8 @@ class WhyconDetector:
         self._calls = 0
         #: set to a list to collect (reason, candidate box) of rejected candidates
         self.rejections: list[tuple[str, tuple[int, ...]]] | None = None
+        #: how the last call searched: "full", "window" or "fallback" (window, then full)
+        self.last_search = "full"
 
     @classmethod
     def from_pattern(cls, K, D, width, height, pattern: WhyconPattern,
@@ -340,7 +342,8 @@ class WhyconDetector:
         Returns
         -------
         list of Detection
-            Possibly empty, largest first.
+            Possibly empty, largest first. The windows around this call's detections
+            are searched first on the next call; the full frame when they hold nothing.
         """
         img = np.asarray(image)
         if img.dtype != np.uint8 or img.shape != (self.height, self.width):
@@ -351,11 +354,15 @@ class WhyconDetector:
         cfg = self.config
         dets: list[Detection] = []
         periodic = cfg.full_frame_period and self._calls % cfg.full_frame_period == 0
+        self.last_search = "full"
         if self._windows and not periodic:
+            self.last_search = "window"
             for win in self._windows:
                 dets.extend(self._detect_region(img, win))
             dets = _dedupe(dets)
         if not dets:
+            if self.last_search == "window":
+                self.last_search = "fallback"
             dets = self._detect_region(img, (0, 0, self.width, self.height))
         self._windows = [self._window(d) for d in dets]
         return dets
@@ -370,64 +377,72 @@ class WhyconDetector:
                 min(self.height, int(np.ceil(cy + half))))
 
     def _detect_region(self, img: np.ndarray, win: tuple[int, int, int, int]) -> list[Detection]:
+        """Candidates (dark regions with a hole) of one searched region, verified."""
         cfg = self.config
         x0, y0, x1, y1 = win
         sub = img[y0:y1, x0:x1]
-        if sub.size < 16:
+        if min(sub.shape) < 4:
             return []
         dark = _local_dark(sub, cfg.local_window_px, cfg.min_contrast)
-        n, lab, st, cen = cv2.connectedComponentsWithStats(dark, connectivity=8)
-        if n <= 1:
+        # two-level hierarchy: outer boundaries of dark regions and their holes
+        contours, hier = cv2.findContours(dark, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
+        if hier is None:
             return []
-        st, cen = st[1:], cen[1:]
-        w, h, area = st[:, 2], st[:, 3], st[:, 4]
-        ratio = self.pattern.area_ratio
-        big = np.maximum(w, h)
-        ok = (big >= cfg.min_diameter_px) & (np.minimum(w, h) >= cfg.min_minor_px)
-        # ring area over its box: pi/4 (1 - ratio) for a circle, lower when rotated
-        fill = area / np.maximum(w * h, 1)
-        ok &= (fill > 0.2) & (fill < np.pi / 4 * (1.0 - ratio) * (1.0 + cfg.ratio_tolerance))
-        # the centroid of a ring lies in its (bright) centre
-        ci = np.clip(np.rint(cen[:, 1]).astype(int), 0, sub.shape[0] - 1)
-        cj = np.clip(np.rint(cen[:, 0]).astype(int), 0, sub.shape[1] - 1)
-        ok &= dark[ci, cj] == 0
-        # not cut by the searched region's border
-        ok &= (st[:, 0] > 0) & (st[:, 1] > 0) & (st[:, 0] + w < sub.shape[1]) & (
-            st[:, 1] + h < sub.shape[0])
-        idx = np.flatnonzero(ok)
-        idx = idx[np.argsort(-area[idx])][: cfg.max_candidates]
+        hier = hier[0]
+        cands = []
+        for i in np.flatnonzero((hier[:, 3] < 0) & (hier[:, 2] >= 0)):
+            bx, by, bw, bh = cv2.boundingRect(contours[i])
+            if max(bw, bh) < cfg.min_diameter_px or min(bw, bh) < cfg.min_minor_px:
+                continue
+            if bx == 0 or by == 0 or bx + bw == sub.shape[1] or by + bh == sub.shape[0]:
+                continue  # cut by the searched region's border
+            # the largest hole must be a fair part of the region (a ring's centre)
+            hole, j = 0.0, int(hier[i, 2])
+            while j >= 0:
+                hole = max(hole, cv2.contourArea(contours[j]))
+                j = int(hier[j, 0])
+            if hole < 0.25 * self.pattern.area_ratio * cv2.contourArea(contours[i]):
+                continue
+            seed = contours[i][0, 0]
+            cands.append((bw * bh, (bx, by, bw, bh), (int(seed[0]), int(seed[1]))))
+        cands.sort(key=lambda c: -c[0])
         out = []
-        for i in idx:
-            d = self._verify(img, lab, int(i) + 1, st[i], (x0, y0))
+        for _, rect, seed in cands[: cfg.max_candidates]:
+            d = self._verify(img, dark, rect, seed, (x0, y0))
             if d is not None:
                 out.append(d)
         return _dedupe(out)
 
     # ------------------------------------------------------------ verification
-    def _verify(self, img: np.ndarray, lab: np.ndarray, k: int, st: np.ndarray,
-                origin: tuple[int, int]) -> Detection | None:
+    def _verify(self, img: np.ndarray, dark_region: np.ndarray, rect: tuple[int, ...],
+                seed: tuple[int, int], origin: tuple[int, int]) -> Detection | None:
         """Verify one dark region and measure it.
 
         Parameters
         ----------
         img : np.ndarray, shape (H, W), uint8
             The whole raw image.
-        lab : np.ndarray
-            Labels of the searched region; ``k`` is the candidate.
-        st : np.ndarray, shape (5,)
-            Its stats (x, y, w, h, area) in the searched region.
+        dark_region : np.ndarray, uint8
+            The dark mask of the searched region.
+        rect : tuple of int
+            (x, y, w, h) of the candidate in the searched region.
+        seed : tuple of int
+            (x, y) of a pixel of the candidate in the searched region.
         origin : tuple of int
             (x, y) of the searched region in the image.
         """
         cfg = self.config
         ox, oy = origin
-        bx, by, bw, bh = (int(s) for s in st[:4])
+        bx, by, bw, bh = rect
+        st = (bx + ox, by + oy, bw, bh)
         m = max(3, int(0.15 * max(bw, bh)) + 2)
         lx0, ly0 = max(0, bx - m), max(0, by - m)
-        lx1, ly1 = min(lab.shape[1], bx + bw + m), min(lab.shape[0], by + bh + m)
+        lx1 = min(dark_region.shape[1], bx + bw + m)
+        ly1 = min(dark_region.shape[0], by + bh + m)
         rx0, ry0 = lx0 + ox, ly0 + oy  # the box in the image
         roi = img[ry0:ry0 + (ly1 - ly0), rx0:rx0 + (lx1 - lx0)]
-        ring0 = lab[ly0:ly1, lx0:lx1] == k
+        _, L1 = cv2.connectedComponents(dark_region[ly0:ly1, lx0:lx1], connectivity=8)
+        ring0 = L1 == L1[seed[1] - ly0, seed[0] - lx0]
         # grey levels: the ink, and the paper just outside the ring
         B = float(np.median(roi[ring0]))
         _, L0 = cv2.connectedComponents((~ring0).view(np.uint8), connectivity=4)
@@ -578,16 +593,18 @@ def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray
     Returns
     -------
     np.ndarray, shape (h, w), uint8
-        1 where dark.
+        255 where dark, else 0.
     """
     sm = cv2.blur(img, (3, 3))  # the grey range of sensor noise alone stays small
     kx = cv2.getStructuringElement(cv2.MORPH_RECT, (window, 1))
     ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, window))
     hi = cv2.dilate(cv2.dilate(sm, kx), ky)
     lo = cv2.erode(cv2.erode(sm, kx), ky)
-    mid = cv2.addWeighted(hi, 0.5, lo, 0.5, 0.0)
-    dark = (sm < mid) & (cv2.subtract(hi, lo) >= min_contrast)
-    return dark.view(np.uint8)
+    # sm < (hi + lo) / 2  <=>  sm - lo < hi - sm (both >= 0, no overflow)
+    dark = cv2.compare(cv2.subtract(sm, lo), cv2.subtract(hi, sm), cv2.CMP_LT)
+    _, ranged = cv2.threshold(cv2.subtract(hi, lo), float(min_contrast) - 0.5, 255,
+                              cv2.THRESH_BINARY)
+    return cv2.bitwise_and(dark, ranged)
 
 
 def _border_labels(L: np.ndarray) -> np.ndarray:

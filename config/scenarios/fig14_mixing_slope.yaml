@@ -1,0 +1,24 @@
+# Thesis figure 14: 3 UAVs, the mixing law, w = 0.0, beta 1.5, moving upwards on a slanted plane (slope 0.1 along x), the slope correction (52)-(56) on.
+duration: 60.0
+seed: 0
+formation:
+  size: 3
+  side: 6.0
+  altitude: 7.0
+target:
+  height: 3.0
+  path:
+    type: waypoints
+    points: [[0.0, 0.0], [32.0, 0.0], [0.0, 0.0]]
+    speed: 0.8
+    pauses: [[40.0, 10.0]]
+terrain: {type: plane, slope: [0.1, 0.0]}
+follower:
+  file: mixing.yaml
+  overrides: {formationShapeWeight: 0.0, beta: 1.5, useCorrectedTarget: true}
+camera:
+  noise_px: 0.0
+  rate: 30.0
+  render: false
+tracker:
+  constraints: medium
