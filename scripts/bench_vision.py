@@ -149,8 +149,17 @@ def _aruco_texture(dictionary, ident, white, black, paper):
 
 def render_aruco_scene(scene, dictionary, ids, noise_seed):
     """The scene with an ArUco / AprilTag marker (side = the WhyCon outer diameter, on
-    the same white sheet) in place of each WhyCon pattern; (H, W) uint8."""
+    the same white sheet) in place of each WhyCon pattern.
+
+    Returns
+    -------
+    image : np.ndarray, shape (H, W), uint8
+    centres : np.ndarray, shape (M, 2)
+        Where the warp puts each marker's centre (the diagonals of its projected sheet
+        corners), the ground truth of this rendering, pixels.
+    """
     img = scene.background.astype(np.float32).copy()
+    centres = np.zeros((len(scene.markers), 2))
     S2 = np.array([[2.0, 0.0, 0.5], [0.0, 2.0, 0.5], [0.0, 0.0, 1.0]])
     order = np.argsort([-np.linalg.norm(m.centre - scene.p_c) for m in scene.markers])
     for j in order:
@@ -163,6 +172,7 @@ def render_aruco_scene(scene, dictionary, ids, noise_seed):
         corners_w = np.array([m.centre + h * (-e1 + e2), m.centre + h * (e1 + e2),
                               m.centre + h * (e1 - e2), m.centre + h * (-e1 - e2)])
         dst = true_pixel(K, D, scene.p_c, scene.R_w_cv, corners_w)
+        centres[j] = _diag_centre(dst)
         src = np.array([[-0.5, -0.5], [T - 0.5, -0.5], [T - 0.5, T - 0.5], [-0.5, T - 0.5]])
         x0, y0 = np.floor(dst.min(axis=0)).astype(int) - 2
         x1, y1 = np.ceil(dst.max(axis=0)).astype(int) + 3
@@ -184,15 +194,19 @@ def render_aruco_scene(scene, dictionary, ids, noise_seed):
         img = cv2.GaussianBlur(img, (0, 0), scene.blur_sigma, borderType=cv2.BORDER_REPLICATE)
     rng = np.random.default_rng(noise_seed)
     img = img + rng.normal(0.0, scene.noise_std, img.shape).astype(np.float32)
-    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    return np.clip(np.rint(img), 0, 255).astype(np.uint8), centres
+
+
+def _cross2(a, b):
+    return a[0] * b[1] - a[1] * b[0]
 
 
 def _diag_centre(c):
-    """Intersection of the diagonals of a quadrilateral (4, 2)."""
+    """Intersection of the diagonals of a quadrilateral (4, 2): the image of a square's
+    centre under the homography of its corners."""
     p, r = c[0], c[2] - c[0]
     q, s = c[1], c[3] - c[1]
-    t = np.cross(q - p, s) / np.cross(r, s)
-    return p + t * r
+    return p + _cross2(q - p, s) / _cross2(r, s) * r
 
 
 def timing(frames, seed):
@@ -218,11 +232,11 @@ def timing(frames, seed):
         t1 = time.perf_counter()
         dets2 = det.detect(img)  # second call: the windows around the first detections
         t2 = time.perf_counter()
-        runs = {names[0]: (t1 - t0, [(d.u, d.v) for d in dets]),
-                names[1]: (t2 - t1, [(d.u, d.v) for d in dets2])}
+        runs = {names[0]: (t1 - t0, [(d.u, d.v) for d in dets], uv),
+                names[1]: (t2 - t1, [(d.u, d.v) for d in dets2], uv)}
         for name, (dic, adet) in arucos.items():
             ids = list(range(len(sc.markers)))
-            aimg = render_aruco_scene(sc, dic, ids, nseed)
+            aimg, truth = render_aruco_scene(sc, dic, ids, nseed)
             t0 = time.perf_counter()
             corners, got, _ = adet.detectMarkers(aimg)
             t1 = time.perf_counter()
@@ -231,20 +245,20 @@ def timing(frames, seed):
                 for c, i in zip(corners, got.ravel(), strict=True):
                     if 0 <= i < len(cen):
                         cen[i] = tuple(_diag_centre(c.reshape(4, 2).astype(float)))
-            runs[name] = (t1 - t0, cen)
+            runs[name] = (t1 - t0, cen, truth)
         if k < 3:  # warm-up
             continue
-        for name, (dt, res) in runs.items():
+        for name, (dt, res, tru) in runs.items():
             ms[name].append(1000.0 * dt)
             for j in np.flatnonzero(sel):
                 found[name][1] += 1
                 if name.startswith("WhyCon"):
-                    e = min((np.hypot(u - uv[j, 0], v - uv[j, 1]) for u, v in res),
+                    e = min((np.hypot(u - tru[j, 0], v - tru[j, 1]) for u, v in res),
                             default=np.inf)
                     hit = e < max(3.0, 0.25 * sc.size_px[j])
                 else:
                     hit = res[j] is not None
-                    e = np.hypot(res[j][0] - uv[j, 0], res[j][1] - uv[j, 1]) if hit else 0
+                    e = np.hypot(res[j][0] - tru[j, 0], res[j][1] - tru[j, 1]) if hit else 0
                 if hit:
                     found[name][0] += 1
                     cerr[name].append(e)

@@ -185,8 +185,13 @@ def _job_key(job: Job) -> str:
     import json
 
     from formation_follower.sim.scenario import load_scenario
+    from formation_follower.sim.world import build_world
 
-    return json.dumps(load_scenario(job.path, job.sets).to_dict(), sort_keys=True)
+    scenario = load_scenario(job.path, job.sets)
+    doc = scenario.to_dict()
+    # the resolved follower parameters, not how they were spelled (file or override)
+    doc["follower"] = [u.params.as_dict() for u in build_world(scenario).uavs]
+    return json.dumps(doc, sort_keys=True, default=str)
 
 
 def run_all(jobs: Sequence[Job], workers: int) -> list[dict[str, Any]]:

@@ -5,8 +5,8 @@ Two short runs of the default scenario (N = 3, 8 s): a normal one through
 UAV 2's process is SIGKILLed mid-run (the others keep running to the end).
 
 The thresholds on message counts are far below the nominal rates (odometry 100 Hz,
-detections 30 Hz, references 25 Hz), so that a 2-core machine shared with other test
-runs passes; they still prove that every stream flowed across the processes.
+detections 30 Hz, references 25 Hz, target 50 Hz), so that a 2-core machine shared with
+other test runs passes; they still prove that every stream flowed across the processes.
 """
 
 from __future__ import annotations
@@ -51,28 +51,31 @@ def test_multiprocess_run_records_every_stream(tmp_path):
         p = run["processes"][name]
         assert p["cpu_s"] > 0.0 and p["peak_rss_mb"] > 10.0
     counts = bag_counts(out / "run")
-    minimum = {"odometry": 0.2 * 100 * DURATION, "target_detection": 0.2 * 30 * DURATION,
-               "reference": 0.2 * 25 * DURATION, "formation/predicted_velocity": 20}
+    # 10 % of the nominal rates (a starved 2-core machine still passes); the predicted
+    # velocity flows only while that UAV sees the target.
+    minimum = {"odometry": 0.1 * 100 * DURATION, "target_detection": 0.1 * 30 * DURATION,
+               "reference": 0.1 * 25 * DURATION, "formation/predicted_velocity": 5}
     for i in (1, 2, 3):
         for suffix, low in minimum.items():
             topic = f"/uav{i}/{suffix}"
             assert counts.get(topic, 0) >= low, (topic, counts)
-    assert counts.get("/target/odometry", 0) >= 0.2 * 50 * DURATION, counts
+    assert counts.get("/target/odometry", 0) >= 0.1 * 50 * DURATION, counts
     assert doc["target_visible_any"] >= 0.9, doc
     assert doc["sim_time"] == DURATION
     assert doc["min_separation"] > 1.0
 
 
 def test_killed_uav_process_leaves_the_others_running(tmp_path):
+    # Two UAVs per process: the killed UAV runs alone, uav1 and uav3 share one
+    # (uav_stack --uavs 1,3).
     out = tmp_path / "kill"
     code = launch_main([str(SCENARIO), "--out", str(out), "--set", f"duration={DURATION}",
-                        "--set", "faults.kill=[{uav: 2, at: 4.0}]", "--no-plots"])
+                        "--set", "faults.kill=[{uav: 2, at: 4.0}]", "--uavs-per-process", "2",
+                        "--no-plots"])
     assert code == 0
     doc = json.loads((out / "metrics.json").read_text())
     run = doc["run"]
-    assert run["exit_codes"]["uav2"] == -9  # SIGKILL
-    assert {k: v for k, v in run["exit_codes"].items() if k != "uav2"} == {
-        "recorder": 0, "uav1": 0, "uav3": 0, "target": 0}
+    assert run["exit_codes"] == {"recorder": 0, "uav1_3": 0, "uav2": -9, "target": 0}
     assert run["died_early"] == []
     assert run["killed"]["uav2"]["at"] == 4.0
     assert doc["target_visible_any"] is not None

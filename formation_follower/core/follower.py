@@ -295,10 +295,12 @@ class FollowerCore:
         x_r = deadband(x_r, m, p.noDoZone)  # (33)
         x_r = scale(x_r, p.beta)  # (27) / the beta of (49)
         x_r = s.filt(x_r)  # (31)
-        x_r = clamp_length(x_r, p.maxSetpoint)
-        x_r = keep_separation(x_r, [c for c in (c_l, c_r) if c is not None], p.safetyDistance)
+        # safety: the geofence, the neighbours' safety circles, then the length bound last
+        # (a UAV far outside the box is sent back at most maxSetpoint per tick)
         x_r = geofence(x_r, (own[0], own[1]), (p.geofenceMinX, p.geofenceMaxX, p.geofenceMinY,
                                                p.geofenceMaxY))
+        x_r = keep_separation(x_r, [c for c in (c_l, c_r) if c is not None], p.safetyDistance)
+        x_r = clamp_length(x_r, p.maxSetpoint)
 
         # ---- 6. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)

@@ -24,6 +24,7 @@ from .follower import FollowerInputs, NeighbourInput
 from .geometry import euler_from_quat
 
 FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps
+MAX_VALUE = 1.0e6  # m, m/s: larger numbers are not a plausible state
 
 
 @dataclass
@@ -79,6 +80,8 @@ class InputBuffer:
                last: Sample | None) -> str | None:
         if not all(math.isfinite(v) for v in values) or not math.isfinite(stamp):
             return "NaN or Inf in the message"
+        if any(abs(v) > MAX_VALUE for v in values):
+            return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
         if stamp > now + FUTURE_TOLERANCE:
             return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"
         if now - stamp > self.delay_threshold:

@@ -76,7 +76,10 @@ class CameraSimulatorNode(FFNode):
             drop_rate=float(declare(self, "drop_rate", 0.0, "fraction of detections lost",
                                     min=0.0, max=1.0)),
             outlier_rate=float(declare(self, "outlier_rate", 0.0, "fraction of detections "
-                                       "replaced by a random pixel", min=0.0, max=1.0)))
+                                       "replaced by a random pixel", min=0.0, max=1.0)),
+            blackout=tuple(tuple(x) for x in yaml.safe_load(declare(
+                self, "blackout", "[]", "spans [[start s, duration s], ...] without "
+                "detections (YAML)")) or ()))
         self.latency = float(declare(self, "latency", 0.0, "delay added to every detection "
                                      "[s]", min=0.0, max=10.0))
         seed = int(declare(self, "seed", i, "seed of the noise and faults", min=0,
@@ -127,7 +130,7 @@ class CameraSimulatorNode(FFNode):
         rng.field_of_view, rng.min_range, rng.max_range = 0.05, 0.1, 100.0
         rng.range = float(self.sim.height(pos))
         self.pub_range.publish(rng)
-        px = self.sim.detect(pos, quat, self.target)
+        px = self.sim.detect(pos, quat, self.target, t)
         if px is None:
             return
         if self.latency > 0.0:

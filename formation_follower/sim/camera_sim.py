@@ -35,6 +35,8 @@ class CameraSimConfig:
         Fraction of detections lost (faults.drop_rate).
     outlier_rate : float
         Fraction of detections replaced by a uniformly random pixel (faults.outlier_rate).
+    blackout : tuple of (start, duration)
+        Spans of time (seconds) in which the target is not seen (faults.blackout).
     """
 
     noise_px: float = 0.0
@@ -42,6 +44,11 @@ class CameraSimConfig:
     range_noise: float = 0.0
     drop_rate: float = 0.0
     outlier_rate: float = 0.0
+    blackout: tuple[tuple[float, float], ...] = ()
+
+    def dark(self, t: float) -> bool:
+        """True while a blackout span (start, duration) hides the target at time t."""
+        return any(a <= t < a + d for a, d in self.blackout)
 
 
 class CameraSimulator:
@@ -66,7 +73,8 @@ class CameraSimulator:
         self.config = config
         self.rng = rng
 
-    def detect(self, pos: tuple, quat: tuple, target: tuple) -> tuple[float, float] | None:
+    def detect(self, pos: tuple, quat: tuple, target: tuple,
+               t: float = 0.0) -> tuple[float, float] | None:
         """The detected pixel (u, v) of the target, or None.
 
         Parameters
@@ -77,8 +85,12 @@ class CameraSimulator:
             UAV attitude quaternion (x, y, z, w), body to world.
         target : (float, float, float)
             Target position, world frame, metres.
+        t : float
+            Time, seconds (for the blackout spans).
         """
         cfg = self.config
+        if cfg.blackout and cfg.dark(t):
+            return None
         R_wb = quat_to_matrix(*quat)
         uv, front = self.camera.project(np.asarray(target, dtype=float),
                                         np.asarray(pos, dtype=float), R_wb, distort=cfg.distort)

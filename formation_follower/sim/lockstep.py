@@ -76,7 +76,8 @@ class LockstepSim:
         w = self.world
         cfg = CameraSimConfig(noise_px=scenario.camera.noise_px,
                               drop_rate=scenario.faults.drop_rate,
-                              outlier_rate=scenario.faults.outlier_rate)
+                              outlier_rate=scenario.faults.outlier_rate,
+                              blackout=tuple(scenario.faults.blackout))
         kills = dict(scenario.faults.kill)
         self.agents: list[Agent] = []
         for u in w.uavs:
@@ -117,7 +118,7 @@ class LockstepSim:
         pos, quat, pose_stamp = a.last_odometry
         # the image is stamped with the pose it was taken from (its exposure time)
         out.append(("range", a, pose_stamp, a.camera.height(pos)))
-        px = a.camera.detect(pos, quat, self.target_pos)
+        px = a.camera.detect(pos, quat, self.target_pos, pose_stamp)
         if px is not None:
             out.append(("detection", a, pose_stamp, px))
 

@@ -286,6 +286,9 @@ class FaultSpec:
         Delay added to every detection, seconds, >= 0.
     outlier_rate : float
         Fraction of detections replaced by a random pixel, in [0, 1].
+    blackout : list of (float, float)
+        ``(start, duration)``: no camera sees the target from ``start`` for ``duration``
+        seconds (the target lost by everyone). Written ``[[20.0, 5.0]]``.
     kill : list of (int, float)
         ``(uav, at)``: UAV ``uav`` (1..N) stops publishing at time ``at`` seconds
         (0..duration). Written ``[{uav: 2, at: 30.0}]`` (or ``[[2, 30.0]]``).
@@ -295,6 +298,7 @@ class FaultSpec:
     latency: float = 0.0
     outlier_rate: float = 0.0
     kill: list[tuple[int, float]] = field(default_factory=list)
+    blackout: list[tuple[float, float]] = field(default_factory=list)
 
 
 @dataclass
@@ -395,6 +399,7 @@ class Scenario:
                 "latency": float(self.faults.latency),
                 "outlier_rate": float(self.faults.outlier_rate),
                 "kill": [{"uav": int(u), "at": float(t)} for u, t in self.faults.kill],
+                "blackout": [[float(a), float(d)] for a, d in self.faults.blackout],
             },
         }
 
@@ -560,7 +565,8 @@ class _Validator:
                             f"must be one of {'|'.join(TRACKER_CONSTRAINTS)}")
         tracker = TrackerSpec(constraints=constraints)
 
-        fa = self.section(raw, "faults", ("drop_rate", "latency", "outlier_rate", "kill"))
+        fa = self.section(raw, "faults", ("drop_rate", "latency", "outlier_rate", "kill",
+                                          "blackout"))
         faults = FaultSpec(
             drop_rate=self.number("faults.drop_rate", fa.get("drop_rate", 0.0),
                                   low=0.0, high=1.0),
@@ -568,6 +574,7 @@ class _Validator:
             outlier_rate=self.number("faults.outlier_rate", fa.get("outlier_rate", 0.0),
                                      low=0.0, high=1.0),
             kill=self.kills(fa.get("kill"), formation.size, duration),
+            blackout=self.spans(fa.get("blackout")),
         )
         return Scenario(
             duration=duration,
@@ -581,6 +588,20 @@ class _Validator:
             faults=faults,
             source=Path(self.source) if self.source is not None else None,
         )
+
+    def spans(self, value: Any) -> list[tuple[float, float]]:
+        if value is None:
+            return []
+        if not isinstance(value, list):
+            raise self.fail("faults.blackout", value, "must be a list of [start, duration]")
+        out = []
+        for i, item in enumerate(value):
+            key = f"faults.blackout[{i}]"
+            if not (isinstance(item, (list, tuple)) and len(item) == 2):
+                raise self.fail(key, item, "must be [start s, duration s]")
+            out.append((self.number(f"{key}[0]", item[0], low=0.0),
+                        self.number(f"{key}[1]", item[1], low=0.0)))
+        return out
 
     def kills(self, value: Any, size: int, duration: float) -> list[tuple[int, float]]:
         if value is None:

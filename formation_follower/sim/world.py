@@ -122,7 +122,8 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
     camera = dict(mount, uav_name=u.name, camera_rate=float(sc.camera.rate),
                   noise_px=float(sc.camera.noise_px), drop_rate=float(sc.faults.drop_rate),
                   outlier_rate=float(sc.faults.outlier_rate), latency=float(sc.faults.latency),
-                  seed=int(sc.seed * 1000 + index), terrain=terrain)
+                  seed=int(sc.seed * 1000 + index), terrain=terrain,
+                  blackout=_yaml_inline([list(b) for b in sc.faults.blackout]))
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
                    constraints=sc.tracker.constraints,
                    formationAltitude=float(sc.formation.altitude), terrain=terrain)

@@ -579,8 +579,8 @@ class WhyconDetector:
         return ident if ident in self._valid else None
 
 def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray:
-    """Pixels darker than the middle of their neighbourhood's grey range (Bernsen), on
-    the image smoothed by a 3 x 3 box.
+    """Pixels darker than the middle of their neighbourhood's grey range (Bernsen); the
+    range is taken on the image smoothed by a 3 x 3 box, so noise alone is flat.
 
     Parameters
     ----------
@@ -600,8 +600,8 @@ def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray
     ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, window))
     hi = cv2.dilate(cv2.dilate(sm, kx), ky)
     lo = cv2.erode(cv2.erode(sm, kx), ky)
-    # sm < (hi + lo) / 2  <=>  sm - lo < hi - sm (both >= 0, no overflow)
-    dark = cv2.compare(cv2.subtract(sm, lo), cv2.subtract(hi, sm), cv2.CMP_LT)
+    # img < (hi + lo) / 2  <=>  img - lo < hi - img (saturating uint8 differences)
+    dark = cv2.compare(cv2.subtract(img, lo), cv2.subtract(hi, img), cv2.CMP_LT)
     _, ranged = cv2.threshold(cv2.subtract(hi, lo), float(min_contrast) - 0.5, 255,
                               cv2.THRESH_BINARY)
     return cv2.bitwise_and(dark, ranged)
