@@ -441,32 +441,25 @@ class WhyconDetector:
         ly1 = min(dark_region.shape[0], by + bh + m)
         rx0, ry0 = lx0 + ox, ly0 + oy  # the box in the image
         roi = img[ry0:ry0 + (ly1 - ly0), rx0:rx0 + (lx1 - lx0)]
-        _, L1 = cv2.connectedComponents(dark_region[ly0:ly1, lx0:lx1], connectivity=8)
-        ring0 = L1 == L1[seed[1] - ly0, seed[0] - lx0]
+        ring0 = _flood(dark_region[ly0:ly1, lx0:lx1], (seed[0] - lx0, seed[1] - ly0), 8)
         # grey levels: the ink, and the paper just outside the ring
         B = float(np.median(roi[ring0]))
-        _, L0 = cv2.connectedComponents((~ring0).view(np.uint8), connectivity=4)
-        outside = np.isin(L0, _border_labels(L0)) & ~ring0
-        near = cv2.dilate(ring0.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool) & outside
+        near = cv2.dilate(ring0.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
+        near &= ~_fill_outline(ring0)
         if not near.any():
             return self._reject("no paper around the ring", st)
         Wp = float(np.median(roi[near]))
         if Wp - B < cfg.min_contrast:
             return self._reject("contrast too low", st)
         T = 0.5 * (B + Wp)
-        # re-threshold at the midpoint: the ring, what it encloses (filled), the centre
+        # re-threshold at the midpoint: the ring (the component of the darkest ring
+        # pixel), what it encloses (filled), the bright centre
         dark = (roi < T).view(np.uint8)
-        n2, L2 = cv2.connectedComponents(dark, connectivity=8)
-        votes = np.bincount(L2[ring0 & (dark > 0)], minlength=n2)
-        votes[0] = 0
-        if votes.max() == 0:
-            return self._reject("ring lost at the local threshold", st)
-        ring = L2 == int(votes.argmax())
+        flat = np.where(ring0, roi, 255).argmin()
+        ring = _flood(dark, (int(flat % roi.shape[1]), int(flat // roi.shape[1])), 8)
         if ring[0].any() or ring[-1].any() or ring[:, 0].any() or ring[:, -1].any():
             return self._reject("ring reaches the box edge (merged or cut)", st)
-        _, L3 = cv2.connectedComponents((~ring).view(np.uint8), connectivity=4)
-        outer_labels = _border_labels(L3)
-        filled = ~np.isin(L3, outer_labels)
+        filled = _fill_outline(ring)
         A, mu, cov = _pixel_moments(filled)
         a, b = _ellipse_axes(cov)
         if 2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px:
@@ -477,10 +470,11 @@ class WhyconDetector:
         if _off_ellipse(filled, gap_out, cfg.band_px) > cfg.shape_tolerance * A:
             return self._reject("pattern is not an ellipse", st)
         ci, cj = int(round(mu[1])), int(round(mu[0]))
-        lc = int(L3[ci, cj])
-        if lc in outer_labels or ring[ci, cj]:
+        if ring[ci, cj]:
             return self._reject("no bright centre", st)
-        disc = L3 == lc
+        disc = _flood((~ring).view(np.uint8), (cj, ci), 4)
+        if disc[0].any() or disc[-1].any() or disc[:, 0].any() or disc[:, -1].any():
+            return self._reject("centre open to the outside", st)
         Ad, mud, covd = _pixel_moments(disc)
         if abs(Ad / A / self.pattern.area_ratio - 1.0) > cfg.ratio_tolerance:
             return self._reject("wrong centre/pattern area ratio", st)
@@ -607,9 +601,48 @@ def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray
     return cv2.bitwise_and(dark, ranged)
 
 
-def _border_labels(L: np.ndarray) -> np.ndarray:
-    """Labels found on the border of a label image."""
-    return np.unique(np.concatenate([L[0], L[-1], L[:, 0], L[:, -1]]))
+def _flood(mask: np.ndarray, seed: tuple[int, int], connectivity: int) -> np.ndarray:
+    """The connected region of a binary mask that holds ``seed``.
+
+    Parameters
+    ----------
+    mask : np.ndarray, shape (h, w), uint8
+        Binary (0 / nonzero).
+    seed : tuple of int
+        (x, y) pixel.
+    connectivity : int
+        4 or 8.
+
+    Returns
+    -------
+    np.ndarray, shape (h, w), bool
+        The region (empty when the seed is 0 in ``mask``).
+    """
+    h, w = mask.shape
+    out = np.zeros((h + 2, w + 2), np.uint8)
+    if mask[seed[1], seed[0]]:
+        src = np.ascontiguousarray(mask)
+        cv2.floodFill(src, out, seed, 0, 0, 0,
+                      connectivity | cv2.FLOODFILL_MASK_ONLY | (1 << 8))
+    return out[1:-1, 1:-1].view(bool)
+
+
+def _fill_outline(region: np.ndarray) -> np.ndarray:
+    """A region with everything it encloses (its outer contours filled).
+
+    Parameters
+    ----------
+    region : np.ndarray, shape (h, w), bool
+
+    Returns
+    -------
+    np.ndarray, shape (h, w), bool
+    """
+    contours, _ = cv2.findContours(region.view(np.uint8), cv2.RETR_EXTERNAL,
+                                   cv2.CHAIN_APPROX_NONE)
+    out = np.zeros(region.shape, np.uint8)
+    cv2.drawContours(out, contours, -1, 1, thickness=cv2.FILLED)
+    return out.view(bool) | region
 
 
 def _ellipse_coords(shape: tuple[int, int], mu: np.ndarray,
@@ -633,8 +666,8 @@ def _ellipse_coords(shape: tuple[int, int], mu: np.ndarray,
         Distance outside the ellipse along the ray from the centre, pixels (< 0 inside).
     """
     S = np.linalg.inv(4.0 * cov)
-    y, x = np.mgrid[0:shape[0], 0:shape[1]]
-    dx, dy = x - mu[0], y - mu[1]
+    dx = np.arange(shape[1], dtype=float)[None, :] - mu[0]
+    dy = np.arange(shape[0], dtype=float)[:, None] - mu[1]
     s = np.sqrt(S[0, 0] * dx * dx + 2.0 * S[0, 1] * dx * dy + S[1, 1] * dy * dy)
     with np.errstate(divide="ignore", invalid="ignore"):
         gap = np.where(s > 0.0, np.hypot(dx, dy) * (1.0 - 1.0 / s), -np.inf)
