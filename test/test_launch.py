@@ -51,14 +51,17 @@ def test_multiprocess_run_records_every_stream(tmp_path):
         p = run["processes"][name]
         assert p["cpu_s"] > 0.0 and p["peak_rss_mb"] > 10.0
     counts = bag_counts(out / "run")
-    # 10 % of the nominal rates (a starved 2-core machine still passes); the predicted
-    # velocity flows only while that UAV sees the target.
+    # 10 % of the nominal rates (a starved 2-core machine still passes).
     minimum = {"odometry": 0.1 * 100 * DURATION, "target_detection": 0.1 * 30 * DURATION,
-               "reference": 0.1 * 25 * DURATION, "formation/predicted_velocity": 5}
+               "reference": 0.1 * 25 * DURATION}
     for i in (1, 2, 3):
         for suffix, low in minimum.items():
             topic = f"/uav{i}/{suffix}"
             assert counts.get(topic, 0) >= low, (topic, counts)
+    # The predicted velocity is shared only while that UAV's follower sees the target
+    # (fresh detection at its tick), which a CPU-starved process misses more often.
+    shared = [counts.get(f"/uav{i}/formation/predicted_velocity", 0) for i in (1, 2, 3)]
+    assert min(shared) >= 1 and sum(shared) >= 0.1 * 3 * 25 * DURATION, counts
     assert counts.get("/target/odometry", 0) >= 0.1 * 50 * DURATION, counts
     assert doc["target_visible_any"] >= 0.9, doc
     assert doc["sim_time"] == DURATION
