@@ -215,6 +215,50 @@ def test_exact_formation_centre_ideal():
     assert out.setpoint[:2] == pytest.approx((Q * ALPHA * m * DT, 0.0), abs=1e-7)
 
 
+def test_exact_uses_the_pose_the_image_was_taken_from():
+    # the image was taken at pose A (tilted); the UAV has since moved and levelled (B)
+    core = FollowerCore(params("exact"))
+    pos_a, rpy_a = (1.0, -0.5, H_UAV), (0.1, 0.15, 0.2)
+    X = (7.0, 0.5, H_TGT)
+    px = pixel_of(core, X, pos=pos_a, roll=rpy_a[0], pitch=rpy_a[1], yaw=rpy_a[2])
+    inp = inputs(pixel=px, pos=(1.3, -0.4, H_UAV), yaw=0.25, nb=ideal_neighbours(0.25))
+    inp.pixel_pose = (pos_a, rpy_a)
+    out = core.step(inp)
+    assert out.target_estimate == pytest.approx(X, abs=1e-6)
+
+
+def test_outlier_gate():
+    core = FollowerCore(params("exact", targetGate=1.5, maxTargetSpeed=5.0, maxOutlierRun=3))
+    near, far = (6.0, 0.0, H_TGT), (6.0, 4.0, H_TGT)
+    out = core.step(inputs(t=0.0, pixel=pixel_of(core, near), nb=ideal_neighbours()))
+    assert out.target_estimate == pytest.approx(near, abs=1e-6)
+    # 4 m away after 0.04 s: beyond 1.5 + 5 * 0.04 = 1.7 m -> dropped, counted
+    for k in range(1, 4):
+        out = core.step(inputs(t=k * DT, pixel=pixel_of(core, far), nb=ideal_neighbours()))
+        assert out.target_estimate is None and out.magnitude is None, k
+    assert core.rejected["outlier"] == 3
+    # after maxOutlierRun rejections in a row the next one is taken
+    out = core.step(inputs(t=4 * DT, pixel=pixel_of(core, far), nb=ideal_neighbours()))
+    assert out.target_estimate == pytest.approx(far, abs=1e-6)
+    # a plausible move (1 m in 0.04 s < 1.7 m) passes
+    nxt = (6.0, 3.0, H_TGT)
+    out = core.step(inputs(t=5 * DT, pixel=pixel_of(core, nxt), nb=ideal_neighbours()))
+    assert out.target_estimate == pytest.approx(nxt, abs=1e-6)
+
+
+def test_separation_guard_shortens_the_setpoint():
+    # the intersection lies 1 m from the left neighbour; safetyDistance 2 m keeps the goal
+    # 2 m away from it: the step is shortened along its own direction
+    core = FollowerCore(params("original", safetyDistance=2.0, expFiltConst=1.0,
+                               maxSetpoint=50.0))
+    out = core.step(inputs(nb=((0.0, 9.0, 0.0), None)))  # single neighbour, 9 m left
+    assert out.setpoint[:2] == pytest.approx((0.0, 3.0))  # goal 6 m from it: allowed
+    core = FollowerCore(params("original", safetyDistance=7.0, expFiltConst=1.0,
+                               maxSetpoint=50.0))
+    out = core.step(inputs(nb=((0.0, 9.0, 0.0), None)))
+    assert out.setpoint[:2] == pytest.approx((0.0, 2.0))  # stops 7 m from it
+
+
 # --------------------------------------------------------------------------- (c) mixing
 @pytest.mark.parametrize("w", [0.0, 0.5, -1.0, 1.0])
 def test_mixing_by_hand_yawed(w):

@@ -115,6 +115,13 @@ def test_counts_accumulate_by_kind():
     assert b.rejected == {"detection": 2, "range": 1, "odometry": 1}
 
 
+def test_implausible_values_dropped():
+    b = buf()
+    assert "plausible" in b.add_neighbour_odometry("uav2", 1.0, 1.0, (2e6, 0.0, 7.0))
+    assert "plausible" in b.add_neighbour_velocity("uav2", 1.0, 1.0, (0.0, -5e6))
+    assert b.rejected == {"neighbour_odometry": 1, "predicted_velocity": 1}
+
+
 # --------------------------------------------------------------------------- assemble
 def test_assemble_needs_own_odometry():
     b = buf()
@@ -234,3 +241,16 @@ def test_reset_forgets_samples():
     assert b.assemble(5.0) is None
     # after a reset (clock jumped back) older stamps are in order again
     assert b.add_odometry(1.0, 1.0, (0.0, 0.0, 7.0), Q0, (0.0, 0.0, 0.0)) is None
+
+
+def test_pixel_pose_is_the_pose_at_the_detection_stamp():
+    b = buf()
+    with_own(b, 1.00, pos=(0.0, 0.0, 7.0))
+    with_own(b, 1.01, pos=(0.1, 0.0, 7.0), quat=Q_YAW90)
+    with_own(b, 1.02, pos=(0.2, 0.0, 7.0))
+    b.add_detection(1.015, 1.03, 300.0, 200.0)  # taken between the 2nd and 3rd odometry
+    with_own(b, 1.03, pos=(0.3, 0.0, 7.0))
+    inp = b.assemble(1.03)
+    pos, rpy = inp.pixel_pose
+    assert pos == (0.1, 0.0, 7.0) and rpy[2] == pytest.approx(math.pi / 2)
+    assert inp.position == (0.3, 0.0, 7.0)

@@ -7,10 +7,12 @@ from __future__ import annotations
 
 import math
 import re
+import signal
 import sys
 import time
 from collections import Counter
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import rclpy
 from geometry_msgs.msg import PoseStamped, TwistStamped
@@ -22,8 +24,11 @@ from rcl_interfaces.msg import (
     SetParametersResult,
 )
 from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
 from ..core.geometry import quat_from_euler
@@ -224,21 +229,53 @@ def runtime_parameter_callback(apply: Callable[[dict], str | None],
     return callback
 
 
-def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
-    """Create a node and spin it until Ctrl-C or shutdown; clean exit either way."""
-    rclpy.init(args=args if args is not None else sys.argv)
-    node = None
+def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
+              on_exit: Callable[[list[Node]], None] | None = None) -> int:
+    """Create nodes with ``make()`` and spin them on one SingleThreadedExecutor until
+    SIGINT or SIGTERM; then ``on_exit(nodes)``, destroy them, shut rclpy down.
+
+    rclpy's own signal handlers are not installed: they shut the context down from
+    another thread, and a timer callback publishing at that moment fails ("publisher's
+    context is invalid", exit status 1); and a KeyboardInterrupt raised by Python's
+    handler inside rclpy's message conversion comes out as a RuntimeError. Here the
+    signal only sets a flag, checked between executor waits (which time out after 0.2 s,
+    so that an idle process notices it too), and the shutdown runs in order.
+
+    Returns the exit status: 0, or 2 after a bad parameter (one line on stderr).
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop: list[int] = []
+    old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+           for sig in (signal.SIGINT, signal.SIGTERM)}
+    nodes: list[Node] = []
+    executor = SingleThreadedExecutor()
+    code = 0
     try:
-        node = factory()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+        nodes = make()
+        for n in nodes:
+            executor.add_node(n)
+        while not stop:  # the wait times out: an idle process notices the signal too
+            executor.spin_once(timeout_sec=0.2)
+    except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except ValueError as e:  # ParameterError, ScenarioError: one line, no traceback
-        print(f"{sys.argv[0]}: {e}", file=sys.stderr)
-        return 2
+    except (ValueError, ParameterException) as e:  # a bad parameter: one line, no traceback
+        print(f"{prog}: {' '.join(str(e).split())}", file=sys.stderr)
+        code = 2
     finally:
-        if node is not None:
-            node.destroy_node()
-        if rclpy.ok():
-            rclpy.shutdown()
-    return 0
+        try:
+            if on_exit is not None:
+                on_exit(nodes)
+        finally:
+            executor.shutdown()
+            for n in nodes:
+                n.destroy_node()
+            rclpy.try_shutdown()
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+    return code
+
+
+def spin_node(factory: Callable[[], Node], args: list[str] | None = None) -> int:
+    """Create one node and spin it until Ctrl-C / SIGTERM (see :func:`run_nodes`)."""
+    argv = list(sys.argv if args is None else args)
+    return run_nodes(lambda: [factory()], argv, Path(argv[0]).name if argv else "node")

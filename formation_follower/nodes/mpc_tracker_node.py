@@ -55,7 +55,7 @@ class MpcTrackerNode(FFNode):
         if len(pose) != 4 or not finite(*pose):
             raise ValueError(f"initial_pose = {list(pose)}: expected 4 finite numbers")
         self.loop = TrackerLoop(PointMassUAV(Constraints.named(cset)), pose, self.terrain,
-                                self.altitude, timeout)
+                                self.altitude, timeout, period=1.0 / rate)
         self.rejects = Rejects(self)
         self._msg = Odometry()
         self.pub = self.create_publisher(Odometry, "odometry", qos_odom)

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import sys
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
@@ -32,7 +33,7 @@ from .common import (
     STATE_QOS,
     FFNode,
     declare,
-    spin_node,
+    run_nodes,
     stamp_seconds,
 )
 
@@ -170,18 +171,10 @@ class RecorderNode(FFNode):
 
 
 def main(args: list[str] | None = None) -> int:
-    """Console script ``recorder`` (the bag is finished on Ctrl-C)."""
-    holder: list[RecorderNode] = []
-
-    def make() -> RecorderNode:
-        holder.append(RecorderNode())
-        return holder[0]
-
-    try:
-        return spin_node(make, args)
-    finally:
-        if holder:
-            holder[0].close()
+    """Console script ``recorder`` (the bag is finished on Ctrl-C / SIGTERM)."""
+    argv = list(sys.argv if args is None else args)
+    return run_nodes(lambda: [RecorderNode()], argv, "recorder",
+                     on_exit=lambda nodes: [n.close() for n in nodes])
 
 
 if __name__ == "__main__":

@@ -26,21 +26,16 @@ parameter (or a missing parameter file) is one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
-from collections.abc import Callable
 from pathlib import Path
 
-import rclpy
 import yaml
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.signals import SignalHandlerOptions
 from rclpy.utilities import remove_ros_args
 
 from .camera_simulator_node import CameraSimulatorNode
+from .common import run_nodes
 from .follower_node import FollowerNode
 from .mpc_tracker_node import MpcTrackerNode
 
@@ -114,52 +109,6 @@ def build_nodes(uavs: list[int] | None, params_dir: Path | None, **kwargs) -> li
             n.destroy_node()
         raise
     return nodes
-
-
-def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
-              on_exit: Callable[[list[Node]], None] | None = None) -> int:
-    """Create nodes with ``make()`` and spin them on one SingleThreadedExecutor until
-    SIGINT or SIGTERM; then ``on_exit(nodes)``, destroy them, shut rclpy down.
-
-    rclpy's own signal handlers are not installed: they shut the context down from
-    another thread, and a timer callback publishing at that moment fails ("publisher's
-    context is invalid", exit status 1); and a KeyboardInterrupt raised by Python's
-    handler inside rclpy's message conversion comes out as a RuntimeError. Here the
-    signal only sets a flag, checked between executor waits (which time out after 0.2 s,
-    so that an idle process notices it too), and the shutdown runs in order.
-
-    Returns the exit status: 0, or 2 after a bad parameter (one line on stderr).
-    """
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    stop: list[int] = []
-    old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
-           for sig in (signal.SIGINT, signal.SIGTERM)}
-    nodes: list[Node] = []
-    executor = SingleThreadedExecutor()
-    code = 0
-    try:
-        nodes = make()
-        for n in nodes:
-            executor.add_node(n)
-        while not stop:  # the wait times out: an idle process notices the signal too
-            executor.spin_once(timeout_sec=0.2)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, ParameterException) as e:  # a bad parameter: one line, no traceback
-        print(f"{prog}: {' '.join(str(e).split())}", file=sys.stderr)
-        code = 2
-    finally:
-        try:
-            if on_exit is not None:
-                on_exit(nodes)
-        finally:
-            executor.shutdown()
-            for n in nodes:
-                n.destroy_node()
-            rclpy.try_shutdown()
-            for sig, handler in old.items():
-                signal.signal(sig, handler)
-    return code
 
 
 def main(args: list[str] | None = None) -> int:

@@ -29,11 +29,14 @@ class TrackerLoop:
         Height kept above the terrain, metres.
     timeout : float
         A reference older than this means hover, seconds.
+    period : float
+        The loop's nominal period, seconds: the MPC plans with it, whatever the jitter.
     """
 
     def __init__(self, model: PointMassUAV, start, terrain: Terrain, altitude: float,
-                 timeout: float = 0.5) -> None:
+                 timeout: float = 0.5, period: float = 0.01) -> None:
         self.model = model
+        self.period = period
         self.state = UAVState.at_rest(start[:3], start[3])
         self.terrain = terrain
         self.altitude = altitude
@@ -55,7 +58,7 @@ class TrackerLoop:
             goal, heading = self.reference.goal(s, self.state_time)
             ground = self.terrain.height(float(s.position[0]), float(s.position[1]))
             self.state = self.model.step(s, goal, heading, dt, ground_height=ground,
-                                         altitude=self.altitude)
+                                         altitude=self.altitude, plan_dt=self.period)
         self.state_time = t
         if self.pending is not None:
             stamp, offset, dpsi = self.pending

@@ -222,6 +222,7 @@ class PointMassUAV:
         dt: float,
         ground_height: float = 0.0,
         altitude: float | None = None,
+        plan_dt: float | None = None,
     ) -> UAVState:
         """Advance ``state`` by ``dt`` towards the goal.
 
@@ -240,6 +241,10 @@ class PointMassUAV:
         altitude : float or None
             Height above the terrain to keep, m; the vertical goal is then
             ``ground_height + altitude`` (thesis 2.5).
+        plan_dt : float or None
+            The first step of the MPC's plan, s; ``dt`` when None. A real-time loop
+            passes its nominal period: the plan stays the same MPC (no rebuild per
+            jittered ``dt``) while the integration uses the true ``dt``.
 
         Returns
         -------
@@ -253,7 +258,8 @@ class PointMassUAV:
         goal_heading = _finite("goal_heading", goal_heading)
         if altitude is not None:
             goal[2] = _finite("ground_height", ground_height) + _finite("altitude", altitude)
-        a = self.mpc_for(dt).solve(state.position, state.velocity, goal)[0].copy()
+        a = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
+            state.position, state.velocity, goal)[0].copy()
         position = state.position + state.velocity * dt + 0.5 * dt * dt * a
         velocity = state.velocity + dt * a
         turn = wrap_angle(goal_heading - state.heading)
