@@ -22,7 +22,6 @@ TOOLS = {
     "formation-sim": "formation_follower.tools.formation_sim:main",
     "formation-params": "formation_follower.tools.params_cli:main",
     "formation-launch": "formation_follower.tools.launch:main",
-    "formation-demo": "formation_follower.tools.demo:main",
 }
 
 setup(

@@ -115,7 +115,17 @@ DEFAULT_NOTES = """\
   pause and the way back), where the start-up transient is over.
 - A collision here is `min_separation` below 1 m between the centres of two point
   masses: the simulator has no bodies, so UAVs pass through each other and the run
-  goes on.
+  goes on. No law has a repulsion term: two UAVs that meet with the same inputs stay
+  together. At N = 4 this is structural, opposite UAVs (1 and 3, 2 and 4) have the
+  same two neighbours, so once they coincide they get identical inputs; a
+  `min_separation` of 1e-11 m or so is such a merge, not a rounding artefact.
+- Why the baseline (every UAV alone) can collide: with no formation term every
+  follower wants the same place relative to the target, and once the target moves
+  that is behind it for all of them, so they converge on one spot.
+- Results are deterministic for a given tree (seed 0, no noise) but not smooth in N
+  or in the options: near a fold of the ring a small change (one more UAV, another
+  rule) can flip a run between holding and colliding, so read the tables as
+  "collides at these sizes", not as a trend to interpolate.
 """
 
 
@@ -322,8 +332,11 @@ def section_smoothness(sweep: Sequence[Mapping[str, Any]], ns: Sequence[int],
     winner = best_law(sweep, first, key)
     wins = {law: [n for n in ns if best_law(sweep, n, key) == law] for law in LAWS}
     vals = ", ".join(f"{r['law']} {fmt(r[key])} m" for r in at_first)
+    fin = [num(r[key]) for r in at_first if math.isfinite(num(r[key]))]
+    spread = (f"; the roughest is {max(fin) / min(fin):.3g} times as rough"
+              if fin and min(fin) > 0 else "")
     lines = [
-        f"- The smoothest law by `{key}` at N = {first} is **{winner}** ({vals}).",
+        f"- The smoothest law by `{key}` at N = {first} is **{winner}** ({vals}{spread}).",
         "- Smoothest per size: " + "; ".join(
             f"{law} at N = {nlist(w)}" for law, w in wins.items() if w) + ".",
     ]
@@ -350,6 +363,15 @@ def section_shape(sweep: Sequence[Mapping[str, Any]], ns: Sequence[int],
         "- Best shape per size: " + "; ".join(
             f"{law} at N = {nlist(w)}" for law, w in wins.items() if w) + ".",
     ]
+    safe_best = []
+    for n in ns:
+        ok = [r for r in by(sweep, N=n) if num(r["min_separation"]) >= COLLISION
+              and math.isfinite(num(r[key]))]
+        safe_best.append(f"N = {n}: " + (min(ok, key=lambda r: num(r[key]))["law"] if ok
+                                         else "none (every law collides)"))
+    lines.append("- `formation_error_rms` only looks at ring neighbours, so a folded ring can "
+                 "score well while non-neighbours collide. Best shape among the runs without a "
+                 f"collision (min_separation >= {COLLISION:g} m): " + "; ".join(safe_best) + ".")
     for law in LAWS:
         rs = by(sweep, law=law)
         lines.append(f"- {law}: `{key}` from {fmt(rs[0][key])} m at N = {rs[0]['N']} to "

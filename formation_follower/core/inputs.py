@@ -78,9 +78,12 @@ class InputBuffer:
     # -- arrival ------------------------------------------------------------------
     def _check(self, kind: str, stamp: float, now: float, values: tuple,
                last: Sample | None) -> str | None:
-        if not all(math.isfinite(v) for v in values) or not math.isfinite(stamp):
+        # sum() propagates NaN and Inf (and a huge sum overflows): one C-level pass
+        if not math.isfinite(stamp + sum(values)):
+            if all(math.isfinite(v) for v in values) and math.isfinite(stamp):
+                return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
             return "NaN or Inf in the message"
-        if any(abs(v) > MAX_VALUE for v in values):
+        if values and (max(values) > MAX_VALUE or min(values) < -MAX_VALUE):
             return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
         if stamp > now + FUTURE_TOLERANCE:
             return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"

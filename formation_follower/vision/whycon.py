@@ -54,7 +54,10 @@ class WhyconConfig:
     min_contrast : float
         Smallest paper-minus-ink grey level difference.
     ellipse_tolerance : float
-        Largest ``|area / (pi a b) - 1|`` of the filled region and of the centre disc.
+        Largest ``|area / (pi a b) - 1|`` of the whole pattern (a rounded square gives
+        about -0.02, rendered patterns >= 20 px within 0.002).
+    centre_ellipse_tolerance : float
+        The same for the centre disc (pixelised more coarsely: within 0.021).
     shape_tolerance : float
         Largest fraction of the filled area found outside a band of ``band_px`` around
         its moment ellipse (either side).
@@ -85,12 +88,13 @@ class WhyconConfig:
     min_diameter_px: float = 10.0
     min_minor_px: float = 6.0
     min_contrast: float = 30.0
-    ellipse_tolerance: float = 0.06
+    ellipse_tolerance: float = 0.01
+    centre_ellipse_tolerance: float = 0.03
     shape_tolerance: float = 0.04
     band_px: float = 1.0
-    ratio_tolerance: float = 0.35
-    concentricity: float = 0.2
-    roundness_tolerance: float = 0.25
+    ratio_tolerance: float = 0.4
+    concentricity: float = 0.15
+    roundness_tolerance: float = 0.15
     max_candidates: int = 64
     window_scale: float = 2.0
     window_margin_px: int = 16
@@ -100,7 +104,8 @@ class WhyconConfig:
     id_min_margin: float = 0.2
 
     def __post_init__(self) -> None:
-        for name in ("min_diameter_px", "min_minor_px", "ellipse_tolerance", "shape_tolerance",
+        for name in ("min_diameter_px", "min_minor_px", "ellipse_tolerance",
+                     "centre_ellipse_tolerance", "shape_tolerance",
                      "band_px", "ratio_tolerance", "concentricity", "roundness_tolerance",
                      "window_scale"):
             v = getattr(self, name)
@@ -481,12 +486,12 @@ class WhyconDetector:
         if np.hypot(*(mud - mu)) > cfg.concentricity * a:
             return self._reject("centre not concentric", st)
         ad, bd = _ellipse_axes(covd)
-        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > 2.0 * cfg.ellipse_tolerance:
+        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > cfg.centre_ellipse_tolerance:
             return self._reject("centre area is not its ellipse's", st)
         if abs(bd / ad - b / a) > cfg.roundness_tolerance:
             return self._reject("centre and pattern differ in roundness", st)
         _, gap_in = _ellipse_coords(disc.shape, mud, covd)
-        if _off_ellipse(disc, gap_in, cfg.band_px) > 2.0 * cfg.shape_tolerance * Ad + 1.0:
+        if _off_ellipse(disc, gap_in, cfg.band_px) > cfg.shape_tolerance * Ad + 1.0:
             return self._reject("centre is not an ellipse", st)
         rest = filled & ~ring & ~disc  # white sectors of an ID necklace, else nothing
         if self.pattern.id_bits:
