@@ -19,7 +19,7 @@ The accuracy frames run in parallel worker processes; the timing runs in this pr
 the detectors side by side on each frame. Writes the tables into docs/vision.md
 (between the ``bench:begin`` / ``bench:end`` markers) and prints them.
 
-Usage: ``python scripts/bench_vision.py [--frames 1000] [--id-frames 400]
+Usage: ``python scripts/bench_vision.py [--frames 800] [--id-frames 400]
 [--fp-frames 1000] [--timing-frames 100] [--workers N] [--seed 0] [--no-write]``.
 """
 
@@ -281,7 +281,7 @@ def _table(header, rows):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--frames", type=int, default=1000, help="frames of plain patterns")
+    ap.add_argument("--frames", type=int, default=800, help="frames of plain patterns")
     ap.add_argument("--id-frames", type=int, default=400, help="frames of 8-bit ID patterns")
     ap.add_argument("--fp-frames", type=int, default=1000, help="frames without patterns")
     ap.add_argument("--timing-frames", type=int, default=100)

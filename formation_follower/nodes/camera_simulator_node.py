@@ -16,11 +16,13 @@ import yaml
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
-from sensor_msgs.msg import CameraInfo, Range
+from sensor_msgs.msg import CameraInfo, Image, Range
 
 from ..core.camera import CameraIntrinsics, CameraModel, CameraMount
 from ..sim.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.terrain import make_terrain
+from ..vision.loop import RenderConfig, RenderedCamera
+from ..vision.pattern import WhyconPattern
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -64,7 +66,10 @@ class CameraSimulatorNode(FFNode):
                             roll=float(declare(self, "croll", 0.0, "camera roll [rad]")),
                             pitch=float(declare(self, "cpitch", 0.7, "camera pitch [rad]")),
                             yaw=float(declare(self, "cyaw", 0.0, "camera yaw [rad]")))
-        distort = bool(declare(self, "distort", False, "apply the lens distortion D (58)"))
+        self.render = bool(declare(self, "render", False, "publish rendered image_raw frames "
+                                   "(for the detector node) instead of target_detection"))
+        distort = bool(declare(self, "distort", self.render, "apply the lens distortion D "
+                               "(58)"))
         intr = CameraIntrinsics.thesis_default()
         self.intrinsics = intr if distort else intr.undistorted()
         cfg = CameraSimConfig(
@@ -91,6 +96,18 @@ class CameraSimulatorNode(FFNode):
         self.frame = f"{self.uav}/camera"
         self.own = None
         self.target = None
+        self.others: dict[str, tuple] = {}
+        if self.render:
+            self.rendered = RenderedCamera(CameraModel(intr, mount), RenderConfig(
+                pattern=WhyconPattern(outer_diameter=float(declare(
+                    self, "outer_diameter", 0.4, "outer diameter of the target's pattern [m]",
+                    min=0.01, max=10.0))), distort=distort), np.random.default_rng(seed + 1))
+            self.pub_img = self.create_publisher(Image, "image_raw", qos)
+            for name in declare(self, "neighbour_names", [""], "UAVs whose patterns are "
+                                "drawn (their odometry)"):
+                if name:
+                    self.create_subscription(Odometry, f"/{name}/odometry",
+                                             lambda m, n=name: self._on_other(n, m), qos)
         self.queue: deque = deque()
         self.rejects = Rejects(self)
         self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
@@ -115,6 +132,9 @@ class CameraSimulatorNode(FFNode):
             return
         self.own = (pos, quat, stamp_seconds(msg.header.stamp))
 
+    def _on_other(self, name: str, msg: Odometry) -> None:
+        self.others[name], _, _ = odometry_pose(msg)
+
     def _on_target(self, msg: Odometry) -> None:
         self.target, _, _ = odometry_pose(msg)
 
@@ -130,6 +150,10 @@ class CameraSimulatorNode(FFNode):
         rng.field_of_view, rng.min_range, rng.max_range = 0.05, 0.1, 100.0
         rng.range = float(self.sim.height(pos))
         self.pub_range.publish(rng)
+        if self.render:
+            self._publish_image(t, self.rendered.frame(pos, quat, self.target,
+                                                       list(self.others.values())))
+            return
         px = self.sim.detect(pos, quat, self.target, t)
         if px is None:
             return
@@ -144,6 +168,15 @@ class CameraSimulatorNode(FFNode):
         msg.header.frame_id = self.frame
         msg.point.x, msg.point.y = float(px[0]), float(px[1])
         self.pub_det.publish(msg)
+
+    def _publish_image(self, stamp: float, img: np.ndarray) -> None:
+        msg = Image()
+        msg.header.stamp = time_msg(stamp)
+        msg.header.frame_id = self.frame
+        msg.height, msg.width = img.shape
+        msg.encoding, msg.is_bigendian, msg.step = "mono8", 0, img.shape[1]
+        msg.data = img.tobytes()
+        self.pub_img.publish(msg)
 
     def _flush(self) -> None:
         t = self._now()

@@ -30,6 +30,7 @@ from ..sim.recording import StreamRecorder
 from ..sim.world import MPC_RATE, TARGET_RATE, World, node_parameters, target_parameters
 from .camera_simulator_node import CameraSimulatorNode
 from .common import stamp_seconds, uav_index
+from .detector_node import DetectorNode
 from .follower_node import FollowerNode
 from .mpc_tracker_node import MpcTrackerNode
 from .recorder_node import UAV_TOPICS, BagWriter, stream_values
@@ -83,7 +84,10 @@ class InProcessRun:
             self.trackers.append(trk)
             self.followers.append(fol)
             self.by_index[u.index] = [trk, cam, fol]
-            self.nodes += [trk, cam, fol]
+            if world.scenario.camera.render:  # images through the detector node
+                self.by_index[u.index].append(DetectorNode(
+                    namespace=ns, parameter_overrides=overrides(p["detector"]), **kw))
+            self.nodes += self.by_index[u.index]
         # the run is recorded at the publishers (no recorder node: no extra callbacks)
         self.streams = StreamRecorder(world.size)
         self.bag = BagWriter(Path(out_dir)) if out_dir else None

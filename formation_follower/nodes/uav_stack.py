@@ -36,17 +36,21 @@ from rclpy.utilities import remove_ros_args
 
 from .camera_simulator_node import CameraSimulatorNode
 from .common import run_nodes
+from .detector_node import DetectorNode
 from .follower_node import FollowerNode
 from .mpc_tracker_node import MpcTrackerNode
 
 PROG = "uav_stack"
 
 
-def make_stack(**kwargs) -> list[Node]:
-    """The three nodes of one UAV (tracker, camera, follower); ``kwargs`` go to each."""
+def make_stack(detector: bool = False, **kwargs) -> list[Node]:
+    """The nodes of one UAV (tracker, camera, follower, and the detector for rendered
+    images); ``kwargs`` go to each."""
     nodes: list[Node] = []
+    classes = (MpcTrackerNode, CameraSimulatorNode, FollowerNode) + (
+        (DetectorNode,) if detector else ())
     try:
-        for cls in (MpcTrackerNode, CameraSimulatorNode, FollowerNode):
+        for cls in classes:
             nodes.append(cls(**kwargs))
     except BaseException:
         for n in nodes:
@@ -121,13 +125,15 @@ def main(args: list[str] | None = None) -> int:
     ap.add_argument("--no-qos-events", action="store_true",
                     help="no QoS event handlers (incompatible-QoS warnings): less work per "
                          "executor wait")
+    ap.add_argument("--detector", action="store_true",
+                    help="also the detector node (the camera renders image_raw)")
     opts = ap.parse_args(remove_ros_args(argv)[1:])
     try:
         uavs = parse_uavs(opts.uavs) if opts.uavs else None
     except ValueError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
-    return run_nodes(lambda: build_nodes(uavs, opts.params_dir,
+    return run_nodes(lambda: build_nodes(uavs, opts.params_dir, detector=opts.detector,
                                          qos_events=not opts.no_qos_events), argv, PROG)
 
 

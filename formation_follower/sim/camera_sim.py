@@ -96,7 +96,11 @@ class CameraSimulator:
                                         np.asarray(pos, dtype=float), R_wb, distort=cfg.distort)
         if not self.camera.in_image(uv, front)[0]:
             return None
-        u, v = float(uv[0, 0]), float(uv[0, 1])
+        return self.perturb(float(uv[0, 0]), float(uv[0, 1]))
+
+    def perturb(self, u: float, v: float) -> tuple[float, float] | None:
+        """Pixel noise and the faults (loss, outlier) applied to a detected pixel (u, v)."""
+        cfg = self.config
         # draw every random number on every call, so that a fault rate does not shift
         # the noise sequence of the other draws (runs stay comparable)
         noise = self.rng.normal(0.0, 1.0, 2) * cfg.noise_px

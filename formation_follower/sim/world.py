@@ -123,11 +123,16 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
                   noise_px=float(sc.camera.noise_px), drop_rate=float(sc.faults.drop_rate),
                   outlier_rate=float(sc.faults.outlier_rate), latency=float(sc.faults.latency),
                   seed=int(sc.seed * 1000 + index), terrain=terrain,
-                  blackout=_yaml_inline([list(b) for b in sc.faults.blackout]))
+                  blackout=_yaml_inline([list(b) for b in sc.faults.blackout]),
+                  render=bool(sc.camera.render),
+                  neighbour_names=[f"uav{j}" for j in range(1, world.size + 1)
+                                   if j != index] or [""])
+    detector = {"uav_name": u.name, "cpitch": mount["cpitch"], "outer_diameter": 0.4}
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
                    constraints=sc.tracker.constraints,
                    formationAltitude=float(sc.formation.altitude), terrain=terrain)
-    return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker}
+    return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
+            "detector": detector}
 
 
 def target_parameters(world: World) -> dict:

@@ -566,7 +566,8 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
             "-p", f"formationSize:={world.size}", "-p", f"out_dir:={out}"])
         for g in groups:
             stack = [py, "-m", "formation_follower.nodes.uav_stack"] + (
-                [] if qos_events else ["--no-qos-events"])
+                [] if qos_events else ["--no-qos-events"]) + (
+                ["--detector"] if sc.camera.render else [])
             if len(g) == 1:
                 name = f"uav{g[0]}"
                 argv = stack + ["--ros-args", "--params-file", str(files[name]),

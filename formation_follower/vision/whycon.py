@@ -579,7 +579,8 @@ class WhyconDetector:
 
 def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray:
     """Pixels darker than the middle of their neighbourhood's grey range (Bernsen); the
-    range is taken on the image smoothed by a 3 x 3 box, so noise alone is flat.
+    range is taken on the image smoothed by a 3 x 3 box, so noise alone is flat, and on
+    4 x 4 blocks (max / min pooled) for speed.
 
     Parameters
     ----------
@@ -595,10 +596,21 @@ def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray
         255 where dark, else 0.
     """
     sm = cv2.blur(img, (3, 3))  # the grey range of sensor noise alone stays small
-    kx = cv2.getStructuringElement(cv2.MORPH_RECT, (window, 1))
-    ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, window))
-    hi = cv2.dilate(cv2.dilate(sm, kx), ky)
-    lo = cv2.erode(cv2.erode(sm, kx), ky)
+    h, w = img.shape
+    f = 4 if window >= 32 and min(h, w) >= 32 else 1
+    # max / min over f x f blocks, then over window / f blocks, back to full size
+    k = max(1, int(round(window / f)) | 1)
+    kx = cv2.getStructuringElement(cv2.MORPH_RECT, (k, 1))
+    ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, k))
+    box = np.ones((f, f), np.uint8)
+    o = f // 2
+    hi = cv2.dilate(cv2.dilate(cv2.dilate(sm, box)[o::f, o::f], kx), ky)
+    lo = cv2.erode(cv2.erode(cv2.erode(sm, box)[o::f, o::f], kx), ky)
+    if f > 1:
+        hi = cv2.resize(hi, (hi.shape[1] * f, hi.shape[0] * f),
+                        interpolation=cv2.INTER_NEAREST)[:h, :w]
+        lo = cv2.resize(lo, (lo.shape[1] * f, lo.shape[0] * f),
+                        interpolation=cv2.INTER_NEAREST)[:h, :w]
     # img < (hi + lo) / 2  <=>  img - lo < hi - img (saturating uint8 differences)
     dark = cv2.compare(cv2.subtract(img, lo), cv2.subtract(hi, img), cv2.CMP_LT)
     _, ranged = cv2.threshold(cv2.subtract(hi, lo), float(min_contrast) - 0.5, 255,

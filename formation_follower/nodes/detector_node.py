@@ -1,0 +1,129 @@
+"""``detector``: WhyCon-style marker detection on ``image_raw`` (thesis 2.6, 4.4, 4.5).
+
+Subscribes ``image_raw`` (sensor_msgs/Image, mono8) and ``camera_info``; publishes,
+for every frame (an empty result too):
+
+- ``whycon/markers`` (geometry_msgs/PoseArray, optical frame of the image: every
+  pattern found, position from the ellipse and the known diameter; empty when none);
+- ``target_detection`` (geometry_msgs/PointStamped: x = u, y = v of the target's
+  centre in the raw image, stamped with the image) when the target is found;
+- ``neighbours/left``, ``neighbours/right`` (geometry_msgs/PointStamped, optical
+  frame, metres) when found.
+
+Roles: by ID when ``target_id`` >= 0 (ID patterns, ``id_bits`` > 0); otherwise the
+image-area rule of 2.6 (target low, neighbours upper left / right), whose conflicts are
+warned about.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from geometry_msgs.msg import PointStamped, Pose, PoseArray
+from rclpy.qos import QoSProfile
+from sensor_msgs.msg import CameraInfo, Image
+
+from ..core.camera import CameraIntrinsics
+from ..vision.loop import DetectorPipeline
+from ..vision.pattern import WhyconPattern
+from .common import CAMERA_INFO_QOS, SENSOR_QOS, FFNode, Rejects, declare, spin_node
+
+
+def image_to_array(msg: Image) -> np.ndarray:
+    """A mono8 sensor_msgs/Image as an (H, W) uint8 array (ValueError otherwise)."""
+    if msg.encoding not in ("mono8", "8UC1"):
+        raise ValueError(f"image encoding {msg.encoding!r}: expected mono8")
+    if msg.height == 0 or msg.width == 0 or msg.step < msg.width:
+        raise ValueError(f"image {msg.width}x{msg.height} step {msg.step}: empty or short rows")
+    buf = np.frombuffer(bytes(msg.data), dtype=np.uint8)
+    if buf.size < msg.step * msg.height:
+        raise ValueError(f"image data {buf.size} bytes: expected {msg.step * msg.height}")
+    return buf[: msg.step * msg.height].reshape(msg.height, msg.step)[:, : msg.width]
+
+
+class DetectorNode(FFNode):
+    """Runs the detector on every image once camera_info has arrived."""
+
+    def __init__(self, qos: QoSProfile = SENSOR_QOS, **kwargs) -> None:
+        super().__init__("detector", **kwargs)
+        self.pattern = WhyconPattern(
+            outer_diameter=float(declare(self, "outer_diameter", 0.4, "outer diameter of the "
+                                         "black ring [m]", min=0.01, max=10.0)),
+            id_bits=int(declare(self, "id_bits", 0, "bits of the ID necklace (0: plain)",
+                                min=0, max=32)))
+        ids = tuple(int(declare(self, f"{r}_id", -1, f"ID of the {r} pattern (-1: by image "
+                                "area)", min=-1, max=2**31 - 1)) for r in
+                    ("target", "left", "right"))
+        self.ids = ids if ids[0] >= 0 else None
+        self.tilt = float(declare(self, "cpitch", 0.7, "camera tilt below the horizontal "
+                                  "[rad]"))
+        self.pipeline: DetectorPipeline | None = None
+        self._info_key = None
+        self.rejects = Rejects(self)
+        self.pub_markers = self.create_publisher(PoseArray, "whycon/markers", qos)
+        self.pub_target = self.create_publisher(PointStamped, "target_detection", qos)
+        self.pub_left = self.create_publisher(PointStamped, "neighbours/left", qos)
+        self.pub_right = self.create_publisher(PointStamped, "neighbours/right", qos)
+        self.create_subscription(CameraInfo, "camera_info", self._on_info, CAMERA_INFO_QOS)
+        self.create_subscription(Image, "image_raw", self._on_image, qos)
+
+    def _on_info(self, msg: CameraInfo) -> None:
+        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
+        if key == self._info_key:
+            return
+        try:
+            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
+                                                     list(msg.d))
+        except ValueError as e:
+            self.rejects("camera_info", str(e))
+            return
+        self._info_key = key
+        self.pipeline = DetectorPipeline(intr.K, intr.D, intr.width, intr.height,
+                                         self.pattern, self.tilt, self.ids)
+
+    def _on_image(self, msg: Image) -> None:
+        if self.pipeline is None:
+            self.rejects("image", "no camera_info yet")
+            return
+        try:
+            img = image_to_array(msg)
+            if img.shape != (self.pipeline.detector.height, self.pipeline.detector.width):
+                raise ValueError(f"image {img.shape[1]}x{img.shape[0]} does not match "
+                                 "camera_info")
+        except ValueError as e:
+            self.rejects("image", str(e))
+            return
+        try:
+            dets, target, left, right = self.pipeline(np.ascontiguousarray(img))
+        except Exception as e:  # noqa: BLE001 - a frame must never take the node down
+            self.rejects("image", f"detector failed on this frame: {type(e).__name__}: {e}")
+            return
+        for err in self.pipeline.errors:
+            self.rejects.warn("role", err)
+        arr = PoseArray()
+        arr.header = msg.header
+        for d in dets:
+            p = Pose()
+            p.position.x, p.position.y, p.position.z = (float(c) for c in d.position)
+            p.orientation.w = 1.0
+            arr.poses.append(p)
+        self.pub_markers.publish(arr)
+        if target is not None:
+            t = PointStamped()
+            t.header = msg.header
+            t.point.x, t.point.y = float(target.u), float(target.v)
+            self.pub_target.publish(t)
+        for det, pub in ((left, self.pub_left), (right, self.pub_right)):
+            if det is not None:
+                m = PointStamped()
+                m.header = msg.header
+                m.point.x, m.point.y, m.point.z = (float(c) for c in det.position)
+                pub.publish(m)
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``detector``."""
+    return spin_node(DetectorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
