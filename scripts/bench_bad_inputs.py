@@ -16,6 +16,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 
 from formation_follower.tools.bad_inputs import markdown_table, run_bad_inputs  # noqa: E402
+from formation_follower.tools.docs import update_section  # noqa: E402
 
 
 def main() -> int:
@@ -33,6 +34,8 @@ def main() -> int:
             "every tick after a bad message still published a finite setpoint.\n\n"
             + table + "\n")
     Path(args.out).write_text(text)
+    update_section(Path(args.out).parent / "results.md", "bad_inputs", text,
+                   "## 7. Reliability: bad inputs (`scripts/bench_bad_inputs.py`)")
     print(text)
     return 0 if crashes == 0 else 1
 

@@ -44,6 +44,8 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from formation_follower.tools.docs import read_section  # noqa: E402
+
 SCEN_DIR = ROOT / "config" / "scenarios"
 
 #: Scenario files of step 1, in table order, with the thesis figure each reproduces.
@@ -94,6 +96,12 @@ QUICK_DURATION = 10.0
 QUICK_SWEEP_N = (3, 6)
 QUICK_CHOICE_N = (3, 6)
 
+# blocks written into results.md by other scripts (formation_follower.tools.docs)
+EXTERNAL_SECTIONS = (
+    ("bad_inputs", "## 7. Reliability: bad inputs (`scripts/bench_bad_inputs.py`)"),
+    ("vision", "## 8. Vision: detector benchmark (`scripts/bench_vision.py`)"),
+    ("performance", "## 9. Performance (`scripts/bench_*.py`)"),
+)
 BEGIN_NOTES = "<!-- hand-written: begin (make_results.py keeps this block as it is) -->"
 END_NOTES = "<!-- hand-written: end -->"
 DEFAULT_NOTES = """\
@@ -799,6 +807,12 @@ def main(argv: list[str] | None = None) -> int:
     results_md = out / "results.md"
     md.append("## 6. Notes\n")
     md.append(keep_notes(results_md) + "\n")
+    # 7: tables of other benchmarks, kept as they were written by their scripts
+    for name, heading in EXTERNAL_SECTIONS:
+        prev = read_section(results_md, name)
+        if prev is not None:
+            md.append(f"{heading}\n")
+            md.append(f"<!-- section: {name} -->\n{prev}\n<!-- /section: {name} -->\n")
     results_md.write_text("\n".join(md), encoding="utf-8")
     print(f"make_results: wrote {results_md} and {img}/ in {time.perf_counter() - wall0:.0f} s",
           file=sys.stderr)

@@ -448,10 +448,14 @@ class WhyconDetector:
         roi = img[ry0:ry0 + (ly1 - ly0), rx0:rx0 + (lx1 - lx0)]
         ring0 = _flood(dark_region[ly0:ly1, lx0:lx1], (seed[0] - lx0, seed[1] - ly0), 8)
         # grey levels: the ink, and the paper just outside the ring
-        B = float(np.median(roi[ring0]))
-        near = cv2.dilate(ring0.view(np.uint8), np.ones((5, 5), np.uint8)).view(bool)
-        near &= ~_fill_outline(ring0)
-        if not near.any():
+        # (away from the blurred edges: the ring's core, the paper 2-3 px outside it,
+        # so that the midpoint threshold puts the edges where they are)
+        r8 = ring0.view(np.uint8)
+        core = cv2.erode(r8, np.ones((3, 3), np.uint8)).view(bool)
+        B = float(np.median(roi[core] if np.count_nonzero(core) >= 8 else roi[ring0]))
+        near = cv2.dilate(r8, np.ones((7, 7), np.uint8)).view(bool)
+        near &= ~cv2.dilate(r8, np.ones((3, 3), np.uint8)).view(bool) & ~_fill_outline(ring0)
+        if np.count_nonzero(near) < 8:
             return self._reject("no paper around the ring", st)
         Wp = float(np.median(roi[near]))
         if Wp - B < cfg.min_contrast:
@@ -604,8 +608,9 @@ def _local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray
     ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, k))
     box = np.ones((f, f), np.uint8)
     o = f // 2
-    hi = cv2.dilate(cv2.dilate(cv2.dilate(sm, box)[o::f, o::f], kx), ky)
-    lo = cv2.erode(cv2.erode(cv2.erode(sm, box)[o::f, o::f], kx), ky)
+    pad = cv2.copyMakeBorder(sm, 0, -h % f, 0, -w % f, cv2.BORDER_REPLICATE)
+    hi = cv2.dilate(cv2.dilate(cv2.dilate(pad, box)[o::f, o::f], kx), ky)
+    lo = cv2.erode(cv2.erode(cv2.erode(pad, box)[o::f, o::f], kx), ky)
     if f > 1:
         hi = cv2.resize(hi, (hi.shape[1] * f, hi.shape[0] * f),
                         interpolation=cv2.INTER_NEAREST)[:h, :w]
