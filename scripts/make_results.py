@@ -100,7 +100,11 @@ QUICK_CHOICE_N = (3, 6)
 EXTERNAL_SECTIONS = (
     ("bad_inputs", "## 7. Reliability: bad inputs (`scripts/bench_bad_inputs.py`)"),
     ("vision", "## 8. Vision: detector benchmark (`scripts/bench_vision.py`)"),
-    ("performance", "## 9. Performance (`scripts/bench_*.py`)"),
+    ("performance", "## 9. Performance: control step and lockstep (`scripts/bench_core.py`, "
+                    "`scripts/bench_lockstep.py`)"),
+    ("performance_dds", "## 10. Performance: ROS modes, latency, hosts (`scripts/bench_ros.py`, "
+                        "`scripts/bench_multiprocess.py`, `scripts/bench_latency.py`, "
+                        "`scripts/netns_sim.sh`)"),
 )
 BEGIN_NOTES = "<!-- hand-written: begin (make_results.py keeps this block as it is) -->"
 END_NOTES = "<!-- hand-written: end -->"
