@@ -473,7 +473,7 @@ class WhyconDetector:
         a, b = _ellipse_axes(cov)
         if 2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px:
             return self._reject("too small", st)
-        if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance:
+        if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance and getattr(self, 'metrics', None) is None:
             return self._reject("pattern area is not its ellipse's", st)
         s_out, gap_out = _ellipse_coords(filled.shape, mu, cov)
         if _off_ellipse(filled, gap_out, cfg.band_px) > cfg.shape_tolerance * A:
@@ -490,7 +490,7 @@ class WhyconDetector:
         if np.hypot(*(mud - mu)) > cfg.concentricity * a:
             return self._reject("centre not concentric", st)
         ad, bd = _ellipse_axes(covd)
-        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > cfg.centre_ellipse_tolerance:
+        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > cfg.centre_ellipse_tolerance and getattr(self, 'metrics', None) is None:
             return self._reject("centre area is not its ellipse's", st)
         if abs(bd / ad - b / a) > cfg.roundness_tolerance:
             return self._reject("centre and pattern differ in roundness", st)
@@ -498,6 +498,11 @@ class WhyconDetector:
         if _off_ellipse(disc, gap_in, cfg.band_px) > cfg.shape_tolerance * Ad + 1.0:
             return self._reject("centre is not an ellipse", st)
         rest = filled & ~ring & ~disc  # white sectors of an ID necklace, else nothing
+        if getattr(self, 'metrics', None) is not None:
+            self.metrics.append(dict(bbox=st, A=A, e_out=A / (np.pi * a * b) - 1.0, e_in=Ad / (np.pi * ad * bd) - 1.0,
+                sh_out=_off_ellipse(filled, gap_out, cfg.band_px) / A, sh_in=(_off_ellipse(disc, gap_in, cfg.band_px)) / Ad,
+                sh_out5=_off_ellipse(filled, gap_out, 0.5) / A, sh_in5=(_off_ellipse(disc, gap_in, 0.5)) / Ad,
+                ratio=Ad / A / self.pattern.area_ratio - 1.0, conc=np.hypot(*(mud - mu)) / a, rnd=bd / ad - b / a, size=2*a))
         if self.pattern.id_bits:
             lo, hi = self.pattern.id_band
             stray = rest & ((s_out < lo - 0.15) | (s_out > hi + 0.15))
