@@ -14,7 +14,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 
 from ..core.geometry import yaw_from_quat
-from ..sim.mpc import Constraints
+from ..sim.mpc import Constraints, MPCWeights
 from ..sim.terrain import make_terrain
 from ..sim.tracker import TrackerLoop
 from ..sim.uav_model import PointMassUAV
@@ -54,7 +54,19 @@ class MpcTrackerNode(FFNode):
         self.frame = declare(self, "world_frame", "world", "frame of the odometry")
         if len(pose) != 4 or not finite(*pose):
             raise ValueError(f"initial_pose = {list(pose)}: expected 4 finite numbers")
-        self.loop = TrackerLoop(PointMassUAV(Constraints.named(cset)), pose, self.terrain,
+        d = MPCWeights()
+        weights = MPCWeights(
+            q_pos=float(declare(self, "mpc_q_pos", d.q_pos, "MPC weight of the position error "
+                                "[1/(m^2 s)]", min=0.0, max=1e6)),
+            q_vel=float(declare(self, "mpc_q_vel", d.q_vel, "MPC weight of the velocity",
+                                min=0.0, max=1e6)),
+            r_acc=float(declare(self, "mpc_r_acc", d.r_acc, "MPC weight of the acceleration",
+                                min=1e-6, max=1e6)),
+            q_terminal=float(declare(self, "mpc_q_terminal", d.q_terminal, "MPC weight of "
+                                     "the final position error", min=0.0, max=1e6)),
+            horizon=int(declare(self, "mpc_horizon", d.horizon, "MPC horizon, steps of "
+                                "0.2 s", min=1, max=100)))
+        self.loop = TrackerLoop(PointMassUAV(Constraints.named(cset), weights), pose, self.terrain,
                                 self.altitude, timeout, period=1.0 / rate)
         self.rejects = Rejects(self)
         self._msg = Odometry()
