@@ -325,6 +325,7 @@ def test_assign_roles_follows_roll():
     p = K @ (ray / ray[2])
     d = _det_at(p[0], p[1])
     assert assign_roles([d], K, tilt, roll=roll)[2] is d
+    assert assign_roles([d], K, 0.0, R_level_cv=Rx @ Rz)[2] is d
 
 
 def test_assign_by_id():

@@ -23,15 +23,14 @@ from ..sim.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.terrain import make_terrain
 from ..vision.loop import RenderConfig, RenderedCamera
 from ..vision.pattern import WhyconPattern
+from .cdr import odometry_fields
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
     FFNode,
     Rejects,
     declare,
-    odometry_pose,
     spin_node,
-    stamp_seconds,
     time_msg,
     uav_index,
 )
@@ -107,14 +106,16 @@ class CameraSimulatorNode(FFNode):
                                 "drawn (their odometry)"):
                 if name:
                     self.create_subscription(Odometry, f"/{name}/odometry",
-                                             lambda m, n=name: self._on_other(n, m), qos)
+                                             lambda m, n=name: self._on_other(n, m), qos,
+                                             raw=True)
         self.queue: deque = deque()
         self.rejects = Rejects(self)
         self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
         self.pub_info = self.create_publisher(CameraInfo, "camera_info", CAMERA_INFO_QOS)
         self.pub_range = self.create_publisher(Range, "range", qos)
-        self.create_subscription(Odometry, "odometry", self._on_own, qos)
-        self.create_subscription(Odometry, "/target/odometry", self._on_target, qos)
+        # serialized Odometry read by nodes/cdr.py (cheaper than rclpy's conversion)
+        self.create_subscription(Odometry, "odometry", self._on_own, qos, raw=True)
+        self.create_subscription(Odometry, "/target/odometry", self._on_target, qos, raw=True)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         if self.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
@@ -125,18 +126,18 @@ class CameraSimulatorNode(FFNode):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_own(self, msg: Odometry) -> None:
-        pos, quat, _ = odometry_pose(msg)
+    def _on_own(self, msg: Odometry | bytes) -> None:
+        stamp, _, pos, quat, _ = odometry_fields(msg)
         if sum(c * c for c in quat) < 1e-6:
             self.rejects("odometry", "zero quaternion")
             return
-        self.own = (pos, quat, stamp_seconds(msg.header.stamp))
+        self.own = (pos, quat, stamp)
 
-    def _on_other(self, name: str, msg: Odometry) -> None:
-        self.others[name], _, _ = odometry_pose(msg)
+    def _on_other(self, name: str, msg: Odometry | bytes) -> None:
+        self.others[name] = odometry_fields(msg)[2]
 
-    def _on_target(self, msg: Odometry) -> None:
-        self.target, _, _ = odometry_pose(msg)
+    def _on_target(self, msg: Odometry | bytes) -> None:
+        self.target = odometry_fields(msg)[2]
 
     def _tick(self) -> None:
         if self.own is None or self.target is None:

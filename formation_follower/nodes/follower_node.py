@@ -28,6 +28,7 @@ from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
 from ..core.params import RUNTIME_KEYS, ParameterError, make_params
+from .cdr import odometry_fields
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -36,7 +37,6 @@ from .common import (
     Rejects,
     declare,
     declare_core_parameters,
-    odometry_pose,
     reference_msg,
     runtime_parameter_callback,
     spin_node,
@@ -91,7 +91,10 @@ class FollowerNode(FFNode):
                                              qos_state)
         self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
         self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", 1)
-        self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor)
+        # Odometry arrives serialized (raw=True) and is read by nodes/cdr.py: rclpy's
+        # conversion to message objects is most of the cost of a 100 Hz stream
+        self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor,
+                                 raw=True)
         self.create_subscription(PointStamped, "target_detection", self._on_detection,
                                  qos_sensor)
         self.create_subscription(CameraInfo, "camera_info", self._on_camera_info,
@@ -100,7 +103,7 @@ class FollowerNode(FFNode):
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
             self.create_subscription(Odometry, f"/{name}/odometry",
                                      lambda m, n=name: self._on_neighbour_odometry(n, m),
-                                     qos_sensor)
+                                     qos_sensor, raw=True)
             self.create_subscription(TwistStamped, f"/{name}/formation/predicted_velocity",
                                      lambda m, n=name: self._on_neighbour_velocity(n, m),
                                      qos_state)
@@ -130,12 +133,11 @@ class FollowerNode(FFNode):
         return True
 
     # -- callbacks ------------------------------------------------------------------
-    def _on_odometry(self, msg: Odometry) -> None:
-        if not self._frame_ok("odometry", msg.header.frame_id, (self.frame_world, "map")):
+    def _on_odometry(self, msg: Odometry | bytes) -> None:
+        stamp, frame, pos, quat, vel = odometry_fields(msg)
+        if not self._frame_ok("odometry", frame, (self.frame_world, "map")):
             return
-        pos, quat, vel = odometry_pose(msg)
-        self._drop("odometry", self.inputs.add_odometry(stamp_seconds(msg.header.stamp),
-                                                        self.now(), pos, quat, vel))
+        self._drop("odometry", self.inputs.add_odometry(stamp, self.now(), pos, quat, vel))
 
     def _on_detection(self, msg: PointStamped) -> None:
         self._drop("detection", self.inputs.add_detection(
@@ -163,15 +165,14 @@ class FollowerNode(FFNode):
         """A simulated message loss (scenario faults.drop_rate)."""
         return self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop
 
-    def _on_neighbour_odometry(self, name: str, msg: Odometry) -> None:
+    def _on_neighbour_odometry(self, name: str, msg: Odometry | bytes) -> None:
         if self._lost():
             return
-        if not self._frame_ok("neighbour_odometry", msg.header.frame_id,
-                              (self.frame_world, "map")):
+        stamp, frame, pos, _, _ = odometry_fields(msg)
+        if not self._frame_ok("neighbour_odometry", frame, (self.frame_world, "map")):
             return
-        pos, _, _ = odometry_pose(msg)
         self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
-            name, stamp_seconds(msg.header.stamp), self.now(), pos))
+            name, stamp, self.now(), pos))
 
     def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
         if self._lost():

@@ -2,11 +2,20 @@
 driven by a simulated clock.
 
 The clock is advanced to each timer instant of the schedule (the lockstep
-simulator's, see ``sim.lockstep``) and the executor drained until a pass runs
+simulator's, see ``sim.lockstep``) and the nodes drained until a pass runs
 nothing. All timers due at an instant run before the messages they publish are
 taken, so the run follows the lockstep simulator's semantics. The clocks are set
 with ``set_ros_time_override`` (no DDS traffic for time); ``/clock`` is also
-published each control tick for tools that listen to it.
+published each control tick for tools that listen to it (the nodes' own ``/clock``
+subscriptions, which would only set the same time again, are removed).
+
+The drain does what ``SingleThreadedExecutor.spin_once`` does, in the same order
+(per node: its ready timers, then its ready subscriptions, from one wait), without
+the executor's per-wait bookkeeping: one ``rcl`` wait set for the run (rebuilt when
+a node leaves), and each ready timer called and each ready message taken and
+handed to its callback directly (no task, no callback-group check: one thread,
+plain functions). That halves the time per callback; the run stays bit-identical
+to lockstep (``scripts/bench_ros.py`` checks it).
 """
 
 from __future__ import annotations
@@ -18,7 +27,8 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor, TimeoutException
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
 from rclpy.time import Time
 from rclpy.time_source import TimeSource
@@ -92,9 +102,13 @@ class InProcessRun:
         self.streams = StreamRecorder(world.size)
         self.bag = BagWriter(Path(out_dir)) if out_dir else None
         self.clock_pub = self.nodes[0].create_publisher(Clock, "/clock", 10)
-        self.executor = SingleThreadedExecutor(context=self.context)
+        for n in self.nodes:  # the time comes from _set_time; /clock would repeat it
+            for sub in [s for s in n.subscriptions if s.topic_name == "/clock"]:
+                n.destroy_subscription(sub)
+        self.executor = SingleThreadedExecutor(context=self.context)  # for shutdown only
         for n in self.nodes:
             self.executor.add_node(n)
+        self._wait = None  # (wait set, [(timers, subscriptions) per node]), see _entities
         self.time_source = TimeSource()
         for n in self.nodes:
             self.time_source.attach_clock(n.get_clock())
@@ -153,34 +167,73 @@ class InProcessRun:
         for n in self.nodes:
             n.get_clock().set_ros_time_override(stamp)
 
+    def _entities(self):
+        """The wait set and, per node, its timers and subscriptions as (handle, entity)
+        pairs (built once; again after a node left)."""
+        if self._wait is None:
+            per_node = [([(t.handle, t) for t in n.timers],
+                         [(s.handle, s) for s in n.subscriptions]) for n in self.nodes]
+            n_tmr = sum(len(t) for t, _ in per_node)
+            n_sub = sum(len(s) for _, s in per_node)
+            ws = _rclpy.WaitSet(n_sub, 0, n_tmr, 0, 0, 0, self.context.handle)
+            self._wait = (ws, per_node)
+        return self._wait
+
+    def _wait_ready(self, timeout_ns: int) -> tuple[set, set]:
+        """Wait up to ``timeout_ns`` for the nodes' timers and subscriptions; the
+        pointers of the ready ones (timers, subscriptions)."""
+        ws, per_node = self._entities()
+        ws.clear_entities()
+        for timers, subs in per_node:
+            for handle, _ in subs:
+                ws.add_subscription(handle)
+            for handle, _ in timers:
+                ws.add_timer(handle)
+        ws.wait(timeout_ns)
+        return (set(ws.get_ready_entities("timer")),
+                set(ws.get_ready_entities("subscription")))
+
     def drain(self, patience: float = 5.0) -> int:
         """Run callbacks until none is ready and every published message was delivered.
 
-        Returns how many ran. Raises RuntimeError when messages stay missing for
-        ``patience`` seconds (a subscriber that cannot keep up, or a lost message).
+        Each pass waits once and then runs, node by node, the ready timers and the
+        callbacks of the ready subscriptions (one message each), like one round of
+        ``SingleThreadedExecutor.spin_once``. Returns how many ran. Raises RuntimeError
+        when messages stay missing for ``patience`` seconds (a subscriber that cannot
+        keep up, or a lost message).
         """
         ran = 0
         waited = 0.0
         while True:
-            try:
-                handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
-            except TimeoutException:
+            timers_ready, subs_ready = self._wait_ready(0)
+            if not timers_ready and not subs_ready:
                 if self.received >= self.expected:
                     return ran
-                try:  # in flight: block until it arrives
-                    handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.05)
-                except TimeoutException:
+                # in flight (DDS delivers on its own threads): block until it arrives
+                timers_ready, subs_ready = self._wait_ready(50_000_000)
+                if not timers_ready and not subs_ready:
                     waited += 0.05
                     if waited > patience:
                         raise RuntimeError(
                             f"{self.expected - self.received} messages not delivered after "
-                            f"{patience} s") from None
+                            f"{patience} s")
                     continue
-            handler()
-            ran += 1
+            for timers, subs in self._entities()[1]:
+                for handle, t in timers:
+                    if handle.pointer in timers_ready and handle.is_timer_ready():
+                        handle.call_timer()
+                        t.callback()
+                        ran += 1
+                for handle, s in subs:
+                    if handle.pointer in subs_ready:
+                        taken = handle.take_message(s.msg_type, s.raw)
+                        if taken is not None:
+                            s.callback(taken[0])
+                            ran += 1
 
     def kill(self, index: int) -> None:
         """uav<index> stops publishing: its nodes leave the executor."""
+        self._wait = None
         for n in self.by_index.pop(index, []):
             self.executor.remove_node(n)
             n.destroy_node()

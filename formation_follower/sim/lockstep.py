@@ -24,13 +24,13 @@ import numpy as np
 from ..core.camera import CameraModel
 from ..core.follower import FollowerCore
 from ..core.geometry import quat_from_euler, yaw_from_quat
-from ..core.inputs import InputBuffer
+from ..core.inputs import FUTURE_TOLERANCE, MAX_VALUE, InputBuffer
 from .camera_sim import CameraSimConfig, CameraSimulator
 from .metrics import RunLog
 from .recording import StreamRecorder
 from .scenario import Scenario
-from .tracker import TrackerLoop
-from .uav_model import PointMassUAV
+from .tracker import TrackerBatch, TrackerLoop
+from .uav_model import PointMassUAV, attitude_quaternion_of
 from .world import MPC_RATE, TARGET_RATE, World, build_world
 
 NS = 1_000_000_000
@@ -43,9 +43,53 @@ def period_ns(rate: float) -> int:
     return int(round(NS / rate))
 
 
-@dataclass
+class OdometryTick:
+    """The odometry every UAV published at one 100 Hz tick, turned into tuples on demand.
+
+    The arrays are the tracker batch's state after that tick (never written again).
+    ``odometry(row)`` gives the message a tracker node would publish: position,
+    attitude quaternion and velocity, plain floats.
+    """
+
+    __slots__ = ("stamp", "t", "P", "V", "A", "H", "_pos", "_vel", "_acc", "_heading", "_quat")
+
+    def __init__(self, stamp: float, t: float, batch: TrackerBatch) -> None:
+        self.stamp, self.t = stamp, t
+        self.P, self.V, self.A, self.H = batch.P, batch.V, batch.A, batch.H
+        self._pos: list | None = None
+        self._vel: list | None = None
+        self._acc: list | None = None
+        self._heading: list | None = None
+        self._quat: dict[int, tuple] = {}
+
+    def position(self, row: int) -> tuple:
+        """Position (m, world) of ``row``."""
+        if self._pos is None:
+            self._pos = list(map(tuple, self.P.tolist()))
+        return self._pos[row]
+
+    def odometry(self, row: int) -> tuple[tuple, tuple, tuple]:
+        """(position, quaternion (x, y, z, w), velocity) of ``row``."""
+        q = self._quat.get(row)
+        if q is None:
+            if self._acc is None:
+                self._acc = self.A.tolist()
+                self._heading = self.H.tolist()
+            ax, ay, az = self._acc[row]
+            q = self._quat[row] = attitude_quaternion_of(ax, ay, az, self._heading[row])
+        if self._vel is None:
+            self._vel = list(map(tuple, self.V.tolist()))
+        return self.position(row), q, self._vel[row]
+
+
+@dataclass(eq=False)
 class Agent:
-    """One simulated UAV: tracker, camera and follower with their buffers."""
+    """One simulated UAV: tracker, camera and follower with their buffers.
+
+    Its odometry reaches its own input buffer and its watchers' lazily (see
+    ``LockstepSim``): ``odo`` is the newest tick it published, ``last_odometry`` the
+    (pos, quat, stamp) its camera reads.
+    """
 
     index: int
     name: str
@@ -54,13 +98,42 @@ class Agent:
     core: FollowerCore
     inputs: InputBuffer
     kill_at: float = math.inf
-    last_odometry: tuple | None = None  # (pos, quat, stamp) delivered to its camera
     delayed: list = field(default_factory=list)  # (deliver_t, stamp, u, v)
     drop_rng: random.Random | None = None  # simulated loss of neighbour messages
+    row: int = 0  # its row in the tracker batch
+    odo: OdometryTick | None = None  # the newest odometry delivered
+    own_pending: list = field(default_factory=list)  # ticks read, not yet in its buffer
+    own_last: OdometryTick | None = None  # the newest tick in its own buffer
+    ring: tuple = ()  # (name, Agent) of its ring members, once each
+    nb_pending: dict = field(default_factory=dict)  # name -> newest tick not dropped
+    nb_last: dict = field(default_factory=dict)  # name -> newest tick in its buffer
+
+    @property
+    def last_odometry(self) -> tuple | None:
+        """(pos, quat, stamp) of the newest odometry delivered, or None."""
+        rec = self.odo
+        if rec is None:
+            return None
+        pending = self.own_pending
+        if not pending or pending[-1] is not rec:
+            pending.append(rec)  # its stamp may be looked up (InputBuffer.pose_at)
+        pos, quat, _ = rec.odometry(self.row)
+        return pos, quat, rec.stamp
 
 
 class LockstepSim:
     """Run a scenario without DDS.
+
+    Delivery of odometry (100 Hz, to the UAV's own buffer and to each ring member
+    watching it) is lazy: a buffer keeps only the newest valid sample of a stream, so
+    each follower tick first hands its buffer what arrived since its last tick, with
+    each sample's own arrival time - the newest of each neighbour, and of its own
+    odometry the newest plus every pose its camera took an image at (the only stamps
+    ``InputBuffer.pose_at`` is asked for). The checks the buffer would make on arrival
+    are made once per tick for all UAVs (finite, plausible values; stamp versus clock);
+    a tick that fails them is delivered sample by sample, as the nodes do. The simulated
+    loss of neighbour messages draws one random number per message in the nodes'
+    order. The trackers tick as one ``TrackerBatch``.
 
     Parameters
     ----------
@@ -80,7 +153,7 @@ class LockstepSim:
                               blackout=tuple(scenario.faults.blackout))
         kills = dict(scenario.faults.kill)
         self.agents: list[Agent] = []
-        for u in w.uavs:
+        for row, u in enumerate(w.uavs):
             core = FollowerCore(u.params)
             # the same seeds as the ROS nodes get (world.node_parameters)
             cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
@@ -94,28 +167,30 @@ class LockstepSim:
                                    u.right_ring, (w.intrinsics.width, w.intrinsics.height),
                                    rejected=core.rejected),
                 kill_at=kills.get(u.index, math.inf),
-                drop_rng=random.Random(scenario.seed + u.index)))
+                drop_rng=random.Random(scenario.seed + u.index), row=row))
         self.by_name = {a.name: a for a in self.agents}
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
                          for a in self.agents}
+        for b in self.agents:
+            b.ring = tuple((n, self.by_name[n]) for n in dict.fromkeys(
+                b.inputs.left_ring + b.inputs.right_ring) if n in self.by_name)
+        self.batch = TrackerBatch([a.tracker for a in self.agents])
         self.recorder = StreamRecorder(w.size)
         self.target_pos: tuple | None = None
+        self._thresholds = sorted({a.inputs.delay_threshold for a in self.agents})
+        self._odo_log: list[tuple] = []  # (stamp, live rows or None, positions (N, 3))
 
     # -- one instant ------------------------------------------------------------------
     def _dropped(self, receiver: Agent) -> bool:
         rate = self.scenario.faults.drop_rate
         return rate > 0.0 and receiver.drop_rng.random() < rate
 
-    def _tracker_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
-        pos, quat, vel = a.tracker.tick(t)
-        out.append(("odometry", a, stamp, tuple(float(c) for c in pos), quat,
-                    tuple(float(c) for c in vel)))
-
     def _camera_tick(self, a: Agent, out: list) -> None:
-        if a.last_odometry is None or self.target_pos is None:
+        odo = a.last_odometry
+        if odo is None or self.target_pos is None:
             return
-        pos, quat, pose_stamp = a.last_odometry
+        pos, quat, pose_stamp = odo
         # the image is stamped with the pose it was taken from (its exposure time)
         out.append(("range", a, pose_stamp, a.camera.height(pos)))
         px = a.camera.detect(pos, quat, self.target_pos, pose_stamp)
@@ -123,6 +198,7 @@ class LockstepSim:
             out.append(("detection", a, pose_stamp, px))
 
     def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
+        self._flush(a)
         inp = a.inputs.assemble(t)
         if inp is None:
             return
@@ -133,6 +209,69 @@ class LockstepSim:
         if o.target_estimate is not None:
             self.recorder.add("estimate", a.index, stamp, *o.target_estimate)
 
+    def _flush(self, a: Agent) -> None:
+        """Hand ``a``'s buffer the odometry (own, neighbours') delivered since its last tick."""
+        inputs, row = a.inputs, a.row
+        last = a.own_last
+        newest = a.odo
+        if newest is not None and newest is not last:
+            pending = a.own_pending
+            if not pending or pending[-1] is not newest:
+                pending.append(newest)
+            for rec in pending:
+                if last is None or rec.stamp > last.stamp:
+                    pos, quat, vel = rec.odometry(row)
+                    inputs.add_odometry(rec.stamp, rec.t, pos, quat, vel)
+                    last = rec
+            a.own_last = last
+        a.own_pending.clear()
+        nb_last = a.nb_last
+        if self.scenario.faults.drop_rate > 0.0:
+            pending = a.nb_pending
+            for name, src in a.ring:
+                rec = pending.pop(name, None)
+                if rec is not None:
+                    inputs.add_neighbour_odometry(name, rec.stamp, rec.t, rec.position(src.row))
+                    nb_last[name] = rec
+        else:
+            for name, src in a.ring:
+                rec = src.odo
+                if rec is not None and nb_last.get(name) is not rec:
+                    inputs.add_neighbour_odometry(name, rec.stamp, rec.t, rec.position(src.row))
+                    nb_last[name] = rec
+
+    def _lazy_ok(self, rec: OdometryTick) -> bool:
+        """Would every buffer accept this tick's odometry (InputBuffer._check)?"""
+        stamp, now = rec.stamp, rec.t
+        if stamp > now + FUTURE_TOLERANCE or now - stamp > self._thresholds[0]:
+            return False
+        # finite and plausible (NaN fails the comparison); the quaternion is a unit one
+        return bool(np.abs(rec.P).max() <= MAX_VALUE and np.abs(rec.V).max() <= MAX_VALUE)
+
+    def _deliver_odometry(self, rec: OdometryTick, live: list[Agent]) -> None:
+        """The odometry of a tracker tick: recorded, and delivered (lazily when it may be)."""
+        self._odo_log.append((rec.stamp, None if len(live) == len(self.agents) else
+                              [a.row for a in live], rec.P))
+        if self._lazy_ok(rec):
+            for a in live:
+                a.odo = rec
+            if self.scenario.faults.drop_rate > 0.0:  # one draw per message, in order
+                for a in live:
+                    for b in self.watchers[a.name]:
+                        if not self._dropped(b):
+                            b.nb_pending[a.name] = rec
+            return
+        for b in self.agents:  # sample by sample, as the nodes: first what is pending
+            self._flush(b)
+        for a in live:
+            a.odo = a.own_last = rec
+            pos, quat, vel = rec.odometry(a.row)
+            a.inputs.add_odometry(rec.stamp, rec.t, pos, quat, vel)
+            for b in self.watchers[a.name]:
+                if not self._dropped(b):
+                    b.inputs.add_neighbour_odometry(a.name, rec.stamp, rec.t, pos)
+                    b.nb_last[a.name] = rec
+
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
         latency = self.scenario.faults.latency
@@ -141,14 +280,6 @@ class LockstepSim:
             if kind == "target":
                 self.target_pos = item[3]
                 rec.add_target(item[2], *item[3])
-            elif kind == "odometry":
-                _, _, stamp, pos, quat, vel = item
-                rec.add("odometry", a.index, stamp, *pos)
-                a.last_odometry = (pos, quat, stamp)
-                a.inputs.add_odometry(stamp, t, pos, quat, vel)
-                for b in self.watchers[a.name]:
-                    if not self._dropped(b):
-                        b.inputs.add_neighbour_odometry(a.name, stamp, t, pos)
             elif kind == "range":
                 a.inputs.add_height(item[2], t, item[3])
             elif kind == "detection":
@@ -162,7 +293,8 @@ class LockstepSim:
                 _, _, stamp, sp, dpsi = item
                 rec.add("reference", a.index, stamp, *sp)
                 # the heading change travels as a quaternion (PoseStamped), as in the nodes
-                a.tracker.receive(stamp, sp, yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi)))
+                self.batch.receive(a.row, stamp, sp,
+                                   yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi)))
             elif kind == "velocity":
                 _, _, stamp, v = item
                 rec.add("velocity", a.index, stamp, *v)
@@ -181,6 +313,23 @@ class LockstepSim:
                     keep.append(d)
             a.delayed = keep
 
+    def _record_odometry(self) -> None:
+        """Put the odometry of every tick into the recorder (one stream per UAV)."""
+        if not self._odo_log:
+            return
+        stamps = np.array([e[0] for e in self._odo_log])
+        P = np.stack([e[2] for e in self._odo_log])  # (T, N, 3)
+        alive = np.ones(P.shape[:2], dtype=bool)
+        for k, e in enumerate(self._odo_log):
+            if e[1] is not None:
+                alive[k] = False
+                alive[k, e[1]] = True
+        for a in self.agents:
+            m = alive[:, a.row]
+            rows = np.column_stack((stamps[m], P[m, a.row]))
+            self.recorder.streams[("odometry", a.index)].extend(map(tuple, rows.tolist()))
+        self._odo_log = []
+
     # -- the run ----------------------------------------------------------------------
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         """Simulate the whole scenario; return the log sampled at the control ticks."""
@@ -193,6 +342,11 @@ class LockstepSim:
         nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl}
         periods = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl}
         last_report = 0.0
+        kill_times = sorted({a.kill_at for a in self.agents if a.kill_at < math.inf})
+        live = list(self.agents)
+        rows: list[int] | None = None
+        batch = self.batch
+        latency = sc.faults.latency > 0.0
         while True:
             t_ns = min(nxt.values())
             if t_ns > end:
@@ -202,25 +356,34 @@ class LockstepSim:
             due = [k for k, v in nxt.items() if v == t_ns]
             for k in due:
                 nxt[k] += periods[k]
+            if kill_times and t >= kill_times[0]:
+                while kill_times and t >= kill_times[0]:
+                    kill_times.pop(0)
+                live = [a for a in self.agents if t < a.kill_at]
+                rows = [a.row for a in live]
             out: list = []
-            live = [a for a in self.agents if t < a.kill_at]
             if "target" in due:
                 out.append(("target", None, stamp, w.target_at(t)))
-            if "mpc" in due:
-                for a in live:
-                    self._tracker_tick(a, t, stamp, out)
+            odo = None
+            if "mpc" in due and live:
+                batch.tick(t, rows)
+                odo = OdometryTick(stamp, t, batch)
             if "camera" in due:
                 for a in live:
                     self._camera_tick(a, out)
             if "follower" in due:
                 for a in live:
                     self._follower_tick(a, t, stamp, out)
+            if odo is not None:
+                self._deliver_odometry(odo, live)
             self._deliver(t, out)
-            if sc.faults.latency > 0.0 and "mpc" in due:
+            if latency and "mpc" in due:
                 self._deliver_delayed(t)  # the camera node flushes at 100 Hz
             if progress is not None and t - last_report >= 1.0:
                 last_report = t
                 progress(t)
+        batch.sync()
+        self._record_odometry()
         ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
         rejected: dict[str, int] = {}
         for a in self.agents:

@@ -221,6 +221,7 @@ class ActiveSetQP:
         self._Minv = np.zeros((n + 1, n + 1))  # inverse of CHC[act][:, act]
         self._cache_key: tuple[int, ...] = ()  # the last active set and its inverse
         self._cache_Minv = np.zeros((0, 0))
+        self._cache_rows: tuple | None = None  # (C[key], key as an index array, G[key])
 
     def _drop(self, q: int, k: int) -> int:
         """Remove entry ``k`` of the ``q`` active ones (the last takes its slot)."""
@@ -261,6 +262,23 @@ class ActiveSetQP:
             Number of steps after the warm start.
         """
         C, G, CHC, tol, scale = self.C, self.G, self.CHC, self.tol, self._scale
+        if warm and warm == self._cache_key:
+            # The warm set is the last solution's: its multipliers from the cached inverse;
+            # when they are >= 0 and no constraint is violated that is the optimum. The
+            # same operations on the same values as the general path below (which runs
+            # when this check fails), so the result does not depend on the shortcut.
+            rows = self._cache_rows
+            if rows is None:
+                idx = np.asarray(warm, dtype=np.intp)
+                rows = self._cache_rows = (C[idx], idx, G[idx])
+            C_act, idx, G_act = rows
+            lam_q = self._cache_Minv @ (C_act @ x_unc - d[idx])
+            if lam_q.min() >= 0.0:
+                x = x_unc - lam_q @ G_act
+                s = C @ x
+                s -= d
+                if s[(s * scale).argmax()] <= tol:
+                    return x, list(warm), lam_q, 0
         act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
         x = x_unc
         q = len(warm) if len(warm) < act.size else 0
@@ -286,8 +304,11 @@ class ActiveSetQP:
             s = C @ x - d
             p = int(np.argmax(s * scale))
             if s[p] <= tol:
-                self._cache_key, self._cache_Minv = tuple(act[:q].tolist()), Minv[:q, :q].copy()
-                return x, act[:q].tolist(), lam[:q].copy(), iterations
+                key = tuple(act[:q].tolist())
+                if key != self._cache_key:
+                    self._cache_key, self._cache_rows = key, None
+                self._cache_Minv = Minv[:q, :q].copy()
+                return x, list(key), lam[:q].copy(), iterations
             lam_p = 0.0
             c_pp = CHC[p, p]
             while True:  # move along the dual ray of p until p is active
@@ -417,6 +438,7 @@ class PointMassMPC:
         self._qp_z = ActiveSetQP(H, np.vstack((eye, -eye, S_v, -S_v)))
         self._d_h = np.full(2 * n * M, self._a_in)  # buffers of _bounds; acceleration rows fixed
         self._d_z = np.full(4 * n, constraints.a_z)
+        self._d_vel_h = self._d_h[n * M :].reshape(n, M)  # a view: the velocity rows
         self._limits_h = np.concatenate((np.full(n, self._a_in), np.full(n, self._v_in)))
         self._limits_z = np.concatenate((np.full(n, constraints.a_z), np.full(n, constraints.v_z)))
         self._warm_h: tuple[int, ...] = ()
@@ -448,15 +470,24 @@ class PointMassMPC:
 
     def _bounds(self, velocity: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``bounds`` written into buffers that the next call overwrites."""
+        return self._bounds_h(velocity), self._bounds_z(velocity)
+
+    def _bounds_h(self, velocity: np.ndarray) -> np.ndarray:
+        """The horizontal half of ``_bounds`` (into its buffer)."""
         n, M, v_in = self.n, self.weights.polygon_sides, self._v_in
         nv0 = self._N @ velocity[:2]  # (M,)
-        d_vel_h = self._d_h[n * M :].reshape(n, M)
+        d_vel_h = self._d_vel_h
         if nv0.max() > v_in:  # outside the polygon already: reachable bounds
             speed = math.hypot(velocity[0], velocity[1])
             d_vel_h[:] = np.maximum(v_in, np.outer(self._decel_scale(speed, self._a_in), nv0))
             d_vel_h -= nv0
         else:
-            d_vel_h[:] = v_in - nv0
+            np.subtract(v_in, nv0, out=d_vel_h)  # broadcast over the n steps
+        return self._d_h
+
+    def _bounds_z(self, velocity: np.ndarray) -> np.ndarray:
+        """The vertical half of ``_bounds`` (into its buffer)."""
+        n = self.n
         vz = float(velocity[2])
         v_lim = self.constraints.v_z
         up, down = self._d_z[2 * n : 3 * n], self._d_z[3 * n :]
@@ -469,7 +500,7 @@ class PointMassMPC:
             down[:] = v_lim
         up -= vz
         down += vz
-        return self._d_h, self._d_z
+        return self._d_z
 
     def solve(self, position: np.ndarray, velocity: np.ndarray, goal: np.ndarray) -> np.ndarray:
         """Optimal accelerations of the horizon.
@@ -508,14 +539,28 @@ class PointMassMPC:
         self.iterations = 0
         if ok_h and ok_z:
             return A
-        d_h, d_z = self._bounds(velocity)
+        return self._constrained(A, velocity, ok_h, ok_z)
+
+    def _constrained(self, A: np.ndarray, velocity: np.ndarray, ok_h: bool,
+                     ok_z: bool) -> np.ndarray:
+        """The QP part of ``solve``: ``A`` (n, 3), the unconstrained plan, is overwritten.
+
+        ``ok_h`` / ``ok_z``: whether the unconstrained horizontal / vertical plan already
+        meets its constraints (that problem is then not solved). Sets ``constrained`` and
+        ``iterations``. The batched tracker (``sim.tracker.TrackerBatch``) calls it for the
+        UAVs whose fast-path check failed.
+        """
+        self.constrained = False
+        self.iterations = 0
         if not ok_h:
+            d_h = self._bounds_h(velocity)
             x_h, active, _, it = self._qp_h.solve(A[:, :2].T.ravel(), d_h, self._warm_h)
             self._warm_h = tuple(active)
             self.constrained = bool(active)
             self.iterations += it
             A[:, 0], A[:, 1] = x_h[: self.n], x_h[self.n :]
         if not ok_z:
+            d_z = self._bounds_z(velocity)
             x_z, active, _, it = self._qp_z.solve(A[:, 2].copy(), d_z, self._warm_z)
             self._warm_z = tuple(active)
             self.constrained = self.constrained or bool(active)

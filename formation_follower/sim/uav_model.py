@@ -146,21 +146,33 @@ def attitude(state: UAVState, g: float = 9.81) -> tuple[float, float, float]:
     tuple of float
         ``(roll, pitch, yaw)``, rad.
     """
-    ax, ay, az = (float(c) for c in state.acceleration)
+    ax, ay, az = state.acceleration.tolist()
+    return attitude_of(ax, ay, az, state.heading, g)
+
+
+def attitude_of(ax: float, ay: float, az: float, heading: float,
+                g: float = 9.81) -> tuple[float, float, float]:
+    """``attitude`` from plain floats: acceleration (m/s^2, world) and heading (rad)."""
     f_z = az + g
     if not f_z > 0.0:
         raise ValueError(f"acceleration z={az!r}: at or below -g={-g}, thrust cannot point down")
-    c, s = math.cos(state.heading), math.sin(state.heading)
+    c, s = math.cos(heading), math.sin(heading)
     f_x = c * ax + s * ay  # thrust direction in the heading frame: Rz(-yaw) f
     f_y = -s * ax + c * ay
     pitch = math.atan2(f_x, f_z)
     roll = math.atan2(-f_y, math.hypot(f_x, f_z))
-    return roll, pitch, state.heading
+    return roll, pitch, heading
 
 
 def attitude_quaternion(state: UAVState, g: float = 9.81) -> tuple[float, float, float, float]:
     """The attitude of ``attitude`` as a quaternion (x, y, z, w)."""
     return quat_from_euler(*attitude(state, g))
+
+
+def attitude_quaternion_of(ax: float, ay: float, az: float, heading: float,
+                           g: float = 9.81) -> tuple[float, float, float, float]:
+    """``attitude_quaternion`` from plain floats (see ``attitude_of``)."""
+    return quat_from_euler(*attitude_of(ax, ay, az, heading, g))
 
 
 class PointMassUAV:

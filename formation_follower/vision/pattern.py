@@ -1,13 +1,13 @@
 """WhyCon-style circular patterns: geometry, the ID necklace and a placed marker.
 
 A pattern is a black ring (outer diameter ``D_o``, inner diameter ``D_i``) around a
-white disc, printed on a white square sheet (thesis 4.5, figure 16). The defaults
-follow WhyCon's printed pattern, whose inner diameter is 50/122 of the outer one
-(``D_i / D_o = 0.41``, so the white disc holds 16.8 % of the pattern's area). The
-thesis printed the UGV's pattern with "the outer radius of the black circle being
-40 cm"; this package takes ``outer_diameter = 0.4`` m by default (the issue's
-number) and keeps it a parameter, so the 0.8 m reading of the thesis is one
-argument away.
+white disc, printed on a white square sheet (thesis 4.5, figure 16). The proportions
+are WhyCon's default diameters, 0.050 m in 0.122 m (``D_i / D_o = 0.41``, so the white
+disc holds 16.8 % of the pattern's area). The thesis printed the UGV's pattern
+with "the outer radius of the black circle being 40 cm"; this package takes
+``outer_diameter = 0.4`` m by default (the issue's number) and keeps it a parameter,
+so the 0.8 m reading of the thesis is one argument away. The default sheet is 1.5
+outer diameters square.
 
 The ID variant (thesis figure 18) carries ``id_bits`` sectors of equal angle in an
 annulus inside the black ring, radii ``id_band`` (fractions of the outer radius,
@@ -28,7 +28,7 @@ from functools import lru_cache
 
 import numpy as np
 
-#: WhyCon's printed proportion: 50 mm white disc in a 122 mm black ring.
+#: WhyCon's default proportion: a 50 mm white disc in a 122 mm black ring.
 WHYCON_INNER_RATIO = 50.0 / 122.0
 MIN_ID_BITS = 3
 MAX_ID_BITS = 16

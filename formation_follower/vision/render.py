@@ -389,9 +389,13 @@ def render_frame(
 
     if blur_sigma > 0.0:
         img = cv2.GaussianBlur(img, (0, 0), float(blur_sigma), borderType=cv2.BORDER_REPLICATE)
-    if noise_std > 0.0:
-        img = img + rng.normal(0.0, noise_std, img.shape).astype(np.float32)
-    return np.clip(np.rint(img), 0, 255).astype(np.uint8)
+    if noise_std > 0.0:  # float32 draws and in-place arithmetic: the full frame is the cost
+        noise = rng.standard_normal(img.shape, dtype=np.float32)
+        noise *= np.float32(noise_std)
+        img += noise
+    np.rint(img, out=img)
+    np.clip(img, 0, 255, out=img)
+    return img.astype(np.uint8)
 
 
 # ------------------------------------------------------------ random scenes

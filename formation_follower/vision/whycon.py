@@ -1,15 +1,14 @@
 """A WhyCon-style detector of circular patterns and the role rules of thesis 2.6.
 
-Method (after Krajnik et al.'s WhyCon, thesis 2.6 / 4.4 / 4.5):
+Method (after Krajnik et al.'s WhyCon, thesis 2.6 / 4.4 / 4.5; details in docs/vision.md):
 
-1. Threshold (Otsu over the searched region) and label the dark regions
-   (``cv2.connectedComponentsWithStats``); keep those of a ring's size and fill whose
-   centroid is not dark (the white centre).
-2. For each candidate, re-threshold its box at the midpoint between the ring's grey
-   level and the paper's around it; take the ring, the pixels it encloses (the filled
-   pattern) and the bright centre component.
+1. Threshold: darker than the middle of the local grey range (Bernsen, 81 px), and the
+   outer contours of dark regions with a hole of a fair size (``cv2.findContours``).
+2. For each candidate, re-threshold its box at the midpoint between the ring's ink
+   and the paper around it (WhyCon's rule); take the ring, the pixels it encloses (the
+   filled pattern) and the bright centre component.
 3. Tests: contrast; the filled region is an ellipse (its area against ``pi a b`` of its
-   second moments, and the pixels outside a one-pixel band around that ellipse); the
+   second moments, and the pixels off a one-pixel band around that ellipse); the
    centre disc is an ellipse of the same roundness, concentric within a fraction of the
    size, and its area over the filled area is the pattern's ``(D_i / D_o)**2``.
 4. The moments of the filled region and of the centre disc are taken in the undistorted
@@ -25,9 +24,9 @@ Method (after Krajnik et al.'s WhyCon, thesis 2.6 / 4.4 / 4.5):
    (projected with the pose), read at the phase that separates the sectors best and
    turned into the rotation-invariant ID.
 
-A search window around the last detections is tried first, the full frame when it
-finds nothing. All coordinates: pixels (u right, v down) of the raw image; 3-D in the
-optical frame (z forward, x right, y down), metres.
+Search windows around the last detections are tried first, the full frame when they
+find nothing (and every ``full_frame_period`` calls). All coordinates: pixels (u right,
+v down) of the raw image; 3-D in the optical frame (z forward, x right, y down), metres.
 """
 
 from __future__ import annotations
@@ -52,7 +51,8 @@ class WhyconConfig:
     min_minor_px : float
         Smallest outer minor axis accepted, pixels.
     min_contrast : float
-        Smallest paper-minus-ink grey level difference.
+        Smallest paper-minus-ink grey level difference (and the smallest local grey
+        range in which the first threshold marks anything dark).
     ellipse_tolerance : float
         Largest ``|area / (pi a b) - 1|`` of the whole pattern (a rounded square gives
         about -0.02, rendered patterns >= 20 px within 0.002).
@@ -64,7 +64,8 @@ class WhyconConfig:
     band_px : float
         Half width of that band, pixels.
     ratio_tolerance : float
-        Largest relative deviation of area(disc) / area(filled) from ``(D_i / D_o)**2``.
+        Largest relative deviation of area(disc) / area(filled) from ``(D_i / D_o)**2``
+        (0.4 accepts diameter ratios of about 0.32-0.49 for WhyCon's 0.41).
     concentricity : float
         Largest distance of the disc's centroid from the pattern's, in outer semi-major axes.
     roundness_tolerance : float
@@ -75,8 +76,12 @@ class WhyconConfig:
         Search window half size in outer semi-major axes of the last detection.
     window_margin_px : int
         Added to the search window on every side, pixels.
+    local_window_px : int
+        Side of the neighbourhood of the first (Bernsen) threshold, pixels; larger
+        than the widest ring expected (a 200 px pattern has a 59 px ring).
     full_frame_period : int
-        Search the full frame every this many calls even when a window finds patterns
+        Search the full frame every this many calls even when a window finds patterns,
+        so that a pattern entering the view is found while others are tracked
         (0 = only when the windows find nothing).
     id_samples_per_bit : int
         Necklace samples per sector on each of the three sampling circles.
@@ -98,7 +103,7 @@ class WhyconConfig:
     max_candidates: int = 64
     window_scale: float = 2.0
     window_margin_px: int = 16
-    full_frame_period: int = 0
+    full_frame_period: int = 10
     local_window_px: int = 81
     id_samples_per_bit: int = 12
     id_min_margin: float = 0.2
@@ -111,8 +116,9 @@ class WhyconConfig:
             v = getattr(self, name)
             if not np.isfinite(v) or v <= 0.0:
                 raise ValueError(f"WhyconConfig.{name} {v} must be > 0")
-        if self.max_candidates < 1 or self.id_samples_per_bit < 4:
-            raise ValueError("WhyconConfig.max_candidates >= 1, id_samples_per_bit >= 4")
+        if self.max_candidates < 1 or self.id_samples_per_bit < 4 or self.local_window_px < 3:
+            raise ValueError("WhyconConfig: max_candidates >= 1, id_samples_per_bit >= 4, "
+                             "local_window_px >= 3 required")
         if self.full_frame_period < 0 or self.window_margin_px < 0:
             raise ValueError("WhyconConfig.full_frame_period, window_margin_px must be >= 0")
 
@@ -401,12 +407,16 @@ class WhyconDetector:
                 continue
             if bx == 0 or by == 0 or bx + bw == sub.shape[1] or by + bh == sub.shape[0]:
                 continue  # cut by the searched region's border
-            # the largest hole must be a fair part of the region (a ring's centre)
+            # an ellipse fills >= 0.43 of its box up to a 0.3 axis ratio; the largest
+            # hole (the centre) is about area_ratio of the outline (contour polygons)
+            outline = cv2.contourArea(contours[i])
+            if outline < 0.35 * bw * bh:
+                continue
             hole, j = 0.0, int(hier[i, 2])
             while j >= 0:
                 hole = max(hole, cv2.contourArea(contours[j]))
                 j = int(hier[j, 0])
-            if hole < 0.25 * self.pattern.area_ratio * cv2.contourArea(contours[i]):
+            if not 0.25 * self.pattern.area_ratio * outline <= hole <= 0.6 * outline:
                 continue
             seed = contours[i][0, 0]
             cands.append((bw * bh, (bx, by, bw, bh), (int(seed[0]), int(seed[1]))))
@@ -473,7 +483,7 @@ class WhyconDetector:
         a, b = _ellipse_axes(cov)
         if 2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px:
             return self._reject("too small", st)
-        if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance and getattr(self, 'metrics', None) is None:
+        if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance:
             return self._reject("pattern area is not its ellipse's", st)
         s_out, gap_out = _ellipse_coords(filled.shape, mu, cov)
         if _off_ellipse(filled, gap_out, cfg.band_px) > cfg.shape_tolerance * A:
@@ -490,7 +500,7 @@ class WhyconDetector:
         if np.hypot(*(mud - mu)) > cfg.concentricity * a:
             return self._reject("centre not concentric", st)
         ad, bd = _ellipse_axes(covd)
-        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > cfg.centre_ellipse_tolerance and getattr(self, 'metrics', None) is None:
+        if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > cfg.centre_ellipse_tolerance:
             return self._reject("centre area is not its ellipse's", st)
         if abs(bd / ad - b / a) > cfg.roundness_tolerance:
             return self._reject("centre and pattern differ in roundness", st)
@@ -498,11 +508,6 @@ class WhyconDetector:
         if _off_ellipse(disc, gap_in, cfg.band_px) > cfg.shape_tolerance * Ad + 1.0:
             return self._reject("centre is not an ellipse", st)
         rest = filled & ~ring & ~disc  # white sectors of an ID necklace, else nothing
-        if getattr(self, 'metrics', None) is not None:
-            self.metrics.append(dict(bbox=st, A=A, e_out=A / (np.pi * a * b) - 1.0, e_in=Ad / (np.pi * ad * bd) - 1.0,
-                sh_out=_off_ellipse(filled, gap_out, cfg.band_px) / A, sh_in=(_off_ellipse(disc, gap_in, cfg.band_px)) / Ad,
-                sh_out5=_off_ellipse(filled, gap_out, 0.5) / A, sh_in5=(_off_ellipse(disc, gap_in, 0.5)) / Ad,
-                ratio=Ad / A / self.pattern.area_ratio - 1.0, conc=np.hypot(*(mud - mu)) / a, rnd=bd / ad - b / a, size=2*a))
         if self.pattern.id_bits:
             lo, hi = self.pattern.id_band
             stray = rest & ((s_out < lo - 0.15) | (s_out > hi + 0.15))
@@ -524,9 +529,8 @@ class WhyconDetector:
         C, nrm = poses[int(np.argmin(errs))]
         uv = project_points(self.K, self.D, C[None, :])[0]
         ident = self._decode(img, C, nrm, Wp - B) if self.pattern.id_bits else None
-        ys_, xs_ = np.nonzero(filled)
-        bbox = (int(xs_.min()) + rx0, int(ys_.min()) + ry0,
-                int(xs_.max()) + rx0 + 1, int(ys_.max()) + ry0 + 1)
+        fx, fy, fw, fh = cv2.boundingRect(filled.view(np.uint8))
+        bbox = (fx + rx0, fy + ry0, fx + rx0 + fw, fy + ry0 + fh)
         return Detection(float(uv[0]), float(uv[1]), C, nrm, ident, int(A),
                          2.0 * a, 2.0 * b, b / a, bbox)
 
@@ -692,12 +696,13 @@ def _ellipse_coords(shape: tuple[int, int], mu: np.ndarray,
     gap : np.ndarray, shape (h, w)
         Distance outside the ellipse along the ray from the centre, pixels (< 0 inside).
     """
-    S = np.linalg.inv(4.0 * cov)
-    dx = np.arange(shape[1], dtype=float)[None, :] - mu[0]
-    dy = np.arange(shape[0], dtype=float)[:, None] - mu[1]
+    S = np.linalg.inv(4.0 * cov).astype(np.float32)
+    dx = np.arange(shape[1], dtype=np.float32)[None, :] - np.float32(mu[0])
+    dy = np.arange(shape[0], dtype=np.float32)[:, None] - np.float32(mu[1])
     s = np.sqrt(S[0, 0] * dx * dx + 2.0 * S[0, 1] * dx * dy + S[1, 1] * dy * dy)
     with np.errstate(divide="ignore", invalid="ignore"):
-        gap = np.where(s > 0.0, np.hypot(dx, dy) * (1.0 - 1.0 / s), -np.inf)
+        gap = np.hypot(dx, dy) * (1.0 - 1.0 / s)
+    gap[s <= 0.0] = -np.inf
     return s, gap
 
 
@@ -767,7 +772,8 @@ class RoleAreas:
 
 
 def pixel_rays_level(
-    uv: np.ndarray, K: np.ndarray, D: np.ndarray | None, tilt: float, roll: float = 0.0
+    uv: np.ndarray, K: np.ndarray, D: np.ndarray | None, tilt: float, roll: float = 0.0,
+    R_level_cv: np.ndarray | None = None,
 ) -> np.ndarray:
     """Unit rays of raw pixels in the camera's level frame.
 
@@ -781,6 +787,9 @@ def pixel_rays_level(
         Angle of the optical axis below the horizontal, radians (camera pitch + UAV pitch).
     roll : float
         Rotation of the camera about its optical axis, radians, positive right side down.
+    R_level_cv : np.ndarray, shape (3, 3) or None
+        The full rotation from the optical frame to the level frame; replaces ``tilt``
+        and ``roll`` when given (``R_level_cv = Rx(tilt) Rz(roll)`` otherwise).
 
     Returns
     -------
@@ -791,11 +800,16 @@ def pixel_rays_level(
     D = np.zeros(5) if D is None else np.asarray(D, dtype=float)
     xy = cv2.undistortPoints(uv, np.asarray(K, float), D).reshape(-1, 2)
     ray = np.concatenate([xy, np.ones((xy.shape[0], 1))], axis=1)
-    cr, sr = np.cos(roll), np.sin(roll)
-    ct, st = np.cos(tilt), np.sin(tilt)
-    Rz = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
-    Rx = np.array([[1.0, 0.0, 0.0], [0.0, ct, st], [0.0, -st, ct]])  # z_cv -> (0, sin, cos)
-    ray = ray @ (Rx @ Rz).T
+    if R_level_cv is None:
+        cr, sr = np.cos(roll), np.sin(roll)
+        ct, st = np.cos(tilt), np.sin(tilt)
+        Rz = np.array([[cr, -sr, 0.0], [sr, cr, 0.0], [0.0, 0.0, 1.0]])
+        Rx = np.array([[1.0, 0.0, 0.0], [0.0, ct, st], [0.0, -st, ct]])  # z_cv -> (0, s, c)
+        R_level_cv = Rx @ Rz
+    R_level_cv = np.asarray(R_level_cv, dtype=float)
+    if R_level_cv.shape != (3, 3):
+        raise ValueError(f"R_level_cv must be (3, 3), got {R_level_cv.shape}")
+    ray = ray @ R_level_cv.T
     return ray / np.linalg.norm(ray, axis=1, keepdims=True)
 
 
@@ -807,6 +821,7 @@ def assign_roles(
     roll: float = 0.0,
     D: np.ndarray | None = None,
     areas: RoleAreas | None = None,
+    R_level_cv: np.ndarray | None = None,
 ) -> tuple[Detection | None, Detection | None, Detection | None, list[str]]:
     """Target, left and right neighbour among non-ID patterns by image area (thesis 2.6).
 
@@ -830,6 +845,10 @@ def assign_roles(
     D : np.ndarray, shape (5,) or None
         Distortion of the raw pixels (None: none).
     areas : RoleAreas or None
+    R_level_cv : np.ndarray, shape (3, 3) or None
+        Rotation from the optical frame to the level frame (x right, y down along
+        gravity, z forward horizontal), e.g. from the full attitude and the camera
+        mount; replaces ``tilt`` and ``roll`` when given.
 
     Returns
     -------
@@ -842,7 +861,7 @@ def assign_roles(
     if not detections:
         return None, None, None, errors
     uv = np.array([[d.u, d.v] for d in detections])
-    ray = pixel_rays_level(uv, K, D, tilt, roll)
+    ray = pixel_rays_level(uv, K, D, tilt, roll, R_level_cv)
     depression = np.arctan2(ray[:, 1], np.hypot(ray[:, 0], ray[:, 2]))
     groups: dict[str, list[int]] = {"target": [], "left": [], "right": []}
     for i, dep in enumerate(depression):

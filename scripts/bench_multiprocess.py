@@ -1,0 +1,191 @@
+#!/usr/bin/env python3
+"""The multi-process mode in real time: late control ticks, CPU and memory, against N and
+UAVs per process.
+
+    python scripts/bench_multiprocess.py [--sizes 3,6,9,12] [--per-process 1,2,3]
+                                         [--duration 15] [--repeat 1] [--json FILE]
+
+Each (N, K) runs the thesis scenario (``config/scenarios/default.yaml``, ``--set
+formation.size=N``, ``duration``) through
+:func:`~formation_follower.tools.launch.run_multiprocess` with K UAVs per
+``uav_stack`` process (``--uavs-per-process K``), plus the target and the recorder
+(which writes the bag), all on this machine, in real time.
+
+Late ticks come from ``info["tick_timing"]``: every follower tick is due at
+``phase + k / 25 Hz`` (the rcl timer's lattice, its phase estimated from the ticks);
+a tick whose reference is stamped more than 5 ms after its due time, and a due slot
+with no reference at all, is late. A run is *real time* when fewer than 1 % of all
+due ticks are late and no process died. CPU is each process's user + system time
+over the run window divided by the window (100 % = one core); memory its peak RSS.
+Per UAV: the UAV processes' sums divided by N. The load averages before and after
+each run are printed with it (the machine is shared).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import benchutil  # noqa: E402
+
+from formation_follower.sim.metrics import compute_metrics  # noqa: E402
+from formation_follower.sim.scenario import load_scenario  # noqa: E402
+from formation_follower.sim.world import build_world  # noqa: E402
+from formation_follower.tools.launch import LaunchError, run_multiprocess  # noqa: E402
+
+SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"
+LATE_LIMIT = 0.01
+
+
+def run_one(n: int, k: int, duration: float, domain_id: int, out: Path,
+            extra_sets: list[str]) -> dict:
+    sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration}"] + extra_sets)
+    world = build_world(sc)
+    before = benchutil.load()
+    row: dict = {"N": n, "K": k, "duration": duration, "domain_id": domain_id,
+                 "load_before": before}
+    try:
+        log, info = run_multiprocess(world, out, domain_id=domain_id, uavs_per_process=k)
+    except LaunchError as e:
+        row.update(error=str(e).splitlines()[0], load_after=benchutil.load(), ok=False)
+        return row
+    row["load_after"] = benchutil.load()
+    m = compute_metrics(log)
+    procs = info["processes"]
+    uav = {name: p for name, p in procs.items() if name.startswith("uav")}
+
+    def total(d: dict, key: str) -> float | None:
+        vals = [p[key] for p in d.values() if p[key] is not None]
+        return sum(vals) if vals else None
+
+    uav_cpu, uav_rss = total(uav, "run_cpu_percent"), total(uav, "peak_rss_mb")
+    ts = info["tick_summary"]
+    row.update(
+        processes=len(procs), uav_processes=len(uav),
+        late=ts["late"], due=ts["due"], missed=ts["missed"],
+        late_fraction=ts["late_fraction"],
+        worst_uav_late_fraction=ts["worst_uav_late_fraction"],
+        lateness_p99_ms=ts["lateness_p99_ms_max"], lateness_max_ms=ts["lateness_max_ms"],
+        cpu_per_uav_percent=uav_cpu / n if uav_cpu is not None else None,
+        rss_per_uav_mb=uav_rss / n if uav_rss is not None else None,
+        cpu_per_uav_process_percent=uav_cpu / len(uav) if uav_cpu is not None else None,
+        rss_per_uav_process_mb=uav_rss / len(uav) if uav_rss is not None else None,
+        recorder_cpu_percent=procs["recorder"]["run_cpu_percent"],
+        recorder_rss_mb=procs["recorder"]["peak_rss_mb"],
+        target_cpu_percent=procs["target"]["run_cpu_percent"],
+        total_cpu_percent=total(procs, "run_cpu_percent"),
+        discovery_s=info.get("discovery_s"), discovery_late_s=info.get("discovery_late_s"),
+        died_early=info["died_early"],
+        target_visible_any=m["target_visible_any"],
+        formation_error_rms=m["formation_error_rms"],
+        centroid_error_rms=m["centroid_error_rms"], min_separation=m["min_separation"],
+        tick_timing=info["tick_timing"],
+        process_table={name: {"uavs": p["uavs"], "cpu_percent": p["run_cpu_percent"],
+                              "peak_rss_mb": p["peak_rss_mb"]} for name, p in procs.items()})
+    row["ok"] = (not info["died_early"] and ts["late_fraction"] is not None
+                 and ts["late_fraction"] < LATE_LIMIT)
+    return row
+
+
+def table(rows: list[dict]) -> str:
+    f = benchutil.fmt
+    head = ["N", "K", "procs", "late ticks", "late %", "worst UAV %", "p99 late ms",
+            "CPU/UAV %", "RSS/UAV MB", "CPU/UAV proc %", "RSS/UAV proc MB", "recorder CPU %",
+            "total CPU %", "visible", "real time", "load 1 min"]
+    out = []
+    for r in rows:
+        if "error" in r:
+            out.append([r["N"], r["K"], "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-",
+                        "-", f"no ({r['error'][:60]})",
+                        benchutil.load_text(r["load_before"], r["load_after"])])
+            continue
+        out.append([r["N"], r["K"], r["processes"], f"{r['late']}/{r['due']}",
+                    f(100 * r["late_fraction"], 2), f(100 * r["worst_uav_late_fraction"], 1),
+                    f(r["lateness_p99_ms"], 1), f(r["cpu_per_uav_percent"], 1),
+                    f(r["rss_per_uav_mb"], 0), f(r["cpu_per_uav_process_percent"], 1),
+                    f(r["rss_per_uav_process_mb"], 0), f(r["recorder_cpu_percent"], 0),
+                    f(r["total_cpu_percent"], 0), f(r["target_visible_any"], 3),
+                    "yes" if r["ok"] else "no",
+                    benchutil.load_text(r["load_before"], r["load_after"])])
+    return benchutil.md_table(head, out)
+
+
+def summary(rows: list[dict]) -> str:
+    by_k: dict[int, list[int]] = {}
+    for r in rows:
+        by_k.setdefault(r["K"], [])
+        if r.get("ok"):
+            by_k[r["K"]].append(r["N"])
+    parts = []
+    for k, ns in sorted(by_k.items()):
+        tried = sorted({r["N"] for r in rows if r["K"] == k})
+        parts.append(f"K={k}: largest real-time N {max(ns) if ns else 'none'} "
+                     f"(tried {', '.join(map(str, tried))})")
+    return "; ".join(parts)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="3,6,9,12")
+    ap.add_argument("--per-process", default="1,2,3", help="UAVs per process K, comma-separated")
+    ap.add_argument("--duration", type=float, default=15.0)
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--set", dest="sets", action="append", default=[],
+                    help="extra scenario keys (key=value)")
+    ap.add_argument("--domain-id", type=int, default=None,
+                    help="ROS_DOMAIN_ID (default: a free one per run, 101 first)")
+    ap.add_argument("--out", type=Path, default=None, help="keep the runs' folders here")
+    ap.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
+    args = ap.parse_args()
+    sizes = [int(s) for s in args.sizes.split(",") if s]
+    ks = [int(s) for s in args.per_process.split(",") if s]
+    work = args.out or Path(tempfile.mkdtemp(prefix="ff_bench_mp_"))
+    rows = []
+    try:
+        for n in sizes:
+            for k in ks:
+                if k > n:
+                    continue
+                for rep in range(args.repeat):
+                    domain = (args.domain_id if args.domain_id is not None
+                              else benchutil.free_domain())
+                    row = run_one(n, k, args.duration, domain, work / f"n{n}_k{k}_{rep}",
+                                  args.sets)
+                    rows.append(row)
+                    if "error" in row:
+                        print(f"N={n} K={k}: {row['error']}", flush=True)
+                        continue
+                    print(f"N={n} K={k}: late {row['late']}/{row['due']} "
+                          f"({100 * row['late_fraction']:.2f} %), p99 "
+                          f"{benchutil.fmt(row['lateness_p99_ms'], 1)} ms, CPU/UAV "
+                          f"{benchutil.fmt(row['cpu_per_uav_percent'], 1)} %, RSS/UAV "
+                          f"{benchutil.fmt(row['rss_per_uav_mb'], 0)} MB, recorder "
+                          f"{benchutil.fmt(row['recorder_cpu_percent'], 0)} %, total "
+                          f"{benchutil.fmt(row['total_cpu_percent'], 0)} %, "
+                          f"{'real time' if row['ok'] else 'NOT real time'}, "
+                          f"{benchutil.load_text(row['load_before'], row['load_after'])}",
+                          flush=True)
+                    if args.json:  # after every run: a long sweep keeps what it has
+                        args.json.parent.mkdir(parents=True, exist_ok=True)
+                        args.json.write_text(json.dumps(rows, indent=1))
+    finally:
+        if args.out is None:
+            shutil.rmtree(work, ignore_errors=True)
+    print()
+    print(f"`python scripts/bench_multiprocess.py --sizes {args.sizes} --per-process "
+          f"{args.per_process} --duration {args.duration:g} --repeat {args.repeat}` "
+          f"({benchutil.stamp()}):\n")
+    print(table(rows))
+    print()
+    print(summary(rows))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

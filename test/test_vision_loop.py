@@ -1,0 +1,113 @@
+"""Vision in the loop: rendered frames through the detector, in the node and the simulator."""
+
+import os
+
+import numpy as np
+import pytest
+import rclpy
+from geometry_msgs.msg import PointStamped, PoseArray
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import Image
+
+from formation_follower.core.camera import CameraIntrinsics, CameraModel, CameraMount
+from formation_follower.core.geometry import quat_from_euler
+from formation_follower.nodes.camera_simulator_node import camera_info_msg
+from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS
+from formation_follower.nodes.detector_node import DetectorNode
+from formation_follower.paths import config_dir
+from formation_follower.sim.metrics import compute_metrics
+from formation_follower.sim.scenario import load_scenario
+from formation_follower.vision.loop import (
+    DetectorPipeline,
+    RenderConfig,
+    RenderedCamera,
+    RenderedLockstepSim,
+)
+
+INTR = CameraIntrinsics.thesis_default()
+CAM = CameraModel(INTR, CameraMount.thesis_text())
+
+
+def _frame(target, pos=(0.0, 0.0, 7.0), yaw=0.0, seed=0):
+    quat = quat_from_euler(0.0, 0.0, yaw)
+    rc = RenderedCamera(CAM, RenderConfig(), np.random.default_rng(seed))
+    return rc.frame(pos, quat, target), quat
+
+
+def test_pipeline_finds_the_target_where_the_camera_model_projects_it():
+    target = np.array([4.5, 0.6, 3.0])
+    img, quat = _frame(target)
+    pipe = DetectorPipeline(INTR.K, INTR.D, INTR.width, INTR.height, RenderConfig().pattern,
+                            0.7)
+    dets, t, left, right = pipe(img)
+    assert quat == (0.0, 0.0, 0.0, 1.0)
+    uv, _ = CAM.project(target, np.array([0.0, 0.0, 7.0]), np.eye(3))
+    assert t is not None and len(dets) == 1 and left is None and right is None
+    assert np.hypot(t.u - uv[0, 0], t.v - uv[0, 1]) < 0.5  # pixels, raw (distorted) image
+    # the 3-D position from the ellipse: the distance to 2 %
+    p_c, R_w_cv = CAM.camera_pose(np.array([0.0, 0.0, 7.0]), np.eye(3))
+    truth = R_w_cv.T @ (target - p_c)
+    assert np.linalg.norm(t.position - truth) < 0.02 * np.linalg.norm(truth)
+
+
+def test_no_target_in_an_empty_frame():
+    img, _ = _frame(np.array([-20.0, 0.0, 3.0]))  # behind the camera
+    pipe = DetectorPipeline(INTR.K, INTR.D, INTR.width, INTR.height, RenderConfig().pattern,
+                            0.7)
+    dets, t, _, _ = pipe(img)
+    assert dets == [] and t is None
+
+
+def test_detector_node_publishes_the_target_and_an_empty_result():
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        node = DetectorNode(context=ctx, namespace="/uav1")
+        probe = rclpy.create_node("probe", context=ctx)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(node)
+        ex.add_node(probe)
+        got_t, got_m = [], []
+        probe.create_subscription(PointStamped, "/uav1/target_detection", got_t.append,
+                                  SENSOR_QOS)
+        probe.create_subscription(PoseArray, "/uav1/whycon/markers", got_m.append, SENSOR_QOS)
+        info = probe.create_publisher(type(camera_info_msg(INTR, "c", 0.0)),
+                                      "/uav1/camera_info", CAMERA_INFO_QOS)
+        pub = probe.create_publisher(Image, "/uav1/image_raw", SENSOR_QOS)
+        info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
+        for target in (np.array([4.5, 0.0, 3.0]), np.array([-20.0, 0.0, 3.0])):
+            img, _ = _frame(target)
+            msg = Image(height=img.shape[0], width=img.shape[1], encoding="mono8",
+                        step=img.shape[1], data=img.tobytes())
+            msg.header.frame_id = "uav1/camera"
+            n = len(got_m)
+            for _ in range(200):  # camera_info first (latched), then one frame
+                ex.spin_once(timeout_sec=0.05)
+                if node.pipeline is not None and pub.get_subscription_count():
+                    break
+            pub.publish(msg)
+            for _ in range(200):
+                ex.spin_once(timeout_sec=0.05)
+                if len(got_m) > n:
+                    break
+        assert len(got_t) == 1 and abs(got_t[0].point.x - 640) < 200
+        assert len(got_m[-1].poses) == 0 and len(got_m[-2].poses) == 1
+        ex.shutdown()
+        node.destroy_node()
+        probe.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
+
+
+@pytest.mark.parametrize("duration", [60.0])
+def test_thesis_scenario_with_rendered_images_keeps_the_target(duration):
+    sc = load_scenario(config_dir() / "scenarios" / "vision_render.yaml",
+                       [f"duration={duration}"])
+    assert sc.camera.render and sc.formation.size == 3
+    sim = RenderedLockstepSim(sc)
+    m = compute_metrics(sim.run())
+    assert sim.frames > 0
+    assert m["target_visible_any"] >= 0.95, m
+    assert m["target_estimate_error_rms"] < 0.2, m
+    assert m["min_separation"] >= 3.0, m
