@@ -40,6 +40,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from formation_follower.tools.docs import update_section  # noqa: E402
 from formation_follower.vision import (  # noqa: E402
     SceneSpec,
     WhyconDetector,
@@ -342,7 +343,9 @@ def main(argv=None):
             raise SystemExit(f"{doc}: markers {b} / {e} missing")
         s = s[: s.index(b) + len(b)] + "\n" + text + "\n" + s[s.index(e):]
         doc.write_text(s)
-        print(f"wrote {doc}")
+        update_section(ROOT / "docs" / "results.md", "vision", text,
+                       "## 8. Vision: detector benchmark (`scripts/bench_vision.py`)")
+        print(f"wrote {doc} and docs/results.md")
 
 
 if __name__ == "__main__":

@@ -112,3 +112,50 @@ def test_unhandled_buffers():
         read_stamped(b"\x00\x0b\x00\x00" + raw[4:], ((0, 3),))
     with pytest.raises(CdrError):
         read_stamped(b"", ((0, 3),))
+
+
+def test_recorder_reads_streams_from_serialized_messages(tmp_path):
+    """The recorder's raw subscriptions keep what stream_values would keep, and the bag
+    gets the bytes as they came."""
+    import os
+
+    import rclpy
+    from rclpy.context import Context
+    from rosbags.highlevel import AnyReader
+
+    from formation_follower.nodes.recorder_node import UAV_TOPICS, RecorderNode, stream_values
+
+    rng = random.Random(3)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    node = RecorderNode(size=1, out_dir=str(tmp_path), context=ctx)
+    try:
+        sent = {}
+        for suffix, (cls, typename, _, kind) in UAV_TOPICS.items():
+            if kind is None:
+                continue
+            m = _odometry(rng, "world", "uav1/fcu") if cls is Odometry else cls()
+            if cls is not Odometry:
+                m.header.stamp.sec, m.header.stamp.nanosec = 17, 250
+                m.header.frame_id = "w" * rng.randrange(0, 9)
+                fill = {PointStamped: _point, PoseStamped: _pose, TwistStamped: _twist}[cls]
+                fill(m, lambda: rng.uniform(-3, 3))
+            raw = serialize_message(m)
+            node._on(f"/uav1/{suffix}", cls, typename, kind, 1, raw)
+            sent[kind] = (stamp_seconds(m.header.stamp), *stream_values(kind, m))
+        target = _odometry(rng, "world", "target")
+        node._on_target(serialize_message(target))
+        for kind, row in sent.items():
+            assert node.streams.streams[(kind, 1)] == [row], kind
+        p = target.pose.pose.position
+        assert node.streams.target == [(stamp_seconds(target.header.stamp), p.x, p.y, p.z)]
+        bag = node.close()
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown(context=ctx)
+    assert bag.stat().st_size > 0
+    with AnyReader([tmp_path / "run"]) as reader:
+        topics = {c.topic for c in reader.connections}
+        for conn, _, data in reader.messages():
+            reader.deserialize(data, conn.msgtype)  # every stored message reads back
+    assert "/target/odometry" in topics and "/uav1/odometry" in topics

@@ -270,6 +270,13 @@ class CameraModel:
         self._B = tuple(tuple(float(x) for x in row) for row in B)
         self._t = tuple(float(x) for x in self._t_bc)
         self._K_inv = K_inv
+        # the optical axis in the body frame, R_bc R_C_CV e_z (for ideal_point)
+        self._axis = tuple(float(c) for c in self._R_b_cv[:, 2])
+        # project_point: N = P R_cv_b (x_b - t_bc) of (38), P = K R_b_cv^T as floats
+        self._P_body = tuple(tuple(float(x) for x in row) for row in K @ self._R_b_cv.T)
+        self._has_distortion = intrinsics.has_distortion
+        self._fxy_cxy = (intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy)
+        self._D = tuple(float(c) for c in intrinsics.D)
 
     # ------------------------------------------------------------------ projection
 
@@ -370,6 +377,62 @@ class CameraModel:
         if distort and self.intrinsics.has_distortion:
             uv[in_front] = self.distort_pixels(uv[in_front])
         return uv, in_front
+
+    def project_point(
+        self,
+        X_w: Sequence[float],
+        p_uav: Sequence[float],
+        R_wb: Sequence[Sequence[float]],
+        distort: bool = True,
+    ) -> tuple[float, float] | None:
+        """``project`` and ``in_image`` of one point in plain floats (the camera simulator).
+
+        Parameters
+        ----------
+        X_w : (float, float, float)
+            The point in the world frame, metres.
+        p_uav : (float, float, float)
+            UAV body origin in the world, metres.
+        R_wb : 3 rows of 3 floats
+            Rotation body -> world (see ``geometry.quat_to_rows``).
+        distort : bool
+            Apply the lens distortion D (raw-image pixels).
+
+        Returns
+        -------
+        (u, v) or None
+            The pixel when the point is in front of the camera and strictly inside the
+            image, else None. The same equations (38)-(39) as ``project``, grouped as
+            ``N = K R_cv_b (R_bw (X_w - p_uav) - t_bc)``: the numbers agree with it to
+            rounding (1e-12 px).
+        """
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_wb
+        dx, dy, dz = X_w[0] - p_uav[0], X_w[1] - p_uav[1], X_w[2] - p_uav[2]
+        tx, ty, tz = self._t
+        # body frame, relative to the optical centre: R_wb^T (X_w - p_uav) - t_bc (38)
+        bx = r00 * dx + r10 * dy + r20 * dz - tx
+        by = r01 * dx + r11 * dy + r21 * dz - ty
+        bz = r02 * dx + r12 * dy + r22 * dz - tz
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = self._P_body
+        n3 = p20 * bx + p21 * by + p22 * bz
+        if not n3 > 0.0:
+            return None  # behind the camera
+        u = (p00 * bx + p01 * by + p02 * bz) / n3  # (39)
+        v = (p10 * bx + p11 * by + p12 * bz) / n3
+        ins = self.intrinsics
+        if distort and self._has_distortion:
+            fx, fy, cx, cy = self._fxy_cxy
+            k1, k2, p1, p2, k3 = self._D
+            x = (u - cx) / fx
+            y = (v - cy) / fy
+            r2 = x * x + y * y
+            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+            xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+            yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+            u, v = fx * xd + cx, fy * yd + cy
+        if 0.0 <= u < ins.width and 0.0 <= v < ins.height:
+            return u, v
+        return None
 
     def in_image(self, uv: np.ndarray, in_front: np.ndarray) -> np.ndarray:
         """Mask (n,) of pixels strictly inside [0, W) x [0, H) and in front of the camera."""
@@ -511,7 +574,7 @@ class CameraModel:
         if not h > 0.0:
             raise ValueError(f"ideal_point: height h={h} must be > 0 (metres above the target)")
         # optical axis in the body frame: R_bc R_C_CV e_z, from the optical centre t_bc
-        dx, dy, dz = (float(c) for c in self._R_b_cv[:, 2])
+        dx, dy, dz = self._axis
         tx, ty, tz = self._t
         if not dz < -1e-12:
             raise ValueError(

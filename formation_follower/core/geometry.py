@@ -93,6 +93,21 @@ def quat_to_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
     )
 
 
+def quat_to_rows(x: float, y: float, z: float, w: float) -> tuple[tuple[float, float, float],
+                                                                  tuple[float, float, float],
+                                                                  tuple[float, float, float]]:
+    """``quat_to_matrix`` as three rows of plain floats (the same numbers)."""
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    if not n > 1e-9 or not math.isfinite(n):
+        raise ValueError(f"quaternion ({x}, {y}, {z}, {w}): zero or not finite")
+    x, y, z, w = x / n, y / n, z / n, w / n
+    return (
+        (1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+        (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+        (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)),
+    )
+
+
 def quat_from_euler(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
     """ZYX Euler angles (radians) to a quaternion (x, y, z, w)."""
     cr, sr = math.cos(roll / 2), math.sin(roll / 2)

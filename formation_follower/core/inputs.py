@@ -27,7 +27,7 @@ FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps
 MAX_VALUE = 1.0e6  # m, m/s: larger numbers are not a plausible state
 
 
-@dataclass
+@dataclass(slots=True)
 class Sample:
     """One stamped sample; ``value`` is a tuple of floats."""
 
@@ -109,10 +109,18 @@ class InputBuffer:
             why = "zero quaternion"
         if why:
             return self._reject("odometry", why)
-        roll, pitch, yaw = euler_from_quat(*quat)
-        self.own = Sample(stamp, (pos, (roll, pitch, yaw), (vel[0], vel[1])))
-        self.poses.append((stamp, pos, (roll, pitch, yaw)))
+        self.put_odometry(stamp, pos, quat, vel)
         return None
+
+    def put_odometry(self, stamp: float, pos: tuple, quat: tuple, vel: tuple) -> None:
+        """Store own odometry that passed the checks of ``add_odometry``.
+
+        For a caller that made them already: the lockstep simulator checks each tick
+        once for every UAV, then hands each buffer only the samples it will read.
+        """
+        rpy = euler_from_quat(*quat)
+        self.own = Sample(stamp, (pos, rpy, (vel[0], vel[1])))
+        self.poses.append((stamp, pos, rpy))
 
     def add_detection(self, stamp: float, now: float, u: float, v: float) -> str | None:
         """A target detection (u, v), raw pixels, origin top-left."""
@@ -144,6 +152,20 @@ class InputBuffer:
         self.odom[name] = Sample(stamp, pos)
         return None
 
+    def put_neighbour(self, name: str, odometry: Sample | None = None,
+                      velocity: Sample | None = None) -> None:
+        """Store a ring member's position and/or shared velocity sample, already checked.
+
+        The samples (``Sample(stamp, (x, y, z))``, ``Sample(stamp, (vx, vy))``) must pass
+        the checks of ``add_neighbour_odometry`` / ``add_neighbour_velocity``; they are
+        kept, not copied (the lockstep simulator shares one per message between the
+        buffers that receive it).
+        """
+        if odometry is not None:
+            self.odom[name] = odometry
+        if velocity is not None:
+            self.vel[name] = velocity
+
     def add_neighbour_velocity(self, name: str, stamp: float, now: float, v: tuple,
                                ) -> str | None:
         """A ring member's shared predicted velocity (world frame, m/s)."""
@@ -160,8 +182,10 @@ class InputBuffer:
             self.delay_threshold if max_age is None else max_age)
 
     def _live(self, ring: tuple[str, ...], now: float) -> str | None:
+        odom, limit = self.odom, self.delay_threshold
         for name in ring:
-            if self.fresh(self.odom.get(name), now):
+            s = odom.get(name)
+            if s is not None and now - s.stamp <= limit:
                 return name
         return None
 
@@ -174,11 +198,15 @@ class InputBuffer:
 
     def assemble(self, now: float) -> FollowerInputs | None:
         """The inputs of a tick at time ``now``; None when the own odometry is missing or stale."""
-        if not self.fresh(self.own, now):
+        own, limit = self.own, self.delay_threshold
+        if own is None or not now - own.stamp <= limit:
             return None
-        pos, (roll, pitch, yaw), vel = self.own.value
-        det = self.detection if self.fresh(self.detection, now, self.detection_timeout) else None
-        hgt = self.height.value[0] if self.fresh(self.height, now) else None
+        pos, (roll, pitch, yaw), vel = own.value
+        det = self.detection
+        if det is not None and not now - det.stamp <= self.detection_timeout:
+            det = None
+        hgt = self.height
+        hgt = hgt.value[0] if hgt is not None and now - hgt.stamp <= limit else None
         left, right = self.neighbours(now)
         return FollowerInputs(
             t=now, position=pos, roll=roll, pitch=pitch, yaw=yaw,
@@ -199,6 +227,7 @@ class InputBuffer:
             return None
         q = self.odom[name].value
         vs = self.vel.get(name)
-        v = vs.value if self.fresh(vs, now) else None  # stale or missing: not usable (13)
+        # stale or missing: not usable (13)
+        v = vs.value if vs is not None and now - vs.stamp <= self.delay_threshold else None
         return NeighbourInput(rel=(q[0] - own[0], q[1] - own[1], q[2] - own[2]),
                               predicted_velocity=v)

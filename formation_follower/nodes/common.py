@@ -6,6 +6,7 @@ No algorithm lives here: messages become floats and tuples, and back.
 from __future__ import annotations
 
 import math
+import os
 import re
 import signal
 import sys
@@ -229,10 +230,31 @@ def runtime_parameter_callback(apply: Callable[[dict], str | None],
     return callback
 
 
+#: Environment variable choosing the executor of :func:`run_nodes`: ``single`` (default,
+#: rclpy's SingleThreadedExecutor) or ``events`` (rclpy.experimental.EventsExecutor, C++,
+#: event driven: no wait set rebuilt per wake-up, a fraction of the CPU per message;
+#: the multi-process launcher uses it for its children).
+EXECUTOR_ENV = "FF_EXECUTOR"
+
+
+def make_executor(kind: str | None = None):
+    """The executor of :func:`run_nodes`: ``kind`` or ``$FF_EXECUTOR``, ``single`` or
+    ``events``."""
+    kind = (kind or os.environ.get(EXECUTOR_ENV) or "single").lower()
+    if kind == "single":
+        return SingleThreadedExecutor()
+    if kind == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    raise ValueError(f"{EXECUTOR_ENV}={kind!r}: expected single or events")
+
+
 def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
               on_exit: Callable[[list[Node]], None] | None = None) -> int:
-    """Create nodes with ``make()`` and spin them on one SingleThreadedExecutor until
-    SIGINT or SIGTERM; then ``on_exit(nodes)``, destroy them, shut rclpy down.
+    """Create nodes with ``make()`` and spin them on one executor (:func:`make_executor`:
+    a SingleThreadedExecutor unless ``$FF_EXECUTOR`` says ``events``) until SIGINT or
+    SIGTERM; then ``on_exit(nodes)``, destroy them, shut rclpy down.
 
     rclpy's own signal handlers are not installed: they shut the context down from
     another thread, and a timer callback publishing at that moment fails ("publisher's
@@ -248,9 +270,10 @@ def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
     old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
            for sig in (signal.SIGINT, signal.SIGTERM)}
     nodes: list[Node] = []
-    executor = SingleThreadedExecutor()
+    executor = None
     code = 0
     try:
+        executor = make_executor()
         nodes = make()
         for n in nodes:
             executor.add_node(n)
@@ -266,7 +289,8 @@ def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
             if on_exit is not None:
                 on_exit(nodes)
         finally:
-            executor.shutdown()
+            if executor is not None:
+                executor.shutdown()
             for n in nodes:
                 n.destroy_node()
             rclpy.try_shutdown()

@@ -8,6 +8,11 @@ rosbag2_py needed); the stamped values also go into a
 :class:`~formation_follower.sim.recording.StreamRecorder`, from which the metrics
 of every mode are computed the same way.
 
+The per-UAV topics and the target's odometry are subscribed serialized (``raw=True``):
+the bytes DDS delivers go into the bag as they are, and the few values a stream keeps
+are read from them by ``nodes/cdr.py``. That spares a deserialization and a
+serialization per message (the recorder takes N x 240 messages a second).
+
 The bag is a rosbag2 folder ``<out>/run/`` (``run.mcap`` + ``metadata.yaml``,
 readable by ``rosbags`` and ``ros2 bag``) and ``<out>/run.mcap``, a hard link to the
 same file, for Foxglove and PlotJuggler.
@@ -23,10 +28,11 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.serialization import serialize_message
+from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import CameraInfo, Range
 
 from ..sim.recording import StreamRecorder
+from .cdr import CdrError, read_stamped
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -49,6 +55,17 @@ UAV_TOPICS = {
                                  "estimate"),
     "range": (Range, "sensor_msgs/msg/Range", SENSOR_QOS, None),
     "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", CAMERA_INFO_QOS, None),
+}
+
+
+# stream kind -> (float64 runs after the header, strings between header and floats), for
+# cdr.read_stamped: the values stream_values keeps, read from the serialized message
+STREAM_CDR = {
+    "odometry": (((0, 3),), 1),  # Odometry: child_frame_id, then pose.position
+    "detection": (((0, 3),), 0),  # PointStamped.point
+    "estimate": (((0, 3),), 0),
+    "reference": (((0, 3),), 0),  # PoseStamped.pose.position
+    "velocity": (((0, 2),), 0),  # TwistStamped.twist.linear x, y
 }
 
 
@@ -92,12 +109,15 @@ class BagWriter:
         self.count = 0
 
     def write(self, topic: str, msgtype: str, msg, t_ns: int) -> None:
-        """Append one message (receive time ``t_ns``, nanoseconds)."""
+        """Append one message (receive time ``t_ns``, nanoseconds): an rclpy message or
+        its serialized bytes."""
         conn = self.connections.get(topic)
         if conn is None:
             conn = self.connections[topic] = self.writer.add_connection(
                 topic, msgtype, typestore=self.typestore)
-        self.writer.write(conn, t_ns, serialize_message(msg))
+        data = msg if isinstance(msg, (bytes, bytearray, memoryview)) else \
+            serialize_message(msg)
+        self.writer.write(conn, t_ns, data)
         self.count += 1
 
     def close(self) -> Path:
@@ -128,26 +148,38 @@ class RecorderNode(FFNode):
             for suffix, (cls, typename, qos, kind) in UAV_TOPICS.items():
                 topic = f"/uav{i}/{suffix}"
                 self.create_subscription(
-                    cls, topic, lambda m, t=topic, n=typename, k=kind, j=i: self._on(t, n, k, j,
-                                                                                     m), qos)
-        self.create_subscription(Odometry, "/target/odometry", self._on_target, SENSOR_QOS)
+                    cls, topic, lambda m, t=topic, c=cls, n=typename, k=kind, j=i:
+                    self._on(t, c, n, k, j, m), qos, raw=True)
+        self.create_subscription(Odometry, "/target/odometry", self._on_target, SENSOR_QOS,
+                                 raw=True)
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, STATE_QOS)
 
     def _t_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    def _on(self, topic: str, typename: str, kind: str | None, uav: int, msg) -> None:
-        if self.bag is not None:
-            self.bag.write(topic, typename, msg, self._t_ns())
-        if kind is not None:
-            self.streams.add(kind, uav, stamp_seconds(msg.header.stamp), *stream_values(kind,
-                                                                                        msg))
+    @staticmethod
+    def _values(cls, kind: str, raw: bytes) -> tuple[float, tuple[float, ...]]:
+        """(stamp, stream values) of a serialized message of stream ``kind``."""
+        runs, strings = STREAM_CDR[kind]
+        try:
+            stamp, _, values = read_stamped(raw, runs, strings)
+        except CdrError:  # another representation: the slow way
+            msg = deserialize_message(bytes(raw), cls)
+            return stamp_seconds(msg.header.stamp), stream_values(kind, msg)
+        return stamp, values
 
-    def _on_target(self, msg: Odometry) -> None:
+    def _on(self, topic: str, cls, typename: str, kind: str | None, uav: int, raw) -> None:
         if self.bag is not None:
-            self.bag.write("/target/odometry", "nav_msgs/msg/Odometry", msg, self._t_ns())
-        p = msg.pose.pose.position
-        self.streams.add_target(stamp_seconds(msg.header.stamp), p.x, p.y, p.z)
+            self.bag.write(topic, typename, raw, self._t_ns())
+        if kind is not None:
+            stamp, values = self._values(cls, kind, raw)
+            self.streams.add(kind, uav, stamp, *values)
+
+    def _on_target(self, raw) -> None:
+        if self.bag is not None:
+            self.bag.write("/target/odometry", "nav_msgs/msg/Odometry", raw, self._t_ns())
+        stamp, values = self._values(Odometry, "odometry", raw)
+        self.streams.add_target(stamp, *values)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         if self.bag is not None:

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.camera import CameraModel
-from ..core.geometry import quat_to_matrix
+from ..core.geometry import quat_to_rows
 from .terrain import Terrain
 
 
@@ -91,16 +91,20 @@ class CameraSimulator:
         cfg = self.config
         if cfg.blackout and cfg.dark(t):
             return None
-        R_wb = quat_to_matrix(*quat)
-        uv, front = self.camera.project(np.asarray(target, dtype=float),
-                                        np.asarray(pos, dtype=float), R_wb, distort=cfg.distort)
-        if not self.camera.in_image(uv, front)[0]:
+        uv = self.camera.project_point(target, pos, quat_to_rows(*quat), distort=cfg.distort)
+        if uv is None:
             return None
-        return self.perturb(float(uv[0, 0]), float(uv[0, 1]))
+        return self.perturb(uv[0], uv[1])
 
     def perturb(self, u: float, v: float) -> tuple[float, float] | None:
         """Pixel noise and the faults (loss, outlier) applied to a detected pixel (u, v)."""
         cfg = self.config
+        ins = self.camera.intrinsics
+        if not (cfg.noise_px or cfg.drop_rate or cfg.outlier_rate or cfg.range_noise):
+            # no randomness configured: the draws below would change nothing (the noise is
+            # zero, no fault fires) and nothing else reads the generator, so skip them
+            u, v = float(u), float(v)
+            return (u, v) if 0.0 <= u < ins.width and 0.0 <= v < ins.height else None
         # draw every random number on every call, so that a fault rate does not shift
         # the noise sequence of the other draws (runs stay comparable)
         noise = self.rng.normal(0.0, 1.0, 2) * cfg.noise_px
@@ -108,7 +112,6 @@ class CameraSimulator:
         rand_px = self.rng.random(2)
         if drop < cfg.drop_rate:
             return None
-        ins = self.camera.intrinsics
         if outlier < cfg.outlier_rate:
             return float(rand_px[0] * (ins.width - 1)), float(rand_px[1] * (ins.height - 1))
         u, v = u + float(noise[0]), v + float(noise[1])

@@ -24,7 +24,7 @@ import numpy as np
 from ..core.camera import CameraModel
 from ..core.follower import FollowerCore
 from ..core.geometry import quat_from_euler, yaw_from_quat
-from ..core.inputs import FUTURE_TOLERANCE, MAX_VALUE, InputBuffer
+from ..core.inputs import FUTURE_TOLERANCE, MAX_VALUE, InputBuffer, Sample
 from .camera_sim import CameraSimConfig, CameraSimulator
 from .metrics import RunLog
 from .recording import StreamRecorder
@@ -51,7 +51,8 @@ class OdometryTick:
     attitude quaternion and velocity, plain floats.
     """
 
-    __slots__ = ("stamp", "t", "P", "V", "A", "H", "_pos", "_vel", "_acc", "_heading", "_quat")
+    __slots__ = ("stamp", "t", "P", "V", "A", "H", "_pos", "_vel", "_acc", "_heading", "_quat",
+                 "_samples")
 
     def __init__(self, stamp: float, t: float, batch: TrackerBatch) -> None:
         self.stamp, self.t = stamp, t
@@ -61,12 +62,20 @@ class OdometryTick:
         self._acc: list | None = None
         self._heading: list | None = None
         self._quat: dict[int, tuple] = {}
+        self._samples: dict[int, Sample] = {}
 
     def position(self, row: int) -> tuple:
         """Position (m, world) of ``row``."""
         if self._pos is None:
             self._pos = list(map(tuple, self.P.tolist()))
         return self._pos[row]
+
+    def sample(self, row: int) -> Sample:
+        """``row``'s position as the buffers' ``Sample`` (one shared by its receivers)."""
+        s = self._samples.get(row)
+        if s is None:
+            s = self._samples[row] = Sample(self.stamp, self.position(row))
+        return s
 
     def odometry(self, row: int) -> tuple[tuple, tuple, tuple]:
         """(position, quaternion (x, y, z, w), velocity) of ``row``."""
@@ -218,10 +227,10 @@ class LockstepSim:
             pending = a.own_pending
             if not pending or pending[-1] is not newest:
                 pending.append(newest)
-            for rec in pending:
+            for rec in pending:  # in stamp order, each checked on delivery (_lazy_ok)
                 if last is None or rec.stamp > last.stamp:
                     pos, quat, vel = rec.odometry(row)
-                    inputs.add_odometry(rec.stamp, rec.t, pos, quat, vel)
+                    inputs.put_odometry(rec.stamp, pos, quat, vel)
                     last = rec
             a.own_last = last
         a.own_pending.clear()
@@ -231,13 +240,13 @@ class LockstepSim:
             for name, src in a.ring:
                 rec = pending.pop(name, None)
                 if rec is not None:
-                    inputs.add_neighbour_odometry(name, rec.stamp, rec.t, rec.position(src.row))
+                    inputs.put_neighbour(name, rec.sample(src.row))
                     nb_last[name] = rec
         else:
             for name, src in a.ring:
                 rec = src.odo
                 if rec is not None and nb_last.get(name) is not rec:
-                    inputs.add_neighbour_odometry(name, rec.stamp, rec.t, rec.position(src.row))
+                    inputs.put_neighbour(name, rec.sample(src.row))
                     nb_last[name] = rec
 
     def _lazy_ok(self, rec: OdometryTick) -> bool:
@@ -271,6 +280,7 @@ class LockstepSim:
                 if not self._dropped(b):
                     b.inputs.add_neighbour_odometry(a.name, rec.stamp, rec.t, pos)
                     b.nb_last[a.name] = rec
+                    b.nb_pending.pop(a.name, None)
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
@@ -298,9 +308,20 @@ class LockstepSim:
             elif kind == "velocity":
                 _, _, stamp, v = item
                 rec.add("velocity", a.index, stamp, *v)
-                for b in self.watchers[a.name]:
-                    if not self._dropped(b):
-                        b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
+                vx, vy = v
+                # the checks of add_neighbour_velocity, once for every receiver (the stamps
+                # of a sender's velocities grow: never out of order)
+                if (-MAX_VALUE <= vx <= MAX_VALUE and -MAX_VALUE <= vy <= MAX_VALUE
+                        and not stamp > t + FUTURE_TOLERANCE
+                        and not t - stamp > self._thresholds[0]):
+                    sample = Sample(stamp, (vx, vy))
+                    for b in self.watchers[a.name]:
+                        if not self._dropped(b):
+                            b.inputs.put_neighbour(a.name, velocity=sample)
+                else:
+                    for b in self.watchers[a.name]:
+                        if not self._dropped(b):
+                            b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
 
     def _deliver_delayed(self, t: float) -> None:
         for a in self.agents:

@@ -223,6 +223,24 @@ class ActiveSetQP:
         self._cache_Minv = np.zeros((0, 0))
         self._cache_rows: tuple | None = None  # (C[key], key as an index array, G[key])
 
+    def copy(self) -> ActiveSetQP:
+        """A solver of the same problem with its own buffers and warm-start cache.
+
+        The precomputed matrices are shared (read only), so a copy costs microseconds
+        where a construction costs milliseconds.
+        """
+        qp = object.__new__(ActiveSetQP)
+        qp.__dict__.update(self.__dict__)
+        n = self.H.shape[0]
+        qp._act = np.zeros(n + 1, dtype=np.intp)
+        qp._lam = np.zeros(n + 1)
+        qp._GA = np.zeros((n + 1, n))
+        qp._Minv = np.zeros((n + 1, n + 1))
+        qp._cache_key = ()
+        qp._cache_Minv = np.zeros((0, 0))
+        qp._cache_rows = None
+        return qp
+
     def _drop(self, q: int, k: int) -> int:
         """Remove entry ``k`` of the ``q`` active ones (the last takes its slot)."""
         Minv, last = self._Minv, q - 1
@@ -384,6 +402,9 @@ def double_integrator_matrices(
     return dts, t, S_v, S_p
 
 
+_TEMPLATES: dict[tuple[Constraints, MPCWeights], PointMassMPC] = {}  # built problems
+
+
 class PointMassMPC:
     """The condensed MPC of one point mass (see the module docstring).
 
@@ -404,6 +425,35 @@ class PointMassMPC:
 
     def __init__(self, constraints: Constraints, weights: MPCWeights | None = None) -> None:
         weights = MPCWeights() if weights is None else weights
+        template = _TEMPLATES.get((constraints, weights))
+        if template is not None:  # the same problem built before: share its matrices
+            self.__dict__.update(template.__dict__)
+            self._qp_h, self._qp_z = template._qp_h.copy(), template._qp_z.copy()
+            self._d_h, self._d_z = template._d_h.copy(), template._d_z.copy()
+            self._d_vel_h = self._d_h[self.n * weights.polygon_sides :].reshape(
+                self.n, weights.polygon_sides)
+            self.reset_warm_start()
+            self.constrained = False
+            self.iterations = 0
+            return
+        self._build(constraints, weights)
+        for a in (self._t, self._S_v, self.H, self.F, self.K, self._KV, self._N,
+                  self._limits_h, self._limits_z):
+            a.setflags(write=False)  # shared by every copy
+        if len(_TEMPLATES) >= 64:
+            _TEMPLATES.pop(next(iter(_TEMPLATES)))
+        _TEMPLATES[(constraints, weights)] = self._template()
+
+    def _template(self) -> PointMassMPC:
+        """A pristine copy of this MPC, kept to build the next one of the same problem."""
+        t = object.__new__(PointMassMPC)
+        t.__dict__.update(self.__dict__)
+        t._qp_h, t._qp_z = self._qp_h.copy(), self._qp_z.copy()
+        t._d_h, t._d_z = self._d_h.copy(), self._d_z.copy()
+        return t
+
+    def _build(self, constraints: Constraints, weights: MPCWeights) -> None:
+        """Build the matrices of the problem (see the class docstring)."""
         self.constraints = constraints
         self.weights = weights
         dts, t, S_v, S_p = double_integrator_matrices(weights)

@@ -1,6 +1,7 @@
 """``formation-launch SCENARIO --out DIR``: the real nodes, one OS process per UAV, real time.
 
-``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]``
+``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]
+[--only LIST [--member-timeout S]]``
 
 The multi-process mode of DESIGN.md section 4 (``formation-sim --mode multiprocess``
 calls :func:`run_multiprocess` too). It
@@ -25,6 +26,17 @@ calls :func:`run_multiprocess` too). It
    streams sampled at the ticks ``start_time + k / rate``, and writes
    ``DIR/metrics.json``, ``DIR/log.npz``, the plots and (the recorder) ``DIR/run.mcap``.
 
+One run over several hosts (``scripts/netns_sim.sh``): ``--only LIST`` starts only
+some processes (``uav<i>``, ``uav<i>-<j>``, ``target``, ``recorder``). The launcher
+that starts the recorder runs the scenario as above and waits in its discovery step
+for the UAVs started elsewhere; a launcher whose list has no recorder *joins*: it
+starts its UAV processes and keeps them running until SIGINT / SIGTERM
+(:func:`run_members`). Start the joining launchers first.
+
+Late ticks (``info["tick_timing"]``, :func:`tick_timing`): a follower tick whose
+reference is stamped more than 5 ms after its due time on the timer's 25 Hz lattice,
+or a due tick without a reference.
+
 A process that dies early is reported with its exit status and the tail of its log.
 No process outlives the launcher: each child runs in its own process group, which is
 signalled on the normal end, on an exception, on Ctrl-C / SIGTERM of the launcher and at
@@ -43,7 +55,7 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -111,17 +123,53 @@ def write_parameter_files(world: World, folder: Path, start_time: float) -> dict
     return files
 
 
-def process_groups(world: World, per_process: int = 1) -> list[list[int]]:
+def process_groups(world: World, per_process: int = 1,
+                   uavs: Collection[int] | None = None) -> list[list[int]]:
     """UAV indices per ``uav_stack`` process: a UAV that ``faults.kill`` names runs
     alone (its SIGKILL must not take others with it), the rest ``per_process`` at a time.
+    ``uavs``: only these indices (default: every UAV of the world).
     """
     if per_process < 1:
         raise ValueError(f"uavs_per_process = {per_process}: must be >= 1")
     killed = {u for u, _ in world.scenario.faults.kill}
-    groups = [[u.index] for u in world.uavs if u.index in killed]
-    rest = [u.index for u in world.uavs if u.index not in killed]
+    mine = [u.index for u in world.uavs if uavs is None or u.index in uavs]
+    groups = [[i] for i in mine if i in killed]
+    rest = [i for i in mine if i not in killed]
     groups += [rest[k:k + per_process] for k in range(0, len(rest), per_process)]
     return sorted(groups)
+
+
+def parse_only(text: str, world: World) -> set[str]:
+    """The processes of ``--only``: ``"uav1,uav2"``, ranges ``"uav3-6"``, ``"target"``,
+    ``"recorder"`` -> the set of names (``uav<i>`` per UAV, whatever its process)."""
+    names: set[str] = set()
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        if part in ("target", "recorder"):
+            names.add(part)
+            continue
+        lo, sep, hi = part.removeprefix("uav").partition("-")
+        try:
+            ids = range(int(lo), int(hi.removeprefix("uav")) + 1) if sep else [int(lo)]
+        except ValueError:
+            raise ValueError(f"--only {text!r}: {part!r} is not uav<i>, uav<i>-<j>, target "
+                             "or recorder") from None
+        for i in ids:
+            if not 1 <= i <= world.size:
+                raise ValueError(f"--only {text!r}: uav{i} is not in the formation "
+                                 f"(N = {world.size})")
+            names.add(f"uav{i}")
+    if not names:
+        raise ValueError(f"--only {text!r}: names no process")
+    return names
+
+
+def only_uavs(only: Collection[str] | None) -> set[int] | None:
+    """The UAV indices of an ``--only`` set (None: all)."""
+    if only is None:
+        return None
+    return {int(n[3:]) for n in only if n.startswith("uav")}
 
 
 def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
@@ -429,9 +477,17 @@ class ProcessSet:
                 self._old_sigterm = None
 
 
-def child_env(domain_id: int | None, log_dir: Path) -> tuple[dict[str, str], int]:
-    """The children's environment (domain, localhost discovery, import path, logs)."""
+#: The executor the children spin their nodes on (``nodes/common.py`` make_executor;
+#: ``$FF_EXECUTOR`` of the launcher's environment wins).
+DEFAULT_EXECUTOR = "events"
+
+
+def child_env(domain_id: int | None, log_dir: Path, executor: str | None = None
+              ) -> tuple[dict[str, str], int]:
+    """The children's environment (domain, localhost discovery, import path, logs, the
+    executor: ``executor``, else ``$FF_EXECUTOR``, else :data:`DEFAULT_EXECUTOR`)."""
     env = dict(os.environ)
+    env["FF_EXECUTOR"] = executor or env.get("FF_EXECUTOR") or DEFAULT_EXECUTOR
     if domain_id is None:
         domain_id = int(env.get("ROS_DOMAIN_ID") or 1 + os.getpid() % 100)
     if not 0 <= domain_id <= 101:
@@ -569,11 +625,32 @@ def tick_summary(timing: dict) -> dict:
             "missed": sum(v["missed"] for v in timing.values())}
 
 
+def spawn_uav_groups(procs: ProcessSet, groups: list[list[int]], files: dict[str, Path],
+                     params_dir: Path, qos_events: bool, detector: bool) -> dict[int, Child]:
+    """One ``uav_stack`` process per group of UAV indices; {UAV index: its child}."""
+    by_uav: dict[int, Child] = {}
+    for g in groups:
+        stack = [sys.executable, "-m", "formation_follower.nodes.uav_stack"] + (
+            [] if qos_events else ["--no-qos-events"]) + (["--detector"] if detector else [])
+        if len(g) == 1:
+            name = f"uav{g[0]}"
+            argv = stack + ["--ros-args", "--params-file", str(files[name]),
+                            "-r", f"__ns:=/{name}"]
+        else:
+            name = f"uav{g[0]}-{g[-1]}" if g == list(range(g[0], g[-1] + 1)) else \
+                "uav" + "_".join(map(str, g))
+            argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params_dir)]
+        child = procs.spawn(name, argv, g)
+        by_uav.update({i: child for i in g})
+    return by_uav
+
+
 def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
                      progress: Callable[[float], None] | None = None,
                      uavs_per_process: int = 1, extra_time: float = 0.3,
                      startup_lead: float | None = None, discovery_timeout: float = 60.0,
-                     stop_timeout: float = 10.0, qos_events: bool = False
+                     stop_timeout: float = 10.0, qos_events: bool = False,
+                     only: Collection[str] | None = None, executor: str | None = None
                      ) -> tuple[RunLog, dict]:
     """Run the scenario with one OS process per UAV in real time.
 
@@ -605,6 +682,15 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
         False (default): the nodes run without QoS event handlers (``--no-qos-events``),
         which saves CPU per executor wait; every QoS of the package is fixed, so our own
         nodes cannot mismatch.
+    only : set of str, optional
+        Start only these processes (:func:`parse_only`: ``uav<i>``, ``target``; the
+        recorder always runs here). The others must be started elsewhere on the same
+        DDS domain, e.g. by :func:`run_members` on another host: discovery waits for
+        every UAV's topics as usual. A ``faults.kill`` of a UAV not started here is
+        ignored (``info["kill_skipped"]``).
+    executor : str, optional
+        The children's executor, ``events`` or ``single`` (default: ``$FF_EXECUTOR``,
+        else :data:`DEFAULT_EXECUTOR`); see ``nodes/common.py`` make_executor.
 
     Returns
     -------
@@ -625,42 +711,32 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     logs, params = out / "logs", out / "params"
     for name in (STREAMS_FILE, REJECTED_FILE, READY_FILE):
         (out / name).unlink(missing_ok=True)
-    groups = process_groups(world, uavs_per_process)
+    groups = process_groups(world, uavs_per_process, only_uavs(only))
     n_proc = len(groups) + 2
     lead = 4.0 + 0.3 * n_proc if startup_lead is None else float(startup_lead)
     start_time = wall0 + lead
     files = write_parameter_files(world, params, start_time)
     (out / EXPECT_FILE).write_text(json.dumps(discovery_expectations(world), indent=1))
-    env, domain_id = child_env(domain_id, logs)
+    env, domain_id = child_env(domain_id, logs, executor)
     py = sys.executable
     rate = world.uavs[0].params.rate
     duration = sc.duration
-    info: dict = {"mode": "multiprocess", "domain_id": domain_id, "start_time": start_time,
+    info: dict = {"mode": "multiprocess", "domain_id": domain_id, "executor": env["FF_EXECUTOR"],
+                  "start_time": start_time,
                   "startup_lead_s": lead, "uavs_per_process": uavs_per_process,
                   "processes": {}, "killed": {}}
-    by_uav: dict[int, Child] = {}
+    if only is not None:
+        info["only"] = sorted(only)
     with ProcessSet(logs, env, stop_timeout) as procs:
         recorder = procs.spawn("recorder", [
             py, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
             "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
             "--ros-args",
             "-p", f"formationSize:={world.size}", "-p", f"out_dir:={out}"])
-        for g in groups:
-            stack = [py, "-m", "formation_follower.nodes.uav_stack"] + (
-                [] if qos_events else ["--no-qos-events"]) + (
-                ["--detector"] if sc.camera.render else [])
-            if len(g) == 1:
-                name = f"uav{g[0]}"
-                argv = stack + ["--ros-args", "--params-file", str(files[name]),
-                                "-r", f"__ns:=/{name}"]
-            else:
-                name = f"uav{g[0]}-{g[-1]}" if g == list(range(g[0], g[-1] + 1)) else \
-                    "uav" + "_".join(map(str, g))
-                argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params)]
-            child = procs.spawn(name, argv, g)
-            by_uav.update({i: child for i in g})
-        procs.spawn("target", [py, "-c", TARGET_CODE, "--ros-args",
-                               "--params-file", str(files["target"])])
+        by_uav = spawn_uav_groups(procs, groups, files, params, qos_events, sc.camera.render)
+        if only is None or "target" in only:
+            procs.spawn("target", [py, "-c", TARGET_CODE, "--ros-args",
+                                   "--params-file", str(files["target"])])
 
         # -- discovery
         ready_file = out / READY_FILE
@@ -688,7 +764,10 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
             time.sleep(min(0.02, max(0.0, start_time - time.time())))
         for c in procs.children:
             c.cpu_at_start = proc_cpu_seconds(c.pid)
-        kills = sorted((at, u) for u, at in sc.faults.kill)
+        kills = sorted((at, u) for u, at in sc.faults.kill if u in by_uav)
+        skipped = [u for u, _ in sc.faults.kill if u not in by_uav]
+        if skipped:
+            info["kill_skipped"] = skipped
         end = start_time + duration + extra_time
         last_progress = -1.0
         while True:
@@ -743,6 +822,67 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     return log, info
 
 
+def run_members(world: World, out_dir, only: Collection[str], *,
+                domain_id: int | None = None, uavs_per_process: int = 1,
+                timeout: float | None = None, stop_timeout: float = 10.0,
+                qos_events: bool = False, executor: str | None = None) -> dict:
+    """Join a run started elsewhere: start only the UAV processes of ``only`` and keep
+    them running until SIGINT or SIGTERM (or ``timeout`` seconds, or until they all
+    exit), then stop them.
+
+    The other processes, the recorder among them, run under :func:`run_multiprocess`
+    with the complementary ``only`` on the same DDS domain, typically on another host;
+    that launcher chooses the start time and computes the metrics. Here the UAV
+    processes only need their parameter files (the same scenario gives the same ones).
+
+    Returns the info dict (``processes`` with CPU and memory over the processes' lives,
+    ``exit_codes``, ``died_early``), also written to ``out_dir/member.json``.
+    """
+    extra = sorted(set(only) - {f"uav{u.index}" for u in world.uavs})
+    if extra:
+        raise ValueError(f"a member run starts UAV processes only, not {', '.join(extra)}")
+    out = Path(out_dir).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    logs, params = out / "logs", out / "params"
+    groups = process_groups(world, uavs_per_process, only_uavs(only))
+    files = write_parameter_files(world, params, time.time())
+    env, domain_id = child_env(domain_id, logs, executor)
+    info: dict = {"mode": "multiprocess-member", "domain_id": domain_id,
+                  "executor": env["FF_EXECUTOR"],
+                  "only": sorted(only), "uavs_per_process": uavs_per_process,
+                  "processes": {}}
+    stop: list[int] = []
+    with ProcessSet(logs, env, stop_timeout) as procs:
+        old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+               for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            spawn_uav_groups(procs, groups, files, params, qos_events,
+                             world.scenario.camera.render)
+            start = time.time()
+            for c in procs.children:
+                c.cpu_at_start = proc_cpu_seconds(c.pid)
+            while not stop and procs.running():
+                if timeout is not None and time.time() - start > timeout:
+                    break
+                for c in procs.poll():
+                    print(f"{PROG}: warning: {c.report()}", file=sys.stderr)
+                time.sleep(0.05)
+            stop_time = time.time()
+            for c in procs.running():
+                c.cpu_at_stop = proc_cpu_seconds(c.pid)
+            procs.stop()
+        finally:
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+    info["exit_codes"] = {c.name: c.returncode for c in procs.children}
+    info["died_early"] = [c.name for c in procs.children if c.died_early]
+    info["signal"] = stop[0] if stop else None
+    for c in procs.children:
+        info["processes"][c.name] = c.summary(start, stop_time)
+    (out / "member.json").write_text(json.dumps(info, indent=1))
+    return info
+
+
 # ----------------------------------------------------------------------- command line
 
 
@@ -765,11 +905,22 @@ def main(argv: list[str] | None = None) -> int:
                     help="UAVs per uav_stack process (default 1)")
     ap.add_argument("--startup-lead", type=float, default=None, metavar="S",
                     help="seconds from the launch to the scenario's t = 0")
+    ap.add_argument("--only", default=None, metavar="LIST",
+                    help="start only these processes: uav<i> (or uav<i>-<j>), target, "
+                         "recorder, comma-separated; the rest run elsewhere on the same "
+                         "domain. Without the recorder this launcher joins a run started "
+                         "elsewhere and keeps its UAVs running until SIGINT / SIGTERM")
+    ap.add_argument("--member-timeout", type=float, default=None, metavar="S",
+                    help="with --only and no recorder: stop after S seconds at the latest")
+    ap.add_argument("--executor", choices=("events", "single"), default=None,
+                    help="the processes' rclpy executor (default: $FF_EXECUTOR, else "
+                         f"{DEFAULT_EXECUTOR})")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     args = ap.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)
+        only = parse_only(args.only, world) if args.only is not None else None
         if args.uavs_per_process < 1:
             raise ValueError(f"--uavs-per-process {args.uavs_per_process}: must be >= 1")
         if args.domain_id is not None and not 0 <= args.domain_id <= 101:
@@ -778,6 +929,21 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
     out = Path(args.out)
+    if only is not None and "recorder" not in only:
+        try:
+            info = run_members(world, out, only, domain_id=args.domain_id,
+                               uavs_per_process=args.uavs_per_process,
+                               timeout=args.member_timeout, executor=args.executor)
+        except ValueError as e:
+            print(f"{PROG}: {e}", file=sys.stderr)
+            return 2
+        print(f"{PROG}: member run of {', '.join(sorted(only))} ended -> {out}/member.json")
+        for name, p in info["processes"].items():
+            cpu, rss = p["run_cpu_percent"], p["peak_rss_mb"]
+            print(f"  {name:10s} exit {p['exit_code']}, CPU "
+                  f"{'-' if cpu is None else f'{cpu:.0f}%'}, peak RSS "
+                  f"{'-' if rss is None else f'{rss:.0f} MB'}")
+        return 1 if info["died_early"] else 0
 
     def progress(t: float) -> None:
         if sys.stderr.isatty():
@@ -786,7 +952,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         log, info = run_multiprocess(world, out, domain_id=args.domain_id, progress=progress,
                                      uavs_per_process=args.uavs_per_process,
-                                     startup_lead=args.startup_lead)
+                                     startup_lead=args.startup_lead, only=only,
+                                     executor=args.executor)
     except KeyboardInterrupt:
         print(f"\n{PROG}: interrupted", file=sys.stderr)
         return 130

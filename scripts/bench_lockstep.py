@@ -1,0 +1,144 @@
+#!/usr/bin/env python3
+"""Benchmark the lockstep simulator: simulated seconds per wall second against N.
+
+The thesis scenario (config/scenarios/default.yaml: mixing law, 60 s, the target out
+and back) with ``formation.size=N``. By default the series uses the better-conditioned
+choices of docs/results.md section 3 (``follower.overrides.yawRule=formation_centre``,
+``follower.overrides.idealTarget=formation_centre``), so the ring holds its shape at
+every N; ``--default-n`` adds rows with the scenario's own settings (neighbours_midpoint,
+optical_axis). Each case runs ``--repeat`` times in this process; the table gives the
+median wall time of ``LockstepSim.run`` (the build of the models is timed apart), the
+real-time factor (simulated / wall seconds), the cost relative to N = 12 of the same
+settings (linear growth would be N / 12), the cost per UAV and simulated second, and how
+many MPC solves needed the active-set QP (a plan that violated a limit).
+
+Usage::
+
+    python scripts/bench_lockstep.py [--sizes 3,6,12,24,48,96] [--duration 60]
+                                     [--repeat 3] [--default-n 12] [--json] [--write]
+
+``--write`` puts the table into docs/results.md (block ``performance_lockstep`` of
+section 9).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from formation_follower.sim.lockstep import LockstepSim  # noqa: E402
+from formation_follower.sim.scenario import load_scenario  # noqa: E402
+
+SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
+CENTRE = ("follower.overrides.yawRule=formation_centre",
+          "follower.overrides.idealTarget=formation_centre")
+SETTINGS = {"formation_centre": CENTRE, "default": ()}
+HEADING = ("## 9. Performance: control step and lockstep (`scripts/bench_core.py`, "
+           "`scripts/bench_lockstep.py`)")
+
+
+def run_case(n: int, duration: float, settings: str, repeat: int) -> dict:
+    """Median timings of ``repeat`` runs of the scenario with N = ``n``."""
+    sets = [f"formation.size={n}", f"duration={duration:g}", *SETTINGS[settings]]
+    walls, builds, qp, solves = [], [], 0, 0
+    metrics = {}
+    for _ in range(repeat):
+        sc = load_scenario(SCENARIO, sets)
+        t0 = time.perf_counter()
+        sim = LockstepSim(sc)
+        t1 = time.perf_counter()
+        log = sim.run()
+        t2 = time.perf_counter()
+        builds.append(t1 - t0)
+        walls.append(t2 - t1)
+        batch = getattr(sim, "batch", None)  # older trees tick each tracker on its own
+        qp = getattr(batch, "constrained", -1)
+        solves = getattr(batch, "solves", -1)
+        metrics = {"min_separation": float(_min_separation(log)), "sim_time": log.sim_time}
+    wall = statistics.median(walls)
+    return {"settings": settings, "n": n, "duration": duration, "repeat": repeat,
+            "wall_s": wall, "wall_min_s": min(walls), "walls_s": walls,
+            "build_s": statistics.median(builds), "realtime": duration / wall,
+            "us_per_uav_second": 1e6 * wall / (n * duration), "qp_solves": qp,
+            "mpc_solves": solves, **metrics}
+
+
+def _min_separation(log) -> float:
+    from formation_follower.sim.metrics import compute_metrics
+
+    return compute_metrics(log)["min_separation"]
+
+
+def table(rows: list[dict]) -> str:
+    """The markdown table of ``rows`` (cost ratio against N = 12 of the same settings)."""
+    ref = {r["settings"]: r["wall_s"] for r in rows if r["n"] == 12}
+    out = ["| settings | N | wall s (median) | wall s (min) | sim / wall | cost / cost(N=12) "
+           "| us per UAV and sim s | MPC solves with the QP | build s |",
+           "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    for r in rows:
+        ratio = r["wall_s"] / ref[r["settings"]] if r["settings"] in ref else float("nan")
+        qp = (f"{r['qp_solves']} of {r['mpc_solves']}" if r["qp_solves"] >= 0 else "n/a")
+        out.append(f"| {r['settings']} | {r['n']} | {r['wall_s']:.3f} | {r['wall_min_s']:.3f} "
+                   f"| {r['realtime']:.1f} | {ratio:.2f} | {r['us_per_uav_second']:.0f} | {qp} "
+                   f"| {r['build_s']:.3f} |")
+    return "\n".join(out)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="3,6,12,24,48,96", help="comma-separated N")
+    ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds")
+    ap.add_argument("--repeat", type=int, default=3, help="runs per case (median)")
+    ap.add_argument("--default-n", default="12",
+                    help="comma-separated N also run with the scenario's own settings "
+                         "('' for none)")
+    ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    ap.add_argument("--write", action="store_true",
+                    help="put the table into docs/results.md (section 9)")
+    args = ap.parse_args(argv)
+    sizes = [int(x) for x in args.sizes.split(",") if x]
+    extra = [int(x) for x in args.default_n.split(",") if x]
+    load0 = os.getloadavg()
+    t0 = time.perf_counter()
+    rows = []
+    for settings, ns in (("formation_centre", sizes), ("default", extra)):
+        for n in ns:
+            r = run_case(n, args.duration, settings, args.repeat)
+            rows.append(r)
+            print(f"{settings:17s} N={n:3d}  {r['wall_s']:7.3f} s  {r['realtime']:7.1f} x  "
+                  f"QP {r['qp_solves']}", file=sys.stderr, flush=True)
+    load1 = os.getloadavg()
+    if args.json:
+        print(json.dumps({"rows": rows, "load_before": load0, "load_after": load1}, indent=2))
+        return 0
+    cmd = ("python scripts/bench_lockstep.py --sizes " + args.sizes + f" --duration "
+           f"{args.duration:g} --repeat {args.repeat} --default-n '{args.default_n}'")
+    text = (f"`{cmd}` ({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, "
+            f"{platform.processor() or platform.machine()}, Python "
+            f"{platform.python_version()}; load average {load0[0]:.2f} before, "
+            f"{load1[0]:.2f} after; {time.perf_counter() - t0:.0f} s):\n\n" + table(rows))
+    print(text)
+    if args.write:
+        from formation_follower.tools.docs import read_section, update_section
+
+        results = ROOT / "docs" / "results.md"
+        if read_section(results, "performance_lockstep") is None:  # no section 9 yet
+            block = (f"<!-- section: performance_lockstep -->\n{text}\n"
+                     "<!-- /section: performance_lockstep -->")
+            update_section(results, "performance", block, HEADING)
+        else:
+            update_section(results, "performance_lockstep", text)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
