@@ -44,18 +44,20 @@ LATE_LIMIT = 0.01
 
 
 def run_one(n: int, k: int, duration: float, domain_id: int, out: Path,
-            extra_sets: list[str]) -> dict:
+            extra_sets: list[str], executor: str | None = None) -> dict:
     sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration}"] + extra_sets)
     world = build_world(sc)
     before = benchutil.load()
     row: dict = {"N": n, "K": k, "duration": duration, "domain_id": domain_id,
                  "load_before": before}
     try:
-        log, info = run_multiprocess(world, out, domain_id=domain_id, uavs_per_process=k)
+        log, info = run_multiprocess(world, out, domain_id=domain_id, uavs_per_process=k,
+                                     executor=executor)
     except LaunchError as e:
         row.update(error=str(e).splitlines()[0], load_after=benchutil.load(), ok=False)
         return row
     row["load_after"] = benchutil.load()
+    row["executor"] = info["executor"]
     m = compute_metrics(log)
     procs = info["processes"]
     uav = {name: p for name, p in procs.items() if name.startswith("uav")}
@@ -95,17 +97,17 @@ def run_one(n: int, k: int, duration: float, domain_id: int, out: Path,
 
 def table(rows: list[dict]) -> str:
     f = benchutil.fmt
-    head = ["N", "K", "procs", "late ticks", "late %", "worst UAV %", "p99 late ms",
+    head = ["N", "K", "executor", "procs", "late ticks", "late %", "worst UAV %", "p99 late ms",
             "CPU/UAV %", "RSS/UAV MB", "CPU/UAV proc %", "RSS/UAV proc MB", "recorder CPU %",
             "total CPU %", "visible", "real time", "load 1 min"]
     out = []
     for r in rows:
         if "error" in r:
-            out.append([r["N"], r["K"], "-", "-", "-", "-", "-", "-", "-", "-", "-", "-", "-",
-                        "-", f"no ({r['error'][:60]})",
+            out.append([r["N"], r["K"], r.get("executor", "-"), "-", "-", "-", "-", "-", "-",
+                        "-", "-", "-", "-", "-", "-", f"no ({r['error'][:60]})",
                         benchutil.load_text(r["load_before"], r["load_after"])])
             continue
-        out.append([r["N"], r["K"], r["processes"], f"{r['late']}/{r['due']}",
+        out.append([r["N"], r["K"], r["executor"], r["processes"], f"{r['late']}/{r['due']}",
                     f(100 * r["late_fraction"], 2), f(100 * r["worst_uav_late_fraction"], 1),
                     f(r["lateness_p99_ms"], 1), f(r["cpu_per_uav_percent"], 1),
                     f(r["rss_per_uav_mb"], 0), f(r["cpu_per_uav_process_percent"], 1),
@@ -117,15 +119,16 @@ def table(rows: list[dict]) -> str:
 
 
 def summary(rows: list[dict]) -> str:
-    by_k: dict[int, list[int]] = {}
+    by_k: dict[tuple, list[int]] = {}
     for r in rows:
-        by_k.setdefault(r["K"], [])
+        key = (r.get("executor", "-"), r["K"])
+        by_k.setdefault(key, [])
         if r.get("ok"):
-            by_k[r["K"]].append(r["N"])
+            by_k[key].append(r["N"])
     parts = []
-    for k, ns in sorted(by_k.items()):
-        tried = sorted({r["N"] for r in rows if r["K"] == k})
-        parts.append(f"K={k}: largest real-time N {max(ns) if ns else 'none'} "
+    for (ex, k), ns in sorted(by_k.items()):
+        tried = sorted({r["N"] for r in rows if (r.get("executor", "-"), r["K"]) == (ex, k)})
+        parts.append(f"{ex} executor, K={k}: largest real-time N {max(ns) if ns else 'none'} "
                      f"(tried {', '.join(map(str, tried))})")
     return "; ".join(parts)
 
@@ -134,6 +137,8 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="3,6,9,12")
     ap.add_argument("--per-process", default="1,2,3", help="UAVs per process K, comma-separated")
+    ap.add_argument("--executor", default="events",
+                    help="the processes' executors to try, comma-separated: events, single")
     ap.add_argument("--duration", type=float, default=15.0)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--set", dest="sets", action="append", default=[],
@@ -145,41 +150,41 @@ def main() -> int:
     args = ap.parse_args()
     sizes = [int(s) for s in args.sizes.split(",") if s]
     ks = [int(s) for s in args.per_process.split(",") if s]
+    executors = [s for s in args.executor.split(",") if s]
     work = args.out or Path(tempfile.mkdtemp(prefix="ff_bench_mp_"))
     rows = []
     try:
-        for n in sizes:
-            for k in ks:
-                if k > n:
-                    continue
-                for rep in range(args.repeat):
-                    domain = (args.domain_id if args.domain_id is not None
-                              else benchutil.free_domain())
-                    row = run_one(n, k, args.duration, domain, work / f"n{n}_k{k}_{rep}",
-                                  args.sets)
-                    rows.append(row)
-                    if "error" in row:
-                        print(f"N={n} K={k}: {row['error']}", flush=True)
-                        continue
-                    print(f"N={n} K={k}: late {row['late']}/{row['due']} "
-                          f"({100 * row['late_fraction']:.2f} %), p99 "
-                          f"{benchutil.fmt(row['lateness_p99_ms'], 1)} ms, CPU/UAV "
-                          f"{benchutil.fmt(row['cpu_per_uav_percent'], 1)} %, RSS/UAV "
-                          f"{benchutil.fmt(row['rss_per_uav_mb'], 0)} MB, recorder "
-                          f"{benchutil.fmt(row['recorder_cpu_percent'], 0)} %, total "
-                          f"{benchutil.fmt(row['total_cpu_percent'], 0)} %, "
-                          f"{'real time' if row['ok'] else 'NOT real time'}, "
-                          f"{benchutil.load_text(row['load_before'], row['load_after'])}",
-                          flush=True)
-                    if args.json:  # after every run: a long sweep keeps what it has
-                        args.json.parent.mkdir(parents=True, exist_ok=True)
-                        args.json.write_text(json.dumps(rows, indent=1))
+        runs = [(n, k, ex, rep) for n in sizes for k in ks for ex in executors
+                for rep in range(args.repeat) if k <= n]
+        for n, k, ex, rep in runs:
+            domain = (args.domain_id if args.domain_id is not None
+                      else benchutil.free_domain())
+            row = run_one(n, k, args.duration, domain,
+                          work / f"n{n}_k{k}_{ex}_{rep}", args.sets, ex)
+            rows.append(row)
+            if "error" in row:
+                print(f"N={n} K={k} {ex}: {row['error']}", flush=True)
+                continue
+            print(f"N={n} K={k} {ex}: late {row['late']}/{row['due']} "
+                  f"({100 * row['late_fraction']:.2f} %), p99 "
+                  f"{benchutil.fmt(row['lateness_p99_ms'], 1)} ms, CPU/UAV "
+                  f"{benchutil.fmt(row['cpu_per_uav_percent'], 1)} %, RSS/UAV "
+                  f"{benchutil.fmt(row['rss_per_uav_mb'], 0)} MB, recorder "
+                  f"{benchutil.fmt(row['recorder_cpu_percent'], 0)} %, total "
+                  f"{benchutil.fmt(row['total_cpu_percent'], 0)} %, "
+                  f"{'real time' if row['ok'] else 'NOT real time'}, "
+                  f"{benchutil.load_text(row['load_before'], row['load_after'])}",
+                  flush=True)
+            if args.json:  # after every run: a long sweep keeps what it has
+                args.json.parent.mkdir(parents=True, exist_ok=True)
+                args.json.write_text(json.dumps(rows, indent=1))
     finally:
         if args.out is None:
             shutil.rmtree(work, ignore_errors=True)
     print()
     print(f"`python scripts/bench_multiprocess.py --sizes {args.sizes} --per-process "
-          f"{args.per_process} --duration {args.duration:g} --repeat {args.repeat}` "
+          f"{args.per_process} --executor {args.executor} --duration {args.duration:g} "
+          f"--repeat {args.repeat}` "
           f"({benchutil.stamp()}):\n")
     print(table(rows))
     print()

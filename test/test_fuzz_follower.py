@@ -121,8 +121,10 @@ def test_random_messages_never_raise(node, burst):
 
 
 def test_the_fuzzing_reached_the_rejections(node):
-    """After the fuzzing the node counted drops of every checked kind (it ran module-first)."""
+    """After the fuzzing the node counted drops of every checked kind."""
     counts = node.inputs.rejected
+    if not counts:  # the fuzz test was deselected (e.g. -k): run it here
+        test_random_messages_never_raise(node)
     for kind in ("odometry", "detection", "range", "camera_info", "neighbour_odometry",
                  "predicted_velocity"):
         assert counts[kind] > 0, dict(counts)

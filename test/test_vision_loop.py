@@ -86,6 +86,7 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
                 ex.spin_once(timeout_sec=0.05)
                 if node.pipeline is not None and pub.get_subscription_count():
                     break
+            msg.header.stamp = node.get_clock().now().to_msg()  # a fresh image
             pub.publish(msg)
             for _ in range(200):
                 ex.spin_once(timeout_sec=0.05)

@@ -27,6 +27,69 @@ FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps
 MAX_VALUE = 1.0e6  # m, m/s: larger numbers are not a plausible state
 
 
+def check_sample(stamp: float, now: float, values: tuple, last_stamp: float | None,
+                 delay_threshold: float) -> str | None:
+    """Why a stamped sample is unusable, or None when it is fine.
+
+    Parameters
+    ----------
+    stamp, now : float
+        The sample's stamp and the receiver's clock, seconds.
+    values : tuple of float
+        Every number of the message.
+    last_stamp : float or None
+        The stamp of the previous sample of the same stream (out-of-order check).
+    delay_threshold : float
+        delayThreshold, seconds: older samples are stale.
+    """
+    # sum() propagates NaN and Inf (and a huge sum overflows): one C-level pass
+    if not math.isfinite(stamp + sum(values)):
+        if all(math.isfinite(v) for v in values) and math.isfinite(stamp):
+            return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
+        return "NaN or Inf in the message"
+    if values and (max(values) > MAX_VALUE or min(values) < -MAX_VALUE):
+        return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
+    if stamp > now + FUTURE_TOLERANCE:
+        return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"
+    if now - stamp > delay_threshold:
+        return f"stamp {stamp:.3f} s is older than delayThreshold {delay_threshold} s"
+    if last_stamp is not None and stamp < last_stamp:
+        return f"out of order (stamp {stamp:.3f} s < previous {last_stamp:.3f} s)"
+    return None
+
+
+class StreamGuard:
+    """The checks of :func:`check_sample` for any node's input streams, with counts.
+
+    Parameters
+    ----------
+    delay_threshold : float
+        Older samples are stale, seconds.
+    rejected : Counter, optional
+        Where drops are counted by kind.
+    """
+
+    def __init__(self, delay_threshold: float, rejected: Counter | None = None) -> None:
+        self.delay_threshold = delay_threshold
+        self.rejected: Counter[str] = Counter() if rejected is None else rejected
+        self.last: dict[str, float] = {}
+
+    def __call__(self, kind: str, stamp: float, now: float, values: tuple,
+                 stream: str | None = None) -> str | None:
+        """Check one sample of ``stream`` (default ``kind``); count and return a drop reason."""
+        key = stream or kind
+        why = check_sample(stamp, now, values, self.last.get(key), self.delay_threshold)
+        if why:
+            self.rejected[kind] += 1
+            return why
+        self.last[key] = stamp
+        return None
+
+    def reset(self) -> None:
+        """Forget the last stamps (a backwards jump of the clock)."""
+        self.last.clear()
+
+
 @dataclass(slots=True)
 class Sample:
     """One stamped sample; ``value`` is a tuple of floats."""
@@ -78,20 +141,8 @@ class InputBuffer:
     # -- arrival ------------------------------------------------------------------
     def _check(self, kind: str, stamp: float, now: float, values: tuple,
                last: Sample | None) -> str | None:
-        # sum() propagates NaN and Inf (and a huge sum overflows): one C-level pass
-        if not math.isfinite(stamp + sum(values)):
-            if all(math.isfinite(v) for v in values) and math.isfinite(stamp):
-                return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
-            return "NaN or Inf in the message"
-        if values and (max(values) > MAX_VALUE or min(values) < -MAX_VALUE):
-            return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
-        if stamp > now + FUTURE_TOLERANCE:
-            return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"
-        if now - stamp > self.delay_threshold:
-            return f"stamp {stamp:.3f} s is older than delayThreshold {self.delay_threshold} s"
-        if last is not None and stamp < last.stamp:
-            return f"out of order (stamp {stamp:.3f} s < previous {last.stamp:.3f} s)"
-        return None
+        return check_sample(stamp, now, values, None if last is None else last.stamp,
+                            self.delay_threshold)
 
     def _reject(self, kind: str, reason: str) -> str:
         self.rejected[kind] += 1
@@ -118,9 +169,9 @@ class InputBuffer:
         For a caller that made them already: the lockstep simulator checks each tick
         once for every UAV, then hands each buffer only the samples it will read.
         """
-        rpy = euler_from_quat(*quat)
-        self.own = Sample(stamp, (pos, rpy, (vel[0], vel[1])))
-        self.poses.append((stamp, pos, rpy))
+        # the Euler angles are computed when a tick reads the pose, not per message
+        self.own = Sample(stamp, (pos, quat, (vel[0], vel[1])))
+        self.poses.append((stamp, pos, quat))
 
     def add_detection(self, stamp: float, now: float, u: float, v: float) -> str | None:
         """A target detection (u, v), raw pixels, origin top-left."""
@@ -201,7 +252,8 @@ class InputBuffer:
         own, limit = self.own, self.delay_threshold
         if own is None or not now - own.stamp <= limit:
             return None
-        pos, (roll, pitch, yaw), vel = own.value
+        pos, quat, vel = own.value
+        roll, pitch, yaw = euler_from_quat(*quat)
         det = self.detection
         if det is not None and not now - det.stamp <= self.detection_timeout:
             det = None
@@ -217,9 +269,9 @@ class InputBuffer:
 
     def pose_at(self, stamp: float) -> tuple | None:
         """Own (position, (roll, pitch, yaw)) stamped at or just before ``stamp``, or None."""
-        for t, pos, rpy in reversed(self.poses):
+        for t, pos, quat in reversed(self.poses):
             if t <= stamp + 1e-9:
-                return pos, rpy
+                return pos, euler_from_quat(*quat)
         return None
 
     def _neighbour(self, name: str | None, own: tuple, now: float) -> NeighbourInput | None:

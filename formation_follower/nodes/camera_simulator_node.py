@@ -19,6 +19,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image, Range
 
 from ..core.camera import CameraIntrinsics, CameraModel, CameraMount
+from ..core.inputs import StreamGuard
 from ..sim.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.terrain import make_terrain
 from ..vision.loop import RenderConfig, RenderedCamera
@@ -110,6 +111,10 @@ class CameraSimulatorNode(FFNode):
                                              raw=True)
         self.queue: deque = deque()
         self.rejects = Rejects(self)
+        self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "data older than "
+                                               "this is dropped [s]", min=0.001, max=60.0)),
+                                 self.rejected)
+        self.start_diagnostics(self.uav)
         self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
         self.pub_info = self.create_publisher(CameraInfo, "camera_info", CAMERA_INFO_QOS)
         self.pub_range = self.create_publisher(Range, "range", qos)
@@ -126,18 +131,30 @@ class CameraSimulatorNode(FFNode):
     def _now(self) -> float:
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_own(self, msg: Odometry | bytes) -> None:
+    def _checked(self, kind: str, msg: Odometry | bytes, stream: str):
+        """(pos, quat, stamp) of a valid odometry, else None (dropped, counted, warned)."""
         stamp, _, pos, quat, _ = odometry_fields(msg)
-        if sum(c * c for c in quat) < 1e-6:
-            self.rejects("odometry", "zero quaternion")
-            return
-        self.own = (pos, quat, stamp)
+        why = self.guard(kind, stamp, self._now(), pos + quat, stream)
+        if why is None and sum(c * c for c in quat) < 1e-6:
+            why = "zero quaternion"
+            self.rejected[kind] += 1
+        if why:
+            self.rejects.warn(kind, why)
+            return None
+        return pos, quat, stamp
+
+    def _on_own(self, msg: Odometry | bytes) -> None:
+        self.own = self._checked("odometry", msg, "own") or self.own
 
     def _on_other(self, name: str, msg: Odometry | bytes) -> None:
-        self.others[name] = odometry_fields(msg)[2]
+        got = self._checked("neighbour_odometry", msg, name)
+        if got is not None:
+            self.others[name] = got[0]
 
     def _on_target(self, msg: Odometry | bytes) -> None:
-        self.target = odometry_fields(msg)[2]
+        got = self._checked("target_odometry", msg, "target")
+        if got is not None:
+            self.target = got[0]
 
     def _tick(self) -> None:
         if self.own is None or self.target is None:

@@ -16,6 +16,7 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import (
@@ -60,6 +61,29 @@ class FFNode(Node):
     def __init__(self, node_name: str, *, qos_events: bool = True, **kwargs) -> None:
         self._qos_events = qos_events
         super().__init__(node_name, **kwargs)
+        self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
+        self._diag_pub = None
+
+    def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
+        """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds.
+
+        The status is named ``<hardware_id>/<node name>/rejected``; the recorder sums
+        these into the ``rejected`` of metrics.json.
+        """
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
+        name = f"{hardware_id}/{self.get_name()}/rejected"
+
+        def publish() -> None:
+            counts = self.rejected
+            st = DiagnosticStatus(name=name, hardware_id=hardware_id,
+                                  message=f"{sum(counts.values())} inputs dropped",
+                                  level=DiagnosticStatus.WARN if counts else DiagnosticStatus.OK)
+            st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
+            arr = DiagnosticArray(status=[st])
+            arr.header.stamp = self.get_clock().now().to_msg()
+            self._diag_pub.publish(arr)
+
+        self._diag_timer = self.create_timer(period, publish)
 
     def create_publisher(self, *args, **kwargs):  # noqa: D102 - as Node.create_publisher
         if not getattr(self, "_qos_events", True):
@@ -190,7 +214,8 @@ class Rejects:
 
     def __init__(self, node: Node, counts: Counter | None = None) -> None:
         self.node = node
-        self.counts: Counter[str] = Counter() if counts is None else counts
+        self.counts: Counter[str] = (getattr(node, "rejected", Counter()) if counts is None
+                                     else counts)
         self._last: dict[str, float] = {}
 
     def __call__(self, kind: str, why: str) -> None:

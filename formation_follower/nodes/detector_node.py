@@ -23,9 +23,18 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
 
 from ..core.camera import CameraIntrinsics
+from ..core.inputs import StreamGuard
 from ..vision.loop import DetectorPipeline
 from ..vision.pattern import WhyconPattern
-from .common import CAMERA_INFO_QOS, SENSOR_QOS, FFNode, Rejects, declare, spin_node
+from .common import (
+    CAMERA_INFO_QOS,
+    SENSOR_QOS,
+    FFNode,
+    Rejects,
+    declare,
+    spin_node,
+    stamp_seconds,
+)
 
 
 def image_to_array(msg: Image) -> np.ndarray:
@@ -59,6 +68,11 @@ class DetectorNode(FFNode):
         self.pipeline: DetectorPipeline | None = None
         self._info_key = None
         self.rejects = Rejects(self)
+        self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "images older "
+                                               "than this are dropped [s]", min=0.001,
+                                               max=60.0)), self.rejected)
+        self.start_diagnostics(declare(self, "uav_name", self.get_namespace().strip("/") or
+                                       "uav1", "this UAV's name"))
         self.pub_markers = self.create_publisher(PoseArray, "whycon/markers", qos)
         self.pub_target = self.create_publisher(PointStamped, "target_detection", qos)
         self.pub_left = self.create_publisher(PointStamped, "neighbours/left", qos)
@@ -81,6 +95,11 @@ class DetectorNode(FFNode):
                                          self.pattern, self.tilt, self.ids)
 
     def _on_image(self, msg: Image) -> None:
+        why = self.guard("image", stamp_seconds(msg.header.stamp),
+                         self.get_clock().now().nanoseconds * 1e-9, ())
+        if why:
+            self.rejects.warn("image", why)
+            return
         if self.pipeline is None:
             self.rejects("image", "no camera_info yet")
             return

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import random
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
@@ -109,9 +108,9 @@ class FollowerNode(FFNode):
                                      qos_state)
         self.add_on_set_parameters_callback(
             runtime_parameter_callback(self._apply_runtime, RUNTIME_KEYS))
-        self.pub_diag = self.create_publisher(DiagnosticArray, "/diagnostics", qos_state)
         self.timer = self.create_timer(self.params.dt, self._tick)
-        self.diag_timer = self.create_timer(1.0, self._diagnostics)
+        self.rejected = self.inputs.rejected  # the buffer's and the core's drops
+        self.start_diagnostics(self.uav)
         self._last_now = None
         self.get_logger().info(
             f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
@@ -190,18 +189,6 @@ class FollowerNode(FFNode):
         self.core.set_params(new)
         self.get_logger().info(f"parameters changed: {changes}")
         return None
-
-    def _diagnostics(self) -> None:
-        """Publish the reject counts per kind (read by the recorder and the metrics)."""
-        arr = DiagnosticArray()
-        arr.header.stamp = time_msg(self.now())
-        counts = self.inputs.rejected
-        st = DiagnosticStatus(name=f"{self.uav}/follower/rejected", hardware_id=self.uav,
-                              message=f"{sum(counts.values())} inputs dropped",
-                              level=DiagnosticStatus.WARN if counts else DiagnosticStatus.OK)
-        st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
-        arr.status = [st]
-        self.pub_diag.publish(arr)
 
     # -- the 25 Hz tick -------------------------------------------------------------
     def _tick(self) -> None:

@@ -105,6 +105,7 @@ class InProcessRun:
         for n in self.nodes:  # the time comes from _set_time; /clock would repeat it
             for sub in [s for s in n.subscriptions if s.topic_name == "/clock"]:
                 n.destroy_subscription(sub)
+        self.all_nodes = list(self.nodes)
         self.executor = SingleThreadedExecutor(context=self.context)  # for shutdown only
         for n in self.nodes:
             self.executor.add_node(n)
@@ -270,8 +271,8 @@ class InProcessRun:
                 progress(t)
         ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
         rejected: dict[str, int] = {}
-        for f in self.followers:  # the killed ones' counts too
-            for k, v in f.inputs.rejected.items():
+        for f in self.all_nodes:  # the killed ones' counts too
+            for k, v in getattr(f, "rejected", {}).items():
                 rejected[k] = rejected.get(k, 0) + v
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,

@@ -14,6 +14,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 
 from ..core.geometry import yaw_from_quat
+from ..core.inputs import StreamGuard
 from ..sim.mpc import Constraints, MPCWeights
 from ..sim.terrain import make_terrain
 from ..sim.tracker import TrackerLoop
@@ -69,6 +70,10 @@ class MpcTrackerNode(FFNode):
         self.loop = TrackerLoop(PointMassUAV(Constraints.named(cset), weights), pose, self.terrain,
                                 self.altitude, timeout, period=1.0 / rate)
         self.rejects = Rejects(self)
+        self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "references older "
+                                               "than this are dropped [s]", min=0.001,
+                                               max=60.0)), self.rejected)
+        self.start_diagnostics(self.uav)
         self._msg = Odometry()
         self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
         self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref)
@@ -81,8 +86,10 @@ class MpcTrackerNode(FFNode):
 
     def _on_reference(self, msg: PoseStamped) -> None:
         p, q = msg.pose.position, msg.pose.orientation
-        if not finite(p.x, p.y, p.z, q.x, q.y, q.z, q.w):
-            self.rejects("reference", "NaN or Inf")
+        why = self.guard("reference", stamp_seconds(msg.header.stamp), self.now(),
+                         (p.x, p.y, p.z, q.x, q.y, q.z, q.w))
+        if why:
+            self.rejects.warn("reference", why)
             return
         if q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w < 1e-6:
             self.rejects("reference", "zero quaternion")

@@ -186,7 +186,7 @@ class RecorderNode(FFNode):
             self.bag.write("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", msg,
                            self._t_ns())
         for st in msg.status:
-            if st.name.endswith("/follower/rejected"):
+            if st.name.endswith("/rejected"):
                 self.rejected[st.name] = {kv.key: int(kv.value) for kv in st.values}
 
     def rejected_total(self) -> dict[str, int]:

@@ -285,6 +285,7 @@ class LockstepSim:
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
         latency = self.scenario.faults.latency
+        drops = self.scenario.faults.drop_rate > 0.0
         for item in out:
             kind, a = item[0], item[1]
             if kind == "target":
@@ -315,9 +316,14 @@ class LockstepSim:
                         and not stamp > t + FUTURE_TOLERANCE
                         and not t - stamp > self._thresholds[0]):
                     sample = Sample(stamp, (vx, vy))
-                    for b in self.watchers[a.name]:
-                        if not self._dropped(b):
-                            b.inputs.put_neighbour(a.name, velocity=sample)
+                    name = a.name
+                    if drops:
+                        for b in self.watchers[name]:
+                            if not self._dropped(b):
+                                b.inputs.vel[name] = sample  # InputBuffer.put_neighbour
+                    else:
+                        for b in self.watchers[name]:
+                            b.inputs.vel[name] = sample
                 else:
                     for b in self.watchers[a.name]:
                         if not self._dropped(b):

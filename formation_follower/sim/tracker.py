@@ -148,61 +148,79 @@ class TrackerBatch:
     def tick(self, t: float, rows: list[int] | None = None) -> None:
         """Advance loops ``rows`` (all by default; ascending) to time ``t`` (seconds).
 
-        The arrays ``P``, ``V``, ``A``, ``H`` are replaced by new ones (earlier arrays
-        stay valid snapshots of the previous tick).
+        The arrays ``P``, ``V``, ``A``, ``H``, ``T`` are replaced by new ones (earlier
+        arrays stay valid snapshots of the previous tick).
         """
         if not self.uniform:
             self._tick_each(t, rows)
             return
-        sel = slice(None) if rows is None or len(rows) == self.size else np.asarray(rows)
-        st = self.ST[sel]
-        restart = np.isnan(st) | (t < st)  # first tick, or the clock jumped back
-        if restart.any():
-            st = np.where(restart, t, st)
-        dt = t - st
-        step = dt > 0.0
-        if step.all():
-            self._step(sel, st, dt)
-        elif step.any():
-            idx = np.arange(self.size)[sel][step]
-            self._step(idx, st[step], dt[step])
-        self.ST[sel] = t
+        if rows is not None and len(rows) == self.size:
+            rows = None
+        st = self._st_all if rows is None else None
+        if st is not None:  # every loop at the same time (the lockstep's case): scalars
+            if not t < st:
+                dt = t - st
+                if dt > 0.0:
+                    self._step_all(st, dt)
+            self.ST.fill(t)
+            self._st_all = t
+        else:
+            sel = slice(None) if rows is None else np.asarray(rows, dtype=np.intp)
+            st = self.ST[sel]
+            restart = np.isnan(st) | (t < st)  # first tick, or the clock jumped back
+            if restart.any():
+                st = np.where(restart, t, st)
+            dt = t - st
+            step = dt > 0.0
+            if step.all():
+                self._step(sel, st, dt)
+            elif step.any():
+                idx = np.arange(self.size)[sel][step]
+                self._step(idx, st[step], dt[step])
+            self.ST[sel] = t
+            self._st_all = t if bool((self.ST == t).all()) else None
         if self.pending:
-            chosen = range(self.size) if rows is None else rows
-            for j in [j for j in chosen if j in self.pending]:
-                stamp, offset, dpsi = self.pending.pop(j)
-                self._set_reference(j, offset, dpsi, stamp)
+            self._apply_pending(rows)
 
-    def _step(self, sel, st: np.ndarray, dt: np.ndarray) -> None:
-        """``PointMassUAV.step`` towards the reference goal for the rows ``sel``."""
-        P, V, H = self.P[sel], self.V[sel], self.H[sel]
-        k = P.shape[0]
-        # RelativeReferenceTracker.goal at the previous tick time: fresh, or hover
-        fresh = self.has_goal[sel] & (st - self.STAMP[sel] <= self.timeout[sel])
-        if not fresh.all():
+    def _goals(self, sel, st, P, H) -> tuple[np.ndarray, np.ndarray]:
+        """``RelativeReferenceTracker.goal`` of the rows ``sel`` at the previous tick ``st``.
+
+        Returns the goals with their height replaced on flat ground (a copy) and the goal
+        headings.
+        """
+        if isinstance(st, float) and self._goal_all and st - self._stamp_min <= self._timeout:
+            fresh = None  # every reference fresh (st - stamp is monotone in the stamp)
+        else:
+            fresh = self.has_goal[sel] & (st - self.STAMP[sel] <= self.timeout[sel])
+            if fresh.all():
+                fresh = None
+        if fresh is None:
+            goal = (self.G if isinstance(sel, slice) else self.G[sel]).copy()
+            goal_h = self.GH[sel]
+        else:
             rows = np.arange(self.size)[sel]
             for jl in np.flatnonzero(~fresh):
                 j = int(rows[jl])
-                if not self.has_hover[j]:
+                if not self.has_hover[j]:  # stale: hover where it went stale
                     self.HP[j] = P[jl]
                     self.HH[j] = H[jl]
                     self.has_hover[j] = True
             goal = np.where(fresh[:, None], self.G[sel], self.HP[sel])
             goal_h = np.where(fresh, self.GH[sel], self.HH[sel])
-        else:
-            goal = self.G[sel].copy()
-            goal_h = self.GH[sel]
         if self.goal_z is not None:
             goal[:, 2] = self.goal_z[sel]
         else:
             rows = np.arange(self.size)[sel]
-            for jl in range(k):
-                j = int(rows[jl])
-                lp = self.loops[j]
+            for jl in range(goal.shape[0]):
+                lp = self.loops[int(rows[jl])]
                 ground = lp.terrain.height(float(P[jl, 0]), float(P[jl, 1]))
                 goal[jl, 2] = _finite_float("ground_height", ground) + _finite_float(
                     "altitude", lp.altitude)
-        # PointMassMPC.solve for every row: E = [p - g, v], AV = KV E
+        return goal, goal_h
+
+    def _plan(self, sel, P: np.ndarray, V: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """``PointMassMPC.solve`` of every row: the applied accelerations (k, 3)."""
+        k = P.shape[0]
         E = np.empty((k, 2, 3))
         np.subtract(P, goal, out=E[:, 0])
         E[:, 1] = V
@@ -212,30 +230,59 @@ class TrackerBatch:
                     raise ValueError(
                         f"MPC input position={P[jl]!r}, velocity={V[jl]!r}, goal={goal[jl]!r}: "
                         "not finite")
-        AV = self._KV @ E  # (k, 2n, 3)
-        vx, vy = V[:, 0], V[:, 1]
-        v2 = vx * vx + vy * vy
-        speed_ok = v2 <= self._v2_lo
-        edge = ~speed_ok & (v2 <= self._v2_hi)
-        if edge.any():
-            for jl in np.flatnonzero(edge):
-                speed_ok[jl] = math.hypot(V[jl, 0], V[jl, 1]) <= self._v_in
-        tol = self._tol
-        facets = self._N @ AV[:, :, :2].transpose(0, 2, 1)  # (k, M, 2n), as solve's product
-        ok_h = speed_ok & ((facets - self._limits_h).max(axis=(1, 2)) <= tol)
-        ok = ok_h & (np.abs(V[:, 2]) <= self._v_z) & (
-            (np.abs(AV[:, :, 2]) - self._limits_z).max(axis=1) <= tol)
+        AV = self._KV @ E  # (k, 2n, 3): per row the product of solve
         self.solves += k
-        if not ok.all():
-            rows = np.arange(self.size)[sel]
-            n = self._n
-            ok_z = (np.abs(V[:, 2]) <= self._v_z) & (
-                (np.abs(AV[:, :, 2]) - self._limits_z).max(axis=1) <= tol)
-            for jl in np.flatnonzero(~ok):
-                self.mpcs[int(rows[jl])]._constrained(AV[jl, :n], V[jl], bool(ok_h[jl]),
-                                                      bool(ok_z[jl]))
-                self.constrained += 1
-        a = AV[:, 0, :]
+        tol = self._tol
+        v2 = np.square(V[:, :2]).sum(axis=1)  # decides math.hypot(vx, vy) <= v_in with a margin
+        facets = self._N @ AV[:, :, :2].transpose(0, 2, 1)  # (k, M, 2n), as solve's product
+        facets -= self._limits_h
+        vz = np.abs(V[:, 2])
+        excess_z = np.abs(AV[:, :, 2])
+        excess_z -= self._limits_z
+        if (v2.max() <= self._v2_lo and facets.max() <= tol and vz.max() <= self._v_z
+                and excess_z.max() <= tol):
+            return AV[:, 0, :].copy()  # the fast path for every row
+        speed_ok = v2 <= self._v2_lo
+        for jl in np.flatnonzero(~speed_ok & (v2 <= self._v2_hi)):
+            speed_ok[jl] = math.hypot(V[jl, 0], V[jl, 1]) <= self._v_in
+        ok_h = speed_ok & (facets.max(axis=(1, 2)) <= tol)
+        ok_z = (vz <= self._v_z) & (excess_z.max(axis=1) <= tol)
+        ok = ok_h & ok_z
+        rows = np.arange(self.size)[sel]
+        n = self._n
+        for jl in np.flatnonzero(~ok):  # the active-set QP on that loop's own MPC
+            self.mpcs[int(rows[jl])]._constrained(AV[jl, :n], V[jl], bool(ok_h[jl]),
+                                                  bool(ok_z[jl]))
+            self.constrained += 1
+        return AV[:, 0, :].copy()
+
+    def _step_all(self, st: float, dt: float) -> None:
+        """``PointMassUAV.step`` of every loop, all at time ``st``, by the same ``dt``."""
+        P, V, H = self.P, self.V, self.H
+        goal, goal_h = self._goals(slice(None), st, P, H)
+        a = self._plan(slice(None), P, V, goal)
+        self.P = P + V * dt + 0.5 * dt * dt * a
+        self.V = V + dt * a
+        self.A = a
+        turn = goal_h - H
+        turn += math.pi
+        turn %= TWO_PI
+        turn -= math.pi
+        limit = self._heading_rate * dt
+        np.maximum(-limit, turn, out=turn)
+        np.minimum(limit, turn, out=turn)
+        turn += H
+        turn += math.pi
+        turn %= TWO_PI
+        turn -= math.pi
+        self.H = turn
+        self.T = self.T + dt
+
+    def _step(self, sel, st: np.ndarray, dt: np.ndarray) -> None:
+        """``PointMassUAV.step`` of the rows ``sel`` (times ``st``, steps ``dt`` per row)."""
+        P, V, H = self.P[sel], self.V[sel], self.H[sel]
+        goal, goal_h = self._goals(sel, st, P, H)
+        a = self._plan(sel, P, V, goal)
         dtc = dt[:, None]
         P_new = P + V * dtc + 0.5 * dtc * dtc * a
         V_new = V + dtc * a
@@ -244,12 +291,47 @@ class TrackerBatch:
         H_new = (H + np.minimum(limit, np.maximum(-limit, turn)) + math.pi) % TWO_PI - math.pi
         T_new = self.T[sel] + dt
         if isinstance(sel, slice):
-            self.P, self.V, self.A, self.H, self.T = P_new, V_new, a.copy(), H_new, T_new
+            self.P, self.V, self.A, self.H, self.T = P_new, V_new, a, H_new, T_new
         else:
             self.P, self.V, self.A = self.P.copy(), self.V.copy(), self.A.copy()
             self.H, self.T = self.H.copy(), self.T.copy()
             self.P[sel], self.V[sel], self.A[sel], self.H[sel], self.T[sel] = (
                 P_new, V_new, a, H_new, T_new)
+
+    def _apply_pending(self, rows: list[int] | None) -> None:
+        """``RelativeReferenceTracker.set_reference`` of the ticked loops with a reference."""
+        pending = self.pending
+        if rows is None and len(pending) == self.size:
+            chosen = sorted(pending)
+            items = [pending[j] for j in chosen]
+            pending.clear()
+            try:
+                off = np.array([it[1] for it in items], dtype=float)
+                dpsi = np.array([float(it[2]) for it in items])
+                stamps = np.array([float(it[0]) for it in items])
+            except (TypeError, ValueError):
+                off = None
+            if (off is not None and off.shape == (self.size, 3)
+                    and math.isfinite(off.sum() + dpsi.sum() + stamps.sum())):
+                self.G = self.P + off  # 2.2.3 option 3: never last goal + offset
+                gh = self.H + dpsi
+                gh += math.pi
+                gh %= TWO_PI
+                gh -= math.pi
+                self.GH = gh
+                self.STAMP = stamps
+                self.has_goal[:] = True
+                self.has_hover[:] = False
+            else:  # something to refuse: one by one, for the message
+                for j, (stamp, offset, dh) in zip(chosen, items, strict=True):
+                    self._set_reference(j, offset, dh, stamp)
+        else:
+            chosen = range(self.size) if rows is None else rows
+            for j in [j for j in chosen if j in pending]:
+                stamp, offset, dh = pending.pop(j)
+                self._set_reference(j, offset, dh, stamp)
+        self._goal_all = bool(self.has_goal.all())
+        self._stamp_min = float(self.STAMP.min())
 
     def _set_reference(self, j: int, offset, dheading: float, stamp: float) -> None:
         """``RelativeReferenceTracker.set_reference`` with loop ``j``'s state now."""
@@ -296,6 +378,12 @@ class TrackerBatch:
         self.has_hover = np.array([r._hover is not None for r in refs], dtype=bool)
         self.pending: dict[int, tuple] = {j: lp.pending for j, lp in enumerate(self.loops)
                                           if lp.pending is not None}
+        st = self.ST[0]
+        self._st_all = float(st) if not math.isnan(st) and bool((self.ST == st).all()) else None
+        self._goal_all = bool(self.has_goal.all())
+        self._stamp_min = float(self.STAMP.min())
+        self._timeout = float(self.timeout[0]) if bool((self.timeout == self.timeout[0]).all()) \
+            else -math.inf  # differing timeouts: the per-row check
 
     # -- output ------------------------------------------------------------------
     def odometry(self, j: int) -> tuple[tuple, tuple, tuple]:
