@@ -66,3 +66,27 @@ def test_the_bag_holds_every_topic_of_every_uav(runs):
             assert counts.get(f"/uav{i}/{suffix}", 0) > 100, (i, suffix, counts)
     assert counts["/target/odometry"] > 500
     assert msg.header.frame_id == "world" and abs(msg.pose.pose.position.z - 7.0) < 0.5
+
+
+class _Tty:
+    def __init__(self, tty):
+        self.tty, self.text = tty, ""
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def test_progress_bar_only_on_a_terminal():
+    tty, pipe = _Tty(True), _Tty(False)
+    for stream in (tty, pipe):
+        bar = formation_sim.Progress(60.0, stream=stream, min_wall=0.0)
+        bar(30.0)
+        bar.close()
+    assert "30.0/60 s sim" in tty.text and "[###############" in tty.text
+    assert tty.text.endswith("\n") and pipe.text == ""

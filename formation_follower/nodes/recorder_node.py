@@ -30,6 +30,7 @@ from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.serialization import deserialize_message, serialize_message
 from sensor_msgs.msg import CameraInfo, Range
+from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
 from .cdr import CdrError, read_stamped
@@ -54,6 +55,7 @@ UAV_TOPICS = {
     "follower/target_estimate": (PointStamped, "geometry_msgs/msg/PointStamped", STATE_QOS,
                                  "estimate"),
     "range": (Range, "sensor_msgs/msg/Range", SENSOR_QOS, None),
+    "follower/debug": (MarkerArray, "visualization_msgs/msg/MarkerArray", 1, None),
     "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", CAMERA_INFO_QOS, None),
 }
 

@@ -62,7 +62,7 @@ class OdometryTick:
         self._acc: list | None = None
         self._heading: list | None = None
         self._quat: dict[int, tuple] = {}
-        self._samples: dict[int, Sample] = {}
+        self._samples: list[Sample] | None = None
 
     def position(self, row: int) -> tuple:
         """Position (m, world) of ``row``."""
@@ -72,13 +72,15 @@ class OdometryTick:
 
     def sample(self, row: int) -> Sample:
         """``row``'s position as the buffers' ``Sample`` (one shared by its receivers)."""
-        s = self._samples.get(row)
-        if s is None:
-            s = self._samples[row] = Sample(self.stamp, self.position(row))
-        return s
+        if self._samples is None:
+            if self._pos is None:
+                self._pos = list(map(tuple, self.P.tolist()))
+            stamp = self.stamp
+            self._samples = [Sample(stamp, p) for p in self._pos]
+        return self._samples[row]
 
-    def odometry(self, row: int) -> tuple[tuple, tuple, tuple]:
-        """(position, quaternion (x, y, z, w), velocity) of ``row``."""
+    def quaternion(self, row: int) -> tuple:
+        """The attitude quaternion (x, y, z, w) of ``row`` (``attitude_quaternion``)."""
         q = self._quat.get(row)
         if q is None:
             if self._acc is None:
@@ -86,9 +88,13 @@ class OdometryTick:
                 self._heading = self.H.tolist()
             ax, ay, az = self._acc[row]
             q = self._quat[row] = attitude_quaternion_of(ax, ay, az, self._heading[row])
+        return q
+
+    def odometry(self, row: int) -> tuple[tuple, tuple, tuple]:
+        """(position, quaternion (x, y, z, w), velocity) of ``row``."""
         if self._vel is None:
             self._vel = list(map(tuple, self.V.tolist()))
-        return self.position(row), q, self._vel[row]
+        return self.position(row), self.quaternion(row), self._vel[row]
 
 
 @dataclass(eq=False)
@@ -111,11 +117,11 @@ class Agent:
     drop_rng: random.Random | None = None  # simulated loss of neighbour messages
     row: int = 0  # its row in the tracker batch
     odo: OdometryTick | None = None  # the newest odometry delivered
+    odo_lazy: OdometryTick | None = None  # the same when delivered lazily, else None
     own_pending: list = field(default_factory=list)  # ticks read, not yet in its buffer
     own_last: OdometryTick | None = None  # the newest tick in its own buffer
     ring: tuple = ()  # (name, Agent) of its ring members, once each
     nb_pending: dict = field(default_factory=dict)  # name -> newest tick not dropped
-    nb_last: dict = field(default_factory=dict)  # name -> newest tick in its buffer
 
     @property
     def last_odometry(self) -> tuple | None:
@@ -126,8 +132,8 @@ class Agent:
         pending = self.own_pending
         if not pending or pending[-1] is not rec:
             pending.append(rec)  # its stamp may be looked up (InputBuffer.pose_at)
-        pos, quat, _ = rec.odometry(self.row)
-        return pos, quat, rec.stamp
+        row = self.row
+        return rec.position(row), rec.quaternion(row), rec.stamp
 
 
 class LockstepSim:
@@ -234,20 +240,18 @@ class LockstepSim:
                     last = rec
             a.own_last = last
         a.own_pending.clear()
-        nb_last = a.nb_last
+        odom = inputs.odom  # InputBuffer.put_neighbour, inlined
         if self.scenario.faults.drop_rate > 0.0:
             pending = a.nb_pending
             for name, src in a.ring:
                 rec = pending.pop(name, None)
                 if rec is not None:
-                    inputs.put_neighbour(name, rec.sample(src.row))
-                    nb_last[name] = rec
-        else:
+                    odom[name] = rec.sample(src.row)
+        else:  # the newest each ring member published (putting it again changes nothing)
             for name, src in a.ring:
-                rec = src.odo
-                if rec is not None and nb_last.get(name) is not rec:
-                    inputs.put_neighbour(name, rec.sample(src.row))
-                    nb_last[name] = rec
+                rec = src.odo_lazy
+                if rec is not None:
+                    odom[name] = rec.sample(src.row)
 
     def _lazy_ok(self, rec: OdometryTick) -> bool:
         """Would every buffer accept this tick's odometry (InputBuffer._check)?"""
@@ -263,7 +267,7 @@ class LockstepSim:
                               [a.row for a in live], rec.P))
         if self._lazy_ok(rec):
             for a in live:
-                a.odo = rec
+                a.odo = a.odo_lazy = rec
             if self.scenario.faults.drop_rate > 0.0:  # one draw per message, in order
                 for a in live:
                     for b in self.watchers[a.name]:
@@ -274,12 +278,12 @@ class LockstepSim:
             self._flush(b)
         for a in live:
             a.odo = a.own_last = rec
+            a.odo_lazy = None  # the buffers have it (or refused it): nothing to hand on
             pos, quat, vel = rec.odometry(a.row)
             a.inputs.add_odometry(rec.stamp, rec.t, pos, quat, vel)
             for b in self.watchers[a.name]:
                 if not self._dropped(b):
                     b.inputs.add_neighbour_odometry(a.name, rec.stamp, rec.t, pos)
-                    b.nb_last[a.name] = rec
                     b.nb_pending.pop(a.name, None)
 
     def _deliver(self, t: float, out: list) -> None:
@@ -292,14 +296,23 @@ class LockstepSim:
                 self.target_pos = item[3]
                 rec.add_target(item[2], *item[3])
             elif kind == "range":
-                a.inputs.add_height(item[2], t, item[3])
+                _, _, stamp, h = item
+                inputs = a.inputs
+                last = inputs.height
+                # add_height's checks, passed: store (else the method, which refuses it)
+                if (0.0 < h <= MAX_VALUE and (last is None or stamp >= last.stamp)
+                        and not stamp > t + FUTURE_TOLERANCE
+                        and not t - stamp > inputs.delay_threshold):
+                    inputs.height = Sample(stamp, (h,))
+                else:
+                    inputs.add_height(stamp, t, h)
             elif kind == "detection":
                 _, _, stamp, (u, v) = item
                 if latency > 0.0:
                     a.delayed.append((t + latency, stamp, u, v))
                 else:
                     rec.add("detection", a.index, stamp, u, v)
-                    a.inputs.add_detection(stamp, t, u, v)
+                    self._detection(a.inputs, stamp, t, u, v)
             elif kind == "reference":
                 _, _, stamp, sp, dpsi = item
                 rec.add("reference", a.index, stamp, *sp)
@@ -329,13 +342,24 @@ class LockstepSim:
                         if not self._dropped(b):
                             b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
 
+    @staticmethod
+    def _detection(inputs: InputBuffer, stamp: float, t: float, u: float, v: float) -> None:
+        """``inputs.add_detection``; a pixel that passes its checks is stored directly."""
+        last = inputs.detection
+        w, h = inputs.image_size
+        if (0.0 <= u < w and 0.0 <= v < h and (last is None or stamp >= last.stamp)
+                and not stamp > t + FUTURE_TOLERANCE and not t - stamp > inputs.delay_threshold):
+            inputs.detection = Sample(stamp, (u, v))
+        else:
+            inputs.add_detection(stamp, t, u, v)
+
     def _deliver_delayed(self, t: float) -> None:
         for a in self.agents:
             keep = []
             for d in a.delayed:
                 if d[0] <= t + 1e-12:
                     self.recorder.add("detection", a.index, d[1], d[2], d[3])
-                    a.inputs.add_detection(d[1], t, d[2], d[3])
+                    self._detection(a.inputs, d[1], t, d[2], d[3])
                 else:
                     keep.append(d)
             a.delayed = keep
