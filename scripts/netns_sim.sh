@@ -150,7 +150,7 @@ m = json.loads((out / "B" / "metrics.json").read_text())
 a = json.loads((out / "A" / "member.json").read_text())
 run = m["run"]
 print(f"exit status: host B launcher {b_rc}, host A launcher {a_rc}")
-print(f"veth {out.name}: A received {rx / 1e6:.1f} MB, sent {tx / 1e6:.1f} MB "
+print(f"veth (A side): received {rx / 1e6:.1f} MB, sent {tx / 1e6:.1f} MB "
       f"({(rx + tx) / 1e6 / m['sim_time']:.2f} MB/s)")
 print(f"discovery {run['discovery_s']:.2f} s after B's launch "
       f"(late by {run['discovery_late_s']:.2f} s)")

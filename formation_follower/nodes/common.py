@@ -33,6 +33,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
+from ..core.camera import CameraIntrinsics
 from ..core.geometry import quat_from_euler
 from ..core.params import PARAM_SPECS, ParamSpec
 
@@ -199,6 +200,34 @@ def uav_index(namespace: str, default: int = 1) -> int:
     """The i of a ``/uav<i>`` namespace (the default when there is none)."""
     m = re.search(r"uav(\d+)", namespace)
     return int(m.group(1)) if m else default
+
+
+class CameraInfoReader:
+    """Turns camera_info messages into CameraIntrinsics, once per distinct calibration.
+
+    Parameters
+    ----------
+    rejects : Rejects
+        Counts and warns about an unusable camera_info (e.g. a zero focal length).
+    """
+
+    def __init__(self, rejects: Rejects) -> None:
+        self.rejects = rejects
+        self.key = None
+
+    def __call__(self, msg) -> CameraIntrinsics | None:
+        """The intrinsics of ``msg`` when they are new and valid, else None."""
+        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
+        if key == self.key:
+            return None
+        try:
+            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
+                                                     list(msg.d))
+        except ValueError as e:
+            self.rejects("camera_info", str(e))
+            return None
+        self.key = key
+        return intr
 
 
 class Rejects:

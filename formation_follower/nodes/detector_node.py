@@ -22,13 +22,13 @@ from geometry_msgs.msg import PointStamped, Pose, PoseArray
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
 
-from ..core.camera import CameraIntrinsics
 from ..core.inputs import StreamGuard
 from ..vision.loop import DetectorPipeline
 from ..vision.pattern import WhyconPattern
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
+    CameraInfoReader,
     FFNode,
     Rejects,
     declare,
@@ -66,8 +66,8 @@ class DetectorNode(FFNode):
         self.tilt = float(declare(self, "cpitch", 0.7, "camera tilt below the horizontal "
                                   "[rad]"))
         self.pipeline: DetectorPipeline | None = None
-        self._info_key = None
         self.rejects = Rejects(self)
+        self.camera_info = CameraInfoReader(self.rejects)
         self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "images older "
                                                "than this are dropped [s]", min=0.001,
                                                max=60.0)), self.rejected)
@@ -81,16 +81,9 @@ class DetectorNode(FFNode):
         self.create_subscription(Image, "image_raw", self._on_image, qos)
 
     def _on_info(self, msg: CameraInfo) -> None:
-        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
-        if key == self._info_key:
+        intr = self.camera_info(msg)
+        if intr is None:
             return
-        try:
-            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
-                                                     list(msg.d))
-        except ValueError as e:
-            self.rejects("camera_info", str(e))
-            return
-        self._info_key = key
         self.pipeline = DetectorPipeline(intr.K, intr.D, intr.width, intr.height,
                                          self.pattern, self.tilt, self.ids)
 

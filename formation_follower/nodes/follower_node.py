@@ -22,7 +22,6 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..core.camera import CameraIntrinsics
 from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
@@ -32,6 +31,7 @@ from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
     STATE_QOS,
+    CameraInfoReader,
     FFNode,
     Rejects,
     declare,
@@ -82,7 +82,7 @@ class FollowerNode(FFNode):
                                   tuple(n for n in left if n), tuple(n for n in right if n))
         self.core = FollowerCore(self.params, rejected=self.inputs.rejected)
         self.rejects = Rejects(self, self.inputs.rejected)
-        self._camera_info_key = None
+        self.camera_info = CameraInfoReader(self.rejects)
         self.last_output = None
 
         self.pub_ref = self.create_publisher(PoseStamped, "reference", qos_state)
@@ -147,16 +147,9 @@ class FollowerNode(FFNode):
                                                    msg.range))
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
-        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
-        if key == self._camera_info_key:
+        intr = self.camera_info(msg)
+        if intr is None:
             return
-        try:
-            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
-                                                     list(msg.d))
-        except ValueError as e:
-            self.rejects("camera_info", str(e))
-            return
-        self._camera_info_key = key
         self.core.set_camera(intr)
         self.inputs.image_size = (intr.width, intr.height)
 

@@ -1,0 +1,107 @@
+"""The lockstep simulator's shortcuts change no number.
+
+- ``TrackerBatch`` (every tracker of a tick in one numpy pass) gives bitwise the states
+  of ticking each ``TrackerLoop`` on its own, as the tracker nodes do;
+- the lazy delivery of odometry (each buffer gets, at its follower tick, only the
+  samples it reads) gives bitwise the run of delivering every message as it is sent;
+- MPCs built for the same problem share their matrices but nothing they write.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from formation_follower.paths import config_dir
+from formation_follower.sim.lockstep import LockstepSim
+from formation_follower.sim.mpc import Constraints, PointMassMPC
+from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.terrain import FlatTerrain, make_terrain
+from formation_follower.sim.tracker import TrackerBatch, TrackerLoop
+from formation_follower.sim.uav_model import PointMassUAV, attitude_quaternion
+
+SCENARIO = config_dir() / "scenarios" / "default.yaml"
+
+
+def _loops(terrain, constraints, starts):
+    return [TrackerLoop(PointMassUAV(constraints), s, terrain, 7.0, 0.5) for s in starts]
+
+
+@pytest.mark.parametrize("terrain, cset", [
+    (FlatTerrain(), "medium"), (FlatTerrain(0.5), "fast"),
+    (make_terrain({"type": "hill", "height": 3.0, "sigma": 10.0, "center": [0, 0]}), "slow")])
+def test_batch_equals_each_loop(terrain, cset):
+    rng = np.random.default_rng(len(cset))
+    n = 6
+    starts = [(rng.normal() * 5, rng.normal() * 5, 7.0 + rng.normal(), rng.uniform(-3, 3))
+              for _ in range(n)]
+    c = Constraints.named(cset)
+    solo, batched = _loops(terrain, c, starts), _loops(terrain, c, starts)
+    batch = TrackerBatch(batched)
+    assert batch.uniform
+    alive = list(range(n))
+    t_ns = 0
+    for k in range(1200):
+        t_ns += 10_000_000
+        t = t_ns * 1e-9
+        if k == 700:
+            alive.remove(2)  # a killed UAV: the others tick on as a subset
+        if k == 900:
+            t -= 0.5  # the clock jumps back once
+        for j in alive:
+            solo[j].tick(t)
+        batch.tick(t, None if len(alive) == n else alive)
+        for j in alive:
+            s = solo[j].state
+            assert np.array_equal(s.position, batch.P[j]), (k, j)
+            assert np.array_equal(s.velocity, batch.V[j]), (k, j)
+            assert np.array_equal(s.acceleration, batch.A[j]), (k, j)
+            assert s.heading == batch.H[j], (k, j)
+            if k % 11 == 0:
+                assert batch.odometry(j)[1] == attitude_quaternion(s)
+        # references every 4th tick, with far goals (the QP) and pauses (hover)
+        if k % 4 == 3 and not (300 <= k < 400):
+            for j in alive:
+                off = tuple(rng.normal(size=3) * (15.0 if rng.random() < 0.05 else 2.0))
+                dpsi = float(rng.normal() * 0.3)
+                solo[j].receive(t, off, dpsi)
+                batch.receive(j, t, off, dpsi)
+    assert batch.constrained > 100  # the QP ran
+    batch.sync()
+    for j in range(n):
+        assert np.array_equal(batched[j].state.position, solo[j].state.position)
+        assert batched[j].state_time == solo[j].state_time
+
+
+def test_mpcs_of_one_problem_share_matrices_not_state():
+    c = Constraints.named("medium")
+    a, b = PointMassMPC(c), PointMassMPC(c)
+    assert a._KV is b._KV and a._qp_h.G is b._qp_h.G
+    p, v, g = np.zeros(3), np.zeros(3), np.array([10.0, 0.0, 0.0])
+    first = a.solve(p, v, g).copy()
+    assert a.constrained and a._warm_h and not b._warm_h
+    assert a._qp_h._cache_key and not b._qp_h._cache_key
+    np.testing.assert_array_equal(b.solve(p, v, g), first)
+    with pytest.raises(ValueError):
+        a._KV[0, 0] = 1.0  # the shared matrices are read only
+
+
+class EagerSim(LockstepSim):
+    """Every odometry message delivered as it is sent (the nodes' order)."""
+
+    def _lazy_ok(self, rec) -> bool:
+        return False
+
+
+@pytest.mark.parametrize("sets", [
+    ("formation.size=5", "duration=12", "faults.drop_rate=0.2", "camera.noise_px=1.0",
+     "faults.latency=0.05", "faults.kill=[{uav: 2, at: 6.0}]"),
+    ("formation.size=4", "duration=8", "follower.overrides.delayThreshold=0.015"),
+    ("duration=4", "follower.overrides.delayThreshold=1e-17"),  # stale, refused samples
+])
+def test_lazy_delivery_equals_eager_delivery(sets):
+    sc = load_scenario(SCENARIO, list(sets))
+    lazy, eager = LockstepSim(sc).run(), EagerSim(sc).run()
+    for name in ("positions", "setpoint", "detected", "pixel_error", "target_estimate"):
+        np.testing.assert_array_equal(getattr(lazy, name), getattr(eager, name), err_msg=name)
+    assert lazy.rejected == eager.rejected
