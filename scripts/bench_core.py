@@ -7,10 +7,13 @@ velocities, the target detected a little off the image centre, for each law
 (``time.perf_counter_ns``) after a warm-up; the inputs are built beforehand and only
 their time ``t`` (and a small pixel and neighbour jitter, cycled) changes.
 
-Also timed: ``InputBuffer.assemble`` on a full buffer, and one whole input tick
-(the six ``add_*`` calls of a tick plus ``assemble``).
+Also timed: ``InputBuffer.assemble`` on a full buffer, one whole input tick (the
+seven ``add_*`` calls of a tick plus ``assemble``), and the camera simulator's
+``detect`` for one UAV (the target in view; plain floats) next to the numpy
+``CameraModel.project`` + ``in_image`` of one point that it replaced.
 
-Usage: ``python scripts/bench_core.py [--steps N] [--json]``.
+Usage: ``python scripts/bench_core.py [--steps N] [--json] [--write]``; ``--write``
+puts the table into docs/results.md (block ``performance_core`` of section 9).
 """
 
 from __future__ import annotations
@@ -18,6 +21,8 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import platform
 import statistics
 import sys
 import time
@@ -25,13 +30,19 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np  # noqa: E402
+
+from formation_follower.core.camera import CameraIntrinsics, CameraModel  # noqa: E402
 from formation_follower.core.follower import (  # noqa: E402
     FollowerCore,
     FollowerInputs,
     NeighbourInput,
 )
+from formation_follower.core.geometry import quat_from_euler, quat_to_matrix  # noqa: E402
 from formation_follower.core.inputs import InputBuffer  # noqa: E402
 from formation_follower.core.params import load_params_file  # noqa: E402
+from formation_follower.sim.camera_sim import CameraSimConfig, CameraSimulator  # noqa: E402
+from formation_follower.sim.terrain import FlatTerrain  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 LAWS = ("original", "exact", "mixing")
@@ -128,19 +139,81 @@ def bench_buffer(steps: int, warmup: int) -> dict[str, dict[str, float]]:
     return out
 
 
+def bench_camera(steps: int, warmup: int) -> dict[str, dict[str, float]]:
+    """``CameraSimulator.detect`` (the lockstep's camera tick) and the numpy projection."""
+    core = FollowerCore(load_params_file(CONFIG / "mixing.yaml"))
+    cam = CameraModel(CameraIntrinsics.thesis_default().undistorted(), core.camera.mount)
+    sim = CameraSimulator(cam, FlatTerrain(), CameraSimConfig(), None)
+    poses = [((0.1 * math.sin(0.3 * k), 0.05 * k % 1.0, 7.0),
+              quat_from_euler(0.02 * math.sin(k), -0.03 * math.cos(k), 0.1 * math.sin(0.2 * k)))
+             for k in range(97)]
+    target = (5.0, 0.2, 3.0)
+    assert all(sim.detect(p, q, target) is not None for p, q in poses)
+    clock = time.perf_counter_ns
+    out = {}
+    samples: list[int] = []
+    for k in range(warmup + steps):
+        p, q = poses[k % len(poses)]
+        t0 = clock()
+        sim.detect(p, q, target)
+        t1 = clock()
+        if k >= warmup:
+            samples.append(t1 - t0)
+    out["CameraSimulator.detect"] = _stats(samples)
+    samples = []
+    X = np.asarray(target, dtype=float)
+    for k in range(warmup + steps):
+        p, q = poses[k % len(poses)]
+        t0 = clock()
+        uv, front = cam.project(X, np.asarray(p, dtype=float), quat_to_matrix(*q))
+        cam.in_image(uv, front)
+        t1 = clock()
+        if k >= warmup:
+            samples.append(t1 - t0)
+    out["numpy project + in_image"] = _stats(samples)
+    return out
+
+
+def table(results: dict[str, dict]) -> str:
+    """The markdown table of the results."""
+    rows = ["| case | median us | p99 us | mean us | calls | modes |",
+            "| --- | ---: | ---: | ---: | ---: | --- |"]
+    for name, r in results.items():
+        modes = ", ".join(f"{m} {c}" for m, c in r.get("modes", {}).items())
+        rows.append(f"| {name} | {r['median_us']:.1f} | {r['p99_us']:.1f} | {r['mean_us']:.1f} "
+                    f"| {r['n']} | {modes} |")
+    return "\n".join(rows)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=20000, help="timed calls per case")
     parser.add_argument("--warmup", type=int, default=1000, help="untimed calls first")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    parser.add_argument("--write", action="store_true",
+                        help="put the table into docs/results.md (section 9)")
     args = parser.parse_args(argv)
+    load0 = os.getloadavg()
     results: dict[str, dict] = {f"FollowerCore.step {law}": bench_step(law, args.steps,
                                                                         args.warmup)
                                 for law in LAWS}
     results.update(bench_buffer(args.steps, args.warmup))
+    results.update(bench_camera(args.steps, args.warmup))
+    load1 = os.getloadavg()
     if args.json:
         print(json.dumps(results, indent=2))
         return 0
+    if args.write:
+        from formation_follower.tools.docs import read_section, update_section
+
+        text = (f"`python scripts/bench_core.py --steps {args.steps}` "
+                f"({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, Python "
+                f"{platform.python_version()}; load average {load0[0]:.2f} before, "
+                f"{load1[0]:.2f} after):\n\n" + table(results))
+        results_md = Path(__file__).resolve().parents[1] / "docs" / "results.md"
+        if read_section(results_md, "performance_core") is None:
+            raise SystemExit("docs/results.md has no block performance_core (section 9)")
+        update_section(results_md, "performance_core", text)
     print(f"{'case':30s}{'median us':>11s}{'p99 us':>10s}{'mean us':>10s}{'calls':>8s}  modes")
     for name, r in results.items():
         modes = ", ".join(f"{m} {c}" for m, c in r.get("modes", {}).items())

@@ -8,7 +8,8 @@ choices of docs/results.md section 3 (``follower.overrides.yawRule=formation_cen
 every N; ``--default-n`` adds rows with the scenario's own settings (neighbours_midpoint,
 optical_axis). Each case runs ``--repeat`` times in this process; the table gives the
 median wall time of ``LockstepSim.run`` (the build of the models is timed apart), the
-real-time factor (simulated / wall seconds), the cost relative to N = 12 of the same
+real-time factor (simulated / wall seconds), the median CPU time of the process (less
+sensitive to other jobs on the machine), the cost relative to N = 12 of the same
 settings (linear growth would be N / 12), the cost per UAV and simulated second, and how
 many MPC solves needed the active-set QP (a plan that violated a limit).
 
@@ -49,15 +50,17 @@ HEADING = ("## 9. Performance: control step and lockstep (`scripts/bench_core.py
 def run_case(n: int, duration: float, settings: str, repeat: int) -> dict:
     """Median timings of ``repeat`` runs of the scenario with N = ``n``."""
     sets = [f"formation.size={n}", f"duration={duration:g}", *SETTINGS[settings]]
-    walls, builds, qp, solves = [], [], 0, 0
+    walls, cpus, builds, qp, solves = [], [], [], 0, 0
     metrics = {}
     for _ in range(repeat):
         sc = load_scenario(SCENARIO, sets)
         t0 = time.perf_counter()
         sim = LockstepSim(sc)
         t1 = time.perf_counter()
+        c1 = time.process_time()
         log = sim.run()
         t2 = time.perf_counter()
+        cpus.append(time.process_time() - c1)
         builds.append(t1 - t0)
         walls.append(t2 - t1)
         batch = getattr(sim, "batch", None)  # older trees tick each tracker on its own
@@ -67,6 +70,7 @@ def run_case(n: int, duration: float, settings: str, repeat: int) -> dict:
     wall = statistics.median(walls)
     return {"settings": settings, "n": n, "duration": duration, "repeat": repeat,
             "wall_s": wall, "wall_min_s": min(walls), "walls_s": walls,
+            "cpu_s": statistics.median(cpus),
             "build_s": statistics.median(builds), "realtime": duration / wall,
             "us_per_uav_second": 1e6 * wall / (n * duration), "qp_solves": qp,
             "mpc_solves": solves, **metrics}
@@ -81,15 +85,15 @@ def _min_separation(log) -> float:
 def table(rows: list[dict]) -> str:
     """The markdown table of ``rows`` (cost ratio against N = 12 of the same settings)."""
     ref = {r["settings"]: r["wall_s"] for r in rows if r["n"] == 12}
-    out = ["| settings | N | wall s (median) | wall s (min) | sim / wall | cost / cost(N=12) "
-           "| us per UAV and sim s | MPC solves with the QP | build s |",
-           "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    out = ["| settings | N | wall s (median) | wall s (min) | CPU s (median) | sim / wall "
+           "| cost / cost(N=12) | us per UAV and sim s | MPC solves with the QP | build s |",
+           "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     for r in rows:
         ratio = r["wall_s"] / ref[r["settings"]] if r["settings"] in ref else float("nan")
         qp = (f"{r['qp_solves']} of {r['mpc_solves']}" if r["qp_solves"] >= 0 else "n/a")
         out.append(f"| {r['settings']} | {r['n']} | {r['wall_s']:.3f} | {r['wall_min_s']:.3f} "
-                   f"| {r['realtime']:.1f} | {ratio:.2f} | {r['us_per_uav_second']:.0f} | {qp} "
-                   f"| {r['build_s']:.3f} |")
+                   f"| {r['cpu_s']:.3f} | {r['realtime']:.1f} | {ratio:.2f} "
+                   f"| {r['us_per_uav_second']:.0f} | {qp} | {r['build_s']:.3f} |")
     return "\n".join(out)
 
 
@@ -115,7 +119,7 @@ def main(argv: list[str] | None = None) -> int:
             r = run_case(n, args.duration, settings, args.repeat)
             rows.append(r)
             print(f"{settings:17s} N={n:3d}  {r['wall_s']:7.3f} s  {r['realtime']:7.1f} x  "
-                  f"QP {r['qp_solves']}", file=sys.stderr, flush=True)
+                  f"CPU {r['cpu_s']:7.3f} s  QP {r['qp_solves']}", file=sys.stderr, flush=True)
     load1 = os.getloadavg()
     if args.json:
         print(json.dumps({"rows": rows, "load_before": load0, "load_after": load1}, indent=2))

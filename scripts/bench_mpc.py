@@ -10,7 +10,10 @@ Cases (per constraint set):
 - ``constrained warm``: the same problem re-solved (consecutive 100 Hz ticks).
 - ``10 m step, constrained ticks`` / ``unconstrained ticks``: every tick of a simulated
   10 m diagonal step with a 3 m climb, split by whether the solver ran.
-- ``PointMassUAV.step``: the whole lockstep step (solve, integration, heading).
+- ``PointMassUAV.step``: the whole step of one UAV (solve, integration, heading), as the
+  tracker node runs it.
+- ``TrackerBatch.tick``: the lockstep simulator's step of 12 (or 96) UAVs at once (a
+  relative reference every 4th tick, no limit reached), per UAV.
 
 Usage: ``python scripts/bench_mpc.py [--repeat N] [--json]``.
 """
@@ -29,6 +32,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from formation_follower.sim.mpc import Constraints, PointMassMPC  # noqa: E402
+from formation_follower.sim.terrain import FlatTerrain  # noqa: E402
+from formation_follower.sim.tracker import TrackerBatch, TrackerLoop  # noqa: E402
 from formation_follower.sim.uav_model import PointMassUAV, UAVState  # noqa: E402
 
 
@@ -83,7 +88,29 @@ def bench(name: str, repeat: int) -> dict[str, float]:
     out["PointMassUAV.step (unconstrained)"] = _time_us(
         lambda: uav.step(s, g_near, 0.0, 0.01), repeat
     )
+    for n in (12, 96):
+        out[f"TrackerBatch.tick, {n} UAVs, per UAV"] = _batch_us(c, n, repeat) / n
     return out
+
+
+def _batch_us(c: Constraints, n: int, repeat: int) -> float:
+    """Median microseconds of one ``TrackerBatch.tick`` of ``n`` UAVs (no limit active)."""
+    loops = [TrackerLoop(PointMassUAV(c), (3.0 * i, 0.0, 7.0, 0.0), FlatTerrain(), 7.0)
+             for i in range(n)]
+    batch = TrackerBatch(loops)
+    samples = []
+    t_ns = 0
+    for k in range(repeat):
+        t_ns += 10_000_000
+        t = t_ns * 1e-9
+        if k % 4 == 0:
+            for j in range(n):
+                batch.receive(j, t, (0.1, 0.05, 0.0), 0.01)
+        t0 = time.perf_counter_ns()
+        batch.tick(t)
+        samples.append(time.perf_counter_ns() - t0)
+    assert batch.constrained == 0
+    return statistics.median(samples) / 1e3
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -19,6 +19,11 @@ due ticks are late and no process died. CPU is each process's user + system time
 over the run window divided by the window (100 % = one core); memory its peak RSS.
 Per UAV: the UAV processes' sums divided by N. The load averages before and after
 each run are printed with it (the machine is shared).
+
+The platform's own share (*floor*): during every run a trivial process sleeps to a
+25 Hz lattice (``time.sleep`` to each due time, nothing else) and the same statistic is
+computed for it. On a virtual machine whose vCPUs the host pauses now and then, this
+floor is not zero, and no N can do better than it.
 """
 
 from __future__ import annotations
@@ -26,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import shutil
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -41,23 +47,63 @@ from formation_follower.tools.launch import LaunchError, run_multiprocess  # noq
 
 SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"
 LATE_LIMIT = 0.01
+#: The floor probe: sleeps to a 25 Hz lattice for argv[1] seconds, then prints the
+#: lateness of each tick in ms (JSON) on stdout.
+FLOOR_CODE = """
+import json, sys, time
+P, n = 0.04, int(float(sys.argv[1]) / 0.04)
+t0 = time.time() + 0.05
+late = []
+for k in range(n):
+    due = t0 + k * P
+    d = due - time.time()
+    if d > 0:
+        time.sleep(d)
+    late.append(1e3 * (time.time() - due))
+print(json.dumps(late))
+"""
+
+
+def floor_start(seconds: float) -> subprocess.Popen:
+    """Start the floor probe for ``seconds``."""
+    return subprocess.Popen([sys.executable, "-c", FLOOR_CODE, str(seconds)],
+                            stdout=subprocess.PIPE, text=True)
+
+
+def floor_result(proc: subprocess.Popen, skip_s: float) -> dict:
+    """Late fraction (> 5 ms) and p99 of the probe's ticks after the first ``skip_s``."""
+    import numpy as np
+
+    out, _ = proc.communicate(timeout=120)
+    late = np.asarray(json.loads(out)[int(skip_s / 0.04):], dtype=float)
+    if len(late) == 0:
+        return {"floor_ticks": 0, "floor_late_fraction": None, "floor_p99_ms": None}
+    return {"floor_ticks": int(len(late)), "floor_late_fraction": float(np.mean(late > 5.0)),
+            "floor_p99_ms": float(np.percentile(late, 99)), "floor_max_ms": float(late.max())}
 
 
 def run_one(n: int, k: int, duration: float, domain_id: int, out: Path,
-            extra_sets: list[str], executor: str | None = None) -> dict:
+            extra_sets: list[str], executor: str | None = None, nice: int = 0) -> dict:
     sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration}"] + extra_sets)
     world = build_world(sc)
     before = benchutil.load()
     row: dict = {"N": n, "K": k, "duration": duration, "domain_id": domain_id,
                  "load_before": before}
+    n_proc = -(-n // k) + 2
+    lead = 4.0 + 0.3 * n_proc  # run_multiprocess's default startup lead
+    floor = floor_start(lead + duration)
     try:
         log, info = run_multiprocess(world, out, domain_id=domain_id, uavs_per_process=k,
-                                     executor=executor)
+                                     executor=executor, recorder_nice=nice)
     except LaunchError as e:
+        floor.kill()
+        floor.wait()
         row.update(error=str(e).splitlines()[0], load_after=benchutil.load(), ok=False)
         return row
     row["load_after"] = benchutil.load()
+    row.update(floor_result(floor, lead))
     row["executor"] = info["executor"]
+    row["recorder_nice"] = nice
     m = compute_metrics(log)
     procs = info["processes"]
     uav = {name: p for name, p in procs.items() if name.startswith("uav")}
@@ -97,18 +143,22 @@ def run_one(n: int, k: int, duration: float, domain_id: int, out: Path,
 
 def table(rows: list[dict]) -> str:
     f = benchutil.fmt
-    head = ["N", "K", "executor", "procs", "late ticks", "late %", "worst UAV %", "p99 late ms",
+    head = ["N", "K", "executor", "procs", "late ticks", "late %", "floor late %", "worst UAV %",
+            "p99 late ms",
             "CPU/UAV %", "RSS/UAV MB", "CPU/UAV proc %", "RSS/UAV proc MB", "recorder CPU %",
             "total CPU %", "visible", "real time", "load 1 min"]
     out = []
     for r in rows:
         if "error" in r:
             out.append([r["N"], r["K"], r.get("executor", "-"), "-", "-", "-", "-", "-", "-",
-                        "-", "-", "-", "-", "-", "-", f"no ({r['error'][:60]})",
+                        "-", "-", "-", "-", "-", "-", "-", f"no ({r['error'][:60]})",
                         benchutil.load_text(r["load_before"], r["load_after"])])
             continue
         out.append([r["N"], r["K"], r["executor"], r["processes"], f"{r['late']}/{r['due']}",
-                    f(100 * r["late_fraction"], 2), f(100 * r["worst_uav_late_fraction"], 1),
+                    f(100 * r["late_fraction"], 2),
+                    f(100 * r["floor_late_fraction"], 2) if r.get("floor_late_fraction")
+                    is not None else "-",
+                    f(100 * r["worst_uav_late_fraction"], 1),
                     f(r["lateness_p99_ms"], 1), f(r["cpu_per_uav_percent"], 1),
                     f(r["rss_per_uav_mb"], 0), f(r["cpu_per_uav_process_percent"], 1),
                     f(r["rss_per_uav_process_mb"], 0), f(r["recorder_cpu_percent"], 0),
@@ -139,6 +189,8 @@ def main() -> int:
     ap.add_argument("--per-process", default="1,2,3", help="UAVs per process K, comma-separated")
     ap.add_argument("--executor", default="events",
                     help="the processes' executors to try, comma-separated: events, single")
+    ap.add_argument("--recorder-nice", type=int, default=0,
+                    help="niceness of the recorder process (launcher option recorder_nice)")
     ap.add_argument("--duration", type=float, default=15.0)
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--set", dest="sets", action="append", default=[],
@@ -160,13 +212,14 @@ def main() -> int:
             domain = (args.domain_id if args.domain_id is not None
                       else benchutil.free_domain())
             row = run_one(n, k, args.duration, domain,
-                          work / f"n{n}_k{k}_{ex}_{rep}", args.sets, ex)
+                          work / f"n{n}_k{k}_{ex}_{rep}", args.sets, ex, args.recorder_nice)
             rows.append(row)
             if "error" in row:
                 print(f"N={n} K={k} {ex}: {row['error']}", flush=True)
                 continue
             print(f"N={n} K={k} {ex}: late {row['late']}/{row['due']} "
-                  f"({100 * row['late_fraction']:.2f} %), p99 "
+                  f"({100 * row['late_fraction']:.2f} %; floor "
+                  f"{benchutil.fmt(100 * (row.get('floor_late_fraction') or 0), 2)} %), p99 "
                   f"{benchutil.fmt(row['lateness_p99_ms'], 1)} ms, CPU/UAV "
                   f"{benchutil.fmt(row['cpu_per_uav_percent'], 1)} %, RSS/UAV "
                   f"{benchutil.fmt(row['rss_per_uav_mb'], 0)} MB, recorder "
@@ -184,7 +237,8 @@ def main() -> int:
     print()
     print(f"`python scripts/bench_multiprocess.py --sizes {args.sizes} --per-process "
           f"{args.per_process} --executor {args.executor} --duration {args.duration:g} "
-          f"--repeat {args.repeat}` "
+          f"--repeat {args.repeat}"
+          f"{f' --recorder-nice {args.recorder_nice}' if args.recorder_nice else ''}` "
           f"({benchutil.stamp()}):\n")
     print(table(rows))
     print()

@@ -42,6 +42,8 @@ from formation_follower.core.thrust import exact_rule, magnitude, sign_rule
 from formation_follower.core.velocity import agree_velocity, candidate_velocity, limit_speed
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
+Vec2 = tuple[float, float]
+Vec3 = tuple[float, float, float]
 
 
 class ReferenceCore(FollowerCore):

@@ -105,3 +105,41 @@ def test_lazy_delivery_equals_eager_delivery(sets):
     for name in ("positions", "setpoint", "detected", "pixel_error", "target_estimate"):
         np.testing.assert_array_equal(getattr(lazy, name), getattr(eager, name), err_msg=name)
     assert lazy.rejected == eager.rejected
+
+
+def test_batch_refuses_a_non_finite_state_as_the_mpc_does():
+    c = Constraints.named("medium")
+    loops = _loops(FlatTerrain(), c, [(0.0, 0.0, 7.0, 0.0), (5.0, 0.0, 7.0, 0.0)])
+    batch = TrackerBatch(loops)
+    batch.tick(0.01)
+    batch.V = batch.V.copy()
+    batch.V[1, 0] = np.nan
+    with pytest.raises(ValueError, match="not finite"):
+        batch.tick(0.02)
+    with pytest.raises(ValueError, match="reference offset"):
+        batch.receive(0, 0.02, (np.inf, 0.0, 0.0), 0.0)
+        batch.receive(1, 0.02, (0.0, 0.0, 0.0), 0.0)
+        batch.V[1, 0] = 0.0
+        batch.tick(0.03)
+
+
+def test_batch_of_different_trackers_ticks_each():
+    starts = [(0.0, 0.0, 7.0, 0.0), (4.0, 1.0, 7.0, 1.0)]
+    sets = [Constraints.named("medium"), Constraints.named("fast")]
+    pairs = list(zip(sets, starts, strict=True))
+    solo = [TrackerLoop(PointMassUAV(c), s, FlatTerrain(), 7.0) for c, s in pairs]
+    loops = [TrackerLoop(PointMassUAV(c), s, FlatTerrain(), 7.0) for c, s in pairs]
+    batch = TrackerBatch(loops)
+    assert not batch.uniform
+    for k in range(1, 200):
+        t = k * 0.01
+        if k % 4 == 0:
+            for j in range(2):
+                solo[j].receive(t, (8.0, -3.0 * j, 1.0), 0.3)
+                batch.receive(j, t, (8.0, -3.0 * j, 1.0), 0.3)
+        for lp in solo:
+            lp.tick(t)
+        batch.tick(t)
+        for j in range(2):
+            assert np.array_equal(batch.P[j], solo[j].state.position)
+            assert batch.H[j] == solo[j].state.heading

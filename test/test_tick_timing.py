@@ -43,3 +43,4 @@ def test_late_and_skipped_ticks_are_counted():
     assert u2["late"] == 0 and u2["missed"] == 0 and u2["lateness_max_ms"] < 1.6
     s = tick_summary(timing)
     assert s["late"] == 4 and s["due"] == 400 and s["late_fraction"] == 4 / 400
+

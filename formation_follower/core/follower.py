@@ -23,7 +23,6 @@ body frame (docs/architecture.md).
 
 from __future__ import annotations
 
-import math
 from collections import Counter
 from dataclasses import dataclass, field
 from math import atan2, cos, hypot, pi, sin, sqrt
@@ -410,10 +409,9 @@ class FollowerCore:
 
         # ---- 6. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
-        return FollowerOutput(
-            setpoint=(x0, x1, 0.0), heading_change=dpsi, predicted_velocity=shared,
-            target_estimate=estimate, mode=mode, magnitude=m, intersection=p_c,
-            intersection_kind=kind, shape_bad=bad, zeta=(zeta_l, zeta_r))
+        # positional (the fields in order): a keyword call costs more, at every tick
+        return FollowerOutput((x0, x1, 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad,
+                              (zeta_l, zeta_r))
 
     # -- pieces ------------------------------------------------------------------
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,

@@ -260,12 +260,12 @@ class InputBuffer:
         hgt = self.height
         hgt = hgt.value[0] if hgt is not None and now - hgt.stamp <= limit else None
         left, right = self.neighbours(now)
+        # positional: t, position, roll, pitch, yaw, pixel, pixel_pose, height, left, right,
+        # velocity (a keyword call costs more, at every tick)
         return FollowerInputs(
-            t=now, position=pos, roll=roll, pitch=pitch, yaw=yaw,
-            pixel=det.value if det else None, pixel_pose=self.pose_at(det.stamp) if det else None,
-            height=hgt,
-            left=self._neighbour(left, pos, now), right=self._neighbour(right, pos, now),
-            velocity=vel)
+            now, pos, roll, pitch, yaw, det.value if det else None,
+            self.pose_at(det.stamp) if det else None, hgt,
+            self._neighbour(left, pos, now), self._neighbour(right, pos, now), vel)
 
     def pose_at(self, stamp: float) -> tuple | None:
         """Own (position, (roll, pitch, yaw)) stamped at or just before ``stamp``, or None."""
@@ -281,5 +281,4 @@ class InputBuffer:
         vs = self.vel.get(name)
         # stale or missing: not usable (13)
         v = vs.value if vs is not None and now - vs.stamp <= self.delay_threshold else None
-        return NeighbourInput(rel=(q[0] - own[0], q[1] - own[1], q[2] - own[2]),
-                              predicted_velocity=v)
+        return NeighbourInput((q[0] - own[0], q[1] - own[1], q[2] - own[2]), v)

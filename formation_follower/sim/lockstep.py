@@ -9,6 +9,12 @@ their outputs are delivered: exactly what one SingleThreadedExecutor does when t
 clock is advanced to the instant and drained (all timers ready at once run before
 the messages they publish are taken). So the ROS mode, driven the same way,
 reproduces these trajectories.
+
+Speed (docs/results.md section 9): the trackers of a tick are one ``TrackerBatch``
+(numpy across the UAVs); odometry reaches the input buffers lazily, at the follower
+tick that reads it (see ``LockstepSim``); the run's odometry is recorded in bulk.
+None of it changes a number: test/test_lockstep_fast.py runs the lazy against the
+message-by-message delivery and the batch against one tracker per UAV.
 """
 
 from __future__ import annotations

@@ -29,10 +29,13 @@ speed and acceleration magnitudes never exceed ``v_h`` and ``a_h`` and reach at 
 ``cos(pi / polygon_sides)`` of them (98.1 % for 16 sides). The horizontal problem couples
 x and y through the polygon; the vertical one is separate.
 
-Solution: the Hessian, its inverse and the unconstrained gain are computed once. Each
-solve computes the unconstrained optimum (one (n, 2) @ (2, 3) product), checks every
-constraint, and only when one is violated runs a Goldfarb-Idnani dual active-set solver,
-warm-started from the previous active set. Both paths return the exact QP optimum.
+Solution: the Hessian, its inverse and the unconstrained gain are computed once per
+problem (constraints and weights; further MPCs of the same problem share these
+read-only matrices). Each solve computes the unconstrained optimum (one (n, 2) @ (2, 3)
+product), checks every constraint, and only when one is violated runs a
+Goldfarb-Idnani dual active-set solver, warm-started from the previous active set
+(when that set is still optimal, one check with its cached inverse confirms it). Both
+paths return the exact QP optimum.
 
 If the current velocity is already outside the limits (a start state or a changed
 constraint set), the velocity bounds are relaxed to what a straight deceleration at the
@@ -46,9 +49,10 @@ closed loop is about critically damped: a small step is at 50 % after 0.86 s, 90
 1.87 s, 98 % after 2.62 s.
 
 Cost (``scripts/bench_mpc.py``, medians on a shared 2-core machine, microseconds):
-fast path about 8 per solve; constrained and warm-started (consecutive 100 Hz ticks)
-about 30; a cold constrained solve 0.6 to 1.1 ms (20 to 40 active-set steps); over a
-whole 10 m step the constrained ticks take 30 to 45. ``PointMassUAV.step`` about 15.
+fast path about 9 per solve; constrained and warm-started (consecutive 100 Hz ticks)
+about 22; a cold constrained solve 0.5 to 1.9 ms (20 to 40 active-set steps); over a
+whole 10 m step the constrained ticks take 20 to 35. ``PointMassUAV.step`` about 15;
+the lockstep's ``TrackerBatch`` about 2.5 per UAV for 12 UAVs, 0.8 for 96.
 """
 
 from __future__ import annotations
@@ -245,7 +249,7 @@ class ActiveSetQP:
         """Remove entry ``k`` of the ``q`` active ones (the last takes its slot)."""
         Minv, last = self._Minv, q - 1
         col = Minv[:q, k].copy()
-        Minv[:q, :q] -= np.outer(col, col) / col[k]  # row and column k become zero
+        Minv[:q, :q] -= col[:, None] * col / col[k]  # row and column k become zero
         if k != last:
             Minv[k, :q] = Minv[last, :q]  # includes Minv[k, last] = Minv[last, last]
             Minv[:last, k] = Minv[:last, last]
@@ -312,15 +316,16 @@ class ActiveSetQP:
             GA[:q] = G[act[:q]]
         while q:
             lam[:q] = Minv[:q, :q] @ (C[act[:q]] @ x_unc - d[act[:q]])
-            j = int(np.argmin(lam[:q]))
+            j = int(lam[:q].argmin())
             if lam[j] >= 0.0:
                 x = x_unc - lam[:q] @ GA[:q]
                 break
             q = self._drop(q, j)
         iterations = 0
         while True:
-            s = C @ x - d
-            p = int(np.argmax(s * scale))
+            s = C @ x
+            s -= d
+            p = int((s * scale).argmax())
             if s[p] <= tol:
                 key = tuple(act[:q].tolist())
                 if key != self._cache_key:
@@ -345,7 +350,7 @@ class ActiveSetQP:
                     if positive.any():
                         ratios = np.full(q, math.inf)
                         np.divide(lam[:q], r, out=ratios, where=positive)
-                        k = int(np.argmin(ratios))
+                        k = int(ratios.argmin())
                         t1 = float(ratios[k])
                 else:
                     z = -G[p]
@@ -358,7 +363,7 @@ class ActiveSetQP:
                     x = x + t2 * z
                     if q:
                         lam[:q] -= t2 * r
-                        Minv[:q, :q] += np.outer(r, r) / curvature
+                        Minv[:q, :q] += r[:, None] * r / curvature
                         Minv[:q, q] = Minv[q, :q] = -r / curvature
                     Minv[q, q] = 1.0 / curvature
                     lam[q] = lam_p + t2
@@ -524,7 +529,7 @@ class PointMassMPC:
 
     def _bounds_h(self, velocity: np.ndarray) -> np.ndarray:
         """The horizontal half of ``_bounds`` (into its buffer)."""
-        n, M, v_in = self.n, self.weights.polygon_sides, self._v_in
+        v_in = self._v_in
         nv0 = self._N @ velocity[:2]  # (M,)
         d_vel_h = self._d_vel_h
         if nv0.max() > v_in:  # outside the polygon already: reachable bounds
@@ -608,7 +613,7 @@ class PointMassMPC:
             self._warm_h = tuple(active)
             self.constrained = bool(active)
             self.iterations += it
-            A[:, 0], A[:, 1] = x_h[: self.n], x_h[self.n :]
+            A[:, :2] = x_h.reshape(2, self.n).T
         if not ok_z:
             d_z = self._bounds_z(velocity)
             x_z, active, _, it = self._qp_z.solve(A[:, 2].copy(), d_z, self._warm_z)

@@ -1,9 +1,11 @@
 """One UAV's tracker loop (the ``mpc_tracker`` node's tick), ROS-free.
 
-The node and the lockstep simulator both drive this object, so they integrate the
-same way: at each tick the point mass is integrated from the previous tick to now
-under the goal of the previous tick, then the newest relative reference (thesis
-2.2.3, option 3) becomes the goal, "its position now plus the offset".
+At each tick the point mass is integrated from the previous tick to now under the
+goal of the previous tick, then the newest relative reference (thesis 2.2.3, option
+3) becomes the goal, "its position now plus the offset". The node ticks a
+``TrackerLoop``; the lockstep simulator ticks all of its UAVs as one ``TrackerBatch``,
+which does the same operations on arrays and gives bitwise the same states
+(test/test_lockstep_fast.py), so the two modes integrate the same way.
 """
 
 from __future__ import annotations
@@ -18,11 +20,11 @@ from .uav_model import (
     PointMassUAV,
     RelativeReferenceTracker,
     UAVState,
-    _finite as _finite_float,
     _vector3,
     attitude_quaternion,
     attitude_quaternion_of,
 )
+from .uav_model import _finite as _finite_float
 
 
 class TrackerLoop:
@@ -88,11 +90,11 @@ class TrackerBatch:
     run the active-set QP, on their own loop's MPC (so its warm start is kept). Every
     operation is the one ``TrackerLoop.tick`` does, elementwise or per stacked item, so
     the states are bitwise those of ticking each loop on its own (checked by
-    test/test_mpc.py); the ROS tracker node ticks a ``TrackerLoop`` and gets the same
-    numbers.
+    test/test_lockstep_fast.py); the ROS tracker node ticks a ``TrackerLoop`` and gets
+    the same numbers.
 
-    The loops must share constraints, weights, period and reference timeout (as the
-    lockstep's do); otherwise the batch ticks each loop on its own. While the batch runs
+    The loops must share constraints, weights and period (as the lockstep's do);
+    otherwise the batch ticks each loop on its own. While the batch runs
     it owns the states: the loops' ``state`` and reference are written back by
     :meth:`sync`. ``PointMassMPC.constrained`` / ``iterations`` are only updated for the
     UAVs that needed the QP; :attr:`constrained` counts those solves.
@@ -114,7 +116,6 @@ class TrackerBatch:
         self.solves = 0
         self._load()
         # the goal's height: ground + altitude, a constant on flat ground
-        self.altitude = [lp.altitude for lp in self.loops]
         flat = all(isinstance(lp.terrain, FlatTerrain) for lp in self.loops)
         self.goal_z = (np.array([float(lp.terrain.z0) + float(lp.altitude)
                                  for lp in self.loops]) if flat else None)
@@ -224,12 +225,6 @@ class TrackerBatch:
         E = np.empty((k, 2, 3))
         np.subtract(P, goal, out=E[:, 0])
         E[:, 1] = V
-        if not math.isfinite(E.sum()):
-            for jl in range(k):
-                if not math.isfinite(E[jl].sum()):
-                    raise ValueError(
-                        f"MPC input position={P[jl]!r}, velocity={V[jl]!r}, goal={goal[jl]!r}: "
-                        "not finite")
         AV = self._KV @ E  # (k, 2n, 3): per row the product of solve
         self.solves += k
         tol = self._tol
@@ -241,19 +236,28 @@ class TrackerBatch:
         excess_z -= self._limits_z
         if (v2.max() <= self._v2_lo and facets.max() <= tol and vz.max() <= self._v_z
                 and excess_z.max() <= tol):
-            return AV[:, 0, :].copy()  # the fast path for every row
-        speed_ok = v2 <= self._v2_lo
-        for jl in np.flatnonzero(~speed_ok & (v2 <= self._v2_hi)):
-            speed_ok[jl] = math.hypot(V[jl, 0], V[jl, 1]) <= self._v_in
-        ok_h = speed_ok & (facets.max(axis=(1, 2)) <= tol)
-        ok_z = (vz <= self._v_z) & (excess_z.max(axis=1) <= tol)
-        ok = ok_h & ok_z
-        rows = np.arange(self.size)[sel]
+            return AV[:, 0, :].copy()  # the fast path for every row (NaN fails a test)
+        if not math.isfinite(E.sum()):
+            for jl in range(k):
+                if not math.isfinite(E[jl].sum()):
+                    raise ValueError(
+                        f"MPC input position={P[jl]!r}, velocity={V[jl]!r}, goal={goal[jl]!r}: "
+                        "not finite")
+        f_max, z_max = facets.max(axis=(1, 2)), excess_z.max(axis=1)
+        suspects = np.flatnonzero((v2 > self._v2_lo) | (f_max > tol) | (vz > self._v_z)
+                                  | (z_max > tol))
+        rows = None if isinstance(sel, slice) else np.arange(self.size)[sel]
         n = self._n
-        for jl in np.flatnonzero(~ok):  # the active-set QP on that loop's own MPC
-            self.mpcs[int(rows[jl])]._constrained(AV[jl, :n], V[jl], bool(ok_h[jl]),
-                                                  bool(ok_z[jl]))
-            self.constrained += 1
+        for jl in suspects.tolist():  # solve's checks, row by row
+            vx, vy = V[jl, 0], V[jl, 1]
+            speed_ok = v2[jl] <= self._v2_lo or (
+                v2[jl] <= self._v2_hi and math.hypot(vx, vy) <= self._v_in)
+            ok_h = bool(speed_ok and f_max[jl] <= tol)
+            ok_z = bool(vz[jl] <= self._v_z and z_max[jl] <= tol)
+            if not (ok_h and ok_z):  # the active-set QP on that loop's own MPC
+                j = jl if rows is None else int(rows[jl])
+                self.mpcs[j]._constrained(AV[jl, :n], V[jl], ok_h, ok_z)
+                self.constrained += 1
         return AV[:, 0, :].copy()
 
     def _step_all(self, st: float, dt: float) -> None:

@@ -650,8 +650,8 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
                      uavs_per_process: int = 1, extra_time: float = 0.3,
                      startup_lead: float | None = None, discovery_timeout: float = 60.0,
                      stop_timeout: float = 10.0, qos_events: bool = False,
-                     only: Collection[str] | None = None, executor: str | None = None
-                     ) -> tuple[RunLog, dict]:
+                     only: Collection[str] | None = None, executor: str | None = None,
+                     recorder_nice: int = 0) -> tuple[RunLog, dict]:
     """Run the scenario with one OS process per UAV in real time.
 
     Parameters
@@ -691,6 +691,10 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     executor : str, optional
         The children's executor, ``events`` or ``single`` (default: ``$FF_EXECUTOR``,
         else :data:`DEFAULT_EXECUTOR`); see ``nodes/common.py`` make_executor.
+    recorder_nice : int
+        Niceness of the recorder process (``nice -n``; 0: as the others). The recorder
+        is the largest single process and no part of the control loops; a positive
+        value lets the UAV processes go first when the cores are busy.
 
     Returns
     -------
@@ -727,8 +731,10 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
                   "processes": {}, "killed": {}}
     if only is not None:
         info["only"] = sorted(only)
+    info["recorder_nice"] = recorder_nice
     with ProcessSet(logs, env, stop_timeout) as procs:
-        recorder = procs.spawn("recorder", [
+        recorder = procs.spawn("recorder", (["nice", "-n", str(recorder_nice)] if recorder_nice
+                                            else []) + [
             py, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
             "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
             "--ros-args",
