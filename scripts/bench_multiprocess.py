@@ -197,9 +197,20 @@ def main() -> int:
                     help="extra scenario keys (key=value)")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID (default: a free one per run, 101 first)")
+    ap.add_argument("--floor-only", type=float, default=None, metavar="S",
+                    help="only the floor probe, alone, for S seconds (the platform's own "
+                         "late ticks); nothing else runs")
     ap.add_argument("--out", type=Path, default=None, help="keep the runs' folders here")
     ap.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
     args = ap.parse_args()
+    if args.floor_only:
+        before = benchutil.load()
+        res = floor_result(floor_start(args.floor_only), 0.0)
+        print(f"floor probe alone, {args.floor_only:g} s: {res['floor_ticks']} ticks, "
+              f"{100 * res['floor_late_fraction']:.2f} % more than 5 ms late, p99 "
+              f"{res['floor_p99_ms']:.1f} ms, max {res['floor_max_ms']:.1f} ms, "
+              f"{benchutil.load_text(before, benchutil.load())}")
+        return 0
     sizes = [int(s) for s in args.sizes.split(",") if s]
     ks = [int(s) for s in args.per_process.split(",") if s]
     executors = [s for s in args.executor.split(",") if s]

@@ -199,7 +199,7 @@ class FollowerCore:
         The camera (intrinsics from camera_info); the thesis camera by default.
 
     ``step`` is written out in plain floats (the helpers of formation, shaping, safety,
-    thrust and velocity inlined, their arithmetic unchanged): test/test_follower_core.py
+    thrust and velocity inlined, their arithmetic unchanged): test/test_follower_reference.py
     checks that it returns bitwise what the composition of those helpers returns.
     """
 
