@@ -74,8 +74,7 @@ def test_core_imports_without_rclpy():
 @pytest.mark.parametrize("package", ["formation_follower.sim", "formation_follower.vision"])
 def test_models_import_without_rclpy(package):
     res = _probe(package)
-    if package in res["failed"]:
-        pytest.skip(f"{package} not importable here: {res['failed'][package]}")
+    assert package not in res["failed"], res["failed"].get(package)
     assert res["attempts"] == [], res["attempts"]
     assert res["loaded"] == []
     # a module that fails to import must not fail because of ROS

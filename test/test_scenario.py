@@ -107,8 +107,7 @@ def test_default_file_is_the_design_example(pkg_config):
 
 def test_default_file_with_the_real_package_config(monkeypatch):
     monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
-    if not (REPO / "config" / "mixing.yaml").is_file():
-        pytest.skip("config/mixing.yaml is not written yet")
+    assert (REPO / "config" / "mixing.yaml").is_file()
     s = load_scenario(DEFAULT)
     assert s.follower.file.name == "mixing.yaml"
 
