@@ -346,9 +346,7 @@ def main() -> int:
     print(f"`python scripts/bench_latency.py --mode {args.mode} --duration {args.duration:g}` "
           f"({benchutil.stamp()}, domain {domain}):\n")
     print(table(rows))
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(rows, indent=1))
+    benchutil.write_json(args.json, rows)
     return 0
 
 

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 import tempfile
 import time
@@ -212,9 +211,7 @@ def main() -> int:
           f"{' --legacy' if args.legacy else ''}` ({benchutil.stamp()}, "
           f"domain {domain}):\n")
     print(table(rows))
-    if args.json:
-        args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps(rows, indent=1))
+    benchutil.write_json(args.json, rows)
     return 0
 
 

@@ -10,6 +10,7 @@ Importing it puts the package on ``sys.path`` and sets localhost discovery.
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -99,3 +100,10 @@ def fmt(x, digits: int = 2, none: str = "-") -> str:
 def stamp() -> str:
     """Local date and time for the docs."""
     return time.strftime("%Y-%m-%d %H:%M")
+
+
+def write_json(path: Path | None, rows) -> None:
+    """Write the rows of a benchmark as JSON to ``path`` (nothing when None)."""
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(rows, indent=1))
