@@ -24,14 +24,21 @@ naming the file, the dotted key, the value and the reason::
     scenario config/x.yaml: formation.size = 0: must be >= 1
 
 Units: metres, seconds, m/s, Hz, pixels; positions in the world frame (ENU).
+
+The file's parts live in small modules, all re-exported here:
+:mod:`~formation_follower.sim.scenario_sections` (the section dataclasses and
+defaults), :mod:`~formation_follower.sim.scenario_faults` (the ``faults`` block,
+blackout and kills included), :mod:`~formation_follower.sim.scenario_checks`
+(:class:`ScenarioError` and the typed key checks),
+:mod:`~formation_follower.sim.scenario_validation` (raw mapping -> :class:`Scenario`),
+:mod:`~formation_follower.sim.scenario_overrides` (``--set``) and
+:mod:`~formation_follower.sim.scenario_yaml` (YAML parsing).
 """
 
 from __future__ import annotations
 
-import copy
 import math
 import os
-import re
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -40,9 +47,24 @@ from typing import Any
 import numpy as np
 import yaml
 
-from formation_follower.paths import resolve_config
-from formation_follower.sim.target_path import TargetPath, make_path
-from formation_follower.sim.terrain import SpecError, Terrain, format_value, make_terrain
+from formation_follower.sim.scenario_checks import ScenarioError
+from formation_follower.sim.scenario_faults import FaultSpec
+from formation_follower.sim.scenario_overrides import apply_sets
+from formation_follower.sim.scenario_sections import (
+    DEFAULT_FOLLOWER_FILE,
+    SCENARIO_KEYS,
+    TRACKER_CONSTRAINTS,
+    CameraSpec,
+    FollowerSpec,
+    FormationSpec,
+    TargetSpec,
+    TerrainSpec,
+    TrackerSpec,
+)
+from formation_follower.sim.scenario_validation import _Validator
+from formation_follower.sim.scenario_yaml import _plain, parse_yaml
+from formation_follower.sim.target_path import TargetPath
+from formation_follower.sim.terrain import Terrain
 
 __all__ = [
     "ScenarioError",
@@ -62,243 +84,6 @@ __all__ = [
     "parse_yaml",
     "initial_formation",
 ]
-
-#: Top-level keys of a scenario file.
-SCENARIO_KEYS = (
-    "duration",
-    "seed",
-    "formation",
-    "target",
-    "terrain",
-    "follower",
-    "camera",
-    "tracker",
-    "faults",
-)
-#: The MRS tracker constraint sets.
-TRACKER_CONSTRAINTS = ("slow", "medium", "fast")
-#: Follower parameter file used when the scenario names none.
-DEFAULT_FOLLOWER_FILE = "mixing.yaml"
-
-
-def _thesis_path() -> dict[str, Any]:
-    return {
-        "type": "waypoints",
-        "points": [[0.0, 0.0], [32.0, 0.0], [0.0, 0.0]],
-        "speed": 0.8,
-        "pauses": [[40.0, 10.0]],
-    }
-
-
-class ScenarioError(ValueError):
-    """A scenario that cannot run; the message is one line.
-
-    Parameters
-    ----------
-    message : str
-        The full one-line message (``"scenario x.yaml: formation.size = 0: must be >= 1"``).
-    key : str, optional
-        Dotted scenario key at fault (``"formation.size"``).
-    value : Any, optional
-        The offending value.
-    reason : str, optional
-        Why it is refused.
-    """
-
-    def __init__(self, message: str, key: str | None = None, value: Any = None,
-                 reason: str | None = None) -> None:
-        super().__init__(message.replace("\n", " "))
-        self.key = key
-        self.value = value
-        self.reason = reason
-
-    @classmethod
-    def for_key(cls, source: str | os.PathLike[str] | None, key: str, value: Any,
-                reason: str) -> ScenarioError:
-        """Build the standard message ``scenario <source>: <key> = <value>: <reason>``."""
-        where = f"scenario {source}" if source is not None else "scenario"
-        return cls(f"{where}: {key} = {format_value(value)}: {reason}", key, value, reason)
-
-
-# --------------------------------------------------------------------------- YAML
-
-
-class _Loader(yaml.SafeLoader):
-    """Safe YAML loader that also reads ``1e-3`` as a float (YAML 1.2, not 1.1)."""
-
-
-_Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(
-        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
-        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
-        |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
-        |[-+]?\.(?:inf|Inf|INF)
-        |\.(?:nan|NaN|NAN))$""",
-        re.X,
-    ),
-    list("-+0123456789."),
-)
-
-
-def parse_yaml(text: str) -> Any:
-    """Parse YAML text safely; ``1e-3`` is a float (as in YAML 1.2).
-
-    Parameters
-    ----------
-    text : str
-        YAML document.
-
-    Raises
-    ------
-    yaml.YAMLError
-        The text is not valid YAML.
-    """
-    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
-
-
-# --------------------------------------------------------------------------- sections
-
-
-@dataclass
-class FormationSpec:
-    """The formation: ``size`` N UAVs on a regular N-gon of side ``side``.
-
-    Attributes
-    ----------
-    size : int
-        Number of UAVs N, >= 1 (>= 3 for a formation; 1 = a single follower).
-    side : float
-        Distance a between neighbours at the start, metres, > 0.
-    altitude : float
-        Height of every UAV above the ground under it, metres, > target height.
-    """
-
-    size: int = 3
-    side: float = 6.0
-    altitude: float = 7.0
-
-
-@dataclass
-class TargetSpec:
-    """The followed target.
-
-    Attributes
-    ----------
-    height : float
-        Height of the target above the ground, metres, >= 0 (the thesis's simulated
-        target UAV flew at 3.0; 0.5 is a UGV).
-    path : dict
-        The ``target.path`` block as given (``type`` and its parameters, see
-        :func:`formation_follower.sim.target_path.make_path`); validated on load.
-    """
-
-    height: float = 3.0
-    path: dict[str, Any] = field(default_factory=_thesis_path)
-
-    def build_path(self) -> TargetPath:
-        """Build the horizontal path model of :attr:`path`."""
-        return make_path(self.path)
-
-
-@dataclass
-class TerrainSpec:
-    """The ground.
-
-    Attributes
-    ----------
-    type : str
-        ``flat``, ``plane`` or ``hill``.
-    raw : dict
-        The ``terrain`` block as given (see
-        :func:`formation_follower.sim.terrain.make_terrain`); validated on load.
-    """
-
-    type: str = "flat"
-    raw: dict[str, Any] = field(default_factory=lambda: {"type": "flat"})
-
-    def build(self) -> Terrain:
-        """Build the terrain model of :attr:`raw`."""
-        return make_terrain(self.raw)
-
-
-@dataclass
-class FollowerSpec:
-    """The follower's parameter file and per-scenario overrides.
-
-    Attributes
-    ----------
-    file : Path
-        Parameter file (ROS 2 or flat YAML, thesis key names). After loading it is
-        the absolute path found by :func:`formation_follower.paths.resolve_config`
-        (the scenario's folder first, then the package's config folder).
-    overrides : dict
-        Thesis key -> value, applied on top of the file (validated by the
-        parameter module when the follower is built).
-    """
-
-    file: Path = field(default_factory=lambda: Path(DEFAULT_FOLLOWER_FILE))
-    overrides: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass
-class CameraSpec:
-    """The simulated camera (the thesis camera of section 4.4 and eq. (36)).
-
-    Attributes
-    ----------
-    noise_px : float
-        Standard deviation of the Gaussian noise added to each detection, pixels, >= 0.
-    rate : float
-        Detection rate, Hz, > 0.
-    render : bool
-        True: rendered images go through the marker detector instead of the
-        geometric projection.
-    """
-
-    noise_px: float = 0.0
-    rate: float = 30.0
-    render: bool = False
-
-
-@dataclass
-class TrackerSpec:
-    """The MPC stand-in.
-
-    Attributes
-    ----------
-    constraints : str
-        MRS constraint set: ``slow``, ``medium`` or ``fast``.
-    """
-
-    constraints: str = "medium"
-
-
-@dataclass
-class FaultSpec:
-    """Injected faults.
-
-    Attributes
-    ----------
-    drop_rate : float
-        Fraction of detection and neighbour messages lost, in [0, 1].
-    latency : float
-        Delay added to every detection, seconds, >= 0.
-    outlier_rate : float
-        Fraction of detections replaced by a random pixel, in [0, 1].
-    blackout : list of (float, float)
-        ``(start, duration)``: no camera sees the target from ``start`` for ``duration``
-        seconds (the target lost by everyone). Written ``[[20.0, 5.0]]``.
-    kill : list of (int, float)
-        ``(uav, at)``: UAV ``uav`` (1..N) stops publishing at time ``at`` seconds
-        (0..duration). Written ``[{uav: 2, at: 30.0}]`` (or ``[[2, 30.0]]``).
-    """
-
-    drop_rate: float = 0.0
-    latency: float = 0.0
-    outlier_rate: float = 0.0
-    kill: list[tuple[int, float]] = field(default_factory=list)
-    blackout: list[tuple[float, float]] = field(default_factory=list)
 
 
 @dataclass
@@ -354,7 +139,7 @@ class Scenario:
         """
         if base_dir is None and source is not None:
             base_dir = Path(source).parent
-        return _Validator(source, base_dir).scenario(raw)
+        return _Validator(source, base_dir).scenario(raw, Scenario)
 
     def build_terrain(self) -> Terrain:
         """The terrain model."""
@@ -404,290 +189,7 @@ class Scenario:
         }
 
 
-def _plain(value: Any) -> Any:
-    """Deep copy into plain Python containers and scalars (tuples -> lists, numpy -> Python)."""
-    if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, Path):
-        return str(value)
-    return copy.deepcopy(value)
-
-
-# --------------------------------------------------------------------------- validation
-
-
-class _Validator:
-    """Reads a raw scenario mapping into a :class:`Scenario`, raising one-line errors."""
-
-    def __init__(self, source: str | os.PathLike[str] | None,
-                 base_dir: str | os.PathLike[str] | None) -> None:
-        self.source = source
-        self.base_dir = base_dir
-
-    def fail(self, key: str, value: Any, reason: str) -> ScenarioError:
-        return ScenarioError.for_key(self.source, key, value, reason)
-
-    def section(self, raw: Mapping[str, Any], name: str, known: Iterable[str]) -> dict[str, Any]:
-        value = raw.get(name)
-        if value is None:
-            return {}
-        if not isinstance(value, Mapping):
-            raise self.fail(name, value, "must be a mapping")
-        known = tuple(known)
-        for key in value:
-            if key not in known:
-                raise self.fail(f"{name}.{key}", value[key],
-                                f"unknown key (known: {', '.join(known)})")
-        return dict(value)
-
-    def number(self, key: str, value: Any, *, low: float | None = None,
-               low_open: bool = False, high: float | None = None) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise self.fail(key, value, "must be a number")
-        out = float(value)
-        if not math.isfinite(out):
-            raise self.fail(key, value, "must be finite")
-        if low is not None:
-            if low_open and out <= low:
-                raise self.fail(key, value, f"must be > {low:g}")
-            if not low_open and out < low:
-                raise self.fail(key, value, f"must be >= {low:g}")
-        if high is not None and out > high:
-            if low is not None:
-                raise self.fail(key, value, f"must be in [{low:g}, {high:g}]")
-            raise self.fail(key, value, f"must be <= {high:g}")
-        return out
-
-    def integer(self, key: str, value: Any, *, low: int | None = None,
-                high: int | None = None) -> int:
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-            if isinstance(value, float) and value.is_integer():
-                value = int(value)
-            else:
-                raise self.fail(key, value, "must be an integer")
-        out = int(value)
-        if low is not None and high is not None and not low <= out <= high:
-            raise self.fail(key, value, f"must be in {low}..{high}")
-        if low is not None and out < low:
-            raise self.fail(key, value, f"must be >= {low}")
-        return out
-
-    def scenario(self, raw: Mapping[str, Any] | None) -> Scenario:
-        if raw is None:
-            raw = {}
-        if not isinstance(raw, Mapping):
-            raise ScenarioError(
-                f"scenario {self.source}: must be a mapping of {', '.join(SCENARIO_KEYS)}"
-                if self.source is not None
-                else f"scenario: must be a mapping of {', '.join(SCENARIO_KEYS)}"
-            )
-        for key in raw:
-            if key not in SCENARIO_KEYS:
-                raise self.fail(str(key), raw[key],
-                                f"unknown top-level key (known: {', '.join(SCENARIO_KEYS)})")
-        d = Scenario()
-        duration = self.number("duration", raw.get("duration", d.duration), low=0.0, low_open=True)
-        seed = self.integer("seed", raw.get("seed", d.seed), low=0)
-
-        f = self.section(raw, "formation", ("size", "side", "altitude"))
-        formation = FormationSpec(
-            size=self.integer("formation.size", f.get("size", d.formation.size), low=1),
-            side=self.number("formation.side", f.get("side", d.formation.side),
-                             low=0.0, low_open=True),
-            altitude=self.number("formation.altitude", f.get("altitude", d.formation.altitude),
-                                 low=0.0, low_open=True),
-        )
-
-        tg = self.section(raw, "target", ("height", "path"))
-        height = self.number("target.height", tg.get("height", d.target.height), low=0.0)
-        path = tg.get("path")
-        path = _thesis_path() if path is None else _plain(path)
-        try:
-            make_path(path)
-        except SpecError as err:
-            key = "target.path" if err.key == "path" else f"target.path.{err.key}"
-            raise self.fail(key, err.value, err.reason) from None
-        target = TargetSpec(height=height, path=path)
-        if formation.altitude <= height:
-            raise self.fail("formation.altitude", formation.altitude,
-                            f"must be above target.height = {format_value(height)}")
-
-        terrain_raw = raw.get("terrain")
-        terrain_raw = {"type": "flat"} if terrain_raw is None else _plain(terrain_raw)
-        try:
-            make_terrain(terrain_raw)
-        except SpecError as err:
-            key = "terrain" if err.key == "terrain" else f"terrain.{err.key}"
-            raise self.fail(key, err.value, err.reason) from None
-        terrain = TerrainSpec(type=terrain_raw["type"], raw=terrain_raw)
-
-        fo = self.section(raw, "follower", ("file", "overrides"))
-        name = fo.get("file", DEFAULT_FOLLOWER_FILE)
-        if not isinstance(name, (str, os.PathLike)) or not str(name).strip():
-            raise self.fail("follower.file", name, "must be a file name")
-        try:
-            file = resolve_config(name, self.base_dir)
-        except FileNotFoundError:
-            raise self.fail("follower.file", str(name),
-                            "file not found (looked relative to the scenario's folder "
-                            "and the package's config folder)") from None
-        overrides = fo.get("overrides")
-        if overrides is None:
-            overrides = {}
-        if not isinstance(overrides, Mapping):
-            raise self.fail("follower.overrides", overrides, "must be a mapping of thesis keys")
-        for key in overrides:
-            if not isinstance(key, str):
-                raise self.fail(f"follower.overrides.{key}", overrides[key],
-                                "key must be a string")
-        follower = FollowerSpec(file=file, overrides=_plain(overrides))
-
-        c = self.section(raw, "camera", ("noise_px", "rate", "render"))
-        render = c.get("render", d.camera.render)
-        if not isinstance(render, bool):
-            raise self.fail("camera.render", render, "must be true or false")
-        camera = CameraSpec(
-            noise_px=self.number("camera.noise_px", c.get("noise_px", d.camera.noise_px), low=0.0),
-            rate=self.number("camera.rate", c.get("rate", d.camera.rate), low=0.0, low_open=True),
-            render=render,
-        )
-
-        tr = self.section(raw, "tracker", ("constraints",))
-        constraints = tr.get("constraints", d.tracker.constraints)
-        if constraints not in TRACKER_CONSTRAINTS:
-            raise self.fail("tracker.constraints", constraints,
-                            f"must be one of {'|'.join(TRACKER_CONSTRAINTS)}")
-        tracker = TrackerSpec(constraints=constraints)
-
-        fa = self.section(raw, "faults", ("drop_rate", "latency", "outlier_rate", "kill",
-                                          "blackout"))
-        faults = FaultSpec(
-            drop_rate=self.number("faults.drop_rate", fa.get("drop_rate", 0.0),
-                                  low=0.0, high=1.0),
-            latency=self.number("faults.latency", fa.get("latency", 0.0), low=0.0),
-            outlier_rate=self.number("faults.outlier_rate", fa.get("outlier_rate", 0.0),
-                                     low=0.0, high=1.0),
-            kill=self.kills(fa.get("kill"), formation.size, duration),
-            blackout=self.spans(fa.get("blackout")),
-        )
-        return Scenario(
-            duration=duration,
-            seed=seed,
-            formation=formation,
-            target=target,
-            terrain=terrain,
-            follower=follower,
-            camera=camera,
-            tracker=tracker,
-            faults=faults,
-            source=Path(self.source) if self.source is not None else None,
-        )
-
-    def spans(self, value: Any) -> list[tuple[float, float]]:
-        if value is None:
-            return []
-        if not isinstance(value, list):
-            raise self.fail("faults.blackout", value, "must be a list of [start, duration]")
-        out = []
-        for i, item in enumerate(value):
-            key = f"faults.blackout[{i}]"
-            if not (isinstance(item, (list, tuple)) and len(item) == 2):
-                raise self.fail(key, item, "must be [start s, duration s]")
-            out.append((self.number(f"{key}[0]", item[0], low=0.0),
-                        self.number(f"{key}[1]", item[1], low=0.0)))
-        return out
-
-    def kills(self, value: Any, size: int, duration: float) -> list[tuple[int, float]]:
-        if value is None:
-            return []
-        if not isinstance(value, list):
-            raise self.fail("faults.kill", value, "must be a list of {uav: i, at: t}")
-        out = []
-        for i, item in enumerate(value):
-            key = f"faults.kill[{i}]"
-            if isinstance(item, Mapping):
-                extra = set(item) - {"uav", "at"}
-                if extra or "uav" not in item or "at" not in item:
-                    raise self.fail(key, item, "must be {uav: i, at: t}")
-                uav, at = item["uav"], item["at"]
-            elif isinstance(item, (list, tuple)) and len(item) == 2:
-                uav, at = item
-            else:
-                raise self.fail(key, item, "must be {uav: i, at: t}")
-            u = self.integer(f"{key}.uav", uav, low=1, high=size)
-            t = self.number(f"{key}.at", at, low=0.0, high=duration)
-            out.append((u, t))
-        return out
-
-
 # --------------------------------------------------------------------------- loading
-
-
-def apply_sets(
-    raw: Mapping[str, Any] | None,
-    sets: Iterable[str] = (),
-    source: str | os.PathLike[str] | None = None,
-) -> dict[str, Any]:
-    """Apply ``--set dotted.key=value`` assignments to a raw scenario mapping.
-
-    Parameters
-    ----------
-    raw : Mapping or None
-        The scenario as read from YAML; not modified.
-    sets : iterable of str
-        Assignments ``"formation.size=6"``, ``"follower.overrides.alpha=1.25"``. The
-        value is parsed as YAML (``true``, ``[1, 2]``, ``{uav: 2, at: 30}``, ``1e-3``);
-        missing intermediate mappings are created; a whole block can be replaced
-        (``target.path={type: circle, radius: 10, speed: 1}``).
-    source : str or path-like, optional
-        Scenario file name for the messages.
-
-    Returns
-    -------
-    dict
-        A new mapping with the assignments applied, in order.
-
-    Raises
-    ------
-    ScenarioError
-        No ``=``, an empty key part, an unknown top-level key, a value that is not
-        YAML, or a path through a value that is not a mapping.
-    """
-    out: dict[str, Any] = copy.deepcopy(dict(raw)) if raw else {}
-    where = f"scenario {source}" if source is not None else "scenario"
-    for item in sets:
-        key, sep, text = str(item).partition("=")
-        key = key.strip()
-        parts = key.split(".")
-        if not sep or not key or any(not p for p in parts):
-            raise ScenarioError(f"{where}: --set {item!r}: expected dotted.key=value", key, item,
-                                "expected dotted.key=value")
-        try:
-            value = parse_yaml(text)
-        except yaml.YAMLError as err:
-            reason = f"value is not valid YAML ({str(err).splitlines()[0]})"
-            raise ScenarioError.for_key(source, key, text, reason) from None
-        if parts[0] not in SCENARIO_KEYS:
-            raise ScenarioError.for_key(source, key, value,
-                                        f"unknown top-level key {parts[0]!r} "
-                                        f"(known: {', '.join(SCENARIO_KEYS)})")
-        node = out
-        for i, part in enumerate(parts[:-1]):
-            child = node.get(part)
-            if child is None:
-                child = node[part] = {}
-            elif not isinstance(child, dict):
-                raise ScenarioError.for_key(source, ".".join(parts[: i + 1]), child,
-                                            f"is not a mapping, cannot set {key}")
-            node = child
-        node[parts[-1]] = value
-    return out
 
 
 def load_scenario(path: str | os.PathLike[str], sets: Iterable[str] = ()) -> Scenario:
