@@ -1,0 +1,96 @@
+"""Reading the ID necklace of a detected pattern (step 6 of the method in ``whycon.py``).
+
+``decode_necklace`` samples three circles of the sector annulus, projected into the raw
+image with the pattern's pose, and turns the black / white sectors into the
+rotation-invariant ID of ``pattern.py`` (``canonical_rotation``). The pose is in the
+optical frame (z forward, x right, y down), metres; samples at raw (distorted) pixels;
+grey levels of the mono8 image.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+
+import cv2
+import numpy as np
+
+from .pattern import WhyconPattern, canonical_rotation
+from .render import project_points
+
+__all__ = ["decode_necklace"]
+
+
+def decode_necklace(
+    img: np.ndarray,
+    K: np.ndarray,
+    D: np.ndarray | None,
+    C: np.ndarray,
+    nrm: np.ndarray,
+    contrast: float,
+    pattern: WhyconPattern,
+    samples_per_bit: int,
+    min_margin: float,
+    valid: Collection[int],
+) -> int | None:
+    """Read the necklace of a pattern.
+
+    Three circles of the sector annulus are projected with the pose and sampled
+    (bilinear); the phase whose sectors differ most (largest variance of the sector
+    means) is taken, and the sector means are split at their largest gap.
+
+    Parameters
+    ----------
+    img : np.ndarray, shape (H, W), uint8
+    K : np.ndarray, shape (3, 3)
+        Camera matrix, pixels.
+    D : np.ndarray, shape (5,) or None
+        plumb_bob distortion.
+    C, nrm : np.ndarray, shape (3,)
+        Centre and normal (towards the camera) in the optical frame.
+    contrast : float
+        Paper minus ink grey level around the pattern.
+    pattern : WhyconPattern
+        The geometry: ``id_bits``, ``id_band``, ``outer_radius``.
+    samples_per_bit : int
+        Necklace samples per sector on each of the three sampling circles
+        (``WhyconConfig.id_samples_per_bit``).
+    min_margin : float
+        Smallest gap between the grey levels of the black and the white sectors, in
+        ``contrast`` units (``WhyconConfig.id_min_margin``).
+    valid : collection of int
+        The valid canonical IDs of ``pattern.id_bits``.
+
+    Returns
+    -------
+    int or None
+        The canonical ID, None when no valid necklace is read.
+    """
+    bits = pattern.id_bits
+    S = samples_per_bit
+    lo, hi = pattern.id_band
+    ro = pattern.outer_radius
+    e1 = np.cross(nrm, [0.0, 1.0, 0.0] if abs(nrm[1]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(nrm, e1)  # e1 x e2 = n: counter-clockwise seen from the front
+    phi = 2.0 * np.pi * (np.arange(bits * S) + 0.5) / (bits * S)
+    radii = ro * (lo + (hi - lo) * np.array([0.35, 0.5, 0.65]))
+    circ = np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2  # (N, 3)
+    P = C[None, None, :] + radii[:, None, None] * circ[None, :, :]
+    uv = project_points(K, D, P.reshape(-1, 3)).astype(np.float32)
+    vals = cv2.remap(img, uv[:, 0].reshape(1, -1), uv[:, 1].reshape(1, -1),
+                     cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    grey = vals.reshape(3, -1).astype(float).mean(axis=0)  # (bits * S,)
+    g = max(1, S // 6)
+    j = (np.arange(S)[:, None, None] + S * np.arange(bits)[None, :, None]
+         + np.arange(g, S - g)[None, None, :]) % (bits * S)
+    seg = grey[j].mean(axis=2)  # (phase, sector) mean grey level
+    best = seg[int(np.argmax(seg.var(axis=1)))]
+    order = np.sort(best)
+    gaps = np.diff(order)
+    kgap = int(np.argmax(gaps))
+    if gaps[kgap] < min_margin * contrast:
+        return None
+    black = best < 0.5 * (order[kgap] + order[kgap + 1])
+    code = int(np.sum(black.astype(np.int64) << np.arange(bits)))
+    ident = canonical_rotation(code, bits)
+    return ident if ident in valid else None
