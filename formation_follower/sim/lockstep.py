@@ -214,9 +214,17 @@ class LockstepSim:
         pos, quat, pose_stamp = odo
         # the image is stamped with the pose it was taken from (its exposure time)
         out.append(("range", a, pose_stamp, a.camera.height(pos)))
-        px = a.camera.detect(pos, quat, self.target_pos, pose_stamp)
+        px = self._detect(a, pos, quat, pose_stamp)
         if px is not None:
             out.append(("detection", a, pose_stamp, px))
+
+    def _detect(self, a: Agent, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
+        """The target pixel (u, v) ``a``'s camera reports from this pose, or None.
+
+        The simulated camera (projection, noise, loss, outliers, blackouts);
+        ``vision.loop.RenderedLockstepSim`` renders an image and runs the detector instead.
+        """
+        return a.camera.detect(pos, quat, self.target_pos, pose_stamp)
 
     def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
         self._flush(a)

@@ -158,13 +158,11 @@ class RenderedLockstepSim(LockstepSim):
                 cfg.pattern, cam.mount.pitch)
         self.frames = 0
 
-    def _camera_tick(self, a, out: list) -> None:
-        if a.last_odometry is None or self.target_pos is None:
-            return
-        pos, quat, pose_stamp = a.last_odometry
-        out.append(("range", a, pose_stamp, a.camera.height(pos)))
+    def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
+        """The detector's target pixel in the image rendered from this pose, perturbed by
+        the camera's noise, loss and outlier model; None when dark or not found."""
         if a.camera.config.blackout and a.camera.config.dark(pose_stamp):
-            return
+            return None
         others = [b.last_odometry[0] for b in self.agents
                   if b is not a and b.last_odometry is not None]
         image = self.rendered[a.index].frame(pos, quat, self.target_pos, others)
@@ -172,7 +170,5 @@ class RenderedLockstepSim(LockstepSim):
         _, target, _, _ = self.pipelines[a.index](image, pitch, roll)
         self.frames += 1
         if target is None:
-            return
-        px = a.camera.perturb(target.u, target.v)
-        if px is not None:
-            out.append(("detection", a, pose_stamp, px))
+            return None
+        return a.camera.perturb(target.u, target.v)
