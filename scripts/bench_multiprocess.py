@@ -239,9 +239,7 @@ def main() -> int:
                   f"{'real time' if row['ok'] else 'NOT real time'}, "
                   f"{benchutil.load_text(row['load_before'], row['load_after'])}",
                   flush=True)
-            if args.json:  # after every run: a long sweep keeps what it has
-                args.json.parent.mkdir(parents=True, exist_ok=True)
-                args.json.write_text(json.dumps(rows, indent=1))
+            benchutil.write_json(args.json, rows)  # after every run: a sweep keeps what it has
     finally:
         if args.out is None:
             shutil.rmtree(work, ignore_errors=True)
