@@ -17,6 +17,10 @@ Usage::
 
     python scripts/bench_lockstep.py [--sizes 3,6,12,24,48,96] [--duration 60]
                                      [--repeat 3] [--default-n 12] [--json] [--write]
+    python scripts/bench_lockstep.py --breakdown 12 [--write]
+
+``--breakdown N`` times the parts of one run (trackers, cameras, followers, delivery, log)
+and replays one UAV's follower steps alone and between tracker ticks.
 
 ``--write`` puts the table into docs/results.md (block ``performance_lockstep`` of
 section 9).
@@ -97,6 +101,116 @@ def table(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+#: (label, class path, method): the parts of a lockstep run timed by ``--breakdown``
+PARTS = (
+    ("trackers (TrackerBatch.tick, 100 Hz)", "formation_follower.sim.tracker.TrackerBatch",
+     "tick"),
+    ("  of it: active-set QPs (PointMassMPC._constrained)", "formation_follower.sim.mpc."
+     "PointMassMPC", "_constrained"),
+    ("cameras (LockstepSim._camera_tick)", "formation_follower.sim.lockstep.LockstepSim",
+     "_camera_tick"),
+    ("followers (LockstepSim._follower_tick)", "formation_follower.sim.lockstep.LockstepSim",
+     "_follower_tick"),
+    ("  of it: odometry hand-over (_flush)", "formation_follower.sim.lockstep.LockstepSim",
+     "_flush"),
+    ("  of it: InputBuffer.assemble", "formation_follower.core.inputs.InputBuffer", "assemble"),
+    ("  of it: FollowerCore.step", "formation_follower.core.follower.FollowerCore", "step"),
+    ("odometry delivery (_deliver_odometry)", "formation_follower.sim.lockstep.LockstepSim",
+     "_deliver_odometry"),
+    ("message delivery (_deliver)", "formation_follower.sim.lockstep.LockstepSim", "_deliver"),
+    ("target (World.target_at)", "formation_follower.sim.world.World", "target_at"),
+    ("log (_record_odometry + to_runlog)", "formation_follower.sim.lockstep.LockstepSim",
+     "_record_odometry"),
+    ("log (_record_odometry + to_runlog)", "formation_follower.sim.recording.StreamRecorder",
+     "to_runlog"),
+)
+
+
+def breakdown(n: int, duration: float) -> tuple[str, dict]:
+    """Where a lockstep run of the scenario's own settings spends its time.
+
+    Each part of ``PARTS`` is wrapped by a timer (about 0.2 us per call added, so the
+    total is a little above an unwrapped run); "rest" is the loop itself. Then the
+    follower steps of one UAV are replayed, in a tight loop and with the trackers'
+    numpy tick in between (4 per control tick, as in the run): the same step costs
+    more inside the run than alone (caches shared with the rest of the work).
+    """
+    import importlib
+
+    from formation_follower.core.follower import FollowerCore
+
+    acc: dict[str, list] = {}
+    saved = []
+    for label, path, name in PARTS:
+        mod, cls_name = path.rsplit(".", 1)
+        cls = getattr(importlib.import_module(mod), cls_name)
+        f = cls.__dict__[name]
+        saved.append((cls, name, f))
+
+        def timed(*a, _f=f, _label=label, **k):
+            t0 = time.perf_counter()
+            try:
+                return _f(*a, **k)
+            finally:
+                e = acc.setdefault(_label, [0, 0.0])
+                e[0] += 1
+                e[1] += time.perf_counter() - t0
+        setattr(cls, name, timed)
+    sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration:g}"])
+    sim = LockstepSim(sc)
+    captured = []
+    a0 = sim.agents[0]
+    assemble = a0.inputs.assemble
+
+    def capture(t):
+        inp = assemble(t)
+        if inp is not None:
+            captured.append(inp)
+        return inp
+    a0.inputs.assemble = capture
+    try:
+        t0 = time.perf_counter()
+        sim.run()
+        wall = time.perf_counter() - t0
+    finally:
+        for cls, name, f in saved:
+            setattr(cls, name, f)
+    rows = ["| part | s | share | calls | us per call |", "| --- | ---: | ---: | ---: | ---: |"]
+    top = 0.0
+    for label in dict.fromkeys(p[0] for p in PARTS):
+        calls, sec = acc.get(label, (0, 0.0))
+        if not calls:
+            continue
+        if not label.startswith(" "):
+            top += sec
+        rows.append(f"| {label} | {sec:.3f} | {100 * sec / wall:.0f} % | {calls} "
+                    f"| {1e6 * sec / calls:.1f} |")
+    rows.append(f"| rest (the loop, its bookkeeping) | {wall - top:.3f} "
+                f"| {100 * (wall - top) / wall:.0f} % | | |")
+    rows.append(f"| **whole run (timed parts)** | {wall:.3f} | 100 % | | |")
+
+    def replay(between: bool) -> float:
+        core, ns = FollowerCore(a0.core.params), []
+        tt = duration
+        for inp in captured:
+            if between:
+                for _ in range(4):
+                    tt += 0.01
+                    sim.batch.tick(tt)
+            c0 = time.perf_counter_ns()
+            core.step(inp)
+            ns.append(time.perf_counter_ns() - c0)
+        return statistics.median(ns) / 1e3
+    alone, mixed = replay(False), replay(True)
+    inside = acc["  of it: FollowerCore.step"]
+    note = (f"FollowerCore.step of uav{a0.index}, replayed: {alone:.1f} us median alone, "
+            f"{mixed:.1f} us with the trackers' tick in between; inside the run "
+            f"{1e6 * inside[1] / inside[0]:.1f} us on average (all UAVs).")
+    return "\n".join(rows) + "\n\n" + note, {"wall_s": wall, "parts": acc,
+                                                "replay_alone_us": alone,
+                                                "replay_between_us": mixed}
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="3,6,12,24,48,96", help="comma-separated N")
@@ -108,7 +222,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     ap.add_argument("--write", action="store_true",
                     help="put the table into docs/results.md (section 9)")
+    ap.add_argument("--breakdown", type=int, default=0, metavar="N",
+                    help="only time the parts of one run with N UAVs (the scenario's own "
+                         "settings)")
     args = ap.parse_args(argv)
+    if args.breakdown:
+        text, data = breakdown(args.breakdown, args.duration)
+        if args.json:
+            print(json.dumps(data, indent=2, default=list))
+            return 0
+        load = os.getloadavg()[0]
+        text = (f"`python scripts/bench_lockstep.py --breakdown {args.breakdown} --duration "
+                f"{args.duration:g}` ({time.strftime('%Y-%m-%d %H:%M')}, load average "
+                f"{load:.2f}):\n\n{text}")
+        print(text)
+        if args.write:
+            from formation_follower.tools.docs import update_section
+
+            update_section(ROOT / "docs" / "results.md", "performance_breakdown", text)
+        return 0
     sizes = [int(x) for x in args.sizes.split(",") if x]
     extra = [int(x) for x in args.default_n.split(",") if x]
     load0 = os.getloadavg()
