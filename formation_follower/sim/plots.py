@@ -19,6 +19,11 @@ Only the object-oriented matplotlib API is used (:class:`matplotlib.figure.Figur
 with an Agg canvas): no pyplot, no global figure state, no display. A killed UAV
 (``alive`` false) is drawn as NaN (a gap) from its kill on; every plot copes with
 all-NaN data and with N = 1.
+
+The data of the figures (``live_positions``, ``formation_centre``,
+``neighbour_distances``) are in ``plot_data.py``, the shared figure helpers in
+``plot_style.py`` and :func:`plot_comparison` in ``comparison_plots.py``; this module
+re-exports their public names.
 """
 
 from __future__ import annotations
@@ -26,20 +31,38 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from formation_follower.sim.comparison_plots import comparison_series, plot_comparison
 from formation_follower.sim.metrics import RunLog
+from formation_follower.sim.plot_data import (
+    _kills,
+    formation_centre,
+    live_positions,
+    neighbour_distances,
+)
+from formation_follower.sim.plot_style import (
+    _DPI,
+    _TIME_FIGSIZE,
+    _finite,
+    _legend,
+    _mark_kills,
+    _new_figure,
+    _no_data,
+    _style,
+    _time_axis,
+    _uav_colours,
+)
 
 __all__ = [
     "PLOT_NAMES",
     "build_figures",
+    "comparison_series",
     "formation_centre",
     "live_positions",
     "neighbour_distances",
@@ -49,150 +72,6 @@ __all__ = [
 
 #: The plots of :func:`write_plots`, in order (file stem of each PNG).
 PLOT_NAMES = ("trajectories", "setpoints", "neighbour_distances", "pixel_error")
-
-_DPI = 120
-_TIME_FIGSIZE = (8.0, 4.5)
-
-#: Units of the metric keys of ``metrics.json`` (axis labels of :func:`plot_comparison`).
-_METRIC_UNITS = {
-    "target_visible_any": "fraction",
-    "target_visible_all": "fraction",
-    "lost_time_max": "s",
-    "pixel_error_rms": "px",
-    "centroid_error_rms": "m",
-    "centroid_error_max": "m",
-    "formation_error_rms": "m",
-    "min_separation": "m",
-    "target_estimate_error_rms": "m",
-    "setpoint_jerk_rms": "m",
-    "sim_time": "s",
-    "wall_time": "s",
-    "realtime_factor": "sim s / wall s",
-}
-
-
-# ----------------------------------------------------------------------------- data
-
-
-def live_positions(log: RunLog) -> np.ndarray:
-    """UAV positions with NaN where the UAV is not live, shape (T, N, 3), metres."""
-    return np.where(log.alive[..., None], log.positions, np.nan)
-
-
-def formation_centre(log: RunLog) -> np.ndarray:
-    """Centroid of the live UAVs at each tick, shape (T, 3), metres, world frame.
-
-    The mean over the live UAVs whose position is finite; NaN at ticks without one.
-    """
-    pos = live_positions(log)
-    ok = np.isfinite(pos).all(axis=2)  # (T, N)
-    count = ok.sum(axis=1)  # (T,)
-    total = np.where(ok[..., None], pos, 0.0).sum(axis=1)  # (T, 3)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        centre = total / count[:, None]
-    centre[count == 0] = np.nan
-    return centre
-
-
-def neighbour_distances(log: RunLog) -> dict[tuple[int, int], np.ndarray]:
-    """The distance of each pair of ring neighbours among the live UAVs, over time.
-
-    At each tick the live UAVs, in ring order, make the pairs ``(l0, l1), (l1, l2),
-    ..., (l_{m-1}, l0)`` (the survivors' ring closes when UAVs are lost); two live UAVs
-    make one pair, fewer make none. This is the pairing of ``formation_error_rms``.
-
-    Returns
-    -------
-    dict of (i, j) to numpy.ndarray, shape (T,)
-        Keyed by the 0-based UAV indices of the pair (``i`` first in ring order, so the
-        closing pair is ``(last, first)``), in order of first appearance; the 3-D
-        distance in metres where the two are neighbours, NaN elsewhere.
-    """
-    T = log.ticks
-    out: dict[tuple[int, int], np.ndarray] = {}
-    for k in range(T):
-        live = np.flatnonzero(log.alive[k])
-        m = live.size
-        if m < 2:
-            continue
-        pairs = [(int(live[0]), int(live[1]))] if m == 2 else [
-            (int(live[q]), int(live[(q + 1) % m])) for q in range(m)
-        ]
-        for i, j in pairs:
-            line = out.get((i, j))
-            if line is None:
-                line = out[(i, j)] = np.full(T, np.nan)
-            line[k] = float(np.linalg.norm(log.positions[k, i] - log.positions[k, j]))
-    return out
-
-
-def _kills(log: RunLog) -> list[tuple[int, float]]:
-    """(0-based UAV index, time in s of its first non-live tick after a live one)."""
-    out = []
-    for i in range(log.size):
-        a = log.alive[:, i]
-        drops = np.flatnonzero(a[:-1] & ~a[1:])
-        if drops.size:
-            out.append((i, float(log.t[drops[0] + 1])))
-    return out
-
-
-def _uav_colours(n: int) -> list[Any]:
-    from matplotlib import colormaps
-
-    if n <= 10:
-        cmap = colormaps["tab10"]
-        return [cmap(i) for i in range(n)]
-    cmap = colormaps["turbo"]
-    return [cmap(x) for x in np.linspace(0.05, 0.95, n)]
-
-
-#: Line styles cycled over UAVs / pairs so that coinciding lines stay visible.
-_STYLES = ("-", "--", "-.", (0, (1, 1.2)))
-
-
-def _style(k: int) -> Any:
-    return _STYLES[k % len(_STYLES)]
-
-
-def _new_figure(figsize: tuple[float, float], title: str, kind: str) -> Figure:
-    fig = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    fig.suptitle(f"{title}: {kind}" if title else kind, fontsize=12)
-    return fig
-
-
-def _no_data(ax: Any, text: str) -> None:
-    ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center",
-            fontsize=13, color="0.3")
-
-
-def _mark_kills(ax: Any, log: RunLog, with_label: bool) -> None:
-    for i, t in _kills(log):
-        ax.axvline(t, color="0.45", linestyle=":", linewidth=1.2,
-                   label=f"uav{i + 1} killed" if with_label else None, gid=f"kill uav{i + 1}")
-
-
-def _time_axis(ax: Any, log: RunLog) -> None:
-    ax.set_xlabel("time [s]")
-    if log.ticks and np.isfinite(log.t).any():
-        t0, t1 = float(np.nanmin(log.t)), float(np.nanmax(log.t))
-        if t1 > t0:
-            ax.set_xlim(t0, t1)
-    ax.grid(True, alpha=0.35)
-
-
-def _legend(ax: Any, n_entries: int) -> None:
-    """A legend inside the axes for a few entries, else outside on the right."""
-    if n_entries <= 6:
-        ax.legend(loc="best", fontsize=8)
-    else:
-        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8,
-                  ncol=1 if n_entries <= 14 else 2)
-
-
-def _finite(*arrays: np.ndarray) -> bool:
-    return any(np.isfinite(a).any() for a in arrays)
 
 
 # ----------------------------------------------------------------------------- figures
@@ -404,102 +283,3 @@ def write_plots(log: RunLog, out_dir: str | os.PathLike[str], title: str = "") -
         fig.savefig(p, format="png", dpi=_DPI)
         paths[name] = p
     return paths
-
-
-# ----------------------------------------------------------------------------- comparison
-
-
-def _number(value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        return math.nan
-    return v if math.isfinite(v) else math.nan
-
-
-def comparison_series(
-    rows: Sequence[Mapping[str, Any]], x_key: str, y_key: str, group_key: str = "law"
-) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per group (law): the rows' ``x_key`` values sorted, and ``y_key`` (NaN where
-    missing or None), in order of first appearance of the group."""
-    groups: dict[str, list[tuple[float, float]]] = {}
-    for row in rows:
-        g = str(row.get(group_key, ""))
-        groups.setdefault(g, []).append((_number(row.get(x_key)), _number(row.get(y_key))))
-    out = {}
-    for g, pts in groups.items():
-        pts = sorted((p for p in pts if not math.isnan(p[0])), key=lambda p: p[0])
-        arr = np.array(pts, dtype=float).reshape(-1, 2)
-        out[g] = (arr[:, 0], arr[:, 1])
-    return out
-
-
-def _axis_label(key: str) -> str:
-    unit = _METRIC_UNITS.get(key)
-    if key == "N":
-        return "N (formation size)"
-    return f"{key} [{unit}]" if unit else key
-
-
-def plot_comparison(
-    rows: Sequence[Mapping[str, Any]],
-    out_path: str | os.PathLike[str],
-    x_key: str,
-    y_keys: str | Sequence[str],
-    title: str,
-    group_key: str = "law",
-) -> Path:
-    """Plot metrics against a parameter with one line per law.
-
-    Parameters
-    ----------
-    rows : sequence of Mapping
-        One per run, e.g. ``{"law": "mixing", "N": 6, "formation_error_rms": 0.8, ...}``.
-        Missing or None values leave a gap in the line.
-    out_path : str or path-like
-        The PNG to write (its folder is created).
-    x_key : str
-        The row key on the x axis (``"N"``).
-    y_keys : str or sequence of str
-        The metric key(s); one panel each, stacked, sharing the x axis.
-    title : str
-        Figure title.
-    group_key : str, optional
-        The row key naming a line (default ``"law"``).
-
-    Returns
-    -------
-    Path
-        The file written.
-    """
-    keys = [y_keys] if isinstance(y_keys, str) else list(y_keys)
-    if not keys:
-        raise ValueError("plot_comparison y_keys = []: must name at least one metric")
-    fig = Figure(figsize=(7.5, 1.0 + 2.6 * len(keys)), dpi=_DPI, layout="constrained")
-    FigureCanvasAgg(fig)
-    fig.suptitle(title, fontsize=12)
-    axes = np.atleast_1d(fig.subplots(len(keys), 1, sharex=True, squeeze=False)[:, 0])
-    xs_all: list[float] = []
-    markers = "osD^v<>ph*"
-    for ax, key in zip(axes, keys, strict=True):
-        series = comparison_series(rows, x_key, key, group_key)
-        for n, (g, (x, y)) in enumerate(series.items()):
-            xs_all.extend(x.tolist())
-            # NaN (missing) values leave a gap; hollow markers and distinct dashes keep
-            # coinciding laws visible.
-            ax.plot(x, y, marker=markers[n % len(markers)], markerfacecolor="none",
-                    markersize=7 + 1.5 * (n % 3), linestyle=_style(n), linewidth=1.4,
-                    label=g, gid=g)
-        ax.set_ylabel(_axis_label(key))
-        ax.grid(True, alpha=0.35)
-        if series:
-            ax.legend(title=group_key, fontsize=9, title_fontsize=9, loc="best")
-        else:
-            _no_data(ax, "no data")
-    axes[-1].set_xlabel(_axis_label(x_key))
-    if xs_all and all(float(x).is_integer() for x in xs_all):
-        axes[-1].set_xticks(sorted(set(xs_all)))
-    p = Path(out_path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, format="png", dpi=_DPI)
-    return p
