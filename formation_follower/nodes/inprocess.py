@@ -199,7 +199,9 @@ class InProcessRun:
 
         Each pass waits once and then runs, node by node, the ready timers and the
         callbacks of the ready subscriptions (one message each), like one round of
-        ``SingleThreadedExecutor.spin_once``. Returns how many ran. Raises RuntimeError
+        ``SingleThreadedExecutor.spin_once``; a pass after which every published message
+        has been taken is the last (an empty wait costs 100-250 us with the run's ~200
+        entities: ``scripts/bench_ros_floor.py``). Returns how many ran. Raises RuntimeError
         when messages stay missing for ``patience`` seconds (a subscriber that cannot
         keep up, or a lost message).
         """
@@ -231,6 +233,10 @@ class InProcessRun:
                         if taken is not None:
                             s.callback(taken[0])
                             ran += 1
+            if self.received >= self.expected:
+                # every message published so far was taken, and the clock stands still:
+                # no timer can have become ready, so a last (empty) wait would find nothing
+                return ran
 
     def kill(self, index: int) -> None:
         """uav<index> stops publishing: its nodes leave the executor."""
