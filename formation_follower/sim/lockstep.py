@@ -391,8 +391,7 @@ class LockstepSim:
                 alive[k, e[1]] = True
         for a in self.agents:
             m = alive[:, a.row]
-            rows = np.column_stack((stamps[m], P[m, a.row]))
-            self.recorder.streams[("odometry", a.index)].extend(map(tuple, rows.tolist()))
+            self.recorder.add_block("odometry", a.index, np.column_stack((stamps[m], P[m, a.row])))
         self._odo_log = []
 
     # -- the run ----------------------------------------------------------------------

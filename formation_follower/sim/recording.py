@@ -35,21 +35,40 @@ class StreamRecorder:
     def __init__(self, size: int) -> None:
         self.size = size
         self.streams: dict[tuple[str, int], list[tuple]] = defaultdict(list)
+        self.blocks: dict[tuple[str, int], list[np.ndarray]] = defaultdict(list)
         self.target: list[tuple] = []
 
     def add(self, kind: str, uav: int, stamp: float, *values: float) -> None:
         """Record one sample (``uav`` 1..N) of ``kind`` (see KINDS)."""
         self.streams[(kind, uav)].append((stamp, *values))
 
+    def add_block(self, kind: str, uav: int, rows: np.ndarray) -> None:
+        """Record many samples at once: ``rows`` (M, 1 + values), stamp first.
+
+        Kept as the array (the lockstep simulator records its odometry so); read
+        together with the samples of :meth:`add` wherever a stream is read.
+        """
+        self.blocks[(kind, uav)].append(np.asarray(rows, dtype=float))
+
+    def rows(self, kind: str, uav: int, width: int) -> np.ndarray:
+        """Every sample of a stream as one array (M, 1 + width): the blocks, then the samples
+        of :meth:`add` (unsorted; ``to_runlog`` sorts by stamp)."""
+        parts = list(self.blocks.get((kind, uav), ()))
+        rows = self.streams.get((kind, uav))
+        if rows:
+            parts.append(np.asarray(rows, dtype=float).reshape(len(rows), -1))
+        if not parts:
+            return np.empty((0, width + 1))
+        return parts[0] if len(parts) == 1 else np.concatenate(parts)
+
     def add_target(self, stamp: float, x: float, y: float, z: float) -> None:
         """Record one target position (world, metres)."""
         self.target.append((stamp, x, y, z))
 
     def _array(self, kind: str, uav: int, width: int) -> np.ndarray:
-        rows = self.streams.get((kind, uav), [])
-        if not rows:
-            return np.empty((0, width + 1))
-        a = np.asarray(rows, dtype=float)
+        a = self.rows(kind, uav, width)
+        if len(a) == 0:
+            return a
         return a[np.argsort(a[:, 0], kind="stable")]
 
     def to_runlog(self, ticks: np.ndarray, side: float, principal_point: tuple[float, float],
@@ -112,6 +131,11 @@ class StreamRecorder:
         out = StreamRecorder(self.size)
         for key, rows in self.streams.items():
             out.streams[key] = [(r[0] + offset, *r[1:]) for r in rows]
+        for key, blocks in self.blocks.items():
+            for b in blocks:
+                moved = b.copy()
+                moved[:, 0] += offset
+                out.blocks[key].append(moved)
         out.target = [(r[0] + offset, *r[1:]) for r in self.target]
         return out
 
@@ -119,8 +143,10 @@ class StreamRecorder:
         """Write the streams to a ``.npz`` file (no pickles); see :meth:`load`."""
         arrays = {"size": np.array(self.size), "target": np.asarray(self.target,
                                                                     dtype=float).reshape(-1, 4)}
-        for (kind, uav), rows in self.streams.items():
-            arrays[f"{kind}.{uav}"] = np.asarray(rows, dtype=float).reshape(len(rows), -1)
+        for kind, uav in dict.fromkeys([*self.streams, *self.blocks]):
+            a = self.rows(kind, uav, 0)
+            if len(a):
+                arrays[f"{kind}.{uav}"] = a
         with open(path, "wb") as fh:
             np.savez(fh, **arrays)
 
