@@ -10,241 +10,33 @@ UAV body origin, z up, x the UAV heading projected on the horizontal plane), so 
 ``R_wb = Rz(yaw) @ R_hb`` with ``R_hb = Ry(pitch) @ Rx(roll)``.
 
 Pixels ``(u, v)`` are raw-image pixels, origin top-left, u right, v down.
+
+Layout: ``CameraIntrinsics`` (57)-(58) is in ``core.camera_intrinsics``, ``CameraMount``
+(36) and ``R_C_CV`` (37) in ``core.camera_mount``, and the lens distortion and
+undistortion (``CameraModel.distort_pixels``, ``CameraModel.undistort_pixels``) in
+``core.camera_distortion``; this module holds ``CameraModel``, its projection and
+reprojection, and every one of those names is importable from here.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
-from formation_follower.core.geometry import euler_to_matrix, matrix_to_euler
+from formation_follower.core.geometry import matrix_to_euler
 
-# (37) R_zCV @ R_xCV: optical-frame vectors (z forward, x right, y down) -> camera FLU frame.
-R_C_CV = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
-R_C_CV.setflags(write=False)
+from .camera_distortion import LensDistortion
+from .camera_intrinsics import CameraIntrinsics
+from .camera_intrinsics import _check_intrinsics as _check_intrinsics
+from .camera_intrinsics import _readonly as _readonly
+from .camera_mount import R_C_CV, CameraMount
 
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
+__all__ = ["R_C_CV", "CameraIntrinsics", "CameraModel", "CameraMount", "LensDistortion"]
 
 
-def _check_intrinsics(width: int, height: int, K: np.ndarray, D: np.ndarray, what: str) -> None:
-    """Raise ``ValueError`` naming ``what`` when the intrinsics are unusable."""
-    if not (isinstance(width, (int, np.integer)) and width > 0):
-        raise ValueError(f"{what}: width={width!r} must be a positive integer")
-    if not (isinstance(height, (int, np.integer)) and height > 0):
-        raise ValueError(f"{what}: height={height!r} must be a positive integer")
-    if K.shape != (3, 3):
-        raise ValueError(f"{what}: K shape {K.shape} must be (3, 3)")
-    if not np.all(np.isfinite(K)):
-        raise ValueError(f"{what}: K={K.ravel().tolist()} must be finite")
-    if not K[0, 0] > 0.0:
-        raise ValueError(f"{what}: focal length fx={float(K[0, 0])} must be > 0")
-    if not K[1, 1] > 0.0:
-        raise ValueError(f"{what}: focal length fy={float(K[1, 1])} must be > 0")
-    if K[0, 1] != 0.0 or K[1, 0] != 0.0:
-        raise ValueError(
-            f"{what}: K skew ({float(K[0, 1])}, {float(K[1, 0])}) must be 0 "
-            "(OpenCV's distortion model ignores it)"
-        )
-    if K[2, 0] != 0.0 or K[2, 1] != 0.0 or K[2, 2] != 1.0:
-        raise ValueError(f"{what}: K last row {K[2].tolist()} must be [0, 0, 1]")
-    if D.shape != (5,):
-        raise ValueError(f"{what}: D shape {D.shape} must be (5,) (plumb_bob k1 k2 p1 p2 k3)")
-    if not np.all(np.isfinite(D)):
-        raise ValueError(f"{what}: distortion D={D.tolist()} must be finite")
-
-
-@dataclass(frozen=True)
-class CameraIntrinsics:
-    """Image size, camera matrix and plumb_bob distortion of a calibrated camera.
-
-    Attributes
-    ----------
-    width, height : int
-        Image size, pixels.
-    K : numpy.ndarray, shape (3, 3)
-        Camera matrix ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``, pixels (thesis (57)).
-    D : numpy.ndarray, shape (5,)
-        plumb_bob distortion ``(k1, k2, p1, p2, k3)``, dimensionless (thesis (58)).
-
-    Instances are immutable (read-only arrays) and compare by value.
-    """
-
-    width: int
-    height: int
-    K: np.ndarray
-    D: np.ndarray
-
-    def __post_init__(self) -> None:
-        K = _readonly(self.K)
-        D = _readonly(self.D)
-        _check_intrinsics(self.width, self.height, K, D, "CameraIntrinsics")
-        object.__setattr__(self, "width", int(self.width))
-        object.__setattr__(self, "height", int(self.height))
-        object.__setattr__(self, "K", K)
-        object.__setattr__(self, "D", D)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, CameraIntrinsics):
-            return NotImplemented
-        return (
-            self.width == other.width
-            and self.height == other.height
-            and np.array_equal(self.K, other.K)
-            and np.array_equal(self.D, other.D)
-        )
-
-    def __hash__(self) -> int:
-        return hash((self.width, self.height, self.K.tobytes(), self.D.tobytes()))
-
-    @property
-    def fx(self) -> float:
-        """Horizontal focal length, pixels."""
-        return float(self.K[0, 0])
-
-    @property
-    def fy(self) -> float:
-        """Vertical focal length, pixels."""
-        return float(self.K[1, 1])
-
-    @property
-    def cx(self) -> float:
-        """Principal point u, pixels."""
-        return float(self.K[0, 2])
-
-    @property
-    def cy(self) -> float:
-        """Principal point v, pixels."""
-        return float(self.K[1, 2])
-
-    @property
-    def has_distortion(self) -> bool:
-        """True when any distortion coefficient is non-zero."""
-        return bool(np.any(self.D != 0.0))
-
-    @classmethod
-    def thesis_default(cls) -> CameraIntrinsics:
-        """The calibrated Mobius camera of thesis 4.4: 1280 x 720, K of (57), D of (58)."""
-        K = np.array(
-            [
-                [652.245476, 0.0, 632.510830],  # (57)
-                [0.0, 736.408955, 356.789219],
-                [0.0, 0.0, 1.0],
-            ]
-        )
-        D = np.array([-0.291999, 0.055179, 0.002330, -0.001738, 0.000000])  # (58)
-        return cls(1280, 720, K, D)
-
-    @classmethod
-    def from_camera_info(
-        cls, width: int, height: int, k9: Sequence[float], d: Sequence[float]
-    ) -> CameraIntrinsics:
-        """Build from the fields of a sensor_msgs/CameraInfo.
-
-        Parameters
-        ----------
-        width, height : int
-            ``CameraInfo.width``, ``CameraInfo.height``, pixels, > 0.
-        k9 : sequence of 9 float
-            ``CameraInfo.k``, the row-major camera matrix, pixels.
-        d : sequence of 0..8 float
-            ``CameraInfo.d``. Shorter than 5: padded with zeros (an empty ``d`` means no
-            distortion). Longer (the rational model's k4, k5, k6): accepted only when the
-            extra coefficients are zero, since the model here is plumb_bob.
-
-        Raises
-        ------
-        ValueError
-            One line starting with ``camera_info:`` naming the bad field and value.
-        """
-        what = "camera_info"
-        k = np.asarray(k9, dtype=float).ravel()
-        if k.shape != (9,):
-            raise ValueError(f"{what}: k has {k.size} elements, must have 9")
-        dd = np.asarray(d, dtype=float).ravel()
-        if dd.size > 8:
-            raise ValueError(f"{what}: d has {dd.size} elements, at most 8 are supported")
-        if not np.all(np.isfinite(dd)):
-            raise ValueError(f"{what}: distortion d={dd.tolist()} must be finite")
-        if dd.size > 5 and np.any(dd[5:] != 0.0):
-            raise ValueError(
-                f"{what}: d[5:]={dd[5:].tolist()} must be zero (only plumb_bob is supported)"
-            )
-        D = np.zeros(5)
-        D[: min(5, dd.size)] = dd[:5]
-        K = k.reshape(3, 3)
-        _check_intrinsics(width, height, K, D, what)
-        return cls(int(width), int(height), K, D)
-
-    def with_distortion(self, D: Sequence[float]) -> CameraIntrinsics:
-        """The same camera with distortion ``D`` (5,) ``(k1, k2, p1, p2, k3)``."""
-        return CameraIntrinsics(self.width, self.height, self.K, np.asarray(D, dtype=float))
-
-    def undistorted(self) -> CameraIntrinsics:
-        """The same camera without distortion (D = 0): the ideal pinhole of (38)-(39)."""
-        return CameraIntrinsics(self.width, self.height, self.K, np.zeros(5))
-
-
-@dataclass(frozen=True)
-class CameraMount:
-    """Pose of the camera on the UAV body (thesis (36); Table 4 cx, cy, cz, croll...).
-
-    Attributes
-    ----------
-    t : numpy.ndarray, shape (3,)
-        ``t_bc = (cx, cy, cz)``: camera origin in the body (FLU) frame, metres.
-    roll, pitch, yaw : float
-        ``croll, cpitch, cyaw``: ZYX Euler angles of the camera frame in the body frame,
-        radians. A positive pitch tilts the optical axis down.
-    """
-
-    t: np.ndarray
-    roll: float = 0.0
-    pitch: float = 0.0
-    yaw: float = 0.0
-
-    def __post_init__(self) -> None:
-        t = _readonly(self.t)
-        if t.shape != (3,) or not np.all(np.isfinite(t)):
-            raise ValueError(f"CameraMount: t={t.tolist()} must be 3 finite numbers (metres)")
-        for name in ("roll", "pitch", "yaw"):
-            value = getattr(self, name)
-            if not math.isfinite(value):
-                raise ValueError(f"CameraMount: {name}={value} must be finite (radians)")
-            object.__setattr__(self, name, float(value))
-        object.__setattr__(self, "t", t)
-
-    def __eq__(self, other: object) -> bool:
-        if not isinstance(other, CameraMount):
-            return NotImplemented
-        return np.array_equal(self.t, other.t) and (self.roll, self.pitch, self.yaw) == (
-            other.roll,
-            other.pitch,
-            other.yaw,
-        )
-
-    def __hash__(self) -> int:
-        return hash((self.t.tobytes(), self.roll, self.pitch, self.yaw))
-
-    @property
-    def R_bc(self) -> np.ndarray:
-        """Rotation (3, 3) camera frame -> body frame: Rz(yaw) Ry(pitch) Rx(roll) (36)."""
-        return euler_to_matrix(self.roll, self.pitch, self.yaw)
-
-    @classmethod
-    def thesis_text(cls) -> CameraMount:
-        """The mount printed in (36): t = (0.211, 0, -0.05) m, pitch 0.7 rad."""
-        return cls(np.array([0.211, 0.0, -0.05]), 0.0, 0.7, 0.0)  # (36)
-
-
-class CameraModel:
+class CameraModel(LensDistortion):
     """A calibrated camera mounted on a UAV.
 
     Parameters
@@ -306,34 +98,6 @@ class CameraModel:
         p_c = p_uav + R_wb @ self._t_bc  # (38) T_UAV^W R_UAV^W T_camera^UAV
         R_w_cv = R_wb @ self._R_b_cv  # (38) R_UAV^W R_camera^UAV R_zCV R_xCV
         return p_c, R_w_cv
-
-    def distort_pixels(self, uv: np.ndarray) -> np.ndarray:
-        """Apply the lens distortion D to ideal (pinhole) pixels, as cv2.projectPoints does.
-
-        Parameters
-        ----------
-        uv : numpy.ndarray, shape (n, 2) or (2,)
-            Ideal pixels (u, v) of the undistorted pinhole K, pixels.
-
-        Returns
-        -------
-        numpy.ndarray, shape (n, 2)
-            Distorted (raw-image) pixels.
-        """
-        uv = np.atleast_2d(np.asarray(uv, dtype=float))
-        if uv.ndim != 2 or uv.shape[1] != 2:
-            raise ValueError(f"distort_pixels: uv shape {uv.shape} must be (n, 2)")
-        ins = self.intrinsics
-        if not ins.has_distortion:
-            return uv.copy()
-        k1, k2, p1, p2, k3 = (float(c) for c in ins.D)
-        x = (uv[:, 0] - ins.cx) / ins.fx
-        y = (uv[:, 1] - ins.cy) / ins.fy
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-        return np.column_stack((ins.fx * xd + ins.cx, ins.fy * yd + ins.cy))
 
     def project(
         self,
@@ -446,39 +210,6 @@ class CameraModel:
                 & (uv[:, 1] < ins.height)
             )
         return inside & np.asarray(in_front, dtype=bool)
-
-    def undistort_pixels(
-        self, uv: np.ndarray, max_iter: int = 100, eps_px: float = 1e-9
-    ) -> np.ndarray:
-        """Remove the lens distortion from raw-image pixels (thesis 4.4).
-
-        ``cv2.undistortPoints`` with ``P = K``, so the result is in pixels of the ideal
-        pinhole K. OpenCV's default runs exactly 5 iterations, which with D of (58) leaves
-        errors of about 19 px in the image corners; here it iterates to convergence.
-
-        Parameters
-        ----------
-        uv : numpy.ndarray, shape (n, 2) or (2,)
-            Raw (distorted) pixels.
-        max_iter : int
-            Iteration limit of the OpenCV solver.
-        eps_px : float
-            Convergence threshold of the OpenCV solver, pixels.
-
-        Returns
-        -------
-        numpy.ndarray, shape (n, 2)
-            Undistorted pixels. A copy of ``uv`` when D is all zero.
-        """
-        uv = np.atleast_2d(np.asarray(uv, dtype=float))
-        if uv.ndim != 2 or uv.shape[1] != 2:
-            raise ValueError(f"undistort_pixels: uv shape {uv.shape} must be (n, 2)")
-        ins = self.intrinsics
-        if not ins.has_distortion or uv.shape[0] == 0:
-            return uv.copy()
-        criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, int(max_iter), eps_px)
-        out = cv2.undistortPoints(uv.reshape(-1, 1, 2), ins.K, ins.D, P=ins.K, criteria=criteria)
-        return out.reshape(-1, 2)
 
     # ---------------------------------------------------------------- reprojection
 
