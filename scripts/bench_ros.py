@@ -20,8 +20,9 @@ matrices) is outside the timed part in both modes: only ``run()`` is timed.
 
 ``--legacy`` also times the ros mode as it was before its transport work, on the
 same tree: the drain through ``SingleThreadedExecutor.wait_for_ready_callbacks``
-(a wait set rebuilt in Python per wait, a task per callback), Odometry deserialized
-by rclpy (no ``raw=True``), and every node's own ``/clock`` subscription kept.
+(a wait set rebuilt in Python per wait, a task per callback), every message taken
+deserialized by rclpy (no ``raw=True``), and every node's own ``/clock`` subscription
+kept. The nodes' publications stay as they are now (CDR packed by ``nodes/cdr.py``).
 """
 
 from __future__ import annotations

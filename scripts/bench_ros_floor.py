@@ -45,8 +45,9 @@ best ratio any ros mode built on rclpy could reach on this machine: it leaves ou
 line of node code (the follower and camera work the lockstep also does), the drain
 loop, the extra deliveries of a publication with several subscribers and the time DDS
 takes to hand a message to another thread. *rclpy as used now* is the same sum with the
-calls the nodes make today (``publish(msg)``, the take each subscription asks for, the
-message construction), against the ros mode's wall time.
+calls the nodes make today (``publish(msg)`` or ``publish(bytes)``, as each publication
+was made, the take each subscription asks for, the message construction or the CDR
+packing of ``nodes/cdr.py``), against the ros mode's wall time.
 
 The machine is shared (2 cores, other jobs): the load averages before and after are
 printed with each row; the numbers are medians but still noisy.
@@ -56,7 +57,6 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import struct
 import sys
 import time
 from collections import Counter, defaultdict
@@ -67,6 +67,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import benchutil  # noqa: E402
 
+from formation_follower.nodes.cdr import odometry_cdr  # noqa: E402
 from formation_follower.nodes.inprocess import InProcessRun  # noqa: E402
 from formation_follower.nodes.mpc_tracker_node import MpcTrackerNode  # noqa: E402
 from formation_follower.sim.lockstep import REFERENCE_TIMEOUT, LockstepSim  # noqa: E402
@@ -115,36 +116,6 @@ def samples(fn: Callable[[], object], reps: int, warm: int) -> list[int]:
         fn()
         out.append(clock() - t0)
     return out
-
-
-_ODO_HEAD = b"\x00\x01\x00\x00"  # CDR little endian, no options
-_ODO_STRUCTS: dict[tuple[int, int], struct.Struct] = {}
-_ZEROS36 = (0.0,) * 36
-
-
-def _odometry_struct(n_frame: int, n_child: int) -> struct.Struct:
-    """The CDR layout of an Odometry whose strings have ``n_frame`` / ``n_child`` bytes."""
-    key = (n_frame, n_child)
-    s = _ODO_STRUCTS.get(key)
-    if s is None:
-        e1 = 12 + n_frame + 1  # stamp, length, frame_id + NUL
-        p1 = -e1 % 4
-        e2 = e1 + p1 + 4 + n_child + 1
-        p2 = -e2 % 8  # the doubles are 8-aligned (from the end of the encapsulation)
-        s = _ODO_STRUCTS[key] = struct.Struct(
-            f"<4siII{n_frame + 1}s{p1}xI{n_child + 1}s{p2}x85d")
-    return s
-
-
-def odometry_cdr(t_ns: int, frame: bytes, child: bytes, pos, quat, vel) -> bytes:
-    """The serialized ``nav_msgs/msg/Odometry`` (little-endian CDR) that ``fill_odometry``
-    fills: stamp, frames, position, orientation, linear velocity; covariances and the
-    angular velocity zero. ``deserialize_message`` gives that message back; the bytes are
-    ``serialize_message``'s but for the alignment padding (zero here, unset there)."""
-    sec, nsec = divmod(t_ns, NS)
-    return _odometry_struct(len(frame), len(child)).pack(
-        _ODO_HEAD, sec, nsec, len(frame) + 1, frame, len(child) + 1, child,
-        *pos, *quat, *_ZEROS36, *vel, 0.0, 0.0, 0.0, *_ZEROS36)
 
 
 def transport_floor(counts: dict, ops: dict, wait_us: float, timer_us: float) -> dict:
@@ -196,6 +167,8 @@ class CountingRun(InProcessRun):
         self.kinds: dict[str, tuple] = {}  # "type QoS" -> (message class, QoSProfile)
         self.publications: Counter = Counter()
         self.unmatched: Counter = Counter()  # publications with no matched subscriber
+        self.bytes_publications: Counter = Counter()  # of which publish(bytes): packed CDR
+        self.bytes_unmatched: Counter = Counter()
         self.deliveries: Counter = Counter()  # publications x matched subscribers
         self.takes: Counter = Counter()  # ("type QoS", raw) -> messages taken
         self.timer_calls: Counter = Counter()  # node class -> timer callbacks
@@ -226,10 +199,13 @@ class CountingRun(InProcessRun):
 
             def publish(msg, _pub=pub, _raw=pub.publish, _k=key):
                 k = _pub.get_subscription_count()
+                packed = isinstance(msg, bytes)
                 self.publications[_k] += 1
+                self.bytes_publications[_k] += packed
                 self.deliveries[_k] += k
                 if k == 0:
                     self.unmatched[_k] += 1
+                    self.bytes_unmatched[_k] += packed
                 t0 = clock()
                 _raw(msg)
                 dt = clock() - t0
@@ -285,6 +261,8 @@ class CountingRun(InProcessRun):
     def counts(self) -> dict:
         """The counters, for :func:`transport_floor` and the JSON."""
         return {"publications": dict(self.publications), "unmatched": dict(self.unmatched),
+                "bytes_publications": dict(self.bytes_publications),
+                "bytes_unmatched": dict(self.bytes_unmatched),
                 "deliveries": dict(self.deliveries),
                 "takes": {k: v for k, v in self.takes.items()},
                 "waits": sum(self.waits.values()), "waits_poll": self.waits["poll"],
@@ -335,7 +313,8 @@ def time_lockstep(n: int, duration: float, repeat: int = 3) -> list[float]:
 
 # -- the per-operation costs -------------------------------------------------------------
 def builders() -> dict[str, Callable[[float], object]]:
-    """Per message type, ``t -> message`` built and filled as the nodes do."""
+    """Per message type, ``t -> message`` built and filled with the nodes' helpers (what a
+    ``publish(msg)`` needs)."""
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     from geometry_msgs.msg import PointStamped
     from nav_msgs.msg import Odometry
@@ -397,6 +376,34 @@ def builders() -> dict[str, Callable[[float], object]]:
     }
 
 
+def packers() -> dict[str, Callable[[float], bytes]]:
+    """Per message type, ``t -> bytes`` packed as the nodes pack what they publish
+    (``nodes/cdr.py``; what a ``publish(bytes)`` needs)."""
+    from formation_follower.nodes.cdr import (
+        ODOMETRY,
+        ODOMETRY_RUNS,
+        POINT_STAMPED,
+        POSE_STAMPED,
+        RANGE,
+        TWIST_STAMPED,
+        StampedWriter,
+    )
+    from formation_follower.nodes.common import reference_pose
+
+    odo = StampedWriter(ODOMETRY, ODOMETRY_RUNS, "world", "uav1/fcu")
+    ref = StampedWriter(POSE_STAMPED, ((0, 7),), "uav1/relative")
+    vel = StampedWriter(TWIST_STAMPED, ((0, 2),), "world")
+    det = StampedWriter(POINT_STAMPED, ((0, 2),), "uav1/camera")
+    rng = StampedWriter(RANGE, ((0, 5),), "uav1/range")
+    return {
+        "Odometry": lambda t: odo(t, 1.0, 2.0, 7.0, 0.01, -0.02, 0.1, 0.995, 0.5, 0.1, 0.0),
+        "PoseStamped": lambda t: ref(t, *reference_pose((0.3, -0.2, 0.0), 0.01)),
+        "TwistStamped": lambda t: vel(t, 0.8, 0.0),
+        "PointStamped": lambda t: det(t, 412.5, 233.25),
+        "Range": lambda t: rng(t, 1, 0.05, 0.1, 100.0, 7.0),
+    }
+
+
 class Probe:
     """One node in a private context, for the per-operation costs."""
 
@@ -431,8 +438,11 @@ class Probe:
                 raise RuntimeError(f"{pub.topic_name}: no match after {patience} s")
             time.sleep(0.01)
 
-    def message_ops(self, cls, qos, build: Callable[[float], object] | None) -> dict:
-        """Medians (us) of the per-message operations of ``cls`` with ``qos``."""
+    def message_ops(self, cls, qos, build: Callable[[float], object] | None,
+                    pack: Callable[[float], bytes] | None = None) -> dict:
+        """Medians (us) of the per-message operations of ``cls`` with ``qos`` (``build``:
+        the message object as the nodes' helpers fill it; ``pack``: its CDR as the nodes
+        pack it)."""
         from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
         from rclpy.serialization import serialize_message
 
@@ -487,6 +497,8 @@ class Probe:
                    serialize=median_us(samples(lambda: serialize_message(msg), reps, warm)))
         if build is not None:
             out["construct"] = median_us(samples(lambda: build(12.34), reps, warm))
+        if pack is not None:
+            out["pack"] = median_us(samples(lambda: pack(12.34), reps, warm))
         self.node.destroy_subscription(sub)
         self.node.destroy_publisher(pub)
         return out
@@ -553,11 +565,11 @@ class Probe:
 
 
 def odometry_pack_us(reps: int, warm: int) -> float:
-    """Median us of :func:`odometry_cdr` from the values ``fill_odometry`` gets."""
-    frame, child = b"world", b"uav1/fcu"
+    """Median us of :func:`~formation_follower.nodes.cdr.odometry_cdr` from the values
+    ``fill_odometry`` gets."""
     pos, quat, vel = (1.0, 2.0, 7.0), (0.01, -0.02, 0.1, 0.995), (0.5, 0.1, 0.0)
-    return median_us(samples(lambda: odometry_cdr(int(round(12.34 * NS)), frame, child,
-                                                  pos, quat, vel), reps, warm))
+    return median_us(samples(lambda: odometry_cdr(12.34, "world", "uav1/fcu", pos, quat, vel),
+                             reps, warm))
 
 
 def tracker_tick_us(reps: int, warm: int) -> float:
@@ -608,7 +620,7 @@ def floor_table(rows: list[dict]) -> str:
 
 def parts_table(rows: list[dict]) -> str:
     head = ["N", "publish s", "take s", "wait s", "timer calls s", "floor s",
-            "now: publish(msg) s", "now: take s", "now: construct s", "now: wait s",
+            "now: publish s", "now: take s", "now: construct / pack s", "now: wait s",
             "now s"]
     out = []
     for r in rows:
@@ -661,12 +673,12 @@ def type_table(rows: list[dict]) -> str:
 def ops_table(ops: dict) -> str:
     head = ["type QoS", "bytes", "publish obj, 0 subs", "publish obj", "publish bytes",
             "handle.publish obj", "handle.publish_raw", "take raw", "take deserialize",
-            "construct + fill", "serialize_message"]
+            "construct + fill", "pack CDR (nodes/cdr.py)", "serialize_message"]
     out = []
     for k, o in ops.items():
         out.append([k, o["bytes"], f(o["pub0"], 1), f(o["pub1"], 1), f(o["pub1_bytes"], 1),
                     f(o["handle_obj"], 1), f(o["handle_raw"], 1), f(o["take_raw"], 1),
-                    f(o["take_deserialize"], 1), f(o.get("construct"), 1),
+                    f(o["take_deserialize"], 1), f(o.get("construct"), 1), f(o.get("pack"), 1),
                     f(o["serialize"], 1)])
     return benchutil.md_table(head, out)
 
@@ -731,15 +743,21 @@ def measure_size(n: int, duration: float, domain: int) -> tuple[dict, CountingRu
 
 def now_model(counts: dict, ops: dict, wait: dict, timer_us: float) -> dict:
     """The rclpy calls the nodes make today, at the probe's medians (seconds); ``wait``:
-    the probe's wait medians (``one``: something ready, ``none``: nothing ready)."""
+    the probe's wait medians (``one``: something ready, ``none``: nothing ready).
+
+    A publication of bytes (``bytes_publications``) costs ``publish(bytes)`` and the
+    packing, one of a message object ``publish(msg)`` and the construction."""
     pub = take = construct = 0.0
     for key, n in counts["publications"].items():
         o = ops.get(key)
         if o is None:
             continue
-        n0 = counts["unmatched"].get(key, 0)
-        pub += (n - n0) * o["pub1"] + n0 * o["pub0"]
-        construct += n * (o.get("construct") or 0.0)
+        nb = counts.get("bytes_publications", {}).get(key, 0)
+        nb0 = counts.get("bytes_unmatched", {}).get(key, 0)
+        no, no0 = n - nb, counts["unmatched"].get(key, 0) - nb0
+        pub += ((no - no0) * o["pub1"] + no0 * o["pub0"]
+                + (nb - nb0) * o["pub1_bytes"] + nb0 * o["pub0_bytes"])
+        construct += no * (o.get("construct") or 0.0) + nb * (o.get("pack") or 0.0)
     for (key, raw), n in counts["takes"].items():
         o = ops.get(key)
         if o is not None:
@@ -786,13 +804,14 @@ def main() -> int:
     used = set()
     for r in rows:
         used |= set(r["counts"]["publications"]) | {k for k, _ in r["counts"]["takes"]}
-    build = builders()
+    build, pack = builders(), packers()
     probe = Probe(domain, args.reps, warm)
     try:
         ops = {}
         for key in sorted(used):
             cls, qos = kinds[key]
-            ops[key] = probe.message_ops(cls, qos, build.get(short(typename(cls))))
+            name = short(typename(cls))
+            ops[key] = probe.message_ops(cls, qos, build.get(name), pack.get(name))
         timer_us = probe.timer_call()
         st = sorted({(r["counts"]["subscriptions"], r["counts"]["timers"]) for r in rows})
         waits = probe.waits(st)
@@ -839,10 +858,12 @@ def main() -> int:
     print(ops_table(ops))
     odo = ops.get("Odometry BE5")
     if odo is not None:
-        print(f"\nOdometry as the tracker publishes it: fill_odometry {odo['construct']:.1f} "
-              f"+ publish(msg) {odo['pub1']:.1f} = {odo['construct'] + odo['pub1']:.1f} us; "
-              f"packed with struct (odometry_cdr) {pack_us:.1f} + publish(bytes) "
-              f"{odo['pub1_bytes']:.1f} = {pack_us + odo['pub1_bytes']:.1f} us.")
+        print(f"\nOdometry as the tracker publishes it: packed (StampedWriter) "
+              f"{odo['pack']:.1f} + publish(bytes) {odo['pub1_bytes']:.1f} = "
+              f"{odo['pack'] + odo['pub1_bytes']:.1f} us (odometry_cdr, with the writer "
+              f"looked up: {pack_us:.1f} us to pack); as a message object: fill_odometry "
+              f"{odo['construct']:.1f} + publish(msg) {odo['pub1']:.1f} = "
+              f"{odo['construct'] + odo['pub1']:.1f} us.")
     print(f"TrackerLoop.tick of one UAV: {tick_us:.1f} us (standalone, median of "
           f"{args.reps}).\n")
     print("One wait as `InProcessRun._wait_ready(0)` does it (S subscriptions, T timers):\n")

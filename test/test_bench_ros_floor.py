@@ -1,16 +1,14 @@
 """The pure helpers of scripts/bench_ros_floor.py (no DDS)."""
 
 import importlib.util
-import math
-import struct
 from pathlib import Path
 
 import pytest
+from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.serialization import deserialize_message, serialize_message
-
-from formation_follower.nodes.common import fill_odometry
+from sensor_msgs.msg import Range
 
 _PATH = Path(__file__).resolve().parents[1] / "scripts" / "bench_ros_floor.py"
 _spec = importlib.util.spec_from_file_location("bench_ros_floor", _PATH)
@@ -33,29 +31,26 @@ def test_median_us():
     assert len(floor.samples(lambda: None, 7, 3)) == 7
 
 
-@pytest.mark.parametrize("frame,child", [("world", "uav1/fcu"), ("map", "x"), ("", "target"),
-                                         ("abc", "uav12/fcu"), ("world", "")])
-def test_odometry_cdr_is_what_rclpy_serializes(frame, child):
-    pos, quat, vel = (1.5, -2.25, 7.0), (0.01, -0.02, 0.1, 0.995), (0.5, 0.1, -0.3)
-    t_ns = 12_340_000_001
-    ref = serialize_message(fill_odometry(Odometry(), t_ns * 1e-9, frame, child, pos, quat,
-                                          vel))
-    got = floor.odometry_cdr(t_ns, frame.encode(), child.encode(), pos, quat, vel)
-    assert len(got) == len(ref)
-    back = deserialize_message(got, Odometry)
-    assert (back.header.stamp.sec, back.header.stamp.nanosec) == (12, 340_000_001)
-    assert (back.header.frame_id, back.child_frame_id) == (frame, child)
-    p, q, v = back.pose.pose.position, back.pose.pose.orientation, back.twist.twist.linear
-    assert (p.x, p.y, p.z) == pos and (q.x, q.y, q.z, q.w) == quat and (v.x, v.y, v.z) == vel
-    # the same bytes but for the alignment padding (rclpy leaves it unset)
-    n = len(frame) + 1
-    pads = set(range(4 + 12 + n, 4 + 12 + n + (-(12 + n) % 4)))
-    e2 = 12 + n + (-(12 + n) % 4) + 4 + len(child) + 1
-    pads |= set(range(4 + e2, 4 + e2 + (-e2 % 8)))
-    assert all(a == b for i, (a, b) in enumerate(zip(got, ref, strict=True)) if i not in pads)
-    doubles = struct.unpack_from("<85d", got, len(got) - 85 * 8)
-    assert math.fsum(abs(x) for x in doubles) == pytest.approx(
-        sum(map(abs, pos + quat + vel)))
+def test_odometry_cdr_is_the_nodes_packer():
+    """The script times the packer of nodes/cdr.py (tested in test_cdr.py)."""
+    from formation_follower.nodes import cdr
+
+    assert floor.odometry_cdr is cdr.odometry_cdr
+
+
+def test_packers_give_the_builders_messages():
+    """Each packed message is the message object built the nodes' old way, field for
+    field (what the per-operation costs compare)."""
+    build, pack = floor.builders(), floor.packers()
+    classes = {"Odometry": Odometry, "PoseStamped": PoseStamped,
+               "TwistStamped": TwistStamped, "PointStamped": PointStamped, "Range": Range}
+    assert set(pack) == set(classes)
+    for name, cls in classes.items():
+        want = build[name](12.34)
+        got = deserialize_message(pack[name](12.34), cls)
+        if cls is Range:  # float32 fields: as the wire has them
+            want = deserialize_message(serialize_message(want), cls)
+        assert got == want, name
 
 
 def test_transport_floor_sums_the_counts():

@@ -5,6 +5,9 @@ Subscribes its own ``odometry`` (full attitude) and ``/target/odometry``; publis
 while the target is inside the image and in front of the camera), ``camera_info``
 and ``range`` (height above the terrain under the UAV, the downward distance
 sensor). Optional noise, lens distortion and the scenario's detection faults.
+
+The odometry is taken raw and the detections and ranges published as bytes
+(``nodes/cdr.py``): no rclpy message objects on the per-frame paths.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ from ..sim.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.terrain import make_terrain
 from ..vision.loop import RenderConfig, RenderedCamera
 from ..vision.pattern import WhyconPattern
-from .cdr import odometry_fields
+from .cdr import POINT_STAMPED, RANGE, StampedWriter, odometry_fields
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -118,6 +121,10 @@ class CameraSimulatorNode(FFNode):
         self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
         self.pub_info = self.create_publisher(CameraInfo, "camera_info", CAMERA_INFO_QOS)
         self.pub_range = self.create_publisher(Range, "range", qos)
+        # packed as CDR: the detection's point x = u, y = v [px] (z = 0); the range's
+        # radiation_type, field_of_view [rad], min_range, max_range, range [m] (variance 0)
+        self._detection = StampedWriter(POINT_STAMPED, ((0, 2),), self.frame)
+        self._range = StampedWriter(RANGE, ((0, 5),), f"{self.uav}/range")
         # serialized Odometry read by nodes/cdr.py (cheaper than rclpy's conversion)
         self.create_subscription(Odometry, "odometry", self._on_own, qos, raw=True)
         self.create_subscription(Odometry, "/target/odometry", self._on_target, qos, raw=True)
@@ -161,13 +168,8 @@ class CameraSimulatorNode(FFNode):
             return
         # the image is stamped with the pose it was taken from (its exposure time)
         pos, quat, t = self.own
-        rng = Range()
-        rng.header.stamp = time_msg(t)
-        rng.header.frame_id = f"{self.uav}/range"
-        rng.radiation_type = Range.INFRARED
-        rng.field_of_view, rng.min_range, rng.max_range = 0.05, 0.1, 100.0
-        rng.range = float(self.sim.height(pos))
-        self.pub_range.publish(rng)
+        self.pub_range.publish(self._range(t, Range.INFRARED, 0.05, 0.1, 100.0,
+                                           float(self.sim.height(pos))))
         if self.render:
             self._publish_image(t, self.rendered.frame(pos, quat, self.target,
                                                        list(self.others.values())))
@@ -181,11 +183,7 @@ class CameraSimulatorNode(FFNode):
             self._publish(t, px)
 
     def _publish(self, stamp: float, px) -> None:
-        msg = PointStamped()
-        msg.header.stamp = time_msg(stamp)
-        msg.header.frame_id = self.frame
-        msg.point.x, msg.point.y = float(px[0]), float(px[1])
-        self.pub_det.publish(msg)
+        self.pub_det.publish(self._detection(stamp, float(px[0]), float(px[1])))
 
     def _publish_image(self, stamp: float, img: np.ndarray) -> None:
         msg = Image()

@@ -36,6 +36,7 @@ from rclpy.time import Time
 from ..core.camera import CameraIntrinsics
 from ..core.geometry import quat_from_euler
 from ..core.params import PARAM_SPECS, ParamSpec
+from .cdr_layout import CdrError
 
 # Sensor streams: the newest sample matters, a lost one does not.
 SENSOR_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
@@ -92,11 +93,32 @@ class FFNode(Node):
                               PublisherEventCallbacks(use_default_callbacks=False))
         return super().create_publisher(*args, **kwargs)
 
-    def create_subscription(self, *args, **kwargs):  # noqa: D102
+    def create_subscription(self, *args, **kwargs):
+        """``Node.create_subscription``; a raw one (``raw=True``) drops what it cannot read.
+
+        The callback of a raw subscription gets the CDR bytes and reads them
+        (``nodes/cdr.py``); bytes that are no valid message of the type (a publisher of
+        hand-made bytes) raise ``CdrError`` there, which is caught here: the message is
+        dropped, counted as ``malformed`` and warned about, and the node goes on.
+        """
         if not getattr(self, "_qos_events", True):
             kwargs.setdefault("event_callbacks",
                               SubscriptionEventCallbacks(use_default_callbacks=False))
+        if kwargs.get("raw") and len(args) >= 3:
+            args = (args[0], args[1], self._readable(args[1], args[2]), *args[3:])
         return super().create_subscription(*args, **kwargs)
+
+    def _readable(self, topic: str, callback):
+        """``callback`` with a ``CdrError`` of its reading turned into a counted drop."""
+        def on_bytes(data) -> None:
+            try:
+                callback(data)
+            except CdrError as e:
+                rejects = self.__dict__.get("_malformed")
+                if rejects is None:
+                    rejects = self._malformed = Rejects(self)
+                rejects("malformed", f"{topic}: {e}")
+        return on_bytes
 
 
 def finite(*values: float) -> bool:
@@ -135,15 +157,20 @@ def fill_odometry(msg: Odometry, t: float, frame: str, child: str,
     return msg
 
 
+def reference_pose(setpoint: Sequence[float], dheading: float) -> tuple[float, ...]:
+    """The pose of a reference: (x, y, z, qx, qy, qz, qw), the relative setpoint [m] and
+    the heading change [rad] as a quaternion about z."""
+    x, y, z = (float(c) for c in setpoint)
+    return (x, y, z, *quat_from_euler(0.0, 0.0, dheading))
+
+
 def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float) -> PoseStamped:
     """The relative setpoint as a PoseStamped (position = offset, yaw = heading change)."""
     msg = PoseStamped()
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
-    msg.pose.position.x, msg.pose.position.y, msg.pose.position.z = (float(c) for c in setpoint)
-    q = quat_from_euler(0.0, 0.0, dheading)
-    o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = q
+    p, o = msg.pose.position, msg.pose.orientation
+    p.x, p.y, p.z, o.x, o.y, o.z, o.w = reference_pose(setpoint, dheading)
     return msg
 
 

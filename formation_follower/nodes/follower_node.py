@@ -8,6 +8,11 @@ Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
 target), ``~/target_estimate`` (PointStamped, world) and ``~/debug``
 (MarkerArray).
 
+The streams of stamped messages go serialized (``nodes/cdr.py``): odometry,
+detections, ranges and the neighbours' velocities are taken raw and read from their
+bytes; reference, predicted velocity and target estimate are packed and published as
+bytes. The callbacks take message objects too.
+
 Run: ``ros2 run formation_follower follower --ros-args --params-file
 config/mixing.yaml -r __ns:=/uav1``.
 """
@@ -26,7 +31,16 @@ from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
 from ..core.params import RUNTIME_KEYS, ParameterError, make_params
-from .cdr import odometry_fields
+from .cdr import (
+    POINT_STAMPED,
+    POSE_STAMPED,
+    TWIST_STAMPED,
+    StampedWriter,
+    odometry_fields,
+    point_fields,
+    range_fields,
+    twist_fields,
+)
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -36,13 +50,11 @@ from .common import (
     Rejects,
     declare,
     declare_core_parameters,
-    reference_msg,
+    reference_pose,
     runtime_parameter_callback,
     spin_node,
-    stamp_seconds,
     time_msg,
     uav_index,
-    velocity_msg,
 )
 
 
@@ -90,22 +102,27 @@ class FollowerNode(FFNode):
                                              qos_state)
         self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
         self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", 1)
-        # Odometry arrives serialized (raw=True) and is read by nodes/cdr.py: rclpy's
-        # conversion to message objects is most of the cost of a 100 Hz stream
+        # packed as CDR: the reference's pose (relative setpoint, heading change), the
+        # velocity's linear x, y [m/s, world], the estimate's point [m, world]
+        self._reference = StampedWriter(POSE_STAMPED, ((0, 7),), self.frame_rel)
+        self._velocity = StampedWriter(TWIST_STAMPED, ((0, 2),), self.frame_world)
+        self._estimate = StampedWriter(POINT_STAMPED, ((0, 3),), self.frame_world)
+        # the stamped streams arrive serialized (raw=True) and are read by nodes/cdr.py:
+        # rclpy's conversion to message objects is most of the cost of a message
         self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor,
                                  raw=True)
         self.create_subscription(PointStamped, "target_detection", self._on_detection,
-                                 qos_sensor)
+                                 qos_sensor, raw=True)
         self.create_subscription(CameraInfo, "camera_info", self._on_camera_info,
                                  CAMERA_INFO_QOS)
-        self.create_subscription(Range, "range", self._on_range, qos_sensor)
+        self.create_subscription(Range, "range", self._on_range, qos_sensor, raw=True)
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
             self.create_subscription(Odometry, f"/{name}/odometry",
                                      lambda m, n=name: self._on_neighbour_odometry(n, m),
                                      qos_sensor, raw=True)
             self.create_subscription(TwistStamped, f"/{name}/formation/predicted_velocity",
                                      lambda m, n=name: self._on_neighbour_velocity(n, m),
-                                     qos_state)
+                                     qos_state, raw=True)
         self.add_on_set_parameters_callback(
             runtime_parameter_callback(self._apply_runtime, RUNTIME_KEYS))
         self.timer = self.create_timer(self.params.dt, self._tick)
@@ -138,13 +155,13 @@ class FollowerNode(FFNode):
             return
         self._drop("odometry", self.inputs.add_odometry(stamp, self.now(), pos, quat, vel))
 
-    def _on_detection(self, msg: PointStamped) -> None:
-        self._drop("detection", self.inputs.add_detection(
-            stamp_seconds(msg.header.stamp), self.now(), msg.point.x, msg.point.y))
+    def _on_detection(self, msg: PointStamped | bytes) -> None:
+        stamp, _, (u, v, _) = point_fields(msg)  # pixels
+        self._drop("detection", self.inputs.add_detection(stamp, self.now(), u, v))
 
-    def _on_range(self, msg: Range) -> None:
-        self._drop("range", self.inputs.add_height(stamp_seconds(msg.header.stamp), self.now(),
-                                                   msg.range))
+    def _on_range(self, msg: Range | bytes) -> None:
+        stamp, _, values = range_fields(msg)  # values[4]: range [m]
+        self._drop("range", self.inputs.add_height(stamp, self.now(), values[4]))
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         intr = self.camera_info(msg)
@@ -166,12 +183,12 @@ class FollowerNode(FFNode):
         self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
             name, stamp, self.now(), pos))
 
-    def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
+    def _on_neighbour_velocity(self, name: str, msg: TwistStamped | bytes) -> None:
         if self._lost():
             return
-        v = msg.twist.linear
+        stamp, _, v = twist_fields(msg)  # linear, angular [m/s, rad/s, world]
         self._drop("predicted_velocity", self.inputs.add_neighbour_velocity(
-            name, stamp_seconds(msg.header.stamp), self.now(), (v.x, v.y)))
+            name, stamp, self.now(), (v[0], v[1])))
 
     def _apply_runtime(self, changes: dict) -> str | None:
         try:
@@ -200,16 +217,13 @@ class FollowerNode(FFNode):
             return
         out = self.core.step(inp)
         self.last_output = out
-        self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
-                                           out.heading_change))
+        self.pub_ref.publish(self._reference(now, *reference_pose(out.setpoint,
+                                                                  out.heading_change)))
         if out.predicted_velocity is not None:
-            self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
+            v = out.predicted_velocity
+            self.pub_vel.publish(self._velocity(now, v[0], v[1]))
         if out.target_estimate is not None:
-            est = PointStamped()
-            est.header.stamp = time_msg(now)
-            est.header.frame_id = self.frame_world
-            est.point.x, est.point.y, est.point.z = out.target_estimate
-            self.pub_est.publish(est)
+            self.pub_est.publish(self._estimate(now, *out.target_estimate))
         if self.pub_dbg.get_subscription_count():
             self.pub_dbg.publish(self._markers(now, inp.position, out))
 

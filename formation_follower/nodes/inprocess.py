@@ -16,6 +16,10 @@ a node leaves), and each ready timer called and each ready message taken and
 handed to its callback directly (no task, no callback-group check: one thread,
 plain functions). That halves the time per callback; the run stays bit-identical
 to lockstep (``scripts/bench_ros.py`` checks it).
+
+The run is recorded at the publishers: the nodes publish their stamped streams as CDR
+bytes (``nodes/cdr.py``), which go into the bag as they are and whose stream values are
+read with the recorder's readers (``recorder_node.stream_sample``).
 """
 
 from __future__ import annotations
@@ -39,11 +43,11 @@ from ..sim.metrics import RunLog
 from ..sim.recording import StreamRecorder
 from ..sim.world import MPC_RATE, TARGET_RATE, World, node_parameters, target_parameters
 from .camera_simulator_node import CameraSimulatorNode
-from .common import stamp_seconds, uav_index
+from .common import uav_index
 from .detector_node import DetectorNode
 from .follower_node import FollowerNode
 from .mpc_tracker_node import MpcTrackerNode
-from .recorder_node import UAV_TOPICS, BagWriter, stream_values
+from .recorder_node import UAV_TOPICS, BagWriter, stream_sample
 from .target_node import TargetNode
 
 
@@ -152,14 +156,15 @@ class InProcessRun:
             sub.callback = callback
 
     def _record(self, topic: str, typename: str, kind: str | None, uav: int, msg) -> None:
+        """Record one publication: a message object or the CDR bytes the nodes pack."""
         if self.bag is not None:
             self.bag.write(topic, typename, msg, self.t_ns)
         if kind == "target":
-            p = msg.pose.pose.position
-            self.streams.add_target(stamp_seconds(msg.header.stamp), p.x, p.y, p.z)
+            stamp, pos = stream_sample("odometry", msg)
+            self.streams.add_target(stamp, *pos)
         elif kind is not None:
-            self.streams.add(kind, uav, stamp_seconds(msg.header.stamp),
-                             *stream_values(kind, msg))
+            stamp, values = stream_sample(kind, msg)
+            self.streams.add(kind, uav, stamp, *values)
 
     def _set_time(self, t_ns: int) -> None:
         self.t_ns = t_ns

@@ -4,6 +4,9 @@ Subscribes ``reference`` (PoseStamped, relative setpoint of the follower);
 publishes ``odometry`` (nav_msgs/Odometry, world frame) at 100 Hz with the tilt a
 multirotor needs for its acceleration (the tilt the exact law compensates). The
 UAV keeps ``formationAltitude`` above the terrain under it (thesis 2.5).
+
+Both go serialized (``nodes/cdr.py``): the reference is taken raw and read from its
+bytes, the odometry packed with ``struct`` and published as bytes.
 """
 
 from __future__ import annotations
@@ -19,16 +22,15 @@ from ..sim.mpc import Constraints, MPCWeights
 from ..sim.terrain import make_terrain
 from ..sim.tracker import TrackerLoop
 from ..sim.uav_model import PointMassUAV
+from .cdr import ODOMETRY, ODOMETRY_RUNS, StampedWriter, pose_fields
 from .common import (
     SENSOR_QOS,
     STATE_QOS,
     FFNode,
     Rejects,
     declare,
-    fill_odometry,
     finite,
     spin_node,
-    stamp_seconds,
     uav_index,
 )
 
@@ -74,9 +76,11 @@ class MpcTrackerNode(FFNode):
                                                "than this are dropped [s]", min=0.001,
                                                max=60.0)), self.rejected)
         self.start_diagnostics(self.uav)
-        self._msg = Odometry()
+        # the Odometry common.fill_odometry fills, packed as CDR (pose, linear velocity)
+        self._odometry = StampedWriter(ODOMETRY, ODOMETRY_RUNS, self.frame, f"{self.uav}/fcu")
         self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
-        self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref)
+        self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref,
+                                 raw=True)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
 
@@ -84,24 +88,22 @@ class MpcTrackerNode(FFNode):
         """Node clock, seconds."""
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def _on_reference(self, msg: PoseStamped) -> None:
-        p, q = msg.pose.position, msg.pose.orientation
-        why = self.guard("reference", stamp_seconds(msg.header.stamp), self.now(),
-                         (p.x, p.y, p.z, q.x, q.y, q.z, q.w))
+    def _on_reference(self, msg: PoseStamped | bytes) -> None:
+        stamp, _, pose = pose_fields(msg)  # position [m, relative], quaternion xyzw
+        why = self.guard("reference", stamp, self.now(), pose)
         if why:
             self.rejects.warn("reference", why)
             return
-        if q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w < 1e-6:
+        qx, qy, qz, qw = pose[3:]
+        if qx * qx + qy * qy + qz * qz + qw * qw < 1e-6:
             self.rejects("reference", "zero quaternion")
             return
-        self.loop.receive(stamp_seconds(msg.header.stamp), (p.x, p.y, p.z),
-                          yaw_from_quat(q.x, q.y, q.z, q.w))
+        self.loop.receive(stamp, pose[:3], yaw_from_quat(qx, qy, qz, qw))
 
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        self.pub.publish(fill_odometry(self._msg, t, self.frame, f"{self.uav}/fcu", pos, quat,
-                                       vel))
+        self.pub.publish(self._odometry(t, *pos, *quat, *vel))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -10,8 +10,9 @@ of every mode are computed the same way.
 
 The per-UAV topics and the target's odometry are subscribed serialized (``raw=True``):
 the bytes DDS delivers go into the bag as they are, and the few values a stream keeps
-are read from them by ``nodes/cdr.py``. That spares a deserialization and a
-serialization per message (the recorder takes N x 240 messages a second).
+are read from them by ``nodes/cdr.py`` (:func:`stream_sample`, which the ``ros`` mode's
+in-process recording uses too). That spares a deserialization and a serialization per
+message (the recorder takes N x 240 messages a second).
 
 The bag is a rosbag2 folder ``<out>/run/`` (``run.mcap`` + ``metadata.yaml``,
 readable by ``rosbags`` and ``ros2 bag``) and ``<out>/run.mcap``, a hard link to the
@@ -28,12 +29,12 @@ from pathlib import Path
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.serialization import deserialize_message, serialize_message
+from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
-from .cdr import CdrError, read_stamped
+from .cdr import SERIALIZED, odometry_fields, point_fields, pose_fields, twist_fields
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -41,7 +42,6 @@ from .common import (
     FFNode,
     declare,
     run_nodes,
-    stamp_seconds,
 )
 
 # topic suffix -> (message class, rosbags type name, QoS, stream kind)
@@ -60,30 +60,33 @@ UAV_TOPICS = {
 }
 
 
-# stream kind -> (float64 runs after the header, strings between header and floats), for
-# cdr.read_stamped: the values stream_values keeps, read from the serialized message
-STREAM_CDR = {
-    "odometry": (((0, 3),), 1),  # Odometry: child_frame_id, then pose.position
-    "detection": (((0, 3),), 0),  # PointStamped.point
-    "estimate": (((0, 3),), 0),
-    "reference": (((0, 3),), 0),  # PoseStamped.pose.position
-    "velocity": (((0, 2),), 0),  # TwistStamped.twist.linear x, y
+# stream kind -> (cdr reader of the message, how many of its fields the stream keeps)
+_STREAM_FIELDS = {
+    "detection": (point_fields, 3),  # PointStamped.point
+    "estimate": (point_fields, 3),
+    "reference": (pose_fields, 3),  # PoseStamped.pose.position
+    "velocity": (twist_fields, 2),  # TwistStamped.twist.linear x, y
 }
 
 
-def stream_values(kind: str, msg) -> tuple[float, ...]:
-    """The values a stream keeps of a message."""
+def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
+    """(stamp [s], the values a stream keeps) of a message object or its CDR bytes.
+
+    ``odometry``: pose.position [m, world]; ``detection``: point (u, v, 0) [px];
+    ``estimate``: point [m, world]; ``reference``: pose.position [m, relative];
+    ``velocity``: twist.linear x, y [m/s, world]. KeyError for another kind.
+    """
     if kind == "odometry":
-        p = msg.pose.pose.position
-        return p.x, p.y, p.z
-    if kind in ("detection", "estimate"):
-        return msg.point.x, msg.point.y, msg.point.z
-    if kind == "reference":
-        p = msg.pose.position
-        return p.x, p.y, p.z
-    if kind == "velocity":
-        return msg.twist.linear.x, msg.twist.linear.y
-    raise KeyError(kind)
+        stamp, _, pos, _, _ = odometry_fields(msg)
+        return stamp, pos
+    read, keep = _STREAM_FIELDS[kind]
+    stamp, _, values = read(msg)
+    return stamp, values[:keep]
+
+
+def stream_values(kind: str, msg) -> tuple[float, ...]:
+    """The values a stream keeps of a message (object or bytes), see :func:`stream_sample`."""
+    return stream_sample(kind, msg)[1]
 
 
 class BagWriter:
@@ -117,8 +120,7 @@ class BagWriter:
         if conn is None:
             conn = self.connections[topic] = self.writer.add_connection(
                 topic, msgtype, typestore=self.typestore)
-        data = msg if isinstance(msg, (bytes, bytearray, memoryview)) else \
-            serialize_message(msg)
+        data = msg if isinstance(msg, SERIALIZED) else serialize_message(msg)
         self.writer.write(conn, t_ns, data)
         self.count += 1
 
@@ -150,8 +152,8 @@ class RecorderNode(FFNode):
             for suffix, (cls, typename, qos, kind) in UAV_TOPICS.items():
                 topic = f"/uav{i}/{suffix}"
                 self.create_subscription(
-                    cls, topic, lambda m, t=topic, c=cls, n=typename, k=kind, j=i:
-                    self._on(t, c, n, k, j, m), qos, raw=True)
+                    cls, topic, lambda m, t=topic, n=typename, k=kind, j=i:
+                    self._on(t, n, k, j, m), qos, raw=True)
         self.create_subscription(Odometry, "/target/odometry", self._on_target, SENSOR_QOS,
                                  raw=True)
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, STATE_QOS)
@@ -159,28 +161,17 @@ class RecorderNode(FFNode):
     def _t_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    @staticmethod
-    def _values(cls, kind: str, raw: bytes) -> tuple[float, tuple[float, ...]]:
-        """(stamp, stream values) of a serialized message of stream ``kind``."""
-        runs, strings = STREAM_CDR[kind]
-        try:
-            stamp, _, values = read_stamped(raw, runs, strings)
-        except CdrError:  # another representation: the slow way
-            msg = deserialize_message(bytes(raw), cls)
-            return stamp_seconds(msg.header.stamp), stream_values(kind, msg)
-        return stamp, values
-
-    def _on(self, topic: str, cls, typename: str, kind: str | None, uav: int, raw) -> None:
+    def _on(self, topic: str, typename: str, kind: str | None, uav: int, raw) -> None:
         if self.bag is not None:
             self.bag.write(topic, typename, raw, self._t_ns())
         if kind is not None:
-            stamp, values = self._values(cls, kind, raw)
+            stamp, values = stream_sample(kind, raw)
             self.streams.add(kind, uav, stamp, *values)
 
     def _on_target(self, raw) -> None:
         if self.bag is not None:
             self.bag.write("/target/odometry", "nav_msgs/msg/Odometry", raw, self._t_ns())
-        stamp, values = self._values(Odometry, "odometry", raw)
+        stamp, values = stream_sample("odometry", raw)
         self.streams.add_target(stamp, *values)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:

@@ -1,6 +1,7 @@
 """``target``: the followed object moving along a scenario path over the terrain.
 
-Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame) at ``rate``.
+Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame) at ``rate``, packed as
+CDR by ``nodes/cdr.py`` (what ``common.fill_odometry`` fills, without the message object).
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ from rclpy.qos import QoSProfile
 
 from ..sim.target_path import make_path, target_position, target_velocity
 from ..sim.terrain import make_terrain
-from .common import SENSOR_QOS, FFNode, declare, fill_odometry, spin_node
+from .cdr import ODOMETRY, ODOMETRY_RUNS, StampedWriter
+from .common import SENSOR_QOS, FFNode, declare, spin_node
 
 DEFAULT_PATH = "{type: waypoints, points: [[0, 0], [32, 0], [0, 0]], speed: 0.8, " \
                "pauses: [[40.0, 10.0]]}"
@@ -33,7 +35,7 @@ class TargetNode(FFNode):
         self.start_time = float(declare(self, "start_time", 0.0, "clock time of the path's "
                                         "t = 0 (wall seconds in the multi-process mode); "
                                         "the target waits at its start before it [s]"))
-        self._msg = Odometry()
+        self._odometry = StampedWriter(ODOMETRY, ODOMETRY_RUNS, self.frame, "target")
         self.pub = self.create_publisher(Odometry, "/target/odometry", qos)
         self.timer = self.create_timer(1.0 / rate, self._tick)
 
@@ -43,8 +45,7 @@ class TargetNode(FFNode):
         pos = target_position(self.path, self.terrain, self.height, t)
         vel = (target_velocity(self.path, self.terrain, t) if now >= self.start_time
                else (0.0, 0.0, 0.0))
-        self.pub.publish(fill_odometry(self._msg, now, self.frame, "target", pos,
-                                       (0.0, 0.0, 0.0, 1.0), vel))
+        self.pub.publish(self._odometry(now, *pos, 0.0, 0.0, 0.0, 1.0, *vel))
 
 
 def main(args: list[str] | None = None) -> int:
