@@ -131,17 +131,14 @@ class CameraSimulatorNode(FFNode):
         self.timer = self.create_timer(1.0 / rate, self._tick)
         if self.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
-        self.pub_info.publish(camera_info_msg(self.intrinsics, self.frame, self._now()))
+        self.pub_info.publish(camera_info_msg(self.intrinsics, self.frame, self.now()))
         self.info_timer = self.create_timer(1.0, lambda: self.pub_info.publish(
-            camera_info_msg(self.intrinsics, self.frame, self._now())))
-
-    def _now(self) -> float:
-        return self.get_clock().now().nanoseconds * 1e-9
+            camera_info_msg(self.intrinsics, self.frame, self.now())))
 
     def _checked(self, kind: str, msg: Odometry | bytes, stream: str):
         """(pos, quat, stamp) of a valid odometry, else None (dropped, counted, warned)."""
         stamp, _, pos, quat, _ = odometry_fields(msg)
-        why = self.guard(kind, stamp, self._now(), pos + quat, stream)
+        why = self.guard(kind, stamp, self.now(), pos + quat, stream)
         if why is None and sum(c * c for c in quat) < 1e-6:
             why = "zero quaternion"
             self.rejected[kind] += 1
@@ -178,7 +175,7 @@ class CameraSimulatorNode(FFNode):
         if px is None:
             return
         if self.latency > 0.0:
-            self.queue.append((self._now() + self.latency, t, px))
+            self.queue.append((self.now() + self.latency, t, px))
         else:
             self._publish(t, px)
 
@@ -195,7 +192,7 @@ class CameraSimulatorNode(FFNode):
         self.pub_img.publish(msg)
 
     def _flush(self) -> None:
-        t = self._now()
+        t = self.now()
         while self.queue and self.queue[0][0] <= t + 1e-9:
             _, stamp, px = self.queue.popleft()
             self._publish(stamp, px)

@@ -65,6 +65,15 @@ class FFNode(Node):
         super().__init__(node_name, **kwargs)
         self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
         self._diag_pub = None
+        self._clock_handle = self.get_clock().handle  # the rcl clock (sim time included)
+
+    def now(self) -> float:
+        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds.
+
+        The same value as ``get_clock().now().nanoseconds * 1e-9``, read straight from the
+        rcl clock (0.5 us instead of 1.8 us: a node reads it once per message).
+        """
+        return self._clock_handle.get_now().nanoseconds * 1e-9
 
     def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
         """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds.

@@ -134,9 +134,6 @@ class FollowerNode(FFNode):
             f"right {self.inputs.right_ring}")
 
     # -- helpers ----------------------------------------------------------------
-    def now(self) -> float:
-        """The node clock (simulated under use_sim_time), seconds."""
-        return self.get_clock().now().nanoseconds * 1e-9
 
     def _drop(self, kind: str, why: str | None) -> None:
         if why:  # already counted by the input buffer

@@ -84,9 +84,6 @@ class MpcTrackerNode(FFNode):
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
 
-    def now(self) -> float:
-        """Node clock, seconds."""
-        return self.get_clock().now().nanoseconds * 1e-9
 
     def _on_reference(self, msg: PoseStamped | bytes) -> None:
         stamp, _, pose = pose_fields(msg)  # position [m, relative], quaternion xyzw

@@ -40,7 +40,7 @@ class TargetNode(FFNode):
         self.timer = self.create_timer(1.0 / rate, self._tick)
 
     def _tick(self) -> None:
-        now = self.get_clock().now().nanoseconds * 1e-9
+        now = self.now()
         t = max(0.0, now - self.start_time)  # path time
         pos = target_position(self.path, self.terrain, self.height, t)
         vel = (target_velocity(self.path, self.terrain, t) if now >= self.start_time
