@@ -181,9 +181,9 @@ class CountingRun(InProcessRun):
         self.record_ns = 0  # publish wrappers (the ros mode's recording, ours), rclpy's excluded
         self.set_time_ns = 0
         super().__init__(*args, **kwargs)
-        ws, per_node = self._entities()
-        self.n_timers = sum(len(t) for t, _ in per_node)
-        self.n_subscriptions = sum(len(s) for _, s in per_node)
+        _, subs, timers, _ = self._entities()
+        self.n_timers = len(timers)
+        self.n_subscriptions = len(subs)
 
     def _key(self, cls, qos) -> str:
         key = f"{short(typename(cls))} {qos_label(qos)}"
@@ -249,11 +249,11 @@ class CountingRun(InProcessRun):
         super()._set_time(t_ns)
         self.set_time_ns += time.perf_counter_ns() - t0
 
-    def _wait_ready(self, timeout_ns: int) -> tuple[set, set]:
+    def _wait_ready(self, timeout_ns: int) -> list[tuple]:
         t0 = time.perf_counter_ns()
         out = super()._wait_ready(timeout_ns)
         dt = time.perf_counter_ns() - t0
-        kind = "block" if timeout_ns else "poll" if out[0] or out[1] else "empty"
+        kind = "block" if timeout_ns else "poll" if out else "empty"
         self.wait_ns[kind].append(dt)
         self.waits[kind] += 1
         return out

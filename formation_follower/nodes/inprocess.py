@@ -174,30 +174,38 @@ class InProcessRun:
             n.get_clock().set_ros_time_override(stamp)
 
     def _entities(self):
-        """The wait set and, per node, its timers and subscriptions as (handle, entity)
-        pairs (built once; again after a node left)."""
+        """The wait set, the handles to put into it, and every entity by its pointer.
+
+        ``rank`` orders the entities as one ``spin_once`` round visits them: node by node,
+        its timers, then its subscriptions. Built once; again after a node left.
+        """
         if self._wait is None:
-            per_node = [([(t.handle, t) for t in n.timers],
-                         [(s.handle, s) for s in n.subscriptions]) for n in self.nodes]
-            n_tmr = sum(len(t) for t, _ in per_node)
-            n_sub = sum(len(s) for _, s in per_node)
-            ws = _rclpy.WaitSet(n_sub, 0, n_tmr, 0, 0, 0, self.context.handle)
-            self._wait = (ws, per_node)
+            subs, timers, by_pointer = [], [], {}
+            for n in self.nodes:
+                for kind, entities, handles in (("timer", n.timers, timers),
+                                                ("subscription", n.subscriptions, subs)):
+                    for e in entities:
+                        handles.append(e.handle)
+                        by_pointer[e.handle.pointer] = (len(by_pointer), kind == "timer",
+                                                        e.handle, e)
+            ws = _rclpy.WaitSet(len(subs), 0, len(timers), 0, 0, 0, self.context.handle)
+            self._wait = (ws, subs, timers, by_pointer)
         return self._wait
 
-    def _wait_ready(self, timeout_ns: int) -> tuple[set, set]:
-        """Wait up to ``timeout_ns`` for the nodes' timers and subscriptions; the
-        pointers of the ready ones (timers, subscriptions)."""
-        ws, per_node = self._entities()
+    def _wait_ready(self, timeout_ns: int) -> list[tuple]:
+        """Wait up to ``timeout_ns`` for the nodes' timers and subscriptions; the ready
+        ones as ``(rank, is_timer, handle, entity)``, in the order they are to run."""
+        ws, subs, timers, by_pointer = self._entities()
         ws.clear_entities()
-        for timers, subs in per_node:
-            for handle, _ in subs:
-                ws.add_subscription(handle)
-            for handle, _ in timers:
-                ws.add_timer(handle)
+        for handle in subs:
+            ws.add_subscription(handle)
+        for handle in timers:
+            ws.add_timer(handle)
         ws.wait(timeout_ns)
-        return (set(ws.get_ready_entities("timer")),
-                set(ws.get_ready_entities("subscription")))
+        ready = [by_pointer[p] for p in ws.get_ready_entities("timer")]
+        ready += [by_pointer[p] for p in ws.get_ready_entities("subscription")]
+        ready.sort()
+        return ready
 
     def drain(self, patience: float = 5.0) -> int:
         """Run callbacks until none is ready and every published message was delivered.
@@ -213,31 +221,30 @@ class InProcessRun:
         ran = 0
         waited = 0.0
         while True:
-            timers_ready, subs_ready = self._wait_ready(0)
-            if not timers_ready and not subs_ready:
+            ready = self._wait_ready(0)
+            if not ready:
                 if self.received >= self.expected:
                     return ran
                 # in flight (DDS delivers on its own threads): block until it arrives
-                timers_ready, subs_ready = self._wait_ready(50_000_000)
-                if not timers_ready and not subs_ready:
+                ready = self._wait_ready(50_000_000)
+                if not ready:
                     waited += 0.05
                     if waited > patience:
                         raise RuntimeError(
                             f"{self.expected - self.received} messages not delivered after "
                             f"{patience} s")
                     continue
-            for timers, subs in self._entities()[1]:
-                for handle, t in timers:
-                    if handle.pointer in timers_ready and handle.is_timer_ready():
+            for _, is_timer, handle, e in ready:
+                if is_timer:
+                    if handle.is_timer_ready():
                         handle.call_timer()
-                        t.callback()
+                        e.callback()
                         ran += 1
-                for handle, s in subs:
-                    if handle.pointer in subs_ready:
-                        taken = handle.take_message(s.msg_type, s.raw)
-                        if taken is not None:
-                            s.callback(taken[0])
-                            ran += 1
+                else:
+                    taken = handle.take_message(e.msg_type, e.raw)
+                    if taken is not None:
+                        e.callback(taken[0])
+                        ran += 1
             if self.received >= self.expected:
                 # every message published so far was taken, and the clock stands still:
                 # no timer can have become ready, so a last (empty) wait would find nothing
