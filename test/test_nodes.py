@@ -107,3 +107,32 @@ def test_runtime_parameters_are_validated():
         node.destroy_node()
     finally:
         rclpy.shutdown(context=ctx)
+
+
+def test_node_clock_reads_the_rcl_clock_in_sim_and_wall_time():
+    """FFNode.now() == get_clock().now() in seconds: simulated (override) and system time."""
+    from rclpy.time import Time
+    from rclpy.time_source import TimeSource
+
+    from formation_follower.nodes.target_node import TargetNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        sim = TargetNode(context=ctx, parameter_overrides=[Parameter("use_sim_time",
+                                                                     value=True)])
+        ts = TimeSource()
+        ts.attach_clock(sim.get_clock())
+        ts.ros_time_is_active = True
+        for ns in (0, 1, 1_234_567_891, 86_400_000_000_123):
+            sim.get_clock().set_ros_time_override(
+                Time(nanoseconds=ns, clock_type=sim.get_clock().clock_type))
+            assert sim.now() == ns * 1e-9 == sim.get_clock().now().nanoseconds * 1e-9
+        wall = TargetNode(context=ctx, namespace="/w")
+        before = time.time()
+        t = wall.now()
+        assert before - 1.0 < t < time.time() + 1.0  # the system clock, seconds
+        sim.destroy_node()
+        wall.destroy_node()
+    finally:
+        rclpy.shutdown(context=ctx)
