@@ -62,6 +62,7 @@ class FFNode(Node):
 
     def __init__(self, node_name: str, *, qos_events: bool = True, **kwargs) -> None:
         self._qos_events = qos_events
+        self._malformed: Rejects | None = None  # drops of unreadable raw messages
         super().__init__(node_name, **kwargs)
         self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
         self._diag_pub = None
@@ -123,10 +124,9 @@ class FFNode(Node):
             try:
                 callback(data)
             except CdrError as e:
-                rejects = self.__dict__.get("_malformed")
-                if rejects is None:
-                    rejects = self._malformed = Rejects(self)
-                rejects("malformed", f"{topic}: {e}")
+                if self._malformed is None:
+                    self._malformed = Rejects(self)
+                self._malformed("malformed", f"{topic}: {e}")
         return on_bytes
 
 
