@@ -169,17 +169,25 @@ def table(rows: list[dict]) -> str:
 
 
 def summary(rows: list[dict]) -> str:
-    by_k: dict[tuple, list[int]] = {}
+    """Per executor and K: the largest N real time in every run of it, and in some run.
+
+    With ``--repeat`` a size counts as real time only when all its runs were; one that
+    made it in some runs only is named apart, with its count.
+    """
+    groups: dict[tuple, dict[int, list[bool]]] = {}
     for r in rows:
-        key = (r.get("executor", "-"), r["K"])
-        by_k.setdefault(key, [])
-        if r.get("ok"):
-            by_k[key].append(r["N"])
+        runs = groups.setdefault((r.get("executor", "-"), r["K"]), {})
+        runs.setdefault(r["N"], []).append(bool(r.get("ok")))
     parts = []
-    for (ex, k), ns in sorted(by_k.items()):
-        tried = sorted({r["N"] for r in rows if (r.get("executor", "-"), r["K"]) == (ex, k)})
-        parts.append(f"{ex} executor, K={k}: largest real-time N {max(ns) if ns else 'none'} "
-                     f"(tried {', '.join(map(str, tried))})")
+    for (ex, k), runs in sorted(groups.items()):
+        always = [n for n, oks in runs.items() if all(oks)]
+        text = (f"{ex} executor, K={k}: largest N real time in every run "
+                f"{max(always) if always else 'none'}")
+        sometimes = {n: oks for n, oks in runs.items() if any(oks) and not all(oks)}
+        if sometimes:
+            text += " (in some runs: " + ", ".join(
+                f"N={n} {sum(oks)} of {len(oks)}" for n, oks in sorted(sometimes.items())) + ")"
+        parts.append(text + f" (tried {', '.join(map(str, sorted(runs)))})")
     return "; ".join(parts)
 
 
