@@ -43,7 +43,6 @@ from formation_follower.nodes.cdr import (
 )
 from formation_follower.nodes.common import (
     fill_odometry,
-    odometry_pose,
     reference_msg,
     reference_pose,
     stamp_seconds,
@@ -81,6 +80,12 @@ WRITERS = [(Odometry, ODOMETRY_RUNS), (Odometry, ((0, 85),)), (PointStamped, ((0
 WRITER_IDS = [f"{c.__name__}{list(r)}" for c, r in WRITERS]
 READERS = {PointStamped: point_fields, PoseStamped: pose_fields, TwistStamped: twist_fields,
            Range: range_fields}
+
+
+def odometry_pose(msg: Odometry) -> tuple[tuple, tuple, tuple]:
+    """(position, quaternion xyzw, linear velocity) of an Odometry object: the oracle."""
+    p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
+    return (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), (v.x, v.y, v.z)
 
 
 def _get(obj, path):
@@ -382,7 +387,7 @@ def _fill_stream(m, rng) -> None:
 
 
 def test_recorder_reads_streams_from_serialized_messages(tmp_path):
-    """The recorder's raw subscriptions keep what stream_values keeps of the objects,
+    """The recorder's raw subscriptions keep what stream_sample keeps of the objects,
     and the bag gets the bytes as they came."""
     import os
 
@@ -394,7 +399,6 @@ def test_recorder_reads_streams_from_serialized_messages(tmp_path):
         UAV_TOPICS,
         RecorderNode,
         stream_sample,
-        stream_values,
     )
 
     rng = random.Random(3)
@@ -411,7 +415,7 @@ def test_recorder_reads_streams_from_serialized_messages(tmp_path):
                 _fill_stream(m, rng)
             raw = serialize_message(m)
             node._on(f"/uav1/{suffix}", typename, kind, 1, raw)
-            sent[kind] = (stamp_seconds(m.header.stamp), *stream_values(kind, m))
+            sent[kind] = (stamp_seconds(m.header.stamp), *stream_sample(kind, m)[1])
             assert stream_sample(kind, raw) == (sent[kind][0], sent[kind][1:])
         target = _odometry(rng, "world", "target")
         node._on_target(serialize_message(target))
@@ -420,7 +424,7 @@ def test_recorder_reads_streams_from_serialized_messages(tmp_path):
         p = target.pose.pose.position
         assert node.streams.target == [(stamp_seconds(target.header.stamp), p.x, p.y, p.z)]
         with pytest.raises(KeyError):
-            stream_values("range", Range())
+            stream_sample("range", Range())
         bag = node.close()
     finally:
         node.destroy_node()

@@ -145,14 +145,6 @@ def time_msg(t: float):
     return Time(nanoseconds=int(round(t * 1e9))).to_msg()
 
 
-def odometry_pose(msg: Odometry) -> tuple[tuple[float, float, float],
-                                          tuple[float, float, float, float],
-                                          tuple[float, float, float]]:
-    """(position, quaternion xyzw, linear velocity) of an Odometry, as floats."""
-    p, q, v = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-    return (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), (v.x, v.y, v.z)
-
-
 def fill_odometry(msg: Odometry, t: float, frame: str, child: str,
                   pos: Sequence[float], quat: Sequence[float], vel: Sequence[float]) -> Odometry:
     """Write pose and twist (world frame velocity) into an Odometry message."""

@@ -84,11 +84,6 @@ def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
     return stamp, values[:keep]
 
 
-def stream_values(kind: str, msg) -> tuple[float, ...]:
-    """The values a stream keeps of a message (object or bytes), see :func:`stream_sample`."""
-    return stream_sample(kind, msg)[1]
-
-
 class BagWriter:
     """A rosbag2 MCAP bag written with ``rosbags`` from rclpy messages.
 
