@@ -38,6 +38,7 @@ from .cdr_read import (
     header_stamp,
     message_reader,
     odometry_fields,
+    odometry_position,
     point_fields,
     pose_fields,
     range_fields,
@@ -50,6 +51,6 @@ __all__ = [
     "ENCAPSULATION", "ODOMETRY", "ODOMETRY_RUNS", "POINT_STAMPED", "POSE_STAMPED", "RANGE",
     "SERIALIZED", "TWIST_STAMPED", "CdrError", "Layout", "Runs", "Stamped", "StampedReader",
     "StampedWriter", "header_stamp", "message_reader", "odometry_cdr", "odometry_fields",
-    "point_fields", "pose_fields", "range_fields", "read_stamped", "stamp_parts",
-    "twist_fields",
+    "odometry_position", "point_fields", "pose_fields", "range_fields", "read_stamped",
+    "stamp_parts", "twist_fields",
 ]

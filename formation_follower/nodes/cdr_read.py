@@ -179,6 +179,11 @@ def _odometry_values(m) -> tuple[float, ...]:
     return pp.x, pp.y, pp.z, q.x, q.y, q.z, q.w, v.x, v.y, v.z
 
 
+def _position_values(m) -> tuple[float, ...]:
+    p = m.pose.pose.position
+    return p.x, p.y, p.z
+
+
 def _point_values(m) -> tuple[float, ...]:
     p = m.point
     return p.x, p.y, p.z
@@ -200,6 +205,9 @@ def _range_values(m) -> tuple[float, ...]:
 
 _odometry = message_reader(ODOMETRY, ODOMETRY_RUNS, _odometry_values,
                            "(stamp, frame_id, pose and linear velocity) of an Odometry.")
+odometry_position = message_reader(ODOMETRY, ((0, 3),), _position_values, """\
+(stamp s, frame_id, (x, y, z)) of a ``nav_msgs/Odometry`` object or its bytes: only
+pose.position [m] (what a neighbour's odometry is read for).""")
 point_fields = message_reader(POINT_STAMPED, ((0, 3),), _point_values, """\
 (stamp s, frame_id, (x, y, z)) of a ``geometry_msgs/PointStamped`` object or its bytes.""")
 pose_fields = message_reader(POSE_STAMPED, ((0, 7),), _pose_values, """\

@@ -37,6 +37,7 @@ from .cdr import (
     TWIST_STAMPED,
     StampedWriter,
     odometry_fields,
+    odometry_position,
     point_fields,
     range_fields,
     twist_fields,
@@ -174,7 +175,7 @@ class FollowerNode(FFNode):
     def _on_neighbour_odometry(self, name: str, msg: Odometry | bytes) -> None:
         if self._lost():
             return
-        stamp, frame, pos, _, _ = odometry_fields(msg)
+        stamp, frame, pos = odometry_position(msg)
         if not self._frame_ok("neighbour_odometry", frame, (self.frame_world, "map")):
             return
         self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(

@@ -47,7 +47,7 @@ from .common import uav_index
 from .detector_node import DetectorNode
 from .follower_node import FollowerNode
 from .mpc_tracker_node import MpcTrackerNode
-from .recorder_node import UAV_TOPICS, BagWriter, stream_sample
+from .recorder_node import UAV_TOPICS, BagWriter, DeferredStreams
 from .target_node import TargetNode
 
 
@@ -104,6 +104,7 @@ class InProcessRun:
             self.nodes += self.by_index[u.index]
         # the run is recorded at the publishers (no recorder node: no extra callbacks)
         self.streams = StreamRecorder(world.size)
+        self.deferred = DeferredStreams()
         self.bag = BagWriter(Path(out_dir)) if out_dir else None
         self.clock_pub = self.nodes[0].create_publisher(Clock, "/clock", 10)
         for n in self.nodes:  # the time comes from _set_time; /clock would repeat it
@@ -114,6 +115,11 @@ class InProcessRun:
         for n in self.nodes:
             self.executor.add_node(n)
         self._wait = None  # (wait set, [(timers, subscriptions) per node]), see _entities
+        self._clocks: list | None = None  # the nodes' clock handles (reset by kill)
+        self._due: dict[int, int] = {}  # subscription rank -> messages published to it, untaken
+        # a publication the counts cannot follow: drain with waits (the nodes' constructors
+        # published before the counting began)
+        self._blind = True
         self.time_source = TimeSource()
         for n in self.nodes:
             self.time_source.attach_clock(n.get_clock())
@@ -124,6 +130,26 @@ class InProcessRun:
         self.received = 0
         for n in self.nodes:
             self._count(n)
+        self._await_matching()
+
+    def _await_matching(self, timeout: float = 30.0) -> None:
+        """Wait until every publisher is matched with each subscription of the run on its
+        topic (DDS matches endpoints on its own threads; a message published before that
+        would not reach a subscription). RuntimeError after ``timeout`` seconds."""
+        self._entities()
+        pubs = [(p, len(self._topic_ranks.get(p.topic_name, ())))
+                for n in self.nodes for p in n.publishers]
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = [(p.topic_name, p.get_subscription_count(), k) for p, k in pubs
+                       if p.get_subscription_count() < k]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                topic, got, want = missing[0]
+                raise RuntimeError(f"{len(missing)} publishers not matched after {timeout} s "
+                                   f"({topic}: {got} of {want} subscriptions)")
+            time.sleep(0.01)
 
     def _count(self, node) -> None:
         """Count every publication (x its matched subscribers) and every delivery.
@@ -144,7 +170,10 @@ class InProcessRun:
 
             def publish(msg, _pub=pub, _raw=pub.publish, _k=kind, _u=uav, _t=topic,
                         _n=typename):
-                self.expected += _pub.get_subscription_count()
+                matched = _pub.get_subscription_count()
+                self.expected += matched
+                if matched:
+                    self._deliveries(_t, matched)
                 if _n is not None:
                     self._record(_t, _n, _k, _u, msg)
                 _raw(msg)
@@ -159,38 +188,64 @@ class InProcessRun:
         """Record one publication: a message object or the CDR bytes the nodes pack."""
         if self.bag is not None:
             self.bag.write(topic, typename, msg, self.t_ns)
-        if kind == "target":
-            stamp, pos = stream_sample("odometry", msg)
-            self.streams.add_target(stamp, *pos)
-        elif kind is not None:
-            stamp, values = stream_sample(kind, msg)
-            self.streams.add(kind, uav, stamp, *values)
+        if kind is not None:
+            self.deferred.add(kind, uav, msg)  # read as blocks when the run ends
 
     def _set_time(self, t_ns: int) -> None:
+        """Every node's clock to ``t_ns`` (``ROSClock.set_ros_time_override``, through the
+        clocks' handles: one ``Time`` for all, no wrapper per clock)."""
         self.t_ns = t_ns
         clock_type = self.nodes[0].get_clock().clock_type
-        stamp = Time(nanoseconds=t_ns, clock_type=clock_type)
-        for n in self.nodes:
-            n.get_clock().set_ros_time_override(stamp)
+        stamp = Time(nanoseconds=t_ns, clock_type=clock_type)._time_handle
+        for handle in self._clock_handles():
+            with handle:
+                handle.set_ros_time_override(stamp)
+
+    def _clock_handles(self) -> list:
+        if self._clocks is None:
+            self._clocks = [n.get_clock().handle for n in self.nodes]
+        return self._clocks
 
     def _entities(self):
         """The wait set, the handles to put into it, and every entity by its pointer.
 
         ``rank`` orders the entities as one ``spin_once`` round visits them: node by node,
-        its timers, then its subscriptions. Built once; again after a node left.
+        its timers, then its subscriptions. Also sets ``_timers`` (``(handle, timer)`` in
+        rank order), ``_by_rank`` and ``_topic_ranks`` (topic -> the ranks of the
+        subscriptions on it). Built once; again after a node left.
         """
         if self._wait is None:
             subs, timers, by_pointer = [], [], {}
+            self._timers, self._by_rank, self._topic_ranks = [], [], {}
             for n in self.nodes:
                 for kind, entities, handles in (("timer", n.timers, timers),
                                                 ("subscription", n.subscriptions, subs)):
                     for e in entities:
+                        rank = len(by_pointer)
+                        entry = (rank, kind == "timer", e.handle, e)
                         handles.append(e.handle)
-                        by_pointer[e.handle.pointer] = (len(by_pointer), kind == "timer",
-                                                        e.handle, e)
+                        by_pointer[e.handle.pointer] = entry
+                        self._by_rank.append(entry)
+                        if kind == "timer":
+                            self._timers.append((e.handle, e))
+                        else:
+                            self._topic_ranks.setdefault(e.topic_name, []).append(rank)
             ws = _rclpy.WaitSet(len(subs), 0, len(timers), 0, 0, 0, self.context.handle)
             self._wait = (ws, subs, timers, by_pointer)
         return self._wait
+
+    def _deliveries(self, topic: str, matched: int) -> None:
+        """A publication on ``topic`` reached ``matched`` subscriptions: count one message
+        due at each of ours (all of them must be ours, else the drain waits)."""
+        if self._wait is None:
+            self._entities()
+        ranks = self._topic_ranks.get(topic, ())
+        if len(ranks) != matched:
+            self._blind = True  # a subscriber outside the run, or matching in progress
+            return
+        due = self._due
+        for r in ranks:
+            due[r] = due.get(r, 0) + 1
 
     def _wait_ready(self, timeout_ns: int) -> list[tuple]:
         """Wait up to ``timeout_ns`` for the nodes' timers and subscriptions; the ready
@@ -210,13 +265,51 @@ class InProcessRun:
     def drain(self, patience: float = 5.0) -> int:
         """Run callbacks until none is ready and every published message was delivered.
 
-        Each pass waits once and then runs, node by node, the ready timers and the
-        callbacks of the ready subscriptions (one message each), like one round of
-        ``SingleThreadedExecutor.spin_once``; a pass after which every published message
-        has been taken is the last (an empty wait costs 100-250 us with the run's ~200
-        entities: ``scripts/bench_ros_floor.py``). Returns how many ran. Raises RuntimeError
-        when messages stay missing for ``patience`` seconds (a subscriber that cannot
-        keep up, or a lost message).
+        The order is that of rounds of ``SingleThreadedExecutor.spin_once``: per round,
+        node by node, the ready timers, then one message of each ready subscription. The
+        drain knows what is ready without asking DDS: the clock was just moved and the
+        last drain took every message, so the first round is the timers whose time has
+        come (``is_timer_ready``); every later round is the subscriptions that
+        publications since have reached (counted by the publishers' wrappers), one
+        message each. That saves the ``rcl`` wait of each round (100-250 us with the
+        ~200 entities of N = 12: ``scripts/bench_ros_floor.py``). When the count cannot be
+        trusted (a subscriber outside the run, a message DDS has not handed over yet:
+        a take that finds nothing), the rest is drained with waits
+        (:meth:`_drain_waiting`). Returns how many callbacks ran.
+        """
+        self._entities()
+        if self._blind or self._due:
+            return self._drain_waiting(patience)
+        ran = 0
+        for handle, e in self._timers:
+            if handle.is_timer_ready():
+                handle.call_timer()
+                e.callback()
+                ran += 1
+        due, by_rank = self._due, self._by_rank
+        while due and not self._blind:
+            for rank in sorted(due):
+                _, _, handle, e = by_rank[rank]
+                taken = handle.take_message(e.msg_type, e.raw)
+                if taken is None:  # not handed over yet: wait for it
+                    return ran + self._drain_waiting(patience)
+                left = due[rank] - 1
+                if left:
+                    due[rank] = left
+                else:
+                    del due[rank]
+                e.callback(taken[0])
+                ran += 1
+        if self._blind or self.received < self.expected:
+            return ran + self._drain_waiting(patience)
+        return ran
+
+    def _drain_waiting(self, patience: float) -> int:
+        """``drain`` with an ``rcl`` wait before every round: what is ready comes from DDS.
+
+        A round after which every published message has been taken is the last.
+        Raises RuntimeError when messages stay missing for ``patience`` seconds (a
+        subscriber that cannot keep up, or a lost message).
         """
         ran = 0
         waited = 0.0
@@ -224,7 +317,7 @@ class InProcessRun:
             ready = self._wait_ready(0)
             if not ready:
                 if self.received >= self.expected:
-                    return ran
+                    break
                 # in flight (DDS delivers on its own threads): block until it arrives
                 ready = self._wait_ready(50_000_000)
                 if not ready:
@@ -248,11 +341,15 @@ class InProcessRun:
             if self.received >= self.expected:
                 # every message published so far was taken, and the clock stands still:
                 # no timer can have become ready, so a last (empty) wait would find nothing
-                return ran
+                break
+        self._due.clear()  # everything published was taken
+        self._blind = False
+        return ran
 
     def kill(self, index: int) -> None:
         """uav<index> stops publishing: its nodes leave the executor."""
         self._wait = None
+        self._clocks = None
         for n in self.by_index.pop(index, []):
             self.executor.remove_node(n)
             n.destroy_node()
@@ -292,6 +389,7 @@ class InProcessRun:
         for f in self.all_nodes:  # the killed ones' counts too
             for k, v in getattr(f, "rejected", {}).items():
                 rejected[k] = rejected.get(k, 0) + v
+        self.deferred.into(self.streams)
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)

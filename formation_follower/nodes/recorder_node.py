@@ -26,6 +26,7 @@ import shutil
 import sys
 from pathlib import Path
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
@@ -34,7 +35,16 @@ from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
-from .cdr import SERIALIZED, odometry_fields, point_fields, pose_fields, twist_fields
+from .cdr import (
+    SERIALIZED,
+    odometry_fields,
+    odometry_position,
+    point_fields,
+    pose_fields,
+    twist_fields,
+)
+from .cdr_block import stamped_rows
+from .cdr_layout import ODOMETRY, POINT_STAMPED, POSE_STAMPED, TWIST_STAMPED
 from .common import (
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -82,6 +92,60 @@ def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
     read, keep = _STREAM_FIELDS[kind]
     stamp, _, values = read(msg)
     return stamp, values[:keep]
+
+
+# stream kind -> (layout, its first field the stream keeps, reader of one message)
+_STREAM_LAYOUTS = {
+    "odometry": (ODOMETRY, odometry_position),
+    "detection": (POINT_STAMPED, point_fields),
+    "estimate": (POINT_STAMPED, point_fields),
+    "reference": (POSE_STAMPED, pose_fields),
+    "velocity": (TWIST_STAMPED, twist_fields),
+}
+
+
+def stream_rows(kind: str, msgs) -> np.ndarray:
+    """``stream_sample`` of many messages (objects or CDR bytes) of one stream at once.
+
+    Returns
+    -------
+    numpy.ndarray, shape (M, 1 + values)
+        Stamp [s] and the values ``stream_sample`` gives, one row per message, in order
+        (equal to it bit for bit; read as one block when the buffers share a layout).
+    """
+    layout, read = _STREAM_LAYOUTS[kind]
+    keep = 3 if kind == "odometry" else _STREAM_FIELDS[kind][1]
+    return stamped_rows(layout, 0, keep, msgs, read)
+
+
+class DeferredStreams:
+    """Recorded messages kept as they came (CDR bytes or objects) and read at the end.
+
+    Reading a message's stream values costs about 5 us; :meth:`into` reads each stream
+    as one block (``stream_rows``) instead.
+    """
+
+    def __init__(self) -> None:
+        self.pending: dict[tuple[str, int], list] = {}
+
+    def add(self, kind: str, uav: int, msg) -> None:
+        """Keep one message of stream ``kind`` of ``uav`` (``"target"``, 0: the target)."""
+        key = (kind, uav)
+        got = self.pending.get(key)
+        if got is None:
+            self.pending[key] = [msg]
+        else:
+            got.append(msg)
+
+    def into(self, streams: StreamRecorder) -> StreamRecorder:
+        """Read everything kept into ``streams`` (as blocks) and forget it."""
+        for (kind, uav), msgs in self.pending.items():
+            if kind == "target":
+                streams.target.extend(map(tuple, stream_rows("odometry", msgs).tolist()))
+            else:
+                streams.add_block(kind, uav, stream_rows(kind, msgs))
+        self.pending = {}
+        return streams
 
 
 class BagWriter:

@@ -71,6 +71,9 @@ from .mpc_settings import _number as _number
 from .mpc_settings import _positive as _positive
 from .qp import ActiveSetQP
 
+# the reductions without the Python wrappers of ndarray.sum / ndarray.max (same results)
+_add, _max = np.add.reduce, np.maximum.reduce
+
 __all__ = [
     "CONSTRAINT_SETS",
     "HEADING_RATES",
@@ -275,8 +278,10 @@ class PointMassMPC:
             Accelerations ``a_k`` (m/s^2, world frame) of the horizon; row 0 is applied.
         """
         velocity = np.asarray(velocity, dtype=float)
-        E = np.array([np.subtract(position, goal, dtype=float), velocity])  # (2, 3)
-        if not math.isfinite(E.sum()):
+        E = np.empty((2, 3))
+        np.subtract(position, goal, out=E[0], dtype=float)
+        E[1] = velocity
+        if not math.isfinite(_add(E, axis=None)):
             raise ValueError(
                 f"MPC input position={position!r}, velocity={velocity!r}, goal={goal!r}: "
                 "not finite"
@@ -284,15 +289,16 @@ class PointMassMPC:
         AV = self._KV @ E  # (2n, 3): unconstrained a_0..a_{n-1}, then v_1..v_n
         A = AV[: self.n]
         tol = self._qp_h.tol
+        vx, vy, vz = velocity.tolist()
         # Fast path: the unconstrained optimum is the QP optimum when it meets every row
         # (the rows of C a <= d written on a and v; no relaxation when v_0 is inside).
         ok_h = (
-            math.hypot(velocity[0], velocity[1]) <= self._v_in
-            and (self._N @ AV[:, :2].T - self._limits_h).max() <= tol
+            math.hypot(vx, vy) <= self._v_in
+            and _max(self._N @ AV[:, :2].T - self._limits_h, axis=None) <= tol
         )
         ok_z = (
-            abs(velocity[2]) <= self.constraints.v_z
-            and (np.abs(AV[:, 2]) - self._limits_z).max() <= tol
+            abs(vz) <= self.constraints.v_z
+            and _max(np.abs(AV[:, 2]) - self._limits_z, axis=None) <= tol
         )
         self.constrained = False
         self.iterations = 0

@@ -40,7 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from formation_follower.core.geometry import quat_from_euler, wrap_angle
-from formation_follower.sim.mpc import Constraints, MPCWeights, PointMassMPC
+from formation_follower.sim.mpc import Constraints, MPCWeights, PointMassMPC, _add
 
 
 def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -51,7 +51,7 @@ def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
             v = v.reshape(3)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r}: expected 3 numbers") from None
-    if not math.isfinite(v[0] + v[1] + v[2]):  # a NaN or an infinity makes the sum so
+    if not math.isfinite(_add(v)):  # a NaN or an infinity makes the sum so
         raise ValueError(f"{name}={tuple(v.tolist())}: not finite")
     return v
 
@@ -208,10 +208,14 @@ class PointMassUAV:
         self.dt_resolution = dt_resolution
         self.cache_size = max(1, int(cache_size))
         self._mpcs: OrderedDict[int, PointMassMPC] = OrderedDict()
+        self._last_key: int | None = None  # the key of the last mpc_for, and its MPC
+        self._last_mpc: PointMassMPC | None = None
 
     def mpc_for(self, dt: float) -> PointMassMPC:
         """The MPC whose first step is ``dt`` (s), rounded to ``dt_resolution``."""
         key = max(1, round(dt / self.dt_resolution))
+        if key == self._last_key:  # a loop's steady period
+            return self._last_mpc
         mpc = self._mpcs.get(key)
         if mpc is None:
             dt_first = key * self.dt_resolution
@@ -224,6 +228,7 @@ class PointMassUAV:
                 self._mpcs.popitem(last=False)
         else:
             self._mpcs.move_to_end(key)
+        self._last_key, self._last_mpc = key, mpc
         return mpc
 
     def step(

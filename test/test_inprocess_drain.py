@@ -1,0 +1,117 @@
+"""The ros mode's drain: readiness counted from the publications, against rcl waits.
+
+``InProcessRun.drain`` knows what is ready without an ``rcl`` wait (the due timers, then
+the subscriptions that publications reached). The second method is the drain that asks
+DDS before every round (``_drain_waiting``, what ``spin_once`` does): both must give the
+same callbacks and bit for bit the same run, also when a take finds nothing (the
+message not handed over yet) and the drain falls back to waiting.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from formation_follower.paths import config_dir
+from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.world import build_world
+
+SCENARIO = config_dir() / "scenarios" / "default.yaml"
+SETS = ["formation.size=3", "duration=3", "faults.drop_rate=0.1", "faults.latency=0.02"]
+
+
+def _run(cls, sets=SETS, prepare=None):
+    sc = load_scenario(SCENARIO, sets)
+    run = cls(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        if prepare is not None:
+            prepare(run)
+        log = run.run()
+    finally:
+        run.close()
+    return run, log
+
+
+def _assert_same(a, b) -> None:
+    for name in ("positions", "setpoint", "pixel_error", "target_estimate", "alive",
+                 "detected", "target"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.tobytes() == y.tobytes(), name
+    assert a.rejected == b.rejected
+
+
+@pytest.fixture(scope="module")
+def classes():
+    from formation_follower.nodes.inprocess import InProcessRun
+
+    class Waiting(InProcessRun):
+        """Every drain asks DDS what is ready (the rounds of spin_once)."""
+
+        def drain(self, patience: float = 5.0) -> int:
+            return self._drain_waiting(patience)
+
+    class Counted(InProcessRun):
+        """Counts the rcl waits."""
+
+        waits = 0
+
+        def _wait_ready(self, timeout_ns: int):
+            type(self).waits += 1
+            return super()._wait_ready(timeout_ns)
+
+    return InProcessRun, Waiting, Counted
+
+
+def test_counted_drain_is_the_waiting_drain(classes):
+    _, Waiting, Counted = classes
+    slow, ref = _run(Waiting)
+    fast, log = _run(Counted)
+    # the only difference allowed: the latched camera_info a follower gets when it joins
+    # (TRANSIENT_LOCAL, handed over by DDS on its own thread, once per follower)
+    assert abs(fast.callbacks - slow.callbacks) <= 3 and slow.callbacks > 7000
+    _assert_same(log, ref)
+    # one waiting drain at t = 0 (what the constructors published), none after it
+    assert Counted.waits <= 3
+
+
+class _LateHandle:
+    """A subscription handle whose every ``every``-th take finds nothing (the message
+    stays in DDS, as one not handed over yet)."""
+
+    def __init__(self, handle, every: int, counter: list) -> None:
+        self.handle, self.every, self.counter = handle, every, counter
+
+    def take_message(self, msg_type, raw):
+        self.counter[0] += 1
+        if self.counter[0] % self.every == 0:
+            self.counter[1] += 1
+            return None
+        return self.handle.take_message(msg_type, raw)
+
+
+def test_a_take_that_finds_nothing_falls_back_to_waiting(classes):
+    InProcessRun, Waiting, _ = classes
+    counter = [0, 0]
+
+    def late(run):
+        run._entities()
+        run._by_rank = [e if e[1] else (e[0], False, _LateHandle(e[2], 31, counter), e[3])
+                        for e in run._by_rank]
+
+    _, ref = _run(Waiting)
+    run, log = _run(InProcessRun, prepare=late)
+    assert counter[1] >= 100  # the fallback ran many times
+    _assert_same(log, ref)
+
+
+def test_kills_rebuild_the_counts(classes):
+    InProcessRun, Waiting, _ = classes
+    sets = ["formation.size=4", "duration=3", "faults.kill=[{uav: 2, at: 1.0}]"]
+    slow, ref = _run(Waiting, sets)
+    fast, log = _run(InProcessRun, sets)
+    assert abs(fast.callbacks - slow.callbacks) <= 4  # the latched camera_info, as above
+    _assert_same(log, ref)
+    assert not log.alive[-1, 1] and log.alive[-1, 0]
+    assert np.isfinite(log.positions[-1, 0]).all()
