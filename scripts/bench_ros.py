@@ -76,6 +76,14 @@ class LegacyRun(InProcessRun):
         with legacy_nodes():
             super().__init__(*args, **kwargs)
 
+    def _count(self, node) -> None:
+        super()._count(node)
+        for sub in node.subscriptions:  # the executor runs the callbacks: count them there
+            def callback(msg, _cb=sub.callback):
+                self.received += 1
+                _cb(msg)
+            sub.callback = callback
+
     def drain(self, patience: float = 5.0) -> int:
         from rclpy.executors import TimeoutException
 

@@ -139,7 +139,8 @@ class CameraSimulatorNode(FFNode):
         """(pos, quat, stamp) of a valid odometry, else None (dropped, counted, warned)."""
         stamp, _, pos, quat, _ = odometry_fields(msg)
         why = self.guard(kind, stamp, self.now(), pos + quat, stream)
-        if why is None and sum(c * c for c in quat) < 1e-6:
+        qx, qy, qz, qw = quat
+        if why is None and qx * qx + qy * qy + qz * qz + qw * qw < 1e-6:
             why = "zero quaternion"
             self.rejected[kind] += 1
         if why:

@@ -34,6 +34,7 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.parameter import Parameter
+from rclpy.publisher import Publisher
 from rclpy.time import Time
 from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
@@ -152,7 +153,8 @@ class InProcessRun:
             time.sleep(0.01)
 
     def _count(self, node) -> None:
-        """Count every publication (x its matched subscribers) and every delivery.
+        """Count every publication (x its matched subscribers); the drain counts every
+        message it takes (``received``).
 
         DDS hands messages over on its own threads: a pass that finds nothing ready
         does not prove that nothing is in flight. The drain waits until every
@@ -168,21 +170,24 @@ class InProcessRun:
                 typename, kind = UAV_TOPICS[parts[1]][1], UAV_TOPICS[parts[1]][3]
             uav = uav_index(parts[0]) if kind not in (None, "target") else 0
 
-            def publish(msg, _pub=pub, _raw=pub.publish, _k=kind, _u=uav, _t=topic,
-                        _n=typename):
-                matched = _pub.get_subscription_count()
+            # bytes go to the rcl publisher's own call (Publisher.publish and
+            # get_subscription_count wrap them in a type check and the handle's context,
+            # 0.5 us each), unless someone else wraps Publisher.publish (a benchmark)
+            direct = getattr(pub.publish, "__func__", None) is Publisher.publish
+
+            def publish(msg, _h=pub.handle, _raw=pub.publish, _k=kind, _u=uav, _t=topic,
+                        _n=typename, _direct=direct):
+                matched = _h.get_subscription_count()
                 self.expected += matched
                 if matched:
                     self._deliveries(_t, matched)
                 if _n is not None:
                     self._record(_t, _n, _k, _u, msg)
-                _raw(msg)
+                if _direct and type(msg) is bytes:
+                    _h.publish_raw(msg)
+                else:
+                    _raw(msg)
             pub.publish = publish
-        for sub in node.subscriptions:
-            def callback(msg, _cb=sub.callback):
-                self.received += 1
-                _cb(msg)
-            sub.callback = callback
 
     def _record(self, topic: str, typename: str, kind: str | None, uav: int, msg) -> None:
         """Record one publication: a message object or the CDR bytes the nodes pack."""
@@ -298,6 +303,7 @@ class InProcessRun:
                     due[rank] = left
                 else:
                     del due[rank]
+                self.received += 1
                 e.callback(taken[0])
                 ran += 1
         if self._blind or self.received < self.expected:
@@ -336,6 +342,7 @@ class InProcessRun:
                 else:
                     taken = handle.take_message(e.msg_type, e.raw)
                     if taken is not None:
+                        self.received += 1
                         e.callback(taken[0])
                         ran += 1
             if self.received >= self.expected:

@@ -100,7 +100,8 @@ class MpcTrackerNode(FFNode):
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        self.pub.publish(self._odometry(t, *pos, *quat, *vel))
+        # plain floats: struct packs them faster than numpy scalars
+        self.pub.publish(self._odometry(t, *pos.tolist(), *quat, *vel.tolist()))
 
 
 def main(args: list[str] | None = None) -> int:

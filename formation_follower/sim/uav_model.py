@@ -275,10 +275,16 @@ class PointMassUAV:
         goal_heading = _finite("goal_heading", goal_heading)
         if altitude is not None:
             goal[2] = _finite("ground_height", ground_height) + _finite("altitude", altitude)
-        a = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
-            state.position, state.velocity, goal)[0].copy()
-        position = state.position + state.velocity * dt + 0.5 * dt * dt * a
-        velocity = state.velocity + dt * a
+        ax, ay, az = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
+            state.position, state.velocity, goal)[0].tolist()
+        # in floats, per component the operations (and their order) of the array form
+        # p + v * dt + 0.5 * dt * dt * a, v + dt * a (TrackerBatch): the same numbers
+        px, py, pz = state.position.tolist()
+        vx, vy, vz = state.velocity.tolist()
+        h = 0.5 * dt * dt
+        position = np.array((px + vx * dt + h * ax, py + vy * dt + h * ay, pz + vz * dt + h * az))
+        velocity = np.array((vx + dt * ax, vy + dt * ay, vz + dt * az))
+        a = np.array((ax, ay, az))
         turn = wrap_angle(goal_heading - state.heading)
         limit = self.constraints.heading_rate * dt
         heading = wrap_angle(state.heading + min(limit, max(-limit, turn)))
