@@ -139,8 +139,9 @@ class InputBuffer:
         self.vel: dict[str, Sample] = {}
 
     # -- arrival ------------------------------------------------------------------
-    def _check(self, kind: str, stamp: float, now: float, values: tuple,
+    def _check(self, stamp: float, now: float, values: tuple,
                last: Sample | None) -> str | None:
+        """``check_sample`` against the stream's newest sample ``last``."""
         return check_sample(stamp, now, values, None if last is None else last.stamp,
                             self.delay_threshold)
 
@@ -155,7 +156,7 @@ class InputBuffer:
 
         Returns None when accepted, else the reason it was dropped.
         """
-        why = self._check("odometry", stamp, now, pos + quat + vel, self.own)
+        why = self._check(stamp, now, pos + quat + vel, self.own)
         if why is None and math.fsum(c * c for c in quat) < 1e-6:
             why = "zero quaternion"
         if why:
@@ -175,7 +176,7 @@ class InputBuffer:
 
     def add_detection(self, stamp: float, now: float, u: float, v: float) -> str | None:
         """A target detection (u, v), raw pixels, origin top-left."""
-        why = self._check("detection", stamp, now, (u, v), self.detection)
+        why = self._check(stamp, now, (u, v), self.detection)
         w, h = self.image_size
         if why is None and not (0.0 <= u < w and 0.0 <= v < h):
             why = f"pixel ({u:.1f}, {v:.1f}) outside the {w}x{h} image"
@@ -186,7 +187,7 @@ class InputBuffer:
 
     def add_height(self, stamp: float, now: float, h: float) -> str | None:
         """A range measurement: height above the ground under the UAV, metres."""
-        why = self._check("range", stamp, now, (h,), self.height)
+        why = self._check(stamp, now, (h,), self.height)
         if why is None and not h > 0.0:
             why = f"height {h} m is not positive"
         if why:
@@ -197,7 +198,9 @@ class InputBuffer:
     def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: tuple,
                                ) -> str | None:
         """A ring member's position, world frame, metres."""
-        why = self._check("neighbour_odometry", stamp, now, pos, self.odom.get(name))
+        last = self.odom.get(name)  # check_sample inlined: 100 Hz per ring member
+        why = check_sample(stamp, now, pos, None if last is None else last.stamp,
+                           self.delay_threshold)
         if why:
             return self._reject("neighbour_odometry", why)
         self.odom[name] = Sample(stamp, pos)
@@ -220,7 +223,7 @@ class InputBuffer:
     def add_neighbour_velocity(self, name: str, stamp: float, now: float, v: tuple,
                                ) -> str | None:
         """A ring member's shared predicted velocity (world frame, m/s)."""
-        why = self._check("predicted_velocity", stamp, now, v, self.vel.get(name))
+        why = self._check(stamp, now, v, self.vel.get(name))
         if why:
             return self._reject("predicted_velocity", why)
         self.vel[name] = Sample(stamp, (v[0], v[1]))

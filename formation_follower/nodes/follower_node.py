@@ -173,13 +173,16 @@ class FollowerNode(FFNode):
         return self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop
 
     def _on_neighbour_odometry(self, name: str, msg: Odometry | bytes) -> None:
-        if self._lost():
+        # 100 Hz per ring member: _lost, _frame_ok and _drop inlined
+        if self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop:
             return
         stamp, frame, pos = odometry_position(msg)
-        if not self._frame_ok("neighbour_odometry", frame, (self.frame_world, "map")):
+        if frame and frame != self.frame_world and not self._frame_ok(
+                "neighbour_odometry", frame, (self.frame_world, "map")):
             return
-        self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
-            name, stamp, self.now(), pos))
+        why = self.inputs.add_neighbour_odometry(name, stamp, self.now(), pos)
+        if why:  # already counted by the input buffer
+            self.rejects.warn("neighbour_odometry", why)
 
     def _on_neighbour_velocity(self, name: str, msg: TwistStamped | bytes) -> None:
         if self._lost():
