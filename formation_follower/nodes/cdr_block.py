@@ -81,12 +81,12 @@ def stamped_rows(layout: Layout, first: int, count: int, bufs: Sequence,
     if any(c != "d" for c in layout.fields[first:first + count]):
         raise ValueError(f"{layout.typename}: fields {first}..{first + count - 1} are not "
                          "all float64")
-    rows = np.empty((len(bufs), 1 + count))
     if not len(bufs):
-        return rows
+        return np.empty((0, 1 + count))
     block = _block(layout, first, count, bufs)
     if block is not None:
         return block
+    rows = np.empty((len(bufs), 1 + count))
     for k, msg in enumerate(bufs):
         stamp, _, values = read(msg)
         rows[k, 0] = stamp

@@ -54,8 +54,8 @@ class CountedDrain:
                 for n in self.nodes for p in n.publishers]
         deadline = time.monotonic() + timeout
         while True:
-            missing = [(p.topic_name, p.get_subscription_count(), k) for p, k in pubs
-                       if p.get_subscription_count() < k]
+            counts = [(p.topic_name, p.get_subscription_count(), k) for p, k in pubs]
+            missing = [c for c in counts if c[1] < c[2]]
             if not missing:
                 return
             if time.monotonic() > deadline:
@@ -129,8 +129,8 @@ class CountedDrain:
         last drain took every message, so the first round is the timers whose time has
         come (``is_timer_ready``); every later round is the subscriptions that
         publications since have reached (counted by the publishers' wrappers), one
-        message each. That saves the ``rcl`` wait of each round (100-250 us with the
-        ~200 entities of N = 12: ``scripts/bench_ros_floor.py``). When the count cannot be
+        message each. That saves the ``rcl`` wait of each round (15-80 us with something
+        ready, N = 3-12: ``scripts/bench_ros_floor.py``). When the count cannot be
         trusted (a subscriber outside the run, a message DDS has not handed over yet:
         a take that finds nothing), the rest is drained with waits
         (:meth:`_drain_waiting`). Returns how many callbacks ran.

@@ -37,7 +37,6 @@ from visualization_msgs.msg import MarkerArray
 from ..sim.recording import StreamRecorder
 from .cdr import (
     SERIALIZED,
-    odometry_fields,
     odometry_position,
     point_fields,
     pose_fields,
@@ -70,12 +69,14 @@ UAV_TOPICS = {
 }
 
 
-# stream kind -> (cdr reader of the message, how many of its fields the stream keeps)
-_STREAM_FIELDS = {
-    "detection": (point_fields, 3),  # PointStamped.point
-    "estimate": (point_fields, 3),
-    "reference": (pose_fields, 3),  # PoseStamped.pose.position
-    "velocity": (twist_fields, 2),  # TwistStamped.twist.linear x, y
+# stream kind -> (the message's layout, its reader, how many of its first fields the
+# stream keeps)
+_STREAMS = {
+    "odometry": (ODOMETRY, odometry_position, 3),  # Odometry.pose.pose.position
+    "detection": (POINT_STAMPED, point_fields, 3),  # PointStamped.point
+    "estimate": (POINT_STAMPED, point_fields, 3),
+    "reference": (POSE_STAMPED, pose_fields, 3),  # PoseStamped.pose.position
+    "velocity": (TWIST_STAMPED, twist_fields, 2),  # TwistStamped.twist.linear x, y
 }
 
 
@@ -86,22 +87,9 @@ def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
     ``estimate``: point [m, world]; ``reference``: pose.position [m, relative];
     ``velocity``: twist.linear x, y [m/s, world]. KeyError for another kind.
     """
-    if kind == "odometry":
-        stamp, _, pos, _, _ = odometry_fields(msg)
-        return stamp, pos
-    read, keep = _STREAM_FIELDS[kind]
+    _, read, keep = _STREAMS[kind]
     stamp, _, values = read(msg)
     return stamp, values[:keep]
-
-
-# stream kind -> (layout, its first field the stream keeps, reader of one message)
-_STREAM_LAYOUTS = {
-    "odometry": (ODOMETRY, odometry_position),
-    "detection": (POINT_STAMPED, point_fields),
-    "estimate": (POINT_STAMPED, point_fields),
-    "reference": (POSE_STAMPED, pose_fields),
-    "velocity": (TWIST_STAMPED, twist_fields),
-}
 
 
 def stream_rows(kind: str, msgs) -> np.ndarray:
@@ -113,8 +101,7 @@ def stream_rows(kind: str, msgs) -> np.ndarray:
         Stamp [s] and the values ``stream_sample`` gives, one row per message, in order
         (equal to it bit for bit; read as one block when the buffers share a layout).
     """
-    layout, read = _STREAM_LAYOUTS[kind]
-    keep = 3 if kind == "odometry" else _STREAM_FIELDS[kind][1]
+    layout, read, keep = _STREAMS[kind]
     return stamped_rows(layout, 0, keep, msgs, read)
 
 

@@ -40,7 +40,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from formation_follower.core.geometry import quat_from_euler, wrap_angle
-from formation_follower.sim.mpc import Constraints, MPCWeights, PointMassMPC, _add
+from formation_follower.sim.mpc import Constraints, MPCWeights, PointMassMPC
 
 
 def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
@@ -51,7 +51,7 @@ def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
             v = v.reshape(3)
     except (TypeError, ValueError):
         raise ValueError(f"{name}={value!r}: expected 3 numbers") from None
-    if not math.isfinite(_add(v)):  # a NaN or an infinity makes the sum so
+    if not math.isfinite(np.add.reduce(v)):  # a NaN or an infinity makes the sum so
         raise ValueError(f"{name}={tuple(v.tolist())}: not finite")
     return v
 
