@@ -115,3 +115,17 @@ def test_kills_rebuild_the_counts(classes):
     _assert_same(log, ref)
     assert not log.alive[-1, 1] and log.alive[-1, 0]
     assert np.isfinite(log.positions[-1, 0]).all()
+
+
+def test_rendered_images_through_the_detector_match_the_rendered_lockstep(classes):
+    """camera.render: the camera publishes images (message objects), the detector node
+    finds the target in them; the ros mode gives the rendered lockstep's run bit for bit
+    (the drain before the counted one did not: 0.025 m apart after 3 s)."""
+    from formation_follower.vision.loop import RenderedLockstepSim
+
+    InProcessRun, _, _ = classes
+    sets = ["formation.size=3", "duration=2", "camera.render=true"]
+    _, log = _run(InProcessRun, sets)
+    ref = RenderedLockstepSim(load_scenario(SCENARIO, sets)).run()
+    assert log.detected[5:].all()  # the detector sees the target
+    _assert_same(log, ref)
