@@ -166,7 +166,9 @@ class CountedDrain:
     def _drain_waiting(self, patience: float) -> int:
         """``drain`` with an ``rcl`` wait before every round: what is ready comes from DDS.
 
-        A round after which every published message has been taken is the last.
+        It ends when a wait finds nothing ready and every counted message has been taken
+        (not as soon as as many were taken as were counted: a message the counts did not
+        see, such as a latched one published before the run, would end it early).
         Raises RuntimeError when messages stay missing for ``patience`` seconds (a
         subscriber that cannot keep up, or a lost message).
         """
@@ -198,10 +200,6 @@ class CountedDrain:
                         self.received += 1
                         e.callback(taken[0])
                         ran += 1
-            if self.received >= self.expected:
-                # every message published so far was taken, and the clock stands still:
-                # no timer can have become ready, so a last (empty) wait would find nothing
-                break
         self._due.clear()  # everything published was taken
         self._blind = False
         return ran
