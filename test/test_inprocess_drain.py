@@ -129,3 +129,46 @@ def test_rendered_images_through_the_detector_match_the_rendered_lockstep(classe
     ref = RenderedLockstepSim(load_scenario(SCENARIO, sets)).run()
     assert log.detected[5:].all()  # the detector sees the target
     _assert_same(log, ref)
+
+
+def test_a_subscriber_in_another_participant_does_not_hold_the_run(classes):
+    """A bag recorder or a Foxglove bridge on the same domain subscribes to the run's
+    topics: it gets its copies from DDS; the run neither waits for it nor changes."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+
+    from formation_follower.nodes.common import SENSOR_QOS, FFNode
+
+    InProcessRun, Waiting, _ = classes
+    _, ref = _run(Waiting)
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    got = []
+    watcher = FFNode("watcher", context=ctx)
+    for topic in ("/uav1/odometry", "/target/odometry"):
+        watcher.create_subscription(Odometry, topic, got.append, SENSOR_QOS, raw=True)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(watcher)
+    try:
+        def matched(run):  # the run's publishers see the watcher (discovery is DDS's)
+            run._entities()
+            pubs = [p for n in run.nodes for p in n.publishers
+                    if p.topic_name in ("/uav1/odometry", "/target/odometry")]
+            for _ in range(1000):
+                extra = [p.get_subscription_count() - len(run._topic_ranks[p.topic_name])
+                         for p in pubs]
+                if min(extra) >= 1:
+                    break
+                ex.spin_once(timeout_sec=0.01)
+            assert min(extra) == 1, extra  # the watcher, beside the run's subscriptions
+        run, log = _run(InProcessRun, prepare=matched)
+        for _ in range(50):
+            ex.spin_once(timeout_sec=0.01)
+    finally:
+        ex.shutdown()
+        watcher.destroy_node()
+        rclpy.shutdown(context=ctx)
+    _assert_same(log, ref)
+    assert got  # the watcher received the run's odometry

@@ -20,8 +20,8 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 class CountedDrain:
     """The drain of a run whose nodes (``self.nodes``) live in one context.
 
-    The subclass wraps every publisher so that a publication adds
-    ``get_subscription_count()`` to ``expected`` and calls :meth:`_deliveries`, calls
+    The subclass wraps every publisher so that a publication calls :meth:`_deliveries`
+    with its ``get_subscription_count()``, calls
     :meth:`_await_matching` once the nodes are built, and :meth:`_forget_entities` when a
     node leaves.
 
@@ -38,7 +38,7 @@ class CountedDrain:
         # a publication the counts cannot follow: drain with waits (the nodes' constructors
         # published before the counting began)
         self._blind = True
-        self.expected = 0  # messages published x matched subscriptions
+        self.expected = 0  # messages published x the run's subscriptions they reach
         self.received = 0  # messages taken
 
     def _forget_entities(self) -> None:
@@ -93,14 +93,22 @@ class CountedDrain:
         return self._wait
 
     def _deliveries(self, topic: str, matched: int) -> None:
-        """A publication on ``topic`` reached ``matched`` subscriptions: count one message
-        due at each of ours (all of them must be ours, else the drain waits)."""
+        """A publication on ``topic`` reached ``matched`` subscriptions: one message is
+        due at each of the run's subscriptions on the topic.
+
+        Subscriptions beyond the run's (another process on the domain: a bag recorder, a
+        Foxglove bridge) get their copy from DDS and are not waited for. Fewer matches
+        than the run has subscriptions (matching still in progress) leave the count
+        unknown: the drain then waits (``expected`` grows by ``matched``, as a bound).
+        """
         if self._wait is None:
             self._entities()
         ranks = self._topic_ranks.get(topic, ())
-        if len(ranks) != matched:
-            self._blind = True  # a subscriber outside the run, or matching in progress
+        if matched < len(ranks):
+            self._blind = True
+            self.expected += matched
             return
+        self.expected += len(ranks)
         due = self._due
         for r in ranks:
             due[r] = due.get(r, 0) + 1

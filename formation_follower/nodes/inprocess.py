@@ -131,8 +131,8 @@ class InProcessRun(CountedDrain):
         self._await_matching()
 
     def _count(self, node) -> None:
-        """Count every publication (x its matched subscribers); the drain counts every
-        message it takes (``received``).
+        """Count every publication (x the run's subscriptions it reaches: ``expected``);
+        the drain counts every message it takes (``received``).
 
         DDS hands messages over on its own threads: a pass that finds nothing ready
         does not prove that nothing is in flight. The drain waits until every
@@ -156,7 +156,6 @@ class InProcessRun(CountedDrain):
             def publish(msg, _h=pub.handle, _raw=pub.publish, _k=kind, _u=uav, _t=topic,
                         _n=typename, _direct=direct):
                 matched = _h.get_subscription_count()
-                self.expected += matched
                 if matched:
                     self._deliveries(_t, matched)
                 if _n is not None:
