@@ -4,7 +4,9 @@
 floats for speed: each stage calls the public helper of formation, shaping, safety,
 thrust and velocity. Random ticks of every law and option, with neighbours and
 detections coming and going, must give bitwise the same outputs and states, so the
-fast step cannot drift from the helpers (and their tests) it stands for.
+fast step cannot drift from the helpers (and their tests) it stands for. The bookkeeping
+methods that were not inlined (``_neighbour``, the outlier gate, the target filter)
+are inherited, not copied.
 """
 
 from __future__ import annotations
@@ -33,7 +35,6 @@ from formation_follower.core.formation import (
     yaw_to_point,
 )
 from formation_follower.core.geometry import rotate2
-from formation_follower.core.kalman import ConstantVelocityKF
 from formation_follower.core.params import load_params_file
 from formation_follower.core.safety import geofence, keep_separation
 from formation_follower.core.shaping import clamp_length, deadband, mix, scale
@@ -133,24 +134,6 @@ class ReferenceCore(FollowerCore):
             intersection_kind=kind, shape_bad=bad, zeta=zeta)
 
     # -- pieces ------------------------------------------------------------------
-    def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
-                   dt: float) -> NeighbourInput | None:
-        """Optionally smooth (and predict) a neighbour with its Kalman filter."""
-        p, s = self.params, self.state
-        if not p.useNeighboursKalman:
-            return nb
-        kf = s.neighbour_kf.get(side)
-        if kf is None:
-            kf = s.neighbour_kf[side] = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.1)
-        if kf.initialised:
-            kf.predict(dt)
-        if nb is None:
-            return None
-        kf.update((own[0] + nb.rel[0], own[1] + nb.rel[1], own[2] + nb.rel[2]))
-        pos = kf.predicted_position(dt) if p.usePositionPrediction else kf.position
-        rel = (pos[0] - own[0], pos[1] - own[1], pos[2] - own[2])
-        return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
-
     def _measure(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
                  right: NeighbourInput | None):
         """The target term: (m, thrust in the heading frame, offset (r frame), world estimate)."""
@@ -198,36 +181,6 @@ class ReferenceCore(FollowerCore):
         m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
         a_h = exact_rule(ox, oy, m)  # (47)-(48)
         return m, a_h, rotate2(ox, oy, omega), estimate
-
-    def _is_outlier(self, estimate: Vec3, t: float) -> bool:
-        """The jump gate: an estimate implausibly far from the last accepted one.
-
-        A single bad pixel would otherwise become a bad setpoint (DESIGN.md section 5).
-        After ``maxOutlierRun`` rejections in a row the estimate is taken: the target did
-        move (or the last one was the wrong one).
-        """
-        p, s = self.params, self.state
-        last, t_last = s.last_target, s.last_target_t
-        if last is not None and t_last is not None and s.outlier_run < p.maxOutlierRun:
-            radius = p.targetGate + p.maxTargetSpeed * max(0.0, t - t_last)
-            if math.hypot(estimate[0] - last[0], estimate[1] - last[1]) > radius:
-                s.outlier_run += 1
-                self.rejected["outlier"] += 1
-                return True
-        s.outlier_run = 0
-        s.last_target_t = t
-        return False
-
-    def _filter_target(self, z: Vec3, t: float) -> Vec3:
-        s = self.state
-        kf = s.target_kf
-        if kf is None:
-            kf = s.target_kf = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.2)
-        if kf.initialised and s.target_t is not None:
-            kf.predict(max(0.0, t - s.target_t))
-        s.target_t = t
-        kf.update(z)
-        return kf.position
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
                         lost: bool) -> float:
