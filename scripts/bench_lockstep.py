@@ -23,7 +23,7 @@ Usage::
 and replays one UAV's follower steps alone and between tracker ticks.
 
 ``--write`` puts the table into docs/results.md (block ``performance_lockstep`` of
-section 9).
+section 9). ``FF_PACKAGE_ROOT=DIR`` times the package of an unpacked older tree.
 """
 
 from __future__ import annotations
@@ -38,7 +38,9 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
+#: FF_PACKAGE_ROOT=DIR times formation_follower from DIR (an unpacked ``git archive`` of
+#: an older commit, for before/after numbers); the scenario stays ROOT's.
+sys.path.insert(0, os.environ.get("FF_PACKAGE_ROOT") or str(ROOT))
 
 from formation_follower.sim.lockstep import LockstepSim  # noqa: E402
 from formation_follower.sim.scenario import load_scenario  # noqa: E402
