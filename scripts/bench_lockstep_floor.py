@@ -106,15 +106,16 @@ def count_ops(sim: LockstepSim, captured: list[list], every: int) -> list[int]:
     cores = [FollowerCore(a.core.params) for a in sim.agents]
     ticks = min(len(c) for c in captured)
     counts = []
+    counter = OpCounter(CORE)  # one counter: each module's statements parsed once
     for k in range(ticks):
         for core, inputs in zip(cores, captured, strict=True):
             if k % every:
                 core.step(inputs[k])
                 continue
-            counter = OpCounter(CORE)
+            before = counter.ops
             with counter:
                 core.step(inputs[k])
-            counts.append(counter.ops)
+            counts.append(counter.ops - before)
     return counts
 
 
@@ -167,7 +168,7 @@ def ops_bound(n: int, duration: float, every: int) -> tuple[str, dict]:
          f"{data['float_step_between_us_median']:.1f}"),
         (f"operations per step, mean (min-max; {len(counts)} steps counted)",
          f"{ops:.0f} ({min(counts)}-{max(counts)})"),
-        *((f"one numpy call on ({n},) arrays, at its fastest: `{k}`, us", f"{v:.2f}")
+        *((f"numpy on ({n},) arrays, at its fastest: `{k}`, us", f"{v:.2f}")
           for k, v in costs.items()),
         (f"a control tick of {n} UAVs in floats ({n} x median step), us", f"{per_tick_float:.0f}"),
         ("a vectorised tick, at least (operations x cheapest call), us",

@@ -114,9 +114,9 @@ class OpCounter:
                 line, key = frame.f_lineno, id(frame)
                 span = self._last.get(key)
                 entry = _table.get(line)
-                if entry is not None and not (span is not None and span[0] < line <= span[1]
-                                              or span is not None and span[0] == line
-                                              and span[1] > line):
+                # inside the multi-line statement being run: a continuation, not a start
+                inside = span is not None and span[0] <= line <= span[1] and span[0] != span[1]
+                if entry is not None and not inside:
                     self.ops += entry[0]
                     self.statements += 1
                     self._last[key] = (line, entry[1])

@@ -79,7 +79,7 @@ def test_counter_follows_the_executed_lines(module):
     with c:
         assert mod.f(-3.0, 4.0)[0] == -5.0
     assert c.ops == 18  # the branch adds -r
-    assert sys.gettrace() is None or sys.gettrace() is not c._global  # the tracer is removed
+    assert sys.gettrace() != c._global  # the tracer is removed on leaving
 
 
 def test_counter_ignores_code_outside_its_root(module, tmp_path_factory):
