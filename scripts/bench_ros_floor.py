@@ -91,6 +91,7 @@ from ros_floor_tables import (  # noqa: E402
     in_place_table,
     ops_table,
     parts_table,
+    roles_table,
     type_table,
     wait_table,
 )
@@ -157,7 +158,9 @@ def measure_size(n: int, duration: float, domain: int) -> tuple[dict, CountingRu
         "tracker_s": sum(run.tracker_ns) / NS,
         "publish_s": sum(all_pub) / NS, "publish_us": median_us(all_pub),
         "publish_us_by_type": {k: median_us(v) for k, v in run.publish_ns.items()},
-        "tracker_us": median_us(run.tracker_ns)}
+        "tracker_us": median_us(run.tracker_ns),
+        "sub_cb_by_role": {r: [run.role_calls[r], run.role_ns[r] / NS]
+                           for r in sorted(run.role_calls)}}
     row = {"N": n, "duration": duration, "lockstep_s": statistics.median(lock),
            "lockstep_all_s": lock, "ros_s": ros_wall, "ros_cpu_s": ros_cpu,
            "callbacks": callbacks, "ratio": ros_wall / statistics.median(lock),
@@ -259,6 +262,7 @@ def main() -> int:
         r["tracker_s"] = r["tracker_ticks"] * tick_us * 1e-6
         r["floor_ratio"] = r["floor"]["total_s"] / r["lockstep_s"]
         r["floor_work_ratio"] = (r["floor"]["total_s"] + r["tracker_s"]) / r["lockstep_s"]
+        r["take_us"] = ops["Odometry BE5"]["take_raw"] if "Odometry BE5" in ops else 0.0
 
     print()
     print(f"`python scripts/bench_ros_floor.py --sizes {args.sizes} --duration "
@@ -296,6 +300,14 @@ def main() -> int:
     print("\nIn the instrumented run (in place; timer callbacks include their publishes; "
           "the rest: takes, the drain loop, /clock, the instrumentation):\n")
     print(in_place_table(rows))
+    print("\nThe subscription callbacks of the instrumented run by node and topic (*other*: "
+          "a topic of another namespace; the take before each callback not included). "
+          "*ros without it*: the plain run's seconds minus the followers' callbacks for "
+          "the ring members' odometry, as if they cost nothing but their takes; *also without "
+          "the takes*: minus one raw Odometry take each as well (the probe's median), as "
+          "if the messages were not received at all (both generous: the instrumented "
+          "callbacks are dearer than plain ones):\n")
+    print(roles_table(rows))
     benchutil.write_json(args.json, {
         "command": " ".join(sys.argv), "domain": domain, "reps": args.reps,
         "timerslack_ns": slack,

@@ -39,6 +39,10 @@ class CountingRun(InProcessRun):
         self.tracker_ns: list[int] = []
         self.timer_cb_ns = 0
         self.sub_cb_ns = 0
+        # "Node class: own|other topic" -> callbacks, ns (``other``: another namespace's
+        # topic, e.g. a ring member's odometry at a follower)
+        self.role_calls: Counter = Counter()
+        self.role_ns: Counter = Counter()
         self.record_ns = 0  # publish wrappers (the ros mode's recording, ours), rclpy's excluded
         self.set_time_ns = 0
         super().__init__(*args, **kwargs)
@@ -73,14 +77,20 @@ class CountingRun(InProcessRun):
                 self.publish_ns[_k].append(dt)
                 self.record_ns -= dt
             pub.publish = publish
+        space = node.get_namespace().rstrip("/")
         for sub in node.subscriptions:
             key = (self._key(sub.msg_type, sub.qos_profile), bool(sub.raw))
+            whose = "own" if space and sub.topic_name.startswith(space + "/") else "other"
+            role = f"{type(node).__name__}: {whose} {sub.topic_name.rsplit('/', 1)[-1]}"
 
-            def callback(msg, _cb=sub.callback, _k=key):
+            def callback(msg, _cb=sub.callback, _k=key, _role=role):
                 self.takes[_k] += 1
                 t0 = clock()
                 _cb(msg)
-                self.sub_cb_ns += clock() - t0
+                dt = clock() - t0
+                self.sub_cb_ns += dt
+                self.role_calls[_role] += 1
+                self.role_ns[_role] += dt
             sub.callback = callback
         kind = type(node).__name__
         for tmr in node.timers:

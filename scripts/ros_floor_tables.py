@@ -125,3 +125,28 @@ def in_place_table(rows: list[dict]) -> str:
     return benchutil.md_table(head, out)
 
 
+
+
+#: The role of the followers' callbacks for the ring members' odometry (100 Hz each)
+RING_ODOMETRY = "FollowerNode: other odometry"
+
+
+def roles_table(rows: list[dict]) -> str:
+    """Subscription callbacks by role, and the ros run without the ring odometry's:
+    without its callbacks, and without their takes too (``take_us``: one raw take)."""
+    head = ["N", "node: topic", "callbacks per sim s", "s", "us per callback",
+            "ros s", "ros without it s", "ratio without it", "also without the takes s",
+            "ratio"]
+    out = []
+    for r in rows:
+        roles = r["in_place"]["sub_cb_by_role"]
+        for role, (calls, sec) in sorted(roles.items(), key=lambda kv: -kv[1][1]):
+            extra = ["", "", "", "", ""]
+            if role == RING_ODOMETRY:
+                left = r["ros_s"] - sec
+                bare = left - calls * r["take_us"] * 1e-6
+                extra = [f(r["ros_s"]), f(left), f(left / r["lockstep_s"], 1), f(bare),
+                         f(bare / r["lockstep_s"], 1)]
+            out.append([r["N"], role, f(calls / r["duration"], 0), f(sec, 3),
+                        f(1e6 * sec / calls, 1) if calls else "-", *extra])
+    return benchutil.md_table(head, out, "rl" + "r" * 8)

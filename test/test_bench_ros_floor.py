@@ -66,3 +66,21 @@ def test_transport_floor_sums_the_counts():
     assert got["total_s"] == pytest.approx(got["publish_s"] + got["take_s"] + got["wait_s"]
                                            + got["timer_s"])
     assert got["missing"] == ["C"]
+
+
+def test_roles_table_takes_the_ring_odometry_off_the_plain_run():
+    """By hand: 1.86 s plain run minus 0.188 s of ring-odometry callbacks, over 0.271 s."""
+    from ros_floor_tables import RING_ODOMETRY, roles_table
+
+    row = {"N": 12, "duration": 10.0, "ros_s": 1.86, "lockstep_s": 0.271, "take_us": 1.7,
+           "in_place": {"sub_cb_by_role": {RING_ODOMETRY: [48000, 0.188],
+                                           "FollowerNode: own odometry": [12000, 0.086]}}}
+    lines = roles_table([row]).splitlines()
+    ring = next(line for line in lines if RING_ODOMETRY in line)
+    cells = [c.strip() for c in ring.strip("|").split("|")]
+    # and without 48000 takes at 1.7 us: 1.672 - 0.0816 = 1.5904 s, 5.87x
+    assert cells == ["12", RING_ODOMETRY, "4800", "0.188", "3.9", "1.86", "1.67", "6.2",
+                     "1.59", "5.9"]
+    own = next(line for line in lines if "own odometry" in line)
+    assert [c.strip() for c in own.strip("|").split("|")][2:5] == ["1200", "0.086", "7.2"]
+    assert lines.index(ring) < lines.index(own)  # the dearest role first
