@@ -49,6 +49,12 @@ calls the nodes make today (``publish(msg)`` or ``publish(bytes)``, as each publ
 was made, the take each subscription asks for, the message construction or the CDR
 packing of ``nodes/cdr.py``), against the ros mode's wall time.
 
+The last table splits the instrumented run's subscription callbacks by node and topic
+(own namespace or another's) and bounds the nodes' interface: the plain ros run minus the
+followers' callbacks for their ring members' odometry (as if those cost nothing but
+their takes), and minus one raw take each as well (as if the messages were not received
+at all).
+
 The machine is shared (2 cores, other jobs): the load averages before and after are
 printed with each row; the numbers are medians but still noisy.
 
