@@ -132,14 +132,13 @@ def breakdown(n: int, duration: float) -> tuple[str, dict]:
     """Where a lockstep run of the scenario's own settings spends its time.
 
     Each part of ``PARTS`` is wrapped by a timer (about 0.2 us per call added, so the
-    total is a little above an unwrapped run); "rest" is the loop itself. Then the
-    follower steps of one UAV are replayed, in a tight loop and with the trackers'
-    numpy tick in between (4 per control tick, as in the run): the same step costs
-    more inside the run than alone (caches shared with the rest of the work).
+    total is a little above an unwrapped run); "rest" is the loop itself. Then every
+    UAV's follower steps are replayed round robin, alone and with the trackers' numpy
+    ticks in between (4 per control tick, as in the run; ``bench_lockstep_floor``).
     """
     import importlib
 
-    from formation_follower.core.follower import FollowerCore
+    from bench_lockstep_floor import capture_inputs, replay_floats
 
     acc: dict[str, list] = {}
     saved = []
@@ -160,16 +159,7 @@ def breakdown(n: int, duration: float) -> tuple[str, dict]:
         setattr(cls, name, timed)
     sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration:g}"])
     sim = LockstepSim(sc)
-    captured = []
-    a0 = sim.agents[0]
-    assemble = a0.inputs.assemble
-
-    def capture(t):
-        inp = assemble(t)
-        if inp is not None:
-            captured.append(inp)
-        return inp
-    a0.inputs.assemble = capture
+    captured = capture_inputs(sim)
     try:
         t0 = time.perf_counter()
         sim.run()
@@ -191,23 +181,13 @@ def breakdown(n: int, duration: float) -> tuple[str, dict]:
                 f"| {100 * (wall - top) / wall:.0f} % | | |")
     rows.append(f"| **whole run (timed parts)** | {wall:.3f} | 100 % | | |")
 
-    def replay(between: bool) -> float:
-        core, ns = FollowerCore(a0.core.params), []
-        tt = duration
-        for inp in captured:
-            if between:
-                for _ in range(4):
-                    tt += 0.01
-                    sim.batch.tick(tt)
-            c0 = time.perf_counter_ns()
-            core.step(inp)
-            ns.append(time.perf_counter_ns() - c0)
-        return statistics.median(ns) / 1e3
-    alone, mixed = replay(False), replay(True)
+    alone = statistics.median(replay_floats(sim, captured))
+    mixed = statistics.median(replay_floats(sim, captured, between=4))
     inside = acc["  of it: FollowerCore.step"]
-    note = (f"FollowerCore.step of uav{a0.index}, replayed: {alone:.1f} us median alone, "
-            f"{mixed:.1f} us with the trackers' tick in between; inside the run "
-            f"{1e6 * inside[1] / inside[0]:.1f} us on average (all UAVs).")
+    note = (f"FollowerCore.step, every UAV's steps replayed round robin: {alone:.1f} us "
+            f"median alone, {mixed:.1f} us with the trackers' 4 ticks before each control "
+            f"tick; inside the run {1e6 * inside[1] / inside[0]:.1f} us on average (with "
+            "the timers' wrappers).")
     return "\n".join(rows) + "\n\n" + note, {"wall_s": wall, "parts": acc,
                                                 "replay_alone_us": alone,
                                                 "replay_between_us": mixed}

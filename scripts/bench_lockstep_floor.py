@@ -5,7 +5,7 @@
    of every UAV are captured from a run of the thesis scenario (its own settings) and
    replayed: (a) in plain floats, one ``FollowerCore.step`` per UAV, as the simulator
    runs them (median per step; again with the trackers' numpy ticks in between, as in
-   the run); (b) under an operation counter
+   the run; and as timed inside the run itself); (b) under an operation counter
    (``scripts/lockstep_ops.py``), which counts the operators and math calls of the lines
    each step executes. A vectorised step (one numpy call per elementwise operation on
    (N,) arrays) needs at least that many numpy calls per control tick; times the cost
@@ -60,9 +60,31 @@ def scenario(n: int, duration: float):
     return load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration:g}"])
 
 
-def capture(n: int, duration: float) -> tuple[LockstepSim, list[list]]:
-    """Run the scenario; every UAV's assembled follower inputs, in tick order."""
+def capture(n: int, duration: float) -> tuple[LockstepSim, list[list], list[float]]:
+    """Run the scenario; every UAV's assembled follower inputs, in tick order, and the us
+    of each ``FollowerCore.step`` inside the run (only the step timed)."""
     sim = LockstepSim(scenario(n, duration))
+    captured = capture_inputs(sim)
+    ns: list[int] = []
+    clock = time.perf_counter_ns
+    for a in sim.agents:
+        def timed(inp, dt=None, _step=a.core.step):
+            t0 = clock()
+            out = _step(inp, dt)
+            ns.append(clock() - t0)
+            return out
+        a.core.step = timed
+    try:
+        sim.run()
+    finally:
+        for a in sim.agents:
+            del a.core.step
+    return sim, captured, [x / 1e3 for x in ns]
+
+
+def capture_inputs(sim: LockstepSim) -> list[list]:
+    """Make ``sim`` keep every UAV's assembled follower inputs (one list per UAV, filled
+    in tick order as it runs)."""
     captured: list[list] = []
     for a in sim.agents:
         inputs: list = []
@@ -74,8 +96,7 @@ def capture(n: int, duration: float) -> tuple[LockstepSim, list[list]]:
                 _out.append(inp)
             return inp
         a.inputs.assemble = wrapped
-    sim.run()
-    return sim, captured
+    return captured
 
 
 def replay_floats(sim: LockstepSim, captured: list[list], between: int = 0) -> list[float]:
@@ -144,7 +165,7 @@ def ufunc_costs(n: int, calls: int = 20000) -> dict[str, float]:
 
 def ops_bound(n: int, duration: float, every: int) -> tuple[str, dict]:
     """Part 1 (see the module docstring): the table and the numbers."""
-    sim, captured = capture(n, duration)
+    sim, captured, inside_us = capture(n, duration)
     step_us = replay_floats(sim, captured)
     mixed_us = replay_floats(sim, captured, between=4)
     counts = count_ops(sim, captured, every)
@@ -157,15 +178,22 @@ def ops_bound(n: int, duration: float, every: int) -> tuple[str, dict]:
     data = {"n": n, "steps": len(step_us), "float_step_us_median": t_float,
             "float_step_us_p90": float(np.percentile(step_us, 90)),
             "float_step_between_us_median": statistics.median(mixed_us),
+            "inside_run_us_median": statistics.median(inside_us),
             "ops_mean": ops, "ops_min": min(counts), "ops_max": max(counts),
             "ops_steps": len(counts), "ufunc_us": costs,
             "per_tick_float_us": per_tick_float, "per_tick_vector_bound_us": per_tick_vector,
             "break_even_n": per_tick_vector / t_float}
+    # against the steps as they cost inside the run: the most vectorising could save
+    per_tick_inside = n * data["inside_run_us_median"]
+    data["most_saved_s"] = max(0.0, per_tick_inside - per_tick_vector) * (
+        len(step_us) / n) * 1e-6
     rows = [
         ("follower steps replayed (all UAVs, real inputs)", f"{len(step_us)}"),
         ("one step in floats, median / p90 us", f"{t_float:.1f} / {data['float_step_us_p90']:.1f}"),
         ("the same with the trackers' 4 ticks before each control tick, median us",
          f"{data['float_step_between_us_median']:.1f}"),
+        ("the same steps inside the run (only the step timed), median us",
+         f"{data['inside_run_us_median']:.1f}"),
         (f"operations per step, mean (min-max; {len(counts)} steps counted)",
          f"{ops:.0f} ({min(counts)}-{max(counts)})"),
         *((f"numpy on ({n},) arrays, at its fastest: `{k}`, us", f"{v:.2f}")
@@ -174,6 +202,8 @@ def ops_bound(n: int, duration: float, every: int) -> tuple[str, dict]:
         ("a vectorised tick, at least (operations x cheapest call), us",
          f"{per_tick_vector:.0f}"),
         ("N at which the bound equals N float steps", f"{data['break_even_n']:.0f}"),
+        (f"the most it could save in the run: ({n} x the step inside the run - the bound) "
+         "x control ticks, s", f"{data['most_saved_s']:.3f}"),
     ]
     return md_table(("quantity", "value"), rows, "lr"), data
 

@@ -95,7 +95,9 @@ def test_counter_ignores_code_outside_its_root(module, tmp_path_factory):
 def test_the_follower_step_is_counted():
     """A real step runs some hundred operations (the bench's vectorisation bound)."""
     floor = _load("bench_lockstep_floor")
-    sim, captured = floor.capture(3, 1.0)
+    sim, captured, inside = floor.capture(3, 1.0)
+    assert len(inside) == sum(len(c) for c in captured) and min(inside) > 0.0
+    assert "step" not in vars(sim.agents[0].core)  # the timer is removed after the run
     counts = floor.count_ops(sim, captured, every=5)
     assert len(counts) >= 3 * (len(captured[0]) // 5)
     assert 100 < sum(counts) / len(counts) < 2000
