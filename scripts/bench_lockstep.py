@@ -20,7 +20,7 @@ Usage::
     python scripts/bench_lockstep.py --breakdown 12 [--write]
 
 ``--breakdown N`` times the parts of one run (trackers, cameras, followers, delivery, log)
-and replays one UAV's follower steps alone and between tracker ticks.
+and replays every UAV's follower steps, alone and between tracker ticks.
 
 ``--write`` puts the table into docs/results.md (block ``performance_lockstep`` of
 section 9). ``FF_PACKAGE_ROOT=DIR`` times the package of an unpacked older tree.

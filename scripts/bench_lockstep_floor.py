@@ -8,10 +8,10 @@
    the run; and as timed inside the run itself); (b) under an operation counter
    (``scripts/lockstep_ops.py``), which counts the operators and math calls of the lines
    each step executes. A vectorised step (one numpy call per elementwise operation on
-   (N,) arrays) needs at least that many numpy calls per control tick; times the cost
-   of the cheapest numpy call on (N,) arrays (``np.add(a, b, out=c)``, measured here at
-   its fastest),
-   that is a lower bound on its cost, to compare with N float steps.
+   (N,) arrays) needs at least that many numpy calls per control tick. Times the cost of
+   the cheapest numpy call on (N,) arrays (``np.add(a, b, out=c)`` and others, each at
+   its fastest here), that is a lower bound on its cost, to compare with N float steps
+   (replayed, and as they cost inside the run).
 2. ``--split``: could one run use both cores? The run with N UAVs in one process against
    two runs with N / 2 UAVs each, started together in two processes (each alone too).
    A run split over two processes would do at least the work of its half and exchange
