@@ -1,0 +1,41 @@
+"""Argument checks shared by the core and the models: one home for each rule.
+
+Each returns the value as a float, or raises ``ValueError`` with one line that
+names the argument, its value and the rule it broke.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+__all__ = ["finite", "nonneg", "positive"]
+
+
+def finite(name: str, value: object) -> float:
+    """Return ``value`` as a float; ``ValueError`` unless it is a finite real number."""
+    if isinstance(value, bool) or not isinstance(value, (numbers.Real, str)):
+        raise ValueError(f"{name} {value!r}: not a number")
+    try:
+        v = float(value)
+    except ValueError:
+        raise ValueError(f"{name} {value!r}: not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"{name} {value!r}: must be finite")
+    return v
+
+
+def positive(name: str, value: object) -> float:
+    """Return ``value`` as a float; ``ValueError`` unless finite and > 0."""
+    v = finite(name, value)
+    if not v > 0.0:
+        raise ValueError(f"{name} {value!r}: must be finite and > 0")
+    return v
+
+
+def nonneg(name: str, value: object) -> float:
+    """Return ``value`` as a float; ``ValueError`` unless finite and >= 0."""
+    v = finite(name, value)
+    if not v >= 0.0:
+        raise ValueError(f"{name} {value!r}: must be finite and >= 0")
+    return v
