@@ -32,7 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from formation_follower.core.camera import CameraIntrinsics, CameraModel  # noqa: E402
+from formation_follower.core.camera import CameraModel  # noqa: E402
+from formation_follower.core.camera_intrinsics import CameraIntrinsics  # noqa: E402
 from formation_follower.core.follower import (  # noqa: E402
     FollowerCore,
     FollowerInputs,
@@ -40,7 +41,11 @@ from formation_follower.core.follower import (  # noqa: E402
 )
 from formation_follower.core.geometry import quat_from_euler, quat_to_matrix  # noqa: E402
 from formation_follower.core.inputs import InputBuffer  # noqa: E402
-from formation_follower.core.params import load_params_file  # noqa: E402
+
+try:  # the module of today's tree; the old tree (run back to back) had it in core.params
+    from formation_follower.core.params_file import load_params_file  # noqa: E402
+except ImportError:
+    from formation_follower.core.params import load_params_file  # noqa: E402
 from formation_follower.sim.camera_sim import CameraSimConfig, CameraSimulator  # noqa: E402
 from formation_follower.sim.terrain import FlatTerrain  # noqa: E402
 

@@ -78,7 +78,7 @@ def builders() -> dict[str, Callable[[float], object]]:
     from rosgraph_msgs.msg import Clock
     from sensor_msgs.msg import Range
 
-    from formation_follower.core.camera import CameraIntrinsics
+    from formation_follower.core.camera_intrinsics import CameraIntrinsics
     from formation_follower.nodes.camera_simulator_node import camera_info_msg
     from formation_follower.nodes.common import (
         fill_odometry,

@@ -20,7 +20,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from formation_follower.core.camera import CameraIntrinsics
+from formation_follower.core.camera_intrinsics import CameraIntrinsics
 from formation_follower.core.follower import (
     FollowerCore,
     FollowerInputs,
@@ -28,7 +28,7 @@ from formation_follower.core.follower import (
     NeighbourInput,
 )
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.params import load_params_file
+from formation_follower.core.params_file import load_params_file
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 A = 6.0

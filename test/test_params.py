@@ -18,9 +18,9 @@ from formation_follower.core.params import (
     SPEC_BY_NAME,
     FollowerParams,
     ParameterError,
-    load_params_file,
     make_params,
 )
+from formation_follower.core.params_file import load_params_file
 from formation_follower.tools.params_cli import main as params_cli
 
 ROOT = Path(__file__).resolve().parents[1]

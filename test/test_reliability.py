@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
-from formation_follower.core.params import load_params_file
+from formation_follower.core.params_file import load_params_file
 from formation_follower.core.safety import geofence, keep_separation
 from formation_follower.paths import config_dir
 from formation_follower.sim.lockstep import LockstepSim

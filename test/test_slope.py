@@ -7,7 +7,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_follower.core.camera import CameraIntrinsics, CameraModel, CameraMount
+from formation_follower.core.camera import CameraModel
+
+from formation_follower.core.camera_intrinsics import CameraIntrinsics
+
+from formation_follower.core.camera_mount import CameraMount
 from formation_follower.core.slope import plane_normal, slope_corrected_target
 
 

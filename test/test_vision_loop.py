@@ -10,7 +10,11 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Image
 
-from formation_follower.core.camera import CameraIntrinsics, CameraModel, CameraMount
+from formation_follower.core.camera import CameraModel
+
+from formation_follower.core.camera_intrinsics import CameraIntrinsics
+
+from formation_follower.core.camera_mount import CameraMount
 from formation_follower.core.geometry import quat_from_euler
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
 from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS

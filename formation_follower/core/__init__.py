@@ -1,19 +1,5 @@
-"""The ROS-free control core: everything the thesis computes, no rclpy.
+"""The ROS-free control core: everything the thesis computes, no rclpy (and no cv2 at import).
 
-Import the pieces from their modules (``formation_follower.core.follower`` ...);
-this package only names them.
+Import each name from the module that defines it (``formation_follower.core.follower``,
+``formation_follower.core.params`` ...): this package re-exports nothing.
 """
-
-from .follower import FollowerCore, FollowerInputs, FollowerOutput, NeighbourInput
-from .params import FollowerParams, ParameterError, load_params_file, make_params
-
-__all__ = [
-    "FollowerCore",
-    "FollowerInputs",
-    "FollowerOutput",
-    "FollowerParams",
-    "NeighbourInput",
-    "ParameterError",
-    "load_params_file",
-    "make_params",
-]

@@ -15,7 +15,7 @@ Layout: ``CameraIntrinsics`` (57)-(58) is in ``core.camera_intrinsics``, ``Camer
 (36) and ``R_C_CV`` (37) in ``core.camera_mount``, and the lens distortion and
 undistortion (``CameraModel.distort_pixels``, ``CameraModel.undistort_pixels``) in
 ``core.camera_distortion``; this module holds ``CameraModel``, its projection and
-reprojection, and every one of those names is importable from here.
+reprojection.
 """
 
 from __future__ import annotations
@@ -29,11 +29,9 @@ from formation_follower.core.geometry import matrix_to_euler
 
 from .camera_distortion import LensDistortion
 from .camera_intrinsics import CameraIntrinsics
-from .camera_intrinsics import _check_intrinsics as _check_intrinsics
-from .camera_intrinsics import _readonly as _readonly
 from .camera_mount import R_C_CV, CameraMount
 
-__all__ = ["R_C_CV", "CameraIntrinsics", "CameraModel", "CameraMount", "LensDistortion"]
+__all__ = ["CameraModel"]
 
 
 class CameraModel(LensDistortion):

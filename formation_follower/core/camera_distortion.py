@@ -8,11 +8,11 @@ Thesis 4.4: the raw image of the calibrated camera is distorted by the plumb_bob
 
 ``LensDistortion`` is a base class of ``core.camera.CameraModel`` (it reads the
 model's ``intrinsics``), so these are methods of the camera model, with no extra call.
+OpenCV is imported only by ``undistort_pixels``: importing the core needs no cv2.
 """
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 
 from .camera_intrinsics import CameraIntrinsics
@@ -88,6 +88,8 @@ class LensDistortion:
         ins = self.intrinsics
         if not ins.has_distortion or uv.shape[0] == 0:
             return uv.copy()
+        import cv2  # here only: the rest of the core runs without OpenCV
+
         criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, int(max_iter), eps_px)
         out = cv2.undistortPoints(uv.reshape(-1, 1, 2), ins.K, ins.D, P=ins.K, criteria=criteria)
         return out.reshape(-1, 2)

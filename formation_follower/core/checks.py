@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import numbers
 
-__all__ = ["finite", "nonneg", "positive"]
+__all__ = ["finite", "nonneg", "point", "positive"]
 
 
 def finite(name: str, value: object) -> float:
@@ -39,3 +39,12 @@ def nonneg(name: str, value: object) -> float:
     if not v >= 0.0:
         raise ValueError(f"{name} {value!r}: must be finite and >= 0")
     return v
+
+
+def point(name: str, p: object) -> tuple[float, float]:
+    """Return ``p`` as an ``(x, y)`` float tuple; ``ValueError`` unless two finite numbers."""
+    try:
+        x, y = p  # type: ignore[misc]
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} {p!r}: not a 2-D point (x, y)") from None
+    return finite(f"{name} x", x), finite(f"{name} y", y)

@@ -16,6 +16,10 @@ and one tick (25 Hz):
 5. deadband (33), beta (27), exponential filter (31), the length bound;
 6. the heading rule (20)-(22) (or an alternative) scaled by gamma.
 
+Each stage calls the one function that computes its equations (velocity, thrust,
+intersection, shape_verification, shaping, safety, yaw_rules): the step reads in the
+order of the thesis and holds no arithmetic of its own.
+
 Frames: inputs in the world frame (ENU); the setpoint is relative to the UAV
 with world axes (frame ``uav<i>/relative``); the heading frame is the level
 body frame (docs/architecture.md).
@@ -25,26 +29,23 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
-from math import atan2, cos, hypot, pi, sin, sqrt
 
-from .camera import CameraIntrinsics, CameraModel, CameraMount
-from .formation import (
-    _TANGENT_REL,
-    DISJOINT,
-    INTERSECTION,
-    NONE,
-    SINGLE,
-    ShapeHysteresis,
-    circumradius,
-)
-from .geometry import TWO_PI, rotate2
+from .camera import CameraModel
+from .camera_intrinsics import CameraIntrinsics
+from .camera_mount import CameraMount
+from .formation import circumradius
+from .geometry import rotate2
+from .intersection import closer_intersection
 from .kalman import ConstantVelocityKF
 from .params import FollowerParams
-from .safety import keep_separation
-from .shaping import ExponentialFilter, mix
+from .safety import geofence, keep_separation
+from .shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
+from .shaping import ExponentialFilter, clamp_length, deadband, scale
 from .slope import slope_corrected_target
+from .target_memory import TargetMemory
 from .thrust import exact_rule, magnitude, sign_rule
-from .velocity import ThrustHistory
+from .velocity import ThrustHistory, agree_velocity, candidate_point, candidate_velocity, limit_speed
+from .yaw_rules import heading_change, yaw_formation_centre, yaw_neighbours_midpoint, yaw_to_point
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -144,15 +145,16 @@ class FollowerState:
     history: ThrustHistory
     filt: ExponentialFilter
     hysteresis: ShapeHysteresis
+    target: TargetMemory
     v_prev: Vec2 = (0.0, 0.0)
     last_t: float | None = None
-    last_target: Vec3 | None = None
-    target_kf: ConstantVelocityKF | None = None
-    target_t: float | None = None
-    last_target_t: float | None = None
-    outlier_run: int = 0
     neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)
     ticks: int = 0
+
+    @property
+    def last_target(self) -> Vec3 | None:
+        """The last accepted target estimate, world frame, metres."""
+        return self.target.last
 
 
 def default_camera(params: FollowerParams,
@@ -161,28 +163,6 @@ def default_camera(params: FollowerParams,
     mount = CameraMount(t=(params.cx, params.cy, params.cz), roll=params.croll,
                         pitch=params.cpitch, yaw=params.cyaw)
     return CameraModel(intrinsics or CameraIntrinsics.thesis_default(), mount)
-
-
-class _Flat:
-    """The parameters as plain attributes, for the hot path.
-
-    ``FollowerParams`` answers every ``params.key`` through ``__getattr__`` (a Python
-    call per lookup, a few dozen per step); this snapshot is a plain instance dict,
-    rebuilt whenever the core's parameters change.
-    """
-
-    def __init__(self, params: FollowerParams) -> None:
-        self.__dict__.update(params.values)
-        self.law = params.law
-        self.dt = params.dt
-        self.d_left = params.d_left
-        self.d_right = params.d_right
-        self.sigma_inv = params.sigma_inv
-        self.geofence_box = (params.geofenceMinX, params.geofenceMaxX, params.geofenceMinY,
-                             params.geofenceMaxY)
-        n = params.formationSize
-        self.ideal_centre = ((circumradius(n, params.defaultDistance) if n >= 3
-                              else params.defaultDistance), 0.0)
 
 
 _NOT_SEEN = (None, (0.0, 0.0), None, None)  # _measure: no usable target term
@@ -197,44 +177,23 @@ class FollowerCore:
         Validated parameters (thesis keys).
     camera : CameraModel, optional
         The camera (intrinsics from camera_info); the thesis camera by default.
-
-    ``step`` is written out in plain floats (the helpers of formation, shaping, safety,
-    thrust and velocity inlined, their arithmetic unchanged): test/test_follower_reference.py
-    checks that it returns bitwise what the composition of those helpers returns.
+    rejected : Counter, optional
+        Where the outlier gate counts its rejections (shared with the input buffer).
     """
 
     def __init__(self, params: FollowerParams, camera: CameraModel | None = None,
                  rejected: Counter | None = None) -> None:
         self.params = params
         self.camera = camera or default_camera(params)
-        self.state = self._fresh_state()
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
-
-    @property
-    def params(self) -> FollowerParams:
-        """The parameters (assigning new ones refreshes the hot path's snapshot)."""
-        return self._params
-
-    @params.setter
-    def params(self, params: FollowerParams) -> None:
-        self._params = params
-        self._p = _Flat(params)
-
-    @property
-    def camera(self) -> CameraModel:
-        """The camera model."""
-        return self._camera
-
-    @camera.setter
-    def camera(self, camera: CameraModel) -> None:
-        self._camera = camera
-        self._principal = (camera.intrinsics.cx, camera.intrinsics.cy)
+        self.state = self._fresh_state()
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
         p = self.params
         return FollowerState(history=ThrustHistory(p.tau_a), filt=ExponentialFilter(
-            p.expFiltConst), hysteresis=ShapeHysteresis(p.distanceTimeout))
+            p.expFiltConst), hysteresis=ShapeHysteresis(p.distanceTimeout),
+            target=TargetMemory(self.rejected))
 
     def reset(self) -> None:
         """Forget every memory (a simulation reset or a backwards time jump)."""
@@ -262,9 +221,10 @@ class FollowerCore:
         None when the optical axis never meets the target plane ahead (a camera not
         tilted down, or the plane less than -cz below the UAV).
         """
-        p = self._p
+        p = self.params
         if p.idealTarget == "formation_centre":
-            return p.ideal_centre
+            n = p.formationSize
+            return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
         try:
             x, y, _ = self.camera.ideal_point(h)
         except ValueError:
@@ -282,142 +242,77 @@ class FollowerCore:
         dt : float, optional
             Delta_k, seconds; defaults to 1 / rate.
         """
-        p, s = self._p, self.state
+        p, s = self.params, self.state
         dt = p.dt if dt is None else dt
-        t = inp.t
-        if s.last_t is not None and t < s.last_t:
+        if s.last_t is not None and inp.t < s.last_t:
             self.reset()  # time ran backwards: a simulation reset
             s = self.state
-        s.last_t = t
+        s.last_t = inp.t
         s.ticks += 1
-        omega = inp.yaw
-        own = inp.position
-        left, right = inp.left, inp.right
-        if p.useNeighboursKalman:
-            left = self._neighbour("left", left, own, dt)
-            right = self._neighbour("right", right, own, dt)
+        omega, own = inp.yaw, inp.position
+        left = self._neighbour("left", inp.left, own, dt)
+        right = self._neighbour("right", inp.right, own, dt)
 
-        # ---- 1. the target measurement
+        # ---- 1. the target measurement: m, the thrust a (heading frame), the offset
         h_ground = inp.height if (p.useLASER and inp.height is not None) else p.formationAltitude
-        h = h_ground - p.supposedInitialHeight
-        m, a_h, offset_r, estimate = self._measure(inp, h, left, right)
+        m, a_h, offset_r, estimate = self._measure(inp, h_ground - p.supposedInitialHeight,
+                                                   left, right)
         sees = m is not None
 
-        # ---- 2. thrust to the world frame (7) and candidate velocity (8)-(11), (32)
-        c, sn = cos(omega), sin(omega)
-        ax, ay = a_h
-        awx, awy = c * ax - sn * ay, sn * ax + c * ay  # (7)
-        hist = s.history
-        bx, by = abs(awx), abs(awy)
-        hist._abs.append((bx, by))
-        old = hist._abs[0] if len(hist._abs) == hist.tau_a + 1 else (0.0, 0.0)
-        adx, ady = bx - old[0], by - old[1]  # (8)-(9)
-        vpx, vpy = s.v_prev
-        alpha = p.alpha
-        vx = alpha * awx + vpx if adx > 0.0 else vpx  # (10)
-        vy = alpha * awy + vpy if ady > 0.0 else vpy  # (11)
-        v_max = p.maxVelocity
-        speed = hypot(vx, vy)
-        if speed <= v_max:
-            v_cand = (vx, vy)
-        else:
-            k = v_max / speed  # (32)
-            v_cand = (vx * k, vy * k)
+        # ---- 2. thrust to the world frame (7), derivative (8)-(9), candidate v' (10)-(11)
+        a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
+        a_dot = s.history.push(a_w[0], a_w[1])  # (8)-(9)
+        v_cand = limit_speed(candidate_velocity(a_w, a_dot, s.v_prev, p.alpha),
+                             p.maxVelocity)  # (10)-(11), (32)
         shared = v_cand if sees else None
 
         # ---- 3. agreement (12)-(13), candidate point (23)
-        v_l = left.predicted_velocity if left is not None else None
-        v_r = right.predicted_velocity if right is not None else None
-        if v_l is not None and v_r is not None:
-            v = (0.5 * (v_l[0] + v_r[0]), 0.5 * (v_l[1] + v_r[1]))  # (12)
-        elif v_l is not None:
-            v = v_l  # (13)
-        elif v_r is not None:
-            v = v_r
-        else:
-            v = shared
+        v = agree_velocity(left.predicted_velocity if left else None,
+                           right.predicted_velocity if right else None, shared)
         if v is not None:
-            speed = hypot(v[0], v[1])
-            if not speed <= v_max:
-                k = v_max / speed  # (32)
-                v = (v[0] * k, v[1] * k)
+            v = limit_speed(v, p.maxVelocity)  # (32)
             s.v_prev = v
-            x_c = (v[0] * dt, v[1] * dt)  # (23)
         else:
             s.v_prev = inp.velocity if inp.velocity is not None else (0.0, 0.0)
-            x_c = (0.0, 0.0)
+        x_c = candidate_point(v, dt)  # (23)
 
-        # ---- 4. formation: intersection (24), verification (16)-(18)/(34)
-        c_l = (left.rel[0], left.rel[1]) if left is not None else None
-        c_r = (right.rel[0], right.rel[1]) if right is not None else None
-        p_c, kind = _closer_intersection(x_c, c_l, p.d_left, c_r, p.d_right)  # (24), 2.2.7
-        xi, yi = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
-        zeta_l = hypot(xi - c_l[0], yi - c_l[1]) - p.d_left if c_l is not None else None  # (16)
-        zeta_r = hypot(xi - c_r[0], yi - c_r[1]) - p.d_right if c_r is not None else None  # (17)
-        bad = False
-        if c_l is not None or c_r is not None:
-            eps = float(p.distanceThreshold)
-            if p.intersectionRule == "original":  # (18)
-                bad = not ((zeta_l is None or zeta_l < eps) and (zeta_r is None or zeta_r < eps))
-            else:  # (34)
-                bad = ((zeta_l is not None and abs(zeta_l) > eps)
-                       or (zeta_r is not None and abs(zeta_r) > eps))
-        hyst = s.hysteresis  # 2.2.5
-        t_f = float(t)
-        hyst._t_last = t_f
-        if bad:
-            hyst._t_bad = t_f
-            follow_p = True
-        else:
-            follow_p = hyst._t_bad is not None and t_f - hyst._t_bad <= hyst.timeout
+        # ---- 4. formation: intersection (24), verification (16)-(18)/(34), choice (26)/(49)
+        c_l = (left.rel[0], left.rel[1]) if left else None
+        c_r = (right.rel[0], right.rel[1]) if right else None
+        p_c, kind = closer_intersection(x_c, c_l, p.d_left, c_r, p.d_right, own=(0.0, 0.0))
+        own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
+        zeta = shape_errors(own_ref, c_l, c_r, p.d_left, p.d_right)
+        bad = shape_is_bad(zeta[0], zeta[1], p.distanceThreshold, p.intersectionRule)
+        follow_p = s.hysteresis.update(bad, inp.t)  # 2.2.5
+        x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
+                                   p.formationShapeWeight)
 
-        law = p.law
-        if law == "mixing":
-            x_r = mix(offset_r if sees else None, p_c, p.formationShapeWeight, 1.0)  # (49)-(51)
-            mode = "mixing" if (sees or p_c is not None) else "hold"
-        elif v is not None and (not follow_p or p_c is None):  # no point: target
-            x_r, mode = x_c, "target"  # (26), first case
-        elif p_c is not None:
-            x_r, mode = p_c, "intersection"  # (26), second case
-        else:
-            x_r, mode = (0.0, 0.0), "hold"  # 2.2.7: stay in place
+        # ---- 5. shaping: deadband (33), beta (27), exponential filter (31)
+        x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))
+        # ---- 6. safety, then the length bound last (a UAV far outside the geofence is
+        # sent back at most maxSetpoint per tick)
+        x_r = self._safety(x_r, inp, [c for c in (c_l, c_r) if c is not None])
+        x_r = clamp_length(x_r, p.maxSetpoint)
 
-        # ---- 5. shaping: (33), (27), (31), bound
-        if m is not None and abs(m) < p.noDoZone:
-            x_r = (0.0, 0.0)  # (33)
-        beta = p.beta
-        x0, x1 = beta * x_r[0], beta * x_r[1]  # (27) / the beta of (49)
-        filt = s.filt
-        q = filt.q
-        y0, y1 = filt.y
-        filt.y = (q * x0 + (1.0 - q) * y0, q * x1 + (1.0 - q) * y1)  # (31)
-        x0, x1 = filt.y
-        # safety: the geofence, the neighbours' safety circles, then the length bound last
-        # (a UAV far outside the box is sent back at most maxSetpoint per tick)
-        o0, o1 = own[0], own[1]
-        box = p.geofence_box
-        x0 = min(max(o0 + x0, box[0]), box[1]) - o0
-        x1 = min(max(o1 + x1, box[2]), box[3]) - o1
-        if p.safetyDistance > 0.0:
-            x0, x1 = keep_separation((x0, x1), [c for c in (c_l, c_r) if c is not None],
-                                     p.safetyDistance)
-        n = hypot(x0, x1)
-        limit = p.maxSetpoint
-        if not n <= limit:
-            k = limit / n
-            x0, x1 = x0 * k, x1 * k
-
-        # ---- 6. heading
+        # ---- 7. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
-        # positional (the fields in order): a keyword call costs more, at every tick
-        return FollowerOutput((x0, x1, 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad,
-                              (zeta_l, zeta_r))
+        return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
+                              kind, bad, zeta)
 
-    # -- pieces ------------------------------------------------------------------
+    # -- stages ------------------------------------------------------------------
+    def _safety(self, x: Vec2, inp: FollowerInputs, neighbours: list[Vec2]) -> Vec2:
+        """The safety stage: the geofence box, then the neighbours' safety circles.
+
+        ``x`` and ``neighbours`` are relative to the UAV, world axes, metres.
+        """
+        p = self.params
+        x = geofence(x, (inp.position[0], inp.position[1]), p.geofence_box)
+        return keep_separation(x, neighbours, p.safetyDistance)
+
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:
         """Optionally smooth (and predict) a neighbour with its Kalman filter."""
-        p, s = self._p, self.state
+        p, s = self.params, self.state
         if not p.useNeighboursKalman:
             return nb
         kf = s.neighbour_kf.get(side)
@@ -434,12 +329,15 @@ class FollowerCore:
 
     def _measure(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
                  right: NeighbourInput | None):
-        """The target term: (m, thrust in the heading frame, offset (r frame), world estimate)."""
-        p, s = self._p, self.state
+        """The target term: (m, thrust in the heading frame, offset (r frame), world estimate).
+
+        ``h`` is the height above the target plane, metres.
+        """
+        p, s = self.params, self.state
         if inp.pixel is None or h <= 0.0:
             return _NOT_SEEN
         u, v = inp.pixel
-        cam = self._camera
+        cam = self.camera
         if p.undistortTarget:
             (u, v), = cam.undistort_pixels(((u, v),))
             u, v = float(u), float(v)
@@ -455,21 +353,17 @@ class FollowerCore:
             x_t = slope_corrected_target(x_t, l_h, r_h, h, origin=origin) or x_t  # (52)-(56)
         estimate = None
         if x_t is not None:
-            c, sn = cos(yaw_img), sin(yaw_img)
-            xt0, xt1 = x_t[0], x_t[1]
-            estimate = (img_pos[0] + (c * xt0 - sn * xt1), img_pos[1] + (sn * xt0 + c * xt1),
-                        img_pos[2] + x_t[2])
-            if self._is_outlier(estimate, inp.t):
+            rx, ry = rotate2(x_t[0], x_t[1], yaw_img)
+            estimate = (img_pos[0] + rx, img_pos[1] + ry, img_pos[2] + x_t[2])
+            estimate = s.target.accept(estimate, inp.t, p)  # the jump gate, the filter
+            if estimate is None:
                 return _NOT_SEEN
-            if p.useTargetKalman:
-                estimate = self._filter_target(estimate, inp.t)
             # the target relative to the UAV now, heading frame
             rx, ry = estimate[0] - own[0], estimate[1] - own[1]
-            c, sn = cos(-omega), sin(-omega)
-            x_t = (c * rx - sn * ry, sn * rx + c * ry, estimate[2] - own[2])
-            s.last_target = estimate
+            x_t = rotate2(rx, ry, -omega) + (estimate[2] - own[2],)
         if p.law == "original":
-            ex, ey = u - self._principal[0], v - self._principal[1]  # centred error, 2.1.3
+            intr = cam.intrinsics
+            ex, ey = u - intr.cx, v - intr.cy  # centred error, 2.1.3
             m = magnitude(ex, ey, p.sigma_inv)  # (1)
             return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
         if x_t is None:
@@ -479,39 +373,7 @@ class FollowerCore:
             return None, (0.0, 0.0), None, estimate
         ox, oy = x_t[0] - ideal[0], x_t[1] - ideal[1]  # offset from the ideal relative position
         m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
-        a_h = exact_rule(ox, oy, m)  # (47)-(48)
-        c, sn = cos(omega), sin(omega)
-        return m, a_h, (c * ox - sn * oy, sn * ox + c * oy), estimate
-
-    def _is_outlier(self, estimate: Vec3, t: float) -> bool:
-        """The jump gate: an estimate implausibly far from the last accepted one.
-
-        A single bad pixel would otherwise become a bad setpoint (DESIGN.md section 5).
-        After ``maxOutlierRun`` rejections in a row the estimate is taken: the target did
-        move (or the last one was the wrong one).
-        """
-        p, s = self._p, self.state
-        last, t_last = s.last_target, s.last_target_t
-        if last is not None and t_last is not None and s.outlier_run < p.maxOutlierRun:
-            radius = p.targetGate + p.maxTargetSpeed * max(0.0, t - t_last)
-            if hypot(estimate[0] - last[0], estimate[1] - last[1]) > radius:
-                s.outlier_run += 1
-                self.rejected["outlier"] += 1
-                return True
-        s.outlier_run = 0
-        s.last_target_t = t
-        return False
-
-    def _filter_target(self, z: Vec3, t: float) -> Vec3:
-        s = self.state
-        kf = s.target_kf
-        if kf is None:
-            kf = s.target_kf = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.2)
-        if kf.initialised and s.target_t is not None:
-            kf.predict(max(0.0, t - s.target_t))
-        s.target_t = t
-        kf.update(z)
-        return kf.position
+        return m, exact_rule(ox, oy, m), rotate2(ox, oy, omega), estimate  # (47)-(48)
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
                         lost: bool) -> float:
@@ -520,72 +382,17 @@ class FollowerCore:
         While neither this UAV nor its neighbours see the target (``lost``), it turns
         towards the last target estimate it had; with no neighbours it always does.
         """
-        p, s = self._p, self.state
+        p, s = self.params, self.state
         psi = None
-        tgt = s.last_target
+        tgt = s.target.last
         if c_l is not None and c_r is not None and not (lost and tgt is not None):
-            rule = p.yawRule
-            if rule == "neighbours_midpoint":
-                sx, sy = 0.5 * (c_l[0] + c_r[0]), 0.5 * (c_l[1] + c_r[1])  # (20)-(21)
-                if sx != 0.0 or sy != 0.0:
-                    psi = atan2(sy, sx)  # (22)
-            elif rule == "formation_centre":
-                cx, cy = c_l[0] - c_r[0], c_l[1] - c_r[1]
-                if cx != 0.0 or cy != 0.0:
-                    psi = atan2(-cx, cy)  # the chord L - R turned by -90 deg
+            if p.yawRule == "neighbours_midpoint":
+                psi = yaw_neighbours_midpoint(c_l, c_r)  # (20)-(22)
+            elif p.yawRule == "formation_centre":
+                psi = yaw_formation_centre(c_l, c_r)
         if psi is None and tgt is not None:
-            px, py = tgt[0] - own[0], tgt[1] - own[1]
-            if px != 0.0 or py != 0.0:
-                psi = atan2(py, px)
+            psi = yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
         if psi is None:
             return 0.0
-        dpsi = p.yawDifferenceConstant * ((psi - omega + pi) % TWO_PI - pi)  # gamma wrap(.)
-        mh = p.maxHeadingChange
-        return max(-mh, min(mh, dpsi))
-
-
-def _closer_intersection(candidate: Vec2, c_L: Vec2 | None, d_L: float, c_R: Vec2 | None,
-                         d_R: float) -> tuple[Vec2 | None, str]:
-    """``formation.closer_intersection(candidate, c_L, d_L, c_R, d_R, own=(0, 0))`` on
-    trusted floats (finite, d > 0): the same arithmetic without the argument checks."""
-    if c_L is not None and c_R is not None and c_L == c_R:
-        d_L = 0.5 * (d_L + d_R)
-        c_R = None
-    if c_L is None and c_R is None:
-        return None, NONE
-    if c_L is None or c_R is None:
-        (cx, cy), d = (c_L, d_L) if c_L is not None else (c_R, d_R)
-        ex, ey = 0.0 - cx, 0.0 - cy  # single_neighbour_point towards the UAV (2.2.7)
-        norm = hypot(ex, ey)
-        if norm == 0.0:
-            return None, NONE
-        return (cx + d * ex / norm, cy + d * ey / norm), SINGLE
-    qx, qy = candidate
-    x1, y1 = c_L
-    x2, y2 = c_R
-    r1, r2 = d_L, d_R
-    # circle_intersections (15)/(24)
-    dx, dy = x2 - x1, y2 - y1
-    d = hypot(dx, dy)
-    if d != 0.0:
-        ux, uy = dx / d, dy / d
-        if r1 <= r2:
-            sx, sy, r_s, r_b, ex, ey = x1, y1, r1, r2, ux, uy
-        else:
-            sx, sy, r_s, r_b, ex, ey = x2, y2, r2, r1, -ux, -uy
-        a = (d * d + (r_s - r_b) * (r_s + r_b)) / (2.0 * d)
-        h2 = (r_s - a) * (r_s + a)
-        tol = _TANGENT_REL * r_s * (d + r_b + r_s)
-        if h2 >= -tol:
-            bx, by = sx + a * ex, sy + a * ey
-            if h2 <= tol:
-                return (bx, by), INTERSECTION
-            h = sqrt(h2)
-            p1 = (bx + h * uy, by - h * ux)
-            p2 = (bx - h * uy, by + h * ux)
-            # (15)/(24) p = argmin ||x - x_g^c|| over the intersections
-            e1 = (p1[0] - qx) ** 2 + (p1[1] - qy) ** 2
-            e2 = (p2[0] - qx) ** 2 + (p2[1] - qy) ** 2
-            return (p2 if e2 < e1 else p1), INTERSECTION
-    s = d_L / (d_L + d_R)
-    return (x1 + (x2 - x1) * s, y1 + (y2 - y1) * s), DISJOINT
+        dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
+        return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))

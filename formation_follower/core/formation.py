@@ -1,4 +1,4 @@
-"""Formation geometry: the regular polygon and the ring; the formation functions by name.
+"""Formation geometry: the regular polygon (2.1.1) and the ring (2.1.2).
 
 Thesis sections 2.1.1-2.1.6 and 2.2.2-2.2.7, equations (15)-(22), (24), (28)-(30)
 and (34), with the decisions of DESIGN.md section 5.
@@ -16,8 +16,7 @@ These functions run on the 25 Hz control path: plain floats and tuples, no numpy
 Layout: this module holds the polygon (2.1.1) and ring (2.1.2) geometry; the
 intersection rule (15)/(24) and its fall-backs are in ``core.intersection``, the shape
 verification (16)-(19), (29)-(30), (34) and its hysteresis in ``core.shape_verification``,
-the yaw rules (20)-(22) and the heading change in ``core.yaw_rules``, and the point types
-and argument checks in ``core.points``. Every one of those names is importable from here.
+the yaw rules (20)-(22) and the heading change in ``core.yaw_rules``.
 """
 
 from __future__ import annotations
@@ -25,59 +24,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from formation_follower.core.geometry import wrap_angle
+from .checks import point, positive
+from .geometry import Pose2, wrap_angle
 
-from .intersection import _TANGENT_REL as _TANGENT_REL
-from .intersection import (
-    DISJOINT,
-    INTERSECTION,
-    NONE,
-    SINGLE,
-    circle_intersections,
-    closer_intersection,
-    single_neighbour_point,
-)
-from .points import Point, Pose2, _point, _positive
-from .shape_verification import (
-    RULE_NAIVE,
-    RULE_ORIGINAL,
-    SHAPE_RULES,
-    ShapeHysteresis,
-    shape_errors,
-    shape_is_bad,
-)
-from .yaw_rules import (
-    heading_change,
-    yaw_formation_centre,
-    yaw_neighbours_midpoint,
-    yaw_to_point,
-)
-
-__all__ = [
-    "DISJOINT",
-    "INTERSECTION",
-    "NONE",
-    "RULE_NAIVE",
-    "RULE_ORIGINAL",
-    "SHAPE_RULES",
-    "SINGLE",
-    "Point",
-    "Pose2",
-    "ShapeHysteresis",
-    "circle_intersections",
-    "circumradius",
-    "closer_intersection",
-    "heading_change",
-    "polygon_side",
-    "regular_polygon",
-    "ring_neighbours",
-    "shape_errors",
-    "shape_is_bad",
-    "single_neighbour_point",
-    "yaw_formation_centre",
-    "yaw_neighbours_midpoint",
-    "yaw_to_point",
-]
+__all__ = ["circumradius", "polygon_side", "regular_polygon", "ring_names", "ring_neighbours"]
 
 
 # ----------------------------------------------------------------------------- checks
@@ -109,7 +59,7 @@ def circumradius(n: int, side: float) -> float:
         R = a / (2 sin(pi / n)), metres.
     """
     _count(n, 2)
-    a = _positive("polygon side", side)
+    a = positive("polygon side", side)
     return a / (2.0 * math.sin(math.pi / n))
 
 
@@ -129,7 +79,7 @@ def polygon_side(n: int, radius: float) -> float:
         a = 2 R sin(pi / n), metres.
     """
     _count(n, 2)
-    r = _positive("polygon radius", radius)
+    r = positive("polygon radius", radius)
     return 2.0 * r * math.sin(math.pi / n)
 
 
@@ -169,8 +119,8 @@ def regular_polygon(
         in the frame of ``centre``.
     """
     _count(n, 1)
-    a = _positive("polygon side", side)
-    cx, cy = _point("polygon centre", centre)
+    a = positive("polygon side", side)
+    cx, cy = point("polygon centre", centre)
     phase = float(phase)
     if not math.isfinite(phase):
         raise ValueError(f"polygon phase {phase!r}: not finite")

@@ -15,6 +15,10 @@ import math
 import numpy as np
 
 TWO_PI = 2.0 * math.pi
+# A 2-D point (x, y), metres, and a 2-D pose (x, y, yaw), metres and radians about z,
+# in one common frame (the world frame or a UAV's relative frame r).
+Point = tuple[float, float]
+Pose2 = tuple[float, float, float]
 
 
 def wrap_angle(angle: float) -> float:

@@ -10,9 +10,9 @@ either the world frame (ENU) or a UAV's relative frame ``r`` (origin at the UAV,
 axes). Ring order as in ``core.formation``: on the counter-clockwise ring the left
 neighbour L of UAV i is i-1, the right one R is i+1.
 
-These functions run on the 25 Hz control path: plain floats and tuples, no numpy.
-``core.follower`` inlines ``closer_intersection`` (and uses ``_TANGENT_REL`` and the case
-names); ``test/test_follower_reference.py`` checks the two bitwise.
+These functions run on the 25 Hz control path: plain floats and tuples, no numpy, and
+no argument checks: the caller passes finite numbers and positive distances (the
+follower's inputs are checked by ``core.inputs``, its distances by ``core.params``).
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from .points import Point, _point, _positive
+from .geometry import Point
 
 INTERSECTION = "intersection"
 DISJOINT = "disjoint"
@@ -29,7 +29,7 @@ NONE = "none"
 
 # Tangency tolerance on h^2 (h: half the chord), in units of r_s (d + r_b + r_s), the
 # size of its rounding error: below it the two points differ only by rounding noise.
-_TANGENT_REL = 4.0 * 2.220446049250313e-16
+TANGENT_REL = 4.0 * 2.220446049250313e-16
 
 __all__ = [
     "DISJOINT",
@@ -52,7 +52,7 @@ def circle_intersections(
     c1, c2 : (float, float)
         Centres, metres, in one common frame.
     r1, r2 : float
-        Radii, metres, >= 0.
+        Radii, metres, >= 0 (finite).
 
     Returns
     -------
@@ -64,14 +64,8 @@ def circle_intersections(
         do not meet, one lies inside the other, or they are concentric
         (including identical circles).
     """
-    x1, y1 = _point("circle centre c1", c1)
-    x2, y2 = _point("circle centre c2", c2)
-    r1 = float(r1)
-    r2 = float(r2)
-    if not (math.isfinite(r1) and r1 >= 0.0):
-        raise ValueError(f"circle radius r1 {r1!r}: must be finite and >= 0")
-    if not (math.isfinite(r2) and r2 >= 0.0):
-        raise ValueError(f"circle radius r2 {r2!r}: must be finite and >= 0")
+    x1, y1 = c1
+    x2, y2 = c2
     dx = x2 - x1
     dy = y2 - y1
     d = math.hypot(dx, dy)
@@ -88,7 +82,7 @@ def circle_intersections(
     # distance from c_s to the chord along c_s -> c_b: a = (d^2 + r_s^2 - r_b^2) / (2 d)
     a = (d * d + (r_s - r_b) * (r_s + r_b)) / (2.0 * d)
     h2 = (r_s - a) * (r_s + a)  # half chord squared, r_s^2 - a^2
-    tol = _TANGENT_REL * r_s * (d + r_b + r_s)
+    tol = TANGENT_REL * r_s * (d + r_b + r_s)
     if h2 < -tol:
         return ()
     bx = sx + a * ex
@@ -120,9 +114,8 @@ def single_neighbour_point(c: Sequence[float], d: float, own: Sequence[float]) -
     (x, y) or None
         The point, metres; ``None`` when ``own`` coincides with ``c`` (no direction).
     """
-    cx, cy = _point("neighbour position", c)
-    ox, oy = _point("own position", own)
-    d = _positive("neighbour distance", d)
+    cx, cy = c
+    ox, oy = own
     ex = ox - cx
     ey = oy - cy
     norm = math.hypot(ex, ey)
@@ -140,6 +133,8 @@ def closer_intersection(
     own: Sequence[float] | None = None,
 ) -> tuple[Point | None, str]:
     """Intersection rule (15)/(24) with the fall-backs of DESIGN.md section 5.
+
+    The one computation of (15) and (24) (circle_intersections gives the candidates).
 
     Cases, named by the returned string:
 
@@ -180,10 +175,9 @@ def closer_intersection(
     have_L = c_L is not None
     have_R = c_R is not None
     if have_L and have_R and tuple(c_L) == tuple(c_R):
-        d_mean = 0.5 * (_positive("left distance d_L", d_L) + _positive("right distance d_R", d_R))
+        d_L = 0.5 * (d_L + d_R)
         c_R = None
         have_R = False
-        d_L = d_mean
     if not have_L and not have_R:
         return None, NONE
     if not (have_L and have_R):
@@ -193,11 +187,9 @@ def closer_intersection(
             raise ValueError("own position None: needed for the single-neighbour point")
         p = single_neighbour_point(c, d, ref)
         return (p, SINGLE) if p is not None else (None, NONE)
-    d_L = _positive("left distance d_L", d_L)
-    d_R = _positive("right distance d_R", d_R)
     if candidate is None:
         raise ValueError("candidate None: needed to choose between the intersections")
-    qx, qy = _point("candidate point", candidate)
+    qx, qy = candidate
     points = circle_intersections(c_L, d_L, c_R, d_R)
     if len(points) == 2:
         p1, p2 = points
@@ -207,7 +199,7 @@ def closer_intersection(
         return (p2 if e2 < e1 else p1), INTERSECTION
     if len(points) == 1:
         return points[0], INTERSECTION
-    lx, ly = _point("left neighbour c_L", c_L)
-    rx, ry = _point("right neighbour c_R", c_R)
+    lx, ly = c_L
+    rx, ry = c_R
     s = d_L / (d_L + d_R)
     return (lx + (rx - lx) * s, ly + (ry - ly) * s), DISJOINT

@@ -26,24 +26,12 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .checks import nonneg, positive
+
 __all__ = ["CHI2_999", "ConstantVelocityKF"]
 
 # chi-square 99.9 % quantiles by degrees of freedom (gate thresholds)
 CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266}
-
-
-def _nonneg(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v >= 0.0):
-        raise ValueError(f"{name} {value!r}: must be finite and >= 0")
-    return v
-
-
-def _positive(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v > 0.0):
-        raise ValueError(f"{name} {value!r}: must be finite and > 0")
-    return v
 
 
 class ConstantVelocityKF:
@@ -96,12 +84,12 @@ class ConstantVelocityKF:
         if isinstance(dim, bool) or not isinstance(dim, int) or dim < 1:
             raise ValueError(f"Kalman filter dim {dim!r}: must be an integer >= 1")
         self.dim = dim
-        self.accel_std = _nonneg("Kalman accel_std", accel_std)
-        self.meas_std = _positive("Kalman meas_std", meas_std)
+        self.accel_std = nonneg("Kalman accel_std", accel_std)
+        self.meas_std = positive("Kalman meas_std", meas_std)
         self.init_pos_std = (
-            None if init_pos_std is None else _positive("Kalman init_pos_std", init_pos_std)
+            None if init_pos_std is None else positive("Kalman init_pos_std", init_pos_std)
         )
-        self.init_vel_std = _positive("Kalman init_vel_std", init_vel_std)
+        self.init_vel_std = positive("Kalman init_vel_std", init_vel_std)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -137,7 +125,7 @@ class ConstantVelocityKF:
 
     def predicted_position(self, dt: float) -> tuple[float, ...]:
         """Position extrapolated by ``dt`` seconds, p + v dt, without changing the state."""
-        dt = _nonneg("Kalman prediction dt", dt)
+        dt = nonneg("Kalman prediction dt", dt)
         return tuple(p + v * dt for p, v in zip(self._p, self._v, strict=True))
 
     # ------------------------------------------------------------------ filter
@@ -150,7 +138,7 @@ class ConstantVelocityKF:
         dt : float
             Time step, seconds, >= 0.
         """
-        dt = _nonneg("Kalman predict dt", dt)
+        dt = nonneg("Kalman predict dt", dt)
         if not self.initialised or dt == 0.0:
             return
         self._p = [p + v * dt for p, v in zip(self._p, self._v, strict=True)]
@@ -173,7 +161,7 @@ class ConstantVelocityKF:
         return nu
 
     def _meas_var(self, meas_std: float | None) -> float:
-        s = self.meas_std if meas_std is None else _positive("Kalman meas_std", meas_std)
+        s = self.meas_std if meas_std is None else positive("Kalman meas_std", meas_std)
         return s * s
 
     def nis(self, z: Sequence[float], meas_std: float | None = None) -> float:
@@ -211,7 +199,7 @@ class ConstantVelocityKF:
         meas_std : float, optional
             Std of this measurement, metres.
         """
-        threshold = _positive("Kalman gate threshold", threshold)
+        threshold = positive("Kalman gate threshold", threshold)
         return self.nis(z, meas_std) <= threshold
 
     def update(self, z: Sequence[float], meas_std: float | None = None) -> float:

@@ -16,13 +16,9 @@ files, which ran, say 5).
 from __future__ import annotations
 
 import math
-import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from pathlib import Path
+from dataclasses import dataclass, make_dataclass
 from typing import Any
-
-import yaml
 
 ALGORITHMS = ("original", "exact", "mixing")
 # Table 4: the three laws as (controlInput, controlOutput).
@@ -232,56 +228,52 @@ SPEC_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in PARAM_SPECS}
 RUNTIME_KEYS: tuple[str, ...] = tuple(s.name for s in PARAM_SPECS if s.runtime)
 
 
-@dataclass(frozen=True)
-class FollowerParams:
-    """All follower parameters, validated. Field names are the thesis keys (Table 4).
+class _ParamsMethods:
+    """The derived quantities and helpers of ``FollowerParams`` (fields: the spec table)."""
 
-    Build it with :func:`make_params` or :func:`load_params_file`; the
-    constructor alone does not validate.
-    """
+    __slots__ = ()
 
-    values: Mapping[str, Any] = field(default_factory=dict)
-
-    def __getattr__(self, name: str) -> Any:
-        # not self.values: during unpickling/copy ``values`` is not set yet and that
-        # lookup would recurse into __getattr__ forever
-        try:
-            return self.__dict__["values"][name]
-        except KeyError:
-            raise AttributeError(name) from None
-
-    # derived quantities -------------------------------------------------
     @property
     def law(self) -> str:
         """The control law: 'original', 'exact' or 'mixing'."""
-        return self.values["algorithm"]
+        return self.algorithm
 
     @property
     def dt(self) -> float:
         """Delta_k, the control period, seconds (1 / rate)."""
-        return 1.0 / self.values["rate"]
+        return 1.0 / self.rate
 
     @property
     def d_left(self) -> float:
         """d_L,init, metres."""
-        return self.values["leftDistance"] or self.values["defaultDistance"]
+        return self.leftDistance or self.defaultDistance
 
     @property
     def d_right(self) -> float:
         """d_R,init, metres."""
-        return self.values["rightDistance"] or self.values["defaultDistance"]
+        return self.rightDistance or self.defaultDistance
 
     @property
     def sigma_inv(self) -> tuple[float, float, float, float]:
         """Sigma_m^-1 of (1)/(46) as (i11, i12, i21, i22)."""
-        c11, c12, c21, c22 = (self.values[k] for k in ("c11", "c12", "c21", "c22"))
+        c11, c12, c21, c22 = self.c11, self.c12, self.c21, self.c22
         det = c11 * c22 - c12 * c21
         return c22 / det, -c12 / det, -c21 / det, c11 / det
 
     @property
+    def geofence_box(self) -> tuple[float, float, float, float]:
+        """The geofence (x_min, x_max, y_min, y_max), world frame, metres."""
+        return self.geofenceMinX, self.geofenceMaxX, self.geofenceMinY, self.geofenceMaxY
+
+    @property
     def target_depth(self) -> float:
         """Height of the UAV above the target plane, metres (formation minus target height)."""
-        return self.values["formationAltitude"] - self.values["supposedInitialHeight"]
+        return self.formationAltitude - self.supposedInitialHeight
+
+    @property
+    def values(self) -> dict[str, Any]:
+        """Every key (thesis names) and its value, in the order of the spec table."""
+        return {s.name: getattr(self, s.name) for s in PARAM_SPECS}
 
     def replace(self, where: str = "", **changes: Any) -> FollowerParams:
         """A new validated object with ``changes`` applied (thesis key names)."""
@@ -289,7 +281,20 @@ class FollowerParams:
 
     def as_dict(self) -> dict[str, Any]:
         """A plain dict of every key and its value."""
-        return dict(self.values)
+        return self.values
+
+
+# One typed attribute per row of the spec table, named by its thesis key. Build it with
+# make_params or load_params_file (params_file): the constructor alone does not validate.
+FollowerParams = make_dataclass(
+    "FollowerParams", [(s.name, s.type) for s in PARAM_SPECS], bases=(_ParamsMethods,),
+    frozen=True, slots=True)
+FollowerParams.__module__ = __name__
+FollowerParams.__doc__ = """All follower parameters, validated: one attribute per thesis key (Table 4).
+
+Attributes are those of ``PARAM_SPECS`` (name, type, unit); see ``format_params``.
+Build it with :func:`make_params` or ``params_file.load_params_file``.
+"""
 
 
 def make_params(values: Mapping[str, Any] | None = None, where: str = "",
@@ -325,7 +330,7 @@ def make_params(values: Mapping[str, Any] | None = None, where: str = "",
             out[spec.name] = spec.default
     _resolve_law(out, where)
     _check_combinations(out, where)
-    return FollowerParams(out)
+    return FollowerParams(**out)
 
 
 def _resolve_law(out: dict[str, Any], where: str) -> None:
@@ -373,106 +378,3 @@ def _check_combinations(out: dict[str, Any], where: str) -> None:
             f"supposedInitialHeight = {out['supposedInitialHeight']} m")
 
 
-# ---------------------------------------------------------------------- files
-def _yaml_error_line(path: Path, text: str, err: yaml.YAMLError) -> str:
-    """One line for a YAML syntax error, naming the key and the raw value of that line."""
-    mark = getattr(err, "problem_mark", None)
-    if mark is None:
-        return f"{path}: not valid YAML ({err})"
-    lines = text.splitlines()
-    raw = lines[mark.line] if mark.line < len(lines) else ""
-    m = re.match(r"\s*([^:#]+?)\s*:\s*(.*?)\s*(#.*)?$", raw)
-    if m:
-        return (f"{path}: {m.group(1)} = {m.group(2)!r} (line {mark.line + 1}): not a valid "
-                f"value ({getattr(err, 'problem', err)})")
-    return f"{path}: line {mark.line + 1}: not valid YAML ({getattr(err, 'problem', err)})"
-
-
-def extract_ros_parameters(doc: Any, node_name: str | None = None) -> dict[str, Any]:
-    """The parameter mapping of a ROS 2 parameter file, or of a flat thesis-style file.
-
-    ROS 2 form: ``{<node or /** or /ns/node>: {ros__parameters: {...}}}``; every
-    section whose name matches (``/**``, the node name, any namespace ending in
-    it) is merged in file order. Flat form: the mapping itself.
-    """
-    if not isinstance(doc, dict):
-        raise ParameterError("parameter file: top level must be a mapping")
-    sections = [(k, v) for k, v in doc.items()
-                if isinstance(v, dict) and "ros__parameters" in v]
-    if not sections:
-        return dict(doc)
-    merged: dict[str, Any] = {}
-    for key, sec in sections:
-        key = str(key)
-        if key in ("/**", "**") or node_name is None or key.rstrip("/").split("/")[-1] in (
-                node_name, "**"):
-            params = sec["ros__parameters"] or {}
-            if not isinstance(params, dict):
-                raise ParameterError(f"parameter file: {key}.ros__parameters must be a mapping")
-            merged.update(params)
-    return merged
-
-
-def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
-                     warnings: list[str] | None = None,
-                     node_name: str | None = "follower") -> FollowerParams:
-    """Read and validate a parameter file (ROS 2 form or the thesis's flat form).
-
-    Parameters
-    ----------
-    path : str or Path
-        The YAML file.
-    overrides : mapping, optional
-        Values (thesis key names) applied over the file's.
-    warnings : list, optional
-        Receives the unknown-key and no-effect lines.
-    node_name : str, optional
-        Which ROS 2 section to read besides ``/**``.
-
-    Raises
-    ------
-    ParameterError
-        A missing file, a YAML syntax error (naming the key and its raw value), or a
-        bad value (naming the key, the value and the reason); always one line.
-    """
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ParameterError(f"{path}: no such parameter file") from None
-    except OSError as e:
-        raise ParameterError(f"{path}: cannot read ({e.strerror})") from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as e:
-        raise ParameterError(_yaml_error_line(path, text, e)) from None
-    if doc is None:
-        doc = {}
-    try:
-        values = extract_ros_parameters(doc, node_name)
-    except ParameterError as e:
-        raise ParameterError(f"{path}: {e}") from None
-    found: list[str] = []
-    params = make_params(values, where=str(path), warnings=found)
-    if overrides:
-        # over the file's own values, not the resolved ones: those hold every key (each
-        # no-effect key would warn again) and a resolved algorithm (an override of
-        # controlInput alone would contradict it)
-        more: list[str] = []
-        params = make_params({**values, **overrides}, where=f"{path} (overrides)",
-                             warnings=more)
-        seen = {w.removeprefix(f"{path}: ") for w in found}
-        found += [w for w in more if w.removeprefix(f"{path} (overrides): ") not in seen]
-    if warnings is not None:
-        warnings.extend(found)
-    return params
-
-
-def format_params(params: FollowerParams) -> str:
-    """A readable table of every resolved parameter with unit and description."""
-    rows = []
-    for spec in PARAM_SPECS:
-        v = params.values[spec.name]
-        flag = " (runtime)" if spec.runtime else ("" if spec.effect else " (no effect)")
-        rows.append(f"{spec.name:24s} {v!s:>22s} {spec.unit:12s} {spec.description}{flag}")
-    return "\n".join(rows)

@@ -10,7 +10,9 @@ Every 2-D point is an ``(x, y)`` tuple of floats in metres, all in one common fr
 either the world frame (ENU) or a UAV's relative frame ``r`` (origin at the UAV, world
 axes). Times are seconds.
 
-These functions run on the 25 Hz control path: plain floats and tuples, no numpy.
+These functions run on the 25 Hz control path: plain floats and tuples, no numpy, and
+no argument checks: the caller passes finite numbers, positive distances and a
+non-negative threshold (checked once by ``core.params`` and ``core.inputs``).
 """
 
 from __future__ import annotations
@@ -18,7 +20,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from .points import _point, _positive
+
+from .shaping import mix
+
+Vec2 = tuple[float, float]
 
 RULE_ORIGINAL = "original"
 RULE_NAIVE = "naive"
@@ -29,6 +34,7 @@ __all__ = [
     "RULE_ORIGINAL",
     "SHAPE_RULES",
     "ShapeHysteresis",
+    "formation_goal",
     "shape_errors",
     "shape_is_bad",
 ]
@@ -57,16 +63,14 @@ def shape_errors(
     (zeta_L, zeta_R) : (float or None, float or None)
         Signed errors, metres (positive: too far); ``None`` for a missing neighbour.
     """
-    xi, yi = _point("own position x_i", x_i)
+    xi, yi = x_i
     zeta_L = zeta_R = None
     if x_L is not None:
-        lx, ly = _point("left neighbour x_L", x_L)
         # (16)/(29) zeta_L = ||x_i - x_L|| - d_L,init
-        zeta_L = math.hypot(xi - lx, yi - ly) - _positive("left distance d_L", d_L)
+        zeta_L = math.hypot(xi - x_L[0], yi - x_L[1]) - d_L
     if x_R is not None:
-        rx, ry = _point("right neighbour x_R", x_R)
         # (17)/(30) zeta_R = ||x_i - x_R|| - d_R,init
-        zeta_R = math.hypot(xi - rx, yi - ry) - _positive("right distance d_R", d_R)
+        zeta_R = math.hypot(xi - x_R[0], yi - x_R[1]) - d_R
     return zeta_L, zeta_R
 
 
@@ -91,9 +95,7 @@ def shape_is_bad(
     -------
     bool
     """
-    eps = float(epsilon)
-    if not (math.isfinite(eps) and eps >= 0.0):
-        raise ValueError(f"distance threshold epsilon {epsilon!r}: must be finite and >= 0")
+    eps = epsilon
     if rule == RULE_ORIGINAL:
         # (18) good = zeta_L < eps and zeta_R < eps
         good_L = zeta_L is None or zeta_L < eps
@@ -145,9 +147,6 @@ class ShapeHysteresis:
         bool
             True while bad and while ``t - t_last_bad <= timeout``.
         """
-        t = float(t)
-        if not math.isfinite(t):
-            raise ValueError(f"hysteresis time t {t!r}: not finite")
         if self._t_last is not None and t < self._t_last:
             raise ValueError(
                 f"hysteresis time t {t!r}: earlier than the last tick {self._t_last!r}; reset()"
@@ -158,7 +157,49 @@ class ShapeHysteresis:
             return True
         return self._t_bad is not None and t - self._t_bad <= self.timeout
 
+    @property
+    def last_bad(self) -> float | None:
+        """Time of the last bad tick, seconds (None: none since the last reset)."""
+        return self._t_bad
+
+    @property
+    def last_time(self) -> float | None:
+        """Time of the last tick, seconds (None: none since the last reset)."""
+        return self._t_last
+
     def reset(self) -> None:
         """Forget the last bad tick and the last time."""
         self._t_bad = None
         self._t_last = None
+
+
+def formation_goal(law: str, v: Vec2 | None, x_c: Vec2, p_c: Vec2 | None, follow_p: bool,
+                   offset: Vec2 | None, w: float) -> tuple[Vec2, str]:
+    """The relative goal x^r before shaping and the mode: the choice (19)/(26) or the mixing.
+
+    Parameters
+    ----------
+    law : str
+        'original', 'exact' or 'mixing'.
+    v : (float, float) or None
+        Agreed velocity v^W[k], m/s (None: nobody sees the target).
+    x_c : (float, float)
+        Candidate point x_g^c of (23), metres, relative to the UAV.
+    p_c : (float, float) or None
+        Closer intersection of (24), metres, relative (None: no neighbour).
+    follow_p : bool
+        The shape verification (with its hysteresis) asks to follow the intersection.
+    offset : (float, float) or None
+        Mixing: the target's offset from its ideal relative position, metres, world axes
+        (None: not seen).
+    w : float
+        formationShapeWeight of (49).
+    """
+    if law == "mixing":
+        x_r = mix(offset, p_c, w, 1.0)  # (49)-(51); beta is applied by the shaping stage
+        return x_r, ("mixing" if (offset is not None or p_c is not None) else "hold")
+    if v is not None and (not follow_p or p_c is None):
+        return x_c, "target"  # (19)/(26), first case (no point: the target)
+    if p_c is not None:
+        return p_c, "intersection"  # (19)/(26), second case
+    return (0.0, 0.0), "hold"  # 2.2.7: stay in place

@@ -38,6 +38,10 @@ class ThrustHistory:
         """Forget the history."""
         self._abs.clear()
 
+    def values(self) -> tuple[tuple[float, float], ...]:
+        """The stored |a^W| pairs, oldest first."""
+        return tuple(self._abs)
+
 
 def candidate_velocity(a_w: tuple[float, float], a_dot: tuple[float, float],
                        v_prev: tuple[float, float], alpha: float) -> tuple[float, float]:
@@ -96,3 +100,15 @@ def agree_velocity(v_left: tuple[float, float] | None, v_right: tuple[float, flo
     if v_right is not None:
         return v_right  # (13)
     return v_own  # under (13): only this UAV sees the target
+
+
+def candidate_point(v: tuple[float, float] | None, dt: float) -> tuple[float, float]:
+    """The candidate point x_g^c of (14)/(23), relative to the UAV, metres, world axes.
+
+    ``v`` is the agreed velocity v^W[k] (m/s), ``dt`` Delta_k (s); with no agreed
+    velocity (nobody sees the target) the UAV itself: (0, 0).
+    """
+    if v is None:
+        return 0.0, 0.0
+    # (14)/(23) x_g^c = x + v^W[k] Delta_k, relative to the UAV
+    return v[0] * dt, v[1] * dt

@@ -9,7 +9,9 @@ Inputs are ``(x, y)`` tuples of floats in metres relative to the UAV (relative f
 ``r``: origin at the UAV, world axes; or the heading frame ``h`` as printed in the
 thesis). Headings are radians about z in the frame of the inputs.
 
-These functions run on the 25 Hz control path: plain floats and tuples, no numpy.
+These functions run on the 25 Hz control path: plain floats and tuples, no numpy, and
+no argument checks: the caller passes finite numbers and a validated gamma
+(``core.params``).
 """
 
 from __future__ import annotations
@@ -18,8 +20,6 @@ import math
 from collections.abc import Sequence
 
 from formation_follower.core.geometry import wrap_angle
-
-from .points import _point
 
 __all__ = [
     "heading_change",
@@ -51,8 +51,8 @@ def yaw_neighbours_midpoint(
     """
     if rel_L is None or rel_R is None:
         return None
-    lx, ly = _point("left neighbour rel_L", rel_L)
-    rx, ry = _point("right neighbour rel_R", rel_R)
+    lx, ly = rel_L
+    rx, ry = rel_R
     S_x = 0.5 * (lx + rx)  # (20)
     S_y = 0.5 * (ly + ry)  # (21)
     if S_x == 0.0 and S_y == 0.0:
@@ -84,8 +84,8 @@ def yaw_formation_centre(
     """
     if rel_L is None or rel_R is None:
         return None
-    lx, ly = _point("left neighbour rel_L", rel_L)
-    rx, ry = _point("right neighbour rel_R", rel_R)
+    lx, ly = rel_L
+    rx, ry = rel_R
     cx = lx - rx
     cy = ly - ry
     if cx == 0.0 and cy == 0.0:
@@ -110,7 +110,7 @@ def yaw_to_point(rel_p: Sequence[float] | None) -> float | None:
     """
     if rel_p is None:
         return None
-    px, py = _point("point rel_p", rel_p)
+    px, py = rel_p
     if px == 0.0 and py == 0.0:
         return None
     return math.atan2(py, px)
@@ -134,6 +134,4 @@ def heading_change(psi_desired: float, omega: float, gamma: float) -> float:
     float
         gamma * wrap(psi - omega), radians, with the wrap to [-pi, pi).
     """
-    if not (math.isfinite(gamma) and 0.0 <= gamma <= 1.0):
-        raise ValueError(f"yawDifferenceConstant gamma {gamma!r}: must be in [0, 1]")
     return gamma * wrap_angle(psi_desired - omega)

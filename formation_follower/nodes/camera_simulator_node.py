@@ -21,7 +21,11 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image, Range
 
-from ..core.camera import CameraIntrinsics, CameraModel, CameraMount
+from ..core.camera import CameraModel
+
+from ..core.camera_intrinsics import CameraIntrinsics
+
+from ..core.camera_mount import CameraMount
 from ..core.inputs import StreamGuard
 from ..sim.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.terrain import make_terrain

@@ -33,7 +33,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
-from ..core.camera import CameraIntrinsics
+from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.geometry import quat_from_euler
 from ..core.params import PARAM_SPECS, ParamSpec
 from .cdr_layout import CdrError

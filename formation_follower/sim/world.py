@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..core.camera import CameraIntrinsics
+from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.formation import ring_names
-from ..core.params import FollowerParams, load_params_file
+from ..core.params import FollowerParams
+from ..core.params_file import load_params_file
 from .mpc import Constraints
 from .scenario import Scenario, initial_formation
 from .target_path import TargetPath, target_position

@@ -11,7 +11,9 @@ import sys
 
 import yaml
 
-from ..core.params import ParameterError, format_params, load_params_file
+from ..core.params import ParameterError
+
+from ..core.params_file import format_params, load_params_file
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -29,7 +29,11 @@ import numpy as np
 
 from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import rotate2
-from formation_follower.core.params import load_params_file
+
+try:  # today's tree; commit 18138e5 (the fixture's source) had it in core.params
+    from formation_follower.core.params_file import load_params_file
+except ImportError:
+    from formation_follower.core.params import load_params_file
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "follower_fixture.npz"
@@ -143,7 +147,7 @@ def random_ticks(rng: random.Random, n: int):
 
 
 def main() -> int:
-    from formation_follower.core.camera import CameraIntrinsics
+    from formation_follower.core.camera_intrinsics import CameraIntrinsics
     from formation_follower.sim.lockstep import LockstepSim
     from formation_follower.sim.scenario import load_scenario
 
