@@ -92,3 +92,29 @@ def test_the_probe_sees_ros_imports():
     # the recorder works: the nodes do import rclpy (installed here or not)
     res = _probe("formation_follower.nodes")
     assert any(a.startswith("rclpy") for a in res["attempts"]), res
+
+
+BLOCKED = r"""
+import importlib, pkgutil, sys
+for name in ("cv2", "rclpy"):
+    sys.modules[name] = None  # any import of it raises ImportError
+import formation_follower.core
+for info in pkgutil.iter_modules(formation_follower.core.__path__, "formation_follower.core."):
+    importlib.import_module(info.name)
+import formation_follower.sim.lockstep
+print("imported")
+"""
+
+
+def test_core_and_lockstep_import_without_cv2_and_rclpy():
+    proc = subprocess.run([sys.executable, "-c", BLOCKED], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "imported"
+
+
+def test_the_blocking_bites():
+    probe = BLOCKED.replace("import formation_follower.core\n", "import cv2\n", 1)
+    proc = subprocess.run([sys.executable, "-c", probe], cwd=ROOT, capture_output=True,
+                          text=True, timeout=120)
+    assert proc.returncode != 0 and "ModuleNotFoundError" in proc.stderr

@@ -8,9 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formation_follower.core.camera import CameraModel
-
 from formation_follower.core.camera_intrinsics import CameraIntrinsics
-
 from formation_follower.core.camera_mount import CameraMount
 from formation_follower.core.slope import plane_normal, slope_corrected_target
 

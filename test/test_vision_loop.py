@@ -11,9 +11,7 @@ from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Image
 
 from formation_follower.core.camera import CameraModel
-
 from formation_follower.core.camera_intrinsics import CameraIntrinsics
-
 from formation_follower.core.camera_mount import CameraMount
 from formation_follower.core.geometry import quat_from_euler
 from formation_follower.nodes.camera_simulator_node import camera_info_msg

@@ -44,7 +44,13 @@ from .shaping import ExponentialFilter, clamp_length, deadband, scale
 from .slope import slope_corrected_target
 from .target_memory import TargetMemory
 from .thrust import exact_rule, magnitude, sign_rule
-from .velocity import ThrustHistory, agree_velocity, candidate_point, candidate_velocity, limit_speed
+from .velocity import (
+    ThrustHistory,
+    agree_velocity,
+    candidate_point,
+    candidate_velocity,
+    limit_speed,
+)
 from .yaw_rules import heading_change, yaw_formation_centre, yaw_neighbours_midpoint, yaw_to_point
 
 Vec2 = tuple[float, float]

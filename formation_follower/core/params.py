@@ -290,7 +290,7 @@ FollowerParams = make_dataclass(
     "FollowerParams", [(s.name, s.type) for s in PARAM_SPECS], bases=(_ParamsMethods,),
     frozen=True, slots=True)
 FollowerParams.__module__ = __name__
-FollowerParams.__doc__ = """All follower parameters, validated: one attribute per thesis key (Table 4).
+FollowerParams.__doc__ = """All follower parameters, validated: one attribute per thesis key.
 
 Attributes are those of ``PARAM_SPECS`` (name, type, unit); see ``format_params``.
 Build it with :func:`make_params` or ``params_file.load_params_file``.

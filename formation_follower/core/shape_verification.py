@@ -4,7 +4,8 @@ Thesis 2.2.5 and 2.2.6, with DESIGN.md section 5: the signed distance errors zet
 zeta_R of a UAV to its ring neighbours (metres, positive: too far), the decision whether
 the shape is bad (the ``'original'`` rule (18)/(19) or the ``'naive'`` rule (34), Table 4
 key intersectionRule), and ``ShapeHysteresis``, which keeps following the intersection
-point for distanceTimeout seconds after the last bad tick.
+point for distanceTimeout seconds after the last bad tick, and ``formation_goal``, the
+choice (19)/(26) between the candidate point and the intersection (or the mixing (49)).
 
 Every 2-D point is an ``(x, y)`` tuple of floats in metres, all in one common frame:
 either the world frame (ENU) or a UAV's relative frame ``r`` (origin at the UAV, world
@@ -19,7 +20,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-
 
 from .shaping import mix
 

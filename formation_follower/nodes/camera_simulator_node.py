@@ -22,9 +22,7 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image, Range
 
 from ..core.camera import CameraModel
-
 from ..core.camera_intrinsics import CameraIntrinsics
-
 from ..core.camera_mount import CameraMount
 from ..core.inputs import StreamGuard
 from ..sim.camera_sim import CameraSimConfig, CameraSimulator

@@ -12,7 +12,7 @@ import signal
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from pathlib import Path
 
 import rclpy
@@ -203,10 +203,12 @@ def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
     return d
 
 
-def declare_core_parameters(node: Node) -> dict:
-    """Declare every follower parameter of PARAM_SPECS; return {name: value given}."""
+def declare_core_parameters(node: Node, names: Collection[str] | None = None) -> dict:
+    """Declare the follower parameters of PARAM_SPECS (all, or ``names``); return {name: value}."""
     values = {}
     for spec in PARAM_SPECS:
+        if names is not None and spec.name not in names:
+            continue
         p = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         values[spec.name] = p.value
     return values

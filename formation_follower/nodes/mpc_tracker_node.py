@@ -18,6 +18,7 @@ from rclpy.qos import QoSProfile
 
 from ..core.geometry import yaw_from_quat
 from ..core.inputs import StreamGuard
+from ..core.params import make_params
 from ..sim.mpc import Constraints, MPCWeights
 from ..sim.terrain import make_terrain
 from ..sim.tracker import TrackerLoop
@@ -29,10 +30,14 @@ from .common import (
     FFNode,
     Rejects,
     declare,
+    declare_core_parameters,
     finite,
     spin_node,
     uav_index,
 )
+
+# the follower parameters the tracker uses too (one FollowerParams, as in the follower)
+TRACKER_KEYS = ("formationAltitude", "supposedInitialHeight", "delayThreshold")
 
 
 class MpcTrackerNode(FFNode):
@@ -46,8 +51,10 @@ class MpcTrackerNode(FFNode):
         pose = declare(self, "initial_pose", [0.0, 0.0, 7.0, 0.0],
                        "start x, y, z [m, world] and yaw [rad]")
         cset = declare(self, "constraints", "medium", "MRS constraint set: slow | medium | fast")
-        self.altitude = float(declare(self, "formationAltitude", 7.0, "height kept above the "
-                                      "terrain [m]", min=0.0, max=1000.0))
+        # the follower's keys it shares, declared and validated as the follower's are
+        self.params = make_params(declare_core_parameters(self, TRACKER_KEYS),
+                                  where=f"{self.get_fully_qualified_name()} parameters")
+        self.altitude = self.params.formationAltitude
         rate = float(declare(self, "tracker_rate", 100.0, "loop and odometry rate [Hz]",
                              min=1.0, max=1000.0))
         timeout = float(declare(self, "reference_timeout", 0.5, "older references mean hover "
@@ -72,9 +79,7 @@ class MpcTrackerNode(FFNode):
         self.loop = TrackerLoop(PointMassUAV(Constraints.named(cset), weights), pose, self.terrain,
                                 self.altitude, timeout, period=1.0 / rate)
         self.rejects = Rejects(self)
-        self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "references older "
-                                               "than this are dropped [s]", min=0.001,
-                                               max=60.0)), self.rejected)
+        self.guard = StreamGuard(self.params.delayThreshold, self.rejected)
         self.start_diagnostics(self.uav)
         # the Odometry common.fill_odometry fills, packed as CDR (pose, linear velocity)
         self._odometry = StampedWriter(ODOMETRY, ODOMETRY_RUNS, self.frame, f"{self.uav}/fcu")

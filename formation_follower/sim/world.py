@@ -131,7 +131,8 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
     detector = {"uav_name": u.name, "cpitch": mount["cpitch"], "outer_diameter": 0.4}
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
                    constraints=sc.tracker.constraints,
-                   formationAltitude=float(sc.formation.altitude), terrain=terrain)
+                   formationAltitude=float(sc.formation.altitude),
+                   supposedInitialHeight=u.params.supposedInitialHeight, terrain=terrain)
     return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
             "detector": detector}
 

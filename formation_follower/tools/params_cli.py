@@ -12,7 +12,6 @@ import sys
 import yaml
 
 from ..core.params import ParameterError
-
 from ..core.params_file import format_params, load_params_file
 
 
