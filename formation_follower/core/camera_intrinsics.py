@@ -4,8 +4,7 @@ Thesis 4.4, the calibration (57)-(58): ``CameraIntrinsics`` holds the image size
 (pixels), ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`` (pixels) and ``D = (k1, k2, p1,
 p2, k3)`` (dimensionless), validated and read-only, built from the thesis camera or from
 the fields of a sensor_msgs/CameraInfo. Pixels ``(u, v)`` are raw-image pixels, origin
-top-left, u right, v down. Used by ``core.camera.CameraModel`` (and importable from
-``core.camera``).
+top-left, u right, v down. Used by ``core.camera.CameraModel``.
 """
 
 from __future__ import annotations

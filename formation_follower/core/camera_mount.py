@@ -3,7 +3,7 @@
 Frames (docs/architecture.md): body ``b`` FLU; camera ``c`` FLU-like, fixed to the body
 by the mount ``(t_bc, R_bc)`` of (36) (``CameraMount``: metres and ZYX Euler angles in
 radians); optical ``cv`` (z along the optical axis, x right, y down), ``R_c_cv = R_C_CV``
-of (37). Used by ``core.camera.CameraModel`` (and importable from ``core.camera``).
+of (37). Used by ``core.camera.CameraModel``.
 """
 
 from __future__ import annotations
