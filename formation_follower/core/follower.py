@@ -13,8 +13,9 @@ and one tick (25 Hz):
 4. the intersection rule (15)/(24) with its fall-backs, shape verification
    (16)-(18)/(34) with the hysteresis of 2.2.5, the choice (19)/(26)
    (original, exact) or the mixing (49)-(51);
-5. deadband (33), beta (27), exponential filter (31), the length bound;
-6. the heading rule (20)-(22) (or an alternative) scaled by gamma.
+5. deadband (33), beta (27), exponential filter (31);
+6. the safety stage (``_safety``: geofence, neighbour separation), then the length bound;
+7. the heading rule (20)-(22) (or an alternative) scaled by gamma.
 
 Each stage calls the one function that computes its equations (velocity, thrust,
 intersection, shape_verification, shaping, safety, yaw_rules): the step reads in the

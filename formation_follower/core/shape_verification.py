@@ -157,16 +157,6 @@ class ShapeHysteresis:
             return True
         return self._t_bad is not None and t - self._t_bad <= self.timeout
 
-    @property
-    def last_bad(self) -> float | None:
-        """Time of the last bad tick, seconds (None: none since the last reset)."""
-        return self._t_bad
-
-    @property
-    def last_time(self) -> float | None:
-        """Time of the last tick, seconds (None: none since the last reset)."""
-        return self._t_last
-
     def reset(self) -> None:
         """Forget the last bad tick and the last time."""
         self._t_bad = None

@@ -38,10 +38,6 @@ class ThrustHistory:
         """Forget the history."""
         self._abs.clear()
 
-    def values(self) -> tuple[tuple[float, float], ...]:
-        """The stored |a^W| pairs, oldest first."""
-        return tuple(self._abs)
-
 
 def candidate_velocity(a_w: tuple[float, float], a_dot: tuple[float, float],
                        v_prev: tuple[float, float], alpha: float) -> tuple[float, float]:
