@@ -9,9 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ..core.camera import CameraIntrinsics
+from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.formation import ring_names
-from ..core.params import FollowerParams, load_params_file
+from ..core.params import FollowerParams
+from ..core.params_file import load_params_file
 from .mpc import Constraints
 from .scenario import Scenario, initial_formation
 from .target_path import TargetPath, target_position
@@ -130,7 +131,8 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
     detector = {"uav_name": u.name, "cpitch": mount["cpitch"], "outer_diameter": 0.4}
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
                    constraints=sc.tracker.constraints,
-                   formationAltitude=float(sc.formation.altitude), terrain=terrain)
+                   formationAltitude=float(sc.formation.altitude),
+                   supposedInitialHeight=u.params.supposedInitialHeight, terrain=terrain)
     return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
             "detector": detector}
 
