@@ -9,12 +9,17 @@
   <maintainer email="maintainers@formation-follower.org">formation_follower maintainers</maintainer>
   <license>BSD-3-Clause</license>
 
+  <!-- Every third-party import of formation_follower/ and launch/ has its rosdep key here
+       (test/test_package_xml.py checks both ways). Keys ending in -pip are not in
+       rosdistro: rosdep resolves them through this package's rosdep.yaml (README). -->
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>launch</exec_depend>
+  <exec_depend>launch_ros</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
   <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
   <exec_depend>visualization_msgs</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>diagnostic_msgs</exec_depend>
@@ -23,6 +28,7 @@
   <exec_depend>python3-opencv</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

@@ -1,7 +1,12 @@
 """ament_python / setuptools build of formation_follower.
 
 The same file serves ``colcon build`` in a ROS 2 Jazzy workspace and
-``pip install`` into a virtual environment holding the ROS 2 wheels.
+``pip install .`` (or ``pip install <wheel>``) into an empty virtual environment:
+``REQUIRES`` is everything the console scripts import, the ROS 2 Jazzy wheels from
+PyPI included, as compatible ranges around the pins of ``requirements.txt``
+(``test/test_package_xml.py`` checks that each pin lies in its range). colcon does
+not install ``install_requires``: a colcon user gets the same through package.xml and
+rosdep (README).
 """
 from glob import glob
 
@@ -24,6 +29,17 @@ TOOLS = {
     "formation-launch": "formation_follower.tools.launch:main",
 }
 
+REQUIRES = [
+    "numpy>=1.26,<3",
+    "PyYAML>=6.0,<7",
+    "matplotlib>=3.6,<4",
+    "opencv-python-headless>=4.8,<6",
+    "rosbags>=0.11,<0.12",
+    "ros-jazzy-rclpy>=7.1.6,<7.2",
+    "ros-jazzy-common-interfaces>=5.3.6,<5.4",
+    "ros-jazzy-rmw-fastrtps-cpp>=8.4.3,<8.5",
+]
+
 setup(
     name=package_name,
     version="0.1.0",
@@ -33,8 +49,9 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=["setuptools", "numpy", "PyYAML"],
+    install_requires=REQUIRES,
     extras_require={"test": ["pytest", "hypothesis"]},
     zip_safe=True,
     maintainer="formation_follower maintainers",

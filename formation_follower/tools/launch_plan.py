@@ -1,5 +1,6 @@
 """What a multi-process launch starts, before anything runs: the ROS 2 parameter files,
-the UAVs per ``uav_stack`` process, the ``--only`` selection and what discovery must see.
+the UAVs per ``uav_stack`` process, the ``--only`` selection, what discovery must see,
+and the nodes of ``launch/formation.launch.py`` (:func:`node_plan`).
 
 Pure functions of the built :class:`~formation_follower.sim.world.World` (plus the
 files they write); no process is started here. Times are wall-clock seconds since the
@@ -10,6 +11,7 @@ per topic.
 from __future__ import annotations
 
 from collections.abc import Collection
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
@@ -121,3 +123,41 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         subs[f"{ns}/reference"] = 2  # tracker, recorder
         subs[f"{ns}/target_detection"] = 2  # follower, recorder
     return {"publishers": pubs, "subscribers": subs}
+
+
+#: The executables of one UAV, as ``uav_stack.make_stack`` hosts them in one process.
+UAV_EXECUTABLES = ("mpc_tracker", "camera_simulator", "follower")
+
+
+@dataclass(frozen=True)
+class NodeLaunch:
+    """One node process of a launch: a console script of setup.py in ``namespace``
+    (``""``: the root), with its parameter files and then ``parameters`` (values win)."""
+
+    executable: str
+    namespace: str
+    parameter_files: tuple[Path, ...] = ()
+    parameters: dict = field(default_factory=dict)
+
+
+def node_plan(world: World, folder: Path, start_time: float, *, record: bool = False,
+              use_sim_time: bool = False) -> list[NodeLaunch]:
+    """The nodes ``formation-launch`` starts, one process each, for a ROS 2 launch file.
+
+    Writes the same parameter files (:func:`write_parameter_files`, into ``folder``) and
+    starts per UAV ``i`` in ``/uav<i>`` the executables of :data:`UAV_EXECUTABLES` (plus
+    ``detector`` when the scenario renders images), the ``target`` and, with ``record``,
+    the ``recorder`` (its bag in ``folder``). ``start_time``: the target's path start on
+    the nodes' clock [s] (wall-clock seconds since the epoch, or simulated seconds with
+    ``use_sim_time``).
+    """
+    files = write_parameter_files(world, Path(folder), start_time)
+    common = {"use_sim_time": bool(use_sim_time)}
+    per_uav = UAV_EXECUTABLES + (("detector",) if world.scenario.camera.render else ())
+    plan = [NodeLaunch(exe, f"/{u.name}", (files[u.name],), common)
+            for u in world.uavs for exe in per_uav]
+    plan.append(NodeLaunch("target", "", (files["target"],), common))
+    if record:
+        plan.append(NodeLaunch("recorder", "", (), dict(common, formationSize=world.size,
+                                                       out_dir=str(folder))))
+    return plan
