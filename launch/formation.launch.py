@@ -25,6 +25,7 @@ Arguments:
 
 import tempfile
 import time
+from pathlib import Path
 
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -67,7 +68,10 @@ def _nodes(context) -> list:
         sets.append(f"formation.size={int(arg['size'])}")
     if arg["params_file"]:
         sets.append(f"follower.file={arg['params_file']}")
-    world = build_world(load_scenario(resolve_config(arg["scenario"]), sets))
+    scenario = Path(arg["scenario"]).expanduser()
+    if not scenario.is_file():
+        scenario = resolve_config(arg["scenario"])
+    world = build_world(load_scenario(scenario, sets))
     sim_time = _flag("use_sim_time", arg["use_sim_time"])
     delay = float(arg["start_delay"])
     folder = arg["out_dir"] or tempfile.mkdtemp(prefix="formation_launch_")

@@ -47,6 +47,7 @@ KEYS: dict[str, tuple[str, str | None]] = {
     "rosbags": ("python3-rosbags-pip", "rosbags"),
     "pytest": ("python3-pytest", None),
     "hypothesis": ("python3-hypothesis", None),
+    "packaging": ("python3-packaging", None),
 }
 #: Keys of package.xml that no import names, with the reason they are there.
 INDIRECT = {
