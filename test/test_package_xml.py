@@ -147,7 +147,7 @@ def test_pip_keys_resolve_through_the_packages_rosdep_yaml():
     pip_keys = {k for k in all_keys if k.endswith("-pip")}
     assert set(rules) == pip_keys, (f"rosdep.yaml defines {sorted(rules)}, package.xml "
                                     f"uses the -pip keys {sorted(pip_keys)}")
-    for module, (key, dist) in KEYS.items():
+    for key, dist in KEYS.values():
         if key in rules:
             for os_name in ("ubuntu", "debian"):
                 got = rules[key][os_name]["pip"]["packages"]
