@@ -8,6 +8,7 @@ PyPI included, as compatible ranges around the pins of ``requirements.txt``
 not install ``install_requires``: a colcon user gets the same through package.xml and
 rosdep (README).
 """
+import os
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -51,7 +52,10 @@ setup(
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
-    install_requires=REQUIRES,
+    # colcon takes dependencies from package.xml (rosdep), never from install_requires,
+    # and sets COLCON=1 for the builds it runs: there the pip names would only make the
+    # installed metadata of an apt-based workspace require distributions it does not have.
+    install_requires=[] if os.environ.get("COLCON") == "1" else REQUIRES,
     extras_require={"test": ["pytest", "hypothesis"]},
     zip_safe=True,
     maintainer="formation_follower maintainers",
