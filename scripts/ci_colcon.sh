@@ -36,7 +36,7 @@ for f in lib/formation_follower/mpc_tracker lib/formation_follower/formation-par
   [ -e "$prefix/$f" ] || { echo "colcon build did not install $prefix/$f" >&2; exit 1; }
 done
 
-reqs="$(cat "$prefix"/lib/python3*/site-packages/formation_follower*-info/requires.txt 2>/dev/null || true)"
+reqs="$(cat "$prefix"/lib/python3*/site-packages/formation_follower-*.egg-info/requires.txt)"
 case "$reqs" in *ros-jazzy*|*opencv*) echo "the colcon install requires pip distributions: $reqs" >&2; exit 1;; esac
 
 # What `ros2 run` needs: the workspace sourced (PYTHONPATH, AMENT_PREFIX_PATH).
