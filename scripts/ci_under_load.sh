@@ -38,7 +38,7 @@ for k in $(seq "$runs"); do
   set -e
   walls[k]=$(( $(date +%s) - t0 ))
   rcs[k]=$rc
-  lasts[k]="$(grep -E '(passed|failed|error)' "$out/run$k.log" | tail -n 1 | cut -c1-70)"
+  lasts[k]="$(grep -E "(passed|failed|error)" "$out/run$k.log" | tail -n 1 | cut -c1-70 || true)"
   echo "[under-load] run $k: exit ${rcs[k]} after ${walls[k]} s"
   rm -rf "$clone"
 done
