@@ -1,6 +1,7 @@
 """Vision in the loop: rendered frames through the detector, in the node and the simulator."""
 
 import os
+import time
 
 import numpy as np
 import pytest
@@ -59,6 +60,18 @@ def test_no_target_in_an_empty_frame():
     assert dets == [] and t is None
 
 
+#: Seconds a wait for discovery or a message may take at most (a bound, not a timing).
+WAIT_S = 60.0
+
+
+def _spin_until(ex, done, what: str) -> None:
+    """Spin ``ex`` until ``done()`` holds, at most :data:`WAIT_S` seconds."""
+    end = time.monotonic() + WAIT_S
+    while not done():
+        assert time.monotonic() < end, f"waited {WAIT_S:g} s for {what}"
+        ex.spin_once(timeout_sec=0.05)
+
+
 def test_detector_node_publishes_the_target_and_an_empty_result():
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
@@ -69,31 +82,32 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
         ex.add_node(node)
         ex.add_node(probe)
         got_t, got_m = [], []
-        probe.create_subscription(PointStamped, "/uav1/target_detection", got_t.append,
-                                  SENSOR_QOS)
-        probe.create_subscription(PoseArray, "/uav1/whycon/markers", got_m.append, SENSOR_QOS)
+        subs = [probe.create_subscription(PointStamped, "/uav1/target_detection",
+                                          got_t.append, SENSOR_QOS),
+                probe.create_subscription(PoseArray, "/uav1/whycon/markers", got_m.append,
+                                          SENSOR_QOS)]
         info = probe.create_publisher(type(camera_info_msg(INTR, "c", 0.0)),
                                       "/uav1/camera_info", CAMERA_INFO_QOS)
         pub = probe.create_publisher(Image, "/uav1/image_raw", SENSOR_QOS)
         info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
+        # camera_info first (latched), and every endpoint matched, then one frame each
+        _spin_until(ex, lambda: (node.pipeline is not None and pub.get_subscription_count()
+                                 and all(s.get_publisher_count() for s in subs)),
+                    "the detector's camera_info and the matching of its topics")
         for target in (np.array([4.5, 0.0, 3.0]), np.array([-20.0, 0.0, 3.0])):
             img, _ = _frame(target)
             msg = Image(height=img.shape[0], width=img.shape[1], encoding="mono8",
                         step=img.shape[1], data=img.tobytes())
             msg.header.frame_id = "uav1/camera"
             n = len(got_m)
-            for _ in range(200):  # camera_info first (latched), then one frame
-                ex.spin_once(timeout_sec=0.05)
-                if node.pipeline is not None and pub.get_subscription_count():
-                    break
             msg.header.stamp = node.get_clock().now().to_msg()  # a fresh image
             pub.publish(msg)
-            for _ in range(200):
-                ex.spin_once(timeout_sec=0.05)
-                if len(got_m) > n:
-                    break
-        assert len(got_t) == 1 and abs(got_t[0].point.x - 640) < 200
-        assert len(got_m[-1].poses) == 0 and len(got_m[-2].poses) == 1
+            _spin_until(ex, lambda n=n: len(got_m) > n,
+                        f"the markers of the frame with the target at {target}")
+        assert len(got_t) == 1, f"expected 1 target detection (first frame), got {len(got_t)}"
+        assert abs(got_t[0].point.x - 640) < 200, f"target at u = {got_t[0].point.x}"
+        got = [len(m.poses) for m in got_m[-2:]]
+        assert got == [1, 0], f"expected 1 marker, then none; got {got}"
         ex.shutdown()
         node.destroy_node()
         probe.destroy_node()
