@@ -53,7 +53,9 @@ case "$where" in "$ws/install/"*) ;; *) echo "formation_follower imported from $
 ff_quiet "$tmp/params.log" "$prefix/lib/formation_follower/formation-params" \
   "$prefix/share/formation_follower/config/mixing.yaml"
 say "formation-params (installed) on share/formation_follower/config/mixing.yaml: $(wc -l < "$tmp/params.log") lines"
-python "$ROOT/scripts/ci_node_check.py" --topic /uav1/odometry --type nav_msgs/msg/Odometry -- \
+python "$ROOT/scripts/ci_node_check.py" --topic /uav1/odometry \
+  --type nav_msgs/msg/Odometry --frame-id "ci_world_$$" -- \
   "$prefix/lib/formation_follower/mpc_tracker" --ros-args \
-  --params-file "$prefix/share/formation_follower/config/mixing.yaml" -r __ns:=/uav1
+  --params-file "$prefix/share/formation_follower/config/mixing.yaml" -r __ns:=/uav1 \
+  -p "world_frame:=ci_world_$$"
 say "ok: the colcon install runs a node"

@@ -59,6 +59,6 @@ say "formation-sim config/scenarios/default.yaml: $(tail -n 1 "$tmp/sim.log" | c
 cd "$tmp/run"
 share="$tmp/venv/share/formation_follower"
 "$bin/python" "$ROOT/scripts/ci_node_check.py" --topic /uav1/odometry \
-  --type nav_msgs/msg/Odometry -- "$bin/mpc_tracker" --ros-args \
-  --params-file "$share/config/mixing.yaml" -r __ns:=/uav1
+  --type nav_msgs/msg/Odometry --frame-id "ci_world_$$" -- "$bin/mpc_tracker" --ros-args \
+  --params-file "$share/config/mixing.yaml" -r __ns:=/uav1 -p "world_frame:=ci_world_$$"
 say "ok: the wheel alone runs the tools and a node"
