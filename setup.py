@@ -22,6 +22,7 @@ TOOLS = {
     "formation-sim": "formation_follower.tools.formation_sim:main",
     "formation-params": "formation_follower.tools.params_cli:main",
     "formation-launch": "formation_follower.tools.launch:main",
+    "formation-sweep": "formation_follower.tools.sweep:main",
 }
 
 setup(

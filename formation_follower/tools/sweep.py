@@ -1,0 +1,148 @@
+"""``formation-sweep SCENARIO --out DIR --grid KEY=V1,V2,... [--grid ...] [--seeds 0-4] ...``
+
+A parameter study: the cross product of the grids (dotted scenario keys as ``--set``
+takes them, e.g. ``formation.size=3,6,9``, ``follower.file=original.yaml,exact.yaml``,
+``follower.overrides.alpha=1.0,1.5``, ``faults.drop_rate=0,0.1``), each combination
+for each seed, run as independent Dask tasks on a local cluster of ``--workers``
+processes or on the cluster at ``--scheduler tcp://HOST:PORT``.
+
+Writes ``DIR/runs.csv``, ``DIR/runs.parquet``, ``DIR/summary.md`` and ``DIR/*.png``
+(see :mod:`formation_follower.tools.sweep_report`) and one record per finished run in
+``DIR/runs/`` (rerunning the same command skips them). A bad grid is refused before
+anything runs, in one line naming the key and the value (exit status 2); exit status
+1 when a run failed (its row says why), 130 when interrupted.
+
+Python API: :func:`~formation_follower.tools.sweep_grid.expand` (the runs),
+:func:`~formation_follower.tools.sweep_engine.run_sweep` (run them) and
+:func:`sweep` (both, and the files).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import pandas as pd
+
+from formation_follower.tools.sweep_engine import Extras, SweepStats, run_sweep
+from formation_follower.tools.sweep_grid import (
+    SWEEP_MODES,
+    GridError,
+    expand,
+    parse_grid,
+    parse_seeds,
+)
+from formation_follower.tools.sweep_report import (
+    run_rows,
+    summary_markdown,
+    write_plots,
+    write_tables,
+)
+
+__all__ = ["sweep", "main"]
+
+
+def sweep(scenario: str | Path, out_dir: str | Path, grid: Sequence[str],
+          seeds: Sequence[int] | None = None, sets: Sequence[str] = (),
+          workers: int | None = None, scheduler: str | None = None,
+          mode: str = "lockstep", keep_runs: bool = False, plots: bool = True,
+          extras: Extras | None = None,
+          progress: bool = True) -> tuple[pd.DataFrame, SweepStats]:
+    """Run a sweep and write its files (the ``formation-sweep`` command as a function).
+
+    Parameters
+    ----------
+    scenario : str or Path
+        The scenario YAML.
+    out_dir : str or Path
+        The output folder.
+    grid : sequence of str
+        ``KEY=V1,V2,...`` items.
+    seeds : sequence of int, optional
+        Seeds (default: the scenario's).
+    sets : sequence of str
+        ``--set`` items applied before the grid.
+    workers, scheduler
+        See :func:`~formation_follower.tools.sweep_engine.run_sweep`.
+    mode : str
+        ``lockstep`` or ``ros``.
+    keep_runs : bool
+        Keep each run's folder (metrics.json, log.npz, plots) in ``DIR/runs/KEY/``.
+    plots : bool
+        Write the ``DIR/<metric>.png`` plots.
+    extras : callable, optional
+        More columns per run (``extras(scenario, log) -> dict``).
+    progress : bool
+        Progress bar on a terminal.
+
+    Returns
+    -------
+    (pandas.DataFrame, SweepStats)
+        The run table (as in ``runs.csv``) and what was run.
+
+    Raises
+    ------
+    GridError
+        A grid that cannot run (nothing has run then).
+    """
+    grids = parse_grid(grid)
+    salt = getattr(extras, "__qualname__", "") if extras is not None else ""
+    specs = expand(scenario, grids, seeds, sets, mode, keep_runs, salt)
+    out = Path(out_dir)
+    records, stats = run_sweep(specs, out, workers, scheduler, extras, progress)
+    df = write_tables(run_rows(specs, records), out)
+    keys = [k for k, _ in grids]
+    title = Path(scenario).stem
+    (out / "summary.md").write_text(summary_markdown(df, keys, title) + "\n", encoding="utf-8")
+    if plots:
+        write_plots(df, keys, out, title=title)
+    return df, stats
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``formation-sweep``."""
+    ap = argparse.ArgumentParser(prog="formation-sweep", description=__doc__.splitlines()[0])
+    ap.add_argument("scenario", help="scenario YAML (DESIGN.md section 3)")
+    ap.add_argument("--out", required=True, help="output folder")
+    ap.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
+                    help="dotted scenario key and its values (repeatable: cross product)")
+    ap.add_argument("--seeds", default=None, help="seeds, e.g. 0-4 or 0,3,7 (default: the "
+                    "scenario's)")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="dotted scenario key for every run (repeatable)")
+    ap.add_argument("--workers", type=int, default=None,
+                    help="local worker processes (default: the cores; 0: no Dask, in turn)")
+    ap.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                    help="submit to this Dask scheduler instead of a local cluster")
+    ap.add_argument("--mode", default="lockstep", choices=SWEEP_MODES)
+    ap.add_argument("--keep-runs", action="store_true",
+                    help="keep each run's folder (metrics.json, log.npz, plots)")
+    ap.add_argument("--no-plots", action="store_true", help="skip DIR/*.png")
+    args = ap.parse_args(argv)
+    if args.workers is not None and args.workers < 0:
+        print(f"formation-sweep: --workers {args.workers}: must be >= 0", file=sys.stderr)
+        return 2
+    try:
+        df, stats = sweep(args.scenario, args.out, args.grid, parse_seeds(args.seeds),
+                          args.sets, args.workers, args.scheduler, args.mode, args.keep_runs,
+                          not args.no_plots)
+    except GridError as err:
+        msg = str(err)
+        print(msg if msg.startswith("formation-sweep") else f"formation-sweep: {msg}",
+              file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("formation-sweep: interrupted (finished runs are recorded; rerun to continue)",
+              file=sys.stderr)
+        return 130
+    print(f"formation-sweep: {len(df)} runs ({stats.total} distinct): {stats.skipped} done "
+          f"before, {stats.executed} run now, {stats.failed} failed, {stats.wall:.1f} s wall "
+          f"-> {os.path.join(args.out, 'summary.md')}")
+    return 1 if stats.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,274 @@
+"""The engine of ``formation-sweep``: runs as Dask tasks, records, resume, progress.
+
+Each run is one independent Dask task (:func:`run_task`, importable by every worker).
+With no scheduler address :func:`run_sweep` starts a ``LocalCluster`` of worker
+processes (one thread each) and closes it at the end; with ``tcp://HOST:PORT`` it
+submits to that cluster. A task is retried once (``retries=1``; a worker that dies
+while running it counts the same way, ``distributed.scheduler.allowed-failures`` = 1
+on the local cluster), then the run is recorded as failed with its error.
+
+A finished run is written by the client as ``DIR/runs/KEY.json`` (atomically: a
+temporary file renamed) as soon as it completes; a rerun of the same sweep skips
+every run that has such a record, so a killed sweep continues where it stopped.
+Failed runs are not recorded: a rerun tries them again. The numbers of a run depend
+on its scenario only (the seed is in it), not on the worker or the engine.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from formation_follower.sim.metrics import METRIC_KEYS, write_metrics
+from formation_follower.sim.scenario import Scenario
+from formation_follower.tools.formation_sim import run_scenario
+from formation_follower.tools.sweep_grid import RunSpec
+
+__all__ = ["SweepStats", "SweepProgress", "run_task", "run_sweep", "record_path"]
+
+#: Extra columns of a run: ``extras(scenario, log) -> {name: value}`` (JSON values).
+Extras = Callable[[Scenario, Any], dict]
+#: ROS domains handed to ros-mode runs in turn (each run its own; 0 is left alone).
+DOMAINS = range(1, 102)
+
+
+def record_path(out_dir: str | Path, key: str) -> Path:
+    """``DIR/runs/KEY.json``: the record of a finished run."""
+    return Path(out_dir) / "runs" / f"{key}.json"
+
+
+def run_task(spec: RunSpec, out_dir: str, extras: Extras | None = None,
+             domain_id: int | None = None) -> dict[str, Any]:
+    """Run one sweep run (in a worker) and return its record.
+
+    Parameters
+    ----------
+    spec : RunSpec
+        The run.
+    out_dir : str
+        The sweep's folder; the run's own folder ``out_dir/runs/KEY/`` is written only
+        when ``spec.keep`` (the workers must then share that file system).
+    extras : callable, optional
+        ``extras(scenario, log)`` -> more columns (JSON values).
+    domain_id : int, optional
+        ROS_DOMAIN_ID of a ros-mode run.
+
+    Returns
+    -------
+    dict
+        ``key``, ``status`` (``ok``), ``metrics`` (as ``compute_metrics`` returns),
+        ``extras``, ``run_wall`` and ``run_cpu`` (seconds of this task).
+    """
+    t0, c0 = time.perf_counter(), time.process_time()
+    scenario = Scenario.from_dict(spec.scenario)
+    keep = Path(out_dir) / "runs" / spec.key if spec.keep else None
+    with tempfile.TemporaryDirectory(prefix="ffsweep-") as tmp:
+        out = keep or Path(tmp)
+        out.mkdir(parents=True, exist_ok=True)
+        metrics, log, info = run_scenario(scenario, out, spec.mode, domain_id=domain_id)
+        extra = dict(extras(scenario, log)) if extras is not None else {}
+        if keep is not None:
+            from formation_follower.sim.plots import write_plots
+
+            log.save(keep / "log.npz")
+            write_metrics(keep / "metrics.json", metrics,
+                          extra={"scenario": spec.scenario, "run": info, "extras": extra})
+            write_plots(log, keep, title=f"{spec.name} ({spec.law}, N={spec.size})")
+    return {"key": spec.key, "status": "ok", "metrics": metrics, "extras": extra,
+            "run_wall": time.perf_counter() - t0, "run_cpu": time.process_time() - c0}
+
+
+@dataclass
+class SweepStats:
+    """What a sweep did: ``total`` distinct runs, ``skipped`` (recorded before),
+    ``executed`` (finished now), ``failed``, and the wall seconds."""
+
+    total: int = 0
+    skipped: int = 0
+    executed: int = 0
+    failed: int = 0
+    wall: float = 0.0
+
+
+class SweepProgress:
+    """``[####....] 12/96 runs, 0 failed, eta 40 s`` on a terminal; nothing in a pipe.
+
+    Parameters
+    ----------
+    total : int
+        Runs to do (the skipped ones counted as done).
+    skipped : int
+        Runs recorded before.
+    stream : file, optional
+        Where to draw (stderr).
+    """
+
+    def __init__(self, total: int, skipped: int = 0, stream=None) -> None:
+        self.stream = stream or sys.stderr
+        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
+        self.total, self.skipped, self.t0 = total, skipped, time.perf_counter()
+        self.drawn = False
+
+    def update(self, done: int, failed: int) -> None:
+        """Draw ``done`` runs of ``total`` (skipped included), ``failed`` of them failed."""
+        if not self.enabled:
+            return
+        wall = time.perf_counter() - self.t0
+        now = done - self.skipped
+        eta = wall / now * (self.total - done) if now > 0 else float("nan")
+        n = int(30 * done / self.total) if self.total else 30
+        eta_text = f"{eta:.0f} s" if eta == eta else "?"
+        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {done}/{self.total} runs, "
+                          f"{failed} failed, eta {eta_text}   ")
+        self.stream.flush()
+        self.drawn = True
+
+    def close(self) -> None:
+        """End the line."""
+        if self.drawn:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def _write_record(out_dir: Path, record: dict) -> None:
+    path = record_path(out_dir, record["key"])
+    tmp = path.with_suffix(f".tmp{os.getpid()}")
+    tmp.write_text(json.dumps(record, allow_nan=False) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
+
+
+def _read_record(out_dir: Path, spec: RunSpec) -> dict | None:
+    path = record_path(out_dir, spec.key)
+    if not path.exists() or (spec.keep and not (path.parent / spec.key).is_dir()):
+        return None
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None  # a damaged record: run again
+    return rec if rec.get("status") == "ok" else None
+
+
+def _failed(key: str, err: BaseException) -> dict:
+    text = f"{type(err).__name__}: {err}".replace("\n", " ")
+    return {"key": key, "status": "failed", "error": text,
+            "metrics": dict.fromkeys(METRIC_KEYS), "extras": {}}
+
+
+def _run_local(todo: Sequence[RunSpec], out_dir: Path, extras: Extras | None,
+               done: Callable[[dict], None]) -> None:
+    """No Dask: every run in this process, in turn (retried once, like a task)."""
+    for i, spec in enumerate(todo):
+        for attempt in (0, 1):
+            try:
+                done(run_task(spec, str(out_dir), extras, DOMAINS[i % len(DOMAINS)]))
+                break
+            except Exception as err:  # noqa: BLE001 - recorded as the run's error
+                if attempt:
+                    done(_failed(spec.key, err))
+
+
+def _run_dask(todo: Sequence[RunSpec], out_dir: Path, extras: Extras | None,
+              done: Callable[[dict], None], workers: int | None, scheduler: str | None) -> None:
+    import dask
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
+        if scheduler:
+            client = Client(scheduler, timeout="30s")
+        else:
+            cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
+                                   threads_per_worker=1, processes=True,
+                                   dashboard_address=None, silence_logs=logging.ERROR)
+            client = Client(cluster)
+    try:
+        futures = {client.submit(run_task, spec, str(out_dir), extras,
+                                 DOMAINS[i % len(DOMAINS)], key=f"ffsweep-{spec.key}",
+                                 retries=1, pure=False): spec
+                   for i, spec in enumerate(todo)}
+        for fut in as_completed(futures):
+            spec = futures.pop(fut)
+            if fut.status == "finished":
+                done(fut.result())
+            else:
+                done(_failed(spec.key, fut.exception()))
+            fut.release()
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def run_sweep(specs: Sequence[RunSpec], out_dir: str | Path, workers: int | None = None,
+              scheduler: str | None = None, extras: Extras | None = None,
+              progress: bool = True) -> tuple[list[dict], SweepStats]:
+    """Run every spec not recorded yet; return one record per spec, in order, and stats.
+
+    Parameters
+    ----------
+    specs : sequence of RunSpec
+        The runs (as :func:`~formation_follower.tools.sweep_grid.expand` gives); specs
+        with the same key run once.
+    out_dir : str or Path
+        The sweep's folder (records in ``out_dir/runs/``).
+    workers : int, optional
+        Worker processes of the local cluster (default: the cores); 0 runs everything
+        in this process without Dask (debugging, profiling).
+    scheduler : str, optional
+        ``tcp://HOST:PORT`` of a running Dask scheduler (then ``workers`` is ignored).
+    extras : callable, optional
+        More columns per run, see :func:`run_task`; the function must be importable
+        (or picklable) by the workers.
+    progress : bool
+        Draw the progress bar (on a terminal only).
+
+    Returns
+    -------
+    (list of dict, SweepStats)
+        Records: ``key``, ``status`` (``ok`` / ``failed``), ``error`` (failed),
+        ``metrics``, ``extras``, ``run_wall``, ``run_cpu``.
+    """
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    unique: dict[str, RunSpec] = {}
+    for spec in sorted(specs, key=lambda s: -s.size):  # the longest first balances workers
+        if spec.key not in unique or (spec.keep and not unique[spec.key].keep):
+            unique[spec.key] = spec
+    records: dict[str, dict] = {}
+    for key, spec in unique.items():
+        rec = _read_record(out, spec)
+        if rec is not None:
+            records[key] = rec
+    stats = SweepStats(total=len(unique), skipped=len(records))
+    todo = [s for k, s in unique.items() if k not in records]
+    bar = SweepProgress(stats.total, stats.skipped) if progress else None
+
+    def done(rec: dict) -> None:
+        records[rec["key"]] = rec
+        if rec["status"] == "ok":
+            _write_record(out, rec)
+            stats.executed += 1
+        else:
+            stats.failed += 1
+        if bar is not None:
+            bar.update(len(records), stats.failed)
+
+    try:
+        if todo and workers == 0 and not scheduler:
+            _run_local(todo, out, extras, done)
+        elif todo:
+            _run_dask(todo, out, extras, done, workers, scheduler)
+    finally:
+        if bar is not None:
+            bar.close()
+    stats.wall = time.perf_counter() - t0
+    return [records[s.key] for s in specs], stats
