@@ -1,0 +1,141 @@
+"""formation-sweep: a local Dask cluster gives the runs' own numbers, resume, bad grids.
+
+Short lockstep runs (4 simulated s, N = 3 and 4); the expected table is computed run by
+run with ``run_scenario`` (test/sweep_reference.py), not by the sweep.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pandas as pd
+import pytest
+from sweep_reference import GRID, ROOT, SCENARIO, SEEDS, SETS, assert_table_matches, reference_rows
+
+from formation_follower.tools import sweep_engine
+from formation_follower.tools.sweep import main, sweep
+from formation_follower.tools.sweep_report import comparable
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    return reference_rows(tmp_path_factory.mktemp("ref"))
+
+
+def test_local_cluster_of_two_gives_the_runs_own_numbers(tmp_path, reference):
+    df, stats = sweep(SCENARIO, tmp_path, GRID, seeds=SEEDS, sets=SETS, workers=2,
+                      progress=False)
+    assert (stats.total, stats.executed, stats.failed) == (8, 8, 0)
+    assert_table_matches(df, reference)
+    # the files: csv and parquet hold the same table, a summary table per metric, plots
+    csv = pd.read_csv(tmp_path / "runs.csv")
+    pq = pd.read_parquet(tmp_path / "runs.parquet")
+    assert len(csv) == len(pq) == 8
+    assert_table_matches(pq, reference)
+    summary = (tmp_path / "summary.md").read_text()
+    assert "## formation_error_rms" in summary and "| formation.size | exact | mixing |" in summary
+    assert (tmp_path / "formation_error_rms.png").stat().st_size > 1000
+    assert len(list((tmp_path / "runs").glob("*.json"))) == 8
+    assert not [p for p in (tmp_path / "runs").iterdir() if p.is_dir()]  # no --keep-runs
+    # the in-process loop (workers=0) gives the same table
+    df0, _ = sweep(SCENARIO, tmp_path / "loop", GRID, seeds=SEEDS, sets=SETS, workers=0,
+                   plots=False, progress=False)
+    pd.testing.assert_frame_equal(comparable(df0), comparable(df))
+
+
+def _records(folder) -> int:
+    return len(list((folder / "runs").glob("*.json"))) if (folder / "runs").exists() else 0
+
+
+def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, reference,
+                                                                   monkeypatch):
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "formation_follower.tools.sweep", str(SCENARIO), "--out",
+           str(out), "--seeds", "0-1", "--workers", "1", "--no-plots",
+           *[a for s in SETS for a in ("--set", s)], *[a for g in GRID for a in ("--grid", g)]]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 240
+    while _records(out) < 2 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err
+    before = _records(out)
+    assert 2 <= before < 8
+    # rerun in this process, counting the simulations actually run
+    calls = []
+    real = sweep_engine.run_scenario
+
+    def counting(*args, **kwargs):
+        calls.append(1)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_engine, "run_scenario", counting)
+    df, stats = sweep(SCENARIO, out, GRID, seeds=SEEDS, sets=SETS, workers=0, plots=False,
+                      progress=False)
+    assert len(calls) == 8 - before
+    assert (stats.skipped, stats.executed) == (before, 8 - before)
+    assert_table_matches(df, reference)
+    # a third run simulates nothing
+    calls.clear()
+    sweep(SCENARIO, out, GRID, seeds=SEEDS, sets=SETS, workers=0, plots=False,
+          progress=False)
+    assert calls == []
+
+
+def test_a_failing_run_is_retried_once_then_recorded_as_failed(tmp_path, monkeypatch):
+    calls = []
+
+    def broken(*args, **kwargs):
+        calls.append(1)
+        raise RuntimeError("solver diverged")
+
+    monkeypatch.setattr(sweep_engine, "run_scenario", broken)
+    assert main([str(SCENARIO), "--out", str(tmp_path), "--grid", "formation.size=3",
+                 "--set", "duration=1", "--workers", "0", "--no-plots"]) == 1
+    assert len(calls) == 2
+    row = pd.read_csv(tmp_path / "runs.csv").iloc[0]
+    assert row["status"] == "failed" and "RuntimeError: solver diverged" in row["error"]
+    assert _records(tmp_path) == 0  # not recorded: a rerun tries it again
+
+
+@pytest.mark.parametrize("args, names", [
+    (["--grid", "formation.sise=3,4"], ["formation.sise", "3"]),
+    (["--grid", "formation.size=3,0"], ["formation.size", "0"]),
+    (["--grid", "follower.overrides.alpha=1.0,-1"], ["follower.overrides.alpha", "-1"]),
+    (["--grid", "follower.file=exact.yaml,nope.yaml"], ["follower.file", "nope.yaml"]),
+    (["--grid", "wind.speed=1"], ["wind.speed", "1"]),
+    (["--grid", "formation.size="], ["formation.size", "empty"]),
+    (["--grid", "formation.size=3,,4"], ["formation.size", "empty"]),
+    (["--grid", "formation.size"], ["formation.size", "expected"]),
+    (["--grid", "formation.size=3", "--seeds", "4-2"], ["--seeds", "4-2"]),
+    (["--grid", "formation.size=3", "--set", "duration=-1"], ["duration", "-1"]),
+])
+def test_bad_grids_are_refused_in_one_line_before_anything_runs(tmp_path, capsys, args,
+                                                                 names):
+    out = tmp_path / "never"
+    assert main([str(SCENARIO), "--out", str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("formation-sweep: ")
+    for name in names:
+        assert name in err, err
+    assert not out.exists()
+
+
+def test_the_run_key_follows_the_resolved_scenario(tmp_path):
+    from formation_follower.tools.sweep_grid import expand, parse_grid
+
+    a = expand(SCENARIO, parse_grid(["follower.overrides.alpha=1.5"]), sets=SETS)
+    b = expand(SCENARIO, parse_grid(["formation.size=3"]),
+               sets=[*SETS, "follower.overrides.alpha=1.5"])
+    c = expand(SCENARIO, parse_grid(["follower.overrides.alpha=1.25"]), sets=SETS)
+    assert a[0].key == b[0].key != c[0].key
+    assert json.dumps(a[0].scenario) == json.dumps(b[0].scenario)
