@@ -65,7 +65,8 @@ def run_task(spec: RunSpec, out_dir: str, extras: Extras | None = None,
     -------
     dict
         ``key``, ``status`` (``ok``), ``metrics`` (as ``compute_metrics`` returns),
-        ``extras``, ``run_wall`` and ``run_cpu`` (seconds of this task).
+        ``extras``, ``run_wall`` and ``run_cpu`` (seconds of this task) and ``worker``
+        (the Dask worker's name, ``local`` outside Dask).
     """
     t0, c0 = time.perf_counter(), time.process_time()
     scenario = Scenario.from_dict(spec.scenario)
@@ -83,7 +84,18 @@ def run_task(spec: RunSpec, out_dir: str, extras: Extras | None = None,
                           extra={"scenario": spec.scenario, "run": info, "extras": extra})
             write_plots(log, keep, title=f"{spec.name} ({spec.law}, N={spec.size})")
     return {"key": spec.key, "status": "ok", "metrics": metrics, "extras": extra,
-            "run_wall": time.perf_counter() - t0, "run_cpu": time.process_time() - c0}
+            "run_wall": time.perf_counter() - t0, "run_cpu": time.process_time() - c0,
+            "worker": _worker_name()}
+
+
+def _worker_name() -> str:
+    """The Dask worker running this task (its name), or ``local`` outside a worker."""
+    try:
+        from distributed import get_worker
+
+        return str(get_worker().name)
+    except (ImportError, ValueError):
+        return "local"
 
 
 @dataclass

@@ -3,7 +3,7 @@
 - ``DIR/runs.csv`` and ``DIR/runs.parquet``: one row per run: the scenario, every grid
   key (its dotted name as the column), the seed, the law, the run key, the status and
   error, every ``metrics.json`` key (``rejected`` flattened to ``rejected.<reason>``),
-  the extra columns, and the task's wall and CPU seconds.
+  the extra columns, the task's wall and CPU seconds and the worker that ran it.
 - ``DIR/summary.md``: one table per metric, a row per combination of the grid values
   (keys that only follow the law left out), a column per law; each cell the mean over
   the seeds and, with more than one seed, the min-max.
@@ -30,7 +30,7 @@ __all__ = ["VOLATILE_COLUMNS", "SUMMARY_METRICS", "run_rows", "write_tables",
            "summary_markdown", "write_plots", "comparable"]
 
 #: Columns that change from one execution to the next (left out of any comparison).
-VOLATILE_COLUMNS = ("wall_time", "realtime_factor", "run_wall", "run_cpu")
+VOLATILE_COLUMNS = ("wall_time", "realtime_factor", "run_wall", "run_cpu", "worker")
 #: Metrics summarised and plotted (the rest of METRIC_KEYS are bookkeeping).
 SUMMARY_METRICS = tuple(k for k in METRIC_KEYS
                         if k not in ("rejected", "sim_time", "wall_time", "realtime_factor"))
@@ -53,6 +53,7 @@ def run_rows(specs: Sequence[RunSpec], records: Sequence[Mapping[str, Any]]) -> 
         row.update(rec.get("extras") or {})
         row["run_wall"] = rec.get("run_wall")
         row["run_cpu"] = rec.get("run_cpu")
+        row["worker"] = rec.get("worker")
         rows.append(row)
     return rows
 
