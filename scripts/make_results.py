@@ -14,12 +14,16 @@ What it runs (all in the lockstep mode of ``formation-sim``: no ROS, no DDS):
    ``img/choices_<law>_<idealTarget>.png``;
 4. a short answer per question, computed from the numbers (so it stays true on a rerun).
 
-The text between the ``hand-written`` markers of an existing ``results.md`` is kept as
-it is; everything else is regenerated.
+The runs are formation-sweep runs (:func:`formation_follower.tools.sweep_grid.expand`,
+:func:`formation_follower.tools.sweep_engine.run_sweep`: a Dask local cluster of
+``--jobs`` workers; identical scenarios run once). The text between the
+``hand-written`` markers of an existing ``results.md`` and everything after it (the
+sections 7 on, written by the benchmark scripts and by hand) are kept as they are;
+sections 1-6 are regenerated.
 
 Usage::
 
-    PYTHONPATH=. python scripts/make_results.py [--out docs] [--jobs 2] [--quick]
+    PYTHONPATH=. python scripts/make_results.py [--out docs] [--jobs 2] [--quick] [--cache DIR]
 
 ``--quick`` is a smoke run (10 simulated seconds, fewer sizes) written to
 ``out/results_quick`` unless ``--out`` is given.
@@ -29,22 +33,20 @@ from __future__ import annotations
 
 import argparse
 import math
-import multiprocessing
 import os
 import platform
 import shlex
+import shutil
 import subprocess
 import sys
+import tempfile
 import time
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-
-from formation_follower.tools.docs import read_section  # noqa: E402
 
 SCEN_DIR = ROOT / "config" / "scenarios"
 
@@ -96,16 +98,6 @@ QUICK_DURATION = 10.0
 QUICK_SWEEP_N = (3, 6)
 QUICK_CHOICE_N = (3, 6)
 
-# blocks written into results.md by other scripts (formation_follower.tools.docs)
-EXTERNAL_SECTIONS = (
-    ("bad_inputs", "## 7. Reliability: bad inputs (`scripts/bench_bad_inputs.py`)"),
-    ("vision", "## 8. Vision: detector benchmark (`scripts/bench_vision.py`)"),
-    ("performance", "## 9. Performance: control step and lockstep (`scripts/bench_core.py`, "
-                    "`scripts/bench_lockstep.py`)"),
-    ("performance_dds", "## 10. Performance: ROS modes, latency, hosts (`scripts/bench_ros.py`, "
-                        "`scripts/bench_multiprocess.py`, `scripts/bench_latency.py`, "
-                        "`scripts/netns_sim.sh`)"),
-)
 BEGIN_NOTES = "<!-- hand-written: begin (make_results.py keeps this block as it is) -->"
 END_NOTES = "<!-- hand-written: end -->"
 DEFAULT_NOTES = """\
@@ -144,40 +136,17 @@ DEFAULT_NOTES = """\
 # ------------------------------------------------------------------------------ runs
 
 
-@dataclass
-class Job:
-    """One lockstep run."""
-
-    scenario: str  # stem of a file in config/scenarios
-    sets: tuple[str, ...] = ()
-    plot_dir: str | None = None
-    title: str = ""
-    size: int = 3  # for scheduling (the longest first)
-    tags: dict[str, Any] = field(default_factory=dict)
-
-    @property
-    def path(self) -> Path:
-        return SCEN_DIR / f"{self.scenario}.yaml"
-
-
-def _run_job(job: Job) -> dict[str, Any]:
-    """Run one job in a worker; return its metrics and a few sanity figures."""
+def run_extras(scenario: Any, log: Any) -> dict[str, Any]:
+    """Columns of a run besides metrics.json (computed in the sweep's worker): the
+    formation error over the last 20 s, sanity figures (how far the formation centre and
+    the target travelled, the fastest UAV) and the resolved gains and rules."""
     import numpy as np
 
-    from formation_follower.sim.lockstep import LockstepSim
     from formation_follower.sim.metrics import compute_metrics
-    from formation_follower.sim.scenario import load_scenario
     from formation_follower.sim.world import build_world
 
-    t0, c0 = time.perf_counter(), time.process_time()
-    scenario = load_scenario(job.path, job.sets)
-    world = build_world(scenario)
-    log = LockstepSim(scenario, world).run()
-    m = dict(compute_metrics(log))
     d = scenario.duration
-    m[LAST20] = compute_metrics(log, window=(max(0.0, d - 20.0), d))["formation_error_rms"]
-    # Sanity figures: how far the formation centre and the target travelled, the fastest
-    # UAV (a law that never moves, or one that runs away, shows here).
+    m = {LAST20: compute_metrics(log, window=(max(0.0, d - 20.0), d))["formation_error_rms"]}
     pos = np.where(log.alive[..., None], log.positions, np.nan)
     centroid = np.nanmean(pos[..., :2], axis=1)
     m["centroid_travel"] = float(np.nansum(np.linalg.norm(np.diff(centroid, axis=0), axis=1)))
@@ -185,78 +154,66 @@ def _run_job(job: Job) -> dict[str, Any]:
                                                         axis=1)))
     speed = np.linalg.norm(np.diff(pos, axis=0), axis=2) / log.dt
     m["max_speed"] = float(np.nanmax(speed)) if np.isfinite(speed).any() else None
-    p = world.uavs[0].params
-    m["law"] = p.law
-    m["N"] = scenario.formation.size
-    m["w"] = float(p.formationShapeWeight)
-    m["beta"] = float(p.beta)
-    m["alpha"] = float(p.alpha)
-    m["yawRule"] = p.yawRule
-    m["idealTarget"] = p.idealTarget
-    if job.plot_dir:
-        from formation_follower.sim.plots import write_plots
-
-        write_plots(log, job.plot_dir, title=job.title)
-    m["job_wall"] = time.perf_counter() - t0
-    m["job_cpu"] = time.process_time() - c0
+    p = build_world(scenario).uavs[0].params
+    m.update(w=float(p.formationShapeWeight), beta=float(p.beta), alpha=float(p.alpha),
+             yawRule=p.yawRule, idealTarget=p.idealTarget)
     return m
 
 
-def _job_key(job: Job) -> str:
-    """Two jobs with the same key simulate the same scenario (the result is reused)."""
-    import json
+def plan(base: Sequence[str], sweep_ns: Sequence[int], choice_ns: Sequence[int]
+         ) -> list[tuple[Any, dict[str, Any]]]:
+    """Every run of the three studies as formation-sweep runs, with this script's tags."""
+    from formation_follower.tools.sweep_grid import expand
 
-    from formation_follower.sim.scenario import load_scenario
-    from formation_follower.sim.world import build_world
-
-    scenario = load_scenario(job.path, job.sets)
-    doc = scenario.to_dict()
-    # the resolved follower parameters, not how they were spelled (file or override)
-    doc["follower"] = [u.params.as_dict() for u in build_world(scenario).uavs]
-    return json.dumps(doc, sort_keys=True, default=str)
-
-
-def run_all(jobs: Sequence[Job], workers: int) -> list[dict[str, Any]]:
-    """Run the jobs (identical scenarios once) on ``workers`` processes; results in order."""
-    keys = [_job_key(j) for j in jobs]
-    unique: dict[str, Job] = {}
-    for key, job in zip(keys, jobs, strict=True):
-        if key not in unique:
-            unique[key] = job
-        elif job.plot_dir and not unique[key].plot_dir:
-            unique[key] = job
-    order = sorted(unique, key=lambda k: -unique[k].size)  # longest first balances the pool
-    global DISTINCT_RUNS, RUN_CPU
-    DISTINCT_RUNS = len(order)
-    results: dict[str, dict[str, Any]] = {}
-    t0 = time.perf_counter()
-    total = len(order)
-    print(f"make_results: {len(jobs)} runs ({total} distinct) on {workers} worker(s)",
-          file=sys.stderr)
-
-    def done(key: str, res: dict[str, Any]) -> None:
-        results[key] = res
-        j = unique[key]
-        print(f"  [{len(results):3d}/{total}] {time.perf_counter() - t0:6.1f} s  "
-              f"{j.scenario} {' '.join(j.sets)}  ({res['job_wall']:.1f} s wall, "
-              f"{res['job_cpu']:.1f} s CPU)", file=sys.stderr)
-
-    if workers <= 1:
-        for key in order:
-            done(key, _run_job(unique[key]))
-    else:
-        ctx = multiprocessing.get_context("spawn")
-        with ctx.Pool(workers) as pool:
-            for key, res in zip(order, pool.imap(_run_job, [unique[k] for k in order]),
-                                strict=True):
-                done(key, res)
-    RUN_CPU = sum(r["job_cpu"] for r in results.values())
-    out = []
-    for key, job in zip(keys, jobs, strict=True):
-        res = dict(results[key])
-        res.update(job.tags)
-        out.append(res)
+    salt = run_extras.__qualname__
+    out: list[tuple[Any, dict[str, Any]]] = []
+    for name, caption in SCENARIOS:
+        (spec,) = expand(SCEN_DIR / f"{name}.yaml", [], sets=base, keep_runs=name in PLOTTED,
+                         salt=salt)
+        out.append((spec, {"group": "scenario", "name": name, "caption": caption}))
+    files = [LAW_FILES[law] for law in LAWS]
+    for spec in expand(SCEN_DIR / "default.yaml", [("follower.file", files),
+                       ("formation.size", [str(n) for n in sweep_ns])], sets=base, salt=salt):
+        out.append((spec, {"group": "sweep", "name": f"sweep {spec.law} N={spec.size}"}))
+    grids = [("follower.file", [LAW_FILES[law] for law in CHOICE_LAWS]),
+             ("follower.overrides.idealTarget", list(IDEAL_TARGETS)),
+             ("follower.overrides.yawRule", list(YAW_RULES)),
+             ("formation.size", [str(n) for n in choice_ns])]
+    for spec in expand(SCEN_DIR / "default.yaml", grids, sets=base, salt=salt):
+        g = dict(spec.grid)
+        yaw, ideal = g["follower.overrides.yawRule"], g["follower.overrides.idealTarget"]
+        label = choice_label(yaw, ideal)
+        out.append((spec, {"group": "choice", "yaw": yaw, "ideal": ideal, "choice": label,
+                           "name": f"{spec.law} N={spec.size} {label}"}))
     return out
+
+
+def run_all(planned: Sequence[tuple[Any, dict[str, Any]]], workers: int, cache: Path,
+            img: Path) -> list[dict[str, Any]]:
+    """Run the planned runs with formation-sweep (identical scenarios once); the rows in
+    order, metrics + extras + tags; the plotted scenarios' plots copied into ``img``."""
+    from formation_follower.tools.sweep_engine import run_sweep
+
+    global DISTINCT_RUNS, RUN_CPU
+    specs = [spec for spec, _ in planned]
+    print(f"make_results: {len(specs)} runs on {workers} worker(s) (records in {cache})",
+          file=sys.stderr)
+    records, stats = run_sweep(specs, cache, workers=workers, extras=run_extras)
+    failed = [r for r in records if r["status"] != "ok"]
+    if failed:
+        raise SystemExit(f"make_results: {len(failed)} run(s) failed: {failed[0]['error']}")
+    DISTINCT_RUNS = stats.total
+    RUN_CPU = sum({r["key"]: r["run_cpu"] for r in records}.values())
+    rows = []
+    for (spec, tags), rec in zip(planned, records, strict=True):
+        rows.append({**rec["metrics"], **rec["extras"], "law": spec.law, "N": spec.size,
+                     **tags})
+        if spec.keep:
+            dest = img / PLOTTED[tags["name"]]
+            dest.mkdir(parents=True, exist_ok=True)
+            for png in (cache / "runs" / spec.key).glob("*.png"):
+                shutil.copyfile(png, dest / png.name)
+    return rows
 
 
 # ------------------------------------------------------------------------- formatting
@@ -590,12 +547,24 @@ def keep_notes(path: Path) -> str:
     return f"{BEGIN_NOTES}\n{DEFAULT_NOTES}{END_NOTES}"
 
 
+def keep_tail(path: Path) -> str:
+    """Everything of an existing results.md after the hand-written block: the sections
+    this script does not own (7 on, written by the benchmark scripts and by hand)."""
+    text = path.read_text(encoding="utf-8") if path.exists() else ""
+    at = text.find(END_NOTES)
+    rest = text[at + len(END_NOTES):].strip("\n") if at >= 0 else ""
+    return f"\n{rest}\n" if rest else ""
+
+
 def main(argv: list[str] | None = None) -> int:
     global SWEEP_N_USED
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default=None, help="output folder (default docs; "
                     "out/results_quick with --quick)")
     ap.add_argument("--jobs", type=int, default=2, help="worker processes (default 2)")
+    ap.add_argument("--cache", default=None, help="formation-sweep folder of the runs: "
+                    "kept, and a rerun skips the runs recorded there (default: a temporary "
+                    "folder; use a new one after changing the code)")
     ap.add_argument("--quick", action="store_true",
                     help=f"smoke run: {QUICK_DURATION:g} simulated s, N in {QUICK_SWEEP_N}")
     args = ap.parse_args(argv)
@@ -609,39 +578,12 @@ def main(argv: list[str] | None = None) -> int:
     choice_ns = QUICK_CHOICE_N if args.quick else CHOICE_N
     SWEEP_N_USED = sweep_ns
 
-    jobs: list[Job] = []
-    for name, caption in SCENARIOS:
-        plot = str(img / PLOTTED[name]) if name in PLOTTED else None
-        jobs.append(Job(name, base, plot, title="", tags={"group": "scenario", "name": name,
-                                                          "caption": caption}))
-    for law in LAWS:
-        for n in sweep_ns:
-            jobs.append(Job("default", base + (f"follower.file={LAW_FILES[law]}",
-                                               f"formation.size={n}"), size=n,
-                            tags={"group": "sweep", "name": f"sweep {law} N={n}"}))
-    for law in CHOICE_LAWS:
-        for ideal in IDEAL_TARGETS:
-            for yaw in YAW_RULES:
-                for n in choice_ns:
-                    jobs.append(Job("default", base + (
-                        f"follower.file={LAW_FILES[law]}", f"formation.size={n}",
-                        f"follower.overrides.yawRule={yaw}",
-                        f"follower.overrides.idealTarget={ideal}"), size=n,
-                        tags={"group": "choice", "yaw": yaw, "ideal": ideal,
-                              "choice": choice_label(yaw, ideal),
-                              "name": f"{law} N={n} {choice_label(yaw, ideal)}"}))
-    # Titles of the plotted scenarios (law and N come from the files).
-    from formation_follower.sim.scenario import load_scenario
-    from formation_follower.sim.world import build_world
-
-    for j in jobs:
-        if j.plot_dir:
-            sc = load_scenario(j.path, j.sets)
-            j.size = sc.formation.size
-            j.title = f"{j.scenario} ({build_world(sc).uavs[0].params.law}, " \
-                      f"N={sc.formation.size})"
-
-    results = run_all(jobs, max(1, args.jobs))
+    cache = Path(args.cache) if args.cache else Path(tempfile.mkdtemp(prefix="make_results-"))
+    try:
+        results = run_all(plan(base, sweep_ns, choice_ns), max(1, args.jobs), cache, img)
+    finally:
+        if not args.cache:
+            shutil.rmtree(cache, ignore_errors=True)
     sim_wall = time.perf_counter() - wall0
     scen_rows = [r for r in results if r["group"] == "scenario"]
     scen = {r["name"]: r for r in scen_rows}
@@ -811,13 +753,9 @@ def main(argv: list[str] | None = None) -> int:
     results_md = out / "results.md"
     md.append("## 6. Notes\n")
     md.append(keep_notes(results_md) + "\n")
-    # 7: tables of other benchmarks, kept as they were written by their scripts
-    for name, heading in EXTERNAL_SECTIONS:
-        prev = read_section(results_md, name)
-        if prev is not None:
-            md.append(f"{heading}\n")
-            md.append(f"<!-- section: {name} -->\n{prev}\n<!-- /section: {name} -->\n")
-    results_md.write_text("\n".join(md), encoding="utf-8")
+    # 7 on: the sections other scripts and people write, kept as they are
+    tail = keep_tail(results_md)
+    results_md.write_text("\n".join(md) + tail, encoding="utf-8")
     print(f"make_results: wrote {results_md} and {img}/ in {time.perf_counter() - wall0:.0f} s",
           file=sys.stderr)
     return 0
