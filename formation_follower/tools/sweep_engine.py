@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from formation_follower.sim.metrics import METRIC_KEYS, write_metrics
+from formation_follower.sim.metrics import METRIC_KEYS, json_safe, write_metrics
 from formation_follower.sim.scenario import Scenario
 from formation_follower.tools.formation_sim import run_scenario
 from formation_follower.tools.sweep_grid import RunSpec
@@ -36,8 +36,14 @@ __all__ = ["SweepStats", "SweepProgress", "run_task", "run_sweep", "record_path"
 
 #: Extra columns of a run: ``extras(scenario, log) -> {name: value}`` (JSON values).
 Extras = Callable[[Scenario, Any], dict]
-#: ROS domains handed to ros-mode runs in turn (each run its own; 0 is left alone).
-DOMAINS = range(1, 102)
+#: ROS_DOMAIN_ID values (0..101) handed to ros-mode runs in turn, from $ROS_DOMAIN_ID on.
+DOMAIN_COUNT = 102
+
+
+def domain_for(index: int) -> int:
+    """ROS_DOMAIN_ID of the ``index``-th submitted run: ``$ROS_DOMAIN_ID + index`` modulo
+    102, so that runs running at the same time (fewer than 102) never share a domain."""
+    return (int(os.environ.get("ROS_DOMAIN_ID", "1") or 1) + index) % DOMAIN_COUNT
 
 
 def record_path(out_dir: str | Path, key: str) -> Path:
@@ -75,7 +81,7 @@ def run_task(spec: RunSpec, out_dir: str, extras: Extras | None = None,
         out = keep or Path(tmp)
         out.mkdir(parents=True, exist_ok=True)
         metrics, log, info = run_scenario(scenario, out, spec.mode, domain_id=domain_id)
-        extra = dict(extras(scenario, log)) if extras is not None else {}
+        extra = json_safe(dict(extras(scenario, log))) if extras is not None else {}
         if keep is not None:
             from formation_follower.sim.plots import write_plots
 
@@ -180,7 +186,7 @@ def _run_local(todo: Sequence[RunSpec], out_dir: Path, extras: Extras | None,
     for i, spec in enumerate(todo):
         for attempt in (0, 1):
             try:
-                done(run_task(spec, str(out_dir), extras, DOMAINS[i % len(DOMAINS)]))
+                done(run_task(spec, str(out_dir), extras, domain_for(i)))
                 break
             except Exception as err:  # noqa: BLE001 - recorded as the run's error
                 if attempt:
@@ -199,11 +205,11 @@ def _run_dask(todo: Sequence[RunSpec], out_dir: Path, extras: Extras | None,
         else:
             cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1,
                                    threads_per_worker=1, processes=True,
-                                   dashboard_address=None, silence_logs=logging.ERROR)
+                                   dashboard_address=":0", silence_logs=logging.ERROR)
             client = Client(cluster)
     try:
         futures = {client.submit(run_task, spec, str(out_dir), extras,
-                                 DOMAINS[i % len(DOMAINS)], key=f"ffsweep-{spec.key}",
+                                 domain_for(i), key=f"ffsweep-{spec.key}",
                                  retries=1, pure=False): spec
                    for i, spec in enumerate(todo)}
         for fut in as_completed(futures):
