@@ -67,13 +67,14 @@ def main(argv: list[str] | None = None) -> int:
     n = len(specs)
     print(f"bench_sweep: {n} runs, {os.cpu_count()} cores, load {os.getloadavg()[0]:.1f}",
           file=sys.stderr)
-    walls, tables = {}, {}
+    walls, tables, inside = {}, {}, {}
     with tempfile.TemporaryDirectory(prefix="bench_sweep-") as tmp:
         t0 = time.perf_counter()
         loop_dir = Path(tmp) / "loop"
         (loop_dir / "runs").mkdir(parents=True)
         records = [run_task(s, str(loop_dir)) for s in specs]
         walls["plain loop"] = time.perf_counter() - t0
+        inside["plain loop"] = sum(r["run_wall"] for r in records)
         tables["plain loop"] = write_tables(run_rows(specs, records), loop_dir)
         for w in (1, 2):
             name = f"Dask, {w} worker" + ("s" if w > 1 else "")
@@ -82,6 +83,7 @@ def main(argv: list[str] | None = None) -> int:
             t0 = time.perf_counter()
             records, stats = run_sweep(specs, out, workers=w, progress=False)
             walls[name] = time.perf_counter() - t0
+            inside[name] = sum(r["run_wall"] for r in records)
             assert stats.failed == 0, [r.get("error") for r in records if r.get("error")]
             tables[name] = write_tables(run_rows(specs, records), out)
     ref = comparable(tables["plain loop"])
@@ -89,8 +91,10 @@ def main(argv: list[str] | None = None) -> int:
     t_loop, t1, t2 = walls["plain loop"], walls["Dask, 1 worker"], walls["Dask, 2 workers"]
     eff = t1 / (2.0 * t2)
     over = (t1 - t_loop) / n
-    lines = ["| engine | wall [s] | runs / minute |", "| --- | --- | --- |"]
-    lines += [f"| {k} | {v:.1f} | {60.0 * n / v:.1f} |" for k, v in walls.items()]
+    lines = ["| engine | wall [s] | runs / minute | inside the runs [s, summed] |",
+             "| --- | --- | --- | --- |"]
+    lines += [f"| {k} | {v:.1f} | {60.0 * n / v:.1f} | {inside[k]:.1f} |"
+              for k, v in walls.items()]
     cmd = "PYTHONPATH=. python " + shlex.join(["benchmarks/bench_sweep.py", *sys.argv[1:]])
     text = "\n".join([
         f"Command: `{cmd}`; {n} lockstep runs of `{Path(args.scenario).name}` "
@@ -104,7 +108,9 @@ def main(argv: list[str] | None = None) -> int:
         f"- Scaling efficiency T(1) / (2 T(2)): **{eff:.2f}** (goal >= 0.85).",
         f"- Dask overhead per run (T(1 worker) - T(loop)) / runs: **{over:.3f} s**, "
         f"{100.0 * over / (t_loop / n):.1f} % of a run (goal < 5 %); it includes starting "
-        "and closing the local cluster.",
+        "and closing the local cluster. Outside the runs (start, dispatch, close) with 1 "
+        f"worker: {t1 - inside['Dask, 1 worker']:.1f} s; the runs themselves took "
+        f"{inside['Dask, 1 worker'] / max(inside['plain loop'], 1e-9):.2f} x the loop's.",
         f"- The three tables are {'equal' if equal else 'NOT equal'} (every metric but the "
         "wall-time columns).",
     ])
