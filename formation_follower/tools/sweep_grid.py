@@ -204,28 +204,31 @@ def expand(scenario_path: str | Path, grids: Sequence[tuple[str, list[str]]],
     except (ScenarioError, yaml.YAMLError) as err:
         raise GridError(str(err).splitlines()[0]) from None
     seeds = list(seeds) if seeds is not None else [base.seed]
+    bad = [x for x in seeds if isinstance(x, bool) or not isinstance(x, int) or x < 0]
+    if bad or not seeds:
+        raise GridError(f"--seeds {bad[0] if bad else '(none)'}: seeds must be integers >= 0")
     base_dir = path.resolve().parent
     resolved: dict[str, Any] = {}  # follower file + overrides -> (law, params) or error
+    values_of = {v: parse_yaml(v) for _, vs in grids for v in vs}
     specs: list[RunSpec] = []
     names = [k for k, _ in grids]
     for values in itertools.product(*[v for _, v in grids]):
         combo = list(zip(names, values, strict=True))
+        try:  # the combination is loaded once; the seeds only change the seed
+            scenario = Scenario.from_dict(apply_sets(raw, [f"{k}={v}" for k, v in combo],
+                                                     source=path),
+                                          source=path, base_dir=base_dir)
+            law, params = _follower(scenario, resolved)
+        except (ScenarioError, ParameterError) as err:
+            raise GridError(f"{_blame(err, combo)}: {err}" if combo else str(err)) from None
+        doc = scenario.to_dict()
+        grid = tuple((k, values_of[v]) for k, v in combo)
         for seed in seeds:
-            items = [f"{k}={v}" for k, v in combo] + [f"seed={seed}"]
-            try:
-                scenario = Scenario.from_dict(apply_sets(raw, items, source=path), source=path,
-                                              base_dir=base_dir)
-                law, params = _follower(scenario, resolved)
-            except (ScenarioError, ParameterError) as err:
-                where = _blame(err, combo) if combo else "--seeds"
-                raise GridError(f"{where}: {err}") from None
-            doc = scenario.to_dict()
-            doc["follower"] = params
+            run = dict(doc, seed=int(seed))
             specs.append(RunSpec(
-                name=path.stem, scenario=scenario.to_dict(),
-                grid=tuple((k, parse_yaml(v)) for k, v in combo), seed=int(scenario.seed),
-                key=run_key(doc, mode, salt), law=law, size=scenario.formation.size,
-                mode=mode, keep=keep_runs))
+                name=path.stem, scenario=run, grid=grid, seed=int(seed),
+                key=run_key(dict(run, follower=params), mode, salt), law=law,
+                size=scenario.formation.size, mode=mode, keep=keep_runs))
     if not specs:
         raise GridError("formation-sweep: the grid is empty")
     return specs
