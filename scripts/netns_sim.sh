@@ -26,6 +26,8 @@
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=scripts/netns_pair.sh
+source "$ROOT/scripts/netns_pair.sh"
 SIZE=6
 SPLIT=""
 DURATION=60
@@ -70,12 +72,7 @@ cleanup() {
         for _ in $(seq 1 150); do kill -0 "$A_PID" 2>/dev/null || break; sleep 0.1; done
         kill -KILL "$A_PID" 2>/dev/null
     fi
-    for ns in "$NSA" "$NSB"; do  # anything of ours still in a namespace, by pid
-        for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
-    done
-    ip netns del "$NSA" 2>/dev/null
-    ip netns del "$NSB" 2>/dev/null
-    ip link del "$VA" 2>/dev/null  # only if it was left in the root namespace
+    netns_pair_down "$NSA" "$NSB" "$VA"
     echo "netns_sim.sh: namespaces $NSA, $NSB and veth $VA/$VB removed"
     exit "$rc"
 }
@@ -83,22 +80,7 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 
 # -- the two hosts
-for ns in "$NSA" "$NSB"; do
-    ip netns del "$ns" 2>/dev/null || true  # a leftover of an interrupted run
-done
-ip netns add "$NSA"
-ip netns add "$NSB"
-ip link add "$VA" type veth peer name "$VB"
-ip link set "$VA" netns "$NSA"
-ip link set "$VB" netns "$NSB"
-ip -n "$NSA" addr add 10.200.0.1/24 dev "$VA"
-ip -n "$NSB" addr add 10.200.0.2/24 dev "$VB"
-for pair in "$NSA:$VA" "$NSB:$VB"; do
-    ns="${pair%%:*}" dev="${pair##*:}"
-    ip -n "$ns" link set lo up
-    ip -n "$ns" link set "$dev" up
-    ip -n "$ns" route add 224.0.0.0/4 dev "$dev"  # discovery multicast over the veth
-done
+netns_pair_up "$NSA" "$NSB" "$VA" "$VB" 10.200.0.1 10.200.0.2 multicast
 if command -v ping >/dev/null; then
     ip netns exec "$NSA" ping -c 1 -W 2 10.200.0.2 >/dev/null
 fi

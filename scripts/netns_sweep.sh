@@ -25,6 +25,8 @@
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck source=scripts/netns_pair.sh
+source "$ROOT/scripts/netns_pair.sh"
 OUT="$ROOT/out/netns_sweep"
 SCENARIO="$ROOT/config/scenarios/default.yaml"
 PORT=8786
@@ -61,12 +63,7 @@ cleanup() {
         [[ -z "$(ip netns pids "$NSA" 2>/dev/null)$(ip netns pids "$NSB" 2>/dev/null)" ]] && break
         sleep 0.2
     done
-    for ns in "$NSA" "$NSB"; do
-        for pid in $(ip netns pids "$ns" 2>/dev/null); do kill -KILL "$pid" 2>/dev/null; done
-    done
-    ip netns del "$NSA" 2>/dev/null
-    ip netns del "$NSB" 2>/dev/null
-    ip link del "$VA" 2>/dev/null  # only if it was left in the root namespace
+    netns_pair_down "$NSA" "$NSB" "$VA"
     echo "netns_sweep.sh: namespaces $NSA, $NSB and veth $VA/$VB removed"
     exit "$rc"
 }
@@ -74,21 +71,7 @@ trap cleanup EXIT
 trap 'exit 130' INT TERM
 
 # -- the two hosts
-for ns in "$NSA" "$NSB"; do
-    ip netns del "$ns" 2>/dev/null || true  # a leftover of an interrupted run
-done
-ip netns add "$NSA"
-ip netns add "$NSB"
-ip link add "$VA" type veth peer name "$VB"
-ip link set "$VA" netns "$NSA"
-ip link set "$VB" netns "$NSB"
-ip -n "$NSA" addr add "$ADDR_A/24" dev "$VA"
-ip -n "$NSB" addr add "$ADDR_B/24" dev "$VB"
-for pair in "$NSA:$VA" "$NSB:$VB"; do
-    ns="${pair%%:*}" dev="${pair##*:}"
-    ip -n "$ns" link set lo up
-    ip -n "$ns" link set "$dev" up
-done
+netns_pair_up "$NSA" "$NSB" "$VA" "$VB" "$ADDR_A" "$ADDR_B"
 echo "netns_sweep.sh: $NSA ($VA $ADDR_A) <-> $NSB ($VB $ADDR_B) up"
 
 # -- the cluster: scheduler + worker a1 in A, workers b1.. in B

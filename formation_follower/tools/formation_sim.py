@@ -54,10 +54,13 @@ class Progress:
         frac = min(1.0, t / self.total) if self.total > 0 else 1.0
         n = int(30 * frac)
         eta = wall / frac - wall if frac > 0 else 0.0
-        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {t:6.1f}/{self.total:.0f} s sim, "
-                          f"{wall:5.1f} s wall, eta {eta:4.0f} s ")
+        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {self.describe(t, wall, eta)} ")
         self.stream.flush()
         self.drawn = True
+
+    def describe(self, t: float, wall: float, eta: float) -> str:
+        """The text after the bar: progress ``t`` of :attr:`total`, wall and remaining s."""
+        return f"{t:6.1f}/{self.total:.0f} s sim, {wall:5.1f} s wall, eta {eta:4.0f} s"
 
     def close(self) -> None:
         """End the line."""

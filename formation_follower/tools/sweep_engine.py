@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import logging
 import os
-import sys
 import tempfile
 import time
 from collections.abc import Callable, Sequence
@@ -29,7 +28,7 @@ from typing import Any
 
 from formation_follower.sim.metrics import METRIC_KEYS, json_safe, write_metrics
 from formation_follower.sim.scenario import Scenario
-from formation_follower.tools.formation_sim import run_scenario
+from formation_follower.tools.formation_sim import Progress, run_scenario
 from formation_follower.tools.sweep_grid import RunSpec
 
 __all__ = ["SweepStats", "SweepProgress", "run_task", "run_sweep", "record_path"]
@@ -116,44 +115,33 @@ class SweepStats:
     wall: float = 0.0
 
 
-class SweepProgress:
+class SweepProgress(Progress):
     """``[####....] 12/96 runs, 0 failed, eta 40 s`` on a terminal; nothing in a pipe.
 
     Parameters
     ----------
     total : int
-        Runs to do (the skipped ones counted as done).
+        Runs of the sweep (those recorded before included).
     skipped : int
-        Runs recorded before.
+        Runs recorded before (they count as done; the time left is estimated from
+        the others).
     stream : file, optional
         Where to draw (stderr).
     """
 
     def __init__(self, total: int, skipped: int = 0, stream=None) -> None:
-        self.stream = stream or sys.stderr
-        self.enabled = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.total, self.skipped, self.t0 = total, skipped, time.perf_counter()
-        self.drawn = False
+        super().__init__(max(total - skipped, 0), stream, min_wall=0.0)
+        self.runs, self.skipped, self.failed = total, skipped, 0
 
     def update(self, done: int, failed: int) -> None:
-        """Draw ``done`` runs of ``total`` (skipped included), ``failed`` of them failed."""
-        if not self.enabled:
-            return
-        wall = time.perf_counter() - self.t0
-        now = done - self.skipped
-        eta = wall / now * (self.total - done) if now > 0 else float("nan")
-        n = int(30 * done / self.total) if self.total else 30
-        eta_text = f"{eta:.0f} s" if eta == eta else "?"
-        self.stream.write(f"\r[{'#' * n}{'.' * (30 - n)}] {done}/{self.total} runs, "
-                          f"{failed} failed, eta {eta_text}   ")
-        self.stream.flush()
-        self.drawn = True
+        """Draw ``done`` runs (skipped included), ``failed`` of them failed."""
+        self.failed = failed
+        self(done - self.skipped)
 
-    def close(self) -> None:
-        """End the line."""
-        if self.drawn:
-            self.stream.write("\n")
-            self.stream.flush()
+    def describe(self, t: float, wall: float, eta: float) -> str:
+        """``12/96 runs, 0 failed, eta 40 s``."""
+        return (f"{int(t) + self.skipped}/{self.runs} runs, {self.failed} failed, "
+                f"eta {eta:.0f} s  ")
 
 
 def _write_record(out_dir: Path, record: dict) -> None:
