@@ -161,18 +161,10 @@ class InputBuffer:
             why = "zero quaternion"
         if why:
             return self._reject("odometry", why)
-        self.put_odometry(stamp, pos, quat, vel)
-        return None
-
-    def put_odometry(self, stamp: float, pos: tuple, quat: tuple, vel: tuple) -> None:
-        """Store own odometry that passed the checks of ``add_odometry``.
-
-        For a caller that made them already: the lockstep simulator checks each tick
-        once for every UAV, then hands each buffer only the samples it will read.
-        """
         # the Euler angles are computed when a tick reads the pose, not per message
         self.own = Sample(stamp, (pos, quat, (vel[0], vel[1])))
         self.poses.append((stamp, pos, quat))
+        return None
 
     def add_detection(self, stamp: float, now: float, u: float, v: float) -> str | None:
         """A target detection (u, v), raw pixels, origin top-left."""
@@ -198,27 +190,11 @@ class InputBuffer:
     def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: tuple,
                                ) -> str | None:
         """A ring member's position, world frame, metres."""
-        last = self.odom.get(name)  # check_sample inlined: 100 Hz per ring member
-        why = check_sample(stamp, now, pos, None if last is None else last.stamp,
-                           self.delay_threshold)
+        why = self._check(stamp, now, pos, self.odom.get(name))
         if why:
             return self._reject("neighbour_odometry", why)
         self.odom[name] = Sample(stamp, pos)
         return None
-
-    def put_neighbour(self, name: str, odometry: Sample | None = None,
-                      velocity: Sample | None = None) -> None:
-        """Store a ring member's position and/or shared velocity sample, already checked.
-
-        The samples (``Sample(stamp, (x, y, z))``, ``Sample(stamp, (vx, vy))``) must pass
-        the checks of ``add_neighbour_odometry`` / ``add_neighbour_velocity``; they are
-        kept, not copied (the lockstep simulator shares one per message between the
-        buffers that receive it).
-        """
-        if odometry is not None:
-            self.odom[name] = odometry
-        if velocity is not None:
-            self.vel[name] = velocity
 
     def add_neighbour_velocity(self, name: str, stamp: float, now: float, v: tuple,
                                ) -> str | None:

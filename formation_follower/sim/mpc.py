@@ -48,16 +48,11 @@ diagonal or in 3-D, and a 0.2 m step (no limit active) by 0.08 %; with ``q_vel =
 closed loop is about critically damped: a small step is at 50 % after 0.86 s, 90 % after
 1.87 s, 98 % after 2.62 s.
 
-Cost (``scripts/bench_mpc.py``, medians on a shared 2-core machine, microseconds):
-fast path about 9 per solve; constrained and warm-started (consecutive 100 Hz ticks)
-about 22; a cold constrained solve 0.5 to 1.9 ms (20 to 40 active-set steps); over a
-whole 10 m step the constrained ticks take 20 to 35. ``PointMassUAV.step`` about 15;
-the lockstep's ``TrackerBatch`` about 2.5 per UAV for 12 UAVs, 0.8 for 96.
+Its cost per solve: ``benchmarks/bench_mpc.py``.
 
 Layout: the constraint sets, ``Constraints`` and ``MPCWeights`` are in
 ``sim.mpc_settings``, the active-set solver ``ActiveSetQP`` in ``sim.qp``; this module
-holds the prediction matrices and ``PointMassMPC``, and every one of those names (and,
-lazily, the UAV model of ``sim.uav_model``) is importable from here.
+holds the prediction matrices and ``PointMassMPC``.
 """
 
 from __future__ import annotations
@@ -66,23 +61,13 @@ import math
 
 import numpy as np
 
-from .mpc_settings import CONSTRAINT_SETS, HEADING_RATES, Constraints, MPCWeights
-from .mpc_settings import _number as _number
-from .mpc_settings import _positive as _positive
+from .mpc_settings import Constraints, MPCWeights
 from .qp import ActiveSetQP
 
 # the reductions without the Python wrappers of ndarray.sum / ndarray.max (same results)
 _add, _max = np.add.reduce, np.maximum.reduce
 
-__all__ = [
-    "CONSTRAINT_SETS",
-    "HEADING_RATES",
-    "ActiveSetQP",
-    "Constraints",
-    "MPCWeights",
-    "PointMassMPC",
-    "double_integrator_matrices",
-]
+__all__ = ["PointMassMPC", "double_integrator_matrices"]
 
 
 def double_integrator_matrices(
@@ -133,6 +118,19 @@ class PointMassMPC:
         Whether a constraint is active in the last solution (either problem).
     iterations : int
         Active-set solver steps of the last solve (0 on the fast path).
+    KV : numpy.ndarray, shape (2n, 2)
+        The unconstrained plan: ``[a_0..a_{n-1}; v_1..v_n] = KV [e_0, v_0]`` per axis.
+    facets : numpy.ndarray, shape (M, 2)
+        Outward normals of the horizontal polygon's sides.
+    limits_h, limits_z : numpy.ndarray, shape (2n,)
+        Bounds of the unconstrained plan's rows (accelerations, then velocities):
+        ``facets @ (a_k, v_k) <= limits_h``, ``|a_z,k|, |v_z,k| <= limits_z``.
+    v_in : float
+        The inradius of the horizontal speed polygon, m/s.
+    tol : float
+        Feasibility tolerance of the constraint checks.
+
+    ``TrackerBatch`` reads these to plan many UAVs in one pass; every one is read only.
     """
 
     def __init__(self, constraints: Constraints, weights: MPCWeights | None = None) -> None:
@@ -149,8 +147,8 @@ class PointMassMPC:
             self.iterations = 0
             return
         self._build(constraints, weights)
-        for a in (self._t, self._S_v, self.H, self.F, self.K, self._KV, self._N,
-                  self._limits_h, self._limits_z):
+        for a in (self._t, self._S_v, self.H, self.F, self.K, self.KV, self.facets,
+                  self.limits_h, self.limits_z):
             a.setflags(write=False)  # shared by every copy
         if len(_TEMPLATES) >= 64:
             _TEMPLATES.pop(next(iter(_TEMPLATES)))
@@ -184,29 +182,34 @@ class PointMassMPC:
         self.F = F
         self.K = -np.linalg.solve(H, F)  # (n, 2): unconstrained a = K [e0, v0]
         # (2n, 2): [a; v_1..v_n] = KV [e0, v0] (v = v0 + S_v a, v0 = [0, 1] [e0, v0])
-        self._KV = np.vstack((self.K, S_v @ self.K + np.array([0.0, 1.0])))
+        self.KV = np.vstack((self.K, S_v @ self.K + np.array([0.0, 1.0])))
 
         M = weights.polygon_sides
         phi = (2.0 * np.arange(M) + 1.0) * math.pi / M  # facet normals; vertex at angle 0
-        self._N = np.column_stack((np.cos(phi), np.sin(phi)))  # (M, 2)
+        self.facets = np.column_stack((np.cos(phi), np.sin(phi)))  # (M, 2)
         shrink = math.cos(math.pi / M)
-        self._a_in = constraints.a_h * shrink  # inradius of the acceleration polygon
-        self._v_in = constraints.v_h * shrink
+        self.a_in = constraints.a_h * shrink  # inradius of the acceleration polygon
+        self.v_in = constraints.v_h * shrink
         eye = np.eye(n)
         rows = []
         for B in (eye, S_v):  # rows k*M + j: N_j . (a_k or v_{k+1}) <= bound
-            rows.append(np.hstack((np.kron(B, self._N[:, :1]), np.kron(B, self._N[:, 1:]))))
+            rows.append(np.hstack((np.kron(B, self.facets[:, :1]), np.kron(B, self.facets[:, 1:]))))
         self._qp_h = ActiveSetQP(np.kron(np.eye(2), H), np.vstack(rows))
         self._qp_z = ActiveSetQP(H, np.vstack((eye, -eye, S_v, -S_v)))
-        self._d_h = np.full(2 * n * M, self._a_in)  # buffers of _bounds; acceleration rows fixed
+        self._d_h = np.full(2 * n * M, self.a_in)  # buffers of _bounds; acceleration rows fixed
         self._d_z = np.full(4 * n, constraints.a_z)
         self._d_vel_h = self._d_h[n * M :].reshape(n, M)  # a view: the velocity rows
-        self._limits_h = np.concatenate((np.full(n, self._a_in), np.full(n, self._v_in)))
-        self._limits_z = np.concatenate((np.full(n, constraints.a_z), np.full(n, constraints.v_z)))
+        self.limits_h = np.concatenate((np.full(n, self.a_in), np.full(n, self.v_in)))
+        self.limits_z = np.concatenate((np.full(n, constraints.a_z), np.full(n, constraints.v_z)))
         self._warm_h: tuple[int, ...] = ()
         self._warm_z: tuple[int, ...] = ()
         self.constrained = False
         self.iterations = 0
+
+    @property
+    def tol(self) -> float:
+        """Feasibility tolerance of the constraint checks (the QP's)."""
+        return self._qp_h.tol
 
     def _decel_scale(self, speed: float, a_max: float) -> np.ndarray:
         """(n,) fraction of ``speed`` left after braking at ``a_max`` until each step end."""
@@ -236,12 +239,12 @@ class PointMassMPC:
 
     def _bounds_h(self, velocity: np.ndarray) -> np.ndarray:
         """The horizontal half of ``_bounds`` (into its buffer)."""
-        v_in = self._v_in
-        nv0 = self._N @ velocity[:2]  # (M,)
+        v_in = self.v_in
+        nv0 = self.facets @ velocity[:2]  # (M,)
         d_vel_h = self._d_vel_h
         if nv0.max() > v_in:  # outside the polygon already: reachable bounds
             speed = math.hypot(velocity[0], velocity[1])
-            d_vel_h[:] = np.maximum(v_in, np.outer(self._decel_scale(speed, self._a_in), nv0))
+            d_vel_h[:] = np.maximum(v_in, np.outer(self._decel_scale(speed, self.a_in), nv0))
             d_vel_h -= nv0
         else:
             np.subtract(v_in, nv0, out=d_vel_h)  # broadcast over the n steps
@@ -286,28 +289,28 @@ class PointMassMPC:
                 f"MPC input position={position!r}, velocity={velocity!r}, goal={goal!r}: "
                 "not finite"
             )
-        AV = self._KV @ E  # (2n, 3): unconstrained a_0..a_{n-1}, then v_1..v_n
+        AV = self.KV @ E  # (2n, 3): unconstrained a_0..a_{n-1}, then v_1..v_n
         A = AV[: self.n]
-        tol = self._qp_h.tol
+        tol = self.tol
         vx, vy, vz = velocity.tolist()
         # Fast path: the unconstrained optimum is the QP optimum when it meets every row
         # (the rows of C a <= d written on a and v; no relaxation when v_0 is inside).
         ok_h = (
-            math.hypot(vx, vy) <= self._v_in
-            and _max(self._N @ AV[:, :2].T - self._limits_h, axis=None) <= tol
+            math.hypot(vx, vy) <= self.v_in
+            and _max(self.facets @ AV[:, :2].T - self.limits_h, axis=None) <= tol
         )
         ok_z = (
             abs(vz) <= self.constraints.v_z
-            and _max(np.abs(AV[:, 2]) - self._limits_z, axis=None) <= tol
+            and _max(np.abs(AV[:, 2]) - self.limits_z, axis=None) <= tol
         )
         self.constrained = False
         self.iterations = 0
         if ok_h and ok_z:
             return A
-        return self._constrained(A, velocity, ok_h, ok_z)
+        return self.solve_constrained(A, velocity, ok_h, ok_z)
 
-    def _constrained(self, A: np.ndarray, velocity: np.ndarray, ok_h: bool,
-                     ok_z: bool) -> np.ndarray:
+    def solve_constrained(self, A: np.ndarray, velocity: np.ndarray, ok_h: bool,
+                          ok_z: bool) -> np.ndarray:
         """The QP part of ``solve``: ``A`` (n, 3), the unconstrained plan, is overwritten.
 
         ``ok_h`` / ``ok_z``: whether the unconstrained horizontal / vertical plan already
@@ -337,22 +340,3 @@ class PointMassMPC:
         """Forget the previous active sets (the next constrained solve starts cold)."""
         self._warm_h = ()
         self._warm_z = ()
-
-
-_UAV_MODEL_NAMES = (
-    "UAVState",
-    "PointMassUAV",
-    "RelativeReferenceTracker",
-    "attitude",
-    "attitude_quaternion",
-    "speed_per_metre",
-)
-
-
-def __getattr__(name: str):
-    """Re-export the UAV model (``formation_follower.sim.uav_model``) from here, lazily."""
-    if name in _UAV_MODEL_NAMES:
-        from formation_follower.sim import uav_model
-
-        return getattr(uav_model, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -6,15 +6,15 @@ sets ``'slow'``, ``'medium'``, ``'fast'`` of ``CONSTRAINT_SETS`` with the headin
 ``HEADING_RATES``. ``MPCWeights`` holds the cost weights, the horizon and its step lengths
 (seconds). Both are frozen dataclasses, validated on construction, and hashable (the MPC
 shares its matrices between problems with equal settings). The model, cost and solver
-that use them are described in ``formation_follower.sim.mpc``; every name here is also
-importable from there.
+that use them are described in ``formation_follower.sim.mpc``.
 """
 
 from __future__ import annotations
 
-import math
 import numbers
 from dataclasses import dataclass, fields
+
+from ..core.checks import nonneg, positive
 
 __all__ = ["CONSTRAINT_SETS", "HEADING_RATES", "Constraints", "MPCWeights"]
 
@@ -28,15 +28,6 @@ CONSTRAINT_SETS: dict[str, tuple[float, float, float, float]] = {
 
 #: Heading rate limit (rad/s) of each constraint set (chosen here, not MRS numbers).
 HEADING_RATES: dict[str, float] = {"slow": 0.5, "medium": 1.0, "fast": 2.0}
-
-
-def _number(value: object) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
-
-
-def _positive(owner: str, name: str, value: float) -> None:
-    if not (_number(value) and math.isfinite(value) and value > 0):
-        raise ValueError(f"{owner}.{name}={value!r}: must be a finite number > 0")
 
 
 @dataclass(frozen=True)
@@ -65,7 +56,7 @@ class Constraints:
 
     def __post_init__(self) -> None:
         for fld in fields(self):
-            _positive("Constraints", fld.name, getattr(self, fld.name))
+            positive(f"Constraints.{fld.name}", getattr(self, fld.name))
 
     @classmethod
     def named(cls, name: str) -> Constraints:
@@ -118,11 +109,9 @@ class MPCWeights:
 
     def __post_init__(self) -> None:
         for name in ("q_pos", "q_vel", "q_terminal", "q_terminal_vel"):
-            value = getattr(self, name)
-            if not (_number(value) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"MPCWeights.{name}={value!r}: must be a finite number >= 0")
+            nonneg(f"MPCWeights.{name}", getattr(self, name))
         for name in ("r_acc", "dt_first", "dt_step"):
-            _positive("MPCWeights", name, getattr(self, name))
+            positive(f"MPCWeights.{name}", getattr(self, name))
         if not (isinstance(self.horizon, numbers.Integral) and self.horizon >= 1):
             raise ValueError(f"MPCWeights.horizon={self.horizon!r}: must be an integer >= 1")
         if not (isinstance(self.polygon_sides, numbers.Integral) and self.polygon_sides >= 4):

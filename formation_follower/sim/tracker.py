@@ -6,6 +6,11 @@ goal of the previous tick, then the newest relative reference (thesis 2.2.3, opt
 ``TrackerLoop``; the lockstep simulator ticks all of its UAVs as one ``TrackerBatch``,
 which does the same operations on arrays and gives bitwise the same states
 (test/test_lockstep_fast.py), so the two modes integrate the same way.
+
+Why the batch exists: it is the one fast twin kept in the simulator. Ticking one
+``TrackerLoop`` per UAV instead makes a lockstep run of the 60 s thesis scenario with
+N = 12 cost about 1.6 times as much (issue 13; docs/results.md, "Budgets of issue 13"),
+beyond the 1.5x a twin must save to stay.
 """
 
 from __future__ import annotations
@@ -14,17 +19,17 @@ import math
 
 import numpy as np
 
+from ..core.checks import finite
 from ..core.geometry import TWO_PI, wrap_angle
 from .terrain import FlatTerrain, Terrain
 from .uav_model import (
     PointMassUAV,
     RelativeReferenceTracker,
     UAVState,
-    _vector3,
     attitude_quaternion,
     attitude_quaternion_of,
+    vector3,
 )
-from .uav_model import _finite as _finite_float
 
 
 class TrackerLoop:
@@ -93,11 +98,11 @@ class TrackerBatch:
     test/test_lockstep_fast.py); the ROS tracker node ticks a ``TrackerLoop`` and gets
     the same numbers.
 
-    The loops must share constraints, weights and period (as the lockstep's do);
-    otherwise the batch ticks each loop on its own. While the batch runs
-    it owns the states: the loops' ``state`` and reference are written back by
-    :meth:`sync`. ``PointMassMPC.constrained`` / ``iterations`` are only updated for the
-    UAVs that needed the QP; :attr:`constrained` counts those solves.
+    The loops must share constraints, weights and period (as the lockstep's do) and
+    not have ticked yet: the batch starts from their states and owns the states from
+    then on (the loops' ``state`` stays the start). ``PointMassMPC.constrained`` /
+    ``iterations`` are only updated for the UAVs that needed the QP; :attr:`constrained`
+    counts those solves.
 
     Parameters
     ----------
@@ -111,7 +116,10 @@ class TrackerBatch:
             raise ValueError("TrackerBatch: no loops")
         self.size = len(self.loops)
         self.mpcs = [lp.model.mpc_for(lp.period) for lp in self.loops]
-        self.uniform = self._uniform()
+        if not self._uniform():
+            raise ValueError("TrackerBatch: the loops differ in constraints, weights or period")
+        if any(lp.state_time is not None or lp.pending is not None for lp in self.loops):
+            raise ValueError("TrackerBatch: the loops have ticked or hold a reference already")
         self.constrained = 0  # QP solves run (UAVs whose unconstrained plan failed a check)
         self.solves = 0
         self._load()
@@ -120,12 +128,12 @@ class TrackerBatch:
         self.goal_z = (np.array([float(lp.terrain.z0) + float(lp.altitude)
                                  for lp in self.loops]) if flat else None)
         m = self.mpcs[0]
-        self._KV, self._N = m._KV, m._N
-        self._limits_h, self._limits_z = m._limits_h, m._limits_z
-        self._v_in, self._v_z, self._tol, self._n = m._v_in, m.constraints.v_z, m._qp_h.tol, m.n
+        self._KV, self._N = m.KV, m.facets
+        self._limits_h, self._limits_z = m.limits_h, m.limits_z
+        self._v_in, self._v_z, self._tol, self._n = m.v_in, m.constraints.v_z, m.tol, m.n
         # math.hypot(vx, vy) <= v_in decided from vx^2 + vy^2 away from the boundary
-        self._v2_lo = m._v_in * m._v_in * (1.0 - 1e-9)
-        self._v2_hi = m._v_in * m._v_in * (1.0 + 1e-9)
+        self._v2_lo = m.v_in * m.v_in * (1.0 - 1e-9)
+        self._v2_hi = m.v_in * m.v_in * (1.0 + 1e-9)
         self._heading_rate = self.loops[0].model.constraints.heading_rate
 
     def _uniform(self) -> bool:
@@ -133,10 +141,10 @@ class TrackerBatch:
         m0, lp0 = self.mpcs[0], self.loops[0]
         for lp, m in zip(self.loops, self.mpcs, strict=True):
             if (lp.period != lp0.period or lp.model.constraints != lp0.model.constraints
-                    or m.weights != m0.weights or not np.array_equal(m._KV, m0._KV)
-                    or not np.array_equal(m._N, m0._N) or m._v_in != m0._v_in
-                    or not np.array_equal(m._limits_h, m0._limits_h)
-                    or not np.array_equal(m._limits_z, m0._limits_z)):
+                    or m.weights != m0.weights or not np.array_equal(m.KV, m0.KV)
+                    or not np.array_equal(m.facets, m0.facets) or m.v_in != m0.v_in
+                    or not np.array_equal(m.limits_h, m0.limits_h)
+                    or not np.array_equal(m.limits_z, m0.limits_z)):
                 return False
         return True
 
@@ -152,9 +160,6 @@ class TrackerBatch:
         The arrays ``P``, ``V``, ``A``, ``H``, ``T`` are replaced by new ones (earlier
         arrays stay valid snapshots of the previous tick).
         """
-        if not self.uniform:
-            self._tick_each(t, rows)
-            return
         if rows is not None and len(rows) == self.size:
             rows = None
         st = self._st_all if rows is None else None
@@ -215,7 +220,7 @@ class TrackerBatch:
             for jl in range(goal.shape[0]):
                 lp = self.loops[int(rows[jl])]
                 ground = lp.terrain.height(float(P[jl, 0]), float(P[jl, 1]))
-                goal[jl, 2] = _finite_float("ground_height", ground) + _finite_float(
+                goal[jl, 2] = finite("ground_height", ground) + finite(
                     "altitude", lp.altitude)
         return goal, goal_h
 
@@ -256,7 +261,7 @@ class TrackerBatch:
             ok_z = bool(vz[jl] <= self._v_z and z_max[jl] <= tol)
             if not (ok_h and ok_z):  # the active-set QP on that loop's own MPC
                 j = jl if rows is None else int(rows[jl])
-                self.mpcs[j]._constrained(AV[jl, :n], V[jl], ok_h, ok_z)
+                self.mpcs[j].solve_constrained(AV[jl, :n], V[jl], ok_h, ok_z)
                 self.constrained += 1
         return AV[:, 0, :].copy()
 
@@ -339,53 +344,34 @@ class TrackerBatch:
 
     def _set_reference(self, j: int, offset, dheading: float, stamp: float) -> None:
         """``RelativeReferenceTracker.set_reference`` with loop ``j``'s state now."""
-        off = _vector3("reference offset", offset)
-        dheading = _finite_float("reference dheading", dheading)
-        self.STAMP[j] = _finite_float("reference time", stamp)
+        off = vector3("reference offset", offset)
+        dheading = finite("reference dheading", dheading)
+        self.STAMP[j] = finite("reference time", stamp)
         self.G[j] = self.P[j] + off  # 2.2.3 option 3: never last goal + offset
         self.GH[j] = wrap_angle(float(self.H[j]) + dheading)
         self.has_goal[j] = True
         self.has_hover[j] = False
 
-    def _tick_each(self, t: float, rows: list[int] | None) -> None:
-        """Loops that cannot share a pass: tick each one (and mirror its state)."""
-        self.sync()
-        chosen = range(self.size) if rows is None else rows
-        for j in chosen:
-            lp = self.loops[j]
-            if j in self.pending:
-                lp.pending = self.pending.pop(j)
-            lp.tick(t)
-        self._load()
-
     def _load(self) -> None:
-        """Read the loops' states, references and pending references into the arrays."""
+        """The arrays of the loops' start states, no reference yet."""
         states = [lp.state for lp in self.loops]
-        self.P = np.array([s.position for s in states], dtype=float).reshape(self.size, 3)
-        self.V = np.array([s.velocity for s in states], dtype=float).reshape(self.size, 3)
-        self.A = np.array([s.acceleration for s in states], dtype=float).reshape(self.size, 3)
+        k = self.size
+        self.P = np.array([s.position for s in states], dtype=float).reshape(k, 3)
+        self.V = np.array([s.velocity for s in states], dtype=float).reshape(k, 3)
+        self.A = np.array([s.acceleration for s in states], dtype=float).reshape(k, 3)
         self.H = np.array([s.heading for s in states], dtype=float)
         self.T = np.array([s.time for s in states], dtype=float)
-        self.ST = np.array([math.nan if lp.state_time is None else lp.state_time
-                            for lp in self.loops], dtype=float)
-        refs = [lp.reference for lp in self.loops]
-        self.timeout = np.array([r.timeout for r in refs], dtype=float)
-        self.G = np.array([r._goal if r._goal is not None else np.zeros(3) for r in refs],
-                          dtype=float).reshape(self.size, 3)
-        self.GH = np.array([r._goal_heading for r in refs], dtype=float)
-        self.STAMP = np.array([r._stamp for r in refs], dtype=float)
-        self.has_goal = np.array([r._goal is not None for r in refs], dtype=bool)
-        self.HP = np.array([r._hover[0] if r._hover is not None else np.zeros(3) for r in refs],
-                           dtype=float).reshape(self.size, 3)
-        self.HH = np.array([r._hover[1] if r._hover is not None else 0.0 for r in refs],
-                           dtype=float)
-        self.has_hover = np.array([r._hover is not None for r in refs], dtype=bool)
-        self.pending: dict[int, tuple] = {j: lp.pending for j, lp in enumerate(self.loops)
-                                          if lp.pending is not None}
-        st = self.ST[0]
-        self._st_all = float(st) if not math.isnan(st) and bool((self.ST == st).all()) else None
-        self._goal_all = bool(self.has_goal.all())
-        self._stamp_min = float(self.STAMP.min())
+        self.ST = np.full(k, math.nan)  # the time of each loop's last tick (none yet)
+        self.timeout = np.array([lp.reference.timeout for lp in self.loops], dtype=float)
+        self.G, self.GH = np.zeros((k, 3)), np.zeros(k)  # goal position, heading
+        self.STAMP = np.full(k, -math.inf)  # the goal's reference stamp
+        self.has_goal = np.zeros(k, dtype=bool)
+        self.HP, self.HH = np.zeros((k, 3)), np.zeros(k)  # hover position, heading
+        self.has_hover = np.zeros(k, dtype=bool)
+        self.pending: dict[int, tuple] = {}
+        self._st_all: float | None = None
+        self._goal_all = False
+        self._stamp_min = -math.inf
         self._timeout = float(self.timeout[0]) if bool((self.timeout == self.timeout[0]).all()) \
             else -math.inf  # differing timeouts: the per-row check
 
@@ -395,16 +381,3 @@ class TrackerBatch:
         ax, ay, az = self.A[j].tolist()
         return (tuple(self.P[j].tolist()), attitude_quaternion_of(ax, ay, az, float(self.H[j])),
                 tuple(self.V[j].tolist()))
-
-    def sync(self) -> None:
-        """Write the states, references and pending references back into the loops."""
-        for j, lp in enumerate(self.loops):
-            lp.state = UAVState._trusted(self.P[j].copy(), self.V[j].copy(), self.A[j].copy(),
-                                         float(self.H[j]), float(self.T[j]))
-            lp.state_time = None if math.isnan(self.ST[j]) else float(self.ST[j])
-            r = lp.reference
-            r._goal = self.G[j].copy() if self.has_goal[j] else None
-            r._goal_heading = float(self.GH[j])
-            r._stamp = float(self.STAMP[j])
-            r._hover = (self.HP[j].copy(), float(self.HH[j])) if self.has_hover[j] else None
-            lp.pending = self.pending.get(j)

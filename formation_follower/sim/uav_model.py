@@ -39,11 +39,13 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from formation_follower.core.geometry import quat_from_euler, wrap_angle
-from formation_follower.sim.mpc import Constraints, MPCWeights, PointMassMPC
+from ..core.checks import finite, positive
+from ..core.geometry import quat_from_euler, wrap_angle
+from .mpc import PointMassMPC
+from .mpc_settings import Constraints, MPCWeights
 
 
-def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
+def vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
     """``value`` as a new finite float array (3,), else ``ValueError`` naming ``name``."""
     try:
         v = np.array(value, dtype=float)
@@ -54,16 +56,6 @@ def _vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
     if not math.isfinite(np.add.reduce(v)):  # a NaN or an infinity makes the sum so
         raise ValueError(f"{name}={tuple(v.tolist())}: not finite")
     return v
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        x = float(value)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name}={value!r}: expected a number") from None
-    if not math.isfinite(x):
-        raise ValueError(f"{name}={value!r}: not finite")
-    return x
 
 
 @dataclass(frozen=True, eq=False)
@@ -92,9 +84,9 @@ class UAVState:
 
     def __post_init__(self) -> None:
         for name in ("position", "velocity", "acceleration"):
-            object.__setattr__(self, name, _vector3(f"UAVState.{name}", getattr(self, name)))
-        object.__setattr__(self, "heading", _finite("UAVState.heading", self.heading))
-        object.__setattr__(self, "time", _finite("UAVState.time", self.time))
+            object.__setattr__(self, name, vector3(f"UAVState.{name}", getattr(self, name)))
+        object.__setattr__(self, "heading", finite("UAVState.heading", self.heading))
+        object.__setattr__(self, "time", finite("UAVState.time", self.time))
 
     @classmethod
     def _trusted(
@@ -203,9 +195,7 @@ class PointMassUAV:
     ) -> None:
         self.constraints = constraints
         self.weights = MPCWeights() if weights is None else weights
-        if not (math.isfinite(dt_resolution) and dt_resolution > 0):
-            raise ValueError(f"dt_resolution={dt_resolution!r}: must be a finite number > 0")
-        self.dt_resolution = dt_resolution
+        self.dt_resolution = positive("dt_resolution", dt_resolution)
         self.cache_size = max(1, int(cache_size))
         self._mpcs: OrderedDict[int, PointMassMPC] = OrderedDict()
         self._last_key: int | None = None  # the key of the last mpc_for, and its MPC
@@ -268,13 +258,11 @@ class PointMassUAV:
         UAVState
             The state at ``state.time + dt``; its ``acceleration`` is the one applied.
         """
-        dt = _finite("dt", dt)
-        if not dt > 0.0:
-            raise ValueError(f"dt={dt!r}: must be > 0")
-        goal = _vector3("goal_xyz", goal_xyz)
-        goal_heading = _finite("goal_heading", goal_heading)
+        dt = positive("dt", dt)
+        goal = vector3("goal_xyz", goal_xyz)
+        goal_heading = finite("goal_heading", goal_heading)
         if altitude is not None:
-            goal[2] = _finite("ground_height", ground_height) + _finite("altitude", altitude)
+            goal[2] = finite("ground_height", ground_height) + finite("altitude", altitude)
         ax, ay, az = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
             state.position, state.velocity, goal)[0].tolist()
         # in floats, per component the operations (and their order) of the array form
@@ -304,9 +292,7 @@ class RelativeReferenceTracker:
     """
 
     def __init__(self, timeout: float = 0.5) -> None:
-        self.timeout = _finite("timeout", timeout)
-        if not self.timeout > 0.0:
-            raise ValueError(f"timeout={timeout!r}: must be > 0")
+        self.timeout = positive("timeout", timeout)
         self._goal: np.ndarray | None = None
         self._goal_heading = 0.0
         self._stamp = -math.inf
@@ -332,9 +318,9 @@ class RelativeReferenceTracker:
         state : UAVState
             The UAV's state at arrival: the goal is its position plus ``offset``.
         """
-        offset = _vector3("reference offset", offset)
-        dheading = _finite("reference dheading", dheading)
-        self._stamp = _finite("reference time", t)
+        offset = vector3("reference offset", offset)
+        dheading = finite("reference dheading", dheading)
+        self._stamp = finite("reference time", t)
         self._goal = state.position + offset  # 2.2.3 option 3: never last goal + offset
         self._goal_heading = wrap_angle(state.heading + dheading)
         self._hover = None

@@ -1,9 +1,7 @@
-"""The lockstep simulator's shortcuts change no number.
+"""The lockstep simulator's one fast twin changes no number.
 
 - ``TrackerBatch`` (every tracker of a tick in one numpy pass) gives bitwise the states
   of ticking each ``TrackerLoop`` on its own, as the tracker nodes do;
-- the lazy delivery of odometry (each buffer gets, at its follower tick, only the
-  samples it reads) gives bitwise the run of delivering every message as it is sent;
 - MPCs built for the same problem share their matrices but nothing they write.
 """
 
@@ -14,7 +12,8 @@ import pytest
 
 from formation_follower.paths import config_dir
 from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.mpc import Constraints, PointMassMPC
+from formation_follower.sim.mpc import PointMassMPC
+from formation_follower.sim.mpc_settings import Constraints
 from formation_follower.sim.scenario import load_scenario
 from formation_follower.sim.terrain import FlatTerrain, make_terrain
 from formation_follower.sim.tracker import TrackerBatch, TrackerLoop
@@ -38,7 +37,6 @@ def test_batch_equals_each_loop(terrain, cset):
     c = Constraints.named(cset)
     solo, batched = _loops(terrain, c, starts), _loops(terrain, c, starts)
     batch = TrackerBatch(batched)
-    assert batch.uniform
     alive = list(range(n))
     t_ns = 0
     for k in range(1200):
@@ -67,44 +65,19 @@ def test_batch_equals_each_loop(terrain, cset):
                 solo[j].receive(t, off, dpsi)
                 batch.receive(j, t, off, dpsi)
     assert batch.constrained > 100  # the QP ran
-    batch.sync()
-    for j in range(n):
-        assert np.array_equal(batched[j].state.position, solo[j].state.position)
-        assert batched[j].state_time == solo[j].state_time
 
 
 def test_mpcs_of_one_problem_share_matrices_not_state():
     c = Constraints.named("medium")
     a, b = PointMassMPC(c), PointMassMPC(c)
-    assert a._KV is b._KV and a._qp_h.G is b._qp_h.G
+    assert a.KV is b.KV and a._qp_h.G is b._qp_h.G
     p, v, g = np.zeros(3), np.zeros(3), np.array([10.0, 0.0, 0.0])
     first = a.solve(p, v, g).copy()
     assert a.constrained and a._warm_h and not b._warm_h
     assert a._qp_h._cache_key and not b._qp_h._cache_key
     np.testing.assert_array_equal(b.solve(p, v, g), first)
     with pytest.raises(ValueError):
-        a._KV[0, 0] = 1.0  # the shared matrices are read only
-
-
-class EagerSim(LockstepSim):
-    """Every odometry message delivered as it is sent (the nodes' order)."""
-
-    def _lazy_ok(self, rec) -> bool:
-        return False
-
-
-@pytest.mark.parametrize("sets", [
-    ("formation.size=5", "duration=12", "faults.drop_rate=0.2", "camera.noise_px=1.0",
-     "faults.latency=0.05", "faults.kill=[{uav: 2, at: 6.0}]"),
-    ("formation.size=4", "duration=8", "follower.overrides.delayThreshold=0.015"),
-    ("duration=4", "follower.overrides.delayThreshold=1e-17"),  # stale, refused samples
-])
-def test_lazy_delivery_equals_eager_delivery(sets):
-    sc = load_scenario(SCENARIO, list(sets))
-    lazy, eager = LockstepSim(sc).run(), EagerSim(sc).run()
-    for name in ("positions", "setpoint", "detected", "pixel_error", "target_estimate"):
-        np.testing.assert_array_equal(getattr(lazy, name), getattr(eager, name), err_msg=name)
-    assert lazy.rejected == eager.rejected
+        a.KV[0, 0] = 1.0  # the shared matrices are read only
 
 
 def test_batch_refuses_a_non_finite_state_as_the_mpc_does():
@@ -123,23 +96,41 @@ def test_batch_refuses_a_non_finite_state_as_the_mpc_does():
         batch.tick(0.03)
 
 
-def test_batch_of_different_trackers_ticks_each():
+def test_batch_refuses_loops_it_cannot_tick_as_one():
     starts = [(0.0, 0.0, 7.0, 0.0), (4.0, 1.0, 7.0, 1.0)]
-    sets = [Constraints.named("medium"), Constraints.named("fast")]
-    pairs = list(zip(sets, starts, strict=True))
-    solo = [TrackerLoop(PointMassUAV(c), s, FlatTerrain(), 7.0) for c, s in pairs]
-    loops = [TrackerLoop(PointMassUAV(c), s, FlatTerrain(), 7.0) for c, s in pairs]
-    batch = TrackerBatch(loops)
-    assert not batch.uniform
-    for k in range(1, 200):
-        t = k * 0.01
-        if k % 4 == 0:
-            for j in range(2):
-                solo[j].receive(t, (8.0, -3.0 * j, 1.0), 0.3)
-                batch.receive(j, t, (8.0, -3.0 * j, 1.0), 0.3)
-        for lp in solo:
-            lp.tick(t)
-        batch.tick(t)
-        for j in range(2):
-            assert np.array_equal(batch.P[j], solo[j].state.position)
-            assert batch.H[j] == solo[j].state.heading
+    mixed = [TrackerLoop(PointMassUAV(Constraints.named(c)), s, FlatTerrain(), 7.0)
+             for c, s in zip(("medium", "fast"), starts, strict=True)]
+    with pytest.raises(ValueError, match="differ in constraints"):
+        TrackerBatch(mixed)
+    ticked = _loops(FlatTerrain(), Constraints.named("medium"), starts)
+    ticked[1].tick(0.01)
+    with pytest.raises(ValueError, match="have ticked"):
+        TrackerBatch(ticked)
+
+
+def test_lockstep_run_equals_one_tracker_loop_per_uav():
+    """The lockstep run with the batch equals the run ticking each UAV's TrackerLoop."""
+
+    class EachLoop:
+        def __init__(self, loops):
+            self.loops, self.odo = loops, {}
+
+        def receive(self, j, stamp, offset, dheading):
+            self.loops[j].receive(stamp, offset, dheading)
+
+        def tick(self, t, rows=None):
+            for j in range(len(self.loops)) if rows is None else rows:
+                p, q, v = self.loops[j].tick(t)
+                self.odo[j] = (tuple(p.tolist()), q, tuple(v.tolist()))
+
+        def odometry(self, j):
+            return self.odo[j]
+
+    sc = load_scenario(SCENARIO, ["formation.size=4", "duration=6", "faults.drop_rate=0.1",
+                                  "faults.kill=[{uav: 2, at: 3.0}]"])
+    batched = LockstepSim(sc).run()
+    sim = LockstepSim(sc)
+    sim.trackers = EachLoop([a.tracker for a in sim.agents])
+    each = sim.run()
+    for name in ("positions", "setpoint", "detected", "target_estimate"):
+        np.testing.assert_array_equal(getattr(batched, name), getattr(each, name), err_msg=name)
