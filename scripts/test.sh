@@ -4,5 +4,5 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 source scripts/venv.sh
-ruff check formation_follower scripts test
+ruff check formation_follower scripts benchmarks test
 python -m pytest -q -p no:cacheprovider "$@" test

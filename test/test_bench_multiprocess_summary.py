@@ -1,9 +1,9 @@
-"""scripts/bench_multiprocess.py: the summary counts a size only when every run of it held."""
+"""benchmarks/bench_multiprocess.py: the summary counts a size only when every run of it held."""
 
 import importlib.util
 from pathlib import Path
 
-_PATH = Path(__file__).resolve().parents[1] / "scripts" / "bench_multiprocess.py"
+_PATH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_multiprocess.py"
 _spec = importlib.util.spec_from_file_location("bench_multiprocess", _PATH)
 bench = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bench)

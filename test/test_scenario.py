@@ -9,14 +9,10 @@ import pytest
 import yaml
 
 from formation_follower import paths
-from formation_follower.sim.scenario import (
-    Scenario,
-    ScenarioError,
-    apply_sets,
-    initial_formation,
-    load_scenario,
-    parse_yaml,
-)
+from formation_follower.sim.scenario import Scenario, initial_formation, load_scenario
+from formation_follower.sim.scenario_checks import ScenarioError
+from formation_follower.sim.scenario_overrides import apply_sets
+from formation_follower.sim.scenario_yaml import parse_yaml
 from formation_follower.sim.target_path import WaypointPath
 from formation_follower.sim.terrain import FlatTerrain, HillTerrain
 

@@ -1,6 +1,6 @@
 """WhyCon-style patterns: renderer ground truth, detector accuracy, ID decoding, roles.
 
-The counts here are small (the suite budget); scripts/bench_vision.py runs the full
+The counts here are small (the suite budget); benchmarks/bench_vision.py runs the full
 1,000-frame measurements and writes docs/vision.md.
 """
 

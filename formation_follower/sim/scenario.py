@@ -51,9 +51,9 @@ from formation_follower.sim.scenario_checks import ScenarioError
 from formation_follower.sim.scenario_faults import FaultSpec
 from formation_follower.sim.scenario_overrides import apply_sets
 from formation_follower.sim.scenario_sections import (
-    DEFAULT_FOLLOWER_FILE,
+    DEFAULT_DURATION,
+    DEFAULT_SEED,
     SCENARIO_KEYS,
-    TRACKER_CONSTRAINTS,
     CameraSpec,
     FollowerSpec,
     FormationSpec,
@@ -66,24 +66,7 @@ from formation_follower.sim.scenario_yaml import _plain, parse_yaml
 from formation_follower.sim.target_path import TargetPath
 from formation_follower.sim.terrain import Terrain
 
-__all__ = [
-    "ScenarioError",
-    "SCENARIO_KEYS",
-    "TRACKER_CONSTRAINTS",
-    "DEFAULT_FOLLOWER_FILE",
-    "FormationSpec",
-    "TargetSpec",
-    "TerrainSpec",
-    "FollowerSpec",
-    "CameraSpec",
-    "TrackerSpec",
-    "FaultSpec",
-    "Scenario",
-    "load_scenario",
-    "apply_sets",
-    "parse_yaml",
-    "initial_formation",
-]
+__all__ = ["Scenario", "initial_formation", "load_scenario"]
 
 
 @dataclass
@@ -102,8 +85,8 @@ class Scenario:
         The file it was loaded from (not part of :meth:`to_dict`).
     """
 
-    duration: float = 60.0
-    seed: int = 0
+    duration: float = DEFAULT_DURATION
+    seed: int = DEFAULT_SEED
     formation: FormationSpec = field(default_factory=FormationSpec)
     target: TargetSpec = field(default_factory=TargetSpec)
     terrain: TerrainSpec = field(default_factory=TerrainSpec)
@@ -139,7 +122,7 @@ class Scenario:
         """
         if base_dir is None and source is not None:
             base_dir = Path(source).parent
-        return _Validator(source, base_dir).scenario(raw, Scenario)
+        return cls(**_Validator(source, base_dir).sections(raw))
 
     def build_terrain(self) -> Terrain:
         """The terrain model."""

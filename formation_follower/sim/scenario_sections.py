@@ -21,6 +21,8 @@ from formation_follower.sim.target_path import TargetPath, make_path
 from formation_follower.sim.terrain import Terrain, make_terrain
 
 __all__ = [
+    "DEFAULT_DURATION",
+    "DEFAULT_SEED",
     "SCENARIO_KEYS",
     "TRACKER_CONSTRAINTS",
     "DEFAULT_FOLLOWER_FILE",
@@ -48,6 +50,8 @@ SCENARIO_KEYS = (
 TRACKER_CONSTRAINTS = ("slow", "medium", "fast")
 #: Follower parameter file used when the scenario names none.
 DEFAULT_FOLLOWER_FILE = "mixing.yaml"
+DEFAULT_DURATION = 60.0  # simulated seconds
+DEFAULT_SEED = 0
 
 
 def _thesis_path() -> dict[str, Any]:

@@ -1,12 +1,11 @@
-"""Validation of a raw scenario mapping (as read from YAML) into a scenario.
+"""Validation of a raw scenario mapping (as read from YAML) into the scenario's sections.
 
-:class:`_Validator` checks every key of DESIGN.md section 3, fills in the defaults
-and builds the :class:`~formation_follower.sim.scenario.Scenario`; a wrong key raises
-a one-line :class:`~formation_follower.sim.scenario_checks.ScenarioError` naming the
-file, the dotted key, the value and the reason. It is used through
-:meth:`Scenario.from_dict <formation_follower.sim.scenario.Scenario.from_dict>`,
-which hands it the ``Scenario`` class (so that this module does not import
-:mod:`formation_follower.sim.scenario` at run time).
+:class:`_Validator` checks every key of DESIGN.md section 3 and fills in the defaults:
+it returns the validated sections, the keyword arguments of
+:class:`~formation_follower.sim.scenario.Scenario` (built by
+:meth:`Scenario.from_dict <formation_follower.sim.scenario.Scenario.from_dict>`); a
+wrong key raises a one-line :class:`~formation_follower.sim.scenario_checks.ScenarioError`
+naming the file, the dotted key, the value and the reason.
 
 Units: metres, seconds, m/s, Hz, pixels; positions in the world frame (ENU).
 """
@@ -16,13 +15,15 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from formation_follower.paths import resolve_config
 from formation_follower.sim.scenario_checks import ScenarioError
 from formation_follower.sim.scenario_faults import _FaultChecks
 from formation_follower.sim.scenario_sections import (
+    DEFAULT_DURATION,
     DEFAULT_FOLLOWER_FILE,
+    DEFAULT_SEED,
     SCENARIO_KEYS,
     TRACKER_CONSTRAINTS,
     CameraSpec,
@@ -37,18 +38,14 @@ from formation_follower.sim.scenario_yaml import _plain
 from formation_follower.sim.target_path import make_path
 from formation_follower.sim.terrain import SpecError, format_value, make_terrain
 
-if TYPE_CHECKING:
-    from formation_follower.sim.scenario import Scenario
-
 __all__: list[str] = []
 
 
 class _Validator(_FaultChecks):
-    """Reads a raw scenario mapping into a :class:`Scenario`, raising one-line errors."""
+    """Reads a raw scenario mapping into its sections, raising one-line errors."""
 
-    def scenario(self, raw: Mapping[str, Any] | None,
-                 scenario_cls: type[Scenario]) -> Scenario:
-        """Validate ``raw`` (None: all defaults) into a ``scenario_cls`` instance."""
+    def sections(self, raw: Mapping[str, Any] | None) -> dict[str, Any]:
+        """Validate ``raw`` (None: all defaults): the keyword arguments of a ``Scenario``."""
         if raw is None:
             raw = {}
         if not isinstance(raw, Mapping):
@@ -61,21 +58,21 @@ class _Validator(_FaultChecks):
             if key not in SCENARIO_KEYS:
                 raise self.fail(str(key), raw[key],
                                 f"unknown top-level key (known: {', '.join(SCENARIO_KEYS)})")
-        d = scenario_cls()
-        duration = self.number("duration", raw.get("duration", d.duration), low=0.0, low_open=True)
-        seed = self.integer("seed", raw.get("seed", d.seed), low=0)
+        duration = self.number("duration", raw.get("duration", DEFAULT_DURATION), low=0.0,
+                               low_open=True)
+        seed = self.integer("seed", raw.get("seed", DEFAULT_SEED), low=0)
 
         f = self.section(raw, "formation", ("size", "side", "altitude"))
         formation = FormationSpec(
-            size=self.integer("formation.size", f.get("size", d.formation.size), low=1),
-            side=self.number("formation.side", f.get("side", d.formation.side),
+            size=self.integer("formation.size", f.get("size", FormationSpec.size), low=1),
+            side=self.number("formation.side", f.get("side", FormationSpec.side),
                              low=0.0, low_open=True),
-            altitude=self.number("formation.altitude", f.get("altitude", d.formation.altitude),
+            altitude=self.number("formation.altitude", f.get("altitude", FormationSpec.altitude),
                                  low=0.0, low_open=True),
         )
 
         tg = self.section(raw, "target", ("height", "path"))
-        height = self.number("target.height", tg.get("height", d.target.height), low=0.0)
+        height = self.number("target.height", tg.get("height", TargetSpec.height), low=0.0)
         path = tg.get("path")
         path = _thesis_path() if path is None else _plain(path)
         try:
@@ -119,24 +116,25 @@ class _Validator(_FaultChecks):
         follower = FollowerSpec(file=file, overrides=_plain(overrides))
 
         c = self.section(raw, "camera", ("noise_px", "rate", "render"))
-        render = c.get("render", d.camera.render)
+        render = c.get("render", CameraSpec.render)
         if not isinstance(render, bool):
             raise self.fail("camera.render", render, "must be true or false")
         camera = CameraSpec(
-            noise_px=self.number("camera.noise_px", c.get("noise_px", d.camera.noise_px), low=0.0),
-            rate=self.number("camera.rate", c.get("rate", d.camera.rate), low=0.0, low_open=True),
+            noise_px=self.number("camera.noise_px", c.get("noise_px", CameraSpec.noise_px),
+                                 low=0.0),
+            rate=self.number("camera.rate", c.get("rate", CameraSpec.rate), low=0.0, low_open=True),
             render=render,
         )
 
         tr = self.section(raw, "tracker", ("constraints",))
-        constraints = tr.get("constraints", d.tracker.constraints)
+        constraints = tr.get("constraints", TrackerSpec.constraints)
         if constraints not in TRACKER_CONSTRAINTS:
             raise self.fail("tracker.constraints", constraints,
                             f"must be one of {'|'.join(TRACKER_CONSTRAINTS)}")
         tracker = TrackerSpec(constraints=constraints)
 
         faults = self.faults(raw, formation.size, duration)
-        return scenario_cls(
+        return dict(
             duration=duration,
             seed=seed,
             formation=formation,

@@ -19,11 +19,12 @@ from __future__ import annotations
 
 import bisect
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from formation_follower.core.checks import nonneg, positive
 from formation_follower.sim.terrain import SpecError, Terrain, as_float, as_vec2, spec_params
 
 __all__ = [
@@ -104,18 +105,16 @@ class TargetPath:
         return np.array([self.velocity(float(v)) for v in ts], dtype=float).reshape(-1, 2)
 
 
-def _nonneg(key: str, value: Any) -> float:
-    out = as_float(key, value)
-    if out < 0.0:
-        raise SpecError(key, value, "must be >= 0")
-    return out
+_RULES = {positive: "must be > 0", nonneg: "must be >= 0"}
 
 
-def _positive(key: str, value: Any) -> float:
+def _spec_number(rule: Callable[[str, object], float], key: str, value: Any) -> float:
+    """``value`` as a float passing ``rule`` (``core.checks``), else ``SpecError`` on ``key``."""
     out = as_float(key, value)
-    if out <= 0.0:
-        raise SpecError(key, value, "must be > 0")
-    return out
+    try:
+        return rule(key, out)
+    except ValueError:
+        raise SpecError(key, value, _RULES[rule]) from None
 
 
 class WaypointPath(TargetPath):
@@ -153,7 +152,7 @@ class WaypointPath(TargetPath):
             raise SpecError("points", points, "must hold at least one [x, y] waypoint")
         pts = [as_vec2(f"points[{i}]", p) for i, p in enumerate(points)]
         self.points: tuple[tuple[float, float], ...] = tuple(pts)
-        self.speed = _nonneg("speed", speed)
+        self.speed = _spec_number(nonneg, "speed", speed)
         if pauses is None:
             pauses = ()
         if isinstance(pauses, (str, bytes)) or not isinstance(pauses, (Sequence, np.ndarray)):
@@ -266,8 +265,8 @@ class CirclePath(TargetPath):
 
     def __init__(self, center: Sequence[float], radius: float, speed: float) -> None:
         self.center = as_vec2("center", center)
-        self.radius = _positive("radius", radius)
-        self.speed = _nonneg("speed", speed)
+        self.radius = _spec_number(positive, "radius", radius)
+        self.speed = _spec_number(nonneg, "speed", speed)
         self.omega = self.speed / self.radius
 
     def position(self, t: float) -> tuple[float, float]:
@@ -322,8 +321,8 @@ class Figure8Path(TargetPath):
 
     def __init__(self, center: Sequence[float], size: float, speed: float) -> None:
         self.center = as_vec2("center", center)
-        self.size = _positive("size", size)
-        self.speed = _nonneg("speed", speed)
+        self.size = _spec_number(positive, "size", size)
+        self.speed = _spec_number(nonneg, "speed", speed)
         phi = np.linspace(0.0, 2.0 * math.pi, self._SAMPLES + 1)
         rate = self.size * np.hypot(np.cos(phi), np.cos(2.0 * phi))  # |dp/dphi|, m/rad
         # Arc length by Simpson's rule on each interval (midpoint evaluated exactly).

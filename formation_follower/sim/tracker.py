@@ -5,12 +5,12 @@ goal of the previous tick, then the newest relative reference (thesis 2.2.3, opt
 3) becomes the goal, "its position now plus the offset". The node ticks a
 ``TrackerLoop``; the lockstep simulator ticks all of its UAVs as one ``TrackerBatch``,
 which does the same operations on arrays and gives bitwise the same states
-(test/test_lockstep_fast.py), so the two modes integrate the same way.
+(test/test_tracker_batch.py), so the two modes integrate the same way.
 
 Why the batch exists: it is the one fast twin kept in the simulator. Ticking one
-``TrackerLoop`` per UAV instead makes a lockstep run of the 60 s thesis scenario with
-N = 12 cost about 1.6 times as much (issue 13; docs/results.md, "Budgets of issue 13"),
-beyond the 1.5x a twin must save to stay.
+``TrackerLoop`` per UAV instead costs the lockstep run of the 60 s thesis scenario at
+N = 12 more than the 1.5x a twin must save to stay (measured with
+``benchmarks/bench_lockstep.py``; docs/results.md, section 9).
 """
 
 from __future__ import annotations
@@ -95,7 +95,7 @@ class TrackerBatch:
     run the active-set QP, on their own loop's MPC (so its warm start is kept). Every
     operation is the one ``TrackerLoop.tick`` does, elementwise or per stacked item, so
     the states are bitwise those of ticking each loop on its own (checked by
-    test/test_lockstep_fast.py); the ROS tracker node ticks a ``TrackerLoop`` and gets
+    test/test_tracker_batch.py); the ROS tracker node ticks a ``TrackerLoop`` and gets
     the same numbers.
 
     The loops must share constraints, weights and period (as the lockstep's do) and

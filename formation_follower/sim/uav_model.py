@@ -178,8 +178,8 @@ class PointMassUAV:
         MPC weights; ``dt_first`` is replaced by each step's ``dt`` (rounded to
         ``dt_resolution``), so the first predicted step is the integrated one.
     dt_resolution : float
-        Step lengths are rounded to this (s) to pick a cached MPC (building one takes
-        about 2 ms; a jittery real-time ``dt`` then reuses a few). The integration uses
+        Step lengths are rounded to this (s) to pick a cached MPC (a jittery real-time
+        ``dt`` then reuses a few instead of building one per step). The integration uses
         the exact ``dt``; the first predicted step differs from it by at most half of
         this, so the speed can pass ``v_h`` by at most ``a_h * dt_resolution / 2``.
     cache_size : int

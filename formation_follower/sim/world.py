@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from ..core.camera import CameraIntrinsics
 from ..core.formation import ring_names
 from ..core.params import FollowerParams, load_params_file
-from .mpc import Constraints
+from .mpc_settings import Constraints
 from .scenario import Scenario, initial_formation
 from .target_path import TargetPath, target_position
 from .terrain import Terrain

@@ -1,6 +1,6 @@
 """Feed each kind of bad input to the nodes and report what they did.
 
-Used by ``scripts/bench_bad_inputs.py`` (the table in docs/results.md) and by the tests.
+Used by ``benchmarks/bench_bad_inputs.py`` (the table in docs/results.md) and by the tests.
 For each kind, ``count`` times: good messages, a control tick, one bad message, a tick;
 the row says how many were dropped (counted per kind), whether the node kept
 publishing finite setpoints, and whether anything raised.

@@ -18,7 +18,8 @@ from pathlib import Path
 
 from ..core.params import ParameterError
 from ..sim.metrics import compute_metrics, write_metrics
-from ..sim.scenario import ScenarioError, load_scenario
+from ..sim.scenario import load_scenario
+from ..sim.scenario_checks import ScenarioError
 from ..sim.world import build_world
 
 MODES = ("lockstep", "ros", "multiprocess")

@@ -104,7 +104,8 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-launch``."""
     from ..core.params import ParameterError
     from ..sim.metrics import compute_metrics, write_metrics
-    from ..sim.scenario import ScenarioError, load_scenario
+    from ..sim.scenario import load_scenario
+    from ..sim.scenario_checks import ScenarioError
     from ..sim.world import build_world
 
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])

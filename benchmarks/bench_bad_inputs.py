@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Every kind of bad input, tried N times on a follower node; writes docs/bad_inputs.md.
 
-    python scripts/bench_bad_inputs.py [--count 1000] [--out docs/bad_inputs.md]
+    python benchmarks/bench_bad_inputs.py [--count 1000] [--out docs/bad_inputs.md]
 
 docs/results.md includes the table.
 """
@@ -28,14 +28,14 @@ def main() -> int:
     rows = run_bad_inputs(args.count, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))
     table = markdown_table(rows)
     crashes = sum(r["exceptions"] for r in rows)
-    text = (f"Produced by `python scripts/bench_bad_inputs.py --count {args.count}` on "
+    text = (f"Produced by `python benchmarks/bench_bad_inputs.py --count {args.count}` on "
             f"{datetime.date.today()}: each bad input, between good messages and control "
             f"ticks, into the callbacks of one follower node. Exceptions in all: {crashes}; "
             "every tick after a bad message still published a finite setpoint.\n\n"
             + table + "\n")
     Path(args.out).write_text(text)
     update_section(Path(args.out).parent / "results.md", "bad_inputs", text,
-                   "## 7. Reliability: bad inputs (`scripts/bench_bad_inputs.py`)")
+                   "## 7. Reliability: bad inputs (`benchmarks/bench_bad_inputs.py`)")
     print(text)
     return 0 if crashes == 0 else 1
 

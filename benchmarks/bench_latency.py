@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Latency from a target detection to the follower reference it causes, p50 and p99.
 
-    python scripts/bench_latency.py [--mode inprocess|multiprocess|both] [--duration 30]
+    python benchmarks/bench_latency.py [--mode inprocess|multiprocess|both] [--duration 30]
                                     [--json FILE]
 
 Method. A real ``follower`` node (uav1, the default scenario's mixing-law parameters,
@@ -345,7 +345,7 @@ def main() -> int:
               f"{st['raw']['p99_ms']:.2f} ms; processing p50 {st['processing']['p50_ms']:.2f} "
               f"ms p99 {st['processing']['p99_ms']:.2f} ms", flush=True)
     print()
-    print(f"`python scripts/bench_latency.py --mode {args.mode} --duration {args.duration:g}` "
+    print(f"`python benchmarks/bench_latency.py --mode {args.mode} --duration {args.duration:g}` "
           f"({benchutil.stamp()}, domain {domain}):\n")
     print(table(rows))
     benchutil.write_json(args.json, rows)

@@ -2,7 +2,7 @@
 """The multi-process mode in real time: late control ticks, CPU and memory, against N and
 UAVs per process.
 
-    python scripts/bench_multiprocess.py [--sizes 3,6,9,12] [--per-process 1,2,3]
+    python benchmarks/bench_multiprocess.py [--sizes 3,6,9,12] [--per-process 1,2,3]
                                          [--duration 15] [--repeat 1] [--json FILE]
 
 Each (N, K) runs the thesis scenario (``config/scenarios/default.yaml``, ``--set
@@ -252,7 +252,7 @@ def main() -> int:
         if args.out is None:
             shutil.rmtree(work, ignore_errors=True)
     print()
-    print(f"`python scripts/bench_multiprocess.py --sizes {args.sizes} --per-process "
+    print(f"`python benchmarks/bench_multiprocess.py --sizes {args.sizes} --per-process "
           f"{args.per_process} --executor {args.executor} --duration {args.duration:g} "
           f"--repeat {args.repeat}"
           f"{f' --recorder-nice {args.recorder_nice}' if args.recorder_nice else ''}` "

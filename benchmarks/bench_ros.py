@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The ``ros`` mode's transport overhead: wall and CPU time against lockstep, same scenario.
 
-    python scripts/bench_ros.py [--sizes 3,6,12] [--duration 60] [--repeat 2] [--bag]
+    python benchmarks/bench_ros.py [--sizes 3,6,12] [--duration 60] [--repeat 2] [--bag]
                                 [--domain-id D] [--json FILE]
 
 For each formation size N, the thesis scenario (``config/scenarios/default.yaml``,
@@ -215,7 +215,7 @@ def main() -> int:
               f"{row['max_position_diff_m']:.1g} m, "
               f"{benchutil.load_text(row['load_before'], row['load_after'])}", flush=True)
     print()
-    print(f"`python scripts/bench_ros.py --sizes {args.sizes} --duration {args.duration:g} "
+    print(f"`python benchmarks/bench_ros.py --sizes {args.sizes} --duration {args.duration:g} "
           f"--repeat {args.repeat}{' --bag' if args.bag else ''}"
           f"{' --legacy' if args.legacy else ''}` ({benchutil.stamp()}, "
           f"domain {domain}):\n")

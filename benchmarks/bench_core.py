@@ -12,7 +12,7 @@ seven ``add_*`` calls of a tick plus ``assemble``), and the camera simulator's
 ``detect`` for one UAV (the target in view; plain floats) next to the numpy
 ``CameraModel.project`` + ``in_image`` of one point that it replaced.
 
-Usage: ``python scripts/bench_core.py [--steps N] [--json] [--write]``; ``--write``
+Usage: ``python benchmarks/bench_core.py [--steps N] [--json] [--write]``; ``--write``
 puts the table into docs/results.md (block ``performance_core`` of section 9).
 """
 
@@ -206,7 +206,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write:
         from formation_follower.tools.docs import read_section, update_section
 
-        text = (f"`python scripts/bench_core.py --steps {args.steps}` "
+        text = (f"`python benchmarks/bench_core.py --steps {args.steps}` "
                 f"({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, Python "
                 f"{platform.python_version()}; load average {load0[0]:.2f} before, "
                 f"{load1[0]:.2f} after):\n\n" + table(results))

@@ -15,7 +15,7 @@ Cases (per constraint set):
 - ``TrackerBatch.tick``: the lockstep simulator's step of 12 (or 96) UAVs at once (a
   relative reference every 4th tick, no limit reached), per UAV.
 
-Usage: ``python scripts/bench_mpc.py [--repeat N] [--json]``.
+Usage: ``python benchmarks/bench_mpc.py [--repeat N] [--json]``.
 """
 
 from __future__ import annotations

@@ -15,15 +15,15 @@ many MPC solves needed the active-set QP (a plan that violated a limit).
 
 Usage::
 
-    python scripts/bench_lockstep.py [--sizes 3,6,12,24,48,96] [--duration 60]
+    python benchmarks/bench_lockstep.py [--sizes 3,6,12,24,48,96] [--duration 60]
                                      [--repeat 3] [--default-n 12] [--json] [--write]
-    python scripts/bench_lockstep.py --breakdown 12 [--write]
+    python benchmarks/bench_lockstep.py --breakdown 12
 
-``--breakdown N`` times the parts of one run (trackers, cameras, followers, delivery, log)
-and replays every UAV's follower steps, alone and between tracker ticks.
+``--breakdown N`` times the parts of one run (trackers, cameras, followers, delivery, log).
 
 ``--write`` puts the table into docs/results.md (block ``performance_lockstep`` of
-section 9). ``FF_PACKAGE_ROOT=DIR`` times the package of an unpacked older tree.
+section 9; not with ``--breakdown``). ``FF_PACKAGE_ROOT=DIR`` times the package of an
+unpacked older tree.
 """
 
 from __future__ import annotations
@@ -49,8 +49,8 @@ SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
 CENTRE = ("follower.overrides.yawRule=formation_centre",
           "follower.overrides.idealTarget=formation_centre")
 SETTINGS = {"formation_centre": CENTRE, "default": ()}
-HEADING = ("## 9. Performance: control step and lockstep (`scripts/bench_core.py`, "
-           "`scripts/bench_lockstep.py`)")
+HEADING = ("## 9. Performance: control step and lockstep (`benchmarks/bench_core.py`, "
+           "`benchmarks/bench_lockstep.py`)")
 
 
 def run_case(n: int, duration: float, settings: str, repeat: int) -> dict:
@@ -69,7 +69,8 @@ def run_case(n: int, duration: float, settings: str, repeat: int) -> dict:
         cpus.append(time.process_time() - c1)
         builds.append(t1 - t0)
         walls.append(t2 - t1)
-        batch = getattr(sim, "batch", None)  # older trees tick each tracker on its own
+        # the tracker batch (``batch`` in older trees; none in the oldest)
+        batch = getattr(sim, "trackers", getattr(sim, "batch", None))
         qp = getattr(batch, "constrained", -1)
         solves = getattr(batch, "solves", -1)
         metrics = {"min_separation": float(_min_separation(log)), "sim_time": log.sim_time}
@@ -107,14 +108,12 @@ def table(rows: list[dict]) -> str:
 PARTS = (
     ("trackers (TrackerBatch.tick, 100 Hz)", "formation_follower.sim.tracker.TrackerBatch",
      "tick"),
-    ("  of it: active-set QPs (PointMassMPC._constrained)", "formation_follower.sim.mpc."
-     "PointMassMPC", "_constrained"),
+    ("  of it: active-set QPs (PointMassMPC.solve_constrained)", "formation_follower.sim.mpc."
+     "PointMassMPC", "solve_constrained"),
     ("cameras (LockstepSim._camera_tick)", "formation_follower.sim.lockstep.LockstepSim",
      "_camera_tick"),
     ("followers (LockstepSim._follower_tick)", "formation_follower.sim.lockstep.LockstepSim",
      "_follower_tick"),
-    ("  of it: odometry hand-over (_flush)", "formation_follower.sim.lockstep.LockstepSim",
-     "_flush"),
     ("  of it: InputBuffer.assemble", "formation_follower.core.inputs.InputBuffer", "assemble"),
     ("  of it: FollowerCore.step", "formation_follower.core.follower.FollowerCore", "step"),
     ("odometry delivery (_deliver_odometry)", "formation_follower.sim.lockstep.LockstepSim",
@@ -131,14 +130,10 @@ PARTS = (
 def breakdown(n: int, duration: float) -> tuple[str, dict]:
     """Where a lockstep run of the scenario's own settings spends its time.
 
-    Each part of ``PARTS`` is wrapped by a timer (about 0.2 us per call added, so the
-    total is a little above an unwrapped run); "rest" is the loop itself. Then every
-    UAV's follower steps are replayed round robin, alone and with the trackers' numpy
-    ticks in between (4 per control tick, as in the run; ``bench_lockstep_floor``).
+    Each part of ``PARTS`` is wrapped by a timer (a little time per call added, so the
+    total is a little above an unwrapped run); "rest" is the loop itself.
     """
     import importlib
-
-    from bench_lockstep_floor import capture_inputs, replay_floats
 
     acc: dict[str, list] = {}
     saved = []
@@ -159,7 +154,6 @@ def breakdown(n: int, duration: float) -> tuple[str, dict]:
         setattr(cls, name, timed)
     sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration:g}"])
     sim = LockstepSim(sc)
-    captured = capture_inputs(sim)
     try:
         t0 = time.perf_counter()
         sim.run()
@@ -180,17 +174,7 @@ def breakdown(n: int, duration: float) -> tuple[str, dict]:
     rows.append(f"| rest (the loop, its bookkeeping) | {wall - top:.3f} "
                 f"| {100 * (wall - top) / wall:.0f} % | | |")
     rows.append(f"| **whole run (timed parts)** | {wall:.3f} | 100 % | | |")
-
-    alone = statistics.median(replay_floats(sim, captured))
-    mixed = statistics.median(replay_floats(sim, captured, between=4))
-    inside = acc["  of it: FollowerCore.step"]
-    note = (f"FollowerCore.step, every UAV's steps replayed round robin: {alone:.1f} us "
-            f"median alone, {mixed:.1f} us with the trackers' 4 ticks before each control "
-            f"tick; inside the run {1e6 * inside[1] / inside[0]:.1f} us on average (with "
-            "the timers' wrappers).")
-    return "\n".join(rows) + "\n\n" + note, {"wall_s": wall, "parts": acc,
-                                                "replay_alone_us": alone,
-                                                "replay_between_us": mixed}
+    return "\n".join(rows), {"wall_s": wall, "parts": acc}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -214,14 +198,10 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(data, indent=2, default=list))
             return 0
         load = os.getloadavg()[0]
-        text = (f"`python scripts/bench_lockstep.py --breakdown {args.breakdown} --duration "
+        text = (f"`python benchmarks/bench_lockstep.py --breakdown {args.breakdown} --duration "
                 f"{args.duration:g}` ({time.strftime('%Y-%m-%d %H:%M')}, load average "
                 f"{load:.2f}):\n\n{text}")
         print(text)
-        if args.write:
-            from formation_follower.tools.docs import update_section
-
-            update_section(ROOT / "docs" / "results.md", "performance_breakdown", text)
         return 0
     sizes = [int(x) for x in args.sizes.split(",") if x]
     extra = [int(x) for x in args.default_n.split(",") if x]
@@ -238,7 +218,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.json:
         print(json.dumps({"rows": rows, "load_before": load0, "load_after": load1}, indent=2))
         return 0
-    cmd = ("python scripts/bench_lockstep.py --sizes " + args.sizes + f" --duration "
+    cmd = ("python benchmarks/bench_lockstep.py --sizes " + args.sizes + f" --duration "
            f"{args.duration:g} --repeat {args.repeat} --default-n '{args.default_n}'")
     text = (f"`{cmd}` ({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, "
             f"{platform.processor() or platform.machine()}, Python "

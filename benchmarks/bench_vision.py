@@ -19,7 +19,7 @@ The accuracy frames run in parallel worker processes; the timing runs in this pr
 the detectors side by side on each frame. Writes the tables into docs/vision.md
 (between the ``bench:begin`` / ``bench:end`` markers) and prints them.
 
-Usage: ``python scripts/bench_vision.py [--frames 800] [--id-frames 400]
+Usage: ``python benchmarks/bench_vision.py [--frames 800] [--id-frames 400]
 [--fp-frames 1000] [--timing-frames 100] [--workers N] [--seed 0] [--no-write]``.
 """
 
@@ -306,7 +306,7 @@ def main(argv=None):
     fp_plain = sum(c[0] for c in fps)
     fp_id = sum(c[1] for c in fps)
     text = "\n".join([
-        f"Measured by `scripts/bench_vision.py --frames {a.frames} --id-frames "
+        f"Measured by `benchmarks/bench_vision.py --frames {a.frames} --id-frames "
         f"{a.id_frames} --fp-frames {a.fp_frames} --timing-frames {a.timing_frames} "
         f"--seed {a.seed}` ({platform.processor() or platform.machine()}, "
         f"{os.cpu_count()} cores, OpenCV {cv2.__version__}, numpy {np.__version__}; "
@@ -344,7 +344,7 @@ def main(argv=None):
         s = s[: s.index(b) + len(b)] + "\n" + text + "\n" + s[s.index(e):]
         doc.write_text(s)
         update_section(ROOT / "docs" / "results.md", "vision", text,
-                       "## 8. Vision: detector benchmark (`scripts/bench_vision.py`)")
+                       "## 8. Vision: detector benchmark (`benchmarks/bench_vision.py`)")
         print(f"wrote {doc} and docs/results.md")
 
 
