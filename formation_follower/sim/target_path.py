@@ -43,66 +43,30 @@ class TargetPath:
     """Base class of the target paths: horizontal position and velocity over time."""
 
     def position(self, t: float) -> tuple[float, float]:
-        """Horizontal position of the target.
-
-        Parameters
-        ----------
-        t : float
-            Simulated time, seconds.
-
-        Returns
-        -------
-        tuple of float
-            ``(x, y)``, metres, world frame (ENU).
-        """
+        """The target's horizontal position ``(x, y)`` (metres, world frame ENU) at
+        simulated time ``t`` (seconds)."""
         raise NotImplementedError
 
     def velocity(self, t: float) -> tuple[float, float]:
-        """Horizontal velocity of the target.
-
-        Parameters
-        ----------
-        t : float
-            Simulated time, seconds.
-
-        Returns
-        -------
-        tuple of float
-            ``(vx, vy)``, m/s, world frame (ENU).
-        """
+        """The target's horizontal velocity ``(vx, vy)`` (m/s, world frame ENU) at
+        simulated time ``t`` (seconds)."""
         raise NotImplementedError
 
     def positions(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`position`.
-
-        Parameters
-        ----------
-        t : array_like, shape (n,)
-            Simulated times, seconds.
-
-        Returns
-        -------
-        numpy.ndarray, shape (n, 2)
-            ``(x, y)`` per time, metres, world frame.
-        """
-        ts = np.asarray(t, dtype=float).reshape(-1)
-        return np.array([self.position(float(v)) for v in ts], dtype=float).reshape(-1, 2)
+        """:meth:`position` at each of the simulated times ``t`` (n,), seconds: (n, 2),
+        metres, world frame."""
+        return _each_time(self.position, t)
 
     def velocities(self, t: np.ndarray) -> np.ndarray:
-        """Vectorised :meth:`velocity`.
+        """:meth:`velocity` at each of the simulated times ``t`` (n,), seconds: (n, 2),
+        m/s, world frame."""
+        return _each_time(self.velocity, t)
 
-        Parameters
-        ----------
-        t : array_like, shape (n,)
-            Simulated times, seconds.
 
-        Returns
-        -------
-        numpy.ndarray, shape (n, 2)
-            ``(vx, vy)`` per time, m/s, world frame.
-        """
-        ts = np.asarray(t, dtype=float).reshape(-1)
-        return np.array([self.velocity(float(v)) for v in ts], dtype=float).reshape(-1, 2)
+def _each_time(of_time: Callable[[float], tuple[float, float]], t: np.ndarray) -> np.ndarray:
+    """``of_time`` at each time of ``t`` (seconds), as rows of an (n, 2) array."""
+    ts = np.asarray(t, dtype=float).reshape(-1)
+    return np.array([of_time(float(v)) for v in ts], dtype=float).reshape(-1, 2)
 
 
 _RULES = {positive: "must be > 0", nonneg: "must be >= 0"}

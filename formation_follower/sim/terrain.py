@@ -126,33 +126,13 @@ class Terrain:
     """
 
     def height(self, x: float, y: float) -> float:
-        """Ground height at a horizontal position.
-
-        Parameters
-        ----------
-        x, y : float
-            World position (ENU), metres.
-
-        Returns
-        -------
-        float
-            Ground height ``z``, metres (world frame).
-        """
+        """Ground height ``z`` (metres, world frame) at the world position ``(x, y)``
+        (ENU, metres)."""
         raise NotImplementedError
 
     def gradient(self, x: float, y: float) -> tuple[float, float]:
-        """Slope of the ground at a horizontal position.
-
-        Parameters
-        ----------
-        x, y : float
-            World position (ENU), metres.
-
-        Returns
-        -------
-        tuple of float
-            ``(dz/dx, dz/dy)``, dimensionless (metres per metre).
-        """
+        """Slope ``(dz/dx, dz/dy)`` of the ground (metres per metre) at the world position
+        ``(x, y)`` (ENU, metres)."""
         raise NotImplementedError
 
     def heights(self, xy: np.ndarray) -> np.ndarray:
