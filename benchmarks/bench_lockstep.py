@@ -120,9 +120,7 @@ PARTS = (
      "_deliver_odometry"),
     ("message delivery (_deliver)", "formation_follower.sim.lockstep.LockstepSim", "_deliver"),
     ("target (World.target_at)", "formation_follower.sim.world.World", "target_at"),
-    ("log (_record_odometry + to_runlog)", "formation_follower.sim.lockstep.LockstepSim",
-     "_record_odometry"),
-    ("log (_record_odometry + to_runlog)", "formation_follower.sim.recording.StreamRecorder",
+    ("log (StreamRecorder.to_runlog)", "formation_follower.sim.recording.StreamRecorder",
      "to_runlog"),
 )
 

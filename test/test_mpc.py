@@ -16,13 +16,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from formation_follower.core.geometry import quat_to_matrix
-from formation_follower.sim.mpc import (
-    CONSTRAINT_SETS,
-    ActiveSetQP,
-    Constraints,
-    MPCWeights,
-    PointMassMPC,
-)
+from formation_follower.sim.mpc import PointMassMPC
+from formation_follower.sim.mpc_settings import CONSTRAINT_SETS, Constraints, MPCWeights
+from formation_follower.sim.qp import ActiveSetQP
 from formation_follower.sim.uav_model import (
     PointMassUAV,
     RelativeReferenceTracker,

@@ -18,7 +18,7 @@ from rclpy.qos import QoSProfile
 
 from ..core.geometry import yaw_from_quat
 from ..core.inputs import StreamGuard
-from ..sim.mpc import Constraints, MPCWeights
+from ..sim.mpc_settings import Constraints, MPCWeights
 from ..sim.terrain import make_terrain
 from ..sim.tracker import TrackerLoop
 from ..sim.uav_model import PointMassUAV

@@ -45,7 +45,7 @@ class StreamRecorder:
     def add_block(self, kind: str, uav: int, rows: np.ndarray) -> None:
         """Record many samples at once: ``rows`` (M, 1 + values), stamp first.
 
-        Kept as the array (the lockstep simulator records its odometry so); read
+        Kept as the array (the recorder node hands its streams over so); read
         together with the samples of :meth:`add` wherever a stream is read.
         """
         self.blocks[(kind, uav)].append(np.asarray(rows, dtype=float))
