@@ -56,7 +56,7 @@ def test_batch_equals_each_loop(terrain, cset):
             assert np.array_equal(s.acceleration, batch.A[j]), (k, j)
             assert s.heading == batch.H[j], (k, j)
             if k % 11 == 0:
-                assert batch.odometry(j)[1] == attitude_quaternion(s)
+                assert batch.odometry()[j][1] == attitude_quaternion(s)
         # references every 4th tick, with far goals (the QP) and pauses (hover)
         if k % 4 == 3 and not (300 <= k < 400):
             for j in alive:
@@ -113,7 +113,7 @@ def test_lockstep_run_equals_one_tracker_loop_per_uav():
 
     class EachLoop:
         def __init__(self, loops):
-            self.loops, self.odo = loops, {}
+            self.loops, self.odo = loops, [None] * len(loops)
 
         def receive(self, j, stamp, offset, dheading):
             self.loops[j].receive(stamp, offset, dheading)
@@ -123,8 +123,8 @@ def test_lockstep_run_equals_one_tracker_loop_per_uav():
                 p, q, v = self.loops[j].tick(t)
                 self.odo[j] = (tuple(p.tolist()), q, tuple(v.tolist()))
 
-        def odometry(self, j):
-            return self.odo[j]
+        def odometry(self):
+            return self.odo
 
     sc = load_scenario(SCENARIO, ["formation.size=4", "duration=6", "faults.drop_rate=0.1",
                                   "faults.kill=[{uav: 2, at: 3.0}]"])

@@ -190,7 +190,9 @@ class InputBuffer:
     def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: tuple,
                                ) -> str | None:
         """A ring member's position, world frame, metres."""
-        why = self._check(stamp, now, pos, self.odom.get(name))
+        last = self.odom.get(name)  # check_sample direct: 100 Hz per ring member
+        why = check_sample(stamp, now, pos, None if last is None else last.stamp,
+                           self.delay_threshold)
         if why:
             return self._reject("neighbour_odometry", why)
         self.odom[name] = Sample(stamp, pos)

@@ -154,8 +154,9 @@ class LockstepSim:
 
     def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
         """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered."""
+        odometry = self.trackers.odometry()
         for a in live:
-            pos, quat, vel = self.trackers.odometry(a.row)
+            pos, quat, vel = odometry[a.row]
             self.recorder.add("odometry", a.index, stamp, *pos)
             a.last_odometry = (pos, quat, stamp)
             a.inputs.add_odometry(stamp, t, pos, quat, vel)

@@ -376,8 +376,9 @@ class TrackerBatch:
             else -math.inf  # differing timeouts: the per-row check
 
     # -- output ------------------------------------------------------------------
-    def odometry(self, j: int) -> tuple[tuple, tuple, tuple]:
-        """Loop ``j``'s position, attitude quaternion and velocity (world), as ``tick`` returns."""
-        ax, ay, az = self.A[j].tolist()
-        return (tuple(self.P[j].tolist()), attitude_quaternion_of(ax, ay, az, float(self.H[j])),
-                tuple(self.V[j].tolist()))
+    def odometry(self) -> list[tuple[tuple, tuple, tuple]]:
+        """Every loop's position, attitude quaternion and velocity (world), as ``tick`` returns
+        them, in row order."""
+        return [(tuple(p), attitude_quaternion_of(ax, ay, az, h), tuple(v))
+                for p, v, (ax, ay, az), h in zip(self.P.tolist(), self.V.tolist(),
+                                                 self.A.tolist(), self.H.tolist(), strict=True)]
