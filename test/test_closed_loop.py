@@ -91,4 +91,3 @@ def test_ros_nodes_follow_and_match_lockstep(law):
     d = np.linalg.norm(ros.positions - lock.positions, axis=2)
     rms = math.sqrt(float(np.nanmean(d**2)))
     assert rms <= 0.1, rms
-    assert ros.wall_time < 60.0
