@@ -13,7 +13,7 @@ from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.formation import ring_names
 from ..core.params import FollowerParams
 from ..core.params_file import load_params_file
-from .mpc import Constraints
+from .mpc_settings import Constraints
 from .scenario import Scenario, initial_formation
 from .target_path import TargetPath, target_position
 from .terrain import Terrain

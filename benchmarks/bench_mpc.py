@@ -15,7 +15,7 @@ Cases (per constraint set):
 - ``TrackerBatch.tick``: the lockstep simulator's step of 12 (or 96) UAVs at once (a
   relative reference every 4th tick, no limit reached), per UAV.
 
-Usage: ``python scripts/bench_mpc.py [--repeat N] [--json]``.
+Usage: ``python benchmarks/bench_mpc.py [--repeat N] [--json]``.
 """
 
 from __future__ import annotations
@@ -31,7 +31,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from formation_follower.sim.mpc import Constraints, PointMassMPC  # noqa: E402
+from formation_follower.sim.mpc import PointMassMPC  # noqa: E402
+from formation_follower.sim.mpc_settings import Constraints  # noqa: E402
 from formation_follower.sim.terrain import FlatTerrain  # noqa: E402
 from formation_follower.sim.tracker import TrackerBatch, TrackerLoop  # noqa: E402
 from formation_follower.sim.uav_model import PointMassUAV, UAVState  # noqa: E402
