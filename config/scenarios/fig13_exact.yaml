@@ -14,7 +14,7 @@ target:
     pauses: [[40.0, 10.0]]
 terrain: {type: flat}
 follower:
-  file: exact.yaml
+  file: thesis_exact.yaml
   overrides: {alpha: 1.5, beta: 1.0}
 camera:
   noise_px: 0.0

@@ -14,7 +14,7 @@ target:
     pauses: [[40.0, 10.0]]
 terrain: {type: flat}
 follower:
-  file: mixing.yaml
+  file: thesis_mixing.yaml
   overrides: {formationShapeWeight: 0.0, beta: 1.5}
 camera:
   noise_px: 0.0

@@ -1,0 +1,54 @@
+# The thesis's original law as printed (parameter values of today's shipped file, unchanged):
+# the figure scenarios of config/scenarios/ use this file, so their numbers stay those of
+# docs/results.md section 1. The safe defaults for N = 3..12 are in config/original.yaml.
+# The original law (thesis 2.1-2.2): pixel error, sign rule, velocity output.
+# Constants of figure 34 with the text's a = 6 m and camera offset (36).
+# ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
+/**:
+  ros__parameters:
+    # FORMATION DESCRIPTION (Table 4; a = 6 m as in the thesis's section 3 runs)
+    formationSize: 3
+    formationAltitude: 7.0
+    supposedInitialHeight: 3.0
+    defaultDistance: 6.0
+    # DRONE SETTINGS: camera mounting of (36)
+    cx: 0.211
+    cy: 0.0
+    cz: -0.05
+    croll: 0.0
+    cpitch: 0.7
+    cyaw: 0.0
+    # CONTROL TYPE
+    algorithm: original
+    controlInput: cameraCoords
+    controlOutput: velocity
+    intersectionRule: naive
+    idealTarget: optical_axis
+    yawRule: neighbours_midpoint
+    useTargetKalman: false
+    useNeighboursKalman: false
+    usePositionPrediction: false
+    useCorrectedTarget: false
+    undistortTarget: false
+    useLASER: true
+    # ORIGINAL ALGORITHM CONSTANTS (figure 35)
+    rate: 25.0
+    tau_a: 5
+    c11: 80000.0
+    c12: 0.0
+    c21: 0.0
+    c22: 24000.0
+    distanceThreshold: 2.0
+    alpha: 1.5
+    # ADDITIONAL ALGORITHM PARAMETERS
+    noDoZone: 0.0
+    formationShapeWeight: 0.5
+    yawDifferenceConstant: 0.13
+    distanceTimeout: 0.3
+    maxVelocity: 100.0
+    beta: 1.0
+    expFiltConst: 0.2
+    maxSetpoint: 5.0
+    maxHeadingChange: 0.5
+    # DATA AGE
+    delayThreshold: 0.8
