@@ -40,6 +40,7 @@ from .formation import (
 from .geometry import TWO_PI, rotate2
 from .kalman import ConstantVelocityKF
 from .params import FollowerParams
+from .ring_spacing import ring_spacing_offset
 from .safety import keep_separation
 from .shaping import ExponentialFilter, mix
 from .slope import slope_corrected_target
@@ -381,6 +382,12 @@ class FollowerCore:
             x_r, mode = p_c, "intersection"  # (26), second case
         else:
             x_r, mode = (0.0, 0.0), "hold"  # 2.2.7: stay in place
+        if p.ringSpacingGain > 0.0 and sees and estimate is not None and (
+                c_l is not None and c_r is not None):
+            # extension, not in the thesis: spread the ring around the target (ringSpacingGain)
+            dx, dy = ring_spacing_offset((estimate[0] - own[0], estimate[1] - own[1]), c_l,
+                                         c_r, p.ringSpacingGain)
+            x_r = (x_r[0] + dx, x_r[1] + dy)
 
         # ---- 5. shaping: (33), (27), (31), bound
         if m is not None and abs(m) < p.noDoZone:

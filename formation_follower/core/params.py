@@ -192,6 +192,10 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        min=0.0, min_open=True, runtime=True),
     _S("maxHeadingChange", float, 0.5, "rad", "safety bound on the heading change per tick",
        min=0.0, max=math.pi, runtime=True),
+    _S("ringSpacingGain", float, 0.0, "", "extension, not in the thesis (core/ring_spacing.py): "
+       "fraction of the way towards the bearing midway between the neighbours' (seen from "
+       "the target estimate) added to x^r each tick; 0 = the laws as printed", min=0.0,
+       max=1.0, runtime=True),
     _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
        "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
     _S("geofenceMinX", float, -1.0e4, "m", "geofence box, world frame: minimum x"),

@@ -1,0 +1,116 @@
+"""The ring-spacing extension (core/ring_spacing.py, parameter ``ringSpacingGain``).
+
+Expected values are worked out by hand in the comments (cos 0.2 = 0.9800666,
+sin 0.2 = 0.1986693, cos 0.6 = 0.8253356, sin 0.6 = 0.5646425).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.geometry import euler_to_matrix
+from formation_follower.core.params import ParameterError, load_params_file, make_params
+from formation_follower.core.ring_spacing import midway_bearing, ring_spacing_offset
+
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+
+
+@pytest.mark.parametrize("left, right, mid", [
+    (-0.5, 0.5, 0.0),  # the ccw arc from -0.5 to 0.5: its middle is 0
+    (0.5, -0.5, -math.pi),  # the ccw arc from 0.5 round to -0.5 (2 pi - 1): middle pi
+    (3.0, -3.0, -math.pi),  # across the +-pi seam: arc 2 pi - 6 = 0.283, middle pi
+    (1.0, 2.0, 1.5),
+])
+def test_midway_bearing_by_hand(left, right, mid):
+    assert midway_bearing(left, right) == pytest.approx(mid, abs=1e-12)
+
+
+def test_offset_by_hand():
+    # target 10 m east of the UAV: the UAV is seen from it at bearing pi, rho = 10 m.
+    # left neighbour seen from the target at bearing pi - 0.6, 8 m; right at pi + 0.2, 9 m.
+    # midway bearing pi - 0.2: q = 10 (-cos 0.2, sin 0.2) = (-9.800666, 1.986693);
+    # from the UAV at (-10, 0): (0.199334, 1.986693); times the gain 0.5.
+    g = (10.0, 0.0)
+    c_l = (10.0 - 8.0 * 0.8253356149, 8.0 * 0.5646424734)
+    c_r = (10.0 - 9.0 * 0.9800665778, -9.0 * 0.1986693308)
+    dx, dy = ring_spacing_offset(g, c_l, c_r, 0.5)
+    assert (dx, dy) == pytest.approx((0.5 * 0.199334222, 0.5 * 1.986693308), abs=1e-8)
+    # the neighbours' own distances from the target do not matter, only their bearings
+    assert ring_spacing_offset(g, (10.0 - 3.0 * 0.8253356149, 3.0 * 0.5646424734), c_r,
+                               0.5) == pytest.approx((dx, dy), abs=1e-8)
+
+
+def test_even_ring_and_degenerate_cases_give_no_move():
+    # a regular hexagon of radius 6 around the target; this UAV at bearing 0
+    g = (-6.0, 0.0)
+    nb = [(-6.0 + 6.0 * math.cos(b), 6.0 * math.sin(b)) for b in (-math.pi / 3, math.pi / 3)]
+    assert ring_spacing_offset(g, nb[0], nb[1], 1.0) == pytest.approx((0.0, 0.0), abs=1e-12)
+    assert ring_spacing_offset(g, nb[0], (0.0, 3.0), 0.0) == (0.0, 0.0)  # gain 0
+    assert ring_spacing_offset((0.0, 0.0), nb[0], nb[1], 1.0) == (0.0, 0.0)  # at the target
+    assert ring_spacing_offset(g, g, nb[1], 1.0) == (0.0, 0.0)  # neighbour on the target
+
+
+@pytest.mark.parametrize("value, reason", [(1.5, "<= 1.0"), (-0.1, ">= 0.0"),
+                                           ("much", "expected float")])
+def test_gain_is_validated(value, reason):
+    with pytest.raises(ParameterError) as e:
+        make_params({"ringSpacingGain": value}, where="p.yaml")
+    msg = str(e.value)
+    assert "\n" not in msg and "ringSpacingGain" in msg and reason in msg and "p.yaml" in msg
+
+
+def _step(gain: float):
+    """One step of the printed mixing law, target seen 6 m ahead, neighbours off-spacing."""
+    p = load_params_file(CONFIG / "thesis_mixing.yaml", overrides={
+        "ringSpacingGain": gain, "expFiltConst": 1.0, "safetyDistance": 0.0,
+        "maxSetpoint": 100.0})
+    core = FollowerCore(p)
+    # the UAV at the origin facing +x, the target 6 m ahead (on the ground plane 4 m below
+    # the UAV): the pixel from the camera's own forward model
+    import numpy as np
+
+    from formation_follower.core.geometry import euler_to_matrix
+    X = np.array([6.0, 0.0, 3.0])
+    uv, _ = core.camera.project(X, np.array([0.0, 0.0, 7.0]), euler_to_matrix(0.0, 0.0, 0.0))
+    u, v = (float(c) for c in uv[0])
+    # neighbours at 6 m from the target at bearings pi - 0.9 (left) and pi + 1.3 (right)
+    nb = [(6.0 + 6.0 * math.cos(b), 6.0 * math.sin(b), 0.0)
+          for b in (math.pi - 0.9, math.pi + 1.3)]
+    inp = FollowerInputs(t=0.0, position=(0.0, 0.0, 7.0), pixel=(u, v), height=7.0,
+                         left=NeighbourInput(rel=nb[0]), right=NeighbourInput(rel=nb[1]))
+    out = core.step(inp)
+    return out, p
+
+
+def test_step_adds_beta_times_the_offset():
+    # with q = 1 and no bounds the setpoint is beta x^r (27)/(49): the extension adds
+    # beta * ring_spacing_offset(target estimate - own, c_L, c_R, k) to it
+    base, p = _step(0.0)
+    out, _ = _step(0.4)
+    est = out.target_estimate
+    nb = [(6.0 + 6.0 * math.cos(b), 6.0 * math.sin(b)) for b in (math.pi - 0.9, math.pi + 1.3)]
+    dx, dy = ring_spacing_offset((est[0], est[1]), nb[0], nb[1], 0.4)
+    # by hand: the UAV seen from the target at bearing pi, rho = 6 m; the ccw arc from
+    # pi - 0.9 to pi + 1.3 has its middle at pi + 0.2: the move is
+    # 0.4 * 6 (1 - cos 0.2, -sin 0.2) = (0.047840, -0.476806) (the estimate within 1 mm)
+    assert (dx, dy) == pytest.approx((0.4 * 6.0 * (1.0 - 0.9800665778),
+                                      -0.4 * 6.0 * 0.1986693308), abs=1e-3)
+    assert out.setpoint[0] - base.setpoint[0] == pytest.approx(p.beta * dx, abs=1e-9)
+    assert out.setpoint[1] - base.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
+
+
+def test_thesis_files_keep_the_laws_as_printed():
+    # the figure scenarios use these: no extension, the printed yaw rule and ideal target
+    for law, w, beta in (("original", 0.5, 1.0), ("exact", 0.5, 1.0), ("mixing", 0.0, 1.5)):
+        p = load_params_file(CONFIG / f"thesis_{law}.yaml")
+        assert (p.law, p.formationShapeWeight, p.beta, p.alpha) == (law, w, beta, 1.5)
+        assert (p.yawRule, p.idealTarget, p.ringSpacingGain) == (
+            "neighbours_midpoint", "optical_axis", 0.0)
+    scen = CONFIG / "scenarios"
+    for f in sorted(scen.glob("fig*.yaml")):
+        assert "file: thesis_" in f.read_text(), f.name
