@@ -1,5 +1,9 @@
-# The exact law (thesis 2.3): the target reprojected to metres, tilt compensated,
-# velocity output. alpha 1.5, beta 1.0 as in figure 13.
+# The exact law (thesis 2.3), safe defaults for N = 3..12 (issue 16): the target
+# reprojected to metres, tilt compensated, velocity output, alpha 1.5, beta 1.0 as in
+# figure 13, with the heading perpendicular to the neighbours' chord and the ideal target
+# the formation centre (the printed (20)-(22) and optical-axis ideal fold the ring for
+# N >= 11: docs/results.md section 3; scripts/ring_study.py). The law as printed:
+# thesis_exact.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
   ros__parameters:
@@ -20,8 +24,8 @@
     controlInput: relativeDifference
     controlOutput: velocity
     intersectionRule: naive
-    idealTarget: optical_axis
-    yawRule: neighbours_midpoint
+    idealTarget: formation_centre  # printed: optical_axis
+    yawRule: formation_centre  # printed: neighbours_midpoint
     useTargetKalman: false
     useNeighboursKalman: false
     usePositionPrediction: false

@@ -1,5 +1,10 @@
-# The mixing law (thesis 2.4): a weighted mean of the target and formation setpoints.
-# w = 0.0, beta = 1.5 as in figure 37.
+# The mixing law (thesis 2.4), safe defaults for N = 3..12 (issue 16): a weighted mean of
+# the target and formation setpoints, w = 0.0 as in figure 37, with the heading towards the
+# target estimate, the ideal target the formation centre, the ring-spacing extension
+# (core/ring_spacing.py) and beta 1.0 (figure 37: 1.5, which tilts the UAVs out of the
+# target's view at N = 12). As printed the ring folds and collides for N >= 5
+# (docs/results.md sections 2-3; scripts/ring_study.py). The law as printed:
+# thesis_mixing.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
   ros__parameters:
@@ -20,8 +25,8 @@
     controlInput: relativeDifference
     controlOutput: relativeMove
     intersectionRule: naive
-    idealTarget: optical_axis
-    yawRule: neighbours_midpoint
+    idealTarget: formation_centre  # printed: optical_axis
+    yawRule: target  # printed: neighbours_midpoint
     useTargetKalman: false
     useNeighboursKalman: false
     usePositionPrediction: false
@@ -43,9 +48,11 @@
     yawDifferenceConstant: 0.13
     distanceTimeout: 0.3
     maxVelocity: 100.0
-    beta: 1.5
+    beta: 1.0  # figure 37: 1.5
     expFiltConst: 0.2
     maxSetpoint: 5.0
     maxHeadingChange: 0.5
+    # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py
+    ringSpacingGain: 1.0
     # DATA AGE
     delayThreshold: 0.8

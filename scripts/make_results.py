@@ -69,7 +69,9 @@ PLOTTED = {"fig13_exact": "fig13", "fig37_mixing": "fig37", "fig11_original": "f
 EMBEDDED_PLOTS = ("trajectories", "setpoints", "neighbour_distances")
 
 LAWS = ("original", "exact", "mixing")
-LAW_FILES = {law: f"{law}.yaml" for law in LAWS}
+#: Sections 2-3 study the laws as printed (the shipped ``<law>.yaml`` are the safe defaults
+#: of issue 16, whose own study is ``scripts/ring_study.py``).
+LAW_FILES = {law: f"thesis_{law}.yaml" for law in LAWS}
 SWEEP_N = (3, 4, 6, 8, 10, 12)
 SWEEP_KEYS = ("formation_error_rms", "min_separation", "centroid_error_rms",
               "target_visible_all", "setpoint_jerk_rms")
@@ -733,7 +735,8 @@ def main(argv: list[str] | None = None) -> int:
     # 2
     md.append("## 2. The three laws against N\n")
     md.append("`default.yaml` (the thesis test run, a = 6 m) with `follower.file` = "
-              "`original.yaml`, `exact.yaml` or `mixing.yaml` and `formation.size` = N; each "
+              "`thesis_original.yaml`, `thesis_exact.yaml` or `thesis_mixing.yaml` (the laws as "
+              "printed) and `formation.size` = N; each "
               f"file's own gains and its yaw rule ({DEFAULT_YAW}, the printed (20)-(22)) "
               f"and ideal target ({DEFAULT_IDEAL}).\n")
     hdr = ["N", "law", *SWEEP_KEYS, LAST20, "centroid_error_max", "pixel_error_rms"]

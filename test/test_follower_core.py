@@ -42,7 +42,7 @@ PP = (K.cx, K.cy)  # principal point (57)
 
 
 def params(law: str, **over):
-    return load_params_file(CONFIG / f"{law}.yaml", overrides=over or None)
+    return load_params_file(CONFIG / f"thesis_{law}.yaml", overrides=over or None)  # as printed
 
 
 def rot(x, y, a):

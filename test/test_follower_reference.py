@@ -36,6 +36,7 @@ from formation_follower.core.formation import (
 )
 from formation_follower.core.geometry import rotate2
 from formation_follower.core.params import load_params_file
+from formation_follower.core.ring_spacing import ring_spacing_offset
 from formation_follower.core.safety import geofence, keep_separation
 from formation_follower.core.shaping import clamp_length, deadband, mix, scale
 from formation_follower.core.slope import slope_corrected_target
@@ -114,6 +115,10 @@ class ReferenceCore(FollowerCore):
             x_r, mode = p_c, "intersection"  # (26), second case
         else:
             x_r, mode = (0.0, 0.0), "hold"  # 2.2.7: stay in place
+        if p.ringSpacingGain > 0.0 and sees and estimate is not None and c_l and c_r:
+            d = ring_spacing_offset((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r,
+                                    p.ringSpacingGain)  # extension, core/ring_spacing.py
+            x_r = (x_r[0] + d[0], x_r[1] + d[1])
 
         # ---- 5. shaping: (33), (27), (31), bound
         x_r = deadband(x_r, m, p.noDoZone)  # (33)
@@ -238,6 +243,7 @@ OPTIONS = {
     "maxVelocity": (100.0, 0.3),
     "distanceThreshold": (2.0, 0.2),
     "formationShapeWeight": (0.0, 0.5, -0.7),
+    "ringSpacingGain": (0.0, 0.5, 1.0),
 }
 
 

@@ -72,9 +72,7 @@ def _step(gain: float):
     core = FollowerCore(p)
     # the UAV at the origin facing +x, the target 6 m ahead (on the ground plane 4 m below
     # the UAV): the pixel from the camera's own forward model
-    import numpy as np
 
-    from formation_follower.core.geometry import euler_to_matrix
     X = np.array([6.0, 0.0, 3.0])
     uv, _ = core.camera.project(X, np.array([0.0, 0.0, 7.0]), euler_to_matrix(0.0, 0.0, 0.0))
     u, v = (float(c) for c in uv[0])
