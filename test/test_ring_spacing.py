@@ -1,4 +1,5 @@
-"""The ring-spacing extension (core/ring_spacing.py, parameter ``ringSpacingGain``).
+"""The extensions of the printed laws: ring spacing (core/ring_spacing.py, parameter
+``ringSpacingGain``) and the original law's formation-centre zero (core/ideal_pixel.py).
 
 Expected values are worked out by hand in the comments (cos 0.2 = 0.9800666,
 sin 0.2 = 0.1986693, cos 0.6 = 0.8253356, sin 0.6 = 0.5646425).
@@ -14,6 +15,7 @@ import pytest
 
 from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
+from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.params import ParameterError, load_params_file, make_params
 from formation_follower.core.ring_spacing import midway_bearing, ring_spacing_offset
 
@@ -112,3 +114,32 @@ def test_thesis_files_keep_the_laws_as_printed():
     scen = CONFIG / "scenarios"
     for f in sorted(scen.glob("fig*.yaml")):
         assert "file: thesis_" in f.read_text(), f.name
+
+
+def test_ideal_pixel_by_hand():
+    # a pinhole (no distortion), camera pitched 0.7 rad down at (0.211, 0, -0.05) in the
+    # body frame, the point 11.6 m ahead and h = 4 m below the body origin: seen from the
+    # optical centre 11.389 m ahead and 3.95 m below, atan(3.95 / 11.389) = 0.33406 rad
+    # below the horizon, 0.7 - 0.33406 = 0.36594 rad above the optical axis:
+    # v = cy - fy tan(0.36594), u = cx
+    p = load_params_file(CONFIG / "thesis_original.yaml")
+    core = FollowerCore(p)
+    K = core.camera.intrinsics
+    u, v = ideal_pixel(core.camera, 4.0, 11.6, distort=False)
+    up = math.atan2(3.95, 11.6 - 0.211)
+    assert u == pytest.approx(K.cx, abs=1e-9)
+    assert v == pytest.approx(K.cy - K.fy * math.tan(0.7 - up), abs=1e-6)
+    assert ideal_pixel(core.camera, 4.0, 1000.0, distort=False) is None  # above the image
+
+
+def test_original_law_error_from_the_ideal_pixel():
+    # the target exactly at the ideal pixel: no thrust, so the first setpoint is zero
+    p = load_params_file(CONFIG / "thesis_original.yaml", overrides={
+        "idealTarget": "formation_centre", "formationSize": 6})  # circumradius 6 m
+    core = FollowerCore(p)
+    px = ideal_pixel(core.camera, 4.0, 6.0, distort=True)
+    out = core.step(FollowerInputs(t=0.0, position=(0.0, 0.0, 7.0), pixel=px, height=7.0))
+    assert out.magnitude == pytest.approx(0.0, abs=1e-9)
+    printed = FollowerCore(load_params_file(CONFIG / "thesis_original.yaml"))
+    out = printed.step(FollowerInputs(t=0.0, position=(0.0, 0.0, 7.0), pixel=px, height=7.0))
+    assert out.magnitude > 0.1  # the printed law wants it at the principal point

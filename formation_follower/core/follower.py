@@ -38,6 +38,7 @@ from .formation import (
     circumradius,
 )
 from .geometry import TWO_PI, rotate2
+from .ideal_pixel import ideal_pixel
 from .kalman import ConstantVelocityKF
 from .params import FollowerParams
 from .ring_spacing import ring_spacing_offset
@@ -476,7 +477,11 @@ class FollowerCore:
             x_t = (c * rx - sn * ry, sn * rx + c * ry, estimate[2] - own[2])
             s.last_target = estimate
         if p.law == "original":
-            ex, ey = u - self._principal[0], v - self._principal[1]  # centred error, 2.1.3
+            zero = self._principal  # centred error, 2.1.3
+            if p.idealTarget == "formation_centre":
+                # extension, not in the thesis: zero error at the formation centre
+                zero = ideal_pixel(cam, h, p.ideal_centre[0], not p.undistortTarget) or zero
+            ex, ey = u - zero[0], v - zero[1]
             m = magnitude(ex, ey, p.sigma_inv)  # (1)
             return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
         if x_t is None:

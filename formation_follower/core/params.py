@@ -158,8 +158,9 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
     _S("useCorrectedTarget", bool, False, "", "refine the target on a slanted plane (52)-(56)"),
     _S("undistortTarget", bool, False, "", "undistort the detected pixel (section 4.4)"),
     _S("useLASER", bool, True, "", "use the downward distance sensor (range) as the height"),
-    _S("idealTarget", str, "optical_axis", "", "zero error of the exact and mixing laws: "
-       "optical_axis | formation_centre (DESIGN.md 5)",
+    _S("idealTarget", str, "optical_axis", "", "zero error of the laws: optical_axis (the "
+       "principal point for the original law) | formation_centre (DESIGN.md 5; for the "
+       "original law an extension, core/ideal_pixel.py)",
        choices=("optical_axis", "formation_centre")),
     _S("yawRule", str, "neighbours_midpoint", "", "heading rule: neighbours_midpoint (20)-(22) "
        "| formation_centre | target", choices=("neighbours_midpoint", "formation_centre",
