@@ -18,6 +18,10 @@ from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.params import ParameterError, load_params_file, make_params
 from formation_follower.core.ring_spacing import midway_bearing, ring_spacing_offset
+from formation_follower.sim.bearings import bearing_gap_max
+from formation_follower.sim.lockstep import LockstepSim
+from formation_follower.sim.metrics import compute_metrics
+from formation_follower.sim.scenario import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 
@@ -143,3 +147,23 @@ def test_original_law_error_from_the_ideal_pixel():
     printed = FollowerCore(load_params_file(CONFIG / "thesis_original.yaml"))
     out = printed.step(FollowerInputs(t=0.0, position=(0.0, 0.0, 7.0), pixel=px, height=7.0))
     assert out.magnitude > 0.1  # the printed law wants it at the principal point
+
+
+def _ring_run(file: str, n: int = 9, duration: float = 35.0):
+    sc = load_scenario(CONFIG / "scenarios" / "default.yaml", [
+        f"follower.file={file}", f"formation.size={n}", f"duration={duration:g}"])
+    log = LockstepSim(sc).run()
+    gap = bearing_gap_max(log.t, log.positions, log.alive, log.target)
+    m = compute_metrics(log)
+    return gap, m["min_separation"], m  # min_separation: every pair of live UAVs
+
+
+def test_shipped_mixing_holds_the_ring_of_nine_where_the_printed_law_folds():
+    # the thesis run, N = 9, 35 s: the printed mixing law folds the ring to one side of
+    # the target and two UAVs meet; the shipped file (yaw to the target, formation-centre
+    # ideal, ring spacing, beta 1) keeps it spread (goal: the largest gap <= 1.5 x 40 deg)
+    gap_t, sep_t, _ = _ring_run("thesis_mixing.yaml")
+    gap_s, sep_s, m = _ring_run("mixing.yaml")
+    assert gap_t > 1.5 * 360.0 / 9 and sep_t < 1.0, (gap_t, sep_t)  # 75.6 deg, 0.015 m
+    assert gap_s <= 1.5 * 360.0 / 9 and sep_s >= 2.0, (gap_s, sep_s)
+    assert m["target_visible_any"] == 1.0 and m["target_visible_all"] >= 0.9, m

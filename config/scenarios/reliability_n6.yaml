@@ -18,7 +18,7 @@ target:
     pauses: [[40.0, 10.0]]
 terrain: {type: flat}
 follower:
-  file: mixing.yaml
+  file: thesis_mixing.yaml  # the printed law with the choices below: its numbers stay
   overrides: {yawRule: formation_centre, idealTarget: formation_centre}
 camera:
   noise_px: 2.0
