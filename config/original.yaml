@@ -1,5 +1,10 @@
-# The original law (thesis 2.1-2.2): pixel error, sign rule, velocity output.
-# Constants of figure 34 with the text's a = 6 m and camera offset (36).
+# The original law (thesis 2.1-2.2), safe defaults for N = 3..12 (issue 16): pixel error,
+# sign rule, velocity output, the constants of figure 34 with the text's a = 6 m and camera
+# offset (36); the heading perpendicular to the neighbours' chord and the pixel error
+# measured from the pixel of the formation centre (core/ideal_pixel.py, an extension: as
+# printed the law centres the target, which pulls every UAV to about 5 m from it and
+# collapses the ring for N = 12: docs/results.md section 2; scripts/ring_study.py).
+# The law as printed: thesis_original.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
   ros__parameters:
@@ -20,8 +25,8 @@
     controlInput: cameraCoords
     controlOutput: velocity
     intersectionRule: naive
-    idealTarget: optical_axis
-    yawRule: neighbours_midpoint
+    idealTarget: formation_centre  # printed: the principal point (optical_axis)
+    yawRule: formation_centre  # printed: neighbours_midpoint
     useTargetKalman: false
     useNeighboursKalman: false
     usePositionPrediction: false
