@@ -1,8 +1,7 @@
 # The mixing law (thesis 2.4), safe defaults for N = 3..12 (issue 16): a weighted mean of
-# the target and formation setpoints, w = 0.0 as in figure 37, with the heading towards the
-# target estimate, the ideal target the formation centre, the ring-spacing extension
-# (core/ring_spacing.py) and beta 1.0 (figure 37: 1.5, which tilts the UAVs out of the
-# target's view at N = 12). As printed the ring folds and collides for N >= 5
+# the target and formation setpoints, w = 0.0, beta = 1.5 as in figure 37, with the heading
+# towards the target estimate, the ideal target the formation centre and the ring-spacing
+# extension (core/ring_spacing.py). As printed the ring folds and collides for N >= 5
 # (docs/results.md sections 2-3; scripts/ring_study.py). The law as printed:
 # thesis_mixing.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
@@ -48,7 +47,7 @@
     yawDifferenceConstant: 0.13
     distanceTimeout: 0.3
     maxVelocity: 100.0
-    beta: 1.0  # figure 37: 1.5
+    beta: 1.5
     expFiltConst: 0.2
     maxSetpoint: 5.0
     maxHeadingChange: 0.5

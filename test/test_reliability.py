@@ -40,7 +40,7 @@ def test_geofence_clamps_the_goal_into_the_box():
 
 
 def _core(law="mixing", **over):
-    p = load_params_file(CONFIG / f"{law}.yaml", over)
+    p = load_params_file(CONFIG / f"thesis_{law}.yaml", over)  # the laws as printed
     return FollowerCore(p)
 
 

@@ -161,7 +161,7 @@ def _ring_run(file: str, n: int = 9, duration: float = 35.0):
 def test_shipped_mixing_holds_the_ring_of_nine_where_the_printed_law_folds():
     # the thesis run, N = 9, 35 s: the printed mixing law folds the ring to one side of
     # the target and two UAVs meet; the shipped file (yaw to the target, formation-centre
-    # ideal, ring spacing, beta 1) keeps it spread (goal: the largest gap <= 1.5 x 40 deg)
+    # ideal, ring spacing) keeps it spread (goal: the largest gap <= 1.5 x 40 deg)
     gap_t, sep_t, _ = _ring_run("thesis_mixing.yaml")
     gap_s, sep_s, m = _ring_run("mixing.yaml")
     assert gap_t > 1.5 * 360.0 / 9 and sep_t < 1.0, (gap_t, sep_t)  # 75.6 deg, 0.015 m
