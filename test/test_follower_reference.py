@@ -35,6 +35,7 @@ from formation_follower.core.formation import (
     yaw_to_point,
 )
 from formation_follower.core.geometry import rotate2
+from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.params import load_params_file
 from formation_follower.core.ring_spacing import ring_spacing_offset
 from formation_follower.core.safety import geofence, keep_separation
@@ -173,7 +174,10 @@ class ReferenceCore(FollowerCore):
             x_t = rotate2(rx, ry, -omega) + (estimate[2] - own[2],)
             s.last_target = estimate
         if p.law == "original":
-            ex, ey = u - cam.intrinsics.cx, v - cam.intrinsics.cy  # centred error, 2.1.3
+            zero = (cam.intrinsics.cx, cam.intrinsics.cy)  # centred error, 2.1.3
+            if p.idealTarget == "formation_centre":  # extension, core/ideal_pixel.py
+                zero = ideal_pixel(cam, h, self.ideal_offset(h)[0], not p.undistortTarget) or zero
+            ex, ey = u - zero[0], v - zero[1]
             m = magnitude(ex, ey, p.sigma_inv)  # (1)
             return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
         if x_t is None:
