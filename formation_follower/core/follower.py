@@ -36,9 +36,11 @@ from .camera_intrinsics import CameraIntrinsics
 from .camera_mount import CameraMount
 from .formation import circumradius
 from .geometry import rotate2
+from .ideal_pixel import ideal_pixel
 from .intersection import closer_intersection
 from .kalman import ConstantVelocityKF
 from .params import FollowerParams
+from .ring_spacing import ring_spacing_offset
 from .safety import geofence, keep_separation
 from .shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
 from .shaping import ExponentialFilter, clamp_length, deadband, scale
@@ -222,16 +224,24 @@ class FollowerCore:
         """Use new intrinsics (a camera_info that differs from the current one)."""
         self.camera = CameraModel(intrinsics, self.camera.mount)
 
+    def formation_centre_offset(self) -> Vec2:
+        """The formation's centre seen from a UAV on the ring, heading frame, metres.
+
+        The circumradius of the regular N-gon of side ``defaultDistance`` straight ahead
+        (``defaultDistance`` itself for fewer than three UAVs).
+        """
+        p = self.params
+        n = p.formationSize
+        return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
+
     def ideal_offset(self, h: float) -> Vec2 | None:
         """The ideal relative target position, heading frame (DESIGN.md section 5), metres.
 
         None when the optical axis never meets the target plane ahead (a camera not
         tilted down, or the plane less than -cz below the UAV).
         """
-        p = self.params
-        if p.idealTarget == "formation_centre":
-            n = p.formationSize
-            return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
+        if self.params.idealTarget == "formation_centre":
+            return self.formation_centre_offset()
         try:
             x, y, _ = self.camera.ideal_point(h)
         except ValueError:
@@ -293,6 +303,13 @@ class FollowerCore:
         follow_p = s.hysteresis.update(bad, inp.t)  # 2.2.5
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
+
+        if p.ringSpacingGain > 0.0 and sees and estimate is not None and (
+                c_l is not None and c_r is not None):
+            # extension, not in the thesis: spread the ring around the target (ringSpacingGain)
+            dx, dy = ring_spacing_offset((estimate[0] - own[0], estimate[1] - own[1]), c_l,
+                                         c_r, p.ringSpacingGain)
+            x_r = (x_r[0] + dx, x_r[1] + dy)
 
         # ---- 5. shaping: deadband (33), beta (27), exponential filter (31)
         x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))
@@ -370,7 +387,12 @@ class FollowerCore:
             x_t = rotate2(rx, ry, -omega) + (estimate[2] - own[2],)
         if p.law == "original":
             intr = cam.intrinsics
-            ex, ey = u - intr.cx, v - intr.cy  # centred error, 2.1.3
+            zero = (intr.cx, intr.cy)  # centred error, 2.1.3
+            if p.pixelTarget == "formation_centre":
+                # extension, not in the thesis: zero error at the formation centre's pixel
+                zero = ideal_pixel(cam, h, self.formation_centre_offset()[0],
+                                   not p.undistortTarget) or zero
+            ex, ey = u - zero[0], v - zero[1]
             m = magnitude(ex, ey, p.sigma_inv)  # (1)
             return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
         if x_t is None:

@@ -155,8 +155,12 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
     _S("undistortTarget", bool, False, "", "undistort the detected pixel (section 4.4)"),
     _S("useLASER", bool, True, "", "use the downward distance sensor (range) as the height"),
     _S("idealTarget", str, "optical_axis", "", "zero error of the exact and mixing laws: "
-       "optical_axis | formation_centre (DESIGN.md 5)",
+       "optical_axis | formation_centre (docs/design.md section 6)",
        choices=("optical_axis", "formation_centre")),
+    _S("pixelTarget", str, "principal_point", "", "zero error of the original law: "
+       "principal_point (as printed, 2.1.3) | formation_centre (extension, not in the "
+       "thesis: the pixel where a level UAV sees the point the circumradius ahead, "
+       "core/ideal_pixel.py)", choices=("principal_point", "formation_centre")),
     _S("yawRule", str, "neighbours_midpoint", "", "heading rule: neighbours_midpoint (20)-(22) "
        "| formation_centre | target", choices=("neighbours_midpoint", "formation_centre",
                                                "target")),
@@ -188,6 +192,10 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        min=0.0, min_open=True, runtime=True),
     _S("maxHeadingChange", float, 0.5, "rad", "safety bound on the heading change per tick",
        min=0.0, max=math.pi, runtime=True),
+    _S("ringSpacingGain", float, 0.0, "", "extension, not in the thesis (core/ring_spacing.py): "
+       "fraction of the way towards the bearing midway between the neighbours' (seen from "
+       "the target estimate) added to x^r each tick; 0 = the laws as printed", min=0.0,
+       max=1.0, runtime=True),
     _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
        "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
     _S("geofenceMinX", float, -1.0e4, "m", "geofence box, world frame: minimum x"),
