@@ -6,8 +6,10 @@ while the target is inside the image and in front of the camera), ``camera_info`
 and ``range`` (height above the terrain under the UAV, the downward distance
 sensor). Optional noise, lens distortion and the scenario's detection faults.
 
-The odometry is taken raw and the detections and ranges published as bytes
-(``nodes/cdr.py``): no rclpy message objects on the per-frame paths.
+``camera_info`` comes with every frame (as a camera driver publishes it) and once at
+the start. QoS (REP 2003): everything is published with the system default (reliable,
+depth 10), the odometry streams are subscribed with the sensor-data profile (best
+effort); each can be overridden by parameters.
 """
 
 from __future__ import annotations
@@ -27,14 +29,15 @@ from ..sim.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.terrain import make_terrain
 from ..vision.loop import RenderConfig, RenderedCamera
 from ..vision.pattern import WhyconPattern
-from .cdr import POINT_STAMPED, RANGE, StampedWriter, odometry_fields
 from .common import (
-    CAMERA_INFO_QOS,
+    DEFAULT_QOS,
     SENSOR_QOS,
     FFNode,
     Rejects,
     declare,
+    point_msg,
     spin_node,
+    stamp_seconds,
     time_msg,
     uav_index,
 )
@@ -56,9 +59,16 @@ def camera_info_msg(intr: CameraIntrinsics, frame: str, t: float) -> CameraInfo:
 
 
 class CameraSimulatorNode(FFNode):
-    """Projects the target with the core camera model at the camera rate."""
+    """Projects the target with the core camera model at the camera rate.
 
-    def __init__(self, qos: QoSProfile = SENSOR_QOS, **kwargs) -> None:
+    Parameters
+    ----------
+    qos, qos_sensor : QoSProfile
+        QoS of the publications and of the odometry subscriptions.
+    """
+
+    def __init__(self, qos: QoSProfile = DEFAULT_QOS, qos_sensor: QoSProfile = SENSOR_QOS,
+                 **kwargs) -> None:
         super().__init__("camera_simulator", **kwargs)
         i = uav_index(self.get_namespace())
         self.uav = declare(self, "uav_name", f"uav{i}", "this UAV's name")
@@ -110,8 +120,8 @@ class CameraSimulatorNode(FFNode):
                                 "drawn (their odometry)"):
                 if name:
                     self.create_subscription(Odometry, f"/{name}/odometry",
-                                             lambda m, n=name: self._on_other(n, m), qos,
-                                             raw=True)
+                                             lambda m, n=name: self._on_other(n, m),
+                                             qos_sensor)
         self.queue: deque = deque()
         self.rejects = Rejects(self)
         self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "data older than "
@@ -119,25 +129,24 @@ class CameraSimulatorNode(FFNode):
                                  self.rejected)
         self.start_diagnostics(self.uav)
         self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
-        self.pub_info = self.create_publisher(CameraInfo, "camera_info", CAMERA_INFO_QOS)
+        self.pub_info = self.create_publisher(CameraInfo, "camera_info", qos)
         self.pub_range = self.create_publisher(Range, "range", qos)
-        # packed as CDR: the detection's point x = u, y = v [px] (z = 0); the range's
-        # radiation_type, field_of_view [rad], min_range, max_range, range [m] (variance 0)
-        self._detection = StampedWriter(POINT_STAMPED, ((0, 2),), self.frame)
-        self._range = StampedWriter(RANGE, ((0, 5),), f"{self.uav}/range")
-        # serialized Odometry read by nodes/cdr.py (cheaper than rclpy's conversion)
-        self.create_subscription(Odometry, "odometry", self._on_own, qos, raw=True)
-        self.create_subscription(Odometry, "/target/odometry", self._on_target, qos, raw=True)
+        self.range_frame = f"{self.uav}/range"
+        self.create_subscription(Odometry, "odometry", self._on_own, qos_sensor)
+        self.create_subscription(Odometry, "/target/odometry", self._on_target, qos_sensor)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         if self.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
-        self.pub_info.publish(camera_info_msg(self.intrinsics, self.frame, self.now()))
-        self.info_timer = self.create_timer(1.0, lambda: self.pub_info.publish(
-            camera_info_msg(self.intrinsics, self.frame, self.now())))
+        self._publish_info()
 
-    def _checked(self, kind: str, msg: Odometry | bytes, stream: str):
+    def _publish_info(self) -> None:
+        self.pub_info.publish(camera_info_msg(self.intrinsics, self.frame, self.now()))
+
+    def _checked(self, kind: str, msg: Odometry, stream: str):
         """(pos, quat, stamp) of a valid odometry, else None (dropped, counted, warned)."""
-        stamp, _, pos, quat, _ = odometry_fields(msg)
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation  # world frame
+        pos, quat = (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
+        stamp = stamp_seconds(msg.header.stamp)
         why = self.guard(kind, stamp, self.now(), pos + quat, stream)
         qx, qy, qz, qw = quat
         if why is None and qx * qx + qy * qy + qz * qz + qw * qw < 1e-6:
@@ -148,26 +157,26 @@ class CameraSimulatorNode(FFNode):
             return None
         return pos, quat, stamp
 
-    def _on_own(self, msg: Odometry | bytes) -> None:
+    def _on_own(self, msg: Odometry) -> None:
         self.own = self._checked("odometry", msg, "own") or self.own
 
-    def _on_other(self, name: str, msg: Odometry | bytes) -> None:
+    def _on_other(self, name: str, msg: Odometry) -> None:
         got = self._checked("neighbour_odometry", msg, name)
         if got is not None:
             self.others[name] = got[0]
 
-    def _on_target(self, msg: Odometry | bytes) -> None:
+    def _on_target(self, msg: Odometry) -> None:
         got = self._checked("target_odometry", msg, "target")
         if got is not None:
             self.target = got[0]
 
     def _tick(self) -> None:
+        self._publish_info()
         if self.own is None or self.target is None:
             return
         # the image is stamped with the pose it was taken from (its exposure time)
         pos, quat, t = self.own
-        self.pub_range.publish(self._range(t, Range.INFRARED, 0.05, 0.1, 100.0,
-                                           float(self.sim.height(pos))))
+        self._publish_range(t, float(self.sim.height(pos)))
         if self.render:
             self._publish_image(t, self.rendered.frame(pos, quat, self.target,
                                                        list(self.others.values())))
@@ -180,8 +189,15 @@ class CameraSimulatorNode(FFNode):
         else:
             self._publish(t, px)
 
+    def _publish_range(self, stamp: float, height: float) -> None:
+        msg = Range(radiation_type=Range.INFRARED, field_of_view=0.05, min_range=0.1,
+                    max_range=100.0, range=height)  # [rad, m]
+        msg.header.stamp = time_msg(stamp)
+        msg.header.frame_id = self.range_frame
+        self.pub_range.publish(msg)
+
     def _publish(self, stamp: float, px) -> None:
-        self.pub_det.publish(self._detection(stamp, float(px[0]), float(px[1])))
+        self.pub_det.publish(point_msg(stamp, self.frame, (px[0], px[1], 0.0)))  # u, v [px]
 
     def _publish_image(self, stamp: float, img: np.ndarray) -> None:
         msg = Image()

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PoseStamped, TwistStamped
+from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -29,22 +29,23 @@ from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallba
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
 from rclpy.time import Time
 
 from ..core.camera import CameraIntrinsics
 from ..core.geometry import quat_from_euler
 from ..core.params import PARAM_SPECS, ParamSpec
-from .cdr_layout import CdrError
 
-# Sensor streams: the newest sample matters, a lost one does not.
-SENSOR_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
-# Commands and shared state: reliable, shallow.
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-# Latched: a late subscriber still gets the camera's intrinsics.
-CAMERA_INFO_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
+#: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
+#: the system default, reliable and volatile, keep last 10): a plain
+#: ``create_subscription(T, topic, cb, 10)`` receives every topic the package publishes.
+DEFAULT_QOS = QoSProfile(depth=10)
+#: QoS of the subscriptions to sensor-like streams (REP 2003: ``qos_profile_sensor_data``,
+#: best effort, keep last 5): the newest sample matters, a lost one does not. Best effort
+#: subscribes to reliable and best-effort publishers alike.
+SENSOR_QOS = qos_profile_sensor_data
 
 
 class FFNode(Node):
@@ -58,23 +59,26 @@ class FFNode(Node):
         False: no QoS event handlers (incompatible-QoS warnings) on publishers and
         subscriptions. The in-process simulation turns them off: each handler is a
         waitable that every executor wait has to rebuild.
+
+    Notes
+    -----
+    Every publisher and subscription the node creates accepts QoS overrides from
+    parameters (``QoSOverridingOptions.with_default_policies()``: history, depth,
+    reliability, durability), e.g. ``--ros-args -p
+    qos_overrides./uav1/odometry.publisher.reliability:=best_effort``.
     """
 
     def __init__(self, node_name: str, *, qos_events: bool = True, **kwargs) -> None:
         self._qos_events = qos_events
-        self._malformed: Rejects | None = None  # drops of unreadable raw messages
+        self._qos_overrides = False  # not for the /clock subscription Node.__init__ makes
         super().__init__(node_name, **kwargs)
+        self._qos_overrides = True
         self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
         self._diag_pub = None
-        self._clock_handle = self.get_clock().handle  # the rcl clock (sim time included)
 
     def now(self) -> float:
-        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds.
-
-        The same value as ``get_clock().now().nanoseconds * 1e-9``, read straight from the
-        rcl clock (0.5 us instead of 1.8 us: a node reads it once per message).
-        """
-        return self._clock_handle.get_now().nanoseconds * 1e-9
+        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds."""
+        return self.get_clock().now().nanoseconds * 1e-9
 
     def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
         """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds.
@@ -82,7 +86,7 @@ class FFNode(Node):
         The status is named ``<hardware_id>/<node name>/rejected``; the recorder sums
         these into the ``rejected`` of metrics.json.
         """
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", STATE_QOS)
+        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
         name = f"{hardware_id}/{self.get_name()}/rejected"
 
         def publish() -> None:
@@ -98,36 +102,22 @@ class FFNode(Node):
         self._diag_timer = self.create_timer(period, publish)
 
     def create_publisher(self, *args, **kwargs):  # noqa: D102 - as Node.create_publisher
-        if not getattr(self, "_qos_events", True):
+        if self._qos_overrides:
+            kwargs.setdefault("qos_overriding_options",
+                              QoSOverridingOptions.with_default_policies())
+        if not self._qos_events:
             kwargs.setdefault("event_callbacks",
                               PublisherEventCallbacks(use_default_callbacks=False))
         return super().create_publisher(*args, **kwargs)
 
-    def create_subscription(self, *args, **kwargs):
-        """``Node.create_subscription``; a raw one (``raw=True``) drops what it cannot read.
-
-        The callback of a raw subscription gets the CDR bytes and reads them
-        (``nodes/cdr.py``); bytes that are no valid message of the type (a publisher of
-        hand-made bytes) raise ``CdrError`` there, which is caught here: the message is
-        dropped, counted as ``malformed`` and warned about, and the node goes on.
-        """
-        if not getattr(self, "_qos_events", True):
+    def create_subscription(self, *args, **kwargs):  # noqa: D102 - as Node.create_subscription
+        if self._qos_overrides:
+            kwargs.setdefault("qos_overriding_options",
+                              QoSOverridingOptions.with_default_policies())
+        if not self._qos_events:
             kwargs.setdefault("event_callbacks",
                               SubscriptionEventCallbacks(use_default_callbacks=False))
-        if kwargs.get("raw") and len(args) >= 3:
-            args = (args[0], args[1], self._readable(args[1], args[2]), *args[3:])
         return super().create_subscription(*args, **kwargs)
-
-    def _readable(self, topic: str, callback):
-        """``callback`` with a ``CdrError`` of its reading turned into a counted drop."""
-        def on_bytes(data) -> None:
-            try:
-                callback(data)
-            except CdrError as e:
-                if self._malformed is None:
-                    self._malformed = Rejects(self)
-                self._malformed("malformed", f"{topic}: {e}")
-        return on_bytes
 
 
 def finite(*values: float) -> bool:
@@ -172,6 +162,15 @@ def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: flo
     msg.header.frame_id = frame
     p, o = msg.pose.position, msg.pose.orientation
     p.x, p.y, p.z, o.x, o.y, o.z, o.w = reference_pose(setpoint, dheading)
+    return msg
+
+
+def point_msg(t: float, frame: str, p: Sequence[float]) -> PointStamped:
+    """A PointStamped of ``p`` (x, y, z; the unit is the topic's: pixels or metres)."""
+    msg = PointStamped()
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = frame
+    msg.point.x, msg.point.y, msg.point.z = (float(c) for c in p)
     return msg
 
 
@@ -293,20 +292,23 @@ def runtime_parameter_callback(apply: Callable[[dict], str | None],
                                allowed: Sequence[str]):
     """A set-parameters callback: ``allowed`` keys go to ``apply``; the rest are refused.
 
+    ``use_sim_time`` and the QoS overrides (``qos_overrides.*``, declared read-only when
+    a publisher or subscription is created) are left to rclpy.
     ``apply(changes)`` returns None on success or the reason of a refusal.
     """
 
     def callback(params) -> SetParametersResult:
-        changes = {p.name: p.value for p in params}
-        if "use_sim_time" in changes and len(changes) == 1:
+        changes = {p.name: p.value for p in params if p.name != "use_sim_time"
+                   and not p.name.startswith("qos_overrides.")}
+        if not changes:
             return SetParametersResult(successful=True)
-        refused = [k for k in changes if k not in allowed and k != "use_sim_time"]
+        refused = [k for k in changes if k not in allowed]
         if refused:
             return SetParametersResult(
                 successful=False,
                 reason=f"{', '.join(refused)}: cannot change while running (runtime keys: "
                        f"{', '.join(allowed)})")
-        reason = apply({k: v for k, v in changes.items() if k != "use_sim_time"})
+        reason = apply(changes)
         return SetParametersResult(successful=reason is None, reason=reason or "")
 
     return callback

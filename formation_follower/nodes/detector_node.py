@@ -26,7 +26,7 @@ from ..core.inputs import StreamGuard
 from ..vision.loop import DetectorPipeline
 from ..vision.pattern import WhyconPattern
 from .common import (
-    CAMERA_INFO_QOS,
+    DEFAULT_QOS,
     SENSOR_QOS,
     CameraInfoReader,
     FFNode,
@@ -50,9 +50,17 @@ def image_to_array(msg: Image) -> np.ndarray:
 
 
 class DetectorNode(FFNode):
-    """Runs the detector on every image once camera_info has arrived."""
+    """Runs the detector on every image once camera_info has arrived.
 
-    def __init__(self, qos: QoSProfile = SENSOR_QOS, **kwargs) -> None:
+    Parameters
+    ----------
+    qos, qos_sensor : QoSProfile
+        QoS of the publications (REP 2003: system default) and of the image and
+        camera_info subscriptions (sensor data).
+    """
+
+    def __init__(self, qos: QoSProfile = DEFAULT_QOS, qos_sensor: QoSProfile = SENSOR_QOS,
+                 **kwargs) -> None:
         super().__init__("detector", **kwargs)
         self.pattern = WhyconPattern(
             outer_diameter=float(declare(self, "outer_diameter", 0.4, "outer diameter of the "
@@ -77,8 +85,8 @@ class DetectorNode(FFNode):
         self.pub_target = self.create_publisher(PointStamped, "target_detection", qos)
         self.pub_left = self.create_publisher(PointStamped, "neighbours/left", qos)
         self.pub_right = self.create_publisher(PointStamped, "neighbours/right", qos)
-        self.create_subscription(CameraInfo, "camera_info", self._on_info, CAMERA_INFO_QOS)
-        self.create_subscription(Image, "image_raw", self._on_image, qos)
+        self.create_subscription(CameraInfo, "camera_info", self._on_info, qos_sensor)
+        self.create_subscription(Image, "image_raw", self._on_image, qos_sensor)
 
     def _on_info(self, msg: CameraInfo) -> None:
         intr = self.camera_info(msg)

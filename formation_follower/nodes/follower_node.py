@@ -8,10 +8,10 @@ Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
 target), ``~/target_estimate`` (PointStamped, world) and ``~/debug``
 (MarkerArray).
 
-The streams of stamped messages go serialized (``nodes/cdr.py``): odometry,
-detections, ranges and the neighbours' velocities are taken raw and read from their
-bytes; reference, predicted velocity and target estimate are packed and published as
-bytes. The callbacks take message objects too.
+QoS (REP 2003): the sensor-like streams (own and neighbours' odometry, detections,
+camera_info, range) are subscribed with the sensor-data profile (best effort), the
+neighbours' predicted velocities and every publication with the system default
+(reliable, depth 10); each can be overridden by parameters (``qos_overrides.<topic>...``).
 
 Run: ``ros2 run formation_follower follower --ros-args --params-file
 config/mixing.yaml -r __ns:=/uav1``.
@@ -31,31 +31,22 @@ from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
 from ..core.params import RUNTIME_KEYS, ParameterError, make_params
-from .cdr import (
-    POINT_STAMPED,
-    POSE_STAMPED,
-    TWIST_STAMPED,
-    StampedWriter,
-    odometry_fields,
-    odometry_position,
-    point_fields,
-    range_fields,
-    twist_fields,
-)
 from .common import (
-    CAMERA_INFO_QOS,
+    DEFAULT_QOS,
     SENSOR_QOS,
-    STATE_QOS,
     CameraInfoReader,
     FFNode,
     Rejects,
     declare,
     declare_core_parameters,
-    reference_pose,
+    point_msg,
+    reference_msg,
     runtime_parameter_callback,
     spin_node,
+    stamp_seconds,
     time_msg,
     uav_index,
+    velocity_msg,
 )
 
 
@@ -65,10 +56,11 @@ class FollowerNode(FFNode):
     Parameters
     ----------
     qos_sensor, qos_state : QoSProfile
-        QoS of the sensor streams and of the commands / shared state.
+        QoS of the subscriptions to sensor streams and of the publications and the
+        subscriptions to shared state.
     """
 
-    def __init__(self, qos_sensor: QoSProfile = SENSOR_QOS, qos_state: QoSProfile = STATE_QOS,
+    def __init__(self, qos_sensor: QoSProfile = SENSOR_QOS, qos_state: QoSProfile = DEFAULT_QOS,
                  **kwargs) -> None:
         super().__init__("follower", **kwargs)
         values = declare_core_parameters(self)
@@ -102,28 +94,20 @@ class FollowerNode(FFNode):
         self.pub_vel = self.create_publisher(TwistStamped, "formation/predicted_velocity",
                                              qos_state)
         self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
-        self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", 1)
-        # packed as CDR: the reference's pose (relative setpoint, heading change), the
-        # velocity's linear x, y [m/s, world], the estimate's point [m, world]
-        self._reference = StampedWriter(POSE_STAMPED, ((0, 7),), self.frame_rel)
-        self._velocity = StampedWriter(TWIST_STAMPED, ((0, 2),), self.frame_world)
-        self._estimate = StampedWriter(POINT_STAMPED, ((0, 3),), self.frame_world)
-        # the stamped streams arrive serialized (raw=True) and are read by nodes/cdr.py:
-        # rclpy's conversion to message objects is most of the cost of a message
-        self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor,
-                                 raw=True)
+        self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", qos_state)
+        # camera_info first: it comes with each frame, before the frame's detection
+        self.create_subscription(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
+        self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor)
         self.create_subscription(PointStamped, "target_detection", self._on_detection,
-                                 qos_sensor, raw=True)
-        self.create_subscription(CameraInfo, "camera_info", self._on_camera_info,
-                                 CAMERA_INFO_QOS)
-        self.create_subscription(Range, "range", self._on_range, qos_sensor, raw=True)
+                                 qos_sensor)
+        self.create_subscription(Range, "range", self._on_range, qos_sensor)
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
             self.create_subscription(Odometry, f"/{name}/odometry",
                                      lambda m, n=name: self._on_neighbour_odometry(n, m),
-                                     qos_sensor, raw=True)
+                                     qos_sensor)
             self.create_subscription(TwistStamped, f"/{name}/formation/predicted_velocity",
                                      lambda m, n=name: self._on_neighbour_velocity(n, m),
-                                     qos_state, raw=True)
+                                     qos_state)
         self.add_on_set_parameters_callback(
             runtime_parameter_callback(self._apply_runtime, RUNTIME_KEYS))
         self.timer = self.create_timer(self.params.dt, self._tick)
@@ -147,19 +131,23 @@ class FollowerNode(FFNode):
         return True
 
     # -- callbacks ------------------------------------------------------------------
-    def _on_odometry(self, msg: Odometry | bytes) -> None:
-        stamp, frame, pos, quat, vel = odometry_fields(msg)
-        if not self._frame_ok("odometry", frame, (self.frame_world, "map")):
+    def _on_odometry(self, msg: Odometry) -> None:
+        if not self._frame_ok("odometry", msg.header.frame_id, (self.frame_world, "map")):
             return
-        self._drop("odometry", self.inputs.add_odometry(stamp, self.now(), pos, quat, vel))
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        v = msg.twist.twist.linear  # world frame
+        self._drop("odometry", self.inputs.add_odometry(
+            stamp_seconds(msg.header.stamp), self.now(), (p.x, p.y, p.z), (q.x, q.y, q.z, q.w),
+            (v.x, v.y, v.z)))
 
-    def _on_detection(self, msg: PointStamped | bytes) -> None:
-        stamp, _, (u, v, _) = point_fields(msg)  # pixels
-        self._drop("detection", self.inputs.add_detection(stamp, self.now(), u, v))
+    def _on_detection(self, msg: PointStamped) -> None:
+        # x = u, y = v: raw pixels, origin top-left
+        self._drop("detection", self.inputs.add_detection(
+            stamp_seconds(msg.header.stamp), self.now(), msg.point.x, msg.point.y))
 
-    def _on_range(self, msg: Range | bytes) -> None:
-        stamp, _, values = range_fields(msg)  # values[4]: range [m]
-        self._drop("range", self.inputs.add_height(stamp, self.now(), values[4]))
+    def _on_range(self, msg: Range) -> None:
+        self._drop("range", self.inputs.add_height(stamp_seconds(msg.header.stamp),
+                                                   self.now(), msg.range))
 
     def _on_camera_info(self, msg: CameraInfo) -> None:
         intr = self.camera_info(msg)
@@ -172,24 +160,20 @@ class FollowerNode(FFNode):
         """A simulated message loss (scenario faults.drop_rate)."""
         return self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop
 
-    def _on_neighbour_odometry(self, name: str, msg: Odometry | bytes) -> None:
-        # 100 Hz per ring member: _lost, _frame_ok and _drop inlined
-        if self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop:
+    def _on_neighbour_odometry(self, name: str, msg: Odometry) -> None:
+        if self._lost() or not self._frame_ok("neighbour_odometry", msg.header.frame_id,
+                                              (self.frame_world, "map")):
             return
-        stamp, frame, pos = odometry_position(msg)
-        if frame and frame != self.frame_world and not self._frame_ok(
-                "neighbour_odometry", frame, (self.frame_world, "map")):
-            return
-        why = self.inputs.add_neighbour_odometry(name, stamp, self.now(), pos)
-        if why:  # already counted by the input buffer
-            self.rejects.warn("neighbour_odometry", why)
+        p = msg.pose.pose.position  # world frame
+        self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
+            name, stamp_seconds(msg.header.stamp), self.now(), (p.x, p.y, p.z)))
 
-    def _on_neighbour_velocity(self, name: str, msg: TwistStamped | bytes) -> None:
+    def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
         if self._lost():
             return
-        stamp, _, v = twist_fields(msg)  # linear, angular [m/s, rad/s, world]
+        v = msg.twist.linear  # world frame
         self._drop("predicted_velocity", self.inputs.add_neighbour_velocity(
-            name, stamp, self.now(), (v[0], v[1])))
+            name, stamp_seconds(msg.header.stamp), self.now(), (v.x, v.y)))
 
     def _apply_runtime(self, changes: dict) -> str | None:
         try:
@@ -218,13 +202,12 @@ class FollowerNode(FFNode):
             return
         out = self.core.step(inp)
         self.last_output = out
-        self.pub_ref.publish(self._reference(now, *reference_pose(out.setpoint,
-                                                                  out.heading_change)))
+        self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
+                                           out.heading_change))
         if out.predicted_velocity is not None:
-            v = out.predicted_velocity
-            self.pub_vel.publish(self._velocity(now, v[0], v[1]))
+            self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
         if out.target_estimate is not None:
-            self.pub_est.publish(self._estimate(now, *out.target_estimate))
+            self.pub_est.publish(point_msg(now, self.frame_world, out.target_estimate))
         if self.pub_dbg.get_subscription_count():
             self.pub_dbg.publish(self._markers(now, inp.position, out))
 

@@ -1,44 +1,42 @@
 """The ``ros`` mode: every real node of a scenario in one process, on one executor,
 driven by a simulated clock.
 
-The clock is advanced to each timer instant of the schedule (the lockstep
-simulator's, see ``sim.lockstep``) and the nodes drained until a pass runs
-nothing. All timers due at an instant run before the messages they publish are
-taken, so the run follows the lockstep simulator's semantics. The clocks are set
-with ``set_ros_time_override`` (no DDS traffic for time); ``/clock`` is also
-published each control tick for tools that listen to it (the nodes' own ``/clock``
-subscriptions, which would only set the same time again, are removed).
+The clock is advanced to each timer instant of the schedule (the lockstep simulator's,
+see ``sim.lockstep``) and the executor is spun until nothing is ready and every message
+published at the instant has been taken: rounds of
+``SingleThreadedExecutor.wait_for_ready_callbacks(timeout_sec=0)`` (what ``spin_once``
+runs), each round the timers and subscriptions ready at its wait, node by node. All
+timers due at an instant are ready in the first round, before any message they publish
+is taken, so the run follows the lockstep simulator's semantics and reproduces its
+trajectories.
 
-The drain does what rounds of ``SingleThreadedExecutor.spin_once`` do, in the same
-order (per node: its ready timers, then its ready subscriptions, one message each),
-without the executor's bookkeeping, and without asking DDS what is ready: the timers due
-are those whose time has come, and the subscriptions with messages are counted from the
-publications (every publisher is wrapped). Only when that count cannot be trusted (a
-subscriber outside the run, a message not handed over yet) does a round wait on one
-``rcl`` wait set for the run. Each ready timer is called and each message taken and
-handed to its callback directly (no task, no callback-group check: one thread, plain
-functions). The run stays bit-identical to lockstep (``scripts/bench_ros.py`` checks it;
-``test/test_inprocess_drain.py`` checks the counted drain against the waiting one).
+Only public rclpy API: the nodes' clocks are moved with
+``ROSClock.set_ros_time_override`` (the nodes run with ``use_sim_time``; their own
+``/clock`` subscriptions, which would only set the same time again, are destroyed), and
+``/clock`` is published each control tick for tools that listen to it.
 
-The run is recorded at the publishers: the nodes publish their stamped streams as CDR
-bytes (``nodes/cdr.py``), which go into the bag as they are; their stream values are read
-when the run ends, each stream as one block (``recorder_node.DeferredStreams``).
+DDS delivers messages on its own schedule, so an empty round does not prove that
+nothing is in flight: every publisher is wrapped to count what it sends to the run's
+subscriptions (``expected``) and every subscription callback to count what is taken
+(``received``); a drain ends only when both agree. A message lost on the way (a queue
+too short for what one instant publishes) makes the drain fail loudly instead of
+making the run depend on timing. The same wrappers record the run: every stamped
+stream into the bag and the metric streams, as the recorder node would.
 """
 
 from __future__ import annotations
 
 import time
+from collections import Counter
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import rclpy
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor, TimeoutException
 from rclpy.parameter import Parameter
-from rclpy.publisher import Publisher
 from rclpy.time import Time
-from rclpy.time_source import TimeSource
 from rosgraph_msgs.msg import Clock
 
 from ..sim.lockstep import DETECTION_TIMEOUT, NS, period_ns
@@ -46,12 +44,11 @@ from ..sim.metrics import RunLog
 from ..sim.recording import StreamRecorder
 from ..sim.world import MPC_RATE, TARGET_RATE, World, node_parameters, target_parameters
 from .camera_simulator_node import CameraSimulatorNode
-from .common import uav_index
+from .common import DEFAULT_QOS, uav_index
 from .detector_node import DetectorNode
-from .drain import CountedDrain
 from .follower_node import FollowerNode
 from .mpc_tracker_node import MpcTrackerNode
-from .recorder_node import UAV_TOPICS, BagWriter, DeferredStreams
+from .recorder_node import UAV_TOPICS, BagWriter, stream_sample
 from .target_node import TargetNode
 
 
@@ -66,7 +63,21 @@ def overrides(values: dict) -> list[Parameter]:
         Parameter(k, value=v) for k, v in values.items()]
 
 
-class InProcessRun(CountedDrain):
+def recorded_stream(topic: str) -> tuple[str, str | None, int] | None:
+    """(rosbags type name, stream kind, UAV index) of a topic the run records, else None.
+
+    ``/target/odometry`` is the kind ``"target"`` of UAV 0; ``/uav<i>/<suffix>`` of
+    :data:`~.recorder_node.UAV_TOPICS` its stream kind (None: bag only).
+    """
+    if topic == "/target/odometry":
+        return "nav_msgs/msg/Odometry", "target", 0
+    ns, _, suffix = topic.strip("/").partition("/")
+    if ns.startswith("uav") and suffix in UAV_TOPICS:
+        return UAV_TOPICS[suffix][1], UAV_TOPICS[suffix][2], uav_index(ns)
+    return None
+
+
+class InProcessRun:
     """All nodes of a scenario in one process.
 
     Parameters
@@ -74,7 +85,7 @@ class InProcessRun(CountedDrain):
     world : World
         The built scenario.
     out_dir : Path, optional
-        Where the recorder writes ``run.mcap``; None: no bag.
+        Where the bag goes (``run.mcap``); None: no bag.
     domain_id : int, optional
         ROS_DOMAIN_ID of the private context.
     """
@@ -85,130 +96,168 @@ class InProcessRun(CountedDrain):
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         kw = {"context": self.context, "qos_events": False, "start_parameter_services": False}
-        self.nodes: list = []
+        self.nodes: list = [TargetNode(parameter_overrides=overrides(target_parameters(world)),
+                                       **kw)]
         self.followers: list[FollowerNode] = []
-        self.trackers: list[MpcTrackerNode] = []
         self.by_index: dict[int, list] = {}
-        self.nodes.append(TargetNode(parameter_overrides=overrides(target_parameters(world)),
-                                     **kw))
         for u in world.uavs:
             p = node_parameters(world, u.index)
             ns = f"/{u.name}"
-            trk = MpcTrackerNode(namespace=ns, parameter_overrides=overrides(p["mpc_tracker"]),
-                                 **kw)
-            cam = CameraSimulatorNode(namespace=ns, parameter_overrides=overrides(
-                p["camera_simulator"]), **kw)
-            fol = FollowerNode(namespace=ns, parameter_overrides=overrides(p["follower"]), **kw)
-            self.trackers.append(trk)
-            self.followers.append(fol)
-            self.by_index[u.index] = [trk, cam, fol]
+            stack = [MpcTrackerNode(namespace=ns, parameter_overrides=overrides(
+                         p["mpc_tracker"]), **kw),
+                     CameraSimulatorNode(namespace=ns, parameter_overrides=overrides(
+                         p["camera_simulator"]), **kw),
+                     FollowerNode(namespace=ns, parameter_overrides=overrides(p["follower"]),
+                                  **kw)]
             if world.scenario.camera.render:  # images through the detector node
-                self.by_index[u.index].append(DetectorNode(
-                    namespace=ns, parameter_overrides=overrides(p["detector"]), **kw))
-            self.nodes += self.by_index[u.index]
-        # the run is recorded at the publishers (no recorder node: no extra callbacks)
+                stack.append(DetectorNode(namespace=ns, parameter_overrides=overrides(
+                    p["detector"]), **kw))
+            self.followers.append(stack[2])
+            self.by_index[u.index] = stack
+            self.nodes += stack
+        self.all_nodes = list(self.nodes)
         self.streams = StreamRecorder(world.size)
-        self.deferred = DeferredStreams()
         self.bag = BagWriter(Path(out_dir)) if out_dir else None
-        self.clock_pub = self.nodes[0].create_publisher(Clock, "/clock", 10)
+        self.clock_pub = self.nodes[0].create_publisher(Clock, "/clock", DEFAULT_QOS)
         for n in self.nodes:  # the time comes from _set_time; /clock would repeat it
             for sub in [s for s in n.subscriptions if s.topic_name == "/clock"]:
                 n.destroy_subscription(sub)
-        self.all_nodes = list(self.nodes)
-        self.executor = SingleThreadedExecutor(context=self.context)  # for shutdown only
+        self.executor = SingleThreadedExecutor(context=self.context)
         for n in self.nodes:
             self.executor.add_node(n)
-        self._clocks: list | None = None  # the nodes' clock handles (reset by kill)
-        CountedDrain.__init__(self, self.context)
-        self.time_source = TimeSource()
-        for n in self.nodes:
-            self.time_source.attach_clock(n.get_clock())
-        self.time_source.ros_time_is_active = True
-        self._set_time(0)
+        self.expected = 0  # messages published x the run's subscriptions they reach
+        self.received = 0  # messages taken by the run's subscriptions
         self.callbacks = 0
+        self.most_queued = 0  # the most messages one topic got within one instant
+        self._queued: Counter[str] = Counter()
+        self._readers = self._subscriptions_by_topic()
+        self.t_ns = 0
         for n in self.nodes:
             self._count(n)
+        self._set_time(0)
         self._await_matching()
 
+    # -- counting and recording --------------------------------------------------------
+    def _subscriptions_by_topic(self) -> Counter[str]:
+        return Counter(s.topic_name for n in self.nodes for s in n.subscriptions)
+
     def _count(self, node) -> None:
-        """Count every publication (x the run's subscriptions it reaches: ``expected``);
-        the drain counts every message it takes (``received``).
-
-        DDS hands messages over on its own threads: a pass that finds nothing ready
-        does not prove that nothing is in flight. The drain waits until every
-        published message has reached each of its subscribers.
-        """
+        """Wrap the node's publishers (count, record) and subscription callbacks (count)."""
+        for sub in node.subscriptions:
+            def taken(msg, _callback=sub.callback) -> None:
+                self.received += 1
+                _callback(msg)
+            sub.callback = taken
         for pub in node.publishers:
-            topic = pub.topic_name
-            parts = topic.strip("/").split("/", 1)
-            kind = typename = None
-            if topic == "/target/odometry":
-                kind, typename = "target", "nav_msgs/msg/Odometry"
-            elif len(parts) == 2 and parts[0].startswith("uav") and parts[1] in UAV_TOPICS:
-                typename, kind = UAV_TOPICS[parts[1]][1], UAV_TOPICS[parts[1]][3]
-            uav = uav_index(parts[0]) if kind not in (None, "target") else 0
+            stream = recorded_stream(pub.topic_name)
 
-            # bytes go to the rcl publisher's own call (Publisher.publish and
-            # get_subscription_count wrap them in a type check and the handle's context,
-            # 0.5 us each), unless someone else wraps Publisher.publish (a benchmark)
-            direct = getattr(pub.publish, "__func__", None) is Publisher.publish
-
-            def publish(msg, _h=pub.handle, _raw=pub.publish, _k=kind, _u=uav, _t=topic,
-                        _n=typename, _direct=direct):
-                matched = _h.get_subscription_count()
-                if matched:
-                    self._deliveries(_t, matched)
-                if _n is not None:
-                    self._record(_t, _n, _k, _u, msg)
-                if _direct and type(msg) is bytes:
-                    _h.publish_raw(msg)
-                else:
-                    _raw(msg)
+            def publish(msg, _publish=pub.publish, _pub=pub, _topic=pub.topic_name,
+                        _stream=stream) -> None:
+                readers = self._readers[_topic]
+                if readers:
+                    self.expected += min(readers, _pub.get_subscription_count())
+                    self._queued[_topic] += 1
+                if _stream is not None:
+                    self._record(_topic, *_stream, msg)
+                _publish(msg)
             pub.publish = publish
 
     def _record(self, topic: str, typename: str, kind: str | None, uav: int, msg) -> None:
-        """Record one publication: a message object or the CDR bytes the nodes pack."""
+        """One publication into the bag and the metric streams."""
         if self.bag is not None:
             self.bag.write(topic, typename, msg, self.t_ns)
-        if kind is not None:
-            self.deferred.add(kind, uav, msg)  # read as blocks when the run ends
+        if kind == "target":
+            stamp, values = stream_sample("odometry", msg)
+            self.streams.add_target(stamp, *values)
+        elif kind is not None:
+            stamp, values = stream_sample(kind, msg)
+            self.streams.add(kind, uav, stamp, *values)
 
+    def _await_matching(self, timeout: float = 30.0) -> None:
+        """Wait until every publisher is matched with each of the run's subscriptions on
+        its topic (DDS matches on its own threads: a message published before would not
+        arrive). RuntimeError after ``timeout`` seconds, naming a topic."""
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = [(p.topic_name, p.get_subscription_count(), self._readers[p.topic_name])
+                       for n in self.nodes for p in n.publishers
+                       if p.get_subscription_count() < self._readers[p.topic_name]]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                topic, got, want = missing[0]
+                raise RuntimeError(f"{len(missing)} publishers not matched after {timeout} s "
+                                   f"({topic}: {got} of {want} subscriptions)")
+            time.sleep(0.01)
+
+    # -- the drain ---------------------------------------------------------------------
+    def _round(self) -> int:
+        """One round of the executor (one wait, then every callback it found ready, in
+        ``spin_once`` order); how many callbacks ran."""
+        ran = 0
+        try:
+            while True:
+                handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
+                handler()
+                handler.result()  # a callback's exception ends the run
+                ran += 1
+        except TimeoutException:  # the round is over (or nothing was ready)
+            return ran
+
+    def drain(self, patience: float = 5.0) -> int:
+        """Run rounds until one finds nothing ready and every counted message was taken.
+
+        Returns how many callbacks ran. Raises RuntimeError when messages stay missing
+        for ``patience`` seconds (a lost message: the run would depend on timing).
+        """
+        ran = 0
+        deadline = None
+        while True:
+            n = self._round()
+            ran += n
+            if n:
+                continue
+            if self.received >= self.expected:
+                break
+            now = time.monotonic()  # in flight: DDS hands it over on its own threads
+            if deadline is None:
+                deadline = now + patience
+            elif now > deadline:
+                raise RuntimeError(f"{self.expected - self.received} messages not delivered "
+                                   f"after {patience} s")
+            time.sleep(0.0005)
+        self.most_queued = max(self.most_queued, max(self._queued.values(), default=0))
+        self._queued.clear()
+        return ran
+
+    # -- the run -----------------------------------------------------------------------
     def _set_time(self, t_ns: int) -> None:
-        """Every node's clock to ``t_ns`` (``ROSClock.set_ros_time_override``, through the
-        clocks' handles: one ``Time`` for all, no wrapper per clock)."""
+        """Every node's clock to ``t_ns`` (``ROSClock.set_ros_time_override``)."""
         self.t_ns = t_ns
-        clock_type = self.nodes[0].get_clock().clock_type
-        stamp = Time(nanoseconds=t_ns, clock_type=clock_type)._time_handle
-        for handle in self._clock_handles():
-            with handle:
-                handle.set_ros_time_override(stamp)
-
-    def _clock_handles(self) -> list:
-        if self._clocks is None:
-            self._clocks = [n.get_clock().handle for n in self.nodes]
-        return self._clocks
+        stamp = Time(nanoseconds=t_ns, clock_type=self.nodes[0].get_clock().clock_type)
+        for n in self.nodes:
+            n.get_clock().set_ros_time_override(stamp)
 
     def kill(self, index: int) -> None:
         """uav<index> stops publishing: its nodes leave the executor."""
-        self._forget_entities()
-        self._clocks = None
         for n in self.by_index.pop(index, []):
             self.executor.remove_node(n)
             n.destroy_node()
             self.nodes.remove(n)
+        self._readers = self._subscriptions_by_topic()
 
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         """Simulate the scenario; return the log (the same sampling as lockstep)."""
         sc, w = self.world.scenario, self.world
         wall0 = time.perf_counter()
         end = int(round(sc.duration * NS))
-        rate = w.uavs[0].params.rate
+        p_ctl = period_ns(w.uavs[0].params.rate)
         periods = [period_ns(MPC_RATE), period_ns(TARGET_RATE), period_ns(sc.camera.rate),
-                   period_ns(rate)]
+                   p_ctl]
         nxt = list(periods)
         kills = sorted((at, u) for u, at in sc.faults.kill)
-        p_ctl = period_ns(rate)
         last_report = 0.0
+        self.callbacks += self.drain()  # what the constructors published
         while True:
             t_ns = min(nxt)
             if t_ns > end:
@@ -219,22 +268,19 @@ class InProcessRun(CountedDrain):
                 self.kill(kills.pop(0)[1])
             self._set_time(t_ns)
             if t_ns % p_ctl == 0:
-                msg = Clock()
-                msg.clock = Time(nanoseconds=t_ns).to_msg()
-                self.clock_pub.publish(msg)
+                self.clock_pub.publish(Clock(clock=Time(nanoseconds=t_ns).to_msg()))
             self.callbacks += self.drain()
             if progress is not None and t - last_report >= 1.0:
                 last_report = t
                 progress(t)
         ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
-        rejected: dict[str, int] = {}
-        for f in self.all_nodes:  # the killed ones' counts too
-            for k, v in getattr(f, "rejected", {}).items():
-                rejected[k] = rejected.get(k, 0) + v
-        self.deferred.into(self.streams)
+        rejected: Counter[str] = Counter()
+        for n in self.all_nodes:  # the killed ones' counts too
+            rejected.update(getattr(n, "rejected", {}))
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
-            rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)
+            rejected=dict(rejected), sim_time=sc.duration,
+            wall_time=time.perf_counter() - wall0)
 
     def close(self) -> Path | None:
         """Finish the bag, destroy the nodes, shut the context down."""

@@ -5,8 +5,8 @@ publishes ``odometry`` (nav_msgs/Odometry, world frame) at 100 Hz with the tilt 
 multirotor needs for its acceleration (the tilt the exact law compensates). The
 UAV keeps ``formationAltitude`` above the terrain under it (thesis 2.5).
 
-Both go serialized (``nodes/cdr.py``): the reference is taken raw and read from its
-bytes, the odometry packed with ``struct`` and published as bytes.
+QoS (REP 2003): the odometry is published and the reference subscribed with the system
+default (reliable, depth 10); both can be overridden by parameters.
 """
 
 from __future__ import annotations
@@ -22,15 +22,15 @@ from ..sim.mpc import Constraints, MPCWeights
 from ..sim.terrain import make_terrain
 from ..sim.tracker import TrackerLoop
 from ..sim.uav_model import PointMassUAV
-from .cdr import ODOMETRY, ODOMETRY_RUNS, StampedWriter, pose_fields
 from .common import (
-    SENSOR_QOS,
-    STATE_QOS,
+    DEFAULT_QOS,
     FFNode,
     Rejects,
     declare,
+    fill_odometry,
     finite,
     spin_node,
+    stamp_seconds,
     uav_index,
 )
 
@@ -38,7 +38,7 @@ from .common import (
 class MpcTrackerNode(FFNode):
     """A point mass driven by a box-constrained MPC (``sim.mpc``)."""
 
-    def __init__(self, qos_odom: QoSProfile = SENSOR_QOS, qos_ref: QoSProfile = STATE_QOS,
+    def __init__(self, qos_odom: QoSProfile = DEFAULT_QOS, qos_ref: QoSProfile = DEFAULT_QOS,
                  **kwargs) -> None:
         super().__init__("mpc_tracker", **kwargs)
         i = uav_index(self.get_namespace())
@@ -76,17 +76,16 @@ class MpcTrackerNode(FFNode):
                                                "than this are dropped [s]", min=0.001,
                                                max=60.0)), self.rejected)
         self.start_diagnostics(self.uav)
-        # the Odometry common.fill_odometry fills, packed as CDR (pose, linear velocity)
-        self._odometry = StampedWriter(ODOMETRY, ODOMETRY_RUNS, self.frame, f"{self.uav}/fcu")
+        self.child_frame = f"{self.uav}/fcu"
         self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
-        self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref,
-                                 raw=True)
+        self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
 
-
-    def _on_reference(self, msg: PoseStamped | bytes) -> None:
-        stamp, _, pose = pose_fields(msg)  # position [m, relative], quaternion xyzw
+    def _on_reference(self, msg: PoseStamped) -> None:
+        p, q = msg.pose.position, msg.pose.orientation  # position [m, relative]
+        pose = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
+        stamp = stamp_seconds(msg.header.stamp)
         why = self.guard("reference", stamp, self.now(), pose)
         if why:
             self.rejects.warn("reference", why)
@@ -100,8 +99,8 @@ class MpcTrackerNode(FFNode):
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        # plain floats: struct packs them faster than numpy scalars
-        self.pub.publish(self._odometry(t, *pos.tolist(), *quat, *vel.tolist()))
+        self.pub.publish(fill_odometry(Odometry(), t, self.frame, self.child_frame, pos, quat,
+                                       vel))
 
 
 def main(args: list[str] | None = None) -> int:

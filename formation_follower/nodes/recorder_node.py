@@ -9,10 +9,13 @@ rosbag2_py needed); the stamped values also go into a
 of every mode are computed the same way.
 
 The per-UAV topics and the target's odometry are subscribed serialized (``raw=True``):
-the bytes DDS delivers go into the bag as they are, and the few values a stream keeps
-are read from them by ``nodes/cdr.py`` (:func:`stream_sample`, which the ``ros`` mode's
-in-process recording uses too). That spares a deserialization and a serialization per
-message (the recorder takes N x 240 messages a second).
+the bytes DDS delivers go into the bag as they are, and the stream values are read from
+them with ``rosbags``' deserializer (:func:`stream_sample` reads a message object of
+rclpy or of rosbags alike; the ``ros`` mode's in-process recording uses it too).
+
+QoS: reliable, keep last 100 (what ``ros2 bag record`` picks for reliable publishers:
+every message is wanted, and every publisher of the package is reliable); overridable
+by parameters like every subscription of the package.
 
 The bag is a rosbag2 folder ``<out>/run/`` (``run.mcap`` + ``metadata.yaml``,
 readable by ``rosbags`` and ``ros2 bag``) and ``<out>/run.mcap``, a hard link to the
@@ -26,113 +29,54 @@ import shutil
 import sys
 from pathlib import Path
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
+from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
-from .cdr import (
-    SERIALIZED,
-    odometry_position,
-    point_fields,
-    pose_fields,
-    twist_fields,
-)
-from .cdr_block import stamped_rows
-from .cdr_layout import ODOMETRY, POINT_STAMPED, POSE_STAMPED, TWIST_STAMPED
-from .common import (
-    CAMERA_INFO_QOS,
-    SENSOR_QOS,
-    STATE_QOS,
-    FFNode,
-    declare,
-    run_nodes,
-)
+from .common import FFNode, declare, run_nodes, stamp_seconds
 
-# topic suffix -> (message class, rosbags type name, QoS, stream kind)
+#: The recorder's subscriptions: reliable and deep, as a bag recorder subscribes.
+RECORDER_QOS = QoSProfile(depth=100)
+
+# topic suffix -> (message class, rosbags type name, stream kind)
 UAV_TOPICS = {
-    "odometry": (Odometry, "nav_msgs/msg/Odometry", SENSOR_QOS, "odometry"),
-    "target_detection": (PointStamped, "geometry_msgs/msg/PointStamped", SENSOR_QOS,
-                         "detection"),
-    "reference": (PoseStamped, "geometry_msgs/msg/PoseStamped", STATE_QOS, "reference"),
+    "odometry": (Odometry, "nav_msgs/msg/Odometry", "odometry"),
+    "target_detection": (PointStamped, "geometry_msgs/msg/PointStamped", "detection"),
+    "reference": (PoseStamped, "geometry_msgs/msg/PoseStamped", "reference"),
     "formation/predicted_velocity": (TwistStamped, "geometry_msgs/msg/TwistStamped",
-                                     STATE_QOS, "velocity"),
-    "follower/target_estimate": (PointStamped, "geometry_msgs/msg/PointStamped", STATE_QOS,
-                                 "estimate"),
-    "range": (Range, "sensor_msgs/msg/Range", SENSOR_QOS, None),
-    "follower/debug": (MarkerArray, "visualization_msgs/msg/MarkerArray", 1, None),
-    "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", CAMERA_INFO_QOS, None),
-}
-
-
-# stream kind -> (the message's layout, its reader, how many of its first fields the
-# stream keeps)
-_STREAMS = {
-    "odometry": (ODOMETRY, odometry_position, 3),  # Odometry.pose.pose.position
-    "detection": (POINT_STAMPED, point_fields, 3),  # PointStamped.point
-    "estimate": (POINT_STAMPED, point_fields, 3),
-    "reference": (POSE_STAMPED, pose_fields, 3),  # PoseStamped.pose.position
-    "velocity": (TWIST_STAMPED, twist_fields, 2),  # TwistStamped.twist.linear x, y
+                                     "velocity"),
+    "follower/target_estimate": (PointStamped, "geometry_msgs/msg/PointStamped", "estimate"),
+    "range": (Range, "sensor_msgs/msg/Range", None),
+    "follower/debug": (MarkerArray, "visualization_msgs/msg/MarkerArray", None),
+    "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", None),
 }
 
 
 def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
-    """(stamp [s], the values a stream keeps) of a message object or its CDR bytes.
+    """(stamp [s], the values a stream keeps) of a message (rclpy's or rosbags').
 
     ``odometry``: pose.position [m, world]; ``detection``: point (u, v, 0) [px];
     ``estimate``: point [m, world]; ``reference``: pose.position [m, relative];
     ``velocity``: twist.linear x, y [m/s, world]. KeyError for another kind.
     """
-    _, read, keep = _STREAMS[kind]
-    stamp, _, values = read(msg)
-    return stamp, values[:keep]
-
-
-def stream_rows(kind: str, msgs) -> np.ndarray:
-    """``stream_sample`` of many messages (objects or CDR bytes) of one stream at once.
-
-    Returns
-    -------
-    numpy.ndarray, shape (M, 1 + values)
-        Stamp [s] and the values ``stream_sample`` gives, one row per message, in order
-        (equal to it bit for bit; read as one block when the buffers share a layout).
-    """
-    layout, read, keep = _STREAMS[kind]
-    return stamped_rows(layout, 0, keep, msgs, read)
-
-
-class DeferredStreams:
-    """Recorded messages kept as they came (CDR bytes or objects) and read at the end.
-
-    Reading a message's stream values costs about 5 us; :meth:`into` reads each stream
-    as one block (``stream_rows``) instead.
-    """
-
-    def __init__(self) -> None:
-        self.pending: dict[tuple[str, int], list] = {}
-
-    def add(self, kind: str, uav: int, msg) -> None:
-        """Keep one message of stream ``kind`` of ``uav`` (``"target"``, 0: the target)."""
-        key = (kind, uav)
-        got = self.pending.get(key)
-        if got is None:
-            self.pending[key] = [msg]
-        else:
-            got.append(msg)
-
-    def into(self, streams: StreamRecorder) -> StreamRecorder:
-        """Read everything kept into ``streams`` (as blocks) and forget it."""
-        for (kind, uav), msgs in self.pending.items():
-            if kind == "target":
-                streams.target.extend(map(tuple, stream_rows("odometry", msgs).tolist()))
-            else:
-                streams.add_block(kind, uav, stream_rows(kind, msgs))
-        self.pending = {}
-        return streams
+    stamp = stamp_seconds(msg.header.stamp)
+    if kind == "velocity":
+        v = msg.twist.linear
+        return stamp, (v.x, v.y)
+    if kind == "odometry":
+        p = msg.pose.pose.position
+    elif kind == "reference":
+        p = msg.pose.position
+    elif kind in ("detection", "estimate"):
+        p = msg.point
+    else:
+        raise KeyError(kind)
+    return stamp, (p.x, p.y, p.z)
 
 
 class BagWriter:
@@ -166,7 +110,8 @@ class BagWriter:
         if conn is None:
             conn = self.connections[topic] = self.writer.add_connection(
                 topic, msgtype, typestore=self.typestore)
-        data = msg if isinstance(msg, SERIALIZED) else serialize_message(msg)
+        data = msg if isinstance(msg, bytes | bytearray | memoryview) else \
+            serialize_message(msg)
         self.writer.write(conn, t_ns, data)
         self.count += 1
 
@@ -187,6 +132,8 @@ class RecorderNode(FFNode):
     """Subscribes to every topic of the formation; records them."""
 
     def __init__(self, size: int | None = None, out_dir: str | None = None, **kwargs) -> None:
+        from rosbags.typesys import Stores, get_typestore
+
         super().__init__("recorder", **kwargs)
         self.size = int(declare(self, "formationSize", 3 if size is None else size,
                                 "N, the UAVs to record", min=1, max=1000))
@@ -194,30 +141,32 @@ class RecorderNode(FFNode):
         self.streams = StreamRecorder(self.size)
         self.rejected: dict[str, dict[str, int]] = {}
         self.bag = BagWriter(Path(out)) if out else None
+        self.typestore = get_typestore(Stores.ROS2_JAZZY)  # reads the streams' bytes
         for i in range(1, self.size + 1):
-            for suffix, (cls, typename, qos, kind) in UAV_TOPICS.items():
+            for suffix, (cls, typename, kind) in UAV_TOPICS.items():
                 topic = f"/uav{i}/{suffix}"
                 self.create_subscription(
                     cls, topic, lambda m, t=topic, n=typename, k=kind, j=i:
-                    self._on(t, n, k, j, m), qos, raw=True)
-        self.create_subscription(Odometry, "/target/odometry", self._on_target, SENSOR_QOS,
+                    self._on(t, n, k, j, m), RECORDER_QOS, raw=True)
+        self.create_subscription(Odometry, "/target/odometry", self._on_target, RECORDER_QOS,
                                  raw=True)
-        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, STATE_QOS)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, RECORDER_QOS)
 
     def _t_ns(self) -> int:
         return self.get_clock().now().nanoseconds
 
-    def _on(self, topic: str, typename: str, kind: str | None, uav: int, raw) -> None:
+    def _on(self, topic: str, typename: str, kind: str | None, uav: int, raw: bytes) -> None:
         if self.bag is not None:
             self.bag.write(topic, typename, raw, self._t_ns())
         if kind is not None:
-            stamp, values = stream_sample(kind, raw)
+            stamp, values = stream_sample(kind, self.typestore.deserialize_cdr(raw, typename))
             self.streams.add(kind, uav, stamp, *values)
 
-    def _on_target(self, raw) -> None:
+    def _on_target(self, raw: bytes) -> None:
+        typename = "nav_msgs/msg/Odometry"
         if self.bag is not None:
-            self.bag.write("/target/odometry", "nav_msgs/msg/Odometry", raw, self._t_ns())
-        stamp, values = stream_sample("odometry", raw)
+            self.bag.write("/target/odometry", typename, raw, self._t_ns())
+        stamp, values = stream_sample("odometry", self.typestore.deserialize_cdr(raw, typename))
         self.streams.add_target(stamp, *values)
 
     def _on_diag(self, msg: DiagnosticArray) -> None:

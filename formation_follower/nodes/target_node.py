@@ -1,7 +1,7 @@
 """``target``: the followed object moving along a scenario path over the terrain.
 
-Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame) at ``rate``, packed as
-CDR by ``nodes/cdr.py`` (what ``common.fill_odometry`` fills, without the message object).
+Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame) at ``rate``, with the
+system-default QoS (REP 2003: reliable, depth 10; overridable by parameters).
 """
 
 from __future__ import annotations
@@ -12,8 +12,7 @@ from rclpy.qos import QoSProfile
 
 from ..sim.target_path import make_path, target_position, target_velocity
 from ..sim.terrain import make_terrain
-from .cdr import ODOMETRY, ODOMETRY_RUNS, StampedWriter
-from .common import SENSOR_QOS, FFNode, declare, spin_node
+from .common import DEFAULT_QOS, FFNode, declare, fill_odometry, spin_node
 
 DEFAULT_PATH = "{type: waypoints, points: [[0, 0], [32, 0], [0, 0]], speed: 0.8, " \
                "pauses: [[40.0, 10.0]]}"
@@ -22,7 +21,7 @@ DEFAULT_PATH = "{type: waypoints, points: [[0, 0], [32, 0], [0, 0]], speed: 0.8,
 class TargetNode(FFNode):
     """Moves a point along a path (waypoints, circle, figure8) at a height above the terrain."""
 
-    def __init__(self, qos: QoSProfile = SENSOR_QOS, **kwargs) -> None:
+    def __init__(self, qos: QoSProfile = DEFAULT_QOS, **kwargs) -> None:
         super().__init__("target", **kwargs)
         self.path = make_path(yaml.safe_load(declare(
             self, "path", DEFAULT_PATH, "the scenario's target.path block as YAML")))
@@ -35,7 +34,6 @@ class TargetNode(FFNode):
         self.start_time = float(declare(self, "start_time", 0.0, "clock time of the path's "
                                         "t = 0 (wall seconds in the multi-process mode); "
                                         "the target waits at its start before it [s]"))
-        self._odometry = StampedWriter(ODOMETRY, ODOMETRY_RUNS, self.frame, "target")
         self.pub = self.create_publisher(Odometry, "/target/odometry", qos)
         self.timer = self.create_timer(1.0 / rate, self._tick)
 
@@ -45,7 +43,8 @@ class TargetNode(FFNode):
         pos = target_position(self.path, self.terrain, self.height, t)
         vel = (target_velocity(self.path, self.terrain, t) if now >= self.start_time
                else (0.0, 0.0, 0.0))
-        self.pub.publish(self._odometry(now, *pos, 0.0, 0.0, 0.0, 1.0, *vel))
+        self.pub.publish(fill_odometry(Odometry(), now, self.frame, "target", pos,
+                                       (0.0, 0.0, 0.0, 1.0), vel))
 
 
 def main(args: list[str] | None = None) -> int:
