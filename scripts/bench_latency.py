@@ -62,7 +62,6 @@ from sensor_msgs.msg import CameraInfo  # noqa: E402
 
 from formation_follower.core.camera import CameraIntrinsics  # noqa: E402
 from formation_follower.nodes.camera_simulator_node import camera_info_msg  # noqa: E402
-from formation_follower.nodes.cdr import header_stamp  # noqa: E402
 from formation_follower.nodes.common import (  # noqa: E402
     CAMERA_INFO_QOS,
     SENSOR_QOS,
@@ -170,7 +169,7 @@ class FollowerProbe:
             t0 = time.time_ns()
             publish(msg)
             if self.current is not None:
-                sec, nanosec = header_stamp(msg)  # the node publishes packed CDR bytes
+                sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
                 self.current.update(ref=sec * 1_000_000_000 + nanosec, pub=t0,
                                     pub_end=time.time_ns())
         node.pub_ref.publish = pub

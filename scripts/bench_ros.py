@@ -7,7 +7,7 @@
 For each formation size N, the thesis scenario (``config/scenarios/default.yaml``,
 ``--set formation.size=N``, ``duration``) runs in lockstep and in the ``ros`` mode
 (:class:`~formation_follower.nodes.inprocess.InProcessRun`: every real node in one
-process, one wait set, simulated time), ``--repeat`` times each, alternating; the
+process on rclpy's executor, simulated time), ``--repeat`` times each, alternating; the
 fastest repeat of each counts (the machine is shared: the load averages before and
 after are printed with every row). Reported: wall seconds and process CPU seconds
 of each mode, their ratios (ros / lockstep), callbacks run and callbacks per wall
@@ -17,18 +17,11 @@ the MCAP bag that ``formation-sim --mode ros`` writes.
 
 The scenario is built once per size; the nodes' construction (parameters, MPC
 matrices) is outside the timed part in both modes: only ``run()`` is timed.
-
-``--legacy`` also times the ros mode as it was before its transport work, on the
-same tree: the drain through ``SingleThreadedExecutor.wait_for_ready_callbacks``
-(a wait set rebuilt in Python per wait, a task per callback), every message taken
-deserialized by rclpy (no ``raw=True``), and every node's own ``/clock`` subscription
-kept. The nodes' publications stay as they are now (CDR packed by ``nodes/cdr.py``).
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import sys
 import tempfile
 import time
@@ -39,70 +32,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import benchutil  # noqa: E402
 import numpy as np  # noqa: E402
 
-from formation_follower.nodes import common  # noqa: E402
 from formation_follower.nodes.inprocess import InProcessRun  # noqa: E402
 from formation_follower.sim.lockstep import LockstepSim  # noqa: E402
 from formation_follower.sim.scenario import load_scenario  # noqa: E402
 from formation_follower.sim.world import build_world  # noqa: E402
 
 SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"
-
-
-@contextlib.contextmanager
-def legacy_nodes():
-    """While nodes are built: subscriptions without ``raw=True`` (rclpy deserializes; the
-    callbacks take either), and no ``/clock`` subscription destroyed."""
-    from rclpy.node import Node
-
-    create, destroy = common.FFNode.create_subscription, Node.destroy_subscription
-
-    def create_sub(self, *args, **kwargs):
-        kwargs.pop("raw", None)
-        return create(self, *args, **kwargs)
-
-    def destroy_sub(self, sub):
-        return False if sub.topic_name == "/clock" else destroy(self, sub)
-    common.FFNode.create_subscription, Node.destroy_subscription = create_sub, destroy_sub
-    try:
-        yield
-    finally:
-        common.FFNode.create_subscription, Node.destroy_subscription = create, destroy
-
-
-class LegacyRun(InProcessRun):
-    """The ros mode before its transport work (see the module doc)."""
-
-    def __init__(self, *args, **kwargs) -> None:
-        with legacy_nodes():
-            super().__init__(*args, **kwargs)
-
-    def _count(self, node) -> None:
-        super()._count(node)
-        for sub in node.subscriptions:  # the executor runs the callbacks: count them there
-            def callback(msg, _cb=sub.callback):
-                self.received += 1
-                _cb(msg)
-            sub.callback = callback
-
-    def drain(self, patience: float = 5.0) -> int:
-        from rclpy.executors import TimeoutException
-
-        ran, waited = 0, 0.0
-        while True:
-            try:
-                handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
-            except TimeoutException:
-                if self.received >= self.expected:
-                    return ran
-                try:
-                    handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.05)
-                except TimeoutException:
-                    waited += 0.05
-                    if waited > patience:
-                        raise RuntimeError("messages not delivered") from None
-                    continue
-            handler()
-            ran += 1
 
 
 def timed(fn):
@@ -126,11 +61,10 @@ def run_ros(scenario, domain_id: int, bag_dir: Path | None, cls=InProcessRun):
     return log, wall, cpu, run.callbacks
 
 
-def bench_size(n: int, duration: float, repeat: int, domain_id: int, bag: bool,
-               legacy: bool = False) -> dict:
+def bench_size(n: int, duration: float, repeat: int, domain_id: int, bag: bool) -> dict:
     sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration}"])
     before = benchutil.load()
-    lock, ros, rosbag, old = [], [], [], []
+    lock, ros, rosbag = [], [], []
     diff = 0.0
     callbacks = None
     for _ in range(repeat):
@@ -143,10 +77,6 @@ def bench_size(n: int, duration: float, repeat: int, domain_id: int, bag: bool,
             with tempfile.TemporaryDirectory(prefix="ff_bench_ros_") as tmp:
                 _, w, c, _ = run_ros(sc, domain_id, Path(tmp))
             rosbag.append((w, c))
-        if legacy:
-            log_o, w, c, _ = run_ros(sc, domain_id, None, LegacyRun)
-            old.append((w, c))
-            diff = max(diff, float(np.nanmax(np.abs(log_o.positions - log_l.positions))))
     after = benchutil.load()
     lw, lc = min(w for w, _ in lock), min(c for _, c in lock)
     rw, rc = min(w for w, _ in ros), min(c for _, c in ros)
@@ -160,21 +90,14 @@ def bench_size(n: int, duration: float, repeat: int, domain_id: int, bag: bool,
         bw, bc = min(w for w, _ in rosbag), min(c for _, c in rosbag)
         row.update(ros_bag_wall_s=bw, ros_bag_cpu_s=bc, ratio_bag_wall=bw / lw)
         row["all_wall"]["ros_bag"] = rosbag
-    if legacy:
-        ow, oc = min(w for w, _ in old), min(c for _, c in old)
-        row.update(legacy_wall_s=ow, legacy_cpu_s=oc, ratio_legacy_wall=ow / lw,
-                   speedup_wall=ow / rw, speedup_cpu=oc / rc)
-        row["all_wall"]["legacy"] = old
     return row
 
 
 def table(rows: list[dict]) -> str:
     bag = any("ros_bag_wall_s" in r for r in rows)
-    legacy = any("legacy_wall_s" in r for r in rows)
     head = ["N", "sim s", "lockstep wall s", "ros wall s", "wall ratio", "lockstep CPU s",
-            "ros CPU s", "CPU ratio"] + (["ros+bag wall s", "ratio"] if bag else []) + (
-            ["legacy ros wall s", "ratio", "legacy CPU s", "speed-up (CPU)"] if legacy
-            else []) + ["callbacks", "callbacks/s (wall)", "max pos. diff m", "load 1 min"]
+            "ros CPU s", "CPU ratio"] + (["ros+bag wall s", "ratio"] if bag else []) + [
+            "callbacks", "callbacks/s (wall)", "max pos. diff m", "load 1 min"]
     out = []
     for r in rows:
         f = benchutil.fmt
@@ -183,8 +106,6 @@ def table(rows: list[dict]) -> str:
                     f(r["ratio_cpu"], 1)]
                    + ([f(r.get("ros_bag_wall_s")), f(r.get("ratio_bag_wall"), 1)] if bag
                       else [])
-                   + ([f(r.get("legacy_wall_s")), f(r.get("ratio_legacy_wall"), 1),
-                       f(r.get("legacy_cpu_s")), f(r.get("speedup_cpu"), 1)] if legacy else [])
                    + [r["callbacks"], f(r["callbacks_per_s"], 0),
                       f"{r['max_position_diff_m']:.1g}",
                       benchutil.load_text(r["load_before"], r["load_after"])])
@@ -197,9 +118,6 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=60.0, help="simulated seconds")
     ap.add_argument("--repeat", type=int, default=2, help="runs per mode (the fastest counts)")
     ap.add_argument("--bag", action="store_true", help="also time the ros mode with the bag")
-    ap.add_argument("--legacy", action="store_true",
-                    help="also time the ros mode as it was before (executor drain, rclpy "
-                         "Odometry, nodes' /clock)")
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID (default: a free one, 101 first)")
     ap.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
@@ -207,7 +125,7 @@ def main() -> int:
     domain = args.domain_id if args.domain_id is not None else benchutil.free_domain()
     rows = []
     for n in (int(s) for s in args.sizes.split(",") if s):
-        row = bench_size(n, args.duration, args.repeat, domain, args.bag, args.legacy)
+        row = bench_size(n, args.duration, args.repeat, domain, args.bag)
         rows.append(row)
         print(f"N={n}: lockstep {row['lockstep_wall_s']:.2f} s, ros {row['ros_wall_s']:.2f} s "
               f"wall ({row['ratio_wall']:.1f}x), CPU {row['ratio_cpu']:.1f}x, "
@@ -217,7 +135,7 @@ def main() -> int:
     print()
     print(f"`python scripts/bench_ros.py --sizes {args.sizes} --duration {args.duration:g} "
           f"--repeat {args.repeat}{' --bag' if args.bag else ''}"
-          f"{' --legacy' if args.legacy else ''}` ({benchutil.stamp()}, "
+          f"` ({benchutil.stamp()}, "
           f"domain {domain}):\n")
     print(table(rows))
     benchutil.write_json(args.json, rows)

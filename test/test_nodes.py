@@ -16,17 +16,17 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
 from sensor_msgs.msg import CameraInfo
 
-from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS, STATE_QOS
+from formation_follower.nodes.common import DEFAULT_QOS
 from formation_follower.paths import config_dir
 
 CONFIG = config_dir()
 NODES = {
     # module, topic it publishes, message type, QoS
-    "follower": ("follower_node", "/diagnostics", DiagnosticArray, STATE_QOS),
+    "follower": ("follower_node", "/diagnostics", DiagnosticArray, DEFAULT_QOS),
     "camera_simulator": ("camera_simulator_node", "/uav1/camera_info", CameraInfo,
-                         CAMERA_INFO_QOS),
-    "mpc_tracker": ("mpc_tracker_node", "/uav1/odometry", Odometry, SENSOR_QOS),
-    "target": ("target_node", "/target/odometry", Odometry, SENSOR_QOS),
+                         DEFAULT_QOS),
+    "mpc_tracker": ("mpc_tracker_node", "/uav1/odometry", Odometry, DEFAULT_QOS),
+    "target": ("target_node", "/target/odometry", Odometry, DEFAULT_QOS),
 }
 
 

@@ -13,7 +13,7 @@ from sensor_msgs.msg import Image
 from formation_follower.core.camera import CameraIntrinsics, CameraModel, CameraMount
 from formation_follower.core.geometry import quat_from_euler
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
-from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS
+from formation_follower.nodes.common import DEFAULT_QOS, SENSOR_QOS
 from formation_follower.nodes.detector_node import DetectorNode
 from formation_follower.paths import config_dir
 from formation_follower.sim.metrics import compute_metrics
@@ -73,19 +73,19 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
                                   SENSOR_QOS)
         probe.create_subscription(PoseArray, "/uav1/whycon/markers", got_m.append, SENSOR_QOS)
         info = probe.create_publisher(type(camera_info_msg(INTR, "c", 0.0)),
-                                      "/uav1/camera_info", CAMERA_INFO_QOS)
-        pub = probe.create_publisher(Image, "/uav1/image_raw", SENSOR_QOS)
-        info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
+                                      "/uav1/camera_info", DEFAULT_QOS)
+        pub = probe.create_publisher(Image, "/uav1/image_raw", DEFAULT_QOS)
         for target in (np.array([4.5, 0.0, 3.0]), np.array([-20.0, 0.0, 3.0])):
             img, _ = _frame(target)
             msg = Image(height=img.shape[0], width=img.shape[1], encoding="mono8",
                         step=img.shape[1], data=img.tobytes())
             msg.header.frame_id = "uav1/camera"
             n = len(got_m)
-            for _ in range(200):  # camera_info first (latched), then one frame
-                ex.spin_once(timeout_sec=0.05)
+            for _ in range(200):  # camera_info first (as a camera sends it), then one frame
                 if node.pipeline is not None and pub.get_subscription_count():
                     break
+                info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
+                ex.spin_once(timeout_sec=0.05)
             msg.header.stamp = node.get_clock().now().to_msg()  # a fresh image
             pub.publish(msg)
             for _ in range(200):

@@ -130,7 +130,7 @@ class InProcessRun:
         self.callbacks = 0
         self.most_queued = 0  # the most messages one topic got within one instant
         self._queued: Counter[str] = Counter()
-        self._readers = self._subscriptions_by_topic()
+        self.readers = self._subscriptions_by_topic()  # topic -> the run's subscriptions on it
         self.t_ns = 0
         for n in self.nodes:
             self._count(n)
@@ -153,7 +153,7 @@ class InProcessRun:
 
             def publish(msg, _publish=pub.publish, _pub=pub, _topic=pub.topic_name,
                         _stream=stream) -> None:
-                readers = self._readers[_topic]
+                readers = self.readers[_topic]
                 if readers:
                     self.expected += min(readers, _pub.get_subscription_count())
                     self._queued[_topic] += 1
@@ -179,9 +179,9 @@ class InProcessRun:
         arrive). RuntimeError after ``timeout`` seconds, naming a topic."""
         deadline = time.monotonic() + timeout
         while True:
-            missing = [(p.topic_name, p.get_subscription_count(), self._readers[p.topic_name])
+            missing = [(p.topic_name, p.get_subscription_count(), self.readers[p.topic_name])
                        for n in self.nodes for p in n.publishers
-                       if p.get_subscription_count() < self._readers[p.topic_name]]
+                       if p.get_subscription_count() < self.readers[p.topic_name]]
             if not missing:
                 return
             if time.monotonic() > deadline:
@@ -244,7 +244,7 @@ class InProcessRun:
             self.executor.remove_node(n)
             n.destroy_node()
             self.nodes.remove(n)
-        self._readers = self._subscriptions_by_topic()
+        self.readers = self._subscriptions_by_topic()
 
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         """Simulate the scenario; return the log (the same sampling as lockstep)."""

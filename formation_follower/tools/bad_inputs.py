@@ -73,19 +73,7 @@ def bad_camera_info() -> CameraInfo:
 def _cases(node) -> dict[str, tuple[str, Callable[[int], None]]]:
     n = node
 
-    def raw(topic: str) -> Callable:
-        """The callback of the node's (raw) subscription of ``topic``, as rclpy calls it."""
-        return next(s.callback for s in n.subscriptions if s.topic_name.endswith("/" + topic))
-
-    def garbage(i: int) -> bytes:
-        """Bytes that are no PointStamped: a CDR header and a truncated body, or noise."""
-        if i % 2:
-            return b"\x00\x01\x00\x00" + bytes(range(i % 24))
-        return bytes((37 * i + 11 * k) % 256 for k in range(3 + i % 40))
-
     return {
-        "malformed bytes (raw subscription)": ("malformed", lambda i: raw("target_detection")(
-            garbage(i))),
         "NaN in own odometry": ("odometry", lambda i: n._on_odometry(odometry(NOW, math.nan))),
         "Inf in a detection": ("detection", lambda i: n._on_detection(
             detection(NOW, math.inf))),

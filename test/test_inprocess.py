@@ -1,0 +1,106 @@
+"""The ros mode (``nodes/inprocess.py``): the real nodes on rclpy's executor, simulated
+time, against the lockstep simulator bit for bit."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+
+from formation_follower.paths import config_dir
+from formation_follower.sim.lockstep import LockstepSim
+from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.world import build_world
+
+SCENARIO = config_dir() / "scenarios" / "default.yaml"
+
+
+def _run(sets, prepare=None):
+    from formation_follower.nodes.inprocess import InProcessRun
+
+    sc = load_scenario(SCENARIO, sets)
+    run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        if prepare is not None:
+            prepare(run)
+        log = run.run()
+    finally:
+        run.close()
+    return run, log
+
+
+def _assert_same(a, b) -> None:
+    for name in ("positions", "setpoint", "pixel_error", "target_estimate", "alive",
+                 "detected", "target"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert x.tobytes() == y.tobytes(), f"{name}: max diff {np.nanmax(np.abs(x - y))}"
+    assert a.rejected == b.rejected
+
+
+def test_latency_and_kills_match_lockstep_and_no_message_is_lost():
+    """Detection latency and a killed UAV: the same run as lockstep; every message
+    published was taken (the best-effort queues never overflow)."""
+    sets = ["formation.size=4", "duration=2", "faults.latency=0.02",
+            "faults.kill=[{uav: 2, at: 1.0}]"]
+    run, log = _run(sets)
+    ref = LockstepSim(load_scenario(SCENARIO, sets)).run()
+    _assert_same(log, ref)
+    assert run.received == run.expected > 1000
+    assert run.most_queued <= 2  # of the sensor-data depth 5
+    assert not log.alive[-1, 1] and log.alive[-1, 0]
+
+
+def test_rendered_images_through_the_detector_match_the_rendered_lockstep():
+    """camera.render: the camera publishes images, the detector node finds the target in
+    them; the ros mode gives the rendered lockstep's run bit for bit."""
+    from formation_follower.vision.loop import RenderedLockstepSim
+
+    sets = ["formation.size=3", "duration=1.5", "camera.render=true"]
+    _, log = _run(sets)
+    ref = RenderedLockstepSim(load_scenario(SCENARIO, sets)).run()
+    assert log.detected[5:].all()  # the detector sees the target
+    _assert_same(log, ref)
+
+
+def test_a_subscriber_in_another_participant_does_not_change_the_run():
+    """A bag recorder or a Foxglove bridge on the same domain subscribes to the run's
+    topics (reliable, deep enough for a run it does not spin during): it gets every
+    copy; the run neither waits for it nor changes."""
+    import rclpy
+    from nav_msgs.msg import Odometry
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile
+
+    sets = ["formation.size=3", "duration=1"]
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    got = []
+    watcher = rclpy.create_node("watcher", context=ctx)
+    for topic in ("/uav1/odometry", "/target/odometry"):
+        watcher.create_subscription(Odometry, topic, got.append, QoSProfile(depth=1000))
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(watcher)
+    try:
+        def matched(run):  # the run's publishers see the watcher (discovery is DDS's)
+            pubs = [p for n in run.nodes for p in n.publishers
+                    if p.topic_name in ("/uav1/odometry", "/target/odometry")]
+            extra = []
+            for _ in range(1000):
+                extra = [p.get_subscription_count() - run.readers[p.topic_name]
+                         for p in pubs]
+                if min(extra) >= 1:
+                    break
+                ex.spin_once(timeout_sec=0.01)
+            assert min(extra) == 1, f"the watcher not matched: {extra}"
+        _, log = _run(sets, prepare=matched)
+        for _ in range(1000):  # 100 Hz x 1 s of each topic
+            if len(got) >= 200:
+                break
+            ex.spin_once(timeout_sec=0.05)
+    finally:
+        ex.shutdown()
+        watcher.destroy_node()
+        rclpy.shutdown(context=ctx)
+    _assert_same(log, LockstepSim(load_scenario(SCENARIO, sets)).run())
+    assert len(got) == 200, f"the watcher received {len(got)} of 200 odometry messages"
