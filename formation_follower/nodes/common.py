@@ -101,23 +101,22 @@ class FFNode(Node):
 
         self._diag_timer = self.create_timer(period, publish)
 
-    def create_publisher(self, *args, **kwargs):  # noqa: D102 - as Node.create_publisher
+    def _options(self, kwargs: dict, events) -> dict:
+        """``kwargs`` with QoS overrides from parameters and, without ``qos_events``, no
+        event handlers (``events``: the publisher's or the subscription's callbacks)."""
         if self._qos_overrides:
             kwargs.setdefault("qos_overriding_options",
                               QoSOverridingOptions.with_default_policies())
         if not self._qos_events:
-            kwargs.setdefault("event_callbacks",
-                              PublisherEventCallbacks(use_default_callbacks=False))
-        return super().create_publisher(*args, **kwargs)
+            kwargs.setdefault("event_callbacks", events(use_default_callbacks=False))
+        return kwargs
+
+    def create_publisher(self, *args, **kwargs):  # noqa: D102 - as Node.create_publisher
+        return super().create_publisher(*args, **self._options(kwargs, PublisherEventCallbacks))
 
     def create_subscription(self, *args, **kwargs):  # noqa: D102 - as Node.create_subscription
-        if self._qos_overrides:
-            kwargs.setdefault("qos_overriding_options",
-                              QoSOverridingOptions.with_default_policies())
-        if not self._qos_events:
-            kwargs.setdefault("event_callbacks",
-                              SubscriptionEventCallbacks(use_default_callbacks=False))
-        return super().create_subscription(*args, **kwargs)
+        return super().create_subscription(
+            *args, **self._options(kwargs, SubscriptionEventCallbacks))
 
 
 def finite(*values: float) -> bool:
