@@ -32,8 +32,8 @@ def _run(sets, prepare=None):
 def _assert_same(a, b) -> None:
     for name in ("positions", "setpoint", "pixel_error", "target_estimate", "alive",
                  "detected", "target"):
-        x, y = getattr(a, name), getattr(b, name)
-        assert x.tobytes() == y.tobytes(), f"{name}: max diff {np.nanmax(np.abs(x - y))}"
+        # equal to the bit, NaN where the other has NaN (a dead UAV's samples)
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
     assert a.rejected == b.rejected
 
 
