@@ -60,13 +60,10 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import CameraInfo  # noqa: E402
 
-from formation_follower.core.camera import CameraIntrinsics  # noqa: E402
+from formation_follower.core.camera_intrinsics import CameraIntrinsics  # noqa: E402
 from formation_follower.nodes.camera_simulator_node import camera_info_msg  # noqa: E402
-from formation_follower.nodes.cdr import header_stamp  # noqa: E402
 from formation_follower.nodes.common import (  # noqa: E402
-    CAMERA_INFO_QOS,
-    SENSOR_QOS,
-    STATE_QOS,
+    DEFAULT_QOS,
     fill_odometry,
 )
 from formation_follower.nodes.follower_node import FollowerNode  # noqa: E402
@@ -90,14 +87,14 @@ class ProbeNode(Node):
     def __init__(self, duration: float, **kwargs) -> None:
         super().__init__("latency_probe", start_parameter_services=False, **kwargs)
         self.duration = duration
-        self.pub_odom = self.create_publisher(Odometry, "/uav1/odometry", SENSOR_QOS)
+        self.pub_odom = self.create_publisher(Odometry, "/uav1/odometry", DEFAULT_QOS)
         self.pub_det = self.create_publisher(PointStamped, "/uav1/target_detection",
-                                             SENSOR_QOS)
+                                             DEFAULT_QOS)
         self.pub_info = self.create_publisher(CameraInfo, "/uav1/camera_info",
-                                              CAMERA_INFO_QOS)
+                                              DEFAULT_QOS)
         self.refs: list[tuple[int, int]] = []  # (reference stamp ns, received ns)
         self.sent = 0
-        self.create_subscription(PoseStamped, "/uav1/reference", self._on_ref, STATE_QOS)
+        self.create_subscription(PoseStamped, "/uav1/reference", self._on_ref, DEFAULT_QOS)
         self._odom = Odometry()
         self.started: float | None = None
         intr = CameraIntrinsics.thesis_default().undistorted()
@@ -170,7 +167,7 @@ class FollowerProbe:
             t0 = time.time_ns()
             publish(msg)
             if self.current is not None:
-                sec, nanosec = header_stamp(msg)  # the node publishes packed CDR bytes
+                sec, nanosec = msg.header.stamp.sec, msg.header.stamp.nanosec
                 self.current.update(ref=sec * 1_000_000_000 + nanosec, pub=t0,
                                     pub_end=time.time_ns())
         node.pub_ref.publish = pub

@@ -16,7 +16,7 @@ from formation_follower.core.camera_intrinsics import CameraIntrinsics
 from formation_follower.core.camera_mount import CameraMount
 from formation_follower.core.geometry import quat_from_euler
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
-from formation_follower.nodes.common import CAMERA_INFO_QOS, SENSOR_QOS
+from formation_follower.nodes.common import DEFAULT_QOS, SENSOR_QOS
 from formation_follower.nodes.detector_node import DetectorNode
 from formation_follower.paths import config_dir
 from formation_follower.sim.metrics import compute_metrics
@@ -89,13 +89,16 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
                 probe.create_subscription(PoseArray, "/uav1/whycon/markers", got_m.append,
                                           SENSOR_QOS)]
         info = probe.create_publisher(type(camera_info_msg(INTR, "c", 0.0)),
-                                      "/uav1/camera_info", CAMERA_INFO_QOS)
-        pub = probe.create_publisher(Image, "/uav1/image_raw", SENSOR_QOS)
-        info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
-        # camera_info first (latched), and every endpoint matched, then one frame each
-        _spin_until(ex, lambda: (node.pipeline is not None and pub.get_subscription_count()
-                                 and all(s.get_publisher_count() for s in subs)),
-                    "the detector's camera_info and the matching of its topics")
+                                      "/uav1/camera_info", DEFAULT_QOS)
+        pub = probe.create_publisher(Image, "/uav1/image_raw", DEFAULT_QOS)
+
+        def info_and_matches() -> bool:  # camera_info as a camera sends it: again and again
+            info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
+            return bool(node.pipeline is not None and pub.get_subscription_count()
+                        and all(s.get_publisher_count() for s in subs))
+
+        _spin_until(ex, info_and_matches, "the detector's camera_info and the matching of "
+                    "its topics")
         for target in (np.array([4.5, 0.0, 3.0]), np.array([-20.0, 0.0, 3.0])):
             img, _ = _frame(target)
             msg = Image(height=img.shape[0], width=img.shape[1], encoding="mono8",
