@@ -1,4 +1,4 @@
-"""compute_metrics on small hand-built logs with hand-computed values (DESIGN.md section 4)."""
+"""compute_metrics on small hand-built logs with hand-computed values (docs/design.md section 5)."""
 
 import json
 import math

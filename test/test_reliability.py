@@ -64,7 +64,7 @@ def _deviation(gate: float) -> list[float]:
 
 
 def test_one_outlier_pixel_does_not_become_a_setpoint():
-    """Mixing law: a single bad pixel among good ones is gated (DESIGN.md section 5)."""
+    """Mixing law: a single bad pixel among good ones is gated (docs/design.md section 6)."""
     gated, open_gate = _deviation(1.5), _deviation(1e6)
     assert max(gated[:10]) == 0.0 and max(open_gate[:10]) == 0.0
     # the bad pixel (4 m off) moves an ungated setpoint by metres, a gated one by the

@@ -1,4 +1,4 @@
-"""Scenario loading, defaults, --set and validation (DESIGN.md section 3)."""
+"""Scenario loading, defaults, --set and validation (docs/design.md section 4)."""
 
 import json
 import math

@@ -1,7 +1,7 @@
 # Reliability (issue "reliability"): 6 UAVs, the mixing law, uav3 lost at 30 s, 10 % of the
 # detection and neighbour messages lost, 2 % outlier detections, 50 ms detection latency,
 # 2 px noise. The ring closes over the lost UAV (its neighbours take each other).
-# The better-conditioned choices of DESIGN.md section 5 are on: for N >= 5 the printed yaw
+# The better-conditioned choices of docs/design.md section 6 are on: for N >= 5 the printed yaw
 # rule (20)-(22) folds the ring (see docs/results.md).
 duration: 60.0
 seed: 0

@@ -288,7 +288,7 @@ class CameraModel(LensDistortion):
     def ideal_point(self, h: float) -> tuple[float, float, float]:
         """Where the optical axis meets the target plane ``z = -h`` with the UAV level.
 
-        The metric twin of the image centre (DESIGN.md section 5), heading frame, metres.
+        The metric twin of the image centre (docs/design.md section 6), heading frame, metres.
 
         Parameters
         ----------

@@ -235,7 +235,7 @@ class FollowerCore:
         return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
 
     def ideal_offset(self, h: float) -> Vec2 | None:
-        """The ideal relative target position, heading frame (DESIGN.md section 5), metres.
+        """The ideal relative target position, heading frame (docs/design.md section 6), metres.
 
         None when the optical axis never meets the target plane ahead (a camera not
         tilted down, or the plane less than -cz below the UAV).

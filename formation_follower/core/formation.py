@@ -1,7 +1,7 @@
 """Formation geometry: the regular polygon (2.1.1) and the ring (2.1.2).
 
 Thesis sections 2.1.1-2.1.6 and 2.2.2-2.2.7, equations (15)-(22), (24), (28)-(30)
-and (34), with the decisions of DESIGN.md section 5.
+and (34), with the decisions of docs/design.md section 6.
 
 Every 2-D point is an ``(x, y)`` tuple of floats in metres, all in one common
 frame: either the world frame (ENU) or a UAV's relative frame ``r`` (origin at

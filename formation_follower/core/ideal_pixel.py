@@ -10,7 +10,7 @@ collapses onto the target (docs/results.md section 2).
 With ``pixelTarget: formation_centre`` the original law's error is measured from the
 pixel at which a level UAV would see the target when it sits at the circumradius
 straight ahead (the same ideal relative position as the exact and mixing laws use,
-DESIGN.md section 5). ``optical_axis`` keeps the printed principal point.
+docs/design.md section 6). ``optical_axis`` keeps the printed principal point.
 
 Frames: the heading frame ``h`` (x forward, y left, z up; origin at the UAV body
 origin); pixels (u, v) of the raw image, origin top-left. No numpy, no rclpy.

@@ -10,7 +10,7 @@ control tick :meth:`InputBuffer.assemble` builds the
 Neighbours: the buffer knows the ring order of the UAVs around this one
 (``left`` = the nearest live UAV before it, ``right`` the nearest live after it).
 When a neighbour stops publishing for ``delayThreshold`` it is skipped and the
-next one in the ring takes its place: the ring closes (DESIGN.md, issue
+next one in the ring takes its place: the ring closes (docs/design.md, issue
 "reliability").
 """
 

@@ -1,6 +1,6 @@
 """Intersection rule (15)/(24): where a UAV belongs between its two ring neighbours.
 
-Thesis equations (15) and (24) and section 2.2.7, with the fall-backs of DESIGN.md
+Thesis equations (15) and (24) and section 2.2.7, with the fall-backs of docs/design.md
 section 5: the exact intersections of two circles, the single-neighbour point (2.2.7),
 and ``closer_intersection``, which picks the desired position and names the case
 (``INTERSECTION``, ``DISJOINT``, ``SINGLE``, ``NONE``).
@@ -132,7 +132,7 @@ def closer_intersection(
     d_R: float | None,
     own: Sequence[float] | None = None,
 ) -> tuple[Point | None, str]:
-    """Intersection rule (15)/(24) with the fall-backs of DESIGN.md section 5.
+    """Intersection rule (15)/(24) with the fall-backs of docs/design.md section 6.
 
     The one computation of (15) and (24) (circle_intersections gives the candidates).
 

@@ -2,7 +2,7 @@
 
 Used to smooth and predict the target (and neighbour) positions (Table 4 keys
 useTargetKalman / useNeighboursKalman; the thesis leaves the filter undescribed)
-and to gate outlier detections (DESIGN.md section 5).
+and to gate outlier detections (docs/design.md section 6).
 
 State: position p and velocity v, ``dim`` components each, in whatever frame the
 measurements are given (normally the world frame, metres and m/s). Model::

@@ -7,7 +7,7 @@ from the same table. Keys the thesis prints but whose meaning it never gives
 (``samplingTime``, ``partialMoveRatio``, ...) are accepted and reported as
 having no effect. Unknown keys are warned about and never used.
 
-Where the text and the files disagree (DESIGN.md section 5), the defaults are
+Where the text and the files disagree (docs/design.md section 6), the defaults are
 the text's: ``defaultDistance`` 6 m (files: 10), camera offset (36)
 ``cx, cz = 0.211, -0.05`` (files: 0.22, -0.07), ``tau_a`` 5 (text: 20; the
 files, which ran, say 5).

@@ -1,6 +1,6 @@
 """Formation shape verification (16)-(19), (29)-(30), (34) and its hysteresis.
 
-Thesis 2.2.5 and 2.2.6, with DESIGN.md section 5: the signed distance errors zeta_L,
+Thesis 2.2.5 and 2.2.6, with docs/design.md section 6: the signed distance errors zeta_L,
 zeta_R of a UAV to its ring neighbours (metres, positive: too far), the decision whether
 the shape is bad (the ``'original'`` rule (18)/(19) or the ``'naive'`` rule (34), Table 4
 key intersectionRule), and ``ShapeHysteresis``, which keeps following the intersection

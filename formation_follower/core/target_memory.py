@@ -1,6 +1,6 @@
 """What a follower remembers of the target: the jump gate, the Kalman filter, the last estimate.
 
-Thesis 2.3 and DESIGN.md section 5: a single bad pixel must not become a bad setpoint,
+Thesis 2.3 and docs/design.md section 6: a single bad pixel must not become a bad setpoint,
 so an estimate implausibly far from the last accepted one is rejected (at most
 ``maxOutlierRun`` times in a row); with ``useTargetKalman`` the accepted estimates are
 smoothed by a constant-velocity Kalman filter. Positions are world frame (ENU), metres;

@@ -17,7 +17,7 @@ def magnitude(e1: float, e2: float, sigma_inv: tuple[float, float, float, float]
     e1, e2 : float
         The error vector. Original law: the centred pixel error (horizontal, vertical),
         pixels. Exact law: the target's offset (forward, left) in the heading frame,
-        millimetres (DESIGN.md section 5).
+        millimetres (docs/design.md section 6).
     sigma_inv : tuple of 4 floats
         Sigma_m^-1 as (i11, i12, i21, i22), in 1/px^2 or 1/mm^2.
 
@@ -39,7 +39,7 @@ def _sgn(x: float) -> float:
 def sign_rule(ex: float, ey: float, m: float, cyaw: float = 0.0) -> tuple[float, float]:
     """Thrust direction of the original law, (3)-(4), or (5)-(6) for a camera yawed by ``cyaw``.
 
-    DESIGN.md section 5: the UAV moves so that the target goes towards the principal
+    docs/design.md section 6: the UAV moves so that the target goes towards the principal
     point: target above it (ey < 0, image v points down) -> forward; right of it
     (ex > 0) -> to the right (body y points left).
 

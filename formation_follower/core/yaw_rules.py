@@ -1,6 +1,6 @@
 """Yaw rules: the printed rule (20)-(22), its alternatives, and the damped heading change.
 
-Thesis (20)-(22) and 2.2.5, with DESIGN.md section 5: the heading of a UAV towards
+Thesis (20)-(22) and 2.2.5, with docs/design.md section 6: the heading of a UAV towards
 the midpoint of its neighbours ((20)-(22), poorly conditioned for N >= 5), towards the
 formation centre (perpendicular to the neighbours' chord) or towards a point, and the
 heading change gamma * wrap(psi - omega) handed to the MPC (yawDifferenceConstant).
@@ -34,7 +34,7 @@ def yaw_neighbours_midpoint(
 ) -> float | None:
     """Printed yaw rule (20)-(22): face the midpoint of the neighbours.
 
-    Poorly conditioned for N >= 5 (DESIGN.md section 5): the midpoint is only
+    Poorly conditioned for N >= 5 (docs/design.md section 6): the midpoint is only
     R (1 - cos(2 pi / N)) away, so a sideways slip swings the heading.
 
     Parameters

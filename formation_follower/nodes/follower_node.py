@@ -51,7 +51,7 @@ from .common import (
 
 
 class FollowerNode(FFNode):
-    """The follower of one UAV (DESIGN.md section 2).
+    """The follower of one UAV (docs/design.md section 2).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Run logs and the metrics of DESIGN.md section 4, shared by every simulation mode.
+"""Run logs and the metrics of docs/design.md section 5, shared by every simulation mode.
 
 Every mode (lockstep, ros, multiprocess) fills one :class:`RunLog` sampled at the
 25 Hz control ticks and calls :func:`compute_metrics`; :func:`write_metrics` writes
@@ -33,7 +33,7 @@ __all__ = [
 #: Control tick rate of the followers, Hz.
 CONTROL_RATE = 25.0
 
-#: The keys of ``metrics.json`` (DESIGN.md section 4), in order.
+#: The keys of ``metrics.json`` (docs/design.md section 5), in order.
 METRIC_KEYS = (
     "target_visible_any",
     "target_visible_all",
@@ -225,7 +225,7 @@ def _longest_run(mask: np.ndarray) -> int:
 
 
 def compute_metrics(log: RunLog, window: tuple[float, float] | None = None) -> dict[str, Any]:
-    """The metrics of DESIGN.md section 4 from a run log.
+    """The metrics of docs/design.md section 5 from a run log.
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Plots of a run (DESIGN.md section 4): what ``formation-sim`` writes next to ``metrics.json``.
+"""Plots of a run (docs/design.md section 5): what ``formation-sim`` writes beside metrics.json.
 
 :func:`write_plots` draws a :class:`~formation_follower.sim.metrics.RunLog` into four
 PNG files:

@@ -1,4 +1,4 @@
-"""The scenario file of DESIGN.md section 3: loading, defaults, ``--set``, validation.
+"""The scenario file of docs/design.md section 4: loading, defaults, ``--set``, validation.
 
 A scenario is a YAML file read by ``formation-sim``::
 
@@ -71,7 +71,7 @@ __all__ = ["Scenario", "initial_formation", "load_scenario"]
 
 @dataclass
 class Scenario:
-    """A validated scenario (DESIGN.md section 3).
+    """A validated scenario (docs/design.md section 4).
 
     Attributes
     ----------

@@ -6,7 +6,7 @@ The value is parsed as YAML (:func:`~formation_follower.sim.scenario_yaml.parse_
 the dotted key walks (and creates) nested mappings. Errors are one-line
 :class:`~formation_follower.sim.scenario_checks.ScenarioError` s naming the key.
 
-Units and frames are those of the key that is set (see DESIGN.md section 3).
+Units and frames are those of the key that is set (see docs/design.md section 4).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The sections of a scenario file (DESIGN.md section 3) and their defaults.
+"""The sections of a scenario file (docs/design.md section 4) and their defaults.
 
 One dataclass per block of the file: :class:`FormationSpec`, :class:`TargetSpec`,
 :class:`TerrainSpec`, :class:`FollowerSpec`, :class:`CameraSpec` and

@@ -1,6 +1,6 @@
 """Validation of a raw scenario mapping (as read from YAML) into the scenario's sections.
 
-:class:`_Validator` checks every key of DESIGN.md section 3 and fills in the defaults:
+:class:`_Validator` checks every key of docs/design.md section 4 and fills in the defaults:
 it returns the validated sections, the keyword arguments of
 :class:`~formation_follower.sim.scenario.Scenario` (built by
 :meth:`Scenario.from_dict <formation_follower.sim.scenario.Scenario.from_dict>`); a

@@ -8,7 +8,7 @@ The scalar methods (``height``, ``gradient``) take and return plain floats: the
 camera simulator and the lockstep loop call them at every tick. ``heights`` is the
 vectorised form for plots and tests.
 
-The scenario's ``terrain:`` block (DESIGN.md section 3) is turned into a model by
+The scenario's ``terrain:`` block (docs/design.md section 4) is turned into a model by
 :func:`make_terrain`. The parameters of a type may be given as flat keys or nested
 under the type's name; both forms mean the same::
 

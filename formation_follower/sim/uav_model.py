@@ -9,7 +9,7 @@ limit.
 
 ``RelativeReferenceTracker`` turns the follower's relative setpoints (thesis 2.2.3,
 option 3) into goals: the UAV's position when the reference arrives plus the offset,
-never the last goal plus the offset (DESIGN.md section 5), held until the next reference;
+never the last goal plus the offset (docs/design.md section 6), held until the next reference;
 a reference older than the timeout means hover where the UAV was when it went stale.
 
 Speed per metre of offset (``speed_per_metre``: the reference re-sent every 0.04 s with
@@ -283,7 +283,7 @@ class PointMassUAV:
 
 
 class RelativeReferenceTracker:
-    """Goals from relative setpoints (thesis 2.2.3, option 3; DESIGN.md section 5).
+    """Goals from relative setpoints (thesis 2.2.3, option 3; docs/design.md section 6).
 
     Parameters
     ----------

@@ -18,7 +18,7 @@ from .scenario import Scenario, initial_formation
 from .target_path import TargetPath, target_position
 from .terrain import Terrain
 
-# Rates of the stand-ins (DESIGN.md section 2).
+# Rates of the stand-ins (docs/design.md section 2).
 MPC_RATE = 100.0  # Hz, the tracker loop and its odometry
 TARGET_RATE = 50.0  # Hz, /target/odometry
 CAMERA_INFO_PERIOD = 1.0  # s

@@ -1,6 +1,6 @@
 """``formation-sim SCENARIO.yaml --out DIR [--mode lockstep|ros|multiprocess] [--set k=v]...``
 
-Runs a scenario (DESIGN.md sections 3-4) and writes ``DIR/metrics.json``, the plots
+Runs a scenario (docs/design.md sections 4-5) and writes ``DIR/metrics.json``, the plots
 (``trajectories.png``, ``setpoints.png``, ``neighbour_distances.png``,
 ``pixel_error.png``), ``DIR/log.npz`` (the sampled run) and, in the ROS modes,
 ``DIR/run.mcap`` (a rosbag2 MCAP bag; ``DIR/run/`` is the same bag as a rosbag2
@@ -107,7 +107,7 @@ def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-sim``."""
     ap = argparse.ArgumentParser(prog="formation-sim", description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", help="scenario YAML (DESIGN.md section 3)")
+    ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--mode", default="lockstep", choices=MODES)
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",

@@ -3,7 +3,7 @@
 ``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]
 [--only LIST [--member-timeout S]]``
 
-The multi-process mode of DESIGN.md section 4 (``formation-sim --mode multiprocess``
+The multi-process mode of docs/design.md section 5 (``formation-sim --mode multiprocess``
 calls :func:`run_multiprocess` too). It
 
 1. writes ``DIR/params/uav<i>.yaml`` (ROS 2 form, ``/**: ros__parameters:``, the keys of
@@ -109,7 +109,7 @@ def main(argv: list[str] | None = None) -> int:
     from ..sim.world import build_world
 
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", help="scenario YAML (DESIGN.md section 3)")
+    ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                     help="dotted scenario key, e.g. formation.size=6 (repeatable)")

@@ -105,7 +105,7 @@ def sweep(scenario: str | Path, out_dir: str | Path, grid: Sequence[str],
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-sweep``."""
     ap = argparse.ArgumentParser(prog="formation-sweep", description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", help="scenario YAML (DESIGN.md section 3)")
+    ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
                     help="dotted scenario key and its values (repeatable: cross product)")

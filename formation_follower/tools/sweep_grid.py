@@ -9,7 +9,7 @@ is refused with one :class:`GridError` line naming the key and the value.
 Each run is keyed by :func:`run_key`, a hash of its resolved scenario (canonical JSON,
 the follower parameters as resolved rather than the file they came from) and its mode:
 two spellings of the same run share a key, so a finished run is found again on a
-rerun. Units are those of the scenario keys (DESIGN.md section 3).
+rerun. Units are those of the scenario keys (docs/design.md section 4).
 """
 
 from __future__ import annotations

@@ -10,7 +10,7 @@
 - ``DIR/<metric>.png``: the metric (mean over seeds) against the first grid key, one
   line per value of the second (per law with a single grid key).
 
-Units are those of the metrics (DESIGN.md section 4): metres, pixels, seconds.
+Units are those of the metrics (docs/design.md section 5): metres, pixels, seconds.
 """
 
 from __future__ import annotations
