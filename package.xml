@@ -29,6 +29,10 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-pandas</exec_depend>
+  <exec_depend>python3-dask-pip</exec_depend>
+  <exec_depend>python3-distributed-pip</exec_depend>
+  <exec_depend>python3-pyarrow-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>

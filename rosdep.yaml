@@ -10,3 +10,24 @@ python3-rosbags-pip:
   ubuntu:
     pip:
       packages: [rosbags]
+python3-dask-pip:
+  debian:
+    pip:
+      packages: [dask]
+  ubuntu:
+    pip:
+      packages: [dask]
+python3-distributed-pip:
+  debian:
+    pip:
+      packages: [distributed]
+  ubuntu:
+    pip:
+      packages: [distributed]
+python3-pyarrow-pip:
+  debian:
+    pip:
+      packages: [pyarrow]
+  ubuntu:
+    pip:
+      packages: [pyarrow]

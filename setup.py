@@ -40,6 +40,11 @@ REQUIRES = [
     "ros-jazzy-rclpy>=7.1.6,<7.2",
     "ros-jazzy-common-interfaces>=5.3.6,<5.4",
     "ros-jazzy-rmw-fastrtps-cpp>=8.4.3,<8.5",
+    # formation-sweep: the Dask engine and its tables (csv, parquet)
+    "dask>=2026.8,<2027",
+    "distributed>=2026.8,<2027",
+    "pandas>=2.2,<4",
+    "pyarrow>=15,<27",
 ]
 
 setup(

@@ -45,14 +45,18 @@ KEYS: dict[str, tuple[str, str | None]] = {
     "yaml": ("python3-yaml", "PyYAML"),
     "matplotlib": ("python3-matplotlib", "matplotlib"),
     "rosbags": ("python3-rosbags-pip", "rosbags"),
+    "pandas": ("python3-pandas", "pandas"),
+    "dask": ("python3-dask-pip", "dask"),
+    "distributed": ("python3-distributed-pip", "distributed"),
     "pytest": ("python3-pytest", None),
     "hypothesis": ("python3-hypothesis", None),
     "packaging": ("python3-packaging", None),
 }
 #: Keys of package.xml that no import names, with the reason they are there.
 INDIRECT = {
-    "builtin_interfaces": "Time, packed by hand in nodes/cdr_layout.py",
-    "std_msgs": "Header, packed by hand in nodes/cdr_layout.py",
+    "python3-pyarrow-pip": "pandas' parquet engine for formation-sweep's runs.parquet",
+    "builtin_interfaces": "Time: the stamps of every message header the nodes fill",
+    "std_msgs": "Header: of every stamped message the nodes publish",
 }
 #: The ROS 2 wheels (setup.py REQUIRES) that bring the ROS packages of KEYS to pip users.
 ROS_WHEELS = {"ros-jazzy-rclpy", "ros-jazzy-common-interfaces", "ros-jazzy-rmw-fastrtps-cpp"}
