@@ -77,17 +77,22 @@ def test_single_uav_follows_without_neighbours():
 
 @pytest.mark.parametrize("law", LAWS)
 def test_ros_nodes_follow_and_match_lockstep(law):
-    """The real nodes on one SingleThreadedExecutor, simulated time, one process."""
+    """The real nodes on one SingleThreadedExecutor, simulated time, one process: the
+    first 20 s of the thesis run give the lockstep's trajectories (RMS below 1e-9 m)."""
     from formation_follower.nodes.inprocess import InProcessRun
 
-    sc = thesis_scenario(law)
+    sc = thesis_scenario(law, "duration=20")
     run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
         ros = run.run()
     finally:
         run.close()
-    check_follows(ros)
+    m = compute_metrics(ros)
+    assert m["target_visible_any"] >= 0.95, m
+    assert m["min_separation"] >= 3.0, m
     lock = LockstepSim(sc).run()
+    assert ros.positions.shape == lock.positions.shape, (ros.positions.shape,
+                                                         lock.positions.shape)
     d = np.linalg.norm(ros.positions - lock.positions, axis=2)
     rms = math.sqrt(float(np.nanmean(d**2)))
-    assert rms <= 0.1, rms
+    assert rms <= 1e-9, f"ros mode against lockstep: RMS {rms:.3e} m, expected <= 1e-9"
