@@ -13,9 +13,10 @@ Pixels ``(u, v)`` are raw-image pixels, origin top-left, u right, v down.
 
 Layout: ``CameraIntrinsics`` (57)-(58) is in ``core.camera_intrinsics``, ``CameraMount``
 (36) and ``R_C_CV`` (37) in ``core.camera_mount``, and the lens distortion and
-undistortion (``CameraModel.distort_pixels``, ``CameraModel.undistort_pixels``) in
+undistortion (``CameraModel.distort_point``, ``CameraModel.undistort_pixels``) in
 ``core.camera_distortion``; this module holds ``CameraModel``, its projection and
-reprojection.
+reprojection. The projection is computed once, in plain floats, by ``pinhole_pixel``;
+``project`` (arrays) and ``project_point`` (the camera simulator) are built on it.
 """
 
 from __future__ import annotations
@@ -46,7 +47,7 @@ class CameraModel(LensDistortion):
     """
 
     def __init__(self, intrinsics: CameraIntrinsics, mount: CameraMount) -> None:
-        self.intrinsics = intrinsics
+        super().__init__(intrinsics)
         self.mount = mount
         K = intrinsics.K
         self._R_bc = mount.R_bc
@@ -62,11 +63,8 @@ class CameraModel(LensDistortion):
         self._K_inv = K_inv
         # the optical axis in the body frame, R_bc R_C_CV e_z (for ideal_point)
         self._axis = tuple(float(c) for c in self._R_b_cv[:, 2])
-        # project_point: N = P R_cv_b (x_b - t_bc) of (38), P = K R_b_cv^T as floats
+        # pinhole_pixel: K R_cv_b, the body-frame part of the projection, as floats
         self._P_body = tuple(tuple(float(x) for x in row) for row in K @ self._R_b_cv.T)
-        self._has_distortion = intrinsics.has_distortion
-        self._fxy_cxy = (intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy)
-        self._D = tuple(float(c) for c in intrinsics.D)
 
     # ------------------------------------------------------------------ projection
 
@@ -93,9 +91,56 @@ class CameraModel(LensDistortion):
             raise ValueError(f"camera pose: p_uav={p_uav.tolist()} must be 3 finite numbers")
         if R_wb.shape != (3, 3) or not np.all(np.isfinite(R_wb)):
             raise ValueError(f"camera pose: R_wb shape {R_wb.shape} must be a finite (3, 3)")
-        p_c = p_uav + R_wb @ self._t_bc  # (38) T_UAV^W R_UAV^W T_camera^UAV
-        R_w_cv = R_wb @ self._R_b_cv  # (38) R_UAV^W R_camera^UAV R_zCV R_xCV
+        p_c = p_uav + R_wb @ self._t_bc  # T_UAV^W R_UAV^W T_camera^UAV
+        R_w_cv = R_wb @ self._R_b_cv  # R_UAV^W R_camera^UAV R_zCV R_xCV
         return p_c, R_w_cv
+
+    def pinhole_pixel(
+        self,
+        X_w: Sequence[float],
+        p_uav: Sequence[float],
+        R_wb: Sequence[Sequence[float]],
+    ) -> tuple[float, float] | None:
+        """Ideal pinhole pixel of one world point (thesis (38)-(39)), in plain floats.
+
+        The one implementation of the projection: ``project`` maps it over points and
+        ``project_point`` (the camera simulator, every frame of every UAV) adds the lens
+        distortion and the image bounds. Plain floats because a 3-vector in numpy costs
+        more than its arithmetic.
+
+        Parameters
+        ----------
+        X_w : (float, float, float)
+            The point in the world frame, metres.
+        p_uav : (float, float, float)
+            UAV body origin in the world, metres.
+        R_wb : 3 rows of 3 floats
+            Rotation body -> world (see ``geometry.quat_to_rows``).
+
+        Returns
+        -------
+        (u, v) or None
+            Pixel of the undistorted pinhole K (u right, v down, origin top-left), any
+            value, also outside the image; None when the point is not in front of the
+            optical centre (depth N3 <= 0).
+        """
+        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_wb
+        dx, dy, dz = X_w[0] - p_uav[0], X_w[1] - p_uav[1], X_w[2] - p_uav[2]
+        tx, ty, tz = self._t
+        # body frame, relative to the optical centre: R_wb^T (X_w - p_uav) - t_bc
+        bx = r00 * dx + r10 * dy + r20 * dz - tx
+        by = r01 * dx + r11 * dy + r21 * dz - ty
+        bz = r02 * dx + r12 * dy + r22 * dz - tz
+        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = self._P_body
+        # (38) N = P R_cv_b (R_bw (x_w - p_uav) - t_bc), grouped as (K R_cv_b) x_b
+        n1, n2, n3 = (
+            p00 * bx + p01 * by + p02 * bz,
+            p10 * bx + p11 * by + p12 * bz,
+            p20 * bx + p21 * by + p22 * bz,
+        )
+        if not n3 > 0.0:
+            return None  # behind the camera
+        return n1 / n3, n2 / n3  # (39) u = N1/N3, v = N2/N3
 
     def project(
         self,
@@ -104,7 +149,7 @@ class CameraModel(LensDistortion):
         R_wb: np.ndarray,
         distort: bool = True,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """Project world points into the image (thesis (35)-(39)).
+        """``pinhole_pixel`` (and ``distort_point``) of each point (tests, benchmarks).
 
         Parameters
         ----------
@@ -116,7 +161,7 @@ class CameraModel(LensDistortion):
             Rotation body -> world (full attitude).
         distort : bool
             Apply the lens distortion D (raw-image pixels, as cv2.projectPoints);
-            False gives the ideal pinhole pixels of (39).
+            False gives the ideal pinhole pixels.
 
         Returns
         -------
@@ -128,16 +173,20 @@ class CameraModel(LensDistortion):
         X_w = np.atleast_2d(np.asarray(X_w, dtype=float))
         if X_w.ndim != 2 or X_w.shape[1] != 3:
             raise ValueError(f"project: X_w shape {X_w.shape} must be (3,) or (n, 3)")
-        p_c, R_w_cv = self.camera_pose(p_uav, R_wb)
-        # (38) optical-frame coordinates: R_cv_w (x_w - p_c)
-        X_cv = (X_w - p_c) @ R_w_cv
-        N = X_cv @ self.intrinsics.K.T  # (38) N = P X_cv
-        N3 = N[:, 2]
-        in_front = N3 > 0.0
+        p_uav = np.asarray(p_uav, dtype=float)
+        R_wb = np.asarray(R_wb, dtype=float)
+        if p_uav.shape != (3,) or not np.all(np.isfinite(p_uav)):
+            raise ValueError(f"project: p_uav={p_uav.tolist()} must be 3 finite numbers")
+        if R_wb.shape != (3, 3) or not np.all(np.isfinite(R_wb)):
+            raise ValueError(f"project: R_wb shape {R_wb.shape} must be a finite (3, 3)")
+        p, R = p_uav.tolist(), R_wb.tolist()
         uv = np.full((X_w.shape[0], 2), np.nan)
-        uv[in_front] = N[in_front, :2] / N3[in_front, None]  # (39) u = N1/N3, v = N2/N3
-        if distort and self.intrinsics.has_distortion:
-            uv[in_front] = self.distort_pixels(uv[in_front])
+        in_front = np.zeros(X_w.shape[0], dtype=bool)
+        for k, X in enumerate(X_w.tolist()):
+            px = self.pinhole_pixel(X, p, R)
+            if px is not None:
+                uv[k] = self.distort_point(*px) if distort else px
+                in_front[k] = True
         return uv, in_front
 
     def project_point(
@@ -147,7 +196,7 @@ class CameraModel(LensDistortion):
         R_wb: Sequence[Sequence[float]],
         distort: bool = True,
     ) -> tuple[float, float] | None:
-        """``project`` and ``in_image`` of one point in plain floats (the camera simulator).
+        """The pixel of one point as the camera sees it: ``project`` and ``in_image``.
 
         Parameters
         ----------
@@ -164,34 +213,13 @@ class CameraModel(LensDistortion):
         -------
         (u, v) or None
             The pixel when the point is in front of the camera and strictly inside the
-            image, else None. The same equations (38)-(39) as ``project``, grouped as
-            ``N = K R_cv_b (R_bw (X_w - p_uav) - t_bc)``: the numbers agree with it to
-            rounding (1e-12 px).
+            image, else None.
         """
-        (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R_wb
-        dx, dy, dz = X_w[0] - p_uav[0], X_w[1] - p_uav[1], X_w[2] - p_uav[2]
-        tx, ty, tz = self._t
-        # body frame, relative to the optical centre: R_wb^T (X_w - p_uav) - t_bc (38)
-        bx = r00 * dx + r10 * dy + r20 * dz - tx
-        by = r01 * dx + r11 * dy + r21 * dz - ty
-        bz = r02 * dx + r12 * dy + r22 * dz - tz
-        (p00, p01, p02), (p10, p11, p12), (p20, p21, p22) = self._P_body
-        n3 = p20 * bx + p21 * by + p22 * bz
-        if not n3 > 0.0:
-            return None  # behind the camera
-        u = (p00 * bx + p01 * by + p02 * bz) / n3  # (39)
-        v = (p10 * bx + p11 * by + p12 * bz) / n3
+        uv = self.pinhole_pixel(X_w, p_uav, R_wb)
+        if uv is None:
+            return None
+        u, v = self.distort_point(*uv) if distort else uv
         ins = self.intrinsics
-        if distort and self._has_distortion:
-            fx, fy, cx, cy = self._fxy_cxy
-            k1, k2, p1, p2, k3 = self._D
-            x = (u - cx) / fx
-            y = (v - cy) / fy
-            r2 = x * x + y * y
-            radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-            xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-            yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-            u, v = fx * xd + cx, fy * yd + cy
         if 0.0 <= u < ins.width and 0.0 <= v < ins.height:
             return u, v
         return None

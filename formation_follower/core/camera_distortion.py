@@ -2,12 +2,13 @@
 
 Thesis 4.4: the raw image of the calibrated camera is distorted by the plumb_bob model
 ``D = (k1, k2, p1, p2, k3)`` of (58) about the pinhole ``K`` of (57).
-``LensDistortion.distort_pixels`` maps ideal pinhole pixels to raw-image pixels,
+``LensDistortion.distort_point`` maps an ideal pinhole pixel to a raw-image pixel (the one
+implementation of the model; ``distort_pixels`` maps it over an array),
 ``LensDistortion.undistort_pixels`` maps raw pixels back (``cv2.undistortPoints`` with
 ``P = K``, iterated to convergence). Pixels ``(u, v)``: origin top-left, u right, v down.
 
-``LensDistortion`` is a base class of ``core.camera.CameraModel`` (it reads the
-model's ``intrinsics``), so these are methods of the camera model, with no extra call.
+``LensDistortion`` is a base class of ``core.camera.CameraModel`` (built from the model's
+``intrinsics``), so these are methods of the camera model, with no extra call.
 OpenCV is imported only by ``undistort_pixels``: importing the core needs no cv2.
 """
 
@@ -23,16 +24,52 @@ __all__ = ["LensDistortion"]
 class LensDistortion:
     """The distortion methods of ``CameraModel`` (they use its ``intrinsics`` only).
 
-    Attributes
+    Parameters
     ----------
     intrinsics : CameraIntrinsics
-        Image size, K, D (set by the subclass).
+        Image size, K, D.
     """
 
-    intrinsics: CameraIntrinsics
+    def __init__(self, intrinsics: CameraIntrinsics) -> None:
+        self.intrinsics = intrinsics
+        # K and D as plain floats: ``distort_point`` runs at every camera frame of every
+        # UAV, where numpy scalars would cost more than the arithmetic
+        self._lens = (
+            (intrinsics.fx, intrinsics.fy, intrinsics.cx, intrinsics.cy,
+             *(float(c) for c in intrinsics.D))
+            if intrinsics.has_distortion
+            else None
+        )
+
+    def distort_point(self, u: float, v: float) -> tuple[float, float]:
+        """Apply the lens distortion D to one ideal (pinhole) pixel, as cv2.projectPoints.
+
+        The plumb_bob model of OpenCV with ``D = (k1, k2, p1, p2, k3)`` of the calibration
+        (thesis 4.4) about the pinhole K.
+
+        Parameters
+        ----------
+        u, v : float
+            Ideal pixel of the undistorted pinhole K, pixels.
+
+        Returns
+        -------
+        (float, float)
+            Distorted (raw-image) pixel; ``(u, v)`` unchanged when D is all zero.
+        """
+        if self._lens is None:
+            return u, v
+        fx, fy, cx, cy, k1, k2, p1, p2, k3 = self._lens
+        x = (u - cx) / fx
+        y = (v - cy) / fy
+        r2 = x * x + y * y
+        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
+        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
+        return fx * xd + cx, fy * yd + cy
 
     def distort_pixels(self, uv: np.ndarray) -> np.ndarray:
-        """Apply the lens distortion D to ideal (pinhole) pixels, as cv2.projectPoints does.
+        """``distort_point`` of each ideal pixel (tests and benchmarks).
 
         Parameters
         ----------
@@ -47,17 +84,8 @@ class LensDistortion:
         uv = np.atleast_2d(np.asarray(uv, dtype=float))
         if uv.ndim != 2 or uv.shape[1] != 2:
             raise ValueError(f"distort_pixels: uv shape {uv.shape} must be (n, 2)")
-        ins = self.intrinsics
-        if not ins.has_distortion:
-            return uv.copy()
-        k1, k2, p1, p2, k3 = (float(c) for c in ins.D)
-        x = (uv[:, 0] - ins.cx) / ins.fx
-        y = (uv[:, 1] - ins.cy) / ins.fy
-        r2 = x * x + y * y
-        radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x)
-        yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
-        return np.column_stack((ins.fx * xd + ins.cx, ins.fy * yd + ins.cy))
+        out = [self.distort_point(float(u), float(v)) for u, v in uv]
+        return np.array(out, dtype=float).reshape(-1, 2)
 
     def undistort_pixels(
         self, uv: np.ndarray, max_iter: int = 100, eps_px: float = 1e-9
