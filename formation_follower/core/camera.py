@@ -35,6 +35,17 @@ from .camera_mount import R_C_CV, CameraMount
 __all__ = ["CameraModel"]
 
 
+def _checked_pose(p_uav: object, R_wb: object, what: str) -> tuple[np.ndarray, np.ndarray]:
+    """``p_uav`` (3,) and ``R_wb`` (3, 3) as finite float arrays, else a ValueError."""
+    p_uav = np.asarray(p_uav, dtype=float)
+    R_wb = np.asarray(R_wb, dtype=float)
+    if p_uav.shape != (3,) or not np.all(np.isfinite(p_uav)):
+        raise ValueError(f"{what}: p_uav={p_uav.tolist()} must be 3 finite numbers")
+    if R_wb.shape != (3, 3) or not np.all(np.isfinite(R_wb)):
+        raise ValueError(f"{what}: R_wb shape {R_wb.shape} must be a finite (3, 3)")
+    return p_uav, R_wb
+
+
 class CameraModel(LensDistortion):
     """A calibrated camera mounted on a UAV.
 
@@ -85,12 +96,7 @@ class CameraModel(LensDistortion):
         R_w_cv : numpy.ndarray, shape (3, 3)
             Rotation optical frame -> world.
         """
-        p_uav = np.asarray(p_uav, dtype=float)
-        R_wb = np.asarray(R_wb, dtype=float)
-        if p_uav.shape != (3,) or not np.all(np.isfinite(p_uav)):
-            raise ValueError(f"camera pose: p_uav={p_uav.tolist()} must be 3 finite numbers")
-        if R_wb.shape != (3, 3) or not np.all(np.isfinite(R_wb)):
-            raise ValueError(f"camera pose: R_wb shape {R_wb.shape} must be a finite (3, 3)")
+        p_uav, R_wb = _checked_pose(p_uav, R_wb, "camera pose")
         p_c = p_uav + R_wb @ self._t_bc  # T_UAV^W R_UAV^W T_camera^UAV
         R_w_cv = R_wb @ self._R_b_cv  # R_UAV^W R_camera^UAV R_zCV R_xCV
         return p_c, R_w_cv
@@ -173,12 +179,7 @@ class CameraModel(LensDistortion):
         X_w = np.atleast_2d(np.asarray(X_w, dtype=float))
         if X_w.ndim != 2 or X_w.shape[1] != 3:
             raise ValueError(f"project: X_w shape {X_w.shape} must be (3,) or (n, 3)")
-        p_uav = np.asarray(p_uav, dtype=float)
-        R_wb = np.asarray(R_wb, dtype=float)
-        if p_uav.shape != (3,) or not np.all(np.isfinite(p_uav)):
-            raise ValueError(f"project: p_uav={p_uav.tolist()} must be 3 finite numbers")
-        if R_wb.shape != (3, 3) or not np.all(np.isfinite(R_wb)):
-            raise ValueError(f"project: R_wb shape {R_wb.shape} must be a finite (3, 3)")
+        p_uav, R_wb = _checked_pose(p_uav, R_wb, "project")
         p, R = p_uav.tolist(), R_wb.tolist()
         uv = np.full((X_w.shape[0], 2), np.nan)
         in_front = np.zeros(X_w.shape[0], dtype=bool)
@@ -200,12 +201,9 @@ class CameraModel(LensDistortion):
 
         Parameters
         ----------
-        X_w : (float, float, float)
-            The point in the world frame, metres.
-        p_uav : (float, float, float)
-            UAV body origin in the world, metres.
-        R_wb : 3 rows of 3 floats
-            Rotation body -> world (see ``geometry.quat_to_rows``).
+        X_w, p_uav, R_wb
+            World point (metres), UAV body origin (metres), rotation body -> world, as
+            in ``pinhole_pixel``.
         distort : bool
             Apply the lens distortion D (raw-image pixels).
 
