@@ -94,6 +94,9 @@ class LockstepSim:
             # the same seeds as the ROS nodes get (world.node_parameters)
             cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
                                   np.random.default_rng(scenario.seed * 1000 + u.index))
+            # the calibration the camera node's camera_info carries: without the lens
+            # distortion when the simulated pixels are not distorted
+            core.set_camera(w.intrinsics if cfg.distort else w.intrinsics.undistorted())
             self.agents.append(Agent(
                 index=u.index, name=u.name,
                 tracker=TrackerLoop(PointMassUAV(w.constraints), u.start, w.terrain,
