@@ -156,6 +156,8 @@ class RenderedLockstepSim(LockstepSim):
             self.pipelines[a.index] = DetectorPipeline(
                 ins.K, ins.D if cfg.distort else np.zeros(5), ins.width, ins.height,
                 cfg.pattern, cam.mount.pitch)
+            # the calibration of the rendering camera's camera_info
+            a.core.set_camera(ins if cfg.distort else ins.undistorted())
         self.frames = 0
 
     def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
