@@ -77,8 +77,8 @@ def _stats(ns: list[int]) -> dict[str, float]:
             "mean_us": statistics.fmean(us), "n": len(us)}
 
 
-def bench_step(law: str, steps: int, warmup: int) -> dict[str, float]:
-    core = FollowerCore(load_params_file(CONFIG / f"{law}.yaml"))
+def bench_step(law: str, steps: int, warmup: int, prefix: str = "") -> dict[str, float]:
+    core = FollowerCore(load_params_file(CONFIG / f"{prefix}{law}.yaml"))
     ticks = _inputs(97)
     t = 0.0
     samples: list[int] = []
@@ -197,10 +197,15 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument("--write", action="store_true",
                         help="put the table into docs/results.md (section 9)")
+    parser.add_argument("--files", choices=("shipped", "thesis"), default="shipped",
+                        help="config/<law>.yaml (the safe defaults, with their extensions) "
+                             "or config/thesis_<law>.yaml (the laws as printed: the same "
+                             "parameters as older trees' <law>.yaml)")
     args = parser.parse_args(argv)
+    prefix = "thesis_" if args.files == "thesis" else ""
     load0 = os.getloadavg()
     results: dict[str, dict] = {f"FollowerCore.step {law}": bench_step(law, args.steps,
-                                                                        args.warmup)
+                                                                        args.warmup, prefix)
                                 for law in LAWS}
     results.update(bench_buffer(args.steps, args.warmup))
     results.update(bench_camera(args.steps, args.warmup))
@@ -211,7 +216,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write:
         from formation_follower.tools.docs import read_section, update_section
 
-        text = (f"`python benchmarks/bench_core.py --steps {args.steps}` "
+        text = (f"`python benchmarks/bench_core.py --steps {args.steps} --files {args.files}` "
                 f"({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, Python "
                 f"{platform.python_version()}; load average {load0[0]:.2f} before, "
                 f"{load1[0]:.2f} after):\n\n" + table(results))
