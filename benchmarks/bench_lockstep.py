@@ -53,9 +53,10 @@ HEADING = ("## 9. Performance: control step and lockstep (`benchmarks/bench_core
            "`benchmarks/bench_lockstep.py`)")
 
 
-def run_case(n: int, duration: float, settings: str, repeat: int) -> dict:
+def run_case(n: int, duration: float, settings: str, repeat: int,
+             extra_sets: tuple[str, ...] = ()) -> dict:
     """Median timings of ``repeat`` runs of the scenario with N = ``n``."""
-    sets = [f"formation.size={n}", f"duration={duration:g}", *SETTINGS[settings]]
+    sets = [f"formation.size={n}", f"duration={duration:g}", *extra_sets, *SETTINGS[settings]]
     walls, cpus, builds, qp, solves = [], [], [], 0, 0
     metrics = {}
     for _ in range(repeat):
@@ -186,6 +187,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     ap.add_argument("--write", action="store_true",
                     help="put the table into docs/results.md (section 9)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="more scenario settings for every case, e.g. "
+                         "follower.file=thesis_mixing.yaml (the law as printed, for old trees)")
     ap.add_argument("--breakdown", type=int, default=0, metavar="N",
                     help="only time the parts of one run with N UAVs (the scenario's own "
                          "settings)")
@@ -208,7 +212,7 @@ def main(argv: list[str] | None = None) -> int:
     rows = []
     for settings, ns in (("formation_centre", sizes), ("default", extra)):
         for n in ns:
-            r = run_case(n, args.duration, settings, args.repeat)
+            r = run_case(n, args.duration, settings, args.repeat, tuple(args.set))
             rows.append(r)
             print(f"{settings:17s} N={n:3d}  {r['wall_s']:7.3f} s  {r['realtime']:7.1f} x  "
                   f"CPU {r['cpu_s']:7.3f} s  QP {r['qp_solves']}", file=sys.stderr, flush=True)
