@@ -20,8 +20,8 @@ creates, for each i, the three nodes in namespace ``/uav<i>`` with the parameter
 each handler is a waitable that every executor wait rebuilds): less CPU per message.
 
 ``FF_EXECUTOR=events`` (what the multi-process launcher sets for its children) spins
-the nodes on rclpy's C++ EventsExecutor instead of the SingleThreadedExecutor: about
-40 % less CPU per UAV process (``docs/results.md`` section 10).
+the nodes on rclpy's C++ EventsExecutor instead of the SingleThreadedExecutor: less CPU
+per UAV process (measured in ``docs/results.md`` section 10).
 
 Runs until Ctrl-C, SIGINT or SIGTERM, then destroys the nodes and exits 0. A bad
 parameter (or a missing parameter file) is one line on stderr and exit status 2.
