@@ -6,7 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.sim.metrics import METRIC_KEYS, RunLog, compute_metrics, write_metrics
+from formation_follower.sim.metrics import METRIC_KEYS, RunLog, compute_metrics
+from formation_follower.sim.metrics_io import write_metrics
 
 
 def stretched_triangle(T=5):
@@ -25,7 +26,7 @@ def test_keys_exactly_design_section_4():
     assert set(METRIC_KEYS) == {
         "target_visible_any", "target_visible_all", "lost_time_max", "pixel_error_rms",
         "centroid_error_rms", "centroid_error_max", "formation_error_rms", "min_separation",
-        "target_estimate_error_rms", "setpoint_jerk_rms", "rejected", "sim_time", "wall_time",
+        "radius_entries", "bearing_gap_max", "avoided_ticks", "target_estimate_error_rms", "setpoint_jerk_rms", "rejected", "sim_time", "wall_time",
         "realtime_factor",
     }
 

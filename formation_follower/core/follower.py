@@ -27,6 +27,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from math import atan2, cos, hypot, pi, sin, sqrt
 
+from .avoidance import PeerState, avoid
 from .camera import CameraIntrinsics, CameraModel, CameraMount
 from .formation import (
     _TANGENT_REL,
@@ -90,6 +91,8 @@ class FollowerInputs:
         The two neighbours; None when unknown or stale.
     velocity : (float, float) or None
         Own measured horizontal velocity, world frame, m/s (odometry).
+    peers : tuple of PeerState
+        The last state heard from each avoided peer (collision avoidance, issue 16).
     """
 
     t: float
@@ -103,6 +106,7 @@ class FollowerInputs:
     left: NeighbourInput | None = None
     right: NeighbourInput | None = None
     velocity: Vec2 | None = None
+    peers: tuple[PeerState, ...] = ()  # issue 16: collision avoidance
 
 
 @dataclass(slots=True)
@@ -123,6 +127,8 @@ class FollowerOutput:
         'target', 'intersection', 'mixing', 'hold'.
     magnitude : float or None
         m of (1)/(46) when the target is seen.
+    avoided : bool
+        True when collision avoidance changed the setpoint (issue 16).
     """
 
     setpoint: Vec3
@@ -135,6 +141,7 @@ class FollowerOutput:
     intersection_kind: str = "none"
     shape_bad: bool = False
     zeta: tuple[float | None, float | None] = (None, None)
+    avoided: bool = False  # issue 16
 
 
 @dataclass(slots=True)
@@ -209,6 +216,7 @@ class FollowerCore:
         self.camera = camera or default_camera(params)
         self.state = self._fresh_state()
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
+        self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance (issue 16)
 
     @property
     def params(self) -> FollowerParams:
@@ -401,6 +409,11 @@ class FollowerCore:
         if p.safetyDistance > 0.0:
             x0, x1 = keep_separation((x0, x1), [c for c in (c_l, c_r) if c is not None],
                                      p.safetyDistance)
+        # collision avoidance with every peer (issue 16): the goal kept in the buffered
+        # Voronoi cell (core/avoidance.py), after the safety stage, before the length bound
+        avoided = False
+        if p.collisionAvoidance and inp.peers:
+            (x0, x1), avoided = avoid((x0, x1), (o0, o1), self.uav, inp.peers, t, p)
         n = hypot(x0, x1)
         limit = p.maxSetpoint
         if not n <= limit:
@@ -411,7 +424,7 @@ class FollowerCore:
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
         # positional (the fields in order): a keyword call costs more, at every tick
         return FollowerOutput((x0, x1, 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad,
-                              (zeta_l, zeta_r))
+                              (zeta_l, zeta_r), avoided)
 
     # -- pieces ------------------------------------------------------------------
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,

@@ -194,6 +194,29 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        min=0.0, max=math.pi, runtime=True),
     _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
        "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
+    # --- collision avoidance between every pair of UAVs (issue 16; core/avoidance.py) ---
+    _S("collisionAvoidance", bool, True, "", "keep the goal in the buffered Voronoi cell of "
+       "the peers (every pair of UAVs at least collisionRadius apart)", runtime=True),
+    _S("collisionRadius", float, 2.0, "m", "the smallest distance between two UAVs",
+       min=0.0, min_open=True, max=1000.0, runtime=True),
+    _S("avoidanceMargin", float, 0.25, "m", "added to each UAV's half of collisionRadius "
+       "(tracking error, odometry delay)", min=0.0, max=100.0, runtime=True),
+    _S("avoidancePeers", str, "", "", "the UAVs to avoid: comma-separated uav<i> or <i>; "
+       "empty = every UAV of the formation"),
+    _S("peerStateRate", float, 10.0, "Hz", "rate of formation/peer_state (own position and "
+       "velocity for the others' avoidance)", min=0.0, min_open=True, max=1000.0),
+    _S("peerTimeout", float, 0.5, "s", "a peer state older than this is no longer predicted: "
+       "the peer is kept clear of at its last position", min=0.0, max=100.0, runtime=True),
+    _S("peerMaxSpeed", float, 4.0, "m/s", "a peer's fastest speed: bounds its prediction and "
+       "the growth of the margin of a stale peer", min=0.0, max=100.0, runtime=True),
+    _S("peerMaxAccel", float, 2.0, "m/s^2", "a peer's largest acceleration: the margin of a "
+       "predicted peer", min=0.0, max=100.0, runtime=True),
+    _S("peerMarginMax", float, 1.0, "m", "the largest margin added for a peer state's age",
+       min=0.0, max=100.0, runtime=True),
+    _S("avoidanceRightShift", float, 0.5, "", "right-hand rule: the goal slides right along "
+       "the binding cell boundary by this fraction of the cut", min=0.0, max=10.0,
+       runtime=True),
+    # --- geofence ---
     _S("geofenceMinX", float, -1.0e4, "m", "geofence box, world frame: minimum x"),
     _S("geofenceMaxX", float, 1.0e4, "m", "geofence box, world frame: maximum x"),
     _S("geofenceMinY", float, -1.0e4, "m", "geofence box, world frame: minimum y"),

@@ -1,8 +1,9 @@
 """Run logs and the metrics of DESIGN.md section 4, shared by every simulation mode.
 
 Every mode (lockstep, ros, multiprocess) fills one :class:`RunLog` sampled at the
-25 Hz control ticks and calls :func:`compute_metrics`; :func:`write_metrics` writes
-``metrics.json``. Positions are in the world frame (ENU, metres), times in seconds.
+25 Hz control ticks and calls :func:`compute_metrics`;
+:func:`~formation_follower.sim.metrics_io.write_metrics` writes ``metrics.json``.
+Positions are in the world frame (ENU, metres), times in seconds.
 
 A UAV is *live* at a tick while ``alive`` is true (a killed UAV, ``faults.kill``,
 stops publishing). Every metric looks at live UAVs only. Undefined values (no
@@ -14,24 +15,28 @@ from __future__ import annotations
 import json
 import math
 import os
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from .bearings import bearing_gap_max
+from .metrics_io import json_safe
+from .metrics_pairs import avoided_ticks, radius_entries, ring_side_errors, separation
+
 __all__ = [
     "CONTROL_RATE",
     "METRIC_KEYS",
     "RunLog",
     "compute_metrics",
-    "json_safe",
-    "write_metrics",
 ]
 
 #: Control tick rate of the followers, Hz.
 CONTROL_RATE = 25.0
+
+#: The smallest distance two UAVs should keep, metres (issue 16; collisionRadius).
+COLLISION_RADIUS = 2.0
 
 #: The keys of ``metrics.json`` (DESIGN.md section 4), in order.
 METRIC_KEYS = (
@@ -43,6 +48,9 @@ METRIC_KEYS = (
     "centroid_error_max",
     "formation_error_rms",
     "min_separation",
+    "radius_entries",
+    "bearing_gap_max",
+    "avoided_ticks",
     "target_estimate_error_rms",
     "setpoint_jerk_rms",
     "rejected",
@@ -100,6 +108,8 @@ class RunLog:
         Wall-clock duration of the run, seconds.
     dt : float
         Tick period, seconds (1/25).
+    avoided : numpy.ndarray of bool, shape (T, N), optional
+        True where collision avoidance changed the UAV's setpoint (default: nowhere).
     """
 
     t: np.ndarray
@@ -116,6 +126,7 @@ class RunLog:
     sim_time: float = 0.0
     wall_time: float = 0.0
     dt: float = 1.0 / CONTROL_RATE
+    avoided: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, dtype=float)
@@ -128,6 +139,8 @@ class RunLog:
         self.setpoint = np.asarray(self.setpoint, dtype=float)
         self.size = int(self.size)
         T, N = self.t.shape[0], self.size
+        self.avoided = (np.zeros((T, N), dtype=bool) if self.avoided is None
+                        else np.asarray(self.avoided, dtype=bool))
         shapes = {
             "t": (T,),
             "positions": (T, N, 3),
@@ -137,6 +150,7 @@ class RunLog:
             "target": (T, 3),
             "target_estimate": (T, N, 3),
             "setpoint": (T, N, 3),
+            "avoided": (T, N),
         }
         for name, shape in shapes.items():
             got = getattr(self, name).shape
@@ -194,7 +208,7 @@ class RunLog:
             "dt": float(self.dt),
         }
         with open(p, "wb") as fh:
-            np.savez_compressed(fh, meta=np.array(json.dumps(meta)),
+            np.savez_compressed(fh, meta=np.array(json.dumps(meta)), avoided=self.avoided,
                                 **{k: getattr(self, k) for k in _ARRAYS})
         return p
 
@@ -204,8 +218,10 @@ class RunLog:
         with np.load(path, allow_pickle=False) as data:
             meta = json.loads(str(data["meta"]))
             arrays = {k: data[k] for k in _ARRAYS}
+            avoided = data["avoided"] if "avoided" in data.files else None  # older logs
         return cls(**arrays, side=meta["side"], size=meta["size"], rejected=meta["rejected"],
-                   sim_time=meta["sim_time"], wall_time=meta["wall_time"], dt=meta["dt"])
+                   sim_time=meta["sim_time"], wall_time=meta["wall_time"], dt=meta["dt"],
+                   avoided=avoided)
 
 
 def _rms(values: np.ndarray) -> float | None:
@@ -224,7 +240,8 @@ def _longest_run(mask: np.ndarray) -> int:
     return best
 
 
-def compute_metrics(log: RunLog, window: tuple[float, float] | None = None) -> dict[str, Any]:
+def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
+                    radius: float = COLLISION_RADIUS) -> dict[str, Any]:
     """The metrics of DESIGN.md section 4 from a run log.
 
     Parameters
@@ -235,6 +252,8 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None) -> d
         Only the ticks with ``t0 <= t <= t1`` (seconds) count (for instance
         ``formation_error_rms`` over the last 20 s). ``sim_time``, ``wall_time``,
         ``realtime_factor`` and ``rejected`` stay those of the whole run.
+    radius : float, optional
+        The collision radius of ``radius_entries``, metres.
 
     Returns
     -------
@@ -255,8 +274,14 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None) -> d
           live UAVs in ring order (the survivors' ring closes when UAVs are lost; the
           ideal stays the side a); two live UAVs make one pair; 0.0 when no tick has
           two live UAVs (N = 1).
-        - ``min_separation``: smallest 3-D distance between two live UAVs, metres
-          (None with fewer than two).
+        - ``min_separation``: smallest 3-D distance between two live UAVs (every pair,
+          not only neighbours), metres (None with fewer than two).
+        - ``radius_entries``: times a pair of live UAVs came closer than ``radius``.
+        - ``bearing_gap_max``: mean over the last 20 s (of the selection) of the largest
+          angle between consecutive bearings of the live UAVs seen from the target,
+          degrees (an even ring of N has 360 / N; ``sim.bearings``).
+        - ``avoided_ticks``: fraction of ticks at which collision avoidance changed a
+          live UAV's setpoint.
         - ``target_estimate_error_rms``: RMS of the 3-D distance between a live UAV's
           target estimate and the true target, metres (None without estimates).
         - ``setpoint_jerk_rms``: RMS of the norm of ``s[k+1] - 2 s[k] + s[k-1]`` of
@@ -302,33 +327,18 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None) -> d
         out["centroid_error_rms"] = None
         out["centroid_error_max"] = None
 
-    # Ring neighbours among the live UAVs; pairwise separation.
-    form_err: list[np.ndarray] = []
-    min_sep = math.inf
-    for k in range(T):
-        live = np.flatnonzero(alive[k])
-        m = live.size
-        if m < 2:
-            continue
-        p = pos[k, live]
-        if m == 2:
-            pairs = (np.array([0]), np.array([1]))
-        else:
-            idx = np.arange(m)
-            pairs = (idx, (idx + 1) % m)
-        d = np.linalg.norm(p[pairs[0]] - p[pairs[1]], axis=1)
-        form_err.append(np.abs(d - log.side))
-        diff = p[:, None, :] - p[None, :, :]
-        dist = np.linalg.norm(diff, axis=2)
-        iu = np.triu_indices(m, 1)
-        min_sep = min(min_sep, float(np.min(dist[iu])))
+    # Ring neighbours among the live UAVs; every pair's separation (sim.metrics_pairs).
+    form_err = ring_side_errors(pos, alive, log.side)
     if T == 0:
         out["formation_error_rms"] = None
     elif form_err:
         out["formation_error_rms"] = _rms(np.concatenate(form_err))
     else:
         out["formation_error_rms"] = 0.0
-    out["min_separation"] = min_sep if math.isfinite(min_sep) else None
+    out["min_separation"] = separation(pos, alive)
+    out["radius_entries"] = radius_entries(pos, alive, radius)
+    out["bearing_gap_max"] = (bearing_gap_max(log.t[sel], pos, alive, target) if T else None)
+    out["avoided_ticks"] = avoided_ticks(log.avoided[sel], alive)
 
     est = log.target_estimate[sel]
     ok = alive & np.isfinite(est).all(axis=2)
@@ -356,65 +366,3 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None) -> d
         float(log.sim_time) / float(log.wall_time) if log.wall_time > 0.0 else None
     )
     return json_safe({k: out[k] for k in METRIC_KEYS})
-
-
-def json_safe(value: Any) -> Any:
-    """Convert to plain JSON values: numpy -> Python, NaN/inf -> None, tuples/arrays -> lists.
-
-    Parameters
-    ----------
-    value : Any
-        Nested mappings, sequences, numbers, strings, paths.
-    """
-    if isinstance(value, Mapping):
-        return {str(k): json_safe(v) for k, v in value.items()}
-    if isinstance(value, np.ndarray):
-        return json_safe(value.tolist())
-    if isinstance(value, (list, tuple)):
-        return [json_safe(v) for v in value]
-    if isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, os.PathLike):
-        return os.fspath(value)
-    return value
-
-
-def write_metrics(
-    path: str | os.PathLike[str],
-    metrics: Mapping[str, Any],
-    extra: Mapping[str, Any] | None = None,
-) -> Path:
-    """Write ``metrics.json``: the metrics, then the extra top-level entries.
-
-    Parameters
-    ----------
-    path : str or path-like
-        Output file (its folder is created).
-    metrics : Mapping
-        As returned by :func:`compute_metrics`.
-    extra : Mapping, optional
-        More top-level entries (``{"scenario": scenario.to_dict(), "mode": "lockstep",
-        "last_20s": compute_metrics(log, window=(40, 60))}``); must not reuse a
-        metric key.
-
-    Returns
-    -------
-    Path
-        The file written (strict JSON: no NaN, indented, UTF-8).
-
-    Raises
-    ------
-    ValueError
-        An ``extra`` key is also a metric key.
-    """
-    doc = dict(json_safe(metrics))
-    for key, value in (extra or {}).items():
-        if key in doc:
-            raise ValueError(f"write_metrics extra key {key!r}: clashes with a metric key")
-        doc[str(key)] = json_safe(value)
-    p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
-    p.write_text(json.dumps(doc, indent=2, allow_nan=False) + "\n", encoding="utf-8")
-    return p

@@ -9,7 +9,8 @@ at the control ticks, so the metrics of every mode come from one computation:
 - alive at t: an odometry stamped within ``alive_timeout`` before t;
 - detected at t: a detection stamped in (t - detection_timeout, t) (what the follower
   could use at that tick; one stamped exactly t is not yet delivered);
-- setpoint and estimate at t: the reference and estimate stamped t.
+- setpoint and estimate at t: the reference and estimate stamped t;
+- avoided at t: an ``avoided`` sample stamped t (collision avoidance changed the setpoint).
 """
 
 from __future__ import annotations
@@ -20,7 +21,7 @@ import numpy as np
 
 from .metrics import RunLog
 
-KINDS = ("odometry", "detection", "reference", "estimate", "velocity")
+KINDS = ("odometry", "detection", "reference", "estimate", "velocity", "avoided")
 
 
 class StreamRecorder:
@@ -122,6 +123,10 @@ class StreamRecorder:
                     ok = (k >= 0) & (np.abs(ticks - a[np.maximum(k, 0), 0]) <= eps)
                     getattr(log, field)[:, j] = np.where(ok[:, None],
                                                          a[np.maximum(k, 0), 1:1 + width], np.nan)
+            av = self._array("avoided", j + 1, 1)  # issue 16: avoidance changed the setpoint
+            if len(av):
+                k = np.searchsorted(av[:, 0], ticks + eps, side="right") - 1
+                log.avoided[:, j] = (k >= 0) & (np.abs(ticks - av[np.maximum(k, 0), 0]) <= eps)
         log.rejected = dict(rejected or {})
         log.sim_time, log.wall_time = sim_time, wall_time
         return log

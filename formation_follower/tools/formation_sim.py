@@ -17,7 +17,8 @@ import time
 from pathlib import Path
 
 from ..core.params import ParameterError
-from ..sim.metrics import compute_metrics, write_metrics
+from ..sim.metrics import compute_metrics
+from ..sim.metrics_io import write_metrics
 from ..sim.scenario import ScenarioError, load_scenario
 from ..sim.world import build_world
 

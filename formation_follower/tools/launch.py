@@ -103,7 +103,8 @@ __all__ = [
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-launch``."""
     from ..core.params import ParameterError
-    from ..sim.metrics import compute_metrics, write_metrics
+    from ..sim.metrics import compute_metrics
+    from ..sim.metrics_io import write_metrics
     from ..sim.scenario import ScenarioError, load_scenario
     from ..sim.world import build_world
 

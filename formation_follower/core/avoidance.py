@@ -1,0 +1,304 @@
+"""Collision avoidance between every pair of UAVs: buffered Voronoi cells (issue 16).
+
+Each UAV keeps its goal (own position + relative setpoint) inside its *buffered
+Voronoi cell* (Zhou, Wang, Bandyopadhyay, Schwager, RA-L 2017; the Crazyflie
+firmware's avoidance): for every peer ``j`` with predicted position ``q_j`` the
+half-plane
+
+    (g - (p_i + q_j) / 2) . n_ij <= -r_ij,     n_ij = (q_j - p_i) / |q_j - p_i|,
+
+``r_ij = collisionRadius / 2 + avoidanceMargin + e_j(age)``. In the UAV's relative
+frame (origin at ``p_i``, world axes) this reads ``x . n_ij <= d_ij / 2 - r_ij``. Two
+UAVs that both keep their goals in their cells stay ``2 r`` apart along the line of
+centres (the cells are disjoint); each UAV yields only half the radius, so the rule
+is symmetric and needs no priorities. The goal is replaced by its exact Euclidean
+projection onto the intersection of the half-planes (:func:`project_halfplanes`), then
+shifted along the binding boundary to the right (the *right-hand rule*): two UAVs
+sent head-on both turn right and pass; the tie-break needs no communication and is
+deterministic (a peer at exactly the own position: the lower UAV index goes west).
+
+Peers are what the UAV heard: each peer's last :class:`PeerState` (position and
+velocity, stamped), predicted to the current time with its velocity (bounded by
+``peerMaxSpeed``) while younger than ``peerTimeout``, with a margin ``e_j`` for the
+prediction error (``peerMaxAccel / 2 * age^2``); an older one is kept clear of at its
+last known position with a margin growing with the age (``peerMaxSpeed * age``); both
+capped at ``peerMarginMax``. A peer never heard again (a killed UAV) stays an obstacle
+where it was last heard.
+
+Frames and units: ENU world frame, horizontal plane only; metres, seconds, m/s.
+Plain floats (this runs every tick of every UAV); no rclpy.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import hypot
+from typing import Any
+
+Vec2 = tuple[float, float]
+HalfPlane = tuple[float, float, float]  # (a_x, a_y, b): a . x <= b, |a| = 1
+
+FEASIBLE_TOL = 1e-9  # m: a point this far outside a half-plane still counts as inside
+
+
+@dataclass(frozen=True, slots=True)
+class PeerState:
+    """The last state one peer shared (``formation/peer_state``).
+
+    Attributes
+    ----------
+    uav : int
+        The peer's index i of ``uav<i>`` (the deterministic tie-break).
+    stamp : float
+        Time of the state (its odometry's stamp), seconds.
+    position : (float, float)
+        Horizontal position, world frame (ENU), metres.
+    velocity : (float, float)
+        Horizontal velocity, world frame, m/s.
+    """
+
+    uav: int
+    stamp: float
+    position: Vec2
+    velocity: Vec2
+
+
+def peer_margin(age: float, timeout: float, max_speed: float, max_accel: float,
+                cap: float) -> float:
+    """The margin added to a peer's radius for the age of its state, metres.
+
+    Parameters
+    ----------
+    age : float
+        Time since the state's stamp, seconds (negative ages count as 0).
+    timeout : float
+        peerTimeout, seconds: up to it the peer is predicted with its velocity (the
+        margin covers an acceleration of at most ``max_accel``), after it the peer is
+        held at its last position (the margin covers a speed of at most ``max_speed``).
+    max_speed, max_accel : float
+        Bounds on a peer's speed (m/s) and acceleration (m/s^2).
+    cap : float
+        The largest margin, metres.
+
+    Returns
+    -------
+    float
+        Non-decreasing in ``age``: the held disc contains every predicted one.
+    """
+    age = max(0.0, age)
+    grown = 0.5 * max_accel * age * age if age <= timeout else max_speed * age
+    return min(grown, cap)
+
+
+def predict_peer(peer: PeerState, t: float, timeout: float, max_speed: float) -> Vec2:
+    """A peer's expected horizontal position at time ``t``, world frame, metres.
+
+    Its position moved on by its velocity (scaled down to at most ``max_speed``, m/s)
+    for the age of the state while the age is at most ``timeout`` (s); the last known
+    position once it is older.
+    """
+    age = t - peer.stamp
+    (x, y), (vx, vy) = peer.position, peer.velocity
+    if not 0.0 < age <= timeout:
+        return x, y
+    speed = hypot(vx, vy)
+    k = age if speed <= max_speed else age * max_speed / speed
+    return x + k * vx, y + k * vy
+
+
+def cell_halfplanes(own: Vec2, own_uav: int, peers: list[tuple[int, Vec2, float]],
+                    ) -> list[HalfPlane]:
+    """The buffered Voronoi cell of the UAV as half-planes in its relative frame.
+
+    Parameters
+    ----------
+    own : (float, float)
+        Own horizontal position, world frame, metres.
+    own_uav : int
+        Own index (the tie-break of a peer at exactly the own position).
+    peers : list of (int, (float, float), float)
+        (index, predicted position (world, metres), radius r_ij (metres)) per peer.
+
+    Returns
+    -------
+    list of (a_x, a_y, b)
+        ``a . x <= b`` for the relative goal x (metres, world axes): ``a = n_ij`` and
+        ``b = d_ij / 2 - r_ij`` (negative when the peer is within ``2 r_ij``: the cell
+        then lies away from it).
+    """
+    out = []
+    for uav, (qx, qy), r in peers:
+        dx, dy = qx - own[0], qy - own[1]
+        d = hypot(dx, dy)
+        if d > 1e-9:
+            ax, ay = dx / d, dy / d
+        else:  # the same spot: the lower index keeps the peer to its east, so goes west
+            ax, ay = (1.0, 0.0) if own_uav < uav else (-1.0, 0.0)
+        out.append((ax, ay, 0.5 * d - r))
+    return out
+
+
+def _feasible(x: float, y: float, planes: list[HalfPlane]) -> bool:
+    for ax, ay, b in planes:
+        if ax * x + ay * y > b + FEASIBLE_TOL:
+            return False
+    return True
+
+
+def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
+    """The point of the intersection of half-planes nearest to ``g`` (exact, 2-D).
+
+    The minimiser of ``|x - g|`` over ``{x : a_k . x <= b_k}`` is ``g`` itself, the
+    projection of ``g`` onto one boundary line, or a vertex where two lines cross: every
+    such candidate that lies in the intersection is tried (in order: the earliest wins
+    a tie) and the nearest kept. O(m^3) for m half-planes; m is the number of peers
+    near enough to matter (see :func:`avoid`).
+
+    Parameters
+    ----------
+    g : (float, float)
+        The point, metres.
+    planes : list of (a_x, a_y, b)
+        Unit normals and offsets, ``a . x <= b``.
+
+    Returns
+    -------
+    (float, float) or None
+        The projection; None when the intersection is empty.
+    """
+    gx, gy = g
+    if _feasible(gx, gy, planes):
+        return g
+    best: Vec2 | None = None
+    best_d = float("inf")
+    for ax, ay, b in planes:  # onto one line
+        s = ax * gx + ay * gy - b
+        if s > 0.0:
+            x, y = gx - s * ax, gy - s * ay
+            d = s  # the distance moved
+            if d < best_d and _feasible(x, y, planes):
+                best, best_d = (x, y), d
+    m = len(planes)
+    for k in range(m):  # onto a vertex
+        a1, b1, c1 = planes[k]
+        for j in range(k + 1, m):
+            a2, b2, c2 = planes[j]
+            det = a1 * b2 - a2 * b1
+            if abs(det) < 1e-12:
+                continue
+            x = (c1 * b2 - c2 * b1) / det
+            y = (a1 * c2 - a2 * c1) / det
+            d = hypot(x - gx, y - gy)
+            if d < best_d and _feasible(x, y, planes):
+                best, best_d = (x, y), d
+    return best
+
+
+def _push_away(planes: list[HalfPlane]) -> Vec2:
+    """An empty cell (peers too close on several sides): step away from each peer that
+    is within its radius by the missing length (the sum of ``b_k a_k`` over ``b_k < 0``)."""
+    x = y = 0.0
+    for ax, ay, b in planes:
+        if b < 0.0:
+            x, y = x + b * ax, y + b * ay
+    return x, y
+
+
+def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float) -> Vec2:
+    """The right-hand rule: slide the projected goal ``x`` to the right along its boundary.
+
+    The binding half-plane is the one ``g`` violates most (the earliest on a tie); the
+    slide is ``shift * |g - x|`` (metres) along ``(a_y, -a_x)``, the boundary's direction
+    to the right of a UAV facing that peer; the slid point is projected onto the cell
+    again, so it stays inside. Deterministic: the same inputs give the same side.
+    """
+    gx, gy = g
+    worst, w_ax, w_ay = 0.0, 0.0, 0.0
+    for ax, ay, b in planes:
+        v = ax * gx + ay * gy - b
+        if v > worst:
+            worst, w_ax, w_ay = v, ax, ay
+    step = shift * hypot(gx - x[0], gy - x[1])
+    if worst <= 0.0 or step <= 0.0:
+        return x
+    moved = (x[0] + step * w_ay, x[1] - step * w_ax)
+    return project_halfplanes(moved, planes) or x
+
+
+def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
+          p: Any) -> tuple[Vec2, bool]:
+    """Keep the relative setpoint ``x`` inside the UAV's buffered Voronoi cell.
+
+    Parameters
+    ----------
+    x : (float, float)
+        Relative setpoint, metres, world axes (origin at the UAV).
+    own : (float, float)
+        Own horizontal position, world frame, metres.
+    own_uav : int
+        Own index i of ``uav<i>``.
+    peers : tuple of PeerState
+        The last state heard from each peer.
+    t : float
+        Now, seconds (the peers are predicted to it).
+    p : parameters
+        Anything with the attributes ``collisionRadius``, ``avoidanceMargin``,
+        ``peerTimeout``, ``peerMaxSpeed``, ``peerMaxAccel``, ``peerMarginMax`` and
+        ``avoidanceRightShift`` (``FollowerParams``).
+
+    Returns
+    -------
+    ((float, float), bool)
+        The setpoint kept in the cell (metres, world axes) and whether it changed.
+    """
+    half = 0.5 * p.collisionRadius + p.avoidanceMargin
+    timeout, v_max, a_max, cap = p.peerTimeout, p.peerMaxSpeed, p.peerMaxAccel, p.peerMarginMax
+    predicted = [(peer.uav, predict_peer(peer, t, timeout, v_max),
+                  half + peer_margin(t - peer.stamp, timeout, v_max, a_max, cap))
+                 for peer in sorted(peers, key=lambda s: s.uav)]
+    planes = cell_halfplanes(own, own_uav, predicted)
+    if all(b >= 0.0 for _, _, b in planes):
+        # the own position is in the cell, so the projection lies within |x| of x: a
+        # half-plane with b > 2 |x| never binds and is left out (the result is the same)
+        reach = 2.0 * hypot(x[0], x[1])
+        planes = [h for h in planes if h[2] <= reach]
+    if not planes:
+        return x, False
+    inside = project_halfplanes(x, planes)
+    if inside is None:
+        out = _push_away(planes)
+    elif inside is x:
+        return x, False
+    else:
+        out = right_hand(x, inside, planes, p.avoidanceRightShift)
+    return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
+
+
+def peer_names(avoidance_peers: str, own_uav: int, size: int) -> tuple[str, ...]:
+    """The names of the UAVs to avoid, from the parameter ``avoidancePeers``.
+
+    Parameters
+    ----------
+    avoidance_peers : str
+        Comma-separated names (``uav2``) or indices (``2``); empty: every UAV of the
+        formation (``uav1`` .. ``uav<size>``).
+    own_uav, size : int
+        Own index (never its own peer) and N, formationSize.
+
+    Raises
+    ------
+    ValueError
+        An entry that is neither ``uav<i>`` nor ``<i>``; one line naming it.
+    """
+    if not avoidance_peers.strip():
+        return tuple(f"uav{i}" for i in range(1, size + 1) if i != own_uav)
+    out = []
+    for part in (s.strip() for s in avoidance_peers.split(",")):
+        if not part:
+            continue
+        digits = part.removeprefix("uav")
+        if not digits.isdigit():
+            raise ValueError(f"avoidancePeers entry {part!r}: not uav<i> or <i>")
+        if int(digits) != own_uav:
+            out.append(f"uav{int(digits)}")
+    return tuple(dict.fromkeys(out))

@@ -1,0 +1,174 @@
+"""core/avoidance.py: the buffered Voronoi cell, its exact projection, the right-hand rule,
+the peers' prediction and margins, against independently computed values (issue 16)."""
+
+import math
+import random
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from formation_follower.core.avoidance import (
+    PeerState,
+    avoid,
+    cell_halfplanes,
+    peer_margin,
+    peer_names,
+    predict_peer,
+    project_halfplanes,
+    right_hand,
+)
+from formation_follower.core.peers import PeerBuffer
+
+P = SimpleNamespace(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
+                    peerMaxSpeed=4.0, peerMaxAccel=2.0, peerMarginMax=1.0,
+                    avoidanceRightShift=0.0)
+
+
+def dykstra(g, planes, iters=3000):
+    """Dykstra's alternating projections: converges to the projection onto the
+    intersection (an independent method)."""
+    x = np.array(g, dtype=float)
+    incs = [np.zeros(2) for _ in planes]
+    for _ in range(iters):
+        for k, (ax, ay, b) in enumerate(planes):
+            a = np.array([ax, ay])
+            y = x + incs[k]
+            s = a @ y - b
+            z = y - max(s, 0.0) * a
+            incs[k] = y - z
+            x = z
+    return x
+
+
+def random_planes(rng, m):
+    """m half-planes that all contain the disc of radius 0.5 at the origin."""
+    out = []
+    for _ in range(m):
+        th = rng.uniform(0, 2 * math.pi)
+        out.append((math.cos(th), math.sin(th), rng.uniform(0.5, 3.0)))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_projection_equals_dykstra_and_beats_a_grid(seed):
+    rng = random.Random(seed)
+    planes = random_planes(rng, rng.randint(2, 7))
+    g = (rng.uniform(-6, 6), rng.uniform(-6, 6))
+    x = project_halfplanes(g, planes)
+    assert x is not None
+    ref = dykstra(g, planes)
+    assert np.allclose(x, ref, atol=1e-6), (x, ref)
+    # no feasible point of a fine grid is nearer to g than the projection
+    xs = np.linspace(-6, 6, 601)
+    X, Y = np.meshgrid(xs, xs)
+    ok = np.ones_like(X, dtype=bool)
+    for ax, ay, b in planes:
+        ok &= ax * X + ay * Y <= b
+    d_grid = np.min(np.hypot(X[ok] - g[0], Y[ok] - g[1]))
+    assert math.hypot(x[0] - g[0], x[1] - g[1]) <= d_grid + 1e-9
+
+
+def test_projection_inside_is_the_point_and_empty_is_none():
+    planes = [(1.0, 0.0, 1.0), (0.0, 1.0, 1.0)]
+    g = (0.5, -3.0)
+    assert project_halfplanes(g, planes) is g
+    assert project_halfplanes((3.0, 3.0), planes) == (1.0, 1.0)  # the vertex
+    assert project_halfplanes((0.0, 0.0), [(1.0, 0.0, -1.0), (-1.0, 0.0, -1.0)]) is None
+
+
+def test_cell_of_a_peer_is_the_buffered_bisector():
+    # peer 6 m east: the goal may go at most 3 - 1 = 2 m east
+    (ax, ay, b), = cell_halfplanes((10.0, 5.0), 1, [(2, (16.0, 5.0), 1.0)])
+    assert (ax, ay, b) == (1.0, 0.0, 2.0)
+    # the same spot: the lower index keeps the peer east (goes west), the higher goes east
+    assert cell_halfplanes((0.0, 0.0), 1, [(2, (0.0, 0.0), 1.0)])[0][:2] == (1.0, 0.0)
+    assert cell_halfplanes((0.0, 0.0), 2, [(1, (0.0, 0.0), 1.0)])[0][:2] == (-1.0, 0.0)
+
+
+def test_margin_grows_with_age_and_is_capped():
+    ages = np.linspace(0.0, 3.0, 301)
+    m = [peer_margin(a, 0.5, 4.0, 2.0, 1.0) for a in ages]
+    assert m[0] == 0.0
+    assert all(b >= a for a, b in zip(m, m[1:], strict=False))  # non-decreasing
+    assert peer_margin(0.2, 0.5, 4.0, 2.0, 1.0) == pytest.approx(0.5 * 2.0 * 0.04)
+    assert peer_margin(0.6, 0.5, 4.0, 2.0, 9.0) == pytest.approx(2.4)  # held: v_max * age
+    assert m[-1] == 1.0
+    assert peer_margin(-1.0, 0.5, 4.0, 2.0, 1.0) == 0.0
+
+
+def test_prediction_bounded_and_held_after_timeout():
+    s = PeerState(3, 10.0, (1.0, 2.0), (3.0, 4.0))  # 5 m/s
+    assert predict_peer(s, 10.2, 0.5, 10.0) == pytest.approx((1.6, 2.8))
+    assert predict_peer(s, 10.2, 0.5, 2.5) == pytest.approx((1.3, 2.4))  # scaled to 2.5 m/s
+    assert predict_peer(s, 11.0, 0.5, 10.0) == (1.0, 2.0)  # unheard: its last position
+
+
+def test_head_on_is_cut_at_the_cell_and_turns_right():
+    peer = (PeerState(2, 0.0, (4.0, 0.0), (0.0, 0.0)),)
+    x, changed = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, P)
+    assert changed and x == pytest.approx((1.0, 0.0))  # 4 / 2 - 1
+    q = SimpleNamespace(**{**vars(P), "avoidanceRightShift": 0.5})
+    x, _ = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q)
+    # slid right (south, facing east) by 0.5 * 4 along the boundary x = 1
+    assert x == pytest.approx((1.0, -2.0))
+    # the peer's view: it faces west, its right is north: the two pass each other
+    mirror = (PeerState(1, 0.0, (0.0, 0.0), (0.0, 0.0)),)
+    y, _ = avoid((-5.0, 0.0), (4.0, 0.0), 2, mirror, 0.0, q)
+    assert y == pytest.approx((-1.0, 2.0))
+    assert avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q) == avoid(
+        (5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q)  # deterministic
+
+
+def test_right_hand_stays_in_the_cell():
+    planes = [(1.0, 0.0, 1.0), (0.0, -1.0, 0.5)]  # x <= 1 and y >= -0.5
+    x = right_hand((5.0, 0.0), (1.0, 0.0), planes, 0.5)
+    assert x == pytest.approx((1.0, -0.5))
+
+
+def test_peer_inside_the_radius_pushes_away():
+    peer = (PeerState(2, 0.0, (1.0, 0.0), (0.0, 0.0)),)
+    x, changed = avoid((0.0, 0.0), (0.0, 0.0), 1, peer, 0.0, P)
+    assert changed and x == pytest.approx((-0.5, 0.0))  # 1/2 - 1: half the missing 1 m
+    # boxed in on both sides: each pushes by its missing length
+    two = peer + (PeerState(3, 0.0, (-0.5, 0.0), (0.0, 0.0)),)
+    x, _ = avoid((0.0, 0.0), (0.0, 0.0), 1, two, 0.0, P)
+    assert x == pytest.approx((-0.5 + 0.75, 0.0))
+
+
+def test_far_peers_do_not_change_the_setpoint():
+    peers = tuple(PeerState(i, 0.0, (20.0 * i, 0.0), (0.0, 0.0)) for i in range(2, 6))
+    assert avoid((1.0, 1.0), (0.0, 0.0), 1, peers, 0.0, P) == ((1.0, 1.0), False)
+
+
+def test_pruning_gives_the_unpruned_answer():
+    rng = random.Random(4)
+    for _ in range(50):
+        own = (rng.uniform(-1, 1), rng.uniform(-1, 1))
+        peers = tuple(PeerState(i, 0.0, (rng.uniform(-12, 12), rng.uniform(-12, 12)),
+                                (0.0, 0.0)) for i in range(2, 14))
+        x = (rng.uniform(-4, 4), rng.uniform(-4, 4))
+        got, _ = avoid(x, own, 1, peers, 0.0, P)
+        planes = cell_halfplanes(own, 1, [(s.uav, s.position, 1.0) for s in peers])
+        want = project_halfplanes(x, planes)
+        if want is not None and all(b >= 0 for *_, b in planes):
+            assert got == pytest.approx(want)
+
+
+def test_peer_names():
+    assert peer_names("", 2, 4) == ("uav1", "uav3", "uav4")
+    assert peer_names("uav3, 1,2, uav3", 2, 4) == ("uav3", "uav1")
+    with pytest.raises(ValueError, match="avoidancePeers entry 'x1'"):
+        peer_names("x1", 1, 3)
+
+
+def test_peer_buffer_checks_holds_and_keeps_stale_peers():
+    buf = PeerBuffer({"uav2": 2}, delay_threshold=0.8, hold=0.03)
+    assert buf.add("uav2", 1.0, 1.0, (1.0, 2.0), (0.0, 0.0)) is None
+    assert buf.states(1.02) == ()  # not yet: held 30 ms
+    assert buf.states(1.03)[0].position == (1.0, 2.0)
+    assert "out of order" in buf.add("uav2", 0.9, 1.05, (0.0, 0.0), (0.0, 0.0))
+    assert "NaN" in buf.add("uav2", 1.1, 1.1, (math.nan, 0.0), (0.0, 0.0))
+    assert "not an avoided peer" in buf.add("uav7", 1.1, 1.1, (0.0, 0.0), (0.0, 0.0))
+    assert buf.rejected["peer_state"] == 3
+    assert buf.states(100.0)[0].stamp == 1.0  # never aged out: a killed UAV stays
