@@ -20,6 +20,11 @@ from collections import Counter, deque
 from .avoidance import PeerState
 from .inputs import check_sample
 
+#: The simulated loss of peer states draws from ``random.Random(seed + i + this)`` for
+#: uav<i> (the node's ``fault_seed`` + this; the lockstep simulator alike): apart from the
+#: neighbour messages' generator, whose draws stay those of a run without avoidance.
+PEER_SEED_OFFSET = 1 << 20
+
 
 class PeerBuffer:
     """The newest valid state of each peer.

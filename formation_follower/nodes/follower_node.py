@@ -3,6 +3,9 @@
 Subscribes (namespace ``/uav<i>``): ``odometry``, ``target_detection``,
 ``camera_info``, ``range``, and for the ring members on each side
 ``/<name>/odometry`` and ``/<name>/formation/predicted_velocity``.
+Collision avoidance (issue 16): publishes ``formation/peer_state`` (Odometry: its own
+position and velocity, world frame, stamped as its odometry) at ``peerStateRate`` and
+subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers``.
 Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
 ``formation/predicted_velocity`` (TwistStamped, world, only while it sees the
 target), ``~/target_estimate`` (PointStamped, world) and ``~/debug``
@@ -27,10 +30,12 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..core.avoidance import peer_names
 from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
 from ..core.params import RUNTIME_KEYS, ParameterError, make_params
+from ..core.peers import PEER_SEED_OFFSET, PeerBuffer
 from .cdr import (
     POINT_STAMPED,
     POSE_STAMPED,
@@ -51,9 +56,11 @@ from .common import (
     Rejects,
     declare,
     declare_core_parameters,
+    fill_odometry,
     reference_pose,
     runtime_parameter_callback,
     spin_node,
+    stamp_seconds,
     time_msg,
     uav_index,
 )
@@ -97,6 +104,7 @@ class FollowerNode(FFNode):
         self.rejects = Rejects(self, self.inputs.rejected)
         self.camera_info = CameraInfoReader(self.rejects)
         self.last_output = None
+        self._init_peers(ns_index, qos_sensor, qos_state)  # issue 16: collision avoidance
 
         self.pub_ref = self.create_publisher(PoseStamped, "reference", qos_state)
         self.pub_vel = self.create_publisher(TwistStamped, "formation/predicted_velocity",
@@ -133,6 +141,47 @@ class FollowerNode(FFNode):
         self.get_logger().info(
             f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
             f"right {self.inputs.right_ring}")
+
+    # -- collision avoidance (issue 16) -------------------------------------------
+    def _init_peers(self, index: int, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
+        """Own peer state out at ``peerStateRate``, every avoided peer's in (issue 16)."""
+        p = self.params
+        self.core.uav = index
+        self.fault_latency = float(declare(self, "fault_latency", 0.0, "simulated delay of "
+                                           "the peer states [s] (tests)", min=0.0, max=10.0))
+        seed = int(self.get_parameter("fault_seed").value)
+        self.peer_rng = random.Random(seed + PEER_SEED_OFFSET)  # as the lockstep simulator
+        try:
+            names = peer_names(p.avoidancePeers, index, p.formationSize)
+        except ValueError as e:
+            raise ParameterError(str(e)) from None
+        self.peers = PeerBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
+                                self.fault_latency, rejected=self.inputs.rejected)
+        self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
+        self.pub_peer = self.create_publisher(Odometry, "formation/peer_state", qos_state)
+        for name in names:  # ascending index: the order the lockstep simulator delivers
+            self.create_subscription(Odometry, f"/{name}/formation/peer_state",
+                                     lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
+        self.peer_timer = self.create_timer(1.0 / p.peerStateRate, self._publish_peer_state)
+
+    def _publish_peer_state(self) -> None:
+        own = self.inputs.own
+        now = self.now()
+        if own is None or now - own.stamp > self.inputs.delay_threshold:
+            return
+        pos, _, (vx, vy) = own.value
+        self.pub_peer.publish(fill_odometry(Odometry(), own.stamp, self.frame_world, self.uav,
+                                            pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
+
+    def _on_peer_state(self, name: str, msg: Odometry) -> None:
+        drop = self.fault_drop
+        if drop > 0.0 and self.peer_rng.random() < drop:
+            return
+        if not self._frame_ok("peer_state", msg.header.frame_id, (self.frame_world, "map")):
+            return
+        p, v = msg.pose.pose.position, msg.twist.twist.linear
+        self._drop("peer_state", self.peers.add(name, stamp_seconds(msg.header.stamp),
+                                                self.now(), (p.x, p.y), (v.x, v.y)))
 
     # -- helpers ----------------------------------------------------------------
 
@@ -209,6 +258,7 @@ class FollowerNode(FFNode):
                                       "state reset")
             self.core.reset()
             self.inputs.reset()
+            self.peers.reset()
         self._last_now = now
         inp = self.inputs.assemble(now)
         if inp is None:
@@ -216,8 +266,11 @@ class FollowerNode(FFNode):
                                       throttle_duration_sec=1.0,
                                       throttle_time_source_type=self.get_clock())
             return
+        inp.peers = self.peers.states(now)  # issue 16
         out = self.core.step(inp)
         self.last_output = out
+        if out.avoided:
+            self.avoided_stamps.append(now)
         self.pub_ref.publish(self._reference(now, *reference_pose(out.setpoint,
                                                                   out.heading_change)))
         if out.predicted_velocity is not None:

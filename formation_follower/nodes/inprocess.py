@@ -232,6 +232,10 @@ class InProcessRun(CountedDrain):
             for k, v in getattr(f, "rejected", {}).items():
                 rejected[k] = rejected.get(k, 0) + v
         self.deferred.into(self.streams)
+        for f in self.followers:  # issue 16: the ticks whose setpoint avoidance changed
+            index = uav_index(f.get_namespace())
+            for stamp in f.avoided_stamps:
+                self.streams.add("avoided", index, stamp, 1.0)
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)

@@ -32,7 +32,7 @@ from ..core.camera import CameraModel
 from ..core.follower import FollowerCore
 from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import FUTURE_TOLERANCE, MAX_VALUE, InputBuffer, Sample
-from ..core.peers import PeerBuffer
+from ..core.peers import PEER_SEED_OFFSET, PeerBuffer
 from .camera_sim import CameraSimConfig, CameraSimulator
 from .metrics import RunLog
 from .recording import StreamRecorder
@@ -44,7 +44,6 @@ from .world import MPC_RATE, TARGET_RATE, World, build_world
 NS = 1_000_000_000
 DETECTION_TIMEOUT = 0.1  # s, as the follower node's default
 REFERENCE_TIMEOUT = 0.5  # s, the tracker hovers on older references
-PEER_SEED_OFFSET = 1 << 20  # issue 16: the peer states' loss generator, seed + i + this
 
 
 def period_ns(rate: float) -> int:

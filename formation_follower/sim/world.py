@@ -118,7 +118,8 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
     follower = dict(u.params.values)
     follower.update(uav_name=u.name, left_neighbours=list(u.left_ring) or [""],
                     right_neighbours=list(u.right_ring) or [""],
-                    fault_drop_rate=float(sc.faults.drop_rate), fault_seed=int(sc.seed + index))
+                    fault_drop_rate=float(sc.faults.drop_rate), fault_seed=int(sc.seed + index),
+                    fault_latency=float(sc.faults.latency))  # issue 16: the peer states' delay
     camera = dict(mount, uav_name=u.name, camera_rate=float(sc.camera.rate),
                   noise_px=float(sc.camera.noise_px), drop_rate=float(sc.faults.drop_rate),
                   outlier_rate=float(sc.faults.outlier_rate), latency=float(sc.faults.latency),
