@@ -79,11 +79,13 @@ def test_projection_inside_is_the_point_and_empty_is_none():
 
 def test_cell_of_a_peer_is_the_buffered_bisector():
     # peer 6 m east: the goal may go at most 3 - 1 = 2 m east
-    (ax, ay, b), = cell_halfplanes((10.0, 5.0), 1, [(2, (16.0, 5.0), 1.0)])
+    (ax, ay, b), = cell_halfplanes((10.0, 5.0), 1, [(2, (16.0, 5.0), 1.0, 0.5)])
     assert (ax, ay, b) == (1.0, 0.0, 2.0)
+    # a peer that may not yield: the whole 2 m are kept from its position, 6 - 2
+    assert cell_halfplanes((10.0, 5.0), 1, [(2, (16.0, 5.0), 2.0, 1.0)]) == [(1.0, 0.0, 4.0)]
     # the same spot: the lower index keeps the peer east (goes west), the higher goes east
-    assert cell_halfplanes((0.0, 0.0), 1, [(2, (0.0, 0.0), 1.0)])[0][:2] == (1.0, 0.0)
-    assert cell_halfplanes((0.0, 0.0), 2, [(1, (0.0, 0.0), 1.0)])[0][:2] == (-1.0, 0.0)
+    assert cell_halfplanes((0.0, 0.0), 1, [(2, (0.0, 0.0), 1.0, 0.5)])[0][:2] == (1.0, 0.0)
+    assert cell_halfplanes((0.0, 0.0), 2, [(1, (0.0, 0.0), 1.0, 0.5)])[0][:2] == (-1.0, 0.0)
 
 
 def test_margin_grows_with_age_and_is_capped():
@@ -149,7 +151,7 @@ def test_pruning_gives_the_unpruned_answer():
                                 (0.0, 0.0)) for i in range(2, 14))
         x = (rng.uniform(-4, 4), rng.uniform(-4, 4))
         got, _ = avoid(x, own, 1, peers, 0.0, P)
-        planes = cell_halfplanes(own, 1, [(s.uav, s.position, 1.0) for s in peers])
+        planes = cell_halfplanes(own, 1, [(s.uav, s.position, 1.0, 0.5) for s in peers])
         want = project_halfplanes(x, planes)
         if want is not None and all(b >= 0 for *_, b in planes):
             assert got == pytest.approx(want)

@@ -23,7 +23,10 @@ velocity, stamped), predicted to the current time with its velocity (bounded by
 prediction error (``peerMaxAccel / 2 * age^2``); an older one is kept clear of at its
 last known position with a margin growing with the age (``peerMaxSpeed * age``); both
 capped at ``peerMarginMax``. A peer never heard again (a killed UAV) stays an obstacle
-where it was last heard.
+where it was last heard. A stale peer may not be yielding (it may be dead, or deaf), so
+the UAV takes the whole distance itself: ``x . n_ij <= d_ij - (2 r_ij + e_j)`` with
+``r_ij`` without the margin (the half-plane tangent to the disc kept clear around the
+peer's last position), instead of the reciprocal half ``d_ij / 2 - r_ij``.
 
 Frames and units: ENU world frame, horizontal plane only; metres, seconds, m/s.
 Plain floats (this runs every tick of every UAV); no rclpy.
@@ -106,7 +109,7 @@ def predict_peer(peer: PeerState, t: float, timeout: float, max_speed: float) ->
     return x + k * vx, y + k * vy
 
 
-def cell_halfplanes(own: Vec2, own_uav: int, peers: list[tuple[int, Vec2, float]],
+def cell_halfplanes(own: Vec2, own_uav: int, peers: list[tuple[int, Vec2, float, float]],
                     ) -> list[HalfPlane]:
     """The buffered Voronoi cell of the UAV as half-planes in its relative frame.
 
@@ -116,25 +119,27 @@ def cell_halfplanes(own: Vec2, own_uav: int, peers: list[tuple[int, Vec2, float]
         Own horizontal position, world frame, metres.
     own_uav : int
         Own index (the tie-break of a peer at exactly the own position).
-    peers : list of (int, (float, float), float)
-        (index, predicted position (world, metres), radius r_ij (metres)) per peer.
+    peers : list of (int, (float, float), float, float)
+        (index, predicted position (world, metres), radius r_ij (metres), share s) per
+        peer: s = 1/2 for a peer that yields too (the buffered bisector), 1 for one that
+        may not (the UAV keeps the whole distance ``r_ij``).
 
     Returns
     -------
     list of (a_x, a_y, b)
         ``a . x <= b`` for the relative goal x (metres, world axes): ``a = n_ij`` and
-        ``b = d_ij / 2 - r_ij`` (negative when the peer is within ``2 r_ij``: the cell
+        ``b = s d_ij - r_ij`` (negative when the peer is within ``r_ij / s``: the cell
         then lies away from it).
     """
     out = []
-    for uav, (qx, qy), r in peers:
+    for uav, (qx, qy), r, share in peers:
         dx, dy = qx - own[0], qy - own[1]
         d = hypot(dx, dy)
         if d > 1e-9:
             ax, ay = dx / d, dy / d
         else:  # the same spot: the lower index keeps the peer to its east, so goes west
             ax, ay = (1.0, 0.0) if own_uav < uav else (-1.0, 0.0)
-        out.append((ax, ay, 0.5 * d - r))
+        out.append((ax, ay, share * d - r))
     return out
 
 
@@ -253,9 +258,14 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     """
     half = 0.5 * p.collisionRadius + p.avoidanceMargin
     timeout, v_max, a_max, cap = p.peerTimeout, p.peerMaxSpeed, p.peerMaxAccel, p.peerMarginMax
-    predicted = [(peer.uav, predict_peer(peer, t, timeout, v_max),
-                  half + peer_margin(t - peer.stamp, timeout, v_max, a_max, cap))
-                 for peer in sorted(peers, key=lambda s: s.uav)]
+    predicted = []
+    for peer in sorted(peers, key=lambda s: s.uav):
+        age = t - peer.stamp
+        e = peer_margin(age, timeout, v_max, a_max, cap)
+        q = predict_peer(peer, t, timeout, v_max)
+        # heard lately: it yields half; stale: the whole distance is this UAV's to keep
+        predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
+                         (peer.uav, q, 2.0 * half + e, 1.0))
     planes = cell_halfplanes(own, own_uav, predicted)
     if all(b >= 0.0 for _, _, b in planes):
         # the own position is in the cell, so the projection lies within |x| of x: a

@@ -211,7 +211,7 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "the growth of the margin of a stale peer", min=0.0, max=100.0, runtime=True),
     _S("peerMaxAccel", float, 2.0, "m/s^2", "a peer's largest acceleration: the margin of a "
        "predicted peer", min=0.0, max=100.0, runtime=True),
-    _S("peerMarginMax", float, 1.0, "m", "the largest margin added for a peer state's age",
+    _S("peerMarginMax", float, 0.5, "m", "the largest margin added for a peer state's age",
        min=0.0, max=100.0, runtime=True),
     _S("avoidanceRightShift", float, 0.5, "", "right-hand rule: the goal slides right along "
        "the binding cell boundary by this fraction of the cut", min=0.0, max=10.0,

@@ -233,9 +233,8 @@ class InProcessRun(CountedDrain):
                 rejected[k] = rejected.get(k, 0) + v
         self.deferred.into(self.streams)
         for f in self.followers:  # issue 16: the ticks whose setpoint avoidance changed
-            index = uav_index(f.get_namespace())
-            for stamp in f.avoided_stamps:
-                self.streams.add("avoided", index, stamp, 1.0)
+            for stamp in f.avoided_stamps:  # (a killed node's handle is gone: its index)
+                self.streams.add("avoided", f.core.uav, stamp, 1.0)
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)

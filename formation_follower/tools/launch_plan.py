@@ -14,6 +14,7 @@ from pathlib import Path
 
 import yaml
 
+from ..core.avoidance import peer_names
 from ..sim.world import World, node_parameters, target_parameters
 
 
@@ -120,4 +121,13 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         subs[f"{ns}/formation/predicted_velocity"] = 1 + w
         subs[f"{ns}/reference"] = 2  # tracker, recorder
         subs[f"{ns}/target_detection"] = 2  # follower, recorder
+    # issue 16: formation/peer_state, heard by the followers that avoid its UAV
+    for u in world.uavs:
+        pubs[f"/{u.name}/formation/peer_state"] = 1
+        subs.setdefault(f"/{u.name}/formation/peer_state", 0)
+        p = u.params
+        for name in peer_names(p.avoidancePeers, u.index, p.formationSize):
+            if name in watchers:
+                subs[f"/{name}/formation/peer_state"] = subs.get(
+                    f"/{name}/formation/peer_state", 0) + 1
     return {"publishers": pubs, "subscribers": subs}

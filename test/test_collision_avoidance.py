@@ -1,0 +1,142 @@
+"""Collision avoidance in closed loop, simulated time (issue 16): head-on, a folding
+mixing ring, a silent peer, a killed UAV, and the ros mode against lockstep."""
+
+import math
+import os
+
+import numpy as np
+
+from formation_follower.core.avoidance import PeerState, avoid
+from formation_follower.core.params import make_params
+from formation_follower.paths import config_dir
+from formation_follower.sim.lockstep import LockstepSim
+from formation_follower.sim.metrics import compute_metrics
+from formation_follower.sim.mpc_settings import Constraints
+from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.terrain import FlatTerrain
+from formation_follower.sim.tracker import TrackerLoop
+from formation_follower.sim.uav_model import PointMassUAV
+
+SCENARIOS = config_dir() / "scenarios"
+RADIUS = 2.0
+
+
+def tracked(starts, goals, T, heard_until=math.inf, hover=(), params=None):
+    """UAVs on the MPC tracker stand-in, each sent straight at its goal (at most 5 m per
+    setpoint, 25 Hz) with avoidance against the others' peer states (10 Hz). A UAV in
+    ``hover`` holds its start and stops publishing at ``heard_until`` seconds.
+
+    Returns the smallest distance between two UAVs (m) and the final positions.
+    """
+    p = params or make_params({})
+    loops = [TrackerLoop(PointMassUAV(Constraints.named("medium")), (x, y, 7.0, 0.0),
+                         FlatTerrain(), 7.0) for x, y in starts]
+    n = len(loops)
+    heard: dict[int, dict[int, PeerState]] = {i: {} for i in range(n)}
+    odo = [((x, y), (0.0, 0.0), 0.0) for x, y in starts]
+    dmin = math.inf
+    for k in range(1, int(T * 100) + 1):  # 100 Hz, as the tracker
+        t = k * 0.01
+        for i, lp in enumerate(loops):
+            pos, _, vel = lp.tick(t)
+            odo[i] = ((float(pos[0]), float(pos[1])), (float(vel[0]), float(vel[1])), t)
+        dmin = min(dmin, *(math.dist(odo[i][0], odo[j][0]) for i in range(n)
+                           for j in range(i + 1, n)))
+        if k % 10 == 0:  # peer states at 10 Hz
+            for j in range(n):
+                if j in hover and t > heard_until:
+                    continue
+                for i in range(n):
+                    if i != j:
+                        heard[i][j] = PeerState(j + 1, odo[j][2], odo[j][0], odo[j][1])
+        if k % 4 == 0:  # the followers at 25 Hz
+            for i, lp in enumerate(loops):
+                own = odo[i][0]
+                if i in hover:
+                    x = (starts[i][0] - own[0], starts[i][1] - own[1])
+                else:
+                    x = (goals[i][0] - own[0], goals[i][1] - own[1])
+                    length = math.hypot(*x)
+                    if length > 5.0:
+                        x = (x[0] * 5.0 / length, x[1] * 5.0 / length)
+                    if p.collisionAvoidance:
+                        x, _ = avoid(x, own, i + 1, tuple(heard[i].values()), t, p)
+                lp.receive(t, (x[0], x[1], 0.0), 0.0)
+    return dmin, [o[0] for o in odo]
+
+
+def test_head_on_never_closer_than_the_radius_and_both_arrive():
+    dmin, final = tracked([(-15.0, 0.0), (15.0, 0.0)], [(15.0, 0.0), (-15.0, 0.0)], 30.0)
+    assert dmin >= RADIUS
+    # the right-hand rule resolved the symmetric conflict: both reached their goals
+    assert math.dist(final[0], (15.0, 0.0)) < 0.1 and math.dist(final[1], (-15.0, 0.0)) < 0.1
+
+
+def test_head_on_without_avoidance_collides():
+    p = make_params({"collisionAvoidance": False})
+    dmin, _ = tracked([(-15.0, 0.0), (15.0, 0.0)], [(15.0, 0.0), (-15.0, 0.0)], 30.0,
+                      params=p)
+    assert dmin < 0.1  # the test above can fail
+
+
+def test_silent_peer_is_kept_clear_of_at_its_last_position():
+    p = make_params({})
+    # uav2 hovers at (0, 0) and goes silent at 2 s; uav1 is sent through it
+    dmin, final = tracked([(-12.0, 0.0), (0.0, 0.0)], [(12.0, 0.0), (0.0, 0.0)], 25.0,
+                          heard_until=2.0, hover=(1,), params=p)
+    assert dmin >= RADIUS
+    # it yields alone: the whole radius, both margins and the largest age margin
+    held = p.collisionRadius + 2.0 * p.avoidanceMargin + p.peerMarginMax
+    assert math.dist(final[0], final[1]) >= held - 0.05
+
+
+def run(name, sets=()):
+    sim = LockstepSim(load_scenario(SCENARIOS / name, sets))
+    log = sim.run()
+    return log, compute_metrics(log)
+
+
+def test_mixing_ring_of_six_folds_without_avoidance_and_keeps_2m_with_it():
+    sets = ("formation.size=6", "duration=25")  # config/mixing.yaml, the printed yaw rule
+    _, off = run("default.yaml", sets + ("follower.overrides={collisionAvoidance: false}",))
+    assert off["min_separation"] < 0.5 * RADIUS and off["radius_entries"] >= 1
+    log, on = run("default.yaml", sets)
+    assert on["min_separation"] >= RADIUS and on["radius_entries"] == 0
+    assert on["avoided_ticks"] > 0.0 and log.avoided.any()
+
+
+def test_killed_uav_neighbours_close_the_ring_without_touching():
+    # 10 % of the messages lost, 50 ms late detections, outliers; uav3 killed at 30 s
+    log, m = run("reliability_n6.yaml")
+    assert m["min_separation"] >= RADIUS and m["radius_entries"] == 0
+    assert not log.alive[-1, 2] and log.alive[-1].sum() == 5
+    # the five left surround the target again (no half-plane through it holds them all),
+    # though they must pass uav3's last position, an obstacle for the rest of the run
+    assert m["bearing_gap_max"] < 180.0
+
+
+def test_ros_mode_equals_lockstep_with_avoidance_active():
+    from formation_follower.nodes.inprocess import InProcessRun
+    from formation_follower.sim.world import build_world
+
+    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=11"))
+    a = LockstepSim(sc).run()
+    assert a.avoided.any()  # the fold starts at 9 s: avoidance acts before the end
+    ros = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        b = ros.run()
+    finally:
+        ros.close()
+    np.testing.assert_allclose(b.positions, a.positions, atol=1e-9, rtol=0)
+    np.testing.assert_allclose(b.setpoint, a.setpoint, atol=1e-9, rtol=0)
+    assert np.array_equal(a.avoided, b.avoided)
+
+
+def test_avoidance_that_never_binds_changes_nothing():
+    """A ring that keeps its distances: the same run with avoidance on and off."""
+    sets = ("duration=12",)
+    a, m = run("fig37_mixing.yaml", sets)
+    b, _ = run("fig37_mixing.yaml", sets + (
+        "follower.overrides={formationShapeWeight: 0.0, beta: 1.5, collisionAvoidance: false}",))
+    assert m["avoided_ticks"] == 0.0
+    assert np.array_equal(a.positions, b.positions, equal_nan=True)
