@@ -216,3 +216,68 @@ def test_empty_log_defaults():
     assert np.allclose(log.t, [0.0, 0.04, 0.08])
     assert log.alive.all() and not log.detected.any()
     assert np.isnan(log.setpoint).all() and log.ticks == 3
+
+
+# -- issue 16: every pair, entries into the radius, bearings, avoided ticks -------------
+def square_then_squeeze():
+    """4 UAVs on a 6 m square round the target at the origin; UAVs 1 and 3 (opposite
+    corners, not ring neighbours) come 1.5 m apart at ticks 2-3, apart at 4, 1.0 at 5."""
+    log = RunLog.empty(6, 4, side=6.0)
+    sq = np.array([[3.0, 3.0, 7.0], [-3.0, 3.0, 7.0], [-3.0, -3.0, 7.0], [3.0, -3.0, 7.0]])
+    log.positions[:] = sq
+    log.target[:] = [0.0, 0.0, 3.0]
+    for k, gap in ((2, 1.5), (3, 1.5), (5, 1.0)):
+        log.positions[k, 0] = [0.5 * gap, 0.0, 7.0]
+        log.positions[k, 2] = [-0.5 * gap, 0.0, 7.0]
+    return log
+
+
+def test_min_separation_and_radius_entries_over_every_pair():
+    log = square_then_squeeze()
+    m = compute_metrics(log, radius=2.0)
+    assert m["min_separation"] == pytest.approx(1.0)  # 1 and 3, no ring neighbours
+    assert m["radius_entries"] == 2  # ticks 2 (stays at 3: once) and 5
+    assert compute_metrics(log, radius=1.2)["radius_entries"] == 1
+    # a UAV that is not live does not count: uav3 dead at the squeezes
+    log.alive[2:, 2] = False
+    m = compute_metrics(log, radius=2.0)
+    assert m["radius_entries"] == 0
+    # the others' nearest: uav1 at (0.75, 0) vs uav4 at (3, -3)
+    assert m["min_separation"] == pytest.approx(math.hypot(2.25, 3.0))
+
+
+def test_radius_entry_when_a_pair_comes_back_to_life():
+    log = RunLog.empty(3, 2, side=6.0)
+    log.positions[:] = [[0.0, 0.0, 7.0], [1.0, 0.0, 7.0]]  # always 1 m apart
+    log.alive[1, 1] = False  # uav2 not live at tick 1: the pair enters again at tick 2
+    assert compute_metrics(log, radius=2.0)["radius_entries"] == 2
+
+
+def test_bearing_gap_max_hand_computed():
+    log = square_then_squeeze()
+    log.positions[:] = [[3.0, 3.0, 7.0], [-3.0, 3.0, 7.0], [-3.0, -3.0, 7.0], [3.0, -3.0, 7.0]]
+    assert compute_metrics(log)["bearing_gap_max"] == pytest.approx(90.0)  # 360 / 4
+    # fold: uav4 moves next to uav1 (bearing 45 -> 10 deg): gaps 35, 90, 90, 145
+    log.positions[:, 3] = [math.cos(math.radians(10)), math.sin(math.radians(10)), 7.0]
+    assert compute_metrics(log)["bearing_gap_max"] == pytest.approx(145.0)
+    # the mean over the last 20 s only: a run of 30 s whose first 10 s are folded
+    long = RunLog.empty(751, 4, side=6.0)
+    long.target[:] = [0.0, 0.0, 3.0]
+    long.positions[:] = [[3.0, 3.0, 7.0], [-3.0, 3.0, 7.0], [-3.0, -3.0, 7.0], [3.0, -3.0, 7.0]]
+    long.positions[:250, 3] = log.positions[0, 3]
+    assert compute_metrics(long)["bearing_gap_max"] == pytest.approx(90.0)
+
+
+def test_avoided_ticks_counts_ticks_of_live_uavs():
+    log = RunLog.empty(4, 3, side=6.0)
+    log.avoided[1, 0] = log.avoided[1, 2] = True  # one tick, two UAVs: counts once
+    log.avoided[3, 1] = True
+    log.alive[3, 1] = False  # not live: does not count
+    assert compute_metrics(log)["avoided_ticks"] == pytest.approx(0.25)
+
+
+def test_avoided_survives_save_and_load(tmp_path):
+    log = RunLog.empty(3, 2)
+    log.avoided[2, 1] = True
+    back = RunLog.load(log.save(tmp_path / "log.npz"))
+    assert back.avoided.tolist() == log.avoided.tolist()

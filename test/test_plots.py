@@ -248,3 +248,20 @@ def test_plot_comparison(tmp_path):
     assert single.exists()
     with pytest.raises(ValueError, match="y_keys"):
         plot_comparison(rows, tmp_path / "none.png", "N", [], "none")
+
+
+def test_bearings_plot_lines_and_avoided_marks():
+    """issue 16: one bearing line per UAV (degrees from the target), avoided ticks marked."""
+    log = square_log()
+    log.avoided[3:6, 0] = True
+    ax = build_figures(log)["bearings"].axes[0]
+    lines = {ln.get_gid(): ln for ln in ax.get_lines()}
+    from formation_follower.sim.bearings import bearings
+
+    want = bearings(log.positions, log.target)
+    for i in range(log.size):
+        y = np.asarray(lines[f"uav{i + 1}"].get_ydata(), dtype=float)
+        ok = np.isfinite(y)
+        assert np.allclose(y[ok], want[ok, i])
+    assert len(lines["avoided uav1"].get_xdata()) == 3
+    assert "avoided uav2" not in lines

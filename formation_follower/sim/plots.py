@@ -10,7 +10,10 @@ PNG files:
 - ``neighbour_distances.png``: the distance of each pair of ring neighbours among the
   live UAVs over time, with the ideal side a dashed (thesis figure 36d);
 - ``pixel_error.png``: each UAV's pixel error norm over time (gaps where it does not
-  detect the target) and the fraction of live UAVs detecting it.
+  detect the target) and the fraction of live UAVs detecting it;
+- ``bearings.png``: each live UAV's bearing seen from the target over time (an even
+  ring: N evenly spaced lines; a folded ring: lines bunched on one side), the ticks at
+  which collision avoidance changed a setpoint marked (issue 16).
 
 :func:`plot_comparison` plots metrics against a parameter (typically N) with one line
 per law, for the results document.
@@ -38,6 +41,7 @@ import numpy as np
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
+from formation_follower.sim.bearings import bearings
 from formation_follower.sim.comparison_plots import comparison_series, plot_comparison
 from formation_follower.sim.metrics import RunLog
 from formation_follower.sim.plot_data import (
@@ -71,7 +75,7 @@ __all__ = [
 ]
 
 #: The plots of :func:`write_plots`, in order (file stem of each PNG).
-PLOT_NAMES = ("trajectories", "setpoints", "neighbour_distances", "pixel_error")
+PLOT_NAMES = ("trajectories", "setpoints", "neighbour_distances", "pixel_error", "bearings")
 
 
 # ----------------------------------------------------------------------------- figures
@@ -240,13 +244,40 @@ def _pixel_error(log: RunLog, title: str) -> Figure:
     return fig
 
 
+def _bearings(log: RunLog, title: str) -> Figure:
+    fig = _new_figure(_TIME_FIGSIZE, title, "bearings around the target")
+    ax = fig.add_subplot()
+    _time_axis(ax, log)
+    colours = _uav_colours(log.size)
+    b = np.where(log.alive, bearings(log.positions, log.target), np.nan)  # (T, N) degrees
+    for i in range(log.size):
+        # a gap where the bearing wraps from 360 to 0, not a vertical line across
+        wrap = np.concatenate(([False], np.abs(np.diff(b[:, i])) > 180.0))
+        ax.plot(log.t, np.where(wrap, np.nan, b[:, i]), color=colours[i],
+                linestyle=_style(i), linewidth=1.0, label=f"uav{i + 1}", gid=f"uav{i + 1}")
+        hit = log.avoided[:, i] & log.alive[:, i]
+        if hit.any():
+            ax.plot(log.t[hit], b[hit, i], linestyle="none", marker=".", markersize=2.5,
+                    color=colours[i], gid=f"avoided uav{i + 1}")
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylim(0.0, 360.0)
+    ax.set_yticks(np.arange(0.0, 361.0, 45.0))
+    ax.set_ylabel("bearing from the target [deg, ccw from east]")
+    if not _finite(b):
+        _no_data(ax, "no live UAV or no target")
+    if log.size:
+        _legend(ax, log.size + len(_kills(log)))
+    return fig
+
+
 def build_figures(log: RunLog, title: str = "") -> dict[str, Figure]:
     """The figures of :func:`write_plots`, not saved, keyed by :data:`PLOT_NAMES`.
 
     Each line carries a ``gid``: ``"target"``, ``"centroid"``, ``"uav<i>"`` (1-based;
     the UAV paths of ``trajectories`` and the error norms of ``pixel_error``),
     ``"setpoint x"`` / ``"setpoint y"``, ``"uav<i>-uav<j>"`` and ``"ideal"`` (neighbour
-    distances), ``"fraction detecting"``, ``"start"`` / ``"end"`` / ``"killed"`` (markers).
+    distances), ``"fraction detecting"``, ``"start"`` / ``"end"`` / ``"killed"`` (markers),
+    ``"uav<i>"`` and ``"avoided uav<i>"`` (bearings, and the ticks avoidance acted).
     """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN reductions
@@ -255,6 +286,7 @@ def build_figures(log: RunLog, title: str = "") -> dict[str, Figure]:
             "setpoints": _setpoints(log, title),
             "neighbour_distances": _neighbours(log, title),
             "pixel_error": _pixel_error(log, title),
+            "bearings": _bearings(log, title),
         }
 
 
