@@ -140,3 +140,16 @@ def test_avoidance_that_never_binds_changes_nothing():
         "follower.overrides={formationShapeWeight: 0.0, beta: 1.5, collisionAvoidance: false}",))
     assert m["avoided_ticks"] == 0.0
     assert np.array_equal(a.positions, b.positions, equal_nan=True)
+
+
+def test_launch_expects_every_peer_state_subscription():
+    from formation_follower.sim.world import build_world
+    from formation_follower.tools.launch_plan import discovery_expectations
+
+    sc = load_scenario(SCENARIOS / "default.yaml", (
+        "formation.size=4", "follower.overrides={avoidancePeers: 'uav1, 2'}"))
+    exp = discovery_expectations(build_world(sc))
+    topic = "/uav{}/formation/peer_state".format
+    assert all(exp["publishers"][topic(i)] == 1 for i in range(1, 5))
+    # uav1 is avoided by uav2, 3, 4; uav2 by uav1, 3, 4; nobody avoids uav3 and uav4
+    assert [exp["subscribers"][topic(i)] for i in range(1, 5)] == [3, 3, 0, 0]
