@@ -116,7 +116,8 @@ def main() -> int:
             wall, cpu, m = lockstep_wall(a.n, a.lockstep, av)
             print(f"lockstep N = {a.n}, {a.lockstep:g} s, avoidance {'on ' if av else 'off'}: "
                   f"{wall:.2f} s wall, {cpu:.2f} s CPU, "
-                  f"min_separation {m['min_separation']:.2f} m, avoided_ticks {m['avoided_ticks']:.2f}")
+                  f"min_separation {m['min_separation']:.2f} m, "
+                  f"avoided_ticks {m['avoided_ticks']:.2f}")
     n = a.n
     print(f"messages/s added: {n * (n - 1) * a.rate:.0f} (N (N-1) x {a.rate:g} Hz), "
           f"{n * a.rate:.0f} published; every peer's 100 Hz odometry instead: "
