@@ -174,3 +174,34 @@ def test_peer_buffer_checks_holds_and_keeps_stale_peers():
     assert "not an avoided peer" in buf.add("uav7", 1.1, 1.1, (0.0, 0.0), (0.0, 0.0))
     assert buf.rejected["peer_state"] == 3
     assert buf.states(100.0)[0].stamp == 1.0  # never aged out: a killed UAV stays
+
+
+def test_the_step_applies_avoidance_before_the_length_bound_and_can_be_switched_off():
+    from formation_follower.core.follower import FollowerCore, FollowerInputs
+    from formation_follower.core.params import make_params
+
+    p = make_params({"avoidanceMargin": 0.25})
+    core = FollowerCore(p)
+    core.uav = 1
+    # holding (nothing seen, no neighbours): setpoint 0; a peer 0.1 m east
+    inp = FollowerInputs(t=1.0, position=(5.0, 5.0, 7.0),
+                         peers=(PeerState(2, 1.0, (5.1, 5.0), (0.0, 0.0)),))
+    out = core.step(inp)
+    # pushed west by the missing 1.25 - 0.05 m, slid right (south) by half of it
+    assert out.avoided and out.setpoint == pytest.approx((-1.2, -0.6, 0.0))
+    core.set_params(p.replace(maxSetpoint=0.5))  # the bound comes after avoidance
+    inp.t = 1.04
+    k = 0.5 / math.hypot(1.2, 0.6)
+    assert core.step(inp).setpoint == pytest.approx((-1.2 * k, -0.6 * k, 0.0))
+    core.set_params(p.replace(collisionAvoidance=False))  # runtime: off
+    inp.t = 1.08
+    out = core.step(inp)
+    assert not out.avoided and out.setpoint == (0.0, 0.0, 0.0)
+
+
+def test_avoidance_peers_is_validated_with_the_parameters():
+    from formation_follower.core.params import ParameterError, make_params
+
+    assert make_params({"avoidancePeers": "uav2, 3"}).avoidancePeers == "uav2, 3"
+    with pytest.raises(ParameterError, match="avoidancePeers entry 'drone2'"):
+        make_params({"avoidancePeers": "drone2"}, where="f.yaml")

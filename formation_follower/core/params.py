@@ -24,6 +24,8 @@ from typing import Any
 
 import yaml
 
+from .avoidance import peer_names
+
 ALGORITHMS = ("original", "exact", "mixing")
 # Table 4: the three laws as (controlInput, controlOutput).
 LAW_KEYS = {
@@ -390,6 +392,10 @@ def _check_combinations(out: dict[str, Any], where: str) -> None:
             f"{prefix}geofence x [{out['geofenceMinX']}, {out['geofenceMaxX']}], y "
             f"[{out['geofenceMinY']}, {out['geofenceMaxY']}]: each minimum must be below its "
             "maximum")
+    try:  # issue 16: the list of avoided UAVs must be readable
+        peer_names(out["avoidancePeers"], 0, out["formationSize"])
+    except ValueError as e:
+        raise ParameterError(f"{prefix}{e}") from None
     if out["formationAltitude"] <= out["supposedInitialHeight"]:
         raise ParameterError(
             f"{prefix}formationAltitude = {out['formationAltitude']}: must be above "
