@@ -180,7 +180,7 @@ def test_the_step_applies_avoidance_before_the_length_bound_and_can_be_switched_
     from formation_follower.core.follower import FollowerCore, FollowerInputs
     from formation_follower.core.params import make_params
 
-    p = make_params({"avoidanceMargin": 0.25})
+    p = make_params({"avoidanceMargin": 0.25, "avoidanceRightShift": 0.5})
     core = FollowerCore(p)
     core.uav = 1
     # holding (nothing seen, no neighbours): setpoint 0; a peer 0.1 m east

@@ -215,7 +215,7 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "predicted peer", min=0.0, max=100.0, runtime=True),
     _S("peerMarginMax", float, 0.5, "m", "the largest margin added for a peer state's age",
        min=0.0, max=100.0, runtime=True),
-    _S("avoidanceRightShift", float, 0.5, "", "right-hand rule: the goal slides right along "
+    _S("avoidanceRightShift", float, 0.2, "", "right-hand rule: the goal slides right along "
        "the binding cell boundary by this fraction of the cut", min=0.0, max=10.0,
        runtime=True),
     # --- geofence ---
