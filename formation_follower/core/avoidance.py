@@ -154,10 +154,12 @@ def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
     """The point of the intersection of half-planes nearest to ``g`` (exact, 2-D).
 
     The minimiser of ``|x - g|`` over ``{x : a_k . x <= b_k}`` is ``g`` itself, the
-    projection of ``g`` onto one boundary line, or a vertex where two lines cross: every
-    such candidate that lies in the intersection is tried (in order: the earliest wins
-    a tie) and the nearest kept. O(m^3) for m half-planes; m is the number of peers
-    near enough to matter (see :func:`avoid`).
+    projection of ``g`` onto one boundary line, or a vertex where two lines cross: the
+    candidates are taken nearest first (ties by x, then y) and the first that lies in
+    the intersection is the answer. The projection onto the most violated line comes
+    first when it lies inside: no point of the intersection is nearer.
+    O(m^2 log m) to list and sort, O(m) per candidate checked, for m half-planes; m is
+    the number of peers near enough to matter (see :func:`avoid`).
 
     Parameters
     ----------
@@ -174,15 +176,16 @@ def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
     gx, gy = g
     if _feasible(gx, gy, planes):
         return g
-    best: Vec2 | None = None
-    best_d = float("inf")
+    candidates = []  # (distance from g, x, y)
     for ax, ay, b in planes:  # onto one line
         s = ax * gx + ay * gy - b
         if s > 0.0:
-            x, y = gx - s * ax, gy - s * ay
-            d = s  # the distance moved
-            if d < best_d and _feasible(x, y, planes):
-                best, best_d = (x, y), d
+            candidates.append((s, gx - s * ax, gy - s * ay))
+    # every point of the intersection is at least the largest violation away from g: the
+    # projection onto the most violated line is the answer when it is inside (most often)
+    deepest = max(candidates)
+    if _feasible(deepest[1], deepest[2], planes):
+        return deepest[1], deepest[2]
     m = len(planes)
     for k in range(m):  # onto a vertex
         a1, b1, c1 = planes[k]
@@ -193,10 +196,12 @@ def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
                 continue
             x = (c1 * b2 - c2 * b1) / det
             y = (a1 * c2 - a2 * c1) / det
-            d = hypot(x - gx, y - gy)
-            if d < best_d and _feasible(x, y, planes):
-                best, best_d = (x, y), d
-    return best
+            candidates.append((hypot(x - gx, y - gy), x, y))
+    candidates.sort()
+    for _, x, y in candidates:
+        if _feasible(x, y, planes):
+            return x, y
+    return None
 
 
 def _push_away(planes: list[HalfPlane]) -> Vec2:
