@@ -27,14 +27,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..core.avoidance import peer_names
 from ..core.camera import CameraModel
 from ..core.follower import FollowerCore
 from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import FUTURE_TOLERANCE, MAX_VALUE, InputBuffer, Sample
-from ..core.peers import PEER_SEED_OFFSET, PeerBuffer
 from .camera_sim import CameraSimConfig, CameraSimulator
 from .metrics import RunLog
+from .peer_states import PeerNetwork
 from .recording import StreamRecorder
 from .scenario import Scenario
 from .tracker import TrackerBatch, TrackerLoop
@@ -130,8 +129,6 @@ class Agent:
     own_last: OdometryTick | None = None  # the newest tick in its own buffer
     ring: tuple = ()  # (name, Agent) of its ring members, once each
     nb_pending: dict = field(default_factory=dict)  # name -> newest tick not dropped
-    peers: PeerBuffer | None = None  # issue 16: the peer states it heard
-    peer_rng: random.Random | None = None  # simulated loss of peer states
 
     @property
     def last_odometry(self) -> tuple | None:
@@ -194,7 +191,7 @@ class LockstepSim:
                 kill_at=kills.get(u.index, math.inf),
                 drop_rng=random.Random(scenario.seed + u.index), row=row))
         self.by_name = {a.name: a for a in self.agents}
-        self._init_peers()  # issue 16: collision avoidance
+        self.peer_net = PeerNetwork(self.agents, scenario)  # issue 16: collision avoidance
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
                          for a in self.agents}
@@ -206,31 +203,6 @@ class LockstepSim:
         self.target_pos: tuple | None = None
         self._thresholds = sorted({a.inputs.delay_threshold for a in self.agents})
         self._odo_log: list[tuple] = []  # (stamp, live rows or None, positions (N, 3))
-
-    def _init_peers(self) -> None:
-        """Every UAV's peer buffer and who hears whose ``formation/peer_state`` (issue 16).
-
-        As the follower node: the peers of ``avoidancePeers``, states held for
-        ``faults.latency``, their loss drawn from a generator of their own (seeded as the
-        node's, so the neighbour messages' draws are those of a run without avoidance).
-        """
-        index = {a.name: a.index for a in self.agents}
-        for a in self.agents:
-            p = a.core.params
-            names = peer_names(p.avoidancePeers, a.index, p.formationSize)
-            a.core.uav = a.index
-            a.peers = PeerBuffer({n: index[n] for n in names if n in index}, p.delayThreshold,
-                                 self.scenario.faults.latency, rejected=a.core.rejected)
-            a.peer_rng = random.Random(self.scenario.seed + a.index + PEER_SEED_OFFSET)
-        self.peer_watchers = {a.name: [b for b in self.agents if a.name in b.peers.index]
-                              for a in self.agents}
-
-    def _peer_tick(self, a: Agent, t: float, out: list) -> None:
-        """``a`` publishes its peer state: its newest own odometry (stamp, x, y, vx, vy)."""
-        rec = a.odo
-        if rec is not None and t - rec.stamp <= a.inputs.delay_threshold:
-            pos, _, vel = rec.odometry(a.row)
-            out.append(("peer", a, rec.stamp, (pos[0], pos[1]), (vel[0], vel[1])))
 
     # -- one instant ------------------------------------------------------------------
     def _dropped(self, receiver: Agent) -> bool:
@@ -261,7 +233,7 @@ class LockstepSim:
         inp = a.inputs.assemble(t)
         if inp is None:
             return
-        inp.peers = a.peers.states(t)  # issue 16
+        inp.peers = self.peer_net.states(a.name, t)  # issue 16
         o = a.core.step(inp)
         if o.avoided:
             self.recorder.add("avoided", a.index, stamp, 1.0)
@@ -361,11 +333,7 @@ class LockstepSim:
                     rec.add("detection", a.index, stamp, u, v)
                     self._detection(a.inputs, stamp, t, u, v)
             elif kind == "peer":  # issue 16
-                _, _, stamp, pos, vel = item
-                drop = self.scenario.faults.drop_rate
-                for b in self.peer_watchers[a.name]:
-                    if not (drop > 0.0 and b.peer_rng.random() < drop):
-                        b.peers.add(a.name, stamp, t, pos, vel)
+                self.peer_net.deliver(a.name, item[2], item[3], item[4], t)
             elif kind == "reference":
                 _, _, stamp, sp, dpsi = item
                 rec.add("reference", a.index, stamp, *sp)
@@ -481,7 +449,7 @@ class LockstepSim:
                     self._follower_tick(a, t, stamp, out)
             if "peer" in due:  # issue 16
                 for a in live:
-                    self._peer_tick(a, t, out)
+                    self.peer_net.publish(a, t, out)
             if odo is not None:
                 self._deliver_odometry(odo, live)
             self._deliver(t, out)
