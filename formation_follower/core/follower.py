@@ -14,11 +14,12 @@ and one tick (25 Hz):
    (16)-(18)/(34) with the hysteresis of 2.2.5, the choice (19)/(26)
    (original, exact) or the mixing (49)-(51);
 5. deadband (33), beta (27), exponential filter (31);
-6. the safety stage (``_safety``: geofence, neighbour separation), then the length bound;
+6. the safety stage (``_safety``: geofence, neighbour separation), collision avoidance
+   with every peer (``_avoid``, issue 16), then the length bound;
 7. the heading rule (20)-(22) (or an alternative) scaled by gamma.
 
 Each stage calls the one function that computes its equations (velocity, thrust,
-intersection, shape_verification, shaping, safety, yaw_rules): the step reads in the
+intersection, shape_verification, shaping, safety, avoidance, yaw_rules): the step reads in the
 order of the thesis and holds no arithmetic of its own.
 
 Frames: inputs in the world frame (ENU); the setpoint is relative to the UAV
@@ -31,6 +32,7 @@ from __future__ import annotations
 from collections import Counter
 from dataclasses import dataclass, field
 
+from .avoidance import PeerState, avoid
 from .camera import CameraModel
 from .camera_intrinsics import CameraIntrinsics
 from .camera_mount import CameraMount
@@ -100,6 +102,8 @@ class FollowerInputs:
         The two neighbours; None when unknown or stale.
     velocity : (float, float) or None
         Own measured horizontal velocity, world frame, m/s (odometry).
+    peers : tuple of PeerState
+        The last state heard from each avoided peer (collision avoidance, issue 16).
     """
 
     t: float
@@ -113,6 +117,7 @@ class FollowerInputs:
     left: NeighbourInput | None = None
     right: NeighbourInput | None = None
     velocity: Vec2 | None = None
+    peers: tuple[PeerState, ...] = ()  # issue 16: collision avoidance
 
 
 @dataclass(slots=True)
@@ -133,6 +138,8 @@ class FollowerOutput:
         'target', 'intersection', 'mixing', 'hold'.
     magnitude : float or None
         m of (1)/(46) when the target is seen.
+    avoided : bool
+        True when collision avoidance changed the setpoint (issue 16).
     """
 
     setpoint: Vec3
@@ -145,6 +152,7 @@ class FollowerOutput:
     intersection_kind: str = "none"
     shape_bad: bool = False
     zeta: tuple[float | None, float | None] = (None, None)
+    avoided: bool = False  # issue 16
 
 
 @dataclass(slots=True)
@@ -196,6 +204,7 @@ class FollowerCore:
         self.camera = camera or default_camera(params)
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
         self.state = self._fresh_state()
+        self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance (issue 16)
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
@@ -313,15 +322,16 @@ class FollowerCore:
 
         # ---- 5. shaping: deadband (33), beta (27), exponential filter (31)
         x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))
-        # ---- 6. safety, then the length bound last (a UAV far outside the geofence is
-        # sent back at most maxSetpoint per tick)
+        # ---- 6. safety, collision avoidance (issue 16), then the length bound last (a UAV
+        # far outside the geofence is sent back at most maxSetpoint per tick)
         x_r = self._safety(x_r, inp, [c for c in (c_l, c_r) if c is not None])
+        x_r, avoided = self._avoid(x_r, inp)
         x_r = clamp_length(x_r, p.maxSetpoint)
 
         # ---- 7. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
         return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
-                              kind, bad, zeta)
+                              kind, bad, zeta, avoided)
 
     # -- stages ------------------------------------------------------------------
     def _safety(self, x: Vec2, inp: FollowerInputs, neighbours: list[Vec2]) -> Vec2:
@@ -332,6 +342,17 @@ class FollowerCore:
         p = self.params
         x = geofence(x, (inp.position[0], inp.position[1]), p.geofence_box)
         return keep_separation(x, neighbours, p.safetyDistance)
+
+    def _avoid(self, x: Vec2, inp: FollowerInputs) -> tuple[Vec2, bool]:
+        """Collision avoidance with every peer heard (issue 16): the goal kept in the
+        buffered Voronoi cell (core/avoidance.py). A no-op without peers or when off.
+
+        ``x`` is relative to the UAV, world axes, metres; returns it and whether it changed.
+        """
+        p = self.params
+        if not (p.collisionAvoidance and inp.peers):
+            return x, False
+        return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t, p)
 
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:

@@ -1,4 +1,4 @@
-"""The original law's zero error at the formation centre: an extension of (1)-(6).
+"""The original law's zero error at the formation centre: an extension of (1) and (3)-(6).
 
 The original law (thesis 2.1) centres the target in the image: its error is the pixel
 offset from the principal point (2.1.3), so every UAV settles where the optical axis

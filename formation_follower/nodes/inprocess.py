@@ -253,7 +253,7 @@ class InProcessRun:
         end = int(round(sc.duration * NS))
         p_ctl = period_ns(w.uavs[0].params.rate)
         periods = [period_ns(MPC_RATE), period_ns(TARGET_RATE), period_ns(sc.camera.rate),
-                   p_ctl]
+                   p_ctl, period_ns(w.uavs[0].params.peerStateRate)]  # + formation/peer_state
         nxt = list(periods)
         kills = sorted((at, u) for u, at in sc.faults.kill)
         last_report = 0.0
@@ -277,6 +277,9 @@ class InProcessRun:
         rejected: Counter[str] = Counter()
         for n in self.all_nodes:  # the killed ones' counts too
             rejected.update(getattr(n, "rejected", {}))
+        for f in self.followers:  # issue 16: the ticks whose setpoint avoidance changed
+            for stamp in f.avoided_stamps:  # (a killed node is destroyed: its core's index)
+                self.streams.add("avoided", f.core.uav, stamp, 1.0)
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=dict(rejected), sim_time=sc.duration,

@@ -30,6 +30,7 @@ from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import InputBuffer
 from .camera_sim import CameraSimConfig, CameraSimulator
 from .metrics import RunLog
+from .peer_states import PeerNetwork
 from .recording import StreamRecorder
 from .scenario import Scenario
 from .tracker import TrackerBatch, TrackerLoop
@@ -104,6 +105,7 @@ class LockstepSim:
                                    rejected=core.rejected),
                 kill_at=kills.get(u.index, math.inf),
                 drop_rng=random.Random(scenario.seed + u.index), row=row))
+        self.peer_net = PeerNetwork(self.agents, scenario)  # issue 16: collision avoidance
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
                          for a in self.agents}
@@ -138,14 +140,22 @@ class LockstepSim:
         return a.camera.detect(pos, quat, self.target_pos, pose_stamp)
 
     def follower_inputs(self, a: Agent, t: float) -> FollowerInputs | None:
-        """What ``a``'s follower reads at its tick at ``t`` (s); None without fresh odometry."""
-        return a.inputs.assemble(t)
+        """What ``a``'s follower reads at its tick at ``t`` (s); None without fresh odometry.
+
+        The input buffer's assembly, with the peer states heard so far (issue 16).
+        """
+        inp = a.inputs.assemble(t)
+        if inp is not None:
+            inp.peers = self.peer_net.states(a.name, t)
+        return inp
 
     def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
         inp = self.follower_inputs(a, t)
         if inp is None:
             return
         o = a.core.step(inp)
+        if o.avoided:
+            self.recorder.add("avoided", a.index, stamp, 1.0)
         out.append(("reference", a, stamp, o.setpoint, o.heading_change))
         if o.predicted_velocity is not None:
             out.append(("velocity", a, stamp, o.predicted_velocity))
@@ -182,6 +192,8 @@ class LockstepSim:
                 else:
                     rec.add("detection", a.index, stamp, u, v)
                     a.inputs.add_detection(stamp, t, u, v)
+            elif kind == "peer":  # issue 16
+                self.peer_net.deliver(a.name, item[2], item[3], item[4], t)
             elif kind == "reference":
                 _, _, stamp, sp, dpsi = item
                 rec.add("reference", a.index, stamp, *sp)
@@ -215,8 +227,10 @@ class LockstepSim:
         rate = w.uavs[0].params.rate
         p_mpc, p_tgt = period_ns(MPC_RATE), period_ns(TARGET_RATE)
         p_cam, p_ctl = period_ns(sc.camera.rate), period_ns(rate)
-        nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl}
-        periods = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl}
+        p_peer = period_ns(w.uavs[0].params.peerStateRate)  # issue 16: formation/peer_state
+        nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl,
+               "peer": p_peer}
+        periods = dict(nxt)
         last_report = 0.0
         kill_times = sorted({a.kill_at for a in self.agents if a.kill_at < math.inf})
         live = list(self.agents)
@@ -249,6 +263,9 @@ class LockstepSim:
             if "follower" in due:
                 for a in live:
                     self._follower_tick(a, t, stamp, out)
+            if "peer" in due:  # issue 16
+                for a in live:
+                    self.peer_net.publish(a, t, out)
             if tracked:
                 self._deliver_odometry(stamp, t, live)
             self._deliver(t, out)
