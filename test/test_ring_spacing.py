@@ -150,9 +150,10 @@ def test_original_law_error_from_the_ideal_pixel():
     assert out.magnitude > 0.1  # the printed law wants it at the principal point
 
 
-def _ring_run(file: str, n: int = 9, duration: float = 35.0):
+def _ring_run(file: str, n: int = 9, duration: float = 35.0, avoidance: bool = True):
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", [
-        f"follower.file={file}", f"formation.size={n}", f"duration={duration:g}"])
+        f"follower.file={file}", f"formation.size={n}", f"duration={duration:g}",
+        f"follower.overrides={{collisionAvoidance: {str(avoidance).lower()}}}"])
     log = LockstepSim(sc).run()
     gap = bearing_gap_max(log.t, log.positions, log.alive, log.target)
     m = compute_metrics(log)
@@ -162,8 +163,9 @@ def _ring_run(file: str, n: int = 9, duration: float = 35.0):
 def test_shipped_mixing_holds_the_ring_of_nine_where_the_printed_law_folds():
     # the thesis run, N = 9, 35 s: the printed mixing law folds the ring to one side of
     # the target and two UAVs meet; the shipped file (yaw to the target, formation-centre
-    # ideal, ring spacing) keeps it spread (goal: the largest gap <= 1.5 x 40 deg)
-    gap_t, sep_t, _ = _ring_run("thesis_mixing.yaml")
+    # ideal, ring spacing) keeps it spread (goal: the largest gap <= 1.5 x 40 deg); the
+    # law alone: collision avoidance (on by default, issue 16) off in the printed run
+    gap_t, sep_t, _ = _ring_run("thesis_mixing.yaml", avoidance=False)
     gap_s, sep_s, m = _ring_run("mixing.yaml")
     assert gap_t > 1.5 * 360.0 / 9 and sep_t < 1.0, (gap_t, sep_t)  # 75.6 deg, 0.015 m
     assert gap_s <= 1.5 * 360.0 / 9 and sep_s >= 2.0, (gap_s, sep_s)

@@ -26,7 +26,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from formation_follower.sim.metrics import METRIC_KEYS, json_safe, write_metrics
+from formation_follower.sim.metrics import METRIC_KEYS
+from formation_follower.sim.metrics_io import json_safe, write_metrics
 from formation_follower.sim.scenario import Scenario
 from formation_follower.tools.formation_sim import Progress, run_scenario
 from formation_follower.tools.sweep_grid import RunSpec
