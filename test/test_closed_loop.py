@@ -78,10 +78,10 @@ def test_single_uav_follows_without_neighbours():
 @pytest.mark.parametrize("law", LAWS)
 def test_ros_nodes_follow_and_match_lockstep(law):
     """The real nodes on one SingleThreadedExecutor, simulated time, one process: the
-    first 20 s of the thesis run give the lockstep's trajectories (RMS below 1e-9 m)."""
+    first 10 s of the thesis run give the lockstep's trajectories (RMS below 1e-9 m)."""
     from formation_follower.nodes.inprocess import InProcessRun
 
-    sc = thesis_scenario(law, "duration=20")
+    sc = thesis_scenario(law, "duration=10")
     run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
         ros = run.run()

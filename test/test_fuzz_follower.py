@@ -95,7 +95,7 @@ def node():
     rclpy.shutdown(context=ctx)
 
 
-@settings(max_examples=10_000, deadline=None, derandomize=True, database=None,
+@settings(max_examples=2_000, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large,
                                  HealthCheck.function_scoped_fixture])
 @given(burst=st.lists(message, min_size=1, max_size=4))

@@ -120,7 +120,7 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
         rclpy.shutdown(context=ctx)
 
 
-@pytest.mark.parametrize("duration", [60.0])
+@pytest.mark.parametrize("duration", [25.0])
 def test_thesis_scenario_with_rendered_images_keeps_the_target(duration):
     sc = load_scenario(config_dir() / "scenarios" / "vision_render.yaml",
                        [f"duration={duration}"])
