@@ -57,6 +57,7 @@ TOPICS = {
     "/uav1/range": (Range, "camera_simulator"),
     "/uav1/reference": (PoseStamped, "follower"),
     "/uav1/formation/predicted_velocity": (TwistStamped, "follower"),
+    "/uav1/formation/peer_state": (Odometry, "follower"),
     "/uav1/follower/target_estimate": (PointStamped, "follower"),
     "/uav1/follower/debug": (MarkerArray, "follower"),
     "/diagnostics": (DiagnosticArray, "follower, camera_simulator, mpc_tracker, uav_stack"),
