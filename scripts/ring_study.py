@@ -31,8 +31,6 @@ import multiprocessing
 import sys
 from pathlib import Path
 
-import numpy as np
-
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
@@ -46,25 +44,6 @@ FILES = {"thesis": "thesis_{law}.yaml", "shipped": "{law}.yaml"}
 PATHS = {"thesis": "waypoints", "circle": "circle", "figure8": "figure8"}
 
 
-def min_pair_separation(positions: np.ndarray, alive: np.ndarray) -> float:
-    """Smallest 3-D distance between any two live UAVs over a run, metres.
-
-    Parameters
-    ----------
-    positions : numpy.ndarray, shape (T, N, 3)
-        UAV positions, metres, world frame.
-    alive : numpy.ndarray of bool, shape (T, N)
-        True while the UAV is live.
-    """
-    p = np.asarray(positions, dtype=float)
-    d = np.linalg.norm(p[:, :, None, :] - p[:, None, :, :], axis=3)
-    live = np.asarray(alive, dtype=bool)
-    pair = live[:, :, None] & live[:, None, :]
-    n = p.shape[1]
-    pair &= ~np.eye(n, dtype=bool)[None]
-    return float(np.min(d[pair])) if pair.any() else float("inf")
-
-
 def run_case(case: tuple[str, str, int, str, float, tuple[str, ...]]) -> dict:
     """One lockstep run; its ring numbers (see the module docstring)."""
     files, law, n, path, duration, extra = case
@@ -74,7 +53,7 @@ def run_case(case: tuple[str, str, int, str, float, tuple[str, ...]]) -> dict:
     log = LockstepSim(load_scenario(SCENARIO, sets)).run()
     m = compute_metrics(log)
     gap = bearing_gap_max(log.t, log.positions, log.alive, log.target)
-    sep = min_pair_separation(log.positions, log.alive)
+    sep = m["min_separation"]  # every pair of live UAVs (sim/metrics_pairs.separation)
     goal = 1.5 * 360.0 / n
     ok = (gap <= goal and sep >= 2.0 and m["target_visible_all"] >= 0.9
           and m["target_visible_any"] >= 1.0)
