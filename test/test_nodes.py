@@ -12,8 +12,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.parameter import Parameter
+from ros_probe import probe_node
 from sensor_msgs.msg import CameraInfo
 
 from formation_follower.nodes.common import DEFAULT_QOS
@@ -38,15 +38,8 @@ def _env():
 
 @pytest.fixture()
 def listener():
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-    node = rclpy.create_node("test_listener", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    yield node, ex
-    ex.shutdown()
-    node.destroy_node()
-    rclpy.shutdown(context=ctx)
+    with probe_node("test_listener") as pair:
+        yield pair
 
 
 @pytest.mark.parametrize("name", sorted(NODES))

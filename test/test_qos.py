@@ -20,13 +20,11 @@ import sys
 import time
 
 import pytest
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
-from rclpy.context import Context
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
+from ros_probe import probe_node
 from sensor_msgs.msg import CameraInfo, Image, Range
 from visualization_msgs.msg import MarkerArray
 
@@ -113,15 +111,8 @@ def processes(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def probe():
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-    node = rclpy.create_node("qos_probe", context=ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    yield node, ex
-    ex.shutdown()
-    node.destroy_node()
-    rclpy.shutdown(context=ctx)
+    with probe_node("qos_probe") as pair:
+        yield pair
 
 
 def _dead(processes) -> str:
