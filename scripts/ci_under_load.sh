@@ -21,6 +21,10 @@ stop_busy() {
   busy=()
 }
 trap stop_busy EXIT
+# Ctrl-C / SIGTERM: leave through the EXIT trap too (the busy processes never outlive
+# the script).
+trap 'exit 130' INT
+trap 'exit 143' TERM
 for _ in $(seq "$cores"); do
   python3 -c 'while True: pass' &
   busy+=("$!")

@@ -4,6 +4,7 @@ time, against the lockstep simulator bit for bit."""
 from __future__ import annotations
 
 import os
+import time
 
 import numpy as np
 
@@ -88,13 +89,15 @@ def test_a_subscriber_in_another_participant_does_not_change_the_run():
             pubs = [p for n in run.nodes for p in n.publishers
                     if p.topic_name in ("/uav1/odometry", "/target/odometry")]
             extra = []
-            for _ in range(1000):
+            deadline = time.monotonic() + 120.0  # a bound for a busy machine, not a timing
+            while time.monotonic() < deadline:
                 extra = [p.get_subscription_count() - run.readers[p.topic_name]
                          for p in pubs]
                 if min(extra) >= 1:
                     break
                 ex.spin_once(timeout_sec=0.01)
-            assert min(extra) == 1, f"the watcher not matched: {extra}"
+            assert min(extra) == 1, (f"expected the watcher matched by each of {len(pubs)} "
+                                     f"publishers within 120 s; extra matches: {extra}")
         _, log = _run(sets, prepare=matched)
         for _ in range(1000):  # 100 Hz x 1 s of each topic
             if len(got) >= 200:

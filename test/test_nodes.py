@@ -30,6 +30,11 @@ NODES = {
 }
 
 
+#: Seconds a node may take to start and publish, and to stop after SIGINT (a few on an
+#: idle machine): a bound for a busy 2-core machine, not a timing.
+WAIT_S = 180.0
+
+
 def _env():
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join([str(CONFIG.parent), env.get("PYTHONPATH", "")])
@@ -53,14 +58,20 @@ def test_console_script_starts_with_params_file_and_namespace(name, listener):
     proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
                             text=True)
     try:
-        deadline = time.monotonic() + 30.0
+        deadline = time.monotonic() + WAIT_S
         while not got and time.monotonic() < deadline and proc.poll() is None:
             ex.spin_once(timeout_sec=0.1)
-        assert got, f"{name}: nothing on {topic}; exit {proc.poll()}"
     finally:
         proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=20)
-    assert proc.returncode == 0, out
+        try:
+            out, _ = proc.communicate(timeout=WAIT_S)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+            out = f"(still running {WAIT_S:g} s after SIGINT: killed)\n{out}"
+    assert got, (f"{name}: expected a {msgtype.__name__} on {topic} within {WAIT_S:g} s, "
+                 f"none came; exit {proc.returncode}:\n{out}")
+    assert proc.returncode == 0, f"{name}: expected exit status 0, got {proc.returncode}:\n{out}"
     assert "Traceback" not in out, out
 
 
@@ -69,8 +80,8 @@ def test_bad_parameter_file_is_one_line_exit_2(tmp_path):
     bad.write_text("/**:\n  ros__parameters:\n    algorithm: sideways\n")
     proc = subprocess.run([sys.executable, "-m", "formation_follower.nodes.follower_node",
                            "--ros-args", "--params-file", str(bad)], env=_env(),
-                          capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2, proc.stderr
+                          capture_output=True, text=True, timeout=WAIT_S)
+    assert proc.returncode == 2, f"expected exit status 2, got {proc.returncode}: {proc.stderr}"
     assert "Traceback" not in proc.stderr
     err = [line for line in proc.stderr.splitlines() if "algorithm" in line]
     assert len(err) == 1 and "sideways" in err[0] and "original" in err[0], proc.stderr

@@ -66,9 +66,9 @@ def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, refe
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 130, f"expected exit 130 (SIGINT), got {proc.returncode}: {err}"
     before = _records(out)
-    assert 2 <= before < 8
+    assert 2 <= before < 8, f"expected 2..7 of 8 runs recorded before the SIGINT, got {before}"
     # rerun in this process, counting the simulations actually run
     calls = []
     real = sweep_engine.run_scenario

@@ -98,8 +98,8 @@ def test_killing_a_worker_mid_sweep_loses_no_run(tmp_path, cluster, reference):
                 break
             time.sleep(0.02)
         thread.join(timeout=300)
-    assert killed_while, "w2 never got a run"
-    assert not thread.is_alive()
+    assert killed_while, "expected w2 to get a run within 240 s; it never did"
+    assert not thread.is_alive(), "expected the sweep to end within 300 s of the kill"
     df, stats = result["out"]
     assert stats.failed == 0 and stats.executed == 8
     assert_table_matches(df, reference)
