@@ -14,8 +14,11 @@ branch="${3:-main}"
 cores="$(nproc)"
 out="$(mktemp -d "${TMPDIR:-/tmp}/ff-under-load.XXXXXX")"
 busy=()
+run_pid=""
 stop_busy() {
   local p
+  # an interrupted run: its whole session (pytest and the nodes it started)
+  if [ -n "$run_pid" ]; then kill -TERM -- "-$run_pid" 2>/dev/null || true; fi
   for p in "${busy[@]}"; do kill "$p" 2>/dev/null || true; done
   for p in "${busy[@]}"; do wait "$p" 2>/dev/null || true; done
   busy=()
@@ -25,8 +28,10 @@ trap stop_busy EXIT
 # the script).
 trap 'exit 130' INT
 trap 'exit 143' TERM
+# A busy loop of this shell's own (a subshell), not `python3 -c 'while True: pass'`: with a
+# pyenv shim, $! would be the shim's bash and killing it would leave the python behind.
 for _ in $(seq "$cores"); do
-  python3 -c 'while True: pass' &
+  ( while :; do :; done ) &
   busy+=("$!")
 done
 echo "[under-load] $cores busy processes (pids ${busy[*]}); logs in $out"
@@ -37,8 +42,13 @@ for k in $(seq "$runs"); do
   git clone -q --branch "$branch" "$repo" "$clone"
   t0=$(date +%s)
   set +e
-  (cd "$clone" && CI=true bash .ci/run </dev/null >"$out/run$k.log" 2>&1)
+  # In the background in a session of its own, waited for: a signal to this script is
+  # handled at once (not after the run) and the EXIT trap stops the run's processes too.
+  (cd "$clone" && CI=true exec setsid bash .ci/run </dev/null >"$out/run$k.log" 2>&1) &
+  run_pid=$!
+  wait "$run_pid"
   rc=$?
+  run_pid=""
   set -e
   walls[k]=$(( $(date +%s) - t0 ))
   rcs[k]=$rc
