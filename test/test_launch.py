@@ -35,7 +35,7 @@ DURATION = 8.0
 #: Seconds from the launch to the scenario's t = 0. Discovery (5 Python processes starting
 #: rclpy, then DDS matching) must be complete by then, else the first seconds of the run
 #: go unrecorded. The launcher's default (4 s + 0.3 s per process, about 5.5 s) is less
-#: than discovery takes on a busy 2-core machine (5-7.5 s measured at load averages of 7
+#: than discovery takes on a busy 2-core machine (5-8.4 s measured at load averages of 7
 #: to 16): twice that here. The launcher's own discovery timeout (60 s) bounds the wait.
 STARTUP_LEAD = 15.0
 #: Seconds the whole launcher subprocess may take (startup, 8 s run, shutdown, plots):
