@@ -121,7 +121,7 @@ class CameraSimulatorNode(FFNode):
             for name in declare(self, "neighbour_names", [""], "UAVs whose patterns are "
                                 "drawn (their odometry)"):
                 if name:
-                    self.create_subscription(Odometry, f"/{name}/odometry",
+                    self.subscribe(Odometry, f"/{name}/odometry",
                                              lambda m, n=name: self._on_other(n, m),
                                              qos_sensor)
         self.queue: deque = deque()
@@ -134,8 +134,8 @@ class CameraSimulatorNode(FFNode):
         self.pub_info = self.create_publisher(CameraInfo, "camera_info", qos)
         self.pub_range = self.create_publisher(Range, "range", qos)
         self.range_frame = f"{self.uav}/range"
-        self.create_subscription(Odometry, "odometry", self._on_own, qos_sensor)
-        self.create_subscription(Odometry, "/target/odometry", self._on_target, qos_sensor)
+        self.subscribe(Odometry, "odometry", self._on_own, qos_sensor)
+        self.subscribe(Odometry, "/target/odometry", self._on_target, qos_sensor)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         if self.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)

@@ -5,6 +5,7 @@ No algorithm lives here: messages become floats and tuples, and back.
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import re
@@ -117,6 +118,60 @@ class FFNode(Node):
     def create_subscription(self, *args, **kwargs):  # noqa: D102 - as Node.create_subscription
         return super().create_subscription(
             *args, **self._options(kwargs, SubscriptionEventCallbacks))
+
+    def subscribe(self, msg_type, topic: str, callback: Callable, qos: QoSProfile, **kwargs):
+        """Subscribe ``callback`` to ``topic``; it takes each message decoded by rosbags.
+
+        The subscription is rclpy's (``create_subscription``, with the QoS overrides and
+        event handlers above) with ``raw=True``: DDS hands over the serialized bytes, and
+        :func:`decoder` turns them into a message object of ``rosbags`` (the same field
+        names as rclpy's; fixed-size arrays such as CameraInfo ``k`` and ``uint8[]`` data
+        are numpy arrays, ``header.stamp`` has ``sec`` and ``nanosec``). Every
+        subscription of the package's nodes goes through here.
+
+        Why: rclpy's deserialization (``rclpy.serialization.deserialize_message``, what a
+        plain subscription runs) builds the message with the generated ``__init__`` of
+        every nested message. Measured on the 2-core machine: nav_msgs/Odometry 147 us per
+        message with rclpy, 44 us with rosbags' ``deserialize_cdr`` (PoseStamped 65,
+        TwistStamped 61, CameraInfo 60, PointStamped 40, Range 36 us with rclpy). A
+        multiprocess run of N = 12 takes about 7,300 Odometry messages a second (each
+        UAV's 100 Hz odometry to its follower, its camera simulator and two neighbours'
+        followers, every peer_state to every other follower, the target's odometry to
+        every camera): with rclpy about one core of the two, and the followers' 25 Hz
+        ticks came late. docs/design.md section 2 has the figures.
+
+        Not an override of ``create_subscription``: rclpy calls that itself (the
+        ``/clock`` subscription of ``use_sim_time``) with callbacks that need rclpy's
+        message classes.
+        """
+        return self.create_subscription(msg_type, topic, decoder(msg_type, callback), qos,
+                                        raw=True, **kwargs)
+
+
+@functools.cache
+def typestore():
+    """The process's rosbags typestore of the ROS 2 Jazzy messages, made on first use
+    (importing it takes about half a second of CPU)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
+
+
+def type_name(msg_type) -> str:
+    """The ROS name of an rclpy message class: ``nav_msgs/msg/Odometry`` of
+    ``nav_msgs.msg.Odometry``."""
+    return f"{msg_type.__module__.partition('.')[0]}/msg/{msg_type.__name__}"
+
+
+def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
+    """A callback of serialized ``msg_type`` messages: each is decoded with rosbags'
+    :func:`typestore`, then passed to ``callback`` (see :meth:`FFNode.subscribe`)."""
+    decode, name = typestore().deserialize_cdr, type_name(msg_type)
+
+    def on_raw(data: bytes) -> None:
+        callback(decode(data, name))
+
+    return on_raw
 
 
 def finite(*values: float) -> bool:

@@ -18,9 +18,11 @@ warned about.
 from __future__ import annotations
 
 import numpy as np
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, Pose, PoseArray
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header
 
 from ..core.inputs import StreamGuard
 from ..vision.loop import DetectorPipeline
@@ -43,7 +45,7 @@ def image_to_array(msg: Image) -> np.ndarray:
         raise ValueError(f"image encoding {msg.encoding!r}: expected mono8")
     if msg.height == 0 or msg.width == 0 or msg.step < msg.width:
         raise ValueError(f"image {msg.width}x{msg.height} step {msg.step}: empty or short rows")
-    buf = np.frombuffer(bytes(msg.data), dtype=np.uint8)
+    buf = np.frombuffer(msg.data, dtype=np.uint8)
     if buf.size < msg.step * msg.height:
         raise ValueError(f"image data {buf.size} bytes: expected {msg.step * msg.height}")
     return buf[: msg.step * msg.height].reshape(msg.height, msg.step)[:, : msg.width]
@@ -85,8 +87,8 @@ class DetectorNode(FFNode):
         self.pub_target = self.create_publisher(PointStamped, "target_detection", qos)
         self.pub_left = self.create_publisher(PointStamped, "neighbours/left", qos)
         self.pub_right = self.create_publisher(PointStamped, "neighbours/right", qos)
-        self.create_subscription(CameraInfo, "camera_info", self._on_info, qos_sensor)
-        self.create_subscription(Image, "image_raw", self._on_image, qos_sensor)
+        self.subscribe(CameraInfo, "camera_info", self._on_info, qos_sensor)
+        self.subscribe(Image, "image_raw", self._on_image, qos_sensor)
 
     def _on_info(self, msg: CameraInfo) -> None:
         intr = self.camera_info(msg)
@@ -119,8 +121,10 @@ class DetectorNode(FFNode):
             return
         for err in self.pipeline.errors:
             self.rejects.warn("role", err)
+        header = Header(stamp=Time(sec=msg.header.stamp.sec, nanosec=msg.header.stamp.nanosec),
+                        frame_id=msg.header.frame_id)  # the image's (a rosbags message)
         arr = PoseArray()
-        arr.header = msg.header
+        arr.header = header
         for d in dets:
             p = Pose()
             p.position.x, p.position.y, p.position.z = (float(c) for c in d.position)
@@ -129,13 +133,13 @@ class DetectorNode(FFNode):
         self.pub_markers.publish(arr)
         if target is not None:
             t = PointStamped()
-            t.header = msg.header
+            t.header = header
             t.point.x, t.point.y = float(target.u), float(target.v)
             self.pub_target.publish(t)
         for det, pub in ((left, self.pub_left), (right, self.pub_right)):
             if det is not None:
                 m = PointStamped()
-                m.header = msg.header
+                m.header = header
                 m.point.x, m.point.y, m.point.z = (float(c) for c in det.position)
                 pub.publish(m)
 

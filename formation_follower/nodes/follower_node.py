@@ -104,16 +104,16 @@ class FollowerNode(FFNode):
         self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
         self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", qos_state)
         # camera_info first: it comes with each frame, before the frame's detection
-        self.create_subscription(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
-        self.create_subscription(Odometry, "odometry", self._on_odometry, qos_sensor)
-        self.create_subscription(PointStamped, "target_detection", self._on_detection,
+        self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
+        self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
+        self.subscribe(PointStamped, "target_detection", self._on_detection,
                                  qos_sensor)
-        self.create_subscription(Range, "range", self._on_range, qos_sensor)
+        self.subscribe(Range, "range", self._on_range, qos_sensor)
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
-            self.create_subscription(Odometry, f"/{name}/odometry",
+            self.subscribe(Odometry, f"/{name}/odometry",
                                      lambda m, n=name: self._on_neighbour_odometry(n, m),
                                      qos_sensor)
-            self.create_subscription(TwistStamped, f"/{name}/formation/predicted_velocity",
+            self.subscribe(TwistStamped, f"/{name}/formation/predicted_velocity",
                                      lambda m, n=name: self._on_neighbour_velocity(n, m),
                                      qos_state)
         self.add_on_set_parameters_callback(
@@ -144,7 +144,7 @@ class FollowerNode(FFNode):
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         self.pub_peer = self.create_publisher(Odometry, "formation/peer_state", qos_state)
         for name in names:  # ascending index: the order the lockstep simulator delivers
-            self.create_subscription(Odometry, f"/{name}/formation/peer_state",
+            self.subscribe(Odometry, f"/{name}/formation/peer_state",
                                      lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
         self.peer_timer = self.create_timer(1.0 / p.peerStateRate, self._publish_peer_state)
 

@@ -83,7 +83,7 @@ class MpcTrackerNode(FFNode):
         self.start_diagnostics(self.uav)
         self.child_frame = f"{self.uav}/fcu"
         self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
-        self.create_subscription(PoseStamped, "reference", self._on_reference, qos_ref)
+        self.subscribe(PoseStamped, "reference", self._on_reference, qos_ref)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
 

@@ -8,10 +8,11 @@ rosbag2_py needed); the stamped values also go into a
 :class:`~formation_follower.sim.recording.StreamRecorder`, from which the metrics
 of every mode are computed the same way.
 
-The per-UAV topics and the target's odometry are subscribed serialized (``raw=True``):
-the bytes DDS delivers go into the bag as they are, and the stream values are read from
-them with ``rosbags``' deserializer (:func:`stream_sample` reads a message object of
-rclpy or of rosbags alike; the ``ros`` mode's in-process recording uses it too).
+Every topic is subscribed serialized (``raw=True``): the bytes DDS delivers go into the
+bag as they are, and the values are read from them with the process's ``rosbags``
+typestore (``common.typestore``, as every other node of the package decodes its
+messages; :func:`stream_sample` reads a message object of rclpy or of rosbags alike;
+the ``ros`` mode's in-process recording uses it too).
 
 QoS: reliable, keep last 100 (what ``ros2 bag record`` picks for reliable publishers:
 every message is wanted, and every publisher of the package is reliable); overridable
@@ -38,7 +39,7 @@ from sensor_msgs.msg import CameraInfo, Range
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
-from .common import FFNode, declare, run_nodes, stamp_seconds
+from .common import FFNode, declare, run_nodes, stamp_seconds, typestore
 
 #: The recorder's subscriptions: reliable and deep, as a bag recorder subscribes.
 RECORDER_QOS = QoSProfile(depth=100)
@@ -90,14 +91,13 @@ class BagWriter:
 
     def __init__(self, out_dir: Path) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
-        from rosbags.typesys import Stores, get_typestore
 
         self.out_dir = Path(out_dir)
         self.folder = self.out_dir / "run"
         if self.folder.exists():
             shutil.rmtree(self.folder)
         self.out_dir.mkdir(parents=True, exist_ok=True)
-        self.typestore = get_typestore(Stores.ROS2_JAZZY)
+        self.typestore = typestore()
         self.writer = Writer(self.folder, version=9, storage_plugin=StoragePlugin.MCAP)
         self.writer.open()
         self.connections: dict[str, object] = {}
@@ -132,8 +132,6 @@ class RecorderNode(FFNode):
     """Subscribes to every topic of the formation; records them."""
 
     def __init__(self, size: int | None = None, out_dir: str | None = None, **kwargs) -> None:
-        from rosbags.typesys import Stores, get_typestore
-
         super().__init__("recorder", **kwargs)
         self.size = int(declare(self, "formationSize", 3 if size is None else size,
                                 "N, the UAVs to record", min=1, max=1000))
@@ -141,7 +139,7 @@ class RecorderNode(FFNode):
         self.streams = StreamRecorder(self.size)
         self.rejected: dict[str, dict[str, int]] = {}
         self.bag = BagWriter(Path(out)) if out else None
-        self.typestore = get_typestore(Stores.ROS2_JAZZY)  # reads the streams' bytes
+        self.typestore = typestore()  # reads the streams' bytes
         for i in range(1, self.size + 1):
             for suffix, (cls, typename, kind) in UAV_TOPICS.items():
                 topic = f"/uav{i}/{suffix}"
@@ -150,7 +148,8 @@ class RecorderNode(FFNode):
                     self._on(t, n, k, j, m), RECORDER_QOS, raw=True)
         self.create_subscription(Odometry, "/target/odometry", self._on_target, RECORDER_QOS,
                                  raw=True)
-        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, RECORDER_QOS)
+        self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, RECORDER_QOS,
+                                 raw=True)
 
     def _t_ns(self) -> int:
         return self.get_clock().now().nanoseconds
@@ -169,11 +168,11 @@ class RecorderNode(FFNode):
         stamp, values = stream_sample("odometry", self.typestore.deserialize_cdr(raw, typename))
         self.streams.add_target(stamp, *values)
 
-    def _on_diag(self, msg: DiagnosticArray) -> None:
+    def _on_diag(self, raw: bytes) -> None:
+        typename = "diagnostic_msgs/msg/DiagnosticArray"
         if self.bag is not None:
-            self.bag.write("/diagnostics", "diagnostic_msgs/msg/DiagnosticArray", msg,
-                           self._t_ns())
-        for st in msg.status:
+            self.bag.write("/diagnostics", typename, raw, self._t_ns())
+        for st in self.typestore.deserialize_cdr(raw, typename).status:
             if st.name.endswith("/rejected"):
                 self.rejected[st.name] = {kv.key: int(kv.value) for kv in st.values}
 
