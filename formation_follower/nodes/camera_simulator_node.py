@@ -134,6 +134,7 @@ class CameraSimulatorNode(FFNode):
         self.pub_info = self.create_publisher(CameraInfo, "camera_info", qos)
         self.pub_range = self.create_publisher(Range, "range", qos)
         self.range_frame = f"{self.uav}/range"
+        self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)  # built once
         self.subscribe(Odometry, "odometry", self._on_own, qos_sensor)
         self.subscribe(Odometry, "/target/odometry", self._on_target, qos_sensor)
         self.timer = self.create_timer(1.0 / rate, self._tick)
@@ -142,7 +143,8 @@ class CameraSimulatorNode(FFNode):
         self._publish_info()
 
     def _publish_info(self) -> None:
-        self.pub_info.publish(camera_info_msg(self.intrinsics, self.frame, self.now()))
+        self.info.header.stamp = time_msg(self.now())  # the calibration does not change
+        self.pub_info.publish(self.info)
 
     def _checked(self, kind: str, msg: Odometry, stream: str):
         """(pos, quat, stamp) of a valid odometry, else None (dropped, counted, warned)."""
