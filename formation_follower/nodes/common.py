@@ -166,7 +166,9 @@ def type_name(msg_type) -> str:
 def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
     """A callback of serialized ``msg_type`` messages: each is decoded with rosbags'
     :func:`typestore`, then passed to ``callback`` (see :meth:`FFNode.subscribe`)."""
-    decode, name = typestore().deserialize_cdr, type_name(msg_type)
+    store, name = typestore(), type_name(msg_type)
+    store.get_msgdef(name)  # generates the type's decoder now, not at the first message
+    decode = store.deserialize_cdr
 
     def on_raw(data: bytes) -> None:
         callback(decode(data, name))
