@@ -40,6 +40,8 @@ KEYS: dict[str, tuple[str, str | None]] = {
     "rosgraph_msgs": ("rosgraph_msgs", None),
     "diagnostic_msgs": ("diagnostic_msgs", None),
     "rcl_interfaces": ("rcl_interfaces", None),
+    "builtin_interfaces": ("builtin_interfaces", None),
+    "std_msgs": ("std_msgs", None),
     "numpy": ("python3-numpy", "numpy"),
     "cv2": ("python3-opencv", "opencv-python-headless"),
     "yaml": ("python3-yaml", "PyYAML"),
@@ -55,8 +57,6 @@ KEYS: dict[str, tuple[str, str | None]] = {
 #: Keys of package.xml that no import names, with the reason they are there.
 INDIRECT = {
     "python3-pyarrow-pip": "pandas' parquet engine for formation-sweep's runs.parquet",
-    "builtin_interfaces": "Time: the stamps of every message header the nodes fill",
-    "std_msgs": "Header: of every stamped message the nodes publish",
 }
 #: The ROS 2 wheels (setup.py REQUIRES) that bring the ROS packages of KEYS to pip users.
 ROS_WHEELS = {"ros-jazzy-rclpy", "ros-jazzy-common-interfaces", "ros-jazzy-rmw-fastrtps-cpp"}

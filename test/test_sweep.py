@@ -54,33 +54,34 @@ def _records(folder) -> int:
 
 def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, reference,
                                                                    monkeypatch):
+    # Interrupted in this process at the third run (as Ctrl-C raises KeyboardInterrupt):
+    # no race with a signal, so the same two runs are recorded on any machine.
     out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "formation_follower.tools.sweep", str(SCENARIO), "--out",
-           str(out), "--seeds", "0-1", "--workers", "1", "--no-plots",
-           *[a for s in SETS for a in ("--set", s)], *[a for g in GRID for a in ("--grid", g)]]
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 240
-    while _records(out) < 2 and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode == 130, f"expected exit 130 (SIGINT), got {proc.returncode}: {err}"
-    before = _records(out)
-    assert 2 <= before < 8, f"expected 2..7 of 8 runs recorded before the SIGINT, got {before}"
-    # rerun in this process, counting the simulations actually run
     calls = []
     real = sweep_engine.run_scenario
+
+    def interrupted_at_the_third(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(sweep_engine, "run_scenario", interrupted_at_the_third)
+    with pytest.raises(KeyboardInterrupt):
+        sweep(SCENARIO, out, GRID, seeds=SEEDS, sets=SETS, workers=0, plots=False,
+              progress=False)
+    before = _records(out)
+    assert before == 2, f"expected the 2 runs before the interrupt recorded, got {before}"
 
     def counting(*args, **kwargs):
         calls.append(1)
         return real(*args, **kwargs)
 
+    calls.clear()
     monkeypatch.setattr(sweep_engine, "run_scenario", counting)
     df, stats = sweep(SCENARIO, out, GRID, seeds=SEEDS, sets=SETS, workers=0, plots=False,
                       progress=False)
-    assert len(calls) == 8 - before
+    assert len(calls) == 8 - before, f"expected {8 - before} runs simulated, got {len(calls)}"
     assert (stats.skipped, stats.executed) == (before, 8 - before)
     assert_table_matches(df, reference)
     # a third run simulates nothing
@@ -88,6 +89,30 @@ def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, refe
     sweep(SCENARIO, out, GRID, seeds=SEEDS, sets=SETS, workers=0, plots=False,
           progress=False)
     assert calls == []
+
+
+def test_sigint_stops_the_cli_with_exit_130_and_keeps_the_finished_runs(tmp_path):
+    # Runs long enough (60 simulated s each, several CPU seconds) that the sweep cannot
+    # finish between the first record and the SIGINT, however starved the machine is.
+    out = tmp_path / "sweep"
+    cmd = [sys.executable, "-m", "formation_follower.tools.sweep", str(SCENARIO), "--out",
+           str(out), "--workers", "1", "--no-plots", "--set", "duration=60",
+           "--grid", "formation.size=3,4,5,6,7,8"]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 600
+    while _records(out) < 1 and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    waited_out = proc.poll() is None and _records(out) < 1
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=300)
+    assert not waited_out, f"expected a first record within 600 s, got none: {err}"
+    assert proc.returncode == 130, f"expected exit 130 (SIGINT), got {proc.returncode}: {err}"
+    assert "interrupted" in err, err
+    recorded = _records(out)
+    assert 1 <= recorded < 6, f"expected 1..5 of 6 runs recorded before the SIGINT, got " \
+                              f"{recorded}"
 
 
 def test_a_failing_run_is_retried_once_then_recorded_as_failed(tmp_path, monkeypatch):
