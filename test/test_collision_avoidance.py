@@ -1,6 +1,7 @@
 """Collision avoidance in closed loop, simulated time (issue 16): head-on, a folding
 mixing ring, a silent peer, a killed UAV, and the ros mode against lockstep."""
 
+import json
 import math
 import os
 
@@ -10,7 +11,7 @@ from formation_follower.core.avoidance import PeerState, avoid
 from formation_follower.core.params import make_params
 from formation_follower.paths import config_dir
 from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import compute_metrics
+from formation_follower.sim.metrics import RunLog, compute_metrics
 from formation_follower.sim.mpc_settings import Constraints
 from formation_follower.sim.scenario import load_scenario
 from formation_follower.sim.terrain import FlatTerrain
@@ -131,6 +132,52 @@ def test_ros_mode_equals_lockstep_with_avoidance_active():
     np.testing.assert_allclose(b.positions, a.positions, atol=1e-9, rtol=0)
     np.testing.assert_allclose(b.setpoint, a.setpoint, atol=1e-9, rtol=0)
     assert np.array_equal(a.avoided, b.avoided)
+    # the ros mode records the ticks from the followers' follower/avoided topic: each
+    # UAV's marked ticks are the ticks its node counted, and the metric is lockstep's
+    for f in ros.followers:
+        assert int(b.avoided[:, f.core.uav - 1].sum()) == len(f.avoided_stamps)
+    assert compute_metrics(b)["avoided_ticks"] == compute_metrics(a)["avoided_ticks"] > 0.0
+
+
+#: A forced conflict: neighbours 2.2 m apart at the start, inside the 2.5 m that two
+#: binding cells keep (radius + both margins): avoidance acts at almost every tick
+#: (lockstep: 98 % of the ticks of 4 s).
+CONFLICT = ("formation.side=2.2",)
+
+
+def test_multiprocess_run_reports_the_avoided_ticks_the_nodes_published(tmp_path):
+    """The multiprocess recorder hears /uav<i>/follower/avoided: avoided_ticks > 0, and
+    each UAV's marked ticks are the messages its follower published in the run."""
+    from rosbags.highlevel import AnyReader
+
+    from formation_follower.tools.launch import main as launch_main
+
+    duration = 5.0
+    out = tmp_path / "run"
+    code = launch_main([str(SCENARIOS / "default.yaml"), "--out", str(out), "--no-plots",
+                        "--set", f"duration={duration}", *(f"--set={s}" for s in CONFLICT)])
+    assert code == 0
+    doc = json.loads((out / "metrics.json").read_text())
+    log = RunLog.load(out / "log.npz")
+    assert doc["avoided_ticks"] > 0.5  # lockstep: 0.98
+    assert doc["avoided_ticks"] == compute_metrics(log)["avoided_ticks"]
+    rate = 25.0
+    start = doc["run"]["start_time"]  # wall clock (s since the epoch) of scenario time 0
+    published: dict[str, list] = {}
+    with AnyReader([out / "run"]) as reader:
+        conns = [c for c in reader.connections if c.topic.endswith("/follower/avoided")]
+        assert {c.topic for c in conns} == {f"/uav{i}/follower/avoided" for i in (1, 2, 3)}
+        for conn, _, raw in reader.messages(connections=conns):
+            msg = reader.deserialize(raw, conn.msgtype)
+            published.setdefault(conn.topic, []).append(
+                msg.stamp.sec + msg.stamp.nanosec * 1e-9)
+    for i in (1, 2, 3):
+        stamps = np.asarray(published[f"/uav{i}/follower/avoided"])
+        marked = int(log.avoided[:, i - 1].sum())
+        assert marked > 0
+        # the ticks of the published stamps, snapped to the run's tick lattice k / rate
+        slots = {round((s - start) * rate) for s in stamps}
+        assert marked == len({k for k in slots if 1 <= k <= len(log.t)})
 
 
 def test_avoidance_that_never_binds_changes_nothing():

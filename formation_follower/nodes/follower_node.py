@@ -5,7 +5,8 @@ Subscribes (namespace ``/uav<i>``): ``odometry``, ``target_detection``,
 ``/<name>/odometry`` and ``/<name>/formation/predicted_velocity``.
 Collision avoidance (issue 16): publishes ``formation/peer_state`` (Odometry: its own
 position and velocity, world frame, stamped as its odometry) at ``peerStateRate`` and
-subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers``.
+subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers``;
+``~/avoided`` (std_msgs/Header, stamped with the tick) each tick whose setpoint it changed.
 Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
 ``formation/predicted_velocity`` (TwistStamped, world, only while it sees the
 target), ``~/target_estimate`` (PointStamped, world) and ``~/debug``
@@ -29,6 +30,7 @@ from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Range
+from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.avoidance import peer_names
@@ -142,6 +144,8 @@ class FollowerNode(FFNode):
         self.peers = PeerBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
                                 self.fault_latency, rejected=self.inputs.rejected)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
+        # ... also published, for the recorder (the avoided_ticks metric of every ROS mode)
+        self.pub_avoided = self.create_publisher(Header, "~/avoided", qos_state)
         self.pub_peer = self.create_publisher(Odometry, "formation/peer_state", qos_state)
         for name in names:  # ascending index: the order the lockstep simulator delivers
             self.create_subscription(Odometry, f"/{name}/formation/peer_state",
@@ -255,6 +259,7 @@ class FollowerNode(FFNode):
         self.last_output = out
         if out.avoided:
             self.avoided_stamps.append(now)
+            self.pub_avoided.publish(Header(stamp=time_msg(now), frame_id=self.frame_rel))
         self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
                                            out.heading_change))
         if out.predicted_velocity is not None:

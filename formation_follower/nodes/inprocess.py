@@ -277,9 +277,6 @@ class InProcessRun:
         rejected: Counter[str] = Counter()
         for n in self.all_nodes:  # the killed ones' counts too
             rejected.update(getattr(n, "rejected", {}))
-        for f in self.followers:  # issue 16: the ticks whose setpoint avoidance changed
-            for stamp in f.avoided_stamps:  # (a killed node is destroyed: its core's index)
-                self.streams.add("avoided", f.core.uav, stamp, 1.0)
         return self.streams.to_runlog(
             ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=dict(rejected), sim_time=sc.duration,

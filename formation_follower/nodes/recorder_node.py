@@ -1,12 +1,12 @@
 """``recorder``: records a formation run to a rosbag2 MCAP bag and to the metric streams.
 
 Subscribes, for uav1..uavN, ``odometry``, ``target_detection``, ``reference``,
-``formation/predicted_velocity``, ``follower/target_estimate``, ``range`` and
-``camera_info``, plus ``/target/odometry`` and ``/diagnostics`` (the followers'
-reject counts). Every message goes into the bag (written with ``rosbags``, no
-rosbag2_py needed); the stamped values also go into a
-:class:`~formation_follower.sim.recording.StreamRecorder`, from which the metrics
-of every mode are computed the same way.
+``formation/predicted_velocity``, ``follower/target_estimate``, ``follower/avoided``
+(the ticks collision avoidance changed the setpoint), ``range`` and ``camera_info``,
+plus ``/target/odometry`` and ``/diagnostics`` (the followers' reject counts). Every
+message goes into the bag (written with ``rosbags``, no rosbag2_py needed); the stamped
+values also go into a :class:`~formation_follower.sim.recording.StreamRecorder`, from
+which the metrics of every mode are computed the same way.
 
 The per-UAV topics and the target's odometry are subscribed serialized (``raw=True``):
 the bytes DDS delivers go into the bag as they are, and the stream values are read from
@@ -35,6 +35,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import CameraInfo, Range
+from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
@@ -51,6 +52,7 @@ UAV_TOPICS = {
     "formation/predicted_velocity": (TwistStamped, "geometry_msgs/msg/TwistStamped",
                                      "velocity"),
     "follower/target_estimate": (PointStamped, "geometry_msgs/msg/PointStamped", "estimate"),
+    "follower/avoided": (Header, "std_msgs/msg/Header", "avoided"),  # issue 16
     "range": (Range, "sensor_msgs/msg/Range", None),
     "follower/debug": (MarkerArray, "visualization_msgs/msg/MarkerArray", None),
     "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", None),
@@ -62,8 +64,11 @@ def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
 
     ``odometry``: pose.position [m, world]; ``detection``: point (u, v, 0) [px];
     ``estimate``: point [m, world]; ``reference``: pose.position [m, relative];
-    ``velocity``: twist.linear x, y [m/s, world]. KeyError for another kind.
+    ``velocity``: twist.linear x, y [m/s, world]; ``avoided`` (a Header): (1.0,).
+    KeyError for another kind.
     """
+    if kind == "avoided":
+        return stamp_seconds(msg.stamp), (1.0,)
     stamp = stamp_seconds(msg.header.stamp)
     if kind == "velocity":
         v = msg.twist.linear

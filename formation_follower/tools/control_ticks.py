@@ -12,8 +12,8 @@ import numpy as np
 from ..sim.recording import StreamRecorder
 
 
-def snap_to_ticks(streams: StreamRecorder, rate: float, kinds=("reference", "estimate")
-                  ) -> StreamRecorder:
+def snap_to_ticks(streams: StreamRecorder, rate: float,
+                  kinds=("reference", "estimate", "avoided")) -> StreamRecorder:
     """Move the stamps of the per-tick streams to the nearest control tick ``k / rate``.
 
     Each follower's timer has its own phase in wall-clock time; the RunLog takes the

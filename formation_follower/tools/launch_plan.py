@@ -123,6 +123,8 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         subs[f"{ns}/formation/predicted_velocity"] = 1 + w
         subs[f"{ns}/reference"] = 2  # tracker, recorder
         subs[f"{ns}/target_detection"] = 2  # follower, recorder
+        pubs[f"{ns}/follower/avoided"] = 1  # issue 16: heard by the recorder only
+        subs[f"{ns}/follower/avoided"] = 1
     # issue 16: formation/peer_state, heard by the followers that avoid its UAV
     for u in world.uavs:
         pubs[f"/{u.name}/formation/peer_state"] = 1

@@ -12,6 +12,11 @@ Writes ``DIR/runs.csv``, ``DIR/runs.parquet``, ``DIR/summary.md`` and ``DIR/*.pn
 anything runs, in one line naming the key and the value (exit status 2); exit status
 1 when a run failed (its row says why), 130 when interrupted.
 
+Arguments can also come from a file: ``formation-sweep SCENARIO --out DIR @FILE`` reads
+one argument per line of FILE (``--grid=KEY=V1,V2,...``, ``--seeds=0-2``, ...; blank
+lines and lines starting with ``#`` are skipped), e.g. the acceptance sweep of
+``config/sweeps/``.
+
 Python API: :func:`~formation_follower.tools.sweep_grid.expand` (the runs),
 :func:`~formation_follower.tools.sweep_engine.run_sweep` (run them) and
 :func:`sweep` (both, and the files).
@@ -102,9 +107,18 @@ def sweep(scenario: str | Path, out_dir: str | Path, grid: Sequence[str],
     return df, stats
 
 
+class _Parser(argparse.ArgumentParser):
+    """``@FILE`` arguments: one per line, blank lines and ``#`` comments skipped."""
+
+    def convert_arg_line_to_args(self, arg_line: str) -> list[str]:
+        line = arg_line.strip()
+        return [] if not line or line.startswith("#") else [line]
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-sweep``."""
-    ap = argparse.ArgumentParser(prog="formation-sweep", description=__doc__.splitlines()[0])
+    ap = _Parser(prog="formation-sweep", description=__doc__.splitlines()[0],
+                 fromfile_prefix_chars="@")
     ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
