@@ -12,6 +12,7 @@ from formation_follower.paths import config_dir
 from formation_follower.sim.lockstep import LockstepSim
 from formation_follower.sim.metrics import compute_metrics
 from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.world import build_world
 from formation_follower.tools import formation_sim
 
 CONFIG = config_dir()
@@ -102,7 +103,16 @@ def test_six_uavs_lose_one_and_close_the_ring():
     log = LockstepSim(sc).run()
     m = compute_metrics(log)
     assert m["target_visible_any"] >= 0.95, m
-    assert m["min_separation"] >= 0.5 * sc.formation.side, m
+    # Every live pair at least the spacing of two binding buffered Voronoi cells: each UAV
+    # keeps its goal collisionRadius / 2 + avoidanceMargin from the bisector with each
+    # peer (docs/avoidance.md), so two goals whose cells bind stay R + 2 m = 2.5 m apart
+    # (the UAVs only about so: the tracker's inertia, docs/avoidance.md "Known limits").
+    # The former bound, half the side = 3 m, was no property of the method: 3.006 m at
+    # seed 0, 3.063 m at seed 1, 2.852 m at seed 2; 2.64 m with avoidanceRightShift 0.5,
+    # 2.63 m with 40 % loss; 3.54 m without avoidance (this ring does not fold). The ring
+    # neighbours' safety circles alone would give only safetyDistance, 2 m.
+    p = build_world(sc).uavs[0].params
+    assert m["min_separation"] >= p.collisionRadius + 2.0 * p.avoidanceMargin, m
     tail = compute_metrics(log, window=(sc.duration - 20.0, sc.duration))
     assert tail["formation_error_rms"] <= 1.0, tail  # the five re-formed a pentagon
     assert m["rejected"].get("outlier", 0) > 0  # the gate was needed and worked
