@@ -16,8 +16,8 @@ A goal missed (avoidance on) is in bold; ``--misses`` lists the runs (law, N, pa
 terrain, faults, seed) that miss the separation, gap or visibility goal of one run.
 ``--estimate`` adds the CPU time per run against N (``run_cpu``, the mean of the runs
 of each N) and an estimate for the full grid (288 runs per N: 3 laws x 4 paths x 2
-terrains x 2 fault settings x avoidance on/off x 3 seeds) from a fit ``a + b N + c N^2``
-of the measured means.
+terrains x 2 fault settings x avoidance on/off x 3 seeds), the means interpolated
+linearly in N.
 
 Usage::
 
@@ -145,17 +145,25 @@ def misses(df: pd.DataFrame, avoid: str = "on") -> str:
 
 
 def estimate(df: pd.DataFrame) -> str:
-    """CPU seconds per run against N and the full grid's CPU hours (fit a + bN + cN^2)."""
+    """CPU seconds per run against N and the full grid's CPU hours: the measured means,
+    interpolated linearly between the measured N (and extended linearly from the last
+    two beyond them)."""
     per_n = df.groupby("N")["run_cpu"].mean()
     lines = ["| N | runs | CPU s per run (mean) |", "| --- | --- | --- |"]
     lines += [f"| {n} | {int((df['N'] == n).sum())} | {v:.1f} |" for n, v in per_n.items()]
     ns, cpu = np.asarray(per_n.index, dtype=float), per_n.to_numpy(dtype=float)
-    deg = min(2, len(ns) - 1)
-    coef = np.polyfit(ns, cpu, deg) if deg >= 0 else np.array([0.0])
-    fit = {n: float(np.polyval(coef, n)) for n in FULL_SIZES}
+
+    def at(n: float) -> float:
+        if len(ns) > 1 and (n < ns[0] or n > ns[-1]):
+            i = (0, 1) if n < ns[0] else (-2, -1)
+            slope = (cpu[i[1]] - cpu[i[0]]) / (ns[i[1]] - ns[i[0]])
+            return float(cpu[i[0]] + slope * (n - ns[i[0]]))
+        return float(np.interp(n, ns, cpu))
+
+    fit = {n: at(n) for n in FULL_SIZES}
     total = sum(v * RUNS_PER_SIZE for v in fit.values())
-    lines += ["", f"Fit (degree {deg}) of the means: "
-              + ", ".join(f"N={n}: {v:.1f} s" for n, v in fit.items()),
+    lines += ["", "Per run (interpolated): " + ", ".join(f"N={n}: {v:.1f} s"
+                                                      for n, v in fit.items()),
               f"Full grid: {RUNS_PER_SIZE * len(FULL_SIZES)} runs, about {total / 3600:.1f} "
               f"CPU hours ({total / 3600 / 2:.1f} h on 2 cores)."]
     return "\n".join(lines)
