@@ -94,8 +94,15 @@ def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, refe
 def test_sigint_stops_the_cli_with_exit_130_and_keeps_the_finished_runs(tmp_path):
     # Runs long enough (60 simulated s each, several CPU seconds) that the sweep cannot
     # finish between the first record and the SIGINT, however starved the machine is.
+    # The child raises KeyboardInterrupt on SIGINT as in a terminal, whatever this process
+    # inherited: a shell started in the background (`cmd &`, no job control) passes SIGINT
+    # on ignored, and Python then installs no handler (seen: the sweep ran to its end and
+    # exited 0 under `nohup bash scripts/ci_under_load.sh ... &`).
     out = tmp_path / "sweep"
-    cmd = [sys.executable, "-m", "formation_follower.tools.sweep", str(SCENARIO), "--out",
+    cmd = [sys.executable, "-c", "import signal, sys; "
+           "signal.signal(signal.SIGINT, signal.default_int_handler); "
+           "from formation_follower.tools.sweep import main; sys.exit(main(sys.argv[1:]))",
+           str(SCENARIO), "--out",
            str(out), "--workers", "1", "--no-plots", "--set", "duration=60",
            "--grid", "formation.size=3,4,5,6,7,8"]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
