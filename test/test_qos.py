@@ -26,6 +26,7 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from ros_probe import probe_node
 from sensor_msgs.msg import CameraInfo, Image, Range
+from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from formation_follower.paths import config_dir
@@ -39,7 +40,10 @@ NODES = {  # name: (module, arguments after the module)
     "mpc_tracker": ("mpc_tracker_node", ["--ros-args"] + PARAMS + POSE + ["-r", "__ns:=/uav1"]),
     "camera_simulator": ("camera_simulator_node",
                          ["--ros-args"] + PARAMS + ["-r", "__ns:=/uav1"]),
-    "follower": ("follower_node", ["--ros-args"] + PARAMS + ["-r", "__ns:=/uav1"]),
+    # a collision radius wider than the two UAVs' distance (both start at POSE): uav1's
+    # avoidance changes every setpoint, so ~/avoided is published all along
+    "follower": ("follower_node", ["--ros-args"] + PARAMS + [
+        "-p", "collisionRadius:=50.0", "-r", "__ns:=/uav1"]),
     "uav_stack": ("uav_stack", ["--detector", "--ros-args"] + PARAMS + POSE + [
         "-p", "render:=true", "-p", "camera_rate:=5.0", "-r", "__ns:=/uav2",
         # rendering may lag far behind real time on a busy machine: keep its images
@@ -58,6 +62,7 @@ TOPICS = {
     "/uav1/formation/peer_state": (Odometry, "follower"),
     "/uav1/follower/target_estimate": (PointStamped, "follower"),
     "/uav1/follower/debug": (MarkerArray, "follower"),
+    "/uav1/follower/avoided": (Header, "follower"),
     "/diagnostics": (DiagnosticArray, "follower, camera_simulator, mpc_tracker, uav_stack"),
     "/uav2/odometry": (Odometry, "uav_stack (mpc_tracker)"),
     "/uav2/image_raw": (Image, "uav_stack (camera_simulator, render)"),
