@@ -1,5 +1,8 @@
 """A test's own rclpy node on its own context and executor (shared by the node tests)."""
 import os
+import signal
+import subprocess
+import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 
@@ -22,3 +25,24 @@ def probe_node(name: str) -> Iterator[tuple]:
         ex.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=ctx)
+
+
+def run_until_message(cmd: list[str], env: dict, ex, got: list, wait_s: float) -> tuple:
+    """Start ``cmd``, spin ``ex`` until ``got`` holds a message (or ``wait_s`` seconds, or the
+    process ends), then stop it with SIGINT; return ``(process, output)``. A process still
+    running ``wait_s`` seconds after the SIGINT is killed, and its output says so."""
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            text=True)
+    try:
+        deadline = time.monotonic() + wait_s
+        while not got and proc.poll() is None and time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.1)
+    finally:
+        proc.send_signal(signal.SIGINT)
+        try:
+            out, _ = proc.communicate(timeout=wait_s)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            out, _ = proc.communicate()
+            out = f"(still running {wait_s:g} s after SIGINT: killed)\n{out}"
+    return proc, out

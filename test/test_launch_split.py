@@ -4,14 +4,12 @@ and the joining launcher (no recorder: keeps its UAVs running until stopped)."""
 import json
 import os
 import signal
-import subprocess
 import sys
-import time
 
 import pytest
 from nav_msgs.msg import Odometry
 from rclpy.qos import qos_profile_sensor_data
-from ros_probe import probe_node
+from ros_probe import probe_node, run_until_message
 
 from formation_follower.paths import config_dir
 from formation_follower.sim.scenario import load_scenario
@@ -50,20 +48,7 @@ def test_joining_launcher_runs_its_uavs_until_stopped(tmp_path):
         got = []
         node.create_subscription(Odometry, "/uav2/odometry", got.append,
                                  qos_profile_sensor_data)
-        proc = subprocess.Popen(cmd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                text=True)
-        try:
-            deadline = time.monotonic() + WAIT_S
-            while not got and proc.poll() is None and time.monotonic() < deadline:
-                ex.spin_once(timeout_sec=0.1)
-        finally:
-            proc.send_signal(signal.SIGINT)
-            try:
-                out, _ = proc.communicate(timeout=WAIT_S)
-            except subprocess.TimeoutExpired:
-                proc.kill()
-                out, _ = proc.communicate()
-                out = f"(still running {WAIT_S:g} s after SIGINT: killed)\n{out}"
+        proc, out = run_until_message(cmd, env, ex, got, WAIT_S)
     assert got, (f"expected /uav2/odometry from the member's uav_stack within {WAIT_S:g} s, "
                  f"none came; launcher exit {proc.returncode}:\n{out}")
     assert proc.returncode == 0, f"expected exit status 0, got {proc.returncode}:\n{out}"

@@ -1,7 +1,6 @@
 """The nodes as a user starts them: console scripts with --ros-args, parameters at run time."""
 
 import os
-import signal
 import subprocess
 import sys
 import time
@@ -13,7 +12,7 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rclpy.context import Context
 from rclpy.parameter import Parameter
-from ros_probe import probe_node
+from ros_probe import probe_node, run_until_message
 from sensor_msgs.msg import CameraInfo
 
 from formation_follower.nodes.common import DEFAULT_QOS
@@ -55,20 +54,7 @@ def test_console_script_starts_with_params_file_and_namespace(name, listener):
     node.create_subscription(msgtype, topic, got.append, qos)
     cmd = [sys.executable, "-m", f"formation_follower.nodes.{module}", "--ros-args",
            "--params-file", str(CONFIG / "mixing.yaml"), "-r", "__ns:=/uav1"]
-    proc = subprocess.Popen(cmd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                            text=True)
-    try:
-        deadline = time.monotonic() + WAIT_S
-        while not got and time.monotonic() < deadline and proc.poll() is None:
-            ex.spin_once(timeout_sec=0.1)
-    finally:
-        proc.send_signal(signal.SIGINT)
-        try:
-            out, _ = proc.communicate(timeout=WAIT_S)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            out, _ = proc.communicate()
-            out = f"(still running {WAIT_S:g} s after SIGINT: killed)\n{out}"
+    proc, out = run_until_message(cmd, _env(), ex, got, WAIT_S)
     assert got, (f"{name}: expected a {msgtype.__name__} on {topic} within {WAIT_S:g} s, "
                  f"none came; exit {proc.returncode}:\n{out}")
     assert proc.returncode == 0, f"{name}: expected exit status 0, got {proc.returncode}:\n{out}"
