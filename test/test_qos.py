@@ -7,6 +7,10 @@ file, a namespace), in real time: the target; uav1's ``mpc_tracker``,
 ``camera_simulator`` and ``follower`` as three processes; uav2 as one ``uav_stack``
 with the rendering camera and the ``detector``; and the ``recorder``, which
 publishes nothing of its own: a reliable publisher of this process must match it.
+uav2's camera also draws two patterned UAVs, ``ghost_left`` and ``ghost_right``, whose
+odometry this process publishes just above the top edge of the target area of uav2's
+image, one left and one right of the optical axis (wherever uav2 flies), so that the
+detector publishes ``neighbours/left`` and ``neighbours/right``.
 Every wait is bounded and polled; a failure names the topic, the QoS it was
 expected with and what the publishers on it offer.
 """
@@ -19,6 +23,7 @@ import subprocess
 import sys
 import time
 
+import numpy as np
 import pytest
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import PointStamped, PoseArray, PoseStamped, TwistStamped
@@ -46,6 +51,7 @@ NODES = {  # name: (module, arguments after the module)
         "-p", "collisionRadius:=50.0", "-r", "__ns:=/uav1"]),
     "uav_stack": ("uav_stack", ["--detector", "--ros-args"] + PARAMS + POSE + [
         "-p", "render:=true", "-p", "camera_rate:=5.0", "-r", "__ns:=/uav2",
+        "-p", "neighbour_names:=[ghost_left, ghost_right]",
         # rendering may lag far behind real time on a busy machine: keep its images
         "-p", "delayThreshold:=60.0"]),
     "recorder": ("recorder_node", ["--ros-args", "-p", "formationSize:=3"]),
@@ -71,7 +77,16 @@ TOPICS = {
     "/uav2/reference": (PoseStamped, "uav_stack (follower)"),
     "/uav2/whycon/markers": (PoseArray, "uav_stack (detector)"),
     "/uav2/target_detection": (PointStamped, "uav_stack (detector)"),
+    "/uav2/neighbours/left": (PointStamped, "uav_stack (detector), sees ghost_left"),
+    "/uav2/neighbours/right": (PointStamped, "uav_stack (detector), sees ghost_right"),
 }
+# Where the ghosts fly in uav2's body frame (x forward, y left, z up), metres: 3 m ahead,
+# 1 m to a side, 17 degrees below the camera (cpitch 0.7 rad: the image's top edge is
+# 14.3 degrees below the horizon, the target area starts at 20) less the 0.15 m at which
+# a UAV's pattern is drawn above it. Checked offline: the detector finds each of them.
+_DOWN = np.tan(np.radians(17.0)) * np.hypot(3.0, 1.0) + 0.15
+GHOSTS = {"ghost_left": np.array([3.211, 1.0, -0.05 - _DOWN]),
+          "ghost_right": np.array([3.211, -1.0, -0.05 - _DOWN])}
 PROFILES = {"reliable depth 10": QoSProfile(depth=10),
             "best effort (sensor data)": qos_profile_sensor_data}
 TIMEOUT = 120.0  # seconds for every node to start and every topic to arrive (2 busy cores)
@@ -126,9 +141,31 @@ def _dead(processes) -> str:
                      for n, p in dead.items())
 
 
+def _fly_ghosts(node):
+    """Publish each ghost's odometry at its offset from uav2, on every uav2 odometry."""
+    pubs = {name: node.create_publisher(Odometry, f"/{name}/odometry", 10) for name in GHOSTS}
+
+    def on_uav2(msg: Odometry) -> None:
+        p, q = msg.pose.pose.position, msg.pose.pose.orientation
+        yaw = np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+        c, s = np.cos(yaw), np.sin(yaw)
+        for name, (bx, by, bz) in GHOSTS.items():
+            out = Odometry()
+            out.header.stamp = msg.header.stamp
+            out.header.frame_id = msg.header.frame_id
+            out.pose.pose.position.x = p.x + c * bx - s * by
+            out.pose.pose.position.y = p.y + s * bx + c * by
+            out.pose.pose.position.z = p.z + bz
+            out.pose.pose.orientation.w = 1.0
+            pubs[name].publish(out)
+
+    node.create_subscription(Odometry, "/uav2/odometry", on_uav2, qos_profile_sensor_data)
+
+
 def test_every_published_topic_reaches_reliable_and_best_effort_subscribers(processes,
                                                                           probe):
     node, ex = probe
+    _fly_ghosts(node)
     got: dict[tuple[str, str], str] = {}  # (topic, profile) -> the type that came
     for topic, (msgtype, _) in TOPICS.items():
         for label, qos in PROFILES.items():

@@ -122,8 +122,10 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
 
 @pytest.mark.parametrize("duration", [25.0])
 def test_thesis_scenario_with_rendered_images_keeps_the_target(duration):
+    # the camera at 10 Hz instead of the scenario's 30: a third of the frames to render
+    # (the suite's slowest test: 160 s at 30 Hz on a busy machine, about 40 CPU s at 10)
     sc = load_scenario(config_dir() / "scenarios" / "vision_render.yaml",
-                       [f"duration={duration}"])
+                       [f"duration={duration}", "camera.rate=10.0"])
     assert sc.camera.render and sc.formation.size == 3
     sim = RenderedLockstepSim(sc)
     m = compute_metrics(sim.run())
