@@ -52,5 +52,9 @@
     expFiltConst: 0.2
     maxSetpoint: 5.0
     maxHeadingChange: 0.5
+    # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py, from N = 4 on
+    # (the triangle is rigid: the term only fights the formation term there)
+    ringSpacingGain: 1.0
+    ringSpacingMinSize: 4
     # DATA AGE
     delayThreshold: 0.8

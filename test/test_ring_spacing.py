@@ -71,11 +71,11 @@ def test_gain_is_validated(value, reason):
     assert "\n" not in msg and "ringSpacingGain" in msg and reason in msg and "p.yaml" in msg
 
 
-def _step(gain: float):
+def _step(gain: float, **overrides):
     """One step of the printed mixing law, target seen 6 m ahead, neighbours off-spacing."""
     p = load_params_file(CONFIG / "thesis_mixing.yaml", overrides={
         "ringSpacingGain": gain, "expFiltConst": 1.0, "safetyDistance": 0.0,
-        "maxSetpoint": 100.0})
+        "maxSetpoint": 100.0, **overrides})
     core = FollowerCore(p)
     # the UAV at the origin facing +x, the target 6 m ahead (on the ground plane 4 m below
     # the UAV): the pixel from the camera's own forward model
@@ -107,6 +107,35 @@ def test_step_adds_beta_times_the_offset():
                                       -0.4 * 6.0 * 0.1986693308), abs=1e-3)
     assert out.setpoint[0] - base.setpoint[0] == pytest.approx(p.beta * dx, abs=1e-9)
     assert out.setpoint[1] - base.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
+
+
+@pytest.mark.parametrize("value, reason", [(2, ">= 3"), (1.5, "expected int")])
+def test_min_size_is_validated(value, reason):
+    with pytest.raises(ParameterError) as e:
+        make_params({"ringSpacingMinSize": value}, where="p.yaml")
+    assert "ringSpacingMinSize" in str(e.value) and reason in str(e.value), str(e.value)
+
+
+def test_min_size_gates_the_term_by_the_formation_size():
+    # ringSpacingMinSize 4: no term for the triangle, the whole term from four UAVs on
+    base3, _ = _step(0.0, formationSize=3)
+    gated, _ = _step(0.4, formationSize=3, ringSpacingMinSize=4)
+    assert gated.setpoint == base3.setpoint
+    base4, p = _step(0.0, formationSize=4)
+    on, _ = _step(0.4, formationSize=4, ringSpacingMinSize=4)
+    est = on.target_estimate
+    nb = [(6.0 + 6.0 * math.cos(b), 6.0 * math.sin(b)) for b in (math.pi - 0.9, math.pi + 1.3)]
+    dx, dy = ring_spacing_offset((est[0], est[1]), nb[0], nb[1], 0.4)
+    assert on.setpoint[0] - base4.setpoint[0] == pytest.approx(p.beta * dx, abs=1e-9)
+    assert on.setpoint[1] - base4.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
+    assert abs(dy) > 0.4  # the term is there to be gated (0.477 m, see above)
+
+
+def test_shipped_files_space_the_ring():
+    # exact and original from N = 4 on (the triangle is rigid); mixing at every N
+    for law, min_size in (("original", 4), ("exact", 4), ("mixing", 3)):
+        p = load_params_file(CONFIG / f"{law}.yaml")
+        assert (p.ringSpacingGain, p.ringSpacingMinSize) == (1.0, min_size), law
 
 
 def test_thesis_files_keep_the_laws_as_printed():

@@ -313,9 +313,10 @@ class FollowerCore:
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
 
-        if p.ringSpacingGain > 0.0 and sees and estimate is not None and (
-                c_l is not None and c_r is not None):
-            # extension, not in the thesis: spread the ring around the target (ringSpacingGain)
+        if p.ringSpacingGain > 0.0 and p.formationSize >= p.ringSpacingMinSize and sees and (
+                estimate is not None and c_l is not None and c_r is not None):
+            # extension, not in the thesis: spread the ring around the target
+            # (ringSpacingGain; only from ringSpacingMinSize UAVs on)
             dx, dy = ring_spacing_offset((estimate[0] - own[0], estimate[1] - own[1]), c_l,
                                          c_r, p.ringSpacingGain)
             x_r = (x_r[0] + dx, x_r[1] + dy)

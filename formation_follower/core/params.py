@@ -198,6 +198,10 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "fraction of the way towards the bearing midway between the neighbours' (seen from "
        "the target estimate) added to x^r each tick; 0 = the laws as printed", min=0.0,
        max=1.0, runtime=True),
+    _S("ringSpacingMinSize", int, 3, "", "extension, not in the thesis (core/ring_spacing.py): "
+       "the ring-spacing term acts only when formationSize is at least this; 4 leaves the "
+       "triangle (N = 3, rigid with equal sides) to the formation term alone", min=3,
+       max=1000, runtime=True),
     _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
        "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
     # --- collision avoidance between every pair of UAVs (issue 16; core/avoidance.py) ---

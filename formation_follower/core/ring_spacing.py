@@ -12,7 +12,10 @@ law's relative setpoint x^r a move towards the point at the UAV's own distance f
 target estimate, at the bearing midway between its neighbours' bearings (all bearings
 seen from the target). At the fixed point every UAV sits midway between its neighbours
 in angle: the N gaps are equal, 360 / N degrees. The term is tangential only: the radius
-stays the law's business.
+stays the law's business. ``ringSpacingMinSize`` (default 3) leaves it out below that
+formation size: a triangle of equal sides is rigid, so for N = 3 the formation term alone
+fixes the angles and the shipped exact and original files (4) keep the term for the rings
+that are not (docs/design.md section 7).
 
 Frames: every input is relative to the UAV, world axes (frame ``r``: origin at the UAV,
 ENU axes), metres; the output likewise. Bearings are radians, counter-clockwise from
