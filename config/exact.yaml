@@ -2,8 +2,9 @@
 # reprojected to metres, tilt compensated, velocity output, alpha 1.5, beta 1.0 as in
 # figure 13, with the heading perpendicular to the neighbours' chord and the ideal target
 # the formation centre (the printed (20)-(22) and optical-axis ideal fold the ring for
-# N >= 11: docs/results.md section 3; scripts/ring_study.py). The law as printed:
-# thesis_exact.yaml.
+# N >= 11: docs/results.md section 3; scripts/ring_study.py), and the ring-spacing
+# extension from N = 4 on (core/ring_spacing.py; docs/design.md section 7: the ring lags a
+# turning or stopping target without it). The law as printed: thesis_exact.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
   ros__parameters:
