@@ -1,11 +1,11 @@
-"""Shared pieces of the rclpy adapters: QoS, message conversion, parameters, rejects.
+"""Shared pieces of the rclpy adapters: the node base with the two message seams, QoS,
+parameters, rejects, the spin loop.
 
-No algorithm lives here: messages become floats and tuples, and back.
+No algorithm lives here; the messages themselves are built and read in ``messages``.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 import os
 import re
@@ -18,8 +18,6 @@ from pathlib import Path
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
-from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
@@ -33,11 +31,10 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
-from rclpy.time import Time
 
 from ..core.camera_intrinsics import CameraIntrinsics
-from ..core.geometry import quat_from_euler
 from ..core.params import PARAM_SPECS, ParamSpec
+from .messages import decoder, encoder, new, ns_msg
 
 #: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
 #: the system default, reliable and volatile, keep last 10): a plain
@@ -87,17 +84,18 @@ class FFNode(Node):
         The status is named ``<hardware_id>/<node name>/rejected``; the recorder sums
         these into the ``rejected`` of metrics.json.
         """
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
+        self._diag_pub = self.publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
         name = f"{hardware_id}/{self.get_name()}/rejected"
 
         def publish() -> None:
             counts = self.rejected
-            st = DiagnosticStatus(name=name, hardware_id=hardware_id,
-                                  message=f"{sum(counts.values())} inputs dropped",
-                                  level=DiagnosticStatus.WARN if counts else DiagnosticStatus.OK)
-            st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
-            arr = DiagnosticArray(status=[st])
-            arr.header.stamp = self.get_clock().now().to_msg()
+            level = DiagnosticStatus.WARN if counts else DiagnosticStatus.OK  # rclpy: bytes
+            st = new(DiagnosticStatus, name=name, hardware_id=hardware_id, level=ord(level),
+                     message=f"{sum(counts.values())} inputs dropped",
+                     values=[new(KeyValue, key=k, value=str(v))
+                             for k, v in sorted(counts.items())])
+            arr = new(DiagnosticArray, status=[st])
+            arr.header.stamp = ns_msg(self.get_clock().now().nanoseconds)
             self._diag_pub.publish(arr)
 
         self._diag_timer = self.create_timer(period, publish)
@@ -147,96 +145,54 @@ class FFNode(Node):
         return self.create_subscription(msg_type, topic, decoder(msg_type, callback), qos,
                                         raw=True, **kwargs)
 
+    def publisher(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> SerializedPublisher:
+        """A publisher of ``msg_type`` on ``topic`` whose ``publish`` takes a rosbags message
+        (``messages.new``, or one a subscription decoded) and sends it serialized.
 
-@functools.cache
-def typestore():
-    """The process's rosbags typestore of the ROS 2 Jazzy messages, made on first use
-    (importing it takes about half a second of CPU)."""
-    from rosbags.typesys import Stores, get_typestore
+        The publisher is rclpy's (``create_publisher``, with the QoS overrides and event
+        handlers above); rosbags serializes each message to CDR and rclpy's public
+        ``Publisher.publish`` sends the ``bytes`` as they are (``publish_raw``).
+        Subscribers see an ordinary ``msg_type`` topic. Every publisher of the package's
+        nodes goes through here.
 
-    return get_typestore(Stores.ROS2_JAZZY)
+        Why: rclpy's ``publish(msg)`` converts the message through the generated
+        ``__init__`` and getters of every nested message before DDS serializes it. Measured
+        on the 2-core machine (docs/design.md section 2): nav_msgs/Odometry built and
+        published without a subscriber, 134 us with rclpy's message, 52 us built as a
+        rosbags message, serialized by rosbags, published as bytes.
+        """
+        return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
+                                   msg_type)
 
 
-def type_name(msg_type) -> str:
-    """The ROS name of an rclpy message class: ``nav_msgs/msg/Odometry`` of
-    ``nav_msgs.msg.Odometry``."""
-    return f"{msg_type.__module__.partition('.')[0]}/msg/{msg_type.__name__}"
+class SerializedPublisher:
+    """An rclpy publisher that sends rosbags messages as CDR bytes (``FFNode.publisher``).
 
+    Parameters
+    ----------
+    publisher : rclpy.publisher.Publisher
+        The rclpy publisher of the topic (``publisher.publish`` takes bytes).
+    msg_type : type
+        Its rclpy message class; :func:`~.messages.encoder` of it serializes.
+    """
 
-def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
-    """A callback of serialized ``msg_type`` messages: each is decoded with rosbags'
-    :func:`typestore`, then passed to ``callback`` (see :meth:`FFNode.subscribe`)."""
-    store, name = typestore(), type_name(msg_type)
-    store.get_msgdef(name)  # generates the type's decoder now, not at the first message
-    decode = store.deserialize_cdr
+    def __init__(self, publisher, msg_type) -> None:
+        self.publisher = publisher
+        self.topic_name = publisher.topic_name
+        self.encode = encoder(msg_type)
 
-    def on_raw(data: bytes) -> None:
-        callback(decode(data, name))
+    def publish(self, msg) -> None:
+        """Serialize the rosbags message ``msg`` and publish the bytes."""
+        self.publisher.publish(self.encode(msg))
 
-    return on_raw
+    def get_subscription_count(self) -> int:
+        """The subscriptions matched (as rclpy's ``Publisher.get_subscription_count``)."""
+        return self.publisher.get_subscription_count()
 
 
 def finite(*values: float) -> bool:
     """True when every value is a finite float."""
     return all(math.isfinite(v) for v in values)
-
-
-def stamp_seconds(stamp) -> float:
-    """builtin_interfaces/Time to seconds."""
-    return stamp.sec + stamp.nanosec * 1e-9
-
-
-def time_msg(t: float):
-    """Seconds to builtin_interfaces/Time."""
-    return Time(nanoseconds=int(round(t * 1e9))).to_msg()
-
-
-def fill_odometry(msg: Odometry, t: float, frame: str, child: str,
-                  pos: Sequence[float], quat: Sequence[float], vel: Sequence[float]) -> Odometry:
-    """Write pose and twist (world frame velocity) into an Odometry message."""
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = frame
-    msg.child_frame_id = child
-    pp, qq, vv = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-    pp.x, pp.y, pp.z = (float(c) for c in pos)
-    qq.x, qq.y, qq.z, qq.w = (float(c) for c in quat)
-    vv.x, vv.y, vv.z = (float(c) for c in vel)
-    return msg
-
-
-def reference_pose(setpoint: Sequence[float], dheading: float) -> tuple[float, ...]:
-    """The pose of a reference: (x, y, z, qx, qy, qz, qw), the relative setpoint [m] and
-    the heading change [rad] as a quaternion about z."""
-    x, y, z = (float(c) for c in setpoint)
-    return (x, y, z, *quat_from_euler(0.0, 0.0, dheading))
-
-
-def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float) -> PoseStamped:
-    """The relative setpoint as a PoseStamped (position = offset, yaw = heading change)."""
-    msg = PoseStamped()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = frame
-    p, o = msg.pose.position, msg.pose.orientation
-    p.x, p.y, p.z, o.x, o.y, o.z, o.w = reference_pose(setpoint, dheading)
-    return msg
-
-
-def point_msg(t: float, frame: str, p: Sequence[float]) -> PointStamped:
-    """A PointStamped of ``p`` (x, y, z; the unit is the topic's: pixels or metres)."""
-    msg = PointStamped()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = frame
-    msg.point.x, msg.point.y, msg.point.z = (float(c) for c in p)
-    return msg
-
-
-def velocity_msg(t: float, frame: str, v: Sequence[float]) -> TwistStamped:
-    """A shared predicted velocity (world frame) as a TwistStamped."""
-    msg = TwistStamped()
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = frame
-    msg.twist.linear.x, msg.twist.linear.y = float(v[0]), float(v[1])
-    return msg
 
 
 def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:

@@ -9,8 +9,8 @@ subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers
 ``~/avoided`` (std_msgs/Header, stamped with the tick) each tick whose setpoint it changed.
 Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
 ``formation/predicted_velocity`` (TwistStamped, world, only while it sees the
-target), ``~/target_estimate`` (PointStamped, world) and ``~/debug``
-(MarkerArray).
+target), ``~/target_estimate`` (PointStamped, world) and ``~/debug`` (MarkerArray, at
+most ``debug_rate`` a second and only while it has subscribers).
 
 QoS (REP 2003): the sensor-like streams (own and neighbours' odometry, the peers'
 peer_state, detections, camera_info, range) are subscribed with the sensor-data profile
@@ -24,6 +24,7 @@ config/mixing.yaml -r __ns:=/uav1``.
 
 from __future__ import annotations
 
+import math
 import random
 
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
@@ -47,14 +48,17 @@ from .common import (
     Rejects,
     declare,
     declare_core_parameters,
-    fill_odometry,
-    point_msg,
-    reference_msg,
     runtime_parameter_callback,
     spin_node,
+    uav_index,
+)
+from .messages import (
+    fill_odometry,
+    new,
+    point_msg,
+    reference_msg,
     stamp_seconds,
     time_msg,
-    uav_index,
     velocity_msg,
 )
 
@@ -91,6 +95,10 @@ class FollowerNode(FFNode):
                                                    "simulated loss", min=0, max=2**31 - 1)))
         self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
                                    "shared velocity")
+        self.debug_rate = float(declare(self, "debug_rate", 5.0, "the most ~/debug marker "
+                                        "arrays a second, sent only while someone subscribes "
+                                        "(0: none) [Hz]", min=0.0, max=1000.0))
+        self._debug_slot = None  # the last 1/debug_rate slot of the clock that had markers
         self.frame_rel = f"{self.uav}/relative"
         self.inputs = InputBuffer(self.params.delayThreshold, det_timeout,
                                   tuple(n for n in left if n), tuple(n for n in right if n))
@@ -100,11 +108,10 @@ class FollowerNode(FFNode):
         self.last_output = None
         self._init_peers(ns_index, qos_sensor, qos_state)  # issue 16: collision avoidance
 
-        self.pub_ref = self.create_publisher(PoseStamped, "reference", qos_state)
-        self.pub_vel = self.create_publisher(TwistStamped, "formation/predicted_velocity",
-                                             qos_state)
-        self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
-        self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", qos_state)
+        self.pub_ref = self.publisher(PoseStamped, "reference", qos_state)
+        self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
+        self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
+        self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
         # camera_info first: it comes with each frame, before the frame's detection
         self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
         self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
@@ -145,8 +152,8 @@ class FollowerNode(FFNode):
                                 self.fault_latency, rejected=self.inputs.rejected)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         # ... also published, for the recorder (the avoided_ticks metric of every ROS mode)
-        self.pub_avoided = self.create_publisher(Header, "~/avoided", qos_state)
-        self.pub_peer = self.create_publisher(Odometry, "formation/peer_state", qos_state)
+        self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
+        self.pub_peer = self.publisher(Odometry, "formation/peer_state", qos_state)
         for name in names:  # ascending index: the order the lockstep simulator delivers
             self.subscribe(Odometry, f"/{name}/formation/peer_state",
                                      lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
@@ -158,7 +165,7 @@ class FollowerNode(FFNode):
         if own is None or now - own.stamp > self.inputs.delay_threshold:
             return
         pos, _, (vx, vy) = own.value
-        self.pub_peer.publish(fill_odometry(Odometry(), own.stamp, self.frame_world, self.uav,
+        self.pub_peer.publish(fill_odometry(new(Odometry), own.stamp, self.frame_world, self.uav,
                                             pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
 
     def _on_peer_state(self, name: str, msg: Odometry) -> None:
@@ -259,19 +266,29 @@ class FollowerNode(FFNode):
         self.last_output = out
         if out.avoided:
             self.avoided_stamps.append(now)
-            self.pub_avoided.publish(Header(stamp=time_msg(now), frame_id=self.frame_rel))
+            self.pub_avoided.publish(new(Header, stamp=time_msg(now), frame_id=self.frame_rel))
         self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
                                            out.heading_change))
         if out.predicted_velocity is not None:
             self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
         if out.target_estimate is not None:
             self.pub_est.publish(point_msg(now, self.frame_world, out.target_estimate))
-        if self.pub_dbg.get_subscription_count():
+        if self._debug_due(now):
             self.pub_dbg.publish(self._markers(now, inp.position, out))
+
+    def _debug_due(self, now: float) -> bool:
+        """Markers this tick: someone subscribes, and the first tick of a 1/debug_rate slot."""
+        if self.debug_rate <= 0.0 or not self.pub_dbg.get_subscription_count():
+            return False
+        slot = math.floor(now * self.debug_rate + 1e-6)
+        if slot == self._debug_slot:
+            return False
+        self._debug_slot = slot
+        return True
 
     def _markers(self, now: float, own, out) -> MarkerArray:
         """Setpoint arrow, intersection point and target estimate for RViz / Foxglove."""
-        arr = MarkerArray()
+        arr = new(MarkerArray)
         pts = [("setpoint", Marker.ARROW, (own[0] + out.setpoint[0], own[1] + out.setpoint[1],
                                            own[2]), (0.1, 0.8, 0.2))]
         if out.intersection is not None:
@@ -281,7 +298,7 @@ class FollowerNode(FFNode):
         if out.target_estimate is not None:
             pts.append(("target_estimate", Marker.SPHERE, out.target_estimate, (0.9, 0.1, 0.1)))
         for i, (ns, kind, p, rgb) in enumerate(pts):
-            m = Marker()
+            m = new(Marker)
             m.header.stamp = time_msg(now)
             m.header.frame_id = self.frame_world
             m.ns, m.id, m.type, m.action = ns, i, kind, Marker.ADD
@@ -289,8 +306,8 @@ class FollowerNode(FFNode):
             m.color.r, m.color.g, m.color.b, m.color.a = (*rgb, 1.0)
             if kind == Marker.ARROW:
                 m.scale.x, m.scale.y, m.scale.z = 0.08, 0.15, 0.15
-                m.points = [Point(x=float(own[0]), y=float(own[1]), z=float(own[2])),
-                            Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))]
+                m.points = [new(Point, x=float(own[0]), y=float(own[1]), z=float(own[2])),
+                            new(Point, x=float(p[0]), y=float(p[1]), z=float(p[2]))]
             else:
                 m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(c) for c in p)
                 m.pose.orientation.w = 1.0

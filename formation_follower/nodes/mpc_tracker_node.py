@@ -29,12 +29,11 @@ from .common import (
     Rejects,
     declare,
     declare_core_parameters,
-    fill_odometry,
     finite,
     spin_node,
-    stamp_seconds,
     uav_index,
 )
+from .messages import fill_odometry, new, stamp_seconds
 
 # the follower parameters the tracker uses too (one FollowerParams, as in the follower)
 TRACKER_KEYS = ("formationAltitude", "supposedInitialHeight", "delayThreshold")
@@ -82,7 +81,7 @@ class MpcTrackerNode(FFNode):
         self.guard = StreamGuard(self.params.delayThreshold, self.rejected)
         self.start_diagnostics(self.uav)
         self.child_frame = f"{self.uav}/fcu"
-        self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
+        self.pub = self.publisher(Odometry, "odometry", qos_odom)
         self.subscribe(PoseStamped, "reference", self._on_reference, qos_ref)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
@@ -104,7 +103,7 @@ class MpcTrackerNode(FFNode):
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        self.pub.publish(fill_odometry(Odometry(), t, self.frame, self.child_frame, pos, quat,
+        self.pub.publish(fill_odometry(new(Odometry), t, self.frame, self.child_frame, pos, quat,
                                        vel))
 
 

@@ -40,7 +40,8 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
-from .common import FFNode, declare, run_nodes, stamp_seconds, typestore
+from .common import FFNode, declare, run_nodes
+from .messages import stamp_seconds, typestore
 
 #: The recorder's subscriptions: reliable and deep, as a bag recorder subscribes.
 RECORDER_QOS = QoSProfile(depth=100)
