@@ -130,3 +130,12 @@ def test_new_messages_take_rclpys_defaults():
     for msg_type in _built():
         assert deserialize_message(encoder(msg_type)(new(msg_type)), msg_type) == msg_type()
     assert new(Pose).orientation.w == 1.0
+
+
+def test_rate_limit_lets_the_first_tick_of_each_slot_through():
+    from formation_follower.nodes.common import RateLimit
+
+    ticks = [k / 25.0 for k in range(1, 51)]  # 2 s of 25 Hz ticks
+    limit = RateLimit(5.0)
+    assert sum(limit(t) for t in ticks) == 10
+    assert RateLimit(1.0)(0.04) and not any(RateLimit(0.0)(t) for t in ticks)

@@ -6,10 +6,13 @@ while the target is inside the image and in front of the camera), ``camera_info`
 and ``range`` (height above the terrain under the UAV, the downward distance
 sensor). Optional noise, lens distortion and the scenario's detection faults.
 
-``camera_info`` comes with every frame (as a camera driver publishes it) and once at
-the start. QoS (REP 2003): everything is published with the system default (reliable,
-depth 10), the odometry streams are subscribed with the sensor-data profile (best
-effort); each can be overridden by parameters.
+``camera_info`` comes once at the start, then with the first frame of each
+``1 / camera_info_rate`` (default: every frame when rendering images, as a camera driver
+publishes it; 1 Hz with detections only: the calibration does not change).
+
+QoS (REP 2003): everything is published with the system default (reliable, depth 10),
+the odometry streams are subscribed with the sensor-data profile (best effort); each can
+be overridden by parameters.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
     FFNode,
+    RateLimit,
     Rejects,
     declare,
     spin_node,
@@ -136,6 +140,9 @@ class CameraSimulatorNode(FFNode):
         self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)  # built once
         self.subscribe(Odometry, "odometry", self._on_own, qos_sensor)
         self.subscribe(Odometry, "/target/odometry", self._on_target, qos_sensor)
+        self.info_due = RateLimit(float(declare(
+            self, "camera_info_rate", rate if self.render else 1.0, "the most camera_info "
+            "a second, each with a frame [Hz]", min=0.01, max=1000.0)))
         self.timer = self.create_timer(1.0 / rate, self._tick)
         if self.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
@@ -174,7 +181,8 @@ class CameraSimulatorNode(FFNode):
             self.target = got[0]
 
     def _tick(self) -> None:
-        self._publish_info()
+        if self.info_due(self.now()):
+            self._publish_info()
         if self.own is None or self.target is None:
             return
         # the image is stamped with the pose it was taken from (its exposure time)

@@ -32,7 +32,6 @@ from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
 
-from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.params import PARAM_SPECS, ParamSpec
 from .messages import decoder, encoder, new, ns_msg
 
@@ -190,6 +189,25 @@ class SerializedPublisher:
         return self.publisher.get_subscription_count()
 
 
+class RateLimit:
+    """Lets through the first call in each ``1 / rate`` slot of the clock (none at rate
+    0): for streams nobody needs at every tick (``~/debug``, ``camera_info``)."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate = rate
+        self.slot: int | None = None  # the last slot let through
+
+    def __call__(self, now: float) -> bool:
+        """True when ``now`` [s] is the first call of its slot."""
+        if self.rate <= 0.0:
+            return False
+        slot = math.floor(now * self.rate + 1e-6)
+        if slot == self.slot:
+            return False
+        self.slot = slot
+        return True
+
+
 def finite(*values: float) -> bool:
     """True when every value is a finite float."""
     return all(math.isfinite(v) for v in values)
@@ -241,34 +259,6 @@ def uav_index(namespace: str, default: int = 1) -> int:
     """The i of a ``/uav<i>`` namespace (the default when there is none)."""
     m = re.search(r"uav(\d+)", namespace)
     return int(m.group(1)) if m else default
-
-
-class CameraInfoReader:
-    """Turns camera_info messages into CameraIntrinsics, once per distinct calibration.
-
-    Parameters
-    ----------
-    rejects : Rejects
-        Counts and warns about an unusable camera_info (e.g. a zero focal length).
-    """
-
-    def __init__(self, rejects: Rejects) -> None:
-        self.rejects = rejects
-        self.key = None
-
-    def __call__(self, msg) -> CameraIntrinsics | None:
-        """The intrinsics of ``msg`` when they are new and valid, else None."""
-        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
-        if key == self.key:
-            return None
-        try:
-            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
-                                                     list(msg.d))
-        except ValueError as e:
-            self.rejects("camera_info", str(e))
-            return None
-        self.key = key
-        return intr
 
 
 class Rejects:

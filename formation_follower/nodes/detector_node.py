@@ -28,13 +28,12 @@ from ..vision.pattern import WhyconPattern
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
-    CameraInfoReader,
     FFNode,
     Rejects,
     declare,
     spin_node,
 )
-from .messages import new, stamp_seconds
+from .messages import CameraInfoReader, new, stamp_seconds
 
 
 def image_to_array(msg: Image) -> np.ndarray:

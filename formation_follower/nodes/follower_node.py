@@ -24,7 +24,6 @@ config/mixing.yaml -r __ns:=/uav1``.
 
 from __future__ import annotations
 
-import math
 import random
 
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
@@ -43,8 +42,8 @@ from ..core.peers import PEER_SEED_OFFSET, PeerBuffer
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
-    CameraInfoReader,
     FFNode,
+    RateLimit,
     Rejects,
     declare,
     declare_core_parameters,
@@ -53,6 +52,7 @@ from .common import (
     uav_index,
 )
 from .messages import (
+    CameraInfoReader,
     fill_odometry,
     new,
     point_msg,
@@ -95,10 +95,9 @@ class FollowerNode(FFNode):
                                                    "simulated loss", min=0, max=2**31 - 1)))
         self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
                                    "shared velocity")
-        self.debug_rate = float(declare(self, "debug_rate", 5.0, "the most ~/debug marker "
-                                        "arrays a second, sent only while someone subscribes "
-                                        "(0: none) [Hz]", min=0.0, max=1000.0))
-        self._debug_slot = None  # the last 1/debug_rate slot of the clock that had markers
+        self.debug_due = RateLimit(float(declare(
+            self, "debug_rate", 5.0, "the most ~/debug marker arrays a second, sent only "
+            "while someone subscribes (0: none) [Hz]", min=0.0, max=1000.0)))
         self.frame_rel = f"{self.uav}/relative"
         self.inputs = InputBuffer(self.params.delayThreshold, det_timeout,
                                   tuple(n for n in left if n), tuple(n for n in right if n))
@@ -273,18 +272,8 @@ class FollowerNode(FFNode):
             self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
         if out.target_estimate is not None:
             self.pub_est.publish(point_msg(now, self.frame_world, out.target_estimate))
-        if self._debug_due(now):
+        if self.pub_dbg.get_subscription_count() and self.debug_due(now):
             self.pub_dbg.publish(self._markers(now, inp.position, out))
-
-    def _debug_due(self, now: float) -> bool:
-        """Markers this tick: someone subscribes, and the first tick of a 1/debug_rate slot."""
-        if self.debug_rate <= 0.0 or not self.pub_dbg.get_subscription_count():
-            return False
-        slot = math.floor(now * self.debug_rate + 1e-6)
-        if slot == self._debug_slot:
-            return False
-        self._debug_slot = slot
-        return True
 
     def _markers(self, now: float, own, out) -> MarkerArray:
         """Setpoint arrow, intersection point and target estimate for RViz / Foxglove."""

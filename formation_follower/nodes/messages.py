@@ -1,10 +1,11 @@
 """The nodes' messages: rosbags' typestore, the decoder and encoder of the two seams
 (``FFNode.subscribe``, ``FFNode.publisher``), and the builders of what the nodes publish.
 
-No algorithm lives here: floats and tuples become messages, and back. Every message
-object the nodes handle is one of ``rosbags`` (made by :func:`new`, or decoded): the same
-field names as rclpy's; fixed-size and numeric variable-size arrays are numpy arrays,
-sequences of messages lists (docs/design.md section 2).
+No algorithm lives here: floats and tuples become messages, and back (camera_info becomes
+CameraIntrinsics in :class:`CameraInfoReader`). Every message object the nodes handle is
+one of ``rosbags`` (made by :func:`new`, or decoded): the same field names as rclpy's;
+fixed-size and numeric variable-size arrays are numpy arrays, sequences of messages lists
+(docs/design.md section 2).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 
+from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.geometry import quat_from_euler
 
 #: numpy dtypes of the ROS base types whose names are not numpy's
@@ -173,3 +175,32 @@ def velocity_msg(t: float, frame: str, v: Sequence[float]):
     msg.header.frame_id = frame
     msg.twist.linear.x, msg.twist.linear.y = float(v[0]), float(v[1])
     return msg
+
+
+class CameraInfoReader:
+    """Turns camera_info messages into CameraIntrinsics, once per distinct calibration.
+
+    Parameters
+    ----------
+    rejects : common.Rejects
+        Counts and warns about an unusable camera_info (e.g. a zero focal length):
+        ``rejects(kind, why)``.
+    """
+
+    def __init__(self, rejects: Callable[[str, str], None]) -> None:
+        self.rejects = rejects
+        self.key = None
+
+    def __call__(self, msg) -> CameraIntrinsics | None:
+        """The intrinsics of ``msg`` when they are new and valid, else None."""
+        key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
+        if key == self.key:
+            return None
+        try:
+            intr = CameraIntrinsics.from_camera_info(msg.width, msg.height, list(msg.k),
+                                                     list(msg.d))
+        except ValueError as e:
+            self.rejects("camera_info", str(e))
+            return None
+        self.key = key
+        return intr

@@ -10,7 +10,7 @@ which the metrics of every mode are computed the same way.
 
 Every topic is subscribed serialized (``raw=True``): the bytes DDS delivers go into the
 bag as they are, and the values are read from them with the process's ``rosbags``
-typestore (``common.typestore``, as every other node of the package decodes its
+typestore (``messages.typestore``, as every other node of the package decodes its
 messages; :func:`stream_sample` reads a message object of rclpy or of rosbags alike;
 the ``ros`` mode's in-process recording uses it too).
 
