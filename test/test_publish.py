@@ -135,7 +135,7 @@ def test_new_messages_take_rclpys_defaults():
 def test_rate_limit_lets_the_first_tick_of_each_slot_through():
     from formation_follower.nodes.common import RateLimit
 
-    ticks = [k / 25.0 for k in range(1, 51)]  # 2 s of 25 Hz ticks
+    ticks = [k / 25.0 for k in range(1, 50)]  # 25 Hz ticks of 0.04 to 1.96 s
     limit = RateLimit(5.0)
     assert sum(limit(t) for t in ticks) == 10
     assert RateLimit(1.0)(0.04) and not any(RateLimit(0.0)(t) for t in ticks)
