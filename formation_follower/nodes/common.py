@@ -31,6 +31,7 @@ from rclpy.node import Node
 from rclpy.qos import QoSProfile, qos_profile_sensor_data
 from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
+from rclpy.task import Future
 
 from ..core.params import PARAM_SPECS, ParamSpec
 from .messages import decoder, encoder, new, ns_msg
@@ -348,8 +349,11 @@ def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
     another thread, and a timer callback publishing at that moment fails ("publisher's
     context is invalid", exit status 1); and a KeyboardInterrupt raised by Python's
     handler inside rclpy's message conversion comes out as a RuntimeError. Here the
-    signal only sets a flag, checked between executor waits (which time out after 0.2 s,
-    so that an idle process notices it too), and the shutdown runs in order.
+    signal only sets a flag, checked every 0.2 s between spins, and the shutdown runs in
+    order. Each spin is ``spin_until_future_complete`` of a future that is never done,
+    with a 0.2 s timeout, not ``spin_once``: that returns to Python after every callback,
+    which costs the EventsExecutor about 35 us more CPU per callback (a uav_stack process
+    of 2 UAVs runs about 2,000 a second; docs/design.md section 2).
 
     Returns the exit status: 0, or 2 after a bad parameter (one line on stderr).
     """
@@ -365,8 +369,8 @@ def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
         nodes = make()
         for n in nodes:
             executor.add_node(n)
-        while not stop:  # the wait times out: an idle process notices the signal too
-            executor.spin_once(timeout_sec=0.2)
+        while not stop:  # spins 0.2 s (a future never done), then looks at the flag
+            executor.spin_until_future_complete(Future(), timeout_sec=0.2)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ValueError, ParameterException) as e:  # a bad parameter: one line, no traceback
