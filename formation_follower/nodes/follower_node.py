@@ -111,7 +111,7 @@ class FollowerNode(FFNode):
         self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
         self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
         self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
-        # camera_info first: it comes with each frame, before the frame's detection
+        # camera_info first: it comes with a frame, before the frame's detection
         self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
         self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
         self.subscribe(PointStamped, "target_detection", self._on_detection,
