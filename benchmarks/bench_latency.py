@@ -56,15 +56,14 @@ from geometry_msgs.msg import PointStamped, PoseStamped  # noqa: E402
 from nav_msgs.msg import Odometry  # noqa: E402
 from rclpy.context import Context  # noqa: E402
 from rclpy.executors import SingleThreadedExecutor  # noqa: E402
-from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import CameraInfo  # noqa: E402
 
 from formation_follower.core.camera_intrinsics import CameraIntrinsics  # noqa: E402
 from formation_follower.nodes.camera_simulator_node import camera_info_msg  # noqa: E402
-from formation_follower.nodes.common import DEFAULT_QOS  # noqa: E402
+from formation_follower.nodes.common import DEFAULT_QOS, FFNode  # noqa: E402
 from formation_follower.nodes.follower_node import FollowerNode  # noqa: E402
-from formation_follower.nodes.messages import fill_odometry  # noqa: E402
+from formation_follower.nodes.messages import fill_odometry, new  # noqa: E402
 from formation_follower.sim.scenario import load_scenario  # noqa: E402
 from formation_follower.sim.world import build_world, node_parameters  # noqa: E402
 
@@ -79,21 +78,20 @@ def _ns_msg(ns: int):
     return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
 
 
-class ProbeNode(Node):
+class ProbeNode(FFNode):
     """Feeds uav1's follower (odometry, camera_info, detections) and times its references."""
 
     def __init__(self, duration: float, **kwargs) -> None:
         super().__init__("latency_probe", start_parameter_services=False, **kwargs)
         self.duration = duration
-        self.pub_odom = self.create_publisher(Odometry, "/uav1/odometry", DEFAULT_QOS)
+        self.pub_odom = self.publisher(Odometry, "/uav1/odometry", DEFAULT_QOS)
         self.pub_det = self.create_publisher(PointStamped, "/uav1/target_detection",
                                              DEFAULT_QOS)
-        self.pub_info = self.create_publisher(CameraInfo, "/uav1/camera_info",
-                                              DEFAULT_QOS)
+        self.pub_info = self.publisher(CameraInfo, "/uav1/camera_info", DEFAULT_QOS)
         self.refs: list[tuple[int, int]] = []  # (reference stamp ns, received ns)
         self.sent = 0
         self.create_subscription(PoseStamped, "/uav1/reference", self._on_ref, DEFAULT_QOS)
-        self._odom = Odometry()
+        self._odom = new(Odometry)
         self.started: float | None = None
         intr = CameraIntrinsics.thesis_default().undistorted()
         self.pub_info.publish(camera_info_msg(intr, "uav1/camera", time.time()))

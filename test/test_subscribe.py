@@ -16,7 +16,7 @@ from sensor_msgs.msg import CameraInfo
 from formation_follower.core.camera_intrinsics import CameraIntrinsics
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
 from formation_follower.nodes.common import DEFAULT_QOS, FFNode
-from formation_follower.nodes.messages import fill_odometry, type_name
+from formation_follower.nodes.messages import fill_odometry, new, type_name
 
 
 def test_type_name_of_an_rclpy_message_class():
@@ -43,11 +43,11 @@ def test_callbacks_take_decoded_messages_and_use_sim_time_still_works():
                        DEFAULT_QOS)
         node.subscribe(CameraInfo, "/seam/camera_info", lambda m: got.setdefault("info", m),
                        DEFAULT_QOS)
-        pub_odom = node.create_publisher(Odometry, "/seam/odometry", DEFAULT_QOS)
-        pub_info = node.create_publisher(CameraInfo, "/seam/camera_info", DEFAULT_QOS)
+        pub_odom = node.publisher(Odometry, "/seam/odometry", DEFAULT_QOS)
+        pub_info = node.publisher(CameraInfo, "/seam/camera_info", DEFAULT_QOS)
         pub_clock = node.create_publisher(Clock, "/clock", DEFAULT_QOS)
         intr = CameraIntrinsics.thesis_default()
-        sent_odom = fill_odometry(Odometry(), 12.25, "world", "uav1/fcu", (1.0, -2.0, 3.5),
+        sent_odom = fill_odometry(new(Odometry), 12.25, "world", "uav1/fcu", (1.0, -2.0, 3.5),
                                   (0.0, 0.0, 0.6, 0.8), (0.1, 0.2, -0.3))
         deadline = time.monotonic() + 30.0
         while len(got) < 2 and time.monotonic() < deadline:

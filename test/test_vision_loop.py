@@ -9,7 +9,7 @@ import rclpy
 from geometry_msgs.msg import PointStamped, PoseArray
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
-from sensor_msgs.msg import Image
+from sensor_msgs.msg import CameraInfo, Image
 
 from formation_follower.core.camera import CameraModel
 from formation_follower.core.camera_intrinsics import CameraIntrinsics
@@ -18,6 +18,7 @@ from formation_follower.core.geometry import quat_from_euler
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
 from formation_follower.nodes.common import DEFAULT_QOS, SENSOR_QOS
 from formation_follower.nodes.detector_node import DetectorNode
+from formation_follower.nodes.messages import encoder
 from formation_follower.paths import config_dir
 from formation_follower.sim.metrics import compute_metrics
 from formation_follower.sim.scenario import load_scenario
@@ -88,12 +89,12 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
                                           got_t.append, SENSOR_QOS),
                 probe.create_subscription(PoseArray, "/uav1/whycon/markers", got_m.append,
                                           SENSOR_QOS)]
-        info = probe.create_publisher(type(camera_info_msg(INTR, "c", 0.0)),
-                                      "/uav1/camera_info", DEFAULT_QOS)
+        info = probe.create_publisher(CameraInfo, "/uav1/camera_info", DEFAULT_QOS)
+        encode_info = encoder(CameraInfo)  # camera_info_msg builds a rosbags message
         pub = probe.create_publisher(Image, "/uav1/image_raw", DEFAULT_QOS)
 
         def info_and_matches() -> bool:  # camera_info as a camera sends it: again and again
-            info.publish(camera_info_msg(INTR, "uav1/camera", 0.0))
+            info.publish(encode_info(camera_info_msg(INTR, "uav1/camera", 0.0)))
             return bool(node.pipeline is not None and pub.get_subscription_count()
                         and all(s.get_publisher_count() for s in subs))
 

@@ -44,21 +44,22 @@ from .common import (
     spin_node,
     uav_index,
 )
-from .messages import point_msg, stamp_seconds, time_msg
+from .messages import new, point_msg, stamp_seconds, time_msg
 
 
 def camera_info_msg(intr: CameraIntrinsics, frame: str, t: float) -> CameraInfo:
     """A CameraInfo of the intrinsics (plumb_bob; P = [K | 0], R = I)."""
-    msg = CameraInfo()
+    msg = new(CameraInfo)
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
     msg.width, msg.height = intr.width, intr.height
     msg.distortion_model = "plumb_bob"
-    msg.d = [float(c) for c in intr.D]
-    msg.k = [float(c) for c in intr.K.ravel()]
-    msg.r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.d = np.array(intr.D, dtype=float)  # rosbags: numpy arrays
+    msg.k = np.array(intr.K, dtype=float).ravel()
+    msg.r = np.eye(3).ravel()
     K = intr.K
-    msg.p = [K[0, 0], 0.0, K[0, 2], 0.0, 0.0, K[1, 1], K[1, 2], 0.0, 0.0, 0.0, 1.0, 0.0]
+    msg.p = np.array([K[0, 0], 0.0, K[0, 2], 0.0, 0.0, K[1, 1], K[1, 2], 0.0, 0.0, 0.0, 1.0,
+                      0.0])
     return msg
 
 
@@ -119,7 +120,7 @@ class CameraSimulatorNode(FFNode):
                 pattern=WhyconPattern(outer_diameter=float(declare(
                     self, "outer_diameter", 0.4, "outer diameter of the target's pattern [m]",
                     min=0.01, max=10.0))), distort=distort), np.random.default_rng(seed + 1))
-            self.pub_img = self.create_publisher(Image, "image_raw", qos)
+            self.pub_img = self.publisher(Image, "image_raw", qos)
             for name in declare(self, "neighbour_names", [""], "UAVs whose patterns are "
                                 "drawn (their odometry)"):
                 if name:
@@ -132,9 +133,9 @@ class CameraSimulatorNode(FFNode):
                                                "this is dropped [s]", min=0.001, max=60.0)),
                                  self.rejected)
         self.start_diagnostics(self.uav)
-        self.pub_det = self.create_publisher(PointStamped, "target_detection", qos)
-        self.pub_info = self.create_publisher(CameraInfo, "camera_info", qos)
-        self.pub_range = self.create_publisher(Range, "range", qos)
+        self.pub_det = self.publisher(PointStamped, "target_detection", qos)
+        self.pub_info = self.publisher(CameraInfo, "camera_info", qos)
+        self.pub_range = self.publisher(Range, "range", qos)
         self.range_frame = f"{self.uav}/range"
         self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)  # built once
         self.subscribe(Odometry, "odometry", self._on_own, qos_sensor)
@@ -200,8 +201,8 @@ class CameraSimulatorNode(FFNode):
             self._publish(t, px)
 
     def _publish_range(self, stamp: float, height: float) -> None:
-        msg = Range(radiation_type=Range.INFRARED, field_of_view=0.05, min_range=0.1,
-                    max_range=100.0, range=height)  # [rad, m]
+        msg = new(Range, radiation_type=Range.INFRARED, field_of_view=0.05, min_range=0.1,
+                  max_range=100.0, range=height)  # [rad, m]
         msg.header.stamp = time_msg(stamp)
         msg.header.frame_id = self.range_frame
         self.pub_range.publish(msg)
@@ -210,12 +211,12 @@ class CameraSimulatorNode(FFNode):
         self.pub_det.publish(point_msg(stamp, self.frame, (px[0], px[1], 0.0)))  # u, v [px]
 
     def _publish_image(self, stamp: float, img: np.ndarray) -> None:
-        msg = Image()
+        msg = new(Image)
         msg.header.stamp = time_msg(stamp)
         msg.header.frame_id = self.frame
         msg.height, msg.width = img.shape
         msg.encoding, msg.is_bigendian, msg.step = "mono8", 0, img.shape[1]
-        msg.data = img.tobytes()
+        msg.data = np.ascontiguousarray(img, dtype=np.uint8).ravel()  # rosbags: uint8 array
         self.pub_img.publish(msg)
 
     def _flush(self) -> None:

@@ -1,4 +1,4 @@
-"""Shared pieces of the rclpy adapters: the node base with the subscription seam, QoS,
+"""Shared pieces of the rclpy adapters: the node base with the two message seams, QoS,
 parameters, rejects, the spin loop.
 
 No algorithm lives here; the messages themselves are built and read in ``messages``.
@@ -34,7 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from ..core.params import PARAM_SPECS, ParamSpec
-from .messages import decoder
+from .messages import decoder, encoder, new, ns_msg
 
 #: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
 #: the system default, reliable and volatile, keep last 10): a plain
@@ -84,17 +84,18 @@ class FFNode(Node):
         The status is named ``<hardware_id>/<node name>/rejected``; the recorder sums
         these into the ``rejected`` of metrics.json.
         """
-        self._diag_pub = self.create_publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
+        self._diag_pub = self.publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
         name = f"{hardware_id}/{self.get_name()}/rejected"
 
         def publish() -> None:
             counts = self.rejected
-            st = DiagnosticStatus(name=name, hardware_id=hardware_id,
-                                  message=f"{sum(counts.values())} inputs dropped",
-                                  level=DiagnosticStatus.WARN if counts else DiagnosticStatus.OK)
-            st.values = [KeyValue(key=k, value=str(v)) for k, v in sorted(counts.items())]
-            arr = DiagnosticArray(status=[st])
-            arr.header.stamp = self.get_clock().now().to_msg()
+            level = DiagnosticStatus.WARN if counts else DiagnosticStatus.OK  # rclpy: bytes
+            st = new(DiagnosticStatus, name=name, hardware_id=hardware_id, level=ord(level),
+                     message=f"{sum(counts.values())} inputs dropped",
+                     values=[new(KeyValue, key=k, value=str(v))
+                             for k, v in sorted(counts.items())])
+            arr = new(DiagnosticArray, status=[st])
+            arr.header.stamp = ns_msg(self.get_clock().now().nanoseconds)
             self._diag_pub.publish(arr)
 
         self._diag_timer = self.create_timer(period, publish)
@@ -143,6 +144,50 @@ class FFNode(Node):
         """
         return self.create_subscription(msg_type, topic, decoder(msg_type, callback), qos,
                                         raw=True, **kwargs)
+
+    def publisher(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> SerializedPublisher:
+        """A publisher of ``msg_type`` on ``topic`` whose ``publish`` takes a rosbags message
+        (``messages.new``, or one a subscription decoded) and sends it serialized.
+
+        The publisher is rclpy's (``create_publisher``, with the QoS overrides and event
+        handlers above); rosbags serializes each message to CDR and rclpy's public
+        ``Publisher.publish`` sends the ``bytes`` as they are (``publish_raw``).
+        Subscribers see an ordinary ``msg_type`` topic. Every publisher of the package's
+        nodes goes through here.
+
+        Why: rclpy's ``publish(msg)`` converts the message through the generated
+        ``__init__`` and getters of every nested message before DDS serializes it. Measured
+        on the 2-core machine (docs/design.md section 2): nav_msgs/Odometry built and
+        published without a subscriber, 134 us with rclpy's message, 52 us built as a
+        rosbags message, serialized by rosbags, published as bytes.
+        """
+        return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
+                                   msg_type)
+
+
+class SerializedPublisher:
+    """An rclpy publisher that sends rosbags messages as CDR bytes (``FFNode.publisher``).
+
+    Parameters
+    ----------
+    publisher : rclpy.publisher.Publisher
+        The rclpy publisher of the topic (``publisher.publish`` takes bytes).
+    msg_type : type
+        Its rclpy message class; :func:`~.messages.encoder` of it serializes.
+    """
+
+    def __init__(self, publisher, msg_type) -> None:
+        self.publisher = publisher
+        self.topic_name = publisher.topic_name
+        self.encode = encoder(msg_type)
+
+    def publish(self, msg) -> None:
+        """Serialize the rosbags message ``msg`` and publish the bytes."""
+        self.publisher.publish(self.encode(msg))
+
+    def get_subscription_count(self) -> int:
+        """The subscriptions matched (as rclpy's ``Publisher.get_subscription_count``)."""
+        return self.publisher.get_subscription_count()
 
 
 class RateLimit:

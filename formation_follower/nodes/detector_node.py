@@ -18,11 +18,9 @@ warned about.
 from __future__ import annotations
 
 import numpy as np
-from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, Pose, PoseArray
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
-from std_msgs.msg import Header
 
 from ..core.inputs import StreamGuard
 from ..vision.loop import DetectorPipeline
@@ -35,7 +33,7 @@ from .common import (
     declare,
     spin_node,
 )
-from .messages import CameraInfoReader, stamp_seconds
+from .messages import CameraInfoReader, new, stamp_seconds
 
 
 def image_to_array(msg: Image) -> np.ndarray:
@@ -82,10 +80,10 @@ class DetectorNode(FFNode):
                                                max=60.0)), self.rejected)
         self.start_diagnostics(declare(self, "uav_name", self.get_namespace().strip("/") or
                                        "uav1", "this UAV's name"))
-        self.pub_markers = self.create_publisher(PoseArray, "whycon/markers", qos)
-        self.pub_target = self.create_publisher(PointStamped, "target_detection", qos)
-        self.pub_left = self.create_publisher(PointStamped, "neighbours/left", qos)
-        self.pub_right = self.create_publisher(PointStamped, "neighbours/right", qos)
+        self.pub_markers = self.publisher(PoseArray, "whycon/markers", qos)
+        self.pub_target = self.publisher(PointStamped, "target_detection", qos)
+        self.pub_left = self.publisher(PointStamped, "neighbours/left", qos)
+        self.pub_right = self.publisher(PointStamped, "neighbours/right", qos)
         self.subscribe(CameraInfo, "camera_info", self._on_info, qos_sensor)
         self.subscribe(Image, "image_raw", self._on_image, qos_sensor)
 
@@ -120,25 +118,21 @@ class DetectorNode(FFNode):
             return
         for err in self.pipeline.errors:
             self.rejects.warn("role", err)
-        header = Header(stamp=Time(sec=msg.header.stamp.sec, nanosec=msg.header.stamp.nanosec),
-                        frame_id=msg.header.frame_id)  # the image's (a rosbags message)
-        arr = PoseArray()
-        arr.header = header
+        header = msg.header  # the image's
+        arr = new(PoseArray, header=header)
         for d in dets:
-            p = Pose()
+            p = new(Pose)
             p.position.x, p.position.y, p.position.z = (float(c) for c in d.position)
             p.orientation.w = 1.0
             arr.poses.append(p)
         self.pub_markers.publish(arr)
         if target is not None:
-            t = PointStamped()
-            t.header = header
+            t = new(PointStamped, header=header)
             t.point.x, t.point.y = float(target.u), float(target.v)
             self.pub_target.publish(t)
         for det, pub in ((left, self.pub_left), (right, self.pub_right)):
             if det is not None:
-                m = PointStamped()
-                m.header = header
+                m = new(PointStamped, header=header)
                 m.point.x, m.point.y, m.point.z = (float(c) for c in det.position)
                 pub.publish(m)
 

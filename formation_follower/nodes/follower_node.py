@@ -54,6 +54,7 @@ from .common import (
 from .messages import (
     CameraInfoReader,
     fill_odometry,
+    new,
     point_msg,
     reference_msg,
     stamp_seconds,
@@ -106,11 +107,10 @@ class FollowerNode(FFNode):
         self.last_output = None
         self._init_peers(ns_index, qos_sensor, qos_state)  # issue 16: collision avoidance
 
-        self.pub_ref = self.create_publisher(PoseStamped, "reference", qos_state)
-        self.pub_vel = self.create_publisher(TwistStamped, "formation/predicted_velocity",
-                                             qos_state)
-        self.pub_est = self.create_publisher(PointStamped, "~/target_estimate", qos_state)
-        self.pub_dbg = self.create_publisher(MarkerArray, "~/debug", qos_state)
+        self.pub_ref = self.publisher(PoseStamped, "reference", qos_state)
+        self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
+        self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
+        self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
         # camera_info first: it comes with a frame, before the frame's detection
         self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
         self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
@@ -151,8 +151,8 @@ class FollowerNode(FFNode):
                                 self.fault_latency, rejected=self.inputs.rejected)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         # ... also published, for the recorder (the avoided_ticks metric of every ROS mode)
-        self.pub_avoided = self.create_publisher(Header, "~/avoided", qos_state)
-        self.pub_peer = self.create_publisher(Odometry, "formation/peer_state", qos_state)
+        self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
+        self.pub_peer = self.publisher(Odometry, "formation/peer_state", qos_state)
         for name in names:  # ascending index: the order the lockstep simulator delivers
             self.subscribe(Odometry, f"/{name}/formation/peer_state",
                                      lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
@@ -164,7 +164,7 @@ class FollowerNode(FFNode):
         if own is None or now - own.stamp > self.inputs.delay_threshold:
             return
         pos, _, (vx, vy) = own.value
-        self.pub_peer.publish(fill_odometry(Odometry(), own.stamp, self.frame_world, self.uav,
+        self.pub_peer.publish(fill_odometry(new(Odometry), own.stamp, self.frame_world, self.uav,
                                             pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
 
     def _on_peer_state(self, name: str, msg: Odometry) -> None:
@@ -265,7 +265,7 @@ class FollowerNode(FFNode):
         self.last_output = out
         if out.avoided:
             self.avoided_stamps.append(now)
-            self.pub_avoided.publish(Header(stamp=time_msg(now), frame_id=self.frame_rel))
+            self.pub_avoided.publish(new(Header, stamp=time_msg(now), frame_id=self.frame_rel))
         self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
                                            out.heading_change))
         if out.predicted_velocity is not None:
@@ -277,7 +277,7 @@ class FollowerNode(FFNode):
 
     def _markers(self, now: float, own, out) -> MarkerArray:
         """Setpoint arrow, intersection point and target estimate for RViz / Foxglove."""
-        arr = MarkerArray()
+        arr = new(MarkerArray)
         pts = [("setpoint", Marker.ARROW, (own[0] + out.setpoint[0], own[1] + out.setpoint[1],
                                            own[2]), (0.1, 0.8, 0.2))]
         if out.intersection is not None:
@@ -287,7 +287,7 @@ class FollowerNode(FFNode):
         if out.target_estimate is not None:
             pts.append(("target_estimate", Marker.SPHERE, out.target_estimate, (0.9, 0.1, 0.1)))
         for i, (ns, kind, p, rgb) in enumerate(pts):
-            m = Marker()
+            m = new(Marker)
             m.header.stamp = time_msg(now)
             m.header.frame_id = self.frame_world
             m.ns, m.id, m.type, m.action = ns, i, kind, Marker.ADD
@@ -295,8 +295,8 @@ class FollowerNode(FFNode):
             m.color.r, m.color.g, m.color.b, m.color.a = (*rgb, 1.0)
             if kind == Marker.ARROW:
                 m.scale.x, m.scale.y, m.scale.z = 0.08, 0.15, 0.15
-                m.points = [Point(x=float(own[0]), y=float(own[1]), z=float(own[2])),
-                            Point(x=float(p[0]), y=float(p[1]), z=float(p[2]))]
+                m.points = [new(Point, x=float(own[0]), y=float(own[1]), z=float(own[2])),
+                            new(Point, x=float(p[0]), y=float(p[1]), z=float(p[2]))]
             else:
                 m.pose.position.x, m.pose.position.y, m.pose.position.z = (float(c) for c in p)
                 m.pose.orientation.w = 1.0

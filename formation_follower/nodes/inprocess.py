@@ -47,6 +47,7 @@ from .camera_simulator_node import CameraSimulatorNode
 from .common import DEFAULT_QOS, uav_index
 from .detector_node import DetectorNode
 from .follower_node import FollowerNode
+from .messages import typestore
 from .mpc_tracker_node import MpcTrackerNode
 from .recorder_node import UAV_TOPICS, BagWriter, stream_sample
 from .target_node import TargetNode
@@ -162,14 +163,18 @@ class InProcessRun:
                 _publish(msg)
             pub.publish = publish
 
-    def _record(self, topic: str, typename: str, kind: str | None, uav: int, msg) -> None:
-        """One publication into the bag and the metric streams."""
+    def _record(self, topic: str, typename: str, kind: str | None, uav: int, data) -> None:
+        """One publication (the CDR bytes of ``FFNode.publisher``) into the bag and the
+        metric streams."""
         if self.bag is not None:
-            self.bag.write(topic, typename, msg, self.t_ns)
+            self.bag.write(topic, typename, data, self.t_ns)
+        if kind is None:
+            return
+        msg = typestore().deserialize_cdr(data, typename)
         if kind == "target":
             stamp, values = stream_sample("odometry", msg)
             self.streams.add_target(stamp, *values)
-        elif kind is not None:
+        else:
             stamp, values = stream_sample(kind, msg)
             self.streams.add(kind, uav, stamp, *values)
 

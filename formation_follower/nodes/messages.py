@@ -1,23 +1,28 @@
-"""The nodes' messages: rosbags' typestore and the decoder of the subscription seam
-(``FFNode.subscribe``: callbacks take rosbags message objects), and the builders of the
-rclpy messages the nodes publish.
+"""The nodes' messages: rosbags' typestore, the decoder and encoder of the two seams
+(``FFNode.subscribe``, ``FFNode.publisher``), and the builders of what the nodes publish.
 
 No algorithm lives here: floats and tuples become messages, and back (camera_info becomes
-CameraIntrinsics in :class:`CameraInfoReader`).
+CameraIntrinsics in :class:`CameraInfoReader`). Every message object the nodes handle is
+one of ``rosbags`` (made by :func:`new`, or decoded): the same field names as rclpy's;
+fixed-size and numeric variable-size arrays are numpy arrays, sequences of messages lists
+(docs/design.md section 2).
 """
 
 from __future__ import annotations
 
 import functools
+import importlib
 from collections.abc import Callable, Sequence
 
+import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
-from nav_msgs.msg import Odometry
-from rclpy.time import Time as RosTime
 
 from ..core.camera_intrinsics import CameraIntrinsics
 from ..core.geometry import quat_from_euler
+
+#: numpy dtypes of the ROS base types whose names are not numpy's
+_DTYPES = {"byte": "uint8", "char": "uint8", "bool": "bool"}
 
 
 @functools.cache
@@ -48,18 +53,84 @@ def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
     return on_raw
 
 
+def encoder(msg_type) -> Callable[[object], bytes]:
+    """The serializer of ``msg_type`` messages made by :func:`new`: a message to its CDR
+    bytes, as rclpy serializes it (see ``FFNode.publisher``)."""
+    store, name = typestore(), type_name(msg_type)
+    store.get_msgdef(name)  # generates the type's encoder now
+    serialize = store.serialize_cdr
+
+    def encode(msg) -> bytes:
+        return bytes(serialize(msg, name))
+
+    return encode
+
+
+def new(msg_type, **fields):
+    """A new rosbags message of the rclpy class ``msg_type``: ``fields`` as given, every
+    other field as in rclpy's ``msg_type()`` (zero, empty, a Quaternion's w = 1)."""
+    return _maker(type_name(msg_type))(fields)
+
+
+@functools.cache
+def _maker(name: str) -> Callable[[dict], object]:
+    """Makes messages of the rosbags type ``name`` from the fields given (see :func:`new`)."""
+    msgdef = typestore().get_msgdef(name)
+    pkg, _, cls_name = name.split("/")
+    example = getattr(importlib.import_module(f"{pkg}.msg"), cls_name)()  # rclpy's defaults
+    makers = [_default(desc, getattr(example, field)) for field, desc in msgdef.fields]
+    names = [field for field, _ in msgdef.fields]
+    cls = msgdef.cls
+
+    def make(fields: dict):
+        if not fields:
+            return cls(*[m() for m in makers])
+        return cls(*[fields[f] if f in fields else m() for f, m in zip(names, makers, strict=True)])
+
+    return make
+
+
+def _default(desc, example) -> Callable[[], object]:
+    """The maker of a field's new value, from its rosbags description and its value in
+    rclpy's default message (``example``)."""
+    from rosbags.interfaces import Nodetype
+
+    kind, rest = desc
+    if kind == Nodetype.NAME:
+        nested = _maker(rest)
+        return lambda: nested({})
+    if kind == Nodetype.BASE:
+        if isinstance(example, bytes):  # rclpy's byte fields; rosbags' are int
+            example = int.from_bytes(example, "little")
+        return lambda: example
+    if rest[0][0] == Nodetype.BASE and rest[0][1][0] not in ("string", "wstring"):
+        array = np.array(example, dtype=_DTYPES.get(rest[0][1][0], rest[0][1][0]))
+        return array.copy  # numeric arrays and sequences: numpy arrays, as rosbags decodes
+    (sub_kind, sub), length = rest  # of strings or messages: a list (a sequence: empty)
+    if sub_kind == Nodetype.BASE:
+        return lambda: list(example)
+    item, count = _maker(sub), length if kind == Nodetype.ARRAY else 0
+    return lambda: [item({}) for _ in range(count)]
+
+
 def stamp_seconds(stamp) -> float:
     """builtin_interfaces/Time to seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def time_msg(t: float) -> Time:
-    """Seconds to builtin_interfaces/Time."""
-    return RosTime(nanoseconds=int(round(t * 1e9))).to_msg()
+def time_msg(t: float):
+    """Seconds to builtin_interfaces/Time (the nearest nanosecond)."""
+    return ns_msg(int(round(t * 1e9)))
 
 
-def fill_odometry(msg: Odometry, t: float, frame: str, child: str, pos: Sequence[float],
-                  quat: Sequence[float], vel: Sequence[float]) -> Odometry:
+def ns_msg(ns: int):
+    """Nanoseconds to builtin_interfaces/Time."""
+    sec, nanosec = divmod(ns, 1_000_000_000)
+    return new(Time, sec=sec, nanosec=nanosec)
+
+
+def fill_odometry(msg, t: float, frame: str, child: str, pos: Sequence[float],
+                  quat: Sequence[float], vel: Sequence[float]):
     """Write pose and twist (world frame velocity) into an Odometry message."""
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
@@ -78,9 +149,9 @@ def reference_pose(setpoint: Sequence[float], dheading: float) -> tuple[float, .
     return (x, y, z, *quat_from_euler(0.0, 0.0, dheading))
 
 
-def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float) -> PoseStamped:
+def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float):
     """The relative setpoint as a PoseStamped (position = offset, yaw = heading change)."""
-    msg = PoseStamped()
+    msg = new(PoseStamped)
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
     p, o = msg.pose.position, msg.pose.orientation
@@ -88,18 +159,18 @@ def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: flo
     return msg
 
 
-def point_msg(t: float, frame: str, p: Sequence[float]) -> PointStamped:
+def point_msg(t: float, frame: str, p: Sequence[float]):
     """A PointStamped of ``p`` (x, y, z; the unit is the topic's: pixels or metres)."""
-    msg = PointStamped()
+    msg = new(PointStamped)
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
     msg.point.x, msg.point.y, msg.point.z = (float(c) for c in p)
     return msg
 
 
-def velocity_msg(t: float, frame: str, v: Sequence[float]) -> TwistStamped:
+def velocity_msg(t: float, frame: str, v: Sequence[float]):
     """A shared predicted velocity (world frame) as a TwistStamped."""
-    msg = TwistStamped()
+    msg = new(TwistStamped)
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
     msg.twist.linear.x, msg.twist.linear.y = float(v[0]), float(v[1])

@@ -33,7 +33,7 @@ from .common import (
     spin_node,
     uav_index,
 )
-from .messages import fill_odometry, stamp_seconds
+from .messages import fill_odometry, new, stamp_seconds
 
 # the follower parameters the tracker uses too (one FollowerParams, as in the follower)
 TRACKER_KEYS = ("formationAltitude", "supposedInitialHeight", "delayThreshold")
@@ -81,7 +81,7 @@ class MpcTrackerNode(FFNode):
         self.guard = StreamGuard(self.params.delayThreshold, self.rejected)
         self.start_diagnostics(self.uav)
         self.child_frame = f"{self.uav}/fcu"
-        self.pub = self.create_publisher(Odometry, "odometry", qos_odom)
+        self.pub = self.publisher(Odometry, "odometry", qos_odom)
         self.subscribe(PoseStamped, "reference", self._on_reference, qos_ref)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
@@ -103,7 +103,7 @@ class MpcTrackerNode(FFNode):
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        self.pub.publish(fill_odometry(Odometry(), t, self.frame, self.child_frame, pos, quat,
+        self.pub.publish(fill_odometry(new(Odometry), t, self.frame, self.child_frame, pos, quat,
                                        vel))
 
 

@@ -13,7 +13,7 @@ from rclpy.qos import QoSProfile
 from ..sim.target_path import make_path, target_position, target_velocity
 from ..sim.terrain import make_terrain
 from .common import DEFAULT_QOS, FFNode, declare, spin_node
-from .messages import fill_odometry
+from .messages import fill_odometry, new
 
 DEFAULT_PATH = "{type: waypoints, points: [[0, 0], [32, 0], [0, 0]], speed: 0.8, " \
                "pauses: [[40.0, 10.0]]}"
@@ -35,7 +35,7 @@ class TargetNode(FFNode):
         self.start_time = float(declare(self, "start_time", 0.0, "clock time of the path's "
                                         "t = 0 (wall seconds in the multi-process mode); "
                                         "the target waits at its start before it [s]"))
-        self.pub = self.create_publisher(Odometry, "/target/odometry", qos)
+        self.pub = self.publisher(Odometry, "/target/odometry", qos)
         self.timer = self.create_timer(1.0 / rate, self._tick)
 
     def _tick(self) -> None:
@@ -44,7 +44,7 @@ class TargetNode(FFNode):
         pos = target_position(self.path, self.terrain, self.height, t)
         vel = (target_velocity(self.path, self.terrain, t) if now >= self.start_time
                else (0.0, 0.0, 0.0))
-        self.pub.publish(fill_odometry(Odometry(), now, self.frame, "target", pos,
+        self.pub.publish(fill_odometry(new(Odometry), now, self.frame, "target", pos,
                                        (0.0, 0.0, 0.0, 1.0), vel))
 
 
