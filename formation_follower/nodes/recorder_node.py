@@ -10,7 +10,7 @@ which the metrics of every mode are computed the same way.
 
 Every topic is subscribed serialized (``raw=True``): the bytes DDS delivers go into the
 bag as they are, and the values are read from them with the process's ``rosbags``
-typestore (``common.typestore``, as every other node of the package decodes its
+typestore (``messages.typestore``, as every other node of the package decodes its
 messages; :func:`stream_sample` reads a message object of rclpy or of rosbags alike;
 the ``ros`` mode's in-process recording uses it too).
 
@@ -40,7 +40,8 @@ from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
 from ..sim.recording import StreamRecorder
-from .common import FFNode, declare, run_nodes, stamp_seconds, typestore
+from .common import FFNode, declare, run_nodes
+from .messages import stamp_seconds, typestore
 
 #: The recorder's subscriptions: reliable and deep, as a bag recorder subscribes.
 RECORDER_QOS = QoSProfile(depth=100)
