@@ -12,6 +12,7 @@ from formation_follower.core.avoidance import (
     PeerState,
     avoid,
     cell_halfplanes,
+    horizon_segment,
     peer_margin,
     peer_names,
     predict_peer,
@@ -22,7 +23,7 @@ from formation_follower.core.peers import PeerBuffer
 
 P = SimpleNamespace(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
                     peerMaxSpeed=4.0, peerMaxAccel=2.0, peerMarginMax=1.0,
-                    avoidanceRightShift=0.0)
+                    avoidanceRightShift=0.0, avoidanceHorizon=0.25)
 
 
 def dykstra(g, planes, iters=3000):
@@ -112,7 +113,8 @@ def test_head_on_is_cut_at_the_cell_and_turns_right():
     assert changed and x == pytest.approx((1.0, 0.0))  # 4 / 2 - 1
     q = SimpleNamespace(**{**vars(P), "avoidanceRightShift": 0.5})
     x, _ = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q)
-    # slid right (south, facing east) by 0.5 * 4 along the boundary x = 1
+    # 5 m commands the top speed 4 m/s: the horizon's segment is all of it (4 x 0.25 +
+    # 16 / 4 = 5 m); slid right (south, facing east) by 0.5 * 4 along the boundary x = 1
     assert x == pytest.approx((1.0, -2.0))
     # the peer's view: it faces west, its right is north: the two pass each other
     mirror = (PeerState(1, 0.0, (0.0, 0.0), (0.0, 0.0)),)
@@ -120,6 +122,40 @@ def test_head_on_is_cut_at_the_cell_and_turns_right():
     assert y == pytest.approx((-1.0, 2.0))
     assert avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q) == avoid(
         (5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q)  # deterministic
+
+
+# the defaults of the parameter object: margin 0.25 m, horizon 0.25 s, 4 m/s, 2 m/s^2
+Q = SimpleNamespace(**{**vars(P), "avoidanceMargin": 0.25})
+
+
+def test_horizon_segment_is_the_distance_flown_before_stopping():
+    # |x| = 0.9 m commands 0.9 m/s: 0.9 x 0.25 + 0.81 / 4 = 0.4275 m
+    assert horizon_segment((0.9, 0.0), Q) == pytest.approx((0.4275, 0.0))
+    # 1.5 m: 1.5 x 0.25 + 2.25 / 4 = 0.9375 m; 6 m and 5 m: the top speed, 5 m, all of 5
+    assert horizon_segment((0.0, -1.5), Q) == pytest.approx((0.0, -0.9375))
+    assert horizon_segment((6.0, 0.0), Q) == pytest.approx((5.0, 0.0))
+    x = (3.0, 4.0)
+    assert horizon_segment(x, Q) is x
+
+
+def test_long_setpoint_towards_a_peer_6_m_away_is_left_unchanged():
+    # the cell boundary: 6 / 2 - (1 + 0.25) = 1.75 m; the goal 2 m away lies beyond it, the
+    # 1.5 m flown before stopping (2 x 0.25 + 4 / 4) does not
+    peer = (PeerState(2, 0.0, (6.0, 0.0), (0.0, 0.0)),)
+    assert avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q) == ((2.0, 0.0), False)
+    oblique = (1.2, 1.6)  # 2 m at 53 degrees from the line of centres: 1.5 x 0.6 = 0.9
+    assert avoid(oblique, (0.0, 0.0), 1, peer, 0.0, Q) == (oblique, False)
+
+
+def test_the_same_setpoint_towards_a_peer_3_m_away_is_cut_into_the_cell():
+    # half-plane by hand: n = (1, 0), b = 3 / 2 - (1 + 0.25) = 0.25: x . n <= 0.25
+    peer = (PeerState(2, 0.0, (3.0, 0.0), (0.0, 0.0)),)
+    x, changed = avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q)
+    assert changed and x == pytest.approx((0.25, 0.0))
+    # oblique: the 1.5 m segment (0.9, 1.2) projected onto x <= 0.25 keeps its y
+    x, changed = avoid((1.2, 1.6), (0.0, 0.0), 1, peer, 0.0, Q)
+    assert changed and x == pytest.approx((0.25, 1.2))
+    assert x[0] <= 0.25 + 1e-9  # the goal is in the cell
 
 
 def test_right_hand_stays_in_the_cell():
@@ -152,9 +188,10 @@ def test_pruning_gives_the_unpruned_answer():
         x = (rng.uniform(-4, 4), rng.uniform(-4, 4))
         got, _ = avoid(x, own, 1, peers, 0.0, P)
         planes = cell_halfplanes(own, 1, [(s.uav, s.position, 1.0, 0.5) for s in peers])
-        want = project_halfplanes(x, planes)
+        x_h = horizon_segment(x, P)
+        want = project_halfplanes(x_h, planes)
         if want is not None and all(b >= 0 for *_, b in planes):
-            assert got == pytest.approx(want)
+            assert got == pytest.approx(x if want is x_h else want)
 
 
 def test_peer_names():

@@ -42,6 +42,9 @@ Vec2 = tuple[float, float]
 HalfPlane = tuple[float, float, float]  # (a_x, a_y, b): a . x <= b, |a| = 1
 
 FEASIBLE_TOL = 1e-9  # m: a point this far outside a half-plane still counts as inside
+# 1/s: the tracker's steady speed per metre of relative setpoint (sim/uav_model.py measures
+# 0.997 for the MPC stand-in with every MRS constraint set, up to the speed limit)
+TRACKER_GAIN = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -272,21 +275,42 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     planes = cell_halfplanes(own, own_uav, predicted)
+    x_h = horizon_segment(x, p)
     if all(b >= 0.0 for _, _, b in planes):
-        # the own position is in the cell, so the projection lies within |x| of x: a
-        # half-plane with b > 2 |x| never binds and is left out (the result is the same)
-        reach = 2.0 * hypot(x[0], x[1])
+        # the own position is in the cell, so the projection lies within |x_h| of x_h: a
+        # half-plane with b > 2 |x_h| never binds and is left out (the result is the same)
+        reach = 2.0 * hypot(x_h[0], x_h[1])
         planes = [h for h in planes if h[2] <= reach]
     if not planes:
         return x, False
-    inside = project_halfplanes(x, planes)
+    inside = project_halfplanes(x_h, planes)
     if inside is None:
         out = _push_away(planes)
-    elif inside is x:
-        return x, False
+    elif inside is x_h:
+        return x, False  # the part flown within the horizon is in the cell: unchanged
     else:
-        out = right_hand(x, inside, planes, p.avoidanceRightShift)
+        out = right_hand(x_h, inside, planes, p.avoidanceRightShift)
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
+
+
+def horizon_segment(x: Vec2, p: Any) -> Vec2:
+    """The part of the relative setpoint ``x`` the UAV flies before it can stop.
+
+    The tracker flies towards a relative goal ``|x|`` metres away at about
+    ``TRACKER_GAIN * |x|`` (at most ``peerMaxSpeed``, the top speed of every UAV): its
+    speed ``v``. Before it reacts to a new cell (``avoidanceHorizon``, seconds) and then
+    brakes (at ``peerMaxAccel``) it covers ``L = v * avoidanceHorizon + v^2 / (2 *
+    peerMaxAccel)`` metres. Returns ``x * min(1, L / |x|)`` (metres, world axes): the same
+    object when ``|x| <= L`` (``avoid`` tests identity).
+    """
+    length = hypot(x[0], x[1])
+    v = min(TRACKER_GAIN * length, p.peerMaxSpeed)
+    reach = v * p.avoidanceHorizon + v * v / (2.0 * p.peerMaxAccel) if p.peerMaxAccel > 0.0 \
+        else length
+    if length <= reach:
+        return x
+    k = reach / length
+    return x[0] * k, x[1] * k
 
 
 def peer_names(avoidance_peers: str, own_uav: int, size: int) -> tuple[str, ...]:
