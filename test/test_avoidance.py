@@ -113,8 +113,8 @@ def test_head_on_is_cut_at_the_cell_and_turns_right():
     assert changed and x == pytest.approx((1.0, 0.0))  # 4 / 2 - 1
     q = SimpleNamespace(**{**vars(P), "avoidanceRightShift": 0.5})
     x, _ = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q)
-    # 5 m commands the top speed 4 m/s: the horizon's segment is all of it (4 x 0.25 +
-    # 16 / 4 = 5 m); slid right (south, facing east) by 0.5 * 4 along the boundary x = 1
+    # speed unknown: 5 m commands the top speed 4 m/s, the horizon's segment is all of it
+    # (4 x 0.25 + 16 / 4 = 5 m); slid right (south, facing east) by 0.5 * 4 along the boundary x = 1
     assert x == pytest.approx((1.0, -2.0))
     # the peer's view: it faces west, its right is north: the two pass each other
     mirror = (PeerState(1, 0.0, (0.0, 0.0), (0.0, 0.0)),)
@@ -129,32 +129,36 @@ Q = SimpleNamespace(**{**vars(P), "avoidanceMargin": 0.25})
 
 
 def test_horizon_segment_is_the_distance_flown_before_stopping():
-    # |x| = 0.9 m commands 0.9 m/s: 0.9 x 0.25 + 0.81 / 4 = 0.4275 m
-    assert horizon_segment((0.9, 0.0), Q) == pytest.approx((0.4275, 0.0))
-    # 1.5 m: 1.5 x 0.25 + 2.25 / 4 = 0.9375 m; 6 m and 5 m: the top speed, 5 m, all of 5
-    assert horizon_segment((0.0, -1.5), Q) == pytest.approx((0.0, -0.9375))
-    assert horizon_segment((6.0, 0.0), Q) == pytest.approx((5.0, 0.0))
+    # at 1 m/s: 0.25 s later at most 1.5 m/s, then 1.5^2 / 4 to brake: 0.375 + 0.5625 m
+    assert horizon_segment((3.0, 0.0), Q, 1.0) == pytest.approx((0.9375, 0.0))
+    # at rest: 0.5 m/s, 0.125 + 0.0625 m; speed unknown: the commanded 1 m/s (1 m), 0.9375 m
+    assert horizon_segment((0.0, -1.5), Q, 0.0) == pytest.approx((0.0, -0.1875))
+    assert horizon_segment((0.0, -1.0), Q) == pytest.approx((0.0, -0.9375))
+    # at the top speed: 4 x 0.25 + 16 / 4 = 5 m
+    assert horizon_segment((6.0, 0.0), Q, 4.0) == pytest.approx((5.0, 0.0))
     x = (3.0, 4.0)
-    assert horizon_segment(x, Q) is x
+    assert horizon_segment(x, Q, 4.0) is x
 
 
 def test_long_setpoint_towards_a_peer_6_m_away_is_left_unchanged():
     # the cell boundary: 6 / 2 - (1 + 0.25) = 1.75 m; the goal 2 m away lies beyond it, the
-    # 1.5 m flown before stopping (2 x 0.25 + 4 / 4) does not
+    # 0.9375 m a UAV at 1 m/s flies before it can stop does not
     peer = (PeerState(2, 0.0, (6.0, 0.0), (0.0, 0.0)),)
-    assert avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q) == ((2.0, 0.0), False)
-    oblique = (1.2, 1.6)  # 2 m at 53 degrees from the line of centres: 1.5 x 0.6 = 0.9
-    assert avoid(oblique, (0.0, 0.0), 1, peer, 0.0, Q) == (oblique, False)
+    assert avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q, 1.0) == ((2.0, 0.0), False)
+    oblique = (1.2, 1.6)  # 2 m at 53 degrees from the line of centres
+    assert avoid(oblique, (0.0, 0.0), 1, peer, 0.0, Q, 1.0) == (oblique, False)
+    # at the top speed the UAV cannot stop in the cell: cut as before
+    assert avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q, 4.0) == ((1.75, 0.0), True)
 
 
 def test_the_same_setpoint_towards_a_peer_3_m_away_is_cut_into_the_cell():
     # half-plane by hand: n = (1, 0), b = 3 / 2 - (1 + 0.25) = 0.25: x . n <= 0.25
     peer = (PeerState(2, 0.0, (3.0, 0.0), (0.0, 0.0)),)
-    x, changed = avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q)
+    x, changed = avoid((2.0, 0.0), (0.0, 0.0), 1, peer, 0.0, Q, 1.0)
     assert changed and x == pytest.approx((0.25, 0.0))
-    # oblique: the 1.5 m segment (0.9, 1.2) projected onto x <= 0.25 keeps its y
-    x, changed = avoid((1.2, 1.6), (0.0, 0.0), 1, peer, 0.0, Q)
-    assert changed and x == pytest.approx((0.25, 1.2))
+    # oblique: the 0.9375 m segment (0.5625, 0.75) projected onto x <= 0.25 keeps its y
+    x, changed = avoid((1.2, 1.6), (0.0, 0.0), 1, peer, 0.0, Q, 1.0)
+    assert changed and x == pytest.approx((0.25, 0.75))
     assert x[0] <= 0.25 + 1e-9  # the goal is in the cell
 
 

@@ -17,6 +17,12 @@ shifted along the binding boundary to the right (the *right-hand rule*): two UAV
 sent head-on both turn right and pass; the tie-break needs no communication and is
 deterministic (a peer at exactly the own position: the lower UAV index goes west).
 
+Receding horizon (as Zhou et al. constrain the MPC trajectory over its horizon, not a
+far goal): only the segment of the setpoint the UAV flies before it can stop
+(:func:`horizon_segment`) is kept in the cell; a setpoint whose segment is inside is
+left unchanged, else it becomes the segment's projection. The cell is convex and holds
+the own position, and it is recomputed every tick, so the stopping point stays in it.
+
 Peers are what the UAV heard: each peer's last :class:`PeerState` (position and
 velocity, stamped), predicted to the current time with its velocity (bounded by
 ``peerMaxSpeed``) while younger than ``peerTimeout``, with a margin ``e_j`` for the
@@ -239,8 +245,9 @@ def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float) -> Vec2:
 
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
-          p: Any) -> tuple[Vec2, bool]:
-    """Keep the relative setpoint ``x`` inside the UAV's buffered Voronoi cell.
+          p: Any, speed: float | None = None) -> tuple[Vec2, bool]:
+    """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
+    Voronoi cell.
 
     Parameters
     ----------
@@ -256,8 +263,10 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         Now, seconds (the peers are predicted to it).
     p : parameters
         Anything with the attributes ``collisionRadius``, ``avoidanceMargin``,
-        ``peerTimeout``, ``peerMaxSpeed``, ``peerMaxAccel``, ``peerMarginMax`` and
-        ``avoidanceRightShift`` (``FollowerParams``).
+        ``peerTimeout``, ``peerMaxSpeed``, ``peerMaxAccel``, ``peerMarginMax``,
+        ``avoidanceHorizon`` and ``avoidanceRightShift`` (``FollowerParams``).
+    speed : float, optional
+        Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
 
     Returns
     -------
@@ -275,7 +284,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     planes = cell_halfplanes(own, own_uav, predicted)
-    x_h = horizon_segment(x, p)
+    x_h = horizon_segment(x, p, speed)
     if all(b >= 0.0 for _, _, b in planes):
         # the own position is in the cell, so the projection lies within |x_h| of x_h: a
         # half-plane with b > 2 |x_h| never binds and is left out (the result is the same)
@@ -293,20 +302,23 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
 
 
-def horizon_segment(x: Vec2, p: Any) -> Vec2:
-    """The part of the relative setpoint ``x`` the UAV flies before it can stop.
+def horizon_segment(x: Vec2, p: Any, speed: float | None = None) -> Vec2:
+    """The part of the relative setpoint ``x`` the UAV can fly before it can stop.
 
-    The tracker flies towards a relative goal ``|x|`` metres away at about
-    ``TRACKER_GAIN * |x|`` (at most ``peerMaxSpeed``, the top speed of every UAV): its
-    speed ``v``. Before it reacts to a new cell (``avoidanceHorizon``, seconds) and then
-    brakes (at ``peerMaxAccel``) it covers ``L = v * avoidanceHorizon + v^2 / (2 *
-    peerMaxAccel)`` metres. Returns ``x * min(1, L / |x|)`` (metres, world axes): the same
-    object when ``|x| <= L`` (``avoid`` tests identity).
+    ``speed`` is the UAV's own horizontal speed (m/s; None: unknown, then the speed the
+    setpoint commands, ``TRACKER_GAIN * |x|``). Within the reaction time ``T =
+    avoidanceHorizon`` (s) it can reach ``v = min(speed + peerMaxAccel * T,
+    peerMaxSpeed)`` and then needs ``v^2 / (2 * peerMaxAccel)`` to brake: it covers at most
+    ``L = v * T + v^2 / (2 * peerMaxAccel)`` metres. Returns ``x * min(1, L / |x|)``
+    (metres, world axes): the same object when ``|x| <= L`` (``avoid`` tests identity).
     """
     length = hypot(x[0], x[1])
-    v = min(TRACKER_GAIN * length, p.peerMaxSpeed)
-    reach = v * p.avoidanceHorizon + v * v / (2.0 * p.peerMaxAccel) if p.peerMaxAccel > 0.0 \
-        else length
+    t_h, a_max = p.avoidanceHorizon, p.peerMaxAccel
+    if a_max <= 0.0:  # no braking bound: the whole setpoint
+        return x
+    now = TRACKER_GAIN * length if speed is None else speed
+    v = min(now + a_max * t_h, p.peerMaxSpeed)
+    reach = v * t_h + v * v / (2.0 * a_max)
     if length <= reach:
         return x
     k = reach / length

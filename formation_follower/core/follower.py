@@ -31,6 +31,7 @@ from __future__ import annotations
 
 from collections import Counter
 from dataclasses import dataclass, field
+from math import hypot
 
 from .avoidance import PeerState, avoid
 from .camera import CameraModel
@@ -353,7 +354,9 @@ class FollowerCore:
         p = self.params
         if not (p.collisionAvoidance and inp.peers):
             return x, False
-        return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t, p)
+        speed = None if inp.velocity is None else hypot(inp.velocity[0], inp.velocity[1])
+        return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t, p,
+                     speed)
 
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:
