@@ -121,9 +121,12 @@ def test_ros_mode_equals_lockstep_with_avoidance_active():
     from formation_follower.nodes.inprocess import InProcessRun
     from formation_follower.sim.world import build_world
 
-    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=11"))
+    # the printed mixing law (its ring folds; the shipped mixing.yaml holds its ring so
+    # that the receding-horizon avoidance does not act in 11 s)
+    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=11",
+                                                    "follower.file=thesis_mixing.yaml"))
     a = LockstepSim(sc).run()
-    assert a.avoided.any()  # the fold starts at 9 s: avoidance acts before the end
+    assert a.avoided.any()  # avoidance acts before the end (12 UAV-ticks)
     ros = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
         b = ros.run()
