@@ -298,7 +298,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     elif inside is x_h:
         return x, False  # the part flown within the horizon is in the cell: unchanged
     else:
-        out = right_hand(x_h, inside, planes, p.avoidanceRightShift)
+        out = right_hand(x, inside, planes, p.avoidanceRightShift)
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
 
 
