@@ -223,10 +223,11 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "predicted peer", min=0.0, max=100.0, runtime=True),
     _S("peerMarginMax", float, 0.5, "m", "the largest margin added for a peer state's age",
        min=0.0, max=100.0, runtime=True),
-    _S("avoidanceHorizon", float, 0.25, "s", "receding horizon: only the first "
-       "avoidanceHorizon x peerMaxSpeed metres of the setpoint are kept in the cell (the "
-       "part flown before the next decisions); 1 s at 4 m/s and 2 m/s^2 is the braking "
-       "distance from the top speed", min=0.0, min_open=True, max=100.0, runtime=True),
+    _S("avoidanceHorizon", float, 0.25, "s", "receding horizon T: only the part of the "
+       "setpoint the UAV can fly before it could stop, v T + v^2 / (2 peerMaxAccel) with v = "
+       "min(own speed + peerMaxAccel T, peerMaxSpeed), is kept in the cell (a tick, a peer "
+       "state's age and the tracker's lag: 0.2 s, rounded up)", min=0.0, min_open=True,
+       max=100.0, runtime=True),
     _S("avoidanceRightShift", float, 0.2, "", "right-hand rule: the goal slides right along "
        "the binding cell boundary by this fraction of the cut", min=0.0, max=10.0,
        runtime=True),
