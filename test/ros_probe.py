@@ -10,6 +10,14 @@ import rclpy
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 
+#: Seconds from the launch to the scenario's t = 0. Discovery (5 Python processes starting
+#: rclpy, then DDS matching) must be complete by then, else the first seconds of the run
+#: go unrecorded. The launcher's default (4 s + 0.3 s per process, about 5.5 s) is less
+#: than discovery takes on a busy 2-core machine (5-8.4 s measured at load averages of 7
+#: to 16): twice that here. The launcher's own discovery timeout (60 s) bounds the wait.
+#: (Used by every test that runs formation-launch.)
+STARTUP_LEAD = 15.0
+
 
 @contextmanager
 def probe_node(name: str) -> Iterator[tuple]:

@@ -6,6 +6,7 @@ import math
 import os
 
 import numpy as np
+from ros_probe import STARTUP_LEAD
 
 from formation_follower.core.avoidance import PeerState, avoid
 from formation_follower.core.params import make_params
@@ -158,6 +159,7 @@ def test_multiprocess_run_reports_the_avoided_ticks_the_nodes_published(tmp_path
     duration = 5.0
     out = tmp_path / "run"
     code = launch_main([str(SCENARIOS / "default.yaml"), "--out", str(out), "--no-plots",
+                        "--startup-lead", str(STARTUP_LEAD),
                         "--set", f"duration={duration}", *(f"--set={s}" for s in CONFLICT)])
     assert code == 0
     doc = json.loads((out / "metrics.json").read_text())

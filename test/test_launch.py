@@ -23,6 +23,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from ros_probe import STARTUP_LEAD
 from rosbags.highlevel import AnyReader
 
 from formation_follower.sim.metrics import RunLog
@@ -32,12 +33,6 @@ from formation_follower.tools.launch import main as launch_main
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
 DURATION = 8.0
-#: Seconds from the launch to the scenario's t = 0. Discovery (5 Python processes starting
-#: rclpy, then DDS matching) must be complete by then, else the first seconds of the run
-#: go unrecorded. The launcher's default (4 s + 0.3 s per process, about 5.5 s) is less
-#: than discovery takes on a busy 2-core machine (5-8.4 s measured at load averages of 7
-#: to 16): twice that here. The launcher's own discovery timeout (60 s) bounds the wait.
-STARTUP_LEAD = 15.0
 #: Seconds the whole launcher subprocess may take (startup, 8 s run, shutdown, plots):
 #: about 20 s on an idle machine, 32 s at a load average of 16; a bound, not a timing.
 LAUNCH_TIMEOUT = 600.0
