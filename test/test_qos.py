@@ -34,6 +34,7 @@ from sensor_msgs.msg import CameraInfo, Image, Range
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
+from formation_follower.core.geometry import rotate2, yaw_from_quat
 from formation_follower.paths import config_dir
 
 CONFIG = config_dir()
@@ -147,14 +148,14 @@ def _fly_ghosts(node):
 
     def on_uav2(msg: Odometry) -> None:
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
-        yaw = np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-        c, s = np.cos(yaw), np.sin(yaw)
+        yaw = yaw_from_quat(q.x, q.y, q.z, q.w)
         for name, (bx, by, bz) in GHOSTS.items():
+            dx, dy = rotate2(bx, by, yaw)  # body to world axes
             out = Odometry()
             out.header.stamp = msg.header.stamp
             out.header.frame_id = msg.header.frame_id
-            out.pose.pose.position.x = p.x + c * bx - s * by
-            out.pose.pose.position.y = p.y + s * bx + c * by
+            out.pose.pose.position.x = p.x + dx
+            out.pose.pose.position.y = p.y + dy
             out.pose.pose.position.z = p.z + bz
             out.pose.pose.orientation.w = 1.0
             pubs[name].publish(out)

@@ -272,7 +272,7 @@ class FollowerNode(FFNode):
             self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
         if out.target_estimate is not None:
             self.pub_est.publish(point_msg(now, self.frame_world, out.target_estimate))
-        if self.pub_dbg.get_subscription_count() and self.debug_due(now):
+        if self.debug_due(now) and self.pub_dbg.get_subscription_count():
             self.pub_dbg.publish(self._markers(now, inp.position, out))
 
     def _markers(self, now: float, own, out) -> MarkerArray:

@@ -83,8 +83,6 @@ def _maker(name: str) -> Callable[[dict], object]:
     cls = msgdef.cls
 
     def make(fields: dict):
-        if not fields:
-            return cls(*[m() for m in makers])
         return cls(*[fields[f] if f in fields else m() for f, m in zip(names, makers, strict=True)])
 
     return make
