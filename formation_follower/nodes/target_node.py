@@ -10,7 +10,7 @@ import yaml
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 
-from ..sim.target_path import make_path, target_position, target_velocity
+from ..sim.target import make_path, target_position, target_velocity
 from ..sim.terrain import make_terrain
 from .common import DEFAULT_QOS, FFNode, declare, spin_node
 from .messages import fill_odometry, new

@@ -17,7 +17,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from formation_follower.sim.target_path import TargetPath, make_path
+from formation_follower.sim.target import make_path
+from formation_follower.sim.target_path import TargetPath
 from formation_follower.sim.terrain import Terrain, make_terrain
 
 __all__ = [
@@ -93,7 +94,7 @@ class TargetSpec:
         target UAV flew at 3.0; 0.5 is a UGV).
     path : dict
         The ``target.path`` block as given (``type`` and its parameters, see
-        :func:`formation_follower.sim.target_path.make_path`); validated on load.
+        :func:`formation_follower.sim.target.make_path`); validated on load.
     """
 
     height: float = 3.0

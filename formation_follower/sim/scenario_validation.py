@@ -35,7 +35,7 @@ from formation_follower.sim.scenario_sections import (
     _thesis_path,
 )
 from formation_follower.sim.scenario_yaml import _plain
-from formation_follower.sim.target_path import make_path
+from formation_follower.sim.target import make_path
 from formation_follower.sim.terrain import SpecError, format_value, make_terrain
 
 __all__: list[str] = []

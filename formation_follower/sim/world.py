@@ -15,7 +15,8 @@ from ..core.params import FollowerParams
 from ..core.params_file import load_params_file
 from .mpc_settings import Constraints
 from .scenario import Scenario, initial_formation
-from .target_path import TargetPath, target_position
+from .target import target_position
+from .target_path import TargetPath
 from .terrain import Terrain
 
 # Rates of the stand-ins (docs/design.md section 2).
