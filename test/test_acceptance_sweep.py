@@ -53,6 +53,22 @@ def test_subset_grid_expands_against_the_scenario():
                                      for s in killed)
 
 
+def test_seeds_grid_is_the_full_grid_cut_to_three_sizes_with_avoidance():
+    a = _args("acceptance_on_seeds.args")
+    full = dict(parse_grid(_args("acceptance_full.args").grid))
+    grids = dict(parse_grid(a.grid))
+    sizes = [parse_yaml(v)["size"] for v in grids["formation"]]
+    assert sizes == [3, 6, 12]
+    assert grids["formation"] == [v for v in full["formation"]
+                                  if parse_yaml(v)["size"] in (3, 6, 12)]
+    for key in ("follower.file", "target.path", "terrain", "faults"):
+        assert grids[key] == full[key]
+    assert grids["follower.overrides.collisionAvoidance"] == ["true"]
+    specs = expand(SWEEPS / "acceptance.yaml", parse_grid(a.grid), parse_seeds(a.seeds))
+    assert len(specs) == 3 * 3 * 4 * 2 * 2 * 3 == 432
+    assert {s.scenario["terrain"]["type"] for s in specs} == {"flat", "plane"}
+
+
 def test_goal_table_counts_the_goals():
     faults_on = json.dumps({"drop_rate": 0.05, "latency": 0.03, "outlier_rate": 0.01,
                             "kill": [{"uav": 2, "at": 30.0}]})
