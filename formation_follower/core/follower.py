@@ -56,6 +56,7 @@ from .velocity import (
     candidate_point,
     candidate_velocity,
     limit_speed,
+    relaxed_velocity,
 )
 from .yaw_rules import heading_change, yaw_formation_centre, yaw_neighbours_midpoint, yaw_to_point
 
@@ -289,8 +290,9 @@ class FollowerCore:
         # ---- 2. thrust to the world frame (7), derivative (8)-(9), candidate v' (10)-(11)
         a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
         a_dot = s.history.push(a_w[0], a_w[1])  # (8)-(9)
-        v_cand = limit_speed(candidate_velocity(a_w, a_dot, s.v_prev, p.alpha),
-                             p.maxVelocity)  # (10)-(11), (32)
+        v_cand = candidate_velocity(a_w, a_dot, s.v_prev, p.alpha)  # (10)-(11)
+        v_cand = relaxed_velocity(v_cand, a_w, a_dot, p.alpha, p.velocityRelaxation, dt)
+        v_cand = limit_speed(v_cand, p.maxVelocity)  # (32)
         shared = v_cand if sees else None
 
         # ---- 3. agreement (12)-(13), candidate point (23)

@@ -177,6 +177,9 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
     _S("distanceThreshold", float, 2.0, "m", "epsilon of (18)/(34)", min=0.0, min_open=True,
        runtime=True),
     _S("alpha", float, 1.5, "m/s", "alpha of (10)-(11)", min=0.0, max=100.0, runtime=True),
+    _S("velocityRelaxation", float, 0.0, "1/s", "extension, not in the thesis "
+       "(core/velocity.py relaxed_velocity): where (10)-(11) hold v (a_dot <= 0) it relaxes "
+       "towards alpha a at this rate; 0 = as printed", min=0.0, max=1000.0, runtime=True),
     # --- additional parameters (2.2.5) ---
     _S("noDoZone", float, 0.0, "", "deadband on the magnitude m of (33)", min=0.0, max=1.0,
        runtime=True),

@@ -61,6 +61,40 @@ def candidate_velocity(a_w: tuple[float, float], a_dot: tuple[float, float],
     return vx, vy
 
 
+def relaxed_velocity(v_cand: tuple[float, float], a_w: tuple[float, float],
+                     a_dot: tuple[float, float], alpha: float, rate: float,
+                     dt: float) -> tuple[float, float]:
+    """Extension of (10)-(11), not in the thesis: the held velocity relaxes to alpha a.
+
+    Where (10)-(11) hold v (a_dot <= 0 on that axis) the candidate moves the fraction
+    ``min(1, rate dt)`` of the way from ``v_cand`` to ``alpha a^W``: v_x' = v_x +
+    min(1, rate dt) (alpha a_x^W - v_x). As printed a velocity wound up while the thrust
+    grew (30-60 m/s against a tracker's 4 m/s in docs/design.md section 7) is held for as
+    long as the thrust stays constant, so a ring that overshoots a stopping target never
+    brakes; with the relaxation it tends to what the current thrust asks (zero at zero
+    error). The axes where the thrust grows (a_dot > 0) keep (10)-(11) as printed.
+
+    Parameters
+    ----------
+    v_cand : (float, float)
+        v' of :func:`candidate_velocity`, world frame, m/s.
+    a_w, a_dot : (float, float)
+        The thrust a^W[k] (world frame, per axis in [-1, 1]) and its derivative (8)-(9).
+    alpha : float
+        alpha of (10)-(11), m/s per unit of thrust.
+    rate : float
+        ``velocityRelaxation``, 1/s; 0 returns ``v_cand`` unchanged (the law as printed).
+    dt : float
+        Delta_k, seconds.
+    """
+    if rate <= 0.0:
+        return v_cand
+    k = min(1.0, rate * dt)
+    vx = v_cand[0] + k * (alpha * a_w[0] - v_cand[0]) if a_dot[0] <= 0.0 else v_cand[0]
+    vy = v_cand[1] + k * (alpha * a_w[1] - v_cand[1]) if a_dot[1] <= 0.0 else v_cand[1]
+    return vx, vy
+
+
 def limit_speed(v: tuple[float, float], v_max: float) -> tuple[float, float]:
     """Anti-windup (32), applied to the velocity's magnitude (not only to positive parts)."""
     s = math.hypot(v[0], v[1])
