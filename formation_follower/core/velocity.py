@@ -68,11 +68,11 @@ def relaxed_velocity(v_cand: tuple[float, float], a_w: tuple[float, float],
 
     Where (10)-(11) hold v (a_dot <= 0 on that axis) the candidate moves the fraction
     ``min(1, rate dt)`` of the way from ``v_cand`` to ``alpha a^W``: v_x' = v_x +
-    min(1, rate dt) (alpha a_x^W - v_x). As printed a velocity wound up while the thrust
-    grew (30-60 m/s against a tracker's 4 m/s in docs/design.md section 7) is held for as
-    long as the thrust stays constant, so a ring that overshoots a stopping target never
-    brakes; with the relaxation it tends to what the current thrust asks (zero at zero
-    error). The axes where the thrust grows (a_dot > 0) keep (10)-(11) as printed.
+    min(1, rate dt) (alpha a_x^W - v_x). As printed the velocity wound up while the thrust
+    grew is held for as long as the thrust shrinks or stays constant, so a ring flies on
+    past a target that stops, and a thrust that stays large (the target near the image
+    edge) never moves it (docs/design.md section 7); relaxed, v tends to what the current
+    thrust asks (zero at zero error). Axes whose thrust grows (a_dot > 0) keep (10)-(11).
 
     Parameters
     ----------
