@@ -4,7 +4,8 @@
 # measured from the pixel of the formation centre (core/ideal_pixel.py, an extension: as
 # printed the law centres the target, which pulls every UAV to about 5 m from it and
 # collapses the ring for N = 12: docs/results.md section 2; scripts/ring_study.py), and
-# the ring-spacing extension from N = 4 on (core/ring_spacing.py; docs/design.md section 7).
+# the ring-spacing extension from N = 4 on (core/ring_spacing.py) and the velocity
+# relaxation of (10)-(11) (core/velocity.py; both: docs/design.md section 7).
 # The law as printed: thesis_original.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
@@ -57,5 +58,9 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
+    # EXTENSION (not in the thesis; 0 = as printed): core/velocity.py relaxed_velocity,
+    # where (10)-(11) hold v (a_dot <= 0) it relaxes towards alpha a at this rate, 1/s
+    # (as printed nothing brakes the ring when the target stops: docs/design.md section 7)
+    velocityRelaxation: 0.5
     # DATA AGE
     delayThreshold: 0.8

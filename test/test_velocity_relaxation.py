@@ -116,3 +116,10 @@ def test_target_that_stops_the_printed_law_drifts_the_extension_closes():
     err_x, path_x = _stop_run(1.0)
     assert err_p > 1.2 and path_p > 2.0, (err_p, path_p)
     assert err_x < 0.6 and path_x < 1.0, (err_x, path_x)
+
+
+def test_shipped_files():
+    # original.yaml relaxes at 0.5 /s (docs/design.md section 7); exact and mixing as printed
+    rates = {law: load_params_file(CONFIG / f"{law}.yaml").velocityRelaxation
+             for law in ("original", "exact", "mixing")}
+    assert rates == {"original": 0.5, "exact": 0.0, "mixing": 0.0}
