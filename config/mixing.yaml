@@ -53,5 +53,6 @@
     maxHeadingChange: 0.5
     # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py
     ringSpacingGain: 1.0
+    liveFormationSize: true  # extension (core/live_size.py): N_live after a loss
     # DATA AGE
     delayThreshold: 0.8

@@ -57,5 +57,6 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
+    liveFormationSize: true  # extension (core/live_size.py): N_live after a loss
     # DATA AGE
     delayThreshold: 0.8

@@ -37,11 +37,11 @@ from .avoidance import PeerState, avoid
 from .camera import CameraModel
 from .camera_intrinsics import CameraIntrinsics
 from .camera_mount import CameraMount
-from .formation import circumradius
 from .geometry import rotate2
 from .ideal_pixel import ideal_pixel
 from .intersection import closer_intersection
 from .kalman import ConstantVelocityKF
+from .live_size import centre_distance, formation_size
 from .params import FollowerParams
 from .ring_spacing import ring_spacing_offset
 from .safety import geofence, keep_separation
@@ -206,6 +206,7 @@ class FollowerCore:
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
         self.state = self._fresh_state()
         self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance (issue 16)
+        self.size = params.formationSize  # N of the size terms: N_live (core/live_size.py)
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
@@ -238,11 +239,11 @@ class FollowerCore:
         """The formation's centre seen from a UAV on the ring, heading frame, metres.
 
         The circumradius of the regular N-gon of side ``defaultDistance`` straight ahead
-        (``defaultDistance`` itself for fewer than three UAVs).
+        (``defaultDistance`` itself for fewer than three UAVs); N = ``self.size``, the
+        live UAVs with ``liveFormationSize`` (then a / 2 for two; core/live_size.py).
         """
         p = self.params
-        n = p.formationSize
-        return (circumradius(n, p.defaultDistance) if n >= 3 else p.defaultDistance), 0.0
+        return centre_distance(self.size, p.defaultDistance, p.liveFormationSize), 0.0
 
     def ideal_offset(self, h: float) -> Vec2 | None:
         """The ideal relative target position, heading frame (docs/design.md section 6), metres.
@@ -276,6 +277,7 @@ class FollowerCore:
             s = self.state
         s.last_t = inp.t
         s.ticks += 1
+        self.size = formation_size(p, self.uav, inp.peers, inp.t)  # N or N_live
         omega, own = inp.yaw, inp.position
         left = self._neighbour("left", inp.left, own, dt)
         right = self._neighbour("right", inp.right, own, dt)
@@ -314,7 +316,7 @@ class FollowerCore:
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
 
-        if p.ringSpacingGain > 0.0 and p.formationSize >= p.ringSpacingMinSize and sees and (
+        if p.ringSpacingGain > 0.0 and self.size >= p.ringSpacingMinSize and sees and (
                 estimate is not None and c_l is not None and c_r is not None):
             # extension, not in the thesis: spread the ring around the target
             # (ringSpacingGain; only from ringSpacingMinSize UAVs on)

@@ -202,6 +202,10 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "the ring-spacing term acts only when formationSize is at least this; 4 leaves the "
        "triangle (N = 3, rigid with equal sides) to the formation term alone", min=3,
        max=1000, runtime=True),
+    _S("liveFormationSize", bool, False, "", "extension (core/live_size.py): the formation "
+       "centre's distance and the ringSpacingMinSize gate use the live UAVs (formationSize "
+       "less the peers unheard for delayThreshold; a/2 for two) instead of formationSize",
+       runtime=True),
     _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
        "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
     # --- collision avoidance between every pair of UAVs (issue 16; core/avoidance.py) ---

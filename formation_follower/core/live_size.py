@@ -1,0 +1,95 @@
+"""The live formation size: an extension of the printed laws for a ring that lost UAVs.
+
+The follower's size-dependent terms (the formation centre's distance of
+``idealTarget: formation_centre`` and of the original law's ``pixelTarget:
+formation_centre``, the ``ringSpacingMinSize`` gate) use N = ``formationSize``. When a
+UAV is lost the survivors close the ring (``core.inputs``: a neighbour unheard for
+``delayThreshold`` is skipped), so N - 1 UAVs kept a apart by the formation term are
+asked to stand at the circumradius of N: the ring cannot be even (at N = 3 the two
+survivors stand 120 degrees apart seen from the target instead of 180).
+
+With ``liveFormationSize`` (default off: the laws as printed) those terms use N_live,
+counted by each follower from what it receives: the peer states of collision avoidance
+(``formation/peer_state``, every peer at ``peerStateRate``; ``core.peers``). A peer is
+lost once it was heard and then stays unheard for ``delayThreshold`` (the age after which
+the input buffer skips a ring neighbour, so the size shrinks when the ring closes); a
+peer never heard counts as live (a start-up, or a UAV this one does not avoid: then
+N_live is ``formationSize`` as before); the UAV itself counts. So without peers
+(``avoidancePeers`` empty of them, nothing received yet) N_live = ``formationSize``.
+
+The centre's distance for N_live: the circumradius a / (2 sin(pi / N)) for N >= 3; for
+two UAVs a apart, a / 2 (the middle of the segment, each facing the other across the
+target); for one, ``defaultDistance`` (as ``formation.regular_polygon`` places a lone
+UAV). Without the extension N < 3 keeps ``defaultDistance`` (the behaviour as built).
+
+Units: seconds, metres. Plain ints and floats (the 25 Hz control path), no rclpy.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from .avoidance import PeerState
+from .formation import circumradius
+
+__all__ = ["centre_distance", "formation_size", "live_size"]
+
+
+def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
+              timeout: float) -> int:
+    """N_live: ``size`` less the formation's peers heard and then silent for ``timeout``.
+
+    Parameters
+    ----------
+    size : int
+        N, formationSize.
+    own : int
+        This UAV's index i of ``uav<i>`` (never counted as lost).
+    peers : iterable of PeerState
+        The newest state heard of each peer (``PeerBuffer.states``).
+    now : float
+        The tick's time, seconds.
+    timeout : float
+        A peer whose newest state is older than this is lost, seconds (delayThreshold).
+
+    Returns
+    -------
+    int
+        In [1, size]; peers outside uav1..uav<size> are ignored.
+    """
+    lost = sum(1 for s in peers
+               if s.uav != own and 1 <= s.uav <= size and now - s.stamp > timeout)
+    return max(1, size - lost)
+
+
+def formation_size(params, own: int, peers: Iterable[PeerState], now: float) -> int:
+    """The N of this tick's size-dependent terms: N_live with ``liveFormationSize``, else N.
+
+    ``params`` is a FollowerParams (formationSize, liveFormationSize, delayThreshold);
+    the other arguments as in :func:`live_size`.
+    """
+    if not params.liveFormationSize:
+        return params.formationSize
+    return live_size(params.formationSize, own, peers, now, params.delayThreshold)
+
+
+def centre_distance(n: int, side: float, live: bool) -> float:
+    """Horizontal distance from a ring UAV to the formation's centre, metres.
+
+    Parameters
+    ----------
+    n : int
+        Number of UAVs, >= 1.
+    side : float
+        a, defaultDistance, metres.
+    live : bool
+        liveFormationSize: two UAVs stand a / 2 from the centre (else ``side``, as built).
+
+    Returns
+    -------
+    float
+        a / (2 sin(pi / n)) for n >= 3 (and n = 2 when ``live``), else ``side``.
+    """
+    if n >= 3 or (live and n == 2):
+        return circumradius(n, side)
+    return side
