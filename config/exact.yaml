@@ -56,5 +56,6 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
+    liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
     # DATA AGE
     delayThreshold: 0.8

@@ -62,5 +62,6 @@
     # where (10)-(11) hold v (a_dot <= 0) it relaxes towards alpha a at this rate, 1/s
     # (as printed nothing brakes the ring when the target stops: docs/design.md section 7)
     velocityRelaxation: 0.5
+    liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
     # DATA AGE
     delayThreshold: 0.8
