@@ -284,13 +284,14 @@ class Rejects:
         self.counts[kind] += 1
         self.warn(kind, why)
 
-    def warn(self, kind: str, why: str) -> None:
-        """Warn about a drop already counted; at most once a second (wall time) per kind."""
+    def warn(self, kind: str, why: str, verb: str = "dropped") -> None:
+        """Warn about a drop (or, ``verb``, another event) already counted; at most once a
+        second (wall time) per kind."""
         now = time.monotonic()
         if now - self._last.get(kind, -1e9) >= 1.0:
             self._last[kind] = now
             self.node.get_logger().warning(
-                f"dropped {kind}: {why} ({self.counts[kind]} so far)")
+                f"{verb} {kind}: {why} ({self.counts[kind]} so far)")
 
 
 def runtime_parameter_callback(apply: Callable[[dict], str | None],

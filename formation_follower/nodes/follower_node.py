@@ -38,7 +38,7 @@ from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
 from ..core.params import RUNTIME_KEYS, ParameterError, make_params
-from ..core.peers import PEER_SEED_OFFSET, PeerBuffer
+from ..core.peers import LATE, PEER_SEED_OFFSET, PeerBuffer
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
@@ -176,6 +176,8 @@ class FollowerNode(FFNode):
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         self._drop("peer_state", self.peers.add(name, stamp_seconds(msg.header.stamp),
                                                 self.now(), (p.x, p.y), (v.x, v.y)))
+        if self.peers.late:  # used all the same (core/peers.py), counted as peer_state_late
+            self.rejects.warn(LATE, f"{name}: {self.peers.late}", verb="used")
 
     # -- helpers ----------------------------------------------------------------
 
