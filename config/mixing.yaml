@@ -1,9 +1,9 @@
 # The mixing law (thesis 2.4), safe defaults for N = 3..12 (issue 16): a weighted mean of
 # the target and formation setpoints, w = 0.0, beta = 1.5 as in figure 37, with the heading
 # towards the target estimate, the ideal target the formation centre and the ring-spacing
-# extension (core/ring_spacing.py), and the agreed velocity bounded by the fastest a UAV
-# flies (maxVelocity 4 m/s: with 100 it winds up to tens of m/s and the intersection
-# rule (24) then picks the point on the target's side; docs/results.md section 12). As
+# extension (core/ring_spacing.py), and the agreed velocity bounded (maxVelocity 4 m/s:
+# with 100 it winds up to tens of m/s, and x_c = v dt of (23) then makes the intersection
+# rule (24) pick the point on the target's side; docs/results.md section 12). As
 # printed the ring folds and collides for N >= 5 (docs/results.md sections 2-3;
 # scripts/ring_study.py). The law as printed: thesis_mixing.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
@@ -48,7 +48,7 @@
     formationShapeWeight: 0.0
     yawDifferenceConstant: 0.13
     distanceTimeout: 0.3
-    maxVelocity: 4.0  # printed: 100.0; the tracker's medium constraints: 4 m/s
+    maxVelocity: 4.0  # printed: 100.0; x_c = v dt <= 0.16 m (mixing only: in exact.yaml, original.yaml v is the law's motion)
     beta: 1.5
     expFiltConst: 0.2
     maxSetpoint: 5.0
