@@ -241,7 +241,8 @@ def test_the_step_applies_avoidance_before_the_length_bound_and_can_be_switched_
 
 
 def test_avoidance_peers_is_validated_with_the_parameters():
-    from formation_follower.core.params import ParameterError, make_params
+    from formation_follower.core.param_specs import ParameterError
+    from formation_follower.core.params import make_params
 
     assert make_params({"avoidancePeers": "uav2, 3"}).avoidancePeers == "uav2, 3"
     with pytest.raises(ParameterError, match="avoidancePeers entry 'drone2'"):

@@ -20,7 +20,8 @@ from formation_follower.core.follower import FollowerCore, FollowerInputs, Neigh
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.live_size import formation_size, live_size
-from formation_follower.core.params import ParameterError, make_params
+from formation_follower.core.param_specs import ParameterError
+from formation_follower.core.params import make_params
 from formation_follower.core.params_file import load_params_file
 from formation_follower.sim.lockstep import LockstepSim
 from formation_follower.sim.scenario import load_scenario

@@ -16,7 +16,8 @@ import pytest
 from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.ideal_pixel import ideal_pixel
-from formation_follower.core.params import ParameterError, make_params
+from formation_follower.core.param_specs import ParameterError
+from formation_follower.core.params import make_params
 from formation_follower.core.params_file import load_params_file
 from formation_follower.core.ring_spacing import midway_bearing, ring_spacing_offset
 from formation_follower.sim.bearings import bearing_gap_max

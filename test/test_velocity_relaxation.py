@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from formation_follower.core.follower import FollowerCore, FollowerInputs
-from formation_follower.core.params import ParameterError, make_params
+from formation_follower.core.param_specs import ParameterError
+from formation_follower.core.params import make_params
 from formation_follower.core.params_file import load_params_file
 from formation_follower.core.velocity import candidate_velocity, relaxed_velocity
 from formation_follower.sim.lockstep import LockstepSim

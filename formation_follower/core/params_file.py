@@ -14,7 +14,8 @@ from typing import Any
 
 import yaml
 
-from .params import PARAM_SPECS, FollowerParams, ParameterError, make_params
+from .param_specs import PARAM_SPECS, ParameterError
+from .params import FollowerParams, make_params
 
 
 # ---------------------------------------------------------------------- files

@@ -37,7 +37,8 @@ from ..core.avoidance import peer_names
 from ..core.follower import FollowerCore
 from ..core.formation import ring_names
 from ..core.inputs import InputBuffer
-from ..core.params import RUNTIME_KEYS, ParameterError, make_params
+from ..core.param_specs import RUNTIME_KEYS, ParameterError
+from ..core.params import make_params
 from ..core.peers import LATE, PEER_SEED_OFFSET, PeerBuffer
 from .common import (
     DEFAULT_QOS,

@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from ..core.params import ParameterError
+from ..core.param_specs import ParameterError
 from ..sim.metrics import compute_metrics
 from ..sim.metrics_io import write_metrics
 from ..sim.scenario import load_scenario

@@ -102,7 +102,7 @@ __all__ = [
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-launch``."""
-    from ..core.params import ParameterError
+    from ..core.param_specs import ParameterError
     from ..sim.metrics import compute_metrics
     from ..sim.metrics_io import write_metrics
     from ..sim.scenario import load_scenario

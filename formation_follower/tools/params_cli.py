@@ -11,7 +11,7 @@ import sys
 
 import yaml
 
-from ..core.params import ParameterError
+from ..core.param_specs import ParameterError
 from ..core.params_file import format_params, load_params_file
 
 

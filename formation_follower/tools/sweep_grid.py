@@ -24,7 +24,7 @@ from typing import Any
 
 import yaml
 
-from formation_follower.core.params import ParameterError
+from formation_follower.core.param_specs import ParameterError
 from formation_follower.sim.scenario import Scenario, ScenarioError, apply_sets, load_scenario
 from formation_follower.sim.scenario_yaml import parse_yaml
 from formation_follower.sim.world import build_world, follower_values
