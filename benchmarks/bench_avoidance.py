@@ -27,11 +27,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from formation_follower.core.avoidance import PeerState  # noqa: E402
-from formation_follower.core.follower import (  # noqa: E402
-    FollowerCore,
-    FollowerInputs,
-    NeighbourInput,
-)
+from formation_follower.core.follower import FollowerCore  # noqa: E402
+from formation_follower.core.follower_io import FollowerInputs, NeighbourInput  # noqa: E402
 from formation_follower.core.params_file import load_params_file  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -34,11 +34,12 @@ import numpy as np  # noqa: E402
 
 from formation_follower.core.camera import CameraModel  # noqa: E402
 from formation_follower.core.camera_intrinsics import CameraIntrinsics  # noqa: E402
-from formation_follower.core.follower import (  # noqa: E402
-    FollowerCore,
-    FollowerInputs,
-    NeighbourInput,
-)
+from formation_follower.core.follower import FollowerCore  # noqa: E402
+
+try:  # today's tree; the old tree (run back to back) had them in core.follower
+    from formation_follower.core.follower_io import FollowerInputs, NeighbourInput  # noqa: E402
+except ImportError:
+    from formation_follower.core.follower import FollowerInputs, NeighbourInput  # noqa: E402
 from formation_follower.core.geometry import quat_from_euler, quat_to_matrix  # noqa: E402
 from formation_follower.core.inputs import InputBuffer  # noqa: E402
 

@@ -218,7 +218,8 @@ def test_peer_buffer_checks_holds_and_keeps_stale_peers():
 
 
 def test_the_step_applies_avoidance_before_the_length_bound_and_can_be_switched_off():
-    from formation_follower.core.follower import FollowerCore, FollowerInputs
+    from formation_follower.core.follower import FollowerCore
+    from formation_follower.core.follower_io import FollowerInputs
     from formation_follower.core.params import make_params
 
     p = make_params({"avoidanceMargin": 0.25, "avoidanceRightShift": 0.5})

@@ -21,12 +21,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from formation_follower.core.camera_intrinsics import CameraIntrinsics
-from formation_follower.core.follower import (
-    FollowerCore,
-    FollowerInputs,
-    FollowerOutput,
-    NeighbourInput,
-)
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs, FollowerOutput, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.params_file import load_params_file
 

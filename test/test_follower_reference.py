@@ -18,7 +18,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.params import make_params
 
 FIXTURE = Path(__file__).resolve().parent / "data" / "follower_fixture.npz"

@@ -6,7 +6,7 @@ import math
 
 import pytest
 
-from formation_follower.core.follower import FollowerInputs
+from formation_follower.core.follower_io import FollowerInputs
 from formation_follower.core.inputs import InputBuffer
 
 NAN, INF = float("nan"), float("inf")

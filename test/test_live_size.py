@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 from formation_follower.core.avoidance import PeerState
-from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.live_size import formation_size, live_size

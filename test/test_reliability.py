@@ -5,7 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.params_file import load_params_file
 from formation_follower.core.safety import geofence, keep_separation
 from formation_follower.paths import config_dir

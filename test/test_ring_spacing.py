@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.param_specs import ParameterError

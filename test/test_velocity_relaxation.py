@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_follower.core.follower import FollowerCore, FollowerInputs
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs
 from formation_follower.core.param_specs import ParameterError
 from formation_follower.core.params import make_params
 from formation_follower.core.params_file import load_params_file

@@ -30,13 +30,13 @@ body frame (docs/architecture.md).
 from __future__ import annotations
 
 from collections import Counter
-from dataclasses import dataclass, field
 from math import hypot
 
-from .avoidance import PeerState, avoid
+from .avoidance import avoid
 from .camera import CameraModel
 from .camera_intrinsics import CameraIntrinsics
 from .camera_mount import CameraMount
+from .follower_io import FollowerInputs, FollowerOutput, FollowerState, NeighbourInput, Vec2, Vec3
 from .geometry import rotate2
 from .ideal_pixel import ideal_pixel
 from .intersection import closer_intersection
@@ -59,121 +59,6 @@ from .velocity import (
     relaxed_velocity,
 )
 from .yaw_rules import heading_change, yaw_formation_centre, yaw_neighbours_midpoint, yaw_to_point
-
-Vec2 = tuple[float, float]
-Vec3 = tuple[float, float, float]
-
-
-@dataclass(slots=True)
-class NeighbourInput:
-    """What this UAV knows of one neighbour at this tick.
-
-    Attributes
-    ----------
-    rel : (float, float, float)
-        Neighbour position relative to this UAV, world axes, metres.
-    predicted_velocity : (float, float) or None
-        Its shared v' (world frame, m/s); None when stale, missing, or it does not see
-        the target (13).
-    """
-
-    rel: Vec3
-    predicted_velocity: Vec2 | None = None
-
-
-@dataclass(slots=True)
-class FollowerInputs:
-    """One tick's inputs of one UAV (all fresh; the node drops stale data before this).
-
-    Attributes
-    ----------
-    t : float
-        Time, seconds (simulated or wall).
-    position : (float, float, float)
-        Own position, world frame, metres.
-    roll, pitch, yaw : float
-        Own attitude (ZYX), radians.
-    pixel : (float, float) or None
-        Target detection (u, v), raw image pixels, origin top-left; None when not seen.
-    pixel_pose : ((x, y, z), (roll, pitch, yaw)) or None
-        The UAV's pose when that image was taken (metres, world; radians); None: the
-        current pose.
-    height : float or None
-        Measured height above the ground under the UAV (range sensor), metres.
-    left, right : NeighbourInput or None
-        The two neighbours; None when unknown or stale.
-    velocity : (float, float) or None
-        Own measured horizontal velocity, world frame, m/s (odometry).
-    peers : tuple of PeerState
-        The last state heard from each avoided peer (collision avoidance, issue 16).
-    """
-
-    t: float
-    position: Vec3
-    roll: float = 0.0
-    pitch: float = 0.0
-    yaw: float = 0.0
-    pixel: Vec2 | None = None
-    pixel_pose: tuple[Vec3, Vec3] | None = None
-    height: float | None = None
-    left: NeighbourInput | None = None
-    right: NeighbourInput | None = None
-    velocity: Vec2 | None = None
-    peers: tuple[PeerState, ...] = ()  # issue 16: collision avoidance
-
-
-@dataclass(slots=True)
-class FollowerOutput:
-    """One tick's result.
-
-    Attributes
-    ----------
-    setpoint : (float, float, float)
-        Relative setpoint, metres, world axes, origin at the UAV ((26)/(27)/(49)).
-    heading_change : float
-        Requested change of heading, radians (gamma-scaled).
-    predicted_velocity : (float, float) or None
-        v' to share with the neighbours; None while the target is not seen.
-    target_estimate : (float, float, float) or None
-        Reprojected target position, world frame, metres.
-    mode : str
-        'target', 'intersection', 'mixing', 'hold'.
-    magnitude : float or None
-        m of (1)/(46) when the target is seen.
-    avoided : bool
-        True when collision avoidance changed the setpoint (issue 16).
-    """
-
-    setpoint: Vec3
-    heading_change: float
-    predicted_velocity: Vec2 | None
-    target_estimate: Vec3 | None
-    mode: str
-    magnitude: float | None = None
-    intersection: Vec2 | None = None
-    intersection_kind: str = "none"
-    shape_bad: bool = False
-    zeta: tuple[float | None, float | None] = (None, None)
-    avoided: bool = False  # issue 16
-
-
-@dataclass(slots=True)
-class FollowerState:
-    """Everything one UAV's controller remembers between ticks."""
-
-    history: ThrustHistory
-    filt: ExponentialFilter
-    hysteresis: ShapeHysteresis
-    target: TargetMemory
-    v_prev: Vec2 = (0.0, 0.0)
-    last_t: float | None = None
-    neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)
-    ticks: int = 0
-
-    @property
-    def last_target(self) -> Vec3 | None:
-        """The last accepted target estimate, world frame, metres."""
-        return self.target.last
 
 
 def default_camera(params: FollowerParams,

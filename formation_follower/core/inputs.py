@@ -5,7 +5,7 @@ every sample is validated on arrival (finite numbers, a stamp neither from the
 future nor older than ``delayThreshold``, in order, a usable quaternion, a
 pixel inside the image); a bad one is dropped and counted by kind. At each
 control tick :meth:`InputBuffer.assemble` builds the
-:class:`~formation_follower.core.follower.FollowerInputs` from what is fresh.
+:class:`~formation_follower.core.follower_io.FollowerInputs` from what is fresh.
 
 Neighbours: the buffer knows the ring order of the UAVs around this one
 (``left`` = the nearest live UAV before it, ``right`` the nearest live after it).
@@ -20,7 +20,7 @@ import math
 from collections import Counter, deque
 from dataclasses import dataclass
 
-from .follower import FollowerInputs, NeighbourInput
+from .follower_io import FollowerInputs, NeighbourInput
 from .geometry import euler_from_quat
 
 FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps

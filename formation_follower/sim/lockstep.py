@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.camera import CameraModel
-from ..core.follower import FollowerCore, FollowerInputs
+from ..core.follower import FollowerCore
+from ..core.follower_io import FollowerInputs
 from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import InputBuffer
 from .camera_sim import CameraSimConfig, CameraSimulator

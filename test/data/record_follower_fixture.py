@@ -27,8 +27,13 @@ from pathlib import Path
 
 import numpy as np
 
-from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.follower import FollowerCore
 from formation_follower.core.geometry import rotate2
+
+try:  # today's tree; commit 18138e5 (the fixture's source) had them in core.follower
+    from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
+except ImportError:
+    from formation_follower.core.follower import FollowerInputs, NeighbourInput
 
 try:  # today's tree; commit 18138e5 (the fixture's source) had it in core.params
     from formation_follower.core.params_file import load_params_file
