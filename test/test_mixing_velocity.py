@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_follower.core.follower import FollowerCore, FollowerInputs, NeighbourInput
+from formation_follower.core.follower import FollowerCore
+from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.params_file import load_params_file
 
