@@ -57,5 +57,8 @@
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
     liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
+    # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
+    # become the side of the N_live-gon on the ring's circle (core/live_size.py ring_sides)
+    liveRingSpacing: true
     # DATA AGE
     delayThreshold: 0.8

@@ -63,5 +63,8 @@
     # (as printed nothing brakes the ring when the target stops: docs/design.md section 7)
     velocityRelaxation: 0.5
     liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
+    # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
+    # become the side of the N_live-gon on the ring's circle (core/live_size.py ring_sides)
+    liveRingSpacing: true
     # DATA AGE
     delayThreshold: 0.8

@@ -41,7 +41,7 @@ from .geometry import rotate2
 from .ideal_pixel import ideal_pixel
 from .intersection import closer_intersection
 from .kalman import ConstantVelocityKF
-from .live_size import centre_distance, formation_size
+from .live_size import centre_distance, formation_size, ring_sides
 from .params import FollowerParams
 from .ring_spacing import ring_spacing_offset
 from .safety import geofence, keep_separation
@@ -195,9 +195,10 @@ class FollowerCore:
         # ---- 4. formation: intersection (24), verification (16)-(18)/(34), choice (26)/(49)
         c_l = (left.rel[0], left.rel[1]) if left else None
         c_r = (right.rel[0], right.rel[1]) if right else None
-        p_c, kind = closer_intersection(x_c, c_l, p.d_left, c_r, p.d_right, own=(0.0, 0.0))
+        d_l, d_r = ring_sides(p, self.uav, inp.peers, inp.t)  # d_L, d_R (liveRingSpacing)
+        p_c, kind = closer_intersection(x_c, c_l, d_l, c_r, d_r, own=(0.0, 0.0))
         own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
-        zeta = shape_errors(own_ref, c_l, c_r, p.d_left, p.d_right)
+        zeta = shape_errors(own_ref, c_l, c_r, d_l, d_r)
         bad = shape_is_bad(zeta[0], zeta[1], p.distanceThreshold, p.intersectionRule)
         follow_p = s.hysteresis.update(bad, inp.t)  # 2.2.5
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,

@@ -22,17 +22,25 @@ two UAVs a apart, a / 2 (the middle of the segment, each facing the other across
 target); for one, ``defaultDistance`` (as ``formation.regular_polygon`` places a lone
 UAV). Without the extension N < 3 keeps ``defaultDistance`` (the behaviour as built).
 
+With ``liveRingSpacing`` (default off) a lost UAV changes the neighbour distances
+instead: the d_L, d_R of (15)-(19) become 2 R_N sin(pi / N_live), the side of the
+N_live-gon on the circle of radius R_N = a / (2 sin(pi / N)) on which the ring of N stood,
+so the survivors spread evenly at the radius the altitude was chosen for (liveFormationSize
+draws them inward instead: its cost in docs/design.md section 7). Without a loss the sides
+are d_L, d_R as given.
+
 Units: seconds, metres. Plain ints and floats (the 25 Hz control path), no rclpy.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 from .avoidance import PeerState
 from .formation import circumradius
 
-__all__ = ["centre_distance", "formation_size", "live_size"]
+__all__ = ["centre_distance", "formation_size", "live_size", "ring_sides"]
 
 
 def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
@@ -93,3 +101,21 @@ def centre_distance(n: int, side: float, live: bool) -> float:
     if n >= 3 or (live and n == 2):
         return circumradius(n, side)
     return side
+
+
+def ring_sides(params, own: int, peers: Iterable[PeerState], now: float) -> tuple[float, float]:
+    """d_L, d_R of (15)-(19) for this tick, metres.
+
+    ``params`` is a FollowerParams (formationSize, defaultDistance, d_left, d_right,
+    liveRingSpacing, delayThreshold); the other arguments as in :func:`live_size`.
+    With ``liveRingSpacing``, N >= 3 and 2 <= N_live < N: both are 2 R_N sin(pi / N_live)
+    (R_N the circumradius of N at ``defaultDistance``); else d_L, d_R as given.
+    """
+    n = params.formationSize
+    if not params.liveRingSpacing or n < 3:
+        return params.d_left, params.d_right
+    n_live = live_size(n, own, peers, now, params.delayThreshold)
+    if n_live >= n or n_live < 2:
+        return params.d_left, params.d_right
+    side = 2.0 * circumradius(n, params.defaultDistance) * math.sin(math.pi / n_live)
+    return side, side

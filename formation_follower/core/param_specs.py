@@ -206,6 +206,9 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "centre's distance and the ringSpacingMinSize gate use the live UAVs (formationSize "
        "less the peers unheard for delayThreshold; a/2 for two) instead of formationSize",
        runtime=True),
+    _S("liveRingSpacing", bool, False, "", "extension (core/live_size.py): after a loss the "
+       "neighbour distances of (15)-(19) become the side of the N_live-gon on the circle of "
+       "N (the ring spreads evenly at its radius) instead of d_L, d_R", runtime=True),
     _S("safetyDistance", float, 2.0, "m", "d_safe: a setpoint is shortened so that its goal "
        "stays this far from each neighbour; 0 disables", min=0.0, max=1000.0, runtime=True),
     # --- collision avoidance between every pair of UAVs (issue 16; core/avoidance.py) ---
