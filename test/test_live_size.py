@@ -20,7 +20,7 @@ from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.ideal_pixel import ideal_pixel
-from formation_follower.core.live_size import formation_size, live_size
+from formation_follower.core.live_size import formation_size, live_size, ring_sides
 from formation_follower.core.param_specs import ParameterError
 from formation_follower.core.params import make_params
 from formation_follower.core.params_file import load_params_file
@@ -213,3 +213,66 @@ def test_ros_mode_counts_the_same_live_size_as_lockstep():
     assert {i: sizes[i] for i in (1, 3, 4)} == {1: 3, 3: 3, 4: 3}
     np.testing.assert_array_equal(b.positions, a.positions)
     np.testing.assert_array_equal(b.setpoint, a.setpoint)
+
+
+# --------------------------------------------------------------------------- ring sides
+# liveRingSpacing: after a loss d_L = d_R = the side of the N_live-gon on the circle of N.
+# Hand values: the hexagon's circumradius is its side a = 6 m; the pentagon's side on that
+# circle is 2 * 6 * sin 36 deg, sin 36 deg = sqrt(10 - 2 sqrt 5) / 4.
+PENTAGON_SIDE_ON_HEXAGON = 12.0 * math.sqrt(10.0 - 2.0 * math.sqrt(5.0)) / 4.0  # 7.0534 m
+
+
+def test_ring_sides_by_hand():
+    on = make_params({"formationSize": 6, "liveRingSpacing": True})
+    lost = [peer(i, 0.0 if i == 2 else 9.9) for i in range(2, 7)]  # uav2 10 s silent
+    assert ring_sides(on, 1, lost, 10.0) == pytest.approx((PENTAGON_SIDE_ON_HEXAGON,) * 2)
+    fresh = [peer(i, 9.9) for i in range(2, 7)]
+    assert ring_sides(on, 1, fresh, 10.0) == (A, A)  # no loss: as given
+    assert ring_sides(on, 1, (), 10.0) == (A, A)  # nothing heard: as given
+    off = make_params({"formationSize": 6})
+    assert ring_sides(off, 1, lost, 10.0) == (A, A)
+    three = make_params({"formationSize": 3, "liveRingSpacing": True})
+    # two left: opposite on the triangle's circle, its diameter 2 a / sqrt 3 apart
+    assert ring_sides(three, 1, [peer(2, 0.0), peer(3, 9.9)], 10.0) == pytest.approx(
+        (2.0 * TRIANGLE,) * 2)
+    # alone (N_live = 1): as given
+    assert ring_sides(three, 1, [peer(2, 0.0), peer(3, 0.0)], 10.0) == (A, A)
+    sides = make_params({"formationSize": 6, "liveRingSpacing": True, "leftDistance": 5.0})
+    assert ring_sides(sides, 1, fresh, 10.0) == (5.0, A)
+
+
+def test_ring_spacing_after_a_loss_is_on_in_exact_and_original_only():
+    for name, on in (("exact", True), ("original", True), ("mixing", False)):
+        assert load_params_file(CONFIG / f"{name}.yaml").liveRingSpacing is on, name
+        assert not load_params_file(CONFIG / f"thesis_{name}.yaml").liveRingSpacing, name
+
+
+def _exact_survivors(spacing: bool):
+    """exact.yaml's ring of six around a standing target, uav2 killed at 2 s, 30 s: the
+    survivors' distances from the target and from their ring neighbours (m), and the
+    largest bearing gap (deg)."""
+    sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
+        "formation.size=6", "duration=30", "follower.file=exact.yaml",
+        f"follower.overrides.liveRingSpacing={str(spacing).lower()}",
+        "target.path={type: waypoints, points: [[0.0, 0.0], [0.001, 0.0]], speed: 0.0001}",
+        "faults.kill=[{uav: 2, at: 2.0}]"))
+    log = LockstepSim(sc).run()
+    alive = log.alive[-1]
+    rel = log.positions[-1, alive, :2] - log.target[-1, :2]
+    order = np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))
+    ring = rel[order]
+    sides = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+    bearings = np.degrees(np.arctan2(ring[:, 1], ring[:, 0]))
+    gaps = np.diff(np.r_[bearings, bearings[0] + 360.0])
+    return np.hypot(rel[:, 0], rel[:, 1]), sides, float(gaps.max())
+
+
+def test_a_six_ring_that_loses_a_uav_spreads_on_its_circle_with_ring_spacing():
+    r, sides, gap = _exact_survivors(True)
+    # on the hexagon's circle (R = a = 6 m) with the pentagon's sides on it (7.05 m); the
+    # exact law corrects a side only past its shape test, so within 0.4 m of both
+    assert abs(r.mean() - A) < 0.4 and abs(sides.mean() - PENTAGON_SIDE_ON_HEXAGON) < 0.4
+    assert abs(gap - 72.0) < 3.0
+    r_off, sides_off, _ = _exact_survivors(False)
+    # without it the sides stay near a and the five draw inward, off the circle
+    assert A - r_off.mean() > 0.5 and PENTAGON_SIDE_ON_HEXAGON - sides_off.mean() > 0.5
