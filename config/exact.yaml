@@ -30,7 +30,13 @@
     useTargetKalman: false
     useNeighboursKalman: false
     usePositionPrediction: false
-    useCorrectedTarget: false
+    # the slope correction (52)-(56), printed off: the UAVs keep their height above the
+    # ground under them, so over a slope the target is h + slope * (distance uphill)
+    # below a UAV, not the h = range - supposedInitialHeight of (40)-(45); a ring left
+    # uphill of the target sees it nearer than it is, follows slower and lags more (N = 3
+    # figure-8 on 5 %: target_visible_all 0.42 -> 0.85). Flat ground: the same runs to
+    # 1e-12 (docs/design.md section 7)
+    useCorrectedTarget: true
     undistortTarget: false
     useLASER: true
     # ORIGINAL ALGORITHM CONSTANTS (figure 35)
