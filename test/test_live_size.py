@@ -152,20 +152,29 @@ def test_ring_spacing_gate_uses_the_live_size():
 
 
 # --------------------------------------------------------------------------- closed loop
-def _survivors(n: int, live: bool, duration: float = 20.0):
-    """The mixing.yaml ring of ``n`` around a standing target, uav2 killed at 2 s: the
-    survivors' final distances from the target (m) and their largest bearing gap (deg)."""
+def _ring_after_a_kill(n: int, law_file: str, override: str, duration: float):
+    """The ``law_file`` ring of ``n`` around a standing target, uav2 killed at 2 s, with
+    ``follower.overrides.<override>``: the survivors' final positions relative to the
+    target in bearing order (m, world frame), and their largest bearing gap (deg)."""
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
-        f"formation.size={n}", f"duration={duration}", "follower.file=mixing.yaml",
-        f"follower.overrides.liveFormationSize={str(live).lower()}",
+        f"formation.size={n}", f"duration={duration}", f"follower.file={law_file}",
+        f"follower.overrides.{override}",
         "target.path={type: waypoints, points: [[0.0, 0.0], [0.001, 0.0]], speed: 0.0001}",
         "faults.kill=[{uav: 2, at: 2.0}]"))
     log = LockstepSim(sc).run()
-    alive = log.alive[-1]
-    rel = log.positions[-1, alive, :2] - log.target[-1, :2]
-    bearings = np.sort(np.degrees(np.arctan2(rel[:, 1], rel[:, 0])))
+    rel = log.positions[-1, log.alive[-1], :2] - log.target[-1, :2]
+    ring = rel[np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))]
+    bearings = np.degrees(np.arctan2(ring[:, 1], ring[:, 0]))
     gaps = np.diff(np.r_[bearings, bearings[0] + 360.0])
-    return np.hypot(rel[:, 0], rel[:, 1]), float(gaps.max()), int(alive.sum())
+    return ring, float(gaps.max())
+
+
+def _survivors(n: int, live: bool, duration: float = 20.0):
+    """mixing.yaml with ``liveFormationSize`` = ``live``: the survivors' distances from
+    the target (m), their largest bearing gap (deg) and their number."""
+    ring, gap = _ring_after_a_kill(n, "mixing.yaml",
+                                   f"liveFormationSize={str(live).lower()}", duration)
+    return np.hypot(ring[:, 0], ring[:, 1]), gap, len(ring)
 
 
 def test_a_six_ring_that_loses_a_uav_stands_on_the_pentagon():
@@ -222,23 +231,28 @@ def test_ros_mode_counts_the_same_live_size_as_lockstep():
 PENTAGON_SIDE_ON_HEXAGON = 12.0 * math.sqrt(10.0 - 2.0 * math.sqrt(5.0)) / 4.0  # 7.0534 m
 
 
+def _sides(params, peers) -> tuple[float, float]:
+    """ring_sides for uav1 at t = 10 s, with the live count the core would pass it."""
+    return ring_sides(params, formation_size(params, 1, peers, 10.0))
+
+
 def test_ring_sides_by_hand():
     on = make_params({"formationSize": 6, "liveRingSpacing": True})
     lost = [peer(i, 0.0 if i == 2 else 9.9) for i in range(2, 7)]  # uav2 10 s silent
-    assert ring_sides(on, 1, lost, 10.0) == pytest.approx((PENTAGON_SIDE_ON_HEXAGON,) * 2)
+    assert _sides(on, lost) == pytest.approx((PENTAGON_SIDE_ON_HEXAGON,) * 2)
     fresh = [peer(i, 9.9) for i in range(2, 7)]
-    assert ring_sides(on, 1, fresh, 10.0) == (A, A)  # no loss: as given
-    assert ring_sides(on, 1, (), 10.0) == (A, A)  # nothing heard: as given
+    assert _sides(on, fresh) == (A, A)  # no loss: as given
+    assert _sides(on, ()) == (A, A)  # nothing heard: as given
     off = make_params({"formationSize": 6})
-    assert ring_sides(off, 1, lost, 10.0) == (A, A)
+    assert _sides(off, lost) == (A, A)
     three = make_params({"formationSize": 3, "liveRingSpacing": True})
     # two left: opposite on the triangle's circle, its diameter 2 a / sqrt 3 apart
-    assert ring_sides(three, 1, [peer(2, 0.0), peer(3, 9.9)], 10.0) == pytest.approx(
+    assert _sides(three, [peer(2, 0.0), peer(3, 9.9)]) == pytest.approx(
         (2.0 * TRIANGLE,) * 2)
     # alone (N_live = 1): as given
-    assert ring_sides(three, 1, [peer(2, 0.0), peer(3, 0.0)], 10.0) == (A, A)
+    assert _sides(three, [peer(2, 0.0), peer(3, 0.0)]) == (A, A)
     sides = make_params({"formationSize": 6, "liveRingSpacing": True, "leftDistance": 5.0})
-    assert ring_sides(sides, 1, fresh, 10.0) == (5.0, A)
+    assert _sides(sides, fresh) == (5.0, A)
 
 
 def test_ring_spacing_after_a_loss_is_on_in_exact_and_original_only():
@@ -248,23 +262,12 @@ def test_ring_spacing_after_a_loss_is_on_in_exact_and_original_only():
 
 
 def _exact_survivors(spacing: bool):
-    """exact.yaml's ring of six around a standing target, uav2 killed at 2 s, 30 s: the
-    survivors' distances from the target and from their ring neighbours (m), and the
-    largest bearing gap (deg)."""
-    sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
-        "formation.size=6", "duration=30", "follower.file=exact.yaml",
-        f"follower.overrides.liveRingSpacing={str(spacing).lower()}",
-        "target.path={type: waypoints, points: [[0.0, 0.0], [0.001, 0.0]], speed: 0.0001}",
-        "faults.kill=[{uav: 2, at: 2.0}]"))
-    log = LockstepSim(sc).run()
-    alive = log.alive[-1]
-    rel = log.positions[-1, alive, :2] - log.target[-1, :2]
-    order = np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))
-    ring = rel[order]
+    """exact.yaml's ring of six, 30 s, ``liveRingSpacing`` = ``spacing``: the survivors'
+    distances from the target and from their ring neighbours (m), the largest gap (deg)."""
+    ring, gap = _ring_after_a_kill(6, "exact.yaml",
+                                   f"liveRingSpacing={str(spacing).lower()}", 30.0)
     sides = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
-    bearings = np.degrees(np.arctan2(ring[:, 1], ring[:, 0]))
-    gaps = np.diff(np.r_[bearings, bearings[0] + 360.0])
-    return np.hypot(rel[:, 0], rel[:, 1]), sides, float(gaps.max())
+    return np.hypot(ring[:, 0], ring[:, 1]), sides, gap
 
 
 def test_a_six_ring_that_loses_a_uav_spreads_on_its_circle_with_ring_spacing():

@@ -72,24 +72,14 @@ def test_bad_and_out_of_order_late_states_are_still_dropped():
 
 def test_the_follower_node_uses_and_counts_a_late_peer_state():
     import rclpy
-    from rclpy.clock import ClockType
     from rclpy.context import Context
-    from rclpy.parameter import Parameter
-    from rclpy.time import Time
-    from rclpy.time_source import TimeSource
 
-    from formation_follower.nodes.follower_node import FollowerNode
-    from formation_follower.tools.bad_inputs import NOW, odometry
+    from formation_follower.tools.bad_inputs import NOW, odometry, sim_time_follower
 
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
-        node = FollowerNode(context=ctx, namespace="/uav1", parameter_overrides=[
-            Parameter("use_sim_time", value=True), Parameter("algorithm", value="mixing")])
-        ts = TimeSource()
-        ts.attach_clock(node.get_clock())
-        ts.ros_time_is_active = True
-        node.get_clock().set_ros_time_override(Time(seconds=NOW, clock_type=ClockType.ROS_TIME))
+        node = sim_time_follower(ctx)
         node._on_peer_state("uav2", odometry(NOW - 2.0, 1.0))  # 2 s old, 1 m east
         node._on_peer_state("uav2", odometry(NOW - 2.5, 1.0))  # out of order
         assert node.rejected[LATE] == 1 and node.rejected["peer_state"] == 1

@@ -163,7 +163,8 @@ class FollowerCore:
             s = self.state
         s.last_t = inp.t
         s.ticks += 1
-        self.size = formation_size(p, self.uav, inp.peers, inp.t)  # N or N_live
+        n_live = formation_size(p, self.uav, inp.peers, inp.t)  # N or N_live
+        self.size = n_live if p.liveFormationSize else p.formationSize
         omega, own = inp.yaw, inp.position
         left = self._neighbour("left", inp.left, own, dt)
         right = self._neighbour("right", inp.right, own, dt)
@@ -195,7 +196,7 @@ class FollowerCore:
         # ---- 4. formation: intersection (24), verification (16)-(18)/(34), choice (26)/(49)
         c_l = (left.rel[0], left.rel[1]) if left else None
         c_r = (right.rel[0], right.rel[1]) if right else None
-        d_l, d_r = ring_sides(p, self.uav, inp.peers, inp.t)  # d_L, d_R (liveRingSpacing)
+        d_l, d_r = ring_sides(p, n_live)  # d_L, d_R (liveRingSpacing)
         p_c, kind = closer_intersection(x_c, c_l, d_l, c_r, d_r, own=(0.0, 0.0))
         own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
         zeta = shape_errors(own_ref, c_l, c_r, d_l, d_r)

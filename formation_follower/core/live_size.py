@@ -71,12 +71,12 @@ def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
 
 
 def formation_size(params, own: int, peers: Iterable[PeerState], now: float) -> int:
-    """The N of this tick's size-dependent terms: N_live with ``liveFormationSize``, else N.
+    """N_live when ``liveFormationSize`` or ``liveRingSpacing`` needs it, else N (one count a tick).
 
     ``params`` is a FollowerParams (formationSize, liveFormationSize, delayThreshold);
     the other arguments as in :func:`live_size`.
     """
-    if not params.liveFormationSize:
+    if not (params.liveFormationSize or params.liveRingSpacing):
         return params.formationSize
     return live_size(params.formationSize, own, peers, now, params.delayThreshold)
 
@@ -103,19 +103,17 @@ def centre_distance(n: int, side: float, live: bool) -> float:
     return side
 
 
-def ring_sides(params, own: int, peers: Iterable[PeerState], now: float) -> tuple[float, float]:
+def ring_sides(params, n_live: int) -> tuple[float, float]:
     """d_L, d_R of (15)-(19) for this tick, metres.
 
     ``params`` is a FollowerParams (formationSize, defaultDistance, d_left, d_right,
-    liveRingSpacing, delayThreshold); the other arguments as in :func:`live_size`.
-    With ``liveRingSpacing``, N >= 3 and 2 <= N_live < N: both are 2 R_N sin(pi / N_live)
-    (R_N the circumradius of N at ``defaultDistance``); else d_L, d_R as given.
+    liveRingSpacing); ``n_live`` the live count of :func:`formation_size`'s kind
+    (:func:`live_size`). With ``liveRingSpacing``, N >= 3 and 2 <= N_live < N: both are
+    2 R_N sin(pi / N_live) (R_N the circumradius of N at ``defaultDistance``); else d_L,
+    d_R as given.
     """
     n = params.formationSize
-    if not params.liveRingSpacing or n < 3:
-        return params.d_left, params.d_right
-    n_live = live_size(n, own, peers, now, params.delayThreshold)
-    if n_live >= n or n_live < 2:
+    if not params.liveRingSpacing or n < 3 or not 2 <= n_live < n:
         return params.d_left, params.d_right
     side = 2.0 * circumradius(n, params.defaultDistance) * math.sin(math.pi / n_live)
     return side, side

@@ -99,22 +99,30 @@ def _cases(node) -> dict[str, tuple[str, Callable[[int], None]]]:
     }
 
 
-def run_bad_inputs(count: int = 100, domain_id: int | None = None) -> list[dict]:
-    """Try every bad-input kind ``count`` times on a follower node; one row per kind."""
+def sim_time_follower(ctx: Context):
+    """A mixing-law FollowerNode ``/uav1`` in ``ctx`` whose ROS clock stands at ``NOW``
+    (simulated time, nothing published on /clock): its callbacks and ``_tick`` can be
+    driven by hand."""
     from ..nodes.follower_node import FollowerNode
 
+    node = FollowerNode(context=ctx, namespace="/uav1", parameter_overrides=[
+        Parameter("use_sim_time", value=True), Parameter("algorithm", value="mixing")])
+    ts = TimeSource()
+    ts.attach_clock(node.get_clock())
+    ts.ros_time_is_active = True
+    node.get_clock().set_ros_time_override(
+        Time(seconds=NOW, clock_type=node.get_clock().clock_type))
+    return node
+
+
+def run_bad_inputs(count: int = 100, domain_id: int | None = None) -> list[dict]:
+    """Try every bad-input kind ``count`` times on a follower node; one row per kind."""
     ctx = Context()
     rclpy.init(context=ctx, domain_id=domain_id if domain_id is not None else int(
         os.environ.get("ROS_DOMAIN_ID", "0")))
     rows = []
     try:
-        node = FollowerNode(context=ctx, namespace="/uav1", parameter_overrides=[
-            Parameter("use_sim_time", value=True), Parameter("algorithm", value="mixing")])
-        ts = TimeSource()
-        ts.attach_clock(node.get_clock())
-        ts.ros_time_is_active = True
-        node.get_clock().set_ros_time_override(
-            Time(seconds=NOW, clock_type=node.get_clock().clock_type))
+        node = sim_time_follower(ctx)
         for kind, (key, feed) in _cases(node).items():
             before = node.inputs.rejected[key]
             raised = 0
