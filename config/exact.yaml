@@ -62,6 +62,7 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
+    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
     liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
     # become the side of the N_live-gon on the ring's circle (core/live_size.py ring_sides)

@@ -55,6 +55,7 @@
     maxHeadingChange: 0.5
     # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py
     ringSpacingGain: 1.0
+    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
     liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
     # DATA AGE
     delayThreshold: 0.8

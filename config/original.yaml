@@ -58,6 +58,7 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
+    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
     # EXTENSION (not in the thesis; 0 = as printed): core/velocity.py relaxed_velocity,
     # where (10)-(11) hold v (a_dot <= 0) it relaxes towards alpha a at this rate, 1/s
     # (as printed nothing brakes the ring when the target stops: docs/design.md section 7)

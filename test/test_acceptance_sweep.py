@@ -69,6 +69,20 @@ def test_seeds_grid_is_the_full_grid_cut_to_three_sizes_with_avoidance():
     assert {s.scenario["terrain"]["type"] for s in specs} == {"flat", "plane"}
 
 
+def test_pair_probe_is_the_seeds_grid_cut_to_three_uavs_with_a_kill():
+    grids = dict(parse_grid(_args("pair_spacing_probe.args").grid))
+    seeds = dict(parse_grid(_args("acceptance_on_seeds.args").grid))
+    assert [parse_yaml(v)["size"] for v in grids["formation"]] == [3]
+    assert grids["formation"] == seeds["formation"][:1]
+    for key in ("follower.file", "target.path", "terrain",
+                "follower.overrides.collisionAvoidance"):
+        assert grids[key] == seeds[key]
+    assert grids["faults"] == seeds["faults"][1:]  # the faults-on value: uav2 killed
+    specs = expand(SWEEPS / "acceptance.yaml", parse_grid(_args("pair_spacing_probe.args").grid),
+                   [0, 1, 2])
+    assert len(specs) == 72 and all(s.scenario["faults"]["kill"] for s in specs)
+
+
 def test_goal_table_counts_the_goals():
     faults_on = json.dumps({"drop_rate": 0.05, "latency": 0.03, "outlier_rate": 0.01,
                             "kill": [{"uav": 2, "at": 30.0}]})

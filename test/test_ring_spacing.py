@@ -20,13 +20,19 @@ from formation_follower.core.ideal_pixel import ideal_pixel
 from formation_follower.core.param_specs import ParameterError
 from formation_follower.core.params import make_params
 from formation_follower.core.params_file import load_params_file
-from formation_follower.core.ring_spacing import midway_bearing, ring_spacing_offset
+from formation_follower.core.ring_spacing import (
+    midway_bearing,
+    pair_spacing_offset,
+    ring_spacing_offset,
+    spaced_neighbours,
+)
 from formation_follower.sim.bearings import bearing_gap_max
 from formation_follower.sim.lockstep import LockstepSim
 from formation_follower.sim.metrics import compute_metrics
 from formation_follower.sim.scenario import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
+TRIANGLE = 2.0 * math.pi / 3.0  # a 120-degree guard: the hand numbers below use it
 
 
 @pytest.mark.parametrize("left, right, mid", [
@@ -37,6 +43,43 @@ CONFIG = Path(__file__).resolve().parents[1] / "config"
 ])
 def test_midway_bearing_by_hand(left, right, mid):
     assert midway_bearing(left, right) == pytest.approx(mid, abs=1e-12)
+
+
+@pytest.mark.parametrize("both, mid", [(0.3, 0.3 - math.pi), (-2.0, math.pi - 2.0),
+                                       (0.0, -math.pi)])
+def test_midway_bearing_of_one_neighbour_on_both_sides_is_across(both, mid):
+    # a ring of two: the arc from the neighbour round to itself is the whole circle
+    assert midway_bearing(both, both) == pytest.approx(mid, abs=1e-12)
+
+
+def test_pair_offset_by_hand():
+    # target 10 m east of the UAV (the UAV seen from it at bearing pi, rho = 10 m), the one
+    # neighbour 5 m north of the target (bearing pi / 2): 90 degrees apart, under 120; the
+    # UAV is asked to bearing pi / 2 + 2 pi / 3 = 210 degrees: q = 10 (-0.8660254, -0.5)
+    # from the target, (1.3397460, -5) from the UAV; times the gain 0.3
+    nb = (10.0, 5.0)
+    assert pair_spacing_offset((10.0, 0.0), nb, 0.3, TRIANGLE) == pytest.approx(
+        (0.3 * 1.339745962, -1.5), abs=1e-9)
+    # the neighbour 5 m south: the mirror image (the UAV's side of it is the other one)
+    assert pair_spacing_offset((10.0, 0.0), (10.0, -5.0), 0.3, TRIANGLE) == pytest.approx(
+        (0.3 * 1.339745962, 1.5), abs=1e-9)
+
+
+def test_pair_offset_leaves_a_spread_pair_alone():
+    g = (10.0, 0.0)  # the UAV at bearing pi from the target
+    for b in (math.pi / 3 - 1e-6, 0.0, -math.pi / 3 + 1e-6):  # 120-180 degrees away
+        nb = (10.0 + 4.0 * math.cos(b), 4.0 * math.sin(b))
+        assert pair_spacing_offset(g, nb, 1.0, TRIANGLE) == (0.0, 0.0)
+    # 110 degrees apart: moved with a 120-degree guard, left alone with a 100-degree one
+    nb = (10.0 + 4.0 * math.cos(math.radians(70.0)), 4.0 * math.sin(math.radians(70.0)))
+    assert pair_spacing_offset(g, nb, 1.0, math.radians(100.0)) == (0.0, 0.0)
+    assert pair_spacing_offset(g, nb, 1.0, TRIANGLE) != (0.0, 0.0)
+    assert pair_spacing_offset((0.0, 0.0), (3.0, 0.0), 1.0, TRIANGLE) == (0.0, 0.0)
+    assert pair_spacing_offset(g, g, 1.0, TRIANGLE) == (0.0, 0.0)  # neighbour on the target
+    # the same bearing: counter-clockwise of the neighbour, 120 degrees round (rho 10)
+    dx, dy = pair_spacing_offset(g, (5.0, 0.0), 1.0, TRIANGLE)
+    assert (dx, dy) == pytest.approx((10.0 + 10.0 * math.cos(math.pi + 2 * math.pi / 3),
+                                      10.0 * math.sin(math.pi + 2 * math.pi / 3)), abs=1e-9)
 
 
 def test_offset_by_hand():
@@ -73,8 +116,9 @@ def test_gain_is_validated(value, reason):
     assert "\n" not in msg and "ringSpacingGain" in msg and reason in msg and "p.yaml" in msg
 
 
-def _step(gain: float, **overrides):
-    """One step of the printed mixing law, target seen 6 m ahead, neighbours off-spacing."""
+def _step(gain: float, bearings=(math.pi - 0.9, math.pi + 1.3), **overrides):
+    """One step of the printed mixing law, target seen 6 m ahead, neighbours off-spacing
+    (at 6 m from the target at ``bearings``: left, right, radians)."""
     p = load_params_file(CONFIG / "thesis_mixing.yaml", overrides={
         "ringSpacingGain": gain, "expFiltConst": 1.0, "safetyDistance": 0.0,
         "maxSetpoint": 100.0, **overrides})
@@ -86,10 +130,10 @@ def _step(gain: float, **overrides):
     uv, _ = core.camera.project(X, np.array([0.0, 0.0, 7.0]), euler_to_matrix(0.0, 0.0, 0.0))
     u, v = (float(c) for c in uv[0])
     # neighbours at 6 m from the target at bearings pi - 0.9 (left) and pi + 1.3 (right)
-    nb = [(6.0 + 6.0 * math.cos(b), 6.0 * math.sin(b), 0.0)
-          for b in (math.pi - 0.9, math.pi + 1.3)]
+    nb = [None if b is None else NeighbourInput(rel=(6.0 + 6.0 * math.cos(b), 6.0 * math.sin(b),
+                                                     0.0)) for b in bearings]
     inp = FollowerInputs(t=0.0, position=(0.0, 0.0, 7.0), pixel=(u, v), height=7.0,
-                         left=NeighbourInput(rel=nb[0]), right=NeighbourInput(rel=nb[1]))
+                         left=nb[0], right=nb[1])
     out = core.step(inp)
     return out, p
 
@@ -131,6 +175,54 @@ def test_min_size_gates_the_term_by_the_formation_size():
     assert on.setpoint[0] - base4.setpoint[0] == pytest.approx(p.beta * dx, abs=1e-9)
     assert on.setpoint[1] - base4.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
     assert abs(dy) > 0.4  # the term is there to be gated (0.477 m, see above)
+
+
+def test_a_ring_of_two_gets_the_term_below_the_min_size():
+    # the survivors of a triangle: the input buffer gives the one neighbour as the left
+    # one, 6 m from the target at bearing pi / 2; ringSpacingMinSize 4 does not gate it
+    # (a pair is not rigid in angle)
+    base, p = _step(0.0, bearings=(math.pi / 2, None), formationSize=3)
+    on, _ = _step(0.4, bearings=(math.pi / 2, None), formationSize=3, ringSpacingMinSize=4,
+                  ringSpacingPairAngle=TRIANGLE)
+    # by hand: the UAV seen from the target at bearing pi, rho = 6 m, 90 degrees from the
+    # neighbour; asked to 210 degrees: the move 0.4 (6 (cos 210, sin 210) - (-6, 0)) =
+    # (0.3215390, -1.2) (from the target estimate, a few mm off the true target)
+    est = on.target_estimate
+    dx, dy = pair_spacing_offset((est[0], est[1]), (6.0, 6.0), 0.4, TRIANGLE)
+    assert (dx, dy) == pytest.approx((0.321539, -1.2), abs=1e-2)
+    assert on.setpoint[0] - base.setpoint[0] == pytest.approx(p.beta * dx, abs=1e-9)
+    assert on.setpoint[1] - base.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
+
+
+@pytest.mark.parametrize("value, reason", [(0.0, "> 0.0"), (3.2, "<= 3.14159")])
+def test_pair_angle_is_validated(value, reason):
+    with pytest.raises(ParameterError) as e:
+        make_params({"ringSpacingPairAngle": value}, where="p.yaml")
+    assert "ringSpacingPairAngle" in str(e.value) and reason in str(e.value), str(e.value)
+
+
+def test_pair_angle_default_is_100_degrees():
+    assert make_params({}).ringSpacingPairAngle == pytest.approx(math.radians(100.0), abs=1e-15)
+
+
+def test_a_hole_in_a_larger_ring_gets_no_term():
+    # one neighbour known in a ring of six (nothing counted: N_live = N): not a pair
+    base, _ = _step(0.0, bearings=(math.pi / 2, None), formationSize=6)
+    on, _ = _step(0.4, bearings=(math.pi / 2, None), formationSize=6)
+    assert on.setpoint == base.setpoint
+
+
+@pytest.mark.parametrize("c_l, c_r, big, size, n_live, expected", [
+    ((1.0, 0.0), (0.0, 1.0), True, 6, 6, ((1.0, 0.0), (0.0, 1.0))),
+    ((1.0, 0.0), (0.0, 1.0), False, 3, 3, None),  # a triangle under the min size
+    ((1.0, 0.0), None, False, 3, 3, ((1.0, 0.0), (1.0, 0.0))),  # the pair left of three
+    (None, (0.0, 1.0), False, 6, 2, ((0.0, 1.0), (0.0, 1.0))),  # a pair counted live
+    ((1.0, 0.0), None, True, 6, 6, None),  # a hole in a ring of six
+    ((1.0, 0.0), None, True, 6, 3, None),
+    (None, None, True, 3, 1, None),
+])
+def test_spaced_neighbours_cases(c_l, c_r, big, size, n_live, expected):
+    assert spaced_neighbours(c_l, c_r, big, size, n_live) == expected
 
 
 def test_shipped_files_space_the_ring():

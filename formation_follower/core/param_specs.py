@@ -202,6 +202,11 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "the ring-spacing term acts only when formationSize is at least this; 4 leaves the "
        "triangle (N = 3, rigid with equal sides) to the formation term alone", min=3,
        max=1000, runtime=True),
+    _S("ringSpacingPairAngle", float, 100.0 * math.pi / 180.0, "rad", "extension, not in "
+       "the thesis (core/ring_spacing.py): in a ring of two (a formation of three that lost "
+       "one) the ring-spacing term keeps the pair at least this far apart seen from the "
+       "target, whatever ringSpacingMinSize; below the 120 degrees the formation term holds",
+       min=0.0, min_open=True, max=math.pi, runtime=True),
     _S("liveFormationSize", bool, False, "", "extension (core/live_size.py): the formation "
        "centre's distance and the ringSpacingMinSize gate use the live UAVs (formationSize "
        "less the peers unheard for delayThreshold; a/2 for two) instead of formationSize",

@@ -15,7 +15,20 @@ in angle: the N gaps are equal, 360 / N degrees. The term is tangential only: th
 stays the law's business. ``ringSpacingMinSize`` (default 3) leaves it out below that
 formation size: a triangle of equal sides is rigid, so for N = 3 the formation term alone
 fixes the angles and the shipped exact and original files (4) keep the term for the rings
-that are not (docs/design.md section 7).
+that are not (docs/design.md section 7). A ring of two (the survivors of a lost UAV at
+N = 3) is not rigid in angle: the formation term keeps the pair's distance only, and
+nothing else keeps the target between them (the pairs of the acceptance sweep drifted to
+45-90 degrees apart, seen from the target). For it the follower applies
+:func:`pair_spacing_offset` whatever ``ringSpacingMinSize`` says: a guard that keeps the
+two at least ``ringSpacingPairAngle`` apart (default 100 degrees) and leaves them alone
+beyond. It sits below the 120 degrees at which the formation term holds the pair (a apart
+at the triangle's circumradius), so it does not pull against the law's own spacing; a
+guard at 120 degrees, or the even pair's 180, does, and puts one UAV in front of a moving
+target, where the target runs under its camera (docs/design.md section 7). The input
+buffer hands a pair's follower its one neighbour on one side only (``core.inputs``), so a
+pair is one known neighbour in a formation of three, or with N_live = 2 counted
+(``core.live_size``); elsewhere one known neighbour is a hole in a larger ring, where the
+term stays out (``spaced_neighbours``).
 
 Frames: every input is relative to the UAV, world axes (frame ``r``: origin at the UAV,
 ENU axes), metres; the output likewise. Bearings are radians, counter-clockwise from
@@ -34,7 +47,8 @@ from .geometry import TWO_PI
 
 Vec2 = tuple[float, float]
 
-__all__ = ["midway_bearing", "ring_spacing_offset"]
+__all__ = ["midway_bearing", "pair_spacing_offset", "ring_spacing_offset",
+           "spaced_neighbours"]
 
 
 def midway_bearing(left: float, right: float) -> float:
@@ -49,9 +63,12 @@ def midway_bearing(left: float, right: float) -> float:
     -------
     float
         The middle of the counter-clockwise arc from ``left`` to ``right`` (the arc on
-        which the UAV belongs in a counter-clockwise ring), radians in [-pi, pi).
+        which the UAV belongs in a counter-clockwise ring), radians in [-pi, pi). Equal
+        bearings span the whole circle: the middle is the opposite bearing.
     """
     arc = (right - left) % TWO_PI  # ccw arc left -> right, [0, 2 pi)
+    if arc == 0.0:
+        arc = TWO_PI  # one bearing on both sides: the whole circle
     return (left + 0.5 * arc + pi) % TWO_PI - pi
 
 
@@ -86,3 +103,71 @@ def ring_spacing_offset(target: Vec2, c_l: Vec2, c_r: Vec2, gain: float) -> Vec2
     theta = midway_bearing(atan2(ly, lx), atan2(ry, rx))
     qx, qy = rho * cos(theta), rho * sin(theta)  # the midway point, seen from the target
     return gain * (qx - ux), gain * (qy - uy)  # relative to the UAV
+
+
+
+def pair_spacing_offset(target: Vec2, c: Vec2, gain: float, angle: float) -> Vec2:
+    """The ring-spacing move of a ring of two, relative to the UAV, world axes, metres.
+
+    Parameters
+    ----------
+    target : (float, float)
+        The target estimate relative to the UAV (frame ``r``), metres.
+    c : (float, float)
+        The one neighbour relative to the UAV, metres.
+    gain : float
+        ringSpacingGain k in [0, 1], as in :func:`ring_spacing_offset`.
+    angle : float
+        ringSpacingPairAngle: the least angle between the two seen from the target,
+        radians, in (0, pi].
+
+    Returns
+    -------
+    (float, float)
+        ``k (q - 0)`` with q at the UAV's distance rho from the target and ``angle`` from
+        the neighbour's bearing, on the UAV's side of it (counter-clockwise on a tie),
+        when the two are less than ``angle`` apart; else (0, 0), as when the UAV or the
+        neighbour is at the target.
+    """
+    gx, gy = target
+    ux, uy = -gx, -gy  # the UAV seen from the target
+    rho = hypot(ux, uy)
+    nx, ny = c[0] - gx, c[1] - gy  # the neighbour seen from the target
+    if rho == 0.0 or (nx == 0.0 and ny == 0.0):
+        return 0.0, 0.0
+    b_n = atan2(ny, nx)
+    phi = (atan2(uy, ux) - b_n + pi) % TWO_PI - pi  # the UAV's angle from it, [-pi, pi)
+    if abs(phi) >= angle:
+        return 0.0, 0.0
+    theta = b_n + (angle if phi >= 0.0 else -angle)
+    qx, qy = rho * cos(theta), rho * sin(theta)
+    return gain * (qx - ux), gain * (qy - uy)
+
+def spaced_neighbours(c_l: Vec2 | None, c_r: Vec2 | None, big_enough: bool, size: int,
+                      n_live: int) -> tuple[Vec2, Vec2] | None:
+    """The (left, right) neighbours the ring-spacing term spaces the UAV between, or None.
+
+    Parameters
+    ----------
+    c_l, c_r : (float, float) or None
+        The left and the right neighbour relative to the UAV, metres; None when unknown.
+    big_enough : bool
+        The formation reaches ``ringSpacingMinSize``.
+    size : int
+        N, formationSize.
+    n_live : int
+        N_live this tick (``core.live_size.formation_size``; N when not counted).
+
+    Returns
+    -------
+    ((float, float), (float, float)) or None
+        Both neighbours when both are known and ``big_enough``; the one neighbour twice
+        in a ring of two (one known, and N = 3 or N_live = 2; for
+        :func:`pair_spacing_offset`), whatever ``big_enough``; else None.
+    """
+    if c_l is not None and c_r is not None:
+        return (c_l, c_r) if big_enough else None
+    one = c_l if c_l is not None else c_r
+    if one is None or not (size == 3 or n_live == 2):
+        return None
+    return one, one
