@@ -23,7 +23,7 @@ from formation_follower.core.peers import PeerBuffer
 
 P = SimpleNamespace(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
                     peerMaxSpeed=4.0, peerMaxAccel=2.0, peerMarginMax=1.0,
-                    avoidanceRightShift=0.0, avoidanceHorizon=0.25)
+                    avoidanceRightShift=0.0, avoidanceHorizon=0.25, peerForgetTime=0.0)
 
 
 def dykstra(g, planes, iters=3000):
@@ -160,6 +160,19 @@ def test_the_same_setpoint_towards_a_peer_3_m_away_is_cut_into_the_cell():
     x, changed = avoid((1.2, 1.6), (0.0, 0.0), 1, peer, 0.0, Q, 1.0)
     assert changed and x == pytest.approx((0.25, 0.75))
     assert x[0] <= 0.25 + 1e-9  # the goal is in the cell
+
+
+def test_a_silent_peer_is_held_until_the_forget_time():
+    # a peer last heard at t = 0, 6 m east, and silent since: held where it was, the whole
+    # distance this UAV's: x . n <= 6 - (2 x 1.25 + 1.0) = 2.5 m (peerMarginMax 1 m)
+    peer = (PeerState(2, 0.0, (6.0, 0.0), (0.0, 0.0)),)
+    held = ((2.5, 0.0), True)
+    assert avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 5.0, Q, 4.0) == held  # 0: never forgotten
+    for forget, t, expected in ((10.0, 5.0, held), (2.0, 1.5, held),
+                                (2.0, 2.0, held), (2.0, 5.0, ((5.0, 0.0), False))):
+        q = SimpleNamespace(**{**vars(Q), "peerForgetTime": forget})
+        out, changed = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, t, q, 4.0)
+        assert (out, changed) == (pytest.approx(expected[0]), expected[1]), (forget, t)
 
 
 def test_right_hand_stays_in_the_cell():

@@ -29,10 +29,12 @@ velocity, stamped), predicted to the current time with its velocity (bounded by
 prediction error (``peerMaxAccel / 2 * age^2``); an older one is kept clear of at its
 last known position with a margin growing with the age (``peerMaxSpeed * age``); both
 capped at ``peerMarginMax``. A peer never heard again (a killed UAV) stays an obstacle
-where it was last heard. A stale peer may not be yielding (it may be dead, or deaf), so
-the UAV takes the whole distance itself: ``x . n_ij <= d_ij - (2 r_ij + e_j)`` with
-``r_ij`` without the margin (the half-plane tangent to the disc kept clear around the
-peer's last position), instead of the reciprocal half ``d_ij / 2 - r_ij``.
+where it was last heard, unless ``peerForgetTime`` > 0: a peer silent for longer than that
+is left out (as the MRS tracker ignores a trajectory older than its timeout). A stale
+peer may not be yielding (it may be dead, or deaf), so the UAV takes the whole distance
+itself: ``x . n_ij <= d_ij - (2 r_ij + e_j)`` with ``r_ij`` without the margin (the
+half-plane tangent to the disc kept clear around the peer's last position), instead of
+the reciprocal half ``d_ij / 2 - r_ij``.
 
 Frames and units: ENU world frame, horizontal plane only; metres, seconds, m/s.
 Plain floats (this runs every tick of every UAV); no rclpy.
@@ -264,6 +266,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     p : parameters
         Anything with the attributes ``collisionRadius``, ``avoidanceMargin``,
         ``peerTimeout``, ``peerMaxSpeed``, ``peerMaxAccel``, ``peerMarginMax``,
+        ``peerForgetTime``,
         ``avoidanceHorizon`` and ``avoidanceRightShift`` (``FollowerParams``).
     speed : float, optional
         Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
@@ -275,9 +278,12 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     """
     half = 0.5 * p.collisionRadius + p.avoidanceMargin
     timeout, v_max, a_max, cap = p.peerTimeout, p.peerMaxSpeed, p.peerMaxAccel, p.peerMarginMax
+    forget = p.peerForgetTime
     predicted = []
     for peer in sorted(peers, key=lambda s: s.uav):
         age = t - peer.stamp
+        if 0.0 < forget < age:
+            continue  # silent for longer than peerForgetTime: no longer avoided
         e = peer_margin(age, timeout, v_max, a_max, cap)
         q = predict_peer(peer, t, timeout, v_max)
         # heard lately: it yields half; stale: the whole distance is this UAV's to keep

@@ -235,6 +235,9 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "predicted peer", min=0.0, max=100.0, runtime=True),
     _S("peerMarginMax", float, 0.5, "m", "the largest margin added for a peer state's age",
        min=0.0, max=100.0, runtime=True),
+    _S("peerForgetTime", float, 0.0, "s", "a peer unheard for longer than this is no longer "
+       "avoided (its last position dropped from the cell); 0 = never: a lost UAV stays an "
+       "obstacle where it was last heard", min=0.0, max=1.0e6, runtime=True),
     _S("avoidanceHorizon", float, 0.25, "s", "receding horizon T: only the part of the "
        "setpoint the UAV can fly before it could stop, v T + v^2 / (2 peerMaxAccel) with v = "
        "min(own speed + peerMaxAccel T, peerMaxSpeed), is kept in the cell (a tick, a peer "
