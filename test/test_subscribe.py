@@ -71,3 +71,52 @@ def test_callbacks_take_decoded_messages_and_use_sim_time_still_works():
         ex.shutdown()
         node.destroy_node()
         rclpy.shutdown(context=ctx)
+
+
+def test_one_sample_is_decoded_once_for_every_subscription_of_the_process(monkeypatch):
+    """Two subscriptions handed the same bytes (DDS gives each its own copy) get one message
+    object, decoded once; other bytes a new one; large messages (images) are not kept."""
+    from formation_follower.nodes import messages
+    from formation_follower.nodes.messages import decoder, encoder, shared_decode, typestore
+
+    calls = []
+    store = typestore()
+    real = store.deserialize_cdr
+
+    def counted(data, name):
+        calls.append(name)
+        return real(data, name)
+
+    shared_decode.cache_clear()
+    monkeypatch.setattr(store, "deserialize_cdr", counted)
+    try:
+        got: list = []
+        follower, camera = decoder(Odometry, got.append), decoder(Odometry, got.append)
+        data = encoder(Odometry)(fill_odometry(new(Odometry), 1.5, "world", "uav1/fcu",
+                                               (1.0, 2.0, 3.0), (0.0, 0.0, 0.0, 1.0),
+                                               (0.5, 0.0, 0.0)))
+        follower(data)
+        camera(bytes(bytearray(data)))  # an equal copy, as DDS delivers it
+        assert got[0] is got[1] and len(calls) == 1
+        assert got[0].pose.pose.position.y == 2.0
+        later = encoder(Odometry)(fill_odometry(new(Odometry), 1.51, "world", "uav1/fcu",
+                                                (1.0, 2.0, 3.0), (0.0, 0.0, 0.0, 1.0),
+                                                (0.5, 0.0, 0.0)))
+        camera(later)
+        assert got[2] is not got[0] and len(calls) == 2
+        for k in range(messages.DECODED_KEPT):  # the oldest are let go
+            camera(encoder(Odometry)(fill_odometry(new(Odometry), 2.0 + k, "world", "u",
+                                                   (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0),
+                                                   (0.0, 0.0, 0.0))))
+        calls.clear()
+        follower(data)
+        assert calls == ["nav_msgs/msg/Odometry"] and got[-1] is not got[0]
+        monkeypatch.setattr(messages, "DECODED_MAX_BYTES", 100)
+        shared_decode.cache_clear()
+        big, small = decoder(Odometry, got.append), decoder(Odometry, got.append)
+        calls.clear()
+        big(data)
+        small(data)
+        assert len(calls) == 2 and got[-1] is not got[-2]  # larger than the limit: not kept
+    finally:
+        shared_decode.cache_clear()

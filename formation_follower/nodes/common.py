@@ -125,7 +125,9 @@ class FFNode(Node):
         :func:`decoder` turns them into a message object of ``rosbags`` (the same field
         names as rclpy's; fixed-size arrays such as CameraInfo ``k`` and ``uint8[]`` data
         are numpy arrays, ``header.stamp`` has ``sec`` and ``nanosec``). Every
-        subscription of the package's nodes goes through here.
+        subscription of the package's nodes goes through here. A sample that reaches
+        several subscriptions of the process is decoded once (``messages.shared_decode``):
+        their callbacks get the same object and must not modify it.
 
         Why: rclpy's deserialization (``rclpy.serialization.deserialize_message``, what a
         plain subscription runs) builds the message with the generated ``__init__`` of

@@ -40,17 +40,57 @@ def type_name(msg_type) -> str:
     return f"{msg_type.__module__.partition('.')[0]}/msg/{msg_type.__name__}"
 
 
+#: Decoded messages kept per type for :func:`decoder` (the newest samples; a sample's
+#: copies reach the process's subscriptions one after the other) ...
+DECODED_KEPT = 32
+#: ... and only serialized messages up to this size (not images) [bytes].
+DECODED_MAX_BYTES = 4096
+
+
 def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
     """A callback of serialized ``msg_type`` messages: each is decoded with rosbags'
-    :func:`typestore`, then passed to ``callback`` (see ``FFNode.subscribe``)."""
-    store, name = typestore(), type_name(msg_type)
-    store.get_msgdef(name)  # generates the type's decoder now, not at the first message
-    decode = store.deserialize_cdr
+    :func:`typestore`, then passed to ``callback`` (see ``FFNode.subscribe``).
+
+    One sample reaching several subscriptions of the process is decoded once (see
+    :func:`shared_decode`): the callbacks get the same message object, and must not
+    modify it.
+    """
+    decode = shared_decode(type_name(msg_type))
 
     def on_raw(data: bytes) -> None:
-        callback(decode(data, name))
+        callback(decode(data))
 
     return on_raw
+
+
+@functools.cache
+def shared_decode(name: str) -> Callable[[bytes], object]:
+    """The process's decoder of the rosbags type ``name``: serialized bytes to a message,
+    the same object for the same bytes while they are among the :data:`DECODED_KEPT`
+    newest (up to :data:`DECODED_MAX_BYTES` each).
+
+    Why: in a ``uav_stack`` process one UAV's odometry goes to its follower, its camera
+    simulator and the followers of the neighbours hosted with it, the target's odometry
+    to every camera, a peer state to every follower; DDS hands each subscription its own
+    copy of the bytes. Decoding a nav_msgs/Odometry takes about 36 us, looking it up here
+    under 1 us (docs/results.md section 9.3).
+    """
+    store = typestore()
+    store.get_msgdef(name)  # generates the type's decoder now, not at the first message
+    deserialize = store.deserialize_cdr
+    kept: dict[bytes, object] = {}
+
+    def decode(data: bytes):
+        msg = kept.get(data)
+        if msg is None:
+            msg = deserialize(data, name)
+            if len(data) <= DECODED_MAX_BYTES:
+                kept[data] = msg
+                if len(kept) > DECODED_KEPT:
+                    del kept[next(iter(kept))]  # the oldest
+        return msg
+
+    return decode
 
 
 def encoder(msg_type) -> Callable[[object], bytes]:
@@ -69,46 +109,78 @@ def encoder(msg_type) -> Callable[[object], bytes]:
 def new(msg_type, **fields):
     """A new rosbags message of the rclpy class ``msg_type``: ``fields`` as given, every
     other field as in rclpy's ``msg_type()`` (zero, empty, a Quaternion's w = 1)."""
-    return _maker(type_name(msg_type))(fields)
+    return _class_maker(msg_type)(fields)
+
+
+@functools.cache
+def _class_maker(msg_type) -> Callable[[dict], object]:
+    return _maker(type_name(msg_type))
 
 
 @functools.cache
 def _maker(name: str) -> Callable[[dict], object]:
-    """Makes messages of the rosbags type ``name`` from the fields given (see :func:`new`)."""
+    """Makes messages of the rosbags type ``name`` from the fields given (see :func:`new`).
+
+    The defaults are worked out once per type: a constant for each base field, a factory
+    for each field that needs a fresh object (a nested message, an array, a list). What a
+    message costs is then the dataclasses' own ``__init__`` (nav_msgs/Odometry: about 8 us,
+    where one closure per field took 40 us; the nodes build one or more per publication).
+    """
     msgdef = typestore().get_msgdef(name)
     pkg, _, cls_name = name.split("/")
     example = getattr(importlib.import_module(f"{pkg}.msg"), cls_name)()  # rclpy's defaults
-    makers = [_default(desc, getattr(example, field)) for field, desc in msgdef.fields]
     names = [field for field, _ in msgdef.fields]
+    template: list = []  # the constant defaults; None where a factory fills in
+    factories: list[tuple[int, str, Callable[[], object]]] = []
+    for i, (field, desc) in enumerate(msgdef.fields):
+        value, factory = _default(desc, getattr(example, field))
+        template.append(value)
+        if factory is not None:
+            factories.append((i, field, factory))
+    index = {field: i for i, field in enumerate(names)}
+    slots = [(i, factory) for i, _, factory in factories]
     cls = msgdef.cls
 
     def make(fields: dict):
-        return cls(*[fields[f] if f in fields else m() for f, m in zip(names, makers, strict=True)])
+        args = template.copy()
+        if not fields:  # new(T): the common case, and every nested default
+            for i, factory in slots:
+                args[i] = factory()
+            return cls(*args)
+        for i, field, factory in factories:
+            if field not in fields:
+                args[i] = factory()
+        for field, value in fields.items():
+            try:
+                args[index[field]] = value
+            except KeyError:
+                raise TypeError(f"{name} has no field {field!r}") from None
+        return cls(*args)
 
     return make
 
 
-def _default(desc, example) -> Callable[[], object]:
-    """The maker of a field's new value, from its rosbags description and its value in
-    rclpy's default message (``example``)."""
+def _default(desc, example) -> tuple[object, Callable[[], object] | None]:
+    """A field's default from its rosbags description and its value in rclpy's default
+    message (``example``): (the value, None) for a base type, else (None, the maker of a
+    new value)."""
     from rosbags.interfaces import Nodetype
 
     kind, rest = desc
     if kind == Nodetype.NAME:
-        nested = _maker(rest)
-        return lambda: nested({})
+        return None, functools.partial(_maker(rest), {})
     if kind == Nodetype.BASE:
         if isinstance(example, bytes):  # rclpy's byte fields; rosbags' are int
             example = int.from_bytes(example, "little")
-        return lambda: example
+        return example, None
     if rest[0][0] == Nodetype.BASE and rest[0][1][0] not in ("string", "wstring"):
         array = np.array(example, dtype=_DTYPES.get(rest[0][1][0], rest[0][1][0]))
-        return array.copy  # numeric arrays and sequences: numpy arrays, as rosbags decodes
+        return None, array.copy  # numeric arrays and sequences: numpy arrays, as rosbags decodes
     (sub_kind, sub), length = rest  # of strings or messages: a list (a sequence: empty)
     if sub_kind == Nodetype.BASE:
-        return lambda: list(example)
+        return None, functools.partial(list, example)
     item, count = _maker(sub), length if kind == Nodetype.ARRAY else 0
-    return lambda: [item({}) for _ in range(count)]
+    return None, lambda: [item({}) for _ in range(count)]
 
 
 def stamp_seconds(stamp) -> float:
@@ -134,9 +206,9 @@ def fill_odometry(msg, t: float, frame: str, child: str, pos: Sequence[float],
     msg.header.frame_id = frame
     msg.child_frame_id = child
     pp, qq, vv = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
-    pp.x, pp.y, pp.z = (float(c) for c in pos)
-    qq.x, qq.y, qq.z, qq.w = (float(c) for c in quat)
-    vv.x, vv.y, vv.z = (float(c) for c in vel)
+    pp.x, pp.y, pp.z = float(pos[0]), float(pos[1]), float(pos[2])
+    qq.x, qq.y, qq.z, qq.w = float(quat[0]), float(quat[1]), float(quat[2]), float(quat[3])
+    vv.x, vv.y, vv.z = float(vel[0]), float(vel[1]), float(vel[2])
     return msg
 
 
