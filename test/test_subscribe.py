@@ -120,3 +120,25 @@ def test_one_sample_is_decoded_once_for_every_subscription_of_the_process(monkey
         assert len(calls) == 2 and got[-1] is not got[-2]  # larger than the limit: not kept
     finally:
         shared_decode.cache_clear()
+
+
+def test_now_is_the_nodes_ros_time_with_and_without_use_sim_time():
+    """``FFNode.now`` reads the system clock while ROS time is off (what rcl's ROS time then
+    returns) and the simulated clock while ``use_sim_time`` is on, also after a change."""
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    node = FFNode("now_test", context=ctx, start_parameter_services=False)
+    try:
+        clock = node.get_clock()
+        before = clock.now().nanoseconds * 1e-9
+        now = node.now()
+        assert before <= now <= clock.now().nanoseconds * 1e-9
+        assert abs(now - time.time()) < 1.0
+        node.set_parameters([Parameter("use_sim_time", value=True)])
+        clock.set_ros_time_override(Time(seconds=42, nanoseconds=500_000_000))
+        assert node.now() == 42.5
+        node.set_parameters([Parameter("use_sim_time", value=False)])
+        assert abs(node.now() - time.time()) < 1.0
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)

@@ -71,12 +71,29 @@ class FFNode(Node):
         self._qos_overrides = False  # not for the /clock subscription Node.__init__ makes
         super().__init__(node_name, **kwargs)
         self._qos_overrides = True
+        self._simulated_time = self.get_clock().ros_time_is_active  # see now()
+        self.add_post_set_parameters_callback(self._follow_use_sim_time)
         self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
         self._diag_pub = None
 
     def now(self) -> float:
-        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds."""
-        return self.get_clock().now().nanoseconds * 1e-9
+        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds.
+
+        Without simulated time, ROS time is the system clock (rcl's ``RCL_ROS_TIME`` falls
+        back to it), read here as ``time.time_ns()``: 0.2 us instead of the 10 us of
+        ``get_clock().now()``, which builds an rclpy ``Time``. The nodes read the clock
+        once per message (about 700 times a second per UAV at N = 3): that was a tenth of
+        a UAV's CPU in multiprocess mode (docs/results.md section 9.3).
+        """
+        if self._simulated_time:
+            return self.get_clock().now().nanoseconds * 1e-9
+        return time.time_ns() * 1e-9
+
+    def _follow_use_sim_time(self, params) -> None:
+        """After a parameter change: is the clock simulated now (rclpy's TimeSource switches
+        it with ``use_sim_time``, before this runs)?"""
+        if any(p.name == "use_sim_time" for p in params):
+            self._simulated_time = self.get_clock().ros_time_is_active
 
     def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
         """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds.

@@ -95,8 +95,7 @@ class DetectorNode(FFNode):
                                          self.pattern, self.tilt, self.ids)
 
     def _on_image(self, msg: Image) -> None:
-        why = self.guard("image", stamp_seconds(msg.header.stamp),
-                         self.get_clock().now().nanoseconds * 1e-9, ())
+        why = self.guard("image", stamp_seconds(msg.header.stamp), self.now(), ())
         if why:
             self.rejects.warn("image", why)
             return
