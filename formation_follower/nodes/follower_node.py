@@ -131,6 +131,7 @@ class FollowerNode(FFNode):
         self.rejected = self.inputs.rejected  # the buffer's and the core's drops
         self.start_diagnostics(self.uav)
         self._last_now = None
+        self._no_odometry_warned = -float("inf")  # node clock [s] of the last such warning
         self.get_logger().info(
             f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
             f"right {self.inputs.right_ring}")
@@ -259,9 +260,11 @@ class FollowerNode(FFNode):
         self._last_now = now
         inp = self.inputs.assemble(now)
         if inp is None:
-            self.get_logger().warning("no fresh own odometry: no setpoint",
-                                      throttle_duration_sec=1.0,
-                                      throttle_time_source_type=self.get_clock())
+            # at most once a second of the node's clock, throttled here: rclpy's own
+            # throttling looks up the caller's file on every call (costly at 25 Hz)
+            if now - self._no_odometry_warned >= 1.0 or now < self._no_odometry_warned:
+                self._no_odometry_warned = now
+                self.get_logger().warning("no fresh own odometry: no setpoint")
             return
         inp.peers = self.peers.states(now)  # issue 16
         out = self.core.step(inp)
