@@ -136,7 +136,7 @@ def test_now_is_the_nodes_ros_time_with_and_without_use_sim_time():
         assert abs(now - time.time()) < 1.0
         node.set_parameters([Parameter("use_sim_time", value=True)])
         clock.set_ros_time_override(Time(seconds=42, nanoseconds=500_000_000))
-        assert node.now() == 42.5
+        assert node.now() == 42.5 and node.now_ns() == 42_500_000_000
         node.set_parameters([Parameter("use_sim_time", value=False)])
         assert abs(node.now() - time.time()) < 1.0
     finally:

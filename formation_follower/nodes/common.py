@@ -77,17 +77,23 @@ class FFNode(Node):
         self._diag_pub = None
 
     def now(self) -> float:
-        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds.
+        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds
+        (:meth:`now_ns`)."""
+        return self.now_ns() * 1e-9
+
+    def now_ns(self) -> int:
+        """The node's clock (ROS time: simulated when ``use_sim_time``), nanoseconds.
 
         Without simulated time, ROS time is the system clock (rcl's ``RCL_ROS_TIME`` falls
         back to it), read here as ``time.time_ns()``: 0.2 us instead of the 10 us of
         ``get_clock().now()``, which builds an rclpy ``Time``. The nodes read the clock
-        once per message (about 700 times a second per UAV at N = 3): that was a tenth of
-        a UAV's CPU in multiprocess mode (docs/results.md section 9.3).
+        once per message (about 700 times a second per UAV at N = 3, 3,000 in the recorder
+        at N = 12): that was a tenth of a UAV's CPU in multiprocess mode (docs/results.md
+        section 9.3).
         """
         if self._simulated_time:
-            return self.get_clock().now().nanoseconds * 1e-9
-        return time.time_ns() * 1e-9
+            return self.get_clock().now().nanoseconds
+        return time.time_ns()
 
     def _follow_use_sim_time(self, params) -> None:
         """After a parameter change: is the clock simulated now (rclpy's TimeSource switches
@@ -112,7 +118,7 @@ class FFNode(Node):
                      values=[new(KeyValue, key=k, value=str(v))
                              for k, v in sorted(counts.items())])
             arr = new(DiagnosticArray, status=[st])
-            arr.header.stamp = ns_msg(self.get_clock().now().nanoseconds)
+            arr.header.stamp = ns_msg(self.now_ns())
             self._diag_pub.publish(arr)
 
         self._diag_timer = self.create_timer(period, publish)

@@ -158,7 +158,7 @@ class RecorderNode(FFNode):
                                  raw=True)
 
     def _t_ns(self) -> int:
-        return self.get_clock().now().nanoseconds
+        return self.now_ns()
 
     def _on(self, topic: str, typename: str, kind: str | None, uav: int, raw: bytes) -> None:
         if self.bag is not None:
