@@ -34,7 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from ..core.param_specs import PARAM_SPECS, ParamSpec
-from .messages import decoder, encoder, new, ns_msg
+from .messages import SerializedPublisher, decoder, new, ns_msg
 
 #: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
 #: the system default, reliable and volatile, keep last 10): a plain
@@ -77,19 +77,15 @@ class FFNode(Node):
         self._diag_pub = None
 
     def now(self) -> float:
-        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds
-        (:meth:`now_ns`)."""
+        """The node's clock (:meth:`now_ns`), seconds."""
         return self.now_ns() * 1e-9
 
     def now_ns(self) -> int:
         """The node's clock (ROS time: simulated when ``use_sim_time``), nanoseconds.
 
-        Without simulated time, ROS time is the system clock (rcl's ``RCL_ROS_TIME`` falls
-        back to it), read here as ``time.time_ns()``: 0.2 us instead of the 10 us of
-        ``get_clock().now()``, which builds an rclpy ``Time``. The nodes read the clock
-        once per message (about 700 times a second per UAV at N = 3, 3,000 in the recorder
-        at N = 12): that was a tenth of a UAV's CPU in multiprocess mode (docs/results.md
-        section 9.3).
+        Without simulated time ROS time is the system clock (rcl falls back to it), read
+        as ``time.time_ns()``: 0.2 us against 10 us for ``get_clock().now()``, which builds
+        an rclpy ``Time``, once per message (docs/design.md section 2).
         """
         if self._simulated_time:
             return self.get_clock().now().nanoseconds
@@ -188,31 +184,6 @@ class FFNode(Node):
         """
         return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
                                    msg_type)
-
-
-class SerializedPublisher:
-    """An rclpy publisher that sends rosbags messages as CDR bytes (``FFNode.publisher``).
-
-    Parameters
-    ----------
-    publisher : rclpy.publisher.Publisher
-        The rclpy publisher of the topic (``publisher.publish`` takes bytes).
-    msg_type : type
-        Its rclpy message class; :func:`~.messages.encoder` of it serializes.
-    """
-
-    def __init__(self, publisher, msg_type) -> None:
-        self.publisher = publisher
-        self.topic_name = publisher.topic_name
-        self.encode = encoder(msg_type)
-
-    def publish(self, msg) -> None:
-        """Serialize the rosbags message ``msg`` and publish the bytes."""
-        self.publisher.publish(self.encode(msg))
-
-    def get_subscription_count(self) -> int:
-        """The subscriptions matched (as rclpy's ``Publisher.get_subscription_count``)."""
-        return self.publisher.get_subscription_count()
 
 
 class RateLimit:

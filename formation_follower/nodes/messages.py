@@ -1,4 +1,4 @@
-"""The nodes' messages: rosbags' typestore, the decoder and encoder of the two seams
+"""The nodes' messages: rosbags' typestore, the decoder, encoder and publisher of the two seams
 (``FFNode.subscribe``, ``FFNode.publisher``), and the builders of what the nodes publish.
 
 No algorithm lives here: floats and tuples become messages, and back (camera_info becomes
@@ -104,6 +104,31 @@ def encoder(msg_type) -> Callable[[object], bytes]:
         return bytes(serialize(msg, name))
 
     return encode
+
+
+class SerializedPublisher:
+    """An rclpy publisher that sends rosbags messages as CDR bytes (``FFNode.publisher``).
+
+    Parameters
+    ----------
+    publisher : rclpy.publisher.Publisher
+        The rclpy publisher of the topic (``publisher.publish`` takes bytes).
+    msg_type : type
+        Its rclpy message class; :func:`encoder` of it serializes.
+    """
+
+    def __init__(self, publisher, msg_type) -> None:
+        self.publisher = publisher
+        self.topic_name = publisher.topic_name
+        self.encode = encoder(msg_type)
+
+    def publish(self, msg) -> None:
+        """Serialize the rosbags message ``msg`` and publish the bytes."""
+        self.publisher.publish(self.encode(msg))
+
+    def get_subscription_count(self) -> int:
+        """The subscriptions matched (as rclpy's ``Publisher.get_subscription_count``)."""
+        return self.publisher.get_subscription_count()
 
 
 def new(msg_type, **fields):
