@@ -34,7 +34,7 @@ from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
 from ..core.param_specs import PARAM_SPECS, ParamSpec
-from .messages import decoder, encoder, new, ns_msg
+from .messages import SerializedPublisher, decoder, new, ns_msg
 
 #: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
 #: the system default, reliable and volatile, keep last 10): a plain
@@ -71,12 +71,31 @@ class FFNode(Node):
         self._qos_overrides = False  # not for the /clock subscription Node.__init__ makes
         super().__init__(node_name, **kwargs)
         self._qos_overrides = True
+        self._simulated_time = self.get_clock().ros_time_is_active  # see now()
+        self.add_post_set_parameters_callback(self._follow_use_sim_time)
         self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
         self._diag_pub = None
 
     def now(self) -> float:
-        """The node's clock (ROS time: simulated when ``use_sim_time``), seconds."""
-        return self.get_clock().now().nanoseconds * 1e-9
+        """The node's clock (:meth:`now_ns`), seconds."""
+        return self.now_ns() * 1e-9
+
+    def now_ns(self) -> int:
+        """The node's clock (ROS time: simulated when ``use_sim_time``), nanoseconds.
+
+        Without simulated time ROS time is the system clock (rcl falls back to it), read
+        as ``time.time_ns()``: 0.2 us against 10 us for ``get_clock().now()``, which builds
+        an rclpy ``Time``, once per message (docs/design.md section 2).
+        """
+        if self._simulated_time:
+            return self.get_clock().now().nanoseconds
+        return time.time_ns()
+
+    def _follow_use_sim_time(self, params) -> None:
+        """After a parameter change: is the clock simulated now (rclpy's TimeSource switches
+        it with ``use_sim_time``, before this runs)?"""
+        if any(p.name == "use_sim_time" for p in params):
+            self._simulated_time = self.get_clock().ros_time_is_active
 
     def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
         """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds.
@@ -95,7 +114,7 @@ class FFNode(Node):
                      values=[new(KeyValue, key=k, value=str(v))
                              for k, v in sorted(counts.items())])
             arr = new(DiagnosticArray, status=[st])
-            arr.header.stamp = ns_msg(self.get_clock().now().nanoseconds)
+            arr.header.stamp = ns_msg(self.now_ns())
             self._diag_pub.publish(arr)
 
         self._diag_timer = self.create_timer(period, publish)
@@ -125,7 +144,9 @@ class FFNode(Node):
         :func:`decoder` turns them into a message object of ``rosbags`` (the same field
         names as rclpy's; fixed-size arrays such as CameraInfo ``k`` and ``uint8[]`` data
         are numpy arrays, ``header.stamp`` has ``sec`` and ``nanosec``). Every
-        subscription of the package's nodes goes through here.
+        subscription of the package's nodes goes through here. A sample that reaches
+        several subscriptions of the process is decoded once (``messages.shared_decode``):
+        their callbacks get the same object and must not modify it.
 
         Why: rclpy's deserialization (``rclpy.serialization.deserialize_message``, what a
         plain subscription runs) builds the message with the generated ``__init__`` of
@@ -163,31 +184,6 @@ class FFNode(Node):
         """
         return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
                                    msg_type)
-
-
-class SerializedPublisher:
-    """An rclpy publisher that sends rosbags messages as CDR bytes (``FFNode.publisher``).
-
-    Parameters
-    ----------
-    publisher : rclpy.publisher.Publisher
-        The rclpy publisher of the topic (``publisher.publish`` takes bytes).
-    msg_type : type
-        Its rclpy message class; :func:`~.messages.encoder` of it serializes.
-    """
-
-    def __init__(self, publisher, msg_type) -> None:
-        self.publisher = publisher
-        self.topic_name = publisher.topic_name
-        self.encode = encoder(msg_type)
-
-    def publish(self, msg) -> None:
-        """Serialize the rosbags message ``msg`` and publish the bytes."""
-        self.publisher.publish(self.encode(msg))
-
-    def get_subscription_count(self) -> int:
-        """The subscriptions matched (as rclpy's ``Publisher.get_subscription_count``)."""
-        return self.publisher.get_subscription_count()
 
 
 class RateLimit:
