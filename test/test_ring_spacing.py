@@ -155,11 +155,13 @@ def test_step_adds_beta_times_the_offset():
     assert out.setpoint[1] - base.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
 
 
-@pytest.mark.parametrize("value, reason", [(2, ">= 3"), (1.5, "expected int")])
-def test_min_size_is_validated(value, reason):
+@pytest.mark.parametrize("key, value, reason", [
+    ("ringSpacingMinSize", 2, ">= 3"), ("ringSpacingMinSize", 1.5, "expected int"),
+    ("ringSpacingPairAngle", 0.0, "> 0.0"), ("ringSpacingPairAngle", 3.2, "<= 3.14159")])
+def test_min_size_and_pair_angle_are_validated(key, value, reason):
     with pytest.raises(ParameterError) as e:
-        make_params({"ringSpacingMinSize": value}, where="p.yaml")
-    assert "ringSpacingMinSize" in str(e.value) and reason in str(e.value), str(e.value)
+        make_params({key: value}, where="p.yaml")
+    assert key in str(e.value) and reason in str(e.value), str(e.value)
 
 
 def test_min_size_gates_the_term_by_the_formation_size():
@@ -192,13 +194,6 @@ def test_a_ring_of_two_gets_the_term_below_the_min_size():
     assert (dx, dy) == pytest.approx((0.321539, -1.2), abs=1e-2)
     assert on.setpoint[0] - base.setpoint[0] == pytest.approx(p.beta * dx, abs=1e-9)
     assert on.setpoint[1] - base.setpoint[1] == pytest.approx(p.beta * dy, abs=1e-9)
-
-
-@pytest.mark.parametrize("value, reason", [(0.0, "> 0.0"), (3.2, "<= 3.14159")])
-def test_pair_angle_is_validated(value, reason):
-    with pytest.raises(ParameterError) as e:
-        make_params({"ringSpacingPairAngle": value}, where="p.yaml")
-    assert "ringSpacingPairAngle" in str(e.value) and reason in str(e.value), str(e.value)
 
 
 def test_pair_angle_default_is_100_degrees():
