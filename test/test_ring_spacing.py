@@ -24,7 +24,7 @@ from formation_follower.core.ring_spacing import (
     midway_bearing,
     pair_spacing_offset,
     ring_spacing_offset,
-    spaced_neighbours,
+    spacing_move,
 )
 from formation_follower.sim.bearings import bearing_gap_max
 from formation_follower.sim.lockstep import LockstepSim
@@ -216,8 +216,18 @@ def test_a_hole_in_a_larger_ring_gets_no_term():
     ((1.0, 0.0), None, True, 6, 3, None),
     (None, None, True, 3, 1, None),
 ])
-def test_spaced_neighbours_cases(c_l, c_r, big, size, n_live, expected):
-    assert spaced_neighbours(c_l, c_r, big, size, n_live) == expected
+def test_spacing_move_cases(c_l, c_r, big, size, n_live, expected):
+    # expected: the neighbours spaced between ((one, one): a ring of two), or no term
+    p = make_params({"formationSize": size, "ringSpacingGain": 0.5,
+                     "ringSpacingMinSize": 3 if big else 4})
+    g = (3.0, -2.0)  # the target estimate relative to the UAV
+    move = spacing_move(g, c_l, c_r, p, size, n_live)
+    if expected is None:
+        assert move is None
+    elif expected[0] == expected[1]:
+        assert move == pair_spacing_offset(g, expected[0], 0.5, p.ringSpacingPairAngle)
+    else:
+        assert move == ring_spacing_offset(g, expected[0], expected[1], 0.5)
 
 
 def test_shipped_files_space_the_ring():

@@ -43,7 +43,7 @@ from .intersection import closer_intersection
 from .kalman import ConstantVelocityKF
 from .live_size import centre_distance, formation_size, ring_sides
 from .params import FollowerParams
-from .ring_spacing import pair_spacing_offset, ring_spacing_offset, spaced_neighbours
+from .ring_spacing import spacing_move
 from .safety import geofence, keep_separation
 from .shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
 from .shaping import ExponentialFilter, clamp_length, deadband, scale
@@ -205,17 +205,13 @@ class FollowerCore:
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
 
-        sides = spaced_neighbours(c_l, c_r, self.size >= p.ringSpacingMinSize,
-                                  p.formationSize, n_live)
-        if p.ringSpacingGain > 0.0 and sees and estimate is not None and sides is not None:
+        if p.ringSpacingGain > 0.0 and sees and estimate is not None:
             # extension, not in the thesis: spread the ring around the target
             # (ringSpacingGain; from ringSpacingMinSize UAVs on, and in a ring of two)
-            g = (estimate[0] - own[0], estimate[1] - own[1])
-            dx, dy = (pair_spacing_offset(g, sides[0], p.ringSpacingGain,
-                                          p.ringSpacingPairAngle)
-                      if sides[0] is sides[1] else
-                      ring_spacing_offset(g, sides[0], sides[1], p.ringSpacingGain))
-            x_r = (x_r[0] + dx, x_r[1] + dy)
+            move = spacing_move((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r, p,
+                                self.size, n_live)
+            if move is not None:
+                x_r = (x_r[0] + move[0], x_r[1] + move[1])
 
         # ---- 5. shaping: deadband (33), beta (27), exponential filter (31)
         x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))

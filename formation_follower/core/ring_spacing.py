@@ -28,7 +28,7 @@ target, where the target runs under its camera (docs/design.md section 7). The i
 buffer hands a pair's follower its one neighbour on one side only (``core.inputs``), so a
 pair is one known neighbour in a formation of three, or with N_live = 2 counted
 (``core.live_size``); elsewhere one known neighbour is a hole in a larger ring, where the
-term stays out (``spaced_neighbours``).
+term stays out (``spacing_move``).
 
 Frames: every input is relative to the UAV, world axes (frame ``r``: origin at the UAV,
 ENU axes), metres; the output likewise. Bearings are radians, counter-clockwise from
@@ -47,8 +47,7 @@ from .geometry import TWO_PI
 
 Vec2 = tuple[float, float]
 
-__all__ = ["midway_bearing", "pair_spacing_offset", "ring_spacing_offset",
-           "spaced_neighbours"]
+__all__ = ["midway_bearing", "pair_spacing_offset", "ring_spacing_offset", "spacing_move"]
 
 
 def midway_bearing(left: float, right: float) -> float:
@@ -100,10 +99,14 @@ def ring_spacing_offset(target: Vec2, c_l: Vec2, c_r: Vec2, gain: float) -> Vec2
     rx, ry = c_r[0] - gx, c_r[1] - gy
     if rho == 0.0 or (lx == 0.0 and ly == 0.0) or (rx == 0.0 and ry == 0.0):
         return 0.0, 0.0
-    theta = midway_bearing(atan2(ly, lx), atan2(ry, rx))
-    qx, qy = rho * cos(theta), rho * sin(theta)  # the midway point, seen from the target
-    return gain * (qx - ux), gain * (qy - uy)  # relative to the UAV
+    return _move_to_bearing(ux, uy, rho, midway_bearing(atan2(ly, lx), atan2(ry, rx)), gain)
 
+
+def _move_to_bearing(ux: float, uy: float, rho: float, theta: float, gain: float) -> Vec2:
+    """``gain`` times the move from the UAV (at (ux, uy) seen from the target, rho from it)
+    to the point rho from the target at bearing ``theta``; relative to the UAV, metres."""
+    qx, qy = rho * cos(theta), rho * sin(theta)  # the point asked for, seen from the target
+    return gain * (qx - ux), gain * (qy - uy)  # relative to the UAV
 
 
 def pair_spacing_offset(target: Vec2, c: Vec2, gain: float, angle: float) -> Vec2:
@@ -139,35 +142,41 @@ def pair_spacing_offset(target: Vec2, c: Vec2, gain: float, angle: float) -> Vec
     phi = (atan2(uy, ux) - b_n + pi) % TWO_PI - pi  # the UAV's angle from it, [-pi, pi)
     if abs(phi) >= angle:
         return 0.0, 0.0
-    theta = b_n + (angle if phi >= 0.0 else -angle)
-    qx, qy = rho * cos(theta), rho * sin(theta)
-    return gain * (qx - ux), gain * (qy - uy)
+    return _move_to_bearing(ux, uy, rho, b_n + (angle if phi >= 0.0 else -angle), gain)
 
-def spaced_neighbours(c_l: Vec2 | None, c_r: Vec2 | None, big_enough: bool, size: int,
-                      n_live: int) -> tuple[Vec2, Vec2] | None:
-    """The (left, right) neighbours the ring-spacing term spaces the UAV between, or None.
+
+def spacing_move(target: Vec2, c_l: Vec2 | None, c_r: Vec2 | None, p, size: int,
+                 n_live: int) -> Vec2 | None:
+    """The ring-spacing term of this tick, relative to the UAV, world axes, metres; None
+    where it does not act.
 
     Parameters
     ----------
+    target : (float, float)
+        The target estimate relative to the UAV (frame ``r``), metres.
     c_l, c_r : (float, float) or None
         The left and the right neighbour relative to the UAV, metres; None when unknown.
-    big_enough : bool
-        The formation reaches ``ringSpacingMinSize``.
+    p : FollowerParams
+        ringSpacingGain, ringSpacingMinSize, ringSpacingPairAngle, formationSize.
     size : int
-        N, formationSize.
+        The size the ``ringSpacingMinSize`` gate compares (N, or N_live with
+        liveFormationSize).
     n_live : int
         N_live this tick (``core.live_size.formation_size``; N when not counted).
 
     Returns
     -------
-    ((float, float), (float, float)) or None
-        Both neighbours when both are known and ``big_enough``; the one neighbour twice
-        in a ring of two (one known, and N = 3 or N_live = 2; for
-        :func:`pair_spacing_offset`), whatever ``big_enough``; else None.
+    (float, float) or None
+        With both neighbours known: :func:`ring_spacing_offset`, from ``ringSpacingMinSize``
+        on. With one known in a ring of two (N = 3, or N_live = 2 counted):
+        :func:`pair_spacing_offset`, whatever the gate. Else (one known in a larger ring: a
+        hole; none known) None.
     """
     if c_l is not None and c_r is not None:
-        return (c_l, c_r) if big_enough else None
+        if size < p.ringSpacingMinSize:
+            return None
+        return ring_spacing_offset(target, c_l, c_r, p.ringSpacingGain)
     one = c_l if c_l is not None else c_r
-    if one is None or not (size == 3 or n_live == 2):
+    if one is None or not (p.formationSize == 3 or n_live == 2):
         return None
-    return one, one
+    return pair_spacing_offset(target, one, p.ringSpacingGain, p.ringSpacingPairAngle)
