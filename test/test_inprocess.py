@@ -16,7 +16,9 @@ from formation_follower.sim.world import build_world
 SCENARIO = config_dir() / "scenarios" / "default.yaml"
 
 
-def _run(sets, prepare=None):
+def _run(sets, prepare=None, finish=None):
+    """The scenario in the ros mode; ``prepare(run)`` before it, ``finish(run)`` after it
+    while the nodes still exist."""
     from formation_follower.nodes.inprocess import InProcessRun
 
     sc = load_scenario(SCENARIO, sets)
@@ -25,6 +27,8 @@ def _run(sets, prepare=None):
         if prepare is not None:
             prepare(run)
         log = run.run()
+        if finish is not None:
+            finish(run)
     finally:
         run.close()
     return run, log
@@ -98,11 +102,23 @@ def test_a_subscriber_in_another_participant_does_not_change_the_run():
                 ex.spin_once(timeout_sec=0.01)
             assert min(extra) == 1, (f"expected the watcher matched by each of {len(pubs)} "
                                      f"publishers within 120 s; extra matches: {extra}")
-        _, log = _run(sets, prepare=matched)
-        for _ in range(1000):  # 100 Hz x 1 s of each topic
-            if len(got) >= 200:
-                break
-            ex.spin_once(timeout_sec=0.05)
+
+        def last_taken(run):  # the run's publishers still hold their last samples
+            frames = ("uav1/fcu", "target")
+            newest = dict.fromkeys(frames, -1.0)
+            deadline = time.monotonic() + 120.0  # a bound for a busy machine, not a timing
+            while min(newest.values()) < run.t_ns * 1e-9 - 1e-9:
+                assert time.monotonic() < deadline, (
+                    f"the watcher's newest stamps after 120 s: {newest}, the run's last "
+                    f"instant {run.t_ns * 1e-9} s")
+                seen = len(got)
+                ex.spin_once(timeout_sec=0.05)
+                for m in got[seen:]:
+                    for frame in frames:
+                        if frame in m.child_frame_id:
+                            newest[frame] = max(newest[frame], m.header.stamp.sec
+                                                + 1e-9 * m.header.stamp.nanosec)
+        _, log = _run(sets, prepare=matched, finish=last_taken)
     finally:
         ex.shutdown()
         watcher.destroy_node()
