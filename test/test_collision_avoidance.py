@@ -122,12 +122,17 @@ def test_ros_mode_equals_lockstep_with_avoidance_active():
     from formation_follower.nodes.inprocess import InProcessRun
     from formation_follower.sim.world import build_world
 
-    # the printed mixing law (its ring folds; the shipped mixing.yaml holds its ring so
-    # that the receding-horizon avoidance does not act in 11 s)
-    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=11",
-                                                    "follower.file=thesis_mixing.yaml"))
+    # the printed mixing law in the forced conflict (CONFLICT, below): avoidance acts
+    # from the first ticks, at some ticks of each UAV and not at others (lockstep: 241
+    # of the 450 UAV-ticks of 3 s; without the conflict it starts at 10 s, when the
+    # ring folds, and at uav1 only)
+    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=3",
+                                                    "follower.file=thesis_mixing.yaml",
+                                                    *CONFLICT))
     a = LockstepSim(sc).run()
-    assert a.avoided.any()  # avoidance acts before the end (12 UAV-ticks)
+    assert a.avoided.any()  # avoidance acts
+    # ... for every UAV, which also flies ticks without it
+    assert a.avoided.any(axis=0).all() and not a.avoided.all(axis=0).any()
     ros = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
         b = ros.run()
