@@ -12,6 +12,8 @@ SCENARIO = str(config_dir() / "scenarios" / "default.yaml")
 COMPARED = ("target_visible_any", "target_visible_all", "pixel_error_rms",
             "centroid_error_rms", "centroid_error_max", "formation_error_rms",
             "min_separation", "target_estimate_error_rms", "setpoint_jerk_rms")
+#: Simulated seconds of both runs: 250 follower ticks per UAV, every topic of the bag filled.
+DURATION = 10.0
 
 
 @pytest.fixture(scope="module")
@@ -20,7 +22,8 @@ def runs(tmp_path_factory):
     for mode in ("lockstep", "ros"):
         d = tmp_path_factory.mktemp(mode)
         rc = formation_sim.main([SCENARIO, "--out", str(d), "--mode", mode, "--set",
-                                 "duration=20", "--domain-id", os.environ["ROS_DOMAIN_ID"]])
+                                 f"duration={DURATION:g}", "--domain-id",
+                                 os.environ["ROS_DOMAIN_ID"]])
         assert rc == 0
         out[mode] = d
     return out
@@ -40,7 +43,7 @@ def test_metrics_json_has_every_key(runs):
     for key in COMPARED + ("lost_time_max", "rejected", "sim_time", "wall_time",
                            "realtime_factor"):
         assert key in m, key
-    assert m["sim_time"] == 20.0 and m["scenario"]["formation"]["size"] == 3
+    assert m["sim_time"] == DURATION and m["scenario"]["formation"]["size"] == 3
 
 
 def test_ros_and_lockstep_agree_within_5_percent(runs):
@@ -64,7 +67,7 @@ def test_the_bag_holds_every_topic_of_every_uav(runs):
         for suffix in ("odometry", "target_detection", "reference",
                        "formation/predicted_velocity"):
             assert counts.get(f"/uav{i}/{suffix}", 0) > 100, (i, suffix, counts)
-    assert counts["/target/odometry"] > 500
+    assert counts["/target/odometry"] > 0.5 * 50 * DURATION  # 50 Hz
     assert msg.header.frame_id == "world" and abs(msg.pose.pose.position.z - 7.0) < 0.5
 
 
