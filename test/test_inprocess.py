@@ -58,10 +58,11 @@ def test_a_kill_matches_lockstep_and_no_message_is_lost():
 
 def test_rendered_images_through_the_detector_match_the_rendered_lockstep():
     """camera.render: the camera publishes images, the detector node finds the target in
-    them; the ros mode gives the rendered lockstep's run bit for bit."""
+    them; the ros mode gives the rendered lockstep's run bit for bit. (The camera at
+    10 Hz, as in test_vision_loop.py: 45 images, a third of the scenario's 30 Hz.)"""
     from formation_follower.vision.loop import RenderedLockstepSim
 
-    sets = ["formation.size=3", "duration=1.5", "camera.render=true"]
+    sets = ["formation.size=3", "duration=1.5", "camera.render=true", "camera.rate=10.0"]
     _, log = _run(sets)
     ref = RenderedLockstepSim(load_scenario(SCENARIO, sets)).run()
     assert log.detected[5:].all()  # the detector sees the target
