@@ -92,7 +92,7 @@ def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, refe
 
 
 def test_sigint_stops_the_cli_with_exit_130_and_keeps_the_finished_runs(tmp_path):
-    # Runs long enough (60 simulated s each, several CPU seconds) that the sweep cannot
+    # Runs long enough (20 simulated s each, a few CPU seconds) that the sweep cannot
     # finish between the first record and the SIGINT, however starved the machine is.
     # The child raises KeyboardInterrupt on SIGINT as in a terminal, whatever this process
     # inherited: a shell started in the background (`cmd &`, no job control) passes SIGINT
@@ -103,7 +103,7 @@ def test_sigint_stops_the_cli_with_exit_130_and_keeps_the_finished_runs(tmp_path
            "signal.signal(signal.SIGINT, signal.default_int_handler); "
            "from formation_follower.tools.sweep import main; sys.exit(main(sys.argv[1:]))",
            str(SCENARIO), "--out",
-           str(out), "--workers", "1", "--no-plots", "--set", "duration=60",
+           str(out), "--workers", "1", "--no-plots", "--set", "duration=20",
            "--grid", "formation.size=3,4,5,6,7,8"]
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     proc = subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.PIPE,
