@@ -121,16 +121,21 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
         rclpy.shutdown(context=ctx)
 
 
-@pytest.mark.parametrize("duration", [25.0])
+@pytest.mark.parametrize("duration", [15.0])
 def test_thesis_scenario_with_rendered_images_keeps_the_target(duration):
     # the camera at 10 Hz instead of the scenario's 30: a third of the frames to render
-    # (the suite's slowest test: 160 s at 30 Hz on a busy machine, about 40 CPU s at 10)
+    # (the suite's slowest test: 160 s at 30 Hz on a busy machine, about 40 CPU s at 10
+    # for 25 s); 15 s: the formation has closed in and flown 12 m after the target on
+    # the straight leg (the same metrics as at 25 s to 0.3 %)
     sc = load_scenario(config_dir() / "scenarios" / "vision_render.yaml",
                        [f"duration={duration}", "camera.rate=10.0"])
     assert sc.camera.render and sc.formation.size == 3
     sim = RenderedLockstepSim(sc)
-    m = compute_metrics(sim.run())
+    log = sim.run()
+    m = compute_metrics(log)
     assert sim.frames > 0
+    # the formation moved with the target (not a formation that stayed at the start)
+    assert log.target[-1, 0] >= 0.8 * duration - 0.1 and np.nanmax(log.positions[:, :, 0]) > 10.0
     assert m["target_visible_any"] >= 0.95, m
     assert m["target_estimate_error_rms"] < 0.2, m
     assert m["min_separation"] >= 3.0, m
