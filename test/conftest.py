@@ -3,9 +3,13 @@
 Hypothesis runs without its per-example wall-clock deadline (200 ms by default, which a
 busy 2-core machine exceeds: no timed assertions in tests) and with examples derived from
 each test's name (``derandomize``: the same examples on every run).
+
+``default_ros_run``: one ros-mode run of the default scenario shared by the tests that
+need it (session scope).
 """
 import os
 
+import pytest
 from hypothesis import settings
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
@@ -15,3 +19,23 @@ os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
 settings.register_profile("formation_follower", deadline=None, derandomize=True,
                           database=None)
 settings.load_profile("formation_follower")
+
+
+#: Simulated seconds of the shared ros-mode run of the default scenario (the mixing law).
+DEFAULT_ROS_DURATION = 10.0
+
+
+@pytest.fixture(scope="session")
+def default_ros_run(tmp_path_factory):
+    """The output folder of ``formation-sim --mode ros`` on the default scenario for
+    :data:`DEFAULT_ROS_DURATION` s: one run for test_formation_sim (the files, the bag,
+    the metrics) and test_closed_loop (its mixing-law trajectories against lockstep)."""
+    from formation_follower.paths import config_dir
+    from formation_follower.tools import formation_sim
+
+    d = tmp_path_factory.mktemp("default_ros")
+    rc = formation_sim.main([str(config_dir() / "scenarios" / "default.yaml"), "--out", str(d),
+                             "--mode", "ros", "--set", f"duration={DEFAULT_ROS_DURATION:g}",
+                             "--domain-id", os.environ["ROS_DOMAIN_ID"]])
+    assert rc == 0
+    return d

@@ -13,7 +13,7 @@ import pytest
 
 from formation_follower.paths import config_dir
 from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import compute_metrics
+from formation_follower.sim.metrics import RunLog, compute_metrics
 from formation_follower.sim.scenario import load_scenario
 from formation_follower.sim.world import build_world
 
@@ -76,17 +76,23 @@ def test_single_uav_follows_without_neighbours():
 
 
 @pytest.mark.parametrize("law", LAWS)
-def test_ros_nodes_follow_and_match_lockstep(law):
+def test_ros_nodes_follow_and_match_lockstep(law, request):
     """The real nodes on one SingleThreadedExecutor, simulated time, one process: the
-    first 10 s of the thesis run give the lockstep's trajectories (RMS below 1e-9 m)."""
+    first 10 s of the thesis run give the lockstep's trajectories (RMS below 1e-9 m).
+    The mixing law's is the default scenario's: conftest's ros run (formation-sim)."""
     from formation_follower.nodes.inprocess import InProcessRun
 
     sc = thesis_scenario(law, "duration=10")
-    run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-    try:
-        ros = run.run()
-    finally:
-        run.close()
+    if law == "mixing":
+        ros = RunLog.load(request.getfixturevalue("default_ros_run") / "log.npz")
+        # conftest's run of default.yaml is this scenario
+        assert load_scenario(SCENARIO, [f"duration={ros.sim_time:g}"]) == sc
+    else:
+        run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+        try:
+            ros = run.run()
+        finally:
+            run.close()
     m = compute_metrics(ros)
     assert m["target_visible_any"] >= 0.95, m
     assert m["min_separation"] >= 3.0, m

@@ -1,7 +1,6 @@
 """formation-sim: the ros mode writes a bag and the same metrics as lockstep."""
 
 import json
-import os
 
 import pytest
 
@@ -17,15 +16,15 @@ DURATION = 10.0
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    out = {}
-    for mode in ("lockstep", "ros"):
-        d = tmp_path_factory.mktemp(mode)
-        rc = formation_sim.main([SCENARIO, "--out", str(d), "--mode", mode, "--set",
-                                 f"duration={DURATION:g}", "--domain-id",
-                                 os.environ["ROS_DOMAIN_ID"]])
-        assert rc == 0
-        out[mode] = d
+def runs(tmp_path_factory, default_ros_run):
+    """The lockstep run here; the ros run of the same scenario is conftest's (shared with
+    test_closed_loop)."""
+    d = tmp_path_factory.mktemp("lockstep")
+    rc = formation_sim.main([SCENARIO, "--out", str(d), "--mode", "lockstep", "--set",
+                             f"duration={DURATION:g}"])
+    assert rc == 0
+    out = {"lockstep": d, "ros": default_ros_run}
+    assert json.loads((default_ros_run / "metrics.json").read_text())["sim_time"] == DURATION
     return out
 
 
