@@ -4,8 +4,9 @@ Hypothesis runs without its per-example wall-clock deadline (200 ms by default, 
 busy 2-core machine exceeds: no timed assertions in tests) and with examples derived from
 each test's name (``derandomize``: the same examples on every run).
 
-``default_ros_run``: one ros-mode run of the default scenario shared by the tests that
-need it (session scope).
+Session fixtures for what several test files compute alike: ``default_ros_run`` (one
+ros-mode run of the default scenario), ``reference_table`` (the small sweep run by run) and
+``reliability_n6_log`` (the lockstep run of reliability_n6.yaml).
 """
 import os
 
@@ -39,3 +40,22 @@ def default_ros_run(tmp_path_factory):
                              "--domain-id", os.environ["ROS_DOMAIN_ID"]])
     assert rc == 0
     return d
+
+
+@pytest.fixture(scope="session")
+def reference_table(tmp_path_factory):
+    """The small sweep's metrics run by run (test/sweep_reference.py), for every sweep test."""
+    from sweep_reference import reference_rows
+
+    return reference_rows(tmp_path_factory.mktemp("sweep_reference"))
+
+
+@pytest.fixture(scope="session")
+def reliability_n6_log():
+    """The lockstep run of config/scenarios/reliability_n6.yaml as shipped (test_reliability,
+    test_collision_avoidance)."""
+    from formation_follower.paths import config_dir
+    from formation_follower.sim.lockstep import LockstepSim
+    from formation_follower.sim.scenario import load_scenario
+
+    return LockstepSim(load_scenario(config_dir() / "scenarios" / "reliability_n6.yaml")).run()

@@ -108,9 +108,11 @@ def test_mixing_ring_of_six_folds_without_avoidance_and_keeps_2m_with_it():
     assert on["avoided_ticks"] > 0.0 and log.avoided.any()
 
 
-def test_killed_uav_neighbours_close_the_ring_without_touching():
+def test_killed_uav_neighbours_close_the_ring_without_touching(reliability_n6_log):
     # 10 % of the messages lost, 50 ms late detections, outliers; uav3 killed at 30 s
-    log, m = run("reliability_n6.yaml")
+    # (the lockstep run of reliability_n6.yaml, shared with test_reliability: conftest)
+    log = reliability_n6_log
+    m = compute_metrics(log)
     assert m["min_separation"] >= RADIUS and m["radius_entries"] == 0
     assert not log.alive[-1, 2] and log.alive[-1].sum() == 5
     # the five left surround the target again (no half-plane through it holds them all),

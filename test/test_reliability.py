@@ -97,11 +97,13 @@ def test_lost_target_turns_towards_the_last_estimate():
 
 
 # -- the scenario of the issue ----------------------------------------------------------
-def test_six_uavs_lose_one_and_close_the_ring():
-    """uav3 killed at 30 s, 10 % loss, 2 % outliers, 50 ms latency, 2 px noise."""
+def test_six_uavs_lose_one_and_close_the_ring(reliability_n6_log):
+    """uav3 killed at 30 s, 10 % loss, 2 % outliers, 50 ms latency, 2 px noise (the
+    lockstep run of the scenario: conftest's, shared with test_collision_avoidance)."""
     sc = load_scenario(CONFIG / "scenarios" / "reliability_n6.yaml")
     assert sc.faults.kill == [(3, 30.0)] and sc.faults.drop_rate == 0.1
-    log = LockstepSim(sc).run()
+    log = reliability_n6_log
+    assert log.sim_time == sc.duration and log.positions.shape[1] == 6
     m = compute_metrics(log)
     assert m["target_visible_any"] >= 0.95, m
     # Every live pair at least the spacing of two binding buffered Voronoi cells: each UAV

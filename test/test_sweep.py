@@ -15,28 +15,23 @@ import time
 
 import pandas as pd
 import pytest
-from sweep_reference import GRID, ROOT, SCENARIO, SEEDS, SETS, assert_table_matches, reference_rows
+from sweep_reference import GRID, ROOT, SCENARIO, SEEDS, SETS, assert_table_matches
 
 from formation_follower.tools import sweep_engine
 from formation_follower.tools.sweep import main, sweep
 from formation_follower.tools.sweep_report import comparable
 
 
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    return reference_rows(tmp_path_factory.mktemp("ref"))
-
-
-def test_local_cluster_of_two_gives_the_runs_own_numbers(tmp_path, reference):
+def test_local_cluster_of_two_gives_the_runs_own_numbers(tmp_path, reference_table):
     df, stats = sweep(SCENARIO, tmp_path, GRID, seeds=SEEDS, sets=SETS, workers=2,
                       progress=False)
     assert (stats.total, stats.executed, stats.failed) == (8, 8, 0)
-    assert_table_matches(df, reference)
+    assert_table_matches(df, reference_table)
     # the files: csv and parquet hold the same table, a summary table per metric, plots
     csv = pd.read_csv(tmp_path / "runs.csv")
     pq = pd.read_parquet(tmp_path / "runs.parquet")
     assert len(csv) == len(pq) == 8
-    assert_table_matches(pq, reference)
+    assert_table_matches(pq, reference_table)
     summary = (tmp_path / "summary.md").read_text()
     assert "## formation_error_rms" in summary and "| formation.size | exact | mixing |" in summary
     assert (tmp_path / "formation_error_rms.png").stat().st_size > 1000
@@ -52,7 +47,7 @@ def _records(folder) -> int:
     return len(list((folder / "runs").glob("*.json"))) if (folder / "runs").exists() else 0
 
 
-def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, reference,
+def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, reference_table,
                                                                    monkeypatch):
     # Interrupted in this process at the third run (as Ctrl-C raises KeyboardInterrupt):
     # no race with a signal, so the same two runs are recorded on any machine.
@@ -83,7 +78,7 @@ def test_an_interrupted_sweep_resumes_and_skips_the_finished_runs(tmp_path, refe
                       progress=False)
     assert len(calls) == 8 - before, f"expected {8 - before} runs simulated, got {len(calls)}"
     assert (stats.skipped, stats.executed) == (before, 8 - before)
-    assert_table_matches(df, reference)
+    assert_table_matches(df, reference_table)
     # a third run simulates nothing
     calls.clear()
     sweep(SCENARIO, out, GRID, seeds=SEEDS, sets=SETS, workers=0, plots=False,

@@ -17,7 +17,7 @@ import time
 
 import distributed
 import pytest
-from sweep_reference import GRID, ROOT, SCENARIO, SEEDS, SETS, assert_table_matches, reference_rows
+from sweep_reference import GRID, ROOT, SCENARIO, SEEDS, SETS, assert_table_matches
 
 from formation_follower.tools.sweep import sweep
 
@@ -26,11 +26,6 @@ def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-@pytest.fixture(scope="module")
-def reference(tmp_path_factory):
-    return reference_rows(tmp_path_factory.mktemp("ref"))
 
 
 @pytest.fixture(scope="module")
@@ -68,15 +63,15 @@ def cluster():
 
 
 def test_a_sweep_on_a_running_cluster_gives_the_runs_own_numbers(tmp_path, cluster,
-                                                                  reference):
+                                                                  reference_table):
     address, _ = cluster
     df, stats = sweep(SCENARIO, tmp_path, GRID, seeds=SEEDS, sets=SETS, scheduler=address,
                       plots=False, progress=False)
     assert (stats.executed, stats.failed) == (8, 0)
-    assert_table_matches(df, reference)
+    assert_table_matches(df, reference_table)
 
 
-def test_killing_a_worker_mid_sweep_loses_no_run(tmp_path, cluster, reference):
+def test_killing_a_worker_mid_sweep_loses_no_run(tmp_path, cluster, reference_table):
     address, procs = cluster
     result = {}
 
@@ -102,5 +97,5 @@ def test_killing_a_worker_mid_sweep_loses_no_run(tmp_path, cluster, reference):
     assert not thread.is_alive(), "expected the sweep to end within 300 s of the kill"
     df, stats = result["out"]
     assert stats.failed == 0 and stats.executed == 8
-    assert_table_matches(df, reference)
+    assert_table_matches(df, reference_table)
     assert {k.removeprefix("ffsweep-") for k in killed_while} <= set(df["key"])
