@@ -108,9 +108,11 @@ def test_mixing_ring_of_six_folds_without_avoidance_and_keeps_2m_with_it():
     assert on["avoided_ticks"] > 0.0 and log.avoided.any()
 
 
-def test_killed_uav_neighbours_close_the_ring_without_touching():
+def test_killed_uav_neighbours_close_the_ring_without_touching(reliability_n6_log):
     # 10 % of the messages lost, 50 ms late detections, outliers; uav3 killed at 30 s
-    log, m = run("reliability_n6.yaml")
+    # (the lockstep run of reliability_n6.yaml, shared with test_reliability: conftest)
+    log = reliability_n6_log
+    m = compute_metrics(log)
     assert m["min_separation"] >= RADIUS and m["radius_entries"] == 0
     assert not log.alive[-1, 2] and log.alive[-1].sum() == 5
     # the five left surround the target again (no half-plane through it holds them all),
@@ -122,12 +124,17 @@ def test_ros_mode_equals_lockstep_with_avoidance_active():
     from formation_follower.nodes.inprocess import InProcessRun
     from formation_follower.sim.world import build_world
 
-    # the printed mixing law (its ring folds; the shipped mixing.yaml holds its ring so
-    # that the receding-horizon avoidance does not act in 11 s)
-    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=11",
-                                                    "follower.file=thesis_mixing.yaml"))
+    # the printed mixing law in the forced conflict (CONFLICT, below): avoidance acts
+    # from the first ticks, at some ticks of each UAV and not at others (lockstep: 241
+    # of the 450 UAV-ticks of 3 s; without the conflict it starts at 10 s, when the
+    # ring folds, and at uav1 only)
+    sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=3",
+                                                    "follower.file=thesis_mixing.yaml",
+                                                    *CONFLICT))
     a = LockstepSim(sc).run()
-    assert a.avoided.any()  # avoidance acts before the end (12 UAV-ticks)
+    assert a.avoided.any()  # avoidance acts
+    # ... for every UAV, which also flies ticks without it
+    assert a.avoided.any(axis=0).all() and not a.avoided.all(axis=0).any()
     ros = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
         b = ros.run()

@@ -1,7 +1,6 @@
 """formation-sim: the ros mode writes a bag and the same metrics as lockstep."""
 
 import json
-import os
 
 import pytest
 
@@ -12,17 +11,20 @@ SCENARIO = str(config_dir() / "scenarios" / "default.yaml")
 COMPARED = ("target_visible_any", "target_visible_all", "pixel_error_rms",
             "centroid_error_rms", "centroid_error_max", "formation_error_rms",
             "min_separation", "target_estimate_error_rms", "setpoint_jerk_rms")
+#: Simulated seconds of both runs: 250 follower ticks per UAV, every topic of the bag filled.
+DURATION = 10.0
 
 
 @pytest.fixture(scope="module")
-def runs(tmp_path_factory):
-    out = {}
-    for mode in ("lockstep", "ros"):
-        d = tmp_path_factory.mktemp(mode)
-        rc = formation_sim.main([SCENARIO, "--out", str(d), "--mode", mode, "--set",
-                                 "duration=20", "--domain-id", os.environ["ROS_DOMAIN_ID"]])
-        assert rc == 0
-        out[mode] = d
+def runs(tmp_path_factory, default_ros_run):
+    """The lockstep run here; the ros run of the same scenario is conftest's (shared with
+    test_closed_loop)."""
+    d = tmp_path_factory.mktemp("lockstep")
+    rc = formation_sim.main([SCENARIO, "--out", str(d), "--mode", "lockstep", "--set",
+                             f"duration={DURATION:g}"])
+    assert rc == 0
+    out = {"lockstep": d, "ros": default_ros_run}
+    assert json.loads((default_ros_run / "metrics.json").read_text())["sim_time"] == DURATION
     return out
 
 
@@ -40,7 +42,7 @@ def test_metrics_json_has_every_key(runs):
     for key in COMPARED + ("lost_time_max", "rejected", "sim_time", "wall_time",
                            "realtime_factor"):
         assert key in m, key
-    assert m["sim_time"] == 20.0 and m["scenario"]["formation"]["size"] == 3
+    assert m["sim_time"] == DURATION and m["scenario"]["formation"]["size"] == 3
 
 
 def test_ros_and_lockstep_agree_within_5_percent(runs):
@@ -64,7 +66,7 @@ def test_the_bag_holds_every_topic_of_every_uav(runs):
         for suffix in ("odometry", "target_detection", "reference",
                        "formation/predicted_velocity"):
             assert counts.get(f"/uav{i}/{suffix}", 0) > 100, (i, suffix, counts)
-    assert counts["/target/odometry"] > 500
+    assert counts["/target/odometry"] > 0.5 * 50 * DURATION  # 50 Hz
     assert msg.header.frame_id == "world" and abs(msg.pose.pose.position.z - 7.0) < 0.5
 
 
