@@ -27,10 +27,9 @@
     intersectionRule: naive
     idealTarget: formation_centre  # printed: optical_axis
     yawRule: formation_centre  # printed: neighbours_midpoint
-    # EXTENSION (not in the thesis; 0 = as printed): a triangle (and what is left of a
-    # ring of four after a loss) heads towards the target instead: its inradius is 1.7 m,
-    # so a lagging triangle lets the target out across an edge behind two cameras that
-    # face the formation centre (docs/design.md section 7)
+    # EXTENSION (not in the thesis; 0 = as printed): a triangle heads towards the target
+    # instead: its inradius is 1.7 m, so a lagging triangle lets the target out across an
+    # edge behind two cameras that face the formation centre (docs/design.md section 7)
     targetYawMaxSize: 3
     useTargetKalman: false
     useNeighboursKalman: false

@@ -2,8 +2,9 @@
 
 By hand: the thesis geometry of test_follower_core (the UAV at the origin, h = 4 m above the
 target plane, the ideal triangle's neighbours, the formation centre straight ahead), a
-target seen at (6, 2) on the plane. The formation-centre rule asks for no turn; a ring of
-at most ``targetYawMaxSize`` live UAVs turns by gamma atan2(2, 6) towards the target.
+target seen at (6, 2) on the plane. The formation-centre rule asks for no turn; a
+formation of at most ``targetYawMaxSize`` UAVs turns by gamma atan2(2, 6) towards the
+target.
 
 In closed loop: the shipped ``exact.yaml`` triangle (N = 3 at its ring altitude, 5.79 m) on
 the figure-8. Facing the formation centre the ring lags the turns until the target leaves
@@ -53,12 +54,14 @@ def test_a_ring_up_to_the_bound_turns_to_the_target(size, max_size, expected):
     assert _turn(size, max_size) == pytest.approx(expected, abs=1e-6)
 
 
-def test_the_bound_counts_the_live_uavs_when_the_ring_counts_them():
-    # four UAVs, uav4 heard at t = 0 and silent since (10 s > delayThreshold): three live
+def test_the_bound_is_on_formation_size_not_the_live_count():
+    # four UAVs, uav4 heard at t = 0 and silent since (10 s > delayThreshold): three live,
+    # counted (liveRingSpacing), yet the formation of four keeps its rule (measured: the
+    # exact law's N = 4 runs with a kill lost 2 of 8 gap runs heading to the target)
     lost = [PeerState(4, 0.0, (20.0, 0.0), (0.0, 0.0)), PeerState(2, 10.0, (5.2, 3.0), (0.0, 0.0))]
-    toward = GAMMA * math.atan2(TARGET[1], TARGET[0])
-    assert _turn(4, 3, lost, liveRingSpacing=True) == pytest.approx(toward, abs=1e-6)
-    assert _turn(4, 3, lost) == pytest.approx(0.0, abs=1e-6)  # N counted as formationSize
+    assert _turn(4, 3, lost, liveRingSpacing=True) == pytest.approx(0.0, abs=1e-6)
+    assert _turn(3, 3, lost[1:], liveRingSpacing=True) == pytest.approx(
+        GAMMA * math.atan2(TARGET[1], TARGET[0]), abs=1e-6)
 
 
 def _centre_offset(max_size: int) -> np.ndarray:

@@ -222,7 +222,7 @@ class FollowerCore:
         x_r = clamp_length(x_r, p.maxSetpoint)
 
         # ---- 7. heading
-        dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None, n_live=n_live)
+        dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
         return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
                               kind, bad, zeta, avoided)
 
@@ -321,18 +321,18 @@ class FollowerCore:
         return m, exact_rule(ox, oy, m), rotate2(ox, oy, omega), estimate  # (47)-(48)
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
-                        lost: bool, n_live: int) -> float:
+                        lost: bool) -> float:
         """Heading rule (20)-(22) or an alternative, scaled by gamma (2.2.5).
 
         While neither this UAV nor its neighbours see the target (``lost``), it turns
         towards the last target estimate it had; with fewer than two neighbours it always
-        does, and so does a ring of at most ``targetYawMaxSize`` live UAVs (``n_live``;
-        extension, docs/design.md section 7).
+        does, and so does a formation of at most ``targetYawMaxSize`` UAVs
+        (``formationSize``; extension, docs/design.md section 7).
         """
         p, s = self.params, self.state
         psi = None
         tgt = s.target.last
-        by_rule = n_live > p.targetYawMaxSize and not (lost and tgt is not None)
+        by_rule = p.formationSize > p.targetYawMaxSize and not (lost and tgt is not None)
         if c_l is not None and c_r is not None and by_rule:
             if p.yawRule == "neighbours_midpoint":
                 psi = yaw_neighbours_midpoint(c_l, c_r)  # (20)-(22)

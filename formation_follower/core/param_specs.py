@@ -164,10 +164,9 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "| formation_centre | target", choices=("neighbours_midpoint", "formation_centre",
                                                "target")),
     _S("targetYawMaxSize", int, 0, "", "extension, not in the thesis (core/follower.py): a "
-       "ring of at most this many live UAVs (N_live when liveRingSpacing or "
-       "liveFormationSize counts it, else formationSize) heads towards its target estimate "
-       "whatever yawRule; 0 = never (a UAV with one neighbour always does)", min=0,
-       max=1000, runtime=True),
+       "formation of at most this many UAVs (formationSize) heads towards its target "
+       "estimate whatever yawRule; 0 = never (a UAV with one neighbour always does)",
+       min=0, max=1000, runtime=True),
     # --- original algorithm constants ---
     _S("rate", float, 25.0, "Hz", "processing rate of the control loop", min=0.0,
        min_open=True, max=1000.0),
