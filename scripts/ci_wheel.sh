@@ -43,7 +43,13 @@ unset PYTHONPATH VIRTUAL_ENV AMENT_PREFIX_PATH
 export PATH="$bin:/usr/bin:/bin"
 mkdir "$tmp/run"
 cd "$tmp/run"
-where="$("$bin/python" -c 'import formation_follower; print(formation_follower.__file__)')"
+if ! where="$("$bin/python" -c 'import formation_follower; print(formation_follower.__file__)')"; then
+  # seen once (2026-12-17), not reproduced: keep what pip said for the next time
+  echo "formation_follower does not import from the fresh venv; pip install said:" >&2
+  tail -n 40 "$tmp/install.log" >&2
+  "$bin/python" -m pip show -f formation_follower 2>&1 | head -n 20 >&2 || true
+  exit 1
+fi
 case "$where" in "$tmp/venv/"*) ;; *) echo "formation_follower imported from $where" >&2; exit 1;; esac
 
 # As a user in a clone runs them (README), with the installed console scripts.
