@@ -1,8 +1,8 @@
 """A small ring heads to the target (``targetYawMaxSize``; core/follower.py _heading_change).
 
-By hand: the thesis geometry of test_follower_core (the UAV at the origin, h = 4 m above the
-target plane, the ideal triangle's neighbours, the formation centre straight ahead), a
-target seen at (6, 2) on the plane. The formation-centre rule asks for no turn; a
+By hand: the thesis geometry of test/follower_fixtures.py (the UAV at the origin, h = 4 m
+above the target plane, the ideal triangle's neighbours, the formation centre straight
+ahead), a target seen at (6, 2) on the plane. The formation-centre rule asks for no turn; a
 formation of at most ``targetYawMaxSize`` UAVs turns by gamma atan2(2, 6) towards the
 target.
 
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_follower_core import H_TGT, ideal_neighbours, inputs, pixel_of
+from follower_fixtures import H_TGT, ideal_neighbours, inputs, pixel_of
 
 from formation_follower.core.avoidance import PeerState
 from formation_follower.core.follower import FollowerCore
