@@ -137,6 +137,7 @@ def new(msg_type, **fields):
     return _class_maker(msg_type)(fields)
 
 
+# by class: new() skips type_name (~0.5 of ~3 us a Time); _maker's, by name, serves nested types
 @functools.cache
 def _class_maker(msg_type) -> Callable[[dict], object]:
     return _maker(type_name(msg_type))
