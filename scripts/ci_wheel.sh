@@ -45,9 +45,13 @@ mkdir "$tmp/run"
 cd "$tmp/run"
 if ! where="$("$bin/python" -c 'import formation_follower; print(formation_follower.__file__)')"; then
   # seen once (2026-12-17), not reproduced: keep what pip said for the next time
+  # pip's warnings and its last words, then what it installed into site-packages (the
+  # package and its dist-info; not the ../../../bin, lib, share files listed first)
   echo "formation_follower does not import from the fresh venv; pip install said:" >&2
-  tail -n 40 "$tmp/install.log" >&2
-  "$bin/python" -m pip show -f formation_follower 2>&1 | head -n 20 >&2 || true
+  { grep -iE 'warning|error' "$tmp/install.log" || true; tail -n 3 "$tmp/install.log"; } >&2
+  echo "pip show -f formation_follower (site-packages files):" >&2
+  "$bin/python" -m pip show -f formation_follower 2>&1 | grep -v '^  \.\./' | head -n 40 >&2 \
+    || true
   exit 1
 fi
 case "$where" in "$tmp/venv/"*) ;; *) echo "formation_follower imported from $where" >&2; exit 1;; esac
