@@ -43,7 +43,10 @@
     c21: 0.0
     c22: 24000.0
     distanceThreshold: 2.0
-    alpha: 1.5
+    # alpha of (10)-(11): 3.0, twice figure 35's 1.5 (a tuning, docs/results.md section 12.x):
+    # at 1.5 the square (N = 4) trails a moving target by 1.5 m and the front UAV loses it
+    # under its camera; with the velocity relaxation below, 3.0 keeps up (N = 3-12)
+    alpha: 3.0
     # ADDITIONAL ALGORITHM PARAMETERS
     noDoZone: 0.0
     formationShapeWeight: 0.5

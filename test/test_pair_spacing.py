@@ -23,12 +23,13 @@ CONFIG = Path(__file__).resolve().parents[1] / "config"
 CIRCLE = "{type: circle, center: [-10.0, 0.0], radius: 10.0, speed: 0.8}"
 
 
-def _pair_angles(law_file: str, angle: float, duration: float = 16.0) -> np.ndarray:
+def _pair_angles(law_file: str, angle: float, duration: float = 16.0,
+                 extra: tuple[str, ...] = ()) -> np.ndarray:
     """The survivors' angle apart seen from the true target after 2.5 s, degrees."""
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
         "formation={size: 3, side: 6.0, altitude: 5.79}", f"duration={duration}",
         f"follower.file={law_file}", f"follower.overrides.ringSpacingPairAngle={angle!r}",
-        f"target.path={CIRCLE}", "faults.kill=[{uav: 2, at: 2.0}]"))
+        f"target.path={CIRCLE}", "faults.kill=[{uav: 2, at: 2.0}]") + extra)
     log = LockstepSim(sc).run()
     live = log.alive[-1]
     assert live.sum() == 2
@@ -38,12 +39,20 @@ def _pair_angles(law_file: str, angle: float, duration: float = 16.0) -> np.ndar
     return apart[log.t > 2.5]
 
 
-@pytest.mark.parametrize("law_file", ["mixing.yaml", "original.yaml"])
-def test_the_pair_guard_keeps_the_survivors_spread(law_file):
+@pytest.mark.parametrize(("law_file", "extra"), [
+    ("mixing.yaml", ()),
+    # figure 35's alpha: original.yaml's 3.0 keeps this pair 101-104 degrees apart unguarded
+    ("original.yaml", ("follower.overrides.alpha=1.5",))])
+def test_the_pair_guard_keeps_the_survivors_spread(law_file, extra):
     # measured: mixing 69.3 deg at the least without the guard (a guard of 1e-6 rad never
-    # acts), 92.7 with it; original 67.4 and 89.5
-    without = _pair_angles(law_file, 1e-6)
-    guarded = _pair_angles(law_file, math.radians(100.0))
+    # acts), 92.7 with it; original (alpha 1.5) 67.4 and 89.5
+    without = _pair_angles(law_file, 1e-6, extra=extra)
+    guarded = _pair_angles(law_file, math.radians(100.0), extra=extra)
     assert without[-25:].mean() < 75.0, without[-25:].mean()
     assert guarded.min() > 85.0, guarded.min()
     assert guarded[-25:].mean() > 88.0, guarded[-25:].mean()
+
+
+def test_the_shipped_original_pair_stays_spread():
+    # original.yaml (alpha 3.0): measured 101.4 deg at the least, guarded or not
+    assert _pair_angles("original.yaml", math.radians(100.0)).min() > 95.0

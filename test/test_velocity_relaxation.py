@@ -95,13 +95,15 @@ def test_constant_thrust_holds_the_printed_velocity_and_relaxes_the_extension():
 
 
 def _stop_run(rate: float) -> tuple[float, float]:
-    """N = 3, original.yaml, the target 8 m east at 0.8 m/s, then still (from t = 10 s);
-    24 s. Returns the ring centre's mean distance from the target over t >= 14 s and
-    how far the centre moved in that time (metres)."""
+    """N = 3, original.yaml with figure 35's alpha (1.5; the file's 3.0 moves the numbers),
+    the target 8 m east at 0.8 m/s, then still (from t = 10 s); 24 s. Returns the ring
+    centre's mean distance from the target over t >= 14 s and how far the centre moved in
+    that time (metres)."""
     sc = load_scenario(CONFIG / "sweeps" / "acceptance.yaml", [
         "formation={size: 3, side: 6.0, altitude: 5.79}", "follower.file=original.yaml",
         "target.path={type: waypoints, points: [[0.0, 0.0], [8.0, 0.0]], speed: 0.8}",
-        "duration=24", f"follower.overrides.velocityRelaxation={rate}"])
+        "duration=24", "follower.overrides.alpha=1.5",
+        f"follower.overrides.velocityRelaxation={rate}"])
     log = LockstepSim(sc).run()
     centre = log.positions[:, :, :2].mean(axis=1)
     late = log.t >= 14.0
