@@ -43,7 +43,7 @@
     c21: 0.0
     c22: 24000.0
     distanceThreshold: 2.0
-    # alpha of (10)-(11): 3.0, twice figure 35's 1.5 (a tuning, docs/results.md section 12.x):
+    # alpha of (10)-(11): 3.0, twice figure 35's 1.5 (a tuning, docs/design.md section 7):
     # at 1.5 the square (N = 4) trails a moving target by 1.5 m and the front UAV loses it
     # under its camera; with the velocity relaxation below, 3.0 keeps up (N = 3-12)
     alpha: 3.0
