@@ -1,26 +1,45 @@
-"""The hand-calculation geometry shared by the FollowerCore tests (test_follower_core,
-test_target_yaw); not a test module.
+"""The hand-calculation geometry and parameters shared by the FollowerCore tests
+(test_follower_laws, test_follower_modes, test_follower_robustness, test_target_yaw); not a
+test module.
 
 The UAV at (0, 0, 7) over flat ground (range 7 m), the target plane
 supposedInitialHeight = 3 m, so the UAV is h = 4 m above it. The formation is the ideal
 triangle of side a = 6 m with this UAV facing the centre: the left neighbour at
 (a sqrt(3)/2, +a/2), the right one at (a sqrt(3)/2, -a/2) in the heading frame
 (x forward, y left), rotated by the yaw to world axes.
+
+The parameters: config/thesis_<law>.yaml as printed (``params``), with the values the hand
+calculations use: ALPHA = alpha, Q = expFiltConst, DT = 1 / rate; PP is the thesis
+camera's principal point (57).
 """
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
+from formation_follower.core.camera_intrinsics import CameraIntrinsics
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
+from formation_follower.core.params_file import load_params_file
 
 A = 6.0
 H_UAV = 7.0
 H_TGT = 3.0
+
+CONFIG = Path(__file__).resolve().parents[1] / "config"
+DT = 0.04
+ALPHA = 1.5
+Q = 0.2
+K = CameraIntrinsics.thesis_default()
+PP = (K.cx, K.cy)  # principal point (57)
+
+
+def params(law: str, **over):
+    return load_params_file(CONFIG / f"thesis_{law}.yaml", overrides=over or None)  # as printed
 
 
 def rot(x, y, a):

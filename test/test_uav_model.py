@@ -1,8 +1,7 @@
-"""Tests of the point-mass MPC stand-in (formation_follower.sim.mpc, sim.uav_model).
-
-The reference numbers are obtained independently: the prediction matrices by simulating
-unit acceleration impulses, the unconstrained optimum by least squares on the stacked
-residuals, constrained optima by KKT checks and by enumerating active sets.
+"""The point-mass UAV driven by the MPC (formation_follower.sim.uav_model): step responses
+within the limits, exact integration, the altitude and heading rules; the attitude from the
+acceleration; the relative reference tracker; speed_per_metre against the independent
+least-squares gain of test/mpc_fixtures.py; bad inputs.
 """
 
 from __future__ import annotations
@@ -14,11 +13,11 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from mpc_fixtures import stacked_system
 
 from formation_follower.core.geometry import quat_to_matrix
 from formation_follower.sim.mpc import PointMassMPC
-from formation_follower.sim.mpc_settings import CONSTRAINT_SETS, Constraints, MPCWeights
-from formation_follower.sim.qp import ActiveSetQP
+from formation_follower.sim.mpc_settings import Constraints, MPCWeights
 from formation_follower.sim.uav_model import (
     PointMassUAV,
     RelativeReferenceTracker,
@@ -29,217 +28,6 @@ from formation_follower.sim.uav_model import (
 )
 
 G = 9.81
-FAR = Constraints(1e6, 1e6, 1e6, 1e6, 1.0)
-
-
-# ---------------------------------------------------------------- independent QP model
-def impulse_responses(w: MPCWeights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Step lengths and (S_p, S_v) by simulating a unit acceleration in each step."""
-    dts = np.array([w.dt_first] + [w.dt_step] * w.horizon)
-    n = dts.size
-    S_p, S_v = np.zeros((n, n)), np.zeros((n, n))
-    for j in range(n):
-        p = v = 0.0
-        for k in range(n):
-            a = 1.0 if k == j else 0.0
-            p += v * dts[k] + 0.5 * a * dts[k] ** 2
-            v += a * dts[k]
-            S_p[k, j], S_v[k, j] = p, v
-    return dts, S_p, S_v
-
-
-def stacked_system(w: MPCWeights, e0: float, v0: float) -> tuple[np.ndarray, np.ndarray]:
-    """One axis: residuals ``J a + r0`` whose squared norm is the MPC cost."""
-    dts, S_p, S_v = impulse_responses(w)
-    t = np.cumsum(dts)
-    w_p = w.q_pos * dts
-    w_p[-1] += w.q_terminal
-    w_v = w.q_vel * dts
-    w_v[-1] += w.q_terminal_vel
-    J = np.vstack(
-        (np.sqrt(w_p)[:, None] * S_p, np.sqrt(w_v)[:, None] * S_v, np.diag(np.sqrt(w.r_acc * dts)))
-    )
-    r0 = np.concatenate((np.sqrt(w_p) * (e0 + v0 * t), np.sqrt(w_v) * v0, np.zeros(dts.size)))
-    return J, r0
-
-
-def reference_qp(w: MPCWeights, c: Constraints, p, v, g):
-    """Independent QP of the horizontal (4 a's per step pair) and vertical problems.
-
-    Returns a list of (H, f, C, d) with variables [a_x; a_y] and a_z.
-    """
-    _, _, S_v = impulse_responses(w)
-    n = S_v.shape[0]
-    M = w.polygon_sides
-    shrink = math.cos(math.pi / M)
-    normals = [
-        (math.cos((2 * j + 1) * math.pi / M), math.sin((2 * j + 1) * math.pi / M))
-        for j in range(M)
-    ]
-    Js = [stacked_system(w, p[i] - g[i], v[i]) for i in range(3)]
-    Hx, fx = Js[0][0].T @ Js[0][0], Js[0][0].T @ Js[0][1]
-    Hy, fy = Js[1][0].T @ Js[1][0], Js[1][0].T @ Js[1][1]
-    H_h = np.block([[Hx, np.zeros((n, n))], [np.zeros((n, n)), Hy]])
-    f_h = np.concatenate((fx, fy))
-    rows, d = [], []
-    for k in range(n):
-        for nx, ny in normals:
-            row = np.zeros(2 * n)
-            row[k], row[n + k] = nx, ny
-            rows.append(row)
-            d.append(c.a_h * shrink)
-    for k in range(n):
-        for nx, ny in normals:
-            rows.append(np.concatenate((nx * S_v[k], ny * S_v[k])))
-            d.append(c.v_h * shrink - nx * v[0] - ny * v[1])
-    H_z, f_z = Js[2][0].T @ Js[2][0], Js[2][0].T @ Js[2][1]
-    eye = np.eye(n)
-    C_z = np.vstack((eye, -eye, S_v, -S_v))
-    d_z = np.concatenate(
-        (np.full(2 * n, c.a_z), np.full(n, c.v_z - v[2]), np.full(n, c.v_z + v[2]))
-    )
-    return [(H_h, f_h, np.array(rows), np.array(d)), (H_z, f_z, C_z, d_z)]
-
-
-def assert_kkt(H, f, C, d, x, tol=1e-6):
-    """x satisfies the KKT conditions of min 0.5 x'Hx + f'x, C x <= d."""
-    s = C @ x - d
-    assert s.max() <= tol, f"primal violation {s.max()}"
-    grad = H @ x + f
-    act = np.flatnonzero(s > -tol)
-    if act.size == 0:
-        assert np.abs(grad).max() <= tol * (1 + np.abs(f).max())
-        return
-    lam, *_ = np.linalg.lstsq(C[act].T, -grad, rcond=None)
-    resid = C[act].T @ lam + grad
-    assert np.abs(resid).max() <= tol * (1 + np.abs(f).max()), f"stationarity {resid}"
-    assert lam.min() >= -tol, f"negative multiplier {lam.min()}"
-
-
-def brute_force_qp(H, f, C, d, max_active):
-    """Minimum over all active sets of size <= max_active of the equality-constrained QP."""
-    n = H.shape[0]
-    best, best_x = math.inf, None
-    for q in range(max_active + 1):
-        for act in itertools.combinations(range(C.shape[0]), q):
-            A = C[list(act)]
-            K = np.block([[H, A.T], [A, np.zeros((q, q))]])
-            rhs = np.concatenate((-f, d[list(act)]))
-            try:
-                sol = np.linalg.solve(K, rhs)
-            except np.linalg.LinAlgError:
-                continue
-            x = sol[:n]
-            if (C @ x - d).max() <= 1e-9:
-                cost = 0.5 * x @ H @ x + f @ x
-                if cost < best - 1e-12:
-                    best, best_x = cost, x
-    return best, best_x
-
-
-# ---------------------------------------------------------------- parameters
-def test_constraint_sets_and_named():
-    assert CONSTRAINT_SETS["medium"] == (4.0, 2.0, 2.0, 1.0)
-    c = Constraints.named("fast")
-    assert (c.v_h, c.a_h, c.v_z, c.a_z) == (8.0, 4.0, 4.0, 2.0)
-    assert c.heading_rate > 0
-    with pytest.raises(ValueError, match="'warp'.*unknown"):
-        Constraints.named("warp")
-    with pytest.raises(ValueError, match="a_h"):
-        Constraints(1.0, -1.0, 1.0, 1.0, 1.0)
-    with pytest.raises(ValueError, match="v_z"):
-        Constraints(1.0, 1.0, float("nan"), 1.0, 1.0)
-
-
-def test_weights_validation():
-    with pytest.raises(ValueError, match="horizon"):
-        MPCWeights(horizon=0)
-    with pytest.raises(ValueError, match="r_acc"):
-        MPCWeights(r_acc=0.0)
-    with pytest.raises(ValueError, match="q_vel"):
-        MPCWeights(q_vel=-1.0)
-
-
-# ---------------------------------------------------------------- the QP
-@settings(max_examples=40, deadline=None)
-@given(
-    st.lists(st.floats(-30, 30), min_size=3, max_size=3),
-    st.lists(st.floats(-5, 5), min_size=3, max_size=3),
-    st.lists(st.floats(-30, 30), min_size=3, max_size=3),
-)
-def test_unconstrained_equals_least_squares(p, v, g):
-    w = MPCWeights()
-    A = PointMassMPC(FAR, w).solve(np.array(p), np.array(v), np.array(g))
-    for i in range(3):
-        J, r0 = stacked_system(w, p[i] - g[i], v[i])
-        a_ls, *_ = np.linalg.lstsq(J, -r0, rcond=None)
-        np.testing.assert_allclose(A[:, i], a_ls, atol=1e-6 * (1 + np.abs(a_ls).max()))
-
-
-@pytest.mark.parametrize("name", ["medium", "fast"])
-def test_active_limits_satisfy_kkt(name):
-    c, w = Constraints.named(name), MPCWeights()
-    rng = np.random.default_rng(1)
-    cases = [
-        ((0, 0, 5), (0, 0, 0), (10, 0, 5)),  # acceleration limit from rest
-        ((0, 0, 5), (c.v_h * 0.97, 0, 0), (30, 0, 5)),  # cruising at the speed limit
-        ((0, 0, 5), (0, 0.9 * c.v_h, 0), (10, 10, 8)),  # turning, climbing
-        ((0, 0, 5), (c.v_h * 0.9, 0, 0), (2, 0, 5)),  # braking hard
-        ((0, 0, 5), (0, 0, 0.9 * c.v_z), (0, 0, 25)),  # vertical speed limit
-    ]
-    for _ in range(20):
-        speed = rng.uniform(0, 0.95) * c.v_h
-        ang = rng.uniform(-math.pi, math.pi)
-        v = (speed * math.cos(ang), speed * math.sin(ang), rng.uniform(-0.9, 0.9) * c.v_z)
-        cases.append(((0, 0, 5), v, tuple(rng.uniform(-20, 20, 3))))
-    mpc = PointMassMPC(c, w)
-    n_active = 0
-    for p, v, g in cases:
-        A = mpc.solve(np.array(p, float), np.array(v, float), np.array(g, float))
-        n_active += mpc.constrained
-        (H_h, f_h, C_h, d_h), (H_z, f_z, C_z, d_z) = reference_qp(w, c, p, v, g)
-        assert_kkt(H_h, f_h, C_h, d_h, A[:, :2].T.ravel())
-        assert_kkt(H_z, f_z, C_z, d_z, A[:, 2])
-    assert n_active >= 15  # the cases do exercise the constrained solver
-
-
-def test_small_horizon_matches_brute_force():
-    w = MPCWeights(horizon=1, dt_first=0.1, polygon_sides=4)
-    c = Constraints(1.0, 1.0, 0.5, 0.5, 1.0)
-    rng = np.random.default_rng(7)
-    mpc = PointMassMPC(c, w)
-    n_active = 0
-    for _ in range(16):
-        p = rng.uniform(-1, 1, 3)
-        v = rng.uniform(-0.6, 0.6, 3) * np.array([1.0, 1.0, 0.8])
-        g = rng.uniform(-6, 6, 3)
-        A = mpc.solve(p, v, g)
-        n_active += mpc.constrained
-        solutions = (A[:, :2].T.ravel(), A[:, 2])
-        for (H, f, C, d), x in zip(reference_qp(w, c, p, v, g), solutions, strict=True):
-            best, x_bf = brute_force_qp(H, f, C, d, H.shape[0])
-            np.testing.assert_allclose(x, x_bf, atol=1e-7)
-            assert 0.5 * x @ H @ x + f @ x == pytest.approx(best, abs=1e-9)
-    assert n_active >= 10
-
-
-def test_active_set_qp_random_against_brute_force():
-    rng = np.random.default_rng(3)
-    for trial in range(40):
-        n, m = 3, 7
-        R = rng.normal(size=(n, n))
-        H = R @ R.T + 0.1 * np.eye(n)
-        f = rng.normal(size=n) * 3
-        C = rng.normal(size=(m, n))
-        d = rng.uniform(0.1, 1.0, m)  # x = 0 is feasible
-        qp = ActiveSetQP(H, C)
-        warm = tuple(rng.choice(m, size=rng.integers(0, 3), replace=False).tolist())
-        x, active, lam, _ = qp.solve(-np.linalg.solve(H, f), d, warm)
-        best, x_bf = brute_force_qp(H, f, C, d, n)
-        np.testing.assert_allclose(x, x_bf, atol=1e-7, err_msg=f"trial {trial}")
-        if active:  # returned multipliers satisfy stationarity and sign
-            np.testing.assert_allclose(H @ x + f + C[active].T @ lam, 0.0, atol=1e-8)
-            assert lam.min() >= -1e-10
 
 
 # ---------------------------------------------------------------- the UAV model
