@@ -53,6 +53,11 @@ NODES = {  # name: (module, arguments after the module)
     "uav_stack": ("uav_stack", ["--detector", "--ros-args"] + PARAMS + POSE + [
         "-p", "render:=true", "-p", "camera_rate:=5.0", "-r", "__ns:=/uav2",
         "-p", "neighbour_names:=[ghost_left, ghost_right]",
+        # uav2 holds its pose (no setpoint, no turn, no avoidance of uav1, which starts at
+        # the same point): moving, with this process's ghost odometry lagging on a busy
+        # machine, it let the ghosts into the target area, and the detector dropped their
+        # roles (seen once, load average 5.5)
+        "-p", "beta:=0.0", "-p", "maxHeadingChange:=0.0", "-p", "collisionAvoidance:=false",
         # rendering may lag far behind real time on a busy machine: keep its images
         "-p", "delayThreshold:=60.0"]),
     "recorder": ("recorder_node", ["--ros-args", "-p", "formationSize:=3"]),
