@@ -1,11 +1,12 @@
 # The original law (thesis 2.1-2.2), safe defaults for N = 3..12 (issue 16): pixel error,
-# sign rule, velocity output, the constants of figure 34 with the text's a = 6 m and camera
-# offset (36); the heading perpendicular to the neighbours' chord and the pixel error
-# measured from the pixel of the formation centre (core/ideal_pixel.py, an extension: as
-# printed the law centres the target, which pulls every UAV to about 5 m from it and
-# collapses the ring for N = 12: docs/results.md section 2; scripts/ring_study.py), and
-# the ring-spacing extension from N = 4 on (core/ring_spacing.py) and the velocity
-# relaxation of (10)-(11) (core/velocity.py; both: docs/design.md section 7).
+# sign rule, velocity output, the constants of figure 34 (but alpha 3.0, below) with the
+# text's a = 6 m and camera offset (36); the heading perpendicular to the neighbours'
+# chord and the pixel error measured from the pixel of the formation centre
+# (core/ideal_pixel.py, an extension: as printed the law centres the target, which pulls
+# every UAV to about 5 m from it and collapses the ring for N = 12: docs/results.md
+# section 2; scripts/ring_study.py), and the ring-spacing extension from N = 4 on
+# (core/ring_spacing.py) and the velocity relaxation of (10)-(11) (core/velocity.py;
+# both: docs/design.md section 7).
 # The law as printed: thesis_original.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
