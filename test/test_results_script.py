@@ -41,12 +41,14 @@ def test_no_file_or_no_markers_gives_the_default_notes_and_no_tail(tmp_path):
 
 
 def test_the_repository_results_keep_sections_7_on():
+    # docs/results.md: sections 1-6 are the script's, 7 on the benchmarks' and by hand
     path = Path(__file__).resolve().parents[1] / "docs" / "results.md"
-    text = path.read_text(encoding="utf-8")
-    after = text.partition(END_NOTES)[2]
-    assert keep_tail(path).strip("\n") == after.strip("\n")
-    assert "## 12. Acceptance sweep" in keep_tail(path)
-    assert keep_notes(path).startswith(BEGIN_NOTES) and keep_notes(path).endswith(END_NOTES)
+    tail, notes = keep_tail(path), keep_notes(path)
+    assert tail.lstrip("\n").startswith("## 7. Reliability")
+    assert [int(line.split(".")[0][3:]) for line in tail.splitlines()
+            if line.startswith("## ")] == list(range(7, 13))
+    assert notes.startswith(BEGIN_NOTES) and notes.endswith(END_NOTES)
+    assert "### Notes (hand-written" in notes and "## " not in notes.replace("### ", "")
 
 
 @pytest.mark.parametrize(("value", "text"), [

@@ -137,7 +137,8 @@ def new(msg_type, **fields):
     return _class_maker(msg_type)(fields)
 
 
-# by class: new() skips type_name (~0.5 of ~3 us a Time); _maker's, by name, serves nested types
+# by class, so that new() (every stamp) skips type_name; _maker's cache, by name, serves
+# the nested types of _default
 @functools.cache
 def _class_maker(msg_type) -> Callable[[dict], object]:
     return _maker(type_name(msg_type))
