@@ -15,7 +15,8 @@ is symmetric and needs no priorities. The goal is replaced by its exact Euclidea
 projection onto the intersection of the half-planes (:func:`project_halfplanes`), then
 shifted along the binding boundary to the right (the *right-hand rule*): two UAVs
 sent head-on both turn right and pass; the tie-break needs no communication and is
-deterministic (a peer at exactly the own position: the lower UAV index goes west).
+deterministic (a peer at exactly the own position: the lower UAV index goes west). A
+held (stale) peer is passed on the goal's side instead (:func:`right_hand`).
 
 Receding horizon (as Zhou et al. constrain the MPC trajectory over its horizon, not a
 far goal): only the segment of the setpoint the UAV flies before it can stop
@@ -225,23 +226,33 @@ def _push_away(planes: list[HalfPlane]) -> Vec2:
     return x, y
 
 
-def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float) -> Vec2:
+def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
+               held: tuple[bool, ...] = ()) -> Vec2:
     """The right-hand rule: slide the projected goal ``x`` to the right along its boundary.
 
     The binding half-plane is the one ``g`` violates most (the earliest on a tie); the
     slide is ``shift * |g - x|`` (metres) along ``(a_y, -a_x)``, the boundary's direction
     to the right of a UAV facing that peer; the slid point is projected onto the cell
     again, so it stays inside. Deterministic: the same inputs give the same side.
+
+    ``held[k]`` is True where plane k belongs to a *held* peer (stale: kept clear of at
+    its last position, not yielding). Going right breaks the symmetry of two UAVs that
+    both yield; a held peer does not move, so there is none to break, and the slide goes
+    to the side of ``g`` instead (the shorter way round; right when ``g`` is straight
+    behind it). Always right, a UAV whose goal passes a lost UAV's last position on the
+    left stays pinned against its disc (docs/avoidance.md).
     """
     gx, gy = g
-    worst, w_ax, w_ay = 0.0, 0.0, 0.0
-    for ax, ay, b in planes:
+    worst, w_ax, w_ay, w_held = 0.0, 0.0, 0.0, False
+    for k, (ax, ay, b) in enumerate(planes):
         v = ax * gx + ay * gy - b
         if v > worst:
-            worst, w_ax, w_ay = v, ax, ay
+            worst, w_ax, w_ay, w_held = v, ax, ay, bool(held and held[k])
     step = shift * hypot(gx - x[0], gy - x[1])
     if worst <= 0.0 or step <= 0.0:
         return x
+    if w_held and gx * w_ay - gy * w_ax < 0.0:
+        step = -step  # g lies left of the held peer's boundary: slide left
     moved = (x[0] + step * w_ay, x[1] - step * w_ax)
     return project_halfplanes(moved, planes) or x
 
@@ -290,12 +301,14 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     planes = cell_halfplanes(own, own_uav, predicted)
+    held = tuple(share == 1.0 for _, _, _, share in predicted)
     x_h = horizon_segment(x, p, speed)
     if all(b >= 0.0 for _, _, b in planes):
         # the own position is in the cell, so the projection lies within |x_h| of x_h: a
         # half-plane with b > 2 |x_h| never binds and is left out (the result is the same)
         reach = 2.0 * hypot(x_h[0], x_h[1])
-        planes = [h for h in planes if h[2] <= reach]
+        keep = [k for k, h in enumerate(planes) if h[2] <= reach]
+        planes, held = [planes[k] for k in keep], tuple(held[k] for k in keep)
     if not planes:
         return x, False
     inside = project_halfplanes(x_h, planes)
@@ -304,7 +317,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     elif inside is x_h:
         return x, False  # the part flown within the horizon is in the cell: unchanged
     else:
-        out = right_hand(x, inside, planes, p.avoidanceRightShift)
+        out = right_hand(x, inside, planes, p.avoidanceRightShift, held)
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
 
 
