@@ -175,6 +175,26 @@ def test_a_silent_peer_is_held_until_the_forget_time():
         assert (out, changed) == (pytest.approx(expected[0]), expected[1]), (forget, t)
 
 
+def test_a_held_peer_is_passed_on_the_goal_side_a_live_one_on_the_right():
+    # By hand: Q's margins, avoidanceRightShift 0.2, own speed 4 m/s, so the horizon's
+    # segment is 4 x 0.25 + 4^2 / (2 x 2) = 5 m of the goal x = (6, +-1) or (6, 0).
+    # A peer held since t = 0 (now 5 s: margin min(4 x 5, 1) = 1 m) 5.5 m east:
+    # x . n <= 5.5 - (2 x 1.25 + 1) = 2; a live peer (heard now) 6.5 m east: 6.5 / 2 -
+    # 1.25 = 2. The segment (5 / |x|) x is cut to (2, y_h) and slid by 0.2 |x - (2, y_h)|
+    # along the boundary x = 2: always south (right) for the live peer; for the held one
+    # to the goal's side (south when the goal is straight behind it).
+    q = SimpleNamespace(**{**vars(Q), "avoidanceRightShift": 0.2})
+    held = (PeerState(2, 0.0, (5.5, 0.0), (0.0, 0.0)),)
+    live = (PeerState(2, 5.0, (6.5, 0.0), (0.0, 0.0)),)
+    for goal, side_held in (((6.0, 1.0), 1.0), ((6.0, -1.0), -1.0), ((6.0, 0.0), -1.0)):
+        y_h = goal[1] * 5.0 / math.hypot(*goal)
+        step = 0.2 * math.hypot(goal[0] - 2.0, goal[1] - y_h)
+        out, changed = avoid(goal, (0.0, 0.0), 1, held, 5.0, q, 4.0)
+        assert changed and out == pytest.approx((2.0, y_h + side_held * step)), goal
+        out, changed = avoid(goal, (0.0, 0.0), 1, live, 5.0, q, 4.0)
+        assert changed and out == pytest.approx((2.0, y_h - step)), goal
+
+
 def test_right_hand_stays_in_the_cell():
     planes = [(1.0, 0.0, 1.0), (0.0, -1.0, 0.5)]  # x <= 1 and y >= -0.5
     x = right_hand((5.0, 0.0), (1.0, 0.0), planes, 0.5)

@@ -4,6 +4,7 @@ mixing ring, a silent peer, a killed UAV, and the ros mode against lockstep."""
 import json
 import math
 import os
+from pathlib import Path
 
 import numpy as np
 from ros_probe import STARTUP_LEAD
@@ -20,6 +21,7 @@ from formation_follower.sim.tracker import TrackerLoop
 from formation_follower.sim.uav_model import PointMassUAV
 
 SCENARIOS = config_dir() / "scenarios"
+SWEEPS = Path(__file__).resolve().parents[1] / "config" / "sweeps"  # not installed
 RADIUS = 2.0
 
 
@@ -118,6 +120,30 @@ def test_killed_uav_neighbours_close_the_ring_without_touching(reliability_n6_lo
     # the five left surround the target again (no half-plane through it holds them all),
     # though they must pass uav3's last position, an obstacle for the rest of the run
     assert m["bearing_gap_max"] < 180.0
+
+
+def test_a_ring_slot_passing_a_lost_uavs_last_position_goes_round_it():
+    # The acceptance sweep's mixing N = 7 circle with faults (uav2 killed at 30 s), 45 s:
+    # the target drives over uav2's last position, held as an obstacle (never forgotten),
+    # and uav3's slot passes it on the left. With the right-hand rule for every peer uav3
+    # stayed pinned against the held disc and the ring lost the target: 0.763 (0.950 with
+    # avoidance off); passing a held peer on the goal's side, 0.989 (docs/avoidance.md).
+    sets = ("formation={size: 7, side: 6.0, altitude: 8.7}", "follower.file=mixing.yaml",
+            "duration=45", "target.path={type: circle, center: [-10.0, 0.0], radius: 10.0, "
+            "speed: 0.8}", "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
+            "kill: [{uav: 2, at: 30.0}]}")
+    sc = load_scenario(SWEEPS / "acceptance.yaml", sets)
+    log = LockstepSim(sc).run()
+    m = compute_metrics(log)
+    last = np.flatnonzero(log.alive[:, 1])[-1]
+    ghost = log.positions[last, 1, :2]
+    after = slice(last + 1, None)
+    live = [j for j in range(7) if j != 1]
+    gap = np.linalg.norm(log.positions[after][:, live, :2] - ghost, axis=2)
+    assert gap.min() >= RADIUS  # the held disc was kept clear of ...
+    assert log.avoided[after, 2].any()  # ... and uav3 had to go round it
+    assert m["min_separation"] >= RADIUS and m["radius_entries"] == 0
+    assert m["target_visible_all"] >= 0.95, m
 
 
 def test_ros_mode_equals_lockstep_with_avoidance_active():
