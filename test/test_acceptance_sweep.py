@@ -10,6 +10,7 @@ import math
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 from formation_follower.sim.scenario_yaml import parse_yaml
 from formation_follower.tools.sweep import _Parser
@@ -81,6 +82,24 @@ def test_pair_probe_is_the_seeds_grid_cut_to_three_uavs_with_a_kill():
     specs = expand(SWEEPS / "acceptance.yaml", parse_grid(_args("pair_spacing_probe.args").grid),
                    [0, 1, 2])
     assert len(specs) == 72 and all(s.scenario["faults"]["kill"] for s in specs)
+
+
+@pytest.mark.parametrize("name, sizes, runs", [
+    ("acceptance_kill_seeds.args", list(range(3, 13)), 720),
+    ("acceptance_kill_seeds16.args", [16], 72)])
+def test_kill_grids_are_the_full_grids_runs_with_a_kill(name, sizes, runs):
+    full = dict(parse_grid(_args("acceptance_full.args").grid))
+    a = _args(name)
+    grids = dict(parse_grid(a.grid))
+    assert [parse_yaml(v)["size"] for v in grids["formation"]] == sizes
+    assert grids["formation"] == [v for v in full["formation"]
+                                  if parse_yaml(v)["size"] in sizes]
+    for key in ("follower.file", "target.path", "terrain"):
+        assert grids[key] == full[key]
+    assert grids["faults"] == full["faults"][1:]  # uav2 killed at 30 s
+    assert grids["follower.overrides.collisionAvoidance"] == ["true"]
+    specs = expand(SWEEPS / "acceptance.yaml", parse_grid(a.grid), parse_seeds(a.seeds))
+    assert len(specs) == runs and all(s.scenario["faults"]["kill"] for s in specs)
 
 
 def test_goal_table_counts_the_goals():
