@@ -86,7 +86,8 @@ def test_pair_probe_is_the_seeds_grid_cut_to_three_uavs_with_a_kill():
 
 @pytest.mark.parametrize("name, sizes, runs", [
     ("acceptance_kill_seeds.args", list(range(3, 13)), 720),
-    ("acceptance_kill_seeds16.args", [16], 72)])
+    ("acceptance_kill_seeds16.args", [16], 72),
+    ("acceptance_kill_seeds24.args", [24], 72)])
 def test_kill_grids_are_the_full_grids_runs_with_a_kill(name, sizes, runs):
     full = dict(parse_grid(_args("acceptance_full.args").grid))
     a = _args(name)
