@@ -239,8 +239,8 @@ def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
     its last position, not yielding). Going right breaks the symmetry of two UAVs that
     both yield; a held peer does not move, so there is none to break, and the slide goes
     to the side of ``g`` instead (the shorter way round; right when ``g`` is straight
-    behind it). Always right, a UAV whose goal passes a lost UAV's last position on the
-    left stays pinned against its disc (docs/avoidance.md).
+    behind it). With the slide always to the right, a UAV whose goal passes a lost UAV's
+    last position on the left stayed pinned against its disc (docs/avoidance.md).
     """
     gx, gy = g
     worst, w_ax, w_ay, w_held = 0.0, 0.0, 0.0, False
@@ -301,7 +301,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     planes = cell_halfplanes(own, own_uav, predicted)
-    held = tuple(share == 1.0 for _, _, _, share in predicted)
+    held = tuple(share == 1.0 for _, _, _, share in predicted)  # stale: held, not yielding
     x_h = horizon_segment(x, p, speed)
     if all(b >= 0.0 for _, _, b in planes):
         # the own position is in the cell, so the projection lies within |x_h| of x_h: a
