@@ -54,7 +54,7 @@ def table(header: Sequence[str], rows: Iterable[Sequence[Any]]) -> str:
 
 def num(value: Any) -> float:
     """A metric as a float (None -> NaN)."""
-    return float(value) if isinstance(value, (int, float)) and value is not None else math.nan
+    return float(value) if isinstance(value, (int, float)) else math.nan
 
 
 def ratio_words(a: float, b: float) -> str:

@@ -2,8 +2,8 @@
 hand-written block and the tail of an existing results.md (``results_notes``), and the
 number formatting of its tables (``results_text``).
 
-Expected values by hand; the tail of the repository's own docs/results.md is cut
-independently (``str.partition`` on the end marker).
+Expected values by hand; the repository's own docs/results.md is checked against its
+known layout (sections 7-12 by hand after the script's sections 1-6).
 """
 
 from __future__ import annotations
