@@ -9,21 +9,23 @@ import numpy as np
 import pytest
 
 from formation_follower.core.avoidance import (
+    HeldSides,
     PeerState,
     avoid,
     cell_halfplanes,
     horizon_segment,
     peer_margin,
-    peer_names,
     predict_peer,
     project_halfplanes,
     right_hand,
 )
+from formation_follower.core.formation import peer_names
 from formation_follower.core.peers import PeerBuffer
 
 P = SimpleNamespace(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
                     peerMaxSpeed=4.0, peerMaxAccel=2.0, peerMarginMax=1.0,
-                    avoidanceRightShift=0.0, avoidanceHorizon=0.25, peerForgetTime=0.0)
+                    avoidanceRightShift=0.0, avoidanceHorizon=0.25, peerForgetTime=0.0,
+                    avoidanceHeldShift=0.0, avoidanceSideHold=1.0)
 
 
 def dykstra(g, planes, iters=3000):
@@ -176,23 +178,48 @@ def test_a_silent_peer_is_held_until_the_forget_time():
 
 
 def test_a_held_peer_is_passed_on_the_goal_side_a_live_one_on_the_right():
-    # By hand: Q's margins, avoidanceRightShift 0.2, own speed 4 m/s, so the horizon's
-    # segment is 4 x 0.25 + 4^2 / (2 x 2) = 5 m of the goal x = (6, +-1) or (6, 0).
-    # A peer held since t = 0 (now 5 s: margin min(4 x 5, 1) = 1 m) 5.5 m east:
+    # By hand: Q's margins, avoidanceRightShift 0.2, avoidanceHeldShift 1, own speed 4 m/s,
+    # so the horizon's segment is 4 x 0.25 + 4^2 / (2 x 2) = 5 m of the goal x = (6, +-1)
+    # or (6, 0). A peer held since t = 0 (now 5 s: margin min(4 x 5, 1) = 1 m) 5.5 m east:
     # x . n <= 5.5 - (2 x 1.25 + 1) = 2; a live peer (heard now) 6.5 m east: 6.5 / 2 -
-    # 1.25 = 2. The segment (5 / |x|) x is cut to (2, y_h) and slid by 0.2 |x - (2, y_h)|
-    # along the boundary x = 2: always south (right) for the live peer; for the held one
-    # to the goal's side (south when the goal is straight behind it).
-    q = SimpleNamespace(**{**vars(Q), "avoidanceRightShift": 0.2})
+    # 1.25 = 2. The segment (5 / |x|) x is cut to (2, y_h) and slid along the boundary
+    # x = 2 by the cut |x - (2, y_h)| times 0.2 always south (right) for the live peer,
+    # times 1 for the held one and to the goal's side (south when the goal is straight
+    # behind it).
+    q = SimpleNamespace(**{**vars(Q), "avoidanceRightShift": 0.2, "avoidanceHeldShift": 1.0})
     held = (PeerState(2, 0.0, (5.5, 0.0), (0.0, 0.0)),)
     live = (PeerState(2, 5.0, (6.5, 0.0), (0.0, 0.0)),)
     for goal, side_held in (((6.0, 1.0), 1.0), ((6.0, -1.0), -1.0), ((6.0, 0.0), -1.0)):
         y_h = goal[1] * 5.0 / math.hypot(*goal)
-        step = 0.2 * math.hypot(goal[0] - 2.0, goal[1] - y_h)
+        cut = math.hypot(goal[0] - 2.0, goal[1] - y_h)
         out, changed = avoid(goal, (0.0, 0.0), 1, held, 5.0, q, 4.0)
-        assert changed and out == pytest.approx((2.0, y_h + side_held * step)), goal
+        assert changed and out == pytest.approx((2.0, y_h + side_held * cut)), goal
         out, changed = avoid(goal, (0.0, 0.0), 1, live, 5.0, q, 4.0)
-        assert changed and out == pytest.approx((2.0, y_h - step)), goal
+        assert changed and out == pytest.approx((2.0, y_h - 0.2 * cut)), goal
+
+
+def test_the_side_of_a_held_peer_is_kept_while_it_binds():
+    # The peer of the test above, held 5.5 m east (boundary x = 2), slide 1 x the cut.
+    # The goal swings from north of the line to the peer (pass north, on the left) to
+    # south of it: with HeldSides the north side is kept while the peer bound within
+    # avoidanceSideHold (1 s), and the south one taken once it has not bound for longer;
+    # without it the side follows the goal every tick.
+    q = SimpleNamespace(**{**vars(Q), "avoidanceHeldShift": 1.0, "avoidanceSideHold": 1.0})
+    held = (PeerState(2, 0.0, (5.5, 0.0), (0.0, 0.0)),)
+    sides = HeldSides()
+
+    def north(goal, t, memory):
+        y = avoid(goal, (0.0, 0.0), 1, held, t, q, 4.0, memory)[0][1]
+        y_h = goal[1] * 5.0 / math.hypot(*goal)
+        assert abs(y - y_h) == pytest.approx(math.hypot(goal[0] - 2.0, goal[1] - y_h))
+        return y > y_h
+
+    assert north((6.0, 0.5), 5.0, sides)  # the goal north: the north side, kept
+    for t in (5.04, 5.08, 5.12, 6.0):  # each within 1 s of the last binding tick
+        assert north((6.0, -0.3), t, sides), t
+        assert not north((6.0, -0.3), t, None), t  # no memory: the goal's side, south
+    assert not north((6.0, -0.3), 7.5, sides)  # 1.5 s without binding: south now
+    assert sides.sides == {2: (1, 7.5)}  # +1: right (south), kept from 7.5 s
 
 
 def test_right_hand_stays_in_the_cell():

@@ -20,7 +20,8 @@ P = make_params({})  # the shipped avoidance defaults: radius 2 m, margin 0.25 m
 
 def test_defaults_the_hand_numbers_below_assume():
     assert (P.collisionRadius, P.avoidanceMargin, P.peerTimeout, P.peerMarginMax,
-            P.avoidanceRightShift, P.delayThreshold) == (2.0, 0.25, 0.5, 0.5, 0.2, 0.8)
+            P.avoidanceRightShift, P.avoidanceHeldShift, P.delayThreshold) == (
+                2.0, 0.25, 0.5, 0.5, 0.2, 1.0, 0.8)
 
 
 def test_a_late_state_newer_than_the_held_one_reaches_avoid():
@@ -34,9 +35,10 @@ def test_a_late_state_newer_than_the_held_one_reaches_avoid():
     # held (2 s > peerTimeout): at (4, 0), not predicted; margin capped at 0.5 m; the UAV
     # keeps the whole distance: x . (1, 0) <= 4 - (2 x 1.25 + 0.5) = 1 m
     # the 2 m setpoint east at 4 m/s: its horizon segment is 1 + 16 / 4 = 5 m, the whole
-    # setpoint; projected to (1, 0), then slid right (south) by 0.2 x the 1 m cut off
+    # setpoint; projected to (1, 0), then slid along the boundary by avoidanceHeldShift
+    # (1) x the 1 m cut off, to the right (south: the goal is straight behind the peer)
     out, changed = avoid((2.0, 0.0), (0.0, 0.0), 1, buf.states(10.0), 10.0, P, speed=4.0)
-    assert changed and out == pytest.approx((1.0, -0.2), abs=1e-12)
+    assert changed and out == pytest.approx((1.0, -1.0), abs=1e-12)
     # with the state it held (at 40 m) the setpoint would have been left alone
     old = PeerBuffer({"uav2": 2}, delay_threshold=0.8)
     old.add("uav2", 1.0, 1.0, (40.0, 0.0), (0.0, 0.0))

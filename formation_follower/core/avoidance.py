@@ -43,7 +43,7 @@ Plain floats (this runs every tick of every UAV); no rclpy.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from math import hypot
 from typing import Any
 
@@ -76,6 +76,33 @@ class PeerState:
     stamp: float
     position: Vec2
     velocity: Vec2
+
+
+@dataclass(slots=True)
+class HeldSides:
+    """The side each held peer is being passed on, kept while it binds (hysteresis).
+
+    The side of a held peer (the goal's) is otherwise decided afresh each tick: with the
+    goal almost straight behind the peer's disc, a setpoint that swings by a few degrees
+    flips it from tick to tick and the UAV stays pinned against the disc
+    (docs/avoidance.md). The side chosen when the peer binds is kept until the peer has
+    not bound for ``hold`` seconds (``avoidanceSideHold``).
+
+    Attributes
+    ----------
+    sides : dict of int to (int, float)
+        Peer index -> (side: +1 right, -1 left; the time it last bound, seconds).
+    """
+
+    sides: dict[int, tuple[int, float]] = field(default_factory=dict)
+
+    def keep(self, uav: int, t: float, proposed: int, hold: float) -> int:
+        """The side to pass peer ``uav`` on at time ``t`` (s): the one kept, if the peer
+        bound within the last ``hold`` seconds, else ``proposed`` (+1 right, -1 left)."""
+        kept = self.sides.get(uav)
+        side = kept[0] if kept is not None and 0.0 <= t - kept[1] <= hold else proposed
+        self.sides[uav] = (side, t)
+        return side
 
 
 def peer_margin(age: float, timeout: float, max_speed: float, max_accel: float,
@@ -227,7 +254,8 @@ def _push_away(planes: list[HalfPlane]) -> Vec2:
 
 
 def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
-               held: tuple[bool, ...] = ()) -> Vec2:
+               held: tuple[int | None, ...] = (), *, held_shift: float | None = None,
+               sides: HeldSides | None = None, t: float = 0.0, hold: float = 0.0) -> Vec2:
     """The right-hand rule: slide the projected goal ``x`` to the right along its boundary.
 
     The binding half-plane is the one ``g`` violates most (the earliest on a tie); the
@@ -235,30 +263,39 @@ def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
     to the right of a UAV facing that peer; the slid point is projected onto the cell
     again, so it stays inside. Deterministic: the same inputs give the same side.
 
-    ``held[k]`` is True where plane k belongs to a *held* peer (stale: kept clear of at
-    its last position, not yielding). Going right breaks the symmetry of two UAVs that
-    both yield; a held peer does not move, so there is none to break, and the slide goes
-    to the side of ``g`` instead (the shorter way round; right when ``g`` is straight
-    behind it). With the slide always to the right, a UAV whose goal passes a lost UAV's
-    last position on the left stayed pinned against its disc (docs/avoidance.md).
+    ``held[k]`` is the peer's index where plane k belongs to a *held* peer (stale: kept
+    clear of at its last position, not yielding), None for a live one. Going right breaks
+    the symmetry of two UAVs that both yield; a held peer does not move, so there is none
+    to break, and the slide goes to the side of ``g`` instead (the shorter way round;
+    right when ``g`` is straight behind it), by ``held_shift * |g - x|`` (None: ``shift``):
+    a disc that does not move is gone round at the speed the setpoint asks. With the
+    slide always to the right, a UAV whose goal passes a lost UAV's last position on the
+    left stayed pinned against its disc (docs/avoidance.md). ``sides`` (optional) keeps
+    the side chosen for a held peer until it has not bound for ``hold`` seconds
+    (:class:`HeldSides`, ``t`` the time in seconds), so that a goal swinging about the
+    line to the peer does not flip it every tick.
     """
     gx, gy = g
-    worst, w_ax, w_ay, w_held = 0.0, 0.0, 0.0, False
+    worst, w_ax, w_ay, w_held = 0.0, 0.0, 0.0, None
     for k, (ax, ay, b) in enumerate(planes):
         v = ax * gx + ay * gy - b
         if v > worst:
-            worst, w_ax, w_ay, w_held = v, ax, ay, bool(held and held[k])
+            worst, w_ax, w_ay, w_held = v, ax, ay, held[k] if held else None
+    if w_held is not None and held_shift is not None:
+        shift = held_shift
     step = shift * hypot(gx - x[0], gy - x[1])
     if worst <= 0.0 or step <= 0.0:
         return x
-    if w_held and gx * w_ay - gy * w_ax < 0.0:
-        step = -step  # g lies left of the held peer's boundary: slide left
+    if w_held is not None:
+        side = -1 if gx * w_ay - gy * w_ax < 0.0 else 1  # g left of the boundary: left
+        step *= side if sides is None else sides.keep(w_held, t, side, hold)
     moved = (x[0] + step * w_ay, x[1] - step * w_ax)
     return project_halfplanes(moved, planes) or x
 
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
-          p: Any, speed: float | None = None) -> tuple[Vec2, bool]:
+          p: Any, speed: float | None = None, sides: HeldSides | None = None,
+          ) -> tuple[Vec2, bool]:
     """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
     Voronoi cell.
 
@@ -278,9 +315,12 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         Anything with the attributes ``collisionRadius``, ``avoidanceMargin``,
         ``peerTimeout``, ``peerMaxSpeed``, ``peerMaxAccel``, ``peerMarginMax``,
         ``peerForgetTime``,
-        ``avoidanceHorizon`` and ``avoidanceRightShift`` (``FollowerParams``).
+        ``avoidanceHorizon``, ``avoidanceRightShift``, ``avoidanceHeldShift`` and
+        ``avoidanceSideHold`` (``FollowerParams``).
     speed : float, optional
         Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
+    sides : HeldSides, optional
+        The side each held peer is passed on, kept between ticks (:func:`right_hand`).
 
     Returns
     -------
@@ -301,7 +341,8 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     planes = cell_halfplanes(own, own_uav, predicted)
-    held = tuple(share == 1.0 for _, _, _, share in predicted)  # stale: held, not yielding
+    held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
+                 for uav, _, _, share in predicted)
     x_h = horizon_segment(x, p, speed)
     if all(b >= 0.0 for _, _, b in planes):
         # the own position is in the cell, so the projection lies within |x_h| of x_h: a
@@ -317,7 +358,9 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     elif inside is x_h:
         return x, False  # the part flown within the horizon is in the cell: unchanged
     else:
-        out = right_hand(x, inside, planes, p.avoidanceRightShift, held)
+        out = right_hand(x, inside, planes, p.avoidanceRightShift, held,
+                         held_shift=p.avoidanceHeldShift, sides=sides, t=t,
+                         hold=p.avoidanceSideHold)
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
 
 
@@ -343,32 +386,3 @@ def horizon_segment(x: Vec2, p: Any, speed: float | None = None) -> Vec2:
     k = reach / length
     return x[0] * k, x[1] * k
 
-
-def peer_names(avoidance_peers: str, own_uav: int, size: int) -> tuple[str, ...]:
-    """The names of the UAVs to avoid, from the parameter ``avoidancePeers``.
-
-    Parameters
-    ----------
-    avoidance_peers : str
-        Comma-separated names (``uav2``) or indices (``2``); empty: every UAV of the
-        formation (``uav1`` .. ``uav<size>``).
-    own_uav, size : int
-        Own index (never its own peer) and N, formationSize.
-
-    Raises
-    ------
-    ValueError
-        An entry that is neither ``uav<i>`` nor ``<i>``; one line naming it.
-    """
-    if not avoidance_peers.strip():
-        return tuple(f"uav{i}" for i in range(1, size + 1) if i != own_uav)
-    out = []
-    for part in (s.strip() for s in avoidance_peers.split(",")):
-        if not part:
-            continue
-        digits = part.removeprefix("uav")
-        if not digits.isdigit():
-            raise ValueError(f"avoidancePeers entry {part!r}: not uav<i> or <i>")
-        if int(digits) != own_uav:
-            out.append(f"uav{int(digits)}")
-    return tuple(dict.fromkeys(out))

@@ -247,7 +247,7 @@ class FollowerCore:
             return x, False
         speed = None if inp.velocity is None else hypot(inp.velocity[0], inp.velocity[1])
         return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t, p,
-                     speed)
+                     speed, self.state.held_sides)
 
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .avoidance import PeerState
+from .avoidance import HeldSides, PeerState
 from .kalman import ConstantVelocityKF
 from .shape_verification import ShapeHysteresis
 from .shaping import ExponentialFilter
@@ -125,6 +125,7 @@ class FollowerState:
     v_prev: Vec2 = (0.0, 0.0)
     last_t: float | None = None
     neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)
+    held_sides: HeldSides = field(default_factory=HeldSides)  # issue 16, core/avoidance.py
     ticks: int = 0
 
     @property

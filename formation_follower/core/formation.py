@@ -13,7 +13,8 @@ right neighbour i+1 (cyclic). Functions taking indices use 0-based indices.
 
 These functions run on the 25 Hz control path: plain floats and tuples, no numpy.
 
-Layout: this module holds the polygon (2.1.1) and ring (2.1.2) geometry; the
+Layout: this module holds the polygon (2.1.1) and ring (2.1.2) geometry and the UAVs'
+names (the ring neighbours, the peers to avoid); the
 intersection rule (15)/(24) and its fall-backs are in ``core.intersection``, the shape
 verification (16)-(19), (29)-(30), (34) and its hysteresis in ``core.shape_verification``,
 the yaw rules (20)-(22) and the heading change in ``core.yaw_rules``.
@@ -27,7 +28,8 @@ from collections.abc import Sequence
 from .checks import point, positive
 from .geometry import Pose2, wrap_angle
 
-__all__ = ["circumradius", "polygon_side", "regular_polygon", "ring_names", "ring_neighbours"]
+__all__ = ["circumradius", "peer_names", "polygon_side", "regular_polygon", "ring_names",
+           "ring_neighbours"]
 
 
 # ----------------------------------------------------------------------------- checks
@@ -189,3 +191,33 @@ def ring_names(index: int, size: int, reach: int = 2) -> tuple[tuple[str, ...], 
     left = tuple(f"uav{(index - 2 - k) % size + 1}" for k in range(reach))
     right = tuple(f"uav{(index + k) % size + 1}" for k in range(reach))
     return left, right
+
+
+def peer_names(avoidance_peers: str, own_uav: int, size: int) -> tuple[str, ...]:
+    """The names of the UAVs to avoid, from the parameter ``avoidancePeers``.
+
+    Parameters
+    ----------
+    avoidance_peers : str
+        Comma-separated names (``uav2``) or indices (``2``); empty: every UAV of the
+        formation (``uav1`` .. ``uav<size>``).
+    own_uav, size : int
+        Own index (never its own peer) and N, formationSize.
+
+    Raises
+    ------
+    ValueError
+        An entry that is neither ``uav<i>`` nor ``<i>``; one line naming it.
+    """
+    if not avoidance_peers.strip():
+        return tuple(f"uav{i}" for i in range(1, size + 1) if i != own_uav)
+    out = []
+    for part in (s.strip() for s in avoidance_peers.split(",")):
+        if not part:
+            continue
+        digits = part.removeprefix("uav")
+        if not digits.isdigit():
+            raise ValueError(f"avoidancePeers entry {part!r}: not uav<i> or <i>")
+        if int(digits) != own_uav:
+            out.append(f"uav{int(digits)}")
+    return tuple(dict.fromkeys(out))

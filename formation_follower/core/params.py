@@ -11,7 +11,7 @@ from collections.abc import Mapping
 from dataclasses import make_dataclass
 from typing import Any
 
-from .avoidance import peer_names
+from .formation import peer_names
 from .param_specs import LAW_KEYS, PARAM_SPECS, SPEC_BY_NAME, ParameterError
 
 

@@ -33,9 +33,8 @@ from sensor_msgs.msg import CameraInfo, Range
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..core.avoidance import peer_names
 from ..core.follower import FollowerCore
-from ..core.formation import ring_names
+from ..core.formation import peer_names, ring_names
 from ..core.inputs import InputBuffer
 from ..core.param_specs import RUNTIME_KEYS, ParameterError
 from ..core.params import make_params

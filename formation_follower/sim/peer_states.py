@@ -14,7 +14,8 @@ from __future__ import annotations
 import random
 from typing import Any
 
-from ..core.avoidance import PeerState, peer_names
+from ..core.avoidance import PeerState
+from ..core.formation import peer_names
 from ..core.peers import PEER_SEED_OFFSET, PeerBuffer
 from .scenario import Scenario
 

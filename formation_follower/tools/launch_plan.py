@@ -16,7 +16,7 @@ from pathlib import Path
 
 import yaml
 
-from ..core.avoidance import peer_names
+from ..core.formation import peer_names
 from ..sim.world import World, node_parameters, target_parameters
 
 
