@@ -198,12 +198,12 @@ def test_a_held_peer_is_passed_on_the_goal_side_a_live_one_on_the_right():
         assert changed and out == pytest.approx((2.0, y_h - 0.2 * cut)), goal
 
 
-def test_the_side_of_a_held_peer_is_kept_while_it_binds():
+def test_the_side_of_a_held_peer_is_kept_for_the_dwell_time():
     # The peer of the test above, held 5.5 m east (boundary x = 2), slide 1 x the cut.
     # The goal swings from north of the line to the peer (pass north, on the left) to
-    # south of it: with HeldSides the north side is kept while the peer bound within
-    # avoidanceSideHold (1 s), and the south one taken once it has not bound for longer;
-    # without it the side follows the goal every tick.
+    # south of it: with HeldSides the north side chosen at 5 s is kept for
+    # avoidanceSideHold (1 s), then the side is chosen afresh (south); without it the
+    # side follows the goal every tick.
     q = SimpleNamespace(**{**vars(Q), "avoidanceHeldShift": 1.0, "avoidanceSideHold": 1.0})
     held = (PeerState(2, 0.0, (5.5, 0.0), (0.0, 0.0)),)
     sides = HeldSides()
@@ -214,12 +214,13 @@ def test_the_side_of_a_held_peer_is_kept_while_it_binds():
         assert abs(y - y_h) == pytest.approx(math.hypot(goal[0] - 2.0, goal[1] - y_h))
         return y > y_h
 
-    assert north((6.0, 0.5), 5.0, sides)  # the goal north: the north side, kept
-    for t in (5.04, 5.08, 5.12, 6.0):  # each within 1 s of the last binding tick
+    assert north((6.0, 0.5), 5.0, sides)  # the goal north: the north side, chosen at 5 s
+    for t in (5.04, 5.08, 5.12, 6.0):  # within 1 s of the choice: kept
         assert north((6.0, -0.3), t, sides), t
         assert not north((6.0, -0.3), t, None), t  # no memory: the goal's side, south
-    assert not north((6.0, -0.3), 7.5, sides)  # 1.5 s without binding: south now
-    assert sides.sides == {2: (1, 7.5)}  # +1: right (south), kept from 7.5 s
+    assert not north((6.0, -0.3), 6.04, sides)  # 1.04 s after the choice: south now
+    assert sides.sides == {2: (1, 6.04)}  # +1: right (south), chosen at 6.04 s
+    assert north((6.0, 0.5), 6.5, sides) is False  # and kept for the next second
 
 
 def test_right_hand_stays_in_the_cell():

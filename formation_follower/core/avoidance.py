@@ -80,29 +80,31 @@ class PeerState:
 
 @dataclass(slots=True)
 class HeldSides:
-    """The side each held peer is being passed on, kept while it binds (hysteresis).
+    """The side each held peer is passed on, kept for a while once chosen (a dwell time).
 
     The side of a held peer (the goal's) is otherwise decided afresh each tick: with the
     goal almost straight behind the peer's disc, a setpoint that swings by a few degrees
     flips it from tick to tick and the UAV stays pinned against the disc
-    (docs/avoidance.md). The side chosen when the peer binds is kept until the peer has
-    not bound for ``hold`` seconds (``avoidanceSideHold``).
+    (docs/avoidance.md). A side, once chosen, is kept for ``hold`` seconds
+    (``avoidanceSideHold``) and then chosen afresh: long enough to get round the disc,
+    short enough not to go on round it once the goal has moved to the other side.
 
     Attributes
     ----------
     sides : dict of int to (int, float)
-        Peer index -> (side: +1 right, -1 left; the time it last bound, seconds).
+        Peer index -> (side: +1 right, -1 left; the time it was chosen, seconds).
     """
 
     sides: dict[int, tuple[int, float]] = field(default_factory=dict)
 
     def keep(self, uav: int, t: float, proposed: int, hold: float) -> int:
-        """The side to pass peer ``uav`` on at time ``t`` (s): the one kept, if the peer
-        bound within the last ``hold`` seconds, else ``proposed`` (+1 right, -1 left)."""
+        """The side to pass peer ``uav`` on at time ``t`` (s): the one chosen within the
+        last ``hold`` seconds, else ``proposed`` (+1 right, -1 left), chosen now."""
         kept = self.sides.get(uav)
-        side = kept[0] if kept is not None and 0.0 <= t - kept[1] <= hold else proposed
-        self.sides[uav] = (side, t)
-        return side
+        if kept is not None and 0.0 <= t - kept[1] <= hold:
+            return kept[0]
+        self.sides[uav] = (proposed, t)
+        return proposed
 
 
 def peer_margin(age: float, timeout: float, max_speed: float, max_accel: float,
@@ -271,9 +273,9 @@ def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
     a disc that does not move is gone round at the speed the setpoint asks. With the
     slide always to the right, a UAV whose goal passes a lost UAV's last position on the
     left stayed pinned against its disc (docs/avoidance.md). ``sides`` (optional) keeps
-    the side chosen for a held peer until it has not bound for ``hold`` seconds
-    (:class:`HeldSides`, ``t`` the time in seconds), so that a goal swinging about the
-    line to the peer does not flip it every tick.
+    the side chosen for a held peer for ``hold`` seconds (:class:`HeldSides`, ``t`` the
+    time in seconds), so that a goal swinging about the line to the peer does not flip
+    it every tick.
     """
     gx, gy = g
     worst, w_ax, w_ay, w_held = 0.0, 0.0, 0.0, None

@@ -254,8 +254,8 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "held where it was last heard, to the goal's side: 1 = the whole cut (a disc that "
        "does not move is gone round at the commanded speed)", min=0.0, max=10.0,
        runtime=True),
-    _S("avoidanceSideHold", float, 1.0, "s", "the side a held peer is passed on is kept "
-       "until the peer has not bound for this long (0 = chosen afresh each tick)",
+    _S("avoidanceSideHold", float, 1.0, "s", "the side a held peer is passed on, once "
+       "chosen, is kept for this long, then chosen afresh (0 = each tick)",
        min=0.0, max=100.0, runtime=True),
     # --- geofence ---
     _S("geofenceMinX", float, -1.0e4, "m", "geofence box, world frame: minimum x"),
