@@ -128,7 +128,7 @@ def test_a_ring_slot_passing_a_lost_uavs_last_position_goes_round_it():
     # and uav3's slot passes it on the left. With the right-hand rule for every peer uav3
     # stayed pinned against the held disc and the ring lost the target: 0.763 (0.950 with
     # avoidance off); passing a held peer on the goal's side, 0.989; gone round at the
-    # commanded speed on a side kept for 1 s, 0.954 (docs/avoidance.md).
+    # commanded speed on a side kept for 1 s (the defaults since), 0.954 (docs/avoidance.md).
     sets = ("formation={size: 7, side: 6.0, altitude: 8.7}", "follower.file=mixing.yaml",
             "duration=45", "target.path={type: circle, center: [-10.0, 0.0], radius: 10.0, "
             "speed: 0.8}", "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
@@ -151,17 +151,23 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
     # The acceptance sweep's exact N = 5 figure-8 with faults (uav2 killed at 30 s, flat,
     # seed 0): the target leaves uav2's last position behind and uav4's slot lies beyond
     # the held disc, almost straight behind it. With the side of the disc chosen afresh
-    # each tick and a slide of 0.2 x the cut, uav4 stayed against the disc for 10 s, the
-    # ring stretched and put uav5 over the target, and no camera saw it for 43 ticks
-    # (target_visible_any 0.971, _all 0.769); gone round at the commanded speed on a side
-    # kept for 1 s: 1.0 and 0.993 (docs/avoidance.md; either change alone 0.82, 0.99).
+    # each tick and a slide of 0.2 x the cut (the defaults before) uav4 stays against the
+    # disc for 10 s, the ring stretches and puts uav5 over the target, and no camera sees
+    # it for 43 ticks (target_visible_any 0.971, _all 0.769); gone round at the commanded
+    # speed on a side kept for 1 s (the defaults): 1.0 and 0.993 (docs/avoidance.md;
+    # either half alone 0.82 and 0.99).
     sets = ("formation={size: 5, side: 6.0, altitude: 7.17}", "follower.file=exact.yaml",
             "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8}",
             "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}", "seed=0")
-    sc = load_scenario(SWEEPS / "acceptance.yaml", sets)
-    log = LockstepSim(sc).run()
-    m = compute_metrics(log)
+    before = ("follower.overrides.avoidanceHeldShift=0.2",
+              "follower.overrides.avoidanceSideHold=0.0")
+    runs = {}
+    for name, extra in (("before", before), ("default", ())):
+        log = LockstepSim(load_scenario(SWEEPS / "acceptance.yaml", sets + extra)).run()
+        runs[name] = log, compute_metrics(log)
+    assert runs["before"][1]["target_visible_any"] < 0.99  # the miss the defaults remove
+    log, m = runs["default"]
     last = np.flatnonzero(log.alive[:, 1])[-1]
     ghost = log.positions[last, 1, :2]
     gap = np.linalg.norm(log.positions[last + 1:][:, [0, 2, 3, 4], :2] - ghost, axis=2)

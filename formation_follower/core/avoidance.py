@@ -16,7 +16,8 @@ projection onto the intersection of the half-planes (:func:`project_halfplanes`)
 shifted along the binding boundary to the right (the *right-hand rule*): two UAVs
 sent head-on both turn right and pass; the tie-break needs no communication and is
 deterministic (a peer at exactly the own position: the lower UAV index goes west). A
-held (stale) peer is passed on the goal's side instead (:func:`right_hand`).
+held (stale) peer is gone round on the goal's side instead, at the speed the setpoint
+asks, the side kept for a dwell time (:func:`right_hand`, :class:`HeldSides`).
 
 Receding horizon (as Zhou et al. constrain the MPC trajectory over its horizon, not a
 far goal): only the segment of the setpoint the UAV flies before it can stop
