@@ -297,8 +297,8 @@ def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
 
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
-          p: Any, speed: float | None = None, sides: HeldSides | None = None,
-          ) -> tuple[Vec2, bool]:
+          p: Any, speed: float | None = None,
+          sides: HeldSides | None = None) -> tuple[Vec2, bool]:
     """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
     Voronoi cell.
 

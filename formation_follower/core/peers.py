@@ -106,4 +106,3 @@ class PeerBuffer:
             while queue and queue[0][0] <= now + 1e-12:
                 self.latest[name] = queue.popleft()[1]
         return tuple(sorted(self.latest.values(), key=lambda s: s.uav))
-
