@@ -162,12 +162,11 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
             "kill: [{uav: 2, at: 30.0}]}", "seed=0")
     before = ("follower.overrides.avoidanceHeldShift=0.2",
               "follower.overrides.avoidanceSideHold=0.0")
-    runs = {}
-    for name, extra in (("before", before), ("default", ())):
-        log = LockstepSim(load_scenario(SWEEPS / "acceptance.yaml", sets + extra)).run()
-        runs[name] = log, compute_metrics(log)
-    assert runs["before"][1]["target_visible_any"] < 0.99  # the miss the defaults remove
-    log, m = runs["default"]
+    old = compute_metrics(LockstepSim(load_scenario(SWEEPS / "acceptance.yaml",
+                                                    sets + before)).run())
+    assert old["target_visible_any"] < 0.99  # the miss the defaults remove
+    log = LockstepSim(load_scenario(SWEEPS / "acceptance.yaml", sets)).run()
+    m = compute_metrics(log)
     last = np.flatnonzero(log.alive[:, 1])[-1]
     ghost = log.positions[last, 1, :2]
     gap = np.linalg.norm(log.positions[last + 1:][:, [0, 2, 3, 4], :2] - ghost, axis=2)
