@@ -27,6 +27,9 @@
     intersectionRule: naive
     idealTarget: formation_centre  # printed: optical_axis
     yawRule: formation_centre  # printed: neighbours_midpoint
+    # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
+    # estimate (core/yaw_rules.py yaw_within_band; docs/design.md section 7)
+    yawTargetBand: 0.6981
     # EXTENSION (not in the thesis; 0 = as printed): a triangle heads towards the target
     # instead: its inradius is 1.7 m, so a lagging triangle lets the target out across an
     # edge behind two cameras that face the formation centre (docs/design.md section 7)

@@ -30,6 +30,9 @@
     intersectionRule: naive
     pixelTarget: formation_centre  # printed: principal_point (an extension)
     yawRule: formation_centre  # printed: neighbours_midpoint
+    # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
+    # estimate (core/yaw_rules.py yaw_within_band; docs/design.md section 7)
+    yawTargetBand: 0.6981
     useTargetKalman: false
     useNeighboursKalman: false
     usePositionPrediction: false

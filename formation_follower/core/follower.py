@@ -58,7 +58,13 @@ from .velocity import (
     limit_speed,
     relaxed_velocity,
 )
-from .yaw_rules import heading_change, yaw_formation_centre, yaw_neighbours_midpoint, yaw_to_point
+from .yaw_rules import (
+    heading_change,
+    yaw_formation_centre,
+    yaw_neighbours_midpoint,
+    yaw_to_point,
+    yaw_within_band,
+)
 
 
 def default_camera(params: FollowerParams,
@@ -327,19 +333,23 @@ class FollowerCore:
         While neither this UAV nor its neighbours see the target (``lost``), it turns
         towards the last target estimate it had; with fewer than two neighbours it always
         does, and so does a formation of at most ``targetYawMaxSize`` UAVs
-        (``formationSize``; extension, docs/design.md section 7).
+        (``formationSize``; extension, docs/design.md section 7). With ``yawTargetBand``
+        the rule's heading stays within that angle of the target estimate (extension).
         """
         p, s = self.params, self.state
         psi = None
         tgt = s.target.last
+        bearing = None if tgt is None else yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
         by_rule = p.formationSize > p.targetYawMaxSize and not (lost and tgt is not None)
         if c_l is not None and c_r is not None and by_rule:
             if p.yawRule == "neighbours_midpoint":
                 psi = yaw_neighbours_midpoint(c_l, c_r)  # (20)-(22)
             elif p.yawRule == "formation_centre":
                 psi = yaw_formation_centre(c_l, c_r)
-        if psi is None and tgt is not None:
-            psi = yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
+            if psi is not None and bearing is not None and p.yawTargetBand > 0.0:
+                psi = yaw_within_band(psi, bearing, p.yawTargetBand)  # extension
+        if psi is None:
+            psi = bearing
         if psi is None:
             return 0.0
         dpsi = heading_change(psi, omega, p.yawDifferenceConstant)

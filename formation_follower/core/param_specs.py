@@ -167,6 +167,10 @@ PARAM_SPECS: tuple[ParamSpec, ...] = (
        "formation of at most this many UAVs (formationSize) heads towards its target "
        "estimate whatever yawRule; 0 = never (a UAV with one neighbour always does)",
        min=0, max=1000, runtime=True),
+    _S("yawTargetBand", float, 0.0, "rad", "extension, not in the thesis (core/yaw_rules.py "
+       "yaw_within_band): the heading of yawRule neighbours_midpoint or formation_centre is "
+       "kept within this angle of the bearing to the target estimate; 0 = off (as printed)",
+       min=0.0, max=math.pi, runtime=True),
     # --- original algorithm constants ---
     _S("rate", float, 25.0, "Hz", "processing rate of the control loop", min=0.0,
        min_open=True, max=1000.0),

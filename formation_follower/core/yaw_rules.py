@@ -26,6 +26,7 @@ __all__ = [
     "yaw_formation_centre",
     "yaw_neighbours_midpoint",
     "yaw_to_point",
+    "yaw_within_band",
 ]
 
 
@@ -114,6 +115,32 @@ def yaw_to_point(rel_p: Sequence[float] | None) -> float | None:
     if px == 0.0 and py == 0.0:
         return None
     return math.atan2(py, px)
+
+
+def yaw_within_band(psi: float, bearing: float, band: float) -> float:
+    """A heading kept within ``band`` of the bearing to the target (an extension).
+
+    Not in the thesis (docs/design.md section 7): a ring rule faces the formation centre,
+    which a lopsided ring (a UAV lost, another across the target) turns away from the
+    target until it leaves the side of every image. Clamped, the heading is the rule's
+    while the two agree to within ``band``, and the nearer edge of the band otherwise.
+
+    Parameters
+    ----------
+    psi : float
+        The rule's heading, radians (any frame).
+    bearing : float
+        The heading towards the target estimate, radians, same frame.
+    band : float
+        The largest angle allowed between the two, radians, in [0, pi].
+
+    Returns
+    -------
+    float
+        ``bearing + clip(wrap(psi - bearing), -band, band)``, radians.
+    """
+    d = wrap_angle(psi - bearing)
+    return bearing + max(-band, min(band, d))
 
 
 def heading_change(psi_desired: float, omega: float, gamma: float) -> float:
