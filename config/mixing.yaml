@@ -3,7 +3,7 @@
 # towards the target estimate, the ideal target the formation centre and the ring-spacing
 # extension (core/ring_spacing.py), and the agreed velocity bounded (maxVelocity 4 m/s:
 # with 100 it winds up to tens of m/s, and x_c = v dt of (23) then makes the intersection
-# rule (24) pick the point on the target's side; docs/results.md section 12). As
+# rule (24) pick the point on the target's side; docs/acceptance.md). As
 # printed the ring folds and collides for N >= 5 (docs/results.md sections 2-3;
 # scripts/ring_study.py). The law as printed: thesis_mixing.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file

@@ -1,4 +1,4 @@
-# The acceptance sweep of issue 16 (docs/results.md section 12): the base scenario that
+# The acceptance sweep of issue 16 (docs/acceptance.md): the base scenario that
 # config/sweeps/acceptance_full.args and acceptance_subset.args vary. It is
 # config/scenarios/default.yaml (the thesis test run: N = 3, a = 6 m, 7 m above flat
 # ground, target 3 m high, 60 s, the shipped mixing law) with no noise and no faults;
