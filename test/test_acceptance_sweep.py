@@ -11,13 +11,13 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from follower_fixtures import SWEEPS
 
 from formation_follower.sim.scenario_yaml import parse_yaml
 from formation_follower.tools.sweep import _Parser
 from formation_follower.tools.sweep_grid import expand, parse_grid, parse_seeds
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEPS = ROOT / "config" / "sweeps"
 _spec = importlib.util.spec_from_file_location("acceptance_report",
                                                ROOT / "scripts" / "acceptance_report.py")
 report = importlib.util.module_from_spec(_spec)

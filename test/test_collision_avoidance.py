@@ -4,9 +4,9 @@ mixing ring, a silent peer, a killed UAV, and the ros mode against lockstep."""
 import json
 import math
 import os
-from pathlib import Path
 
 import numpy as np
+from follower_fixtures import SWEEPS
 from ros_probe import STARTUP_LEAD
 
 from formation_follower.core.avoidance import PeerState, avoid
@@ -21,7 +21,6 @@ from formation_follower.sim.tracker import TrackerLoop
 from formation_follower.sim.uav_model import PointMassUAV
 
 SCENARIOS = config_dir() / "scenarios"
-SWEEPS = Path(__file__).resolve().parents[1] / "config" / "sweeps"  # not installed
 RADIUS = 2.0
 
 

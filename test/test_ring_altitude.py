@@ -8,6 +8,7 @@ import math
 from pathlib import Path
 
 import pytest
+from follower_fixtures import SWEEPS
 
 from formation_follower.core.camera_intrinsics import CameraIntrinsics
 from formation_follower.core.follower import default_camera
@@ -20,7 +21,6 @@ from formation_follower.tools.sweep import _Parser
 from formation_follower.tools.sweep_grid import parse_grid
 
 ROOT = Path(__file__).resolve().parents[1]
-SWEEPS = ROOT / "config" / "sweeps"
 TARGET_HEIGHT = 3.0  # config/sweeps/acceptance.yaml
 
 

@@ -19,12 +19,11 @@ from __future__ import annotations
 import math
 
 import pytest
-from follower_fixtures import H_TGT, ideal_neighbours, inputs, pixel_of
+from follower_fixtures import CONFIG, H_TGT, SWEEPS, ideal_neighbours, inputs, pixel_of
 
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.params_file import load_params_file
 from formation_follower.core.yaw_rules import yaw_within_band
-from formation_follower.paths import config_dir
 from formation_follower.sim.lockstep import LockstepSim
 from formation_follower.sim.metrics import compute_metrics
 from formation_follower.sim.scenario import load_scenario
@@ -46,7 +45,7 @@ def test_the_heading_is_clamped_to_the_band_round_the_bearing(psi, bearing, band
 
 
 def _turn(band: float, rule: str = "formation_centre") -> float:
-    p = load_params_file(config_dir() / "thesis_exact.yaml", overrides={
+    p = load_params_file(CONFIG / "thesis_exact.yaml", overrides={
         "yawRule": rule, "yawTargetBand": band, "yawDifferenceConstant": GAMMA})
     core = FollowerCore(p)
     core.uav = 1
@@ -76,7 +75,7 @@ def test_the_lopsided_ring_of_four_keeps_the_target_in_a_camera():
             "terrain={type: plane, slope: [0.05, 0.0]}",
             "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}", "seed=2")
-    sweep = config_dir() / "sweeps" / "acceptance.yaml"
+    sweep = SWEEPS / "acceptance.yaml"
     off = compute_metrics(LockstepSim(load_scenario(
         sweep, sets + ("follower.overrides.yawTargetBand=0.0",))).run())
     on = compute_metrics(LockstepSim(load_scenario(sweep, sets)).run())
