@@ -26,10 +26,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from formation_follower.core.avoidance import PeerState  # noqa: E402
+from formation_follower.core.avoidance.voronoi import PeerState  # noqa: E402
 from formation_follower.core.follower import FollowerCore  # noqa: E402
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput  # noqa: E402
-from formation_follower.core.params_file import load_params_file  # noqa: E402
+from formation_follower.core.params.files import load_params_file  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -84,9 +84,9 @@ def time_steps(n: int, steps: int, avoidance: bool, crowded: bool) -> tuple[floa
 
 def lockstep_wall(n: int, duration: float, avoidance: bool) -> tuple[float, float, dict]:
     """(wall s, CPU s of this process, metrics) of one lockstep run."""
-    from formation_follower.sim.lockstep import LockstepSim
-    from formation_follower.sim.metrics import compute_metrics
-    from formation_follower.sim.scenario import load_scenario
+    from formation_follower.runners.lockstep import LockstepSim
+    from formation_follower.sim.analysis.metrics import compute_metrics
+    from formation_follower.sim.scenario.load import load_scenario
 
     sc = load_scenario(ROOT / "config" / "scenarios" / "default.yaml", (
         f"formation.size={n}", f"duration={duration}",

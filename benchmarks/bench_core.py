@@ -32,8 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
-from formation_follower.core.camera import CameraModel  # noqa: E402
-from formation_follower.core.camera_intrinsics import CameraIntrinsics  # noqa: E402
+from formation_follower.core.camera.intrinsics import CameraIntrinsics  # noqa: E402
+from formation_follower.core.camera.model import CameraModel  # noqa: E402
 from formation_follower.core.follower import FollowerCore  # noqa: E402
 
 try:  # today's tree; the old tree (run back to back) had them in core.follower
@@ -44,11 +44,11 @@ from formation_follower.core.geometry import quat_from_euler, quat_to_matrix  # 
 from formation_follower.core.inputs import InputBuffer  # noqa: E402
 
 try:  # the module of today's tree; the old tree (run back to back) had it in core.params
-    from formation_follower.core.params_file import load_params_file  # noqa: E402
+    from formation_follower.core.params.files import load_params_file  # noqa: E402
 except ImportError:
-    from formation_follower.core.params import load_params_file  # noqa: E402
-from formation_follower.sim.camera_sim import CameraSimConfig, CameraSimulator  # noqa: E402
-from formation_follower.sim.terrain import FlatTerrain  # noqa: E402
+    from formation_follower.core.params.follower_params import load_params_file  # noqa: E402
+from formation_follower.sim.world.camera_sim import CameraSimConfig, CameraSimulator  # noqa: E402
+from formation_follower.sim.world.terrain import FlatTerrain  # noqa: E402
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 LAWS = ("original", "exact", "mixing")

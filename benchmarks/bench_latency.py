@@ -59,13 +59,13 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from sensor_msgs.msg import CameraInfo  # noqa: E402
 
-from formation_follower.core.camera_intrinsics import CameraIntrinsics  # noqa: E402
+from formation_follower.core.camera.intrinsics import CameraIntrinsics  # noqa: E402
 from formation_follower.nodes.camera_simulator_node import camera_info_msg  # noqa: E402
 from formation_follower.nodes.common import DEFAULT_QOS, FFNode  # noqa: E402
 from formation_follower.nodes.follower_node import FollowerNode  # noqa: E402
 from formation_follower.nodes.messages import fill_odometry, new  # noqa: E402
-from formation_follower.sim.scenario import load_scenario  # noqa: E402
-from formation_follower.sim.world import build_world, node_parameters  # noqa: E402
+from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
+from formation_follower.sim.scenario.world import build_world, node_parameters  # noqa: E402
 
 SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"
 DETECTION_RATE = 23.7

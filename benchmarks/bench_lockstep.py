@@ -42,8 +42,8 @@ ROOT = Path(__file__).resolve().parents[1]
 #: an older commit, for before/after numbers); the scenario stays ROOT's.
 sys.path.insert(0, os.environ.get("FF_PACKAGE_ROOT") or str(ROOT))
 
-from formation_follower.sim.lockstep import LockstepSim  # noqa: E402
-from formation_follower.sim.scenario import load_scenario  # noqa: E402
+from formation_follower.runners.lockstep import LockstepSim  # noqa: E402
+from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
 
 SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
 CENTRE = ("follower.overrides.yawRule=formation_centre",
@@ -85,7 +85,7 @@ def run_case(n: int, duration: float, settings: str, repeat: int,
 
 
 def _min_separation(log) -> float:
-    from formation_follower.sim.metrics import compute_metrics
+    from formation_follower.sim.analysis.metrics import compute_metrics
 
     return compute_metrics(log)["min_separation"]
 
@@ -107,21 +107,22 @@ def table(rows: list[dict]) -> str:
 
 #: (label, class path, method): the parts of a lockstep run timed by ``--breakdown``
 PARTS = (
-    ("trackers (TrackerBatch.tick, 100 Hz)", "formation_follower.sim.tracker.TrackerBatch",
+    ("trackers (TrackerBatch.tick, 100 Hz)", "formation_follower.sim.vehicle.tracker.TrackerBatch",
      "tick"),
-    ("  of it: active-set QPs (PointMassMPC.solve_constrained)", "formation_follower.sim.mpc."
+    ("  of it: active-set QPs (PointMassMPC.solve_constrained)",
+     "formation_follower.sim.vehicle.mpc."
      "PointMassMPC", "solve_constrained"),
-    ("cameras (LockstepSim._camera_tick)", "formation_follower.sim.lockstep.LockstepSim",
+    ("cameras (LockstepSim._camera_tick)", "formation_follower.runners.lockstep.LockstepSim",
      "_camera_tick"),
-    ("followers (LockstepSim._follower_tick)", "formation_follower.sim.lockstep.LockstepSim",
+    ("followers (LockstepSim._follower_tick)", "formation_follower.runners.lockstep.LockstepSim",
      "_follower_tick"),
     ("  of it: InputBuffer.assemble", "formation_follower.core.inputs.InputBuffer", "assemble"),
     ("  of it: FollowerCore.step", "formation_follower.core.follower.FollowerCore", "step"),
-    ("odometry delivery (_deliver_odometry)", "formation_follower.sim.lockstep.LockstepSim",
+    ("odometry delivery (_deliver_odometry)", "formation_follower.runners.lockstep.LockstepSim",
      "_deliver_odometry"),
-    ("message delivery (_deliver)", "formation_follower.sim.lockstep.LockstepSim", "_deliver"),
-    ("target (World.target_at)", "formation_follower.sim.world.World", "target_at"),
-    ("log (StreamRecorder.to_runlog)", "formation_follower.sim.recording.StreamRecorder",
+    ("message delivery (_deliver)", "formation_follower.runners.lockstep.LockstepSim", "_deliver"),
+    ("target (World.target_at)", "formation_follower.sim.scenario.world.World", "target_at"),
+    ("log (StreamRecorder.to_runlog)", "formation_follower.sim.analysis.recording.StreamRecorder",
      "to_runlog"),
 )
 

@@ -31,11 +31,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from formation_follower.sim.mpc import PointMassMPC  # noqa: E402
-from formation_follower.sim.mpc_settings import Constraints  # noqa: E402
-from formation_follower.sim.terrain import FlatTerrain  # noqa: E402
-from formation_follower.sim.tracker import TrackerBatch, TrackerLoop  # noqa: E402
-from formation_follower.sim.uav_model import PointMassUAV, UAVState  # noqa: E402
+from formation_follower.sim.vehicle.mpc import PointMassMPC  # noqa: E402
+from formation_follower.sim.vehicle.mpc_settings import Constraints  # noqa: E402
+from formation_follower.sim.vehicle.tracker import TrackerBatch, TrackerLoop  # noqa: E402
+from formation_follower.sim.vehicle.uav_model import PointMassUAV, UAVState  # noqa: E402
+from formation_follower.sim.world.terrain import FlatTerrain  # noqa: E402
 
 
 def _time_us(fn, repeat: int) -> float:

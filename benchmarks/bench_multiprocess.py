@@ -40,9 +40,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import benchutil  # noqa: E402
 
-from formation_follower.sim.metrics import compute_metrics  # noqa: E402
-from formation_follower.sim.scenario import load_scenario  # noqa: E402
-from formation_follower.sim.world import build_world  # noqa: E402
+from formation_follower.sim.analysis.metrics import compute_metrics  # noqa: E402
+from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
+from formation_follower.sim.scenario.world import build_world  # noqa: E402
 from formation_follower.tools.launch import LaunchError, run_multiprocess  # noqa: E402
 
 SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"

@@ -6,7 +6,7 @@
 
 For each formation size N, the thesis scenario (``config/scenarios/default.yaml``,
 ``--set formation.size=N``, ``duration``) runs in lockstep and in the ``ros`` mode
-(:class:`~formation_follower.nodes.inprocess.InProcessRun`: every real node in one
+(:class:`~formation_follower.runners.inprocess.InProcessRun`: every real node in one
 process on rclpy's executor, simulated time), ``--repeat`` times each, alternating; the
 fastest repeat of each counts (the machine is shared: the load averages before and
 after are printed with every row). Reported: wall seconds and process CPU seconds
@@ -32,10 +32,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import benchutil  # noqa: E402
 import numpy as np  # noqa: E402
 
-from formation_follower.nodes.inprocess import InProcessRun  # noqa: E402
-from formation_follower.sim.lockstep import LockstepSim  # noqa: E402
-from formation_follower.sim.scenario import load_scenario  # noqa: E402
-from formation_follower.sim.world import build_world  # noqa: E402
+from formation_follower.runners.inprocess import InProcessRun  # noqa: E402
+from formation_follower.runners.lockstep import LockstepSim  # noqa: E402
+from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
+from formation_follower.sim.scenario.world import build_world  # noqa: E402
 
 SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"
 

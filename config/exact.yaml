@@ -3,7 +3,7 @@
 # figure 13, with the heading perpendicular to the neighbours' chord and the ideal target
 # the formation centre (the printed (20)-(22) and optical-axis ideal fold the ring for
 # N >= 11: docs/results.md section 3; scripts/ring_study.py), and the ring-spacing
-# extension from N = 4 on (core/ring_spacing.py; docs/design.md section 7: the ring lags a
+# extension from N = 4 on (core/laws/ring_spacing.py; docs/design.md section 7: the ring lags a
 # turning or stopping target without it). The law as printed: thesis_exact.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
@@ -28,7 +28,7 @@
     idealTarget: formation_centre  # printed: optical_axis
     yawRule: formation_centre  # printed: neighbours_midpoint
     # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
-    # estimate (core/yaw_rules.py yaw_within_band; docs/design.md section 7)
+    # estimate (core/laws/yaw_rules.py yaw_within_band; docs/design.md section 7)
     yawTargetBand: 0.6981
     # EXTENSION (not in the thesis; 0 = as printed): a triangle heads towards the target
     # instead: its inradius is 1.7 m, so a lagging triangle lets the target out across an
@@ -65,14 +65,14 @@
     expFiltConst: 0.2
     maxSetpoint: 5.0
     maxHeadingChange: 0.5
-    # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py, from N = 4 on
+    # EXTENSION (not in the thesis; 0 = as printed): core/laws/ring_spacing.py, from N = 4 on
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
     ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
-    liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
+    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/design.md section 7
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
-    # become the side of the N_live-gon on the ring's circle (core/live_size.py ring_sides)
+    # become the side of the N_live-gon on the ring's circle (core/laws/live_size.py ring_sides)
     liveRingSpacing: true
     # DATA AGE
     delayThreshold: 0.8

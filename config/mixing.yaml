@@ -1,7 +1,7 @@
 # The mixing law (thesis 2.4), safe defaults for N = 3..12 (issue 16): a weighted mean of
 # the target and formation setpoints, w = 0.0, beta = 1.5 as in figure 37, with the heading
 # towards the target estimate, the ideal target the formation centre and the ring-spacing
-# extension (core/ring_spacing.py), and the agreed velocity bounded (maxVelocity 4 m/s:
+# extension (core/laws/ring_spacing.py), and the agreed velocity bounded (maxVelocity 4 m/s:
 # with 100 it winds up to tens of m/s, and x_c = v dt of (23) then makes the intersection
 # rule (24) pick the point on the target's side; docs/acceptance.md). As
 # printed the ring folds and collides for N >= 5 (docs/results.md sections 2-3;
@@ -53,9 +53,9 @@
     expFiltConst: 0.2
     maxSetpoint: 5.0
     maxHeadingChange: 0.5
-    # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py
+    # EXTENSION (not in the thesis; 0 = as printed): core/laws/ring_spacing.py
     ringSpacingGain: 1.0
     ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
-    liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
+    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/design.md section 7
     # DATA AGE
     delayThreshold: 0.8

@@ -2,10 +2,10 @@
 # sign rule, velocity output, the constants of figure 34 (but alpha 3.0, below) with the
 # text's a = 6 m and camera offset (36); the heading perpendicular to the neighbours'
 # chord and the pixel error measured from the pixel of the formation centre
-# (core/ideal_pixel.py, an extension: as printed the law centres the target, which pulls
+# (core/camera/ideal_pixel.py, an extension: as printed the law centres the target, which pulls
 # every UAV to about 5 m from it and collapses the ring for N = 12: docs/results.md
 # section 2; scripts/ring_study.py), and the ring-spacing extension from N = 4 on
-# (core/ring_spacing.py) and the velocity relaxation of (10)-(11) (core/velocity.py;
+# (core/laws/ring_spacing.py) and the velocity relaxation of (10)-(11) (core/laws/velocity.py;
 # both: docs/design.md section 7).
 # The law as printed: thesis_original.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
@@ -31,7 +31,7 @@
     pixelTarget: formation_centre  # printed: principal_point (an extension)
     yawRule: formation_centre  # printed: neighbours_midpoint
     # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
-    # estimate (core/yaw_rules.py yaw_within_band; docs/design.md section 7)
+    # estimate (core/laws/yaw_rules.py yaw_within_band; docs/design.md section 7)
     yawTargetBand: 0.6981
     useTargetKalman: false
     useNeighboursKalman: false
@@ -61,18 +61,18 @@
     expFiltConst: 0.2
     maxSetpoint: 5.0
     maxHeadingChange: 0.5
-    # EXTENSION (not in the thesis; 0 = as printed): core/ring_spacing.py, from N = 4 on
+    # EXTENSION (not in the thesis; 0 = as printed): core/laws/ring_spacing.py, from N = 4 on
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
     ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
-    # EXTENSION (not in the thesis; 0 = as printed): core/velocity.py relaxed_velocity,
+    # EXTENSION (not in the thesis; 0 = as printed): core/laws/velocity.py relaxed_velocity,
     # where (10)-(11) hold v (a_dot <= 0) it relaxes towards alpha a at this rate, 1/s
     # (as printed nothing brakes the ring when the target stops: docs/design.md section 7)
     velocityRelaxation: 0.5
-    liveFormationSize: false  # extension (core/live_size.py), off: docs/design.md section 7
+    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/design.md section 7
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
-    # become the side of the N_live-gon on the ring's circle (core/live_size.py ring_sides)
+    # become the side of the N_live-gon on the ring's circle (core/laws/live_size.py ring_sides)
     liveRingSpacing: true
     # DATA AGE
     delayThreshold: 0.8

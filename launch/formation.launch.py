@@ -58,9 +58,9 @@ def _flag(name: str, text: str) -> bool:
 
 def _nodes(context) -> list:
     from formation_follower.paths import resolve_config
-    from formation_follower.sim.scenario import load_scenario
-    from formation_follower.sim.world import build_world
-    from formation_follower.tools.launch_plan import node_plan
+    from formation_follower.runners.launch_plan import node_plan
+    from formation_follower.sim.scenario.load import load_scenario
+    from formation_follower.sim.scenario.world import build_world
 
     arg = {name: LaunchConfiguration(name).perform(context) for name in ARGUMENTS}
     sets = []

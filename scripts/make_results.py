@@ -156,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
                     key=lambda r: (r["law"], r["N"]))
 
     # ---- plots
-    from formation_follower.sim.plots import plot_comparison
+    from formation_follower.sim.analysis.plots import plot_comparison
 
     plot_comparison(sweep, img / "laws_vs_n.png", "N", list(SWEEP_KEYS),
                     "The three laws against N (default scenario, lockstep)")
@@ -210,7 +210,7 @@ def main(argv: list[str] | None = None) -> int:
     )
 
     # 1
-    from formation_follower.sim.metrics import METRIC_KEYS
+    from formation_follower.sim.analysis.metrics import METRIC_KEYS
 
     md.append("## 1. Thesis scenarios\n")
     md.append("Every file of `config/scenarios/` as it is, every metric of docs/design.md "

@@ -73,8 +73,8 @@ def run_extras(scenario: Any, log: Any) -> dict[str, Any]:
     the target travelled, the fastest UAV) and the resolved gains and rules."""
     import numpy as np
 
-    from formation_follower.sim.metrics import compute_metrics
-    from formation_follower.sim.world import build_world
+    from formation_follower.sim.analysis.metrics import compute_metrics
+    from formation_follower.sim.scenario.world import build_world
 
     d = scenario.duration
     m = {LAST20: compute_metrics(log, window=(max(0.0, d - 20.0), d))["formation_error_rms"]}

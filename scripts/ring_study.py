@@ -5,7 +5,7 @@ Every case is ``config/scenarios/default.yaml`` (the thesis test run, a = 6 m) i
 lockstep mode with ``follower.file``, ``formation.size`` and ``target.path.type`` set,
 plus any ``--set`` given. Per run it reports, over the live UAVs:
 
-- ``gap``: :func:`~formation_follower.sim.bearings.bearing_gap_max`, the mean over the
+- ``gap``: :func:`~formation_follower.sim.analysis.bearings.bearing_gap_max`, the mean over the
   last 20 s of the largest angle between consecutive bearings seen from the target,
   degrees (goal: at most 1.5 x 360 / N);
 - ``sep``: the smallest distance between any two live UAVs over the run, metres, every
@@ -34,10 +34,10 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from formation_follower.sim.bearings import bearing_gap_max  # noqa: E402
-from formation_follower.sim.lockstep import LockstepSim  # noqa: E402
-from formation_follower.sim.metrics import compute_metrics  # noqa: E402
-from formation_follower.sim.scenario import load_scenario  # noqa: E402
+from formation_follower.runners.lockstep import LockstepSim  # noqa: E402
+from formation_follower.sim.analysis.bearings import bearing_gap_max  # noqa: E402
+from formation_follower.sim.analysis.metrics import compute_metrics  # noqa: E402
+from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
 
 SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
 FILES = {"thesis": "thesis_{law}.yaml", "shipped": "{law}.yaml"}

@@ -55,7 +55,7 @@ def reliability_n6_log():
     """The lockstep run of config/scenarios/reliability_n6.yaml as shipped (test_reliability,
     test_collision_avoidance)."""
     from formation_follower.paths import config_dir
-    from formation_follower.sim.lockstep import LockstepSim
-    from formation_follower.sim.scenario import load_scenario
+    from formation_follower.runners.lockstep import LockstepSim
+    from formation_follower.sim.scenario.load import load_scenario
 
     return LockstepSim(load_scenario(config_dir() / "scenarios" / "reliability_n6.yaml")).run()

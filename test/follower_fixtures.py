@@ -23,11 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.params_file import load_params_file
+from formation_follower.core.params.files import load_params_file
 
 A = 6.0
 H_UAV = 7.0

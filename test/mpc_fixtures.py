@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from formation_follower.sim.mpc_settings import Constraints, MPCWeights
+from formation_follower.sim.vehicle.mpc_settings import Constraints, MPCWeights
 
 
 def impulse_responses(w: MPCWeights) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

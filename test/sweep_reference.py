@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from formation_follower.sim.metrics import METRIC_KEYS
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.sim.analysis.metrics import METRIC_KEYS
+from formation_follower.sim.scenario.load import load_scenario
 from formation_follower.tools.formation_sim import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]

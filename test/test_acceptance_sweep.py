@@ -13,7 +13,7 @@ import pandas as pd
 import pytest
 from follower_fixtures import SWEEPS
 
-from formation_follower.sim.scenario_yaml import parse_yaml
+from formation_follower.sim.scenario.yaml_io import parse_yaml
 from formation_follower.tools.sweep import _Parser
 from formation_follower.tools.sweep_grid import expand, parse_grid, parse_seeds
 

@@ -1,4 +1,4 @@
-"""core/avoidance.py: the buffered Voronoi cell, its exact projection, the right-hand rule,
+"""core/avoidance/voronoi.py: the buffered Voronoi cell, its exact projection, the right-hand rule,
 the peers' prediction and margins, against independently computed values (issue 16)."""
 
 import math
@@ -8,7 +8,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from formation_follower.core.avoidance import (
+from formation_follower.core.avoidance.peers import PeerBuffer
+from formation_follower.core.avoidance.voronoi import (
     HeldSides,
     PeerState,
     avoid,
@@ -19,8 +20,7 @@ from formation_follower.core.avoidance import (
     project_halfplanes,
     right_hand,
 )
-from formation_follower.core.formation import peer_names
-from formation_follower.core.peers import PeerBuffer
+from formation_follower.core.laws.formation import peer_names
 
 P = SimpleNamespace(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
                     peerMaxSpeed=4.0, peerMaxAccel=2.0, peerMarginMax=1.0,
@@ -281,7 +281,7 @@ def test_peer_buffer_checks_holds_and_keeps_stale_peers():
 def test_the_step_applies_avoidance_before_the_length_bound_and_can_be_switched_off():
     from formation_follower.core.follower import FollowerCore
     from formation_follower.core.follower_io import FollowerInputs
-    from formation_follower.core.params import make_params
+    from formation_follower.core.params.follower_params import make_params
 
     p = make_params({"avoidanceMargin": 0.25, "avoidanceRightShift": 0.5})
     core = FollowerCore(p)
@@ -303,8 +303,8 @@ def test_the_step_applies_avoidance_before_the_length_bound_and_can_be_switched_
 
 
 def test_avoidance_peers_is_validated_with_the_parameters():
-    from formation_follower.core.param_specs import ParameterError
-    from formation_follower.core.params import make_params
+    from formation_follower.core.params.follower_params import make_params
+    from formation_follower.core.params.specs import ParameterError
 
     assert make_params({"avoidancePeers": "uav2, 3"}).avoidancePeers == "uav2, 3"
     with pytest.raises(ParameterError, match="avoidancePeers entry 'drone2'"):

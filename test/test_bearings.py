@@ -3,7 +3,7 @@ import math
 
 import numpy as np
 
-from formation_follower.sim.bearings import bearing_gap_max, bearing_gaps, bearings
+from formation_follower.sim.analysis.bearings import bearing_gap_max, bearing_gaps, bearings
 
 
 def ring(n, radius=5.0, phase=0.0, centre=(2.0, -1.0)):

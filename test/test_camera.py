@@ -1,4 +1,4 @@
-"""Tests of formation_follower.core.camera against hand calculations, OpenCV and numpy."""
+"""Tests of formation_follower.core.camera.model against hand calculations, OpenCV and numpy."""
 
 import math
 
@@ -8,9 +8,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_follower.core.camera import CameraModel
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
-from formation_follower.core.camera_mount import R_C_CV, CameraMount
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
+from formation_follower.core.camera.model import CameraModel
+from formation_follower.core.camera.mount import R_C_CV, CameraMount
 
 K57 = np.array([[652.245476, 0.0, 632.510830], [0.0, 736.408955, 356.789219], [0.0, 0.0, 1.0]])
 D58 = np.array([-0.291999, 0.055179, 0.002330, -0.001738, 0.000000])

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 
 from formation_follower.paths import config_dir
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import RunLog, compute_metrics
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.sim.world import build_world
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.analysis.metrics import RunLog, compute_metrics
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 LAWS = ("original", "exact", "mixing")
 SCENARIO = config_dir() / "scenarios" / "default.yaml"
@@ -80,7 +80,7 @@ def test_ros_nodes_follow_and_match_lockstep(law, request):
     """The real nodes on one SingleThreadedExecutor, simulated time, one process: the
     first 10 s of the thesis run give the lockstep's trajectories (RMS below 1e-9 m).
     The mixing law's is the default scenario's: conftest's ros run (formation-sim)."""
-    from formation_follower.nodes.inprocess import InProcessRun
+    from formation_follower.runners.inprocess import InProcessRun
 
     sc = thesis_scenario(law, "duration=10")
     if law == "mixing":

@@ -9,16 +9,16 @@ import numpy as np
 from follower_fixtures import SWEEPS
 from ros_probe import STARTUP_LEAD
 
-from formation_follower.core.avoidance import PeerState, avoid
-from formation_follower.core.params import make_params
+from formation_follower.core.avoidance.voronoi import PeerState, avoid
+from formation_follower.core.params.follower_params import make_params
 from formation_follower.paths import config_dir
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import RunLog, compute_metrics
-from formation_follower.sim.mpc_settings import Constraints
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.sim.terrain import FlatTerrain
-from formation_follower.sim.tracker import TrackerLoop
-from formation_follower.sim.uav_model import PointMassUAV
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.analysis.metrics import RunLog, compute_metrics
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.vehicle.mpc_settings import Constraints
+from formation_follower.sim.vehicle.tracker import TrackerLoop
+from formation_follower.sim.vehicle.uav_model import PointMassUAV
+from formation_follower.sim.world.terrain import FlatTerrain
 
 SCENARIOS = config_dir() / "scenarios"
 RADIUS = 2.0
@@ -177,8 +177,8 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
 
 
 def test_ros_mode_equals_lockstep_with_avoidance_active():
-    from formation_follower.nodes.inprocess import InProcessRun
-    from formation_follower.sim.world import build_world
+    from formation_follower.runners.inprocess import InProcessRun
+    from formation_follower.sim.scenario.world import build_world
 
     # the printed mixing law in the forced conflict (CONFLICT, below): avoidance acts
     # from the first ticks, at some ticks of each UAV and not at others (lockstep: 241
@@ -259,8 +259,8 @@ def test_avoidance_that_never_binds_changes_nothing():
 
 
 def test_launch_expects_every_peer_state_subscription():
-    from formation_follower.sim.world import build_world
-    from formation_follower.tools.launch_plan import discovery_expectations
+    from formation_follower.runners.launch_plan import discovery_expectations
+    from formation_follower.sim.scenario.world import build_world
 
     sc = load_scenario(SCENARIOS / "default.yaml", (
         "formation.size=4", "follower.overrides={avoidancePeers: 'uav1, 2'}"))

@@ -11,15 +11,15 @@ import math
 import pytest
 
 from formation_follower.core.geometry import rotate2
-from formation_follower.core.shaping import (
+from formation_follower.core.laws.shaping import (
     ExponentialFilter,
     clamp_length,
     deadband,
     mix,
     scale,
 )
-from formation_follower.core.thrust import exact_rule, magnitude, sign_rule
-from formation_follower.core.velocity import (
+from formation_follower.core.laws.thrust import exact_rule, magnitude, sign_rule
+from formation_follower.core.laws.velocity import (
     ThrustHistory,
     agree_velocity,
     candidate_velocity,

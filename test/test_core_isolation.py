@@ -40,7 +40,7 @@ for pkg_name in packages:
         failed[pkg_name] = repr(e)
         continue
     imported.append(pkg_name)
-    for info in pkgutil.iter_modules(getattr(pkg, "__path__", []), pkg_name + "."):
+    for info in pkgutil.walk_packages(getattr(pkg, "__path__", []), pkg_name + "."):
         try:
             importlib.import_module(info.name)
             imported.append(info.name)
@@ -58,8 +58,9 @@ def _probe(*packages: str) -> dict:
     return json.loads(proc.stdout.strip().splitlines()[-1])
 
 
-CORE_MODULES = ("camera", "follower", "formation", "geometry", "inputs", "kalman", "params",
-                "shaping", "slope", "thrust", "velocity")
+CORE_MODULES = ("camera.model", "follower", "laws.formation", "geometry", "inputs",
+                "estimation.kalman", "params.follower_params", "laws.shaping",
+                "estimation.slope", "laws.thrust", "laws.velocity", "avoidance.voronoi")
 
 
 def test_core_imports_without_rclpy():
@@ -99,9 +100,9 @@ import importlib, pkgutil, sys
 for name in ("cv2", "rclpy"):
     sys.modules[name] = None  # any import of it raises ImportError
 import formation_follower.core
-for info in pkgutil.iter_modules(formation_follower.core.__path__, "formation_follower.core."):
+for info in pkgutil.walk_packages(formation_follower.core.__path__, "formation_follower.core."):
     importlib.import_module(info.name)
-import formation_follower.sim.lockstep
+import formation_follower.runners.lockstep
 print("imported")
 """
 

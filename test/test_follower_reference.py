@@ -20,7 +20,7 @@ import pytest
 
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
-from formation_follower.core.params import make_params
+from formation_follower.core.params.follower_params import make_params
 
 FIXTURE = Path(__file__).resolve().parent / "data" / "follower_fixture.npz"
 MODES = ("target", "intersection", "mixing", "hold")

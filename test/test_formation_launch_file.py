@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from formation_follower.tools.launch_plan import UAV_EXECUTABLES
+from formation_follower.runners.launch_plan import UAV_EXECUTABLES
 
 ROOT = Path(__file__).resolve().parents[1]
 LAUNCH_FILE = ROOT / "launch" / "formation.launch.py"

@@ -1,5 +1,5 @@
 """The regular polygon of the formation and its ring of neighbours
-(formation_follower.core.formation) against hand calculations: circumradius and side, the
+(formation_follower.core.laws.formation) against hand calculations: circumradius and side, the
 poses' sides, circle, heading and order, the small rings, ring_neighbours skipping dead UAVs.
 """
 
@@ -10,8 +10,8 @@ import math
 import pytest
 from formation_fixtures import SQ3, TOL, dist
 
-from formation_follower.core import formation as fm
 from formation_follower.core.geometry import rotate2, wrap_angle
+from formation_follower.core.laws import formation as fm
 
 
 def test_circumradius_hand_values():

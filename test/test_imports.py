@@ -101,9 +101,50 @@ def test_cycle_finder_finds_a_cycle():
 
 def test_no_import_statement_closes_a_cycle():
     graph = import_graph()
-    assert "formation_follower.sim.lockstep" in graph
-    assert "formation_follower.sim.mpc_settings" in graph["formation_follower.sim.mpc"]
+    assert "formation_follower.runners.lockstep" in graph
+    mpc = "formation_follower.sim.vehicle.mpc"
+    assert f"{mpc}_settings" in graph[mpc]
     assert cycles(graph) == []
+
+
+# What each subpackage may import (docs/architecture.md): the layers point one way.
+LAYERS = {
+    "paths": set(),
+    "core": set(),
+    "sim": {"core", "paths"},
+    "vision": {"core"},
+    "nodes": {"core", "sim", "vision", "paths"},
+    "runners": {"core", "sim", "vision", "nodes", "paths"},
+    "tools": {"core", "sim", "vision", "nodes", "runners", "paths"},
+}
+
+
+def layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    """Every edge from one subpackage to another that ``LAYERS`` does not allow."""
+    def layer(module: str) -> str:
+        return module.split(".")[1] if module.count(".") else ""
+
+    bad = []
+    for module, deps in sorted(graph.items()):
+        own = layer(module)
+        if not own:
+            continue
+        bad += [f"{module} -> {d}" for d in sorted(deps)
+                if layer(d) != own and layer(d) not in LAYERS[own]]
+    return bad
+
+
+def test_layer_check_finds_a_wrong_edge():
+    graph = {"formation_follower.core.follower": {"formation_follower.sim.vehicle.mpc"},
+             "formation_follower.sim.vehicle.mpc": {"formation_follower.core.geometry"}}
+    assert layer_violations(graph) == [
+        "formation_follower.core.follower -> formation_follower.sim.vehicle.mpc"]
+
+
+def test_every_subpackage_imports_only_the_layers_below():
+    graph = import_graph()
+    assert set(LAYERS) >= {m.split(".")[1] for m in graph if m.count(".")}
+    assert layer_violations(graph) == []
 
 
 CHILD = """

@@ -1,4 +1,4 @@
-"""The ros mode (``nodes/inprocess.py``): the real nodes on rclpy's executor, simulated
+"""The ros mode (``runners/inprocess.py``): the real nodes on rclpy's executor, simulated
 time, against the lockstep simulator bit for bit."""
 
 from __future__ import annotations
@@ -9,9 +9,9 @@ import time
 import numpy as np
 
 from formation_follower.paths import config_dir
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.sim.world import build_world
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 SCENARIO = config_dir() / "scenarios" / "default.yaml"
 
@@ -19,7 +19,7 @@ SCENARIO = config_dir() / "scenarios" / "default.yaml"
 def _run(sets, prepare=None, finish=None):
     """The scenario in the ros mode; ``prepare(run)`` before it, ``finish(run)`` after it
     while the nodes still exist."""
-    from formation_follower.nodes.inprocess import InProcessRun
+    from formation_follower.runners.inprocess import InProcessRun
 
     sc = load_scenario(SCENARIO, sets)
     run = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
@@ -60,7 +60,7 @@ def test_rendered_images_through_the_detector_match_the_rendered_lockstep():
     """camera.render: the camera publishes images, the detector node finds the target in
     them; the ros mode gives the rendered lockstep's run bit for bit. (The camera at
     10 Hz, as in test_vision_loop.py: 45 images, a third of the scenario's 30 Hz.)"""
-    from formation_follower.vision.loop import RenderedLockstepSim
+    from formation_follower.runners.rendered import RenderedLockstepSim
 
     sets = ["formation.size=3", "duration=1.5", "camera.render=true", "camera.rate=10.0"]
     _, log = _run(sets)

@@ -1,4 +1,4 @@
-"""The intersection of the neighbours' circles (formation_follower.core.intersection):
+"""The intersection of the neighbours' circles (formation_follower.core.laws.intersection):
 properties (the points lie on both circles, the closer one is chosen) and hand cases
 (3-4-5 triangles, tangent, disjoint, nested and single-neighbour rules, the triangle
 restored).
@@ -13,8 +13,8 @@ from formation_fixtures import SQ3, TOL, dist
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from formation_follower.core import formation as fm
-from formation_follower.core import intersection as ix
+from formation_follower.core.laws import formation as fm
+from formation_follower.core.laws import intersection as ix
 
 coord = st.floats(-100.0, 100.0, allow_nan=False)
 

@@ -1,4 +1,4 @@
-"""Tests of formation_follower.core.kalman against least squares and a full-matrix filter."""
+"""Tests of core.estimation.kalman against least squares and a full-matrix filter."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.core.kalman import CHI2_999, ConstantVelocityKF
+from formation_follower.core.estimation.kalman import CHI2_999, ConstantVelocityKF
 
 
 def dwna_q(dt: float, q: float, dim: int) -> np.ndarray:

@@ -26,8 +26,8 @@ import numpy as np
 from ros_probe import STARTUP_LEAD
 from rosbags.highlevel import AnyReader
 
-from formation_follower.sim.metrics import RunLog
-from formation_follower.sim.recording import StreamRecorder
+from formation_follower.sim.analysis.metrics import RunLog
+from formation_follower.sim.analysis.recording import StreamRecorder
 from formation_follower.tools.launch import main as launch_main
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,8 +12,8 @@ from rclpy.qos import qos_profile_sensor_data
 from ros_probe import probe_node, run_until_message
 
 from formation_follower.paths import config_dir
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.sim.world import build_world
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 from formation_follower.tools.launch import main as launch_main
 from formation_follower.tools.launch import parse_only, process_groups
 

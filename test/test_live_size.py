@@ -1,4 +1,4 @@
-"""The live formation size (core/live_size.py, parameter ``liveFormationSize``): the count
+"""The live formation size (core/laws/live_size.py, parameter ``liveFormationSize``): the count
 from the peer states, the formation centre's distance for N_live, and a lockstep ring that
 loses a UAV (simulated time).
 
@@ -15,17 +15,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_follower.core.avoidance import PeerState
+from formation_follower.core.avoidance.voronoi import PeerState
+from formation_follower.core.camera.ideal_pixel import ideal_pixel
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.ideal_pixel import ideal_pixel
-from formation_follower.core.live_size import formation_size, live_size, ring_sides
-from formation_follower.core.param_specs import ParameterError
-from formation_follower.core.params import make_params
-from formation_follower.core.params_file import load_params_file
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.core.laws.live_size import formation_size, live_size, ring_sides
+from formation_follower.core.params.files import load_params_file
+from formation_follower.core.params.follower_params import make_params
+from formation_follower.core.params.specs import ParameterError
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.scenario.load import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 A = 6.0
@@ -204,8 +204,8 @@ def test_ros_mode_counts_the_same_live_size_as_lockstep():
     # at 1 s each survivor's core counts three (from 1.8 s on), and the run is lockstep's
     import os
 
-    from formation_follower.nodes.inprocess import InProcessRun
-    from formation_follower.sim.world import build_world
+    from formation_follower.runners.inprocess import InProcessRun
+    from formation_follower.sim.scenario.world import build_world
 
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
         "formation.size=4", "duration=3", "follower.file=exact.yaml",

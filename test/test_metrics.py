@@ -6,8 +6,8 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.sim.metrics import METRIC_KEYS, RunLog, compute_metrics
-from formation_follower.sim.metrics_io import write_metrics
+from formation_follower.sim.analysis.metrics import METRIC_KEYS, RunLog, compute_metrics
+from formation_follower.sim.analysis.metrics_io import write_metrics
 
 
 def stretched_triangle(T=5):

@@ -20,7 +20,7 @@ import pytest
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.params_file import load_params_file
+from formation_follower.core.params.files import load_params_file
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 S3 = 3.0 * math.sqrt(3.0)
@@ -30,7 +30,7 @@ OMEGA = 2.0 * math.pi  # rad/s
 
 def run(**over) -> list:
     """250 ticks (10 s): the target drives away along +x (0.8 +- 0.4 m/s), the UAV follows its
-    setpoint at 1 m/s per metre (as the tracker, TRACKER_GAIN of core/avoidance.py) and
+    setpoint at 1 m/s per metre (as the tracker, TRACKER_GAIN of core/avoidance/voronoi.py) and
     its neighbours keep their places relative to it (the ring translates)."""
     p = load_params_file(CONFIG / "mixing.yaml", overrides={"formationSize": 6, **over})
     core = FollowerCore(p)

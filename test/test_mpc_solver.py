@@ -1,4 +1,4 @@
-"""The point-mass MPC stand-in's limits and solver (formation_follower.sim.mpc,
+"""The point-mass MPC stand-in's limits and solver (formation_follower.sim.vehicle.mpc,
 sim.mpc_settings, sim.qp): the named constraint sets and the weights' validation; the QP
 solutions against the independent model of test/mpc_fixtures.py (least squares without
 limits, KKT checks with active limits, brute force over active sets).
@@ -14,9 +14,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from mpc_fixtures import assert_kkt, brute_force_qp, reference_qp, stacked_system
 
-from formation_follower.sim.mpc import PointMassMPC
-from formation_follower.sim.mpc_settings import CONSTRAINT_SETS, Constraints, MPCWeights
-from formation_follower.sim.qp import ActiveSetQP
+from formation_follower.sim.vehicle.mpc import PointMassMPC
+from formation_follower.sim.vehicle.mpc_settings import CONSTRAINT_SETS, Constraints, MPCWeights
+from formation_follower.sim.vehicle.qp import ActiveSetQP
 
 FAR = Constraints(1e6, 1e6, 1e6, 1e6, 1.0)
 

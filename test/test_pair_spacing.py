@@ -1,5 +1,5 @@
 """A ring of two in closed loop: the pair guard of the ring-spacing term
-(``ringSpacingPairAngle``, core/ring_spacing.py: pair_spacing_offset).
+(``ringSpacingPairAngle``, core/laws/ring_spacing.py: pair_spacing_offset).
 
 Three UAVs follow a target on a circle (radius 10 m, 0.8 m/s) at the triangle's ring
 altitude (5.79 m); uav2 is killed at 2 s. Without the guard the two survivors drift
@@ -16,8 +16,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.scenario.load import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 CIRCLE = "{type: circle, center: [-10.0, 0.0], radius: 10.0, speed: 0.8}"

@@ -1,4 +1,4 @@
-"""Parameter loading and validation (core/params.py, param_specs.py), the ``formation-params`` CLI.
+"""Parameter loading and validation (core/params/), the ``formation-params`` CLI.
 
 Expected values are the printed ones of the config files and of the thesis's figures
 33-35 and Table 4, not values read back from the code under test.
@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from formation_follower.core.param_specs import PARAM_SPECS, SPEC_BY_NAME, ParameterError
-from formation_follower.core.params import FollowerParams, make_params
-from formation_follower.core.params_file import load_params_file
+from formation_follower.core.params.files import load_params_file
+from formation_follower.core.params.follower_params import FollowerParams, make_params
+from formation_follower.core.params.specs import PARAM_SPECS, SPEC_BY_NAME, ParameterError
 from formation_follower.tools.params_cli import main as params_cli
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -11,9 +11,9 @@ import os
 
 import pytest
 
-from formation_follower.core.avoidance import avoid
-from formation_follower.core.params import make_params
-from formation_follower.core.peers import LATE, PeerBuffer
+from formation_follower.core.avoidance.peers import LATE, PeerBuffer
+from formation_follower.core.avoidance.voronoi import avoid
+from formation_follower.core.params.follower_params import make_params
 
 P = make_params({})  # the shipped avoidance defaults: radius 2 m, margin 0.25 m, ...
 

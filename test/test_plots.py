@@ -1,4 +1,4 @@
-"""The run plots (formation_follower.sim.plots) on small hand-built logs: files and drawn data."""
+"""The run plots (sim.analysis.plots) on small hand-built logs: files and drawn data."""
 
 import math
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from formation_follower.sim.metrics import RunLog
-from formation_follower.sim.plots import (
+from formation_follower.sim.analysis.metrics import RunLog
+from formation_follower.sim.analysis.plots import (
     PLOT_NAMES,
     build_figures,
     comparison_series,
@@ -256,7 +256,7 @@ def test_bearings_plot_lines_and_avoided_marks():
     log.avoided[3:6, 0] = True
     ax = build_figures(log)["bearings"].axes[0]
     lines = {ln.get_gid(): ln for ln in ax.get_lines()}
-    from formation_follower.sim.bearings import bearings
+    from formation_follower.sim.analysis.bearings import bearings
 
     want = bearings(log.positions, log.target)
     for i in range(log.size):

@@ -18,7 +18,7 @@ from sensor_msgs.msg import CameraInfo, Image, Range
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
 from formation_follower.nodes.common import DEFAULT_QOS, FFNode
 from formation_follower.nodes.messages import (

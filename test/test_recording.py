@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from formation_follower.sim.recording import StreamRecorder
+from formation_follower.sim.analysis.recording import StreamRecorder
 
 
 def _fill(rec: StreamRecorder, blocks: bool) -> None:

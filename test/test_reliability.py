@@ -5,15 +5,15 @@ import math
 import numpy as np
 import pytest
 
+from formation_follower.core.avoidance.safety import geofence, keep_separation
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
-from formation_follower.core.params_file import load_params_file
-from formation_follower.core.safety import geofence, keep_separation
+from formation_follower.core.params.files import load_params_file
 from formation_follower.paths import config_dir
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import compute_metrics
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.sim.world import build_world
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.analysis.metrics import compute_metrics
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 from formation_follower.tools import formation_sim
 
 CONFIG = config_dir()

@@ -1,4 +1,4 @@
-"""The ring altitude (core/ring_altitude.py): the height that puts the target at the image
+"""The ring altitude (core/camera/ring_altitude.py): the height that puts the target at the image
 centre of every UAV of an even ring, checked against a projection of the target into the
 image, a hand formula, and the altitudes the acceptance sweep's grid files fly."""
 
@@ -10,13 +10,13 @@ from pathlib import Path
 import pytest
 from follower_fixtures import SWEEPS
 
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
+from formation_follower.core.camera.ring_altitude import ring_altitude, ring_height
 from formation_follower.core.follower import default_camera
-from formation_follower.core.formation import regular_polygon
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.params_file import load_params_file
-from formation_follower.core.ring_altitude import ring_altitude, ring_height
-from formation_follower.sim.scenario_yaml import parse_yaml
+from formation_follower.core.laws.formation import regular_polygon
+from formation_follower.core.params.files import load_params_file
+from formation_follower.sim.scenario.yaml_io import parse_yaml
 from formation_follower.tools.sweep import _Parser
 from formation_follower.tools.sweep_grid import parse_grid
 

@@ -1,5 +1,5 @@
-"""The extensions of the printed laws: ring spacing (core/ring_spacing.py, parameter
-``ringSpacingGain``) and the original law's formation-centre zero (core/ideal_pixel.py).
+"""The extensions of the printed laws: ring spacing (core/laws/ring_spacing.py, parameter
+``ringSpacingGain``) and the original law's formation-centre zero (core/camera/ideal_pixel.py).
 
 Expected values are worked out by hand in the comments (cos 0.2 = 0.9800666,
 sin 0.2 = 0.1986693, cos 0.6 = 0.8253356, sin 0.6 = 0.5646425).
@@ -13,23 +13,23 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from formation_follower.core.camera.ideal_pixel import ideal_pixel
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.ideal_pixel import ideal_pixel
-from formation_follower.core.param_specs import ParameterError
-from formation_follower.core.params import make_params
-from formation_follower.core.params_file import load_params_file
-from formation_follower.core.ring_spacing import (
+from formation_follower.core.laws.ring_spacing import (
     midway_bearing,
     pair_spacing_offset,
     ring_spacing_offset,
     spacing_move,
 )
-from formation_follower.sim.bearings import bearing_gap_max
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import compute_metrics
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.core.params.files import load_params_file
+from formation_follower.core.params.follower_params import make_params
+from formation_follower.core.params.specs import ParameterError
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.analysis.bearings import bearing_gap_max
+from formation_follower.sim.analysis.metrics import compute_metrics
+from formation_follower.sim.scenario.load import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 TRIANGLE = 2.0 * math.pi / 3.0  # a 120-degree guard: the hand numbers below use it

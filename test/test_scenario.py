@@ -9,12 +9,12 @@ import pytest
 import yaml
 
 from formation_follower import paths
-from formation_follower.sim.scenario import Scenario, initial_formation, load_scenario
-from formation_follower.sim.scenario_checks import ScenarioError
-from formation_follower.sim.scenario_overrides import apply_sets
-from formation_follower.sim.scenario_yaml import parse_yaml
-from formation_follower.sim.target_path import WaypointPath
-from formation_follower.sim.terrain import FlatTerrain, HillTerrain
+from formation_follower.sim.scenario.checks import ScenarioError
+from formation_follower.sim.scenario.load import Scenario, initial_formation, load_scenario
+from formation_follower.sim.scenario.overrides import apply_sets
+from formation_follower.sim.scenario.yaml_io import parse_yaml
+from formation_follower.sim.world.target_path import WaypointPath
+from formation_follower.sim.world.terrain import FlatTerrain, HillTerrain
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT = REPO / "config" / "scenarios" / "default.yaml"

@@ -1,4 +1,4 @@
-"""The shape verification (formation_follower.core.shape_verification): the shape errors
+"""The shape verification (formation_follower.core.laws.shape_verification): the shape errors
 zeta by hand, the original rule (18) and the naive rule (34) on figure 7 and on a grid
 against the annuli, missing neighbours and boundaries, the hysteresis' timing.
 """
@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from formation_fixtures import SQ3, TOL, dist
 
-from formation_follower.core import shape_verification as sv
+from formation_follower.core.laws import shape_verification as sv
 
 # Figure 7: N = 3, a = 6, eps = 1, neighbours of the UAV at (-3, 0) and (3, 0)
 FIG7_L, FIG7_R = (-3.0, 0.0), (3.0, 0.0)

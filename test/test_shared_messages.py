@@ -29,7 +29,7 @@ from rclpy.parameter import Parameter
 from rclpy.time import Time
 from sensor_msgs.msg import CameraInfo, Image, Range
 
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
 from formation_follower.nodes.camera_simulator_node import CameraSimulatorNode, camera_info_msg
 from formation_follower.nodes.detector_node import DetectorNode
 from formation_follower.nodes.follower_node import FollowerNode

@@ -1,4 +1,4 @@
-"""Tests of formation_follower.core.slope: tilted planes built here, hand cases, OpenCV."""
+"""Tests of core.estimation.slope: tilted planes built here, hand cases, OpenCV."""
 
 import math
 
@@ -7,10 +7,10 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from formation_follower.core.camera import CameraModel
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
-from formation_follower.core.camera_mount import CameraMount
-from formation_follower.core.slope import plane_normal, slope_corrected_target
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
+from formation_follower.core.camera.model import CameraModel
+from formation_follower.core.camera.mount import CameraMount
+from formation_follower.core.estimation.slope import plane_normal, slope_corrected_target
 
 
 def Rz(a):

@@ -13,7 +13,7 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo
 
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
 from formation_follower.nodes.common import DEFAULT_QOS, FFNode
 from formation_follower.nodes.messages import fill_odometry, new, type_name

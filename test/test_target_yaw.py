@@ -21,11 +21,11 @@ import numpy as np
 import pytest
 from follower_fixtures import H_TGT, ideal_neighbours, inputs, pixel_of
 
-from formation_follower.core.avoidance import PeerState
+from formation_follower.core.avoidance.voronoi import PeerState
 from formation_follower.core.follower import FollowerCore
-from formation_follower.core.params_file import load_params_file
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.core.params.files import load_params_file
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.scenario.load import load_scenario
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 GAMMA = 0.5

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.sim.target import make_path, target_position, target_velocity
-from formation_follower.sim.target_path import CirclePath, Figure8Path, WaypointPath
-from formation_follower.sim.terrain import (
+from formation_follower.sim.world.target import make_path, target_position, target_velocity
+from formation_follower.sim.world.target_path import CirclePath, Figure8Path, WaypointPath
+from formation_follower.sim.world.terrain import (
     FlatTerrain,
     HillTerrain,
     PlaneTerrain,

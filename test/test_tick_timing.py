@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from formation_follower.sim.recording import StreamRecorder
+from formation_follower.sim.analysis.recording import StreamRecorder
 from formation_follower.tools.launch import tick_phase, tick_summary, tick_timing
 
 RATE = 25.0

@@ -11,13 +11,13 @@ import numpy as np
 import pytest
 
 from formation_follower.paths import config_dir
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.mpc import PointMassMPC
-from formation_follower.sim.mpc_settings import Constraints
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.sim.terrain import FlatTerrain, make_terrain
-from formation_follower.sim.tracker import TrackerBatch, TrackerLoop
-from formation_follower.sim.uav_model import PointMassUAV, attitude_quaternion
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.vehicle.mpc import PointMassMPC
+from formation_follower.sim.vehicle.mpc_settings import Constraints
+from formation_follower.sim.vehicle.tracker import TrackerBatch, TrackerLoop
+from formation_follower.sim.vehicle.uav_model import PointMassUAV, attitude_quaternion
+from formation_follower.sim.world.terrain import FlatTerrain, make_terrain
 
 SCENARIO = config_dir() / "scenarios" / "default.yaml"
 

@@ -1,4 +1,4 @@
-"""The velocity-relaxation extension of (10)-(11) (core/velocity.py ``relaxed_velocity``,
+"""The velocity-relaxation extension of (10)-(11) (core/laws/velocity.py ``relaxed_velocity``,
 parameter ``velocityRelaxation``; docs/design.md section 7).
 
 Expected values are worked out by hand in the comments; the closed-loop case flies the
@@ -15,12 +15,12 @@ import pytest
 
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs
-from formation_follower.core.param_specs import ParameterError
-from formation_follower.core.params import make_params
-from formation_follower.core.params_file import load_params_file
-from formation_follower.core.velocity import candidate_velocity, relaxed_velocity
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.core.laws.velocity import candidate_velocity, relaxed_velocity
+from formation_follower.core.params.files import load_params_file
+from formation_follower.core.params.follower_params import make_params
+from formation_follower.core.params.specs import ParameterError
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.scenario.load import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"

@@ -11,23 +11,19 @@ from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import CameraInfo, Image
 
-from formation_follower.core.camera import CameraModel
-from formation_follower.core.camera_intrinsics import CameraIntrinsics
-from formation_follower.core.camera_mount import CameraMount
+from formation_follower.core.camera.intrinsics import CameraIntrinsics
+from formation_follower.core.camera.model import CameraModel
+from formation_follower.core.camera.mount import CameraMount
 from formation_follower.core.geometry import quat_from_euler
 from formation_follower.nodes.camera_simulator_node import camera_info_msg
 from formation_follower.nodes.common import DEFAULT_QOS, SENSOR_QOS
 from formation_follower.nodes.detector_node import DetectorNode
 from formation_follower.nodes.messages import encoder
 from formation_follower.paths import config_dir
-from formation_follower.sim.metrics import compute_metrics
-from formation_follower.sim.scenario import load_scenario
-from formation_follower.vision.loop import (
-    DetectorPipeline,
-    RenderConfig,
-    RenderedCamera,
-    RenderedLockstepSim,
-)
+from formation_follower.runners.rendered import RenderedLockstepSim
+from formation_follower.sim.analysis.metrics import compute_metrics
+from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.vision.pipeline import DetectorPipeline, RenderConfig, RenderedCamera
 
 INTR = CameraIntrinsics.thesis_default()
 CAM = CameraModel(INTR, CameraMount.thesis_text())

@@ -1,4 +1,4 @@
-"""The ring heading kept near the target (``yawTargetBand``; core/yaw_rules.py yaw_within_band).
+"""The ring heading kept near the target (``yawTargetBand``, yaw_within_band).
 
 By hand: the clamp itself (inside the band, either edge, across +-pi), then one tick of
 the thesis geometry of test/follower_fixtures.py (the UAV at the origin facing the
@@ -22,11 +22,11 @@ import pytest
 from follower_fixtures import CONFIG, H_TGT, SWEEPS, ideal_neighbours, inputs, pixel_of
 
 from formation_follower.core.follower import FollowerCore
-from formation_follower.core.params_file import load_params_file
-from formation_follower.core.yaw_rules import yaw_within_band
-from formation_follower.sim.lockstep import LockstepSim
-from formation_follower.sim.metrics import compute_metrics
-from formation_follower.sim.scenario import load_scenario
+from formation_follower.core.laws.yaw_rules import yaw_within_band
+from formation_follower.core.params.files import load_params_file
+from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.analysis.metrics import compute_metrics
+from formation_follower.sim.scenario.load import load_scenario
 
 GAMMA = 0.5
 TARGET = (6.0, 2.0, H_TGT)

@@ -1,4 +1,4 @@
-"""The yaw rules (formation_follower.core.yaw_rules): the neighbours' midpoint and the
+"""The yaw rules (formation_follower.core.laws.yaw_rules): the neighbours' midpoint and the
 formation-centre rules point at the centre of every regular ring, a sideways slip swings
 only the midpoint rule (by hand at N = 12), undefined cases, the bounded heading change.
 """
@@ -10,9 +10,9 @@ import math
 import pytest
 from formation_fixtures import SQ3, TOL
 
-from formation_follower.core import formation as fm
-from formation_follower.core import yaw_rules as yr
 from formation_follower.core.geometry import rotate2, wrap_angle
+from formation_follower.core.laws import formation as fm
+from formation_follower.core.laws import yaw_rules as yr
 
 
 def relative_neighbours(poses, k, slip=(0.0, 0.0)):

@@ -32,25 +32,24 @@ from __future__ import annotations
 from collections import Counter
 from math import hypot
 
-from .avoidance import avoid
-from .camera import CameraModel
-from .camera_intrinsics import CameraIntrinsics
-from .camera_mount import CameraMount
+from .avoidance.safety import geofence, keep_separation
+from .avoidance.voronoi import avoid
+from .camera.ideal_pixel import ideal_pixel
+from .camera.intrinsics import CameraIntrinsics
+from .camera.model import CameraModel
+from .camera.mount import CameraMount
+from .estimation.kalman import ConstantVelocityKF
+from .estimation.slope import slope_corrected_target
+from .estimation.target_memory import TargetMemory
 from .follower_io import FollowerInputs, FollowerOutput, FollowerState, NeighbourInput, Vec2, Vec3
 from .geometry import rotate2
-from .ideal_pixel import ideal_pixel
-from .intersection import closer_intersection
-from .kalman import ConstantVelocityKF
-from .live_size import centre_distance, formation_size, ring_sides
-from .params import FollowerParams
-from .ring_spacing import spacing_move
-from .safety import geofence, keep_separation
-from .shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
-from .shaping import ExponentialFilter, clamp_length, deadband, scale
-from .slope import slope_corrected_target
-from .target_memory import TargetMemory
-from .thrust import exact_rule, magnitude, sign_rule
-from .velocity import (
+from .laws.intersection import closer_intersection
+from .laws.live_size import centre_distance, formation_size, ring_sides
+from .laws.ring_spacing import spacing_move
+from .laws.shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
+from .laws.shaping import ExponentialFilter, clamp_length, deadband, scale
+from .laws.thrust import exact_rule, magnitude, sign_rule
+from .laws.velocity import (
     ThrustHistory,
     agree_velocity,
     candidate_point,
@@ -58,13 +57,14 @@ from .velocity import (
     limit_speed,
     relaxed_velocity,
 )
-from .yaw_rules import (
+from .laws.yaw_rules import (
     heading_change,
     yaw_formation_centre,
     yaw_neighbours_midpoint,
     yaw_to_point,
     yaw_within_band,
 )
+from .params.follower_params import FollowerParams
 
 
 def default_camera(params: FollowerParams,
@@ -98,7 +98,7 @@ class FollowerCore:
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
         self.state = self._fresh_state()
         self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance (issue 16)
-        self.size = params.formationSize  # N of the size terms: N_live (core/live_size.py)
+        self.size = params.formationSize  # N of the size terms: N_live (core/laws/live_size.py)
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
@@ -132,7 +132,7 @@ class FollowerCore:
 
         The circumradius of the regular N-gon of side ``defaultDistance`` straight ahead
         (``defaultDistance`` itself for fewer than three UAVs); N = ``self.size``, the
-        live UAVs with ``liveFormationSize`` (then a / 2 for two; core/live_size.py).
+        live UAVs with ``liveFormationSize`` (then a / 2 for two; core/laws/live_size.py).
         """
         p = self.params
         return centre_distance(self.size, p.defaultDistance, p.liveFormationSize), 0.0
@@ -244,7 +244,7 @@ class FollowerCore:
 
     def _avoid(self, x: Vec2, inp: FollowerInputs) -> tuple[Vec2, bool]:
         """Collision avoidance with every peer heard (issue 16): the goal kept in the
-        buffered Voronoi cell (core/avoidance.py). A no-op without peers or when off.
+        buffered Voronoi cell (core/avoidance/voronoi.py). A no-op without peers or when off.
 
         ``x`` is relative to the UAV, world axes, metres; returns it and whether it changed.
         """

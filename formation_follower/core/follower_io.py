@@ -10,12 +10,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-from .avoidance import HeldSides, PeerState
-from .kalman import ConstantVelocityKF
-from .shape_verification import ShapeHysteresis
-from .shaping import ExponentialFilter
-from .target_memory import TargetMemory
-from .velocity import ThrustHistory
+from .avoidance.voronoi import HeldSides, PeerState
+from .estimation.kalman import ConstantVelocityKF
+from .estimation.target_memory import TargetMemory
+from .laws.shape_verification import ShapeHysteresis
+from .laws.shaping import ExponentialFilter
+from .laws.velocity import ThrustHistory
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -125,7 +125,7 @@ class FollowerState:
     v_prev: Vec2 = (0.0, 0.0)
     last_t: float | None = None
     neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)
-    held_sides: HeldSides = field(default_factory=HeldSides)  # issue 16, core/avoidance.py
+    held_sides: HeldSides = field(default_factory=HeldSides)  # issue 16, core/avoidance/voronoi.py
     ticks: int = 0
 
     @property

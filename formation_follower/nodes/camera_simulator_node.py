@@ -26,14 +26,14 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image, Range
 
-from ..core.camera import CameraModel
-from ..core.camera_intrinsics import CameraIntrinsics
-from ..core.camera_mount import CameraMount
+from ..core.camera.intrinsics import CameraIntrinsics
+from ..core.camera.model import CameraModel
+from ..core.camera.mount import CameraMount
 from ..core.inputs import StreamGuard
-from ..sim.camera_sim import CameraSimConfig, CameraSimulator
-from ..sim.terrain import make_terrain
-from ..vision.loop import RenderConfig, RenderedCamera
+from ..sim.world.camera_sim import CameraSimConfig, CameraSimulator
+from ..sim.world.terrain import make_terrain
 from ..vision.pattern import WhyconPattern
+from ..vision.pipeline import RenderConfig, RenderedCamera
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,

@@ -23,8 +23,8 @@ from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Image
 
 from ..core.inputs import StreamGuard
-from ..vision.loop import DetectorPipeline
 from ..vision.pattern import WhyconPattern
+from ..vision.pipeline import DetectorPipeline
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,

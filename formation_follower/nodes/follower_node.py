@@ -33,12 +33,12 @@ from sensor_msgs.msg import CameraInfo, Range
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
+from ..core.avoidance.peers import LATE, PEER_SEED_OFFSET, PeerBuffer
 from ..core.follower import FollowerCore
-from ..core.formation import peer_names, ring_names
 from ..core.inputs import InputBuffer
-from ..core.param_specs import RUNTIME_KEYS, ParameterError
-from ..core.params import make_params
-from ..core.peers import LATE, PEER_SEED_OFFSET, PeerBuffer
+from ..core.laws.formation import peer_names, ring_names
+from ..core.params.follower_params import make_params
+from ..core.params.specs import RUNTIME_KEYS, ParameterError
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
@@ -177,7 +177,7 @@ class FollowerNode(FFNode):
         p, v = msg.pose.pose.position, msg.twist.twist.linear
         self._drop("peer_state", self.peers.add(name, stamp_seconds(msg.header.stamp),
                                                 self.now(), (p.x, p.y), (v.x, v.y)))
-        if self.peers.late:  # used all the same (core/peers.py), counted as peer_state_late
+        if self.peers.late:  # used all the same (core/avoidance/peers.py), counted
             self.rejects.warn(LATE, f"{name}: {self.peers.late}", verb="used")
 
     # -- helpers ----------------------------------------------------------------

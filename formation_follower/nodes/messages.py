@@ -18,7 +18,7 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
 
-from ..core.camera_intrinsics import CameraIntrinsics
+from ..core.camera.intrinsics import CameraIntrinsics
 from ..core.geometry import quat_from_euler
 
 #: numpy dtypes of the ROS base types whose names are not numpy's

@@ -18,11 +18,11 @@ from rclpy.qos import QoSProfile
 
 from ..core.geometry import yaw_from_quat
 from ..core.inputs import StreamGuard
-from ..core.params import make_params
-from ..sim.mpc_settings import Constraints, MPCWeights
-from ..sim.terrain import make_terrain
-from ..sim.tracker import TrackerLoop
-from ..sim.uav_model import PointMassUAV
+from ..core.params.follower_params import make_params
+from ..sim.vehicle.mpc_settings import Constraints, MPCWeights
+from ..sim.vehicle.tracker import TrackerLoop
+from ..sim.vehicle.uav_model import PointMassUAV
+from ..sim.world.terrain import make_terrain
 from .common import (
     DEFAULT_QOS,
     FFNode,
@@ -40,7 +40,7 @@ TRACKER_KEYS = ("formationAltitude", "supposedInitialHeight", "delayThreshold")
 
 
 class MpcTrackerNode(FFNode):
-    """A point mass driven by a box-constrained MPC (``sim.mpc``)."""
+    """A point mass driven by a box-constrained MPC (``sim.vehicle.mpc``)."""
 
     def __init__(self, qos_odom: QoSProfile = DEFAULT_QOS, qos_ref: QoSProfile = DEFAULT_QOS,
                  **kwargs) -> None:

@@ -5,7 +5,7 @@ Subscribes, for uav1..uavN, ``odometry``, ``target_detection``, ``reference``,
 (the ticks collision avoidance changed the setpoint), ``range`` and ``camera_info``,
 plus ``/target/odometry`` and ``/diagnostics`` (the followers' reject counts). Every
 message goes into the bag (written with ``rosbags``, no rosbag2_py needed); the stamped
-values also go into a :class:`~formation_follower.sim.recording.StreamRecorder`, from
+values also go into a :class:`~formation_follower.sim.analysis.recording.StreamRecorder`, from
 which the metrics of every mode are computed the same way.
 
 Every topic is subscribed serialized (``raw=True``): the bytes DDS delivers go into the
@@ -39,7 +39,7 @@ from sensor_msgs.msg import CameraInfo, Range
 from std_msgs.msg import Header
 from visualization_msgs.msg import MarkerArray
 
-from ..sim.recording import StreamRecorder
+from ..sim.analysis.recording import StreamRecorder
 from .common import FFNode, declare, run_nodes
 from .messages import stamp_seconds, typestore
 

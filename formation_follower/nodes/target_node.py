@@ -10,8 +10,8 @@ import yaml
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 
-from ..sim.target import make_path, target_position, target_velocity
-from ..sim.terrain import make_terrain
+from ..sim.world.target import make_path, target_position, target_velocity
+from ..sim.world.terrain import make_terrain
 from .common import DEFAULT_QOS, FFNode, declare, spin_node
 from .messages import fill_odometry, new
 

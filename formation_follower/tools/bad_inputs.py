@@ -21,7 +21,7 @@ from rclpy.time import Time
 from rclpy.time_source import TimeSource
 from sensor_msgs.msg import CameraInfo
 
-from ..core.camera_intrinsics import CameraIntrinsics
+from ..core.camera.intrinsics import CameraIntrinsics
 from ..nodes.camera_simulator_node import camera_info_msg
 
 NOW = 100.0

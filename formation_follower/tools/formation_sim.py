@@ -16,12 +16,12 @@ import sys
 import time
 from pathlib import Path
 
-from ..core.param_specs import ParameterError
-from ..sim.metrics import compute_metrics
-from ..sim.metrics_io import write_metrics
-from ..sim.scenario import load_scenario
-from ..sim.scenario_checks import ScenarioError
-from ..sim.world import build_world
+from ..core.params.specs import ParameterError
+from ..sim.analysis.metrics import compute_metrics
+from ..sim.analysis.metrics_io import write_metrics
+from ..sim.scenario.checks import ScenarioError
+from ..sim.scenario.load import load_scenario
+from ..sim.scenario.world import build_world
 
 MODES = ("lockstep", "ros", "multiprocess")
 
@@ -78,15 +78,15 @@ def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
     info: dict = {"mode": mode}
     if mode == "lockstep":
         if scenario.camera.render:
-            from ..vision.loop import RenderedLockstepSim
+            from ..runners.rendered import RenderedLockstepSim
 
             log = RenderedLockstepSim(scenario, world).run(progress)
         else:
-            from ..sim.lockstep import LockstepSim
+            from ..runners.lockstep import LockstepSim
 
             log = LockstepSim(scenario, world).run(progress)
     elif mode == "ros":
-        from ..nodes.inprocess import InProcessRun
+        from ..runners.inprocess import InProcessRun
 
         run = InProcessRun(world, out_dir=out, domain_id=domain_id)
         try:
@@ -141,7 +141,7 @@ def main(argv: list[str] | None = None) -> int:
     write_metrics(out / "metrics.json", metrics,
                   extra={"scenario": scenario.to_dict(), "run": info})
     if not args.no_plots:
-        from ..sim.plots import write_plots
+        from ..sim.analysis.plots import write_plots
 
         law = build_world(scenario).uavs[0].params.law
         title = f"{Path(args.scenario).stem} ({law}, N={scenario.formation.size})"

@@ -22,7 +22,7 @@ calls :func:`run_multiprocess` too). It
    wall-clock and the metrics subtract the start time;
 4. runs for ``duration`` seconds (``faults.kill``: SIGKILL of that UAV's process at its
    time), then sends SIGINT to every process and waits (then SIGTERM, then SIGKILL);
-5. builds the :class:`~formation_follower.sim.metrics.RunLog` from the recorder's
+5. builds the :class:`~formation_follower.sim.analysis.metrics.RunLog` from the recorder's
    streams sampled at the ticks ``start_time + k / rate``, and writes
    ``DIR/metrics.json``, ``DIR/log.npz``, the plots and (the recorder) ``DIR/run.mcap``.
 
@@ -50,8 +50,14 @@ import sys
 from pathlib import Path
 
 # The launcher's parts, importable from here as before the split.
-from .control_ticks import LATE_TICK_S, snap_to_ticks, tick_phase, tick_summary, tick_timing
-from .launch_plan import (
+from ..runners.control_ticks import (
+    LATE_TICK_S,
+    snap_to_ticks,
+    tick_phase,
+    tick_summary,
+    tick_timing,
+)
+from ..runners.launch_plan import (
     discovery_expectations,
     only_uavs,
     parse_only,
@@ -60,7 +66,7 @@ from .launch_plan import (
     write_parameter_files,
     write_ros_parameters,
 )
-from .multiprocess_run import (
+from ..runners.multiprocess import (
     EXPECT_FILE,
     PROG,
     READY_FILE,
@@ -71,7 +77,7 @@ from .multiprocess_run import (
     run_multiprocess,
     spawn_uav_groups,
 )
-from .processes import (
+from ..runners.processes import (
     DEFAULT_EXECUTOR,
     PACKAGE_PARENT,
     Child,
@@ -79,7 +85,7 @@ from .processes import (
     child_env,
     proc_cpu_seconds,
 )
-from .recorder_child import REJECTED_FILE, STREAMS_FILE, recorder_main
+from ..runners.recorder_child import REJECTED_FILE, STREAMS_FILE, recorder_main
 
 __all__ = [
     # command line (this module)
@@ -102,12 +108,12 @@ __all__ = [
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-launch``."""
-    from ..core.param_specs import ParameterError
-    from ..sim.metrics import compute_metrics
-    from ..sim.metrics_io import write_metrics
-    from ..sim.scenario import load_scenario
-    from ..sim.scenario_checks import ScenarioError
-    from ..sim.world import build_world
+    from ..core.params.specs import ParameterError
+    from ..sim.analysis.metrics import compute_metrics
+    from ..sim.analysis.metrics_io import write_metrics
+    from ..sim.scenario.checks import ScenarioError
+    from ..sim.scenario.load import load_scenario
+    from ..sim.scenario.world import build_world
 
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
     ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
@@ -183,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
     write_metrics(out / "metrics.json", metrics,
                   extra={"scenario": scenario.to_dict(), "run": info})
     if not args.no_plots:
-        from ..sim.plots import write_plots
+        from ..sim.analysis.plots import write_plots
 
         title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
                  f"N={scenario.formation.size}, multiprocess)")

@@ -11,8 +11,8 @@ import sys
 
 import yaml
 
-from ..core.param_specs import ParameterError
-from ..core.params_file import format_params, load_params_file
+from ..core.params.files import format_params, load_params_file
+from ..core.params.specs import ParameterError
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,9 +26,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from formation_follower.sim.metrics import METRIC_KEYS
-from formation_follower.sim.metrics_io import json_safe, write_metrics
-from formation_follower.sim.scenario import Scenario
+from formation_follower.sim.analysis.metrics import METRIC_KEYS
+from formation_follower.sim.analysis.metrics_io import json_safe, write_metrics
+from formation_follower.sim.scenario.load import Scenario
 from formation_follower.tools.formation_sim import Progress, run_scenario
 from formation_follower.tools.sweep_grid import RunSpec
 
@@ -83,7 +83,7 @@ def run_task(spec: RunSpec, out_dir: str, extras: Extras | None = None,
         metrics, log, info = run_scenario(scenario, out, spec.mode, domain_id=domain_id)
         extra = json_safe(dict(extras(scenario, log))) if extras is not None else {}
         if keep is not None:
-            from formation_follower.sim.plots import write_plots
+            from formation_follower.sim.analysis.plots import write_plots
 
             log.save(keep / "log.npz")
             write_metrics(keep / "metrics.json", metrics,

@@ -24,10 +24,10 @@ from typing import Any
 
 import yaml
 
-from formation_follower.core.param_specs import ParameterError
-from formation_follower.sim.scenario import Scenario, ScenarioError, apply_sets, load_scenario
-from formation_follower.sim.scenario_yaml import parse_yaml
-from formation_follower.sim.world import build_world, follower_values
+from formation_follower.core.params.specs import ParameterError
+from formation_follower.sim.scenario.load import Scenario, ScenarioError, apply_sets, load_scenario
+from formation_follower.sim.scenario.world import build_world, follower_values
+from formation_follower.sim.scenario.yaml_io import parse_yaml
 
 __all__ = ["GridError", "RunSpec", "parse_grid", "parse_seeds", "split_values", "expand",
            "run_key"]

@@ -23,7 +23,7 @@ from typing import Any
 
 import pandas as pd
 
-from formation_follower.sim.metrics import METRIC_KEYS
+from formation_follower.sim.analysis.metrics import METRIC_KEYS
 from formation_follower.tools.sweep_grid import RunSpec
 
 __all__ = ["VOLATILE_COLUMNS", "SUMMARY_METRICS", "run_rows", "write_tables",
@@ -151,7 +151,7 @@ def write_plots(df: pd.DataFrame, grid_keys: Sequence[str], out_dir: str | Path,
     """``<metric>.png``: the mean over seeds against the first grid key, one line per
     value of the second (or per law); text values of the first key are plotted at their
     index 0, 1, ... (named in the title)."""
-    from formation_follower.sim.comparison_plots import plot_comparison
+    from formation_follower.sim.analysis.comparison_plots import plot_comparison
 
     ok = df[df["status"] == "ok"]
     if not grid_keys or ok.empty:

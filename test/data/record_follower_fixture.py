@@ -36,9 +36,9 @@ except ImportError:
     from formation_follower.core.follower import FollowerInputs, NeighbourInput
 
 try:  # today's tree; commit 18138e5 (the fixture's source) had it in core.params
-    from formation_follower.core.params_file import load_params_file
+    from formation_follower.core.params.files import load_params_file
 except ImportError:
-    from formation_follower.core.params import load_params_file
+    from formation_follower.core.params.follower_params import load_params_file
 
 ROOT = Path(__file__).resolve().parents[2]
 OUT = Path(__file__).resolve().parent / "follower_fixture.npz"
@@ -152,9 +152,9 @@ def random_ticks(rng: random.Random, n: int):
 
 
 def main() -> int:
-    from formation_follower.core.camera_intrinsics import CameraIntrinsics
-    from formation_follower.sim.lockstep import LockstepSim
-    from formation_follower.sim.scenario import load_scenario
+    from formation_follower.core.camera.intrinsics import CameraIntrinsics
+    from formation_follower.runners.lockstep import LockstepSim
+    from formation_follower.sim.scenario.load import load_scenario
 
     runs: list[dict] = []
     inputs: list[list[float]] = []

@@ -1,0 +1,4 @@
+"""Collision avoidance: the peers heard, buffered Voronoi cells, the safety stage.
+
+Imports only from ``core``.
+"""

@@ -1,0 +1,242 @@
+"""Constant-velocity Kalman filter with an innovation gate.
+
+Used to smooth and predict the target (and neighbour) positions (Table 4 keys
+useTargetKalman / useNeighboursKalman; the thesis leaves the filter undescribed)
+and to gate outlier detections (docs/design.md section 6).
+
+State: position p and velocity v, ``dim`` components each, in whatever frame the
+measurements are given (normally the world frame, metres and m/s). Model::
+
+    p[k+1] = p[k] + v[k] dt + a dt^2 / 2,   v[k+1] = v[k] + a dt,
+    z[k]   = p[k] + w,
+
+with a piecewise-constant white acceleration a ~ N(0, accel_std^2 I) per step
+(Bar-Shalom's discrete white-noise acceleration model) and w ~ N(0, meas_std^2 I).
+
+Every noise is isotropic and the axes are decoupled, so the 2*dim x 2*dim
+covariance is ``P2 kron I_dim`` with one 2 x 2 block ``P2 = [[Ppp, Ppv], [Ppv, Pvv]]``
+shared by all axes. The filter keeps that block as three floats: exact, and no
+numpy on the 25 Hz path.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..checks import nonneg, positive
+
+__all__ = ["CHI2_999", "ConstantVelocityKF"]
+
+# chi-square 99.9 % quantiles by degrees of freedom (gate thresholds)
+CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266}
+
+
+class ConstantVelocityKF:
+    """Constant-velocity Kalman filter, isotropic noises, ``dim`` axes.
+
+    Parameters
+    ----------
+    dim : int
+        Number of position components (2 or 3 usually), >= 1.
+    accel_std : float
+        Standard deviation of the piecewise-constant white acceleration, m/s^2, >= 0.
+    meas_std : float
+        Default standard deviation of a position measurement, metres, > 0.
+    init_pos_std : float or None
+        Standard deviation of the position after the first measurement initialises
+        it, metres, > 0; ``None``: that measurement's std.
+    init_vel_std : float
+        Standard deviation of the initial velocity (prior mean 0), m/s, > 0.
+        A large value is a diffuse prior.
+
+    Notes
+    -----
+    The first `update` initialises the filter: p = z, v = 0, P = diag(init_pos_std^2,
+    init_vel_std^2), uncorrelated (the exact posterior of a diffuse position prior).
+    `predict` before that does nothing.
+    """
+
+    __slots__ = (
+        "dim",
+        "accel_std",
+        "meas_std",
+        "init_pos_std",
+        "init_vel_std",
+        "_p",
+        "_v",
+        "_Ppp",
+        "_Ppv",
+        "_Pvv",
+        "initialised",
+    )
+
+    def __init__(
+        self,
+        dim: int = 3,
+        accel_std: float = 1.0,
+        meas_std: float = 0.1,
+        init_pos_std: float | None = None,
+        init_vel_std: float = 10.0,
+    ) -> None:
+        if isinstance(dim, bool) or not isinstance(dim, int) or dim < 1:
+            raise ValueError(f"Kalman filter dim {dim!r}: must be an integer >= 1")
+        self.dim = dim
+        self.accel_std = nonneg("Kalman accel_std", accel_std)
+        self.meas_std = positive("Kalman meas_std", meas_std)
+        self.init_pos_std = (
+            None if init_pos_std is None else positive("Kalman init_pos_std", init_pos_std)
+        )
+        self.init_vel_std = positive("Kalman init_vel_std", init_vel_std)
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self) -> None:
+        """Forget everything: uninitialised, the next `update` initialises."""
+        self._p = [0.0] * self.dim
+        self._v = [0.0] * self.dim
+        self._Ppp = 0.0
+        self._Ppv = 0.0
+        self._Pvv = 0.0
+        self.initialised = False
+
+    @property
+    def position(self) -> tuple[float, ...]:
+        """Estimated position, ``dim`` floats, metres (zeros before initialisation)."""
+        return tuple(self._p)
+
+    @property
+    def velocity(self) -> tuple[float, ...]:
+        """Estimated velocity, ``dim`` floats, m/s."""
+        return tuple(self._v)
+
+    @property
+    def position_variance(self) -> float:
+        """Variance of each position component, m^2 (Ppp)."""
+        return self._Ppp
+
+    @property
+    def covariance(self) -> np.ndarray:
+        """Full covariance (2 dim, 2 dim) of [p, v], m^2, m^2/s, m^2/s^2 (diagnostics; numpy)."""
+        return np.kron(np.array([[self._Ppp, self._Ppv], [self._Ppv, self._Pvv]]), np.eye(self.dim))
+
+    def predicted_position(self, dt: float) -> tuple[float, ...]:
+        """Position extrapolated by ``dt`` seconds, p + v dt, without changing the state."""
+        dt = nonneg("Kalman prediction dt", dt)
+        return tuple(p + v * dt for p, v in zip(self._p, self._v, strict=True))
+
+    # ------------------------------------------------------------------ filter
+
+    def predict(self, dt: float) -> None:
+        """Propagate the state by ``dt`` seconds (no-op before initialisation).
+
+        Parameters
+        ----------
+        dt : float
+            Time step, seconds, >= 0.
+        """
+        dt = nonneg("Kalman predict dt", dt)
+        if not self.initialised or dt == 0.0:
+            return
+        self._p = [p + v * dt for p, v in zip(self._p, self._v, strict=True)]
+        q = self.accel_std * self.accel_std
+        Ppp, Ppv, Pvv = self._Ppp, self._Ppv, self._Pvv
+        # P = F P F^T + Q, F = [[1, dt], [0, 1]], Q = q [[dt^4/4, dt^3/2], [dt^3/2, dt^2]]
+        self._Ppp = Ppp + 2.0 * dt * Ppv + dt * dt * Pvv + q * dt**4 / 4.0
+        self._Ppv = Ppv + dt * Pvv + q * dt**3 / 2.0
+        self._Pvv = Pvv + q * dt * dt
+
+    def _innovation(self, z: Sequence[float]) -> list[float]:
+        if len(z) != self.dim:
+            raise ValueError(f"Kalman measurement {tuple(z)!r}: expected {self.dim} components")
+        nu = []
+        for zj, pj in zip(z, self._p, strict=True):
+            zj = float(zj)
+            if not math.isfinite(zj):
+                raise ValueError(f"Kalman measurement {tuple(z)!r}: not finite")
+            nu.append(zj - pj)
+        return nu
+
+    def _meas_var(self, meas_std: float | None) -> float:
+        s = self.meas_std if meas_std is None else positive("Kalman meas_std", meas_std)
+        return s * s
+
+    def nis(self, z: Sequence[float], meas_std: float | None = None) -> float:
+        """Normalised innovation squared of ``z`` against the prediction, without updating.
+
+        Parameters
+        ----------
+        z : sequence of float
+            Measured position, ``dim`` components, metres.
+        meas_std : float, optional
+            Std of this measurement, metres; default ``meas_std`` of the filter.
+
+        Returns
+        -------
+        float
+            nu^T S^-1 nu (chi-square with ``dim`` dof under the model); 0.0
+            before initialisation.
+        """
+        nu = self._innovation(z)
+        r = self._meas_var(meas_std)
+        if not self.initialised:
+            return 0.0
+        S = self._Ppp + r
+        return sum(n * n for n in nu) / S
+
+    def gate(self, z: Sequence[float], threshold: float, meas_std: float | None = None) -> bool:
+        """Innovation gate: True when NIS(z) <= ``threshold`` (always True before initialisation).
+
+        Parameters
+        ----------
+        z : sequence of float
+            Measured position, metres.
+        threshold : float
+            Chi-square threshold, > 0 (e.g. ``CHI2_999[3]`` = 16.266: 99.9 % for 3 dof).
+        meas_std : float, optional
+            Std of this measurement, metres.
+        """
+        threshold = positive("Kalman gate threshold", threshold)
+        return self.nis(z, meas_std) <= threshold
+
+    def update(self, z: Sequence[float], meas_std: float | None = None) -> float:
+        """Correct the state with a position measurement (the first one initialises).
+
+        Parameters
+        ----------
+        z : sequence of float
+            Measured position, ``dim`` components, metres.
+        meas_std : float, optional
+            Std of this measurement, metres; default ``meas_std`` of the filter.
+
+        Returns
+        -------
+        float
+            NIS of the measurement before the correction; 0.0 for the
+            initialising update.
+        """
+        nu = self._innovation(z)
+        r = self._meas_var(meas_std)
+        if not self.initialised:
+            self._p = [float(zj) for zj in z]
+            self._v = [0.0] * self.dim
+            pos_var = r if self.init_pos_std is None else self.init_pos_std**2
+            self._Ppp = pos_var
+            self._Ppv = 0.0
+            self._Pvv = self.init_vel_std**2
+            self.initialised = True
+            return 0.0
+        Ppp, Ppv, Pvv = self._Ppp, self._Ppv, self._Pvv
+        S = Ppp + r  # innovation variance per axis, H P H^T + R
+        Kp = Ppp / S  # gain K = P H^T S^-1
+        Kv = Ppv / S
+        self._p = [p + Kp * n for p, n in zip(self._p, nu, strict=True)]
+        self._v = [v + Kv * n for v, n in zip(self._v, nu, strict=True)]
+        # P = (I - K H) P, written without cancellation in Ppp, Ppv
+        self._Ppp = Ppp * r / S
+        self._Ppv = Ppv * r / S
+        self._Pvv = Pvv - Ppv * Ppv / S
+        return sum(n * n for n in nu) / S

@@ -1,0 +1,80 @@
+"""What a follower remembers of the target: the jump gate, the Kalman filter, the last estimate.
+
+Thesis 2.3 and docs/design.md section 6: a single bad pixel must not become a bad setpoint,
+so an estimate implausibly far from the last accepted one is rejected (at most
+``maxOutlierRun`` times in a row); with ``useTargetKalman`` the accepted estimates are
+smoothed by a constant-velocity Kalman filter. Positions are world frame (ENU), metres;
+times are seconds.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from math import hypot
+
+from ..params.follower_params import FollowerParams
+from .kalman import ConstantVelocityKF
+
+Vec3 = tuple[float, float, float]
+
+
+class TargetMemory:
+    """The target estimates of one UAV over time.
+
+    Parameters
+    ----------
+    rejected : Counter
+        Counts the gated estimates under ``'outlier'``.
+
+    Attributes
+    ----------
+    last : (float, float, float) or None
+        The last accepted (and filtered) estimate, world frame, metres.
+    """
+
+    __slots__ = ("rejected", "last", "last_t", "outlier_run", "kf", "kf_t")
+
+    def __init__(self, rejected: Counter) -> None:
+        self.rejected = rejected
+        self.last: Vec3 | None = None
+        self.last_t: float | None = None
+        self.outlier_run = 0
+        self.kf: ConstantVelocityKF | None = None
+        self.kf_t: float | None = None
+
+    def accept(self, estimate: Vec3, t: float, p: FollowerParams) -> Vec3 | None:
+        """The estimate to use at time ``t`` (filtered), or None when it is gated out."""
+        if self._is_outlier(estimate, t, p):
+            return None
+        if p.useTargetKalman:
+            estimate = self._filter(estimate, t)
+        self.last = estimate
+        return estimate
+
+    def _is_outlier(self, estimate: Vec3, t: float, p: FollowerParams) -> bool:
+        """The jump gate: farther than targetGate + maxTargetSpeed (t - t_last) from the last.
+
+        After ``maxOutlierRun`` rejections in a row the estimate is taken: the target did
+        move (or the last one was the wrong one).
+        """
+        last, t_last = self.last, self.last_t
+        if last is not None and t_last is not None and self.outlier_run < p.maxOutlierRun:
+            radius = p.targetGate + p.maxTargetSpeed * max(0.0, t - t_last)
+            if hypot(estimate[0] - last[0], estimate[1] - last[1]) > radius:
+                self.outlier_run += 1
+                self.rejected["outlier"] += 1
+                return True
+        self.outlier_run = 0
+        self.last_t = t
+        return False
+
+    def _filter(self, z: Vec3, t: float) -> Vec3:
+        """The estimate smoothed by the constant-velocity Kalman filter, metres."""
+        kf = self.kf
+        if kf is None:
+            kf = self.kf = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.2)
+        if kf.initialised and self.kf_t is not None:
+            kf.predict(max(0.0, t - self.kf_t))
+        self.kf_t = t
+        kf.update(z)
+        return kf.position

@@ -1,0 +1,5 @@
+"""The control laws of the thesis: thrust, velocity, formation, shaping, yaw, and the
+ring extensions.
+
+Imports only from ``core``.
+"""

@@ -1,0 +1,123 @@
+"""Reading the follower's parameters from a file: the ROS 2 form or the thesis's flat form.
+
+``load_params_file`` reads a YAML file (``{node: {ros__parameters: {...}}}`` or a flat
+mapping of thesis keys, figures 33-35), applies overrides and validates the result into
+a ``params.FollowerParams``; ``format_params`` prints every resolved key with its unit.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from .follower_params import FollowerParams, make_params
+from .specs import PARAM_SPECS, ParameterError
+
+
+# ---------------------------------------------------------------------- files
+def _yaml_error_line(path: Path, text: str, err: yaml.YAMLError) -> str:
+    """One line for a YAML syntax error, naming the key and the raw value of that line."""
+    mark = getattr(err, "problem_mark", None)
+    if mark is None:
+        return f"{path}: not valid YAML ({err})"
+    lines = text.splitlines()
+    raw = lines[mark.line] if mark.line < len(lines) else ""
+    m = re.match(r"\s*([^:#]+?)\s*:\s*(.*?)\s*(#.*)?$", raw)
+    if m:
+        return (f"{path}: {m.group(1)} = {m.group(2)!r} (line {mark.line + 1}): not a valid "
+                f"value ({getattr(err, 'problem', err)})")
+    return f"{path}: line {mark.line + 1}: not valid YAML ({getattr(err, 'problem', err)})"
+
+
+def extract_ros_parameters(doc: Any, node_name: str | None = None) -> dict[str, Any]:
+    """The parameter mapping of a ROS 2 parameter file, or of a flat thesis-style file.
+
+    ROS 2 form: ``{<node or /** or /ns/node>: {ros__parameters: {...}}}``; every
+    section whose name matches (``/**``, the node name, any namespace ending in
+    it) is merged in file order. Flat form: the mapping itself.
+    """
+    if not isinstance(doc, dict):
+        raise ParameterError("parameter file: top level must be a mapping")
+    sections = [(k, v) for k, v in doc.items()
+                if isinstance(v, dict) and "ros__parameters" in v]
+    if not sections:
+        return dict(doc)
+    merged: dict[str, Any] = {}
+    for key, sec in sections:
+        key = str(key)
+        if key in ("/**", "**") or node_name is None or key.rstrip("/").split("/")[-1] in (
+                node_name, "**"):
+            params = sec["ros__parameters"] or {}
+            if not isinstance(params, dict):
+                raise ParameterError(f"parameter file: {key}.ros__parameters must be a mapping")
+            merged.update(params)
+    return merged
+
+
+def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
+                     warnings: list[str] | None = None,
+                     node_name: str | None = "follower") -> FollowerParams:
+    """Read and validate a parameter file (ROS 2 form or the thesis's flat form).
+
+    Parameters
+    ----------
+    path : str or Path
+        The YAML file.
+    overrides : mapping, optional
+        Values (thesis key names) applied over the file's.
+    warnings : list, optional
+        Receives the unknown-key and no-effect lines.
+    node_name : str, optional
+        Which ROS 2 section to read besides ``/**``.
+
+    Raises
+    ------
+    ParameterError
+        A missing file, a YAML syntax error (naming the key and its raw value), or a
+        bad value (naming the key, the value and the reason); always one line.
+    """
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ParameterError(f"{path}: no such parameter file") from None
+    except OSError as e:
+        raise ParameterError(f"{path}: cannot read ({e.strerror})") from None
+    try:
+        doc = yaml.safe_load(text)
+    except yaml.YAMLError as e:
+        raise ParameterError(_yaml_error_line(path, text, e)) from None
+    if doc is None:
+        doc = {}
+    try:
+        values = extract_ros_parameters(doc, node_name)
+    except ParameterError as e:
+        raise ParameterError(f"{path}: {e}") from None
+    found: list[str] = []
+    params = make_params(values, where=str(path), warnings=found)
+    if overrides:
+        # over the file's own values, not the resolved ones: those hold every key (each
+        # no-effect key would warn again) and a resolved algorithm (an override of
+        # controlInput alone would contradict it)
+        more: list[str] = []
+        params = make_params({**values, **overrides}, where=f"{path} (overrides)",
+                             warnings=more)
+        seen = {w.removeprefix(f"{path}: ") for w in found}
+        found += [w for w in more if w.removeprefix(f"{path} (overrides): ") not in seen]
+    if warnings is not None:
+        warnings.extend(found)
+    return params
+
+
+def format_params(params: FollowerParams) -> str:
+    """A readable table of every resolved parameter with unit and description."""
+    rows = []
+    for spec in PARAM_SPECS:
+        v = params.values[spec.name]
+        flag = " (runtime)" if spec.runtime else ("" if spec.effect else " (no effect)")
+        rows.append(f"{spec.name:24s} {v!s:>22s} {spec.unit:12s} {spec.description}{flag}")
+    return "\n".join(rows)

@@ -1,0 +1,299 @@
+"""The ``ros`` mode: every real node of a scenario in one process, on one executor,
+driven by a simulated clock.
+
+The clock is advanced to each timer instant of the schedule (the lockstep simulator's,
+see ``runners.lockstep``) and the executor is spun until nothing is ready and every message
+published at the instant has been taken: rounds of
+``SingleThreadedExecutor.wait_for_ready_callbacks(timeout_sec=0)`` (what ``spin_once``
+runs), each round the timers and subscriptions ready at its wait, node by node. All
+timers due at an instant are ready in the first round, before any message they publish
+is taken, so the run follows the lockstep simulator's semantics and reproduces its
+trajectories.
+
+Only public rclpy API: the nodes' clocks are moved with
+``ROSClock.set_ros_time_override`` (the nodes run with ``use_sim_time``; their own
+``/clock`` subscriptions, which would only set the same time again, are destroyed), and
+``/clock`` is published each control tick for tools that listen to it.
+
+DDS delivers messages on its own schedule, so an empty round does not prove that
+nothing is in flight: every publisher is wrapped to count what it sends to the run's
+subscriptions (``expected``) and every subscription callback to count what is taken
+(``received``); a drain ends only when both agree. A message lost on the way (a queue
+too short for what one instant publishes) makes the drain fail loudly instead of
+making the run depend on timing. The same wrappers record the run: every stamped
+stream into the bag and the metric streams, as the recorder node would.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from rclpy.context import Context
+from rclpy.executors import SingleThreadedExecutor, TimeoutException
+from rclpy.parameter import Parameter
+from rclpy.time import Time
+from rosgraph_msgs.msg import Clock
+
+from ..nodes.camera_simulator_node import CameraSimulatorNode
+from ..nodes.common import DEFAULT_QOS, uav_index
+from ..nodes.detector_node import DetectorNode
+from ..nodes.follower_node import FollowerNode
+from ..nodes.messages import typestore
+from ..nodes.mpc_tracker_node import MpcTrackerNode
+from ..nodes.recorder_node import UAV_TOPICS, BagWriter, stream_sample
+from ..nodes.target_node import TargetNode
+from ..sim.analysis.metrics import RunLog
+from ..sim.analysis.recording import StreamRecorder
+from ..sim.scenario.world import MPC_RATE, TARGET_RATE, World, node_parameters, target_parameters
+from .lockstep import DETECTION_TIMEOUT, NS, period_ns
+
+
+def overrides(values: dict) -> list[Parameter]:
+    """rclpy parameter overrides from a plain dict, with ``use_sim_time`` on.
+
+    Simulated time must be active before a node creates its timers (timers created on
+    the system clock fire one clock step late after the switch), so it is a parameter
+    override, applied in the node's constructor.
+    """
+    return [Parameter("use_sim_time", value=True)] + [
+        Parameter(k, value=v) for k, v in values.items()]
+
+
+def recorded_stream(topic: str) -> tuple[str, str | None, int] | None:
+    """(rosbags type name, stream kind, UAV index) of a topic the run records, else None.
+
+    ``/target/odometry`` is the kind ``"target"`` of UAV 0; ``/uav<i>/<suffix>`` of
+    :data:`~.recorder_node.UAV_TOPICS` its stream kind (None: bag only).
+    """
+    if topic == "/target/odometry":
+        return "nav_msgs/msg/Odometry", "target", 0
+    ns, _, suffix = topic.strip("/").partition("/")
+    if ns.startswith("uav") and suffix in UAV_TOPICS:
+        return UAV_TOPICS[suffix][1], UAV_TOPICS[suffix][2], uav_index(ns)
+    return None
+
+
+class InProcessRun:
+    """All nodes of a scenario in one process.
+
+    Parameters
+    ----------
+    world : World
+        The built scenario.
+    out_dir : Path, optional
+        Where the bag goes (``run.mcap``); None: no bag.
+    domain_id : int, optional
+        ROS_DOMAIN_ID of the private context.
+    """
+
+    def __init__(self, world: World, out_dir: Path | None = None,
+                 domain_id: int | None = None) -> None:
+        self.world = world
+        self.context = Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        kw = {"context": self.context, "qos_events": False, "start_parameter_services": False}
+        self.nodes: list = [TargetNode(parameter_overrides=overrides(target_parameters(world)),
+                                       **kw)]
+        self.followers: list[FollowerNode] = []
+        self.by_index: dict[int, list] = {}
+        for u in world.uavs:
+            p = node_parameters(world, u.index)
+            ns = f"/{u.name}"
+            stack = [MpcTrackerNode(namespace=ns, parameter_overrides=overrides(
+                         p["mpc_tracker"]), **kw),
+                     CameraSimulatorNode(namespace=ns, parameter_overrides=overrides(
+                         p["camera_simulator"]), **kw),
+                     FollowerNode(namespace=ns, parameter_overrides=overrides(p["follower"]),
+                                  **kw)]
+            if world.scenario.camera.render:  # images through the detector node
+                stack.append(DetectorNode(namespace=ns, parameter_overrides=overrides(
+                    p["detector"]), **kw))
+            self.followers.append(stack[2])
+            self.by_index[u.index] = stack
+            self.nodes += stack
+        self.all_nodes = list(self.nodes)
+        self.streams = StreamRecorder(world.size)
+        self.bag = BagWriter(Path(out_dir)) if out_dir else None
+        self.clock_pub = self.nodes[0].create_publisher(Clock, "/clock", DEFAULT_QOS)
+        for n in self.nodes:  # the time comes from _set_time; /clock would repeat it
+            for sub in [s for s in n.subscriptions if s.topic_name == "/clock"]:
+                n.destroy_subscription(sub)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        for n in self.nodes:
+            self.executor.add_node(n)
+        self.expected = 0  # messages published x the run's subscriptions they reach
+        self.received = 0  # messages taken by the run's subscriptions
+        self.callbacks = 0
+        self.most_queued = 0  # the most messages one topic got within one instant
+        self._queued: Counter[str] = Counter()
+        self.readers = self._subscriptions_by_topic()  # topic -> the run's subscriptions on it
+        self.t_ns = 0
+        for n in self.nodes:
+            self._count(n)
+        self._set_time(0)
+        self._await_matching()
+
+    # -- counting and recording --------------------------------------------------------
+    def _subscriptions_by_topic(self) -> Counter[str]:
+        return Counter(s.topic_name for n in self.nodes for s in n.subscriptions)
+
+    def _count(self, node) -> None:
+        """Wrap the node's publishers (count, record) and subscription callbacks (count)."""
+        for sub in node.subscriptions:
+            def taken(msg, _callback=sub.callback) -> None:
+                self.received += 1
+                _callback(msg)
+            sub.callback = taken
+        for pub in node.publishers:
+            stream = recorded_stream(pub.topic_name)
+
+            def publish(msg, _publish=pub.publish, _pub=pub, _topic=pub.topic_name,
+                        _stream=stream) -> None:
+                readers = self.readers[_topic]
+                if readers:
+                    self.expected += min(readers, _pub.get_subscription_count())
+                    self._queued[_topic] += 1
+                if _stream is not None:
+                    self._record(_topic, *_stream, msg)
+                _publish(msg)
+            pub.publish = publish
+
+    def _record(self, topic: str, typename: str, kind: str | None, uav: int, data) -> None:
+        """One publication (the CDR bytes of ``FFNode.publisher``) into the bag and the
+        metric streams."""
+        if self.bag is not None:
+            self.bag.write(topic, typename, data, self.t_ns)
+        if kind is None:
+            return
+        msg = typestore().deserialize_cdr(data, typename)
+        if kind == "target":
+            stamp, values = stream_sample("odometry", msg)
+            self.streams.add_target(stamp, *values)
+        else:
+            stamp, values = stream_sample(kind, msg)
+            self.streams.add(kind, uav, stamp, *values)
+
+    def _await_matching(self, timeout: float = 30.0) -> None:
+        """Wait until every publisher is matched with each of the run's subscriptions on
+        its topic (DDS matches on its own threads: a message published before would not
+        arrive). RuntimeError after ``timeout`` seconds, naming a topic."""
+        deadline = time.monotonic() + timeout
+        while True:
+            missing = [(p.topic_name, p.get_subscription_count(), self.readers[p.topic_name])
+                       for n in self.nodes for p in n.publishers
+                       if p.get_subscription_count() < self.readers[p.topic_name]]
+            if not missing:
+                return
+            if time.monotonic() > deadline:
+                topic, got, want = missing[0]
+                raise RuntimeError(f"{len(missing)} publishers not matched after {timeout} s "
+                                   f"({topic}: {got} of {want} subscriptions)")
+            time.sleep(0.01)
+
+    # -- the drain ---------------------------------------------------------------------
+    def _round(self) -> int:
+        """One round of the executor (one wait, then every callback it found ready, in
+        ``spin_once`` order); how many callbacks ran."""
+        ran = 0
+        try:
+            while True:
+                handler, _, _ = self.executor.wait_for_ready_callbacks(timeout_sec=0.0)
+                handler()
+                handler.result()  # a callback's exception ends the run
+                ran += 1
+        except TimeoutException:  # the round is over (or nothing was ready)
+            return ran
+
+    def drain(self, patience: float = 5.0) -> int:
+        """Run rounds until one finds nothing ready and every counted message was taken.
+
+        Returns how many callbacks ran. Raises RuntimeError when messages stay missing
+        for ``patience`` seconds (a lost message: the run would depend on timing).
+        """
+        ran = 0
+        deadline = None
+        while True:
+            n = self._round()
+            ran += n
+            if n:
+                continue
+            if self.received >= self.expected:
+                break
+            now = time.monotonic()  # in flight: DDS hands it over on its own threads
+            if deadline is None:
+                deadline = now + patience
+            elif now > deadline:
+                raise RuntimeError(f"{self.expected - self.received} messages not delivered "
+                                   f"after {patience} s")
+            time.sleep(0.0005)
+        self.most_queued = max(self.most_queued, max(self._queued.values(), default=0))
+        self._queued.clear()
+        return ran
+
+    # -- the run -----------------------------------------------------------------------
+    def _set_time(self, t_ns: int) -> None:
+        """Every node's clock to ``t_ns`` (``ROSClock.set_ros_time_override``)."""
+        self.t_ns = t_ns
+        stamp = Time(nanoseconds=t_ns, clock_type=self.nodes[0].get_clock().clock_type)
+        for n in self.nodes:
+            n.get_clock().set_ros_time_override(stamp)
+
+    def kill(self, index: int) -> None:
+        """uav<index> stops publishing: its nodes leave the executor."""
+        for n in self.by_index.pop(index, []):
+            self.executor.remove_node(n)
+            n.destroy_node()
+            self.nodes.remove(n)
+        self.readers = self._subscriptions_by_topic()
+
+    def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
+        """Simulate the scenario; return the log (the same sampling as lockstep)."""
+        sc, w = self.world.scenario, self.world
+        wall0 = time.perf_counter()
+        end = int(round(sc.duration * NS))
+        p_ctl = period_ns(w.uavs[0].params.rate)
+        periods = [period_ns(MPC_RATE), period_ns(TARGET_RATE), period_ns(sc.camera.rate),
+                   p_ctl, period_ns(w.uavs[0].params.peerStateRate)]  # + formation/peer_state
+        nxt = list(periods)
+        kills = sorted((at, u) for u, at in sc.faults.kill)
+        last_report = 0.0
+        self.callbacks += self.drain()  # what the constructors published
+        while True:
+            t_ns = min(nxt)
+            if t_ns > end:
+                break
+            nxt = [v + p if v == t_ns else v for v, p in zip(nxt, periods, strict=True)]
+            t = t_ns / NS
+            while kills and kills[0][0] <= t:
+                self.kill(kills.pop(0)[1])
+            self._set_time(t_ns)
+            if t_ns % p_ctl == 0:
+                self.clock_pub.publish(Clock(clock=Time(nanoseconds=t_ns).to_msg()))
+            self.callbacks += self.drain()
+            if progress is not None and t - last_report >= 1.0:
+                last_report = t
+                progress(t)
+        ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
+        rejected: Counter[str] = Counter()
+        for n in self.all_nodes:  # the killed ones' counts too
+            rejected.update(getattr(n, "rejected", {}))
+        return self.streams.to_runlog(
+            ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
+            rejected=dict(rejected), sim_time=sc.duration,
+            wall_time=time.perf_counter() - wall0)
+
+    def close(self) -> Path | None:
+        """Finish the bag, destroy the nodes, shut the context down."""
+        bag = self.bag.close() if self.bag is not None else None
+        self.executor.shutdown()
+        for n in self.nodes:
+            n.destroy_node()
+        self.nodes.clear()
+        if self.context.ok():
+            rclpy.shutdown(context=self.context)
+        return bag

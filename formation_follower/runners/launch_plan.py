@@ -1,0 +1,175 @@
+"""What a multi-process launch starts, before anything runs: the ROS 2 parameter files,
+the UAVs per ``uav_stack`` process, the ``--only`` selection, what discovery must see,
+and the nodes of ``launch/formation.launch.py`` (:func:`node_plan`).
+
+Pure functions of the built :class:`~formation_follower.sim.scenario.world.World` (plus the
+files they write); no process is started here. Times are wall-clock seconds since the
+epoch (``start_time`` of the target's parameters); counts are publishers / subscriptions
+per topic.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Collection
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ..core.laws.formation import peer_names
+from ..sim.scenario.world import World, node_parameters, target_parameters
+
+
+def uav_parameters(world: World, index: int) -> dict:
+    """The parameters of uav<index>'s three nodes merged into one mapping.
+
+    The nodes' keys do not collide except for shared facts (``uav_name``, the camera
+    mount, ``formationAltitude``, ``terrain``), which must then be equal.
+    """
+    merged: dict = {}
+    for node, values in node_parameters(world, index).items():
+        for k, v in values.items():
+            if k in merged and merged[k] != v:
+                raise ValueError(f"uav{index} parameter {k}: {node} has {v!r}, another node "
+                                 f"{merged[k]!r}: cannot share one parameter file")
+            merged[k] = v
+    return merged
+
+
+def write_ros_parameters(path: Path, values: dict) -> Path:
+    """Write ``values`` as a ROS 2 parameter file applying to every node (``/**``)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    doc = {"/**": {"ros__parameters": values}}
+    path.write_text(yaml.safe_dump(doc, sort_keys=False, default_flow_style=None,
+                                   width=1 << 30), encoding="utf-8")
+    return path
+
+
+def write_parameter_files(world: World, folder: Path, start_time: float) -> dict[str, Path]:
+    """``folder/uav<i>.yaml`` for every UAV and ``folder/target.yaml``; {name: path}."""
+    files = {u.name: write_ros_parameters(folder / f"{u.name}.yaml",
+                                          uav_parameters(world, u.index))
+             for u in world.uavs}
+    target = dict(target_parameters(world), start_time=float(start_time))
+    files["target"] = write_ros_parameters(folder / "target.yaml", target)
+    return files
+
+
+def process_groups(world: World, per_process: int = 1,
+                   uavs: Collection[int] | None = None) -> list[list[int]]:
+    """UAV indices per ``uav_stack`` process: a UAV that ``faults.kill`` names runs
+    alone (its SIGKILL must not take others with it), the rest ``per_process`` at a time.
+    ``uavs``: only these indices (default: every UAV of the world).
+    """
+    if per_process < 1:
+        raise ValueError(f"uavs_per_process = {per_process}: must be >= 1")
+    killed = {u for u, _ in world.scenario.faults.kill}
+    mine = [u.index for u in world.uavs if uavs is None or u.index in uavs]
+    groups = [[i] for i in mine if i in killed]
+    rest = [i for i in mine if i not in killed]
+    groups += [rest[k:k + per_process] for k in range(0, len(rest), per_process)]
+    return sorted(groups)
+
+
+def parse_only(text: str, world: World) -> set[str]:
+    """The processes of ``--only``: ``"uav1,uav2"``, ranges ``"uav3-6"``, ``"target"``,
+    ``"recorder"`` -> the set of names (``uav<i>`` per UAV, whatever its process)."""
+    names: set[str] = set()
+    for part in (p.strip() for p in text.split(",")):
+        if not part:
+            continue
+        if part in ("target", "recorder"):
+            names.add(part)
+            continue
+        lo, sep, hi = part.removeprefix("uav").partition("-")
+        try:
+            ids = range(int(lo), int(hi.removeprefix("uav")) + 1) if sep else [int(lo)]
+        except ValueError:
+            raise ValueError(f"--only {text!r}: {part!r} is not uav<i>, uav<i>-<j>, target "
+                             "or recorder") from None
+        for i in ids:
+            if not 1 <= i <= world.size:
+                raise ValueError(f"--only {text!r}: uav{i} is not in the formation "
+                                 f"(N = {world.size})")
+            names.add(f"uav{i}")
+    if not names:
+        raise ValueError(f"--only {text!r}: names no process")
+    return names
+
+
+def only_uavs(only: Collection[str] | None) -> set[int] | None:
+    """The UAV indices of an ``--only`` set (None: all)."""
+    if only is None:
+        return None
+    return {int(n[3:]) for n in only if n.startswith("uav")}
+
+
+def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
+    """What the recorder must see before the run starts: publishers and subscriptions per
+    topic (the recorder's own subscriptions included)."""
+    watchers = {u.name: 0 for u in world.uavs}
+    for u in world.uavs:
+        for name in set(u.left_ring) | set(u.right_ring):
+            if name in watchers and name != u.name:
+                watchers[name] += 1
+    pubs: dict[str, int] = {"/target/odometry": 1}
+    subs: dict[str, int] = {"/target/odometry": world.size + 1}  # the cameras + recorder
+    for u in world.uavs:
+        ns, w = f"/{u.name}", watchers[u.name]
+        for suffix in ("odometry", "target_detection", "reference",
+                       "formation/predicted_velocity", "camera_info", "range"):
+            pubs[f"{ns}/{suffix}"] = 1
+        subs[f"{ns}/odometry"] = 3 + w  # camera, follower, recorder + watching followers
+        subs[f"{ns}/formation/predicted_velocity"] = 1 + w
+        subs[f"{ns}/reference"] = 2  # tracker, recorder
+        subs[f"{ns}/target_detection"] = 2  # follower, recorder
+        pubs[f"{ns}/follower/avoided"] = 1  # issue 16: heard by the recorder only
+        subs[f"{ns}/follower/avoided"] = 1
+    # issue 16: formation/peer_state, heard by the followers that avoid its UAV
+    for u in world.uavs:
+        pubs[f"/{u.name}/formation/peer_state"] = 1
+        subs.setdefault(f"/{u.name}/formation/peer_state", 0)
+        p = u.params
+        for name in peer_names(p.avoidancePeers, u.index, p.formationSize):
+            if name in watchers:
+                subs[f"/{name}/formation/peer_state"] = subs.get(
+                    f"/{name}/formation/peer_state", 0) + 1
+    return {"publishers": pubs, "subscribers": subs}
+
+
+#: The executables of one UAV, as ``uav_stack.make_stack`` hosts them in one process.
+UAV_EXECUTABLES = ("mpc_tracker", "camera_simulator", "follower")
+
+
+@dataclass(frozen=True)
+class NodeLaunch:
+    """One node process of a launch: a console script of setup.py in ``namespace``
+    (``""``: the root), with its parameter files and then ``parameters`` (values win)."""
+
+    executable: str
+    namespace: str
+    parameter_files: tuple[Path, ...] = ()
+    parameters: dict = field(default_factory=dict)
+
+
+def node_plan(world: World, folder: Path, start_time: float, *, record: bool = False,
+              use_sim_time: bool = False) -> list[NodeLaunch]:
+    """The nodes ``formation-launch`` starts, one process each, for a ROS 2 launch file.
+
+    Writes the same parameter files (:func:`write_parameter_files`, into ``folder``) and
+    starts per UAV ``i`` in ``/uav<i>`` the executables of :data:`UAV_EXECUTABLES` (plus
+    ``detector`` when the scenario renders images), the ``target`` and, with ``record``,
+    the ``recorder`` (its bag in ``folder``). ``start_time``: the target's path start on
+    the nodes' clock [s] (wall-clock seconds since the epoch, or simulated seconds with
+    ``use_sim_time``).
+    """
+    files = write_parameter_files(world, Path(folder), start_time)
+    common = {"use_sim_time": bool(use_sim_time)}
+    per_uav = UAV_EXECUTABLES + (("detector",) if world.scenario.camera.render else ())
+    plan = [NodeLaunch(exe, f"/{u.name}", (files[u.name],), common)
+            for u in world.uavs for exe in per_uav]
+    plan.append(NodeLaunch("target", "", (files["target"],), common))
+    if record:
+        plan.append(NodeLaunch("recorder", "", (), dict(common, formationSize=world.size,
+                                                       out_dir=str(folder))))
+    return plan

@@ -1,0 +1,288 @@
+"""The lockstep simulator: the very core, MPC, camera, target and terrain objects the
+nodes wrap, stepped in one loop without DDS. The simulator owns time.
+
+Schedule (the same as the nodes' timers, in integer nanoseconds): the target and
+every tracker at 100 Hz, every camera at ``camera.rate``, every follower at its
+``rate``; each timer fires first one period after t = 0. At an instant, every
+component that is due reads only what was delivered before that instant, then all
+their outputs are delivered: exactly what one SingleThreadedExecutor does when the
+clock is advanced to the instant and drained (all timers ready at once run before
+the messages they publish are taken). So the ROS mode, driven the same way,
+reproduces these trajectories.
+
+The trackers of a tick are one ``TrackerBatch`` (every UAV's MPC in one numpy pass,
+bitwise the states of one ``TrackerLoop`` per UAV, as the tracker nodes tick).
+"""
+
+from __future__ import annotations
+
+import math
+import random
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.camera.model import CameraModel
+from ..core.follower import FollowerCore
+from ..core.follower_io import FollowerInputs
+from ..core.geometry import quat_from_euler, yaw_from_quat
+from ..core.inputs import InputBuffer
+from ..sim.analysis.metrics import RunLog
+from ..sim.analysis.recording import StreamRecorder
+from ..sim.scenario.load import Scenario
+from ..sim.scenario.world import MPC_RATE, TARGET_RATE, World, build_world
+from ..sim.vehicle.tracker import TrackerBatch, TrackerLoop
+from ..sim.vehicle.uav_model import PointMassUAV
+from ..sim.world.camera_sim import CameraSimConfig, CameraSimulator
+from .peer_states import PeerNetwork
+
+NS = 1_000_000_000
+DETECTION_TIMEOUT = 0.1  # s, as the follower node's default
+REFERENCE_TIMEOUT = 0.5  # s, the tracker hovers on older references
+
+
+def period_ns(rate: float) -> int:
+    """A timer period in integer nanoseconds, as rclpy computes it."""
+    return int(round(NS / rate))
+
+
+@dataclass(eq=False)
+class Agent:
+    """One simulated UAV: tracker, camera and follower with their input buffer."""
+
+    index: int
+    name: str
+    tracker: TrackerLoop
+    camera: CameraSimulator
+    core: FollowerCore
+    inputs: InputBuffer
+    kill_at: float = math.inf
+    delayed: list = field(default_factory=list)  # (deliver_t, stamp, u, v)
+    drop_rng: random.Random | None = None  # simulated loss of neighbour messages
+    row: int = 0  # its row in the trackers
+    last_odometry: tuple | None = None  # (pos, quat, stamp): the newest odometry it published
+
+
+class LockstepSim:
+    """Run a scenario without DDS.
+
+    Every message is delivered as the nodes receive it: odometry at 100 Hz to the UAV's
+    own input buffer and to each ring member watching it, detections, ranges and shared
+    velocities through the buffer's checks. The simulated loss of neighbour messages
+    draws one random number per message in the nodes' order.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        The validated scenario.
+    world : World, optional
+        Prebuilt models (built from the scenario by default).
+    """
+
+    def __init__(self, scenario: Scenario, world: World | None = None) -> None:
+        self.scenario = scenario
+        self.world = world or build_world(scenario)
+        w = self.world
+        cfg = CameraSimConfig(noise_px=scenario.camera.noise_px,
+                              drop_rate=scenario.faults.drop_rate,
+                              outlier_rate=scenario.faults.outlier_rate,
+                              blackout=tuple(scenario.faults.blackout))
+        kills = dict(scenario.faults.kill)
+        self.agents: list[Agent] = []
+        for row, u in enumerate(w.uavs):
+            core = FollowerCore(u.params)
+            # the same seeds as the ROS nodes get (world.node_parameters)
+            cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
+                                  np.random.default_rng(scenario.seed * 1000 + u.index))
+            # the calibration the camera node's camera_info carries: without the lens
+            # distortion when the simulated pixels are not distorted
+            core.set_camera(w.intrinsics if cfg.distort else w.intrinsics.undistorted())
+            self.agents.append(Agent(
+                index=u.index, name=u.name,
+                tracker=TrackerLoop(PointMassUAV(w.constraints), u.start, w.terrain,
+                                    scenario.formation.altitude, REFERENCE_TIMEOUT),
+                camera=cam, core=core,
+                inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
+                                   u.right_ring, (w.intrinsics.width, w.intrinsics.height),
+                                   rejected=core.rejected),
+                kill_at=kills.get(u.index, math.inf),
+                drop_rng=random.Random(scenario.seed + u.index), row=row))
+        self.peer_net = PeerNetwork(self.agents, scenario)  # issue 16: collision avoidance
+        self.watchers = {a.name: [b for b in self.agents
+                                  if a.name in b.inputs.left_ring + b.inputs.right_ring]
+                         for a in self.agents}
+        # the one seam of the trackers: every UAV's tracker of a tick in one numpy pass
+        # (sim.tracker explains why it exists)
+        self.trackers = TrackerBatch([a.tracker for a in self.agents])
+        self.recorder = StreamRecorder(w.size)
+        self.target_pos: tuple | None = None
+
+    # -- one instant ------------------------------------------------------------------
+    def _dropped(self, receiver: Agent) -> bool:
+        rate = self.scenario.faults.drop_rate
+        return rate > 0.0 and receiver.drop_rng.random() < rate
+
+    def _camera_tick(self, a: Agent, out: list) -> None:
+        odo = a.last_odometry
+        if odo is None or self.target_pos is None:
+            return
+        pos, quat, pose_stamp = odo
+        # the image is stamped with the pose it was taken from (its exposure time)
+        out.append(("range", a, pose_stamp, a.camera.height(pos)))
+        px = self._detect(a, pos, quat, pose_stamp)
+        if px is not None:
+            out.append(("detection", a, pose_stamp, px))
+
+    def _detect(self, a: Agent, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
+        """The target pixel (u, v) ``a``'s camera reports from this pose, or None.
+
+        The simulated camera (projection, noise, loss, outliers, blackouts);
+        ``runners.rendered.RenderedLockstepSim`` renders an image and runs the detector instead.
+        """
+        return a.camera.detect(pos, quat, self.target_pos, pose_stamp)
+
+    def follower_inputs(self, a: Agent, t: float) -> FollowerInputs | None:
+        """What ``a``'s follower reads at its tick at ``t`` (s); None without fresh odometry.
+
+        The input buffer's assembly, with the peer states heard so far (issue 16).
+        """
+        inp = a.inputs.assemble(t)
+        if inp is not None:
+            inp.peers = self.peer_net.states(a.name, t)
+        return inp
+
+    def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
+        inp = self.follower_inputs(a, t)
+        if inp is None:
+            return
+        o = a.core.step(inp)
+        if o.avoided:
+            self.recorder.add("avoided", a.index, stamp, 1.0)
+        out.append(("reference", a, stamp, o.setpoint, o.heading_change))
+        if o.predicted_velocity is not None:
+            out.append(("velocity", a, stamp, o.predicted_velocity))
+        if o.target_estimate is not None:
+            self.recorder.add("estimate", a.index, stamp, *o.target_estimate)
+
+    def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
+        """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered."""
+        odometry = self.trackers.odometry()
+        for a in live:
+            pos, quat, vel = odometry[a.row]
+            self.recorder.add("odometry", a.index, stamp, *pos)
+            a.last_odometry = (pos, quat, stamp)
+            a.inputs.add_odometry(stamp, t, pos, quat, vel)
+            for b in self.watchers[a.name]:
+                if not self._dropped(b):
+                    b.inputs.add_neighbour_odometry(a.name, stamp, t, pos)
+
+    def _deliver(self, t: float, out: list) -> None:
+        rec = self.recorder
+        latency = self.scenario.faults.latency
+        for item in out:
+            kind, a = item[0], item[1]
+            if kind == "target":
+                self.target_pos = item[3]
+                rec.add_target(item[2], *item[3])
+            elif kind == "range":
+                _, _, stamp, h = item
+                a.inputs.add_height(stamp, t, h)
+            elif kind == "detection":
+                _, _, stamp, (u, v) = item
+                if latency > 0.0:
+                    a.delayed.append((t + latency, stamp, u, v))
+                else:
+                    rec.add("detection", a.index, stamp, u, v)
+                    a.inputs.add_detection(stamp, t, u, v)
+            elif kind == "peer":  # issue 16
+                self.peer_net.deliver(a.name, item[2], item[3], item[4], t)
+            elif kind == "reference":
+                _, _, stamp, sp, dpsi = item
+                rec.add("reference", a.index, stamp, *sp)
+                # the heading change travels as a quaternion (PoseStamped), as in the nodes
+                self.trackers.receive(a.row, stamp, sp,
+                                      yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi)))
+            elif kind == "velocity":
+                _, _, stamp, v = item
+                rec.add("velocity", a.index, stamp, *v)
+                for b in self.watchers[a.name]:
+                    if not self._dropped(b):
+                        b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
+
+    def _deliver_delayed(self, t: float) -> None:
+        for a in self.agents:
+            keep = []
+            for d in a.delayed:
+                if d[0] <= t + 1e-12:
+                    self.recorder.add("detection", a.index, d[1], d[2], d[3])
+                    a.inputs.add_detection(d[1], t, d[2], d[3])
+                else:
+                    keep.append(d)
+            a.delayed = keep
+
+    # -- the run ----------------------------------------------------------------------
+    def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
+        """Simulate the whole scenario; return the log sampled at the control ticks."""
+        sc, w = self.scenario, self.world
+        wall0 = time.perf_counter()
+        end = int(round(sc.duration * NS))
+        rate = w.uavs[0].params.rate
+        p_mpc, p_tgt = period_ns(MPC_RATE), period_ns(TARGET_RATE)
+        p_cam, p_ctl = period_ns(sc.camera.rate), period_ns(rate)
+        p_peer = period_ns(w.uavs[0].params.peerStateRate)  # issue 16: formation/peer_state
+        nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl,
+               "peer": p_peer}
+        periods = dict(nxt)
+        last_report = 0.0
+        kill_times = sorted({a.kill_at for a in self.agents if a.kill_at < math.inf})
+        live = list(self.agents)
+        rows: list[int] | None = None
+        trackers = self.trackers
+        latency = sc.faults.latency > 0.0
+        while True:
+            t_ns = min(nxt.values())
+            if t_ns > end:
+                break
+            t = t_ns * 1e-9  # as a node's clock reads it
+            stamp = t_ns // NS + (t_ns % NS) * 1e-9  # as a header stamp reads back
+            due = [k for k, v in nxt.items() if v == t_ns]
+            for k in due:
+                nxt[k] += periods[k]
+            if kill_times and t >= kill_times[0]:
+                while kill_times and t >= kill_times[0]:
+                    kill_times.pop(0)
+                live = [a for a in self.agents if t < a.kill_at]
+                rows = [a.row for a in live]
+            out: list = []
+            if "target" in due:
+                out.append(("target", None, stamp, w.target_at(t)))
+            tracked = "mpc" in due and bool(live)
+            if tracked:
+                trackers.tick(t, rows)
+            if "camera" in due:
+                for a in live:
+                    self._camera_tick(a, out)
+            if "follower" in due:
+                for a in live:
+                    self._follower_tick(a, t, stamp, out)
+            if "peer" in due:  # issue 16
+                for a in live:
+                    self.peer_net.publish(a, t, out)
+            if tracked:
+                self._deliver_odometry(stamp, t, live)
+            self._deliver(t, out)
+            if latency and "mpc" in due:
+                self._deliver_delayed(t)  # the camera node flushes at 100 Hz
+            if progress is not None and t - last_report >= 1.0:
+                last_report = t
+                progress(t)
+        ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
+        rejected: dict[str, int] = {}
+        for a in self.agents:
+            for k, v in a.inputs.rejected.items():
+                rejected[k] = rejected.get(k, 0) + v
+        return self.recorder.to_runlog(
+            ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
+            rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)

@@ -1,0 +1,311 @@
+"""The multi-process run: :func:`run_multiprocess` (one OS process per UAV, real time, the
+metrics from the recorder's streams) and :func:`run_members` (join a run started
+elsewhere with some UAV processes); ``formation-launch`` (``launch.py``) is its command
+line.
+
+The command lines of the children (:data:`RECORDER_CODE`, :data:`TARGET_CODE`,
+:func:`spawn_uav_groups`) and the launcher's files in the output folder are here too.
+Times are seconds: wall clock (:func:`time.time`) for the start time and the timeouts,
+scenario time (t = 0 at the start time) for ``faults.kill`` and the RunLog.
+"""
+
+from __future__ import annotations
+
+import json
+import signal
+import sys
+import time
+from collections.abc import Callable, Collection
+from pathlib import Path
+
+import numpy as np
+
+from ..sim.analysis.metrics import RunLog
+from ..sim.analysis.recording import StreamRecorder
+from ..sim.scenario.world import World
+from .control_ticks import snap_to_ticks, tick_summary, tick_timing
+from .launch_plan import discovery_expectations, only_uavs, process_groups, write_parameter_files
+from .lockstep import DETECTION_TIMEOUT
+from .processes import Child, ProcessSet, child_env, proc_cpu_seconds
+from .recorder_child import REJECTED_FILE, STREAMS_FILE
+
+PROG = "formation-launch"
+#: The recorder child: ``RecorderNode`` plus the discovery check and the stream file.
+RECORDER_CODE = ("import sys; from formation_follower.tools.launch import recorder_main; "
+                 "sys.exit(recorder_main(sys.argv))")
+#: The target child: ``TargetNode`` spun by ``uav_stack.run_nodes`` (an ordered shutdown on
+#: SIGINT; ``spin_node`` of ``nodes/common.py`` lets rclpy's signal handler invalidate the
+#: context under a publishing timer callback, which can end the process with status 1).
+TARGET_CODE = ("import sys; from formation_follower.nodes.uav_stack import run_nodes; "
+               "from formation_follower.nodes.target_node import TargetNode; "
+               "sys.exit(run_nodes(lambda: [TargetNode()], sys.argv, 'target'))")
+READY_FILE = "ready.json"
+EXPECT_FILE = "expect.json"
+
+
+class LaunchError(RuntimeError):
+    """The multi-process run could not start or lost its recorder."""
+
+
+def spawn_uav_groups(procs: ProcessSet, groups: list[list[int]], files: dict[str, Path],
+                     params_dir: Path, qos_events: bool, detector: bool) -> dict[int, Child]:
+    """One ``uav_stack`` process per group of UAV indices; {UAV index: its child}."""
+    by_uav: dict[int, Child] = {}
+    for g in groups:
+        stack = [sys.executable, "-m", "formation_follower.nodes.uav_stack"] + (
+            [] if qos_events else ["--no-qos-events"]) + (["--detector"] if detector else [])
+        if len(g) == 1:
+            name = f"uav{g[0]}"
+            argv = stack + ["--ros-args", "--params-file", str(files[name]),
+                            "-r", f"__ns:=/{name}"]
+        else:
+            name = f"uav{g[0]}-{g[-1]}" if g == list(range(g[0], g[-1] + 1)) else \
+                "uav" + "_".join(map(str, g))
+            argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params_dir)]
+        child = procs.spawn(name, argv, g)
+        by_uav.update({i: child for i in g})
+    return by_uav
+
+
+def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
+                     progress: Callable[[float], None] | None = None,
+                     uavs_per_process: int = 1, extra_time: float = 0.3,
+                     startup_lead: float | None = None, discovery_timeout: float = 60.0,
+                     stop_timeout: float = 10.0, qos_events: bool = False,
+                     only: Collection[str] | None = None, executor: str | None = None,
+                     recorder_nice: int = 0) -> tuple[RunLog, dict]:
+    """Run the scenario with one OS process per UAV in real time.
+
+    Parameters
+    ----------
+    world : World
+        The built scenario.
+    out_dir : path-like
+        Output folder: ``params/``, ``logs/``, ``run/`` + ``run.mcap`` (the bag),
+        ``streams.npz``, ``rejected.json``.
+    domain_id : int, optional
+        ROS_DOMAIN_ID of the children (default: the environment's, else 1 + pid % 100).
+    progress : callable, optional
+        Called about once a second with the scenario time.
+    uavs_per_process : int
+        UAVs per ``uav_stack`` process (1: one process per UAV).
+    extra_time : float
+        Seconds the processes keep running after ``duration`` (so the last tick's
+        messages reach the recorder).
+    startup_lead : float, optional
+        Seconds from the launch to the scenario's t = 0 (default 4 s + 0.3 s per
+        process). Discovery must be complete before it; when it is not, the start is
+        late by that much (``info["discovery_late_s"]``, a warning on stderr).
+    discovery_timeout : float
+        Seconds to wait for discovery before giving up (LaunchError).
+    stop_timeout : float
+        Seconds a child gets after SIGINT before SIGTERM.
+    qos_events : bool
+        False (default): the nodes run without QoS event handlers (``--no-qos-events``),
+        which saves CPU per executor wait; every QoS of the package is fixed, so our own
+        nodes cannot mismatch.
+    only : set of str, optional
+        Start only these processes (:func:`parse_only`: ``uav<i>``, ``target``; the
+        recorder always runs here). The others must be started elsewhere on the same
+        DDS domain, e.g. by :func:`run_members` on another host: discovery waits for
+        every UAV's topics as usual. A ``faults.kill`` of a UAV not started here is
+        ignored (``info["kill_skipped"]``).
+    executor : str, optional
+        The children's executor, ``events`` or ``single`` (default: ``$FF_EXECUTOR``,
+        else :data:`DEFAULT_EXECUTOR`); see ``nodes/common.py`` make_executor.
+    recorder_nice : int
+        Niceness of the recorder process (``nice -n``; 0: as the others). The recorder
+        is the largest single process and no part of the control loops; a positive
+        value lets the UAV processes go first when the cores are busy.
+
+    Returns
+    -------
+    (RunLog, dict)
+        The log sampled at ``start_time + k / rate`` (times relative to the start) and
+        the info: ``processes`` ({name: exit code, CPU seconds and percent, peak RSS,
+        ...}), ``exit_codes``, ``died_early``, ``killed``, ``tick_timing``, ...
+
+    Raises
+    ------
+    LaunchError
+        A child died before the start, discovery timed out, or the recorder died.
+    """
+    sc = world.scenario
+    wall0 = time.time()
+    out = Path(out_dir).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    logs, params = out / "logs", out / "params"
+    for name in (STREAMS_FILE, REJECTED_FILE, READY_FILE):
+        (out / name).unlink(missing_ok=True)
+    groups = process_groups(world, uavs_per_process, only_uavs(only))
+    n_proc = len(groups) + 2
+    lead = 4.0 + 0.3 * n_proc if startup_lead is None else float(startup_lead)
+    start_time = wall0 + lead
+    files = write_parameter_files(world, params, start_time)
+    (out / EXPECT_FILE).write_text(json.dumps(discovery_expectations(world), indent=1))
+    env, domain_id = child_env(domain_id, logs, executor)
+    py = sys.executable
+    rate = world.uavs[0].params.rate
+    duration = sc.duration
+    info: dict = {"mode": "multiprocess", "domain_id": domain_id, "executor": env["FF_EXECUTOR"],
+                  "start_time": start_time,
+                  "startup_lead_s": lead, "uavs_per_process": uavs_per_process,
+                  "processes": {}, "killed": {}}
+    if only is not None:
+        info["only"] = sorted(only)
+    info["recorder_nice"] = recorder_nice
+    with ProcessSet(logs, env, stop_timeout) as procs:
+        recorder = procs.spawn("recorder", (["nice", "-n", str(recorder_nice)] if recorder_nice
+                                            else []) + [
+            py, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
+            "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
+            "--ros-args",
+            "-p", f"formationSize:={world.size}", "-p", f"out_dir:={out}"])
+        by_uav = spawn_uav_groups(procs, groups, files, params, qos_events, sc.camera.render)
+        if only is None or "target" in only:
+            procs.spawn("target", [py, "-c", TARGET_CODE, "--ros-args",
+                                   "--params-file", str(files["target"])])
+
+        # -- discovery
+        ready_file = out / READY_FILE
+        while not ready_file.exists():
+            dead = procs.poll()
+            if dead:
+                raise LaunchError("a process died before the start: " + dead[0].report())
+            if time.time() - wall0 > discovery_timeout:
+                raise LaunchError(f"discovery not complete after {discovery_timeout:g} s; "
+                                  f"{recorder.log}:\n{recorder.tail()}")
+            time.sleep(0.05)
+        ready = json.loads(ready_file.read_text())["time"]
+        info["discovery_s"] = ready - wall0
+        info["discovery_late_s"] = max(0.0, ready - start_time)
+        if ready > start_time:
+            print(f"{PROG}: warning: discovery took {ready - wall0:.1f} s, "
+                  f"{ready - start_time:.1f} s after the start time (raise startup_lead)",
+                  file=sys.stderr)
+
+        # -- wait for t = 0, then run
+        while time.time() < start_time:
+            dead = procs.poll()
+            if dead:
+                raise LaunchError("a process died before the start: " + dead[0].report())
+            time.sleep(min(0.02, max(0.0, start_time - time.time())))
+        for c in procs.children:
+            c.cpu_at_start = proc_cpu_seconds(c.pid)
+        kills = sorted((at, u) for u, at in sc.faults.kill if u in by_uav)
+        skipped = [u for u, _ in sc.faults.kill if u not in by_uav]
+        if skipped:
+            info["kill_skipped"] = skipped
+        end = start_time + duration + extra_time
+        last_progress = -1.0
+        while True:
+            now = time.time()
+            if now >= end:
+                break
+            t = now - start_time
+            while kills and kills[0][0] <= t:
+                at, u = kills.pop(0)
+                child = by_uav[u]
+                child.cpu_at_stop = proc_cpu_seconds(child.pid)
+                child.fault_killed_at = at
+                child.signal(signal.SIGKILL)
+                info["killed"][child.name] = {"at": at, "actual": t, "uavs": list(child.uavs)}
+            for c in procs.poll():
+                if c.died_early:
+                    print(f"{PROG}: warning: {c.report()}", file=sys.stderr)
+                    if c is recorder:
+                        raise LaunchError("the recorder died: " + c.report())
+            if progress is not None and t - last_progress >= 1.0:
+                last_progress = t
+                progress(min(t, duration))
+            next_kill = start_time + kills[0][0] if kills else end
+            time.sleep(max(0.0, min(0.05, next_kill - time.time(), end - time.time())))
+        stop_time = time.time()
+        for c in procs.running():
+            c.cpu_at_stop = proc_cpu_seconds(c.pid)
+        procs.stop()
+    if progress is not None:
+        progress(duration)
+
+    # -- results
+    info["exit_codes"] = {c.name: c.returncode for c in procs.children}
+    info["died_early"] = [c.name for c in procs.children if c.died_early]
+    for c in procs.children:
+        info["processes"][c.name] = c.summary(start_time, stop_time)
+    if not (out / STREAMS_FILE).exists():
+        raise LaunchError(f"the recorder saved no {STREAMS_FILE}: {recorder.report()}")
+    streams = StreamRecorder.load(out / STREAMS_FILE).shifted(-start_time)
+    rejected = json.loads((out / REJECTED_FILE).read_text()) if (out / REJECTED_FILE).exists() \
+        else {"total": {}}
+    info["tick_timing"] = tick_timing(streams, rate, 0.0, duration)
+    info["tick_summary"] = tick_summary(info["tick_timing"])
+    snap_to_ticks(streams, rate)
+    ticks = np.arange(1, int(round(duration * rate)) + 1) / rate
+    info["bag"] = str(out / "run.mcap") if (out / "run.mcap").exists() else None
+    info["run_wall_s"] = stop_time - start_time  # duration + extra_time (+ loop jitter)
+    info["wall_time"] = time.time() - wall0  # launch to results: startup, run, shutdown
+    log = streams.to_runlog(ticks, sc.formation.side, (world.intrinsics.cx, world.intrinsics.cy),
+                            DETECTION_TIMEOUT, rejected=rejected.get("total", {}),
+                            sim_time=duration, wall_time=info["wall_time"])
+    return log, info
+
+
+def run_members(world: World, out_dir, only: Collection[str], *,
+                domain_id: int | None = None, uavs_per_process: int = 1,
+                timeout: float | None = None, stop_timeout: float = 10.0,
+                qos_events: bool = False, executor: str | None = None) -> dict:
+    """Join a run started elsewhere: start only the UAV processes of ``only`` and keep
+    them running until SIGINT or SIGTERM (or ``timeout`` seconds, or until they all
+    exit), then stop them.
+
+    The other processes, the recorder among them, run under :func:`run_multiprocess`
+    with the complementary ``only`` on the same DDS domain, typically on another host;
+    that launcher chooses the start time and computes the metrics. Here the UAV
+    processes only need their parameter files (the same scenario gives the same ones).
+
+    Returns the info dict (``processes`` with CPU and memory over the processes' lives,
+    ``exit_codes``, ``died_early``), also written to ``out_dir/member.json``.
+    """
+    extra = sorted(set(only) - {f"uav{u.index}" for u in world.uavs})
+    if extra:
+        raise ValueError(f"a member run starts UAV processes only, not {', '.join(extra)}")
+    out = Path(out_dir).resolve()
+    out.mkdir(parents=True, exist_ok=True)
+    logs, params = out / "logs", out / "params"
+    groups = process_groups(world, uavs_per_process, only_uavs(only))
+    files = write_parameter_files(world, params, time.time())
+    env, domain_id = child_env(domain_id, logs, executor)
+    info: dict = {"mode": "multiprocess-member", "domain_id": domain_id,
+                  "executor": env["FF_EXECUTOR"],
+                  "only": sorted(only), "uavs_per_process": uavs_per_process,
+                  "processes": {}}
+    stop: list[int] = []
+    with ProcessSet(logs, env, stop_timeout) as procs:
+        old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+               for sig in (signal.SIGINT, signal.SIGTERM)}
+        try:
+            spawn_uav_groups(procs, groups, files, params, qos_events,
+                             world.scenario.camera.render)
+            start = time.time()
+            for c in procs.children:
+                c.cpu_at_start = proc_cpu_seconds(c.pid)
+            while not stop and procs.running():
+                if timeout is not None and time.time() - start > timeout:
+                    break
+                for c in procs.poll():
+                    print(f"{PROG}: warning: {c.report()}", file=sys.stderr)
+                time.sleep(0.05)
+            stop_time = time.time()
+            for c in procs.running():
+                c.cpu_at_stop = proc_cpu_seconds(c.pid)
+            procs.stop()
+        finally:
+            for sig, handler in old.items():
+                signal.signal(sig, handler)
+    info["exit_codes"] = {c.name: c.returncode for c in procs.children}
+    info["died_early"] = [c.name for c in procs.children if c.died_early]
+    info["signal"] = stop[0] if stop else None
+    for c in procs.children:
+        info["processes"][c.name] = c.summary(start, stop_time)
+    (out / "member.json").write_text(json.dumps(info, indent=1))
+    return info

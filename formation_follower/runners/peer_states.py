@@ -1,0 +1,71 @@
+"""``formation/peer_state`` in the lockstep simulator (issue 16): who hears whom, and how.
+
+The lockstep simulator's stand-in for what the follower node does with peer states: each
+live UAV publishes its newest own odometry (stamp, position, velocity; world frame,
+metres, m/s) at ``peerStateRate``; each UAV that avoids it (``avoidancePeers``) receives
+it into its :class:`~formation_follower.core.avoidance.peers.PeerBuffer`, subject to the scenario's
+faults: lost with ``faults.drop_rate`` (one draw per message and receiver, from a
+generator of the receiver's own, seeded as the node's: ``seed + i + PEER_SEED_OFFSET``),
+held for ``faults.latency`` seconds; a killed UAV publishes nothing more.
+"""
+
+from __future__ import annotations
+
+import random
+from typing import Any
+
+from ..core.avoidance.peers import PEER_SEED_OFFSET, PeerBuffer
+from ..core.avoidance.voronoi import PeerState
+from ..core.laws.formation import peer_names
+from ..sim.scenario.load import Scenario
+
+
+class PeerNetwork:
+    """Every UAV's peer buffer, its loss generator and the receivers of each UAV's state.
+
+    Parameters
+    ----------
+    agents : list of lockstep ``Agent``
+        The simulated UAVs (``name``, ``index``, ``core``, ``inputs``);
+        each core is told its UAV index (the avoidance's tie-break).
+    scenario : Scenario
+        For ``seed`` and ``faults`` (drop_rate, latency).
+    """
+
+    def __init__(self, agents: list[Any], scenario: Scenario) -> None:
+        index = {a.name: a.index for a in agents}
+        self.drop = scenario.faults.drop_rate
+        self.buffers: dict[str, PeerBuffer] = {}
+        self.rng: dict[str, random.Random] = {}
+        for a in agents:
+            p = a.core.params
+            a.core.uav = a.index
+            names = peer_names(p.avoidancePeers, a.index, p.formationSize)
+            self.buffers[a.name] = PeerBuffer({n: index[n] for n in names if n in index},
+                                              p.delayThreshold, scenario.faults.latency,
+                                              rejected=a.core.rejected)
+            self.rng[a.name] = random.Random(scenario.seed + a.index + PEER_SEED_OFFSET)
+        self.receivers = {a.name: [b.name for b in agents if a.name in self.buffers[b.name].index]
+                          for a in agents}
+
+    @staticmethod
+    def publish(a: Any, t: float, out: list) -> None:
+        """UAV ``a``'s timer: the newest own odometry its input buffer accepted, unless
+        stale, as a ``"peer"`` item ``("peer", a, stamp, (x, y), (vx, vy))`` of ``out``
+        (what the follower node publishes)."""
+        own = a.inputs.own
+        if own is not None and t - own.stamp <= a.inputs.delay_threshold:
+            pos, _, vel = own.value
+            out.append(("peer", a, own.stamp, (pos[0], pos[1]), (vel[0], vel[1])))
+
+    def deliver(self, sender: str, stamp: float, position: tuple, velocity: tuple,
+                t: float) -> None:
+        """One published state of ``sender`` to each of its receivers, at time ``t``."""
+        drop = self.drop
+        for name in self.receivers[sender]:
+            if not (drop > 0.0 and self.rng[name].random() < drop):
+                self.buffers[name].add(sender, stamp, t, position, velocity)
+
+    def states(self, name: str, t: float) -> tuple[PeerState, ...]:
+        """What UAV ``name`` has heard of its peers, visible at ``t`` (seconds)."""
+        return self.buffers[name].states(t)

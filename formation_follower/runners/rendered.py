@@ -1,0 +1,60 @@
+"""The lockstep simulator with vision in the loop: rendered images through the detector.
+
+``formation-sim`` takes this path for a scenario with ``camera: {render: true}``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.geometry import euler_from_quat
+from ..vision.pipeline import DetectorPipeline, RenderConfig, RenderedCamera
+from .lockstep import LockstepSim
+
+
+class RenderedLockstepSim(LockstepSim):
+    """The lockstep simulator with rendered images and the detector in the camera loop.
+
+    Every camera tick renders the UAV's image (1280 x 720, K and D of the thesis) with the
+    target's pattern, runs the detector, and the target's pixel (raw image) goes to the
+    follower as a detection, with the scenario's faults on top.
+
+    Parameters
+    ----------
+    scenario, world
+        As for :class:`~formation_follower.runners.lockstep.LockstepSim`.
+    config : RenderConfig, optional
+        Patterns, noise, blur, distortion.
+    """
+
+    def __init__(self, scenario, world=None, config: RenderConfig | None = None) -> None:
+        super().__init__(scenario, world)
+        self.render_config = cfg = config or RenderConfig()
+        self.rendered: dict[int, RenderedCamera] = {}
+        self.pipelines: dict[int, DetectorPipeline] = {}
+        for a in self.agents:
+            cam = a.camera.camera
+            ins = cam.intrinsics
+            self.rendered[a.index] = RenderedCamera(
+                cam, cfg, np.random.default_rng(scenario.seed * 1000 + a.index + 1))
+            self.pipelines[a.index] = DetectorPipeline(
+                ins.K, ins.D if cfg.distort else np.zeros(5), ins.width, ins.height,
+                cfg.pattern, cam.mount.pitch)
+            # the calibration of the rendering camera's camera_info
+            a.core.set_camera(ins if cfg.distort else ins.undistorted())
+        self.frames = 0
+
+    def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
+        """The detector's target pixel in the image rendered from this pose, perturbed by
+        the camera's noise, loss and outlier model; None when dark or not found."""
+        if a.camera.config.blackout and a.camera.config.dark(pose_stamp):
+            return None
+        others = [b.last_odometry[0] for b in self.agents
+                  if b is not a and b.last_odometry is not None]
+        image = self.rendered[a.index].frame(pos, quat, self.target_pos, others)
+        roll, pitch, _ = euler_from_quat(*quat)
+        _, target, _, _ = self.pipelines[a.index](image, pitch, roll)
+        self.frames += 1
+        if target is None:
+            return None
+        return a.camera.perturb(target.u, target.v)

@@ -1,0 +1,4 @@
+"""What a run leaves: the stream recorder, the run log, metrics, bearings and plots.
+
+Imports from ``core`` and ``sim``; never rclpy.
+"""

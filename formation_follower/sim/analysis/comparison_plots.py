@@ -1,0 +1,135 @@
+"""The comparison plot of the results document: metrics against a parameter, one line per law.
+
+:func:`plot_comparison` reads rows such as those of ``metrics.json`` (one per run) and
+stacks one panel per metric sharing the x axis (typically N, the formation size); the
+axis labels carry the units of the metric keys (``_METRIC_UNITS``: fraction, s, px, m).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from formation_follower.sim.analysis.plot_style import _DPI, _no_data, _style
+
+__all__ = ["comparison_series", "plot_comparison"]
+
+#: Units of the metric keys of ``metrics.json`` (axis labels of :func:`plot_comparison`).
+_METRIC_UNITS = {
+    "target_visible_any": "fraction",
+    "target_visible_all": "fraction",
+    "lost_time_max": "s",
+    "pixel_error_rms": "px",
+    "centroid_error_rms": "m",
+    "centroid_error_max": "m",
+    "formation_error_rms": "m",
+    "min_separation": "m",
+    "target_estimate_error_rms": "m",
+    "setpoint_jerk_rms": "m",
+    "sim_time": "s",
+    "wall_time": "s",
+    "realtime_factor": "sim s / wall s",
+}
+
+
+def _number(value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        return math.nan
+    return v if math.isfinite(v) else math.nan
+
+
+def comparison_series(
+    rows: Sequence[Mapping[str, Any]], x_key: str, y_key: str, group_key: str = "law"
+) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Per group (law): the rows' ``x_key`` values sorted, and ``y_key`` (NaN where
+    missing or None), in order of first appearance of the group."""
+    groups: dict[str, list[tuple[float, float]]] = {}
+    for row in rows:
+        g = str(row.get(group_key, ""))
+        groups.setdefault(g, []).append((_number(row.get(x_key)), _number(row.get(y_key))))
+    out = {}
+    for g, pts in groups.items():
+        pts = sorted((p for p in pts if not math.isnan(p[0])), key=lambda p: p[0])
+        arr = np.array(pts, dtype=float).reshape(-1, 2)
+        out[g] = (arr[:, 0], arr[:, 1])
+    return out
+
+
+def _axis_label(key: str) -> str:
+    unit = _METRIC_UNITS.get(key)
+    if key == "N":
+        return "N (formation size)"
+    return f"{key} [{unit}]" if unit else key
+
+
+def plot_comparison(
+    rows: Sequence[Mapping[str, Any]],
+    out_path: str | os.PathLike[str],
+    x_key: str,
+    y_keys: str | Sequence[str],
+    title: str,
+    group_key: str = "law",
+) -> Path:
+    """Plot metrics against a parameter with one line per law.
+
+    Parameters
+    ----------
+    rows : sequence of Mapping
+        One per run, e.g. ``{"law": "mixing", "N": 6, "formation_error_rms": 0.8, ...}``.
+        Missing or None values leave a gap in the line.
+    out_path : str or path-like
+        The PNG to write (its folder is created).
+    x_key : str
+        The row key on the x axis (``"N"``).
+    y_keys : str or sequence of str
+        The metric key(s); one panel each, stacked, sharing the x axis.
+    title : str
+        Figure title.
+    group_key : str, optional
+        The row key naming a line (default ``"law"``).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    keys = [y_keys] if isinstance(y_keys, str) else list(y_keys)
+    if not keys:
+        raise ValueError("plot_comparison y_keys = []: must name at least one metric")
+    fig = Figure(figsize=(7.5, 1.0 + 2.6 * len(keys)), dpi=_DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    fig.suptitle(title, fontsize=12)
+    axes = np.atleast_1d(fig.subplots(len(keys), 1, sharex=True, squeeze=False)[:, 0])
+    xs_all: list[float] = []
+    markers = "osD^v<>ph*"
+    for ax, key in zip(axes, keys, strict=True):
+        series = comparison_series(rows, x_key, key, group_key)
+        for n, (g, (x, y)) in enumerate(series.items()):
+            xs_all.extend(x.tolist())
+            # NaN (missing) values leave a gap; hollow markers and distinct dashes keep
+            # coinciding laws visible.
+            ax.plot(x, y, marker=markers[n % len(markers)], markerfacecolor="none",
+                    markersize=7 + 1.5 * (n % 3), linestyle=_style(n), linewidth=1.4,
+                    label=g, gid=g)
+        ax.set_ylabel(_axis_label(key))
+        ax.grid(True, alpha=0.35)
+        if series:
+            ax.legend(title=group_key, fontsize=9, title_fontsize=9, loc="best")
+        else:
+            _no_data(ax, "no data")
+    axes[-1].set_xlabel(_axis_label(x_key))
+    if xs_all and all(float(x).is_integer() for x in xs_all):
+        axes[-1].set_xticks(sorted(set(xs_all)))
+    p = Path(out_path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(p, format="png", dpi=_DPI)
+    return p

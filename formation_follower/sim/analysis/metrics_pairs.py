@@ -1,0 +1,104 @@
+"""Metrics over pairs of live UAVs: the ring's side error, the separation and collisions.
+
+Used by :func:`formation_follower.sim.analysis.metrics.compute_metrics`. Positions are in the
+world frame (ENU), metres; distances are 3-D; a pair counts at a tick only while both
+UAVs are live.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["avoided_ticks", "radius_entries", "ring_side_errors", "separation"]
+
+
+def ring_side_errors(positions: np.ndarray, alive: np.ndarray, side: float,
+                     ) -> list[np.ndarray]:
+    """``| |p_i - p_j| - a |`` of the ring neighbours of each tick, metres.
+
+    Neighbours are consecutive live UAVs in ring order (the survivors' ring closes when
+    UAVs are lost); two live UAVs make one pair; a tick with fewer gives nothing.
+
+    Parameters
+    ----------
+    positions : numpy.ndarray, shape (T, N, 3)
+        UAV positions, metres, world frame.
+    alive : numpy.ndarray of bool, shape (T, N)
+        True while the UAV is live.
+    side : float
+        The ideal side a, metres.
+    """
+    out: list[np.ndarray] = []
+    for k in range(alive.shape[0]):
+        p = positions[k, np.flatnonzero(alive[k])]
+        m = len(p)
+        if m < 2:
+            continue
+        nxt = np.array([1]) if m == 2 else (np.arange(m) + 1) % m
+        first = np.array([0]) if m == 2 else np.arange(m)
+        out.append(np.abs(np.linalg.norm(p[first] - p[nxt], axis=1) - side))
+    return out
+
+
+def _pair_distances(positions: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Distances (T, P) of every pair i < j and whether both are live (T, P)."""
+    i, j = np.triu_indices(positions.shape[1], 1)
+    d = np.linalg.norm(positions[:, i] - positions[:, j], axis=2)
+    both = alive[:, i] & alive[:, j] & np.isfinite(d)
+    return d, both
+
+
+def separation(positions: np.ndarray, alive: np.ndarray) -> float | None:
+    """The smallest distance between two live UAVs over every tick, metres.
+
+    Parameters
+    ----------
+    positions : numpy.ndarray, shape (T, N, 3)
+        UAV positions, metres, world frame.
+    alive : numpy.ndarray of bool, shape (T, N)
+        True while the UAV is live.
+
+    Returns
+    -------
+    float or None
+        None when no tick has two live UAVs.
+    """
+    d, both = _pair_distances(positions, alive)
+    if not both.any():
+        return None
+    return float(np.min(d[both]))
+
+
+def radius_entries(positions: np.ndarray, alive: np.ndarray, radius: float) -> int:
+    """How many times a pair of live UAVs came within ``radius`` (metres) of each other.
+
+    Each pair counts one entry per tick at which it is closer than ``radius`` while it
+    was not at the tick before (or either UAV was not live then, or it is the first
+    tick): a pair that stays close counts once.
+    """
+    d, both = _pair_distances(positions, alive)
+    inside = both & (d < radius)
+    before = np.zeros_like(inside)
+    before[1:] = inside[:-1]
+    return int(np.count_nonzero(inside & ~before))
+
+
+def avoided_ticks(avoided: np.ndarray, alive: np.ndarray) -> float | None:
+    """Fraction of ticks at which collision avoidance changed the setpoint of a live UAV.
+
+    Parameters
+    ----------
+    avoided : numpy.ndarray of bool, shape (T, N)
+        True where that UAV's avoidance changed its setpoint.
+    alive : numpy.ndarray of bool, shape (T, N)
+        True while the UAV is live.
+
+    Returns
+    -------
+    float or None
+        In [0, 1]; None without ticks.
+    """
+    T = avoided.shape[0]
+    if T == 0:
+        return None
+    return float(np.count_nonzero((avoided & alive).any(axis=1))) / T

@@ -1,0 +1,76 @@
+"""The quantities the run plots draw, computed from a RunLog (pure numpy, no matplotlib).
+
+Positions in the world frame (ENU), metres, one row per tick of the log; a UAV that is
+not live (``alive`` false) is NaN from its kill on. Times in seconds (``RunLog.t``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from formation_follower.sim.analysis.metrics import RunLog
+
+__all__ = ["formation_centre", "live_positions", "neighbour_distances"]
+
+
+def live_positions(log: RunLog) -> np.ndarray:
+    """UAV positions with NaN where the UAV is not live, shape (T, N, 3), metres."""
+    return np.where(log.alive[..., None], log.positions, np.nan)
+
+
+def formation_centre(log: RunLog) -> np.ndarray:
+    """Centroid of the live UAVs at each tick, shape (T, 3), metres, world frame.
+
+    The mean over the live UAVs whose position is finite; NaN at ticks without one.
+    """
+    pos = live_positions(log)
+    ok = np.isfinite(pos).all(axis=2)  # (T, N)
+    count = ok.sum(axis=1)  # (T,)
+    total = np.where(ok[..., None], pos, 0.0).sum(axis=1)  # (T, 3)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        centre = total / count[:, None]
+    centre[count == 0] = np.nan
+    return centre
+
+
+def neighbour_distances(log: RunLog) -> dict[tuple[int, int], np.ndarray]:
+    """The distance of each pair of ring neighbours among the live UAVs, over time.
+
+    At each tick the live UAVs, in ring order, make the pairs ``(l0, l1), (l1, l2),
+    ..., (l_{m-1}, l0)`` (the survivors' ring closes when UAVs are lost); two live UAVs
+    make one pair, fewer make none. This is the pairing of ``formation_error_rms``.
+
+    Returns
+    -------
+    dict of (i, j) to numpy.ndarray, shape (T,)
+        Keyed by the 0-based UAV indices of the pair (``i`` first in ring order, so the
+        closing pair is ``(last, first)``), in order of first appearance; the 3-D
+        distance in metres where the two are neighbours, NaN elsewhere.
+    """
+    T = log.ticks
+    out: dict[tuple[int, int], np.ndarray] = {}
+    for k in range(T):
+        live = np.flatnonzero(log.alive[k])
+        m = live.size
+        if m < 2:
+            continue
+        pairs = [(int(live[0]), int(live[1]))] if m == 2 else [
+            (int(live[q]), int(live[(q + 1) % m])) for q in range(m)
+        ]
+        for i, j in pairs:
+            line = out.get((i, j))
+            if line is None:
+                line = out[(i, j)] = np.full(T, np.nan)
+            line[k] = float(np.linalg.norm(log.positions[k, i] - log.positions[k, j]))
+    return out
+
+
+def _kills(log: RunLog) -> list[tuple[int, float]]:
+    """(0-based UAV index, time in s of its first non-live tick after a live one)."""
+    out = []
+    for i in range(log.size):
+        a = log.alive[:, i]
+        drops = np.flatnonzero(a[:-1] & ~a[1:])
+        if drops.size:
+            out.append((i, float(log.t[drops[0] + 1])))
+    return out

@@ -1,0 +1,317 @@
+"""Plots of a run (docs/design.md section 5): what ``formation-sim`` writes beside metrics.json.
+
+:func:`write_plots` draws a :class:`~formation_follower.sim.analysis.metrics.RunLog` into four
+PNG files:
+
+- ``trajectories.png``: the target's path, the formation centre's path (centroid of
+  the live UAVs) and every UAV's path in the world x-y plane, with start / end / kill
+  markers (thesis figures 11 and 13a);
+- ``setpoints.png``: uav1's relative setpoint x and y over time (thesis figure 13b);
+- ``neighbour_distances.png``: the distance of each pair of ring neighbours among the
+  live UAVs over time, with the ideal side a dashed (thesis figure 36d);
+- ``pixel_error.png``: each UAV's pixel error norm over time (gaps where it does not
+  detect the target) and the fraction of live UAVs detecting it;
+- ``bearings.png``: each live UAV's bearing seen from the target over time (an even
+  ring: N evenly spaced lines; a folded ring: lines bunched on one side), the ticks at
+  which collision avoidance changed a setpoint marked (issue 16).
+
+:func:`plot_comparison` plots metrics against a parameter (typically N) with one line
+per law, for the results document.
+
+Only the object-oriented matplotlib API is used (:class:`matplotlib.figure.Figure`
+with an Agg canvas): no pyplot, no global figure state, no display. A killed UAV
+(``alive`` false) is drawn as NaN (a gap) from its kill on; every plot copes with
+all-NaN data and with N = 1.
+
+The data of the figures (``live_positions``, ``formation_centre``,
+``neighbour_distances``) are in ``plot_data.py``, the shared figure helpers in
+``plot_style.py`` and :func:`plot_comparison` in ``comparison_plots.py``; this module
+re-exports their public names.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+
+from formation_follower.sim.analysis.bearings import bearings
+from formation_follower.sim.analysis.comparison_plots import comparison_series, plot_comparison
+from formation_follower.sim.analysis.metrics import RunLog
+from formation_follower.sim.analysis.plot_data import (
+    _kills,
+    formation_centre,
+    live_positions,
+    neighbour_distances,
+)
+from formation_follower.sim.analysis.plot_style import (
+    _DPI,
+    _TIME_FIGSIZE,
+    _finite,
+    _legend,
+    _mark_kills,
+    _new_figure,
+    _no_data,
+    _style,
+    _time_axis,
+    _uav_colours,
+)
+
+__all__ = [
+    "PLOT_NAMES",
+    "build_figures",
+    "comparison_series",
+    "formation_centre",
+    "live_positions",
+    "neighbour_distances",
+    "plot_comparison",
+    "write_plots",
+]
+
+#: The plots of :func:`write_plots`, in order (file stem of each PNG).
+PLOT_NAMES = ("trajectories", "setpoints", "neighbour_distances", "pixel_error", "bearings")
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def _trajectories(log: RunLog, title: str) -> Figure:
+    pos = live_positions(log)
+    centre = formation_centre(log)
+    target = log.target
+    xy = np.concatenate([pos[..., :2].reshape(-1, 2), target[:, :2], centre[:, :2]])
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    if xy.size:
+        w, h = np.ptp(xy, axis=0) + 2.0  # a 1 m margin each side
+        ratio = float(np.clip(h / w, 0.3, 1.0))
+    else:
+        ratio = 0.75
+    # Size the figure to the data (equal aspect), legend below: axes ~7.9 in wide.
+    n_entries = 2 + (log.size if log.size <= 8 else 1) + 3
+    legend_rows = math.ceil(n_entries / 5)
+    fig = _new_figure((9.0, 7.9 * ratio + 1.1 + 0.28 * legend_rows), title,
+                      "trajectories (x-y plane)")
+    ax = fig.add_subplot()
+    colours = _uav_colours(log.size)
+    handles: list[Any] = []
+    per_uav_legend = log.size <= 8
+
+    for i in range(log.size):
+        (line,) = ax.plot(pos[:, i, 0], pos[:, i, 1], color=colours[i], linewidth=0.9,
+                          alpha=0.55, label=f"uav{i + 1}", gid=f"uav{i + 1}", zorder=2)
+        if per_uav_legend:
+            handles.append(line)
+    if not per_uav_legend and log.size:
+        handles.append(Line2D([], [], color="0.5", linewidth=0.9, alpha=0.7,
+                              label=f"uav1..uav{log.size}"))
+
+    (tl,) = ax.plot(target[:, 0], target[:, 1], color="black", linewidth=2.0,
+                    label="target", gid="target", zorder=4)
+    (cl,) = ax.plot(centre[:, 0], centre[:, 1], color="tab:red", linewidth=1.8,
+                    linestyle="--", label="formation centre (live UAVs)", gid="centroid",
+                    zorder=5)
+    handles[:0] = [tl, cl]
+
+    # Start / end markers: the first and last finite point of each path.
+    def ends(track: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+        ok = np.flatnonzero(np.isfinite(track[:, :2]).all(axis=1))
+        if not ok.size:
+            return None
+        return track[ok[0], :2], track[ok[-1], :2]
+
+    killed = {i for i, _ in _kills(log)}
+    starts, finals, kills = [], [], []
+    for track in [target, centre]:
+        e = ends(track)
+        if e:
+            starts.append(e[0])
+            finals.append(e[1])
+    for i in range(log.size):
+        e = ends(pos[:, i])
+        if e:
+            starts.append(e[0])
+            (kills if i in killed else finals).append(e[1])
+    mk = {"linestyle": "none", "markersize": 7, "zorder": 6}
+    if starts:
+        s = np.array(starts)
+        ax.plot(s[:, 0], s[:, 1], marker="o", markerfacecolor="white",
+                markeredgecolor="black", gid="start", **mk)
+        handles.append(Line2D([], [], marker="o", markerfacecolor="white",
+                              markeredgecolor="black", label="start", **mk))
+    if finals:
+        f = np.array(finals)
+        ax.plot(f[:, 0], f[:, 1], marker="s", color="black", gid="end", **mk)
+        handles.append(Line2D([], [], marker="s", color="black", label="end", **mk))
+    if kills:
+        q = np.array(kills)
+        ax.plot(q[:, 0], q[:, 1], marker="X", color="tab:red", markeredgecolor="black",
+                gid="killed", **{**mk, "markersize": 9})
+        handles.append(Line2D([], [], marker="X", color="tab:red", markeredgecolor="black",
+                              label="killed", **{**mk, "markersize": 9}))
+
+    ax.set_xlabel("x (east) [m]")
+    ax.set_ylabel("y (north) [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.35)
+    if not xy.size:
+        _no_data(ax, "no position data")
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5),
+               fontsize=9, frameon=False)
+    return fig
+
+
+def _setpoints(log: RunLog, title: str) -> Figure:
+    fig = _new_figure(_TIME_FIGSIZE, title, "uav1 relative setpoint")
+    ax = fig.add_subplot()
+    if log.size:
+        sp = np.where(log.alive[:, :1], log.setpoint[:, 0, :2], np.nan)
+    else:
+        sp = np.full((log.ticks, 2), np.nan)
+    ax.plot(log.t, sp[:, 0], color="tab:blue", linewidth=1.3, label="x", gid="setpoint x")
+    ax.plot(log.t, sp[:, 1], color="tab:orange", linewidth=1.3, label="y", gid="setpoint y")
+    ax.axhline(0.0, color="0.6", linewidth=0.8)
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylabel("setpoint in frame uav1/relative [m]")
+    _time_axis(ax, log)
+    if not _finite(sp):
+        _no_data(ax, "no setpoints from uav1")
+    ax.legend(loc="best", fontsize=9)
+    return fig
+
+
+def _neighbours(log: RunLog, title: str) -> Figure:
+    fig = _new_figure(_TIME_FIGSIZE, title, "mutual neighbour distances")
+    ax = fig.add_subplot()
+    _time_axis(ax, log)
+    if log.size < 2:
+        _no_data(ax, "single UAV: no neighbours")
+        ax.set_ylabel("distance [m]")
+        return fig
+    dists = neighbour_distances(log)
+    # One colour per pair, in order of appearance (the ring's pairs, then those that
+    # close the ring after a loss).
+    colours = _uav_colours(len(dists))
+    for q, ((i, j), d) in enumerate(dists.items()):
+        ax.plot(log.t, d, color=colours[q], linestyle=_style(q), linewidth=1.3,
+                label=f"uav{i + 1}-uav{j + 1}", gid=f"uav{i + 1}-uav{j + 1}")
+    ax.axhline(log.side, color="black", linestyle="--", linewidth=1.2,
+               label=f"ideal a = {log.side:g} m", gid="ideal")
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylabel("distance between neighbours [m]")
+    if not dists or not _finite(*dists.values()):
+        _no_data(ax, "fewer than two live UAVs")
+    _legend(ax, len(dists) + 1 + len(_kills(log)))
+    return fig
+
+
+def _pixel_error(log: RunLog, title: str) -> Figure:
+    fig = _new_figure((8.0, 6.0), title, "pixel error and detection")
+    ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1.0))
+    colours = _uav_colours(log.size)
+    seen = log.detected & log.alive
+    norm = np.where(seen, np.linalg.norm(log.pixel_error, axis=2), np.nan)  # (T, N)
+    for i in range(log.size):
+        ax.plot(log.t, norm[:, i], color=colours[i], linestyle=_style(i), linewidth=1.0,
+                label=f"uav{i + 1}",
+                gid=f"uav{i + 1}")
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylabel("|pixel error| [px]")
+    ax.set_ylim(bottom=0.0)
+    ax.grid(True, alpha=0.35)
+    if not _finite(norm):
+        _no_data(ax, "no detections")
+    if log.size:
+        _legend(ax, log.size + len(_kills(log)))
+
+    n_live = log.alive.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        frac = np.where(n_live > 0, seen.sum(axis=1) / n_live, np.nan)
+    ax2.plot(log.t, frac, color="tab:green", linewidth=1.3, gid="fraction detecting",
+             label="fraction of live UAVs detecting")
+    ax2.fill_between(log.t, 0.0, np.nan_to_num(frac), color="tab:green", alpha=0.15,
+                     linewidth=0)
+    _mark_kills(ax2, log, with_label=False)
+    ax2.set_ylim(-0.05, 1.05)
+    ax2.set_ylabel("detecting [fraction]")
+    _time_axis(ax2, log)
+    ax.tick_params(labelbottom=False)
+    return fig
+
+
+def _bearings(log: RunLog, title: str) -> Figure:
+    fig = _new_figure(_TIME_FIGSIZE, title, "bearings around the target")
+    ax = fig.add_subplot()
+    _time_axis(ax, log)
+    colours = _uav_colours(log.size)
+    b = np.where(log.alive, bearings(log.positions, log.target), np.nan)  # (T, N) degrees
+    for i in range(log.size):
+        # a gap where the bearing wraps from 360 to 0, not a vertical line across
+        wrap = np.concatenate(([False], np.abs(np.diff(b[:, i])) > 180.0))
+        ax.plot(log.t, np.where(wrap, np.nan, b[:, i]), color=colours[i],
+                linestyle=_style(i), linewidth=1.0, label=f"uav{i + 1}", gid=f"uav{i + 1}")
+        hit = log.avoided[:, i] & log.alive[:, i]
+        if hit.any():
+            ax.plot(log.t[hit], b[hit, i], linestyle="none", marker=".", markersize=2.5,
+                    color=colours[i], gid=f"avoided uav{i + 1}")
+    _mark_kills(ax, log, with_label=True)
+    ax.set_ylim(0.0, 360.0)
+    ax.set_yticks(np.arange(0.0, 361.0, 45.0))
+    ax.set_ylabel("bearing from the target [deg, ccw from east]")
+    if not _finite(b):
+        _no_data(ax, "no live UAV or no target")
+    if log.size:
+        _legend(ax, log.size + len(_kills(log)))
+    return fig
+
+
+def build_figures(log: RunLog, title: str = "") -> dict[str, Figure]:
+    """The figures of :func:`write_plots`, not saved, keyed by :data:`PLOT_NAMES`.
+
+    Each line carries a ``gid``: ``"target"``, ``"centroid"``, ``"uav<i>"`` (1-based;
+    the UAV paths of ``trajectories`` and the error norms of ``pixel_error``),
+    ``"setpoint x"`` / ``"setpoint y"``, ``"uav<i>-uav<j>"`` and ``"ideal"`` (neighbour
+    distances), ``"fraction detecting"``, ``"start"`` / ``"end"`` / ``"killed"`` (markers),
+    ``"uav<i>"`` and ``"avoided uav<i>"`` (bearings, and the ticks avoidance acted).
+    """
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN reductions
+        return {
+            "trajectories": _trajectories(log, title),
+            "setpoints": _setpoints(log, title),
+            "neighbour_distances": _neighbours(log, title),
+            "pixel_error": _pixel_error(log, title),
+            "bearings": _bearings(log, title),
+        }
+
+
+def write_plots(log: RunLog, out_dir: str | os.PathLike[str], title: str = "") -> dict[str, Path]:
+    """Write the plots of a run as PNG files.
+
+    Parameters
+    ----------
+    log : RunLog
+        The run.
+    out_dir : str or path-like
+        Output folder (created).
+    title : str, optional
+        Names the run (scenario, law, N) in every figure's title.
+
+    Returns
+    -------
+    dict of str to Path
+        ``{name: out_dir / f"{name}.png"}`` for each name of :data:`PLOT_NAMES`.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths: dict[str, Path] = {}
+    for name, fig in build_figures(log, title).items():
+        p = out / f"{name}.png"
+        fig.savefig(p, format="png", dpi=_DPI)
+        paths[name] = p
+    return paths

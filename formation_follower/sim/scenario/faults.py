@@ -1,0 +1,102 @@
+"""The ``faults`` block of a scenario: injected faults and their validation.
+
+:class:`FaultSpec` describes the faults (lost messages, detection latency, outlier
+detections, a camera blackout of the target, UAVs killed mid-run);
+:class:`_FaultChecks` reads the raw ``faults`` mapping into it, raising one-line
+:class:`~formation_follower.sim.scenario.checks.ScenarioError` s that name the key
+(``faults.kill[0].uav``, ``faults.blackout[1][0]``).
+
+Units: seconds (latency, blackout start and duration, kill time), fractions in
+[0, 1] (drop and outlier rates); UAVs are numbered 1..N.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from formation_follower.sim.scenario.checks import _KeyChecks
+
+__all__ = ["FaultSpec"]
+
+
+@dataclass
+class FaultSpec:
+    """Injected faults.
+
+    Attributes
+    ----------
+    drop_rate : float
+        Fraction of detection and neighbour messages lost, in [0, 1].
+    latency : float
+        Delay added to every detection, seconds, >= 0.
+    outlier_rate : float
+        Fraction of detections replaced by a random pixel, in [0, 1].
+    blackout : list of (float, float)
+        ``(start, duration)``: no camera sees the target from ``start`` for ``duration``
+        seconds (the target lost by everyone). Written ``[[20.0, 5.0]]``.
+    kill : list of (int, float)
+        ``(uav, at)``: UAV ``uav`` (1..N) stops publishing at time ``at`` seconds
+        (0..duration). Written ``[{uav: 2, at: 30.0}]`` (or ``[[2, 30.0]]``).
+    """
+
+    drop_rate: float = 0.0
+    latency: float = 0.0
+    outlier_rate: float = 0.0
+    kill: list[tuple[int, float]] = field(default_factory=list)
+    blackout: list[tuple[float, float]] = field(default_factory=list)
+
+
+class _FaultChecks(_KeyChecks):
+    """Reads the ``faults`` block into a :class:`FaultSpec`, raising one-line errors."""
+
+    def faults(self, raw: Mapping[str, Any], size: int, duration: float) -> FaultSpec:
+        """The ``faults`` block of the raw scenario ``raw``; kills need N and the duration."""
+        fa = self.section(raw, "faults", ("drop_rate", "latency", "outlier_rate", "kill",
+                                          "blackout"))
+        return FaultSpec(
+            drop_rate=self.number("faults.drop_rate", fa.get("drop_rate", 0.0),
+                                  low=0.0, high=1.0),
+            latency=self.number("faults.latency", fa.get("latency", 0.0), low=0.0),
+            outlier_rate=self.number("faults.outlier_rate", fa.get("outlier_rate", 0.0),
+                                     low=0.0, high=1.0),
+            kill=self.kills(fa.get("kill"), size, duration),
+            blackout=self.spans(fa.get("blackout")),
+        )
+
+    def spans(self, value: Any) -> list[tuple[float, float]]:
+        if value is None:
+            return []
+        if not isinstance(value, list):
+            raise self.fail("faults.blackout", value, "must be a list of [start, duration]")
+        out = []
+        for i, item in enumerate(value):
+            key = f"faults.blackout[{i}]"
+            if not (isinstance(item, (list, tuple)) and len(item) == 2):
+                raise self.fail(key, item, "must be [start s, duration s]")
+            out.append((self.number(f"{key}[0]", item[0], low=0.0),
+                        self.number(f"{key}[1]", item[1], low=0.0)))
+        return out
+
+    def kills(self, value: Any, size: int, duration: float) -> list[tuple[int, float]]:
+        if value is None:
+            return []
+        if not isinstance(value, list):
+            raise self.fail("faults.kill", value, "must be a list of {uav: i, at: t}")
+        out = []
+        for i, item in enumerate(value):
+            key = f"faults.kill[{i}]"
+            if isinstance(item, Mapping):
+                extra = set(item) - {"uav", "at"}
+                if extra or "uav" not in item or "at" not in item:
+                    raise self.fail(key, item, "must be {uav: i, at: t}")
+                uav, at = item["uav"], item["at"]
+            elif isinstance(item, (list, tuple)) and len(item) == 2:
+                uav, at = item
+            else:
+                raise self.fail(key, item, "must be {uav: i, at: t}")
+            u = self.integer(f"{key}.uav", uav, low=1, high=size)
+            t = self.number(f"{key}.at", at, low=0.0, high=duration)
+            out.append((u, t))
+        return out

@@ -1,0 +1,148 @@
+"""Validation of a raw scenario mapping (as read from YAML) into the scenario's sections.
+
+:class:`_Validator` checks every key of docs/design.md section 4 and fills in the defaults:
+it returns the validated sections, the keyword arguments of
+:class:`~formation_follower.sim.scenario.load.Scenario` (built by
+:meth:`Scenario.from_dict <formation_follower.sim.scenario.load.Scenario.from_dict>`); a
+wrong key raises a one-line :class:`~formation_follower.sim.scenario.checks.ScenarioError`
+naming the file, the dotted key, the value and the reason.
+
+Units: metres, seconds, m/s, Hz, pixels; positions in the world frame (ENU).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from formation_follower.paths import resolve_config
+from formation_follower.sim.scenario.checks import ScenarioError
+from formation_follower.sim.scenario.faults import _FaultChecks
+from formation_follower.sim.scenario.sections import (
+    DEFAULT_DURATION,
+    DEFAULT_FOLLOWER_FILE,
+    DEFAULT_SEED,
+    SCENARIO_KEYS,
+    TRACKER_CONSTRAINTS,
+    CameraSpec,
+    FollowerSpec,
+    FormationSpec,
+    TargetSpec,
+    TerrainSpec,
+    TrackerSpec,
+    _thesis_path,
+)
+from formation_follower.sim.scenario.yaml_io import _plain
+from formation_follower.sim.world.target import make_path
+from formation_follower.sim.world.terrain import SpecError, format_value, make_terrain
+
+__all__: list[str] = []
+
+
+class _Validator(_FaultChecks):
+    """Reads a raw scenario mapping into its sections, raising one-line errors."""
+
+    def sections(self, raw: Mapping[str, Any] | None) -> dict[str, Any]:
+        """Validate ``raw`` (None: all defaults): the keyword arguments of a ``Scenario``."""
+        if raw is None:
+            raw = {}
+        if not isinstance(raw, Mapping):
+            raise ScenarioError(
+                f"scenario {self.source}: must be a mapping of {', '.join(SCENARIO_KEYS)}"
+                if self.source is not None
+                else f"scenario: must be a mapping of {', '.join(SCENARIO_KEYS)}"
+            )
+        for key in raw:
+            if key not in SCENARIO_KEYS:
+                raise self.fail(str(key), raw[key],
+                                f"unknown top-level key (known: {', '.join(SCENARIO_KEYS)})")
+        duration = self.number("duration", raw.get("duration", DEFAULT_DURATION), low=0.0,
+                               low_open=True)
+        seed = self.integer("seed", raw.get("seed", DEFAULT_SEED), low=0)
+
+        f = self.section(raw, "formation", ("size", "side", "altitude"))
+        formation = FormationSpec(
+            size=self.integer("formation.size", f.get("size", FormationSpec.size), low=1),
+            side=self.number("formation.side", f.get("side", FormationSpec.side),
+                             low=0.0, low_open=True),
+            altitude=self.number("formation.altitude", f.get("altitude", FormationSpec.altitude),
+                                 low=0.0, low_open=True),
+        )
+
+        tg = self.section(raw, "target", ("height", "path"))
+        height = self.number("target.height", tg.get("height", TargetSpec.height), low=0.0)
+        path = tg.get("path")
+        path = _thesis_path() if path is None else _plain(path)
+        try:
+            make_path(path)
+        except SpecError as err:
+            key = "target.path" if err.key == "path" else f"target.path.{err.key}"
+            raise self.fail(key, err.value, err.reason) from None
+        target = TargetSpec(height=height, path=path)
+        if formation.altitude <= height:
+            raise self.fail("formation.altitude", formation.altitude,
+                            f"must be above target.height = {format_value(height)}")
+
+        terrain_raw = raw.get("terrain")
+        terrain_raw = {"type": "flat"} if terrain_raw is None else _plain(terrain_raw)
+        try:
+            make_terrain(terrain_raw)
+        except SpecError as err:
+            key = "terrain" if err.key == "terrain" else f"terrain.{err.key}"
+            raise self.fail(key, err.value, err.reason) from None
+        terrain = TerrainSpec(type=terrain_raw["type"], raw=terrain_raw)
+
+        fo = self.section(raw, "follower", ("file", "overrides"))
+        name = fo.get("file", DEFAULT_FOLLOWER_FILE)
+        if not isinstance(name, (str, os.PathLike)) or not str(name).strip():
+            raise self.fail("follower.file", name, "must be a file name")
+        try:
+            file = resolve_config(name, self.base_dir)
+        except FileNotFoundError:
+            raise self.fail("follower.file", str(name),
+                            "file not found (looked relative to the scenario's folder "
+                            "and the package's config folder)") from None
+        overrides = fo.get("overrides")
+        if overrides is None:
+            overrides = {}
+        if not isinstance(overrides, Mapping):
+            raise self.fail("follower.overrides", overrides, "must be a mapping of thesis keys")
+        for key in overrides:
+            if not isinstance(key, str):
+                raise self.fail(f"follower.overrides.{key}", overrides[key],
+                                "key must be a string")
+        follower = FollowerSpec(file=file, overrides=_plain(overrides))
+
+        c = self.section(raw, "camera", ("noise_px", "rate", "render"))
+        render = c.get("render", CameraSpec.render)
+        if not isinstance(render, bool):
+            raise self.fail("camera.render", render, "must be true or false")
+        camera = CameraSpec(
+            noise_px=self.number("camera.noise_px", c.get("noise_px", CameraSpec.noise_px),
+                                 low=0.0),
+            rate=self.number("camera.rate", c.get("rate", CameraSpec.rate), low=0.0, low_open=True),
+            render=render,
+        )
+
+        tr = self.section(raw, "tracker", ("constraints",))
+        constraints = tr.get("constraints", TrackerSpec.constraints)
+        if constraints not in TRACKER_CONSTRAINTS:
+            raise self.fail("tracker.constraints", constraints,
+                            f"must be one of {'|'.join(TRACKER_CONSTRAINTS)}")
+        tracker = TrackerSpec(constraints=constraints)
+
+        faults = self.faults(raw, formation.size, duration)
+        return dict(
+            duration=duration,
+            seed=seed,
+            formation=formation,
+            target=target,
+            terrain=terrain,
+            follower=follower,
+            camera=camera,
+            tracker=tracker,
+            faults=faults,
+            source=Path(self.source) if self.source is not None else None,
+        )

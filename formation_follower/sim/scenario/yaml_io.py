@@ -1,0 +1,72 @@
+"""YAML side of the scenario file: safe parsing and conversion back to plain data.
+
+:func:`parse_yaml` reads scenario files and ``--set`` values with a safe loader that
+takes ``1e-3`` as a float (YAML 1.2, not 1.1). :func:`_plain` turns section values
+(tuples, numpy scalars and arrays, paths) into plain JSON- and YAML-safe Python
+containers and scalars, as stored in a :class:`~formation_follower.sim.scenario.load.Scenario`
+and written by its ``to_dict``.
+
+No units or frames here: values pass through unchanged.
+"""
+
+from __future__ import annotations
+
+import copy
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+__all__ = ["parse_yaml"]
+
+
+class _Loader(yaml.SafeLoader):
+    """Safe YAML loader that also reads ``1e-3`` as a float (YAML 1.2, not 1.1)."""
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(
+        r"""^(?:[-+]?(?:[0-9][0-9_]*)\.[0-9_]*(?:[eE][-+]?[0-9]+)?
+        |[-+]?(?:[0-9][0-9_]*)(?:[eE][-+]?[0-9]+)
+        |[-+]?\.[0-9_]+(?:[eE][-+]?[0-9]+)?
+        |[-+]?\.(?:inf|Inf|INF)
+        |\.(?:nan|NaN|NAN))$""",
+        re.X,
+    ),
+    list("-+0123456789."),
+)
+
+
+def parse_yaml(text: str) -> Any:
+    """Parse YAML text safely; ``1e-3`` is a float (as in YAML 1.2).
+
+    Parameters
+    ----------
+    text : str
+        YAML document.
+
+    Raises
+    ------
+    yaml.YAMLError
+        The text is not valid YAML.
+    """
+    return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
+
+
+def _plain(value: Any) -> Any:
+    """Deep copy into plain Python containers and scalars (tuples -> lists, numpy -> Python)."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    return copy.deepcopy(value)

@@ -1,0 +1,219 @@
+"""A dense Goldfarb-Idnani dual active-set solver for small strictly convex QPs.
+
+``ActiveSetQP`` solves ``min 0.5 x'Hx + f'x  s.t.  C x <= d`` for a Hessian ``H`` and
+constraint matrix ``C`` fixed at construction and changing ``f`` (given as the
+unconstrained optimum ``-H^-1 f``) and bounds ``d``, warm-started from a guessed active
+set. Units are those of the problem (for ``sim.vehicle.mpc.PointMassMPC``: accelerations in
+m/s^2, bounds in m/s^2 and m/s). Used by ``formation_follower.sim.vehicle.mpc`` (and importable
+from there).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["ActiveSetQP"]
+
+
+class ActiveSetQP:
+    """Strictly convex QP ``min 0.5 x'Hx + f'x  s.t.  C x <= d`` (Goldfarb-Idnani).
+
+    The dual active-set method starts from a dual-feasible point (the unconstrained
+    optimum, or the optimum on a warm-start active set with non-negative multipliers) and
+    adds the most violated constraint (violation scaled by the row's norm in the ``H^-1``
+    metric) until none is violated, dropping constraints whose multipliers would turn
+    negative; the active rows stay linearly independent. ``H`` and ``C`` are fixed at
+    construction; ``H^-1``, ``H^-1 C'`` and ``C H^-1 C'`` are precomputed, and the inverse
+    of the active block of ``C H^-1 C'`` is updated by rank-one formulas in preallocated
+    buffers as constraints enter and leave (so one object solves one problem at a time).
+
+    Parameters
+    ----------
+    H : numpy.ndarray, shape (n, n)
+        Symmetric positive definite Hessian.
+    C : numpy.ndarray, shape (m, n)
+        Constraint matrix (no zero rows).
+    tol : float
+        Feasibility tolerance on ``C x - d`` (units of ``d``).
+    """
+
+    def __init__(self, H: np.ndarray, C: np.ndarray, tol: float = 1e-9) -> None:
+        H = np.asarray(H, dtype=float)
+        C = np.asarray(C, dtype=float)
+        try:
+            L = np.linalg.cholesky(H)
+        except np.linalg.LinAlgError:
+            raise ValueError("ActiveSetQP.H: not symmetric positive definite") from None
+        Linv = np.linalg.inv(L)
+        self.H = H
+        self.C = C
+        self.Hinv = Linv.T @ Linv
+        self.G = C @ self.Hinv  # (m, n): row i is H^-1 c_i
+        self.CHC = self.G @ C.T  # (m, m)
+        diag = np.diag(self.CHC)
+        if not (diag > 0).all():
+            raise ValueError("ActiveSetQP.C: has a zero row")
+        self._scale = 1.0 / np.sqrt(diag)
+        self.tol = tol
+        n = H.shape[0]
+        self.max_iterations = 10 * (C.shape[0] + n)
+        # Active-set buffers, the first q entries in use (at most n independent rows).
+        self._act = np.zeros(n + 1, dtype=np.intp)
+        self._lam = np.zeros(n + 1)
+        self._GA = np.zeros((n + 1, n))  # rows G[act]
+        self._Minv = np.zeros((n + 1, n + 1))  # inverse of CHC[act][:, act]
+        self._cache_key: tuple[int, ...] = ()  # the last active set and its inverse
+        self._cache_Minv = np.zeros((0, 0))
+        self._cache_rows: tuple | None = None  # (C[key], key as an index array, G[key])
+
+    def copy(self) -> ActiveSetQP:
+        """A solver of the same problem with its own buffers and warm-start cache.
+
+        The precomputed matrices are shared (read only), so a copy costs microseconds
+        where a construction costs milliseconds.
+        """
+        qp = object.__new__(ActiveSetQP)
+        qp.__dict__.update(self.__dict__)
+        n = self.H.shape[0]
+        qp._act = np.zeros(n + 1, dtype=np.intp)
+        qp._lam = np.zeros(n + 1)
+        qp._GA = np.zeros((n + 1, n))
+        qp._Minv = np.zeros((n + 1, n + 1))
+        qp._cache_key = ()
+        qp._cache_Minv = np.zeros((0, 0))
+        qp._cache_rows = None
+        return qp
+
+    def _drop(self, q: int, k: int) -> int:
+        """Remove entry ``k`` of the ``q`` active ones (the last takes its slot)."""
+        Minv, last = self._Minv, q - 1
+        col = Minv[:q, k].copy()
+        Minv[:q, :q] -= col[:, None] * col / col[k]  # row and column k become zero
+        if k != last:
+            Minv[k, :q] = Minv[last, :q]  # includes Minv[k, last] = Minv[last, last]
+            Minv[:last, k] = Minv[:last, last]
+            self._act[k] = self._act[last]
+            self._lam[k] = self._lam[last]
+            self._GA[k] = self._GA[last]
+        return last
+
+    def solve(
+        self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...] = ()
+    ) -> tuple[np.ndarray, list[int], np.ndarray, int]:
+        """Solve for the bounds ``d`` given the unconstrained optimum ``x_unc = -H^-1 f``.
+
+        Parameters
+        ----------
+        x_unc : numpy.ndarray, shape (n,)
+            Unconstrained minimiser ``-H^-1 f``.
+        d : numpy.ndarray, shape (m,)
+            Right-hand side of ``C x <= d``.
+        warm : tuple of int
+            Indices of the constraints guessed active (the previous solution's).
+
+        Returns
+        -------
+        x : numpy.ndarray, shape (n,)
+            Minimiser.
+        active : list of int
+            Active constraints.
+        multipliers : numpy.ndarray, shape (len(active),)
+            Their Lagrange multipliers (>= 0): ``H x + f + C[active]' multipliers = 0``.
+        iterations : int
+            Number of steps after the warm start.
+        """
+        C, G, CHC, tol, scale = self.C, self.G, self.CHC, self.tol, self._scale
+        if warm and warm == self._cache_key:
+            # The warm set is the last solution's: its multipliers from the cached inverse;
+            # when they are >= 0 and no constraint is violated that is the optimum. The
+            # same operations on the same values as the general path below (which runs
+            # when this check fails), so the result does not depend on the shortcut.
+            rows = self._cache_rows
+            if rows is None:
+                idx = np.asarray(warm, dtype=np.intp)
+                rows = self._cache_rows = (C[idx], idx, G[idx])
+            C_act, idx, G_act = rows
+            lam_q = self._cache_Minv @ (C_act @ x_unc - d[idx])
+            if lam_q.min() >= 0.0:
+                x = x_unc - lam_q @ G_act
+                s = C @ x
+                s -= d
+                if s[(s * scale).argmax()] <= tol:
+                    return x, list(warm), lam_q, 0
+        act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
+        x = x_unc
+        q = len(warm) if len(warm) < act.size else 0
+        if q:  # warm start: optimum on the guessed set, drop negative multipliers
+            act[:q] = warm
+            if self._cache_key == tuple(warm):
+                Minv[:q, :q] = self._cache_Minv
+            else:
+                try:
+                    Minv[:q, :q] = np.linalg.inv(CHC[np.ix_(act[:q], act[:q])])
+                except np.linalg.LinAlgError:
+                    q = 0
+            GA[:q] = G[act[:q]]
+        while q:
+            lam[:q] = Minv[:q, :q] @ (C[act[:q]] @ x_unc - d[act[:q]])
+            j = int(lam[:q].argmin())
+            if lam[j] >= 0.0:
+                x = x_unc - lam[:q] @ GA[:q]
+                break
+            q = self._drop(q, j)
+        iterations = 0
+        while True:
+            s = C @ x
+            s -= d
+            p = int((s * scale).argmax())
+            if s[p] <= tol:
+                key = tuple(act[:q].tolist())
+                if key != self._cache_key:
+                    self._cache_key, self._cache_rows = key, None
+                self._cache_Minv = Minv[:q, :q].copy()
+                return x, list(key), lam[:q].copy(), iterations
+            lam_p = 0.0
+            c_pp = CHC[p, p]
+            while True:  # move along the dual ray of p until p is active
+                iterations += 1
+                if iterations > self.max_iterations:
+                    raise RuntimeError(
+                        f"ActiveSetQP: no convergence after {iterations} iterations"
+                    )
+                t1, k = math.inf, -1
+                if q:
+                    b = CHC[act[:q], p]
+                    r = Minv[:q, :q] @ b  # the active multipliers fall by t r
+                    z = r @ GA[:q] - G[p]  # primal direction
+                    curvature = c_pp - b @ r  # -c_p . z
+                    positive = r > 1e-12
+                    if positive.any():
+                        ratios = np.full(q, math.inf)
+                        np.divide(lam[:q], r, out=ratios, where=positive)
+                        k = int(ratios.argmin())
+                        t1 = float(ratios[k])
+                else:
+                    z = -G[p]
+                    curvature = c_pp
+                dependent = curvature <= 1e-10 * c_pp
+                t2 = math.inf if dependent else float(C[p] @ x - d[p]) / curvature
+                if math.isinf(t1) and math.isinf(t2):
+                    raise RuntimeError(f"ActiveSetQP: constraint {p} cannot be met (infeasible)")
+                if t2 <= t1:  # full step: p becomes active
+                    x = x + t2 * z
+                    if q:
+                        lam[:q] -= t2 * r
+                        Minv[:q, :q] += r[:, None] * r / curvature
+                        Minv[:q, q] = Minv[q, :q] = -r / curvature
+                    Minv[q, q] = 1.0 / curvature
+                    lam[q] = lam_p + t2
+                    act[q] = p
+                    GA[q] = G[p]
+                    q += 1
+                    break
+                if not dependent:  # partial step: constraint k leaves
+                    x = x + t1 * z
+                lam[:q] -= t1 * r
+                lam_p += t1
+                q = self._drop(q, k)

@@ -1,0 +1,384 @@
+"""One UAV's tracker loop (the ``mpc_tracker`` node's tick), ROS-free.
+
+At each tick the point mass is integrated from the previous tick to now under the
+goal of the previous tick, then the newest relative reference (thesis 2.2.3, option
+3) becomes the goal, "its position now plus the offset". The node ticks a
+``TrackerLoop``; the lockstep simulator ticks all of its UAVs as one ``TrackerBatch``,
+which does the same operations on arrays and gives bitwise the same states
+(test/test_tracker_batch.py), so the two modes integrate the same way.
+
+Why the batch exists: it is the one fast twin kept in the simulator. Ticking one
+``TrackerLoop`` per UAV instead costs the lockstep run of the 60 s thesis scenario at
+N = 12 more than the 1.5x a twin must save to stay (measured with
+``benchmarks/bench_lockstep.py``; docs/results.md, section 9).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ...core.checks import finite
+from ...core.geometry import TWO_PI, wrap_angle
+from ..world.terrain import FlatTerrain, Terrain
+from .uav_model import (
+    PointMassUAV,
+    RelativeReferenceTracker,
+    UAVState,
+    attitude_quaternion,
+    attitude_quaternion_of,
+    vector3,
+)
+
+
+class TrackerLoop:
+    """The point mass, its MPC and the relative reference of one UAV.
+
+    Parameters
+    ----------
+    model : PointMassUAV
+        The MPC-driven point mass (constraints).
+    start : (float, float, float, float)
+        x, y, z (metres, world) and yaw (radians) at the start.
+    terrain : Terrain
+        The ground under the UAV (it keeps ``altitude`` above it).
+    altitude : float
+        Height kept above the terrain, metres.
+    timeout : float
+        A reference older than this means hover, seconds.
+    period : float
+        The loop's nominal period, seconds: the MPC plans with it, whatever the jitter.
+    """
+
+    def __init__(self, model: PointMassUAV, start, terrain: Terrain, altitude: float,
+                 timeout: float = 0.5, period: float = 0.01) -> None:
+        self.model = model
+        self.period = period
+        self.state = UAVState.at_rest(start[:3], start[3])
+        self.terrain = terrain
+        self.altitude = altitude
+        self.reference = RelativeReferenceTracker(timeout)
+        self.pending: tuple | None = None
+        self.state_time: float | None = None
+
+    def receive(self, stamp: float, offset: tuple, dheading: float) -> None:
+        """A relative reference arrived (it is taken at the next tick)."""
+        self.pending = (stamp, offset, dheading)
+
+    def tick(self, t: float) -> tuple[np.ndarray, tuple, np.ndarray]:
+        """Advance to time ``t`` (seconds); return position, quaternion and velocity (world)."""
+        if self.state_time is None or t < self.state_time:
+            self.state_time = t  # first tick, or the clock jumped back: restart time here
+        dt = t - self.state_time
+        s = self.state
+        if dt > 0.0:
+            goal, heading = self.reference.goal(s, self.state_time)
+            ground = self.terrain.height(float(s.position[0]), float(s.position[1]))
+            self.state = self.model.step(s, goal, heading, dt, ground_height=ground,
+                                         altitude=self.altitude, plan_dt=self.period)
+        self.state_time = t
+        if self.pending is not None:
+            stamp, offset, dpsi = self.pending
+            self.reference.set_reference(offset, dpsi, stamp, self.state)
+            self.pending = None
+        s = self.state
+        return s.position, attitude_quaternion(s), s.velocity
+
+
+class TrackerBatch:
+    """Several ``TrackerLoop``s ticked together: the lockstep simulator's 100 Hz step.
+
+    The states live in arrays (one row per loop) and the MPC of every loop of a tick is
+    one numpy pass: the unconstrained plans are one stacked matrix product, the
+    fast-path check is vectorised, and only the UAVs whose plan violates a constraint
+    run the active-set QP, on their own loop's MPC (so its warm start is kept). Every
+    operation is the one ``TrackerLoop.tick`` does, elementwise or per stacked item, so
+    the states are bitwise those of ticking each loop on its own (checked by
+    test/test_tracker_batch.py); the ROS tracker node ticks a ``TrackerLoop`` and gets
+    the same numbers.
+
+    The loops must share constraints, weights and period (as the lockstep's do) and
+    not have ticked yet: the batch starts from their states and owns the states from
+    then on (the loops' ``state`` stays the start). ``PointMassMPC.constrained`` /
+    ``iterations`` are only updated for the UAVs that needed the QP; :attr:`constrained`
+    counts those solves.
+
+    Parameters
+    ----------
+    loops : sequence of TrackerLoop
+        The loops, in row order.
+    """
+
+    def __init__(self, loops) -> None:
+        self.loops = list(loops)
+        if not self.loops:
+            raise ValueError("TrackerBatch: no loops")
+        self.size = len(self.loops)
+        self.mpcs = [lp.model.mpc_for(lp.period) for lp in self.loops]
+        if not self._uniform():
+            raise ValueError("TrackerBatch: the loops differ in constraints, weights or period")
+        if any(lp.state_time is not None or lp.pending is not None for lp in self.loops):
+            raise ValueError("TrackerBatch: the loops have ticked or hold a reference already")
+        self.constrained = 0  # QP solves run (UAVs whose unconstrained plan failed a check)
+        self.solves = 0
+        self._load()
+        # the goal's height: ground + altitude, a constant on flat ground
+        flat = all(isinstance(lp.terrain, FlatTerrain) for lp in self.loops)
+        self.goal_z = (np.array([float(lp.terrain.z0) + float(lp.altitude)
+                                 for lp in self.loops]) if flat else None)
+        m = self.mpcs[0]
+        self._KV, self._N = m.KV, m.facets
+        self._limits_h, self._limits_z = m.limits_h, m.limits_z
+        self._v_in, self._v_z, self._tol, self._n = m.v_in, m.constraints.v_z, m.tol, m.n
+        # math.hypot(vx, vy) <= v_in decided from vx^2 + vy^2 away from the boundary
+        self._v2_lo = m.v_in * m.v_in * (1.0 - 1e-9)
+        self._v2_hi = m.v_in * m.v_in * (1.0 + 1e-9)
+        self._heading_rate = self.loops[0].model.constraints.heading_rate
+
+    def _uniform(self) -> bool:
+        """Whether every loop plans with the same MPC matrices, limits and period."""
+        m0, lp0 = self.mpcs[0], self.loops[0]
+        for lp, m in zip(self.loops, self.mpcs, strict=True):
+            if (lp.period != lp0.period or lp.model.constraints != lp0.model.constraints
+                    or m.weights != m0.weights or not np.array_equal(m.KV, m0.KV)
+                    or not np.array_equal(m.facets, m0.facets) or m.v_in != m0.v_in
+                    or not np.array_equal(m.limits_h, m0.limits_h)
+                    or not np.array_equal(m.limits_z, m0.limits_z)):
+                return False
+        return True
+
+    # -- input ---------------------------------------------------------------------
+    def receive(self, j: int, stamp: float, offset: tuple, dheading: float) -> None:
+        """A relative reference for loop ``j`` arrived (taken at its next tick)."""
+        self.pending[j] = (stamp, offset, dheading)
+
+    # -- the tick -----------------------------------------------------------------
+    def tick(self, t: float, rows: list[int] | None = None) -> None:
+        """Advance loops ``rows`` (all by default; ascending) to time ``t`` (seconds).
+
+        The arrays ``P``, ``V``, ``A``, ``H``, ``T`` are replaced by new ones (earlier
+        arrays stay valid snapshots of the previous tick).
+        """
+        if rows is not None and len(rows) == self.size:
+            rows = None
+        st = self._st_all if rows is None else None
+        if st is not None:  # every loop at the same time (the lockstep's case): scalars
+            if not t < st:
+                dt = t - st
+                if dt > 0.0:
+                    self._step_all(st, dt)
+            self.ST.fill(t)
+            self._st_all = t
+        else:
+            sel = slice(None) if rows is None else np.asarray(rows, dtype=np.intp)
+            st = self.ST[sel]
+            restart = np.isnan(st) | (t < st)  # first tick, or the clock jumped back
+            if restart.any():
+                st = np.where(restart, t, st)
+            dt = t - st
+            step = dt > 0.0
+            if step.all():
+                self._step(sel, st, dt)
+            elif step.any():
+                idx = np.arange(self.size)[sel][step]
+                self._step(idx, st[step], dt[step])
+            self.ST[sel] = t
+            self._st_all = t if bool((self.ST == t).all()) else None
+        if self.pending:
+            self._apply_pending(rows)
+
+    def _goals(self, sel, st, P, H) -> tuple[np.ndarray, np.ndarray]:
+        """``RelativeReferenceTracker.goal`` of the rows ``sel`` at the previous tick ``st``.
+
+        Returns the goals with their height replaced on flat ground (a copy) and the goal
+        headings.
+        """
+        if isinstance(st, float) and self._goal_all and st - self._stamp_min <= self._timeout:
+            fresh = None  # every reference fresh (st - stamp is monotone in the stamp)
+        else:
+            fresh = self.has_goal[sel] & (st - self.STAMP[sel] <= self.timeout[sel])
+            if fresh.all():
+                fresh = None
+        if fresh is None:
+            goal = (self.G if isinstance(sel, slice) else self.G[sel]).copy()
+            goal_h = self.GH[sel]
+        else:
+            rows = np.arange(self.size)[sel]
+            for jl in np.flatnonzero(~fresh):
+                j = int(rows[jl])
+                if not self.has_hover[j]:  # stale: hover where it went stale
+                    self.HP[j] = P[jl]
+                    self.HH[j] = H[jl]
+                    self.has_hover[j] = True
+            goal = np.where(fresh[:, None], self.G[sel], self.HP[sel])
+            goal_h = np.where(fresh, self.GH[sel], self.HH[sel])
+        if self.goal_z is not None:
+            goal[:, 2] = self.goal_z[sel]
+        else:
+            rows = np.arange(self.size)[sel]
+            for jl in range(goal.shape[0]):
+                lp = self.loops[int(rows[jl])]
+                ground = lp.terrain.height(float(P[jl, 0]), float(P[jl, 1]))
+                goal[jl, 2] = finite("ground_height", ground) + finite(
+                    "altitude", lp.altitude)
+        return goal, goal_h
+
+    def _plan(self, sel, P: np.ndarray, V: np.ndarray, goal: np.ndarray) -> np.ndarray:
+        """``PointMassMPC.solve`` of every row: the applied accelerations (k, 3)."""
+        k = P.shape[0]
+        E = np.empty((k, 2, 3))
+        np.subtract(P, goal, out=E[:, 0])
+        E[:, 1] = V
+        AV = self._KV @ E  # (k, 2n, 3): per row the product of solve
+        self.solves += k
+        tol = self._tol
+        v2 = np.square(V[:, :2]).sum(axis=1)  # decides math.hypot(vx, vy) <= v_in with a margin
+        facets = self._N @ AV[:, :, :2].transpose(0, 2, 1)  # (k, M, 2n), as solve's product
+        facets -= self._limits_h
+        vz = np.abs(V[:, 2])
+        excess_z = np.abs(AV[:, :, 2])
+        excess_z -= self._limits_z
+        if (v2.max() <= self._v2_lo and facets.max() <= tol and vz.max() <= self._v_z
+                and excess_z.max() <= tol):
+            return AV[:, 0, :].copy()  # the fast path for every row (NaN fails a test)
+        if not math.isfinite(E.sum()):
+            for jl in range(k):
+                if not math.isfinite(E[jl].sum()):
+                    raise ValueError(
+                        f"MPC input position={P[jl]!r}, velocity={V[jl]!r}, goal={goal[jl]!r}: "
+                        "not finite")
+        f_max, z_max = facets.max(axis=(1, 2)), excess_z.max(axis=1)
+        suspects = np.flatnonzero((v2 > self._v2_lo) | (f_max > tol) | (vz > self._v_z)
+                                  | (z_max > tol))
+        rows = None if isinstance(sel, slice) else np.arange(self.size)[sel]
+        n = self._n
+        for jl in suspects.tolist():  # solve's checks, row by row
+            vx, vy = V[jl, 0], V[jl, 1]
+            speed_ok = v2[jl] <= self._v2_lo or (
+                v2[jl] <= self._v2_hi and math.hypot(vx, vy) <= self._v_in)
+            ok_h = bool(speed_ok and f_max[jl] <= tol)
+            ok_z = bool(vz[jl] <= self._v_z and z_max[jl] <= tol)
+            if not (ok_h and ok_z):  # the active-set QP on that loop's own MPC
+                j = jl if rows is None else int(rows[jl])
+                self.mpcs[j].solve_constrained(AV[jl, :n], V[jl], ok_h, ok_z)
+                self.constrained += 1
+        return AV[:, 0, :].copy()
+
+    def _step_all(self, st: float, dt: float) -> None:
+        """``PointMassUAV.step`` of every loop, all at time ``st``, by the same ``dt``."""
+        P, V, H = self.P, self.V, self.H
+        goal, goal_h = self._goals(slice(None), st, P, H)
+        a = self._plan(slice(None), P, V, goal)
+        self.P = P + V * dt + 0.5 * dt * dt * a
+        self.V = V + dt * a
+        self.A = a
+        turn = goal_h - H
+        turn += math.pi
+        turn %= TWO_PI
+        turn -= math.pi
+        limit = self._heading_rate * dt
+        np.maximum(-limit, turn, out=turn)
+        np.minimum(limit, turn, out=turn)
+        turn += H
+        turn += math.pi
+        turn %= TWO_PI
+        turn -= math.pi
+        self.H = turn
+        self.T = self.T + dt
+
+    def _step(self, sel, st: np.ndarray, dt: np.ndarray) -> None:
+        """``PointMassUAV.step`` of the rows ``sel`` (times ``st``, steps ``dt`` per row)."""
+        P, V, H = self.P[sel], self.V[sel], self.H[sel]
+        goal, goal_h = self._goals(sel, st, P, H)
+        a = self._plan(sel, P, V, goal)
+        dtc = dt[:, None]
+        P_new = P + V * dtc + 0.5 * dtc * dtc * a
+        V_new = V + dtc * a
+        turn = (goal_h - H + math.pi) % TWO_PI - math.pi
+        limit = self._heading_rate * dt
+        H_new = (H + np.minimum(limit, np.maximum(-limit, turn)) + math.pi) % TWO_PI - math.pi
+        T_new = self.T[sel] + dt
+        if isinstance(sel, slice):
+            self.P, self.V, self.A, self.H, self.T = P_new, V_new, a, H_new, T_new
+        else:
+            self.P, self.V, self.A = self.P.copy(), self.V.copy(), self.A.copy()
+            self.H, self.T = self.H.copy(), self.T.copy()
+            self.P[sel], self.V[sel], self.A[sel], self.H[sel], self.T[sel] = (
+                P_new, V_new, a, H_new, T_new)
+
+    def _apply_pending(self, rows: list[int] | None) -> None:
+        """``RelativeReferenceTracker.set_reference`` of the ticked loops with a reference."""
+        pending = self.pending
+        if rows is None and len(pending) == self.size:
+            chosen = sorted(pending)
+            items = [pending[j] for j in chosen]
+            pending.clear()
+            try:
+                off = np.array([it[1] for it in items], dtype=float)
+                dpsi = np.array([float(it[2]) for it in items])
+                stamps = np.array([float(it[0]) for it in items])
+            except (TypeError, ValueError):
+                off = None
+            if (off is not None and off.shape == (self.size, 3)
+                    and math.isfinite(off.sum() + dpsi.sum() + stamps.sum())):
+                self.G = self.P + off  # 2.2.3 option 3: never last goal + offset
+                gh = self.H + dpsi
+                gh += math.pi
+                gh %= TWO_PI
+                gh -= math.pi
+                self.GH = gh
+                self.STAMP = stamps
+                self.has_goal[:] = True
+                self.has_hover[:] = False
+            else:  # something to refuse: one by one, for the message
+                for j, (stamp, offset, dh) in zip(chosen, items, strict=True):
+                    self._set_reference(j, offset, dh, stamp)
+        else:
+            chosen = range(self.size) if rows is None else rows
+            for j in [j for j in chosen if j in pending]:
+                stamp, offset, dh = pending.pop(j)
+                self._set_reference(j, offset, dh, stamp)
+        self._goal_all = bool(self.has_goal.all())
+        self._stamp_min = float(self.STAMP.min())
+
+    def _set_reference(self, j: int, offset, dheading: float, stamp: float) -> None:
+        """``RelativeReferenceTracker.set_reference`` with loop ``j``'s state now."""
+        off = vector3("reference offset", offset)
+        dheading = finite("reference dheading", dheading)
+        self.STAMP[j] = finite("reference time", stamp)
+        self.G[j] = self.P[j] + off  # 2.2.3 option 3: never last goal + offset
+        self.GH[j] = wrap_angle(float(self.H[j]) + dheading)
+        self.has_goal[j] = True
+        self.has_hover[j] = False
+
+    def _load(self) -> None:
+        """The arrays of the loops' start states, no reference yet."""
+        states = [lp.state for lp in self.loops]
+        k = self.size
+        self.P = np.array([s.position for s in states], dtype=float).reshape(k, 3)
+        self.V = np.array([s.velocity for s in states], dtype=float).reshape(k, 3)
+        self.A = np.array([s.acceleration for s in states], dtype=float).reshape(k, 3)
+        self.H = np.array([s.heading for s in states], dtype=float)
+        self.T = np.array([s.time for s in states], dtype=float)
+        self.ST = np.full(k, math.nan)  # the time of each loop's last tick (none yet)
+        self.timeout = np.array([lp.reference.timeout for lp in self.loops], dtype=float)
+        self.G, self.GH = np.zeros((k, 3)), np.zeros(k)  # goal position, heading
+        self.STAMP = np.full(k, -math.inf)  # the goal's reference stamp
+        self.has_goal = np.zeros(k, dtype=bool)
+        self.HP, self.HH = np.zeros((k, 3)), np.zeros(k)  # hover position, heading
+        self.has_hover = np.zeros(k, dtype=bool)
+        self.pending: dict[int, tuple] = {}
+        self._st_all: float | None = None
+        self._goal_all = False
+        self._stamp_min = -math.inf
+        self._timeout = float(self.timeout[0]) if bool((self.timeout == self.timeout[0]).all()) \
+            else -math.inf  # differing timeouts: the per-row check
+
+    # -- output ------------------------------------------------------------------
+    def odometry(self) -> list[tuple[tuple, tuple, tuple]]:
+        """Every loop's position, attitude quaternion and velocity (world), as ``tick`` returns
+        them, in row order."""
+        return [(tuple(p), attitude_quaternion_of(ax, ay, az, h), tuple(v))
+                for p, v, (ax, ay, az), h in zip(self.P.tolist(), self.V.tolist(),
+                                                 self.A.tolist(), self.H.tolist(), strict=True)]
