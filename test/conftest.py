@@ -14,8 +14,9 @@ import pytest
 from hypothesis import settings
 
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-# 0..101 is valid; spread parallel runs (and CI next to a developer) by pid.
-os.environ["ROS_DOMAIN_ID"] = str(1 + os.getpid() % 100)
+# 0..101 is valid; spread parallel runs (and CI next to a developer) by pid, unless
+# FF_TEST_DOMAIN gives each concurrent run on one machine a domain of its own.
+os.environ["ROS_DOMAIN_ID"] = os.environ.get("FF_TEST_DOMAIN") or str(1 + os.getpid() % 100)
 
 settings.register_profile("formation_follower", deadline=None, derandomize=True,
                           database=None)
