@@ -1,9 +1,9 @@
 #!/usr/bin/env python3
-"""Every kind of bad input, tried N times on a follower node; writes docs/bad_inputs.md.
+"""Every kind of bad input, tried N times on a follower node; writes docs/research/bad_inputs.md.
 
-    python benchmarks/bench_bad_inputs.py [--count 1000] [--out docs/bad_inputs.md]
+    python benchmarks/bench_bad_inputs.py [--count 1000] [--out docs/research/bad_inputs.md]
 
-docs/results.md includes the table.
+docs/research/results.md includes the table.
 """
 
 import argparse
@@ -22,7 +22,7 @@ from formation_follower.tools.docs import update_section  # noqa: E402
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--count", type=int, default=1000)
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" /
+    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs" / "research" /
                                          "bad_inputs.md"))
     args = ap.parse_args()
     rows = run_bad_inputs(args.count, domain_id=int(os.environ.get("ROS_DOMAIN_ID", "57")))

@@ -13,7 +13,7 @@ seven ``add_*`` calls of a tick plus ``assemble``), and the camera simulator's
 ``CameraModel.project`` + ``in_image`` of one point that it replaced.
 
 Usage: ``python benchmarks/bench_core.py [--steps N] [--json] [--write]``; ``--write``
-puts the table into docs/results.md (block ``performance_core`` of section 9).
+puts the table into docs/research/results.md (block ``performance_core`` of section 9).
 """
 
 from __future__ import annotations
@@ -197,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--warmup", type=int, default=1000, help="untimed calls first")
     parser.add_argument("--json", action="store_true", help="print JSON instead of a table")
     parser.add_argument("--write", action="store_true",
-                        help="put the table into docs/results.md (section 9)")
+                        help="put the table into docs/research/results.md (section 9)")
     parser.add_argument("--files", choices=("shipped", "thesis"), default="shipped",
                         help="config/<law>.yaml (the safe defaults, with their extensions) "
                              "or config/thesis_<law>.yaml (the laws as printed: the same "
@@ -221,9 +221,9 @@ def main(argv: list[str] | None = None) -> int:
                 f"({time.strftime('%Y-%m-%d %H:%M')}, {os.cpu_count()} cores, Python "
                 f"{platform.python_version()}; load average {load0[0]:.2f} before, "
                 f"{load1[0]:.2f} after):\n\n" + table(results))
-        results_md = Path(__file__).resolve().parents[1] / "docs" / "results.md"
+        results_md = Path(__file__).resolve().parents[1] / "docs" / "research" / "results.md"
         if read_section(results_md, "performance_core") is None:
-            raise SystemExit("docs/results.md has no block performance_core (section 9)")
+            raise SystemExit("docs/research/results.md has no block performance_core (section 9)")
         update_section(results_md, "performance_core", text)
     print(f"{'case':30s}{'median us':>11s}{'p99 us':>10s}{'mean us':>10s}{'calls':>8s}  modes")
     for name, r in results.items():

@@ -3,7 +3,7 @@
 
 The thesis scenario (config/scenarios/default.yaml: mixing law, 60 s, the target out
 and back) with ``formation.size=N``. By default the series uses the better-conditioned
-choices of docs/results.md section 3 (``follower.overrides.yawRule=formation_centre``,
+choices of docs/research/results.md section 3 (``follower.overrides.yawRule=formation_centre``,
 ``follower.overrides.idealTarget=formation_centre``), so the ring holds its shape at
 every N; ``--default-n`` adds rows with the scenario's own settings (neighbours_midpoint,
 optical_axis). Each case runs ``--repeat`` times in this process; the table gives the
@@ -21,7 +21,7 @@ Usage::
 
 ``--breakdown N`` times the parts of one run (trackers, cameras, followers, delivery, log).
 
-``--write`` puts the table into docs/results.md (block ``performance_lockstep`` of
+``--write`` puts the table into docs/research/results.md (block ``performance_lockstep`` of
 section 9; not with ``--breakdown``). ``FF_PACKAGE_ROOT=DIR`` times the package of an
 unpacked older tree.
 """
@@ -187,7 +187,7 @@ def main(argv: list[str] | None = None) -> int:
                          "('' for none)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     ap.add_argument("--write", action="store_true",
-                    help="put the table into docs/results.md (section 9)")
+                    help="put the table into docs/research/results.md (section 9)")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="more scenario settings for every case, e.g. "
                          "follower.file=thesis_mixing.yaml (the law as printed, for old trees)")
@@ -231,7 +231,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.write:
         from formation_follower.tools.docs import read_section, update_section
 
-        results = ROOT / "docs" / "results.md"
+        results = ROOT / "docs" / "research" / "results.md"
         if read_section(results, "performance_lockstep") is None:  # no section 9 yet
             block = (f"<!-- section: performance_lockstep -->\n{text}\n"
                      "<!-- /section: performance_lockstep -->")

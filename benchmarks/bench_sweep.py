@@ -9,7 +9,7 @@ simulated seconds, lockstep) for 8 formation sizes in 3..12 x the 3 laws x 4 see
 2. ``run_sweep`` on a local cluster of 1 worker;
 3. ``run_sweep`` on a local cluster of 2 workers.
 
-Printed (and with ``--write-results`` put into docs/results.md as the block ``sweep``):
+Printed (and with ``--write-results`` put into docs/research/results.md as the block ``sweep``):
 wall time, runs per minute, the scaling efficiency ``T(1 worker) / (2 T(2 workers))``
 (goal >= 0.85 on a 2-core machine) and the Dask overhead per run, ``(T(1 worker) -
 T(loop)) / runs``, also as a fraction of the loop's time per run (goal < 5 %). The
@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--duration", type=float, default=None,
                     help="simulated seconds (default: the scenario's, 60)")
     ap.add_argument("--write-results", action="store_true",
-                    help="put the table into docs/results.md (block 'sweep')")
+                    help="put the table into docs/research/results.md (block 'sweep')")
     args = ap.parse_args(argv)
     sets = [f"duration={args.duration:g}"] if args.duration else []
     seeds = [int(s) for s in args.seeds.split(",")]
@@ -116,7 +116,7 @@ def main(argv: list[str] | None = None) -> int:
     ])
     print(text)
     if args.write_results:
-        update_section(ROOT / "docs" / "results.md", "sweep", text, heading=HEADING)
+        update_section(ROOT / "docs" / "research" / "results.md", "sweep", text, heading=HEADING)
     return 0 if equal else 1
 
 

@@ -336,16 +336,16 @@ def main(argv=None):
     print(text)
     print(f"\n(accuracy {t_acc:.0f} s on {w} workers, total {t_all:.0f} s)")
     if not a.no_write:
-        doc = ROOT / "docs" / "vision.md"
+        doc = ROOT / "docs" / "research" / "vision.md"
         s = doc.read_text()
         b, e = "<!-- bench:begin -->", "<!-- bench:end -->"
         if b not in s or e not in s:
             raise SystemExit(f"{doc}: markers {b} / {e} missing")
         s = s[: s.index(b) + len(b)] + "\n" + text + "\n" + s[s.index(e):]
         doc.write_text(s)
-        update_section(ROOT / "docs" / "results.md", "vision", text,
+        update_section(ROOT / "docs" / "research" / "results.md", "vision", text,
                        "## 8. Vision: detector benchmark (`benchmarks/bench_vision.py`)")
-        print(f"wrote {doc} and docs/results.md")
+        print(f"wrote {doc} and docs/research/results.md")
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$ROOT"
 source scripts/venv.sh
-ruff check formation_follower scripts benchmarks test launch
+ruff check formation_follower scripts research benchmarks test launch
 if [ "${FF_PACKAGING:-$([ $# -eq 0 ] && echo 1 || echo 0)}" = 1 ]; then
   bash scripts/ci_wheel.sh
   bash scripts/ci_colcon.sh

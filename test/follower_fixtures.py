@@ -12,8 +12,8 @@ The parameters: config/thesis_<law>.yaml as printed (``params``), with the value
 calculations use: ALPHA = alpha, Q = expFiltConst, DT = 1 / rate; PP is the thesis
 camera's principal point (57).
 
-Also the source tree's config folders for every test: CONFIG and SWEEPS (config/sweeps is
-not installed, so it is read from the checkout, never through ``config_dir()``).
+Also the source tree's folders for every test: CONFIG and SWEEPS (the research sweeps of
+research/sweeps, not installed: read from the checkout, never through ``config_dir()``).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ H_UAV = 7.0
 H_TGT = 3.0
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
-SWEEPS = CONFIG / "sweeps"  # not installed
+SWEEPS = CONFIG.parent / "research" / "sweeps"  # the research sweeps, not installed
 DT = 0.04
 ALPHA = 1.5
 Q = 0.2

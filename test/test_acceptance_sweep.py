@@ -1,5 +1,5 @@
-"""The acceptance sweep of issue 16 (config/sweeps/) and its report
-(scripts/acceptance_report.py): the grid files expand to the runs they promise, and
+"""The acceptance sweep of issue 16 (research/sweeps/) and its report
+(research/acceptance_report.py): the grid files expand to the runs they promise, and
 the goal table counts what the goals say."""
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from formation_follower.tools.sweep_grid import expand, parse_grid, parse_seeds
 
 ROOT = Path(__file__).resolve().parents[1]
 _spec = importlib.util.spec_from_file_location("acceptance_report",
-                                               ROOT / "scripts" / "acceptance_report.py")
+                                               ROOT / "research" / "acceptance_report.py")
 report = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(report)
 

@@ -7,7 +7,7 @@ at (3, +-3 sqrt 3): the circles of radius 6 m about them meet at the UAV's own s
 (0, 0) and at (6, 0), on the target's side. A target that drives away in surges makes
 the thrust grow again and again, and (10) adds to v each time (nothing takes it away):
 with the printed bound (100 m/s) x_c = v dt grows past 3 m, the middle of the two points
-(v > 75 m/s), and (24) switches to (6, 0) (docs/acceptance.md: the UAV dived into the
+(v > 75 m/s), and (24) switches to (6, 0) (docs/research/acceptance.md: the UAV dived into the
 ring); with the shipped 4 m/s x_c stays under 0.16 m and the intersection is (0, 0).
 """
 

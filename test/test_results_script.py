@@ -1,8 +1,8 @@
-"""The parts of ``scripts/make_results.py`` that need no study run: keeping the
+"""The parts of ``research/make_results.py`` that need no study run: keeping the
 hand-written block and the tail of an existing results.md (``results_notes``), and the
 number formatting of its tables (``results_text``).
 
-Expected values by hand; the repository's own docs/results.md is checked against its
+Expected values by hand; the repository's own docs/research/results.md is checked against its
 known layout (sections 7-12 by hand after the script's sections 1-6).
 """
 
@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pytest
 
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+SCRIPTS = Path(__file__).resolve().parents[1] / "research"
 sys.path.insert(0, str(SCRIPTS))  # the script's parts are plain modules beside it
 
 from results_notes import BEGIN_NOTES, DEFAULT_NOTES, END_NOTES, keep_notes, keep_tail  # noqa: E402
@@ -41,8 +41,8 @@ def test_no_file_or_no_markers_gives_the_default_notes_and_no_tail(tmp_path):
 
 
 def test_the_repository_results_keep_sections_7_on():
-    # docs/results.md: sections 1-6 are the script's, 7 on the benchmarks' and by hand
-    path = Path(__file__).resolve().parents[1] / "docs" / "results.md"
+    # docs/research/results.md: sections 1-6 are the script's, 7 on the benchmarks' and by hand
+    path = Path(__file__).resolve().parents[1] / "docs" / "research" / "results.md"
     tail, notes = keep_tail(path), keep_notes(path)
     assert tail.lstrip("\n").startswith("## 7. Reliability")
     assert [int(line.split(".")[0][3:]) for line in tail.splitlines()

@@ -21,7 +21,7 @@ from formation_follower.tools.sweep import _Parser
 from formation_follower.tools.sweep_grid import parse_grid
 
 ROOT = Path(__file__).resolve().parents[1]
-TARGET_HEIGHT = 3.0  # config/sweeps/acceptance.yaml
+TARGET_HEIGHT = 3.0  # research/sweeps/acceptance.yaml
 
 
 def _camera():

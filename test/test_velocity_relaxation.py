@@ -24,6 +24,7 @@ from formation_follower.sim.scenario.load import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
+SWEEPS = ROOT / "research" / "sweeps"
 
 
 def test_relaxation_by_hand():
@@ -99,7 +100,7 @@ def _stop_run(rate: float) -> tuple[float, float]:
     the target 8 m east at 0.8 m/s, then still (from t = 10 s); 24 s. Returns the ring
     centre's mean distance from the target over t >= 14 s and how far the centre moved in
     that time (metres)."""
-    sc = load_scenario(CONFIG / "sweeps" / "acceptance.yaml", [
+    sc = load_scenario(SWEEPS / "acceptance.yaml", [
         "formation={size: 3, side: 6.0, altitude: 5.79}", "follower.file=original.yaml",
         "target.path={type: waypoints, points: [[0.0, 0.0], [8.0, 0.0]], speed: 0.8}",
         "duration=24", "follower.overrides.alpha=1.5",

@@ -7,7 +7,7 @@ atan2(2, 6) = 0.3218 rad): the formation-centre rule asks for no turn; a band na
 than the bearing turns the camera by gamma (bearing - band), a wider one changes nothing.
 
 In closed loop: the one run of the acceptance sweep that missed ``target_visible_any``
-= 1.0 (docs/acceptance.md): the original law's ring of five on the figure-8 over
+= 1.0 (docs/research/acceptance.md): the original law's ring of five on the figure-8 over
 the 5 % slope, uav2 killed at 30 s, seed 2. With a lopsided ring of four (uav5 across the
 target) every camera faces the neighbours' chord away from the target and loses it at the
 side of the image; kept within 40 degrees of the target (the band of the shipped files)

@@ -1,4 +1,4 @@
-"""The numbers and texts of ``docs/results.md`` sections 1-5 (``scripts/make_results.py``):
+"""The numbers and texts of docs/research/results.md sections 1-5 (``make_results.py``):
 number formatting, markdown tables, row selection and the answers computed from the rows.
 """
 

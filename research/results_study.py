@@ -1,7 +1,7 @@
-"""The studies of ``scripts/make_results.py``: the scenario list, the grids of the law and
+"""The studies of ``research/make_results.py``: the scenario list, the grids of the law and
 choice sweeps, and running them as formation-sweep runs (rows of metrics, extras and tags).
 
-Imported by ``scripts/make_results.py`` from its own folder (Python puts a script's folder
+Imported by ``research/make_results.py`` from its own folder (Python puts a script's folder
 first on ``sys.path``); the ``formation_follower`` imports are inside the functions, so the
 Dask workers (which get the parent's ``sys.path``) find both.
 """
@@ -39,7 +39,7 @@ EMBEDDED_PLOTS = ("trajectories", "setpoints", "neighbour_distances")
 
 LAWS = ("original", "exact", "mixing")
 #: Sections 2-3 study the laws as printed (the shipped ``<law>.yaml`` are the safe defaults
-#: of issue 16, whose own study is ``scripts/ring_study.py``).
+#: of issue 16, whose own study is ``research/ring_study.py``).
 LAW_FILES = {law: f"thesis_{law}.yaml" for law in LAWS}
 SWEEP_N = (3, 4, 6, 8, 10, 12)
 SWEEP_KEYS = ("formation_error_rms", "min_separation", "centroid_error_rms",

@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """The goal table of issue 16's acceptance sweep, from ``formation-sweep``'s run table.
 
-The sweep (``config/sweeps/acceptance_full.args``, or a subset such as
+The sweep (``research/sweeps/acceptance_full.args``, or a subset such as
 ``acceptance_subset.args``) writes ``DIR/runs.csv``; this script reads one or more of
 them and prints, per law and N, with collision avoidance on and off side by side:
 
@@ -21,7 +21,7 @@ linearly in N.
 
 Usage::
 
-    python scripts/acceptance_report.py out/acceptance_subset/runs.csv [--misses]
+    python research/acceptance_report.py out/acceptance_subset/runs.csv [--misses]
         [--estimate]
 """
 

@@ -1,5 +1,5 @@
-# The acceptance sweep of issue 16 (docs/acceptance.md): the base scenario that
-# config/sweeps/acceptance_full.args and acceptance_subset.args vary. It is
+# The acceptance sweep of issue 16 (docs/research/acceptance.md): the base scenario that
+# research/sweeps/acceptance_full.args and acceptance_subset.args vary. It is
 # config/scenarios/default.yaml (the thesis test run: N = 3, a = 6 m, 7 m above flat
 # ground, target 3 m high, 60 s, the shipped mixing law) with no noise and no faults;
 # every block the grids replace (formation, target.path, terrain, faults,

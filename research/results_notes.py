@@ -1,4 +1,4 @@
-"""The parts of an existing ``results.md`` that ``scripts/make_results.py`` keeps on a rerun:
+"""The parts of an existing ``results.md`` that ``research/make_results.py`` keeps on a rerun:
 the hand-written block between the markers (section 6) and everything after it (section 7 on).
 """
 

@@ -15,7 +15,7 @@ plus any ``--set`` given. Per run it reports, over the live UAVs:
 
 Usage::
 
-    PYTHONPATH=. python scripts/ring_study.py [--files thesis,shipped] [--laws mixing]
+    PYTHONPATH=. python research/ring_study.py [--files thesis,shipped] [--laws mixing]
         [--sizes 3,4,6,9,12] [--paths thesis,circle,figure8] [--duration 60] [--jobs 1]
         [--set follower.overrides.yawRule=formation_centre] [--json out.json]
 
