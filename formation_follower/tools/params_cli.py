@@ -1,7 +1,8 @@
 """``formation-params FILE [key=value ...]``: validate a parameter file, print the result.
 
 Exit status 0 for a good file, 2 for a bad one (one line on stderr naming the
-file, the key, the value and the reason).
+file, the key, the value and the reason). ``formation-params --markdown`` prints
+docs/parameters.md instead (``param_docs``).
 """
 
 from __future__ import annotations
@@ -13,16 +14,25 @@ import yaml
 
 from ..core.params.files import format_params, load_params_file
 from ..core.params.specs import ParameterError
+from .param_docs import render
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-params``."""
     ap = argparse.ArgumentParser(prog="formation-params", description=__doc__.splitlines()[0])
-    ap.add_argument("file", help="YAML parameter file (ROS 2 form or the thesis's flat form)")
+    ap.add_argument("file", nargs="?",
+                    help="YAML parameter file (ROS 2 form or the thesis's flat form)")
     ap.add_argument("overrides", nargs="*", metavar="key=value",
                     help="values applied over the file's (thesis key names)")
     ap.add_argument("--node", default="follower", help="ROS 2 node section to read besides /**")
+    ap.add_argument("--markdown", action="store_true",
+                    help="print the parameter reference (docs/parameters.md) and exit")
     args = ap.parse_args(argv)
+    if args.markdown:
+        print(render(), end="")
+        return 0
+    if args.file is None:
+        ap.error("the following arguments are required: file")
     overrides = {}
     for item in args.overrides:
         key, sep, raw = item.partition("=")
