@@ -7,15 +7,23 @@ Expected values are the printed ones of the config files and of the thesis's fig
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import pickle
+import typing
 from pathlib import Path
 
 import pytest
 
+from formation_follower.core.params import specs
 from formation_follower.core.params.files import load_params_file
-from formation_follower.core.params.follower_params import FollowerParams, make_params
-from formation_follower.core.params.specs import PARAM_SPECS, SPEC_BY_NAME, ParameterError
+from formation_follower.core.params.follower_params import (
+    PARAM_SPECS,
+    SPEC_BY_NAME,
+    FollowerParams,
+    make_params,
+)
+from formation_follower.core.params.specs import ParameterError
 from formation_follower.tools.params_cli import main as params_cli
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -320,6 +328,35 @@ def test_every_spec_is_documented_and_its_default_passes_its_check():
         assert isinstance(s.check(s.default), s.type), s.name
     # the defaults together make a valid parameter set
     make_params({})
+
+
+def test_the_fields_are_the_spec_table():
+    # one row per field, in declaration order, typed as annotated, defaults of that type
+    hints = typing.get_type_hints(FollowerParams)
+    assert [f.name for f in dataclasses.fields(FollowerParams)] == [s.name for s in PARAM_SPECS]
+    for f, s in zip(dataclasses.fields(FollowerParams), PARAM_SPECS, strict=True):
+        assert hints[f.name] is s.type and type(s.default) is s.type, s.name
+        assert f.default == s.default, s.name
+    assert FollowerParams.__slots__ and not hasattr(make_params({}), "__dict__")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        make_params({}).rate = 1.0  # type: ignore[misc]
+
+
+def test_a_field_must_be_declared_with_param():
+    @dataclasses.dataclass(frozen=True)
+    class Declared:
+        length: float = specs.param(1.0, "m", "a length", min=0.0)
+        plain: float = 2.0
+        pair: tuple = specs.param((1.0, 2.0), "m", "two lengths")  # type: ignore[type-var]
+
+    length, plain, pair = dataclasses.fields(Declared)
+    got = specs.spec_of("length", float, length.metadata)
+    assert (got.name, got.type, got.default, got.unit, got.min) == ("length", float, 1.0, "m",
+                                                                     0.0)
+    with pytest.raises(TypeError, match="plain: declare it with param"):
+        specs.spec_of("plain", float, plain.metadata)
+    with pytest.raises(TypeError, match="pair: type .* is not bool, int, float or str"):
+        specs.spec_of("pair", tuple, pair.metadata)
 
 
 def test_table4_keys_are_all_known():

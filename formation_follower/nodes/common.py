@@ -33,7 +33,8 @@ from rclpy.qos_overriding_options import QoSOverridingOptions
 from rclpy.signals import SignalHandlerOptions
 from rclpy.task import Future
 
-from ..core.params.specs import PARAM_SPECS, ParamSpec
+from ..core.params.follower_params import PARAM_SPECS
+from ..core.params.specs import ParamSpec
 from .messages import SerializedPublisher, decoder, new, ns_msg
 
 #: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:

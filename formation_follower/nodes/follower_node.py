@@ -37,8 +37,8 @@ from ..core.avoidance.peers import LATE, PEER_SEED_OFFSET, PeerBuffer
 from ..core.follower import FollowerCore
 from ..core.inputs import InputBuffer
 from ..core.laws.formation import peer_names, ring_names
-from ..core.params.follower_params import make_params
-from ..core.params.specs import RUNTIME_KEYS, ParameterError
+from ..core.params.follower_params import RUNTIME_KEYS, make_params
+from ..core.params.specs import ParameterError
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,

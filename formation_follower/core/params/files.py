@@ -14,8 +14,8 @@ from typing import Any
 
 import yaml
 
-from .follower_params import FollowerParams, make_params
-from .specs import PARAM_SPECS, ParameterError
+from .follower_params import PARAM_SPECS, FollowerParams, make_params
+from .specs import ParameterError
 
 
 # ---------------------------------------------------------------------- files

@@ -1,24 +1,228 @@
 """The follower's parameters: one typed, validated object with the thesis's key names.
 
-``FollowerParams`` has one attribute per row of the spec table (``param_specs``);
-``make_params`` validates a mapping of thesis keys over the defaults, then the
-combinations (Table 4's law keys, Sigma_m, the geofence, the avoided peers, the heights).
+Each field of ``FollowerParams`` is one key: its annotation is the type, its ``param(...)``
+the default, unit, range and meaning (the rows of ``PARAM_SPECS``, from which the ROS node
+declares its parameters and docs/parameters.md is generated). To add a parameter, add a
+field here; ``make_params`` validates a mapping of thesis keys over the defaults, then the
+combinations (``combinations.py``).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
-from dataclasses import make_dataclass
-from typing import Any
+from dataclasses import dataclass, fields
+from typing import Any, get_type_hints
 
-from ..laws.formation import peer_names
-from .specs import LAW_KEYS, PARAM_SPECS, SPEC_BY_NAME, ParameterError
+from .combinations import check_combinations, resolve_law
+from .specs import ALGORITHMS, ParamSpec, ParamValue, param, spec_of
 
 
-class _ParamsMethods:
-    """The derived quantities and helpers of ``FollowerParams`` (fields: the spec table)."""
+@dataclass(frozen=True, slots=True)
+class FollowerParams:
+    """All follower parameters, one attribute per thesis key (units: ``PARAM_SPECS``).
 
-    __slots__ = ()
+    Build it with :func:`make_params` or ``files.load_params_file``: the constructor alone
+    does not validate.
+    """
+
+    # --- formation (Table 4) ---
+    formationSize: int = param(3, "", "N, the number of UAVs in the formation", min=1, max=1000)
+    formationAltitude: float = param(7.0, "m",
+        "h, height the UAVs keep above the ground", min=0.0, min_open=True)
+    supposedInitialHeight: float = param(3.0, "m",
+        "height of the target above the ground (figures 34-35)", min=0.0)
+    defaultDistance: float = param(6.0, "m",
+        "a, initial distance between neighbours", min=0.0, min_open=True)
+    leftDistance: float = param(0.0, "m",
+        "d_L,init, initial distance to the left neighbour; 0 = defaultDistance", min=0.0)
+    rightDistance: float = param(0.0, "m",
+        "d_R,init, initial distance to the right neighbour; 0 = defaultDistance", min=0.0)
+    targetName: str = param("target", "", "name of the followed object (informational)")
+    # --- camera mounting (36) ---
+    cx: float = param(0.211, "m", "camera x offset in the body frame (36)")
+    cy: float = param(0.0, "m", "camera y offset in the body frame (36)")
+    cz: float = param(-0.05, "m", "camera z offset in the body frame (36)")
+    croll: float = param(0.0, "rad", "camera roll in the body frame", min=-math.pi, max=math.pi)
+    cpitch: float = param(0.7, "rad",
+        "camera pitch (downward tilt) in the body frame (36)", min=-math.pi, max=math.pi)
+    cyaw: float = param(0.0, "rad", "camera yaw in the body frame", min=-math.pi, max=math.pi)
+    # --- control type (Table 4) ---
+    algorithm: str = param("", "",
+        "original | exact | mixing; empty = from controlInput and controlOutput",
+        choices=("",) + ALGORITHMS)
+    controlInput: str = param("", "",
+        "cameraCoords (original) | relativeDifference (exact, mixing)",
+        choices=("", "cameraCoords", "relativeDifference"))
+    controlOutput: str = param("", "",
+        "velocity (original, exact) | relativeMove (mixing)",
+        choices=("", "velocity", "relativeMove"))
+    intersectionRule: str = param("naive", "",
+        "shape verification: original (18) or naive (34)", choices=("original", "naive"))
+    whyconSet: str = param("target_only", "",
+        "what the detector provides: all | target_only", choices=("all", "target_only"))
+    useTargetKalman: bool = param(False, "", "smooth and predict the target with a Kalman filter")
+    useNeighboursKalman: bool = param(False, "",
+        "smooth and predict the neighbours with Kalman filters")
+    usePositionPrediction: bool = param(False, "",
+        "use predicted positions in (14)-(17) instead of the current ones (2.2.4 omits the "
+        "prediction)")
+    useCorrectedTarget: bool = param(False, "", "refine the target on a slanted plane (52)-(56)")
+    undistortTarget: bool = param(False, "", "undistort the detected pixel (section 4.4)")
+    useLASER: bool = param(True, "", "use the downward distance sensor (range) as the height")
+    idealTarget: str = param("optical_axis", "",
+        "zero error of the exact and mixing laws: optical_axis | formation_centre "
+        "(docs/design.md section 6)", choices=("optical_axis", "formation_centre"))
+    pixelTarget: str = param("principal_point", "",
+        "zero error of the original law: principal_point (as printed, 2.1.3) | formation_centre "
+        "(extension, not in the thesis: the pixel where a level UAV sees the point the "
+        "circumradius ahead, core/camera/ideal_pixel.py)",
+        choices=("principal_point", "formation_centre"))
+    yawRule: str = param("neighbours_midpoint", "",
+        "heading rule: neighbours_midpoint (20)-(22) | formation_centre | target",
+        choices=("neighbours_midpoint", "formation_centre", "target"))
+    targetYawMaxSize: int = param(0, "",
+        "extension, not in the thesis (core/follower.py): a formation of at most this many UAVs "
+        "(formationSize) heads towards its target estimate whatever yawRule; 0 = never (a UAV "
+        "with one neighbour always does)", min=0, max=1000, runtime=True)
+    yawTargetBand: float = param(0.0, "rad",
+        "extension, not in the thesis (core/laws/yaw_rules.py yaw_within_band): the heading of "
+        "yawRule neighbours_midpoint or formation_centre is kept within this angle of the "
+        "bearing to the target estimate; 0 = off (as printed)", min=0.0, max=math.pi, runtime=True)
+    # --- original algorithm constants ---
+    rate: float = param(25.0, "Hz",
+        "processing rate of the control loop", min=0.0, min_open=True, max=1000.0)
+    tau_a: int = param(5, "samples", "tau_a of (8)-(9)", min=1, max=1000)
+    c11: float = param(80000.0, "px^2 | mm^2", "Sigma_m[0,0] of (1)/(46)")
+    c12: float = param(0.0, "px^2 | mm^2", "Sigma_m[0,1]")
+    c21: float = param(0.0, "px^2 | mm^2", "Sigma_m[1,0]")
+    c22: float = param(24000.0, "px^2 | mm^2", "Sigma_m[1,1]")
+    distanceThreshold: float = param(2.0, "m",
+        "epsilon of (18)/(34)", min=0.0, min_open=True, runtime=True)
+    alpha: float = param(1.5, "m/s", "alpha of (10)-(11)", min=0.0, max=100.0, runtime=True)
+    velocityRelaxation: float = param(0.0, "1/s",
+        "extension, not in the thesis (core/laws/velocity.py relaxed_velocity): where (10)-(11) "
+        "hold v (a_dot <= 0) it relaxes towards alpha a at this rate; 0 = as printed",
+        min=0.0, max=1000.0, runtime=True)
+    # --- additional parameters (2.2.5) ---
+    noDoZone: float = param(0.0, "",
+        "deadband on the magnitude m of (33)", min=0.0, max=1.0, runtime=True)
+    formationShapeWeight: float = param(0.5, "", "w of (49)", min=-1.0, max=1.0, runtime=True)
+    yawDifferenceConstant: float = param(0.13, "",
+        "gamma, heading change scale", min=0.0, max=1.0, runtime=True)
+    distanceTimeout: float = param(0.3, "s",
+        "hysteresis of the shape verification (2.2.5)", min=0.0)
+    maxVelocity: float = param(100.0, "m/s",
+        "v_max, anti-windup of (32)", min=0.0, min_open=True, runtime=True)
+    beta: float = param(1.0, "", "beta of (27)/(49)", min=0.0, max=100.0, runtime=True)
+    expFiltConst: float = param(0.2, "", "q of (31)", min=0.0, min_open=True, max=1.0, runtime=True)
+    maxSetpoint: float = param(5.0, "m",
+        "safety bound on the length of the relative setpoint", min=0.0, min_open=True, runtime=True)
+    maxHeadingChange: float = param(0.5, "rad",
+        "safety bound on the heading change per tick", min=0.0, max=math.pi, runtime=True)
+    ringSpacingGain: float = param(0.0, "",
+        "extension, not in the thesis (core/laws/ring_spacing.py): fraction of the way towards "
+        "the bearing midway between the neighbours' (seen from the target estimate) added to x^r "
+        "each tick; 0 = the laws as printed", min=0.0, max=1.0, runtime=True)
+    ringSpacingMinSize: int = param(3, "",
+        "extension, not in the thesis (core/laws/ring_spacing.py): the ring-spacing term acts "
+        "only when formationSize is at least this; 4 leaves the triangle (N = 3, rigid with "
+        "equal sides) to the formation term alone", min=3, max=1000, runtime=True)
+    ringSpacingPairAngle: float = param(100.0 * math.pi / 180.0, "rad",
+        "extension, not in the thesis (core/laws/ring_spacing.py): in a ring of two (a formation "
+        "of three that lost one) the ring-spacing term keeps the pair at least this far apart "
+        "seen from the target, whatever ringSpacingMinSize; below the 120 degrees the formation "
+        "term holds", min=0.0, min_open=True, max=math.pi, runtime=True)
+    liveFormationSize: bool = param(False, "",
+        "extension (core/laws/live_size.py): the formation centre's distance and the "
+        "ringSpacingMinSize gate use the live UAVs (formationSize less the peers unheard for "
+        "delayThreshold; a/2 for two) instead of formationSize", runtime=True)
+    liveRingSpacing: bool = param(False, "",
+        "extension (core/laws/live_size.py): after a loss the neighbour distances of (15)-(19) "
+        "become the side of the N_live-gon on the circle of N (the ring spreads evenly at its "
+        "radius) instead of d_L, d_R", runtime=True)
+    safetyDistance: float = param(2.0, "m",
+        "d_safe: a setpoint is shortened so that its goal stays this far from each neighbour; 0 "
+        "disables", min=0.0, max=1000.0, runtime=True)
+    # --- collision avoidance between every pair of UAVs (core/avoidance/voronoi.py) ---
+    collisionAvoidance: bool = param(True, "",
+        "keep the goal in the buffered Voronoi cell of the peers (every pair of UAVs at least "
+        "collisionRadius apart)", runtime=True)
+    collisionRadius: float = param(2.0, "m",
+        "the smallest distance between two UAVs", min=0.0, min_open=True, max=1000.0, runtime=True)
+    avoidanceMargin: float = param(0.25, "m",
+        "added to each UAV's half of collisionRadius (tracking error, odometry delay)",
+        min=0.0, max=100.0, runtime=True)
+    avoidancePeers: str = param("", "",
+        "the UAVs to avoid: comma-separated uav<i> or <i>; empty = every UAV of the formation")
+    peerStateRate: float = param(10.0, "Hz",
+        "rate of formation/peer_state (own position and velocity for the others' avoidance)",
+        min=0.0, min_open=True, max=1000.0)
+    peerTimeout: float = param(0.5, "s",
+        "a peer state older than this is no longer predicted: the peer is kept clear of at its "
+        "last position", min=0.0, max=100.0, runtime=True)
+    peerMaxSpeed: float = param(4.0, "m/s",
+        "a peer's fastest speed: bounds its prediction and the growth of the margin of a stale "
+        "peer", min=0.0, max=100.0, runtime=True)
+    peerMaxAccel: float = param(2.0, "m/s^2",
+        "a peer's largest acceleration: the margin of a predicted peer",
+        min=0.0, max=100.0, runtime=True)
+    peerMarginMax: float = param(0.5, "m",
+        "the largest margin added for a peer state's age", min=0.0, max=100.0, runtime=True)
+    peerForgetTime: float = param(0.0, "s",
+        "a peer unheard for longer than this is no longer avoided (its last position dropped "
+        "from the cell); 0 = never: a lost UAV stays an obstacle where it was last heard",
+        min=0.0, max=1.0e6, runtime=True)
+    avoidanceHorizon: float = param(0.25, "s",
+        "receding horizon T: only the part of the setpoint the UAV can fly before it could stop, "
+        "v T + v^2 / (2 peerMaxAccel) with v = min(own speed + peerMaxAccel T, peerMaxSpeed), is "
+        "kept in the cell (a tick, a peer state's age and the tracker's lag: 0.2 s, rounded up)",
+        min=0.0, min_open=True, max=100.0, runtime=True)
+    avoidanceRightShift: float = param(0.2, "",
+        "right-hand rule: the goal slides right along the binding cell boundary by this fraction "
+        "of the cut", min=0.0, max=10.0, runtime=True)
+    avoidanceHeldShift: float = param(1.0, "",
+        "the same slide along the boundary of a peer held where it was last heard, to the goal's "
+        "side: 1 = the whole cut (a disc that does not move is gone round at the commanded "
+        "speed)", min=0.0, max=10.0, runtime=True)
+    avoidanceSideHold: float = param(1.0, "s",
+        "the side a held peer is passed on, once chosen, is kept for this long, then chosen "
+        "afresh (0 = each tick)", min=0.0, max=100.0, runtime=True)
+    # --- geofence ---
+    geofenceMinX: float = param(-1.0e4, "m", "geofence box, world frame: minimum x")
+    geofenceMaxX: float = param(1.0e4, "m", "geofence box, world frame: maximum x")
+    geofenceMinY: float = param(-1.0e4, "m", "geofence box, world frame: minimum y")
+    geofenceMaxY: float = param(1.0e4, "m", "geofence box, world frame: maximum y")
+    targetGate: float = param(1.5, "m",
+        "a target estimate farther than this (plus maxTargetSpeed times the time since the last "
+        "one) from the last is an outlier", min=0.0, min_open=True)
+    maxTargetSpeed: float = param(5.0, "m/s",
+        "fastest plausible target speed (outlier gate)", min=0.0)
+    maxOutlierRun: int = param(5, "samples",
+        "after this many gated detections in a row the next is accepted (the target did move)",
+        min=0, max=1000)
+    delayThreshold: float = param(0.8, "s",
+        "data older than this is ignored", min=0.0, min_open=True)
+    # --- sources (informational here) ---
+    targetPositionType: str = param("fake", "",
+        "fake (camera simulator) | whycon (detector)", choices=("fake", "whycon"))
+    neighbourPositionType: str = param("odometry", "",
+        "odometry | whycon", choices=("odometry", "whycon"))
+    neighboursPxOffset: float = param(100.0, "px", "detector grouping: pixel offset", min=0.0)
+    neighboursMOffset: float = param(2.0, "m", "detector grouping: metric offset", min=0.0)
+    NNpxRadius: float = param(80.0, "px", "detector grouping: pixel radius", min=0.0)
+    NNmRadius: float = param(1.0, "m", "detector grouping: metric radius", min=0.0)
+    # --- printed by the thesis, meaning not given: accepted, no effect ---
+    samplingTime: float = param(0.0, "ms",
+        "printed in figure 33; the step uses 1/rate", effect=False)
+    partialMoveRatio: float = param(0.5, "",
+        "printed in figures 34-35, never explained", effect=False)
+    addNoise: bool = param(False, "",
+        "simulator noise switch; use the scenario's camera.noise_px", effect=False)
+    odometryDelay: float = param(0.0, "s",
+        "printed in figures 33-35, never explained", effect=False)
+    trajectoryLength: float = param(1.0, "",
+        "printed in figure 33 (trajectory output)", effect=False)
 
     @property
     def law(self) -> str:
@@ -58,33 +262,27 @@ class _ParamsMethods:
         return self.formationAltitude - self.supposedInitialHeight
 
     @property
-    def values(self) -> dict[str, Any]:
+    def values(self) -> dict[str, ParamValue]:
         """Every key (thesis names) and its value, in the order of the spec table."""
         return {s.name: getattr(self, s.name) for s in PARAM_SPECS}
 
-    def replace(self, where: str = "", **changes: Any) -> FollowerParams:
+    def replace(self, where: str = "", **changes: object) -> FollowerParams:
         """A new validated object with ``changes`` applied (thesis key names)."""
         return make_params({**self.values, **changes}, where=where)
 
-    def as_dict(self) -> dict[str, Any]:
+    def as_dict(self) -> dict[str, ParamValue]:
         """A plain dict of every key and its value."""
         return self.values
 
 
-# One typed attribute per row of the spec table, named by its thesis key. Build it with
-# make_params or load_params_file (params_file): the constructor alone does not validate.
-FollowerParams = make_dataclass(
-    "FollowerParams", [(s.name, s.type) for s in PARAM_SPECS], bases=(_ParamsMethods,),
-    frozen=True, slots=True)
-FollowerParams.__module__ = __name__
-FollowerParams.__doc__ = """All follower parameters, validated: one attribute per thesis key.
-
-Attributes are those of ``PARAM_SPECS`` (name, type, unit); see ``format_params``.
-Build it with :func:`make_params` or ``params_file.load_params_file``.
-"""
+_HINTS = get_type_hints(FollowerParams)
+PARAM_SPECS: tuple[ParamSpec, ...] = tuple(
+    spec_of(f.name, _HINTS[f.name], f.metadata) for f in fields(FollowerParams))
+SPEC_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in PARAM_SPECS}
+RUNTIME_KEYS: tuple[str, ...] = tuple(s.name for s in PARAM_SPECS if s.runtime)
 
 
-def make_params(values: Mapping[str, Any] | None = None, where: str = "",
+def make_params(values: Mapping[str, object] | None = None, where: str = "",
                 warnings: list[str] | None = None) -> FollowerParams:
     """Validate ``values`` (thesis key names) over the defaults.
 
@@ -115,55 +313,6 @@ def make_params(values: Mapping[str, Any] | None = None, where: str = "",
                                 f"({spec.description})")
         else:
             out[spec.name] = spec.default
-    _resolve_law(out, where)
-    _check_combinations(out, where)
+    resolve_law(out, where)
+    check_combinations(out, where)
     return FollowerParams(**out)
-
-
-def _resolve_law(out: dict[str, Any], where: str) -> None:
-    """Make ``algorithm``, ``controlInput`` and ``controlOutput`` agree (Table 4)."""
-    prefix = f"{where}: " if where else ""
-    algo, cin, cout = out["algorithm"], out["controlInput"], out["controlOutput"]
-    if algo:
-        want_in, want_out = LAW_KEYS[algo]
-        if (cin and cin != want_in) or (cout and cout != want_out):
-            raise ParameterError(
-                f"{prefix}algorithm = {algo!r}: contradicts controlInput = {cin!r} and "
-                f"controlOutput = {cout!r} (Table 4: {algo} = {want_in} + {want_out})")
-    else:
-        cin = cin or "relativeDifference"
-        cout = cout or "relativeMove"
-        for name, keys in LAW_KEYS.items():
-            if keys == (cin, cout):
-                algo = name
-        if not algo:
-            raise ParameterError(
-                f"{prefix}controlInput = {cin!r}, controlOutput = {cout!r}: not one of the "
-                "three laws (original = cameraCoords + velocity, exact = relativeDifference "
-                "+ velocity, mixing = relativeDifference + relativeMove)")
-    out["algorithm"] = algo
-    out["controlInput"], out["controlOutput"] = LAW_KEYS[algo]
-
-
-def _check_combinations(out: dict[str, Any], where: str) -> None:
-    prefix = f"{where}: " if where else ""
-    c11, c12, c21, c22 = out["c11"], out["c12"], out["c21"], out["c22"]
-    if c12 != c21:
-        raise ParameterError(f"{prefix}c12 = {c12}, c21 = {c21}: Sigma_m must be symmetric")
-    if not (c11 > 0 and c11 * c22 - c12 * c21 > 0):
-        raise ParameterError(
-            f"{prefix}c11..c22 = {c11}, {c12}, {c21}, {c22}: Sigma_m must be positive definite")
-    if not (out["geofenceMinX"] < out["geofenceMaxX"]
-            and out["geofenceMinY"] < out["geofenceMaxY"]):
-        raise ParameterError(
-            f"{prefix}geofence x [{out['geofenceMinX']}, {out['geofenceMaxX']}], y "
-            f"[{out['geofenceMinY']}, {out['geofenceMaxY']}]: each minimum must be below its "
-            "maximum")
-    try:  # issue 16: the list of avoided UAVs must be readable
-        peer_names(out["avoidancePeers"], 0, out["formationSize"])
-    except ValueError as e:
-        raise ParameterError(f"{prefix}{e}") from None
-    if out["formationAltitude"] <= out["supposedInitialHeight"]:
-        raise ParameterError(
-            f"{prefix}formationAltitude = {out['formationAltitude']}: must be above "
-            f"supposedInitialHeight = {out['supposedInitialHeight']} m")
