@@ -11,7 +11,8 @@ import math
 import re
 from pathlib import Path
 
-from formation_follower.core.params.specs import PARAM_SPECS, SPEC_BY_NAME, ParamSpec
+from formation_follower.core.params.follower_params import PARAM_SPECS, SPEC_BY_NAME
+from formation_follower.core.params.specs import ParamSpec
 from formation_follower.paths import config_dir
 from formation_follower.tools.param_docs import COMMAND, files_table, fmt_range, render
 from formation_follower.tools.params_cli import main as params_cli
