@@ -27,7 +27,8 @@ def test_keys_exactly_design_section_4():
         "target_visible_any", "target_visible_all", "lost_time_max", "pixel_error_rms",
         "centroid_error_rms", "centroid_error_max", "formation_error_rms", "min_separation",
         "radius_entries", "bearing_gap_max", "avoided_ticks", "target_estimate_error_rms",
-        "setpoint_jerk_rms", "rejected", "sim_time", "wall_time",
+        "setpoint_jerk_rms", "target_speed_max", "target_speed_mean", "rho_min", "v_lim",
+        "v_lim_fraction", "rejected", "sim_time", "wall_time",
         "realtime_factor",
     }
 

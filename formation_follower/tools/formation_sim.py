@@ -102,7 +102,7 @@ def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
         info.update(mp_info)
     else:
         raise ValueError(f"--mode {mode!r}: must be one of {', '.join(MODES)}")
-    return compute_metrics(log), log, info
+    return compute_metrics(log, constraints=world.constraints), log, info
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -184,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    metrics = compute_metrics(log)
+    metrics = compute_metrics(log, constraints=world.constraints)
     log.save(out / "log.npz")
     write_metrics(out / "metrics.json", metrics,
                   extra={"scenario": scenario.to_dict(), "run": info})

@@ -17,13 +17,17 @@ import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from .bearings import bearing_gap_max
 from .metrics_io import json_safe
 from .metrics_pairs import avoided_ticks, radius_entries, ring_side_errors, separation
+from .metrics_speed import speed_limit, speed_metrics
+
+if TYPE_CHECKING:
+    from ..vehicle.mpc_settings import Constraints
 
 __all__ = [
     "CONTROL_RATE",
@@ -53,6 +57,11 @@ METRIC_KEYS = (
     "avoided_ticks",
     "target_estimate_error_rms",
     "setpoint_jerk_rms",
+    "target_speed_max",
+    "target_speed_mean",
+    "rho_min",
+    "v_lim",
+    "v_lim_fraction",
     "rejected",
     "sim_time",
     "wall_time",
@@ -241,7 +250,8 @@ def _longest_run(mask: np.ndarray) -> int:
 
 
 def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
-                    radius: float = COLLISION_RADIUS) -> dict[str, Any]:
+                    radius: float = COLLISION_RADIUS,
+                    constraints: Constraints | None = None) -> dict[str, Any]:
     """The metrics of docs/design.md section 5 from a run log.
 
     Parameters
@@ -254,6 +264,9 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
         ``realtime_factor`` and ``rejected`` stay those of the whole run.
     radius : float, optional
         The collision radius of ``radius_entries``, metres.
+    constraints : Constraints, optional
+        The tracker's constraint set (``v_h``, ``a_h``) of ``v_lim``; None: ``v_lim``
+        and ``v_lim_fraction`` are None.
 
     Returns
     -------
@@ -287,6 +300,11 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
         - ``setpoint_jerk_rms``: RMS of the norm of ``s[k+1] - 2 s[k] + s[k-1]`` of
           each UAV's setpoint where it exists (finite, live) on three consecutive
           ticks, metres.
+        - ``target_speed_max``, ``target_speed_mean``: the target's horizontal speed,
+          m/s; ``rho_min``: the tightest radius of curvature of its path while it
+          moves, metres (None: straight); ``v_lim`` = min(v_h, sqrt(a_h rho_min)) of
+          ``constraints``, m/s; ``v_lim_fraction`` = top speed / ``v_lim``
+          (``sim.analysis.metrics_speed``).
         - ``rejected``, ``sim_time``, ``wall_time`` (seconds) and
           ``realtime_factor`` = sim_time / wall_time (None when wall_time <= 0).
 
@@ -358,6 +376,13 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
         out["setpoint_jerk_rms"] = _rms(jerk)
     else:
         out["setpoint_jerk_rms"] = None
+
+    out.update(speed_metrics(log.t[sel], target))
+    out["v_lim"] = out["v_lim_fraction"] = None
+    if constraints is not None:
+        out["v_lim"] = speed_limit(constraints.v_h, constraints.a_h, out["rho_min"])
+        if out["target_speed_max"] is not None:
+            out["v_lim_fraction"] = out["target_speed_max"] / out["v_lim"]
 
     out["rejected"] = {str(k): int(v) for k, v in log.rejected.items()}
     out["sim_time"] = float(log.sim_time)

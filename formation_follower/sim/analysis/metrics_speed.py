@@ -1,0 +1,101 @@
+"""How fast the target went and how fast a vehicle could follow its path.
+
+Used by :func:`formation_follower.sim.analysis.metrics.compute_metrics`. From the target's
+logged positions (world frame ENU, metres; horizontal part only) at the ticks:
+
+- the speed over each window of ``2 m`` ticks (``m`` = :data:`HALF_WINDOW` seconds of
+  ticks each side), the arc length through the three points ``k - m, k, k + m`` over
+  their time span;
+- the radius of curvature at tick ``k``, the radius of the circle through those three
+  points (exact on a circle and a line, and independent of when the samples were
+  taken), counted only where that speed is at least :data:`MOVING_SPEED`: a target
+  that stops and turns in place has no radius to follow;
+- ``v_lim = min(v_max, sqrt(a_max rho_min))`` of a tracker constraint set: the highest
+  constant speed at which a vehicle with those limits can fly the path's tightest turn.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["HALF_WINDOW", "MOVING_SPEED", "speed_metrics", "speed_limit"]
+
+#: Half the window of the speed and curvature estimates, seconds.
+HALF_WINDOW = 0.2
+#: Slowest speed (m/s) at which a turn counts for ``rho_min``.
+MOVING_SPEED = 0.5
+#: Turn (radians) over a window below which three points are collinear (rounding).
+_STRAIGHT = 1e-9
+
+
+def speed_limit(v_max: float, a_max: float, rho_min: float | None) -> float:
+    """``min(v_max, sqrt(a_max rho_min))``, m/s; ``v_max`` when the path has no turn.
+
+    Parameters
+    ----------
+    v_max : float
+        The vehicle's horizontal speed limit, m/s.
+    a_max : float
+        The vehicle's horizontal acceleration limit, m/s^2.
+    rho_min : float or None
+        The path's tightest radius of curvature, metres (None: straight).
+    """
+    if rho_min is None or not math.isfinite(rho_min):
+        return float(v_max)
+    return min(float(v_max), math.sqrt(a_max * rho_min))
+
+
+def _circumradius(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Radius of the circle through the 2-D points a, b, c (rows; inf if collinear) and
+    the arc length from a through b to c along it (the polyline's when collinear), metres."""
+    u, w = b - a, c - b
+    ab, bc = np.linalg.norm(u, axis=1), np.linalg.norm(w, axis=1)
+    ca = np.linalg.norm(c - a, axis=1)
+    cross = np.abs(u[:, 0] * w[:, 1] - u[:, 1] * w[:, 0])  # twice the triangle's area
+    turn = np.arctan2(cross, (u * w).sum(axis=1))  # at b; the arc spans twice that
+    with np.errstate(divide="ignore", invalid="ignore"):
+        radius = np.where(turn > _STRAIGHT, ab * bc * ca / (2.0 * cross), np.inf)
+        arc = np.where(np.isfinite(radius), 2.0 * radius * turn, ab + bc)
+    return radius, arc
+
+
+def speed_metrics(t: np.ndarray, target: np.ndarray) -> dict[str, float | None]:
+    """Top and mean horizontal speed and the tightest radius of the path flown.
+
+    Parameters
+    ----------
+    t : numpy.ndarray, shape (T,)
+        Tick times, seconds.
+    target : numpy.ndarray, shape (T, 3)
+        The target's true position at each tick, metres, world frame; rows with a
+        non-finite value are left out.
+
+    Returns
+    -------
+    dict
+        ``target_speed_max`` and ``target_speed_mean`` (distance travelled over the time
+        between the first and the last sample), m/s; ``rho_min``, metres (None: no
+        turn while moving, a straight path). None where there are too few samples.
+    """
+    ok = np.isfinite(target).all(axis=1) & np.isfinite(t)
+    ts, xy = np.asarray(t, dtype=float)[ok], np.asarray(target, dtype=float)[ok, :2]
+    out: dict[str, float | None] = dict.fromkeys(
+        ("target_speed_max", "target_speed_mean", "rho_min"))
+    if ts.size >= 2 and ts[-1] > ts[0]:
+        travelled = float(np.linalg.norm(np.diff(xy, axis=0), axis=1).sum())
+        out["target_speed_mean"] = travelled / float(ts[-1] - ts[0])
+    dt = float(np.median(np.diff(ts))) if ts.size >= 2 else 0.0
+    m = max(1, int(round(HALF_WINDOW / dt))) if dt > 0.0 else 1
+    if ts.size < 2 * m + 1:
+        return out
+    a, b, c = xy[:-2 * m], xy[m:-m], xy[2 * m:]
+    radius, arc = _circumradius(a, b, c)
+    span = ts[2 * m:] - ts[:-2 * m]
+    speed = np.where(span > 0.0, arc / np.where(span > 0.0, span, 1.0), 0.0)
+    out["target_speed_max"] = float(speed.max())
+    moving = speed >= MOVING_SPEED
+    if moving.any() and np.isfinite(radius[moving]).any():
+        out["rho_min"] = float(radius[moving].min())
+    return out
