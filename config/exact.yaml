@@ -1,9 +1,9 @@
-# The exact law (thesis 2.3), safe defaults for N = 3..12 (issue 16): the target
+# The exact law (thesis 2.3), safe defaults for N = 3..12: the target
 # reprojected to metres, tilt compensated, velocity output, alpha 1.5, beta 1.0 as in
 # figure 13, with the heading perpendicular to the neighbours' chord and the ideal target
 # the formation centre (the printed (20)-(22) and optical-axis ideal fold the ring for
-# N >= 11: docs/results.md section 3; scripts/ring_study.py), and the ring-spacing
-# extension from N = 4 on (core/laws/ring_spacing.py; docs/design.md section 7: the ring lags a
+# N >= 11: docs/research/results.md; research/ring_study.py), and the ring-spacing
+# extension from N = 4 on (core/laws/ring_spacing.py; docs/laws.md: the ring lags a
 # turning or stopping target without it). The law as printed: thesis_exact.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
@@ -28,11 +28,11 @@
     idealTarget: formation_centre  # printed: optical_axis
     yawRule: formation_centre  # printed: neighbours_midpoint
     # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
-    # estimate (core/laws/yaw_rules.py yaw_within_band; docs/design.md section 7)
+    # estimate (core/laws/yaw_rules.py yaw_within_band; docs/laws.md)
     yawTargetBand: 0.6981
     # EXTENSION (not in the thesis; 0 = as printed): a triangle heads towards the target
     # instead: its inradius is 1.7 m, so a lagging triangle lets the target out across an
-    # edge behind two cameras that face the formation centre (docs/design.md section 7)
+    # edge behind two cameras that face the formation centre (docs/laws.md)
     targetYawMaxSize: 3
     useTargetKalman: false
     useNeighboursKalman: false
@@ -42,7 +42,7 @@
     # below a UAV, not the h = range - supposedInitialHeight of (40)-(45); a ring left
     # uphill of the target sees it nearer than it is, follows slower and lags more (N = 3
     # figure-8 on 5 %: target_visible_all 0.42 -> 0.85). Flat ground: the same runs to
-    # 1e-12 (docs/design.md section 7)
+    # 1e-12 (docs/laws.md)
     useCorrectedTarget: true
     undistortTarget: false
     useLASER: true
@@ -69,8 +69,8 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
-    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
-    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/design.md section 7
+    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/laws.md)
+    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/laws.md
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
     # become the side of the N_live-gon on the ring's circle (core/laws/live_size.py ring_sides)
     liveRingSpacing: true

@@ -1,11 +1,11 @@
-# The mixing law (thesis 2.4), safe defaults for N = 3..12 (issue 16): a weighted mean of
+# The mixing law (thesis 2.4), safe defaults for N = 3..12: a weighted mean of
 # the target and formation setpoints, w = 0.0, beta = 1.5 as in figure 37, with the heading
 # towards the target estimate, the ideal target the formation centre and the ring-spacing
 # extension (core/laws/ring_spacing.py), and the agreed velocity bounded (maxVelocity 4 m/s:
 # with 100 it winds up to tens of m/s, and x_c = v dt of (23) then makes the intersection
-# rule (24) pick the point on the target's side; docs/acceptance.md). As
-# printed the ring folds and collides for N >= 5 (docs/results.md sections 2-3;
-# scripts/ring_study.py). The law as printed: thesis_mixing.yaml.
+# rule (24) pick the point on the target's side; docs/research/acceptance.md). As
+# printed the ring folds and collides for N >= 5 (docs/research/results.md;
+# research/ring_study.py). The law as printed: thesis_mixing.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
   ros__parameters:
@@ -55,7 +55,7 @@
     maxHeadingChange: 0.5
     # EXTENSION (not in the thesis; 0 = as printed): core/laws/ring_spacing.py
     ringSpacingGain: 1.0
-    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
-    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/design.md section 7
+    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/laws.md)
+    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/laws.md
     # DATA AGE
     delayThreshold: 0.8

@@ -1,12 +1,12 @@
-# The original law (thesis 2.1-2.2), safe defaults for N = 3..12 (issue 16): pixel error,
+# The original law (thesis 2.1-2.2), safe defaults for N = 3..12: pixel error,
 # sign rule, velocity output, the constants of figure 34 (but alpha 3.0, below) with the
 # text's a = 6 m and camera offset (36); the heading perpendicular to the neighbours'
 # chord and the pixel error measured from the pixel of the formation centre
 # (core/camera/ideal_pixel.py, an extension: as printed the law centres the target, which pulls
-# every UAV to about 5 m from it and collapses the ring for N = 12: docs/results.md
-# section 2; scripts/ring_study.py), and the ring-spacing extension from N = 4 on
+# every UAV to about 5 m from it and collapses the ring for N = 12: docs/research/results.md;
+# research/ring_study.py), and the ring-spacing extension from N = 4 on
 # (core/laws/ring_spacing.py) and the velocity relaxation of (10)-(11) (core/laws/velocity.py;
-# both: docs/design.md section 7).
+# both: docs/laws.md).
 # The law as printed: thesis_original.yaml.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:
@@ -31,7 +31,7 @@
     pixelTarget: formation_centre  # printed: principal_point (an extension)
     yawRule: formation_centre  # printed: neighbours_midpoint
     # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
-    # estimate (core/laws/yaw_rules.py yaw_within_band; docs/design.md section 7)
+    # estimate (core/laws/yaw_rules.py yaw_within_band; docs/laws.md)
     yawTargetBand: 0.6981
     useTargetKalman: false
     useNeighboursKalman: false
@@ -47,7 +47,7 @@
     c21: 0.0
     c22: 24000.0
     distanceThreshold: 2.0
-    # alpha of (10)-(11): 3.0, twice figure 35's 1.5 (a tuning, docs/design.md section 7):
+    # alpha of (10)-(11): 3.0, twice figure 35's 1.5 (a tuning, docs/laws.md):
     # at 1.5 the square (N = 4) trails a moving target by 1.5 m and the front UAV loses it
     # under its camera; with the velocity relaxation below, 3.0 keeps up (N = 3-12)
     alpha: 3.0
@@ -65,12 +65,12 @@
     # (the triangle is rigid: the term only fights the formation term there)
     ringSpacingGain: 1.0
     ringSpacingMinSize: 4
-    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/design.md section 7)
+    ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/laws.md)
     # EXTENSION (not in the thesis; 0 = as printed): core/laws/velocity.py relaxed_velocity,
     # where (10)-(11) hold v (a_dot <= 0) it relaxes towards alpha a at this rate, 1/s
-    # (as printed nothing brakes the ring when the target stops: docs/design.md section 7)
+    # (as printed nothing brakes the ring when the target stops: docs/laws.md)
     velocityRelaxation: 0.5
-    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/design.md section 7
+    liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/laws.md
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
     # become the side of the N_live-gon on the ring's circle (core/laws/live_size.py ring_sides)
     liveRingSpacing: true

@@ -1,6 +1,6 @@
 # The thesis's mixing law as printed (parameter values of today's shipped file, unchanged):
 # the figure scenarios of config/scenarios/ use this file, so their numbers stay those of
-# docs/results.md section 1. The safe defaults for N = 3..12 are in config/mixing.yaml.
+# docs/research/results.md. The safe defaults for N = 3..12 are in config/mixing.yaml.
 # The mixing law (thesis 2.4): a weighted mean of the target and formation setpoints.
 # w = 0.0, beta = 1.5 as in figure 37.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file

@@ -4,11 +4,11 @@
 What it runs (all in the lockstep mode of ``formation-sim``: no ROS, no DDS):
 
 1. every scenario file of ``config/scenarios/`` named in ``results_study.SCENARIOS`` -> one table
-   row each with every metric of docs/design.md section 5, and the plots of some of them
+   row each with every metric of docs/running.md (metrics), and the plots of some of them
    (``img/<name>/trajectories.png``, ...);
 2. N = 3, 4, 6, 8, 10, 12 with each law (``default.yaml`` with ``follower.file`` and
    ``formation.size`` set) -> a table and ``img/laws_vs_n.png``;
-3. the choices of docs/design.md section 6 for N = 3..12: the yaw rule (neighbours_midpoint,
+3. the choices of docs/laws.md (the decisions) for N = 3..12: the yaw rule (neighbours_midpoint,
    formation_centre, target) crossed with the ideal target position (optical_axis,
    formation_centre), for the mixing and the exact law -> tables and
    ``img/choices_<law>_<idealTarget>.png``;
@@ -215,8 +215,8 @@ def main(argv: list[str] | None = None) -> int:
     from formation_follower.sim.analysis.metrics import METRIC_KEYS
 
     md.append("## 1. Thesis scenarios\n")
-    md.append("Every file of `config/scenarios/` as it is, every metric of docs/design.md "
-              f"section 4 plus `{LAST20}` (`formation_error_rms` over the last 20 s). "
+    md.append("Every file of `config/scenarios/` as it is, every metric of docs/running.md "
+              f"(metrics) plus `{LAST20}` (`formation_error_rms` over the last 20 s). "
               "Distances in metres, pixels, seconds.\n")
     hdr = ["scenario", "law", "N", *METRIC_KEYS, LAST20]
     md.append(table(hdr, ([r["name"], r["law"], r["N"], *[r[k] for k in METRIC_KEYS],
@@ -253,8 +253,8 @@ def main(argv: list[str] | None = None) -> int:
     # 3
     md.append("## 3. Yaw rule and ideal target against N\n")
     md.append("`default.yaml` with the law's file, `formation.size` = N and "
-              "`follower.overrides.yawRule` / `follower.overrides.idealTarget` set (docs/design.md "
-              f"section 5). Yaw rules: {', '.join(YAW_RULES)} ((20)-(22) is "
+              "`follower.overrides.yawRule` / `follower.overrides.idealTarget` set (docs/laws.md, "
+              f"the decisions). Yaw rules: {', '.join(YAW_RULES)} ((20)-(22) is "
               f"{DEFAULT_YAW}); ideal targets: {', '.join(IDEAL_TARGETS)}. Collision below "
               f"{COLLISION:g} m.\n")
     combos = [(y, i) for i in IDEAL_TARGETS for y in YAW_RULES]

@@ -1,4 +1,4 @@
-"""The closed loop on the thesis scenario (docs/design.md section 4 example), every law.
+"""The closed loop on the thesis scenario (docs/running.md, the scenario file), every law.
 
 a = 6 m, altitude 7 m, target at 3 m going 0.8 m/s for 40 s, a 10 s pause, back.
 Lockstep and the real nodes on one executor (/clock-driven) must both follow the

@@ -127,7 +127,8 @@ def test_a_ring_slot_passing_a_lost_uavs_last_position_goes_round_it():
     # and uav3's slot passes it on the left. With the right-hand rule for every peer uav3
     # stayed pinned against the held disc and the ring lost the target: 0.763 (0.950 with
     # avoidance off); passing a held peer on the goal's side, 0.989; gone round at the
-    # commanded speed on a side kept for 1 s (the defaults since), 0.954 (docs/avoidance.md).
+    # commanded speed on a side kept for 1 s (the defaults since), 0.954
+    # (docs/research/avoidance.md).
     sets = ("formation={size: 7, side: 6.0, altitude: 8.7}", "follower.file=mixing.yaml",
             "duration=45", "target.path={type: circle, center: [-10.0, 0.0], radius: 10.0, "
             "speed: 0.8}", "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
@@ -153,7 +154,7 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
     # each tick and a slide of 0.2 x the cut (the defaults before) uav4 stays against the
     # disc for 10 s, the ring stretches and puts uav5 over the target, and no camera sees
     # it for 43 ticks (target_visible_any 0.971, _all 0.769); gone round at the commanded
-    # speed on a side kept for 1 s (the defaults): 1.0 and 0.993 (docs/avoidance.md;
+    # speed on a side kept for 1 s (the defaults): 1.0 and 0.993 (docs/research/avoidance.md;
     # either half alone 0.82 and 0.99). Without exact.yaml's heading band, which alone
     # also keeps the target in a camera there (test/test_yaw_band.py): this is the held
     # peer's test.

@@ -1,4 +1,4 @@
-"""The core and the models never import rclpy (docs/design.md section 1, docs/architecture.md).
+"""The core and the models never import rclpy (docs/architecture.md).
 
 Each check runs in a fresh interpreter. A meta-path hook records every attempt to
 import a ROS package, so the check also bites where rclpy is not installed (an

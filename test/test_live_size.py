@@ -69,7 +69,7 @@ def test_the_parameter_is_validated_and_off_in_every_shipped_file():
         make_params({"liveFormationSize": "sometimes"}, where="p.yaml")
     assert "liveFormationSize" in str(e.value) and "\n" not in str(e.value)
     for name in ("original", "exact", "mixing"):
-        # off: it costs visibility at the altitude flown for N (docs/design.md section 7)
+        # off: it costs visibility at the altitude flown for N (docs/research/extensions.md)
         assert not load_params_file(CONFIG / f"{name}.yaml").liveFormationSize, name
         assert not load_params_file(CONFIG / f"thesis_{name}.yaml").liveFormationSize, name
 

@@ -1,4 +1,4 @@
-"""compute_metrics on small hand-built logs with hand-computed values (docs/design.md section 5)."""
+"""compute_metrics on small hand-built logs with hand-computed values (docs/running.md)."""
 
 import json
 import math

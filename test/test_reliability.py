@@ -66,7 +66,7 @@ def _deviation(gate: float) -> list[float]:
 
 
 def test_one_outlier_pixel_does_not_become_a_setpoint():
-    """Mixing law: a single bad pixel among good ones is gated (docs/design.md section 6)."""
+    """Mixing law: a single bad pixel among good ones is gated (docs/laws.md)."""
     gated, open_gate = _deviation(1.5), _deviation(1e6)
     assert max(gated[:10]) == 0.0 and max(open_gate[:10]) == 0.0
     # the bad pixel (4 m off) moves an ungated setpoint by metres, a gated one by the
@@ -109,7 +109,7 @@ def test_six_uavs_lose_one_and_close_the_ring(reliability_n6_log):
     # Every live pair at least the spacing of two binding buffered Voronoi cells: each UAV
     # keeps its goal collisionRadius / 2 + avoidanceMargin from the bisector with each
     # peer (docs/avoidance.md), so two goals whose cells bind stay R + 2 m = 2.5 m apart
-    # (the UAVs only about so: the tracker's inertia, docs/avoidance.md "Known limits").
+    # (the UAVs only about so: the tracker's inertia, docs/avoidance.md, "Limits").
     # The former bound, half the side = 3 m, was no property of the method: 3.006 m at
     # seed 0, 3.063 m at seed 1, 2.852 m at seed 2; 2.64 m with avoidanceRightShift 0.5,
     # 2.63 m with 40 % loss; 3.54 m without avoidance (this ring does not fold). The ring

@@ -1,4 +1,4 @@
-"""Scenario loading, defaults, --set and validation (docs/design.md section 4)."""
+"""Scenario loading, defaults, --set and validation (docs/running.md)."""
 
 import json
 import math

@@ -9,7 +9,7 @@ target.
 In closed loop: the shipped ``exact.yaml`` triangle (N = 3 at its ring altitude, 5.79 m) on
 the figure-8. Facing the formation centre the ring lags the turns until the target leaves
 the triangle (its inradius a / (2 sqrt 3) = 1.73 m) behind two of the cameras; heading to
-the target it stays inside (docs/design.md section 7).
+the target it stays inside (docs/research/extensions.md).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """The velocity-relaxation extension of (10)-(11) (core/laws/velocity.py ``relaxed_velocity``,
-parameter ``velocityRelaxation``; docs/design.md section 7).
+parameter ``velocityRelaxation``; docs/research/extensions.md).
 
 Expected values are worked out by hand in the comments; the closed-loop case flies the
 lockstep simulation in simulated time.
@@ -124,7 +124,7 @@ def test_target_that_stops_the_printed_law_drifts_the_extension_closes():
 
 
 def test_shipped_files():
-    # original.yaml relaxes at 0.5 /s (docs/design.md section 7); exact and mixing as printed
+    # original.yaml relaxes at 0.5 /s (docs/research/extensions.md); exact and mixing as printed
     rates = {law: load_params_file(CONFIG / f"{law}.yaml").velocityRelaxation
              for law in ("original", "exact", "mixing")}
     assert rates == {"original": 0.5, "exact": 0.0, "mixing": 0.0}

@@ -64,7 +64,7 @@ def test_yaw_rules_sideways_slip_n12():
     # measured on the polygon, and in closed form: R = 3 (sqrt6 + sqrt2), 1 - cos 30 deg
     h = math.hypot(0.5 * (rel_L0[0] + rel_R0[0]), 0.5 * (rel_L0[1] + rel_R0[1]))
     R = 3.0 * (math.sqrt(6.0) + math.sqrt(2.0))
-    assert h == pytest.approx(R * (1.0 - SQ3 / 2.0), abs=TOL)  # docs/design.md: 1.55 m at N = 12
+    assert h == pytest.approx(R * (1.0 - SQ3 / 2.0), abs=TOL)  # docs/laws.md: 1.55 m at N = 12
     assert swing_mid == pytest.approx(math.atan(s / h), abs=TOL)  # 0.191 rad, 10.9 deg
     assert swing_ctr < 1e-12  # the chord direction does not depend on the UAV's position
     assert swing_mid > 1e6 * max(swing_ctr, 1e-15)

@@ -1,4 +1,4 @@
-# Default scenario (docs/design.md section 4): the thesis test run of section 3.
+# Default scenario (docs/running.md): the thesis test run of its section 3.
 # Three UAVs on an equilateral triangle of side 6 m, 7 m above flat ground, follow a
 # target flying 3 m above the ground: about 0.8 m/s, 40 s out along +x, a 10 s pause
 # at the turning point (32, 0), then back; 60 s in all.

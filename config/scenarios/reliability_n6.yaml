@@ -1,8 +1,8 @@
 # Reliability (issue "reliability"): 6 UAVs, the mixing law, uav3 lost at 30 s, 10 % of the
 # detection and neighbour messages lost, 2 % outlier detections, 50 ms detection latency,
 # 2 px noise. The ring closes over the lost UAV (its neighbours take each other).
-# The better-conditioned choices of docs/design.md section 6 are on: for N >= 5 the printed yaw
-# rule (20)-(22) folds the ring (see docs/results.md).
+# The better-conditioned choices of docs/laws.md are on: for N >= 5 the printed yaw
+# rule (20)-(22) folds the ring (see docs/research/results.md).
 duration: 60.0
 seed: 0
 formation:

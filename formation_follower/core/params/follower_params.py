@@ -71,8 +71,9 @@ class FollowerParams:
     undistortTarget: bool = param(False, "", "undistort the detected pixel (section 4.4)")
     useLASER: bool = param(True, "", "use the downward distance sensor (range) as the height")
     idealTarget: str = param("optical_axis", "",
-        "zero error of the exact and mixing laws: optical_axis | formation_centre "
-        "(docs/design.md section 6)", choices=("optical_axis", "formation_centre"))
+        "zero error of the exact and mixing laws: optical_axis (where the optical axis meets "
+        "the target plane) | formation_centre (the circumradius ahead)",
+        choices=("optical_axis", "formation_centre"))
     pixelTarget: str = param("principal_point", "",
         "zero error of the original law: principal_point (as printed, 2.1.3) | formation_centre "
         "(extension, not in the thesis: the pixel where a level UAV sees the point the "

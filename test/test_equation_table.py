@@ -1,7 +1,7 @@
-"""docs/design.md's equation table and the code's citations agree, both ways.
+"""The equation table of docs/laws.md and the code's citations agree, both ways.
 
 Every thesis equation number cited in formation_follower/ (``(23)``, ``(52)-(56)``)
-has a row in the table of docs/design.md section 9, each row names a function that
+has a row in the table at the end of docs/laws.md, each row names a function that
 exists, and every row's equation is cited in the code.
 """
 import importlib
@@ -27,11 +27,11 @@ def cited_in_code() -> dict[int, set[str]]:
 
 
 def table() -> dict[int, str]:
-    text = (ROOT / "docs" / "design.md").read_text()
+    text = (ROOT / "docs" / "laws.md").read_text()
     rows = ROW.findall(text)
     out = {}
     for n, target in rows:
-        assert int(n) not in out, f"docs/design.md: equation ({n}) has two rows"
+        assert int(n) not in out, f"docs/laws.md: equation ({n}) has two rows"
         out[int(n)] = target
     return out
 
@@ -39,10 +39,10 @@ def table() -> dict[int, str]:
 def test_every_cited_equation_has_a_row_and_back():
     code, rows = cited_in_code(), table()
     missing = sorted(set(code) - set(rows))
-    assert not missing, f"cited in the code but not in docs/design.md: {missing} " \
+    assert not missing, f"cited in the code but not in docs/laws.md: {missing} " \
                         f"(e.g. {[sorted(code[n])[0] for n in missing][:3]})"
     extra = sorted(set(rows) - set(code))
-    assert not extra, f"in docs/design.md's table but cited nowhere in the code: {extra}"
+    assert not extra, f"in docs/laws.md's table but cited nowhere in the code: {extra}"
 
 
 def test_every_row_names_a_real_function():
