@@ -87,12 +87,13 @@ def lockstep_wall(n: int, duration: float, avoidance: bool) -> tuple[float, floa
     from formation_follower.runners.lockstep import LockstepSim
     from formation_follower.sim.analysis.metrics import compute_metrics
     from formation_follower.sim.scenario.load import load_scenario
+    from formation_follower.sim.scenario.world import build_world
 
     sc = load_scenario(ROOT / "config" / "scenarios" / "default.yaml", (
         f"formation.size={n}", f"duration={duration}",
         f"follower.overrides={{collisionAvoidance: {str(avoidance).lower()}}}"))
     t0, c0 = time.perf_counter(), time.process_time()
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     return time.perf_counter() - t0, time.process_time() - c0, compute_metrics(log)
 
 

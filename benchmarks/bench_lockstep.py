@@ -44,6 +44,7 @@ sys.path.insert(0, os.environ.get("FF_PACKAGE_ROOT") or str(ROOT))
 
 from formation_follower.runners.lockstep import LockstepSim  # noqa: E402
 from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
+from formation_follower.sim.scenario.world import build_world  # noqa: E402
 
 SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
 CENTRE = ("follower.overrides.yawRule=formation_centre",
@@ -62,7 +63,7 @@ def run_case(n: int, duration: float, settings: str, repeat: int,
     for _ in range(repeat):
         sc = load_scenario(SCENARIO, sets)
         t0 = time.perf_counter()
-        sim = LockstepSim(sc)
+        sim = LockstepSim(build_world(sc))
         t1 = time.perf_counter()
         c1 = time.process_time()
         log = sim.run()
@@ -153,7 +154,7 @@ def breakdown(n: int, duration: float) -> tuple[str, dict]:
                 e[1] += time.perf_counter() - t0
         setattr(cls, name, timed)
     sc = load_scenario(SCENARIO, [f"formation.size={n}", f"duration={duration:g}"])
-    sim = LockstepSim(sc)
+    sim = LockstepSim(build_world(sc))
     try:
         t0 = time.perf_counter()
         sim.run()

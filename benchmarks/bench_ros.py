@@ -48,7 +48,7 @@ def timed(fn):
 
 
 def run_lockstep(scenario):
-    sim = LockstepSim(scenario, build_world(scenario))
+    sim = LockstepSim(build_world(scenario))
     return timed(sim.run)
 
 

@@ -38,6 +38,7 @@ from formation_follower.runners.lockstep import LockstepSim  # noqa: E402
 from formation_follower.sim.analysis.bearings import bearing_gap_max  # noqa: E402
 from formation_follower.sim.analysis.metrics import compute_metrics  # noqa: E402
 from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
+from formation_follower.sim.scenario.world import build_world  # noqa: E402
 
 SCENARIO = ROOT / "config" / "scenarios" / "default.yaml"
 FILES = {"thesis": "thesis_{law}.yaml", "shipped": "{law}.yaml"}
@@ -50,7 +51,7 @@ def run_case(case: tuple[str, str, int, str, float, tuple[str, ...]]) -> dict:
     name = FILES.get(files, files).format(law=law)
     sets = [f"follower.file={name}", f"formation.size={n}",
             f"target.path.type={PATHS[path]}", f"duration={duration:g}", *extra]
-    log = LockstepSim(load_scenario(SCENARIO, sets)).run()
+    log = LockstepSim(build_world(load_scenario(SCENARIO, sets))).run()
     m = compute_metrics(log)
     gap = bearing_gap_max(log.t, log.positions, log.alive, log.target)
     sep = m["min_separation"]  # every pair of live UAVs (sim/metrics_pairs.separation)

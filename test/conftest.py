@@ -58,5 +58,7 @@ def reliability_n6_log():
     from formation_follower.paths import config_dir
     from formation_follower.runners.lockstep import LockstepSim
     from formation_follower.sim.scenario.load import load_scenario
+    from formation_follower.sim.scenario.world import build_world
 
-    return LockstepSim(load_scenario(config_dir() / "scenarios" / "reliability_n6.yaml")).run()
+    sc = load_scenario(config_dir() / "scenarios" / "reliability_n6.yaml")
+    return LockstepSim(build_world(sc)).run()

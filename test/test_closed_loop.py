@@ -52,24 +52,24 @@ def test_scenario_is_the_thesis_run():
 
 @pytest.mark.parametrize("law", LAWS)
 def test_lockstep_follows_the_target(law):
-    log = LockstepSim(thesis_scenario(law)).run()
+    log = LockstepSim(build_world(thesis_scenario(law))).run()
     m = check_follows(log)
     # the formation moved with the target (not a formation that stayed at the start)
     assert np.nanmax(log.positions[:, :, 0]) > 20.0, m
 
 
 def test_lockstep_is_deterministic():
-    a = LockstepSim(thesis_scenario("mixing", "camera.noise_px=2.0", "duration=10")).run()
-    b = LockstepSim(thesis_scenario("mixing", "camera.noise_px=2.0", "duration=10")).run()
+    noisy = ("mixing", "camera.noise_px=2.0", "duration=10")
+    a = LockstepSim(build_world(thesis_scenario(*noisy))).run()
+    b = LockstepSim(build_world(thesis_scenario(*noisy))).run()
     np.testing.assert_array_equal(a.positions, b.positions)
-    c = LockstepSim(thesis_scenario("mixing", "camera.noise_px=2.0", "duration=10",
-                                    "seed=1")).run()
+    c = LockstepSim(build_world(thesis_scenario(*noisy, "seed=1"))).run()
     assert not np.array_equal(a.positions, c.positions)
 
 
 def test_single_uav_follows_without_neighbours():
     """Formation size 1 (thesis section 5.1): pure target following."""
-    log = LockstepSim(thesis_scenario("mixing", "formation.size=1")).run()
+    log = LockstepSim(build_world(thesis_scenario("mixing", "formation.size=1"))).run()
     m = compute_metrics(log)
     assert m["target_visible_all"] >= 0.95, m
     assert final_centroid_error(log) <= 6.0, m
@@ -96,7 +96,7 @@ def test_ros_nodes_follow_and_match_lockstep(law, request):
     m = compute_metrics(ros)
     assert m["target_visible_any"] >= 0.95, m
     assert m["min_separation"] >= 3.0, m
-    lock = LockstepSim(sc).run()
+    lock = LockstepSim(build_world(sc)).run()
     assert ros.positions.shape == lock.positions.shape, (ros.positions.shape,
                                                          lock.positions.shape)
     d = np.linalg.norm(ros.positions - lock.positions, axis=2)

@@ -15,6 +15,7 @@ from formation_follower.paths import config_dir
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.analysis.metrics import RunLog, compute_metrics
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 from formation_follower.sim.vehicle.mpc_settings import Constraints
 from formation_follower.sim.vehicle.tracker import TrackerLoop
 from formation_follower.sim.vehicle.uav_model import PointMassUAV
@@ -94,7 +95,7 @@ def test_silent_peer_is_kept_clear_of_at_its_last_position():
 
 
 def run(name, sets=()):
-    sim = LockstepSim(load_scenario(SCENARIOS / name, sets))
+    sim = LockstepSim(build_world(load_scenario(SCENARIOS / name, sets)))
     log = sim.run()
     return log, compute_metrics(log)
 
@@ -134,7 +135,7 @@ def test_a_ring_slot_passing_a_lost_uavs_last_position_goes_round_it():
             "speed: 0.8}", "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}")
     sc = load_scenario(SWEEPS / "acceptance.yaml", sets)
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     m = compute_metrics(log)
     last = np.flatnonzero(log.alive[:, 1])[-1]
     ghost = log.positions[last, 1, :2]
@@ -164,10 +165,10 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
             "kill: [{uav: 2, at: 30.0}]}", "seed=0", "follower.overrides.yawTargetBand=0.0")
     before = ("follower.overrides.avoidanceHeldShift=0.2",
               "follower.overrides.avoidanceSideHold=0.0")
-    old = compute_metrics(LockstepSim(load_scenario(SWEEPS / "acceptance.yaml",
-                                                    sets + before)).run())
+    old = compute_metrics(LockstepSim(build_world(load_scenario(
+        SWEEPS / "acceptance.yaml", sets + before))).run())
     assert old["target_visible_any"] < 0.99  # the miss the defaults remove
-    log = LockstepSim(load_scenario(SWEEPS / "acceptance.yaml", sets)).run()
+    log = LockstepSim(build_world(load_scenario(SWEEPS / "acceptance.yaml", sets))).run()
     m = compute_metrics(log)
     last = np.flatnonzero(log.alive[:, 1])[-1]
     ghost = log.positions[last, 1, :2]
@@ -179,7 +180,6 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
 
 def test_ros_mode_equals_lockstep_with_avoidance_active():
     from formation_follower.runners.inprocess import InProcessRun
-    from formation_follower.sim.scenario.world import build_world
 
     # the printed mixing law in the forced conflict (CONFLICT, below): avoidance acts
     # from the first ticks, at some ticks of each UAV and not at others (lockstep: 241
@@ -188,7 +188,7 @@ def test_ros_mode_equals_lockstep_with_avoidance_active():
     sc = load_scenario(SCENARIOS / "default.yaml", ("formation.size=6", "duration=3",
                                                     "follower.file=thesis_mixing.yaml",
                                                     *CONFLICT))
-    a = LockstepSim(sc).run()
+    a = LockstepSim(build_world(sc)).run()
     assert a.avoided.any()  # avoidance acts
     # ... for every UAV, which also flies ticks without it
     assert a.avoided.any(axis=0).all() and not a.avoided.all(axis=0).any()
@@ -261,7 +261,6 @@ def test_avoidance_that_never_binds_changes_nothing():
 
 def test_launch_expects_every_peer_state_subscription():
     from formation_follower.runners.launch_plan import discovery_expectations
-    from formation_follower.sim.scenario.world import build_world
 
     sc = load_scenario(SCENARIOS / "default.yaml", (
         "formation.size=4", "follower.overrides={avoidancePeers: 'uav1, 2'}"))

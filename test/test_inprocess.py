@@ -49,7 +49,7 @@ def test_a_kill_matches_lockstep_and_no_message_is_lost():
     in the ros mode of before too.)"""
     sets = ["formation.size=4", "duration=2", "faults.kill=[{uav: 2, at: 1.0}]"]
     run, log = _run(sets)
-    ref = LockstepSim(load_scenario(SCENARIO, sets)).run()
+    ref = LockstepSim(build_world(load_scenario(SCENARIO, sets))).run()
     _assert_same(log, ref)
     assert run.received == run.expected > 1000
     assert run.most_queued == 1  # of the sensor-data depth 5
@@ -64,7 +64,7 @@ def test_rendered_images_through_the_detector_match_the_rendered_lockstep():
 
     sets = ["formation.size=3", "duration=1.5", "camera.render=true", "camera.rate=10.0"]
     _, log = _run(sets)
-    ref = RenderedLockstepSim(load_scenario(SCENARIO, sets)).run()
+    ref = RenderedLockstepSim(build_world(load_scenario(SCENARIO, sets))).run()
     assert log.detected[5:].all()  # the detector sees the target
     _assert_same(log, ref)
 
@@ -124,7 +124,7 @@ def test_a_subscriber_in_another_participant_does_not_change_the_run():
         ex.shutdown()
         watcher.destroy_node()
         rclpy.shutdown(context=ctx)
-    _assert_same(log, LockstepSim(load_scenario(SCENARIO, sets)).run())
+    _assert_same(log, LockstepSim(build_world(load_scenario(SCENARIO, sets))).run())
     assert 10 <= len(got) <= 200, f"the watcher received {len(got)} of 200 odometry messages"
     for frame in ("uav1/fcu", "target"):
         stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got

@@ -26,6 +26,7 @@ from formation_follower.core.params.follower_params import make_params
 from formation_follower.core.params.specs import ParameterError
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 A = 6.0
@@ -161,7 +162,7 @@ def _ring_after_a_kill(n: int, law_file: str, override: str, duration: float):
         f"follower.overrides.{override}",
         "target.path={type: waypoints, points: [[0.0, 0.0], [0.001, 0.0]], speed: 0.0001}",
         "faults.kill=[{uav: 2, at: 2.0}]"))
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     rel = log.positions[-1, log.alive[-1], :2] - log.target[-1, :2]
     ring = rel[np.argsort(np.arctan2(rel[:, 1], rel[:, 0]))]
     bearings = np.degrees(np.arctan2(ring[:, 1], ring[:, 0]))
@@ -205,12 +206,11 @@ def test_ros_mode_counts_the_same_live_size_as_lockstep():
     import os
 
     from formation_follower.runners.inprocess import InProcessRun
-    from formation_follower.sim.scenario.world import build_world
 
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
         "formation.size=4", "duration=3", "follower.file=exact.yaml",
         "follower.overrides.liveFormationSize=true", "faults.kill=[{uav: 2, at: 1.0}]"))
-    lock = LockstepSim(sc)
+    lock = LockstepSim(build_world(sc))
     a = lock.run()
     ros = InProcessRun(build_world(sc), domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:

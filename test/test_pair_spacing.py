@@ -18,6 +18,7 @@ import pytest
 
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 CIRCLE = "{type: circle, center: [-10.0, 0.0], radius: 10.0, speed: 0.8}"
@@ -30,7 +31,7 @@ def _pair_angles(law_file: str, angle: float, duration: float = 16.0,
         "formation={size: 3, side: 6.0, altitude: 5.79}", f"duration={duration}",
         f"follower.file={law_file}", f"follower.overrides.ringSpacingPairAngle={angle!r}",
         f"target.path={CIRCLE}", "faults.kill=[{uav: 2, at: 2.0}]") + extra)
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     live = log.alive[-1]
     assert live.sum() == 2
     rel = log.positions[:, live, :2] - log.target[:, None, :2]

@@ -127,7 +127,7 @@ def test_six_uavs_lose_one_and_close_the_ring(reliability_n6_log):
 
 def test_target_lost_by_everyone_formation_holds_then_reacquires():
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", ["faults.blackout=[[15.0, 6.0]]"])
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     dark = compute_metrics(log, window=(15.2, 21.0))
     assert dark["target_visible_any"] < 0.1
     assert dark["formation_error_rms"] <= 1.0 and dark["min_separation"] >= 5.0

@@ -30,6 +30,7 @@ from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.analysis.bearings import bearing_gap_max
 from formation_follower.sim.analysis.metrics import compute_metrics
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 TRIANGLE = 2.0 * math.pi / 3.0  # a 120-degree guard: the hand numbers below use it
@@ -282,7 +283,7 @@ def _ring_run(file: str, n: int = 9, duration: float = 35.0, avoidance: bool = T
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", [
         f"follower.file={file}", f"formation.size={n}", f"duration={duration:g}",
         f"follower.overrides={{collisionAvoidance: {str(avoidance).lower()}}}"])
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     gap = bearing_gap_max(log.t, log.positions, log.alive, log.target)
     m = compute_metrics(log)
     return gap, m["min_separation"], m  # min_separation: every pair of live UAVs

@@ -26,6 +26,7 @@ from formation_follower.core.follower import FollowerCore
 from formation_follower.core.params.files import load_params_file
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 CONFIG = Path(__file__).resolve().parents[1] / "config"
 GAMMA = 0.5
@@ -70,7 +71,7 @@ def _centre_offset(max_size: int) -> np.ndarray:
         "formation={size: 3, side: 6.0, altitude: 5.79}", "duration=20.0",
         "follower.file=exact.yaml", f"follower.overrides.targetYawMaxSize={max_size}",
         "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8}"))
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     off = log.positions[:, :, :2].mean(axis=1) - log.target[:, :2]
     return np.hypot(off[:, 0], off[:, 1])[log.t > 5.0]
 

@@ -13,6 +13,7 @@ import pytest
 from formation_follower.paths import config_dir
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 from formation_follower.sim.vehicle.mpc import PointMassMPC
 from formation_follower.sim.vehicle.mpc_settings import Constraints
 from formation_follower.sim.vehicle.tracker import TrackerBatch, TrackerLoop
@@ -128,8 +129,8 @@ def test_lockstep_run_equals_one_tracker_loop_per_uav():
 
     sc = load_scenario(SCENARIO, ["formation.size=4", "duration=6", "faults.drop_rate=0.1",
                                   "faults.kill=[{uav: 2, at: 3.0}]"])
-    batched = LockstepSim(sc).run()
-    sim = LockstepSim(sc)
+    batched = LockstepSim(build_world(sc)).run()
+    sim = LockstepSim(build_world(sc))
     sim.trackers = EachLoop([a.tracker for a in sim.agents])
     each = sim.run()
     for name in ("positions", "setpoint", "detected", "target_estimate"):

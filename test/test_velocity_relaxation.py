@@ -21,6 +21,7 @@ from formation_follower.core.params.follower_params import make_params
 from formation_follower.core.params.specs import ParameterError
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "config"
@@ -105,7 +106,7 @@ def _stop_run(rate: float) -> tuple[float, float]:
         "target.path={type: waypoints, points: [[0.0, 0.0], [8.0, 0.0]], speed: 0.8}",
         "duration=24", "follower.overrides.alpha=1.5",
         f"follower.overrides.velocityRelaxation={rate}"])
-    log = LockstepSim(sc).run()
+    log = LockstepSim(build_world(sc)).run()
     centre = log.positions[:, :, :2].mean(axis=1)
     late = log.t >= 14.0
     err = np.hypot(*(centre[late] - log.target[late, :2]).T)

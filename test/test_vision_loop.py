@@ -23,6 +23,7 @@ from formation_follower.paths import config_dir
 from formation_follower.runners.rendered import RenderedLockstepSim
 from formation_follower.sim.analysis.metrics import compute_metrics
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 from formation_follower.vision.pipeline import DetectorPipeline, RenderConfig, RenderedCamera
 
 INTR = CameraIntrinsics.thesis_default()
@@ -126,7 +127,7 @@ def test_thesis_scenario_with_rendered_images_keeps_the_target(duration):
     sc = load_scenario(config_dir() / "scenarios" / "vision_render.yaml",
                        [f"duration={duration}", "camera.rate=10.0"])
     assert sc.camera.render and sc.formation.size == 3
-    sim = RenderedLockstepSim(sc)
+    sim = RenderedLockstepSim(build_world(sc))
     log = sim.run()
     m = compute_metrics(log)
     assert sim.frames > 0

@@ -27,6 +27,7 @@ from formation_follower.core.params.files import load_params_file
 from formation_follower.runners.lockstep import LockstepSim
 from formation_follower.sim.analysis.metrics import compute_metrics
 from formation_follower.sim.scenario.load import load_scenario
+from formation_follower.sim.scenario.world import build_world
 
 GAMMA = 0.5
 TARGET = (6.0, 2.0, H_TGT)
@@ -76,9 +77,9 @@ def test_the_lopsided_ring_of_four_keeps_the_target_in_a_camera():
             "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}", "seed=2")
     sweep = SWEEPS / "acceptance.yaml"
-    off = compute_metrics(LockstepSim(load_scenario(
-        sweep, sets + ("follower.overrides.yawTargetBand=0.0",))).run())
-    on = compute_metrics(LockstepSim(load_scenario(sweep, sets)).run())
+    off = compute_metrics(LockstepSim(build_world(load_scenario(
+        sweep, sets + ("follower.overrides.yawTargetBand=0.0",)))).run())
+    on = compute_metrics(LockstepSim(build_world(load_scenario(sweep, sets))).run())
     # measured: no camera sees it for 33 ticks from 49 s off (target_visible_any 0.978,
     # _all 0.755); 1.0 and 0.759 with the band of original.yaml (40 degrees), which acts
     # only where a heading is more than 40 degrees off the target

@@ -17,8 +17,6 @@ be overridden by parameters.
 
 from __future__ import annotations
 
-from collections import deque
-
 import numpy as np
 import yaml
 from geometry_msgs.msg import PointStamped
@@ -31,6 +29,7 @@ from ..core.camera.model import CameraModel
 from ..core.camera.mount import CameraMount
 from ..core.inputs import StreamGuard
 from ..sim.world.camera_sim import CameraSimConfig, CameraSimulator
+from ..sim.world.faults import DelayLine, FaultSpec, render_seed
 from ..sim.world.terrain import make_terrain
 from ..vision.pattern import WhyconPattern
 from ..vision.pipeline import RenderConfig, RenderedCamera
@@ -95,22 +94,14 @@ class CameraSimulatorNode(FFNode):
                                    max=1000.0)),
             distort=distort,
             range_noise=float(declare(self, "range_noise", 0.0, "range noise std [m]", min=0.0,
-                                      max=100.0)),
-            drop_rate=float(declare(self, "drop_rate", 0.0, "fraction of detections lost",
-                                    min=0.0, max=1.0)),
-            outlier_rate=float(declare(self, "outlier_rate", 0.0, "fraction of detections "
-                                       "replaced by a random pixel", min=0.0, max=1.0)),
-            blackout=tuple(tuple(x) for x in yaml.safe_load(declare(
-                self, "blackout", "[]", "spans [[start s, duration s], ...] without "
-                "detections (YAML)")) or ()))
-        self.latency = float(declare(self, "latency", 0.0, "delay added to every detection "
-                                     "[s]", min=0.0, max=10.0))
+                                      max=100.0)))
+        self.faults = self._declare_faults()
         seed = int(declare(self, "seed", i, "seed of the noise and faults", min=0,
                            max=2**31 - 1))
         terrain = make_terrain(yaml.safe_load(declare(
             self, "terrain", "{type: flat}", "terrain model (YAML of the scenario's terrain)")))
         self.sim = CameraSimulator(CameraModel(intr, mount), terrain, cfg,
-                                   np.random.default_rng(seed))
+                                   np.random.default_rng(seed), self.faults)
         self.frame = f"{self.uav}/camera"
         self.own = None
         self.target = None
@@ -119,7 +110,8 @@ class CameraSimulatorNode(FFNode):
             self.rendered = RenderedCamera(CameraModel(intr, mount), RenderConfig(
                 pattern=WhyconPattern(outer_diameter=float(declare(
                     self, "outer_diameter", 0.4, "outer diameter of the target's pattern [m]",
-                    min=0.01, max=10.0))), distort=distort), np.random.default_rng(seed + 1))
+                    min=0.01, max=10.0))), distort=distort),
+                np.random.default_rng(render_seed(seed)))
             self.pub_img = self.publisher(Image, "image_raw", qos)
             for name in declare(self, "neighbour_names", [""], "UAVs whose patterns are "
                                 "drawn (their odometry)"):
@@ -127,7 +119,8 @@ class CameraSimulatorNode(FFNode):
                     self.subscribe(Odometry, f"/{name}/odometry",
                                              lambda m, n=name: self._on_other(n, m),
                                              qos_sensor)
-        self.queue: deque = deque()
+        self.delayed: DelayLine[tuple[float, tuple[float, float]]] = DelayLine(
+            self.faults.latency)
         self.rejects = Rejects(self)
         self.guard = StreamGuard(float(declare(self, "delayThreshold", 0.8, "data older than "
                                                "this is dropped [s]", min=0.001, max=60.0)),
@@ -144,9 +137,24 @@ class CameraSimulatorNode(FFNode):
             self, "camera_info_rate", rate if self.render else 1.0, "the most camera_info "
             "a second, each with a frame [Hz]", min=0.01, max=1000.0)))
         self.timer = self.create_timer(1.0 / rate, self._tick)
-        if self.latency > 0.0:
+        if self.faults.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
         self._publish_info()
+
+    def _declare_faults(self) -> FaultSpec:
+        """The detection faults of the parameters."""
+        def rate(name: str, description: str) -> float:
+            return float(declare(self, name, 0.0, description, min=0.0, max=1.0))
+
+        return FaultSpec(
+            drop_rate=rate("drop_rate", "fraction of detections lost"),
+            outlier_rate=rate("outlier_rate", "fraction of detections replaced by a random "
+                              "pixel"),
+            latency=float(declare(self, "latency", 0.0, "delay added to every detection [s]",
+                                  min=0.0, max=10.0)),
+            blackout=[tuple(x) for x in yaml.safe_load(declare(
+                self, "blackout", "[]", "spans [[start s, duration s], ...] without "
+                "detections (YAML)")) or ()])
 
     def _publish_info(self) -> None:
         self.info.header.stamp = time_msg(self.now())  # the calibration does not change
@@ -189,14 +197,15 @@ class CameraSimulatorNode(FFNode):
         pos, quat, t = self.own
         self._publish_range(t, float(self.sim.height(pos)))
         if self.render:
-            self._publish_image(t, self.rendered.frame(pos, quat, self.target,
-                                                       list(self.others.values())))
+            if not self.faults.dark(t):  # blacked out: no frame, as in the rendered lockstep
+                self._publish_image(t, self.rendered.frame(pos, quat, self.target,
+                                                           list(self.others.values())))
             return
         px = self.sim.detect(pos, quat, self.target, t)
         if px is None:
             return
-        if self.latency > 0.0:
-            self.queue.append((self.now() + self.latency, t, px))
+        if self.faults.latency > 0.0:
+            self.delayed.hold(self.now(), (t, px))
         else:
             self._publish(t, px)
 
@@ -220,9 +229,7 @@ class CameraSimulatorNode(FFNode):
         self.pub_img.publish(msg)
 
     def _flush(self) -> None:
-        t = self.now()
-        while self.queue and self.queue[0][0] <= t + 1e-9:
-            _, stamp, px = self.queue.popleft()
+        for stamp, px in self.delayed.release(self.now()):
             self._publish(stamp, px)
 
 

@@ -3,7 +3,7 @@
 Subscribes (namespace ``/uav<i>``): ``odometry``, ``target_detection``,
 ``camera_info``, ``range``, and for the ring members on each side
 ``/<name>/odometry`` and ``/<name>/formation/predicted_velocity``.
-Collision avoidance (issue 16): publishes ``formation/peer_state`` (Odometry: its own
+Collision avoidance: publishes ``formation/peer_state`` (Odometry: its own
 position and velocity, world frame, stamped as its odometry) at ``peerStateRate`` and
 subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers``;
 ``~/avoided`` (std_msgs/Header, stamped with the tick) each tick whose setpoint it changed.
@@ -24,8 +24,6 @@ config/mixing.yaml -r __ns:=/uav1``.
 
 from __future__ import annotations
 
-import random
-
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
@@ -33,12 +31,13 @@ from sensor_msgs.msg import CameraInfo, Range
 from std_msgs.msg import Header
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..core.avoidance.peers import LATE, PEER_SEED_OFFSET, PeerBuffer
+from ..core.avoidance.peers import LATE, PeerBuffer
 from ..core.follower import FollowerCore
 from ..core.inputs import InputBuffer
 from ..core.laws.formation import peer_names, ring_names
 from ..core.params.follower_params import RUNTIME_KEYS, make_params
 from ..core.params.specs import ParameterError
+from ..sim.world.faults import MessageLoss, peer_link_seed
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
@@ -89,10 +88,12 @@ class FollowerNode(FFNode):
                         "right ring members, nearest first")
         det_timeout = declare(self, "detection_timeout", 0.1, "a detection older than this "
                               "counts as not seen [s]", min=0.0, max=10.0)
-        self.fault_drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of "
-                                        "neighbour messages (tests)", min=0.0, max=1.0))
-        self.fault_rng = random.Random(int(declare(self, "fault_seed", 0, "seed of the "
-                                                   "simulated loss", min=0, max=2**31 - 1)))
+        drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of neighbour "
+                             "messages (tests)", min=0.0, max=1.0))
+        seed = int(declare(self, "fault_seed", 0, "seed of the simulated loss", min=0,
+                           max=2**31 - 1))
+        self.link_loss = MessageLoss(drop, seed)
+        self.peer_loss = MessageLoss(drop, peer_link_seed(seed))
         self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
                                    "shared velocity")
         self.debug_due = RateLimit(float(declare(
@@ -105,7 +106,7 @@ class FollowerNode(FFNode):
         self.rejects = Rejects(self, self.inputs.rejected)
         self.camera_info = CameraInfoReader(self.rejects)
         self.last_output = None
-        self._init_peers(ns_index, qos_sensor, qos_state)  # issue 16: collision avoidance
+        self._init_peers(ns_index, qos_sensor, qos_state)
 
         self.pub_ref = self.publisher(PoseStamped, "reference", qos_state)
         self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
@@ -135,15 +136,13 @@ class FollowerNode(FFNode):
             f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
             f"right {self.inputs.right_ring}")
 
-    # -- collision avoidance (issue 16) -------------------------------------------
+    # -- collision avoidance -------------------------------------------------------
     def _init_peers(self, index: int, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
-        """Own peer state out at ``peerStateRate``, every avoided peer's in (issue 16)."""
+        """Own peer state out at ``peerStateRate``, every avoided peer's in."""
         p = self.params
         self.core.uav = index
         self.fault_latency = float(declare(self, "fault_latency", 0.0, "simulated delay of "
                                            "the peer states [s] (tests)", min=0.0, max=10.0))
-        seed = int(self.get_parameter("fault_seed").value)
-        self.peer_rng = random.Random(seed + PEER_SEED_OFFSET)  # as the lockstep simulator
         try:
             names = peer_names(p.avoidancePeers, index, p.formationSize)
         except ValueError as e:
@@ -169,8 +168,7 @@ class FollowerNode(FFNode):
                                             pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
 
     def _on_peer_state(self, name: str, msg: Odometry) -> None:
-        drop = self.fault_drop
-        if drop > 0.0 and self.peer_rng.random() < drop:
+        if self.peer_loss.lost():
             return
         if not self._frame_ok("peer_state", msg.header.frame_id, (self.frame_world, "map")):
             return
@@ -218,12 +216,8 @@ class FollowerNode(FFNode):
         self.core.set_camera(intr)
         self.inputs.image_size = (intr.width, intr.height)
 
-    def _lost(self) -> bool:
-        """A simulated message loss (scenario faults.drop_rate)."""
-        return self.fault_drop > 0.0 and self.fault_rng.random() < self.fault_drop
-
     def _on_neighbour_odometry(self, name: str, msg: Odometry) -> None:
-        if self._lost() or not self._frame_ok("neighbour_odometry", msg.header.frame_id,
+        if self.link_loss.lost() or not self._frame_ok("neighbour_odometry", msg.header.frame_id,
                                               (self.frame_world, "map")):
             return
         p = msg.pose.pose.position  # world frame
@@ -231,7 +225,7 @@ class FollowerNode(FFNode):
             name, stamp_seconds(msg.header.stamp), self.now(), (p.x, p.y, p.z)))
 
     def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
-        if self._lost():
+        if self.link_loss.lost():
             return
         v = msg.twist.linear  # world frame
         self._drop("predicted_velocity", self.inputs.add_neighbour_velocity(
@@ -265,7 +259,7 @@ class FollowerNode(FFNode):
                 self._no_odometry_warned = now
                 self.get_logger().warning("no fresh own odometry: no setpoint")
             return
-        inp.peers = self.peers.states(now)  # issue 16
+        inp.peers = self.peers.states(now)
         out = self.core.step(inp)
         self.last_output = out
         if out.avoided:

@@ -110,7 +110,7 @@ class InProcessRun:
                          p["camera_simulator"]), **kw),
                      FollowerNode(namespace=ns, parameter_overrides=overrides(p["follower"]),
                                   **kw)]
-            if world.scenario.camera.render:  # images through the detector node
+            if world.camera.render:  # images through the detector node
                 stack.append(DetectorNode(namespace=ns, parameter_overrides=overrides(
                     p["detector"]), **kw))
             self.followers.append(stack[2])
@@ -253,14 +253,14 @@ class InProcessRun:
 
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         """Simulate the scenario; return the log (the same sampling as lockstep)."""
-        sc, w = self.world.scenario, self.world
+        w = self.world
         wall0 = time.perf_counter()
-        end = int(round(sc.duration * NS))
+        end = int(round(w.duration * NS))
         p_ctl = period_ns(w.uavs[0].params.rate)
-        periods = [period_ns(MPC_RATE), period_ns(TARGET_RATE), period_ns(sc.camera.rate),
-                   p_ctl, period_ns(w.uavs[0].params.peerStateRate)]  # + formation/peer_state
+        periods = [period_ns(MPC_RATE), period_ns(TARGET_RATE), period_ns(w.camera.rate),
+                   p_ctl, period_ns(w.uavs[0].params.peerStateRate)]
         nxt = list(periods)
-        kills = sorted((at, u) for u, at in sc.faults.kill)
+        kills = w.faults.kill_schedule()
         last_report = 0.0
         self.callbacks += self.drain()  # what the constructors published
         while True:
@@ -283,8 +283,8 @@ class InProcessRun:
         for n in self.all_nodes:  # the killed ones' counts too
             rejected.update(getattr(n, "rejected", {}))
         return self.streams.to_runlog(
-            ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
-            rejected=dict(rejected), sim_time=sc.duration,
+            ticks, w.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
+            rejected=dict(rejected), sim_time=w.duration,
             wall_time=time.perf_counter() - wall0)
 
     def close(self) -> Path | None:

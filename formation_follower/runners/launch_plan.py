@@ -63,7 +63,7 @@ def process_groups(world: World, per_process: int = 1,
     """
     if per_process < 1:
         raise ValueError(f"uavs_per_process = {per_process}: must be >= 1")
-    killed = {u for u, _ in world.scenario.faults.kill}
+    killed = world.faults.killed()
     mine = [u.index for u in world.uavs if uavs is None or u.index in uavs]
     groups = [[i] for i in mine if i in killed]
     rest = [i for i in mine if i not in killed]
@@ -165,7 +165,7 @@ def node_plan(world: World, folder: Path, start_time: float, *, record: bool = F
     """
     files = write_parameter_files(world, Path(folder), start_time)
     common = {"use_sim_time": bool(use_sim_time)}
-    per_uav = UAV_EXECUTABLES + (("detector",) if world.scenario.camera.render else ())
+    per_uav = UAV_EXECUTABLES + (("detector",) if world.camera.render else ())
     plan = [NodeLaunch(exe, f"/{u.name}", (files[u.name],), common)
             for u in world.uavs for exe in per_uav]
     plan.append(NodeLaunch("target", "", (files["target"],), common))

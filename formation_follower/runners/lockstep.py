@@ -17,10 +17,9 @@ bitwise the states of one ``TrackerLoop`` per UAV, as the tracker nodes tick).
 from __future__ import annotations
 
 import math
-import random
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -31,11 +30,11 @@ from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import InputBuffer
 from ..sim.analysis.metrics import RunLog
 from ..sim.analysis.recording import StreamRecorder
-from ..sim.scenario.load import Scenario
-from ..sim.scenario.world import MPC_RATE, TARGET_RATE, World, build_world
+from ..sim.scenario.world import MPC_RATE, TARGET_RATE, World
 from ..sim.vehicle.tracker import TrackerBatch, TrackerLoop
 from ..sim.vehicle.uav_model import PointMassUAV
 from ..sim.world.camera_sim import CameraSimConfig, CameraSimulator
+from ..sim.world.faults import DelayLine, MessageLoss, camera_seed, link_seed
 from .peer_states import PeerNetwork
 
 NS = 1_000_000_000
@@ -58,9 +57,9 @@ class Agent:
     camera: CameraSimulator
     core: FollowerCore
     inputs: InputBuffer
+    link_loss: MessageLoss  # the neighbour messages it receives
+    delayed: DelayLine  # its detections, (stamp, u, v)
     kill_at: float = math.inf
-    delayed: list = field(default_factory=list)  # (deliver_t, stamp, u, v)
-    drop_rng: random.Random | None = None  # simulated loss of neighbour messages
     row: int = 0  # its row in the trackers
     last_odometry: tuple | None = None  # (pos, quat, stamp): the newest odometry it published
 
@@ -75,41 +74,34 @@ class LockstepSim:
 
     Parameters
     ----------
-    scenario : Scenario
-        The validated scenario.
-    world : World, optional
-        Prebuilt models (built from the scenario by default).
+    world : World
+        The built scenario.
     """
 
-    def __init__(self, scenario: Scenario, world: World | None = None) -> None:
-        self.scenario = scenario
-        self.world = world or build_world(scenario)
-        w = self.world
-        cfg = CameraSimConfig(noise_px=scenario.camera.noise_px,
-                              drop_rate=scenario.faults.drop_rate,
-                              outlier_rate=scenario.faults.outlier_rate,
-                              blackout=tuple(scenario.faults.blackout))
-        kills = dict(scenario.faults.kill)
+    def __init__(self, world: World) -> None:
+        self.world = w = world
+        faults = w.faults
+        cfg = CameraSimConfig(noise_px=w.camera.noise_px)
         self.agents: list[Agent] = []
         for row, u in enumerate(w.uavs):
             core = FollowerCore(u.params)
             # the same seeds as the ROS nodes get (world.node_parameters)
             cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
-                                  np.random.default_rng(scenario.seed * 1000 + u.index))
+                                  np.random.default_rng(camera_seed(w.seed, u.index)), faults)
             # the calibration the camera node's camera_info carries: without the lens
             # distortion when the simulated pixels are not distorted
             core.set_camera(w.intrinsics if cfg.distort else w.intrinsics.undistorted())
             self.agents.append(Agent(
                 index=u.index, name=u.name,
                 tracker=TrackerLoop(PointMassUAV(w.constraints), u.start, w.terrain,
-                                    scenario.formation.altitude, REFERENCE_TIMEOUT),
+                                    w.altitude, REFERENCE_TIMEOUT),
                 camera=cam, core=core,
                 inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
                                    u.right_ring, (w.intrinsics.width, w.intrinsics.height),
                                    rejected=core.rejected),
-                kill_at=kills.get(u.index, math.inf),
-                drop_rng=random.Random(scenario.seed + u.index), row=row))
-        self.peer_net = PeerNetwork(self.agents, scenario)  # issue 16: collision avoidance
+                link_loss=MessageLoss(faults.drop_rate, link_seed(w.seed, u.index)),
+                delayed=DelayLine(faults.latency), kill_at=faults.kill_time(u.index), row=row))
+        self.peer_net = PeerNetwork(self.agents, faults, w.seed)
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
                          for a in self.agents}
@@ -120,10 +112,6 @@ class LockstepSim:
         self.target_pos: tuple | None = None
 
     # -- one instant ------------------------------------------------------------------
-    def _dropped(self, receiver: Agent) -> bool:
-        rate = self.scenario.faults.drop_rate
-        return rate > 0.0 and receiver.drop_rng.random() < rate
-
     def _camera_tick(self, a: Agent, out: list) -> None:
         odo = a.last_odometry
         if odo is None or self.target_pos is None:
@@ -146,7 +134,7 @@ class LockstepSim:
     def follower_inputs(self, a: Agent, t: float) -> FollowerInputs | None:
         """What ``a``'s follower reads at its tick at ``t`` (s); None without fresh odometry.
 
-        The input buffer's assembly, with the peer states heard so far (issue 16).
+        The input buffer's assembly, with the peer states heard so far.
         """
         inp = a.inputs.assemble(t)
         if inp is not None:
@@ -175,12 +163,12 @@ class LockstepSim:
             a.last_odometry = (pos, quat, stamp)
             a.inputs.add_odometry(stamp, t, pos, quat, vel)
             for b in self.watchers[a.name]:
-                if not self._dropped(b):
+                if not b.link_loss.lost():
                     b.inputs.add_neighbour_odometry(a.name, stamp, t, pos)
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
-        latency = self.scenario.faults.latency
+        latency = self.world.faults.latency
         for item in out:
             kind, a = item[0], item[1]
             if kind == "target":
@@ -192,11 +180,11 @@ class LockstepSim:
             elif kind == "detection":
                 _, _, stamp, (u, v) = item
                 if latency > 0.0:
-                    a.delayed.append((t + latency, stamp, u, v))
+                    a.delayed.hold(t, (stamp, u, v))
                 else:
                     rec.add("detection", a.index, stamp, u, v)
                     a.inputs.add_detection(stamp, t, u, v)
-            elif kind == "peer":  # issue 16
+            elif kind == "peer":
                 self.peer_net.deliver(a.name, item[2], item[3], item[4], t)
             elif kind == "reference":
                 _, _, stamp, sp, dpsi = item
@@ -208,30 +196,25 @@ class LockstepSim:
                 _, _, stamp, v = item
                 rec.add("velocity", a.index, stamp, *v)
                 for b in self.watchers[a.name]:
-                    if not self._dropped(b):
+                    if not b.link_loss.lost():
                         b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
 
     def _deliver_delayed(self, t: float) -> None:
         for a in self.agents:
-            keep = []
-            for d in a.delayed:
-                if d[0] <= t + 1e-12:
-                    self.recorder.add("detection", a.index, d[1], d[2], d[3])
-                    a.inputs.add_detection(d[1], t, d[2], d[3])
-                else:
-                    keep.append(d)
-            a.delayed = keep
+            for stamp, u, v in a.delayed.release(t):
+                self.recorder.add("detection", a.index, stamp, u, v)
+                a.inputs.add_detection(stamp, t, u, v)
 
     # -- the run ----------------------------------------------------------------------
     def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
         """Simulate the whole scenario; return the log sampled at the control ticks."""
-        sc, w = self.scenario, self.world
+        w = self.world
         wall0 = time.perf_counter()
-        end = int(round(sc.duration * NS))
+        end = int(round(w.duration * NS))
         rate = w.uavs[0].params.rate
         p_mpc, p_tgt = period_ns(MPC_RATE), period_ns(TARGET_RATE)
-        p_cam, p_ctl = period_ns(sc.camera.rate), period_ns(rate)
-        p_peer = period_ns(w.uavs[0].params.peerStateRate)  # issue 16: formation/peer_state
+        p_cam, p_ctl = period_ns(w.camera.rate), period_ns(rate)
+        p_peer = period_ns(w.uavs[0].params.peerStateRate)
         nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl,
                "peer": p_peer}
         periods = dict(nxt)
@@ -240,7 +223,7 @@ class LockstepSim:
         live = list(self.agents)
         rows: list[int] | None = None
         trackers = self.trackers
-        latency = sc.faults.latency > 0.0
+        latency = w.faults.latency > 0.0
         while True:
             t_ns = min(nxt.values())
             if t_ns > end:
@@ -267,7 +250,7 @@ class LockstepSim:
             if "follower" in due:
                 for a in live:
                     self._follower_tick(a, t, stamp, out)
-            if "peer" in due:  # issue 16
+            if "peer" in due:
                 for a in live:
                     self.peer_net.publish(a, t, out)
             if tracked:
@@ -284,5 +267,5 @@ class LockstepSim:
             for k, v in a.inputs.rejected.items():
                 rejected[k] = rejected.get(k, 0) + v
         return self.recorder.to_runlog(
-            ticks, sc.formation.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
-            rejected=rejected, sim_time=sc.duration, wall_time=time.perf_counter() - wall0)
+            ticks, w.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
+            rejected=rejected, sim_time=w.duration, wall_time=time.perf_counter() - wall0)

@@ -130,7 +130,6 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     LaunchError
         A child died before the start, discovery timed out, or the recorder died.
     """
-    sc = world.scenario
     wall0 = time.time()
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -146,7 +145,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     env, domain_id = child_env(domain_id, logs, executor)
     py = sys.executable
     rate = world.uavs[0].params.rate
-    duration = sc.duration
+    duration = world.duration
     info: dict = {"mode": "multiprocess", "domain_id": domain_id, "executor": env["FF_EXECUTOR"],
                   "start_time": start_time,
                   "startup_lead_s": lead, "uavs_per_process": uavs_per_process,
@@ -161,7 +160,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
             "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
             "--ros-args",
             "-p", f"formationSize:={world.size}", "-p", f"out_dir:={out}"])
-        by_uav = spawn_uav_groups(procs, groups, files, params, qos_events, sc.camera.render)
+        by_uav = spawn_uav_groups(procs, groups, files, params, qos_events, world.camera.render)
         if only is None or "target" in only:
             procs.spawn("target", [py, "-c", TARGET_CODE, "--ros-args",
                                    "--params-file", str(files["target"])])
@@ -192,8 +191,8 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
             time.sleep(min(0.02, max(0.0, start_time - time.time())))
         for c in procs.children:
             c.cpu_at_start = proc_cpu_seconds(c.pid)
-        kills = sorted((at, u) for u, at in sc.faults.kill if u in by_uav)
-        skipped = [u for u, _ in sc.faults.kill if u not in by_uav]
+        kills = [(at, u) for at, u in world.faults.kill_schedule() if u in by_uav]
+        skipped = [u for u, _ in world.faults.kill if u not in by_uav]
         if skipped:
             info["kill_skipped"] = skipped
         end = start_time + duration + extra_time
@@ -244,7 +243,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     info["bag"] = str(out / "run.mcap") if (out / "run.mcap").exists() else None
     info["run_wall_s"] = stop_time - start_time  # duration + extra_time (+ loop jitter)
     info["wall_time"] = time.time() - wall0  # launch to results: startup, run, shutdown
-    log = streams.to_runlog(ticks, sc.formation.side, (world.intrinsics.cx, world.intrinsics.cy),
+    log = streams.to_runlog(ticks, world.side, (world.intrinsics.cx, world.intrinsics.cy),
                             DETECTION_TIMEOUT, rejected=rejected.get("total", {}),
                             sim_time=duration, wall_time=info["wall_time"])
     return log, info
@@ -285,7 +284,7 @@ def run_members(world: World, out_dir, only: Collection[str], *,
                for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
             spawn_uav_groups(procs, groups, files, params, qos_events,
-                             world.scenario.camera.render)
+                             world.camera.render)
             start = time.time()
             for c in procs.children:
                 c.cpu_at_start = proc_cpu_seconds(c.pid)

@@ -1,23 +1,22 @@
-"""``formation/peer_state`` in the lockstep simulator (issue 16): who hears whom, and how.
+"""``formation/peer_state`` in the lockstep simulator: who hears whom, and how.
 
 The lockstep simulator's stand-in for what the follower node does with peer states: each
 live UAV publishes its newest own odometry (stamp, position, velocity; world frame,
 metres, m/s) at ``peerStateRate``; each UAV that avoids it (``avoidancePeers``) receives
-it into its :class:`~formation_follower.core.avoidance.peers.PeerBuffer`, subject to the scenario's
-faults: lost with ``faults.drop_rate`` (one draw per message and receiver, from a
-generator of the receiver's own, seeded as the node's: ``seed + i + PEER_SEED_OFFSET``),
-held for ``faults.latency`` seconds; a killed UAV publishes nothing more.
+it into its :class:`~formation_follower.core.avoidance.peers.PeerBuffer`, subject to the
+faults: lost with ``drop_rate`` (one draw per message and receiver, from a generator of
+the receiver's own, seeded as the node's: ``sim.world.faults.peer_link_seed``), held for
+``latency`` seconds; a killed UAV publishes nothing more.
 """
 
 from __future__ import annotations
 
-import random
 from typing import Any
 
-from ..core.avoidance.peers import PEER_SEED_OFFSET, PeerBuffer
+from ..core.avoidance.peers import PeerBuffer
 from ..core.avoidance.voronoi import PeerState
 from ..core.laws.formation import peer_names
-from ..sim.scenario.load import Scenario
+from ..sim.world.faults import FaultSpec, MessageLoss, link_seed, peer_link_seed
 
 
 class PeerNetwork:
@@ -28,23 +27,25 @@ class PeerNetwork:
     agents : list of lockstep ``Agent``
         The simulated UAVs (``name``, ``index``, ``core``, ``inputs``);
         each core is told its UAV index (the avoidance's tie-break).
-    scenario : Scenario
-        For ``seed`` and ``faults`` (drop_rate, latency).
+    faults : FaultSpec
+        Their loss (drop_rate) and delay (latency).
+    seed : int
+        The scenario's seed.
     """
 
-    def __init__(self, agents: list[Any], scenario: Scenario) -> None:
+    def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
         index = {a.name: a.index for a in agents}
-        self.drop = scenario.faults.drop_rate
         self.buffers: dict[str, PeerBuffer] = {}
-        self.rng: dict[str, random.Random] = {}
+        self.loss: dict[str, MessageLoss] = {}
         for a in agents:
             p = a.core.params
             a.core.uav = a.index
             names = peer_names(p.avoidancePeers, a.index, p.formationSize)
             self.buffers[a.name] = PeerBuffer({n: index[n] for n in names if n in index},
-                                              p.delayThreshold, scenario.faults.latency,
+                                              p.delayThreshold, faults.latency,
                                               rejected=a.core.rejected)
-            self.rng[a.name] = random.Random(scenario.seed + a.index + PEER_SEED_OFFSET)
+            self.loss[a.name] = MessageLoss(faults.drop_rate,
+                                            peer_link_seed(link_seed(seed, a.index)))
         self.receivers = {a.name: [b.name for b in agents if a.name in self.buffers[b.name].index]
                           for a in agents}
 
@@ -61,9 +62,8 @@ class PeerNetwork:
     def deliver(self, sender: str, stamp: float, position: tuple, velocity: tuple,
                 t: float) -> None:
         """One published state of ``sender`` to each of its receivers, at time ``t``."""
-        drop = self.drop
         for name in self.receivers[sender]:
-            if not (drop > 0.0 and self.rng[name].random() < drop):
+            if not self.loss[name].lost():
                 self.buffers[name].add(sender, stamp, t, position, velocity)
 
     def states(self, name: str, t: float) -> tuple[PeerState, ...]:

@@ -8,6 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.geometry import euler_from_quat
+from ..sim.scenario.world import World
+from ..sim.world.faults import camera_seed, render_seed
 from ..vision.pipeline import DetectorPipeline, RenderConfig, RenderedCamera
 from .lockstep import LockstepSim
 
@@ -21,14 +23,14 @@ class RenderedLockstepSim(LockstepSim):
 
     Parameters
     ----------
-    scenario, world
-        As for :class:`~formation_follower.runners.lockstep.LockstepSim`.
+    world : World
+        The built scenario.
     config : RenderConfig, optional
         Patterns, noise, blur, distortion.
     """
 
-    def __init__(self, scenario, world=None, config: RenderConfig | None = None) -> None:
-        super().__init__(scenario, world)
+    def __init__(self, world: World, config: RenderConfig | None = None) -> None:
+        super().__init__(world)
         self.render_config = cfg = config or RenderConfig()
         self.rendered: dict[int, RenderedCamera] = {}
         self.pipelines: dict[int, DetectorPipeline] = {}
@@ -36,7 +38,7 @@ class RenderedLockstepSim(LockstepSim):
             cam = a.camera.camera
             ins = cam.intrinsics
             self.rendered[a.index] = RenderedCamera(
-                cam, cfg, np.random.default_rng(scenario.seed * 1000 + a.index + 1))
+                cam, cfg, np.random.default_rng(render_seed(camera_seed(world.seed, a.index))))
             self.pipelines[a.index] = DetectorPipeline(
                 ins.K, ins.D if cfg.distort else np.zeros(5), ins.width, ins.height,
                 cfg.pattern, cam.mount.pitch)
@@ -47,7 +49,7 @@ class RenderedLockstepSim(LockstepSim):
     def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
         """The detector's target pixel in the image rendered from this pose, perturbed by
         the camera's noise, loss and outlier model; None when dark or not found."""
-        if a.camera.config.blackout and a.camera.config.dark(pose_stamp):
+        if a.camera.faults.dark(pose_stamp):
             return None
         others = [b.last_odometry[0] for b in self.agents
                   if b is not a and b.last_odometry is not None]

@@ -77,14 +77,14 @@ def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
     world = build_world(scenario)
     info: dict = {"mode": mode}
     if mode == "lockstep":
-        if scenario.camera.render:
+        if world.camera.render:
             from ..runners.rendered import RenderedLockstepSim
 
-            log = RenderedLockstepSim(scenario, world).run(progress)
+            log = RenderedLockstepSim(world).run(progress)
         else:
             from ..runners.lockstep import LockstepSim
 
-            log = LockstepSim(scenario, world).run(progress)
+            log = LockstepSim(world).run(progress)
     elif mode == "ros":
         from ..runners.inprocess import InProcessRun
 

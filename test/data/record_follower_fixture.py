@@ -155,6 +155,7 @@ def main() -> int:
     from formation_follower.core.camera.intrinsics import CameraIntrinsics
     from formation_follower.runners.lockstep import LockstepSim
     from formation_follower.sim.scenario.load import load_scenario
+    from formation_follower.sim.scenario.world import build_world
 
     runs: list[dict] = []
     inputs: list[list[float]] = []
@@ -179,7 +180,7 @@ def main() -> int:
     try:
         for name, sets, uavs, seconds in SCENARIOS:
             scenario = load_scenario(ROOT / "config" / "scenarios" / f"{name}.yaml", sets)
-            sim = LockstepSim(scenario)
+            sim = LockstepSim(build_world(scenario))
             current.clear()
             for a in sim.agents:
                 if uavs is None or a.index in uavs:

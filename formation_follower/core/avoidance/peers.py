@@ -24,11 +24,6 @@ from collections import Counter, deque
 from ..inputs import check_sample
 from .voronoi import PeerState
 
-#: The simulated loss of peer states draws from ``random.Random(seed + i + this)`` for
-#: uav<i> (the node's ``fault_seed`` + this; the lockstep simulator alike): apart from the
-#: neighbour messages' generator, whose draws stay those of a run without avoidance.
-PEER_SEED_OFFSET = 1 << 20
-
 #: The counter key of the late states used (older than delayThreshold on arrival).
 LATE = "peer_state_late"
 

@@ -5,7 +5,7 @@ one line naming the file, the dotted key, the value and the reason::
 
     scenario config/x.yaml: formation.size = 0: must be >= 1
 
-:class:`_KeyChecks` holds the checks shared by the section readers (a section is a
+:class:`KeyChecks` holds the checks shared by the section readers (a section is a
 mapping of known keys, a number within bounds, an integer within bounds); the
 bounds are in the key's own units (metres, seconds, m/s, Hz, pixels, a fraction).
 """
@@ -21,7 +21,7 @@ import numpy as np
 
 from formation_follower.sim.world.terrain import format_value
 
-__all__ = ["ScenarioError"]
+__all__ = ["KeyChecks", "ScenarioError"]
 
 
 class ScenarioError(ValueError):
@@ -54,7 +54,7 @@ class ScenarioError(ValueError):
         return cls(f"{where}: {key} = {format_value(value)}: {reason}", key, value, reason)
 
 
-class _KeyChecks:
+class KeyChecks:
     """Typed checks of scenario keys, raising one-line :class:`ScenarioError` s."""
 
     def __init__(self, source: str | os.PathLike[str] | None,

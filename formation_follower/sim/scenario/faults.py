@@ -1,8 +1,8 @@
-"""The ``faults`` block of a scenario: injected faults and their validation.
+"""Validation of the ``faults`` block of a scenario.
 
-:class:`FaultSpec` describes the faults (lost messages, detection latency, outlier
-detections, a camera blackout of the target, UAVs killed mid-run);
-:class:`_FaultChecks` reads the raw ``faults`` mapping into it, raising one-line
+:class:`FaultChecks` reads the raw ``faults`` mapping into a
+:class:`~formation_follower.sim.world.faults.FaultSpec` (lost messages, detection
+latency, outliers, a camera blackout of the target, UAVs killed mid-run), raising one-line
 :class:`~formation_follower.sim.scenario.checks.ScenarioError` s that name the key
 (``faults.kill[0].uav``, ``faults.blackout[1][0]``).
 
@@ -13,42 +13,15 @@ Units: seconds (latency, blackout start and duration, kill time), fractions in
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
-from formation_follower.sim.scenario.checks import _KeyChecks
+from formation_follower.sim.scenario.checks import KeyChecks
+from formation_follower.sim.world.faults import FaultSpec
 
-__all__ = ["FaultSpec"]
-
-
-@dataclass
-class FaultSpec:
-    """Injected faults.
-
-    Attributes
-    ----------
-    drop_rate : float
-        Fraction of detection and neighbour messages lost, in [0, 1].
-    latency : float
-        Delay added to every detection, seconds, >= 0.
-    outlier_rate : float
-        Fraction of detections replaced by a random pixel, in [0, 1].
-    blackout : list of (float, float)
-        ``(start, duration)``: no camera sees the target from ``start`` for ``duration``
-        seconds (the target lost by everyone). Written ``[[20.0, 5.0]]``.
-    kill : list of (int, float)
-        ``(uav, at)``: UAV ``uav`` (1..N) stops publishing at time ``at`` seconds
-        (0..duration). Written ``[{uav: 2, at: 30.0}]`` (or ``[[2, 30.0]]``).
-    """
-
-    drop_rate: float = 0.0
-    latency: float = 0.0
-    outlier_rate: float = 0.0
-    kill: list[tuple[int, float]] = field(default_factory=list)
-    blackout: list[tuple[float, float]] = field(default_factory=list)
+__all__ = ["FaultChecks"]
 
 
-class _FaultChecks(_KeyChecks):
+class FaultChecks(KeyChecks):
     """Reads the ``faults`` block into a :class:`FaultSpec`, raising one-line errors."""
 
     def faults(self, raw: Mapping[str, Any], size: int, duration: float) -> FaultSpec:

@@ -25,11 +25,11 @@ naming the file, the dotted key, the value and the reason::
 
 Units: metres, seconds, m/s, Hz, pixels; positions in the world frame (ENU).
 
-The file's parts live in small modules, all re-exported here:
+The file's parts live in small modules:
 :mod:`~formation_follower.sim.scenario.sections` (the section dataclasses and
-defaults), :mod:`~formation_follower.sim.scenario.faults` (the ``faults`` block,
-blackout and kills included), :mod:`~formation_follower.sim.scenario.checks`
-(:class:`ScenarioError` and the typed key checks),
+defaults), :mod:`~formation_follower.sim.scenario.faults` (the ``faults`` block, read into
+:class:`~formation_follower.sim.world.faults.FaultSpec`),
+:mod:`~formation_follower.sim.scenario.checks` (:class:`ScenarioError` and the typed key checks),
 :mod:`~formation_follower.sim.scenario.validation` (raw mapping -> :class:`Scenario`),
 :mod:`~formation_follower.sim.scenario.overrides` (``--set``) and
 :mod:`~formation_follower.sim.scenario.yaml_io` (YAML parsing).
@@ -48,7 +48,6 @@ import numpy as np
 import yaml
 
 from formation_follower.sim.scenario.checks import ScenarioError
-from formation_follower.sim.scenario.faults import FaultSpec
 from formation_follower.sim.scenario.overrides import apply_sets
 from formation_follower.sim.scenario.sections import (
     DEFAULT_DURATION,
@@ -61,8 +60,9 @@ from formation_follower.sim.scenario.sections import (
     TerrainSpec,
     TrackerSpec,
 )
-from formation_follower.sim.scenario.validation import _Validator
-from formation_follower.sim.scenario.yaml_io import _plain, parse_yaml
+from formation_follower.sim.scenario.validation import ScenarioValidator
+from formation_follower.sim.scenario.yaml_io import parse_yaml, plain
+from formation_follower.sim.world.faults import FaultSpec
 from formation_follower.sim.world.target_path import TargetPath
 from formation_follower.sim.world.terrain import Terrain
 
@@ -122,7 +122,7 @@ class Scenario:
         """
         if base_dir is None and source is not None:
             base_dir = Path(source).parent
-        return cls(**_Validator(source, base_dir).sections(raw))
+        return cls(**ScenarioValidator(source, base_dir).sections(raw))
 
     def build_terrain(self) -> Terrain:
         """The terrain model."""
@@ -150,11 +150,11 @@ class Scenario:
                 "side": float(self.formation.side),
                 "altitude": float(self.formation.altitude),
             },
-            "target": {"height": float(self.target.height), "path": _plain(self.target.path)},
-            "terrain": _plain(self.terrain.raw),
+            "target": {"height": float(self.target.height), "path": plain(self.target.path)},
+            "terrain": plain(self.terrain.raw),
             "follower": {
                 "file": str(self.follower.file),
-                "overrides": _plain(self.follower.overrides),
+                "overrides": plain(self.follower.overrides),
             },
             "camera": {
                 "noise_px": float(self.camera.noise_px),

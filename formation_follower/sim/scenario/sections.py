@@ -3,7 +3,7 @@
 One dataclass per block of the file: :class:`FormationSpec`, :class:`TargetSpec`,
 :class:`TerrainSpec`, :class:`FollowerSpec`, :class:`CameraSpec` and
 :class:`TrackerSpec` (the ``faults`` block is
-:class:`~formation_follower.sim.scenario.faults.FaultSpec`), with the top-level key
+:class:`~formation_follower.sim.world.faults.FaultSpec`), with the top-level key
 list :data:`SCENARIO_KEYS`. The defaults are the thesis test run (about 0.8 m/s,
 40 s out, a 10 s pause at the turn). Reading a raw mapping into these classes is
 :mod:`formation_follower.sim.scenario.validation`.
@@ -33,6 +33,7 @@ __all__ = [
     "FollowerSpec",
     "CameraSpec",
     "TrackerSpec",
+    "thesis_path",
 ]
 
 #: Top-level keys of a scenario file.
@@ -55,7 +56,7 @@ DEFAULT_DURATION = 60.0  # simulated seconds
 DEFAULT_SEED = 0
 
 
-def _thesis_path() -> dict[str, Any]:
+def thesis_path() -> dict[str, Any]:
     return {
         "type": "waypoints",
         "points": [[0.0, 0.0], [32.0, 0.0], [0.0, 0.0]],
@@ -98,7 +99,7 @@ class TargetSpec:
     """
 
     height: float = 3.0
-    path: dict[str, Any] = field(default_factory=_thesis_path)
+    path: dict[str, Any] = field(default_factory=thesis_path)
 
     def build_path(self) -> TargetPath:
         """Build the horizontal path model of :attr:`path`."""

@@ -1,6 +1,6 @@
 """Validation of a raw scenario mapping (as read from YAML) into the scenario's sections.
 
-:class:`_Validator` checks every key of docs/design.md section 4 and fills in the defaults:
+:class:`ScenarioValidator` checks every key of docs/design.md section 4 and fills in the defaults:
 it returns the validated sections, the keyword arguments of
 :class:`~formation_follower.sim.scenario.load.Scenario` (built by
 :meth:`Scenario.from_dict <formation_follower.sim.scenario.load.Scenario.from_dict>`); a
@@ -19,7 +19,7 @@ from typing import Any
 
 from formation_follower.paths import resolve_config
 from formation_follower.sim.scenario.checks import ScenarioError
-from formation_follower.sim.scenario.faults import _FaultChecks
+from formation_follower.sim.scenario.faults import FaultChecks
 from formation_follower.sim.scenario.sections import (
     DEFAULT_DURATION,
     DEFAULT_FOLLOWER_FILE,
@@ -32,16 +32,16 @@ from formation_follower.sim.scenario.sections import (
     TargetSpec,
     TerrainSpec,
     TrackerSpec,
-    _thesis_path,
+    thesis_path,
 )
-from formation_follower.sim.scenario.yaml_io import _plain
+from formation_follower.sim.scenario.yaml_io import plain
 from formation_follower.sim.world.target import make_path
 from formation_follower.sim.world.terrain import SpecError, format_value, make_terrain
 
-__all__: list[str] = []
+__all__ = ["ScenarioValidator"]
 
 
-class _Validator(_FaultChecks):
+class ScenarioValidator(FaultChecks):
     """Reads a raw scenario mapping into its sections, raising one-line errors."""
 
     def sections(self, raw: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -74,7 +74,7 @@ class _Validator(_FaultChecks):
         tg = self.section(raw, "target", ("height", "path"))
         height = self.number("target.height", tg.get("height", TargetSpec.height), low=0.0)
         path = tg.get("path")
-        path = _thesis_path() if path is None else _plain(path)
+        path = thesis_path() if path is None else plain(path)
         try:
             make_path(path)
         except SpecError as err:
@@ -86,7 +86,7 @@ class _Validator(_FaultChecks):
                             f"must be above target.height = {format_value(height)}")
 
         terrain_raw = raw.get("terrain")
-        terrain_raw = {"type": "flat"} if terrain_raw is None else _plain(terrain_raw)
+        terrain_raw = {"type": "flat"} if terrain_raw is None else plain(terrain_raw)
         try:
             make_terrain(terrain_raw)
         except SpecError as err:
@@ -113,7 +113,7 @@ class _Validator(_FaultChecks):
             if not isinstance(key, str):
                 raise self.fail(f"follower.overrides.{key}", overrides[key],
                                 "key must be a string")
-        follower = FollowerSpec(file=file, overrides=_plain(overrides))
+        follower = FollowerSpec(file=file, overrides=plain(overrides))
 
         c = self.section(raw, "camera", ("noise_px", "rate", "render"))
         render = c.get("render", CameraSpec.render)

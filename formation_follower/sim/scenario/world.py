@@ -7,6 +7,7 @@ values into per-UAV parameter files.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 
 from ...core.camera.intrinsics import CameraIntrinsics
@@ -14,10 +15,12 @@ from ...core.laws.formation import ring_names
 from ...core.params.files import load_params_file
 from ...core.params.follower_params import FollowerParams
 from ..vehicle.mpc_settings import Constraints
+from ..world.faults import FaultSpec, camera_seed, link_seed
 from ..world.target import target_position
 from ..world.target_path import TargetPath
 from ..world.terrain import Terrain
 from .load import Scenario, initial_formation
+from .sections import CameraSpec
 
 # Rates of the stand-ins (docs/design.md section 2).
 MPC_RATE = 100.0  # Hz, the tracker loop and its odometry
@@ -67,14 +70,49 @@ def follower_values(scenario: Scenario) -> dict:
 
 @dataclass
 class World:
-    """The built scenario."""
+    """The built scenario: the models and the few settings a run needs.
 
-    scenario: Scenario
+    Attributes
+    ----------
+    terrain, path : Terrain, TargetPath
+        The ground and the target's horizontal path.
+    uavs : list of UAVSetup
+        The UAVs, uav1 first.
+    intrinsics : CameraIntrinsics
+        The cameras' calibration.
+    constraints : Constraints
+        The trackers' limits.
+    duration : float
+        Simulated seconds.
+    seed : int
+        Seed of every generator (see ``sim.world.faults``).
+    side, altitude, target_height : float
+        The formation's side a, its height above the ground and the target's, metres.
+    camera : CameraSpec
+        Detection noise, rate and whether images are rendered.
+    faults : FaultSpec
+        The injected faults.
+    terrain_spec, path_spec : dict
+        The terrain and path blocks the ROS nodes rebuild the models from.
+    constraints_name : str
+        The trackers' constraint set.
+    """
+
     terrain: Terrain
     path: TargetPath
     uavs: list[UAVSetup]
     intrinsics: CameraIntrinsics
     constraints: Constraints
+    duration: float
+    seed: int
+    side: float
+    altitude: float
+    target_height: float
+    camera: CameraSpec
+    faults: FaultSpec
+    terrain_spec: dict
+    path_spec: dict
+    constraints_name: str
 
     @property
     def size(self) -> int:
@@ -83,14 +121,13 @@ class World:
 
     def target_at(self, t: float) -> tuple[float, float, float]:
         """The target's position at time t, world frame, metres."""
-        return target_position(self.path, self.terrain, self.scenario.target.height, t)
+        return target_position(self.path, self.terrain, self.target_height, t)
 
 
 def build_world(scenario: Scenario, reach: int = 2,
                 warnings: list[str] | None = None) -> World:
     """Build every model of a scenario (parameters validated here: ParameterError)."""
     terrain = scenario.build_terrain()
-    path = scenario.build_path()
     n = scenario.formation.size
     overrides = {**follower_values(scenario), **scenario.follower.overrides}
     params = load_params_file(scenario.follower.file, overrides, warnings=warnings)
@@ -100,40 +137,44 @@ def build_world(scenario: Scenario, reach: int = 2,
         # a follower told formationSize 1 flies alone (the baseline): no ring members
         left, right = ring_names(i, n, reach) if params.formationSize > 1 else ((), ())
         uavs.append(UAVSetup(i, f"uav{i}", (x, y, z, yaw), params, left, right))
-    return World(scenario, terrain, path, uavs, CameraIntrinsics.thesis_default(),
-                 Constraints.named(scenario.tracker.constraints))
+    return World(terrain=terrain, path=scenario.build_path(), uavs=uavs,
+                 intrinsics=CameraIntrinsics.thesis_default(),
+                 constraints=Constraints.named(scenario.tracker.constraints),
+                 duration=scenario.duration, seed=scenario.seed,
+                 side=scenario.formation.side, altitude=scenario.formation.altitude,
+                 target_height=scenario.target.height, camera=scenario.camera,
+                 faults=scenario.faults, terrain_spec=scenario.terrain.raw,
+                 path_spec=scenario.target.path,
+                 constraints_name=scenario.tracker.constraints)
 
 
-def _yaml_inline(value) -> str:
+def yaml_inline(value: object) -> str:
     """A compact YAML text of a mapping (passed to nodes as a string parameter)."""
-    import json
-
     return json.dumps(value)  # JSON is YAML
 
 
 def node_parameters(world: World, index: int) -> dict[str, dict]:
     """ROS parameters of uav<index>'s three nodes, by node name (for files or overrides)."""
-    sc = world.scenario
-    u = world.uavs[index - 1]
-    terrain = _yaml_inline(sc.terrain.raw)
+    w = world
+    u = w.uavs[index - 1]
+    terrain = yaml_inline(w.terrain_spec)
     mount = {k: u.params.values[k] for k in ("cx", "cy", "cz", "croll", "cpitch", "cyaw")}
     follower = dict(u.params.values)
     follower.update(uav_name=u.name, left_neighbours=list(u.left_ring) or [""],
                     right_neighbours=list(u.right_ring) or [""],
-                    fault_drop_rate=float(sc.faults.drop_rate), fault_seed=int(sc.seed + index),
-                    fault_latency=float(sc.faults.latency))  # issue 16: the peer states' delay
-    camera = dict(mount, uav_name=u.name, camera_rate=float(sc.camera.rate),
-                  noise_px=float(sc.camera.noise_px), drop_rate=float(sc.faults.drop_rate),
-                  outlier_rate=float(sc.faults.outlier_rate), latency=float(sc.faults.latency),
-                  seed=int(sc.seed * 1000 + index), terrain=terrain,
-                  blackout=_yaml_inline([list(b) for b in sc.faults.blackout]),
-                  render=bool(sc.camera.render),
-                  neighbour_names=[f"uav{j}" for j in range(1, world.size + 1)
+                    fault_drop_rate=float(w.faults.drop_rate),
+                    fault_seed=link_seed(w.seed, index), fault_latency=float(w.faults.latency))
+    camera = dict(mount, uav_name=u.name, camera_rate=float(w.camera.rate),
+                  noise_px=float(w.camera.noise_px), drop_rate=float(w.faults.drop_rate),
+                  outlier_rate=float(w.faults.outlier_rate), latency=float(w.faults.latency),
+                  seed=camera_seed(w.seed, index), terrain=terrain,
+                  blackout=yaml_inline([list(b) for b in w.faults.blackout]),
+                  render=bool(w.camera.render),
+                  neighbour_names=[f"uav{j}" for j in range(1, w.size + 1)
                                    if j != index] or [""])
     detector = {"uav_name": u.name, "cpitch": mount["cpitch"], "outer_diameter": 0.4}
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
-                   constraints=sc.tracker.constraints,
-                   formationAltitude=float(sc.formation.altitude),
+                   constraints=w.constraints_name, formationAltitude=float(w.altitude),
                    supposedInitialHeight=u.params.supposedInitialHeight, terrain=terrain)
     return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
             "detector": detector}
@@ -141,6 +182,5 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
 
 def target_parameters(world: World) -> dict:
     """ROS parameters of the target node."""
-    sc = world.scenario
-    return {"path": _yaml_inline(sc.target.path), "terrain": _yaml_inline(sc.terrain.raw),
-            "height": float(sc.target.height), "rate": TARGET_RATE}
+    return {"path": yaml_inline(world.path_spec), "terrain": yaml_inline(world.terrain_spec),
+            "height": float(world.target_height), "rate": TARGET_RATE}

@@ -1,7 +1,7 @@
 """YAML side of the scenario file: safe parsing and conversion back to plain data.
 
 :func:`parse_yaml` reads scenario files and ``--set`` values with a safe loader that
-takes ``1e-3`` as a float (YAML 1.2, not 1.1). :func:`_plain` turns section values
+takes ``1e-3`` as a float (YAML 1.2, not 1.1). :func:`plain` turns section values
 (tuples, numpy scalars and arrays, paths) into plain JSON- and YAML-safe Python
 containers and scalars, as stored in a :class:`~formation_follower.sim.scenario.load.Scenario`
 and written by its ``to_dict``.
@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-__all__ = ["parse_yaml"]
+__all__ = ["parse_yaml", "plain"]
 
 
 class _Loader(yaml.SafeLoader):
@@ -57,14 +57,14 @@ def parse_yaml(text: str) -> Any:
     return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
 
 
-def _plain(value: Any) -> Any:
+def plain(value: Any) -> Any:
     """Deep copy into plain Python containers and scalars (tuples -> lists, numpy -> Python)."""
     if isinstance(value, Mapping):
-        return {str(k): _plain(v) for k, v in value.items()}
+        return {str(k): plain(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
+        return [plain(v) for v in value]
     if isinstance(value, np.ndarray):
-        return _plain(value.tolist())
+        return plain(value.tolist())
     if isinstance(value, np.generic):
         return value.item()
     if isinstance(value, Path):

@@ -4,7 +4,7 @@ Given the UAV's full pose and the target's position it returns the pixel a
 detector would report (raw image, origin top-left), or None when the target is
 not inside the image or not in front of the camera; and the downward distance
 sensor's reading (height above the terrain under the UAV). Optional pixel noise,
-lens distortion and the faults of the scenario (lost detections, outliers).
+lens distortion and the detection faults of :mod:`.faults` (losses, outliers, blackouts).
 The node ``camera_simulator`` and the lockstep simulator both call it.
 """
 
@@ -16,6 +16,7 @@ import numpy as np
 
 from ...core.camera.model import CameraModel
 from ...core.geometry import quat_to_rows
+from .faults import FaultSpec
 from .terrain import Terrain
 
 
@@ -31,24 +32,11 @@ class CameraSimConfig:
         Apply the lens distortion D (the follower then needs undistortTarget).
     range_noise : float
         Standard deviation of the range sensor's noise, metres.
-    drop_rate : float
-        Fraction of detections lost (faults.drop_rate).
-    outlier_rate : float
-        Fraction of detections replaced by a uniformly random pixel (faults.outlier_rate).
-    blackout : tuple of (start, duration)
-        Spans of time (seconds) in which the target is not seen (faults.blackout).
     """
 
     noise_px: float = 0.0
     distort: bool = False
     range_noise: float = 0.0
-    drop_rate: float = 0.0
-    outlier_rate: float = 0.0
-    blackout: tuple[tuple[float, float], ...] = ()
-
-    def dark(self, t: float) -> bool:
-        """True while a blackout span (start, duration) hides the target at time t."""
-        return any(a <= t < a + d for a, d in self.blackout)
 
 
 class CameraSimulator:
@@ -61,17 +49,20 @@ class CameraSimulator:
     terrain : Terrain
         For the range sensor.
     config : CameraSimConfig
-        Noise, distortion and faults.
+        Noise and distortion.
     rng : numpy.random.Generator
         The only source of randomness.
+    faults : FaultSpec
+        Lost detections, outliers and blackouts.
     """
 
     def __init__(self, camera: CameraModel, terrain: Terrain, config: CameraSimConfig,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, faults: FaultSpec | None = None) -> None:
         self.camera = camera
         self.terrain = terrain
         self.config = config
         self.rng = rng
+        self.faults = faults or FaultSpec()
 
     def detect(self, pos: tuple, quat: tuple, target: tuple,
                t: float = 0.0) -> tuple[float, float] | None:
@@ -88,10 +79,10 @@ class CameraSimulator:
         t : float
             Time, seconds (for the blackout spans).
         """
-        cfg = self.config
-        if cfg.blackout and cfg.dark(t):
+        if self.faults.dark(t):
             return None
-        uv = self.camera.project_point(target, pos, quat_to_rows(*quat), distort=cfg.distort)
+        uv = self.camera.project_point(target, pos, quat_to_rows(*quat),
+                                       distort=self.config.distort)
         if uv is None:
             return None
         return self.perturb(uv[0], uv[1])
@@ -100,7 +91,7 @@ class CameraSimulator:
         """Pixel noise and the faults (loss, outlier) applied to a detected pixel (u, v)."""
         cfg = self.config
         ins = self.camera.intrinsics
-        if not (cfg.noise_px or cfg.drop_rate or cfg.outlier_rate or cfg.range_noise):
+        if not (cfg.noise_px or self.faults.corrupts_detections or cfg.range_noise):
             # no randomness configured: the draws below would change nothing (the noise is
             # zero, no fault fires) and nothing else reads the generator, so skip them
             u, v = float(u), float(v)
@@ -108,12 +99,9 @@ class CameraSimulator:
         # draw every random number on every call, so that a fault rate does not shift
         # the noise sequence of the other draws (runs stay comparable)
         noise = self.rng.normal(0.0, 1.0, 2) * cfg.noise_px
-        drop, outlier = self.rng.random(2)
-        rand_px = self.rng.random(2)
-        if drop < cfg.drop_rate:
-            return None
-        if outlier < cfg.outlier_rate:
-            return float(rand_px[0] * (ins.width - 1)), float(rand_px[1] * (ins.height - 1))
+        faulted, pixel = self.faults.corrupt_detection(self.rng, ins.width, ins.height)
+        if faulted:
+            return pixel
         u, v = u + float(noise[0]), v + float(noise[1])
         if not (0.0 <= u < ins.width and 0.0 <= v < ins.height):
             return None
