@@ -27,10 +27,31 @@ def _loops(terrain, constraints, starts):
     return [TrackerLoop(PointMassUAV(constraints), s, terrain, 7.0, 0.5) for s in starts]
 
 
-@pytest.mark.parametrize("terrain, cset", [
-    (FlatTerrain(), "medium"), (FlatTerrain(0.5), "fast"),
-    (make_terrain({"type": "hill", "height": 3.0, "sigma": 10.0, "center": [0, 0]}), "slow")])
-def test_batch_equals_each_loop(terrain, cset):
+def _send(rng, kind, t, receivers):
+    """One reference to each receiver: a pose, a trajectory point (with its pose, in either
+    order, as a tracker node gets both topics) or, ``mixed``, any of these."""
+    off = tuple(rng.normal(size=3) * (15.0 if rng.random() < 0.05 else 2.0))
+    dpsi = float(rng.normal() * 0.3)
+    vel, lead = tuple(rng.normal(size=3) * 3.0), float(rng.uniform(0.0, 1.0))
+    if kind == "mixed":
+        kind = ("pose", "trajectory", "both", "pose first")[int(rng.integers(4))]
+    for receive in receivers:
+        if kind == "pose first":
+            receive(t, off, dpsi)
+        if kind != "pose":
+            receive(t, off, dpsi, vel, lead)
+        if kind in ("pose", "both"):
+            receive(t, off, dpsi)
+
+
+@pytest.mark.parametrize("terrain, cset, kind", [
+    (FlatTerrain(), "medium", "pose"), (FlatTerrain(0.5), "fast", "pose"),
+    (make_terrain({"type": "hill", "height": 3.0, "sigma": 10.0, "center": [0, 0]}), "slow",
+     "pose"),
+    (FlatTerrain(), "fast", "both"), (FlatTerrain(0.5), "medium", "mixed"),
+    (make_terrain({"type": "hill", "height": 3.0, "sigma": 10.0, "center": [0, 0]}), "fast",
+     "mixed")])
+def test_batch_equals_each_loop(terrain, cset, kind):
     rng = np.random.default_rng(len(cset))
     n = 6
     starts = [(rng.normal() * 5, rng.normal() * 5, 7.0 + rng.normal(), rng.uniform(-3, 3))
@@ -61,11 +82,9 @@ def test_batch_equals_each_loop(terrain, cset):
         # references every 4th tick, with far goals (the QP) and pauses (hover)
         if k % 4 == 3 and not (300 <= k < 400):
             for j in alive:
-                off = tuple(rng.normal(size=3) * (15.0 if rng.random() < 0.05 else 2.0))
-                dpsi = float(rng.normal() * 0.3)
-                solo[j].receive(t, off, dpsi)
-                batch.receive(j, t, off, dpsi)
+                _send(rng, kind, t, (solo[j].receive, lambda *a, j=j: batch.receive(j, *a)))
     assert batch.constrained > 100  # the QP ran
+    assert batch.moving.any() == (kind != "pose")
 
 
 def test_mpcs_of_one_problem_share_matrices_not_state():
@@ -116,8 +135,8 @@ def test_lockstep_run_equals_one_tracker_loop_per_uav():
         def __init__(self, loops):
             self.loops, self.odo = loops, [None] * len(loops)
 
-        def receive(self, j, stamp, offset, dheading):
-            self.loops[j].receive(stamp, offset, dheading)
+        def receive(self, j, *reference):
+            self.loops[j].receive(*reference)
 
         def tick(self, t, rows=None):
             for j in range(len(self.loops)) if rows is None else rows:

@@ -1,4 +1,5 @@
-"""The point-mass UAV driven by the MPC (formation_follower.sim.vehicle.uav_model): step responses
+"""The point-mass UAV driven by the MPC (formation_follower.sim.vehicle.uav_model,
+sim.vehicle.reference): step responses
 within the limits, exact integration, the altitude and heading rules; the attitude from the
 acceleration; the relative reference tracker; speed_per_metre against the independent
 least-squares gain of test/mpc_fixtures.py; bad inputs.
@@ -18,13 +19,12 @@ from mpc_fixtures import stacked_system
 from formation_follower.core.geometry import quat_to_matrix
 from formation_follower.sim.vehicle.mpc import PointMassMPC
 from formation_follower.sim.vehicle.mpc_settings import Constraints, MPCWeights
+from formation_follower.sim.vehicle.reference import RelativeReferenceTracker, speed_per_metre
 from formation_follower.sim.vehicle.uav_model import (
     PointMassUAV,
-    RelativeReferenceTracker,
     UAVState,
     attitude,
     attitude_quaternion,
-    speed_per_metre,
 )
 
 G = 9.81

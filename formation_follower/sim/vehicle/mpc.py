@@ -22,6 +22,12 @@ acceleration would come out twenty times too small)::
     J = sum_k dt_k [q_pos (p_{k+1} - g)^2 + q_vel v_{k+1}^2 + r_acc a_k^2]
         + q_terminal (p_n - g)^2 + q_terminal_vel v_n^2
 
+A moving reference (the follower's velocity reference): with a goal velocity ``v_r`` the
+errors are those to the reference ``r(t) = g + v_r t``, ``q_pos (p - r)^2 + q_vel (v -
+v_r)^2``. In the coordinates ``e = p - r``, ``w = v - v_r`` the double integrator is the
+same (``v_r`` is constant), so the unconstrained plan is ``KV [e_0, w_0]``; the speed
+limits stay on ``v = w + v_r``.
+
 Constraints: vertical boxes ``|a_z,k| <= a_z``, ``|v_z,k| <= v_z``; horizontal limits on
 the magnitude of the vector, as the inscribed regular polygon with ``polygon_sides``
 sides of each circle (vertices on the circle, one on the +x axis), so the horizontal
@@ -268,13 +274,17 @@ class PointMassMPC:
         down += vz
         return self._d_z
 
-    def solve(self, position: np.ndarray, velocity: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    def solve(self, position: np.ndarray, velocity: np.ndarray, goal: np.ndarray,
+              goal_velocity: np.ndarray | None = None) -> np.ndarray:
         """Optimal accelerations of the horizon.
 
         Parameters
         ----------
         position, velocity, goal : numpy.ndarray, shape (3,)
             Current position (m), velocity (m/s) and goal position (m), world frame.
+        goal_velocity : numpy.ndarray, shape (3,), optional
+            The goal's velocity (m/s, world): the reference moves at it over the horizon
+            (a moving reference, see the module docstring); None: a fixed goal.
 
         Returns
         -------
@@ -284,13 +294,18 @@ class PointMassMPC:
         velocity = np.asarray(velocity, dtype=float)
         E = np.empty((2, 3))
         np.subtract(position, goal, out=E[0], dtype=float)
-        E[1] = velocity
+        if goal_velocity is None:
+            E[1] = velocity
+        else:
+            np.subtract(velocity, goal_velocity, out=E[1], dtype=float)
         if not math.isfinite(_add(E, axis=None)):
             raise ValueError(
-                f"MPC input position={position!r}, velocity={velocity!r}, goal={goal!r}: "
-                "not finite"
+                f"MPC input position={position!r}, velocity={velocity!r}, goal={goal!r}, "
+                f"goal velocity={goal_velocity!r}: not finite"
             )
         AV = self.KV @ E  # (2n, 3): unconstrained a_0..a_{n-1}, then v_1..v_n
+        if goal_velocity is not None:
+            AV[self.n :] += goal_velocity  # the velocity rows: v_k = w_k + v_ref
         A = AV[: self.n]
         tol = self.tol
         vx, vy, vz = velocity.tolist()

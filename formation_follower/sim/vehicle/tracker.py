@@ -22,9 +22,9 @@ import numpy as np
 from ...core.checks import finite
 from ...core.geometry import TWO_PI, wrap_angle
 from ..world.terrain import FlatTerrain, Terrain
+from .reference import Reference, RelativeReferenceTracker, newer
 from .uav_model import (
     PointMassUAV,
-    RelativeReferenceTracker,
     UAVState,
     attitude_quaternion,
     attitude_quaternion_of,
@@ -59,12 +59,17 @@ class TrackerLoop:
         self.terrain = terrain
         self.altitude = altitude
         self.reference = RelativeReferenceTracker(timeout)
-        self.pending: tuple | None = None
+        self.pending: Reference | None = None
         self.state_time: float | None = None
 
-    def receive(self, stamp: float, offset: tuple, dheading: float) -> None:
-        """A relative reference arrived (it is taken at the next tick)."""
-        self.pending = (stamp, offset, dheading)
+    def receive(self, stamp: float, offset: tuple, dheading: float,
+                velocity: tuple | None = None, lead: float = 0.0) -> None:
+        """A relative reference arrived (taken at the next tick): offset (m), heading
+        change (rad), optionally the velocity (m/s, world) and lead (s) of a trajectory
+        point (``sim.vehicle.reference``)."""
+        ref = Reference(stamp, offset, dheading, velocity, lead)
+        if newer(self.pending, ref):
+            self.pending = ref
 
     def tick(self, t: float) -> tuple[np.ndarray, tuple, np.ndarray]:
         """Advance to time ``t`` (seconds); return position, quaternion and velocity (world)."""
@@ -73,14 +78,16 @@ class TrackerLoop:
         dt = t - self.state_time
         s = self.state
         if dt > 0.0:
-            goal, heading = self.reference.goal(s, self.state_time)
+            goal, heading, velocity = self.reference.target(s, self.state_time)
             ground = self.terrain.height(float(s.position[0]), float(s.position[1]))
             self.state = self.model.step(s, goal, heading, dt, ground_height=ground,
-                                         altitude=self.altitude, plan_dt=self.period)
+                                         altitude=self.altitude, plan_dt=self.period,
+                                         goal_velocity=velocity)
         self.state_time = t
-        if self.pending is not None:
-            stamp, offset, dpsi = self.pending
-            self.reference.set_reference(offset, dpsi, stamp, self.state)
+        ref = self.pending
+        if ref is not None:
+            self.reference.set_reference(ref.offset, ref.dheading, ref.stamp, self.state,
+                                         ref.velocity, ref.lead, now=t)
             self.pending = None
         s = self.state
         return s.position, attitude_quaternion(s), s.velocity
@@ -149,9 +156,13 @@ class TrackerBatch:
         return True
 
     # -- input ---------------------------------------------------------------------
-    def receive(self, j: int, stamp: float, offset: tuple, dheading: float) -> None:
-        """A relative reference for loop ``j`` arrived (taken at its next tick)."""
-        self.pending[j] = (stamp, offset, dheading)
+    def receive(self, j: int, stamp: float, offset: tuple, dheading: float,
+                velocity: tuple | None = None, lead: float = 0.0) -> None:
+        """A relative reference for loop ``j`` arrived (taken at its next tick; as
+        ``TrackerLoop.receive``)."""
+        ref = Reference(stamp, offset, dheading, velocity, lead)
+        if newer(self.pending.get(j), ref):
+            self.pending[j] = ref
 
     # -- the tick -----------------------------------------------------------------
     def tick(self, t: float, rows: list[int] | None = None) -> None:
@@ -186,13 +197,13 @@ class TrackerBatch:
             self.ST[sel] = t
             self._st_all = t if bool((self.ST == t).all()) else None
         if self.pending:
-            self._apply_pending(rows)
+            self._apply_pending(rows, t)
 
-    def _goals(self, sel, st, P, H) -> tuple[np.ndarray, np.ndarray]:
-        """``RelativeReferenceTracker.goal`` of the rows ``sel`` at the previous tick ``st``.
+    def _goals(self, sel, st, P, H) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+        """``RelativeReferenceTracker.target`` of the rows ``sel`` at the previous tick ``st``.
 
-        Returns the goals with their height replaced on flat ground (a copy) and the goal
-        headings.
+        Returns the goals with their height replaced on flat ground (a copy), the goal
+        headings and the goal velocities (None when no row's reference moves).
         """
         if isinstance(st, float) and self._goal_all and st - self._stamp_min <= self._timeout:
             fresh = None  # every reference fresh (st - stamp is monotone in the stamp)
@@ -213,6 +224,12 @@ class TrackerBatch:
                     self.has_hover[j] = True
             goal = np.where(fresh[:, None], self.G[sel], self.HP[sel])
             goal_h = np.where(fresh, self.GH[sel], self.HH[sel])
+        vel = None
+        if self._any_moving:
+            moving = self.moving[sel] if fresh is None else self.moving[sel] & fresh
+            if moving.any():  # r = goal + v (t - t0); zero elsewhere
+                vel = np.where(moving[:, None], self.VR[sel], 0.0)
+                goal += vel * (st - self.T0[sel])[:, None]
         if self.goal_z is not None:
             goal[:, 2] = self.goal_z[sel]
         else:
@@ -222,15 +239,21 @@ class TrackerBatch:
                 ground = lp.terrain.height(float(P[jl, 0]), float(P[jl, 1]))
                 goal[jl, 2] = finite("ground_height", ground) + finite(
                     "altitude", lp.altitude)
-        return goal, goal_h
+        return goal, goal_h, vel
 
-    def _plan(self, sel, P: np.ndarray, V: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    def _plan(self, sel, P: np.ndarray, V: np.ndarray, goal: np.ndarray,
+              vel: np.ndarray | None) -> np.ndarray:
         """``PointMassMPC.solve`` of every row: the applied accelerations (k, 3)."""
         k = P.shape[0]
         E = np.empty((k, 2, 3))
         np.subtract(P, goal, out=E[:, 0])
-        E[:, 1] = V
+        if vel is None:
+            E[:, 1] = V
+        else:
+            np.subtract(V, vel, out=E[:, 1])
         AV = self._KV @ E  # (k, 2n, 3): per row the product of solve
+        if vel is not None:
+            AV[:, self._n :] += vel[:, None, :]  # the velocity rows: v_k = w_k + v_ref
         self.solves += k
         tol = self._tol
         v2 = np.square(V[:, :2]).sum(axis=1)  # decides math.hypot(vx, vy) <= v_in with a margin
@@ -268,8 +291,8 @@ class TrackerBatch:
     def _step_all(self, st: float, dt: float) -> None:
         """``PointMassUAV.step`` of every loop, all at time ``st``, by the same ``dt``."""
         P, V, H = self.P, self.V, self.H
-        goal, goal_h = self._goals(slice(None), st, P, H)
-        a = self._plan(slice(None), P, V, goal)
+        goal, goal_h, vel = self._goals(slice(None), st, P, H)
+        a = self._plan(slice(None), P, V, goal, vel)
         self.P = P + V * dt + 0.5 * dt * dt * a
         self.V = V + dt * a
         self.A = a
@@ -290,8 +313,8 @@ class TrackerBatch:
     def _step(self, sel, st: np.ndarray, dt: np.ndarray) -> None:
         """``PointMassUAV.step`` of the rows ``sel`` (times ``st``, steps ``dt`` per row)."""
         P, V, H = self.P[sel], self.V[sel], self.H[sel]
-        goal, goal_h = self._goals(sel, st, P, H)
-        a = self._plan(sel, P, V, goal)
+        goal, goal_h, vel = self._goals(sel, st, P, H)
+        a = self._plan(sel, P, V, goal, vel)
         dtc = dt[:, None]
         P_new = P + V * dtc + 0.5 * dtc * dtc * a
         V_new = V + dtc * a
@@ -307,50 +330,72 @@ class TrackerBatch:
             self.P[sel], self.V[sel], self.A[sel], self.H[sel], self.T[sel] = (
                 P_new, V_new, a, H_new, T_new)
 
-    def _apply_pending(self, rows: list[int] | None) -> None:
-        """``RelativeReferenceTracker.set_reference`` of the ticked loops with a reference."""
+    def _apply_pending(self, rows: list[int] | None, now: float) -> None:
+        """``RelativeReferenceTracker.set_reference`` of the ticked loops with a reference,
+        arrived at ``now`` (s)."""
         pending = self.pending
-        if rows is None and len(pending) == self.size:
-            chosen = sorted(pending)
-            items = [pending[j] for j in chosen]
-            pending.clear()
-            try:
-                off = np.array([it[1] for it in items], dtype=float)
-                dpsi = np.array([float(it[2]) for it in items])
-                stamps = np.array([float(it[0]) for it in items])
-            except (TypeError, ValueError):
-                off = None
-            if (off is not None and off.shape == (self.size, 3)
-                    and math.isfinite(off.sum() + dpsi.sum() + stamps.sum())):
-                self.G = self.P + off  # 2.2.3 option 3: never last goal + offset
-                gh = self.H + dpsi
-                gh += math.pi
-                gh %= TWO_PI
-                gh -= math.pi
-                self.GH = gh
-                self.STAMP = stamps
-                self.has_goal[:] = True
-                self.has_hover[:] = False
-            else:  # something to refuse: one by one, for the message
-                for j, (stamp, offset, dh) in zip(chosen, items, strict=True):
-                    self._set_reference(j, offset, dh, stamp)
-        else:
-            chosen = range(self.size) if rows is None else rows
-            for j in [j for j in chosen if j in pending]:
-                stamp, offset, dh = pending.pop(j)
-                self._set_reference(j, offset, dh, stamp)
+        if not (rows is None and len(pending) == self.size and self._apply_all(now)):
+            for j in [j for j in (range(self.size) if rows is None else rows) if j in pending]:
+                self._set_reference(j, pending.pop(j), now)
         self._goal_all = bool(self.has_goal.all())
         self._stamp_min = float(self.STAMP.min())
+        self._any_moving = bool(self.moving.any())
 
-    def _set_reference(self, j: int, offset, dheading: float, stamp: float) -> None:
+    def _apply_all(self, now: float) -> bool:
+        """:meth:`_set_reference` of every loop in array operations; False (nothing done)
+        when something is to refuse, the kinds are mixed or a pose follows its trajectory
+        point: then one by one."""
+        items = [self.pending[j] for j in range(self.size)]
+        moving = items[0].velocity is not None
+        if any((it.velocity is not None) != moving for it in items):
+            return False
+        try:
+            off = np.array([it.offset for it in items], dtype=float)
+            dpsi = np.array([float(it.dheading) for it in items])
+            stamps = np.array([float(it.stamp) for it in items])
+            vel = np.array([it.velocity for it in items], dtype=float) if moving else off
+            lead = np.array([float(it.lead) for it in items])
+        except (TypeError, ValueError):
+            return False
+        if not (off.shape == vel.shape == (self.size, 3)
+                and math.isfinite(off.sum() + dpsi.sum() + stamps.sum() + vel.sum() + lead.sum())):
+            return False
+        if moving:
+            vel[:, 2] = 0.0  # the height is the altitude rule's
+            self.VR, self.T0 = vel, now + lead
+        elif (self.moving & (stamps == self.STAMP)).any():
+            return False
+        self.pending.clear()
+        self.moving[:] = moving
+        self.G = self.P + off  # 2.2.3 option 3: never last goal + offset
+        gh = self.H + dpsi
+        gh += math.pi
+        gh %= TWO_PI
+        gh -= math.pi
+        self.GH = gh
+        self.STAMP = stamps
+        self.has_goal[:] = True
+        self.has_hover[:] = False
+        return True
+
+    def _set_reference(self, j: int, ref: Reference, now: float) -> None:
         """``RelativeReferenceTracker.set_reference`` with loop ``j``'s state now."""
-        off = vector3("reference offset", offset)
-        dheading = finite("reference dheading", dheading)
-        self.STAMP[j] = finite("reference time", stamp)
+        off = vector3("reference offset", ref.offset)
+        dheading = finite("reference dheading", ref.dheading)
+        stamp = finite("reference time", ref.stamp)
+        if ref.velocity is None and stamp == self.STAMP[j] and self.moving[j]:
+            return  # the pose of the trajectory point already taken
+        self.STAMP[j] = stamp
         self.G[j] = self.P[j] + off  # 2.2.3 option 3: never last goal + offset
         self.GH[j] = wrap_angle(float(self.H[j]) + dheading)
         self.has_goal[j] = True
         self.has_hover[j] = False
+        self.moving[j] = ref.velocity is not None
+        if ref.velocity is not None:
+            v = vector3("reference velocity", ref.velocity)
+            v[2] = 0.0
+            self.VR[j] = v
+            self.T0[j] = now + finite("reference lead", ref.lead)
 
     def _load(self) -> None:
         """The arrays of the loops' start states, no reference yet."""
@@ -368,7 +413,10 @@ class TrackerBatch:
         self.has_goal = np.zeros(k, dtype=bool)
         self.HP, self.HH = np.zeros((k, 3)), np.zeros(k)  # hover position, heading
         self.has_hover = np.zeros(k, dtype=bool)
-        self.pending: dict[int, tuple] = {}
+        self.pending: dict[int, Reference] = {}
+        self.VR, self.T0 = np.zeros((k, 3)), np.zeros(k)  # a moving goal's velocity, clock
+        self.moving = np.zeros(k, dtype=bool)
+        self._any_moving = False
         self._st_all: float | None = None
         self._goal_all = False
         self._stamp_min = -math.inf

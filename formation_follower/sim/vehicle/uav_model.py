@@ -7,27 +7,7 @@ acceleration exactly (constant over ``dt``). With ``altitude`` given the vertica
 behaviour of thesis 2.5. The heading follows its goal the shortest way at the heading rate
 limit.
 
-``RelativeReferenceTracker`` turns the follower's relative setpoints (thesis 2.2.3,
-option 3) into goals: the UAV's position when the reference arrives plus the offset,
-never the last goal plus the offset (docs/design.md section 6), held until the next reference;
-a reference older than the timeout means hover where the UAV was when it went stale.
-
-Speed per metre of offset (``speed_per_metre``: the reference re-sent every 0.04 s with
-the same offset d along x, 100 Hz steps, default ``MPCWeights``; steady horizontal speed,
-m/s, measured)::
-
-    d (m)      0.1     0.5     1.0     2.0
-    slow      0.100   0.498   0.997   1.000
-    medium    0.100   0.498   0.997   1.993
-    fast      0.100   0.498   0.997   1.993
-
-So the UAV flies at 0.997 m/s per metre of offset (the thesis's beta of (27) scales
-exactly this) until the speed limit bends it: medium gives 2.90 m/s at 3 m, 3.51 at 4 m
-and 4.0 from 6 m on; fast 7.01 m/s at 8 m; slow reaches its 1 m/s at 1.1 m. The value
-follows from the first row of the unconstrained gain, ``a_0 = k_e (p - g) + k_v v``:
-``v / d = k_e / (k_v + 0.015 k_e)`` for four 0.01 s steps per reference (the test
-derives it independently). The stand-in has no dead zone: unlike the thesis's remark
-after (26), tiny setpoints do move it, proportionally.
+The relative references that give it goals are in ``sim.vehicle.reference``.
 """
 
 from __future__ import annotations
@@ -230,6 +210,7 @@ class PointMassUAV:
         ground_height: float = 0.0,
         altitude: float | None = None,
         plan_dt: float | None = None,
+        goal_velocity: np.ndarray | None = None,
     ) -> UAVState:
         """Advance ``state`` by ``dt`` towards the goal.
 
@@ -252,6 +233,9 @@ class PointMassUAV:
             The first step of the MPC's plan, s; ``dt`` when None. A real-time loop
             passes its nominal period: the plan stays the same MPC (no rebuild per
             jittered ``dt``) while the integration uses the true ``dt``.
+        goal_velocity : numpy.ndarray, shape (3,), optional
+            The goal's velocity, m/s, world frame (a reference moving over the MPC's
+            horizon); None: a fixed goal.
 
         Returns
         -------
@@ -264,7 +248,7 @@ class PointMassUAV:
         if altitude is not None:
             goal[2] = finite("ground_height", ground_height) + finite("altitude", altitude)
         ax, ay, az = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
-            state.position, state.velocity, goal)[0].tolist()
+            state.position, state.velocity, goal, goal_velocity)[0].tolist()
         # in floats, per component the operations (and their order) of the array form
         # p + v * dt + 0.5 * dt * dt * a, v + dt * a (TrackerBatch): the same numbers
         px, py, pz = state.position.tolist()
@@ -280,116 +264,3 @@ class PointMassUAV:
 
     attitude = staticmethod(attitude)
     attitude_quaternion = staticmethod(attitude_quaternion)
-
-
-class RelativeReferenceTracker:
-    """Goals from relative setpoints (thesis 2.2.3, option 3; docs/design.md section 6).
-
-    Parameters
-    ----------
-    timeout : float
-        A reference older than this (s) is stale: the UAV hovers.
-    """
-
-    def __init__(self, timeout: float = 0.5) -> None:
-        self.timeout = positive("timeout", timeout)
-        self._goal: np.ndarray | None = None
-        self._goal_heading = 0.0
-        self._stamp = -math.inf
-        self._hover: tuple[np.ndarray, float] | None = None
-
-    def set_reference(
-        self,
-        offset: Sequence[float] | np.ndarray,
-        dheading: float,
-        t: float,
-        state: UAVState,
-    ) -> None:
-        """Take a relative setpoint received at time ``t``.
-
-        Parameters
-        ----------
-        offset : sequence of float, shape (3,)
-            ``(dx, dy, dz)``, m, relative frame (origin at the UAV, world axes).
-        dheading : float
-            Heading change, rad.
-        t : float
-            Arrival time, s.
-        state : UAVState
-            The UAV's state at arrival: the goal is its position plus ``offset``.
-        """
-        offset = vector3("reference offset", offset)
-        dheading = finite("reference dheading", dheading)
-        self._stamp = finite("reference time", t)
-        self._goal = state.position + offset  # 2.2.3 option 3: never last goal + offset
-        self._goal_heading = wrap_angle(state.heading + dheading)
-        self._hover = None
-
-    def is_fresh(self, t: float) -> bool:
-        """Whether a reference younger than ``timeout`` exists at time ``t`` (s)."""
-        return self._goal is not None and t - self._stamp <= self.timeout
-
-    def goal(self, state: UAVState, t: float) -> tuple[np.ndarray, float]:
-        """Goal position (3,) (m, world) and heading (rad) at time ``t`` (s).
-
-        Without a fresh reference this is the position and heading of ``state`` at the
-        first call that found it stale (hover there until the next reference).
-        """
-        if self.is_fresh(t):
-            return self._goal.copy(), self._goal_heading
-        if self._hover is None:
-            self._hover = (state.position.copy(), state.heading)
-        return self._hover[0].copy(), self._hover[1]
-
-
-def speed_per_metre(
-    constraints: Constraints,
-    offsets: Sequence[float] = (0.1, 0.5, 1.0, 2.0),
-    period: float = 0.04,
-    dt: float = 0.01,
-    duration: float = 12.0,
-    average: float = 2.0,
-    weights: MPCWeights | None = None,
-) -> dict[float, float]:
-    """Steady horizontal speed under a constant relative offset re-sent every ``period``.
-
-    Parameters
-    ----------
-    constraints : Constraints
-        Tracker limits.
-    offsets : sequence of float
-        Offsets d along +x, m.
-    period : float
-        Reference period, s (25 Hz follower: 0.04).
-    dt : float
-        Simulation step, s.
-    duration : float
-        Simulated time per offset, s.
-    average : float
-        The speed is averaged over the last ``average`` seconds.
-    weights : MPCWeights, optional
-        MPC weights.
-
-    Returns
-    -------
-    dict of float to float
-        Offset d (m) -> steady speed (m/s).
-    """
-    steps = round(duration / dt)
-    every = max(1, round(period / dt))
-    last = round(average / dt)
-    result = {}
-    for d in offsets:
-        uav = PointMassUAV(constraints, weights)
-        tracker = RelativeReferenceTracker(timeout=10 * period)
-        state = UAVState.at_rest((0.0, 0.0, 5.0))
-        speeds = []
-        for i in range(steps):
-            if i % every == 0:
-                tracker.set_reference((d, 0.0, 0.0), 0.0, state.time, state)
-            goal, heading = tracker.goal(state, state.time)
-            state = uav.step(state, goal, heading, dt)
-            if i >= steps - last:
-                speeds.append(math.hypot(state.velocity[0], state.velocity[1]))
-        result[float(d)] = float(np.mean(speeds))
-    return result
