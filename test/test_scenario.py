@@ -13,7 +13,7 @@ from formation_follower.sim.scenario.checks import ScenarioError
 from formation_follower.sim.scenario.load import Scenario, initial_formation, load_scenario
 from formation_follower.sim.scenario.overrides import apply_sets
 from formation_follower.sim.scenario.yaml_io import parse_yaml
-from formation_follower.sim.world.target_path import WaypointPath
+from formation_follower.sim.world.speed_profile import ProfiledPath
 from formation_follower.sim.world.terrain import FlatTerrain, HillTerrain
 
 REPO = Path(__file__).resolve().parents[1]
@@ -96,9 +96,12 @@ def test_default_file_is_the_design_example(pkg_config):
     assert (s.faults.drop_rate, s.faults.latency, s.faults.outlier_rate) == (0.0, 0.0, 0.0)
     assert s.faults.kill == []
     assert s.source == DEFAULT
+    assert s.target.path["max_accel"] == 2.0
     path = s.build_path()
-    assert isinstance(path, WaypointPath)
-    assert path.position(55.0) == pytest.approx((28.0, 0.0))
+    assert isinstance(path, ProfiledPath) and path.max_accel == 2.0
+    # 0.8 m/s at 2 m/s^2: each start and each stop costs v / 2a = 0.2 s against the
+    # instant timing; at (32, 0) at 40.4 s, away at 50.4 s, back at 0.8 m/s from 50.6 s
+    assert path.position(55.0) == pytest.approx((32.0 - 0.8 * (55.0 - 50.6), 0.0))
 
 
 def test_default_file_with_the_real_package_config(monkeypatch):

@@ -5,7 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.sim.world.target import make_path, target_position, target_velocity
+from formation_follower.sim.world.speed_profile import ProfiledPath
+from formation_follower.sim.world.target import (
+    DEFAULT_MAX_ACCEL,
+    make_path,
+    target_position,
+    target_velocity,
+)
 from formation_follower.sim.world.target_path import CirclePath, Figure8Path, WaypointPath
 from formation_follower.sim.world.terrain import (
     FlatTerrain,
@@ -202,22 +208,34 @@ def test_figure8_path_speed_and_shape():
 
 
 def test_make_path_forms():
+    inf = math.inf  # max_accel: .inf, the thesis' instant starts
     p = make_path({"type": "waypoints", "points": [[0, 0], [32, 0], [0, 0]], "speed": 0.8,
-                   "pauses": [[40.0, 10.0]]})
-    assert p.position(55.0) == pytest.approx((28.0, 0.0))
-    c1 = make_path({"type": "circle", "center": [0, 0], "radius": 3, "speed": 1})
-    c2 = make_path({"type": "circle", "circle": {"center": [0, 0], "radius": 3, "speed": 1}})
+                   "pauses": [[40.0, 10.0]], "max_accel": inf})
+    assert isinstance(p, WaypointPath) and p.position(55.0) == pytest.approx((28.0, 0.0))
+    c1 = make_path({"type": "circle", "center": [0, 0], "radius": 3, "speed": 1,
+                    "max_accel": inf})
+    c2 = make_path({"type": "circle", "max_accel": inf,
+                    "circle": {"center": [0, 0], "radius": 3, "speed": 1}})
     assert isinstance(c1, CirclePath) and c1.position(2.0) == c2.position(2.0)
-    f = make_path({"type": "figure8", "size": 4, "speed": 1})
+    f = make_path({"type": "figure8", "size": 4, "speed": 1, "max_accel": inf})
     assert isinstance(f, Figure8Path) and f.center == (0.0, 0.0)
     # blocks of other types are ignored
     w = make_path({"type": "waypoints", "points": [[0, 0]], "speed": 1,
                    "circle": {"radius": 1}})
-    assert isinstance(w, WaypointPath)
+    assert isinstance(w, WaypointPath)  # one point: it never moves
     # switching the type keeps the flat keys it shares; the nested block wins
     c3 = make_path({"type": "circle", "points": [[0, 0]], "speed": 0.8, "pauses": [[1, 1]],
+                    "max_accel": inf,
                     "circle": {"center": [-10, 0], "radius": 10, "speed": 2.0}})
     assert isinstance(c3, CirclePath) and c3.speed == 2.0 and c3.position(0.0) == (0.0, 0.0)
+    # without max_accel every path is acceleration-limited at 2 m/s^2
+    for spec in ({"type": "waypoints", "points": [[0, 0], [1, 0]], "speed": 1},
+                 {"type": "circle", "radius": 3, "speed": 1},
+                 {"type": "figure8", "size": 4, "speed": 1}):
+        path = make_path(spec)
+        assert isinstance(path, ProfiledPath) and path.max_accel == DEFAULT_MAX_ACCEL == 2.0
+        assert path.position(0.0) == pytest.approx(make_path({**spec, "max_accel": inf})
+                                                   .position(0.0))
 
 
 @pytest.mark.parametrize(
@@ -233,6 +251,13 @@ def test_make_path_forms():
         ({"type": "circle", "circle": {"radius": 1, "speed": -1}}, "circle.speed"),
         ({"type": "figure8", "size": -2, "speed": 1}, "size"),
         ({"type": "circle", "radius": 1, "speed": 1, "radius_m": 2}, "radius_m"),
+        ({"type": "circle", "radius": 1, "speed": 1, "max_accel": 0}, "max_accel"),
+        ({"type": "circle", "radius": 1, "speed": 1, "max_accel": None}, "max_accel"),
+        ({"type": "circle", "radius": 1, "speed": 1, "max_accel": "fast"}, "max_accel"),
+        ({"type": "waypoints", "points": [[0, 0]], "speed": 1, "corner_radius": -1},
+         "corner_radius"),
+        ({"type": "waypoints", "points": [[0, 0]], "speed": 1, "corner_radius": 3,
+          "max_accel": math.inf}, "corner_radius"),
     ],
 )
 def test_make_path_errors(spec, key):

@@ -12,6 +12,7 @@ target:
     points: [[0.0, 0.0], [32.0, 0.0], [0.0, 0.0]]
     speed: 0.8
     pauses: [[40.0, 10.0]]
+    max_accel: .inf   # the thesis' instant starts and turn (constant speed)
 terrain: {type: flat}
 follower:
   file: thesis_mixing.yaml

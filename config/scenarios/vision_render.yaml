@@ -15,6 +15,8 @@ target:
     points: [[0.0, 0.0], [32.0, 0.0], [0.0, 0.0]]   # x, y in metres
     speed: 0.8            # m/s
     pauses: [[40.0, 10.0]]                          # [start s, duration s]
+    max_accel: 2.0        # m/s^2: starts, stops and turns limited, corners rounded
+                          # (.inf: the thesis' instant starts, as in the fig* scenarios)
     # Kept for --set target.path.type=circle / figure8 (ignored while type is waypoints):
     circle: {center: [-10.0, 0.0], radius: 10.0, speed: 0.8}   # starts at (0, 0)
     figure8: {center: [0.0, 0.0], size: 15.0, speed: 0.8}

@@ -16,7 +16,7 @@ from ...core.params.files import load_params_file
 from ...core.params.follower_params import FollowerParams
 from ..vehicle.mpc_settings import Constraints
 from ..world.faults import FaultSpec, camera_seed, link_seed
-from ..world.target import target_position
+from ..world.target import path_text, target_position
 from ..world.target_path import TargetPath
 from ..world.terrain import Terrain
 from .load import Scenario, initial_formation
@@ -182,5 +182,5 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
 
 def target_parameters(world: World) -> dict:
     """ROS parameters of the target node."""
-    return {"path": yaml_inline(world.path_spec), "terrain": yaml_inline(world.terrain_spec),
+    return {"path": path_text(world.path_spec), "terrain": yaml_inline(world.terrain_spec),
             "height": float(world.target_height), "rate": TARGET_RATE}

@@ -32,6 +32,7 @@ __all__ = [
     "WaypointPath",
     "CirclePath",
     "Figure8Path",
+    "spec_number",
 ]
 
 
@@ -68,7 +69,7 @@ def _each_time(of_time: Callable[[float], tuple[float, float]], t: np.ndarray) -
 _RULES = {positive: "must be > 0", nonneg: "must be >= 0"}
 
 
-def _spec_number(rule: Callable[[str, object], float], key: str, value: Any) -> float:
+def spec_number(rule: Callable[[str, object], float], key: str, value: Any) -> float:
     """``value`` as a float passing ``rule`` (``core.checks``), else ``SpecError`` on ``key``."""
     out = as_float(key, value)
     try:
@@ -112,7 +113,7 @@ class WaypointPath(TargetPath):
             raise SpecError("points", points, "must hold at least one [x, y] waypoint")
         pts = [as_vec2(f"points[{i}]", p) for i, p in enumerate(points)]
         self.points: tuple[tuple[float, float], ...] = tuple(pts)
-        self.speed = _spec_number(nonneg, "speed", speed)
+        self.speed = spec_number(nonneg, "speed", speed)
         if pauses is None:
             pauses = ()
         if isinstance(pauses, (str, bytes)) or not isinstance(pauses, (Sequence, np.ndarray)):
@@ -150,6 +151,16 @@ class WaypointPath(TargetPath):
         self.length = cum[-1]
         self._xs = np.array([v[0] for v in verts])
         self._ys = np.array([v[1] for v in verts])
+
+    @property
+    def vertices(self) -> list[tuple[float, float]]:
+        """The polyline without repeated consecutive points, metres."""
+        return list(self._verts)
+
+    @property
+    def pause_intervals(self) -> list[tuple[float, float]]:
+        """The merged pauses, ``(start, end)`` in seconds."""
+        return list(self._pauses)
 
     def _moving_time(self, t: float) -> float:
         t = max(t, 0.0)
@@ -225,8 +236,8 @@ class CirclePath(TargetPath):
 
     def __init__(self, center: Sequence[float], radius: float, speed: float) -> None:
         self.center = as_vec2("center", center)
-        self.radius = _spec_number(positive, "radius", radius)
-        self.speed = _spec_number(nonneg, "speed", speed)
+        self.radius = spec_number(positive, "radius", radius)
+        self.speed = spec_number(nonneg, "speed", speed)
         self.omega = self.speed / self.radius
 
     def position(self, t: float) -> tuple[float, float]:
@@ -281,8 +292,8 @@ class Figure8Path(TargetPath):
 
     def __init__(self, center: Sequence[float], size: float, speed: float) -> None:
         self.center = as_vec2("center", center)
-        self.size = _spec_number(positive, "size", size)
-        self.speed = _spec_number(nonneg, "speed", speed)
+        self.size = spec_number(positive, "size", size)
+        self.speed = spec_number(nonneg, "speed", speed)
         phi = np.linspace(0.0, 2.0 * math.pi, self._SAMPLES + 1)
         rate = self.size * np.hypot(np.cos(phi), np.cos(2.0 * phi))  # |dp/dphi|, m/rad
         # Arc length by Simpson's rule on each interval (midpoint evaluated exactly).
