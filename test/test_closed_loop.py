@@ -44,10 +44,11 @@ def test_scenario_is_the_thesis_run():
     assert (sc.formation.size, sc.formation.side, sc.formation.altitude) == (3, 6.0, 7.0)
     assert sc.target.height == 3.0 and sc.duration == 60.0
     path = sc.build_path()
-    # 0.8 m/s out: at 20 s, 16 m; paused from 40 to 50 s at 32 m; 8 m back by 60 s
-    assert path.position(20.0) == pytest.approx((16.0, 0.0))
+    # 0.8 m/s out, each start and stop at 2 m/s^2 (0.2 s later than at constant speed):
+    # at 20 s, 16 - 0.16 m; paused from 40.4 to 50.4 s at 32 m; 0.8 m/s back from 50.6 s
+    assert path.position(20.0) == pytest.approx((16.0 - 0.8 * 0.2, 0.0))
     assert path.position(45.0) == pytest.approx((32.0, 0.0))
-    assert path.position(60.0) == pytest.approx((24.0, 0.0))
+    assert path.position(60.0) == pytest.approx((32.0 - 0.8 * (60.0 - 50.6), 0.0))
 
 
 @pytest.mark.parametrize("law", LAWS)
