@@ -3,18 +3,17 @@ the peers' prediction and margins, against independently computed values (issue 
 
 import math
 import random
-from types import SimpleNamespace
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+from formation_follower.core.avoidance.avoid import AvoidanceSettings, avoid, horizon_segment
 from formation_follower.core.avoidance.peers import PeerBuffer
 from formation_follower.core.avoidance.voronoi import (
     HeldSides,
     PeerState,
-    avoid,
     cell_halfplanes,
-    horizon_segment,
     peer_margin,
     predict_peer,
     project_halfplanes,
@@ -22,7 +21,7 @@ from formation_follower.core.avoidance.voronoi import (
 )
 from formation_follower.core.laws.formation import peer_names
 
-P = SimpleNamespace(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
+P = AvoidanceSettings(collisionRadius=2.0, avoidanceMargin=0.0, peerTimeout=0.5,
                     peerMaxSpeed=4.0, peerMaxAccel=2.0, peerMarginMax=1.0,
                     avoidanceRightShift=0.0, avoidanceHorizon=0.25, peerForgetTime=0.0,
                     avoidanceHeldShift=0.0, avoidanceSideHold=1.0)
@@ -113,7 +112,7 @@ def test_head_on_is_cut_at_the_cell_and_turns_right():
     peer = (PeerState(2, 0.0, (4.0, 0.0), (0.0, 0.0)),)
     x, changed = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, P)
     assert changed and x == pytest.approx((1.0, 0.0))  # 4 / 2 - 1
-    q = SimpleNamespace(**{**vars(P), "avoidanceRightShift": 0.5})
+    q = replace(P, avoidanceRightShift=0.5)
     x, _ = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 0.0, q)
     # speed unknown: 5 m commands the top speed 4 m/s, the horizon's segment is all of it
     # (4 x 0.25 + 16 / 4 = 5 m); slid right (south, facing east) by 0.5 * 4 along the boundary x = 1
@@ -127,7 +126,7 @@ def test_head_on_is_cut_at_the_cell_and_turns_right():
 
 
 # the defaults of the parameter object: margin 0.25 m, horizon 0.25 s, 4 m/s, 2 m/s^2
-Q = SimpleNamespace(**{**vars(P), "avoidanceMargin": 0.25})
+Q = replace(P, avoidanceMargin=0.25)
 
 
 def test_horizon_segment_is_the_distance_flown_before_stopping():
@@ -172,7 +171,7 @@ def test_a_silent_peer_is_held_until_the_forget_time():
     assert avoid((5.0, 0.0), (0.0, 0.0), 1, peer, 5.0, Q, 4.0) == held  # 0: never forgotten
     for forget, t, expected in ((10.0, 5.0, held), (2.0, 1.5, held),
                                 (2.0, 2.0, held), (2.0, 5.0, ((5.0, 0.0), False))):
-        q = SimpleNamespace(**{**vars(Q), "peerForgetTime": forget})
+        q = replace(Q, peerForgetTime=forget)
         out, changed = avoid((5.0, 0.0), (0.0, 0.0), 1, peer, t, q, 4.0)
         assert (out, changed) == (pytest.approx(expected[0]), expected[1]), (forget, t)
 
@@ -186,7 +185,7 @@ def test_a_held_peer_is_passed_on_the_goal_side_a_live_one_on_the_right():
     # x = 2 by the cut |x - (2, y_h)| times 0.2 always south (right) for the live peer,
     # times 1 for the held one and to the goal's side (south when the goal is straight
     # behind it).
-    q = SimpleNamespace(**{**vars(Q), "avoidanceRightShift": 0.2, "avoidanceHeldShift": 1.0})
+    q = replace(Q, avoidanceRightShift=0.2, avoidanceHeldShift=1.0)
     held = (PeerState(2, 0.0, (5.5, 0.0), (0.0, 0.0)),)
     live = (PeerState(2, 5.0, (6.5, 0.0), (0.0, 0.0)),)
     for goal, side_held in (((6.0, 1.0), 1.0), ((6.0, -1.0), -1.0), ((6.0, 0.0), -1.0)):
@@ -204,7 +203,7 @@ def test_the_side_of_a_held_peer_is_kept_for_the_dwell_time():
     # south of it: with HeldSides the north side chosen at 5 s is kept for
     # avoidanceSideHold (1 s), then the side is chosen afresh (south); without it the
     # side follows the goal every tick.
-    q = SimpleNamespace(**{**vars(Q), "avoidanceHeldShift": 1.0, "avoidanceSideHold": 1.0})
+    q = replace(Q, avoidanceHeldShift=1.0, avoidanceSideHold=1.0)
     held = (PeerState(2, 0.0, (5.5, 0.0), (0.0, 0.0)),)
     sides = HeldSides()
 

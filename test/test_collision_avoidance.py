@@ -9,7 +9,8 @@ import numpy as np
 from follower_fixtures import SWEEPS
 from ros_probe import STARTUP_LEAD
 
-from formation_follower.core.avoidance.voronoi import PeerState, avoid
+from formation_follower.core.avoidance.avoid import AvoidanceSettings, avoid
+from formation_follower.core.avoidance.voronoi import PeerState
 from formation_follower.core.params.follower_params import make_params
 from formation_follower.paths import config_dir
 from formation_follower.runners.lockstep import LockstepSim
@@ -33,6 +34,7 @@ def tracked(starts, goals, T, heard_until=math.inf, hover=(), params=None):
     Returns the smallest distance between two UAVs (m) and the final positions.
     """
     p = params or make_params({})
+    keys = p.subset(AvoidanceSettings)
     loops = [TrackerLoop(PointMassUAV(Constraints.named("medium")), (x, y, 7.0, 0.0),
                          FlatTerrain(), 7.0) for x, y in starts]
     n = len(loops)
@@ -64,7 +66,7 @@ def tracked(starts, goals, T, heard_until=math.inf, hover=(), params=None):
                     if length > 5.0:
                         x = (x[0] * 5.0 / length, x[1] * 5.0 / length)
                     if p.collisionAvoidance:
-                        x, _ = avoid(x, own, i + 1, tuple(heard[i].values()), t, p)
+                        x, _ = avoid(x, own, i + 1, tuple(heard[i].values()), t, keys)
                 lp.receive(t, (x[0], x[1], 0.0), 0.0)
     return dmin, [o[0] for o in odo]
 

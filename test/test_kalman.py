@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from formation_follower.core.estimation.kalman import CHI2_999, ConstantVelocityKF
+from formation_follower.core.estimation.kalman import CHI2_999, ConstantVelocityKF, KalmanSettings
 
 
 def dwna_q(dt: float, q: float, dim: int) -> np.ndarray:
@@ -53,7 +53,7 @@ def test_matches_batch_least_squares(noisy, k):
     Z = p0 + np.outer(t, v)
     if noisy:
         Z = Z + rng.normal(0.0, sigma, Z.shape)
-    kf = ConstantVelocityKF(dim, accel_std=0.0, meas_std=sigma, init_vel_std=1e4)
+    kf = ConstantVelocityKF(KalmanSettings(dim, accel_std=0.0, meas_std=sigma, init_vel_std=1e4))
     for j in range(k):
         if j:
             kf.predict(dt)
@@ -72,7 +72,8 @@ def test_matches_batch_least_squares(noisy, k):
 def test_matches_full_matrix_filter():
     rng = np.random.default_rng(5)
     dim = 3
-    kf = ConstantVelocityKF(dim, accel_std=0.7, meas_std=0.2, init_pos_std=0.5, init_vel_std=3.0)
+    kf = ConstantVelocityKF(KalmanSettings(dim, accel_std=0.7, meas_std=0.2, init_pos_std=0.5,
+                                           init_vel_std=3.0))
     z0 = rng.normal(size=dim)
     kf.update(z0)
     full = FullKF(dim, 0.7, np.r_[z0, np.zeros(dim)], np.diag([0.25] * dim + [9.0] * dim))
@@ -108,7 +109,7 @@ def test_converges_on_noisy_track():
     var = {}
     for _ in range(runs):
         # the prior matches the truth (v ~ N(0, 1)): the filter is the exact posterior
-        kf = ConstantVelocityKF(3, accel_std=0.0, meas_std=sigma, init_vel_std=1.0)
+        kf = ConstantVelocityKF(KalmanSettings(3, accel_std=0.0, meas_std=sigma, init_vel_std=1.0))
         for j, (p, v, z) in enumerate(simulate(rng, steps, dt, 0.0, sigma)):
             if j:
                 kf.predict(dt)
@@ -130,7 +131,7 @@ def test_converges_on_noisy_track():
 def test_nis_is_chi_square_on_average():
     rng = np.random.default_rng(7)
     dt, q, sigma, dim = 0.04, 2.0, 0.1, 3
-    kf = ConstantVelocityKF(dim, accel_std=q, meas_std=sigma, init_vel_std=2.0)
+    kf = ConstantVelocityKF(KalmanSettings(dim, accel_std=q, meas_std=sigma, init_vel_std=2.0))
     nis = []
     for j, (_, _, z) in enumerate(simulate(rng, 4000, dt, q, sigma, dim)):
         if j:
@@ -150,7 +151,7 @@ def test_nis_is_chi_square_on_average():
 def test_gate_rejects_jump_accepts_normal():
     rng = np.random.default_rng(3)
     dt, q, sigma = 0.04, 1.0, 0.1
-    kf = ConstantVelocityKF(3, accel_std=q, meas_std=sigma)
+    kf = ConstantVelocityKF(KalmanSettings(3, accel_std=q, meas_std=sigma))
     assert kf.gate((100.0, 0.0, 0.0), 16.266)  # before initialisation: accept
     accepted = 0
     n = 0
@@ -176,7 +177,7 @@ def test_gate_rejects_jump_accepts_normal():
 
 
 def test_predicted_position_and_first_update():
-    kf = ConstantVelocityKF(2, accel_std=0.5, meas_std=0.2, init_vel_std=4.0)
+    kf = ConstantVelocityKF(KalmanSettings(2, accel_std=0.5, meas_std=0.2, init_vel_std=4.0))
     assert not kf.initialised
     kf.predict(1.0)  # no-op before initialisation
     assert kf.update((1.0, 2.0)) == 0.0
@@ -193,7 +194,7 @@ def test_predicted_position_and_first_update():
     assert kf.position == pytest.approx((p[0] + v[0] * 0.5, p[1] + v[1] * 0.5), abs=1e-12)
     kf.reset()
     assert not kf.initialised
-    kf2 = ConstantVelocityKF(3, meas_std=0.2, init_pos_std=1.5)
+    kf2 = ConstantVelocityKF(KalmanSettings(3, meas_std=0.2, init_pos_std=1.5))
     kf2.update((0.0, 0.0, 0.0))
     assert kf2.position_variance == pytest.approx(2.25, abs=1e-15)
 
@@ -210,11 +211,11 @@ def test_predicted_position_and_first_update():
 )
 def test_rejects_bad_parameters(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        ConstantVelocityKF(**kwargs)
+        KalmanSettings(**kwargs)
 
 
 def test_rejects_bad_input():
-    kf = ConstantVelocityKF(3)
+    kf = ConstantVelocityKF(KalmanSettings(3))
     with pytest.raises(ValueError, match="expected 3"):
         kf.update((1.0, 2.0))
     with pytest.raises(ValueError, match="not finite"):

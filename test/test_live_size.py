@@ -20,7 +20,7 @@ from formation_follower.core.camera.ideal_pixel import ideal_pixel
 from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
-from formation_follower.core.laws.live_size import formation_size, live_size, ring_sides
+from formation_follower.core.laws.live_size import RingSize, formation_size, live_size, ring_sides
 from formation_follower.core.params.files import load_params_file
 from formation_follower.core.params.follower_params import make_params
 from formation_follower.core.params.specs import ParameterError
@@ -58,11 +58,11 @@ def test_live_count_against_hand_made_peer_sets():
 def test_the_count_is_off_by_default_and_follows_delay_threshold():
     stale = [peer(2, 0.0), peer(3, 9.5)]
     off = make_params({"formationSize": 4})
-    assert not off.liveFormationSize and formation_size(off, 1, stale, 10.0) == 4
+    assert not off.liveFormationSize and formation_size(off.subset(RingSize), 1, stale, 10.0) == 4
     on = make_params({"formationSize": 4, "liveFormationSize": True})
-    assert formation_size(on, 1, stale, 10.0) == 3  # uav2 10 s silent, uav3 0.5 s
+    assert formation_size(on.subset(RingSize), 1, stale, 10.0) == 3  # uav2 10 s silent, uav3 0.5 s
     on2 = make_params({"formationSize": 4, "liveFormationSize": True, "delayThreshold": 0.4})
-    assert formation_size(on2, 1, stale, 10.0) == 2
+    assert formation_size(on2.subset(RingSize), 1, stale, 10.0) == 2
 
 
 def test_the_parameter_is_validated_and_off_in_every_shipped_file():
@@ -233,7 +233,8 @@ PENTAGON_SIDE_ON_HEXAGON = 12.0 * math.sqrt(10.0 - 2.0 * math.sqrt(5.0)) / 4.0  
 
 def _sides(params, peers) -> tuple[float, float]:
     """ring_sides for uav1 at t = 10 s, with the live count the core would pass it."""
-    return ring_sides(params, formation_size(params, 1, peers, 10.0))
+    keys = params.subset(RingSize)
+    return ring_sides(keys, formation_size(keys, 1, peers, 10.0))
 
 
 def test_ring_sides_by_hand():

@@ -11,11 +11,12 @@ import os
 
 import pytest
 
+from formation_follower.core.avoidance.avoid import AvoidanceSettings, avoid
 from formation_follower.core.avoidance.peers import LATE, PeerBuffer
-from formation_follower.core.avoidance.voronoi import avoid
 from formation_follower.core.params.follower_params import make_params
 
 P = make_params({})  # the shipped avoidance defaults: radius 2 m, margin 0.25 m, ...
+KEYS = P.subset(AvoidanceSettings)
 
 
 def test_defaults_the_hand_numbers_below_assume():
@@ -37,12 +38,12 @@ def test_a_late_state_newer_than_the_held_one_reaches_avoid():
     # the 2 m setpoint east at 4 m/s: its horizon segment is 1 + 16 / 4 = 5 m, the whole
     # setpoint; projected to (1, 0), then slid along the boundary by avoidanceHeldShift
     # (1) x the 1 m cut off, to the right (south: the goal is straight behind the peer)
-    out, changed = avoid((2.0, 0.0), (0.0, 0.0), 1, buf.states(10.0), 10.0, P, speed=4.0)
+    out, changed = avoid((2.0, 0.0), (0.0, 0.0), 1, buf.states(10.0), 10.0, KEYS, speed=4.0)
     assert changed and out == pytest.approx((1.0, -1.0), abs=1e-12)
     # with the state it held (at 40 m) the setpoint would have been left alone
     old = PeerBuffer({"uav2": 2}, delay_threshold=0.8)
     old.add("uav2", 1.0, 1.0, (40.0, 0.0), (0.0, 0.0))
-    assert avoid((2.0, 0.0), (0.0, 0.0), 1, old.states(10.0), 10.0, P, speed=4.0) == (
+    assert avoid((2.0, 0.0), (0.0, 0.0), 1, old.states(10.0), 10.0, KEYS, speed=4.0) == (
         (2.0, 0.0), False)
     assert buf.rejected == {LATE: 1}
 

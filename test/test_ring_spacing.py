@@ -18,6 +18,7 @@ from formation_follower.core.follower import FollowerCore
 from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
 from formation_follower.core.geometry import euler_to_matrix
 from formation_follower.core.laws.ring_spacing import (
+    RingSpacing,
     midway_bearing,
     pair_spacing_offset,
     ring_spacing_offset,
@@ -222,7 +223,7 @@ def test_spacing_move_cases(c_l, c_r, big, size, n_live, expected):
     p = make_params({"formationSize": size, "ringSpacingGain": 0.5,
                      "ringSpacingMinSize": 3 if big else 4})
     g = (3.0, -2.0)  # the target estimate relative to the UAV
-    move = spacing_move(g, c_l, c_r, p, size, n_live)
+    move = spacing_move(g, c_l, c_r, p.subset(RingSpacing), size, n_live)
     if expected is None:
         assert move is None
     elif expected[0] == expected[1]:

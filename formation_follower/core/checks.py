@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Iterable
 
 __all__ = ["finite", "nonneg", "point", "positive"]
 
@@ -44,7 +45,9 @@ def nonneg(name: str, value: object) -> float:
 def point(name: str, p: object) -> tuple[float, float]:
     """Return ``p`` as an ``(x, y)`` float tuple; ``ValueError`` unless two finite numbers."""
     try:
-        x, y = p  # type: ignore[misc]
+        if not isinstance(p, Iterable):
+            raise TypeError(p)
+        x, y = p
     except (TypeError, ValueError):
         raise ValueError(f"{name} {p!r}: not a 2-D point (x, y)") from None
     return finite(f"{name} x", x), finite(f"{name} y", y)

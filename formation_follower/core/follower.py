@@ -32,20 +32,22 @@ from __future__ import annotations
 from collections import Counter
 from math import hypot
 
+import numpy as np
+
+from .avoidance.avoid import AvoidanceSettings, avoid
 from .avoidance.safety import geofence, keep_separation
-from .avoidance.voronoi import avoid
 from .camera.ideal_pixel import ideal_pixel
 from .camera.intrinsics import CameraIntrinsics
 from .camera.model import CameraModel
 from .camera.mount import CameraMount
-from .estimation.kalman import ConstantVelocityKF
+from .estimation.kalman import ConstantVelocityKF, KalmanSettings
 from .estimation.slope import slope_corrected_target
-from .estimation.target_memory import TargetMemory
+from .estimation.target_memory import TargetGate, TargetMemory
 from .follower_io import FollowerInputs, FollowerOutput, FollowerState, NeighbourInput, Vec2, Vec3
 from .geometry import rotate2
 from .laws.intersection import closer_intersection
-from .laws.live_size import centre_distance, formation_size, ring_sides
-from .laws.ring_spacing import spacing_move
+from .laws.live_size import RingSize, centre_distance, formation_size, ring_sides
+from .laws.ring_spacing import RingSpacing, spacing_move
 from .laws.shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
 from .laws.shaping import ExponentialFilter, clamp_length, deadband, scale
 from .laws.thrust import exact_rule, magnitude, sign_rule
@@ -70,12 +72,15 @@ from .params.follower_params import FollowerParams
 def default_camera(params: FollowerParams,
                    intrinsics: CameraIntrinsics | None = None) -> CameraModel:
     """The camera of the parameters (mount cx..cyaw) with the given or thesis intrinsics."""
-    mount = CameraMount(t=(params.cx, params.cy, params.cz), roll=params.croll,
+    mount = CameraMount(t=np.array([params.cx, params.cy, params.cz]), roll=params.croll,
                         pitch=params.cpitch, yaw=params.cyaw)
     return CameraModel(intrinsics or CameraIntrinsics.thesis_default(), mount)
 
 
-_NOT_SEEN = (None, (0.0, 0.0), None, None)  # _measure: no usable target term
+# _measure: (m, thrust (heading frame), offset (frame r), world estimate)
+Measured = tuple[float | None, Vec2, Vec2 | None, Vec3 | None]
+_NOT_SEEN: Measured = (None, (0.0, 0.0), None, None)  # no usable target term
+NEIGHBOUR_KF = KalmanSettings(dim=3, accel_std=1.0, meas_std=0.1)  # world frame, metres
 
 
 class FollowerCore:
@@ -92,13 +97,21 @@ class FollowerCore:
     """
 
     def __init__(self, params: FollowerParams, camera: CameraModel | None = None,
-                 rejected: Counter | None = None) -> None:
+                 rejected: Counter[str] | None = None) -> None:
         self.params = params
+        self._take_groups(params)
         self.camera = camera or default_camera(params)
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
         self.state = self._fresh_state()
-        self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance (issue 16)
+        self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance
         self.size = params.formationSize  # N of the size terms: N_live (core/laws/live_size.py)
+
+    def _take_groups(self, params: FollowerParams) -> None:
+        """The parameter groups the laws take (set_params keeps them current)."""
+        self.avoidance = params.subset(AvoidanceSettings)
+        self.ring_size = params.subset(RingSize)
+        self.ring_spacing = params.subset(RingSpacing)
+        self.target_gate = params.subset(TargetGate)
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
@@ -115,6 +128,7 @@ class FollowerCore:
         """Apply new parameters, keeping the state where the structure allows it."""
         old = self.params
         self.params = params
+        self._take_groups(params)
         if params.tau_a != old.tau_a or params.distanceTimeout != old.distanceTimeout:
             self.state.history = ThrustHistory(params.tau_a)
             self.state.hysteresis = ShapeHysteresis(params.distanceTimeout)
@@ -169,40 +183,24 @@ class FollowerCore:
             s = self.state
         s.last_t = inp.t
         s.ticks += 1
-        n_live = formation_size(p, self.uav, inp.peers, inp.t)  # N or N_live
+        n_live = formation_size(self.ring_size, self.uav, inp.peers, inp.t)  # N or N_live
         self.size = n_live if p.liveFormationSize else p.formationSize
         omega, own = inp.yaw, inp.position
         left = self._neighbour("left", inp.left, own, dt)
         right = self._neighbour("right", inp.right, own, dt)
 
-        # ---- 1. the target measurement: m, the thrust a (heading frame), the offset
+        # 1. the target measurement: m, the thrust a (heading frame), the offset
         h_ground = inp.height if (p.useLASER and inp.height is not None) else p.formationAltitude
         m, a_h, offset_r, estimate = self._measure(inp, h_ground - p.supposedInitialHeight,
                                                    left, right)
         sees = m is not None
-
-        # ---- 2. thrust to the world frame (7), derivative (8)-(9), candidate v' (10)-(11)
-        a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
-        a_dot = s.history.push(a_w[0], a_w[1])  # (8)-(9)
-        v_cand = candidate_velocity(a_w, a_dot, s.v_prev, p.alpha)  # (10)-(11)
-        v_cand = relaxed_velocity(v_cand, a_w, a_dot, p.alpha, p.velocityRelaxation, dt)
-        v_cand = limit_speed(v_cand, p.maxVelocity)  # (32)
-        shared = v_cand if sees else None
-
-        # ---- 3. agreement (12)-(13), candidate point (23)
-        v = agree_velocity(left.predicted_velocity if left else None,
-                           right.predicted_velocity if right else None, shared)
-        if v is not None:
-            v = limit_speed(v, p.maxVelocity)  # (32)
-            s.v_prev = v
-        else:
-            s.v_prev = inp.velocity if inp.velocity is not None else (0.0, 0.0)
+        # 2.-3. thrust and velocity (7)-(13), (32), the candidate point (23)
+        shared, v = self._velocity(a_h, omega, sees, left, right, inp.velocity, dt)
         x_c = candidate_point(v, dt)  # (23)
-
-        # ---- 4. formation: intersection (24), verification (16)-(18)/(34), choice (26)/(49)
+        # 4. formation: intersection (24), verification (16)-(18)/(34), choice (26)/(49)
         c_l = (left.rel[0], left.rel[1]) if left else None
         c_r = (right.rel[0], right.rel[1]) if right else None
-        d_l, d_r = ring_sides(p, n_live)  # d_L, d_R (liveRingSpacing)
+        d_l, d_r = ring_sides(self.ring_size, n_live)  # d_L, d_R (liveRingSpacing)
         p_c, kind = closer_intersection(x_c, c_l, d_l, c_r, d_r, own=(0.0, 0.0))
         own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
         zeta = shape_errors(own_ref, c_l, c_r, d_l, d_r)
@@ -210,27 +208,48 @@ class FollowerCore:
         follow_p = s.hysteresis.update(bad, inp.t)  # 2.2.5
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
-
         if p.ringSpacingGain > 0.0 and sees and estimate is not None:
             # extension, not in the thesis: spread the ring around the target
-            # (ringSpacingGain; from ringSpacingMinSize UAVs on, and in a ring of two)
-            move = spacing_move((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r, p,
-                                self.size, n_live)
+            move = spacing_move((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r,
+                                self.ring_spacing, self.size, n_live)
             if move is not None:
                 x_r = (x_r[0] + move[0], x_r[1] + move[1])
-
-        # ---- 5. shaping: deadband (33), beta (27), exponential filter (31)
+        # 5. shaping: deadband (33), beta (27), exponential filter (31)
         x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))
-        # ---- 6. safety, collision avoidance (issue 16), then the length bound last (a UAV
-        # far outside the geofence is sent back at most maxSetpoint per tick)
+        # 6. safety, collision avoidance, then the length bound last (a UAV far outside
+        # the geofence is sent back at most maxSetpoint per tick)
         x_r = self._safety(x_r, inp, [c for c in (c_l, c_r) if c is not None])
         x_r, avoided = self._avoid(x_r, inp)
         x_r = clamp_length(x_r, p.maxSetpoint)
-
-        # ---- 7. heading
+        # 7. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
         return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
                               kind, bad, zeta, avoided)
+
+    def _velocity(self, a_h: Vec2, omega: float, sees: bool, left: NeighbourInput | None,
+                  right: NeighbourInput | None, own_velocity: Vec2 | None,
+                  dt: float) -> tuple[Vec2 | None, Vec2 | None]:
+        """The candidate velocity v' this UAV shares and the agreed v (world frame, m/s).
+
+        Thrust to the world frame (7), its derivative (8)-(9), v' (10)-(11) with the
+        anti-windup (32), the agreement with the neighbours' (12)-(13); both None when
+        neither this UAV nor a neighbour sees the target.
+        """
+        p, s = self.params, self.state
+        a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
+        a_dot = s.history.push(a_w[0], a_w[1])  # (8)-(9)
+        v_cand = candidate_velocity(a_w, a_dot, s.v_prev, p.alpha)  # (10)-(11)
+        v_cand = relaxed_velocity(v_cand, a_w, a_dot, p.alpha, p.velocityRelaxation, dt)
+        v_cand = limit_speed(v_cand, p.maxVelocity)  # (32)
+        shared = v_cand if sees else None
+        v = agree_velocity(left.predicted_velocity if left else None,
+                           right.predicted_velocity if right else None, shared)  # (12)-(13)
+        if v is not None:
+            v = limit_speed(v, p.maxVelocity)  # (32)
+            s.v_prev = v
+        else:
+            s.v_prev = own_velocity if own_velocity is not None else (0.0, 0.0)
+        return shared, v
 
     # -- stages ------------------------------------------------------------------
     def _safety(self, x: Vec2, inp: FollowerInputs, neighbours: list[Vec2]) -> Vec2:
@@ -243,8 +262,8 @@ class FollowerCore:
         return keep_separation(x, neighbours, p.safetyDistance)
 
     def _avoid(self, x: Vec2, inp: FollowerInputs) -> tuple[Vec2, bool]:
-        """Collision avoidance with every peer heard (issue 16): the goal kept in the
-        buffered Voronoi cell (core/avoidance/voronoi.py). A no-op without peers or when off.
+        """Collision avoidance with every peer heard: the goal kept in the buffered Voronoi
+        cell (core/avoidance/avoid.py). A no-op without peers or when off.
 
         ``x`` is relative to the UAV, world axes, metres; returns it and whether it changed.
         """
@@ -252,8 +271,8 @@ class FollowerCore:
         if not (p.collisionAvoidance and inp.peers):
             return x, False
         speed = None if inp.velocity is None else hypot(inp.velocity[0], inp.velocity[1])
-        return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t, p,
-                     speed, self.state.held_sides)
+        return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t,
+                     self.avoidance, speed, self.state.held_sides)
 
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:
@@ -263,7 +282,7 @@ class FollowerCore:
             return nb
         kf = s.neighbour_kf.get(side)
         if kf is None:
-            kf = s.neighbour_kf[side] = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.1)
+            kf = s.neighbour_kf[side] = ConstantVelocityKF(NEIGHBOUR_KF)
         if kf.initialised:
             kf.predict(dt)
         if nb is None:
@@ -274,7 +293,7 @@ class FollowerCore:
         return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
 
     def _measure(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
-                 right: NeighbourInput | None):
+                 right: NeighbourInput | None) -> Measured:
         """The target term: (m, thrust in the heading frame, offset (r frame), world estimate).
 
         ``h`` is the height above the target plane, metres.
@@ -301,7 +320,7 @@ class FollowerCore:
         if x_t is not None:
             rx, ry = rotate2(x_t[0], x_t[1], yaw_img)
             estimate = (img_pos[0] + rx, img_pos[1] + ry, img_pos[2] + x_t[2])
-            estimate = s.target.accept(estimate, inp.t, p)  # the jump gate, the filter
+            estimate = s.target.accept(estimate, inp.t, self.target_gate)  # gate, filter
             if estimate is None:
                 return _NOT_SEEN
             # the target relative to the UAV now, heading frame

@@ -13,8 +13,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import numpy.typing as npt
 
 TWO_PI = 2.0 * math.pi
+FloatArray = npt.NDArray[np.float64]
+BoolArray = npt.NDArray[np.bool_]
 # A 2-D point (x, y), metres, and a 2-D pose (x, y, yaw), metres and radians about z,
 # in one common frame (the world frame or a UAV's relative frame r).
 Point = tuple[float, float]
@@ -48,30 +51,37 @@ def rotate2(x: float, y: float, angle: float) -> tuple[float, float]:
     return c * x - s * y, s * x + c * y
 
 
-def rot_x(a: float) -> np.ndarray:
+def frozen_floats(a: npt.ArrayLike) -> FloatArray:
+    """A read-only float copy of ``a`` (the arrays of the frozen camera dataclasses)."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
+
+
+def rot_x(a: float) -> FloatArray:
     """Rotation matrix (3, 3) about x by ``a`` radians."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
 
 
-def rot_y(a: float) -> np.ndarray:
+def rot_y(a: float) -> FloatArray:
     """Rotation matrix (3, 3) about y by ``a`` radians (the camera tilt of (36))."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
 
 
-def rot_z(a: float) -> np.ndarray:
+def rot_z(a: float) -> FloatArray:
     """Rotation matrix (3, 3) about z by ``a`` radians (the yaw; erratum of (41))."""
     c, s = math.cos(a), math.sin(a)
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def euler_to_matrix(roll: float, pitch: float, yaw: float) -> np.ndarray:
+def euler_to_matrix(roll: float, pitch: float, yaw: float) -> FloatArray:
     """ZYX Euler angles (radians) to a rotation matrix (3, 3): Rz(yaw) Ry(pitch) Rx(roll)."""
     return rot_z(yaw) @ rot_y(pitch) @ rot_x(roll)
 
 
-def matrix_to_euler(R: np.ndarray) -> tuple[float, float, float]:
+def matrix_to_euler(R: FloatArray) -> tuple[float, float, float]:
     """Rotation matrix (3, 3) to ZYX Euler angles (roll, pitch, yaw), radians."""
     pitch = -math.asin(max(-1.0, min(1.0, float(R[2, 0]))))
     roll = math.atan2(float(R[2, 1]), float(R[2, 2]))
@@ -79,7 +89,7 @@ def matrix_to_euler(R: np.ndarray) -> tuple[float, float, float]:
     return roll, pitch, yaw
 
 
-def quat_to_matrix(x: float, y: float, z: float, w: float) -> np.ndarray:
+def quat_to_matrix(x: float, y: float, z: float, w: float) -> FloatArray:
     """Unit quaternion (x, y, z, w) to a rotation matrix (3, 3).
 
     The quaternion is normalised first; a zero quaternion raises ``ValueError``.

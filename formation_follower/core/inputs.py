@@ -19,15 +19,20 @@ from __future__ import annotations
 import math
 from collections import Counter, deque
 from dataclasses import dataclass
+from typing import Generic, TypeVar
 
-from .follower_io import FollowerInputs, NeighbourInput
+from .follower_io import FollowerInputs, NeighbourInput, Vec2, Vec3
 from .geometry import euler_from_quat
+
+Quat = tuple[float, float, float, float]  # (x, y, z, w)
+Pose = tuple[Vec3, Quat, Vec2]  # own odometry: position, orientation, horizontal velocity
+T = TypeVar("T")
 
 FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps
 MAX_VALUE = 1.0e6  # m, m/s: larger numbers are not a plausible state
 
 
-def check_sample(stamp: float, now: float, values: tuple, last_stamp: float | None,
+def check_sample(stamp: float, now: float, values: tuple[float, ...], last_stamp: float | None,
                  delay_threshold: float) -> str | None:
     """Why a stamped sample is unusable, or None when it is fine.
 
@@ -69,12 +74,12 @@ class StreamGuard:
         Where drops are counted by kind.
     """
 
-    def __init__(self, delay_threshold: float, rejected: Counter | None = None) -> None:
+    def __init__(self, delay_threshold: float, rejected: Counter[str] | None = None) -> None:
         self.delay_threshold = delay_threshold
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
         self.last: dict[str, float] = {}
 
-    def __call__(self, kind: str, stamp: float, now: float, values: tuple,
+    def __call__(self, kind: str, stamp: float, now: float, values: tuple[float, ...],
                  stream: str | None = None) -> str | None:
         """Check one sample of ``stream`` (default ``kind``); count and return a drop reason."""
         key = stream or kind
@@ -91,11 +96,11 @@ class StreamGuard:
 
 
 @dataclass(slots=True)
-class Sample:
-    """One stamped sample; ``value`` is a tuple of floats."""
+class Sample(Generic[T]):
+    """One stamped sample (stamp in seconds) and its value."""
 
     stamp: float
-    value: tuple
+    value: T
 
 
 class InputBuffer:
@@ -118,7 +123,7 @@ class InputBuffer:
     def __init__(self, delay_threshold: float, detection_timeout: float = 0.1,
                  left_ring: tuple[str, ...] = (), right_ring: tuple[str, ...] = (),
                  image_size: tuple[int, int] = (1280, 720),
-                 rejected: Counter | None = None) -> None:
+                 rejected: Counter[str] | None = None) -> None:
         self.delay_threshold = delay_threshold
         self.detection_timeout = detection_timeout
         self.left_ring = tuple(left_ring)
@@ -131,16 +136,16 @@ class InputBuffer:
 
     def reset(self) -> None:
         """Forget every sample (a backwards jump of the clock)."""
-        self.own: Sample | None = None
-        self.poses: deque[tuple] = deque(maxlen=self.pose_history)
-        self.detection: Sample | None = None
-        self.height: Sample | None = None
-        self.odom: dict[str, Sample] = {}
-        self.vel: dict[str, Sample] = {}
+        self.own: Sample[Pose] | None = None
+        self.poses: deque[tuple[float, Vec3, Quat]] = deque(maxlen=self.pose_history)
+        self.detection: Sample[Vec2] | None = None
+        self.height: Sample[tuple[float]] | None = None
+        self.odom: dict[str, Sample[Vec3]] = {}
+        self.vel: dict[str, Sample[Vec2]] = {}
 
     # -- arrival ------------------------------------------------------------------
-    def _check(self, stamp: float, now: float, values: tuple,
-               last: Sample | None) -> str | None:
+    def _check(self, stamp: float, now: float, values: tuple[float, ...],
+               last: Sample[T] | None) -> str | None:
         """``check_sample`` against the stream's newest sample ``last``."""
         return check_sample(stamp, now, values, None if last is None else last.stamp,
                             self.delay_threshold)
@@ -150,8 +155,8 @@ class InputBuffer:
         self.last_reason = reason
         return reason
 
-    def add_odometry(self, stamp: float, now: float, pos: tuple, quat: tuple,
-                     vel: tuple) -> str | None:
+    def add_odometry(self, stamp: float, now: float, pos: Vec3, quat: Quat,
+                     vel: tuple[float, ...]) -> str | None:
         """Own odometry: position (m, world), quaternion (x, y, z, w), velocity (m/s, world).
 
         Returns None when accepted, else the reason it was dropped.
@@ -187,7 +192,7 @@ class InputBuffer:
         self.height = Sample(stamp, (h,))
         return None
 
-    def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: tuple,
+    def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: Vec3,
                                ) -> str | None:
         """A ring member's position, world frame, metres."""
         last = self.odom.get(name)  # check_sample direct: 100 Hz per ring member
@@ -198,8 +203,8 @@ class InputBuffer:
         self.odom[name] = Sample(stamp, pos)
         return None
 
-    def add_neighbour_velocity(self, name: str, stamp: float, now: float, v: tuple,
-                               ) -> str | None:
+    def add_neighbour_velocity(self, name: str, stamp: float, now: float,
+                               v: tuple[float, ...]) -> str | None:
         """A ring member's shared predicted velocity (world frame, m/s)."""
         why = self._check(stamp, now, v, self.vel.get(name))
         if why:
@@ -208,7 +213,7 @@ class InputBuffer:
         return None
 
     # -- ticks ----------------------------------------------------------------------
-    def fresh(self, s: Sample | None, now: float, max_age: float | None = None) -> bool:
+    def fresh(self, s: Sample[T] | None, now: float, max_age: float | None = None) -> bool:
         """Is the sample there and younger than ``max_age`` (delayThreshold by default)?"""
         return s is not None and now - s.stamp <= (
             self.delay_threshold if max_age is None else max_age)
@@ -238,8 +243,8 @@ class InputBuffer:
         det = self.detection
         if det is not None and not now - det.stamp <= self.detection_timeout:
             det = None
-        hgt = self.height
-        hgt = hgt.value[0] if hgt is not None and now - hgt.stamp <= limit else None
+        hs = self.height
+        hgt = hs.value[0] if hs is not None and now - hs.stamp <= limit else None
         left, right = self.neighbours(now)
         # positional: t, position, roll, pitch, yaw, pixel, pixel_pose, height, left, right,
         # velocity (a keyword call costs more, at every tick)
@@ -248,14 +253,14 @@ class InputBuffer:
             self.pose_at(det.stamp) if det else None, hgt,
             self._neighbour(left, pos, now), self._neighbour(right, pos, now), vel)
 
-    def pose_at(self, stamp: float) -> tuple | None:
+    def pose_at(self, stamp: float) -> tuple[Vec3, Vec3] | None:
         """Own (position, (roll, pitch, yaw)) stamped at or just before ``stamp``, or None."""
         for t, pos, quat in reversed(self.poses):
             if t <= stamp + 1e-9:
                 return pos, euler_from_quat(*quat)
         return None
 
-    def _neighbour(self, name: str | None, own: tuple, now: float) -> NeighbourInput | None:
+    def _neighbour(self, name: str | None, own: Vec3, now: float) -> NeighbourInput | None:
         if name is None:
             return None
         q = self.odom[name].value

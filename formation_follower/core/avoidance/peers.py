@@ -51,7 +51,7 @@ class PeerBuffer:
     """
 
     def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
-                 rejected: Counter | None = None) -> None:
+                 rejected: Counter[str] | None = None) -> None:
         self.index = dict(peers)
         self.delay_threshold = delay_threshold
         self.hold = hold

@@ -1,4 +1,4 @@
-"""Collision avoidance between every pair of UAVs: buffered Voronoi cells (issue 16).
+"""Collision avoidance between every pair of UAVs: buffered Voronoi cells.
 
 Each UAV keeps its goal (own position + relative setpoint) inside its *buffered
 Voronoi cell* (Zhou, Wang, Bandyopadhyay, Schwager, RA-L 2017; the Crazyflie
@@ -46,15 +46,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from math import hypot
-from typing import Any
 
 Vec2 = tuple[float, float]
 HalfPlane = tuple[float, float, float]  # (a_x, a_y, b): a . x <= b, |a| = 1
 
 FEASIBLE_TOL = 1e-9  # m: a point this far outside a half-plane still counts as inside
-# 1/s: the tracker's steady speed per metre of relative setpoint (sim/vehicle/uav_model.py measures
-# 0.997 for the MPC stand-in with every MRS constraint set, up to the speed limit)
-TRACKER_GAIN = 1.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -246,16 +242,6 @@ def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
     return None
 
 
-def _push_away(planes: list[HalfPlane]) -> Vec2:
-    """An empty cell (peers too close on several sides): step away from each peer that
-    is within its radius by the missing length (the sum of ``b_k a_k`` over ``b_k < 0``)."""
-    x = y = 0.0
-    for ax, ay, b in planes:
-        if b < 0.0:
-            x, y = x + b * ax, y + b * ay
-    return x, y
-
-
 def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
                held: tuple[int | None, ...] = (), *, held_shift: float | None = None,
                sides: HeldSides | None = None, t: float = 0.0, hold: float = 0.0) -> Vec2:
@@ -294,98 +280,3 @@ def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
         step *= side if sides is None else sides.keep(w_held, t, side, hold)
     moved = (x[0] + step * w_ay, x[1] - step * w_ax)
     return project_halfplanes(moved, planes) or x
-
-
-def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
-          p: Any, speed: float | None = None,
-          sides: HeldSides | None = None) -> tuple[Vec2, bool]:
-    """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
-    Voronoi cell.
-
-    Parameters
-    ----------
-    x : (float, float)
-        Relative setpoint, metres, world axes (origin at the UAV).
-    own : (float, float)
-        Own horizontal position, world frame, metres.
-    own_uav : int
-        Own index i of ``uav<i>``.
-    peers : tuple of PeerState
-        The last state heard from each peer.
-    t : float
-        Now, seconds (the peers are predicted to it).
-    p : parameters
-        Anything with the attributes ``collisionRadius``, ``avoidanceMargin``,
-        ``peerTimeout``, ``peerMaxSpeed``, ``peerMaxAccel``, ``peerMarginMax``,
-        ``peerForgetTime``,
-        ``avoidanceHorizon``, ``avoidanceRightShift``, ``avoidanceHeldShift`` and
-        ``avoidanceSideHold`` (``FollowerParams``).
-    speed : float, optional
-        Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
-    sides : HeldSides, optional
-        The side each held peer is passed on, kept between ticks (:func:`right_hand`).
-
-    Returns
-    -------
-    ((float, float), bool)
-        The setpoint kept in the cell (metres, world axes) and whether it changed.
-    """
-    half = 0.5 * p.collisionRadius + p.avoidanceMargin
-    timeout, v_max, a_max, cap = p.peerTimeout, p.peerMaxSpeed, p.peerMaxAccel, p.peerMarginMax
-    forget = p.peerForgetTime
-    predicted = []
-    for peer in sorted(peers, key=lambda s: s.uav):
-        age = t - peer.stamp
-        if 0.0 < forget < age:
-            continue  # silent for longer than peerForgetTime: no longer avoided
-        e = peer_margin(age, timeout, v_max, a_max, cap)
-        q = predict_peer(peer, t, timeout, v_max)
-        # heard lately: it yields half; stale: the whole distance is this UAV's to keep
-        predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
-                         (peer.uav, q, 2.0 * half + e, 1.0))
-    planes = cell_halfplanes(own, own_uav, predicted)
-    held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
-                 for uav, _, _, share in predicted)
-    x_h = horizon_segment(x, p, speed)
-    if all(b >= 0.0 for _, _, b in planes):
-        # the own position is in the cell, so the projection lies within |x_h| of x_h: a
-        # half-plane with b > 2 |x_h| never binds and is left out (the result is the same)
-        reach = 2.0 * hypot(x_h[0], x_h[1])
-        keep = [k for k, h in enumerate(planes) if h[2] <= reach]
-        planes, held = [planes[k] for k in keep], tuple(held[k] for k in keep)
-    if not planes:
-        return x, False
-    inside = project_halfplanes(x_h, planes)
-    if inside is None:
-        out = _push_away(planes)
-    elif inside is x_h:
-        return x, False  # the part flown within the horizon is in the cell: unchanged
-    else:
-        out = right_hand(x, inside, planes, p.avoidanceRightShift, held,
-                         held_shift=p.avoidanceHeldShift, sides=sides, t=t,
-                         hold=p.avoidanceSideHold)
-    return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
-
-
-def horizon_segment(x: Vec2, p: Any, speed: float | None = None) -> Vec2:
-    """The part of the relative setpoint ``x`` the UAV can fly before it can stop.
-
-    ``speed`` is the UAV's own horizontal speed (m/s; None: unknown, then the speed the
-    setpoint commands, ``TRACKER_GAIN * |x|``). Within the reaction time ``T =
-    avoidanceHorizon`` (s) it can reach ``v = min(speed + peerMaxAccel * T,
-    peerMaxSpeed)`` and then needs ``v^2 / (2 * peerMaxAccel)`` to brake: it covers at most
-    ``L = v * T + v^2 / (2 * peerMaxAccel)`` metres. Returns ``x * min(1, L / |x|)``
-    (metres, world axes): the same object when ``|x| <= L`` (``avoid`` tests identity).
-    """
-    length = hypot(x[0], x[1])
-    t_h, a_max = p.avoidanceHorizon, p.peerMaxAccel
-    if a_max <= 0.0:  # no braking bound: the whole setpoint
-        return x
-    now = TRACKER_GAIN * length if speed is None else speed
-    v = min(now + a_max * t_h, p.peerMaxSpeed)
-    reach = v * t_h + v * v / (2.0 * a_max)
-    if length <= reach:
-        return x
-    k = reach / length
-    return x[0] * k, x[1] * k
-

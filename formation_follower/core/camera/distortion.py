@@ -15,7 +15,9 @@ OpenCV is imported only by ``undistort_pixels``: importing the core needs no cv2
 from __future__ import annotations
 
 import numpy as np
+import numpy.typing as npt
 
+from ..geometry import FloatArray
 from .intrinsics import CameraIntrinsics
 
 __all__ = ["LensDistortion"]
@@ -68,7 +70,7 @@ class LensDistortion:
         yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y
         return fx * xd + cx, fy * yd + cy
 
-    def distort_pixels(self, uv: np.ndarray) -> np.ndarray:
+    def distort_pixels(self, uv: npt.ArrayLike) -> FloatArray:
         """``distort_point`` of each ideal pixel (tests and benchmarks).
 
         Parameters
@@ -88,8 +90,8 @@ class LensDistortion:
         return np.array(out, dtype=float).reshape(-1, 2)
 
     def undistort_pixels(
-        self, uv: np.ndarray, max_iter: int = 100, eps_px: float = 1e-9
-    ) -> np.ndarray:
+        self, uv: npt.ArrayLike, max_iter: int = 100, eps_px: float = 1e-9
+    ) -> FloatArray:
         """Remove the lens distortion from raw-image pixels (thesis 4.4).
 
         ``cv2.undistortPoints`` with ``P = K``, so the result is in pixels of the ideal
@@ -120,4 +122,4 @@ class LensDistortion:
 
         criteria = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, int(max_iter), eps_px)
         out = cv2.undistortPoints(uv.reshape(-1, 1, 2), ins.K, ins.D, P=ins.K, criteria=criteria)
-        return out.reshape(-1, 2)
+        return np.asarray(out, dtype=np.float64).reshape(-1, 2)

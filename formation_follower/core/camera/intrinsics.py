@@ -14,16 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..geometry import FloatArray, frozen_floats
+
 __all__ = ["CameraIntrinsics"]
 
 
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a = np.array(a, dtype=float)
-    a.setflags(write=False)
-    return a
-
-
-def _check_intrinsics(width: int, height: int, K: np.ndarray, D: np.ndarray, what: str) -> None:
+def _check_intrinsics(width: int, height: int, K: FloatArray, D: FloatArray, what: str) -> None:
     """Raise ``ValueError`` naming ``what`` when the intrinsics are unusable."""
     if not (isinstance(width, (int, np.integer)) and width > 0):
         raise ValueError(f"{what}: width={width!r} must be a positive integer")
@@ -68,12 +64,12 @@ class CameraIntrinsics:
 
     width: int
     height: int
-    K: np.ndarray
-    D: np.ndarray
+    K: FloatArray
+    D: FloatArray
 
     def __post_init__(self) -> None:
-        K = _readonly(self.K)
-        D = _readonly(self.D)
+        K = frozen_floats(self.K)
+        D = frozen_floats(self.D)
         _check_intrinsics(self.width, self.height, K, D, "CameraIntrinsics")
         object.__setattr__(self, "width", int(self.width))
         object.__setattr__(self, "height", int(self.height))

@@ -25,17 +25,20 @@ import math
 from collections.abc import Sequence
 
 import numpy as np
+import numpy.typing as npt
 
-from formation_follower.core.geometry import matrix_to_euler
-
+from ..geometry import BoolArray, FloatArray, matrix_to_euler
 from .distortion import LensDistortion
 from .intrinsics import CameraIntrinsics
 from .mount import R_C_CV, CameraMount
 
 __all__ = ["CameraModel"]
 
+Row4 = tuple[float, float, float, float]
 
-def _checked_pose(p_uav: object, R_wb: object, what: str) -> tuple[np.ndarray, np.ndarray]:
+
+def _checked_pose(p_uav: npt.ArrayLike, R_wb: npt.ArrayLike,
+                  what: str) -> tuple[FloatArray, FloatArray]:
     """``p_uav`` (3,) and ``R_wb`` (3, 3) as finite float arrays, else a ValueError."""
     p_uav = np.asarray(p_uav, dtype=float)
     R_wb = np.asarray(R_wb, dtype=float)
@@ -79,7 +82,8 @@ class CameraModel(LensDistortion):
 
     # ------------------------------------------------------------------ projection
 
-    def camera_pose(self, p_uav: np.ndarray, R_wb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def camera_pose(self, p_uav: npt.ArrayLike,
+                    R_wb: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Optical centre and orientation of the camera in the world.
 
         Parameters
@@ -150,11 +154,11 @@ class CameraModel(LensDistortion):
 
     def project(
         self,
-        X_w: np.ndarray,
-        p_uav: np.ndarray,
-        R_wb: np.ndarray,
+        X_w: npt.ArrayLike,
+        p_uav: npt.ArrayLike,
+        R_wb: npt.ArrayLike,
         distort: bool = True,
-    ) -> tuple[np.ndarray, np.ndarray]:
+    ) -> tuple[FloatArray, BoolArray]:
         """``pinhole_pixel`` (and ``distort_point``) of each point (tests, benchmarks).
 
         Parameters
@@ -222,18 +226,14 @@ class CameraModel(LensDistortion):
             return u, v
         return None
 
-    def in_image(self, uv: np.ndarray, in_front: np.ndarray) -> np.ndarray:
+    def in_image(self, uv: npt.ArrayLike, in_front: npt.ArrayLike) -> BoolArray:
         """Mask (n,) of pixels strictly inside [0, W) x [0, H) and in front of the camera."""
-        uv = np.atleast_2d(np.asarray(uv, dtype=float))
+        px: FloatArray = np.atleast_2d(np.asarray(uv, dtype=np.float64))
+        u, v = px[:, 0], px[:, 1]
         ins = self.intrinsics
         with np.errstate(invalid="ignore"):
-            inside = (
-                (uv[:, 0] >= 0.0)
-                & (uv[:, 0] < ins.width)
-                & (uv[:, 1] >= 0.0)
-                & (uv[:, 1] < ins.height)
-            )
-        return inside & np.asarray(in_front, dtype=bool)
+            inside: BoolArray = (u >= 0.0) & (u < ins.width) & (v >= 0.0) & (v < ins.height)
+        return inside & np.asarray(in_front, dtype=np.bool_)
 
     # ---------------------------------------------------------------- reprojection
 
@@ -275,28 +275,8 @@ class CameraModel(LensDistortion):
         """
         if not h > 0.0:
             raise ValueError(f"reproject: height h={h} must be > 0 (metres above the target)")
-        cr, sr = math.cos(roll), math.sin(roll)
-        cp, sp = math.cos(pitch), math.sin(pitch)
-        # tilt R_hb = Ry(pitch) Rx(roll): body -> heading (the (41) rotation, read as the
-        # roll/pitch compensation; the yaw of (41) is about z and is left out here)
-        a11, a12, a13 = cp, sp * sr, sp * cr
-        a22, a23 = cr, -sr
-        a31, a32, a33 = -sp, cp * sr, cp * cr
-        (b11, b12, b13), (b21, b22, b23), (b31, b32, b33) = self._B
-        tx, ty, tz = self._t
-        # (42)-(43) M = R_hb [R_bc R_zCV R_xCV P^-1 | t_bc], the rows 1..3 of the 4x4
-        m11 = a11 * b11 + a12 * b21 + a13 * b31
-        m12 = a11 * b12 + a12 * b22 + a13 * b32
-        m13 = a11 * b13 + a12 * b23 + a13 * b33
-        m14 = a11 * tx + a12 * ty + a13 * tz
-        m21 = a22 * b21 + a23 * b31
-        m22 = a22 * b22 + a23 * b32
-        m23 = a22 * b23 + a23 * b33
-        m24 = a22 * ty + a23 * tz
-        m31 = a31 * b11 + a32 * b21 + a33 * b31
-        m32 = a31 * b12 + a32 * b22 + a33 * b32
-        m33 = a31 * b13 + a32 * b23 + a33 * b33
-        m34 = a31 * tx + a32 * ty + a33 * tz
+        (m11, m12, m13, m14), (m21, m22, m23, m24), (m31, m32, m33, m34) = (
+            self.reprojection_rows(roll, pitch))
         z_t = -h  # the target plane; the thesis's z_t in (44) is the height h, hence its -z_t
         den = m31 * u + m32 * v + m33
         if not abs(den) > 1e-12:
@@ -310,6 +290,25 @@ class CameraModel(LensDistortion):
         # (45) y_t = m21 u N3 + m22 v N3 + m23 N3 + m24
         y_t = m21 * u * N3 + m22 * v * N3 + m23 * N3 + m24
         return x_t, y_t, z_t
+
+    def reprojection_rows(self, roll: float, pitch: float) -> tuple[Row4, Row4, Row4]:
+        """The rows 1..3 of M of (42)-(43) for a UAV at ``roll``, ``pitch`` (radians)."""
+        cr, sr = math.cos(roll), math.sin(roll)
+        cp, sp = math.cos(pitch), math.sin(pitch)
+        # tilt R_hb = Ry(pitch) Rx(roll): body -> heading (the (41) rotation, read as the
+        # roll/pitch compensation; the yaw of (41) is about z and is left out here)
+        a11, a12, a13 = cp, sp * sr, sp * cr
+        a22, a23 = cr, -sr
+        a31, a32, a33 = -sp, cp * sr, cp * cr
+        (b11, b12, b13), (b21, b22, b23), (b31, b32, b33) = self._B
+        tx, ty, tz = self._t
+        # (42)-(43) M = R_hb [R_bc R_zCV R_xCV P^-1 | t_bc], the rows 1..3 of the 4x4
+        return ((a11 * b11 + a12 * b21 + a13 * b31, a11 * b12 + a12 * b22 + a13 * b32,
+                 a11 * b13 + a12 * b23 + a13 * b33, a11 * tx + a12 * ty + a13 * tz),
+                (a22 * b21 + a23 * b31, a22 * b22 + a23 * b32, a22 * b23 + a23 * b33,
+                 a22 * ty + a23 * tz),
+                (a31 * b11 + a32 * b21 + a33 * b31, a31 * b12 + a32 * b22 + a33 * b32,
+                 a31 * b13 + a32 * b23 + a33 * b33, a31 * tx + a32 * ty + a33 * tz))
 
     def ideal_point(self, h: float) -> tuple[float, float, float]:
         """Where the optical axis meets the target plane ``z = -h`` with the UAV level.
@@ -344,8 +343,8 @@ class CameraModel(LensDistortion):
         return tx + s * dx, ty + s * dy, -h
 
     def reproject_world(
-        self, u: float, v: float, p_uav: np.ndarray, R_wb: np.ndarray, h: float
-    ) -> np.ndarray | None:
+        self, u: float, v: float, p_uav: npt.ArrayLike, R_wb: npt.ArrayLike, h: float
+    ) -> FloatArray | None:
         """World position of the target seen at undistorted pixel (u, v).
 
         Parameters
@@ -371,4 +370,5 @@ class CameraModel(LensDistortion):
             return None
         c, s = math.cos(yaw), math.sin(yaw)
         x, y, z = x_h
-        return np.asarray(p_uav, dtype=float) + np.array([c * x - s * y, s * x + c * y, z])
+        offset = np.array([c * x - s * y, s * x + c * y, z], dtype=np.float64)
+        return np.asarray(p_uav, dtype=np.float64) + offset

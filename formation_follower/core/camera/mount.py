@@ -13,9 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from formation_follower.core.geometry import euler_to_matrix
-
-from .intrinsics import _readonly
+from ..geometry import FloatArray, euler_to_matrix, frozen_floats
 
 __all__ = ["R_C_CV", "CameraMount"]
 
@@ -37,13 +35,13 @@ class CameraMount:
         radians. A positive pitch tilts the optical axis down.
     """
 
-    t: np.ndarray
+    t: FloatArray
     roll: float = 0.0
     pitch: float = 0.0
     yaw: float = 0.0
 
     def __post_init__(self) -> None:
-        t = _readonly(self.t)
+        t = frozen_floats(self.t)
         if t.shape != (3,) or not np.all(np.isfinite(t)):
             raise ValueError(f"CameraMount: t={t.tolist()} must be 3 finite numbers (metres)")
         for name in ("roll", "pitch", "yaw"):
@@ -66,7 +64,7 @@ class CameraMount:
         return hash((self.t.tobytes(), self.roll, self.pitch, self.yaw))
 
     @property
-    def R_bc(self) -> np.ndarray:
+    def R_bc(self) -> FloatArray:
         """Rotation (3, 3) camera frame -> body frame: Rz(yaw) Ry(pitch) Rx(roll) (36)."""
         return euler_to_matrix(self.roll, self.pitch, self.yaw)
 

@@ -2,7 +2,7 @@
 
 Used to smooth and predict the target (and neighbour) positions (Table 4 keys
 useTargetKalman / useNeighboursKalman; the thesis leaves the filter undescribed)
-and to gate outlier detections (docs/design.md section 6).
+and to gate outlier detections (docs/design.md).
 
 State: position p and velocity v, ``dim`` components each, in whatever frame the
 measurements are given (normally the world frame, metres and m/s). Model::
@@ -23,21 +23,24 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..checks import nonneg, positive
+from ..geometry import FloatArray
 
-__all__ = ["CHI2_999", "ConstantVelocityKF"]
+__all__ = ["CHI2_999", "ConstantVelocityKF", "KalmanSettings"]
 
 # chi-square 99.9 % quantiles by degrees of freedom (gate thresholds)
 CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266}
 
 
-class ConstantVelocityKF:
-    """Constant-velocity Kalman filter, isotropic noises, ``dim`` axes.
+@dataclass(frozen=True, slots=True)
+class KalmanSettings:
+    """The settings of a ``ConstantVelocityKF``, validated.
 
-    Parameters
+    Attributes
     ----------
     dim : int
         Number of position components (2 or 3 usually), >= 1.
@@ -51,6 +54,36 @@ class ConstantVelocityKF:
     init_vel_std : float
         Standard deviation of the initial velocity (prior mean 0), m/s, > 0.
         A large value is a diffuse prior.
+    """
+
+    dim: int = 3
+    accel_std: float = 1.0
+    meas_std: float = 0.1
+    init_pos_std: float | None = None
+    init_vel_std: float = 10.0
+
+    def __post_init__(self) -> None:
+        dim = self.dim
+        if isinstance(dim, bool) or not isinstance(dim, int) or dim < 1:
+            raise ValueError(f"Kalman filter dim {dim!r}: must be an integer >= 1")
+        pos = self.init_pos_std
+        checked = {
+            "accel_std": nonneg("Kalman accel_std", self.accel_std),
+            "meas_std": positive("Kalman meas_std", self.meas_std),
+            "init_pos_std": None if pos is None else positive("Kalman init_pos_std", pos),
+            "init_vel_std": positive("Kalman init_vel_std", self.init_vel_std),
+        }
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+
+class ConstantVelocityKF:
+    """Constant-velocity Kalman filter, isotropic noises, ``dim`` axes.
+
+    Parameters
+    ----------
+    settings : KalmanSettings
+        Dimension and noises.
 
     Notes
     -----
@@ -59,37 +92,11 @@ class ConstantVelocityKF:
     `predict` before that does nothing.
     """
 
-    __slots__ = (
-        "dim",
-        "accel_std",
-        "meas_std",
-        "init_pos_std",
-        "init_vel_std",
-        "_p",
-        "_v",
-        "_Ppp",
-        "_Ppv",
-        "_Pvv",
-        "initialised",
-    )
+    __slots__ = ("settings", "dim", "_p", "_v", "_Ppp", "_Ppv", "_Pvv", "initialised")
 
-    def __init__(
-        self,
-        dim: int = 3,
-        accel_std: float = 1.0,
-        meas_std: float = 0.1,
-        init_pos_std: float | None = None,
-        init_vel_std: float = 10.0,
-    ) -> None:
-        if isinstance(dim, bool) or not isinstance(dim, int) or dim < 1:
-            raise ValueError(f"Kalman filter dim {dim!r}: must be an integer >= 1")
-        self.dim = dim
-        self.accel_std = nonneg("Kalman accel_std", accel_std)
-        self.meas_std = positive("Kalman meas_std", meas_std)
-        self.init_pos_std = (
-            None if init_pos_std is None else positive("Kalman init_pos_std", init_pos_std)
-        )
-        self.init_vel_std = positive("Kalman init_vel_std", init_vel_std)
+    def __init__(self, settings: KalmanSettings) -> None:
+        self.settings = settings
+        self.dim = settings.dim
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -119,7 +126,7 @@ class ConstantVelocityKF:
         return self._Ppp
 
     @property
-    def covariance(self) -> np.ndarray:
+    def covariance(self) -> FloatArray:
         """Full covariance (2 dim, 2 dim) of [p, v], m^2, m^2/s, m^2/s^2 (diagnostics; numpy)."""
         return np.kron(np.array([[self._Ppp, self._Ppv], [self._Ppv, self._Pvv]]), np.eye(self.dim))
 
@@ -142,7 +149,7 @@ class ConstantVelocityKF:
         if not self.initialised or dt == 0.0:
             return
         self._p = [p + v * dt for p, v in zip(self._p, self._v, strict=True)]
-        q = self.accel_std * self.accel_std
+        q = self.settings.accel_std * self.settings.accel_std
         Ppp, Ppv, Pvv = self._Ppp, self._Ppv, self._Pvv
         # P = F P F^T + Q, F = [[1, dt], [0, 1]], Q = q [[dt^4/4, dt^3/2], [dt^3/2, dt^2]]
         self._Ppp = Ppp + 2.0 * dt * Ppv + dt * dt * Pvv + q * dt**4 / 4.0
@@ -161,7 +168,7 @@ class ConstantVelocityKF:
         return nu
 
     def _meas_var(self, meas_std: float | None) -> float:
-        s = self.meas_std if meas_std is None else positive("Kalman meas_std", meas_std)
+        s = self.settings.meas_std if meas_std is None else positive("Kalman meas_std", meas_std)
         return s * s
 
     def nis(self, z: Sequence[float], meas_std: float | None = None) -> float:
@@ -223,10 +230,10 @@ class ConstantVelocityKF:
         if not self.initialised:
             self._p = [float(zj) for zj in z]
             self._v = [0.0] * self.dim
-            pos_var = r if self.init_pos_std is None else self.init_pos_std**2
-            self._Ppp = pos_var
+            init_pos_std = self.settings.init_pos_std
+            self._Ppp = r if init_pos_std is None else init_pos_std**2
             self._Ppv = 0.0
-            self._Pvv = self.init_vel_std**2
+            self._Pvv = self.settings.init_vel_std**2
             self.initialised = True
             return 0.0
         Ppp, Ppv, Pvv = self._Ppp, self._Ppv, self._Pvv

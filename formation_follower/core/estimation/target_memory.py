@@ -1,6 +1,6 @@
 """What a follower remembers of the target: the jump gate, the Kalman filter, the last estimate.
 
-Thesis 2.3 and docs/design.md section 6: a single bad pixel must not become a bad setpoint,
+Thesis 2.3 and docs/design.md: a single bad pixel must not become a bad setpoint,
 so an estimate implausibly far from the last accepted one is rejected (at most
 ``maxOutlierRun`` times in a row); with ``useTargetKalman`` the accepted estimates are
 smoothed by a constant-velocity Kalman filter. Positions are world frame (ENU), metres;
@@ -10,12 +10,27 @@ times are seconds.
 from __future__ import annotations
 
 from collections import Counter
+from dataclasses import dataclass
 from math import hypot
 
-from ..params.follower_params import FollowerParams
-from .kalman import ConstantVelocityKF
+from .kalman import ConstantVelocityKF, KalmanSettings
 
 Vec3 = tuple[float, float, float]
+TARGET_KF = KalmanSettings(dim=3, accel_std=1.0, meas_std=0.2)  # world frame, metres
+
+
+@dataclass(frozen=True, slots=True)
+class TargetGate:
+    """The follower parameters the target memory uses (their thesis-style key names).
+
+    ``targetGate`` metres, ``maxTargetSpeed`` m/s, ``maxOutlierRun`` samples; meaning:
+    ``FollowerParams``. Build it with ``FollowerParams.subset(TargetGate)``.
+    """
+
+    targetGate: float
+    maxTargetSpeed: float
+    maxOutlierRun: int
+    useTargetKalman: bool
 
 
 class TargetMemory:
@@ -34,7 +49,7 @@ class TargetMemory:
 
     __slots__ = ("rejected", "last", "last_t", "outlier_run", "kf", "kf_t")
 
-    def __init__(self, rejected: Counter) -> None:
+    def __init__(self, rejected: Counter[str]) -> None:
         self.rejected = rejected
         self.last: Vec3 | None = None
         self.last_t: float | None = None
@@ -42,7 +57,7 @@ class TargetMemory:
         self.kf: ConstantVelocityKF | None = None
         self.kf_t: float | None = None
 
-    def accept(self, estimate: Vec3, t: float, p: FollowerParams) -> Vec3 | None:
+    def accept(self, estimate: Vec3, t: float, p: TargetGate) -> Vec3 | None:
         """The estimate to use at time ``t`` (filtered), or None when it is gated out."""
         if self._is_outlier(estimate, t, p):
             return None
@@ -51,7 +66,7 @@ class TargetMemory:
         self.last = estimate
         return estimate
 
-    def _is_outlier(self, estimate: Vec3, t: float, p: FollowerParams) -> bool:
+    def _is_outlier(self, estimate: Vec3, t: float, p: TargetGate) -> bool:
         """The jump gate: farther than targetGate + maxTargetSpeed (t - t_last) from the last.
 
         After ``maxOutlierRun`` rejections in a row the estimate is taken: the target did
@@ -72,9 +87,10 @@ class TargetMemory:
         """The estimate smoothed by the constant-velocity Kalman filter, metres."""
         kf = self.kf
         if kf is None:
-            kf = self.kf = ConstantVelocityKF(dim=3, accel_std=1.0, meas_std=0.2)
+            kf = self.kf = ConstantVelocityKF(TARGET_KF)
         if kf.initialised and self.kf_t is not None:
             kf.predict(max(0.0, t - self.kf_t))
         self.kf_t = t
         kf.update(z)
-        return kf.position
+        x, y, z_up = kf.position
+        return x, y, z_up

@@ -1,7 +1,7 @@
 """Intersection rule (15)/(24): where a UAV belongs between its two ring neighbours.
 
-Thesis equations (15) and (24) and section 2.2.7, with the fall-backs of docs/design.md
-section 5: the exact intersections of two circles, the single-neighbour point (2.2.7),
+Thesis equations (15) and (24) and section 2.2.7, with the fall-backs (docs/design.md):
+the exact intersections of two circles, the single-neighbour point (2.2.7),
 and ``closer_intersection``, which picks the desired position and names the case
 (``INTERSECTION``, ``DISJOINT``, ``SINGLE``, ``NONE``).
 
@@ -127,14 +127,12 @@ def single_neighbour_point(c: Sequence[float], d: float, own: Sequence[float]) -
 def closer_intersection(
     candidate: Sequence[float] | None,
     c_L: Sequence[float] | None,
-    d_L: float | None,
+    d_L: float,
     c_R: Sequence[float] | None,
-    d_R: float | None,
+    d_R: float,
     own: Sequence[float] | None = None,
 ) -> tuple[Point | None, str]:
-    """Intersection rule (15)/(24) with the fall-backs of docs/design.md section 6.
-
-    The one computation of (15) and (24) (circle_intersections gives the candidates).
+    """Intersection rule (15)/(24) with its fall-backs: the desired position and its case.
 
     Cases, named by the returned string:
 
@@ -161,8 +159,8 @@ def closer_intersection(
     c_L, c_R : (float, float) or None
         Positions of the left / right neighbour (current ones, (28)), metres,
         same frame as ``candidate``; ``None`` when unknown.
-    d_L, d_R : float or None
-        Initial distances d_L,init / d_R,init, metres, > 0 when the neighbour is known.
+    d_L, d_R : float
+        Initial distances d_L,init / d_R,init, metres, > 0 (unused for a missing neighbour).
     own : (float, float), optional
         The UAV's position, for the single-neighbour direction. Defaults to
         ``candidate`` (with (28) the two coincide).
@@ -172,23 +170,32 @@ def closer_intersection(
     (point or None, str)
         The desired position (metres, same frame) or ``None``, and the case.
     """
-    have_L = c_L is not None
-    have_R = c_R is not None
-    if have_L and have_R and tuple(c_L) == tuple(c_R):
-        d_L = 0.5 * (d_L + d_R)
-        c_R = None
-        have_R = False
-    if not have_L and not have_R:
-        return None, NONE
-    if not (have_L and have_R):
-        c, d = (c_L, d_L) if have_L else (c_R, d_R)
-        ref = own if own is not None else candidate
-        if ref is None:
-            raise ValueError("own position None: needed for the single-neighbour point")
-        p = single_neighbour_point(c, d, ref)
-        return (p, SINGLE) if p is not None else (None, NONE)
-    if candidate is None:
-        raise ValueError("candidate None: needed to choose between the intersections")
+    if c_L is not None and c_R is not None:
+        if tuple(c_L) == tuple(c_R):
+            return _one_neighbour(c_L, 0.5 * (d_L + d_R), own, candidate)
+        if candidate is None:
+            raise ValueError("candidate None: needed to choose between the intersections")
+        return _between(candidate, c_L, d_L, c_R, d_R)
+    if c_L is not None:
+        return _one_neighbour(c_L, d_L, own, candidate)
+    if c_R is not None:
+        return _one_neighbour(c_R, d_R, own, candidate)
+    return None, NONE
+
+
+def _one_neighbour(c: Sequence[float], d: float, own: Sequence[float] | None,
+                   candidate: Sequence[float] | None) -> tuple[Point | None, str]:
+    """The ``'single'`` case of :func:`closer_intersection` (or ``'none'``)."""
+    ref = own if own is not None else candidate
+    if ref is None:
+        raise ValueError("own position None: needed for the single-neighbour point")
+    p = single_neighbour_point(c, d, ref)
+    return (p, SINGLE) if p is not None else (None, NONE)
+
+
+def _between(candidate: Sequence[float], c_L: Sequence[float], d_L: float,
+             c_R: Sequence[float], d_R: float) -> tuple[Point, str]:
+    """The ``'intersection'`` and ``'disjoint'`` cases of :func:`closer_intersection`."""
     qx, qy = candidate
     points = circle_intersections(c_L, d_L, c_R, d_R)
     if len(points) == 2:

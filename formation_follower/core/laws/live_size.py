@@ -36,11 +36,29 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
+from dataclasses import dataclass
 
 from ..avoidance.voronoi import PeerState
 from .formation import circumradius
 
-__all__ = ["centre_distance", "formation_size", "live_size", "ring_sides"]
+__all__ = ["RingSize", "centre_distance", "formation_size", "live_size", "ring_sides"]
+
+
+@dataclass(frozen=True, slots=True)
+class RingSize:
+    """The follower parameters of the live size and the ring's sides (thesis-style names).
+
+    Metres (the distances) and seconds (``delayThreshold``); meaning: ``FollowerParams``.
+    Build it with ``FollowerParams.subset(RingSize)``.
+    """
+
+    formationSize: int
+    defaultDistance: float
+    leftDistance: float
+    rightDistance: float
+    liveFormationSize: bool
+    liveRingSpacing: bool
+    delayThreshold: float
 
 
 def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
@@ -70,11 +88,10 @@ def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
     return max(1, size - lost)
 
 
-def formation_size(params, own: int, peers: Iterable[PeerState], now: float) -> int:
+def formation_size(params: RingSize, own: int, peers: Iterable[PeerState], now: float) -> int:
     """N_live when ``liveFormationSize`` or ``liveRingSpacing`` needs it, else N (one count a tick).
 
-    ``params`` is a FollowerParams (formationSize, liveFormationSize, delayThreshold);
-    the other arguments as in :func:`live_size`.
+    The other arguments as in :func:`live_size`.
     """
     if not (params.liveFormationSize or params.liveRingSpacing):
         return params.formationSize
@@ -103,17 +120,17 @@ def centre_distance(n: int, side: float, live: bool) -> float:
     return side
 
 
-def ring_sides(params, n_live: int) -> tuple[float, float]:
+def ring_sides(params: RingSize, n_live: int) -> tuple[float, float]:
     """d_L, d_R of (15)-(19) for this tick, metres.
 
-    ``params`` is a FollowerParams (formationSize, defaultDistance, d_left, d_right,
-    liveRingSpacing); ``n_live`` the live count of :func:`formation_size`'s kind
-    (:func:`live_size`). With ``liveRingSpacing``, N >= 3 and 2 <= N_live < N: both are
-    2 R_N sin(pi / N_live) (R_N the circumradius of N at ``defaultDistance``); else d_L,
-    d_R as given.
+    ``n_live`` is the live count of :func:`formation_size`'s kind (:func:`live_size`).
+    With ``liveRingSpacing``, N >= 3 and 2 <= N_live < N: both are 2 R_N sin(pi / N_live)
+    (R_N the circumradius of N at ``defaultDistance``); else d_L, d_R as given (0:
+    ``defaultDistance``).
     """
     n = params.formationSize
     if not params.liveRingSpacing or n < 3 or not 2 <= n_live < n:
-        return params.d_left, params.d_right
+        return (params.leftDistance or params.defaultDistance,
+                params.rightDistance or params.defaultDistance)
     side = 2.0 * circumradius(n, params.defaultDistance) * math.sin(math.pi / n_live)
     return side, side

@@ -41,13 +41,15 @@ Plain floats (the 25 Hz control path), no numpy, no rclpy.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from math import atan2, cos, hypot, pi, sin
 
 from ..geometry import TWO_PI
 
 Vec2 = tuple[float, float]
 
-__all__ = ["midway_bearing", "pair_spacing_offset", "ring_spacing_offset", "spacing_move"]
+__all__ = ["RingSpacing", "midway_bearing", "pair_spacing_offset", "ring_spacing_offset",
+           "spacing_move"]
 
 
 def midway_bearing(left: float, right: float) -> float:
@@ -145,7 +147,21 @@ def pair_spacing_offset(target: Vec2, c: Vec2, gain: float, angle: float) -> Vec
     return _move_to_bearing(ux, uy, rho, b_n + (angle if phi >= 0.0 else -angle), gain)
 
 
-def spacing_move(target: Vec2, c_l: Vec2 | None, c_r: Vec2 | None, p, size: int,
+@dataclass(frozen=True, slots=True)
+class RingSpacing:
+    """The follower parameters of the ring-spacing term (thesis-style names).
+
+    ``ringSpacingPairAngle`` in radians; meaning: ``FollowerParams``. Build it with
+    ``FollowerParams.subset(RingSpacing)``.
+    """
+
+    ringSpacingGain: float
+    ringSpacingMinSize: int
+    ringSpacingPairAngle: float
+    formationSize: int
+
+
+def spacing_move(target: Vec2, c_l: Vec2 | None, c_r: Vec2 | None, p: RingSpacing, size: int,
                  n_live: int) -> Vec2 | None:
     """The ring-spacing term of this tick, relative to the UAV, world axes, metres; None
     where it does not act.
@@ -156,8 +172,8 @@ def spacing_move(target: Vec2, c_l: Vec2 | None, c_r: Vec2 | None, p, size: int,
         The target estimate relative to the UAV (frame ``r``), metres.
     c_l, c_r : (float, float) or None
         The left and the right neighbour relative to the UAV, metres; None when unknown.
-    p : FollowerParams
-        ringSpacingGain, ringSpacingMinSize, ringSpacingPairAngle, formationSize.
+    p : RingSpacing
+        Gain, smallest size, pair angle, N.
     size : int
         The size the ``ringSpacingMinSize`` gate compares (N, or N_live with
         liveFormationSize).

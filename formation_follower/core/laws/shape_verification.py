@@ -44,8 +44,8 @@ def shape_errors(
     x_i: Sequence[float],
     x_L: Sequence[float] | None,
     x_R: Sequence[float] | None,
-    d_L: float | None,
-    d_R: float | None,
+    d_L: float,
+    d_R: float,
 ) -> tuple[float | None, float | None]:
     """Distance errors zeta_L, zeta_R of the formation shape, (16)-(17) / (29)-(30).
 
@@ -55,8 +55,8 @@ def shape_errors(
         The UAV's (candidate or, with (28), current) position, metres.
     x_L, x_R : (float, float) or None
         The neighbours' positions, metres, same frame; ``None`` when unknown.
-    d_L, d_R : float or None
-        Initial distances to the neighbours, metres, > 0 when the neighbour is known.
+    d_L, d_R : float
+        Initial distances to the neighbours, metres, > 0 (unused for a missing neighbour).
 
     Returns
     -------

@@ -12,10 +12,19 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, fields
-from typing import Any, get_type_hints
+from typing import Any, ClassVar, Protocol, TypeVar, get_type_hints
 
 from .combinations import check_combinations, resolve_law
 from .specs import ALGORITHMS, ParamSpec, ParamValue, param, spec_of
+
+
+class KeyGroup(Protocol):
+    """A dataclass whose fields are named by thesis keys (the input of one law)."""
+
+    __dataclass_fields__: ClassVar[dict[str, Any]]
+
+
+G = TypeVar("G", bound=KeyGroup)
 
 
 @dataclass(frozen=True, slots=True)
@@ -270,6 +279,10 @@ class FollowerParams:
     def replace(self, where: str = "", **changes: object) -> FollowerParams:
         """A new validated object with ``changes`` applied (thesis key names)."""
         return make_params({**self.values, **changes}, where=where)
+
+    def subset(self, group: type[G]) -> G:
+        """The values of the keys that ``group``'s fields name, as a ``group``."""
+        return group(**{f.name: getattr(self, f.name) for f in fields(group)})
 
     def as_dict(self) -> dict[str, ParamValue]:
         """A plain dict of every key and its value."""

@@ -1,0 +1,177 @@
+"""One tick of collision avoidance: the peers predicted, the horizon's segment kept in the cell.
+
+The geometry (the buffered Voronoi cell, its projection, the right-hand rule, the peers'
+prediction and margins) is in ``voronoi``; ``avoid`` applies it to one setpoint with the
+keys of ``AvoidanceSettings``. Frames and units: ENU world frame, horizontal plane only;
+metres, seconds, m/s. Plain floats (this runs every tick of every UAV).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from math import hypot
+
+from .voronoi import (
+    HalfPlane,
+    HeldSides,
+    PeerState,
+    Vec2,
+    cell_halfplanes,
+    peer_margin,
+    predict_peer,
+    project_halfplanes,
+    right_hand,
+)
+
+# 1/s: the tracker's steady speed per metre of relative setpoint (sim/vehicle/uav_model.py
+# measures 0.997 for the MPC stand-in with every MRS constraint set, up to the speed limit)
+TRACKER_GAIN = 1.0
+
+# (peer index, predicted position (world, metres), radius r_ij (metres), share s)
+PredictedPeer = tuple[int, Vec2, float, float]
+
+
+@dataclass(frozen=True, slots=True)
+class AvoidanceSettings:
+    """The follower parameters collision avoidance uses (their thesis-style key names).
+
+    Units: metres (collisionRadius, avoidanceMargin, peerMarginMax), seconds
+    (peerTimeout, peerForgetTime, avoidanceHorizon, avoidanceSideHold), m/s
+    (peerMaxSpeed), m/s^2 (peerMaxAccel), fractions of the cut (the two shifts); their
+    meaning: ``FollowerParams``. Build it with ``FollowerParams.subset(AvoidanceSettings)``.
+    """
+
+    collisionRadius: float
+    avoidanceMargin: float
+    peerTimeout: float
+    peerMaxSpeed: float
+    peerMaxAccel: float
+    peerMarginMax: float
+    peerForgetTime: float
+    avoidanceHorizon: float
+    avoidanceRightShift: float
+    avoidanceHeldShift: float
+    avoidanceSideHold: float
+
+
+def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
+          keys: AvoidanceSettings, speed: float | None = None,
+          sides: HeldSides | None = None) -> tuple[Vec2, bool]:
+    """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
+    Voronoi cell.
+
+    Parameters
+    ----------
+    x : (float, float)
+        Relative setpoint, metres, world axes (origin at the UAV).
+    own : (float, float)
+        Own horizontal position, world frame, metres.
+    own_uav : int
+        Own index i of ``uav<i>``.
+    peers : tuple of PeerState
+        The last state heard from each peer.
+    t : float
+        Now, seconds (the peers are predicted to it).
+    keys : AvoidanceSettings
+        Radius, margins, prediction bounds, horizon and shifts.
+    speed : float, optional
+        Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
+    sides : HeldSides, optional
+        The side each held peer is passed on, kept between ticks (``voronoi.right_hand``).
+
+    Returns
+    -------
+    ((float, float), bool)
+        The setpoint kept in the cell (metres, world axes) and whether it changed.
+    """
+    predicted = predicted_peers(peers, t, keys)
+    planes = cell_halfplanes(own, own_uav, predicted)
+    held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
+                 for uav, _, _, share in predicted)
+    x_h = horizon_segment(x, keys, speed)
+    planes, held = binding_candidates(planes, held, x_h)
+    if not planes:
+        return x, False
+    inside = project_halfplanes(x_h, planes)
+    if inside is None:
+        out = push_away(planes)
+    elif inside is x_h:
+        return x, False  # the part flown within the horizon is in the cell: unchanged
+    else:
+        out = right_hand(x, inside, planes, keys.avoidanceRightShift, held,
+                         held_shift=keys.avoidanceHeldShift, sides=sides, t=t,
+                         hold=keys.avoidanceSideHold)
+    return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
+
+
+def predicted_peers(peers: tuple[PeerState, ...], t: float,
+                    keys: AvoidanceSettings) -> list[PredictedPeer]:
+    """Each peer not forgotten, predicted to ``t``, with its radius and share, by index.
+
+    A peer heard within ``peerTimeout`` yields too: radius ``collisionRadius / 2 +
+    avoidanceMargin`` plus its age's margin, share 1/2. A stale one is held: twice that
+    radius (without doubling the age's margin), share 1.
+    """
+    half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
+    timeout, v_max = keys.peerTimeout, keys.peerMaxSpeed
+    a_max, cap = keys.peerMaxAccel, keys.peerMarginMax
+    forget = keys.peerForgetTime
+    predicted: list[PredictedPeer] = []
+    for peer in sorted(peers, key=lambda s: s.uav):
+        age = t - peer.stamp
+        if 0.0 < forget < age:
+            continue  # silent for longer than peerForgetTime: no longer avoided
+        e = peer_margin(age, timeout, v_max, a_max, cap)
+        q = predict_peer(peer, t, timeout, v_max)
+        predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
+                         (peer.uav, q, 2.0 * half + e, 1.0))
+    return predicted
+
+
+def binding_candidates(planes: list[HalfPlane], held: tuple[int | None, ...],
+                       x_h: Vec2) -> tuple[list[HalfPlane], tuple[int | None, ...]]:
+    """The half-planes (and their held flags) that can bind the projection of ``x_h``.
+
+    With the own position in the cell the projection lies within ``|x_h|`` of ``x_h``, so
+    a half-plane with ``b > 2 |x_h|`` never binds and is left out (the result is the
+    same); otherwise every half-plane is kept.
+    """
+    if not all(b >= 0.0 for _, _, b in planes):
+        return planes, held
+    reach = 2.0 * hypot(x_h[0], x_h[1])
+    keep = [k for k, h in enumerate(planes) if h[2] <= reach]
+    return [planes[k] for k in keep], tuple(held[k] for k in keep)
+
+
+def push_away(planes: list[HalfPlane]) -> Vec2:
+    """An empty cell (peers too close on several sides): step away from each peer that
+    is within its radius by the missing length (the sum of ``b_k a_k`` over ``b_k < 0``)."""
+    x = y = 0.0
+    for ax, ay, b in planes:
+        if b < 0.0:
+            x, y = x + b * ax, y + b * ay
+    return x, y
+
+
+def horizon_segment(x: Vec2, keys: AvoidanceSettings, speed: float | None = None) -> Vec2:
+    """The part of the relative setpoint ``x`` the UAV can fly before it can stop.
+
+    ``speed`` is the UAV's own horizontal speed (m/s; None: unknown, then the speed the
+    setpoint commands, ``TRACKER_GAIN * |x|``). Within the reaction time ``T =
+    avoidanceHorizon`` (s) it can reach ``v = min(speed + peerMaxAccel * T,
+    peerMaxSpeed)`` and then needs ``v^2 / (2 * peerMaxAccel)`` to brake: it covers at most
+    ``L = v * T + v^2 / (2 * peerMaxAccel)`` metres. Returns ``x * min(1, L / |x|)``
+    (metres, world axes): the same object when ``|x| <= L`` (``avoid`` tests identity).
+    """
+    length = hypot(x[0], x[1])
+    t_h, a_max = keys.avoidanceHorizon, keys.peerMaxAccel
+    if a_max <= 0.0:  # no braking bound: the whole setpoint
+        return x
+    now = TRACKER_GAIN * length if speed is None else speed
+    v = min(now + a_max * t_h, keys.peerMaxSpeed)
+    reach = v * t_h + v * v / (2.0 * a_max)
+    if length <= reach:
+        return x
+    k = reach / length
+    return x[0] * k, x[1] * k
+
