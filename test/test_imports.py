@@ -113,9 +113,10 @@ LAYERS = {
     "core": set(),
     "sim": {"core", "paths"},
     "vision": {"core"},
-    "nodes": {"core", "sim", "vision", "paths"},
+    "viewer": {"core", "sim", "vision"},
+    "nodes": {"core", "sim", "vision", "viewer", "paths"},
     "runners": {"core", "sim", "vision", "nodes", "paths"},
-    "tools": {"core", "sim", "vision", "nodes", "runners", "paths"},
+    "tools": {"core", "sim", "vision", "viewer", "nodes", "runners", "paths"},
 }
 
 

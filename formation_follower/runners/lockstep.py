@@ -206,8 +206,13 @@ class LockstepSim:
                 a.inputs.add_detection(stamp, t, u, v)
 
     # -- the run ----------------------------------------------------------------------
-    def run(self, progress: Callable[[float], None] | None = None) -> RunLog:
-        """Simulate the whole scenario; return the log sampled at the control ticks."""
+    def run(self, progress: Callable[[float], None] | None = None,
+            on_tick: Callable[[float, LockstepSim], None] | None = None) -> RunLog:
+        """Simulate the whole scenario; return the log sampled at the control ticks.
+
+        ``on_tick(t, sim)`` is called after each follower tick at ``t`` (s) has been
+        delivered (a viewer reads the state there; it must not change it).
+        """
         w = self.world
         wall0 = time.perf_counter()
         end = int(round(w.duration * NS))
@@ -258,6 +263,8 @@ class LockstepSim:
             self._deliver(t, out)
             if latency and "mpc" in due:
                 self._deliver_delayed(t)  # the camera node flushes at 100 Hz
+            if on_tick is not None and "follower" in due:
+                on_tick(t, self)
             if progress is not None and t - last_report >= 1.0:
                 last_report = t
                 progress(t)

@@ -1,11 +1,13 @@
-"""``formation-sim SCENARIO.yaml --out DIR [--mode lockstep|ros|multiprocess] [--set k=v]...``
+"""``formation-sim SCENARIO.yaml --out DIR [--mode lockstep|ros|multiprocess] [--set k=v]...
+[--view [--port P]] [--rrd FILE] [--video FILE.mp4]``
 
 Runs a scenario (docs/design.md sections 4-5) and writes ``DIR/metrics.json``, the plots
 (``trajectories.png``, ``setpoints.png``, ``neighbour_distances.png``,
 ``pixel_error.png``), ``DIR/log.npz`` (the sampled run) and, in the ROS modes,
 ``DIR/run.mcap`` (a rosbag2 MCAP bag; ``DIR/run/`` is the same bag as a rosbag2
 folder). A wrong scenario or parameter file is refused before anything runs,
-with one line naming the key and the reason (exit status 2).
+with one line naming the key and the reason (exit status 2). ``--view``, ``--rrd`` and
+``--video`` watch the run (Rerun in a browser, a recording, an MP4: docs/viewer.md).
 """
 
 from __future__ import annotations
@@ -22,6 +24,7 @@ from ..sim.analysis.metrics_io import write_metrics
 from ..sim.scenario.checks import ScenarioError
 from ..sim.scenario.load import load_scenario
 from ..sim.scenario.world import build_world
+from .formation_view import RunViewer, add_view_arguments
 
 MODES = ("lockstep", "ros", "multiprocess")
 
@@ -72,19 +75,22 @@ class Progress:
 
 
 def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
-                 domain_id: int | None = None):
-    """Run ``scenario`` in ``mode``; return (metrics dict, RunLog, extra info)."""
+                 domain_id: int | None = None, on_tick=None):
+    """Run ``scenario`` in ``mode``; return (metrics dict, RunLog, extra info).
+
+    ``on_tick``: lockstep only, the simulator's tick hook (the viewer's).
+    """
     world = build_world(scenario)
     info: dict = {"mode": mode}
     if mode == "lockstep":
         if world.camera.render:
             from ..runners.rendered import RenderedLockstepSim
 
-            log = RenderedLockstepSim(world).run(progress)
+            log = RenderedLockstepSim(world).run(progress, on_tick)
         else:
             from ..runners.lockstep import LockstepSim
 
-            log = LockstepSim(world).run(progress)
+            log = LockstepSim(world).run(progress, on_tick)
     elif mode == "ros":
         from ..runners.inprocess import InProcessRun
 
@@ -116,11 +122,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--domain-id", type=int, default=None,
                     help="ROS_DOMAIN_ID for the ROS modes (0..101)")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    add_view_arguments(ap)
     args = ap.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario, args.sets)
-        build_world(scenario)  # validates the follower file and overrides before running
-    except (ScenarioError, ParameterError, FileNotFoundError) as e:
+        world = build_world(scenario)  # validates the follower file and overrides first
+        law = world.uavs[0].params.law
+        title = f"{Path(args.scenario).stem} ({law}, N={scenario.formation.size})"
+        viewer = RunViewer("formation-sim", args, world, title, args.mode)
+    except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
         print(f"formation-sim: {e}", file=sys.stderr)
         return 2
     out = Path(args.out)
@@ -130,11 +140,17 @@ def main(argv: list[str] | None = None) -> int:
         domain = int(os.environ.get("ROS_DOMAIN_ID", 1 + os.getpid() % 100))
     bar = Progress(scenario.duration)
     try:
-        metrics, log, info = run_scenario(scenario, out, args.mode, bar, domain)
+        viewer.start(out, domain)
+        metrics, log, info = run_scenario(scenario, out, args.mode, bar, domain,
+                                          viewer.on_tick)
     except KeyboardInterrupt:
         bar.close()
+        viewer.close()
         print("formation-sim: interrupted", file=sys.stderr)
         return 130
+    except BaseException:
+        viewer.close()
+        raise
     finally:
         bar.close()
     log.save(out / "log.npz")
@@ -143,14 +159,13 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_plots:
         from ..sim.analysis.plots import write_plots
 
-        law = build_world(scenario).uavs[0].params.law
-        title = f"{Path(args.scenario).stem} ({law}, N={scenario.formation.size})"
         write_plots(log, out, title=title)
     print(f"formation-sim: {args.mode} run of {scenario.duration:g} s in "
           f"{metrics['wall_time']:.1f} s wall -> {out}/metrics.json")
     keys = ("target_visible_any", "centroid_error_rms", "formation_error_rms", "min_separation")
     print("  " + ", ".join(f"{k} {metrics[k]:.3g}" if isinstance(metrics[k], float) else
                            f"{k} {metrics[k]}" for k in keys))
+    viewer.finish(out, log)
     return 0
 
 
