@@ -33,10 +33,14 @@
   <exec_depend>python3-dask-pip</exec_depend>
   <exec_depend>python3-distributed-pip</exec_depend>
   <exec_depend>python3-pyarrow-pip</exec_depend>
+  <!-- the viewer (formation-view, the viewer node, formation-sim with view flags): the "view" extra of pip -->
+  <exec_depend>python3-rerun-sdk-pip</exec_depend>
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-hypothesis</test_depend>
   <test_depend>python3-packaging</test_depend>
+  <test_depend>python3-playwright-pip</test_depend>
+  <test_depend>python3-datafusion-pip</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

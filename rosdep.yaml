@@ -31,3 +31,24 @@ python3-pyarrow-pip:
   ubuntu:
     pip:
       packages: [pyarrow]
+python3-rerun-sdk-pip:
+  debian:
+    pip:
+      packages: [rerun-sdk]
+  ubuntu:
+    pip:
+      packages: [rerun-sdk]
+python3-playwright-pip:
+  debian:
+    pip:
+      packages: [playwright]
+  ubuntu:
+    pip:
+      packages: [playwright]
+python3-datafusion-pip:
+  debian:
+    pip:
+      packages: [datafusion]
+  ubuntu:
+    pip:
+      packages: [datafusion]

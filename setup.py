@@ -23,12 +23,14 @@ NODES = {
     "detector": "formation_follower.nodes.detector_node:main",
     "uav_stack": "formation_follower.nodes.uav_stack:main",
     "recorder": "formation_follower.nodes.recorder_node:main",
+    "viewer": "formation_follower.nodes.viewer_node:main",
 }
 TOOLS = {
     "formation-sim": "formation_follower.tools.formation_sim:main",
     "formation-params": "formation_follower.tools.params_cli:main",
     "formation-launch": "formation_follower.tools.launch:main",
     "formation-sweep": "formation_follower.tools.sweep:main",
+    "formation-view": "formation_follower.tools.formation_view:main",
 }
 
 REQUIRES = [
@@ -47,6 +49,13 @@ REQUIRES = [
     "pyarrow>=15,<27",
 ]
 
+#: Optional parts: ``pip install .[view]`` adds Rerun for ``--view``, ``--rrd``,
+#: ``formation-view`` and the ``viewer`` node (the package works without it).
+EXTRAS = {
+    "view": ["rerun-sdk>=0.47,<0.48"],
+    "test": ["pytest", "hypothesis"],
+}
+
 setup(
     name=package_name,
     version="0.1.0",
@@ -62,7 +71,7 @@ setup(
     # and sets COLCON=1 for the builds it runs: there the pip names would only make the
     # installed metadata of an apt-based workspace require distributions it does not have.
     install_requires=[] if os.environ.get("COLCON") == "1" else REQUIRES,
-    extras_require={"test": ["pytest", "hypothesis"]},
+    extras_require=EXTRAS,
     zip_safe=True,
     maintainer="formation_follower maintainers",
     maintainer_email="maintainers@formation-follower.org",

@@ -50,14 +50,19 @@ KEYS: dict[str, tuple[str, str | None]] = {
     "pandas": ("python3-pandas", "pandas"),
     "dask": ("python3-dask-pip", "dask"),
     "distributed": ("python3-distributed-pip", "distributed"),
+    "rerun": ("python3-rerun-sdk-pip", "rerun-sdk"),
     "pytest": ("python3-pytest", None),
     "hypothesis": ("python3-hypothesis", None),
     "packaging": ("python3-packaging", None),
+    "playwright": ("python3-playwright-pip", "playwright"),
 }
 #: Keys of package.xml that no import names, with the reason they are there.
 INDIRECT = {
     "python3-pyarrow-pip": "pandas' parquet engine for formation-sweep's runs.parquet",
+    "python3-datafusion-pip": "Rerun's dataframe API, which test_viewer reads a recording with",
 }
+#: Runtime imports that an extra of setup.py brings (module -> extra), not REQUIRES.
+EXTRA_OF = {"rerun": "view"}
 #: The ROS 2 wheels (setup.py REQUIRES) that bring the ROS packages of KEYS to pip users.
 ROS_WHEELS = {"ros-jazzy-rclpy", "ros-jazzy-common-interfaces", "ros-jazzy-rmw-fastrtps-cpp"}
 #: Packages that only the launch file uses: no wheel, colcon users have them.
@@ -158,12 +163,28 @@ def test_pip_keys_resolve_through_the_packages_rosdep_yaml():
                 assert got == [dist], f"rosdep.yaml {key} on {os_name}: {got}, expected [{dist}]"
 
 
+def extras() -> dict[str, dict[str, Requirement]]:
+    """setup.py's ``EXTRAS``: extra -> {distribution: requirement}."""
+    tree = ast.parse((ROOT / "setup.py").read_text(encoding="utf-8"))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and getattr(node.targets[0], "id", "") == "EXTRAS":
+            return {name: {Requirement(r).name.lower(): Requirement(r) for r in reqs}
+                    for name, reqs in ast.literal_eval(node.value).items()}
+    raise AssertionError("setup.py: no EXTRAS mapping")
+
+
 def test_the_pip_path_installs_every_runtime_import():
     reqs = requires()
     for module in exec_imports():
         if module in COLCON_ONLY:
             continue
         dist = KEYS[module][1]
+        if module in EXTRA_OF:
+            extra = extras()[EXTRA_OF[module]]
+            assert dist.lower() in extra, (f"{module!r} is imported but setup.py EXTRAS "
+                                           f"{EXTRA_OF[module]!r} has no {dist}")
+            assert dist.lower() not in reqs, f"{dist} is an extra, not in REQUIRES"
+            continue
         if dist is None:
             assert ROS_WHEELS <= set(reqs), f"setup.py REQUIRES lacks {ROS_WHEELS - set(reqs)}"
         else:
@@ -183,3 +204,19 @@ def test_requirements_pins_lie_in_the_setup_py_ranges():
     for name, req in reqs.items():
         assert req.specifier.contains(pins[name]), (
             f"requirements.txt pins {name}=={pins[name]}, setup.py allows {req.specifier}")
+
+
+def test_the_extras_are_pinned_for_the_tests_within_their_ranges():
+    pins = {}
+    for line in (ROOT / "requirements-test.txt").read_text(encoding="utf-8").splitlines():
+        line = line.partition("#")[0].strip()
+        if line and not line.startswith("-r"):
+            r = Requirement(line)
+            pins[r.name.lower()] = next(iter(r.specifier)).version
+    for module, extra in EXTRA_OF.items():
+        dist = KEYS[module][1].lower()
+        req = extras()[extra][dist]
+        assert dist in pins, f"requirements-test.txt does not pin {dist} (CI tests the extra)"
+        assert req.specifier.contains(pins[dist]), (
+            f"requirements-test.txt pins {dist}=={pins[dist]}, setup.py EXTRAS {extra!r} "
+            f"allows {req.specifier}")

@@ -22,8 +22,8 @@ from .track import ViewSetup, ViewTrack
 
 #: A corner ray that does not meet the ground within this many metres ends there.
 MAX_RAY = 40.0
-#: Fixed-point steps of a ray onto a curved terrain (exact after one on a plane).
-RAY_STEPS = 4
+#: Secant steps of a ray onto a curved terrain (exact after one on a plane).
+RAY_STEPS = 3
 
 
 def corner_rays(camera: CameraModel) -> np.ndarray:
@@ -39,19 +39,27 @@ def ground_hits(origin: np.ndarray, rays: np.ndarray, terrain: Terrain,
                 max_range: float = MAX_RAY) -> np.ndarray:
     """Where rays from ``origin`` (M, 3) along ``rays`` (M, 3) meet the ground (M, 3).
 
-    A ray that climbs, or meets the ground farther than ``max_range`` metres, ends at
-    ``max_range``.
+    The root of f(s) = o_z + s d_z - h(o_xy + s d_xy) by secant steps (exact after one
+    on a plane). A ray that climbs, or meets the ground farther than ``max_range``
+    metres, ends at ``max_range``.
     """
     d = rays / np.linalg.norm(rays, axis=1, keepdims=True)
     s = np.full(len(d), max_range)
     down = d[:, 2] < -1e-6
     if down.any():
         o, dd = origin[down], d[down]
-        sk = np.zeros(len(o))
+
+        def f(sk: np.ndarray) -> np.ndarray:
+            return o[:, 2] + sk * dd[:, 2] - terrain.heights(o[:, :2] + sk[:, None] * dd[:, :2])
+
+        s0 = np.zeros(len(o))
+        f0 = f(s0)
+        s1 = f0 / -dd[:, 2]  # the hit on a level ground at the height below the origin
         for _ in range(RAY_STEPS):
-            h = terrain.heights(o[:, :2] + sk[:, None] * dd[:, :2])
-            sk = (o[:, 2] - h) / -dd[:, 2]
-        s[down] = np.clip(sk, 0.0, max_range)
+            f1 = f(s1)
+            slope = np.where(np.abs(f1 - f0) > 1e-12, (s1 - s0) / (f1 - f0 + 1e-300), 0.0)
+            s0, f0, s1 = s1, f1, s1 - f1 * slope
+        s[down] = np.clip(s1, 0.0, max_range)
     return origin + s[:, None] * d
 
 
