@@ -19,6 +19,9 @@ Arguments:
 ``start_delay``   seconds from the launch to the target's start (default 5); with
                   ``use_sim_time`` the target starts at this simulated time
 ``record``        ``true``: also the recorder, its MCAP bag in ``out_dir``
+``view``          ``true``: also the viewer, a Rerun web viewer on 127.0.0.1 (needs the
+                  ``view`` extra; docs/viewer.md)
+``view_port``     its port (default 0: 9090 when free)
 ``out_dir``       folder of the parameter files and the bag (default: a new temporary
                   folder)
 """
@@ -43,6 +46,8 @@ ARGUMENTS = {
     "use_sim_time": ("false", "true: every node on /clock"),
     "start_delay": ("5.0", "seconds from the launch to the target's start"),
     "record": ("false", "true: also the recorder (MCAP bag in out_dir)"),
+    "view": ("false", "true: also the viewer (Rerun web viewer on 127.0.0.1)"),
+    "view_port": ("0", "the viewer's web port; 0: 9090 when free"),
     "out_dir": ("", "folder of the parameter files and the bag; empty: a temporary folder"),
 }
 
@@ -76,7 +81,8 @@ def _nodes(context) -> list:
     delay = float(arg["start_delay"])
     folder = arg["out_dir"] or tempfile.mkdtemp(prefix="formation_launch_")
     plan = node_plan(world, folder, delay if sim_time else time.time() + delay,
-                     record=_flag("record", arg["record"]), use_sim_time=sim_time)
+                     record=_flag("record", arg["record"]), use_sim_time=sim_time,
+                     view=_flag("view", arg["view"]), view_port=int(arg["view_port"]))
     return [Node(package=PACKAGE, executable=n.executable, namespace=n.namespace or None,
                  parameters=[str(f) for f in n.parameter_files] + [n.parameters],
                  output="screen")

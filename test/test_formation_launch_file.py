@@ -110,7 +110,7 @@ def test_the_file_compiles_and_is_installed():
 def test_arguments_are_declared_and_their_defaults_exist(launch_file, tmp_path):
     declared, _ = _declared(launch_file)
     assert set(declared) == {"scenario", "size", "params_file", "use_sim_time", "start_delay",
-                             "record", "out_dir"}
+                             "record", "out_dir", "view", "view_port"}
     assert (ROOT / "config" / declared["scenario"]).is_file(), declared["scenario"]
     _run(launch_file, tmp_path)
     undeclared = sorted(set(LaunchConfiguration.read) - set(declared))
@@ -154,3 +154,15 @@ def test_sim_time_starts_the_target_at_the_delay(launch_file, tmp_path):
 def test_a_bad_flag_is_named(launch_file, tmp_path):
     with pytest.raises(ValueError, match="record"):
         _run(launch_file, tmp_path, record="maybe")
+
+
+def test_view_adds_the_viewer_with_the_scenario_of_the_run(launch_file, tmp_path):
+    nodes = _run(launch_file, tmp_path, size="5", view="true", view_port="9123")
+    viewers = [n.kwargs for n in nodes if n.kwargs["executable"] == "viewer"]
+    assert len(viewers) == 1 and viewers[0]["executable"] in _console_scripts()
+    params = viewers[0]["parameters"][-1]
+    assert (params["formationSize"], params["port"]) == (5, 9123)
+    from formation_follower.sim.scenario.load import load_scenario
+
+    assert load_scenario(params["scenario"]).formation.size == 5
+    assert not any(n.kwargs["executable"] == "viewer" for n in _run(launch_file, tmp_path))

@@ -153,15 +153,17 @@ class NodeLaunch:
 
 
 def node_plan(world: World, folder: Path, start_time: float, *, record: bool = False,
-              use_sim_time: bool = False) -> list[NodeLaunch]:
+              use_sim_time: bool = False, view: bool = False, view_port: int = 0
+              ) -> list[NodeLaunch]:
     """The nodes ``formation-launch`` starts, one process each, for a ROS 2 launch file.
 
     Writes the same parameter files (:func:`write_parameter_files`, into ``folder``) and
     starts per UAV ``i`` in ``/uav<i>`` the executables of :data:`UAV_EXECUTABLES` (plus
-    ``detector`` when the scenario renders images), the ``target`` and, with ``record``,
-    the ``recorder`` (its bag in ``folder``). ``start_time``: the target's path start on
-    the nodes' clock [s] (wall-clock seconds since the epoch, or simulated seconds with
-    ``use_sim_time``).
+    ``detector`` when the scenario renders images), the ``target``, with ``record`` the
+    ``recorder`` (its bag in ``folder``) and with ``view`` the ``viewer`` (its web viewer on
+    ``view_port``, 0: 9090 when free; the scene from ``folder/scenario.yaml``).
+    ``start_time``: the target's path start on the nodes' clock [s] (wall-clock seconds
+    since the epoch, or simulated seconds with ``use_sim_time``).
     """
     files = write_parameter_files(world, Path(folder), start_time)
     common = {"use_sim_time": bool(use_sim_time)}
@@ -172,4 +174,11 @@ def node_plan(world: World, folder: Path, start_time: float, *, record: bool = F
     if record:
         plan.append(NodeLaunch("recorder", "", (), dict(common, formationSize=world.size,
                                                        out_dir=str(folder))))
+    if view:
+        scenario = Path(folder) / "scenario.yaml"
+        scenario.write_text(yaml.safe_dump(world.scenario.to_dict(), sort_keys=False),
+                            encoding="utf-8")
+        plan.append(NodeLaunch("viewer", "", (), dict(
+            common, formationSize=world.size, scenario=str(scenario), port=int(view_port),
+            start_time=float(start_time))))
     return plan

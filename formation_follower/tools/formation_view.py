@@ -64,17 +64,18 @@ def add_view_arguments(ap: argparse.ArgumentParser, video: bool = True) -> None:
 
 
 def wait_for_interrupt(prog: str, url: str) -> None:
-    """Serve until Ctrl-C or SIGTERM."""
+    """Serve until Ctrl-C (SIGINT) or SIGTERM (also when the shell started us with SIGINT
+    ignored, as it does for a background job)."""
     print(f"{prog}: serving the viewer at {url} until Ctrl-C", flush=True)
     stop: list[int] = []
-    old = signal.signal(signal.SIGTERM, lambda signum, frame: stop.append(signum))
+    old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
+           for sig in (signal.SIGINT, signal.SIGTERM)}
     try:
         while not stop:
             time.sleep(0.2)
-    except KeyboardInterrupt:
-        pass
     finally:
-        signal.signal(signal.SIGTERM, old)
+        for sig, handler in old.items():
+            signal.signal(sig, handler)
 
 
 class ViewerProcess:

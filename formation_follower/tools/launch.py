@@ -1,7 +1,7 @@
 """``formation-launch SCENARIO --out DIR``: the real nodes, one OS process per UAV, real time.
 
 ``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]
-[--only LIST [--member-timeout S]]``
+[--only LIST [--member-timeout S]] [--view [--port P]] [--rrd FILE] [--video FILE.mp4]``
 
 The multi-process mode of docs/design.md section 5 (``formation-sim --mode multiprocess``
 calls :func:`run_multiprocess` too). It
@@ -37,6 +37,9 @@ Late ticks (``info["tick_timing"]``, :func:`tick_timing`): a follower tick whose
 reference is stamped more than 5 ms after its due time on the timer's 25 Hz lattice,
 or a due tick without a reference.
 
+``--view`` starts the ``viewer`` node beside them (``nice -n 10``, subscribing with the
+sensor-data profile; docs/viewer.md); ``--rrd`` and ``--video`` are made from the bag.
+
 A process that dies early is reported with its exit status and the tail of its log.
 No process outlives the launcher: each child runs in its own process group, which is
 signalled on the normal end, on an exception, on Ctrl-C / SIGTERM of the launcher and at
@@ -46,6 +49,7 @@ interpreter exit; a child also gets SIGTERM when the launcher dies (PR_SET_PDEAT
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -86,6 +90,7 @@ from ..runners.processes import (
     proc_cpu_seconds,
 )
 from ..runners.recorder_child import REJECTED_FILE, STREAMS_FILE, recorder_main
+from .formation_view import RunViewer, add_view_arguments
 
 __all__ = [
     # command line (this module)
@@ -138,15 +143,19 @@ def main(argv: list[str] | None = None) -> int:
                     help="the processes' rclpy executor (default: $FF_EXECUTOR, else "
                          f"{DEFAULT_EXECUTOR})")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    add_view_arguments(ap)
     args = ap.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)
+        title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
+                 f"N={scenario.formation.size}, multiprocess)")
         only = parse_only(args.only, world) if args.only is not None else None
         if args.uavs_per_process < 1:
             raise ValueError(f"--uavs-per-process {args.uavs_per_process}: must be >= 1")
         if args.domain_id is not None and not 0 <= args.domain_id <= 101:
             raise ValueError(f"--domain-id {args.domain_id}: must be in 0..101")
+        viewer = RunViewer(PROG, args, world, title, "multiprocess")
     except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
@@ -171,17 +180,26 @@ def main(argv: list[str] | None = None) -> int:
         if sys.stderr.isatty():
             print(f"\r{PROG}: {t:5.1f} / {scenario.duration:g} s", end="", file=sys.stderr)
 
+    domain = args.domain_id
+    if domain is None:  # as the children's (child_env): the viewer joins their domain
+        domain = int(os.environ.get("ROS_DOMAIN_ID") or 1 + os.getpid() % 100)
     try:
-        log, info = run_multiprocess(world, out, domain_id=args.domain_id, progress=progress,
+        viewer.start(out, domain)
+        log, info = run_multiprocess(world, out, domain_id=domain, progress=progress,
                                      uavs_per_process=args.uavs_per_process,
                                      startup_lead=args.startup_lead, only=only,
                                      executor=args.executor)
     except KeyboardInterrupt:
+        viewer.close()
         print(f"\n{PROG}: interrupted", file=sys.stderr)
         return 130
     except LaunchError as e:
+        viewer.close()
         print(f"\n{PROG}: {e}", file=sys.stderr)
         return 1
+    except BaseException:
+        viewer.close()
+        raise
     if sys.stderr.isatty():
         print(file=sys.stderr)
     metrics = compute_metrics(log, constraints=world.constraints)
@@ -191,8 +209,6 @@ def main(argv: list[str] | None = None) -> int:
     if not args.no_plots:
         from ..sim.analysis.plots import write_plots
 
-        title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
-                 f"N={scenario.formation.size}, multiprocess)")
         write_plots(log, out, title=title)
     print(f"{PROG}: {scenario.duration:g} s run in {info['wall_time']:.1f} s wall, "
           f"{len(info['processes'])} processes -> {out}/metrics.json")
@@ -207,6 +223,7 @@ def main(argv: list[str] | None = None) -> int:
                                                          "centroid_error_rms",
                                                          "formation_error_rms",
                                                          "min_separation")))
+    viewer.finish(out, log)
     return 1 if info["died_early"] else 0
 
 

@@ -150,7 +150,7 @@ class RerunScene:
         live = tr.alive & np.all(np.isfinite(tr.positions), axis=2)
         self._send("world/target", t, rr.Points3D.columns(
             positions=tr.target, colors=np.tile(TARGET_COLOUR, (tr.ticks, 1)),
-            radii=np.full(tr.ticks, 0.45)))
+            radii=np.full(tr.ticks, 0.6)))
         self._points("world/uavs", t, live, tr.positions, 0.35, labels=True)
         est = live & np.all(np.isfinite(tr.estimates), axis=2)
         self._points("world/estimates", t, est, tr.estimates, 0.18)

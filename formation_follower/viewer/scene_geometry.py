@@ -21,7 +21,7 @@ from ..sim.world.terrain import Terrain
 from .track import ViewSetup, ViewTrack
 
 #: A corner ray that does not meet the ground within this many metres ends there.
-MAX_RAY = 40.0
+MAX_RAY = 25.0
 #: Secant steps of a ray onto a curved terrain (exact after one on a plane).
 RAY_STEPS = 3
 
@@ -172,7 +172,7 @@ def ground_mesh(setup: ViewSetup, extent: tuple[float, float, float, float],
     return verts, tri
 
 
-def scene_extent(setup: ViewSetup, track: ViewTrack | None = None, margin: float = 15.0
+def scene_extent(setup: ViewSetup, track: ViewTrack | None = None, margin: float = MAX_RAY
                  ) -> tuple[float, float, float, float]:
     """(x0, x1, y0, y1): the target's path and the UAVs seen so far, with ``margin`` m."""
     pts = [setup.path[:, :2]] if len(setup.path) else []
