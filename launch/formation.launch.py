@@ -76,13 +76,15 @@ def _nodes(context) -> list:
     scenario = Path(arg["scenario"]).expanduser()
     if not scenario.is_file():
         scenario = resolve_config(arg["scenario"])
-    world = build_world(load_scenario(scenario, sets))
+    loaded = load_scenario(scenario, sets)
+    world = build_world(loaded)
     sim_time = _flag("use_sim_time", arg["use_sim_time"])
     delay = float(arg["start_delay"])
     folder = arg["out_dir"] or tempfile.mkdtemp(prefix="formation_launch_")
     plan = node_plan(world, folder, delay if sim_time else time.time() + delay,
                      record=_flag("record", arg["record"]), use_sim_time=sim_time,
-                     view=_flag("view", arg["view"]), view_port=int(arg["view_port"]))
+                     view=_flag("view", arg["view"]), view_port=int(arg["view_port"]),
+                     scenario=loaded)
     return [Node(package=PACKAGE, executable=n.executable, namespace=n.namespace or None,
                  parameters=[str(f) for f in n.parameter_files] + [n.parameters],
                  output="screen")

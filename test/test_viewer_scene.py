@@ -162,9 +162,9 @@ def watched():
     sets = ["duration=6", "faults.kill=[[2, 3.0]]", "camera.noise_px=1.0",
             "faults.drop_rate=0.05"]
     sc = load_scenario(SCENARIO, sets)
-    plain = LockstepSim(sc, build_world(sc)).run()
+    plain = LockstepSim(build_world(sc)).run()
     tap = LockstepTap(TrackBuilder(sc.formation.size))
-    log = LockstepSim(sc, build_world(sc)).run(on_tick=tap)
+    log = LockstepSim(build_world(sc)).run(on_tick=tap)
     return plain, log, tap.builder.track()
 
 

@@ -17,6 +17,7 @@ from pathlib import Path
 import yaml
 
 from ..core.laws.formation import peer_names
+from ..sim.scenario.load import Scenario
 from ..sim.scenario.world import World, node_parameters, target_parameters
 
 
@@ -153,15 +154,16 @@ class NodeLaunch:
 
 
 def node_plan(world: World, folder: Path, start_time: float, *, record: bool = False,
-              use_sim_time: bool = False, view: bool = False, view_port: int = 0
-              ) -> list[NodeLaunch]:
+              use_sim_time: bool = False, view: bool = False, view_port: int = 0,
+              scenario: Scenario | None = None) -> list[NodeLaunch]:
     """The nodes ``formation-launch`` starts, one process each, for a ROS 2 launch file.
 
     Writes the same parameter files (:func:`write_parameter_files`, into ``folder``) and
     starts per UAV ``i`` in ``/uav<i>`` the executables of :data:`UAV_EXECUTABLES` (plus
     ``detector`` when the scenario renders images), the ``target``, with ``record`` the
     ``recorder`` (its bag in ``folder``) and with ``view`` the ``viewer`` (its web viewer on
-    ``view_port``, 0: 9090 when free; the scene from ``folder/scenario.yaml``).
+    ``view_port``, 0: 9090 when free; its scene from ``scenario``, written to
+    ``folder/scenario.yaml``).
     ``start_time``: the target's path start on the nodes' clock [s] (wall-clock seconds
     since the epoch, or simulated seconds with ``use_sim_time``).
     """
@@ -175,10 +177,12 @@ def node_plan(world: World, folder: Path, start_time: float, *, record: bool = F
         plan.append(NodeLaunch("recorder", "", (), dict(common, formationSize=world.size,
                                                        out_dir=str(folder))))
     if view:
-        scenario = Path(folder) / "scenario.yaml"
-        scenario.write_text(yaml.safe_dump(world.scenario.to_dict(), sort_keys=False),
-                            encoding="utf-8")
+        scene = ""
+        if scenario is not None:
+            scene = str(Path(folder) / "scenario.yaml")
+            Path(scene).write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False),
+                                   encoding="utf-8")
         plan.append(NodeLaunch("viewer", "", (), dict(
-            common, formationSize=world.size, scenario=str(scenario), port=int(view_port),
+            common, formationSize=world.size, scenario=scene, port=int(view_port),
             start_time=float(start_time))))
     return plan

@@ -129,7 +129,7 @@ def main(argv: list[str] | None = None) -> int:
         world = build_world(scenario)  # validates the follower file and overrides first
         law = world.uavs[0].params.law
         title = f"{Path(args.scenario).stem} ({law}, N={scenario.formation.size})"
-        viewer = RunViewer("formation-sim", args, world, title, args.mode)
+        viewer = RunViewer("formation-sim", args, scenario, world, title, args.mode)
     except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
         print(f"formation-sim: {e}", file=sys.stderr)
         return 2

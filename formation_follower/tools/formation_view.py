@@ -84,8 +84,8 @@ class ViewerProcess:
 
     Parameters
     ----------
-    world : World
-        The run's scene (written to ``folder/scenario.yaml`` for the node).
+    scenario : Scenario
+        The run's (written to ``folder/scenario.yaml``: the node's scene).
     folder : Path
         Where its files and log go.
     domain_id : int
@@ -96,17 +96,18 @@ class ViewerProcess:
         Follow ``/clock`` (the ``ros`` mode).
     """
 
-    def __init__(self, world: World, folder: Path, domain_id: int, port: int | None = None,
-                 use_sim_time: bool = False) -> None:
+    def __init__(self, scenario: Scenario, folder: Path, domain_id: int,
+                 port: int | None = None, use_sim_time: bool = False) -> None:
         folder.mkdir(parents=True, exist_ok=True)
-        scenario = folder / "scenario.yaml"
-        scenario.write_text(yaml.safe_dump(world.scenario.to_dict(), sort_keys=False))
+        size = scenario.formation.size
+        scenario_file = folder / "scenario.yaml"
+        scenario_file.write_text(yaml.safe_dump(scenario.to_dict(), sort_keys=False))
         self.url_file = folder / "url.txt"
         self.url_file.unlink(missing_ok=True)
         env, _ = child_env(domain_id, folder)
         argv = ["nice", "-n", "10", sys.executable, "-m", "formation_follower.nodes.viewer_node",
-                "--ros-args", "-p", f"formationSize:={world.size}", "-p",
-                f"scenario:={scenario}", "-p", f"url_file:={self.url_file}",
+                "--ros-args", "-p", f"formationSize:={size}", "-p",
+                f"scenario:={scenario_file}", "-p", f"url_file:={self.url_file}",
                 "-p", f"use_sim_time:={'true' if use_sim_time else 'false'}"]
         if port:
             argv += ["-p", f"port:={port}"]
@@ -147,9 +148,9 @@ class RunViewer:
     the recording and the video are made afterwards from the run's bag.
     """
 
-    def __init__(self, prog: str, args: argparse.Namespace, world: World, title: str,
-                 mode: str) -> None:
-        self.prog, self.world, self.mode = prog, world, mode
+    def __init__(self, prog: str, args: argparse.Namespace, scenario: Scenario, world: World,
+                 title: str, mode: str) -> None:
+        self.prog, self.scenario, self.world, self.mode = prog, scenario, world, mode
         self.view, self.rrd = bool(args.view), args.rrd
         self.video, self.video_uav = getattr(args, "video", None), getattr(args, "video_uav", 1)
         self.port, self.speed = args.port, args.view_speed
@@ -170,7 +171,7 @@ class RunViewer:
 
         if self.view or self.rrd:
             self.session = ViewSession(self.setup, serve=self.view, port=self.port,
-                                       rrd=self.rrd, seed=self.world.scenario.seed)
+                                       rrd=self.rrd, seed=self.world.seed)
             if self.session.served:
                 print(f"{self.prog}: viewer at {self.session.served.url}", flush=True)
             self.tap = self.session.tap(live=self.view, speed=self.speed)
@@ -186,7 +187,7 @@ class RunViewer:
     def start(self, out: Path, domain_id: int) -> None:
         """ROS modes: the viewer node, before the run."""
         if self.view and self.mode != "lockstep":
-            self.node = ViewerProcess(self.world, out / "view", domain_id, self.port,
+            self.node = ViewerProcess(self.scenario, out / "view", domain_id, self.port,
                                       use_sim_time=self.mode == "ros")
             print(f"{self.prog}: viewer at {self.node.url()}", flush=True)
 
@@ -198,7 +199,7 @@ class RunViewer:
             if self.rrd and self.session is None:
                 from ..viewer.session import ViewSession
 
-                s = ViewSession(self.setup, rrd=self.rrd, seed=self.world.scenario.seed)
+                s = ViewSession(self.setup, rrd=self.rrd, seed=self.world.seed)
                 s.replay(track)
                 s.close()
             if self.rrd:

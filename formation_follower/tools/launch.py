@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
             raise ValueError(f"--uavs-per-process {args.uavs_per_process}: must be >= 1")
         if args.domain_id is not None and not 0 <= args.domain_id <= 101:
             raise ValueError(f"--domain-id {args.domain_id}: must be in 0..101")
-        viewer = RunViewer(PROG, args, world, title, "multiprocess")
+        viewer = RunViewer(PROG, args, scenario, world, title, "multiprocess")
     except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2

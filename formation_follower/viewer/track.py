@@ -78,16 +78,16 @@ class ViewSetup:
 def setup_from_world(world: World, title: str = "formation", path_step: float = 0.2
                      ) -> ViewSetup:
     """The scene of a built scenario; the target path sampled every ``path_step`` s."""
-    sc = world.scenario
-    times = np.arange(0.0, sc.duration + 1e-9, path_step)
-    path = np.array([world.target_at(float(t)) for t in times]).reshape(-1, 3)
-    cameras = tuple(default_camera(u.params, world.intrinsics) for u in world.uavs)
-    return ViewSetup(names=tuple(u.name for u in world.uavs), cameras=cameras,
-                     terrain=world.terrain, path=path, side=float(sc.formation.side),
-                     duration=float(sc.duration), title=title,
-                     kills={int(u): float(t) for u, t in sc.faults.kill},
-                     blackouts=tuple((float(a), float(b)) for a, b in sc.faults.blackout),
-                     render=bool(sc.camera.render))
+    w = world
+    times = np.arange(0.0, w.duration + 1e-9, path_step)
+    path = np.array([w.target_at(float(t)) for t in times]).reshape(-1, 3)
+    cameras = tuple(default_camera(u.params, w.intrinsics) for u in w.uavs)
+    return ViewSetup(names=tuple(u.name for u in w.uavs), cameras=cameras,
+                     terrain=w.terrain, path=path, side=float(w.side),
+                     duration=float(w.duration), title=title,
+                     kills={int(u): float(t) for u, t in w.faults.kill},
+                     blackouts=tuple((float(a), float(b)) for a, b in w.faults.blackout),
+                     render=bool(w.camera.render))
 
 
 def default_setup(size: int, intrinsics: CameraIntrinsics | None = None,
