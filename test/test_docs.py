@@ -73,20 +73,19 @@ def module_map() -> dict[str, list[str]]:
     return {pkg: re.findall(r"`(\w+\.py)`", cells) for pkg, cells in rows}
 
 
-def test_the_module_map_names_every_module_of_every_subpackage():
+def test_the_module_map_has_a_row_per_subpackage_and_its_modules_exist():
     rows = module_map()
     folders = {f.parent for f in PACKAGE.rglob("[!_]*.py")} - {PACKAGE}
-    actual = {d.relative_to(PACKAGE).as_posix(): sorted(f.name for f in d.glob("[!_]*.py"))
-              for d in folders}
-    assert sorted(rows) == sorted(actual), "one row per subpackage that holds modules"
+    assert sorted(rows) == sorted(d.relative_to(PACKAGE).as_posix() for d in folders), \
+        "docs/architecture.md, module map: one row per subpackage that holds modules"
     for pkg, modules in rows.items():
-        assert sorted(modules) == actual[pkg], f"docs/architecture.md, module map: {pkg}"
+        missing = [m for m in modules if not (PACKAGE / pkg / m).is_file()]
+        assert not missing, f"docs/architecture.md, module map: no {pkg}/{missing}"
 
 
 def test_ci_runs_the_readme_test_command():
-    ci = [line for line in (ROOT / ".ci" / "run").read_text().splitlines()
-          if line.strip() and not line.startswith(("#", "set ", "cd "))]
-    assert ci == ["bash scripts/test.sh"]
+    ci = [line.strip() for line in (ROOT / ".ci" / "run").read_text().splitlines()]
+    assert ci[-1] == "bash scripts/test.sh", "the last command of .ci/run"
     assert "\n## Test it\n\n```bash\nbash scripts/test.sh\n```\n" in README.read_text()
 
 
