@@ -78,11 +78,7 @@ class CameraSimulatorNode(FFNode):
         self.uav = declare(self, "uav_name", f"uav{i}", "this UAV's name")
         rate = float(declare(self, "camera_rate", 30.0, "frames per second [Hz]", min=0.1,
                              max=1000.0))
-        mount = CameraMount(t=tuple(float(declare(self, k, d, f"camera offset {k} [m]"))
-                                    for k, d in (("cx", 0.211), ("cy", 0.0), ("cz", -0.05))),
-                            roll=float(declare(self, "croll", 0.0, "camera roll [rad]")),
-                            pitch=float(declare(self, "cpitch", 0.7, "camera pitch [rad]")),
-                            yaw=float(declare(self, "cyaw", 0.0, "camera yaw [rad]")))
+        mount = self._declare_mount()
         self.render = bool(declare(self, "render", False, "publish rendered image_raw frames "
                                    "(for the detector node) instead of target_detection"))
         distort = bool(declare(self, "distort", self.render, "apply the lens distortion D "
@@ -107,18 +103,8 @@ class CameraSimulatorNode(FFNode):
         self.target = None
         self.others: dict[str, tuple] = {}
         if self.render:
-            self.rendered = RenderedCamera(CameraModel(intr, mount), RenderConfig(
-                pattern=WhyconPattern(outer_diameter=float(declare(
-                    self, "outer_diameter", 0.4, "outer diameter of the target's pattern [m]",
-                    min=0.01, max=10.0))), distort=distort),
-                np.random.default_rng(render_seed(seed)))
-            self.pub_img = self.publisher(Image, "image_raw", qos)
-            for name in declare(self, "neighbour_names", [""], "UAVs whose patterns are "
-                                "drawn (their odometry)"):
-                if name:
-                    self.subscribe(Odometry, f"/{name}/odometry",
-                                             lambda m, n=name: self._on_other(n, m),
-                                             qos_sensor)
+            self._start_rendering(CameraModel(intr, mount), distort, render_seed(seed), qos,
+                                  qos_sensor)
         self.delayed: DelayLine[tuple[float, tuple[float, float]]] = DelayLine(
             self.faults.latency)
         self.rejects = Rejects(self)
@@ -140,6 +126,28 @@ class CameraSimulatorNode(FFNode):
         if self.faults.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
         self._publish_info()
+
+    def _declare_mount(self) -> CameraMount:
+        """The camera's mounting on the body, (36)."""
+        return CameraMount(t=tuple(float(declare(self, k, d, f"camera offset {k} [m]"))
+                                   for k, d in (("cx", 0.211), ("cy", 0.0), ("cz", -0.05))),
+                           roll=float(declare(self, "croll", 0.0, "camera roll [rad]")),
+                           pitch=float(declare(self, "cpitch", 0.7, "camera pitch [rad]")),
+                           yaw=float(declare(self, "cyaw", 0.0, "camera yaw [rad]")))
+
+    def _start_rendering(self, camera: CameraModel, distort: bool, seed: int,
+                         qos: QoSProfile, qos_sensor: QoSProfile) -> None:
+        """The renderer, ``image_raw`` and the odometry of the UAVs it draws."""
+        self.rendered = RenderedCamera(camera, RenderConfig(
+            pattern=WhyconPattern(outer_diameter=float(declare(
+                self, "outer_diameter", 0.4, "outer diameter of the target's pattern [m]",
+                min=0.01, max=10.0))), distort=distort), np.random.default_rng(seed))
+        self.pub_img = self.publisher(Image, "image_raw", qos)
+        for name in declare(self, "neighbour_names", [""], "UAVs whose patterns are drawn "
+                            "(their odometry)"):
+            if name:
+                self.subscribe(Odometry, f"/{name}/odometry",
+                               lambda m, n=name: self._on_other(n, m), qos_sensor)
 
     def _declare_faults(self) -> FaultSpec:
         """The detection faults of the parameters."""

@@ -33,6 +33,8 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.avoidance.peers import LATE, PeerBuffer
 from ..core.follower import FollowerCore
+from ..core.follower_io import FollowerInputs, FollowerOutput
+from ..core.follower_port import follower_tick
 from ..core.inputs import InputBuffer
 from ..core.laws.formation import peer_names, ring_names
 from ..core.params.follower_params import RUNTIME_KEYS, make_params
@@ -79,21 +81,10 @@ class FollowerNode(FFNode):
         self.params = make_params(values, where=f"{self.get_fully_qualified_name()} parameters")
         ns_index = uav_index(self.get_namespace())
         self.uav = declare(self, "uav_name", f"uav{ns_index}", "this UAV's name (namespace)")
-        reach = declare(self, "ring_reach", 2, "ring members watched on each side (the next "
-                        "ones take over when a neighbour is lost)", min=1, max=50)
-        default_l, default_r = ring_names(ns_index, self.params.formationSize, reach)
-        left = declare(self, "left_neighbours", list(default_l) or [""],
-                       "left ring members, nearest first")
-        right = declare(self, "right_neighbours", list(default_r) or [""],
-                        "right ring members, nearest first")
+        left, right = self._declare_ring(ns_index)
         det_timeout = declare(self, "detection_timeout", 0.1, "a detection older than this "
                               "counts as not seen [s]", min=0.0, max=10.0)
-        drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of neighbour "
-                             "messages (tests)", min=0.0, max=1.0))
-        seed = int(declare(self, "fault_seed", 0, "seed of the simulated loss", min=0,
-                           max=2**31 - 1))
-        self.link_loss = MessageLoss(drop, seed)
-        self.peer_loss = MessageLoss(drop, peer_link_seed(seed))
+        self._declare_faults()
         self.frame_world = declare(self, "world_frame", "world", "frame of odometry and the "
                                    "shared velocity")
         self.debug_due = RateLimit(float(declare(
@@ -105,26 +96,10 @@ class FollowerNode(FFNode):
         self.core = FollowerCore(self.params, rejected=self.inputs.rejected)
         self.rejects = Rejects(self, self.inputs.rejected)
         self.camera_info = CameraInfoReader(self.rejects)
-        self.last_output = None
+        self.last_output: FollowerOutput | None = None
+        self.tick_position: tuple[float, float, float] = (0.0, 0.0, 0.0)  # of the last tick
         self._init_peers(ns_index, qos_sensor, qos_state)
-
-        self.pub_ref = self.publisher(PoseStamped, "reference", qos_state)
-        self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
-        self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
-        self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
-        # camera_info first: it comes with a frame, before the frame's detection
-        self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
-        self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
-        self.subscribe(PointStamped, "target_detection", self._on_detection,
-                                 qos_sensor)
-        self.subscribe(Range, "range", self._on_range, qos_sensor)
-        for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
-            self.subscribe(Odometry, f"/{name}/odometry",
-                                     lambda m, n=name: self._on_neighbour_odometry(n, m),
-                                     qos_sensor)
-            self.subscribe(TwistStamped, f"/{name}/formation/predicted_velocity",
-                                     lambda m, n=name: self._on_neighbour_velocity(n, m),
-                                     qos_state)
+        self._connect(qos_sensor, qos_state)
         self.add_on_set_parameters_callback(
             runtime_parameter_callback(self._apply_runtime, RUNTIME_KEYS))
         self.timer = self.create_timer(self.params.dt, self._tick)
@@ -135,6 +110,43 @@ class FollowerNode(FFNode):
         self.get_logger().info(
             f"{self.params.law} law at {self.params.rate:g} Hz; left {self.inputs.left_ring}, "
             f"right {self.inputs.right_ring}")
+
+    def _declare_ring(self, index: int) -> tuple[list[str], list[str]]:
+        """The ring members watched on the left and on the right, nearest first."""
+        reach = declare(self, "ring_reach", 2, "ring members watched on each side (the next "
+                        "ones take over when a neighbour is lost)", min=1, max=50)
+        default_l, default_r = ring_names(index, self.params.formationSize, reach)
+        left = declare(self, "left_neighbours", list(default_l) or [""],
+                       "left ring members, nearest first")
+        right = declare(self, "right_neighbours", list(default_r) or [""],
+                        "right ring members, nearest first")
+        return left, right
+
+    def _declare_faults(self) -> None:
+        """The simulated loss of the ring members' messages and of the peer states."""
+        drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of neighbour "
+                             "messages (tests)", min=0.0, max=1.0))
+        seed = int(declare(self, "fault_seed", 0, "seed of the simulated loss", min=0,
+                           max=2**31 - 1))
+        self.link_loss = MessageLoss(drop, seed)
+        self.peer_loss = MessageLoss(drop, peer_link_seed(seed))
+
+    def _connect(self, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
+        """The tick's publishers; the own sensors' and the ring members' subscriptions."""
+        self.pub_ref = self.publisher(PoseStamped, "reference", qos_state)
+        self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
+        self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
+        self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
+        # camera_info first: it comes with a frame, before the frame's detection
+        self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
+        self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
+        self.subscribe(PointStamped, "target_detection", self._on_detection, qos_sensor)
+        self.subscribe(Range, "range", self._on_range, qos_sensor)
+        for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
+            self.subscribe(Odometry, f"/{name}/odometry",
+                           lambda m, n=name: self._on_neighbour_odometry(n, m), qos_sensor)
+            self.subscribe(TwistStamped, f"/{name}/formation/predicted_velocity",
+                           lambda m, n=name: self._on_neighbour_velocity(n, m), qos_state)
 
     # -- collision avoidance -------------------------------------------------------
     def _init_peers(self, index: int, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
@@ -251,28 +263,37 @@ class FollowerNode(FFNode):
             self.inputs.reset()
             self.peers.reset()
         self._last_now = now
-        inp = self.inputs.assemble(now)
-        if inp is None:
+        if follower_tick(self.core, self, now, now) is None:
             # at most once a second of the node's clock, throttled here: rclpy's own
             # throttling looks up the caller's file on every call (costly at 25 Hz)
             if now - self._no_odometry_warned >= 1.0 or now < self._no_odometry_warned:
                 self._no_odometry_warned = now
                 self.get_logger().warning("no fresh own odometry: no setpoint")
-            return
-        inp.peers = self.peers.states(now)
-        out = self.core.step(inp)
+
+    # -- the FollowerPort of the core: messages in, messages out ------------------------
+    def inputs_at(self, t: float) -> FollowerInputs | None:
+        """The input buffer's assembly at ``t`` [s] with the peer states heard."""
+        inp = self.inputs.assemble(t)
+        if inp is not None:
+            inp.peers = self.peers.states(t)
+            self.tick_position = inp.position
+        return inp
+
+    def publish_outputs(self, stamp: float, out: FollowerOutput) -> None:
+        """The tick's messages, stamped ``stamp`` [s]."""
         self.last_output = out
         if out.avoided:
-            self.avoided_stamps.append(now)
-            self.pub_avoided.publish(new(Header, stamp=time_msg(now), frame_id=self.frame_rel))
-        self.pub_ref.publish(reference_msg(now, self.frame_rel, out.setpoint,
+            self.avoided_stamps.append(stamp)
+            self.pub_avoided.publish(new(Header, stamp=time_msg(stamp),
+                                         frame_id=self.frame_rel))
+        self.pub_ref.publish(reference_msg(stamp, self.frame_rel, out.setpoint,
                                            out.heading_change))
         if out.predicted_velocity is not None:
-            self.pub_vel.publish(velocity_msg(now, self.frame_world, out.predicted_velocity))
+            self.pub_vel.publish(velocity_msg(stamp, self.frame_world, out.predicted_velocity))
         if out.target_estimate is not None:
-            self.pub_est.publish(point_msg(now, self.frame_world, out.target_estimate))
-        if self.debug_due(now) and self.pub_dbg.get_subscription_count():
-            self.pub_dbg.publish(self._markers(now, inp.position, out))
+            self.pub_est.publish(point_msg(stamp, self.frame_world, out.target_estimate))
+        if self.debug_due(stamp) and self.pub_dbg.get_subscription_count():
+            self.pub_dbg.publish(self._markers(stamp, self.tick_position, out))
 
     def _markers(self, now: float, own, out) -> MarkerArray:
         """Setpoint arrow, intersection point and target estimate for RViz / Foxglove."""

@@ -25,7 +25,8 @@ import numpy as np
 
 from ..core.camera.model import CameraModel
 from ..core.follower import FollowerCore
-from ..core.follower_io import FollowerInputs
+from ..core.follower_io import FollowerInputs, FollowerOutput
+from ..core.follower_port import follower_tick
 from ..core.geometry import quat_from_euler, yaw_from_quat
 from ..core.inputs import InputBuffer
 from ..sim.analysis.metrics import RunLog
@@ -62,6 +63,35 @@ class Agent:
     kill_at: float = math.inf
     row: int = 0  # its row in the trackers
     last_odometry: tuple | None = None  # (pos, quat, stamp): the newest odometry it published
+
+
+class LockstepPort:
+    """One follower's transport in the lockstep simulator (a ``FollowerPort``): its input
+    buffer and the peer states heard in, the instant's ``outbox`` out."""
+
+    def __init__(self, agent: Agent, peer_net: PeerNetwork, recorder: StreamRecorder,
+                 outbox: list) -> None:
+        self.agent = agent
+        self.peer_net = peer_net
+        self.recorder = recorder
+        self.outbox = outbox
+
+    def inputs_at(self, t: float) -> FollowerInputs | None:
+        a = self.agent
+        inp = a.inputs.assemble(t)
+        if inp is not None:
+            inp.peers = self.peer_net.states(a.name, t)
+        return inp
+
+    def publish_outputs(self, stamp: float, out: FollowerOutput) -> None:
+        a = self.agent
+        if out.avoided:
+            self.recorder.add("avoided", a.index, stamp, 1.0)
+        self.outbox.append(("reference", a, stamp, out.setpoint, out.heading_change))
+        if out.predicted_velocity is not None:
+            self.outbox.append(("velocity", a, stamp, out.predicted_velocity))
+        if out.target_estimate is not None:
+            self.recorder.add("estimate", a.index, stamp, *out.target_estimate)
 
 
 class LockstepSim:
@@ -110,6 +140,9 @@ class LockstepSim:
         self.trackers = TrackerBatch([a.tracker for a in self.agents])
         self.recorder = StreamRecorder(w.size)
         self.target_pos: tuple | None = None
+        self.outbox: list = []  # what the components due at an instant publish
+        self.ports = {a.name: LockstepPort(a, self.peer_net, self.recorder, self.outbox)
+                      for a in self.agents}
 
     # -- one instant ------------------------------------------------------------------
     def _camera_tick(self, a: Agent, out: list) -> None:
@@ -131,28 +164,8 @@ class LockstepSim:
         """
         return a.camera.detect(pos, quat, self.target_pos, pose_stamp)
 
-    def follower_inputs(self, a: Agent, t: float) -> FollowerInputs | None:
-        """What ``a``'s follower reads at its tick at ``t`` (s); None without fresh odometry.
-
-        The input buffer's assembly, with the peer states heard so far.
-        """
-        inp = a.inputs.assemble(t)
-        if inp is not None:
-            inp.peers = self.peer_net.states(a.name, t)
-        return inp
-
-    def _follower_tick(self, a: Agent, t: float, stamp: float, out: list) -> None:
-        inp = self.follower_inputs(a, t)
-        if inp is None:
-            return
-        o = a.core.step(inp)
-        if o.avoided:
-            self.recorder.add("avoided", a.index, stamp, 1.0)
-        out.append(("reference", a, stamp, o.setpoint, o.heading_change))
-        if o.predicted_velocity is not None:
-            out.append(("velocity", a, stamp, o.predicted_velocity))
-        if o.target_estimate is not None:
-            self.recorder.add("estimate", a.index, stamp, *o.target_estimate)
+    def _follower_tick(self, a: Agent, t: float, stamp: float) -> None:
+        follower_tick(a.core, self.ports[a.name], t, stamp)
 
     def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
         """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered."""
@@ -206,6 +219,40 @@ class LockstepSim:
                 a.inputs.add_detection(stamp, t, u, v)
 
     # -- the run ----------------------------------------------------------------------
+    def _periods(self) -> dict[str, int]:
+        """Every timer's period [ns]; each first fires one period after t = 0."""
+        w = self.world
+        return {"target": period_ns(TARGET_RATE), "mpc": period_ns(MPC_RATE),
+                "camera": period_ns(w.camera.rate), "follower": period_ns(w.uavs[0].params.rate),
+                "peer": period_ns(w.uavs[0].params.peerStateRate)}
+
+    def _instant(self, t_ns: int, due: list[str], live: list[Agent],
+                 rows: list[int] | None) -> None:
+        """Every timer ``due`` at ``t_ns`` runs, then their outputs are delivered."""
+        t = t_ns * 1e-9  # as a node's clock reads it
+        stamp = t_ns // NS + (t_ns % NS) * 1e-9  # as a header stamp reads back
+        out = self.outbox
+        out.clear()
+        if "target" in due:
+            out.append(("target", None, stamp, self.world.target_at(t)))
+        tracked = "mpc" in due and bool(live)
+        if tracked:
+            self.trackers.tick(t, rows)
+        if "camera" in due:
+            for a in live:
+                self._camera_tick(a, out)
+        if "follower" in due:
+            for a in live:
+                self._follower_tick(a, t, stamp)
+        if "peer" in due:
+            for a in live:
+                self.peer_net.publish(a, t, out)
+        if tracked:
+            self._deliver_odometry(stamp, t, live)
+        self._deliver(t, out)
+        if self.world.faults.latency > 0.0 and "mpc" in due:
+            self._deliver_delayed(t)  # the camera node flushes at 100 Hz
+
     def run(self, progress: Callable[[float], None] | None = None,
             on_tick: Callable[[float, LockstepSim], None] | None = None) -> RunLog:
         """Simulate the whole scenario; return the log sampled at the control ticks.
@@ -213,28 +260,19 @@ class LockstepSim:
         ``on_tick(t, sim)`` is called after each follower tick at ``t`` (s) has been
         delivered (a viewer reads the state there; it must not change it).
         """
-        w = self.world
         wall0 = time.perf_counter()
-        end = int(round(w.duration * NS))
-        rate = w.uavs[0].params.rate
-        p_mpc, p_tgt = period_ns(MPC_RATE), period_ns(TARGET_RATE)
-        p_cam, p_ctl = period_ns(w.camera.rate), period_ns(rate)
-        p_peer = period_ns(w.uavs[0].params.peerStateRate)
-        nxt = {"target": p_tgt, "mpc": p_mpc, "camera": p_cam, "follower": p_ctl,
-               "peer": p_peer}
-        periods = dict(nxt)
+        end = int(round(self.world.duration * NS))
+        periods = self._periods()
+        nxt = dict(periods)
         last_report = 0.0
         kill_times = sorted({a.kill_at for a in self.agents if a.kill_at < math.inf})
         live = list(self.agents)
         rows: list[int] | None = None
-        trackers = self.trackers
-        latency = w.faults.latency > 0.0
         while True:
             t_ns = min(nxt.values())
             if t_ns > end:
                 break
-            t = t_ns * 1e-9  # as a node's clock reads it
-            stamp = t_ns // NS + (t_ns % NS) * 1e-9  # as a header stamp reads back
+            t = t_ns * 1e-9
             due = [k for k, v in nxt.items() if v == t_ns]
             for k in due:
                 nxt[k] += periods[k]
@@ -243,31 +281,17 @@ class LockstepSim:
                     kill_times.pop(0)
                 live = [a for a in self.agents if t < a.kill_at]
                 rows = [a.row for a in live]
-            out: list = []
-            if "target" in due:
-                out.append(("target", None, stamp, w.target_at(t)))
-            tracked = "mpc" in due and bool(live)
-            if tracked:
-                trackers.tick(t, rows)
-            if "camera" in due:
-                for a in live:
-                    self._camera_tick(a, out)
-            if "follower" in due:
-                for a in live:
-                    self._follower_tick(a, t, stamp, out)
-            if "peer" in due:
-                for a in live:
-                    self.peer_net.publish(a, t, out)
-            if tracked:
-                self._deliver_odometry(stamp, t, live)
-            self._deliver(t, out)
-            if latency and "mpc" in due:
-                self._deliver_delayed(t)  # the camera node flushes at 100 Hz
+            self._instant(t_ns, due, live, rows)
             if on_tick is not None and "follower" in due:
                 on_tick(t, self)
             if progress is not None and t - last_report >= 1.0:
                 last_report = t
                 progress(t)
+        return self._runlog(end, periods["follower"], time.perf_counter() - wall0)
+
+    def _runlog(self, end: int, p_ctl: int, wall_time: float) -> RunLog:
+        """The recorded streams sampled at the control ticks up to ``end`` [ns]."""
+        w = self.world
         ticks = np.arange(1, end // p_ctl + 1) * (p_ctl / NS)
         rejected: dict[str, int] = {}
         for a in self.agents:
@@ -275,4 +299,4 @@ class LockstepSim:
                 rejected[k] = rejected.get(k, 0) + v
         return self.recorder.to_runlog(
             ticks, w.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
-            rejected=rejected, sim_time=w.duration, wall_time=time.perf_counter() - wall0)
+            rejected=rejected, sim_time=w.duration, wall_time=wall_time)
