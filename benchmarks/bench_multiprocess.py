@@ -7,7 +7,7 @@ UAVs per process.
 
 Each (N, K) runs the thesis scenario (``config/scenarios/default.yaml``, ``--set
 formation.size=N``, ``duration``) through
-:func:`~formation_follower.tools.launch.run_multiprocess` with K UAVs per
+:func:`~formation_follower.runners.multiprocess.run_multiprocess` with K UAVs per
 ``uav_stack`` process (``--uavs-per-process K``), plus the target and the recorder
 (which writes the bag), all on this machine, in real time.
 
@@ -40,10 +40,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import benchutil  # noqa: E402
 
+from formation_follower.runners.multiprocess import LaunchError, run_multiprocess  # noqa: E402
 from formation_follower.sim.analysis.metrics import compute_metrics  # noqa: E402
 from formation_follower.sim.scenario.load import load_scenario  # noqa: E402
 from formation_follower.sim.scenario.world import build_world  # noqa: E402
-from formation_follower.tools.launch import LaunchError, run_multiprocess  # noqa: E402
 
 SCENARIO = benchutil.ROOT / "config" / "scenarios" / "default.yaml"
 LATE_LIMIT = 0.01

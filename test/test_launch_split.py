@@ -12,10 +12,10 @@ from rclpy.qos import qos_profile_sensor_data
 from ros_probe import probe_node, run_until_message
 
 from formation_follower.paths import config_dir
+from formation_follower.runners.launch_plan import parse_only, process_groups
 from formation_follower.sim.scenario.load import load_scenario
 from formation_follower.sim.scenario.world import build_world
 from formation_follower.tools.launch import main as launch_main
-from formation_follower.tools.launch import parse_only, process_groups
 
 SCENARIO = config_dir() / "scenarios" / "default.yaml"
 #: Seconds to wait for the member's UAV to start and publish, and for the launcher to

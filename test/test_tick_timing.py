@@ -2,8 +2,8 @@
 
 import numpy as np
 
+from formation_follower.runners.control_ticks import tick_phase, tick_summary, tick_timing
 from formation_follower.sim.analysis.recording import StreamRecorder
-from formation_follower.tools.launch import tick_phase, tick_summary, tick_timing
 
 RATE = 25.0
 P = 1.0 / RATE

@@ -31,7 +31,7 @@ from .recorder_child import REJECTED_FILE, STREAMS_FILE
 
 PROG = "formation-launch"
 #: The recorder child: ``RecorderNode`` plus the discovery check and the stream file.
-RECORDER_CODE = ("import sys; from formation_follower.tools.launch import recorder_main; "
+RECORDER_CODE = ("import sys; from formation_follower.runners.recorder_child import recorder_main; "
                  "sys.exit(recorder_main(sys.argv))")
 #: The target child: ``TargetNode`` spun by ``uav_stack.run_nodes`` (an ordered shutdown on
 #: SIGINT; ``spin_node`` of ``nodes/common.py`` lets rclpy's signal handler invalidate the
@@ -133,19 +133,14 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     wall0 = time.time()
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    logs, params = out / "logs", out / "params"
     for name in (STREAMS_FILE, REJECTED_FILE, READY_FILE):
         (out / name).unlink(missing_ok=True)
     groups = process_groups(world, uavs_per_process, only_uavs(only))
-    n_proc = len(groups) + 2
-    lead = 4.0 + 0.3 * n_proc if startup_lead is None else float(startup_lead)
+    lead = 4.0 + 0.3 * (len(groups) + 2) if startup_lead is None else float(startup_lead)
     start_time = wall0 + lead
-    files = write_parameter_files(world, params, start_time)
+    files = write_parameter_files(world, out / "params", start_time)
     (out / EXPECT_FILE).write_text(json.dumps(discovery_expectations(world), indent=1))
-    env, domain_id = child_env(domain_id, logs, executor)
-    py = sys.executable
-    rate = world.uavs[0].params.rate
-    duration = world.duration
+    env, domain_id = child_env(domain_id, out / "logs", executor)
     info: dict = {"mode": "multiprocess", "domain_id": domain_id, "executor": env["FF_EXECUTOR"],
                   "start_time": start_time,
                   "startup_lead_s": lead, "uavs_per_process": uavs_per_process,
@@ -153,80 +148,107 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     if only is not None:
         info["only"] = sorted(only)
     info["recorder_nice"] = recorder_nice
-    with ProcessSet(logs, env, stop_timeout) as procs:
-        recorder = procs.spawn("recorder", (["nice", "-n", str(recorder_nice)] if recorder_nice
-                                            else []) + [
-            py, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
-            "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
-            "--ros-args",
-            "-p", f"formationSize:={world.size}", "-p", f"out_dir:={out}"])
-        by_uav = spawn_uav_groups(procs, groups, files, params, qos_events, world.camera.render)
+    with ProcessSet(out / "logs", env, stop_timeout) as procs:
+        recorder = _spawn_recorder(procs, out, world.size, qos_events, recorder_nice)
+        by_uav = spawn_uav_groups(procs, groups, files, out / "params", qos_events,
+                                  world.camera.render)
         if only is None or "target" in only:
-            procs.spawn("target", [py, "-c", TARGET_CODE, "--ros-args",
+            procs.spawn("target", [sys.executable, "-c", TARGET_CODE, "--ros-args",
                                    "--params-file", str(files["target"])])
-
-        # -- discovery
-        ready_file = out / READY_FILE
-        while not ready_file.exists():
-            dead = procs.poll()
-            if dead:
-                raise LaunchError("a process died before the start: " + dead[0].report())
-            if time.time() - wall0 > discovery_timeout:
-                raise LaunchError(f"discovery not complete after {discovery_timeout:g} s; "
-                                  f"{recorder.log}:\n{recorder.tail()}")
-            time.sleep(0.05)
-        ready = json.loads(ready_file.read_text())["time"]
-        info["discovery_s"] = ready - wall0
-        info["discovery_late_s"] = max(0.0, ready - start_time)
-        if ready > start_time:
-            print(f"{PROG}: warning: discovery took {ready - wall0:.1f} s, "
-                  f"{ready - start_time:.1f} s after the start time (raise startup_lead)",
-                  file=sys.stderr)
-
-        # -- wait for t = 0, then run
-        while time.time() < start_time:
-            dead = procs.poll()
-            if dead:
-                raise LaunchError("a process died before the start: " + dead[0].report())
-            time.sleep(min(0.02, max(0.0, start_time - time.time())))
-        for c in procs.children:
-            c.cpu_at_start = proc_cpu_seconds(c.pid)
-        kills = [(at, u) for at, u in world.faults.kill_schedule() if u in by_uav]
-        skipped = [u for u, _ in world.faults.kill if u not in by_uav]
-        if skipped:
-            info["kill_skipped"] = skipped
-        end = start_time + duration + extra_time
-        last_progress = -1.0
-        while True:
-            now = time.time()
-            if now >= end:
-                break
-            t = now - start_time
-            while kills and kills[0][0] <= t:
-                at, u = kills.pop(0)
-                child = by_uav[u]
-                child.cpu_at_stop = proc_cpu_seconds(child.pid)
-                child.fault_killed_at = at
-                child.signal(signal.SIGKILL)
-                info["killed"][child.name] = {"at": at, "actual": t, "uavs": list(child.uavs)}
-            for c in procs.poll():
-                if c.died_early:
-                    print(f"{PROG}: warning: {c.report()}", file=sys.stderr)
-                    if c is recorder:
-                        raise LaunchError("the recorder died: " + c.report())
-            if progress is not None and t - last_progress >= 1.0:
-                last_progress = t
-                progress(min(t, duration))
-            next_kill = start_time + kills[0][0] if kills else end
-            time.sleep(max(0.0, min(0.05, next_kill - time.time(), end - time.time())))
+        _await_discovery(procs, recorder, out / READY_FILE, wall0, discovery_timeout,
+                        start_time, info)
+        _await_start(procs, start_time)
+        end = start_time + world.duration + extra_time
+        _fly(procs, recorder, by_uav, world, start_time, end, progress, info)
         stop_time = time.time()
         for c in procs.running():
             c.cpu_at_stop = proc_cpu_seconds(c.pid)
         procs.stop()
     if progress is not None:
-        progress(duration)
+        progress(world.duration)
+    return _collect_results(world, out, procs, recorder, start_time, stop_time, wall0, info)
 
-    # -- results
+
+def _spawn_recorder(procs: ProcessSet, out: Path, size: int, qos_events: bool,
+                   nice: int) -> Child:
+    """The recorder child: the discovery check, the bag and the streams in ``out``."""
+    return procs.spawn("recorder", (["nice", "-n", str(nice)] if nice else []) + [
+        sys.executable, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
+        "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
+        "--ros-args", "-p", f"formationSize:={size}", "-p", f"out_dir:={out}"])
+
+
+def _await_discovery(procs: ProcessSet, recorder: Child, ready_file: Path, wall0: float,
+                    timeout: float, start_time: float, info: dict) -> None:
+    """Wait until the recorder writes ``ready_file`` (it saw every publisher and
+    subscription); the discovery time and lateness go into ``info`` [s]."""
+    while not ready_file.exists():
+        dead = procs.poll()
+        if dead:
+            raise LaunchError("a process died before the start: " + dead[0].report())
+        if time.time() - wall0 > timeout:
+            raise LaunchError(f"discovery not complete after {timeout:g} s; "
+                              f"{recorder.log}:\n{recorder.tail()}")
+        time.sleep(0.05)
+    ready = json.loads(ready_file.read_text())["time"]
+    info["discovery_s"] = ready - wall0
+    info["discovery_late_s"] = max(0.0, ready - start_time)
+    if ready > start_time:
+        print(f"{PROG}: warning: discovery took {ready - wall0:.1f} s, "
+              f"{ready - start_time:.1f} s after the start time (raise startup_lead)",
+              file=sys.stderr)
+
+
+def _await_start(procs: ProcessSet, start_time: float) -> None:
+    """Wait for the scenario's t = 0 (wall clock ``start_time``); note the CPU counters."""
+    while time.time() < start_time:
+        dead = procs.poll()
+        if dead:
+            raise LaunchError("a process died before the start: " + dead[0].report())
+        time.sleep(min(0.02, max(0.0, start_time - time.time())))
+    for c in procs.children:
+        c.cpu_at_start = proc_cpu_seconds(c.pid)
+
+
+def _fly(procs: ProcessSet, recorder: Child, by_uav: dict[int, Child], world: World,
+        start_time: float, end: float, progress: Callable[[float], None] | None,
+        info: dict) -> None:
+    """Run until wall clock ``end``: kill the UAVs of ``faults.kill`` on time (those
+    started here), warn about children that died, report progress."""
+    kills = [(at, u) for at, u in world.faults.kill_schedule() if u in by_uav]
+    skipped = [u for u, _ in world.faults.kill if u not in by_uav]
+    if skipped:
+        info["kill_skipped"] = skipped
+    last_progress = -1.0
+    while True:
+        now = time.time()
+        if now >= end:
+            break
+        t = now - start_time
+        while kills and kills[0][0] <= t:
+            at, u = kills.pop(0)
+            child = by_uav[u]
+            child.cpu_at_stop = proc_cpu_seconds(child.pid)
+            child.fault_killed_at = at
+            child.signal(signal.SIGKILL)
+            info["killed"][child.name] = {"at": at, "actual": t, "uavs": list(child.uavs)}
+        for c in procs.poll():
+            if c.died_early:
+                print(f"{PROG}: warning: {c.report()}", file=sys.stderr)
+                if c is recorder:
+                    raise LaunchError("the recorder died: " + c.report())
+        if progress is not None and t - last_progress >= 1.0:
+            last_progress = t
+            progress(min(t, world.duration))
+        next_kill = start_time + kills[0][0] if kills else end
+        time.sleep(max(0.0, min(0.05, next_kill - time.time(), end - time.time())))
+
+
+def _collect_results(world: World, out: Path, procs: ProcessSet, recorder: Child,
+                    start_time: float, stop_time: float, wall0: float,
+                    info: dict) -> tuple[RunLog, dict]:
+    """The RunLog from the recorder's streams (snapped to the control ticks) and the
+    info: exit codes, per-process figures, tick timing, the bag."""
     info["exit_codes"] = {c.name: c.returncode for c in procs.children}
     info["died_early"] = [c.name for c in procs.children if c.died_early]
     for c in procs.children:
@@ -236,6 +258,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     streams = StreamRecorder.load(out / STREAMS_FILE).shifted(-start_time)
     rejected = json.loads((out / REJECTED_FILE).read_text()) if (out / REJECTED_FILE).exists() \
         else {"total": {}}
+    rate, duration = world.uavs[0].params.rate, world.duration
     info["tick_timing"] = tick_timing(streams, rate, 0.0, duration)
     info["tick_summary"] = tick_summary(info["tick_timing"])
     snap_to_ticks(streams, rate)

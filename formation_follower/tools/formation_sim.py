@@ -102,7 +102,7 @@ def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
         info["bag"] = str(bag) if bag else None
         info["callbacks"] = run.callbacks
     elif mode == "multiprocess":
-        from .launch import run_multiprocess
+        from ..runners.multiprocess import run_multiprocess
 
         log, mp_info = run_multiprocess(world, out, domain_id=domain_id, progress=progress)
         info.update(mp_info)

@@ -3,15 +3,15 @@
 ``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]
 [--only LIST [--member-timeout S]] [--view [--port P]] [--rrd FILE] [--video FILE.mp4]``
 
-The multi-process mode of docs/design.md section 5 (``formation-sim --mode multiprocess``
-calls :func:`run_multiprocess` too). It
+The multi-process mode (``formation-sim --mode multiprocess`` calls
+:func:`~formation_follower.runners.multiprocess.run_multiprocess` too). It
 
 1. writes ``DIR/params/uav<i>.yaml`` (ROS 2 form, ``/**: ros__parameters:``, the keys of
    the UAV's follower, camera simulator and tracker merged) and ``DIR/params/target.yaml``;
 2. starts one ``uav_stack`` process per UAV (``--ros-args --params-file
    DIR/params/uav<i>.yaml -r __ns:=/uav<i>``; or K UAVs per process with
    ``--uavs-per-process K``), one target (``TargetNode``) and one recorder (the
-   ``recorder_node``'s :class:`RecorderNode` wrapped by :func:`recorder_main`, which also
+   ``recorder_node``'s ``RecorderNode`` wrapped by ``runners.recorder_child``, which also
    saves the metric streams on exit), each in its own session (process group), with
    its output in ``DIR/logs/<name>.log``;
 3. waits until the recorder sees every process's publishers and subscriptions
@@ -31,9 +31,9 @@ some processes (``uav<i>``, ``uav<i>-<j>``, ``target``, ``recorder``). The launc
 that starts the recorder runs the scenario as above and waits in its discovery step
 for the UAVs started elsewhere; a launcher whose list has no recorder *joins*: it
 starts its UAV processes and keeps them running until SIGINT / SIGTERM
-(:func:`run_members`). Start the joining launchers first.
+(``runners.multiprocess.run_members``). Start the joining launchers first.
 
-Late ticks (``info["tick_timing"]``, :func:`tick_timing`): a follower tick whose
+Late ticks (``info["tick_timing"]``, ``runners.control_ticks.tick_timing``): a follower tick whose
 reference is stamped more than 5 ms after its due time on the timer's 25 Hz lattice,
 or a due tick without a reference.
 
@@ -53,75 +53,25 @@ import os
 import sys
 from pathlib import Path
 
-# The launcher's parts, importable from here as before the split.
-from ..runners.control_ticks import (
-    LATE_TICK_S,
-    snap_to_ticks,
-    tick_phase,
-    tick_summary,
-    tick_timing,
-)
-from ..runners.launch_plan import (
-    discovery_expectations,
-    only_uavs,
-    parse_only,
-    process_groups,
-    uav_parameters,
-    write_parameter_files,
-    write_ros_parameters,
-)
-from ..runners.multiprocess import (
-    EXPECT_FILE,
-    PROG,
-    READY_FILE,
-    RECORDER_CODE,
-    TARGET_CODE,
-    LaunchError,
-    run_members,
-    run_multiprocess,
-    spawn_uav_groups,
-)
-from ..runners.processes import (
-    DEFAULT_EXECUTOR,
-    PACKAGE_PARENT,
-    Child,
-    ProcessSet,
-    child_env,
-    proc_cpu_seconds,
-)
-from ..runners.recorder_child import REJECTED_FILE, STREAMS_FILE, recorder_main
+from ..core.params.specs import ParameterError
+from ..runners.launch_plan import parse_only
+from ..runners.multiprocess import PROG, LaunchError, run_members, run_multiprocess
+from ..runners.processes import DEFAULT_EXECUTOR
+from ..sim.analysis.metrics import compute_metrics
+from ..sim.analysis.metrics_io import write_metrics
+from ..sim.scenario.checks import ScenarioError
+from ..sim.scenario.load import Scenario, load_scenario
+from ..sim.scenario.world import World, build_world
 from .formation_view import RunViewer, add_view_arguments
 
-__all__ = [
-    # command line (this module)
-    "main",
-    # multiprocess_run.py
-    "EXPECT_FILE", "PROG", "READY_FILE", "RECORDER_CODE", "TARGET_CODE", "LaunchError",
-    "run_members", "run_multiprocess", "spawn_uav_groups",
-    # launch_plan.py
-    "discovery_expectations", "only_uavs", "parse_only", "process_groups", "uav_parameters",
-    "write_parameter_files", "write_ros_parameters",
-    # recorder_child.py (RECORDER_CODE imports recorder_main from here)
-    "REJECTED_FILE", "STREAMS_FILE", "recorder_main",
-    # processes.py
-    "DEFAULT_EXECUTOR", "PACKAGE_PARENT", "Child", "ProcessSet", "child_env",
-    "proc_cpu_seconds",
-    # control_ticks.py
-    "LATE_TICK_S", "snap_to_ticks", "tick_phase", "tick_summary", "tick_timing",
-]
+SUMMARY_KEYS = ("target_visible_any", "centroid_error_rms", "formation_error_rms",
+                "min_separation")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """Entry point of ``formation-launch``."""
-    from ..core.params.specs import ParameterError
-    from ..sim.analysis.metrics import compute_metrics
-    from ..sim.analysis.metrics_io import write_metrics
-    from ..sim.scenario.checks import ScenarioError
-    from ..sim.scenario.load import load_scenario
-    from ..sim.scenario.world import build_world
-
+def parser() -> argparse.ArgumentParser:
+    """The command line of ``formation-launch``."""
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
+    ap.add_argument("scenario", help="scenario YAML (docs/running.md)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                     help="dotted scenario key, e.g. formation.size=6 (repeatable)")
@@ -144,41 +94,41 @@ def main(argv: list[str] | None = None) -> int:
                          f"{DEFAULT_EXECUTOR})")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     add_view_arguments(ap)
-    args = ap.parse_args(argv)
+    return ap
+
+
+def print_processes(processes: dict) -> None:
+    """One line per process: exit code, CPU share of the run, peak RSS."""
+    for name, p in processes.items():
+        cpu, rss = p["run_cpu_percent"], p["peak_rss_mb"]
+        print(f"  {name:10s} exit {p['exit_code']}, CPU "
+              f"{'-' if cpu is None else f'{cpu:.0f}%'}, peak RSS "
+              f"{'-' if rss is None else f'{rss:.0f} MB'}")
+
+
+def join(args: argparse.Namespace, world: World, only: set[str]) -> int:
+    """A member run: this launcher's UAV processes of a run started elsewhere."""
     try:
-        scenario = load_scenario(args.scenario, args.sets)
-        world = build_world(scenario)
-        title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
-                 f"N={scenario.formation.size}, multiprocess)")
-        only = parse_only(args.only, world) if args.only is not None else None
-        if args.uavs_per_process < 1:
-            raise ValueError(f"--uavs-per-process {args.uavs_per_process}: must be >= 1")
-        if args.domain_id is not None and not 0 <= args.domain_id <= 101:
-            raise ValueError(f"--domain-id {args.domain_id}: must be in 0..101")
-        viewer = RunViewer(PROG, args, scenario, world, title, "multiprocess")
-    except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
+        info = run_members(world, Path(args.out), only, domain_id=args.domain_id,
+                           uavs_per_process=args.uavs_per_process,
+                           timeout=args.member_timeout, executor=args.executor)
+    except ValueError as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
+    print(f"{PROG}: member run of {', '.join(sorted(only))} ended -> {args.out}/member.json")
+    print_processes(info["processes"])
+    return 1 if info["died_early"] else 0
+
+
+def launch(args: argparse.Namespace, scenario: Scenario, world: World,
+           only: set[str] | None, viewer: RunViewer, title: str) -> int:
+    """The whole run (with the recorder): metrics, log, plots, the viewer's outputs and a
+    summary."""
     out = Path(args.out)
-    if only is not None and "recorder" not in only:
-        try:
-            info = run_members(world, out, only, domain_id=args.domain_id,
-                               uavs_per_process=args.uavs_per_process,
-                               timeout=args.member_timeout, executor=args.executor)
-        except ValueError as e:
-            print(f"{PROG}: {e}", file=sys.stderr)
-            return 2
-        print(f"{PROG}: member run of {', '.join(sorted(only))} ended -> {out}/member.json")
-        for name, p in info["processes"].items():
-            cpu, rss = p["run_cpu_percent"], p["peak_rss_mb"]
-            print(f"  {name:10s} exit {p['exit_code']}, CPU "
-                  f"{'-' if cpu is None else f'{cpu:.0f}%'}, peak RSS "
-                  f"{'-' if rss is None else f'{rss:.0f} MB'}")
-        return 1 if info["died_early"] else 0
 
     def progress(t: float) -> None:
         if sys.stderr.isatty():
-            print(f"\r{PROG}: {t:5.1f} / {scenario.duration:g} s", end="", file=sys.stderr)
+            print(f"\r{PROG}: {t:5.1f} / {world.duration:g} s", end="", file=sys.stderr)
 
     domain = args.domain_id
     if domain is None:  # as the children's (child_env): the viewer joins their domain
@@ -210,21 +160,35 @@ def main(argv: list[str] | None = None) -> int:
         from ..sim.analysis.plots import write_plots
 
         write_plots(log, out, title=title)
-    print(f"{PROG}: {scenario.duration:g} s run in {info['wall_time']:.1f} s wall, "
+    print(f"{PROG}: {world.duration:g} s run in {info['wall_time']:.1f} s wall, "
           f"{len(info['processes'])} processes -> {out}/metrics.json")
-    for name, p in info["processes"].items():
-        cpu = p["run_cpu_percent"]
-        rss = p["peak_rss_mb"]
-        print(f"  {name:10s} exit {p['exit_code']}, CPU "
-              f"{'-' if cpu is None else f'{cpu:.0f}%'}, peak RSS "
-              f"{'-' if rss is None else f'{rss:.0f} MB'}")
+    print_processes(info["processes"])
     print("  " + ", ".join(f"{k} {metrics[k]:.3g}" if isinstance(metrics[k], float) else
-                           f"{k} {metrics[k]}" for k in ("target_visible_any",
-                                                         "centroid_error_rms",
-                                                         "formation_error_rms",
-                                                         "min_separation")))
+                           f"{k} {metrics[k]}" for k in SUMMARY_KEYS))
     viewer.finish(out, log)
     return 1 if info["died_early"] else 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``formation-launch``."""
+    args = parser().parse_args(argv)
+    try:
+        scenario = load_scenario(args.scenario, args.sets)
+        world = build_world(scenario)
+        title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
+                 f"N={world.size}, multiprocess)")
+        only = parse_only(args.only, world) if args.only is not None else None
+        if args.uavs_per_process < 1:
+            raise ValueError(f"--uavs-per-process {args.uavs_per_process}: must be >= 1")
+        if args.domain_id is not None and not 0 <= args.domain_id <= 101:
+            raise ValueError(f"--domain-id {args.domain_id}: must be in 0..101")
+        viewer = RunViewer(PROG, args, scenario, world, title, "multiprocess")
+    except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
+        print(f"{PROG}: {e}", file=sys.stderr)
+        return 2
+    if only is not None and "recorder" not in only:
+        return join(args, world, only)
+    return launch(args, scenario, world, only, viewer, title)
 
 
 if __name__ == "__main__":
