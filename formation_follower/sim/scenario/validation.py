@@ -61,9 +61,28 @@ class ScenarioValidator(FaultChecks):
         duration = self.number("duration", raw.get("duration", DEFAULT_DURATION), low=0.0,
                                low_open=True)
         seed = self.integer("seed", raw.get("seed", DEFAULT_SEED), low=0)
+        formation = self.formation(raw)
+        target = self.target(raw)
+        if formation.altitude <= target.height:
+            raise self.fail("formation.altitude", formation.altitude,
+                            f"must be above target.height = {format_value(target.height)}")
+        return dict(
+            duration=duration,
+            seed=seed,
+            formation=formation,
+            target=target,
+            terrain=self.terrain(raw),
+            follower=self.follower(raw),
+            camera=self.camera(raw),
+            tracker=self.tracker(raw),
+            faults=self.faults(raw, formation.size, duration),
+            source=Path(self.source) if self.source is not None else None,
+        )
 
+    def formation(self, raw: Mapping[str, Any]) -> FormationSpec:
+        """The ``formation`` block."""
         f = self.section(raw, "formation", ("size", "side", "altitude"))
-        formation = FormationSpec(
+        return FormationSpec(
             size=self.integer("formation.size", f.get("size", FormationSpec.size), low=1),
             side=self.number("formation.side", f.get("side", FormationSpec.side),
                              low=0.0, low_open=True),
@@ -71,6 +90,8 @@ class ScenarioValidator(FaultChecks):
                                  low=0.0, low_open=True),
         )
 
+    def target(self, raw: Mapping[str, Any]) -> TargetSpec:
+        """The ``target`` block; its path must build."""
         tg = self.section(raw, "target", ("height", "path"))
         height = self.number("target.height", tg.get("height", TargetSpec.height), low=0.0)
         path = tg.get("path")
@@ -80,11 +101,10 @@ class ScenarioValidator(FaultChecks):
         except SpecError as err:
             key = "target.path" if err.key == "path" else f"target.path.{err.key}"
             raise self.fail(key, err.value, err.reason) from None
-        target = TargetSpec(height=height, path=path)
-        if formation.altitude <= height:
-            raise self.fail("formation.altitude", formation.altitude,
-                            f"must be above target.height = {format_value(height)}")
+        return TargetSpec(height=height, path=path)
 
+    def terrain(self, raw: Mapping[str, Any]) -> TerrainSpec:
+        """The ``terrain`` block; it must build."""
         terrain_raw = raw.get("terrain")
         terrain_raw = {"type": "flat"} if terrain_raw is None else plain(terrain_raw)
         try:
@@ -92,8 +112,10 @@ class ScenarioValidator(FaultChecks):
         except SpecError as err:
             key = "terrain" if err.key == "terrain" else f"terrain.{err.key}"
             raise self.fail(key, err.value, err.reason) from None
-        terrain = TerrainSpec(type=terrain_raw["type"], raw=terrain_raw)
+        return TerrainSpec(type=terrain_raw["type"], raw=terrain_raw)
 
+    def follower(self, raw: Mapping[str, Any]) -> FollowerSpec:
+        """The ``follower`` block: the file found, the overrides a mapping of names."""
         fo = self.section(raw, "follower", ("file", "overrides"))
         name = fo.get("file", DEFAULT_FOLLOWER_FILE)
         if not isinstance(name, (str, os.PathLike)) or not str(name).strip():
@@ -113,36 +135,26 @@ class ScenarioValidator(FaultChecks):
             if not isinstance(key, str):
                 raise self.fail(f"follower.overrides.{key}", overrides[key],
                                 "key must be a string")
-        follower = FollowerSpec(file=file, overrides=plain(overrides))
+        return FollowerSpec(file=file, overrides=plain(overrides))
 
+    def camera(self, raw: Mapping[str, Any]) -> CameraSpec:
+        """The ``camera`` block."""
         c = self.section(raw, "camera", ("noise_px", "rate", "render"))
         render = c.get("render", CameraSpec.render)
         if not isinstance(render, bool):
             raise self.fail("camera.render", render, "must be true or false")
-        camera = CameraSpec(
+        return CameraSpec(
             noise_px=self.number("camera.noise_px", c.get("noise_px", CameraSpec.noise_px),
                                  low=0.0),
             rate=self.number("camera.rate", c.get("rate", CameraSpec.rate), low=0.0, low_open=True),
             render=render,
         )
 
+    def tracker(self, raw: Mapping[str, Any]) -> TrackerSpec:
+        """The ``tracker`` block."""
         tr = self.section(raw, "tracker", ("constraints",))
         constraints = tr.get("constraints", TrackerSpec.constraints)
         if constraints not in TRACKER_CONSTRAINTS:
             raise self.fail("tracker.constraints", constraints,
                             f"must be one of {'|'.join(TRACKER_CONSTRAINTS)}")
-        tracker = TrackerSpec(constraints=constraints)
-
-        faults = self.faults(raw, formation.size, duration)
-        return dict(
-            duration=duration,
-            seed=seed,
-            formation=formation,
-            target=target,
-            terrain=terrain,
-            follower=follower,
-            camera=camera,
-            tracker=tracker,
-            faults=faults,
-            source=Path(self.source) if self.source is not None else None,
-        )
+        return TrackerSpec(constraints=constraints)
