@@ -24,7 +24,7 @@ import numpy as np
 
 #: cv2.undistortPoints: iterate to convergence (the default 5 iterations leave pixels of
 #: error in the corners of the thesis camera).
-_UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-10)
+UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-10)
 
 
 @dataclass(frozen=True)
@@ -94,7 +94,7 @@ def _grid(Kt: tuple, Dt: tuple, width: int, height: int) -> UndistortionGrid:
     uu, vv = np.meshgrid(np.arange(width, dtype=float), np.arange(height, dtype=float))
     pts = np.stack([uu.ravel(), vv.ravel()], axis=1).reshape(-1, 1, 2)
     if np.any(D != 0.0):
-        xy = cv2.undistortPoints(pts, K, D, criteria=_UNDISTORT_CRITERIA).reshape(-1, 2)
+        xy = cv2.undistortPoints(pts, K, D, criteria=UNDISTORT_CRITERIA).reshape(-1, 2)
     else:
         xy = (np.linalg.solve(K, np.stack([uu.ravel(), vv.ravel(), np.ones(uu.size)]))[:2]).T
     x_n = xy[:, 0].reshape(height, width)

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from .camera_model import (
-    _UNDISTORT_CRITERIA,
+    UNDISTORT_CRITERIA,
     check_camera,
     project_points,
     true_pixel,
@@ -206,7 +206,7 @@ def random_scene(
         dist = f * pat.outer_diameter / s
         uv = np.array([[rng.uniform(0, width), rng.uniform(0, height)]])
         xy = cv2.undistortPoints(uv.reshape(1, 1, 2), K, D,
-                                 criteria=_UNDISTORT_CRITERIA).reshape(2)
+                                 criteria=UNDISTORT_CRITERIA).reshape(2)
         ray = np.array([xy[0], xy[1], 1.0])
         ray /= np.linalg.norm(ray)
         c_cv = dist * ray

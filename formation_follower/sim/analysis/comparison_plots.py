@@ -17,7 +17,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from formation_follower.sim.analysis.plot_style import _DPI, _no_data, _style
+from formation_follower.sim.analysis.plot_style import DPI, line_style, no_data
 
 __all__ = ["comparison_series", "plot_comparison"]
 
@@ -105,7 +105,7 @@ def plot_comparison(
     keys = [y_keys] if isinstance(y_keys, str) else list(y_keys)
     if not keys:
         raise ValueError("plot_comparison y_keys = []: must name at least one metric")
-    fig = Figure(figsize=(7.5, 1.0 + 2.6 * len(keys)), dpi=_DPI, layout="constrained")
+    fig = Figure(figsize=(7.5, 1.0 + 2.6 * len(keys)), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     fig.suptitle(title, fontsize=12)
     axes = np.atleast_1d(fig.subplots(len(keys), 1, sharex=True, squeeze=False)[:, 0])
@@ -118,18 +118,18 @@ def plot_comparison(
             # NaN (missing) values leave a gap; hollow markers and distinct dashes keep
             # coinciding laws visible.
             ax.plot(x, y, marker=markers[n % len(markers)], markerfacecolor="none",
-                    markersize=7 + 1.5 * (n % 3), linestyle=_style(n), linewidth=1.4,
+                    markersize=7 + 1.5 * (n % 3), linestyle=line_style(n), linewidth=1.4,
                     label=g, gid=g)
         ax.set_ylabel(_axis_label(key))
         ax.grid(True, alpha=0.35)
         if series:
             ax.legend(title=group_key, fontsize=9, title_fontsize=9, loc="best")
         else:
-            _no_data(ax, "no data")
+            no_data(ax, "no data")
     axes[-1].set_xlabel(_axis_label(x_key))
     if xs_all and all(float(x).is_integer() for x in xs_all):
         axes[-1].set_xticks(sorted(set(xs_all)))
     p = Path(out_path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, format="png", dpi=_DPI)
+    fig.savefig(p, format="png", dpi=DPI)
     return p

@@ -10,7 +10,7 @@ import numpy as np
 
 from formation_follower.sim.analysis.metrics import RunLog
 
-__all__ = ["formation_centre", "live_positions", "neighbour_distances"]
+__all__ = ["formation_centre", "kill_times", "live_positions", "neighbour_distances"]
 
 
 def live_positions(log: RunLog) -> np.ndarray:
@@ -65,7 +65,7 @@ def neighbour_distances(log: RunLog) -> dict[tuple[int, int], np.ndarray]:
     return out
 
 
-def _kills(log: RunLog) -> list[tuple[int, float]]:
+def kill_times(log: RunLog) -> list[tuple[int, float]]:
     """(0-based UAV index, time in s of its first non-live tick after a live one)."""
     out = []
     for i in range(log.size):

@@ -2,7 +2,7 @@
 
 Only the object-oriented matplotlib API is used (:class:`matplotlib.figure.Figure` with
 an Agg canvas): no pyplot, no global figure state, no display. Figure sizes in inches
-at ``_DPI`` dots per inch; time axes in seconds.
+at ``DPI`` dots per inch; time axes in seconds.
 """
 
 from __future__ import annotations
@@ -14,13 +14,13 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from formation_follower.sim.analysis.metrics import RunLog
-from formation_follower.sim.analysis.plot_data import _kills
+from formation_follower.sim.analysis.plot_data import kill_times
 
-_DPI = 120
-_TIME_FIGSIZE = (8.0, 4.5)
+DPI = 120
+TIME_FIGSIZE = (8.0, 4.5)
 
 
-def _uav_colours(n: int) -> list[Any]:
+def uav_colours(n: int) -> list[Any]:
     from matplotlib import colormaps
 
     if n <= 10:
@@ -34,29 +34,29 @@ def _uav_colours(n: int) -> list[Any]:
 _STYLES = ("-", "--", "-.", (0, (1, 1.2)))
 
 
-def _style(k: int) -> Any:
+def line_style(k: int) -> Any:
     return _STYLES[k % len(_STYLES)]
 
 
-def _new_figure(figsize: tuple[float, float], title: str, kind: str) -> Figure:
-    fig = Figure(figsize=figsize, dpi=_DPI, layout="constrained")
+def new_figure(figsize: tuple[float, float], title: str, kind: str) -> Figure:
+    fig = Figure(figsize=figsize, dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     fig.suptitle(f"{title}: {kind}" if title else kind, fontsize=12)
     return fig
 
 
-def _no_data(ax: Any, text: str) -> None:
+def no_data(ax: Any, text: str) -> None:
     ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center",
             fontsize=13, color="0.3")
 
 
-def _mark_kills(ax: Any, log: RunLog, with_label: bool) -> None:
-    for i, t in _kills(log):
+def mark_kills(ax: Any, log: RunLog, with_label: bool) -> None:
+    for i, t in kill_times(log):
         ax.axvline(t, color="0.45", linestyle=":", linewidth=1.2,
                    label=f"uav{i + 1} killed" if with_label else None, gid=f"kill uav{i + 1}")
 
 
-def _time_axis(ax: Any, log: RunLog) -> None:
+def time_axis(ax: Any, log: RunLog) -> None:
     ax.set_xlabel("time [s]")
     if log.ticks and np.isfinite(log.t).any():
         t0, t1 = float(np.nanmin(log.t)), float(np.nanmax(log.t))
@@ -65,7 +65,7 @@ def _time_axis(ax: Any, log: RunLog) -> None:
     ax.grid(True, alpha=0.35)
 
 
-def _legend(ax: Any, n_entries: int) -> None:
+def add_legend(ax: Any, n_entries: int) -> None:
     """A legend inside the axes for a few entries, else outside on the right."""
     if n_entries <= 6:
         ax.legend(loc="best", fontsize=8)
@@ -74,5 +74,5 @@ def _legend(ax: Any, n_entries: int) -> None:
                   ncol=1 if n_entries <= 14 else 2)
 
 
-def _finite(*arrays: np.ndarray) -> bool:
+def any_finite(*arrays: np.ndarray) -> bool:
     return any(np.isfinite(a).any() for a in arrays)

@@ -45,22 +45,22 @@ from formation_follower.sim.analysis.bearings import bearings
 from formation_follower.sim.analysis.comparison_plots import comparison_series, plot_comparison
 from formation_follower.sim.analysis.metrics import RunLog
 from formation_follower.sim.analysis.plot_data import (
-    _kills,
     formation_centre,
+    kill_times,
     live_positions,
     neighbour_distances,
 )
 from formation_follower.sim.analysis.plot_style import (
-    _DPI,
-    _TIME_FIGSIZE,
-    _finite,
-    _legend,
-    _mark_kills,
-    _new_figure,
-    _no_data,
-    _style,
-    _time_axis,
-    _uav_colours,
+    DPI,
+    TIME_FIGSIZE,
+    add_legend,
+    any_finite,
+    line_style,
+    mark_kills,
+    new_figure,
+    no_data,
+    time_axis,
+    uav_colours,
 )
 
 __all__ = [
@@ -95,10 +95,10 @@ def _trajectories(log: RunLog, title: str) -> Figure:
     # Size the figure to the data (equal aspect), legend below: axes ~7.9 in wide.
     n_entries = 2 + (log.size if log.size <= 8 else 1) + 3
     legend_rows = math.ceil(n_entries / 5)
-    fig = _new_figure((9.0, 7.9 * ratio + 1.1 + 0.28 * legend_rows), title,
+    fig = new_figure((9.0, 7.9 * ratio + 1.1 + 0.28 * legend_rows), title,
                       "trajectories (x-y plane)")
     ax = fig.add_subplot()
-    colours = _uav_colours(log.size)
+    colours = uav_colours(log.size)
     handles: list[Any] = []
     per_uav_legend = log.size <= 8
 
@@ -125,7 +125,7 @@ def _trajectories(log: RunLog, title: str) -> Figure:
             return None
         return track[ok[0], :2], track[ok[-1], :2]
 
-    killed = {i for i, _ in _kills(log)}
+    killed = {i for i, _ in kill_times(log)}
     starts, finals, kills = [], [], []
     for track in [target, centre]:
         e = ends(track)
@@ -160,14 +160,14 @@ def _trajectories(log: RunLog, title: str) -> Figure:
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(True, alpha=0.35)
     if not xy.size:
-        _no_data(ax, "no position data")
+        no_data(ax, "no position data")
     fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5),
                fontsize=9, frameon=False)
     return fig
 
 
 def _setpoints(log: RunLog, title: str) -> Figure:
-    fig = _new_figure(_TIME_FIGSIZE, title, "uav1 relative setpoint")
+    fig = new_figure(TIME_FIGSIZE, title, "uav1 relative setpoint")
     ax = fig.add_subplot()
     if log.size:
         sp = np.where(log.alive[:, :1], log.setpoint[:, 0, :2], np.nan)
@@ -176,58 +176,58 @@ def _setpoints(log: RunLog, title: str) -> Figure:
     ax.plot(log.t, sp[:, 0], color="tab:blue", linewidth=1.3, label="x", gid="setpoint x")
     ax.plot(log.t, sp[:, 1], color="tab:orange", linewidth=1.3, label="y", gid="setpoint y")
     ax.axhline(0.0, color="0.6", linewidth=0.8)
-    _mark_kills(ax, log, with_label=True)
+    mark_kills(ax, log, with_label=True)
     ax.set_ylabel("setpoint in frame uav1/relative [m]")
-    _time_axis(ax, log)
-    if not _finite(sp):
-        _no_data(ax, "no setpoints from uav1")
+    time_axis(ax, log)
+    if not any_finite(sp):
+        no_data(ax, "no setpoints from uav1")
     ax.legend(loc="best", fontsize=9)
     return fig
 
 
 def _neighbours(log: RunLog, title: str) -> Figure:
-    fig = _new_figure(_TIME_FIGSIZE, title, "mutual neighbour distances")
+    fig = new_figure(TIME_FIGSIZE, title, "mutual neighbour distances")
     ax = fig.add_subplot()
-    _time_axis(ax, log)
+    time_axis(ax, log)
     if log.size < 2:
-        _no_data(ax, "single UAV: no neighbours")
+        no_data(ax, "single UAV: no neighbours")
         ax.set_ylabel("distance [m]")
         return fig
     dists = neighbour_distances(log)
     # One colour per pair, in order of appearance (the ring's pairs, then those that
     # close the ring after a loss).
-    colours = _uav_colours(len(dists))
+    colours = uav_colours(len(dists))
     for q, ((i, j), d) in enumerate(dists.items()):
-        ax.plot(log.t, d, color=colours[q], linestyle=_style(q), linewidth=1.3,
+        ax.plot(log.t, d, color=colours[q], linestyle=line_style(q), linewidth=1.3,
                 label=f"uav{i + 1}-uav{j + 1}", gid=f"uav{i + 1}-uav{j + 1}")
     ax.axhline(log.side, color="black", linestyle="--", linewidth=1.2,
                label=f"ideal a = {log.side:g} m", gid="ideal")
-    _mark_kills(ax, log, with_label=True)
+    mark_kills(ax, log, with_label=True)
     ax.set_ylabel("distance between neighbours [m]")
-    if not dists or not _finite(*dists.values()):
-        _no_data(ax, "fewer than two live UAVs")
-    _legend(ax, len(dists) + 1 + len(_kills(log)))
+    if not dists or not any_finite(*dists.values()):
+        no_data(ax, "fewer than two live UAVs")
+    add_legend(ax, len(dists) + 1 + len(kill_times(log)))
     return fig
 
 
 def _pixel_error(log: RunLog, title: str) -> Figure:
-    fig = _new_figure((8.0, 6.0), title, "pixel error and detection")
+    fig = new_figure((8.0, 6.0), title, "pixel error and detection")
     ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1.0))
-    colours = _uav_colours(log.size)
+    colours = uav_colours(log.size)
     seen = log.detected & log.alive
     norm = np.where(seen, np.linalg.norm(log.pixel_error, axis=2), np.nan)  # (T, N)
     for i in range(log.size):
-        ax.plot(log.t, norm[:, i], color=colours[i], linestyle=_style(i), linewidth=1.0,
+        ax.plot(log.t, norm[:, i], color=colours[i], linestyle=line_style(i), linewidth=1.0,
                 label=f"uav{i + 1}",
                 gid=f"uav{i + 1}")
-    _mark_kills(ax, log, with_label=True)
+    mark_kills(ax, log, with_label=True)
     ax.set_ylabel("|pixel error| [px]")
     ax.set_ylim(bottom=0.0)
     ax.grid(True, alpha=0.35)
-    if not _finite(norm):
-        _no_data(ax, "no detections")
+    if not any_finite(norm):
+        no_data(ax, "no detections")
     if log.size:
-        _legend(ax, log.size + len(_kills(log)))
+        add_legend(ax, log.size + len(kill_times(log)))
 
     n_live = log.alive.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -236,37 +236,37 @@ def _pixel_error(log: RunLog, title: str) -> Figure:
              label="fraction of live UAVs detecting")
     ax2.fill_between(log.t, 0.0, np.nan_to_num(frac), color="tab:green", alpha=0.15,
                      linewidth=0)
-    _mark_kills(ax2, log, with_label=False)
+    mark_kills(ax2, log, with_label=False)
     ax2.set_ylim(-0.05, 1.05)
     ax2.set_ylabel("detecting [fraction]")
-    _time_axis(ax2, log)
+    time_axis(ax2, log)
     ax.tick_params(labelbottom=False)
     return fig
 
 
 def _bearings(log: RunLog, title: str) -> Figure:
-    fig = _new_figure(_TIME_FIGSIZE, title, "bearings around the target")
+    fig = new_figure(TIME_FIGSIZE, title, "bearings around the target")
     ax = fig.add_subplot()
-    _time_axis(ax, log)
-    colours = _uav_colours(log.size)
+    time_axis(ax, log)
+    colours = uav_colours(log.size)
     b = np.where(log.alive, bearings(log.positions, log.target), np.nan)  # (T, N) degrees
     for i in range(log.size):
         # a gap where the bearing wraps from 360 to 0, not a vertical line across
         wrap = np.concatenate(([False], np.abs(np.diff(b[:, i])) > 180.0))
         ax.plot(log.t, np.where(wrap, np.nan, b[:, i]), color=colours[i],
-                linestyle=_style(i), linewidth=1.0, label=f"uav{i + 1}", gid=f"uav{i + 1}")
+                linestyle=line_style(i), linewidth=1.0, label=f"uav{i + 1}", gid=f"uav{i + 1}")
         hit = log.avoided[:, i] & log.alive[:, i]
         if hit.any():
             ax.plot(log.t[hit], b[hit, i], linestyle="none", marker=".", markersize=2.5,
                     color=colours[i], gid=f"avoided uav{i + 1}")
-    _mark_kills(ax, log, with_label=True)
+    mark_kills(ax, log, with_label=True)
     ax.set_ylim(0.0, 360.0)
     ax.set_yticks(np.arange(0.0, 361.0, 45.0))
     ax.set_ylabel("bearing from the target [deg, ccw from east]")
-    if not _finite(b):
-        _no_data(ax, "no live UAV or no target")
+    if not any_finite(b):
+        no_data(ax, "no live UAV or no target")
     if log.size:
-        _legend(ax, log.size + len(_kills(log)))
+        add_legend(ax, log.size + len(kill_times(log)))
     return fig
 
 
@@ -312,6 +312,6 @@ def write_plots(log: RunLog, out_dir: str | os.PathLike[str], title: str = "") -
     paths: dict[str, Path] = {}
     for name, fig in build_figures(log, title).items():
         p = out / f"{name}.png"
-        fig.savefig(p, format="png", dpi=_DPI)
+        fig.savefig(p, format="png", dpi=DPI)
         paths[name] = p
     return paths
