@@ -187,18 +187,8 @@ def render_frame(
     K, D = check_camera(K, D, width, height)
     p_c, R = _check_pose(p_c, R_w_cv)
     width, height = int(width), int(height)
-    if blur_sigma < 0.0 or noise_std < 0.0 or not np.isfinite(blur_sigma + noise_std):
-        raise ValueError(f"blur_sigma {blur_sigma} and noise_std {noise_std} must be >= 0")
-    if noise_std > 0.0 and rng is None:
-        raise ValueError("noise_std > 0 needs rng, a numpy Generator")
-    if int(supersample) < 1:
-        raise ValueError(f"supersample {supersample} must be >= 1")
-    if np.ndim(background) == 0:
-        img = np.full((height, width), float(background), np.float32)
-    else:
-        img = np.array(background, dtype=np.float32)
-        if img.shape != (height, width):
-            raise ValueError(f"background shape {img.shape} != image ({height}, {width})")
+    _check_image_options(blur_sigma, noise_std, rng, supersample)
+    img = _blank_image(background, width, height)
     distort = bool(distort) and bool(np.any(D != 0.0))
     grid = undistortion_grid(K, D, width, height) if distort else None
     if grid is not None:
@@ -206,7 +196,50 @@ def render_frame(
     else:
         ext = (0.0, width - 1.0, 0.0, height - 1.0)
     Kinv = np.linalg.inv(K)
+    for m, c, axes in _front_faces_far_to_near(p_c, R, markers):
+        box = _ideal_box(K, c, axes, m.pattern.half_extent, ext)
+        if box is None:
+            continue
+        iu0, iv0, iu1, iv1 = box
+        val, alp = _ideal_patch(Kinv, m, c, axes, iu0, iv0, iu1 - iu0 + 1, iv1 - iv0 + 1,
+                                int(supersample), max_samples)
+        if grid is None:
+            patch = _pinhole_patch(val, alp, box, width, height)
+        else:
+            patch = _distorted_patch(val, alp, box, K, D, Kinv, grid, width, height)
+        if patch is None:
+            continue
+        x0, y0, x1, y1, A, P = patch
+        roi = img[y0:y1, x0:x1]
+        roi *= 1.0 - A
+        roi += P
+    return _finish_image(img, blur_sigma, noise_std, rng)
 
+
+def _check_image_options(blur_sigma: float, noise_std: float, rng: np.random.Generator | None,
+                         supersample: int) -> None:
+    if blur_sigma < 0.0 or noise_std < 0.0 or not np.isfinite(blur_sigma + noise_std):
+        raise ValueError(f"blur_sigma {blur_sigma} and noise_std {noise_std} must be >= 0")
+    if noise_std > 0.0 and rng is None:
+        raise ValueError("noise_std > 0 needs rng, a numpy Generator")
+    if int(supersample) < 1:
+        raise ValueError(f"supersample {supersample} must be >= 1")
+
+
+def _blank_image(background: float | np.ndarray, width: int, height: int) -> np.ndarray:
+    """The float32 (H, W) image of the background grey level(s)."""
+    if np.ndim(background) == 0:
+        return np.full((height, width), float(background), np.float32)
+    img = np.array(background, dtype=np.float32)
+    if img.shape != (height, width):
+        raise ValueError(f"background shape {img.shape} != image ({height}, {width})")
+    return img
+
+
+def _front_faces_far_to_near(p_c: np.ndarray, R: np.ndarray, markers: list[Marker]
+                             ) -> list[tuple[Marker, np.ndarray, np.ndarray]]:
+    """(marker, centre in the optical frame, its axes e1, e2, n as rows there) of every
+    marker facing the camera, the farthest first."""
     items = []
     for m in markers:
         c = world_to_optical(p_c, R, m.centre)[0]
@@ -215,63 +248,82 @@ def render_frame(
             continue
         items.append((float(np.linalg.norm(c)), m, c, axes))
     items.sort(key=lambda it: -it[0])
+    return [(m, c, axes) for _, m, c, axes in items]
 
-    for _, m, c, axes in items:
-        hx = m.pattern.half_extent
-        corners = c[None, :] + hx * np.array(
-            [[1, 1], [1, -1], [-1, -1], [-1, 1]], float) @ axes[:2]
-        u_lo, u_hi, v_lo, v_hi = ext[0] - 2, ext[1] + 2, ext[2] - 2, ext[3] + 2
-        if np.all(corners[:, 2] > 1e-6):
-            pu = corners @ K.T
-            pu = pu[:, :2] / pu[:, 2:3]
-            u_lo, u_hi = max(u_lo, pu[:, 0].min() - 1), min(u_hi, pu[:, 0].max() + 1)
-            v_lo, v_hi = max(v_lo, pu[:, 1].min() - 1), min(v_hi, pu[:, 1].max() + 1)
-        elif np.all(corners[:, 2] <= 0.0):
-            continue
-        if u_lo >= u_hi or v_lo >= v_hi:
-            continue
-        iu0, iv0 = int(np.floor(u_lo)), int(np.floor(v_lo))
-        iu1, iv1 = int(np.ceil(u_hi)), int(np.ceil(v_hi))
-        w, h = iu1 - iu0 + 1, iv1 - iv0 + 1
-        val, alp = _ideal_patch(Kinv, m, c, axes, iu0, iv0, w, h, int(supersample), max_samples)
-        if grid is None:
-            # pinhole: the ideal box is the raw box
-            x0, y0 = max(0, iu0), max(0, iv0)
-            x1, y1 = min(width, iu1 + 1), min(height, iv1 + 1)
-            if x0 >= x1 or y0 >= y1:
-                continue
-            A = alp[y0 - iv0:y1 - iv0, x0 - iu0:x1 - iu0]
-            P = val[y0 - iv0:y1 - iv0, x0 - iu0:x1 - iu0]
-        else:
-            # raw box: the distorted image of the ideal box's perimeter
-            s = np.linspace(0.0, 1.0, 65)
-            per = np.concatenate([
-                np.stack([iu0 + s * (w - 1), np.full_like(s, iv0)], 1),
-                np.stack([iu0 + s * (w - 1), np.full_like(s, iv1)], 1),
-                np.stack([np.full_like(s, iu0), iv0 + s * (h - 1)], 1),
-                np.stack([np.full_like(s, iu1), iv0 + s * (h - 1)], 1),
-            ])
-            ray = np.concatenate([per, np.ones((per.shape[0], 1))], 1) @ Kinv.T
-            raw = project_points(K, D, ray)
-            x0 = max(0, int(np.floor(raw[:, 0].min())) - 2)
-            y0 = max(0, int(np.floor(raw[:, 1].min())) - 2)
-            x1 = min(width, int(np.ceil(raw[:, 0].max())) + 3)
-            y1 = min(height, int(np.ceil(raw[:, 1].max())) + 3)
-            if x0 >= x1 or y0 >= y1:
-                continue
-            mu = grid.map_u[y0:y1, x0:x1] - np.float32(iu0)
-            mv = grid.map_v[y0:y1, x0:x1] - np.float32(iv0)
-            A = cv2.remap(alp, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                          borderValue=0)
-            P = cv2.remap(val, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                          borderValue=0)
-        roi = img[y0:y1, x0:x1]
-        roi *= 1.0 - A
-        roi += P
 
+def _ideal_box(K: np.ndarray, c: np.ndarray, axes: np.ndarray, hx: float,
+               ext: tuple[float, float, float, float]) -> tuple[int, int, int, int] | None:
+    """The integer box (u0, v0, u1, v1) of the ideal (pinhole) image that holds the marker
+    of half extent ``hx`` [m], clipped to ``ext``; None when it is not in view."""
+    corners = c[None, :] + hx * np.array(
+        [[1, 1], [1, -1], [-1, -1], [-1, 1]], float) @ axes[:2]
+    u_lo, u_hi, v_lo, v_hi = ext[0] - 2, ext[1] + 2, ext[2] - 2, ext[3] + 2
+    if np.all(corners[:, 2] > 1e-6):
+        pu = corners @ K.T
+        pu = pu[:, :2] / pu[:, 2:3]
+        u_lo, u_hi = max(u_lo, pu[:, 0].min() - 1), min(u_hi, pu[:, 0].max() + 1)
+        v_lo, v_hi = max(v_lo, pu[:, 1].min() - 1), min(v_hi, pu[:, 1].max() + 1)
+    elif np.all(corners[:, 2] <= 0.0):
+        return None
+    if u_lo >= u_hi or v_lo >= v_hi:
+        return None
+    return (int(np.floor(u_lo)), int(np.floor(v_lo)), int(np.ceil(u_hi)),
+            int(np.ceil(v_hi)))
+
+
+Patch = tuple[int, int, int, int, np.ndarray, np.ndarray]
+
+
+def _pinhole_patch(val: np.ndarray, alp: np.ndarray, box: tuple[int, int, int, int],
+                   width: int, height: int) -> Patch | None:
+    """(x0, y0, x1, y1, alpha, premultiplied value) in the raw image: the ideal box is
+    the raw box."""
+    iu0, iv0, iu1, iv1 = box
+    x0, y0 = max(0, iu0), max(0, iv0)
+    x1, y1 = min(width, iu1 + 1), min(height, iv1 + 1)
+    if x0 >= x1 or y0 >= y1:
+        return None
+    return (x0, y0, x1, y1, alp[y0 - iv0:y1 - iv0, x0 - iu0:x1 - iu0],
+            val[y0 - iv0:y1 - iv0, x0 - iu0:x1 - iu0])
+
+
+def _distorted_patch(val: np.ndarray, alp: np.ndarray, box: tuple[int, int, int, int],
+                     K: np.ndarray, D: np.ndarray, Kinv: np.ndarray, grid, width: int,
+                     height: int) -> Patch | None:
+    """As :func:`_pinhole_patch` through the lens: the raw box is the distorted image of
+    the ideal box's perimeter, the patch remapped into it."""
+    iu0, iv0, iu1, iv1 = box
+    w, h = iu1 - iu0 + 1, iv1 - iv0 + 1
+    s = np.linspace(0.0, 1.0, 65)
+    per = np.concatenate([
+        np.stack([iu0 + s * (w - 1), np.full_like(s, iv0)], 1),
+        np.stack([iu0 + s * (w - 1), np.full_like(s, iv1)], 1),
+        np.stack([np.full_like(s, iu0), iv0 + s * (h - 1)], 1),
+        np.stack([np.full_like(s, iu1), iv0 + s * (h - 1)], 1),
+    ])
+    ray = np.concatenate([per, np.ones((per.shape[0], 1))], 1) @ Kinv.T
+    raw = project_points(K, D, ray)
+    x0 = max(0, int(np.floor(raw[:, 0].min())) - 2)
+    y0 = max(0, int(np.floor(raw[:, 1].min())) - 2)
+    x1 = min(width, int(np.ceil(raw[:, 0].max())) + 3)
+    y1 = min(height, int(np.ceil(raw[:, 1].max())) + 3)
+    if x0 >= x1 or y0 >= y1:
+        return None
+    mu = grid.map_u[y0:y1, x0:x1] - np.float32(iu0)
+    mv = grid.map_v[y0:y1, x0:x1] - np.float32(iv0)
+    A = cv2.remap(alp, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                  borderValue=0)
+    P = cv2.remap(val, mu, mv, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
+                  borderValue=0)
+    return x0, y0, x1, y1, A, P
+
+
+def _finish_image(img: np.ndarray, blur_sigma: float, noise_std: float,
+                  rng: np.random.Generator | None) -> np.ndarray:
+    """Blur, noise, rounding: the mono8 image."""
     if blur_sigma > 0.0:
         img = cv2.GaussianBlur(img, (0, 0), float(blur_sigma), borderType=cv2.BORDER_REPLICATE)
-    if noise_std > 0.0:  # float32 draws and in-place arithmetic: the full frame is the cost
+    if noise_std > 0.0 and rng is not None:  # float32 draws and in-place arithmetic
         noise = rng.standard_normal(img.shape, dtype=np.float32)
         noise *= np.float32(noise_std)
         img += noise
