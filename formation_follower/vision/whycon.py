@@ -79,6 +79,10 @@ __all__ = [
 ]
 
 
+
+class _RejectError(Exception):
+    """A candidate failed a check; the message is the reason."""
+
 class WhyconDetector:
     """Detects WhyCon-style patterns in mono8 images of one camera.
 
@@ -248,10 +252,27 @@ class WhyconDetector:
         origin : tuple of int
             (x, y) of the searched region in the image.
         """
-        cfg = self.config
         ox, oy = origin
         bx, by, bw, bh = rect
         st = (bx + ox, by + oy, bw, bh)
+        try:
+            roi, rx0, ry0, ring0 = self._candidate_box(img, dark_region, rect, seed, origin)
+            B, Wp = self._grey_levels(roi, ring0)
+            ring, filled, (A, mu, a, b), s_out = self._outer_ellipse(roi, ring0,
+                                                                     0.5 * (B + Wp))
+            disc = self._bright_centre(ring, A, mu, a, b)
+            self._no_stray_brightness(filled & ~ring & ~disc, s_out, A)
+        except _RejectError as why:
+            return self._reject(str(why), st)
+        return self._measure(img, roi, rx0, ry0, filled, disc, (A, a, b), Wp - B, st)
+
+    def _candidate_box(self, img: np.ndarray, dark_region: np.ndarray, rect: tuple[int, ...],
+                       seed: tuple[int, int], origin: tuple[int, int]
+                       ) -> tuple[np.ndarray, int, int, np.ndarray]:
+        """The candidate's box with a margin: its image (roi), where it is in the image
+        (x, y) and the candidate's dark component in it."""
+        ox, oy = origin
+        bx, by, bw, bh = rect
         m = max(3, int(0.15 * max(bw, bh)) + 2)
         lx0, ly0 = max(0, bx - m), max(0, by - m)
         lx1 = min(dark_region.shape[1], bx + bw + m)
@@ -259,65 +280,91 @@ class WhyconDetector:
         rx0, ry0 = lx0 + ox, ly0 + oy  # the box in the image
         roi = img[ry0:ry0 + (ly1 - ly0), rx0:rx0 + (lx1 - lx0)]
         ring0 = flood(dark_region[ly0:ly1, lx0:lx1], (seed[0] - lx0, seed[1] - ly0), 8)
-        # grey levels: the ink, and the paper just outside the ring
-        # (away from the blurred edges: the ring's core, the paper 2-3 px outside it,
-        # so that the midpoint threshold puts the edges where they are)
+        return roi, rx0, ry0, ring0
+
+    def _grey_levels(self, roi: np.ndarray, ring0: np.ndarray) -> tuple[float, float]:
+        """The ink's and the paper's grey level around the ring.
+
+        Away from the blurred edges: the ring's core, the paper 2-3 px outside it, so
+        that the midpoint threshold puts the edges where they are.
+        """
         r8 = ring0.view(np.uint8)
         core = cv2.erode(r8, np.ones((3, 3), np.uint8)).view(bool)
         B = float(np.median(roi[core] if np.count_nonzero(core) >= 8 else roi[ring0]))
         near = cv2.dilate(r8, np.ones((7, 7), np.uint8)).view(bool)
         near &= ~cv2.dilate(r8, np.ones((3, 3), np.uint8)).view(bool) & ~fill_outline(ring0)
         if np.count_nonzero(near) < 8:
-            return self._reject("no paper around the ring", st)
+            raise _RejectError("no paper around the ring")
         Wp = float(np.median(roi[near]))
-        if Wp - B < cfg.min_contrast:
-            return self._reject("contrast too low", st)
-        T = 0.5 * (B + Wp)
-        # re-threshold at the midpoint: the ring (the component of the darkest ring
-        # pixel), what it encloses (filled), the bright centre
+        if Wp - B < self.config.min_contrast:
+            raise _RejectError("contrast too low")
+        return B, Wp
+
+    def _outer_ellipse(self, roi: np.ndarray, ring0: np.ndarray, T: float):
+        """Re-threshold at the midpoint ``T``: the ring (the component of the darkest ring
+        pixel), what it encloses (filled), its area, centre and semi-axes (A, mu, a, b)
+        and each pixel's ellipse coordinate, checked for size and shape."""
+        cfg = self.config
         dark = (roi < T).view(np.uint8)
         flat = np.where(ring0, roi, 255).argmin()
         ring = flood(dark, (int(flat % roi.shape[1]), int(flat // roi.shape[1])), 8)
         if ring[0].any() or ring[-1].any() or ring[:, 0].any() or ring[:, -1].any():
-            return self._reject("ring reaches the box edge (merged or cut)", st)
+            raise _RejectError("ring reaches the box edge (merged or cut)")
         filled = fill_outline(ring)
         A, mu, cov = pixel_moments(filled)
         a, b = ellipse_axes(cov)
         if 2 * a < cfg.min_diameter_px or 2 * b < cfg.min_minor_px:
-            return self._reject("too small", st)
+            raise _RejectError("too small")
         if abs(A / (np.pi * a * b) - 1.0) > cfg.ellipse_tolerance:
-            return self._reject("pattern area is not its ellipse's", st)
+            raise _RejectError("pattern area is not its ellipse's")
         s_out, gap_out = ellipse_coords(filled.shape, mu, cov)
         if off_ellipse(filled, gap_out, cfg.band_px) > cfg.shape_tolerance * A:
-            return self._reject("pattern is not an ellipse", st)
+            raise _RejectError("pattern is not an ellipse")
+        return ring, filled, (A, mu, a, b), s_out
+
+    def _bright_centre(self, ring: np.ndarray, A: float, mu: np.ndarray, a: float,
+                       b: float) -> np.ndarray:
+        """The bright disc inside the ring, checked against the pattern's ellipse (area
+        ``A``, centre ``mu``, semi-axes ``a``, ``b``)."""
+        cfg = self.config
         ci, cj = int(round(mu[1])), int(round(mu[0]))
         if ring[ci, cj]:
-            return self._reject("no bright centre", st)
+            raise _RejectError("no bright centre")
         disc = flood((~ring).view(np.uint8), (cj, ci), 4)
         if disc[0].any() or disc[-1].any() or disc[:, 0].any() or disc[:, -1].any():
-            return self._reject("centre open to the outside", st)
+            raise _RejectError("centre open to the outside")
         Ad, mud, covd = pixel_moments(disc)
         if abs(Ad / A / self.pattern.area_ratio - 1.0) > cfg.ratio_tolerance:
-            return self._reject("wrong centre/pattern area ratio", st)
+            raise _RejectError("wrong centre/pattern area ratio")
         if np.hypot(*(mud - mu)) > cfg.concentricity * a:
-            return self._reject("centre not concentric", st)
+            raise _RejectError("centre not concentric")
         ad, bd = ellipse_axes(covd)
         if bd <= 0.0 or abs(Ad / (np.pi * ad * bd) - 1.0) > cfg.centre_ellipse_tolerance:
-            return self._reject("centre area is not its ellipse's", st)
+            raise _RejectError("centre area is not its ellipse's")
         if abs(bd / ad - b / a) > cfg.roundness_tolerance:
-            return self._reject("centre and pattern differ in roundness", st)
+            raise _RejectError("centre and pattern differ in roundness")
         _, gap_in = ellipse_coords(disc.shape, mud, covd)
         if off_ellipse(disc, gap_in, cfg.band_px) > cfg.shape_tolerance * Ad + 1.0:
-            return self._reject("centre is not an ellipse", st)
-        rest = filled & ~ring & ~disc  # white sectors of an ID necklace, else nothing
+            raise _RejectError("centre is not an ellipse")
+        return disc
+
+    def _no_stray_brightness(self, rest: np.ndarray, s_out: np.ndarray, A: float) -> None:
+        """``rest``, the bright pixels inside the pattern apart from its centre: the white
+        sectors of an ID necklace, else nothing."""
         if self.pattern.id_bits:
             lo, hi = self.pattern.id_band
             stray = rest & ((s_out < lo - 0.15) | (s_out > hi + 0.15))
             if np.count_nonzero(stray) > 0.01 * A + 2.0:
-                return self._reject("bright parts outside the necklace", st)
+                raise _RejectError("bright parts outside the necklace")
         elif np.count_nonzero(rest) > 0.02 * A + 2.0:
-            return self._reject("bright parts in the ring", st)
-        # undistorted moments -> conics -> pose (4.4)
+            raise _RejectError("bright parts in the ring")
+
+    def _measure(self, img: np.ndarray, roi: np.ndarray, rx0: int, ry0: int,
+                 filled: np.ndarray, disc: np.ndarray, shape: tuple[float, float, float],
+                 contrast: float, st) -> Detection | None:
+        """Undistorted moments -> conics -> pose (4.4): the detection of a verified
+        pattern (``shape``: its pixel area and semi-axes)."""
+        A, a, b = shape
         sl = (slice(ry0, ry0 + roi.shape[0]), slice(rx0, rx0 + roi.shape[1]))
         g = self.grid
         xs, ys, jac = g.x_n[sl], g.y_n[sl], g.jac[sl]
@@ -330,7 +377,7 @@ class WhyconDetector:
         errs = [np.hypot(*(circle_image_centre(C, nrm, ri) - mdi[1:3])) for C, nrm in poses]
         C, nrm = poses[int(np.argmin(errs))]
         uv = project_points(self.K, self.D, C[None, :])[0]
-        ident = self._decode(img, C, nrm, Wp - B) if self.pattern.id_bits else None
+        ident = self._decode(img, C, nrm, contrast) if self.pattern.id_bits else None
         fx, fy, fw, fh = cv2.boundingRect(filled.view(np.uint8))
         bbox = (fx + rx0, fy + ry0, fx + rx0 + fw, fy + ry0 + fh)
         return Detection(float(uv[0]), float(uv[1]), C, nrm, ident, int(A),
