@@ -124,28 +124,59 @@ class ActiveSetQP:
         iterations : int
             Number of steps after the warm start.
         """
-        C, G, CHC, tol, scale = self.C, self.G, self.CHC, self.tol, self._scale
         if warm and warm == self._cache_key:
-            # The warm set is the last solution's: its multipliers from the cached inverse;
-            # when they are >= 0 and no constraint is violated that is the optimum. The
-            # same operations on the same values as the general path below (which runs
-            # when this check fails), so the result does not depend on the shortcut.
-            rows = self._cache_rows
-            if rows is None:
-                idx = np.asarray(warm, dtype=np.intp)
-                rows = self._cache_rows = (C[idx], idx, G[idx])
-            C_act, idx, G_act = rows
-            lam_q = self._cache_Minv @ (C_act @ x_unc - d[idx])
-            if lam_q.min() >= 0.0:
-                x = x_unc - lam_q @ G_act
-                s = C @ x
-                s -= d
-                if s[(s * scale).argmax()] <= tol:
-                    return x, list(warm), lam_q, 0
+            cached = self._cached_optimum(x_unc, d, warm)
+            if cached is not None:
+                return cached
+        C, tol, scale = self.C, self.tol, self._scale
+        act, lam, Minv = self._act, self._lam, self._Minv
+        x, q = self._warm_start(x_unc, d, warm)
+        iterations = 0
+        while True:
+            s = C @ x
+            s -= d
+            p = int((s * scale).argmax())
+            if s[p] <= tol:
+                key = tuple(act[:q].tolist())
+                if key != self._cache_key:
+                    self._cache_key, self._cache_rows = key, None
+                self._cache_Minv = Minv[:q, :q].copy()
+                return x, list(key), lam[:q].copy(), iterations
+            x, q, iterations = self._activate(x, d, p, q, iterations)
+
+    def _cached_optimum(self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...]
+                        ) -> tuple[np.ndarray, list[int], np.ndarray, int] | None:
+        """The optimum when the warm set is the last solution's and still optimal, else None.
+
+        Its multipliers come from the cached inverse; when they are >= 0 and no constraint
+        is violated that is the optimum. The same operations on the same values as the
+        general path (which runs when this check fails), so the result does not depend on
+        the shortcut.
+        """
+        C = self.C
+        rows = self._cache_rows
+        if rows is None:
+            idx = np.asarray(warm, dtype=np.intp)
+            rows = self._cache_rows = (C[idx], idx, self.G[idx])
+        C_act, idx, G_act = rows
+        lam_q = self._cache_Minv @ (C_act @ x_unc - d[idx])
+        if lam_q.min() >= 0.0:
+            x = x_unc - lam_q @ G_act
+            s = C @ x
+            s -= d
+            if s[(s * self._scale).argmax()] <= self.tol:
+                return x, list(warm), lam_q, 0
+        return None
+
+    def _warm_start(self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...]
+                    ) -> tuple[np.ndarray, int]:
+        """(x, q): the optimum on the guessed active set, its negative multipliers dropped;
+        ``x_unc`` and 0 without a usable guess."""
+        C, G, CHC = self.C, self.G, self.CHC
         act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
         x = x_unc
         q = len(warm) if len(warm) < act.size else 0
-        if q:  # warm start: optimum on the guessed set, drop negative multipliers
+        if q:
             act[:q] = warm
             if self._cache_key == tuple(warm):
                 Minv[:q, :q] = self._cache_Minv
@@ -162,58 +193,55 @@ class ActiveSetQP:
                 x = x_unc - lam[:q] @ GA[:q]
                 break
             q = self._drop(q, j)
-        iterations = 0
+        return x, q
+
+    def _activate(self, x: np.ndarray, d: np.ndarray, p: int, q: int,
+                  iterations: int) -> tuple[np.ndarray, int, int]:
+        """Move along the dual ray of the violated constraint ``p`` until it is active,
+        dropping the active constraints whose multipliers reach 0 on the way:
+        (x, q, iterations) after."""
+        C, G, CHC = self.C, self.G, self.CHC
+        act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
+        lam_p = 0.0
+        c_pp = CHC[p, p]
         while True:
-            s = C @ x
-            s -= d
-            p = int((s * scale).argmax())
-            if s[p] <= tol:
-                key = tuple(act[:q].tolist())
-                if key != self._cache_key:
-                    self._cache_key, self._cache_rows = key, None
-                self._cache_Minv = Minv[:q, :q].copy()
-                return x, list(key), lam[:q].copy(), iterations
-            lam_p = 0.0
-            c_pp = CHC[p, p]
-            while True:  # move along the dual ray of p until p is active
-                iterations += 1
-                if iterations > self.max_iterations:
-                    raise RuntimeError(
-                        f"ActiveSetQP: no convergence after {iterations} iterations"
-                    )
-                t1, k = math.inf, -1
+            iterations += 1
+            if iterations > self.max_iterations:
+                raise RuntimeError(
+                    f"ActiveSetQP: no convergence after {iterations} iterations"
+                )
+            t1, k = math.inf, -1
+            if q:
+                b = CHC[act[:q], p]
+                r = Minv[:q, :q] @ b  # the active multipliers fall by t r
+                z = r @ GA[:q] - G[p]  # primal direction
+                curvature = c_pp - b @ r  # -c_p . z
+                positive = r > 1e-12
+                if positive.any():
+                    ratios = np.full(q, math.inf)
+                    np.divide(lam[:q], r, out=ratios, where=positive)
+                    k = int(ratios.argmin())
+                    t1 = float(ratios[k])
+            else:
+                z = -G[p]
+                curvature = c_pp
+            dependent = curvature <= 1e-10 * c_pp
+            t2 = math.inf if dependent else float(C[p] @ x - d[p]) / curvature
+            if math.isinf(t1) and math.isinf(t2):
+                raise RuntimeError(f"ActiveSetQP: constraint {p} cannot be met (infeasible)")
+            if t2 <= t1:  # full step: p becomes active
+                x = x + t2 * z
                 if q:
-                    b = CHC[act[:q], p]
-                    r = Minv[:q, :q] @ b  # the active multipliers fall by t r
-                    z = r @ GA[:q] - G[p]  # primal direction
-                    curvature = c_pp - b @ r  # -c_p . z
-                    positive = r > 1e-12
-                    if positive.any():
-                        ratios = np.full(q, math.inf)
-                        np.divide(lam[:q], r, out=ratios, where=positive)
-                        k = int(ratios.argmin())
-                        t1 = float(ratios[k])
-                else:
-                    z = -G[p]
-                    curvature = c_pp
-                dependent = curvature <= 1e-10 * c_pp
-                t2 = math.inf if dependent else float(C[p] @ x - d[p]) / curvature
-                if math.isinf(t1) and math.isinf(t2):
-                    raise RuntimeError(f"ActiveSetQP: constraint {p} cannot be met (infeasible)")
-                if t2 <= t1:  # full step: p becomes active
-                    x = x + t2 * z
-                    if q:
-                        lam[:q] -= t2 * r
-                        Minv[:q, :q] += r[:, None] * r / curvature
-                        Minv[:q, q] = Minv[q, :q] = -r / curvature
-                    Minv[q, q] = 1.0 / curvature
-                    lam[q] = lam_p + t2
-                    act[q] = p
-                    GA[q] = G[p]
-                    q += 1
-                    break
-                if not dependent:  # partial step: constraint k leaves
-                    x = x + t1 * z
-                lam[:q] -= t1 * r
-                lam_p += t1
-                q = self._drop(q, k)
+                    lam[:q] -= t2 * r
+                    Minv[:q, :q] += r[:, None] * r / curvature
+                    Minv[:q, q] = Minv[q, :q] = -r / curvature
+                Minv[q, q] = 1.0 / curvature
+                lam[q] = lam_p + t2
+                act[q] = p
+                GA[q] = G[p]
+                return x, q + 1, iterations
+            if not dependent:  # partial step: constraint k leaves
+                x = x + t1 * z
+            lam[:q] -= t1 * r
+            lam_p += t1
+            q = self._drop(q, k)
