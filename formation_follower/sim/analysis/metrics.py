@@ -315,36 +315,12 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
         t0, t1 = float(window[0]), float(window[1])
         sel = (log.t >= t0) & (log.t <= t1)
     alive = log.alive[sel]
-    detected = log.detected[sel] & alive
     pos = log.positions[sel]
     target = log.target[sel]
     T = int(alive.shape[0])
-    n_live = alive.sum(axis=1)
-
     out: dict[str, Any] = {}
-    any_det = detected.any(axis=1)
-    all_det = (detected == alive).all(axis=1) & (n_live > 0)
-    out["target_visible_any"] = float(any_det.mean()) if T else None
-    out["target_visible_all"] = float(all_det.mean()) if T else None
-    out["lost_time_max"] = float(_longest_run(~any_det) * log.dt) if T else None
-
-    pix = log.pixel_error[sel][detected]
-    pix = pix[np.isfinite(pix).all(axis=1)]
-    out["pixel_error_rms"] = _rms(np.linalg.norm(pix, axis=1)) if pix.size else None
-
-    # Centroid of the live UAVs vs the target, horizontally.
-    has_live = n_live > 0
-    if has_live.any():
-        w = alive[has_live][..., None].astype(float)
-        xy = np.where(w > 0, pos[has_live][..., :2], 0.0)
-        centroid = (xy * w).sum(axis=1) / w.sum(axis=1)
-        err = np.linalg.norm(centroid - target[has_live][:, :2], axis=1)
-        out["centroid_error_rms"] = _rms(err)
-        out["centroid_error_max"] = float(np.max(err))
-    else:
-        out["centroid_error_rms"] = None
-        out["centroid_error_max"] = None
-
+    out.update(_visibility(log, sel, alive))
+    out.update(_centroid_errors(pos, alive, target))
     # Ring neighbours among the live UAVs; every pair's separation (sim.metrics_pairs).
     form_err = ring_side_errors(pos, alive, log.side)
     if T == 0:
@@ -357,33 +333,14 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
     out["radius_entries"] = radius_entries(pos, alive, radius)
     out["bearing_gap_max"] = (bearing_gap_max(log.t[sel], pos, alive, target) if T else None)
     out["avoided_ticks"] = avoided_ticks(log.avoided[sel], alive)
-
-    est = log.target_estimate[sel]
-    ok = alive & np.isfinite(est).all(axis=2)
-    if ok.any():
-        e = np.linalg.norm(est - target[:, None, :], axis=2)[ok]
-        e = e[np.isfinite(e)]
-        out["target_estimate_error_rms"] = _rms(e)
-    else:
-        out["target_estimate_error_rms"] = None
-
-    sp = log.setpoint[sel]
-    exists = alive & np.isfinite(sp).all(axis=2)
-    if T >= 3:
-        triple = exists[:-2] & exists[1:-1] & exists[2:]
-        second = sp[2:] - 2.0 * sp[1:-1] + sp[:-2]
-        jerk = np.linalg.norm(second, axis=2)[triple]
-        out["setpoint_jerk_rms"] = _rms(jerk)
-    else:
-        out["setpoint_jerk_rms"] = None
-
+    out["target_estimate_error_rms"] = _estimate_error(log.target_estimate[sel], alive, target)
+    out["setpoint_jerk_rms"] = _setpoint_jerk(log.setpoint[sel], alive)
     out.update(speed_metrics(log.t[sel], target))
     out["v_lim"] = out["v_lim_fraction"] = None
     if constraints is not None:
         out["v_lim"] = speed_limit(constraints.v_h, constraints.a_h, out["rho_min"])
         if out["target_speed_max"] is not None:
             out["v_lim_fraction"] = out["target_speed_max"] / out["v_lim"]
-
     out["rejected"] = {str(k): int(v) for k, v in log.rejected.items()}
     out["sim_time"] = float(log.sim_time)
     out["wall_time"] = float(log.wall_time)
@@ -391,3 +348,50 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
         float(log.sim_time) / float(log.wall_time) if log.wall_time > 0.0 else None
     )
     return json_safe({k: out[k] for k in METRIC_KEYS})
+
+
+def _visibility(log: RunLog, sel: np.ndarray, alive: np.ndarray) -> dict[str, Any]:
+    """target_visible_any / _all, lost_time_max and pixel_error_rms of the selected ticks."""
+    detected = log.detected[sel] & alive
+    T = int(alive.shape[0])
+    n_live = alive.sum(axis=1)
+    any_det = detected.any(axis=1)
+    all_det = (detected == alive).all(axis=1) & (n_live > 0)
+    pix = log.pixel_error[sel][detected]
+    pix = pix[np.isfinite(pix).all(axis=1)]
+    return {"target_visible_any": float(any_det.mean()) if T else None,
+            "target_visible_all": float(all_det.mean()) if T else None,
+            "lost_time_max": float(_longest_run(~any_det) * log.dt) if T else None,
+            "pixel_error_rms": _rms(np.linalg.norm(pix, axis=1)) if pix.size else None}
+
+
+def _centroid_errors(pos: np.ndarray, alive: np.ndarray, target: np.ndarray
+                     ) -> dict[str, float | None]:
+    """The horizontal distance of the live UAVs' centroid from the target: RMS and max."""
+    has_live = alive.sum(axis=1) > 0
+    if not has_live.any():
+        return {"centroid_error_rms": None, "centroid_error_max": None}
+    w = alive[has_live][..., None].astype(float)
+    xy = np.where(w > 0, pos[has_live][..., :2], 0.0)
+    centroid = (xy * w).sum(axis=1) / w.sum(axis=1)
+    err = np.linalg.norm(centroid - target[has_live][:, :2], axis=1)
+    return {"centroid_error_rms": _rms(err), "centroid_error_max": float(np.max(err))}
+
+
+def _estimate_error(est: np.ndarray, alive: np.ndarray, target: np.ndarray) -> float | None:
+    """RMS distance of the live UAVs' target estimates from the target."""
+    ok = alive & np.isfinite(est).all(axis=2)
+    if not ok.any():
+        return None
+    e = np.linalg.norm(est - target[:, None, :], axis=2)[ok]
+    return _rms(e[np.isfinite(e)])
+
+
+def _setpoint_jerk(sp: np.ndarray, alive: np.ndarray) -> float | None:
+    """RMS of the setpoints' second difference over three consecutive existing ticks."""
+    if sp.shape[0] < 3:
+        return None
+    exists = alive & np.isfinite(sp).all(axis=2)
+    triple = exists[:-2] & exists[1:-1] & exists[2:]
+    second = sp[2:] - 2.0 * sp[1:-1] + sp[:-2]
+    return _rms(np.linalg.norm(second, axis=2)[triple])

@@ -96,12 +96,25 @@ def _trajectories(log: RunLog, title: str) -> Figure:
     n_entries = 2 + (log.size if log.size <= 8 else 1) + 3
     legend_rows = math.ceil(n_entries / 5)
     fig = new_figure((9.0, 7.9 * ratio + 1.1 + 0.28 * legend_rows), title,
-                      "trajectories (x-y plane)")
+                     "trajectories (x-y plane)")
     ax = fig.add_subplot()
+    handles = _paths(ax, log, pos, centre) + _end_markers(ax, log, pos, centre)
+    ax.set_xlabel("x (east) [m]")
+    ax.set_ylabel("y (north) [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(True, alpha=0.35)
+    if not xy.size:
+        no_data(ax, "no position data")
+    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5),
+               fontsize=9, frameon=False)
+    return fig
+
+
+def _paths(ax: Any, log: RunLog, pos: np.ndarray, centre: np.ndarray) -> list[Any]:
+    """The UAVs', the target's and the formation centre's paths; their legend handles."""
     colours = uav_colours(log.size)
     handles: list[Any] = []
     per_uav_legend = log.size <= 8
-
     for i in range(log.size):
         (line,) = ax.plot(pos[:, i, 0], pos[:, i, 1], color=colours[i], linewidth=0.9,
                           alpha=0.55, label=f"uav{i + 1}", gid=f"uav{i + 1}", zorder=2)
@@ -110,34 +123,38 @@ def _trajectories(log: RunLog, title: str) -> Figure:
     if not per_uav_legend and log.size:
         handles.append(Line2D([], [], color="0.5", linewidth=0.9, alpha=0.7,
                               label=f"uav1..uav{log.size}"))
-
-    (tl,) = ax.plot(target[:, 0], target[:, 1], color="black", linewidth=2.0,
+    (tl,) = ax.plot(log.target[:, 0], log.target[:, 1], color="black", linewidth=2.0,
                     label="target", gid="target", zorder=4)
     (cl,) = ax.plot(centre[:, 0], centre[:, 1], color="tab:red", linewidth=1.8,
                     linestyle="--", label="formation centre (live UAVs)", gid="centroid",
                     zorder=5)
-    handles[:0] = [tl, cl]
+    return [tl, cl] + handles
 
-    # Start / end markers: the first and last finite point of each path.
-    def ends(track: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
-        ok = np.flatnonzero(np.isfinite(track[:, :2]).all(axis=1))
-        if not ok.size:
-            return None
-        return track[ok[0], :2], track[ok[-1], :2]
 
+def _path_ends(track: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The first and last finite (x, y) of a path."""
+    ok = np.flatnonzero(np.isfinite(track[:, :2]).all(axis=1))
+    if not ok.size:
+        return None
+    return track[ok[0], :2], track[ok[-1], :2]
+
+
+def _end_markers(ax: Any, log: RunLog, pos: np.ndarray, centre: np.ndarray) -> list[Any]:
+    """Start, end and killed markers of every path; their legend handles."""
     killed = {i for i, _ in kill_times(log)}
     starts, finals, kills = [], [], []
-    for track in [target, centre]:
-        e = ends(track)
+    for track in [log.target, centre]:
+        e = _path_ends(track)
         if e:
             starts.append(e[0])
             finals.append(e[1])
     for i in range(log.size):
-        e = ends(pos[:, i])
+        e = _path_ends(pos[:, i])
         if e:
             starts.append(e[0])
             (kills if i in killed else finals).append(e[1])
     mk = {"linestyle": "none", "markersize": 7, "zorder": 6}
+    handles: list[Any] = []
     if starts:
         s = np.array(starts)
         ax.plot(s[:, 0], s[:, 1], marker="o", markerfacecolor="white",
@@ -154,16 +171,7 @@ def _trajectories(log: RunLog, title: str) -> Figure:
                 gid="killed", **{**mk, "markersize": 9})
         handles.append(Line2D([], [], marker="X", color="tab:red", markeredgecolor="black",
                               label="killed", **{**mk, "markersize": 9}))
-
-    ax.set_xlabel("x (east) [m]")
-    ax.set_ylabel("y (north) [m]")
-    ax.set_aspect("equal", adjustable="datalim")
-    ax.grid(True, alpha=0.35)
-    if not xy.size:
-        no_data(ax, "no position data")
-    fig.legend(handles=handles, loc="outside lower center", ncol=min(len(handles), 5),
-               fontsize=9, frameon=False)
-    return fig
+    return handles
 
 
 def _setpoints(log: RunLog, title: str) -> Figure:
