@@ -195,52 +195,64 @@ def random_scene(
     p_c = rng.uniform(-20.0, 20.0, 3)
     if n_markers is None:
         n_markers = int(rng.integers(spec.markers[0], spec.markers[1] + 1))
-    f = float(np.sqrt(K[0, 0] * K[1, 1]))
     markers, sizes, boxes = [], [], []
-    phi = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
     tries = 0
     while len(markers) < n_markers and tries < 200:
         tries += 1
         pat = patterns[len(markers) % len(patterns)]
-        s = float(np.exp(rng.uniform(np.log(spec.size_px[0]), np.log(spec.size_px[1]))))
-        dist = f * pat.outer_diameter / s
-        uv = np.array([[rng.uniform(0, width), rng.uniform(0, height)]])
-        xy = cv2.undistortPoints(uv.reshape(1, 1, 2), K, D,
-                                 criteria=UNDISTORT_CRITERIA).reshape(2)
-        ray = np.array([xy[0], xy[1], 1.0])
-        ray /= np.linalg.norm(ray)
-        c_cv = dist * ray
-        # normal: within max_view_angle of the direction to the camera
-        th = np.arccos(1.0 - rng.random() * (1.0 - np.cos(spec.max_view_angle)))
-        ps = rng.uniform(0, 2 * np.pi)
-        t1 = np.cross(ray, [0.0, 1.0, 0.0])
-        t1 /= np.linalg.norm(t1)
-        t2 = np.cross(ray, t1)
-        n_cv = -np.cos(th) * ray + np.sin(th) * (np.cos(ps) * t1 + np.sin(ps) * t2)
-        m = Marker(pat, p_c + R_w_cv @ c_cv, R_w_cv @ n_cv, float(rng.uniform(0, 2 * np.pi)),
-                   float(rng.uniform(*spec.black)), float(rng.uniform(*spec.white)))
-        ax = m.axes() @ R_w_cv
-        h = pat.half_extent
-        sheet = c_cv + h * np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], float) @ ax[:2]
-        if np.any(sheet[:, 2] < 0.05):
+        placed = _place_marker(rng, K, D, width, height, pat, spec, p_c, R_w_cv)
+        if placed is None:
             continue
-        ring = c_cv + pat.outer_radius * (np.cos(phi)[:, None] * ax[0] + np.sin(phi)[:, None]
-                                          * ax[1])
-        pts = project_points(K, D, np.concatenate([sheet, ring]))
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        if lo[0] < 2 or lo[1] < 2 or hi[0] > width - 3 or hi[1] > height - 3:
-            continue
-        box = (lo[0] - 3, lo[1] - 3, hi[0] + 3, hi[1] + 3)
+        m, box, size = placed
         if any(box[0] < b[2] and b[0] < box[2] and box[1] < b[3] and b[1] < box[3]
                for b in boxes):
             continue
-        rp = pts[4:]
-        sizes.append(float(np.max(np.hypot(*(rp[:32] - rp[32:]).T))))
+        sizes.append(size)
         boxes.append(box)
         markers.append(m)
     bg = clutter_background(rng, width, height, spec, int(rng.integers(0, spec.clutter + 1)))
     return Scene(p_c, R_w_cv, markers, bg, float(rng.uniform(*spec.blur_sigma)),
                  float(rng.uniform(*spec.noise_std)), np.array(sizes))
+
+
+def _place_marker(rng: np.random.Generator, K: np.ndarray, D: np.ndarray, width: int,
+                  height: int, pat, spec: SceneSpec, p_c: np.ndarray, R_w_cv: np.ndarray
+                  ) -> tuple[Marker, tuple[float, ...], float] | None:
+    """One random pattern in front of the camera: (marker, its pixel box with a margin,
+    its outer circle's largest extent in pixels); None when it is not fully in view."""
+    f = float(np.sqrt(K[0, 0] * K[1, 1]))
+    s = float(np.exp(rng.uniform(np.log(spec.size_px[0]), np.log(spec.size_px[1]))))
+    dist = f * pat.outer_diameter / s
+    uv = np.array([[rng.uniform(0, width), rng.uniform(0, height)]])
+    xy = cv2.undistortPoints(uv.reshape(1, 1, 2), K, D,
+                             criteria=UNDISTORT_CRITERIA).reshape(2)
+    ray = np.array([xy[0], xy[1], 1.0])
+    ray /= np.linalg.norm(ray)
+    c_cv = dist * ray
+    # normal: within max_view_angle of the direction to the camera
+    th = np.arccos(1.0 - rng.random() * (1.0 - np.cos(spec.max_view_angle)))
+    ps = rng.uniform(0, 2 * np.pi)
+    t1 = np.cross(ray, [0.0, 1.0, 0.0])
+    t1 /= np.linalg.norm(t1)
+    t2 = np.cross(ray, t1)
+    n_cv = -np.cos(th) * ray + np.sin(th) * (np.cos(ps) * t1 + np.sin(ps) * t2)
+    m = Marker(pat, p_c + R_w_cv @ c_cv, R_w_cv @ n_cv, float(rng.uniform(0, 2 * np.pi)),
+               float(rng.uniform(*spec.black)), float(rng.uniform(*spec.white)))
+    ax = m.axes() @ R_w_cv
+    h = pat.half_extent
+    sheet = c_cv + h * np.array([[1, 1], [1, -1], [-1, -1], [-1, 1]], float) @ ax[:2]
+    if np.any(sheet[:, 2] < 0.05):
+        return None
+    phi = np.linspace(0.0, 2.0 * np.pi, 64, endpoint=False)
+    ring = c_cv + pat.outer_radius * (np.cos(phi)[:, None] * ax[0] + np.sin(phi)[:, None]
+                                      * ax[1])
+    pts = project_points(K, D, np.concatenate([sheet, ring]))
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    if lo[0] < 2 or lo[1] < 2 or hi[0] > width - 3 or hi[1] > height - 3:
+        return None
+    rp = pts[4:]
+    size = float(np.max(np.hypot(*(rp[:32] - rp[32:]).T)))
+    return m, (lo[0] - 3, lo[1] - 3, hi[0] + 3, hi[1] + 3), size
 
 
 # ------------------------------------------------------- scoring against truth
