@@ -31,6 +31,7 @@ TOOLS = {
     "formation-launch": "formation_follower.tools.launch:main",
     "formation-sweep": "formation_follower.tools.sweep:main",
     "formation-view": "formation_follower.tools.formation_view:main",
+    "formation-track": "formation_follower.tools.formation_track:main",
 }
 
 REQUIRES = [
@@ -65,6 +66,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
         ("share/" + package_name + "/config/scenarios", glob("config/scenarios/*.yaml")),
+        ("share/" + package_name + "/config/tracks", glob("config/tracks/*.csv")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     # colcon takes dependencies from package.xml (rosdep), never from install_requires,

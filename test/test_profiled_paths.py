@@ -3,11 +3,14 @@ acceleration checked by differentiating the positions numerically, ramps, corner
 and pauses against hand values."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from formation_follower.sim.world.target import make_path
+
+TRACK = Path(__file__).resolve().parents[1] / "config" / "tracks" / "cyclist_loop.csv"
 
 H = 1e-3  # s, the step of the numerical derivatives
 WAYPOINTS = {"type": "waypoints", "speed": 6.0, "max_accel": 2.0,
@@ -22,6 +25,9 @@ PATHS = {
                "max_accel": 2.0},
     "figure8": {"type": "figure8", "center": [1, 2], "size": 20.0, "speed": 6.0,
                 "max_accel": 2.5},
+    "random": {"type": "random", "speed": 6.0, "min_speed": 3.0, "min_radius": 8.0,
+               "area": [80, 60], "length": 500.0, "seed": 3, "max_accel": 2.0},
+    "file": {"type": "file", "file": str(TRACK), "max_accel": 2.0, "speed": 7.4},
 }
 
 
@@ -34,15 +40,17 @@ def derivatives(path, t_end: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]
 
 @pytest.mark.parametrize("name", sorted(PATHS))
 def test_no_sample_above_max_accel(name):
-    spec = PATHS[name]
+    spec = dict(PATHS[name])
+    top = spec.pop("speed") if name == "file" else spec["speed"]  # the track's fastest step
     path = make_path(spec)
     t, v, acc = derivatives(path, 90.0)
     norm = np.linalg.norm(acc, axis=1)
-    assert norm.max() <= spec["max_accel"] * (1 + 1e-6)
+    # (1e-5: the rounding of positions at t ~ 100 s over H^2)
+    assert norm.max() <= spec["max_accel"] * (1 + 1e-5)
     assert norm.max() >= 0.99 * spec["max_accel"]  # the bound is used, not merely kept
     # the velocity the path reports is the derivative of its positions
     assert np.abs(path.velocities(t) - v).max() < 1e-3 * spec["max_accel"]
-    assert np.linalg.norm(v, axis=1).max() <= spec["speed"] + 1e-9
+    assert np.linalg.norm(v, axis=1).max() <= top + 1e-9
     # the scalar and the vectorised forms agree
     some = t[::997]
     assert np.allclose([path.position(float(s)) for s in some], path.positions(some),

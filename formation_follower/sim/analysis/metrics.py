@@ -301,8 +301,8 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
           each UAV's setpoint where it exists (finite, live) on three consecutive
           ticks, metres.
         - ``target_speed_max``, ``target_speed_mean``: the target's horizontal speed,
-          m/s; ``rho_min``: the tightest radius of curvature of its path while it
-          moves, metres (None: straight); ``v_lim`` = min(v_h, sqrt(a_h rho_min)) of
+          m/s; ``rho_min``: the tightest radius of curvature of its path where it
+          moves fast, metres (None: straight); ``v_lim`` = min(v_h, sqrt(a_h rho_min)) of
           ``constraints``, m/s; ``v_lim_fraction`` = top speed / ``v_lim``
           (``sim.analysis.metrics_speed``).
         - ``rejected``, ``sim_time``, ``wall_time`` (seconds) and

@@ -8,8 +8,9 @@ logged positions (world frame ENU, metres; horizontal part only) at the ticks:
   their time span;
 - the radius of curvature at tick ``k``, the radius of the circle through those three
   points (exact on a circle and a line, and independent of when the samples were
-  taken), counted only where that speed is at least :data:`MOVING_SPEED`: a target
-  that stops and turns in place has no radius to follow;
+  taken), counted only where that speed is at least half the top speed and
+  :data:`MOVING_SPEED`: the turns the target takes fast. A stop and turn in place, or a
+  crawl round the kinks of a recorded track, is no radius a follower must fly fast;
 - ``v_lim = min(v_max, sqrt(a_max rho_min))`` of a tracker constraint set: the highest
   constant speed at which a vehicle with those limits can fly the path's tightest turn.
 """
@@ -24,7 +25,7 @@ __all__ = ["HALF_WINDOW", "MOVING_SPEED", "speed_metrics", "speed_limit"]
 
 #: Half the window of the speed and curvature estimates, seconds.
 HALF_WINDOW = 0.2
-#: Slowest speed (m/s) at which a turn counts for ``rho_min``.
+#: Slowest speed (m/s) at which a turn counts for ``rho_min`` (and half the top speed).
 MOVING_SPEED = 0.5
 #: Turn (radians) over a window below which three points are collinear (rounding).
 _STRAIGHT = 1e-9
@@ -77,7 +78,7 @@ def speed_metrics(t: np.ndarray, target: np.ndarray) -> dict[str, float | None]:
     dict
         ``target_speed_max`` and ``target_speed_mean`` (distance travelled over the time
         between the first and the last sample), m/s; ``rho_min``, metres (None: no
-        turn while moving, a straight path). None where there are too few samples.
+        turn taken fast, a straight path). None where there are too few samples.
     """
     ok = np.isfinite(target).all(axis=1) & np.isfinite(t)
     ts, xy = np.asarray(t, dtype=float)[ok], np.asarray(target, dtype=float)[ok, :2]
@@ -95,7 +96,7 @@ def speed_metrics(t: np.ndarray, target: np.ndarray) -> dict[str, float | None]:
     span = ts[2 * m:] - ts[:-2 * m]
     speed = np.where(span > 0.0, arc / np.where(span > 0.0, span, 1.0), 0.0)
     out["target_speed_max"] = float(speed.max())
-    moving = speed >= MOVING_SPEED
+    moving = speed >= max(MOVING_SPEED, 0.5 * float(speed.max()))
     if moving.any() and np.isfinite(radius[moving]).any():
         out["rho_min"] = float(radius[moving].min())
     return out

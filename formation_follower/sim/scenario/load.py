@@ -129,8 +129,8 @@ class Scenario:
         return self.terrain.build()
 
     def build_path(self) -> TargetPath:
-        """The target's horizontal path model."""
-        return self.target.build_path()
+        """The target's horizontal path model (a random one seeded by :attr:`seed`)."""
+        return self.target.build_path(self.seed)
 
     def rng(self) -> np.random.Generator:
         """A fresh ``numpy.random.Generator`` seeded with :attr:`seed`."""

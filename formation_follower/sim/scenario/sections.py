@@ -101,9 +101,10 @@ class TargetSpec:
     height: float = 3.0
     path: dict[str, Any] = field(default_factory=thesis_path)
 
-    def build_path(self) -> TargetPath:
-        """Build the horizontal path model of :attr:`path`."""
-        return make_path(self.path)
+    def build_path(self, seed: int = 0) -> TargetPath:
+        """Build the horizontal path model of :attr:`path` (``seed``: a random path's, unless
+        it gives its own)."""
+        return make_path(self.path, seed)
 
 
 @dataclass

@@ -35,7 +35,7 @@ from formation_follower.sim.scenario.sections import (
     thesis_path,
 )
 from formation_follower.sim.scenario.yaml_io import plain
-from formation_follower.sim.world.target import make_path
+from formation_follower.sim.world.target import make_path, track_beside
 from formation_follower.sim.world.terrain import SpecError, format_value, make_terrain
 
 __all__ = ["ScenarioValidator"]
@@ -62,7 +62,7 @@ class ScenarioValidator(FaultChecks):
                                low_open=True)
         seed = self.integer("seed", raw.get("seed", DEFAULT_SEED), low=0)
         formation = self.formation(raw)
-        target = self.target(raw)
+        target = self.target(raw, seed)
         if formation.altitude <= target.height:
             raise self.fail("formation.altitude", formation.altitude,
                             f"must be above target.height = {format_value(target.height)}")
@@ -90,17 +90,19 @@ class ScenarioValidator(FaultChecks):
                                  low=0.0, low_open=True),
         )
 
-    def target(self, raw: Mapping[str, Any]) -> TargetSpec:
-        """The ``target`` block; its path must build."""
+    def target(self, raw: Mapping[str, Any], seed: int) -> TargetSpec:
+        """The ``target`` block; its path must build (a random one with ``seed``)."""
         tg = self.section(raw, "target", ("height", "path"))
         height = self.number("target.height", tg.get("height", TargetSpec.height), low=0.0)
         path = tg.get("path")
-        path = thesis_path() if path is None else plain(path)
+        given = thesis_path() if path is None else plain(path)
+        path = track_beside(given, self.base_dir)
         try:
-            make_path(path)
+            make_path(path, seed)
         except SpecError as err:
             key = "target.path" if err.key == "path" else f"target.path.{err.key}"
-            raise self.fail(key, err.value, err.reason) from None
+            value = given.get("file") if err.key == "file" else err.value
+            raise self.fail(key, value, err.reason) from None
         return TargetSpec(height=height, path=path)
 
     def terrain(self, raw: Mapping[str, Any]) -> TerrainSpec:

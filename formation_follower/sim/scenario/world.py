@@ -182,5 +182,6 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
 
 def target_parameters(world: World) -> dict:
     """ROS parameters of the target node."""
-    return {"path": path_text(world.path_spec), "terrain": yaml_inline(world.terrain_spec),
+    return {"path": path_text(world.path_spec, world.seed),
+            "terrain": yaml_inline(world.terrain_spec),
             "height": float(world.target_height), "rate": TARGET_RATE}

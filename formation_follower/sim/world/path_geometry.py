@@ -112,6 +112,13 @@ class ArcSpline:
         h = self._arrays[3][j] + self._arrays[4][j] * u
         return np.stack([np.cos(h), np.sin(h)], axis=1)
 
+    def cut(self, s: float) -> ArcSpline:
+        """The open curve's first ``s`` metres (0 < s <= :attr:`length`)."""
+        j = min(bisect.bisect_left(self.s0, s) - 1, len(self.k) - 1)
+        starts = list(zip(self.x0[:j + 1], self.y0[:j + 1], self.h0[:j + 1], strict=True))
+        pieces = list(zip(self.k[:j], self.lengths[:j], strict=True))
+        return ArcSpline(starts, [*pieces, (self.k[j], s - self.s0[j])])
+
     def end(self) -> tuple[float, float, float]:
         """The last piece's end point and heading ``(x, y, heading)``."""
         return _advance(self.x0[-1], self.y0[-1], self.h0[-1], self.k[-1], self.lengths[-1])

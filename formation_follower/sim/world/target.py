@@ -8,6 +8,7 @@ Units: metres, m/s, seconds; world frame (ENU). The path classes are in
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Mapping
 from typing import Any
 
@@ -19,6 +20,7 @@ from formation_follower.sim.world.profiled_paths import (
     profiled_figure8,
     profiled_waypoints,
 )
+from formation_follower.sim.world.random_path import random_path
 from formation_follower.sim.world.target_path import (
     CirclePath,
     Figure8Path,
@@ -27,9 +29,10 @@ from formation_follower.sim.world.target_path import (
     spec_number,
 )
 from formation_follower.sim.world.terrain import SpecError, Terrain, spec_params
+from formation_follower.sim.world.track_file import TrackError, track_path
 
 __all__ = ["DEFAULT_MAX_ACCEL", "PATH_TYPES", "make_path", "path_max_accel", "path_text",
-           "target_position", "target_velocity"]
+           "target_position", "target_velocity", "track_beside"]
 
 
 #: Path types of the scenario file and the parameters each accepts.
@@ -37,12 +40,17 @@ PATH_TYPES: dict[str, tuple[str, ...]] = {
     "waypoints": ("points", "speed", "pauses", "max_accel", "corner_radius"),
     "circle": ("center", "radius", "speed", "max_accel"),
     "figure8": ("center", "size", "speed", "max_accel"),
+    "random": ("center", "area", "speed", "min_speed", "min_radius", "length", "seed",
+               "max_accel"),
+    "file": ("file", "max_accel"),
 }
 
 _REQUIRED = {
     "waypoints": ("points", "speed"),
     "circle": ("radius", "speed"),
     "figure8": ("size", "speed"),
+    "random": ("speed",),
+    "file": ("file",),
 }
 
 #: ``max_accel`` of a path that does not give one, m/s^2.
@@ -66,8 +74,31 @@ def path_max_accel(value: Any) -> float:
     return out
 
 
-def _build(kind: str, params: dict[str, Any]) -> TargetPath:
+def _random(params: dict[str, Any], accel: float, seed: int) -> TargetPath:
+    seed = params.pop("seed", seed)
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise SpecError("seed", seed, "must be an integer >= 0")
+    for key in ("speed", "min_speed", "min_radius", "length"):
+        if key in params:
+            params[key] = spec_number(positive, key, params[key])
+    return random_path(max_accel=accel, seed=seed, **params)
+
+
+def _file(file: Any, accel: float) -> TargetPath:
+    if not isinstance(file, str) or not file.strip():
+        raise SpecError("file", file, "must be the name of a CSV file (t,x,y[,z])")
+    try:
+        return track_path(file, accel)
+    except TrackError as err:
+        raise SpecError("file", file, str(err)) from None
+
+
+def _build(kind: str, params: dict[str, Any], seed: int) -> TargetPath:
     accel = path_max_accel(params.pop("max_accel", DEFAULT_MAX_ACCEL))
+    if kind == "random":
+        return _random(params, accel, seed)
+    if kind == "file":
+        return _file(params["file"], accel)
     corner = params.pop("corner_radius", None)
     if corner is not None:
         corner = spec_number(positive, "corner_radius", corner)
@@ -83,7 +114,7 @@ def _build(kind: str, params: dict[str, Any]) -> TargetPath:
     return instant(**params) if math.isinf(accel) else profiled(**params, max_accel=accel)
 
 
-def make_path(spec: Mapping[str, Any]) -> TargetPath:
+def make_path(spec: Mapping[str, Any], seed: int = 0) -> TargetPath:
     """Build a target path from the scenario's ``target.path`` block.
 
     Parameters
@@ -96,7 +127,11 @@ def make_path(spec: Mapping[str, Any]) -> TargetPath:
         constant speed, sharp corners); the parameters may
         also be nested under the type's name (``{type: circle, circle: {...}}``; a
         nested value wins over a flat one, flat keys of other types are ignored).
-        ``center`` defaults to the origin, ``pauses`` to none.
+        ``center`` defaults to the origin, ``pauses`` to none. ``{type: random, speed:
+        v, min_speed, min_radius, area: [w, h], center, length, seed}``
+        (:mod:`.random_path`) and ``{type: file, file: PATH}`` (:mod:`.track_file`).
+    seed : int, optional
+        Seed of a random path that gives none (the scenario's ``seed``).
 
     Returns
     -------
@@ -113,16 +148,28 @@ def make_path(spec: Mapping[str, Any]) -> TargetPath:
         if name not in params:
             raise SpecError(name, None, f"required for path type {kind}")
     try:
-        return _build(kind, dict(params))
+        return _build(kind, dict(params), seed)
     except SpecError as err:
         base, sep, rest = err.key.partition("[")
         raise SpecError(keys.get(base, base) + sep + rest, err.value, err.reason) from None
 
 
-def path_text(spec: Mapping[str, Any]) -> str:
+def track_beside(spec: Any, folder: str | os.PathLike[str] | None) -> Any:
+    """``spec`` with a file path's relative ``file`` made absolute from ``folder`` (the
+    scenario's; None: the working folder)."""
+    if not (isinstance(spec, Mapping) and spec.get("type") == "file"
+            and isinstance(spec.get("file"), str) and spec["file"].strip()):
+        return spec
+    return {**spec, "file": os.path.abspath(os.path.join(folder or os.curdir, spec["file"]))}
+
+
+def path_text(spec: Mapping[str, Any], seed: int = 0) -> str:
     """The ``target.path`` block as one line of YAML (``.inf`` survives, unlike JSON), the
-    target node's ``path`` parameter."""
-    return yaml.safe_dump(dict(spec), default_flow_style=True, width=1 << 30).strip()
+    target node's ``path`` parameter; a random path gets ``seed`` unless it has one."""
+    out = dict(spec)
+    if out.get("type") == "random":
+        out.setdefault("seed", int(seed))
+    return yaml.safe_dump(out, default_flow_style=True, width=1 << 30).strip()
 
 
 def target_position(
@@ -144,10 +191,11 @@ def target_position(
     Returns
     -------
     tuple of float
-        ``(x, y, terrain.height(x, y) + height)``, metres, world frame (ENU).
+        ``(x, y, terrain.height(x, y) + height + dz)``, metres, world frame (ENU);
+        ``dz`` the path's :meth:`~.target_path.TargetPath.lift` (a track's rise).
     """
     x, y = path.position(t)
-    return (x, y, terrain.height(x, y) + height)
+    return (x, y, terrain.height(x, y) + height + path.lift(t)[0])
 
 
 def target_velocity(path: TargetPath, terrain: Terrain, t: float) -> tuple[float, float, float]:
@@ -165,9 +213,11 @@ def target_velocity(path: TargetPath, terrain: Terrain, t: float) -> tuple[float
     Returns
     -------
     tuple of float
-        ``(vx, vy, vz)``, m/s, world frame, with ``vz = dz/dx vx + dz/dy vy``.
+        ``(vx, vy, vz)``, m/s, world frame, with ``vz = dz/dx vx + dz/dy vy`` plus the
+        rate of the path's lift.
     """
     x, y = path.position(t)
     vx, vy = path.velocity(t)
     gx, gy = terrain.gradient(x, y)
-    return (vx, vy, gx * vx + gy * vy)
+    vz, rise = gx * vx + gy * vy, path.lift(t)[1]
+    return (vx, vy, vz + rise if rise else vz)

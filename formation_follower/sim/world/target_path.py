@@ -49,6 +49,11 @@ class TargetPath:
         simulated time ``t`` (seconds)."""
         raise NotImplementedError
 
+    def lift(self, t: float) -> tuple[float, float]:
+        """Height of the target above its ``target.height`` and its rate, ``(dz, vz)``
+        (metres, m/s) at time ``t``: zero but for a recorded track with ``z``."""
+        return (0.0, 0.0)
+
     def positions(self, t: np.ndarray) -> np.ndarray:
         """:meth:`position` at each of the simulated times ``t`` (n,), seconds: (n, 2),
         metres, world frame."""

@@ -330,7 +330,7 @@ def spec_params(
     params: dict[str, Any] = {}
     keys: dict[str, str] = {}
     for key, value in spec.items():
-        if key == "type" or key in types:
+        if key == "type" or (key in types and key not in allowed):
             continue
         if key not in allowed:
             if key in others:
@@ -340,7 +340,7 @@ def spec_params(
             )
         params[key] = value
         keys[key] = str(key)
-    nested = spec.get(kind)
+    nested = spec.get(kind) if kind not in allowed else None  # {type: file, file: PATH}
     if nested is not None:
         if not isinstance(nested, Mapping):
             raise SpecError(kind, nested, "must be a mapping of parameters")
