@@ -1,18 +1,12 @@
 """How fast the target went and how fast a vehicle could follow its path.
 
-Used by :func:`formation_follower.sim.analysis.metrics.compute_metrics`. From the target's
-logged positions (world frame ENU, metres; horizontal part only) at the ticks:
-
-- the speed over each window of ``2 m`` ticks (``m`` = :data:`HALF_WINDOW` seconds of
-  ticks each side), the arc length through the three points ``k - m, k, k + m`` over
-  their time span;
-- the radius of curvature at tick ``k``, the radius of the circle through those three
-  points (exact on a circle and a line, and independent of when the samples were
-  taken), counted only where that speed is at least half the top speed and
-  :data:`MOVING_SPEED`: the turns the target takes fast. A stop and turn in place, or a
-  crawl round the kinks of a recorded track, is no radius a follower must fly fast;
-- ``v_lim = min(v_max, sqrt(a_max rho_min))`` of a tracker constraint set: the highest
-  constant speed at which a vehicle with those limits can fly the path's tightest turn.
+Used by :func:`formation_follower.sim.analysis.metrics.compute_metrics`, from the target's
+logged horizontal positions (world frame ENU, metres). Over the three ticks ``k - m, k,
+k + m`` (``m`` ticks = :data:`HALF_WINDOW` s): the speed is the arc length through them
+over their time span, the radius of curvature that of the circle through them (exact on
+a circle and a line, whatever the sample times). ``rho_min`` counts only the ticks
+moving at half the top speed or more (and :data:`MOVING_SPEED`): a stop and turn in
+place, or a crawl round a recorded track's kinks, is no turn a follower flies fast.
 """
 
 from __future__ import annotations

@@ -168,6 +168,30 @@ class Polyline:
     breaks: tuple[np.ndarray, np.ndarray]
 
 
+def _corners(lens: list[float], heads: list[float], radius: Sequence[float],
+             dwell: dict[int, float]) -> tuple[list[float], dict, set[int]]:
+    """Per vertex: the tangent length of its arc, the arc (curvature, length), and the
+    vertices left sharp (turned at rest)."""
+    n = len(lens) + 1
+    keep = {0, n - 1, *dwell}
+    room = [lens[j] if {j, j + 1} & keep else 0.5 * lens[j] for j in range(n - 1)]
+    tan_len = [0.0] * n
+    arcs: dict[int, tuple[float, float]] = {}
+    sharp: set[int] = set()
+    for j in range(1, n - 1):
+        turn = math.remainder(heads[j] - heads[j - 1], 2.0 * math.pi)
+        if abs(turn) < _COLLINEAR:
+            continue
+        half = math.tan(0.5 * abs(turn)) if abs(turn) < math.pi - _COLLINEAR else math.inf
+        r = 0.0 if j in dwell else min(radius[j], min(room[j - 1], room[j]) / half)
+        if r < MIN_CORNER_RADIUS:
+            sharp.add(j)
+            continue
+        tan_len[j] = r * half
+        arcs[j] = (math.copysign(1.0 / r, turn), r * abs(turn))
+    return tan_len, arcs, sharp
+
+
 def rounded_polyline(verts: Sequence[tuple[float, float]], speeds: Sequence[float],
                      radius: Sequence[float], dwell: dict[int, float]) -> Polyline:
     """Round the corners of a polyline with tangent arcs.
@@ -198,22 +222,7 @@ def rounded_polyline(verts: Sequence[tuple[float, float]], speeds: Sequence[floa
     seg = [(verts[j + 1][0] - verts[j][0], verts[j + 1][1] - verts[j][1]) for j in range(n - 1)]
     lens = [math.hypot(dx, dy) for dx, dy in seg]
     heads = [math.atan2(dy, dx) for dx, dy in seg]
-    keep = {0, n - 1, *dwell}
-    room = [lens[j] if {j, j + 1} & keep else 0.5 * lens[j] for j in range(n - 1)]
-    tan_len = [0.0] * n
-    arcs: dict[int, tuple[float, float]] = {}  # vertex -> (curvature, length)
-    sharp: set[int] = set()
-    for j in range(1, n - 1):
-        turn = math.remainder(heads[j] - heads[j - 1], 2.0 * math.pi)
-        if abs(turn) < _COLLINEAR:
-            continue
-        half = math.tan(0.5 * abs(turn)) if abs(turn) < math.pi - _COLLINEAR else math.inf
-        r = 0.0 if j in dwell else min(radius[j], min(room[j - 1], room[j]) / half)
-        if r < MIN_CORNER_RADIUS:
-            sharp.add(j)
-            continue
-        tan_len[j] = r * half
-        arcs[j] = (math.copysign(1.0 / r, turn), r * abs(turn))
+    tan_len, arcs, sharp = _corners(lens, heads, radius, dwell)
     pieces: list[tuple[float, float]] = []
     piece_speed: list[float] = []
     corners: dict[int, float] = {}

@@ -25,6 +25,7 @@ import os
 
 import numpy as np
 
+from ...core.checks import finite
 from ..vehicle.mpc_settings import CONSTRAINT_SETS
 from .path_geometry import rounded_polyline
 from .speed_profile import ProfiledPath, SpeedProfile
@@ -51,12 +52,10 @@ class Track:
 
 def _number(text: str, name: str, where: str) -> float:
     try:
-        v = float(text)
+        return finite(name, text)
     except ValueError:
-        raise TrackError(f"{where}: {name} is not a number ({text.strip()!r})") from None
-    if not math.isfinite(v):
-        raise TrackError(f"{where}: {name} is not finite ({text.strip()!r})")
-    return v
+        reason = "is not finite" if _is_number(text) else "is not a number"
+        raise TrackError(f"{where}: {name} {reason} ({text.strip()!r})") from None
 
 
 def _rows(path: str) -> list[tuple[int, list[str]]]:
