@@ -134,7 +134,8 @@ def test_a_ring_slot_passing_a_lost_uavs_last_position_goes_round_it():
     # (docs/research/avoidance.md).
     sets = ("formation={size: 7, side: 6.0, altitude: 8.7}", "follower.file=mixing.yaml",
             "duration=45", "target.path={type: circle, center: [-10.0, 0.0], radius: 10.0, "
-            "speed: 0.8}", "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
+            "speed: 0.8, max_accel: .inf}",
+            "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}")
     sc = load_scenario(SWEEPS / "acceptance.yaml", sets)
     log = LockstepSim(build_world(sc)).run()
@@ -162,7 +163,8 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
     # also keeps the target in a camera there (test/test_yaw_band.py): this is the held
     # peer's test.
     sets = ("formation={size: 5, side: 6.0, altitude: 7.17}", "follower.file=exact.yaml",
-            "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8}",
+            "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8, "
+            "max_accel: .inf}",
             "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}", "seed=0", "follower.overrides.yawTargetBand=0.0")
     before = ("follower.overrides.avoidanceHeldShift=0.2",

@@ -72,7 +72,8 @@ def test_the_printed_midpoint_rule_is_clamped_too():
 
 def test_the_lopsided_ring_of_four_keeps_the_target_in_a_camera():
     sets = ("formation={size: 5, side: 6.0, altitude: 7.17}", "follower.file=original.yaml",
-            "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8}",
+            "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8, "
+            "max_accel: .inf}",
             "terrain={type: plane, slope: [0.05, 0.0]}",
             "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
             "kill: [{uav: 2, at: 30.0}]}", "seed=2")

@@ -2,7 +2,7 @@
 
 A block ``<!-- section: NAME -->`` ... ``<!-- /section: NAME -->`` of a markdown file is
 replaced by new text (appended, with a heading, when the file has no such block yet).
-The benchmark scripts use it to put their tables into docs/results.md.
+The benchmark and research scripts use it to put their tables into docs/research/.
 """
 
 from __future__ import annotations

@@ -18,6 +18,7 @@ target:
     points: [[0.0, 0.0], [32.0, 0.0], [0.0, 0.0]]
     speed: 0.8
     pauses: [[40.0, 10.0]]
+    max_accel: .inf       # instant starts and turns, as when the record was measured
 terrain: {type: flat}
 follower:
   file: mixing.yaml       # the package's config folder (no such file next to this one)
