@@ -67,6 +67,7 @@ from .laws.yaw_rules import (
     yaw_within_band,
 )
 from .params.follower_params import FollowerParams
+from .security.members import MemberCheck, MemberSettings
 
 
 def default_camera(params: FollowerParams,
@@ -102,6 +103,8 @@ class FollowerCore:
         self._take_groups(params)
         self.camera = camera or default_camera(params)
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
+        # what the members report of themselves: the input and peer buffers tell it
+        self.members = MemberCheck(params.subset(MemberSettings), self.rejected)
         self.state = self._fresh_state()
         self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance
         self.size = params.formationSize  # N of the size terms: N_live (core/laws/live_size.py)
@@ -123,12 +126,14 @@ class FollowerCore:
     def reset(self) -> None:
         """Forget every memory (a simulation reset or a backwards time jump)."""
         self.state = self._fresh_state()
+        self.members.reset()
 
     def set_params(self, params: FollowerParams) -> None:
         """Apply new parameters, keeping the state where the structure allows it."""
         old = self.params
         self.params = params
         self._take_groups(params)
+        self.members.keys = params.subset(MemberSettings)
         if params.tau_a != old.tau_a or params.distanceTimeout != old.distanceTimeout:
             self.state.history = ThrustHistory(params.tau_a)
             self.state.hysteresis = ShapeHysteresis(params.distanceTimeout)
@@ -223,6 +228,8 @@ class FollowerCore:
         x_r = clamp_length(x_r, p.maxSetpoint)
         # 7. heading
         dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
+        if inp.camera_distrusted:
+            dpsi = self._heading_without_camera(omega, c_l, c_r, dpsi)
         return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
                               kind, bad, zeta, avoided)
 
@@ -344,6 +351,18 @@ class FollowerCore:
         ox, oy = x_t[0] - ideal[0], x_t[1] - ideal[1]  # offset from the ideal relative position
         m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
         return m, exact_rule(ox, oy, m), rotate2(ox, oy, omega), estimate  # (47)-(48)
+
+    def _heading_without_camera(self, omega: float, c_l: Vec2 | None, c_r: Vec2 | None,
+                                dpsi: float) -> float:
+        """While the own detections are distrusted (``core/security``) the last estimate
+        ages: face the ring's centre (where the ring keeps the target) when both
+        neighbours are known, else keep ``dpsi`` [rad]."""
+        p = self.params
+        psi = yaw_formation_centre(c_l, c_r)
+        if psi is None:
+            return dpsi
+        dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
+        return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
                         lost: bool) -> float:

@@ -63,6 +63,9 @@ class FollowerInputs:
         Own measured horizontal velocity, world frame, m/s (odometry).
     peers : tuple of PeerState
         The last state heard from each avoided peer (collision avoidance, issue 16).
+    camera_distrusted : bool
+        The own detections are not trusted (a stranger publishes on their topic): no
+        ``pixel``, and the heading faces the ring's centre instead of an old estimate.
     """
 
     t: float
@@ -77,6 +80,7 @@ class FollowerInputs:
     right: NeighbourInput | None = None
     velocity: Vec2 | None = None
     peers: tuple[PeerState, ...] = ()  # issue 16: collision avoidance
+    camera_distrusted: bool = False  # a stranger publishes detections (core/security)
 
 
 @dataclass(slots=True)

@@ -23,6 +23,7 @@ from typing import Generic, TypeVar
 
 from .follower_io import FollowerInputs, NeighbourInput, Vec2, Vec3
 from .geometry import euler_from_quat
+from .security.members import MemberCheck
 
 Quat = tuple[float, float, float, float]  # (x, y, z, w)
 Pose = tuple[Vec3, Quat, Vec2]  # own odometry: position, orientation, horizontal velocity
@@ -118,12 +119,16 @@ class InputBuffer:
         Width and height of the image, pixels (detections outside are refused).
     rejected : Counter, optional
         The counter of dropped inputs by kind (shared with the core's outlier gate).
+    members : MemberCheck, optional
+        Told every accepted neighbour position; its suspects are never neighbours.
     """
 
     def __init__(self, delay_threshold: float, detection_timeout: float = 0.1,
                  left_ring: tuple[str, ...] = (), right_ring: tuple[str, ...] = (),
                  image_size: tuple[int, int] = (1280, 720),
-                 rejected: Counter[str] | None = None) -> None:
+                 rejected: Counter[str] | None = None,
+                 members: MemberCheck | None = None) -> None:
+        self.members = members
         self.delay_threshold = delay_threshold
         self.detection_timeout = detection_timeout
         self.left_ring = tuple(left_ring)
@@ -201,6 +206,8 @@ class InputBuffer:
         if why:
             return self._reject("neighbour_odometry", why)
         self.odom[name] = Sample(stamp, pos)
+        if self.members is not None:
+            self.members.report(name, "odometry", stamp, pos)
         return None
 
     def add_neighbour_velocity(self, name: str, stamp: float, now: float,
@@ -219,11 +226,12 @@ class InputBuffer:
             self.delay_threshold if max_age is None else max_age)
 
     def _live(self, ring: tuple[str, ...], now: float) -> str | None:
-        odom, limit = self.odom, self.delay_threshold
+        odom, limit, m = self.odom, self.delay_threshold, self.members
         for name in ring:
             s = odom.get(name)
-            if s is not None and now - s.stamp <= limit:
-                return name
+            if s is not None and now - s.stamp <= limit and (
+                    m is None or not m.evidence or not m.suspect(name, now)):
+                return name  # the nearest live member that is not suspect
         return None
 
     def neighbours(self, now: float) -> tuple[str | None, str | None]:

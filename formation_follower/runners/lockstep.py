@@ -128,7 +128,7 @@ class LockstepSim:
                 camera=cam, core=core,
                 inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
                                    u.right_ring, (w.intrinsics.width, w.intrinsics.height),
-                                   rejected=core.rejected),
+                                   rejected=core.rejected, members=core.members),
                 link_loss=MessageLoss(faults.drop_rate, link_seed(w.seed, u.index)),
                 delayed=DelayLine(faults.latency), kill_at=faults.kill_time(u.index), row=row))
         self.peer_net = PeerNetwork(self.agents, faults, w.seed)
@@ -168,16 +168,20 @@ class LockstepSim:
         follower_tick(a.core, self.ports[a.name], t, stamp)
 
     def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
-        """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered."""
+        """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered
+        (a liar's shifted by its lie for the others, ``faults.liar``)."""
         odometry = self.trackers.odometry()
+        faults = self.world.faults
         for a in live:
             pos, quat, vel = odometry[a.row]
             self.recorder.add("odometry", a.index, stamp, *pos)
             a.last_odometry = (pos, quat, stamp)
             a.inputs.add_odometry(stamp, t, pos, quat, vel)
+            lie = faults.lie(a.index, t) if faults.liar else None
+            told = pos if lie is None else (pos[0] + lie[0], pos[1] + lie[1], pos[2])
             for b in self.watchers[a.name]:
                 if not b.link_loss.lost():
-                    b.inputs.add_neighbour_odometry(a.name, stamp, t, pos)
+                    b.inputs.add_neighbour_odometry(a.name, stamp, t, told)
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder

@@ -34,6 +34,7 @@ class PeerNetwork:
     """
 
     def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
+        self.faults = faults
         index = {a.name: a.index for a in agents}
         self.buffers: dict[str, PeerBuffer] = {}
         self.loss: dict[str, MessageLoss] = {}
@@ -43,21 +44,23 @@ class PeerNetwork:
             names = peer_names(p.avoidancePeers, a.index, p.formationSize)
             self.buffers[a.name] = PeerBuffer({n: index[n] for n in names if n in index},
                                               p.delayThreshold, faults.latency,
-                                              rejected=a.core.rejected)
+                                              rejected=a.core.rejected,
+                                              members=a.core.members)
             self.loss[a.name] = MessageLoss(faults.drop_rate,
                                             peer_link_seed(link_seed(seed, a.index)))
         self.receivers = {a.name: [b.name for b in agents if a.name in self.buffers[b.name].index]
                           for a in agents}
 
-    @staticmethod
-    def publish(a: Any, t: float, out: list) -> None:
+    def publish(self, a: Any, t: float, out: list) -> None:
         """UAV ``a``'s timer: the newest own odometry its input buffer accepted, unless
         stale, as a ``"peer"`` item ``("peer", a, stamp, (x, y), (vx, vy))`` of ``out``
-        (what the follower node publishes)."""
+        (what the follower node publishes; a liar's position shifted, ``faults.liar``)."""
         own = a.inputs.own
         if own is not None and t - own.stamp <= a.inputs.delay_threshold:
             pos, _, vel = own.value
-            out.append(("peer", a, own.stamp, (pos[0], pos[1]), (vel[0], vel[1])))
+            lie = self.faults.lie(a.index, t) if self.faults.liar else None
+            x, y = (pos[0], pos[1]) if lie is None else (pos[0] + lie[0], pos[1] + lie[1])
+            out.append(("peer", a, own.stamp, (x, y), (vel[0], vel[1])))
 
     def deliver(self, sender: str, stamp: float, position: tuple, velocity: tuple,
                 t: float) -> None:

@@ -110,7 +110,9 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float,
 
     A peer heard within ``peerTimeout`` yields too: radius ``collisionRadius / 2 +
     avoidanceMargin`` plus its age's margin, share 1/2. A stale one is held: twice that
-    radius (without doubling the age's margin), share 1.
+    radius (without doubling the age's margin), share 1. A suspect one (implausible
+    reports) is the worst case: held where it reports itself, twice the radius plus
+    ``peerMarginMax``, share 1.
     """
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
     timeout, v_max = keys.peerTimeout, keys.peerMaxSpeed
@@ -121,6 +123,9 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float,
         age = t - peer.stamp
         if 0.0 < forget < age:
             continue  # silent for longer than peerForgetTime: no longer avoided
+        if peer.suspect:  # not predicted (its velocity is a claim too), not yielding
+            predicted.append((peer.uav, peer.position, 2.0 * half + cap, 1.0))
+            continue
         e = peer_margin(age, timeout, v_max, a_max, cap)
         q = predict_peer(peer, t, timeout, v_max)
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else

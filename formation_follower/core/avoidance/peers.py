@@ -20,8 +20,10 @@ from __future__ import annotations
 
 import math
 from collections import Counter, deque
+from dataclasses import replace
 
 from ..inputs import check_sample
+from ..security.members import MemberCheck
 from .voronoi import PeerState
 
 #: The counter key of the late states used (older than delayThreshold on arrival).
@@ -43,6 +45,8 @@ class PeerBuffer:
     rejected : Counter, optional
         Where drops (``peer_state``) and late states (``peer_state_late``) are counted
         (shared with the input buffer).
+    members : MemberCheck, optional
+        Told every accepted position; its suspects' states are marked ``suspect``.
 
     Attributes
     ----------
@@ -51,8 +55,10 @@ class PeerBuffer:
     """
 
     def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
-                 rejected: Counter[str] | None = None) -> None:
+                 rejected: Counter[str] | None = None,
+                 members: MemberCheck | None = None) -> None:
         self.index = dict(peers)
+        self.members = members
         self.delay_threshold = delay_threshold
         self.hold = hold
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
@@ -84,6 +90,8 @@ class PeerBuffer:
         if why:
             self.rejected["peer_state"] += 1
             return why
+        if self.members is not None:
+            self.members.report(name, "peer_state", stamp, position)
         if now - stamp > self.delay_threshold:
             self.rejected[LATE] += 1
             self.late = (f"stamp {stamp:.3f} s is {now - stamp:.3f} s old (delayThreshold "
@@ -96,8 +104,13 @@ class PeerBuffer:
         return None
 
     def states(self, now: float) -> tuple[PeerState, ...]:
-        """The newest state of each peer visible at ``now`` (seconds), by peer index."""
+        """The newest state of each peer visible at ``now`` (seconds), by peer index; a
+        suspect member's marked ``suspect``."""
         for name, queue in self.pending.items():
             while queue and queue[0][0] <= now + 1e-12:
                 self.latest[name] = queue.popleft()[1]
-        return tuple(sorted(self.latest.values(), key=lambda s: s.uav))
+        m = self.members
+        if m is None or not m.evidence:
+            return tuple(sorted(self.latest.values(), key=lambda s: s.uav))
+        return tuple(sorted((replace(s, suspect=True) if m.suspect(n, now) else s
+                             for n, s in self.latest.items()), key=lambda s: s.uav))

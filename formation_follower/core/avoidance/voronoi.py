@@ -67,12 +67,15 @@ class PeerState:
         Horizontal position, world frame (ENU), metres.
     velocity : (float, float)
         Horizontal velocity, world frame, m/s.
+    suspect : bool
+        Its reports are implausible (``core.security.members``): avoided as a worst case.
     """
 
     uav: int
     stamp: float
     position: Vec2
     velocity: Vec2
+    suspect: bool = False
 
 
 @dataclass(slots=True)

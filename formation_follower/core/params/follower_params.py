@@ -213,6 +213,21 @@ class FollowerParams:
         min=0, max=1000)
     delayThreshold: float = param(0.8, "s",
         "data older than this is ignored", min=0.0, min_open=True)
+    # --- trust in the members (core/security/members.py) ---
+    rejectImplausibleMembers: bool = param(True, "",
+        "a member whose reported position is implausible (jumps faster than memberMaxSpeed) "
+        "is never followed as a ring neighbour and is avoided as a worst case (held, "
+        "collisionRadius plus peerMarginMax, not counted on to yield)", runtime=True)
+    memberMaxSpeed: float = param(10.0, "m/s",
+        "no member flies faster: a reported position farther from the member's previous one "
+        "than this speed allows (plus memberJumpTolerance) is implausible",
+        min=0.0, min_open=True, max=1000.0, runtime=True)
+    memberJumpTolerance: float = param(1.0, "m",
+        "the jump always accepted between two reports (odometry noise, a reset)",
+        min=0.0, max=1000.0, runtime=True)
+    memberQuarantine: float = param(0.0, "s",
+        "an implausible member stays suspect this long after the last evidence; 0 = for the "
+        "rest of the run", min=0.0, max=1.0e6, runtime=True)
     # --- sources (informational here) ---
     targetPositionType: str = param("fake", "",
         "fake (camera simulator) | whycon (detector)", choices=("fake", "whycon"))

@@ -16,7 +16,12 @@ from collections.abc import Mapping
 from typing import Any
 
 from formation_follower.sim.scenario.checks import KeyChecks
-from formation_follower.sim.world.faults import FaultSpec
+from formation_follower.sim.world.faults import (
+    INTRUDER_TOPICS,
+    FaultSpec,
+    IntruderSpec,
+    LieSpec,
+)
 
 __all__ = ["FaultChecks"]
 
@@ -27,7 +32,7 @@ class FaultChecks(KeyChecks):
     def faults(self, raw: Mapping[str, Any], size: int, duration: float) -> FaultSpec:
         """The ``faults`` block of the raw scenario ``raw``; kills need N and the duration."""
         fa = self.section(raw, "faults", ("drop_rate", "latency", "outlier_rate", "kill",
-                                          "blackout"))
+                                          "blackout", "liar", "intruder"))
         return FaultSpec(
             drop_rate=self.number("faults.drop_rate", fa.get("drop_rate", 0.0),
                                   low=0.0, high=1.0),
@@ -36,7 +41,65 @@ class FaultChecks(KeyChecks):
                                      low=0.0, high=1.0),
             kill=self.kills(fa.get("kill"), size, duration),
             blackout=self.spans(fa.get("blackout")),
+            liar=self.liars(fa.get("liar"), size, duration),
+            intruder=self.intruders(fa.get("intruder"), size, duration),
         )
+
+    def items(self, key: str, value: Any, required: tuple[str, ...],
+              optional: tuple[str, ...]) -> list[tuple[str, Mapping[str, Any]]]:
+        """``value`` as a list of mappings with the ``required`` keys (and ``optional``
+        ones): (``key[i]``, item) pairs."""
+        if value is None:
+            return []
+        form = "{" + ", ".join(required) + "}"
+        if not isinstance(value, list):
+            raise self.fail(key, value, f"must be a list of {form}")
+        out = []
+        for i, item in enumerate(value):
+            k = f"{key}[{i}]"
+            if not isinstance(item, Mapping) or not set(required) <= set(item) or (
+                    set(item) - set(required) - set(optional)):
+                raise self.fail(k, item, f"must be {form} (optional: {', '.join(optional)})")
+            out.append((k, item))
+        return out
+
+    def pair(self, key: str, value: Any) -> tuple[float, float]:
+        if not (isinstance(value, (list, tuple)) and len(value) == 2):
+            raise self.fail(key, value, "must be [x, y]")
+        return self.number(f"{key}[0]", value[0]), self.number(f"{key}[1]", value[1])
+
+    def liars(self, value: Any, size: int, duration: float) -> list[LieSpec]:
+        """``faults.liar``: [{uav, at, offset: [x, y] (m), until (s, optional)}]."""
+        out = []
+        for k, item in self.items("faults.liar", value, ("uav", "at", "offset"), ("until",)):
+            at = self.number(f"{k}.at", item["at"], low=0.0, high=duration)
+            until = self.number(f"{k}.until", item.get("until", duration), low=at)
+            out.append(LieSpec(self.integer(f"{k}.uav", item["uav"], low=1, high=size), at,
+                               self.pair(f"{k}.offset", item["offset"]), until))
+        return out
+
+    def intruders(self, value: Any, size: int, duration: float) -> list[IntruderSpec]:
+        """``faults.intruder``: [{topic: /uav<i>/<one of INTRUDER_TOPICS>, at, until
+        (default: the end), offset: [a, b], node: /name}]."""
+        out = []
+        for k, item in self.items("faults.intruder", value, ("topic", "at"),
+                                  ("until", "offset", "node")):
+            topic = item["topic"]
+            ns, _, suffix = str(topic).strip("/").partition("/")
+            index = ns[3:] if ns.startswith("uav") else ""
+            if not (str(topic).startswith("/") and index.isdigit() and
+                    1 <= int(index) <= size and suffix in INTRUDER_TOPICS):
+                raise self.fail(f"{k}.topic", topic, f"must be /uav<1..{size}>/<"
+                                f"{' | '.join(INTRUDER_TOPICS)}>")
+            node = str(item.get("node", "/intruder"))
+            if not node.startswith("/") or node.endswith("/"):
+                raise self.fail(f"{k}.node", node, "must be a fully qualified node name")
+            at = self.number(f"{k}.at", item["at"], low=0.0, high=duration)
+            until = self.number(f"{k}.until", item.get("until", duration), low=at)
+            offset = self.pair(f"{k}.offset", item["offset"]) if "offset" in item else (
+                IntruderSpec.offset)
+            out.append(IntruderSpec(str(topic), at, until, offset, node))
+        return out
 
     def spans(self, value: Any) -> list[tuple[float, float]]:
         if value is None:

@@ -14,6 +14,7 @@ from ...core.camera.intrinsics import CameraIntrinsics
 from ...core.laws.formation import ring_names
 from ...core.params.files import load_params_file
 from ...core.params.follower_params import FollowerParams
+from ...core.security.graph import member_nodes
 from ..vehicle.mpc_settings import Constraints
 from ..world.faults import FaultSpec, camera_seed, link_seed
 from ..world.target import path_text, target_position
@@ -154,7 +155,8 @@ def yaml_inline(value: object) -> str:
 
 
 def node_parameters(world: World, index: int) -> dict[str, dict]:
-    """ROS parameters of uav<index>'s three nodes, by node name (for files or overrides)."""
+    """ROS parameters of uav<index>'s nodes, by node name (for files or overrides); each
+    trusts the nodes the launch starts (``trustedPublishers``)."""
     w = world
     u = w.uavs[index - 1]
     terrain = yaml_inline(w.terrain_spec)
@@ -176,8 +178,12 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
                    constraints=w.constraints_name, formationAltitude=float(w.altitude),
                    supposedInitialHeight=u.params.supposedInitialHeight, terrain=terrain)
-    return {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
-            "detector": detector}
+    nodes = {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
+             "detector": detector}
+    trusted = list(member_nodes(w.size, detector=bool(w.camera.render)))
+    for values in nodes.values():  # the graph watch's: the launch's own nodes only
+        values["trustedPublishers"] = trusted
+    return nodes
 
 
 def target_parameters(world: World) -> dict:

@@ -53,6 +53,35 @@ def peer_link_seed(link: int) -> int:
     return link + PEER_SEED_OFFSET
 
 
+#: The topics (after ``/uav<i>/``) a scenario's intruder can publish on.
+INTRUDER_TOPICS = ("target_detection", "odometry", "formation/peer_state",
+                   "formation/predicted_velocity", "reference")
+
+
+@dataclass(frozen=True)
+class LieSpec:
+    """A member that lies about its position: UAV ``uav`` reports itself ``offset`` (x, y,
+    metres, world frame) from where it is, from ``at`` until ``until`` seconds."""
+
+    uav: int
+    at: float
+    offset: tuple[float, float]
+    until: float = math.inf
+
+
+@dataclass(frozen=True)
+class IntruderSpec:
+    """A foreign node (not a member) publishing on ``topic`` from ``at`` until ``until``
+    seconds: plausible messages, ``offset`` from the truth (pixels for detections, metres
+    or m/s for the rest; ``nodes/intruder_node.py``). ``node``: its fully qualified name."""
+
+    topic: str
+    at: float
+    until: float
+    offset: tuple[float, float] = (200.0, 0.0)
+    node: str = "/intruder"
+
+
 @dataclass(frozen=True)
 class FaultSpec:
     """Injected faults.
@@ -70,6 +99,10 @@ class FaultSpec:
     blackout : list of (float, float)
         ``(start, duration)``: no camera sees the target from ``start`` for
         ``duration`` seconds.
+    liar : list of LieSpec
+        Members that report a false position (simulated by the lockstep runners).
+    intruder : list of IntruderSpec
+        Foreign publishers (need DDS: started by the multi-process runner).
     """
 
     drop_rate: float = 0.0
@@ -77,6 +110,16 @@ class FaultSpec:
     outlier_rate: float = 0.0
     kill: list[tuple[int, float]] = field(default_factory=list)
     blackout: list[tuple[float, float]] = field(default_factory=list)
+    liar: list[LieSpec] = field(default_factory=list)
+    intruder: list[IntruderSpec] = field(default_factory=list)
+
+    def lie(self, uav: int, t: float) -> tuple[float, float] | None:
+        """The offset (x, y, metres) UAV ``uav`` adds to the position it reports at ``t``
+        [s], or None while it tells the truth."""
+        for s in self.liar:
+            if s.uav == uav and s.at <= t < s.until:
+                return s.offset
+        return None
 
     def dark(self, t: float) -> bool:
         """True while a blackout span hides the target at time ``t`` [s]."""

@@ -1,0 +1,234 @@
+"""Who may publish on the topics a node reads: the graph watch's decision, without rclpy.
+
+A node lists the publishers of each topic it subscribes (:class:`Endpoint`: node name,
+namespace, GID, QoS) every ``graphWatchPeriod``; :func:`strangers` picks those a
+:class:`TrustList` does not name, and every publisher of a trusted name that appears more
+than once on one topic (an impostor using a member's name: a member node has one
+publisher per topic). :class:`GraphWatchState` keeps the strangers per topic, says what
+changed and gives the diagnostic (:meth:`GraphWatchState.status`).
+
+A publisher whose node the graph does not know yet (``_NODE_NAME_UNKNOWN_``: DDS
+discovered the endpoint before the participant's node list arrived, for a moment during
+discovery) is a stranger only once it stays unknown for :data:`UNIDENTIFIED_GRACE`
+seconds (a DDS writer of no ROS node).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from fnmatch import fnmatchcase
+
+#: The nodes of one UAV in its namespace ``/uav<i>`` (the launch plan's executables).
+UAV_NODES = ("mpc_tracker", "camera_simulator", "follower", "detector")
+#: The formation's nodes in the root namespace.
+ROOT_NODES = ("target", "recorder")
+#: ``diagnostic_msgs/DiagnosticStatus`` levels.
+LEVEL_OK, LEVEL_ERROR = 0, 2
+UNTRUSTED, DUPLICATE, UNIDENTIFIED = "untrusted", "duplicate name", "no ROS node owns it"
+#: What the graph shows for an endpoint whose node is not known (yet).
+UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
+#: Seconds an endpoint may stay without a node before it is a stranger.
+UNIDENTIFIED_GRACE = 3.0
+
+
+def fully_qualified(namespace: str, node: str) -> str:
+    """``/ns/node`` of a node name and its namespace (``/node`` in the root)."""
+    return f"{namespace.rstrip('/')}/{node}"
+
+
+def member_nodes(size: int, detector: bool = True) -> tuple[str, ...]:
+    """The fully qualified names of the nodes a formation of ``size`` UAVs runs: per
+    UAV those of :data:`UAV_NODES` (the detector only with ``detector``), then
+    :data:`ROOT_NODES`."""
+    per_uav = UAV_NODES if detector else tuple(n for n in UAV_NODES if n != "detector")
+    return tuple(f"/uav{i}/{n}" for i in range(1, size + 1) for n in per_uav) + tuple(
+        f"/{n}" for n in ROOT_NODES)
+
+
+def format_gid(gid: Sequence[int]) -> str:
+    """A GID (bytes as integers) as hex, four bytes per group: ``010f78fd.a944423d...``."""
+    text = "".join(f"{b:02x}" for b in gid)
+    return ".".join(text[k:k + 8] for k in range(0, len(text), 8))
+
+
+@dataclass(frozen=True, slots=True)
+class Endpoint:
+    """One publisher of a topic, as the ROS graph shows it.
+
+    Attributes
+    ----------
+    topic : str
+        The topic's fully qualified name.
+    node, namespace : str
+        The publishing node's name and namespace.
+    gid : str
+        Its endpoint GID (:func:`format_gid`).
+    qos : str
+        Its QoS, for the diagnostic (e.g. ``reliable, volatile, depth 10``).
+    """
+
+    topic: str
+    node: str
+    namespace: str
+    gid: str
+    qos: str = ""
+
+    @property
+    def fqn(self) -> str:
+        """The node's fully qualified name."""
+        return fully_qualified(self.namespace, self.node)
+
+    @property
+    def identified(self) -> bool:
+        """Whether the graph knows the node of this endpoint."""
+        return self.node != UNKNOWN_NODE
+
+    def describe(self) -> str:
+        """One line naming the node, its namespace, GID and QoS."""
+        qos = f"; {self.qos}" if self.qos else ""
+        return f"node {self.fqn} (namespace {self.namespace}, GID {self.gid}{qos})"
+
+
+class TrustList:
+    """The nodes trusted to publish (``trustedPublishers``).
+
+    Each entry is a fully qualified node name (``/uav1/follower``), a namespace ending in
+    ``/`` (``/uav1/``: every node directly in it) or a pattern of either with ``*``, ``?``
+    or ``[...]`` (``/uav*/follower``); empty entries are ignored.
+
+    Raises
+    ------
+    ValueError
+        An entry that does not start with ``/``.
+    """
+
+    def __init__(self, entries: Iterable[str]) -> None:
+        self.names: set[str] = set()
+        self.namespaces: set[str] = set()
+        self.patterns: list[str] = []
+        for e in (str(e).strip() for e in entries):
+            if not e:
+                continue
+            if not e.startswith("/"):
+                raise ValueError(f"trustedPublishers entry {e!r}: expected a fully qualified "
+                                 "node name or namespace starting with '/'")
+            if any(c in e for c in "*?["):
+                self.patterns.append(e + "*" if e.endswith("/") else e)
+            elif e.endswith("/"):
+                self.namespaces.add(e.rstrip("/") or "/")
+            else:
+                self.names.add(e)
+
+    def __len__(self) -> int:
+        return len(self.names) + len(self.namespaces) + len(self.patterns)
+
+    def clean(self, nodes: Iterable[tuple[str, str]]) -> bool:
+        """Whether every (namespace, name) of one topic's publishers is trusted and none
+        appears twice (then :func:`strangers` finds none)."""
+        seen: set[str] = set()
+        for namespace, node in nodes:
+            fqn = fully_qualified(namespace, node)
+            if fqn in seen or not self.trusts(namespace, node):
+                return False
+            seen.add(fqn)
+        return True
+
+    def trusts(self, namespace: str, node: str) -> bool:
+        """Whether node ``node`` of ``namespace`` may publish."""
+        fqn = fully_qualified(namespace, node)
+        if fqn in self.names or (namespace.rstrip("/") or "/") in self.namespaces:
+            return True
+        return any(fnmatchcase(fqn, p) for p in self.patterns)
+
+
+@dataclass(frozen=True, slots=True)
+class Stranger:
+    """A publisher not trusted on its topic, and why (:data:`UNTRUSTED`, :data:`DUPLICATE`)."""
+
+    endpoint: Endpoint
+    reason: str
+
+    def describe(self) -> str:
+        """The log line: topic, node, namespace, GID, QoS and the reason."""
+        return f"stranger on {self.endpoint.topic}: {self.endpoint.describe()}: {self.reason}"
+
+
+def strangers(endpoints: Iterable[Endpoint], trust: TrustList) -> tuple[Stranger, ...]:
+    """The publishers of one topic that ``trust`` does not name, and every publisher whose
+    trusted name appears more than once among them (which of the two is the impostor
+    cannot be told), in the order given; unidentified ones are left to
+    :meth:`GraphWatchState.update`."""
+    eps = [e for e in endpoints if e.identified]
+    count = Counter(e.fqn for e in eps)
+    out = []
+    for e in eps:
+        if not trust.trusts(e.namespace, e.node):
+            out.append(Stranger(e, UNTRUSTED))
+        elif count[e.fqn] > 1:
+            out.append(Stranger(e, DUPLICATE))
+    return tuple(out)
+
+
+class GraphWatchState:
+    """The strangers found on each watched topic, and what changed since the last look."""
+
+    def __init__(self) -> None:
+        self.found: dict[str, tuple[Stranger, ...]] = {}
+        self.unknown: dict[str, dict[str, float]] = {}  # topic -> GID -> first seen [s]
+
+    def update(self, topic: str, endpoints: Sequence[Endpoint], trust: TrustList,
+               now: float) -> tuple[list[Stranger], list[Stranger]]:
+        """Record the strangers now among ``topic``'s publishers (at ``now``, seconds, for
+        the unidentified ones' grace); return (appeared, left), by GID."""
+        seen = self.unknown.setdefault(topic, {})
+        for g in set(seen) - {e.gid for e in endpoints if not e.identified}:
+            del seen[g]
+        found = strangers(endpoints, trust) + tuple(
+            Stranger(e, UNIDENTIFIED) for e in endpoints if not e.identified
+            and now - seen.setdefault(e.gid, now) >= UNIDENTIFIED_GRACE)
+        before = {s.endpoint.gid: s for s in self.found.get(topic, ())}
+        after = {s.endpoint.gid: s for s in found}
+        if found:
+            self.found[topic] = found
+        else:
+            self.found.pop(topic, None)
+        return ([s for g, s in after.items() if g not in before],
+                [s for g, s in before.items() if g not in after])
+
+    def forget(self, keep: Iterable[str]) -> list[Stranger]:
+        """Drop the topics not in ``keep`` (no longer watched); return their strangers."""
+        keep = set(keep)
+        for t in [t for t in self.unknown if t not in keep]:
+            del self.unknown[t]
+        gone = [t for t in self.found if t not in keep]
+        return [s for t in gone for s in self.found.pop(t)]
+
+    @property
+    def distrusted(self) -> frozenset[str]:
+        """The topics with a stranger on them."""
+        return frozenset(self.found)
+
+    def status(self, watched: int) -> tuple[int, str, list[tuple[str, str]]]:
+        """The diagnostic: (level, message, key/value pairs).
+
+        ERROR while any topic of the ``watched`` ones has a stranger; the message names
+        the first three (topic, node, namespace, GID), the values every one
+        (``stranger<k>.topic``, ``.node``, ``.namespace``, ``.gid``, ``.qos``, ``.reason``).
+        """
+        all_found = [s for t in sorted(self.found) for s in self.found[t]]
+        values = [("watched_topics", str(watched)),
+                  ("distrusted_topics", ",".join(sorted(self.found)))]
+        if not all_found:
+            return LEVEL_OK, f"no strangers on {watched} topics", values
+        for k, s in enumerate(all_found):
+            e = s.endpoint
+            values += [(f"stranger{k}.topic", e.topic), (f"stranger{k}.node", e.fqn),
+                       (f"stranger{k}.namespace", e.namespace), (f"stranger{k}.gid", e.gid),
+                       (f"stranger{k}.qos", e.qos), (f"stranger{k}.reason", s.reason)]
+        shown = "; ".join(f"{s.endpoint.topic} <- {s.endpoint.describe()}"
+                          for s in all_found[:3])
+        more = f" (+{len(all_found) - 3} more)" if len(all_found) > 3 else ""
+        n = len(all_found)
+        return LEVEL_ERROR, f"{n} stranger{'s' if n > 1 else ''}: {shown}{more}", values
