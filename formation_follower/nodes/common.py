@@ -35,6 +35,8 @@ from rclpy.task import Future
 
 from ..core.params.follower_params import PARAM_SPECS
 from ..core.params.specs import ParamSpec
+from .graph_watch import PARAMETERS as GRAPH_WATCH_KEYS
+from .graph_watch import UNTRUSTED_TOPIC, GraphWatch, Status, TopicGate
 from .messages import SerializedPublisher, decoder, new, ns_msg
 
 #: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
@@ -76,6 +78,8 @@ class FFNode(Node):
         self.add_post_set_parameters_callback(self._follow_use_sim_time)
         self.rejected: Counter[str] = Counter()  # inputs dropped, by kind
         self._diag_pub = None
+        self._gates: dict[str, TopicGate] = {}  # by topic: closed while distrusted
+        self.graph_watch: GraphWatch | None = None
 
     def now(self) -> float:
         """The node's clock (:meth:`now_ns`), seconds."""
@@ -99,26 +103,47 @@ class FFNode(Node):
             self._simulated_time = self.get_clock().ros_time_is_active
 
     def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
-        """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds.
+        """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds, and start
+        the graph watch (:meth:`start_graph_watch`), whose status goes along.
 
         The status is named ``<hardware_id>/<node name>/rejected``; the recorder sums
         these into the ``rejected`` of metrics.json.
         """
-        self._diag_pub = self.publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
+        self.start_graph_watch(hardware_id)
         name = f"{hardware_id}/{self.get_name()}/rejected"
 
         def publish() -> None:
             counts = self.rejected
             level = DiagnosticStatus.WARN if counts else DiagnosticStatus.OK  # rclpy: bytes
-            st = new(DiagnosticStatus, name=name, hardware_id=hardware_id, level=ord(level),
-                     message=f"{sum(counts.values())} inputs dropped",
-                     values=[new(KeyValue, key=k, value=str(v))
-                             for k, v in sorted(counts.items())])
-            arr = new(DiagnosticArray, status=[st])
-            arr.header.stamp = ns_msg(self.now_ns())
-            self._diag_pub.publish(arr)
+            statuses = [(name, hardware_id, ord(level), f"{sum(counts.values())} inputs "
+                         "dropped", [(k, str(v)) for k, v in sorted(counts.items())])]
+            if self.graph_watch is not None:
+                statuses.append(self.graph_watch.status())
+            self.send_statuses(statuses + self.more_statuses())
 
         self._diag_timer = self.create_timer(period, publish)
+
+    def more_statuses(self) -> list[Status]:
+        """A node's own statuses to send with the periodic diagnostics (none here)."""
+        return []
+
+    def start_graph_watch(self, hardware_id: str) -> None:
+        """Watch the publishers of the topics this node reads (``nodes/graph_watch.py``);
+        a change of its status goes on ``/diagnostics`` at once."""
+        if self._diag_pub is None:
+            self._diag_pub = self.publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
+        self.graph_watch = GraphWatch(self, hardware_id, self._gates,
+                                      lambda st: self.send_statuses([st]))
+
+    def send_statuses(self, statuses: list[Status]) -> None:
+        """One DiagnosticArray on ``/diagnostics``: (name, hardware id, level, message,
+        key/values) per status."""
+        arr = new(DiagnosticArray, status=[
+            new(DiagnosticStatus, name=n, hardware_id=hw, level=level, message=msg,
+                values=[new(KeyValue, key=k, value=v) for k, v in values])
+            for n, hw, level, msg, values in statuses])
+        arr.header.stamp = ns_msg(self.now_ns())
+        self._diag_pub.publish(arr)
 
     def _options(self, kwargs: dict, events) -> dict:
         """``kwargs`` with QoS overrides from parameters and, without ``qos_events``, no
@@ -164,8 +189,17 @@ class FFNode(Node):
         ``/clock`` subscription of ``use_sim_time``) with callbacks that need rclpy's
         message classes.
         """
-        return self.create_subscription(msg_type, topic, decoder(msg_type, callback), qos,
-                                        raw=True, **kwargs)
+        on_raw, gate = decoder(msg_type, callback), TopicGate()
+
+        def gated(data: bytes) -> None:
+            if gate.blocked:  # a stranger publishes on the topic (graph_watch.py)
+                self.rejected[UNTRUSTED_TOPIC] += 1
+            else:
+                on_raw(data)
+
+        sub = self.create_subscription(msg_type, topic, gated, qos, raw=True, **kwargs)
+        self._gates[sub.topic_name] = gate
+        return sub
 
     def publisher(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> SerializedPublisher:
         """A publisher of ``msg_type`` on ``topic`` whose ``publish`` takes a rosbags message
@@ -296,13 +330,14 @@ def runtime_parameter_callback(apply: Callable[[dict], str | None],
     """A set-parameters callback: ``allowed`` keys go to ``apply``; the rest are refused.
 
     ``use_sim_time`` and the QoS overrides (``qos_overrides.*``, declared read-only when
-    a publisher or subscription is created) are left to rclpy.
+    a publisher or subscription is created) are left to rclpy, the graph watch's keys to
+    its own callback.
     ``apply(changes)`` returns None on success or the reason of a refusal.
     """
 
     def callback(params) -> SetParametersResult:
         changes = {p.name: p.value for p in params if p.name != "use_sim_time"
-                   and not p.name.startswith("qos_overrides.")}
+                   and p.name not in GRAPH_WATCH_KEYS and not p.name.startswith("qos_overrides.")}
         if not changes:
             return SetParametersResult(successful=True)
         refused = [k for k in changes if k not in allowed]

@@ -94,6 +94,7 @@ class FollowerNode(FFNode):
         self.inputs = InputBuffer(self.params.delayThreshold, det_timeout,
                                   tuple(n for n in left if n), tuple(n for n in right if n))
         self.core = FollowerCore(self.params, rejected=self.inputs.rejected)
+        self.inputs.members = self.core.members
         self.rejects = Rejects(self, self.inputs.rejected)
         self.camera_info = CameraInfoReader(self.rejects)
         self.last_output: FollowerOutput | None = None
@@ -140,7 +141,8 @@ class FollowerNode(FFNode):
         # camera_info first: it comes with a frame, before the frame's detection
         self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
         self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
-        self.subscribe(PointStamped, "target_detection", self._on_detection, qos_sensor)
+        det = self.subscribe(PointStamped, "target_detection", self._on_detection, qos_sensor)
+        self.detection_gate = self._gates[det.topic_name]
         self.subscribe(Range, "range", self._on_range, qos_sensor)
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
             self.subscribe(Odometry, f"/{name}/odometry",
@@ -160,7 +162,8 @@ class FollowerNode(FFNode):
         except ValueError as e:
             raise ParameterError(str(e)) from None
         self.peers = PeerBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
-                                self.fault_latency, rejected=self.inputs.rejected)
+                                self.fault_latency, rejected=self.inputs.rejected,
+                                members=self.core.members)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         # ... also published, for the recorder (the avoided_ticks metric of every ROS mode)
         self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
@@ -243,6 +246,18 @@ class FollowerNode(FFNode):
         self._drop("predicted_velocity", self.inputs.add_neighbour_velocity(
             name, stamp_seconds(msg.header.stamp), self.now(), (v.x, v.y)))
 
+    def _report_suspects(self) -> None:
+        """Log the members found implausible since the last tick; their status at once."""
+        for line in self.core.members.news:
+            self.get_logger().error(line + ": not followed, avoided as a worst case")
+        self.core.members.news.clear()
+        self.send_statuses(self.more_statuses())
+
+    def more_statuses(self) -> list:
+        """The members' status (``core/security/members.py``): ERROR while one is suspect."""
+        level, message, values = self.core.members.status(self.now())
+        return [(f"{self.uav}/{self.get_name()}/members", self.uav, level, message, values)]
+
     def _apply_runtime(self, changes: dict) -> str | None:
         try:
             new = self.params.replace(where="set_parameters", **changes)
@@ -263,6 +278,8 @@ class FollowerNode(FFNode):
             self.inputs.reset()
             self.peers.reset()
         self._last_now = now
+        if self.core.members.news:
+            self._report_suspects()
         if follower_tick(self.core, self, now, now) is None:
             # at most once a second of the node's clock, throttled here: rclpy's own
             # throttling looks up the caller's file on every call (costly at 25 Hz)
@@ -276,6 +293,8 @@ class FollowerNode(FFNode):
         inp = self.inputs.assemble(t)
         if inp is not None:
             inp.peers = self.peers.states(t)
+            if self.detection_gate.blocked:  # a stranger's detections may be among them
+                inp.camera_distrusted, inp.pixel, inp.pixel_pose = True, None, None
             self.tick_position = inp.position
         return inp
 

@@ -46,6 +46,8 @@ from .messages import stamp_seconds, typestore
 #: The recorder's subscriptions: reliable and deep, as a bag recorder subscribes.
 RECORDER_QOS = QoSProfile(depth=100)
 
+#: The statuses whose level changes are kept (``alerts``): the graph watch's, the members'.
+ALERT_SUFFIXES = ("/graph", "/members")
 # topic suffix -> (message class, rosbags type name, stream kind)
 UAV_TOPICS = {
     "odometry": (Odometry, "nav_msgs/msg/Odometry", "odometry"),
@@ -144,6 +146,8 @@ class RecorderNode(FFNode):
         out = declare(self, "out_dir", out_dir or "", "folder of the bag; empty: no bag")
         self.streams = StreamRecorder(self.size)
         self.rejected: dict[str, dict[str, int]] = {}
+        self.levels: dict[str, int] = {}  # the last level of each alert status
+        self.alerts: list[dict] = []  # its changes: t (node clock, s), name, level, ...
         self.bag = BagWriter(Path(out)) if out else None
         self.typestore = typestore()  # reads the streams' bytes
         for i in range(1, self.size + 1):
@@ -156,6 +160,7 @@ class RecorderNode(FFNode):
                                  raw=True)
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, RECORDER_QOS,
                                  raw=True)
+        self.start_graph_watch("recorder")
 
     def _t_ns(self) -> int:
         return self.now_ns()
@@ -181,6 +186,11 @@ class RecorderNode(FFNode):
         for st in self.typestore.deserialize_cdr(raw, typename).status:
             if st.name.endswith("/rejected"):
                 self.rejected[st.name] = {kv.key: int(kv.value) for kv in st.values}
+            elif st.name.endswith(ALERT_SUFFIXES) and self.levels.get(st.name) != st.level:
+                self.levels[st.name] = st.level
+                self.alerts.append({"t": self.now(), "name": st.name, "level": int(st.level),
+                                    "message": st.message,
+                                    "values": {kv.key: kv.value for kv in st.values}})
 
     def rejected_total(self) -> dict[str, int]:
         """Rejected inputs by kind, summed over the followers."""
