@@ -24,10 +24,12 @@ from ..sim.analysis.metrics import RunLog
 from ..sim.analysis.recording import StreamRecorder
 from ..sim.scenario.world import World
 from .control_ticks import snap_to_ticks, tick_summary, tick_timing
+from .intruders import read_alerts, read_intruders, spawn_intruders
 from .launch_plan import discovery_expectations, only_uavs, process_groups, write_parameter_files
 from .lockstep import DETECTION_TIMEOUT
 from .processes import Child, ProcessSet, child_env, proc_cpu_seconds
-from .recorder_child import REJECTED_FILE, STREAMS_FILE
+from .recorder_child import ALERTS_FILE, REJECTED_FILE, STREAMS_FILE
+from .sros2_policy import RECORDER_ENCLAVE, TARGET_ENCLAVE, group_enclave
 
 PROG = "formation-launch"
 #: The recorder child: ``RecorderNode`` plus the discovery check and the stream file.
@@ -61,7 +63,9 @@ def spawn_uav_groups(procs: ProcessSet, groups: list[list[int]], files: dict[str
         else:
             name = f"uav{g[0]}-{g[-1]}" if g == list(range(g[0], g[-1] + 1)) else \
                 "uav" + "_".join(map(str, g))
-            argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params_dir)]
+            argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params_dir),
+                            "--ros-args"]
+        argv += ["--enclave", group_enclave(g)]  # the SROS2 policy's (sros2_policy.py)
         child = procs.spawn(name, argv, g)
         by_uav.update({i: child for i in g})
     return by_uav
@@ -133,7 +137,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     wall0 = time.time()
     out = Path(out_dir).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    for name in (STREAMS_FILE, REJECTED_FILE, READY_FILE):
+    for name in (STREAMS_FILE, REJECTED_FILE, READY_FILE, ALERTS_FILE):
         (out / name).unlink(missing_ok=True)
     groups = process_groups(world, uavs_per_process, only_uavs(only))
     lead = 4.0 + 0.3 * (len(groups) + 2) if startup_lead is None else float(startup_lead)
@@ -154,7 +158,9 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
                                   world.camera.render)
         if only is None or "target" in only:
             procs.spawn("target", [sys.executable, "-c", TARGET_CODE, "--ros-args",
+                                   "--enclave", TARGET_ENCLAVE,
                                    "--params-file", str(files["target"])])
+        spawn_intruders(procs, world, start_time, out)
         _await_discovery(procs, recorder, out / READY_FILE, wall0, discovery_timeout,
                         start_time, info)
         _await_start(procs, start_time)
@@ -175,7 +181,8 @@ def _spawn_recorder(procs: ProcessSet, out: Path, size: int, qos_events: bool,
     return procs.spawn("recorder", (["nice", "-n", str(nice)] if nice else []) + [
         sys.executable, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
         "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
-        "--ros-args", "-p", f"formationSize:={size}", "-p", f"out_dir:={out}"])
+        "--ros-args", "--enclave", RECORDER_ENCLAVE, "-p", f"formationSize:={size}",
+        "-p", f"out_dir:={out}"])
 
 
 def _await_discovery(procs: ProcessSet, recorder: Child, ready_file: Path, wall0: float,
@@ -259,6 +266,8 @@ def _collect_results(world: World, out: Path, procs: ProcessSet, recorder: Child
     rejected = json.loads((out / REJECTED_FILE).read_text()) if (out / REJECTED_FILE).exists() \
         else {"total": {}}
     rate, duration = world.uavs[0].params.rate, world.duration
+    info["intruders"] = read_intruders(world, start_time, out)
+    info["alerts"] = read_alerts(start_time, out)
     info["tick_timing"] = tick_timing(streams, rate, 0.0, duration)
     info["tick_summary"] = tick_summary(info["tick_timing"])
     snap_to_ticks(streams, rate)

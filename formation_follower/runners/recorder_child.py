@@ -3,7 +3,8 @@
 :class:`~formation_follower.nodes.recorder_node.RecorderNode` until SIGINT, plus the
 discovery check (writes the wall-clock time, seconds since the epoch, to the ready file
 once the graph holds the expected publishers and subscriptions) and, on exit, the
-recorded streams (:data:`STREAMS_FILE`) and reject counts (:data:`REJECTED_FILE`) in the
+recorded streams (:data:`STREAMS_FILE`), reject counts (:data:`REJECTED_FILE`) and the
+changes of the graph and members statuses (:data:`ALERTS_FILE`) in the
 recorder's ``out_dir``, which the launcher reads back.
 """
 
@@ -17,6 +18,7 @@ from pathlib import Path
 
 STREAMS_FILE = "streams.npz"
 REJECTED_FILE = "rejected.json"
+ALERTS_FILE = "alerts.json"
 
 
 def _missing(node, expect: dict) -> list[str]:
@@ -84,5 +86,6 @@ def recorder_main(args: list[str] | None = None) -> int:
             node.streams.save(Path(out) / STREAMS_FILE)
             (Path(out) / REJECTED_FILE).write_text(json.dumps(
                 {"total": node.rejected_total(), "by_follower": node.rejected}))
+            (Path(out) / ALERTS_FILE).write_text(json.dumps(node.alerts))
 
     return run_nodes(make, argv, "recorder", on_exit=save)

@@ -3,6 +3,9 @@
 ``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]
 [--only LIST [--member-timeout S]] [--view [--port P]] [--rrd FILE] [--video FILE.mp4]``
 
+``formation-launch SCENARIO --sros2-policy FILE [--uavs-per-process K]`` writes the SROS2
+policy of the processes it would start (``runners.sros2_policy``; docs/security.md).
+
 The multi-process mode (``formation-sim --mode multiprocess`` calls
 :func:`~formation_follower.runners.multiprocess.run_multiprocess` too). It
 
@@ -72,7 +75,7 @@ def parser() -> argparse.ArgumentParser:
     """The command line of ``formation-launch``."""
     ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
     ap.add_argument("scenario", help="scenario YAML (docs/running.md)")
-    ap.add_argument("--out", required=True, help="output folder")
+    ap.add_argument("--out", default=None, help="output folder (required to run)")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                     help="dotted scenario key, e.g. formation.size=6 (repeatable)")
     ap.add_argument("--domain-id", type=int, default=None,
@@ -93,8 +96,20 @@ def parser() -> argparse.ArgumentParser:
                     help="the processes' rclpy executor (default: $FF_EXECUTOR, else "
                          f"{DEFAULT_EXECUTOR})")
     ap.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
+    ap.add_argument("--sros2-policy", type=Path, default=None, metavar="FILE",
+                    help="write the SROS2 policy of this launch's processes (one enclave "
+                         "each; docs/security.md) to FILE and exit without running")
     add_view_arguments(ap)
     return ap
+
+
+def write_sros2_policy(path: Path, world: World, per_process: int) -> int:
+    """``--sros2-policy FILE``: the policy of the processes this launch would start."""
+    from ..runners.sros2_policy import write_policy
+
+    write_policy(path, world, per_process)
+    print(f"{PROG}: SROS2 policy of {world.size} UAVs, {per_process} per process -> {path}")
+    return 0
 
 
 def print_processes(processes: dict) -> None:
@@ -171,7 +186,10 @@ def launch(args: argparse.Namespace, scenario: Scenario, world: World,
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-launch``."""
-    args = parser().parse_args(argv)
+    ap = parser()
+    args = ap.parse_args(argv)
+    if args.out is None and args.sros2_policy is None:
+        ap.error("the following arguments are required: --out (unless --sros2-policy)")
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)
@@ -186,6 +204,8 @@ def main(argv: list[str] | None = None) -> int:
     except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
         print(f"{PROG}: {e}", file=sys.stderr)
         return 2
+    if args.sros2_policy is not None:
+        return write_sros2_policy(args.sros2_policy, world, args.uavs_per_process)
     if only is not None and "recorder" not in only:
         return join(args, world, only)
     return launch(args, scenario, world, only, viewer, title)

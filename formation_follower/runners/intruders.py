@@ -1,0 +1,66 @@
+"""The foreign publishers of ``faults.intruder`` in the multi-process run, and what the run
+learns about them.
+
+:func:`spawn_intruders` starts one ``nodes/intruder_node.py`` process per entry with the
+launch (its node publishes only within [at, until) of scenario time); :func:`read_intruders`
+reads back when each created its publisher, was discoverable (matched every subscription
+on its topic) and left; :func:`read_alerts` the changes of the graph and members statuses
+the recorder heard. Times are scenario seconds (t = 0 at the start time).
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+from ..sim.scenario.world import World
+from .processes import ProcessSet
+from .recorder_child import ALERTS_FILE
+
+INTRUDER_MODULE = "formation_follower.nodes.intruder_node"
+
+
+def intruder_file(out: Path, k: int) -> Path:
+    """Where intruder ``k`` (1-based) writes its times."""
+    return out / f"intruder{k}.json"
+
+
+def spawn_intruders(procs: ProcessSet, world: World, start_time: float, out: Path) -> None:
+    """One process ``intruder<k>`` per ``faults.intruder`` entry, on the wall clock
+    (``start_time``: the scenario's t = 0, seconds since the epoch)."""
+    for k, s in enumerate(world.faults.intruder, start=1):
+        intruder_file(out, k).unlink(missing_ok=True)
+        ns, _, name = s.node.rpartition("/")
+        procs.spawn(f"intruder{k}", [
+            sys.executable, "-m", INTRUDER_MODULE, "--ros-args",
+            "-r", f"__node:={name}", "-r", f"__ns:={ns or '/'}",
+            "-p", f"topic:={s.topic}", "-p", f"start:={start_time + s.at!r}",
+            "-p", f"stop:={start_time + s.until!r}",
+            "-p", f"offset:=[{float(s.offset[0])!r}, {float(s.offset[1])!r}]",
+            "-p", f"out_file:={intruder_file(out, k)}"])
+
+
+def read_intruders(world: World, start_time: float, out: Path) -> list[dict]:
+    """Per ``faults.intruder`` entry: its topic, node, ``at`` and ``until``, and the
+    times it ``created`` its publisher, ``matched`` its topic's subscriptions and
+    ``destroyed`` it (scenario seconds; missing when it did not get there)."""
+    rows = []
+    for k, s in enumerate(world.faults.intruder, start=1):
+        row: dict = {"topic": s.topic, "node": s.node, "at": s.at, "until": s.until}
+        path = intruder_file(out, k)
+        if path.exists():
+            times = json.loads(path.read_text())
+            row.update({key: times[key] - start_time for key in ("created", "matched",
+                                                                  "destroyed") if key in times})
+        rows.append(row)
+    return rows
+
+
+def read_alerts(start_time: float, out: Path) -> list[dict]:
+    """The level changes of the graph and members statuses the recorder heard (``t`` in
+    scenario seconds), in the order heard."""
+    path = out / ALERTS_FILE
+    if not path.exists():
+        return []
+    return [dict(a, t=a["t"] - start_time) for a in json.loads(path.read_text())]
