@@ -187,3 +187,23 @@ def test_a_suspect_peer_is_avoided_where_it_says_it_is_with_the_largest_margin()
     # margin 0.5 x 2 x 0.2^2 = 0.04 m
     assert (u2, q2, r2, share2) == (2, (10.0, 0.0), pytest.approx(3.0), 1.0)
     assert (u3, q3, share3) == (3, (5.0, 0.0), 0.5) and r3 == pytest.approx(1.29)
+
+
+def test_with_its_camera_distrusted_a_follower_faces_the_rings_centre():
+    from formation_follower.core.follower import FollowerCore
+    from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
+
+    core = FollowerCore(make_params({"yawRule": "target", "formationSize": 4}))
+    # the ring's centre straight ahead along +x: the left neighbour ahead on the left, the
+    # right one ahead on the right (chord L - R = (0, 10.4), turned by -90 deg: +x, psi 0)
+    left, right = NeighbourInput((3.0, 5.2, 0.0)), NeighbourInput((3.0, -5.2, 0.0))
+
+    def heading(distrusted: bool) -> float:
+        core.reset()
+        inp = FollowerInputs(1.0, (0.0, 0.0, 7.0), yaw=1.0, left=left, right=right,
+                             camera_distrusted=distrusted)
+        return core.step(inp).heading_change
+
+    # gamma (yawDifferenceConstant 0.13) x (0 - 1.0) rad, within maxHeadingChange 0.5
+    assert heading(True) == pytest.approx(-0.13)
+    assert heading(False) == 0.0  # yawRule target, no estimate: the heading is kept

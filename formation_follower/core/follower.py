@@ -227,9 +227,7 @@ class FollowerCore:
         x_r, avoided = self._avoid(x_r, inp)
         x_r = clamp_length(x_r, p.maxSetpoint)
         # 7. heading
-        dpsi = self._heading_change(omega, own, c_l, c_r, lost=v is None)
-        if inp.camera_distrusted:
-            dpsi = self._heading_without_camera(omega, c_l, c_r, dpsi)
+        dpsi = self._heading(inp.camera_distrusted, omega, own, c_l, c_r, lost=v is None)
         return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
                               kind, bad, zeta, avoided)
 
@@ -352,15 +350,15 @@ class FollowerCore:
         m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
         return m, exact_rule(ox, oy, m), rotate2(ox, oy, omega), estimate  # (47)-(48)
 
-    def _heading_without_camera(self, omega: float, c_l: Vec2 | None, c_r: Vec2 | None,
-                                dpsi: float) -> float:
-        """While the own detections are distrusted (``core/security``) the last estimate
-        ages: face the ring's centre (where the ring keeps the target) when both
-        neighbours are known, else keep ``dpsi`` [rad]."""
-        p = self.params
-        psi = yaw_formation_centre(c_l, c_r)
+    def _heading(self, camera_distrusted: bool, omega: float, own: Vec3, c_l: Vec2 | None,
+                 c_r: Vec2 | None, lost: bool) -> float:
+        """The heading change [rad]: :meth:`_heading_change`; while the own detections are
+        distrusted (``core/security``) the last estimate ages, so the UAV faces the ring's
+        centre (where the ring keeps the target) when both neighbours are known."""
+        psi = yaw_formation_centre(c_l, c_r) if camera_distrusted else None
         if psi is None:
-            return dpsi
+            return self._heading_change(omega, own, c_l, c_r, lost)
+        p = self.params
         dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
         return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))
 
