@@ -172,6 +172,7 @@ class FollowerProbe:
 def make_follower(context: Context) -> FollowerNode:
     world = build_world(load_scenario(SCENARIO, []))
     values = node_parameters(world, 1)["follower"]
+    values["trustedPublishers"].append("/latency_probe")  # it feeds the follower
     return FollowerNode(namespace="/uav1", context=context, qos_events=False,
                         start_parameter_services=False,
                         parameter_overrides=[Parameter(k, value=v) for k, v in values.items()])

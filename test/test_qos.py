@@ -59,7 +59,9 @@ NODES = {  # name: (module, arguments after the module)
         # roles (seen once, load average 5.5)
         "-p", "beta:=0.0", "-p", "maxHeadingChange:=0.0", "-p", "collisionAvoidance:=false",
         # rendering may lag far behind real time on a busy machine: keep its images
-        "-p", "delayThreshold:=60.0"]),
+        "-p", "delayThreshold:=60.0",
+        # this process publishes the ghosts' odometry: trusted (nodes/graph_watch.py)
+        "-p", "trustedPublishers:=[/uav1/, /uav2/, /target, /qos_probe]"]),
     "recorder": ("recorder_node", ["--ros-args", "-p", "formationSize:=3"]),
 }
 # topic: (message type, the nodes that publish it)

@@ -47,3 +47,23 @@ def test_the_lie_is_part_of_the_scenario():
     assert sc.faults.lie(2, 20.0) is None and sc.faults.lie(1, 15.0) is None
     assert sc.to_dict()["faults"]["liar"] == [
         {"uav": 2, "at": 10.0, "until": 20.0, "offset": [10.0, 0.0]}]
+
+
+def test_an_intruder_entry_is_checked_with_one_line_errors():
+    from formation_follower.sim.scenario.checks import ScenarioError
+
+    path = config_dir() / "scenarios" / "default.yaml"
+    sc = load_scenario(path, ["faults.intruder=[{topic: /uav1/odometry, at: 2, "
+                              "offset: [1, 2], node: /ns/bad}]"])
+    (s,) = sc.faults.intruder
+    assert (s.topic, s.at, s.until, s.offset, s.node) == (
+        "/uav1/odometry", 2.0, sc.duration, (1.0, 2.0), "/ns/bad")
+    for value, key in (("[{topic: /uav9/odometry, at: 2}]", "faults.intruder[0].topic"),
+                       ("[{topic: /uav1/camera_info, at: 2}]", "faults.intruder[0].topic"),
+                       ("[{topic: /uav1/odometry, at: 5, until: 2}]", "faults.intruder[0].until"),
+                       ("[{topic: /uav1/odometry}]", "faults.intruder[0]"),
+                       ("[{uav: 2, at: 1, offset: [1]}]", "faults.liar[0].offset")):
+        field = "liar" if "uav:" in value else "intruder"
+        with pytest.raises(ScenarioError) as e:
+            load_scenario(path, [f"faults.{field}={value}"])
+        assert key in str(e.value) and "\n" not in str(e.value), str(e.value)

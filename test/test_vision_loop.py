@@ -9,6 +9,7 @@ import rclpy
 from geometry_msgs.msg import PointStamped, PoseArray
 from rclpy.context import Context
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import CameraInfo, Image
 
 from formation_follower.core.camera.intrinsics import CameraIntrinsics
@@ -76,7 +77,9 @@ def test_detector_node_publishes_the_target_and_an_empty_result():
     ctx = Context()
     rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
     try:
-        node = DetectorNode(context=ctx, namespace="/uav1")
+        # the probe stands in for the camera: trusted to publish (nodes/graph_watch.py)
+        node = DetectorNode(context=ctx, namespace="/uav1", parameter_overrides=[
+            Parameter("trustedPublishers", value=["/probe"])])
         probe = rclpy.create_node("probe", context=ctx)
         ex = SingleThreadedExecutor(context=ctx)
         ex.add_node(node)

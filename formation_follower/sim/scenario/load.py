@@ -168,13 +168,21 @@ class Scenario:
                 "outlier_rate": float(self.faults.outlier_rate),
                 "kill": [{"uav": int(u), "at": float(t)} for u, t in self.faults.kill],
                 "blackout": [[float(a), float(d)] for a, d in self.faults.blackout],
-                "liar": [{"uav": s.uav, "at": s.at, "until": s.until, "offset": list(s.offset)}
-                         for s in self.faults.liar],
-                "intruder": [{"topic": s.topic, "at": s.at, "until": s.until,
-                              "offset": list(s.offset), "node": s.node}
-                             for s in self.faults.intruder],
+                **self._trust_faults(),
             },
         }
+
+    def _trust_faults(self) -> dict[str, Any]:
+        """``faults.liar`` and ``faults.intruder``, when there are any (docs/security.md)."""
+        out: dict[str, Any] = {}
+        if self.faults.liar:
+            out["liar"] = [{"uav": s.uav, "at": s.at, "until": s.until,
+                            "offset": list(s.offset)} for s in self.faults.liar]
+        if self.faults.intruder:
+            out["intruder"] = [{"topic": s.topic, "at": s.at, "until": s.until,
+                                "offset": list(s.offset), "node": s.node}
+                               for s in self.faults.intruder]
+        return out
 
 
 # --------------------------------------------------------------------------- loading
