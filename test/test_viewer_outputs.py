@@ -35,7 +35,8 @@ def watched_run(tmp_path_factory):
 
 def _table(rrd, entity):
     with rr.server.Server(datasets={"run": [str(rrd)]}) as server:
-        dataset = server.client().get_dataset("run")
+        client = server.client()  # kept: the reader needs the client and dataset alive
+        dataset = client.get_dataset("run")
         return dataset.filter_contents([entity]).reader(index="sim").to_arrow_table()
 
 

@@ -11,12 +11,14 @@ from formation_follower.core.geometry import quat_from_euler
 from formation_follower.core.params.follower_params import make_params
 from formation_follower.paths import config_dir
 from formation_follower.runners.lockstep import LockstepSim
+from formation_follower.sim.analysis.metrics_pairs import separation
 from formation_follower.sim.scenario.load import load_scenario
 from formation_follower.sim.scenario.world import build_world
 from formation_follower.sim.world.terrain import PlaneTerrain
 from formation_follower.viewer.events import DiagnosticWatch, EventWatch, track_events
 from formation_follower.viewer.scene_geometry import (
     camera_frusta,
+    closest_pair,
     corner_rays,
     ground_hits,
     largest_gap,
@@ -102,6 +104,20 @@ def test_tick_series_by_hand():
     assert math.isnan(s["speed_target"][0]) and s["speed_target"][1] == pytest.approx(25.0)
     assert s["speed_uav_max"][1] == pytest.approx(5.0 / 0.04)  # (3, 0) -> (0, 4)
     assert s["gap_even"].tolist() == [180.0, 180.0]
+
+
+def test_closest_pair_per_tick_has_the_run_separation_as_its_minimum():
+    rng = np.random.default_rng(3)
+    pos = rng.normal(0.0, 5.0, (40, 5, 3))
+    live = rng.random((40, 5)) > 0.3
+    live[7] = [True, False, False, False, False]  # one live UAV: no pair
+    per_tick = closest_pair(pos, live)
+    assert np.isnan(per_tick[7])
+    assert np.nanmin(per_tick) == pytest.approx(separation(pos, live))
+    for k in (0, 11, 39):
+        js = np.flatnonzero(live[k])
+        pairs = [np.linalg.norm(pos[k, a] - pos[k, b]) for a in js for b in js if a < b]
+        assert per_tick[k] == pytest.approx(min(pairs))
 
 
 def test_events_of_a_made_up_run():

@@ -75,7 +75,7 @@ class RerunScene:
     """
 
     def __init__(self, rec, setup: ViewSetup, image_scale: float = 0.25,
-                  geometry_period: float = 0.08) -> None:
+                  geometry_period: float = 0.2) -> None:
         self.rr = require_rerun()
         self.rec, self.setup, self.scale = rec, setup, image_scale
         self.geometry_period = geometry_period

@@ -16,7 +16,6 @@ from ..core.camera.model import CameraModel
 from ..core.geometry import quat_to_matrix
 from ..core.laws.formation import circumradius
 from ..sim.analysis.bearings import bearing_gaps, bearings
-from ..sim.analysis.metrics_pairs import separation
 from ..sim.world.terrain import Terrain
 from .track import ViewSetup, ViewTrack
 
@@ -129,6 +128,17 @@ def largest_gap(positions: np.ndarray, alive: np.ndarray, target: np.ndarray
     return float(b[k]), float(widths[k])
 
 
+def closest_pair(positions: np.ndarray, live: np.ndarray) -> np.ndarray:
+    """The distance of the closest live pair at each tick (T,), metres; NaN with fewer
+    than two live UAVs (``metrics_pairs.separation`` is its minimum over the ticks)."""
+    i, j = np.triu_indices(positions.shape[1], 1)
+    d = np.linalg.norm(positions[:, i] - positions[:, j], axis=2)
+    d[~(live[:, i] & live[:, j])] = np.inf
+    out = d.min(axis=1, initial=np.inf)
+    out[~np.isfinite(out)] = np.nan
+    return out
+
+
 def tick_series(track: ViewTrack) -> dict[str, np.ndarray]:
     """Per-tick series (T,): ``separation`` (closest live pair, m), ``gap`` (largest
     bearing gap, degrees), ``gap_even`` (360 / N_live), ``visible`` (cameras with the
@@ -137,8 +147,7 @@ def tick_series(track: ViewTrack) -> dict[str, np.ndarray]:
     T = track.ticks
     live = track.alive & np.all(np.isfinite(track.positions), axis=2)
     n_live = live.sum(axis=1)
-    sep = np.array([separation(track.positions[k:k + 1], live[k:k + 1]) for k in range(T)],
-                   dtype=float)  # None (fewer than two live) becomes NaN
+    sep = closest_pair(track.positions, live)
     with np.errstate(invalid="ignore", divide="ignore"):
         gap = np.where(n_live >= 2, bearing_gaps(track.positions, live, track.target), np.nan)
         even = np.where(n_live >= 2, 360.0 / n_live, np.nan)

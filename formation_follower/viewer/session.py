@@ -41,7 +41,7 @@ class ViewSession:
     """
 
     def __init__(self, setup: ViewSetup, *, serve: bool = False, port: int | None = None,
-                 rrd: str | Path | None = None, image_period: float = 0.5, seed: int = 0,
+                 rrd: str | Path | None = None, image_period: float = 1.0, seed: int = 0,
                  extent: tuple[float, float, float, float] | None = None) -> None:
         self.setup = setup
         self.rec, self.served = open_recording(setup.title, serve=serve, port=port, rrd=rrd,

@@ -40,7 +40,7 @@ class SceneStream:
         Renders the camera frames (``camera.render`` scenarios); else blank frames.
     """
 
-    def __init__(self, scene: RerunScene, builder: TrackBuilder, image_period: float = 0.5,
+    def __init__(self, scene: RerunScene, builder: TrackBuilder, image_period: float = 1.0,
                  trail: float = 15.0, trail_period: float = 0.2,
                  rendered: RenderedViews | None = None) -> None:
         self.scene, self.builder = scene, builder
@@ -153,24 +153,27 @@ class LockstepTap:
         self.last_push = 0.0
 
     def __call__(self, t: float, sim) -> None:
-        n = self.builder.size
-        pos, quat = np.full((n, 3), math.nan), np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
-        alive, px = np.zeros(n, bool), np.full((n, 2), math.nan)
-        est, avoided = np.full((n, 3), math.nan), np.zeros(n, bool)
+        nan3 = (math.nan,) * 3
+        pos, quat, alive, px, est, avoided = [], [], [], [], [], []
         streams = sim.recorder.streams
-        for j, a in enumerate(sim.agents):
+        for a in sim.agents:
             if a.last_odometry is not None:
                 p, q, stamp = a.last_odometry
-                pos[j], quat[j], alive[j] = p, q, t - stamp <= ALIVE_TIMEOUT + 1e-9
+                pos.append(p)
+                quat.append(q)
+                alive.append(t - stamp <= ALIVE_TIMEOUT + 1e-9)
+            else:
+                pos.append(nan3)
+                quat.append((0.0, 0.0, 0.0, 1.0))
+                alive.append(False)
             det = streams.get(("detection", a.index))
-            if det and t - det[-1][0] <= DETECTION_TIMEOUT + 1e-9:
-                px[j] = det[-1][1:3]
+            px.append(det[-1][1:3] if det and t - det[-1][0] <= DETECTION_TIMEOUT + 1e-9
+                      else (math.nan, math.nan))
             e = streams.get(("estimate", a.index))
-            if e and abs(e[-1][0] - t) < 1e-6:
-                est[j] = e[-1][1:4]
+            est.append(e[-1][1:4] if e and abs(e[-1][0] - t) < 1e-6 else nan3)
             av = streams.get(("avoided", a.index))
-            avoided[j] = bool(av) and abs(av[-1][0] - t) < 1e-6
-        target = sim.target_pos if sim.target_pos is not None else (math.nan,) * 3
+            avoided.append(bool(av) and abs(av[-1][0] - t) < 1e-6)
+        target = sim.target_pos if sim.target_pos is not None else nan3
         self.builder.add(t, target, pos, quat, alive, px, est, avoided)
         if self.live:
             self._pace(t)

@@ -167,28 +167,20 @@ class TrackBuilder:
 
     def add(self, t: float, target, positions, quats, alive, pixels, estimates, avoided
             ) -> None:
-        """One tick: ``target`` (3,) and per UAV arrays as in :class:`ViewTrack`
-        (anything numpy turns into (N, 3), (N, 4), (N,), (N, 2), (N, 3), (N,))."""
-        n = self.size
-        self._rows.append((
-            float(t), np.asarray(target, dtype=float).reshape(3),
-            np.asarray(positions, dtype=float).reshape(n, 3),
-            np.asarray(quats, dtype=float).reshape(n, 4),
-            np.asarray(alive, dtype=bool).reshape(n),
-            np.asarray(pixels, dtype=float).reshape(n, 2),
-            np.asarray(estimates, dtype=float).reshape(n, 3),
-            np.asarray(avoided, dtype=bool).reshape(n)))
+        """One tick: ``target`` (3,) and per UAV values as in :class:`ViewTrack` (nested
+        sequences or arrays of (N, 3), (N, 4), (N,), (N, 2), (N, 3), (N,)); converted
+        when the track is read (one conversion per chunk costs less than one per tick)."""
+        self._rows.append((t, target, positions, quats, alive, pixels, estimates, avoided))
 
     def track(self, k0: int = 0) -> ViewTrack:
         """The ticks from ``k0`` on."""
         rows = self._rows[k0:]
-        n = self.size
-        if not rows:
-            return ViewTrack(np.empty(0), np.empty((0, 3)), np.empty((0, n, 3)),
-                             np.empty((0, n, 4)), np.empty((0, n), bool), np.empty((0, n, 2)),
-                             np.empty((0, n, 3)), np.empty((0, n), bool))
-        cols = [np.stack(c) for c in zip(*rows, strict=True)]
-        return ViewTrack(*cols)
+        n, T = self.size, len(rows)
+        cols = list(zip(*rows, strict=True)) if rows else [()] * 8
+        shapes = ((T,), (T, 3), (T, n, 3), (T, n, 4), (T, n), (T, n, 2), (T, n, 3), (T, n))
+        out = [np.asarray(c, dtype=bool if k in (4, 7) else float).reshape(shape)
+               for k, (c, shape) in enumerate(zip(cols, shapes, strict=True))]
+        return ViewTrack(*out)
 
 
 def heading_quats(positions: np.ndarray, aim: np.ndarray) -> np.ndarray:
