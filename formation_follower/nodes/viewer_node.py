@@ -6,14 +6,16 @@ Subscribes, for uav1..uavN (``formationSize``), ``odometry``, ``target_detection
 (REP 2003: best effort, keep last 5; a viewer wants the newest sample and must never
 hold a publisher back). Each arrives serialized and only the newest of a topic is kept;
 at ``rate`` (Hz, the node's clock) the newest ones are decoded into one row of the
-viewer's track and sent (``formation_follower.viewer``). A ``/diagnostics`` status at
+viewer's track, and the rows are sent every ``push_period`` s
+(``formation_follower.viewer``). A ``/diagnostics`` status at
 level ERROR is an event (the hook of the graph watch, docs/viewer.md).
 
 Parameters: ``formationSize``, ``scenario`` (a scenario file: terrain, path, camera
 mounts; empty: flat ground and the thesis camera), ``port`` (web viewer, 0: 9090 when
-free), ``rate``, ``rrd`` (also write a recording), ``url_file`` (the viewer's URL is
-written there once it serves), ``start_time`` (the node's clock at the run's t = 0;
-0: the first tick). Without Rerun the node logs how to install it and exits with 2.
+free), ``rate``, ``push_period``, ``rrd`` (also write a recording), ``url_file`` (the
+viewer's URL is written there once it serves), ``start_time`` (the node's clock at the
+run's t = 0; 0: the first tick). Without Rerun the node logs how to install it and exits
+with 2.
 
 Run: ``viewer --ros-args -p formationSize:=6``; ``formation-launch ... --view``,
 ``formation-sim ... --view`` and ``formation.launch.py view:=true`` start it.
@@ -69,6 +71,10 @@ class ViewerNode(FFNode):
                            max=65535))
         rate = float(declare(self, "rate", 10.0, "rows of the view per second [Hz]", min=0.5,
                              max=100.0))
+        self.push_period = float(declare(self, "push_period", 0.5, "seconds between two "
+                                         "sends to the viewer (rows are sent in batches)",
+                                         min=0.0, max=10.0))
+        self.last_push = -math.inf
         rrd = declare(self, "rrd", "", "also write the recording to this file")
         url_file = declare(self, "url_file", "", "write the viewer's URL to this file")
         self.start_time = float(declare(self, "start_time", 0.0, "clock time of t = 0 [s]; "
@@ -201,15 +207,18 @@ class ViewerNode(FFNode):
         self.avoided.clear()
         self.session.builder.add(now - self.start_time, target, pos, quat, alive, px, est,
                                  avoided)
-        events, self.events = self.events, []
-        self.session.stream.push(events)
+        if now - self.last_push >= self.push_period or now < self.last_push:
+            self.last_push = now
+            events, self.events = self.events, []
+            self.session.stream.push(events)
 
     def timer_period(self) -> float:
         """Seconds between two rows."""
         return self.timer.timer_period_ns * 1e-9
 
     def close(self) -> None:
-        """Finish the recording (the ``rrd`` file is complete)."""
+        """Send what is left and finish the recording (the ``rrd`` file is complete)."""
+        self.session.stream.push(self.events)
         self.session.close()
 
 
