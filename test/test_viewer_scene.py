@@ -163,6 +163,10 @@ def test_a_diagnostic_error_is_an_event_once_and_clears():
     assert (done.kind, done.t) == ("cleared", 9.0)
     other = w.update(9.5, 2, "recorder", "disk full", {})
     assert other.kind == "error" and other.uav is None
+    # the graph watch's own status (nodes/graph_watch.py): named .../graph, no event value
+    graph = w.update(10.0, 2, "uav3/follower/graph", "1 stranger: /uav3/odometry <- /spy",
+                     {"stranger0.node": "/spy", "watched_topics": "9"})
+    assert (graph.kind, graph.uav) == ("intruder", 3) and "/spy" in graph.text
 
 
 def test_heading_quats_look_at_the_aim():

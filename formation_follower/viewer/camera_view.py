@@ -1,9 +1,6 @@
-"""One UAV's camera image as the viewer draws it: a blank frame of the camera's size (or
-the rendered frame, with ``camera.render``) with the true target's projection (green
-ring), the detection in use (red cross) and the principal point, scaled down.
-
-RGB uint8 images; pixels are raw-image pixels (origin top-left, u right, v down)
-before the scaling.
+"""One UAV's camera image as the viewer draws it (RGB uint8, scaled down): a blank frame
+of the camera's size or the rendered frame, the true target's projection (green ring),
+the detection in use (red cross), the principal point. Raw-image pixels before scaling.
 """
 
 from __future__ import annotations

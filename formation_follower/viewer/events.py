@@ -1,20 +1,7 @@
-"""Events a person debugging a formation wants marked on the timeline.
-
-From the run itself (:class:`EventWatch`, fed tick by tick or with a whole track): a
-UAV killed by the scenario (``kill``), a UAV that stopped publishing without one
-(``dropout``) and one heard again (``rejoin``), the start of an avoidance manoeuvre
-(``avoidance``: collision avoidance changed the setpoint, after at least ``merge`` s
-without), a camera that lost the target for ``min_lost`` s (``target_lost``), a scenario
-blackout (``blackout``).
-
-From ``/diagnostics`` (:class:`DiagnosticWatch`): every status at level ERROR is an
-event, named by the status's ``event`` value (``intruder`` for the graph watch of a
-foreign publisher) or ``error``; the same status back at OK or WARN is ``cleared``.
-That is the hook for the graph watch: a node that reports a stranger on one of its
-topics as an ERROR status with ``values`` ``event: intruder`` (and ``topic``, ``node``,
-``gid``) shows up here with nothing else to change (docs/viewer.md).
+"""Events a person debugging a formation wants marked on the timeline: from the run
+(:class:`EventWatch`) and from ``/diagnostics`` (:class:`DiagnosticWatch`, the hook of
+the graph watch). docs/viewer.md lists them.
 """
-
 from __future__ import annotations
 
 import re
@@ -27,27 +14,17 @@ from .track import ALIVE_TIMEOUT, ViewSetup, ViewTrack
 #: Every kind of event, in the order of the legend.
 EVENT_KINDS = ("kill", "dropout", "rejoin", "avoidance", "target_lost", "blackout",
                "intruder", "error", "cleared")
+#: The graph watch's statuses are named ``<hardware id>/<node>/graph``: an ERROR there is
+#: a stranger on a topic the node reads.
+GRAPH_SUFFIX = "/graph"
 #: diagnostic_msgs/DiagnosticStatus levels.
 OK, WARN, ERROR = 0, 1, 2
 
 
 @dataclass(frozen=True)
 class ViewEvent:
-    """One event.
-
-    Attributes
-    ----------
-    t : float
-        Its time, seconds.
-    kind : str
-        One of :data:`EVENT_KINDS`.
-    uav : int or None
-        The UAV's index (1-based), None for the formation.
-    text : str
-        One line for the event log.
-    level : str
-        ``INFO``, ``WARN`` or ``ERROR`` (a Rerun text-log level).
-    """
+    """One event at ``t`` (s): a ``kind`` of :data:`EVENT_KINDS`, the ``uav`` index (None:
+    the formation), a line of ``text`` and a Rerun text-log ``level``."""
 
     t: float
     kind: str
@@ -57,18 +34,9 @@ class ViewEvent:
 
 
 class EventWatch:
-    """The events of a run, found tick by tick (:meth:`update`) or at once
-    (:func:`track_events`).
-
-    Parameters
-    ----------
-    setup : ViewSetup
-        Names, scenario kills and blackouts.
-    min_lost : float
-        A camera without the target this long (s) is a ``target_lost`` event.
-    merge : float
-        Avoidance ticks closer than this (s) are one manoeuvre.
-    """
+    """The events of a run, tick by tick (:meth:`update`): scenario kills and blackouts
+    of ``setup``; a camera without the target for ``min_lost`` s; avoidance ticks closer
+    than ``merge`` s are one manoeuvre."""
 
     def __init__(self, setup: ViewSetup, min_lost: float = 1.0, merge: float = 0.5) -> None:
         n = setup.size
@@ -132,7 +100,9 @@ def track_events(track: ViewTrack, setup: ViewSetup, **kw) -> list[ViewEvent]:
 
 
 class DiagnosticWatch:
-    """Turns ``/diagnostics`` statuses into events (see the module's docstring)."""
+    """``/diagnostics`` statuses as events: an ERROR once per status name (its kind the
+    status's ``event`` value, else ``intruder`` for a graph watch's status, else
+    ``error``), ``cleared`` when that name reports OK or WARN again."""
 
     def __init__(self) -> None:
         self.failing: set[str] = set()
@@ -140,14 +110,17 @@ class DiagnosticWatch:
     def update(self, t: float, level: int, name: str, message: str,
                values: dict[str, str]) -> ViewEvent | None:
         """The event of one status at time ``t`` (s), or None."""
-        text = message + "".join(f"; {k}: {v}" for k, v in values.items() if k != "event")
+        # the graph watch's own message names the strangers; its values repeat them
+        graph = name.endswith(GRAPH_SUFFIX) and "event" not in values
+        text = message if graph else message + "".join(
+            f"; {k}: {v}" for k, v in values.items() if k != "event")
         uav = _uav_of(values.get("uav", "") or name)
         if level >= ERROR:
             first = name not in self.failing
             self.failing.add(name)
             if not first:
                 return None
-            kind = values.get("event", "error")
+            kind = values.get("event", "intruder" if graph else "error")
             return ViewEvent(t, kind if kind in EVENT_KINDS else "error", uav,
                              f"{name}: {text}", "ERROR")
         if name in self.failing:

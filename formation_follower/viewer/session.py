@@ -20,25 +20,10 @@ REPLAY_CHUNK = 500
 
 
 class ViewSession:
-    """A recording of one run.
-
-    Parameters
-    ----------
-    setup : ViewSetup
-        The scene.
-    serve : bool
-        Serve the web viewer (``self.served`` says where).
-    port : int, optional
-        Its port (see :func:`~.serve.open_recording`).
-    rrd : path, optional
-        Also write the recording there.
-    image_period : float
-        Seconds of run between two camera images of a UAV.
-    seed : int
-        Seeds the renderer of ``camera.render`` scenarios' frames.
-    extent : (x0, x1, y0, y1), optional
-        The ground drawn (default: the target's path with a margin).
-    """
+    """A recording of one run of ``setup``: served (``serve``, on ``port``; ``served``
+    says where) and/or written to ``rrd``; a camera image every ``image_period`` s (the
+    rendered frames of ``camera.render`` seeded by ``seed``); the ground over ``extent``
+    (x0, x1, y0, y1) m, by default the target's path with a margin."""
 
     def __init__(self, setup: ViewSetup, *, serve: bool = False, port: int | None = None,
                  rrd: str | Path | None = None, image_period: float = 1.0, seed: int = 0,

@@ -1,15 +1,7 @@
-"""A run streamed into a :class:`~.rerun_scene.RerunScene` as it grows, and the
-lockstep simulator's tick hook that feeds it.
-
-:class:`SceneStream` sends the ticks a :class:`~.track.TrackBuilder` gained since the
-last :meth:`~SceneStream.push`, with the trails, camera images and events that fall due
-in them. :class:`LockstepTap` is the ``on_tick`` hook of
-``runners.lockstep.LockstepSim.run``: it reads the simulator's state after each follower
-tick (it never draws from the simulator's generators, so watching does not change the
-run) and, for a live view, paces the run to real time and pushes about ten times a
-second of wall time.
+"""A growing run streamed into a scene (:class:`SceneStream`), and the lockstep
+simulator's tick hook that feeds it (:class:`LockstepTap`; it only reads the simulator,
+so watching does not change the run).
 """
-
 from __future__ import annotations
 
 import math
@@ -24,21 +16,9 @@ from .track import ALIVE_TIMEOUT, DETECTION_TIMEOUT, TrackBuilder
 
 
 class SceneStream:
-    """Pushes a growing track into a scene.
-
-    Parameters
-    ----------
-    scene : RerunScene
-        Where to log.
-    builder : TrackBuilder
-        The track as it grows.
-    image_period : float
-        Seconds of run between two camera images of a UAV.
-    trail : float
-        Length of each UAV's trail, seconds (sampled every ``trail_period`` s).
-    rendered : RenderedViews, optional
-        Renders the camera frames (``camera.render`` scenarios); else blank frames.
-    """
+    """Pushes the ticks a ``builder`` gains into a ``scene``, with the trails (``trail`` s,
+    a point every ``trail_period`` s), a camera image every ``image_period`` s (on the
+    ``rendered`` frames, if any) and the events that fall due."""
 
     def __init__(self, scene: RerunScene, builder: TrackBuilder, image_period: float = 1.0,
                  trail: float = 15.0, trail_period: float = 0.2,

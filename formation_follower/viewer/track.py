@@ -1,17 +1,10 @@
-"""What the viewer shows, as arrays over the control ticks, whatever the source.
-
-:class:`ViewSetup` holds the fixed parts of a scene (UAV names, their cameras, the
-terrain, the target's path, the formation's side), :class:`ViewTrack` the run: per tick
-the target and per UAV position, attitude, liveness, detection, target estimate and
-whether collision avoidance changed its setpoint. :class:`TrackBuilder` collects one row
-per tick (the lockstep simulator's tick hook, the viewer node); :func:`track_from_runlog`
-turns a finished run's log into a track. World frame ENU, metres; times seconds; pixels
-raw-image (origin top-left).
+"""What the viewer shows, whatever the source: the fixed scene (:class:`ViewSetup`) and
+the run as arrays over the control ticks (:class:`ViewTrack`). World frame ENU, metres;
+seconds; raw-image pixels (origin top-left).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -32,31 +25,10 @@ ALIVE_TIMEOUT = 0.5
 
 @dataclass(frozen=True)
 class ViewSetup:
-    """The fixed parts of a scene.
-
-    Attributes
-    ----------
-    names : tuple of str
-        ``uav<i>`` in ring order.
-    cameras : tuple of CameraModel
-        Each UAV's camera (mount and intrinsics).
-    terrain : Terrain
-        The ground height field.
-    path : numpy.ndarray, shape (P, 3)
-        The target's path over the run, metres (may be empty).
-    side : float
-        The ideal neighbour distance a, metres.
-    duration : float
-        Planned length of the run, seconds (0: open-ended, a live flight).
-    title : str
-        Shown as the recording's name.
-    kills : dict of int to float
-        Scenario kills: UAV index -> time, seconds.
-    blackouts : tuple of (float, float)
-        Scenario blackouts: (start, duration), seconds.
-    render : bool
-        The scenario renders camera images (vision in the loop).
-    """
+    """The fixed parts of a scene: ``names`` (``uav<i>``, ring order), each UAV's camera
+    (mount and intrinsics), the terrain, the target's ``path`` (P, 3) m, the side a (m),
+    the planned ``duration`` (s; 0: a live flight), scenario ``kills`` (index -> s) and
+    ``blackouts`` ((start, duration) s), ``render`` (camera images rendered)."""
 
     names: tuple[str, ...]
     cameras: tuple[CameraModel, ...]
@@ -103,18 +75,11 @@ def default_setup(size: int, intrinsics: CameraIntrinsics | None = None,
 
 @dataclass
 class ViewTrack:
-    """A run at T ticks for N UAVs (NaN where unknown).
-
-    Attributes
-    ----------
-    t : (T,) seconds; target : (T, 3) metres; positions : (T, N, 3) metres;
-    quats : (T, N, 4) body -> world (x, y, z, w); alive : (T, N) bool;
-    pixels : (T, N, 2) the detection in use, raw pixels; estimates : (T, N, 3) each
-    follower's target estimate, metres; avoided : (T, N) bool.
-    attitude_known : bool
-        False when ``quats`` were approximated (a log without attitudes: level, heading
-        to the target).
-    """
+    """A run at T ticks for N UAVs (NaN where unknown): ``t`` (T,) s, ``target`` (T, 3)
+    m, ``positions`` (T, N, 3) m, ``quats`` (T, N, 4) body -> world (x, y, z, w),
+    ``alive``, the detection in use ``pixels`` (T, N, 2), each follower's target
+    ``estimates`` (T, N, 3) m, ``avoided``; ``attitude_known`` False where the quats were
+    approximated (:func:`heading_quats`)."""
 
     t: np.ndarray
     target: np.ndarray
@@ -150,13 +115,7 @@ class ViewTrack:
 
 
 class TrackBuilder:
-    """Collects a :class:`ViewTrack` one tick at a time.
-
-    Parameters
-    ----------
-    size : int
-        N.
-    """
+    """Collects a :class:`ViewTrack` of ``size`` UAVs one tick at a time."""
 
     def __init__(self, size: int) -> None:
         self.size = size
@@ -184,12 +143,9 @@ class TrackBuilder:
 
 
 def heading_quats(positions: np.ndarray, aim: np.ndarray) -> np.ndarray:
-    """Level attitudes heading from each position to ``aim`` (T, 3) or (T, N, 3).
-
-    Where a log has no attitude: a follower turns towards the target (the yaw rules of
-    (20)-(22) and their extensions keep it near), so the camera is drawn looking there.
-    Returns (T, N, 4) quaternions (x, y, z, w); identity where the bearing is undefined.
-    """
+    """Level attitudes (T, N, 4) heading from each position to ``aim`` (T, 3) or
+    (T, N, 3); identity where undefined. For a log without attitudes: the yaw rules of
+    (20)-(22) keep a follower turned about towards the target."""
     aim = np.asarray(aim, dtype=float)
     if aim.ndim == 2:
         aim = np.broadcast_to(aim[:, None, :], positions.shape)
@@ -203,11 +159,8 @@ def heading_quats(positions: np.ndarray, aim: np.ndarray) -> np.ndarray:
 
 
 def track_from_runlog(log: RunLog, principal_point: tuple[float, float]) -> ViewTrack:
-    """A finished run's log as a track (attitudes approximated, see :func:`heading_quats`).
-
-    ``principal_point``: (c_x, c_y) of the camera, pixels (the log keeps the detections
-    centred on it).
-    """
+    """A finished run's log as a track, attitudes approximated; ``principal_point``
+    (c_x, c_y) px un-centres the log's detections."""
     aim = np.where(np.isfinite(log.target_estimate), log.target_estimate,
                    log.target[:, None, :])
     pixels = log.pixel_error + np.asarray(principal_point, dtype=float)
@@ -216,9 +169,3 @@ def track_from_runlog(log: RunLog, principal_point: tuple[float, float]) -> View
                      heading_quats(log.positions, aim), log.alive.copy(), pixels,
                      log.target_estimate.copy(), log.avoided.copy(), attitude_known=False)
 
-
-def finite_or_nan(values, width: int) -> np.ndarray:
-    """``values`` as a float array of ``width``, or NaNs when it is None."""
-    if values is None:
-        return np.full(width, math.nan)
-    return np.asarray(values, dtype=float).reshape(width)
