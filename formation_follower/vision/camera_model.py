@@ -1,17 +1,7 @@
-"""The camera model shared by the renderer and the detector: pinhole ``K`` + plumb_bob ``D``.
+"""The camera model shared by renderer and detector: pinhole ``K`` + plumb_bob ``D``.
 
-Camera: ``K`` (3, 3) in pixels, ``D`` (5,) plumb_bob (k1, k2, p1, p2, k3), ``width`` x
-``height`` pixels; pose: the optical centre ``p_c`` (3,) in the world (ENU, metres) and
-``R_w_cv`` (3, 3), the rotation from the optical frame (z forward, x right, y down) to
-the world. Pixel coordinates are OpenCV's: the centre of pixel (row i, column j) is
-(u, v) = (j, i).
-
-Holds the camera validation (``check_camera``), the world-to-optical transform
-(``world_to_optical``), the projection of points to raw (distorted) pixels
-(``project_points``, ``true_pixel``: the ground truth of the renderer) and the cached
-per-camera ``UndistortionGrid``: for every raw pixel its undistorted coordinates
-(``cv2.undistortPoints`` iterated to convergence), the ``cv2.remap`` maps of the
-renderer's lens distortion and the pixel areas used by the detector.
+Pose: optical centre ``p_c`` (3,) in the world (ENU, m), ``R_w_cv`` (3, 3) optical frame
+to world; pixels are OpenCV's (the centre of pixel (row i, column j) is (u, v) = (j, i)).
 """
 
 from __future__ import annotations
@@ -29,19 +19,11 @@ UNDISTORT_CRITERIA = (cv2.TERM_CRITERIA_COUNT + cv2.TERM_CRITERIA_EPS, 100, 1e-1
 
 @dataclass(frozen=True)
 class UndistortionGrid:
-    """Undistorted coordinates of every raw pixel of one camera (read-only arrays).
+    """Undistorted coordinates of every raw pixel of one camera (read-only, (H, W) each).
 
-    Attributes
-    ----------
-    x_n, y_n : np.ndarray, shape (H, W), float64
-        Normalised undistorted coordinates (x/z, y/z in the optical frame) of each raw
-        pixel centre.
-    map_u, map_v : np.ndarray, shape (H, W), float32
-        The same as ideal (pinhole, ``K``) pixel coordinates: the ``cv2.remap`` maps.
-    jac : np.ndarray, shape (H, W), float64
-        Area of each raw pixel in the normalised undistorted plane (Jacobian determinant).
-    extent : tuple of float
-        (u_min, u_max, v_min, v_max) of ``map_u``, ``map_v``: the ideal image the raw one sees.
+    ``x_n``, ``y_n``: normalised undistorted coordinates; ``map_u``, ``map_v``: the same as
+    ideal pixels (the ``cv2.remap`` maps); ``jac``: pixel area in the normalised plane;
+    ``extent``: (u_min, u_max, v_min, v_max) of the maps.
     """
 
     x_n: np.ndarray
@@ -53,13 +35,7 @@ class UndistortionGrid:
 
 
 def check_camera(K: np.ndarray, D: np.ndarray | None, width: int, height: int):
-    """Validate and normalise a camera.
-
-    Returns
-    -------
-    K : np.ndarray, shape (3, 3), float64
-    D : np.ndarray, shape (5,), float64 (zeros when None)
-    """
+    """Validated ``K`` (3, 3) and ``D`` (5,) as float64 (``D`` zeros when None)."""
     K = np.asarray(K, dtype=float)
     if K.shape != (3, 3) or not np.all(np.isfinite(K)) or K[0, 0] <= 0 or K[1, 1] <= 0:
         raise ValueError(f"camera matrix K must be a finite (3, 3) with fx, fy > 0, got {K!r}")
@@ -72,17 +48,7 @@ def check_camera(K: np.ndarray, D: np.ndarray | None, width: int, height: int):
 
 
 def undistortion_grid(K: np.ndarray, D: np.ndarray | None, width: int, height: int):
-    """The cached ``UndistortionGrid`` of a camera.
-
-    Parameters
-    ----------
-    K : np.ndarray, shape (3, 3)
-        Camera matrix, pixels.
-    D : np.ndarray, shape (5,) or None
-        plumb_bob distortion (k1, k2, p1, p2, k3).
-    width, height : int
-        Image size, pixels.
-    """
+    """The cached ``UndistortionGrid`` of a camera (``K`` pixels, ``D`` plumb_bob)."""
     K, D = check_camera(K, D, width, height)
     return _grid(tuple(K.ravel()), tuple(D), int(width), int(height))
 
@@ -111,20 +77,7 @@ def _grid(Kt: tuple, Dt: tuple, width: int, height: int) -> UndistortionGrid:
 
 
 def project_points(K: np.ndarray, D: np.ndarray | None, X_cv: np.ndarray) -> np.ndarray:
-    """Raw (distorted) pixels of points given in the optical frame.
-
-    Parameters
-    ----------
-    K : np.ndarray, shape (3, 3)
-    D : np.ndarray, shape (5,) or None
-    X_cv : np.ndarray, shape (N, 3)
-        Points in the optical frame, metres, z > 0.
-
-    Returns
-    -------
-    np.ndarray, shape (N, 2)
-        (u, v) pixels of the raw image.
-    """
+    """Raw (distorted) pixels (N, 2) of points (N, 3) in the optical frame (m, z > 0)."""
     X = np.ascontiguousarray(np.asarray(X_cv, dtype=float).reshape(-1, 1, 3))
     D = np.zeros(5) if D is None else np.asarray(D, dtype=float)
     uv, _ = cv2.projectPoints(X, np.zeros(3), np.zeros(3), np.asarray(K, float), D)
@@ -132,18 +85,7 @@ def project_points(K: np.ndarray, D: np.ndarray | None, X_cv: np.ndarray) -> np.
 
 
 def world_to_optical(p_c: np.ndarray, R_w_cv: np.ndarray, X_w: np.ndarray) -> np.ndarray:
-    """Points from the world to the optical frame: ``X_cv = R_w_cv^T (X_w - p_c)``.
-
-    Parameters
-    ----------
-    p_c : np.ndarray, shape (3,)
-    R_w_cv : np.ndarray, shape (3, 3)
-    X_w : np.ndarray, shape (N, 3) or (3,)
-
-    Returns
-    -------
-    np.ndarray, shape (N, 3)
-    """
+    """World points (N, 3) or (3,) to the optical frame (N, 3): ``R_w_cv^T (X_w - p_c)``."""
     X_w = np.asarray(X_w, dtype=float).reshape(-1, 3)
     return (X_w - np.asarray(p_c, dtype=float).reshape(1, 3)) @ np.asarray(R_w_cv, float)
 
@@ -151,23 +93,9 @@ def world_to_optical(p_c: np.ndarray, R_w_cv: np.ndarray, X_w: np.ndarray) -> np
 def true_pixel(
     K: np.ndarray, D: np.ndarray | None, p_c: np.ndarray, R_w_cv: np.ndarray, X_w: np.ndarray
 ) -> np.ndarray:
-    """Ground-truth raw pixel of world points (``cv2.projectPoints`` with ``K``, ``D``).
+    """Ground-truth raw pixel (2,) or (N, 2) of world points (``cv2.projectPoints``).
 
-    Parameters
-    ----------
-    K : np.ndarray, shape (3, 3)
-    D : np.ndarray, shape (5,) or None
-    p_c : np.ndarray, shape (3,)
-        Optical centre in the world, metres.
-    R_w_cv : np.ndarray, shape (3, 3)
-        Optical frame to world rotation.
-    X_w : np.ndarray, shape (3,) or (N, 3)
-        World points (a marker centre), metres.
-
-    Returns
-    -------
-    np.ndarray, shape (2,) or (N, 2)
-        (u, v), pixels; NaN for points not in front of the camera.
+    NaN for points not in front of the camera.
     """
     single = np.asarray(X_w).ndim == 1
     X_cv = world_to_optical(p_c, R_w_cv, X_w)

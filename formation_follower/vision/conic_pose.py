@@ -1,11 +1,7 @@
 """3-D pose of a circle of known radius from its image conic (WhyCon's method).
 
-``circle_poses`` gives the two circles whose image is a conic (the eigen-decomposition
-of the cone, step 5 of the method in ``whycon.py``); ``circle_image_centre`` gives the
-centre of a circle's image ellipse, with which the inner circle picks the solution.
-Conics and image points in normalised undistorted coordinates of the optical frame
-(z forward, x right, y down); centres and radii in metres, normals unit vectors towards
-the camera.
+Conics and image points in normalised undistorted coordinates of the optical frame;
+centres and radii in metres, normals unit vectors towards the camera.
 """
 
 from __future__ import annotations
@@ -16,30 +12,11 @@ __all__ = ["circle_image_centre", "circle_poses"]
 
 
 def circle_poses(Q: np.ndarray, radius: float) -> list[tuple[np.ndarray, np.ndarray]]:
-    """The two circles of known radius whose image is a conic (WhyCon's method).
+    """The two circles of radius ``radius`` (m) whose image is the conic ``Q`` (3, 3).
 
-    Parameters
-    ----------
-    Q : np.ndarray, shape (3, 3)
-        Image conic in normalised (undistorted) coordinates of the optical frame.
-    radius : float
-        Circle radius, metres.
-
-    Returns
-    -------
-    list of (centre, normal)
-        centre (3,) in the optical frame, metres, z > 0; unit normal (3,) towards the
-        camera. Empty when Q is not the image of a circle in front of the camera.
-
-    Notes
-    -----
-    With the eigenvalues ``l1 >= l2 > 0 > l3`` of the cone ``X^T Q X = 0`` and
-    eigenvectors V, ``Q - l2 I`` splits into two planes, so every plane parallel to
-    them cuts a circle: normal ``n' = (+-sqrt((l1 - l2)/(l1 - l3)), 0,
-    sqrt((l2 - l3)/(l1 - l3)))`` in the eigenbasis, distance
-    ``d = r l2 / sqrt(-l1 l3)`` and centre ``S' + d (l1 + l3) / (2 l2) n'`` with the
-    sphere centre ``S' = -sqrt(l1 - l3) d m' / (2 l2)``,
-    ``m' = (+-sqrt(l1 - l2), 0, -sqrt(l2 - l3))``.
+    Returns (centre (3,) with z > 0, unit normal (3,) towards the camera) pairs; empty when
+    ``Q`` is not the image of a circle in front of the camera. With the eigenvalues
+    ``l1 >= l2 > 0 > l3`` of ``Q``, the distance is ``d = r l2 / sqrt(-l1 l3)`` (docs/vision.md).
     """
     lam, V = np.linalg.eigh(Q)
     if np.sum(lam > 0) == 1:
@@ -69,21 +46,7 @@ def circle_poses(Q: np.ndarray, radius: float) -> list[tuple[np.ndarray, np.ndar
 
 
 def circle_image_centre(C: np.ndarray, n: np.ndarray, radius: float) -> np.ndarray:
-    """Centre of the image ellipse of a circle (normalised undistorted coordinates).
-
-    Parameters
-    ----------
-    C : np.ndarray, shape (3,)
-        Circle centre, optical frame, metres.
-    n : np.ndarray, shape (3,)
-        Unit normal.
-    radius : float
-        Radius, metres.
-
-    Returns
-    -------
-    np.ndarray, shape (2,)
-    """
+    """Centre (2,) of the image ellipse of a circle (centre ``C`` m, unit normal ``n``)."""
     e1 = np.cross(n, [0.0, 1.0, 0.0] if abs(n[1]) < 0.9 else [1.0, 0.0, 0.0])
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(n, e1)

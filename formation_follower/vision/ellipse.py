@@ -1,15 +1,7 @@
-"""Moment ellipses of pixel regions and the conic of a region's moments.
+"""Moment ellipses of pixel regions and the conic of a region's moments (thesis 4.4).
 
-Pixel-grid side (step 3 of the method in ``whycon.py``): area, centroid and covariance
-of a mask (``pixel_moments``), the semi-axes of the uniform ellipse with those moments
-(``ellipse_axes``) and the shape test against that ellipse (``ellipse_coords``,
-``off_ellipse``); pixels, (x, y) = (column, row) of the mask.
-
-Undistorted side (step 4, thesis 4.4): the moments of a raw-image region in the
-undistorted normalised image plane, every pixel weighted by its undistorted area
-(``weighted_moments``), and the conic of the ellipse with those moments
-(``conic_from_moments``), the input of the pose from the conic (``conic_pose.py``).
-A uniform ellipse with semi-axes a, b has covariance eigenvalues a**2 / 4, b**2 / 4.
+Masks in pixels, (x, y) = (column, row); a uniform ellipse with semi-axes a, b has
+covariance eigenvalues a**2 / 4, b**2 / 4.
 """
 
 from __future__ import annotations
@@ -34,7 +26,7 @@ def ellipse_axes(cov: np.ndarray) -> tuple[float, float]:
 
 
 def pixel_moments(mask: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Area (pixels), centroid (2,) (x, y in mask pixels) and covariance (2, 2) of a mask."""
+    """Area (pixels), centroid (2,) (x, y) and covariance (2, 2) of a mask."""
     M = cv2.moments(mask.view(np.uint8), binaryImage=True)
     a = M["m00"]
     if a <= 0:
@@ -46,23 +38,9 @@ def pixel_moments(mask: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
 
 def ellipse_coords(shape: tuple[int, int], mu: np.ndarray,
                    cov: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Elliptic radius and radial distance to a moment ellipse on a pixel grid.
+    """Elliptic radius ``s`` (1 on the ellipse) and radial gap (px, < 0 inside) on an (h, w) grid.
 
-    Parameters
-    ----------
-    shape : tuple of int
-        (h, w) of the grid.
-    mu : np.ndarray, shape (2,)
-        Centroid (x, y), pixels of the grid.
-    cov : np.ndarray, shape (2, 2)
-        Covariance, pixels**2 (semi-axes 2 sqrt(eigenvalues)).
-
-    Returns
-    -------
-    s : np.ndarray, shape (h, w)
-        Elliptic radius (1 on the ellipse).
-    gap : np.ndarray, shape (h, w)
-        Distance outside the ellipse along the ray from the centre, pixels (< 0 inside).
+    ``mu`` (2,) and ``cov`` (2, 2) are the moment ellipse in grid pixels.
     """
     S = np.linalg.inv(4.0 * cov).astype(np.float32)
     dx = np.arange(shape[1], dtype=np.float32)[None, :] - np.float32(mu[0])
@@ -75,8 +53,7 @@ def ellipse_coords(shape: tuple[int, int], mu: np.ndarray,
 
 
 def off_ellipse(mask: np.ndarray, gap: np.ndarray, band: float) -> int:
-    """Pixels of ``mask`` more than ``band`` outside its ellipse plus pixels not in it more
-    than ``band`` inside (``gap`` from ``ellipse_coords``): the shape error, pixels."""
+    """Shape error, px: mask pixels over ``band`` outside the ellipse, non-mask ones inside."""
     return int(np.count_nonzero(mask & (gap > band)) + np.count_nonzero(~mask & (gap < -band)))
 
 
@@ -84,18 +61,8 @@ def weighted_moments(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray,
                      jac: np.ndarray) -> np.ndarray:
     """Moments of a raw-image region in the undistorted normalised plane.
 
-    Parameters
-    ----------
-    mask : np.ndarray, shape (h, w), bool
-    xs, ys : np.ndarray, shape (h, w)
-        Undistorted normalised coordinates of the pixels.
-    jac : np.ndarray, shape (h, w)
-        Undistorted area of each pixel.
-
-    Returns
-    -------
-    np.ndarray, shape (6,)
-        (area, mean x, mean y, var x, cov xy, var y).
+    ``xs``, ``ys``: undistorted coordinates and ``jac``: undistorted area of each pixel
+    (h, w). Returns (area, mean x, mean y, var x, cov xy, var y).
     """
     w = jac[mask]
     x = xs[mask]
@@ -109,18 +76,9 @@ def weighted_moments(mask: np.ndarray, xs: np.ndarray, ys: np.ndarray,
 
 
 def conic_from_moments(m: np.ndarray) -> np.ndarray:
-    """Conic of the ellipse with the moments of a filled region.
+    """Conic Q (3, 3) of the ellipse with the moments ``m`` (6,) of ``weighted_moments``.
 
-    Parameters
-    ----------
-    m : np.ndarray, shape (6,)
-        (area, mean x, mean y, var x, cov xy, var y) of the region (any plane units).
-
-    Returns
-    -------
-    np.ndarray, shape (3, 3)
-        Q with ``[x, y, 1] Q [x, y, 1]^T = 0`` on the ellipse and < 0 inside; a uniform
-        ellipse with semi-axes a, b has covariance eigenvalues a**2 / 4, b**2 / 4.
+    ``[x, y, 1] Q [x, y, 1]^T`` is 0 on the ellipse and < 0 inside.
     """
     mu = m[1:3]
     S = np.linalg.inv(4.0 * np.array([[m[3], m[4]], [m[4], m[5]]]))

@@ -1,11 +1,4 @@
-"""Reading the ID necklace of a detected pattern (step 6 of the method in ``whycon.py``).
-
-``decode_necklace`` samples three circles of the sector annulus, projected into the raw
-image with the pattern's pose, and turns the black / white sectors into the
-rotation-invariant ID of ``pattern.py`` (``canonical_rotation``). The pose is in the
-optical frame (z forward, x right, y down), metres; samples at raw (distorted) pixels;
-grey levels of the mono8 image.
-"""
+"""Reading the ID necklace of a detected pattern (docs/vision.md, Detector step 7)."""
 
 from __future__ import annotations
 
@@ -32,38 +25,12 @@ def decode_necklace(
     min_margin: float,
     valid: Collection[int],
 ) -> int | None:
-    """Read the necklace of a pattern.
+    """The canonical ID of a pattern's necklace, None when no valid one is read.
 
-    Three circles of the sector annulus are projected with the pose and sampled
-    (bilinear); the phase whose sectors differ most (largest variance of the sector
-    means) is taken, and the sector means are split at their largest gap.
-
-    Parameters
-    ----------
-    img : np.ndarray, shape (H, W), uint8
-    K : np.ndarray, shape (3, 3)
-        Camera matrix, pixels.
-    D : np.ndarray, shape (5,) or None
-        plumb_bob distortion.
-    C, nrm : np.ndarray, shape (3,)
-        Centre and normal (towards the camera) in the optical frame.
-    contrast : float
-        Paper minus ink grey level around the pattern.
-    pattern : WhyconPattern
-        The geometry: ``id_bits``, ``id_band``, ``outer_radius``.
-    samples_per_bit : int
-        Necklace samples per sector on each of the three sampling circles
-        (``WhyconConfig.id_samples_per_bit``).
-    min_margin : float
-        Smallest gap between the grey levels of the black and the white sectors, in
-        ``contrast`` units (``WhyconConfig.id_min_margin``).
-    valid : collection of int
-        The valid canonical IDs of ``pattern.id_bits``.
-
-    Returns
-    -------
-    int or None
-        The canonical ID, None when no valid necklace is read.
+    Three circles of the sector annulus are projected with the pose (``C``, ``nrm`` in the
+    optical frame, m) and sampled; the phase whose sectors differ most is taken and the
+    sector means are split at their largest gap, which must reach ``min_margin * contrast``
+    (paper minus ink, grey levels).
     """
     bits = pattern.id_bits
     S = samples_per_bit
@@ -83,7 +50,7 @@ def decode_necklace(
     g = max(1, S // 6)
     j = (np.arange(S)[:, None, None] + S * np.arange(bits)[None, :, None]
          + np.arange(g, S - g)[None, None, :]) % (bits * S)
-    seg = grey[j].mean(axis=2)  # (phase, sector) mean grey level
+    seg = grey[j].mean(axis=2)
     best = seg[int(np.argmax(seg.var(axis=1)))]
     order = np.sort(best)
     gaps = np.diff(order)

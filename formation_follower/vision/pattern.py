@@ -1,24 +1,7 @@
 """WhyCon-style circular patterns: geometry, the ID necklace and a placed marker.
 
-A pattern is a black ring (outer diameter ``D_o``, inner diameter ``D_i``) around a
-white disc, printed on a white square sheet (thesis 4.5, figure 16). The proportions
-are WhyCon's default diameters, 0.050 m in 0.122 m (``D_i / D_o = 0.41``, so the white
-disc holds 16.8 % of the pattern's area). The thesis printed the UGV's pattern
-with "the outer radius of the black circle being 40 cm"; this package takes
-``outer_diameter = 0.4`` m by default (the issue's number) and keeps it a parameter,
-so the 0.8 m reading of the thesis is one argument away. The default sheet is 1.5
-outer diameters square.
-
-The ID variant (thesis figure 18) carries ``id_bits`` sectors of equal angle in an
-annulus inside the black ring, radii ``id_band`` (fractions of the outer radius,
-default 0.6-0.8, so a black band of 0.19 R_o stays on either side and the ring is
-always one connected dark region). Sector k covers the in-plane angles
-``[2 pi k / n, 2 pi (k + 1) / n)`` counter-clockwise seen from the front; bit k of
-the code is 1 where the sector is black (ring material) and 0 where it is white.
-The in-plane rotation of a marker rotates the code cyclically, so the ID is the
-canonical (smallest) rotation of the code read as an integer (bit k = 2**k), and only
-necklaces whose n rotations are all distinct are IDs (``valid_ids``); this excludes
-the all-white and all-black codes.
+A black ring around a white disc on a white sheet (thesis 4.5, figure 16); the optional
+ID necklace of figure 18 sits inside the ring (docs/vision.md, The pattern).
 """
 
 from __future__ import annotations
@@ -35,20 +18,7 @@ MAX_ID_BITS = 16
 
 
 def _rotations(codes: np.ndarray, bits: int) -> np.ndarray:
-    """All cyclic rotations of ``bits``-bit codes.
-
-    Parameters
-    ----------
-    codes : np.ndarray, shape (M,), int64
-        Codes, bit k = sector k.
-    bits : int
-        Necklace length n.
-
-    Returns
-    -------
-    np.ndarray, shape (M, n), int64
-        Column j holds the code rotated by j sectors.
-    """
+    """All cyclic rotations (M, n) of n-bit codes (M,); column j: rotated by j sectors."""
     mask = (1 << bits) - 1
     j = np.arange(bits, dtype=np.int64)[None, :]
     c = codes.astype(np.int64)[:, None]
@@ -56,15 +26,7 @@ def _rotations(codes: np.ndarray, bits: int) -> np.ndarray:
 
 
 def canonical_rotation(code: int, bits: int) -> int:
-    """The smallest of the ``bits`` cyclic rotations of ``code`` (rotation-invariant ID).
-
-    Parameters
-    ----------
-    code : int
-        Code read from a necklace, 0 <= code < 2**bits, bit k = sector k.
-    bits : int
-        Necklace length n.
-    """
+    """The smallest of the ``bits`` cyclic rotations of ``code`` (rotation-invariant ID)."""
     _check_bits(bits)
     if not 0 <= int(code) < (1 << bits):
         raise ValueError(f"code {code} does not fit in {bits} bits")
@@ -81,66 +43,28 @@ def _valid_ids_cached(bits: int) -> tuple[int, ...]:
     codes = np.arange(1 << bits, dtype=np.int64)
     rot = _rotations(codes, bits)
     canonical = rot.min(axis=1) == codes
-    # Aperiodic: no rotation by 1..n-1 sectors gives the code back.
     aperiodic = ~np.any(rot[:, 1:] == codes[:, None], axis=1)
     return tuple(int(c) for c in codes[canonical & aperiodic])
 
 
 def valid_ids(bits: int) -> list[int]:
-    """IDs of ``bits``-sector necklaces whose rotations are all distinct.
-
-    Parameters
-    ----------
-    bits : int
-        Necklace length n, 3..16.
-
-    Returns
-    -------
-    list of int
-        Sorted canonical codes (Lyndon words; 30 for n = 8, 126 for n = 10).
-    """
+    """Sorted canonical codes of the aperiodic ``bits``-sector necklaces (Lyndon words)."""
     _check_bits(bits)
     return list(_valid_ids_cached(int(bits)))
 
 
 def id_sectors(id_: int, bits: int) -> np.ndarray:
-    """Sector colours of an ID.
-
-    Parameters
-    ----------
-    id_ : int
-        A canonical code from ``valid_ids(bits)``.
-    bits : int
-        Necklace length n.
-
-    Returns
-    -------
-    np.ndarray, shape (n,), bool
-        True where sector k is black.
-    """
+    """Sector colours (n,) of an ID: True where sector k is black."""
     return ((int(id_) >> np.arange(bits)) & 1).astype(bool)
 
 
 @dataclass(frozen=True)
 class WhyconPattern:
-    """A WhyCon-style pattern.
+    """A WhyCon-style pattern; diameters in metres.
 
-    Parameters
-    ----------
-    outer_diameter : float
-        Outer diameter of the black ring, metres (default 0.4).
-    inner_diameter : float or None
-        Diameter of the white centre disc, metres; None gives WhyCon's 50/122 of the
-        outer diameter (0.164 m for 0.4 m).
-    id_bits : int
-        Sectors of the ID necklace; 0 = the plain (non-ID) pattern.
-    id : int or None
-        The ID, one of ``valid_ids(id_bits)``; required when ``id_bits > 0``.
-    id_band : tuple of float
-        Inner and outer radius of the sector annulus, fractions of the outer radius.
-    paper : float
-        Side of the white square sheet the pattern is printed on, in outer diameters;
-        0 = no sheet (the black ring's edge is then against the scene).
+    ``inner_diameter`` None: WhyCon's 50/122 of the outer one; ``id_bits`` 0: no ID;
+    ``id_band``: the sector annulus in outer radii; ``paper``: side of the white sheet in
+    outer diameters (0: none).
     """
 
     outer_diameter: float = 0.4
@@ -196,30 +120,16 @@ class WhyconPattern:
 
     @property
     def area_ratio(self) -> float:
-        """Area of the white disc over the area of the whole pattern, (D_i / D_o)**2."""
+        """Area of the white disc over the whole pattern's, (D_i / D_o)**2."""
         return (float(self.inner_diameter) / self.outer_diameter) ** 2
 
     @property
     def half_extent(self) -> float:
-        """Half side of the square that holds the pattern and its sheet, metres."""
+        """Half side of the square holding the pattern and its sheet, metres."""
         return 0.5 * self.outer_diameter * max(self.paper, 1.0)
 
     def reflectance(self, a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Reflectance of the printed sheet at in-plane points.
-
-        Parameters
-        ----------
-        a, b : np.ndarray, same shape
-            In-plane coordinates from the pattern centre along the marker's first and
-            second in-plane axes, metres.
-
-        Returns
-        -------
-        white : np.ndarray, bool, same shape
-            True where the point is white (the disc, white sectors, the sheet).
-        inside : np.ndarray, bool, same shape
-            True where the point is on the pattern or its sheet.
-        """
+        """(white, inside) masks at in-plane points ``a``, ``b`` (m, along the marker's axes)."""
         r2 = a * a + b * b
         ro, ri = self.outer_radius, self.inner_radius
         black = (r2 >= ri * ri) & (r2 < ro * ro)
@@ -240,23 +150,10 @@ class WhyconPattern:
 
 @dataclass
 class Marker:
-    """A pattern placed in the world.
+    """A pattern placed in the world (ENU, metres).
 
-    Parameters
-    ----------
-    pattern : WhyconPattern
-        What is printed.
-    centre : np.ndarray, shape (3,)
-        Pattern centre in the world frame (ENU), metres.
-    normal : np.ndarray, shape (3,)
-        Unit normal of the printed face in the world frame (up, (0, 0, 1), for a
-        ground target); only the front face is visible.
-    angle : float
-        In-plane rotation about the normal, radians, counter-clockwise seen from the
-        front, from the reference axis (world x projected on the plane, or world y
-        when the normal is along x).
-    black, white : float
-        Grey levels (0-255) of the ink and the paper under the scene's light.
+    Only the front face (``normal``) is visible; ``angle``: in-plane rotation about the
+    normal, rad, counter-clockwise from the front; ``black``, ``white``: grey levels.
     """
 
     pattern: WhyconPattern
@@ -275,14 +172,7 @@ class Marker:
         self.normal = n / norm
 
     def axes(self) -> np.ndarray:
-        """The marker's frame in the world.
-
-        Returns
-        -------
-        np.ndarray, shape (3, 3)
-            Rows e1, e2, n (world frame, right-handed: e1 x e2 = n); in-plane
-            coordinates are ``a = e1 . (X - centre)``, ``b = e2 . (X - centre)``.
-        """
+        """Rows e1, e2, n (3, 3) of the marker's frame in the world (e1 x e2 = n)."""
         n = self.normal
         ref = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
         e1 = ref - n * float(n @ ref)

@@ -1,10 +1,6 @@
 """Vision in the loop: rendered camera images through the WhyCon-style detector.
 
-``RenderedCamera`` renders what one UAV's camera sees (the target's pattern and the
-neighbours' patterns) with the thesis camera (K (57), D (58)), and
-``DetectorPipeline`` turns a frame into the target's pixel (by ID, or by the image
-areas of thesis 2.6). The camera simulator node, the detector node and the rendered
-lockstep simulator (``runners.rendered``) use them.
+Used by the camera simulator node, the detector node and ``runners.rendered``.
 """
 
 from __future__ import annotations
@@ -22,22 +18,9 @@ from .whycon import Detection, WhyconDetector, assign_by_id, assign_roles
 
 @dataclass(frozen=True)
 class RenderConfig:
-    """How frames are rendered.
+    """How frames are rendered: noise (grey levels), blur (px), lens distortion of (58).
 
-    Attributes
-    ----------
-    pattern : WhyconPattern
-        The target's pattern (thesis 4.5: a plain pattern on the UGV).
-    neighbour_pattern : WhyconPattern or None
-        Printed on top of every UAV (None: the UAVs carry none).
-    noise_std : float
-        Image noise, grey levels.
-    blur_sigma : float
-        Gaussian blur, pixels.
-    distort : bool
-        Lens distortion D of (58) in the image (the follower then undistorts).
-    supersample : int
-        Anti-aliasing rays per pixel and axis.
+    ``neighbour_pattern`` is printed on top of every UAV (None: they carry none).
     """
 
     pattern: WhyconPattern = WhyconPattern()
@@ -49,17 +32,7 @@ class RenderConfig:
 
 
 class RenderedCamera:
-    """Renders one UAV's camera image.
-
-    Parameters
-    ----------
-    camera : CameraModel
-        Intrinsics (K, D, size) and mounting.
-    config : RenderConfig
-        Patterns, noise, blur, distortion.
-    rng : numpy.random.Generator
-        Source of the image noise.
-    """
+    """Renders one UAV's camera image; ``rng`` draws the image noise."""
 
     def __init__(self, camera: CameraModel, config: RenderConfig,
                  rng: np.random.Generator) -> None:
@@ -68,10 +41,9 @@ class RenderedCamera:
         self.rng = rng
 
     def frame(self, pos, quat, target, neighbours=()) -> np.ndarray:
-        """The mono8 image (H, W) seen from pose (pos (3,), quat xyzw) of the world.
+        """The mono8 image (H, W) seen from ``pos`` (3,), ``quat`` (xyzw) in the world.
 
-        ``target`` is the target's position (its pattern lies flat, facing up);
-        ``neighbours`` are positions of UAVs carrying ``neighbour_pattern`` on top.
+        The target's pattern lies flat at ``target``; ``neighbours`` carry ``neighbour_pattern``.
         """
         cfg, ins = self.config, self.camera.intrinsics
         p_c, R_w_cv = self.camera.camera_pose(np.asarray(pos, dtype=float),
@@ -88,18 +60,8 @@ class RenderedCamera:
 class DetectorPipeline:
     """Frame -> detections -> (target, left, right) of one camera.
 
-    Parameters
-    ----------
-    K, D : numpy.ndarray
-        Camera matrix (3, 3) and distortion (5,) of the raw image.
-    width, height : int
-        Image size, pixels.
-    pattern : WhyconPattern
-        Geometry of the patterns (outer and inner diameter, ID bits).
-    tilt : float
-        The optical axis below the horizontal when the UAV is level, radians (cpitch).
-    ids : (int, int, int) or None
-        IDs of the target, left and right neighbour; None: the image-area rule (2.6).
+    ``tilt``: optical axis below the horizontal of the level UAV, rad; ``ids``: (target,
+    left, right) IDs, or None for the image-area rule of thesis 2.6.
     """
 
     def __init__(self, K, D, width: int, height: int, pattern: WhyconPattern, tilt: float,
@@ -113,9 +75,9 @@ class DetectorPipeline:
     def __call__(self, image: np.ndarray, pitch: float = 0.0, roll: float = 0.0
                  ) -> tuple[list[Detection], Detection | None, Detection | None,
                             Detection | None]:
-        """All detections and the target / left / right roles (None where not found).
+        """All detections and the target / left / right (None where not found).
 
-        ``pitch`` and ``roll`` are the UAV's (radians): the image areas follow them.
+        The image areas follow the UAV's ``pitch`` and ``roll`` (rad).
         """
         dets = self.detector.detect(image)
         if self.ids is not None:

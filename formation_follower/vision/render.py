@@ -1,22 +1,7 @@
 """Rendering of WhyCon-style markers into a mono8 camera image with known ground truth.
 
-Camera: ``K`` (3, 3), ``D`` (5,) plumb_bob, ``width`` x ``height`` pixels; pose: the
-optical centre ``p_c`` (3,) in the world (ENU, metres) and ``R_w_cv`` (3, 3), the
-rotation from the optical frame (z forward, x right, y down) to the world.
-Pixel coordinates are OpenCV's: the centre of pixel (row i, column j) is (u, v) = (j, i).
-
-Method: each marker is ray-traced in the ideal pinhole image (no distortion) over its
-bounding box, with ``supersample`` x ``supersample`` rays per pixel (box-filter
-anti-aliasing, so edges and centres are unbiased); the patch, premultiplied by its
-coverage, is then pulled into the raw (distorted) image with ``cv2.remap`` through a
-per-camera map that gives, for every raw pixel, its undistorted source pixel
-(``cv2.undistortPoints`` on the pixel grid, iterated to convergence, cached). Then the
-optional Gaussian blur (the optics) and additive Gaussian noise (the sensor).
-
-The camera model (``check_camera``, ``project_points``, ``world_to_optical``,
-``true_pixel``, ``undistortion_grid``) is in ``camera_model.py``, the random scenes and
-their scoring (``SceneSpec``, ``Scene``, ``random_scene``, ``match_truth``) in
-``scene.py``; this module re-exports their public names.
+Markers are ray-traced in the ideal pinhole image and remapped through the lens
+(docs/vision.md, Renderer); the camera model is in ``camera_model``, scenes in ``scene``.
 """
 
 from __future__ import annotations
@@ -74,30 +59,10 @@ def _ideal_patch(
     Kinv: np.ndarray, marker: Marker, c: np.ndarray, axes: np.ndarray,
     u0: int, v0: int, w: int, h: int, ss: int, max_samples: int,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Ray-trace one marker over an ideal-image box.
+    """Ray-trace one marker over the ideal-image box ``u0, v0, w, h``, ``ss`` rays a side.
 
-    Parameters
-    ----------
-    Kinv : np.ndarray, shape (3, 3)
-        Inverse camera matrix.
-    marker : Marker
-    c : np.ndarray, shape (3,)
-        Marker centre in the optical frame, metres.
-    axes : np.ndarray, shape (3, 3)
-        Rows e1, e2, n of the marker in the optical frame.
-    u0, v0, w, h : int
-        Box: ideal pixels u0..u0+w-1, v0..v0+h-1.
-    ss : int
-        Rays per pixel along each axis.
-    max_samples : int
-        Rays traced at once (memory bound); rows are processed in chunks.
-
-    Returns
-    -------
-    value : np.ndarray, shape (h, w), float32
-        Grey level times coverage (premultiplied).
-    alpha : np.ndarray, shape (h, w), float32
-        Coverage of the pixel by the sheet, 0..1.
+    ``c`` (3,) and the rows e1, e2, n of ``axes`` in the optical frame; returns (value
+    premultiplied by coverage, coverage), (h, w) float32.
     """
     e1, e2, n = axes
     off = (np.arange(ss) + 0.5) / ss - 0.5
@@ -106,7 +71,6 @@ def _ideal_patch(
     alpha = np.empty((h, w), np.float32)
     # ray d = Kinv [u, v, 1] (linear in u, v); plane n.(X - c) = 0 -> t = n.c / n.d
     nc, e1c, e2c = float(n @ c), float(e1 @ c), float(e2 @ c)
-    # rows: d/du, d/dv and the constant of (n.d, e1.d, e2.d)
     gu, gv, g0 = Kinv.T @ np.stack([n, e1, e2], axis=1)
     rows = max(1, int(max_samples // max(1, w * ss * ss)))
     for r0 in range(0, h, rows):
@@ -148,41 +112,11 @@ def render_frame(
     supersample: int = 4,
     max_samples: int = 2_000_000,
 ) -> np.ndarray:
-    """Render markers into a raw camera image.
+    """Render markers, far to near and front faces only, into a raw (H, W) uint8 image.
 
-    Parameters
-    ----------
-    K : np.ndarray, shape (3, 3)
-        Camera matrix, pixels.
-    D : np.ndarray, shape (5,) or None
-        plumb_bob distortion (k1, k2, p1, p2, k3).
-    width, height : int
-        Image size, pixels.
-    p_c : np.ndarray, shape (3,)
-        Optical centre in the world (ENU), metres.
-    R_w_cv : np.ndarray, shape (3, 3)
-        Rotation from the optical frame to the world.
-    markers : list of Marker
-        Painted far to near; only front faces are drawn.
-    background : float or np.ndarray, shape (H, W)
-        Grey level(s) of the raw image behind the markers (used as is, undistorted).
-    blur_sigma : float
-        Standard deviation of the Gaussian blur, pixels (0 = none).
-    noise_std : float
-        Standard deviation of additive Gaussian noise, grey levels (needs ``rng``).
-    rng : np.random.Generator or None
-        Source of the noise.
-    distort : bool
-        Apply the lens distortion ``D``; False renders the pinhole image (``D`` ignored).
-    supersample : int
-        Rays per pixel along each axis (anti-aliasing).
-    max_samples : int
-        Rays traced at once per chunk (bounds memory).
-
-    Returns
-    -------
-    np.ndarray, shape (H, W), uint8
-        The mono8 image.
+    ``background`` grey level(s) in the raw image; ``blur_sigma`` px; ``noise_std`` grey
+    levels, drawn from ``rng``; ``distort`` False renders the pinhole image; ``supersample``
+    rays per pixel a side; ``max_samples`` rays per chunk (memory).
     """
     K, D = check_camera(K, D, width, height)
     p_c, R = _check_pose(p_c, R_w_cv)
@@ -238,12 +172,11 @@ def _blank_image(background: float | np.ndarray, width: int, height: int) -> np.
 
 def _front_faces_far_to_near(p_c: np.ndarray, R: np.ndarray, markers: list[Marker]
                              ) -> list[tuple[Marker, np.ndarray, np.ndarray]]:
-    """(marker, centre in the optical frame, its axes e1, e2, n as rows there) of every
-    marker facing the camera, the farthest first."""
+    """(marker, optical-frame centre, axes rows) of markers facing the camera, farthest first."""
     items = []
     for m in markers:
         c = world_to_optical(p_c, R, m.centre)[0]
-        axes = m.axes() @ R  # rows e1, e2, n in the optical frame
+        axes = m.axes() @ R
         if float(axes[2] @ c) >= 0.0:  # back face (or edge-on) towards the camera
             continue
         items.append((float(np.linalg.norm(c)), m, c, axes))
@@ -253,8 +186,7 @@ def _front_faces_far_to_near(p_c: np.ndarray, R: np.ndarray, markers: list[Marke
 
 def _ideal_box(K: np.ndarray, c: np.ndarray, axes: np.ndarray, hx: float,
                ext: tuple[float, float, float, float]) -> tuple[int, int, int, int] | None:
-    """The integer box (u0, v0, u1, v1) of the ideal (pinhole) image that holds the marker
-    of half extent ``hx`` [m], clipped to ``ext``; None when it is not in view."""
+    """The ideal-image box (u0, v0, u1, v1) of a marker clipped to ``ext``; None out of view."""
     corners = c[None, :] + hx * np.array(
         [[1, 1], [1, -1], [-1, -1], [-1, 1]], float) @ axes[:2]
     u_lo, u_hi, v_lo, v_hi = ext[0] - 2, ext[1] + 2, ext[2] - 2, ext[3] + 2
@@ -276,8 +208,7 @@ Patch = tuple[int, int, int, int, np.ndarray, np.ndarray]
 
 def _pinhole_patch(val: np.ndarray, alp: np.ndarray, box: tuple[int, int, int, int],
                    width: int, height: int) -> Patch | None:
-    """(x0, y0, x1, y1, alpha, premultiplied value) in the raw image: the ideal box is
-    the raw box."""
+    """(x0, y0, x1, y1, alpha, value) in the raw image: the ideal box is the raw box."""
     iu0, iv0, iu1, iv1 = box
     x0, y0 = max(0, iu0), max(0, iv0)
     x1, y1 = min(width, iu1 + 1), min(height, iv1 + 1)
@@ -290,8 +221,7 @@ def _pinhole_patch(val: np.ndarray, alp: np.ndarray, box: tuple[int, int, int, i
 def _distorted_patch(val: np.ndarray, alp: np.ndarray, box: tuple[int, int, int, int],
                      K: np.ndarray, D: np.ndarray, Kinv: np.ndarray, grid, width: int,
                      height: int) -> Patch | None:
-    """As :func:`_pinhole_patch` through the lens: the raw box is the distorted image of
-    the ideal box's perimeter, the patch remapped into it."""
+    """As ``_pinhole_patch`` through the lens: the ideal box's perimeter distorted, remapped."""
     iu0, iv0, iu1, iv1 = box
     w, h = iu1 - iu0 + 1, iv1 - iv0 + 1
     s = np.linspace(0.0, 1.0, 65)
@@ -323,7 +253,7 @@ def _finish_image(img: np.ndarray, blur_sigma: float, noise_std: float,
     """Blur, noise, rounding: the mono8 image."""
     if blur_sigma > 0.0:
         img = cv2.GaussianBlur(img, (0, 0), float(blur_sigma), borderType=cv2.BORDER_REPLICATE)
-    if noise_std > 0.0 and rng is not None:  # float32 draws and in-place arithmetic
+    if noise_std > 0.0 and rng is not None:
         noise = rng.standard_normal(img.shape, dtype=np.float32)
         noise *= np.float32(noise_std)
         img += noise

@@ -1,10 +1,6 @@
 """The role rules of thesis 2.6: target, left and right neighbour among detections.
 
-Without IDs (``assign_roles``) by image area: each detection's ray is turned into the
-camera's level frame (x right, y down along gravity, z forward horizontal) and split by
-its angle from the horizon (``RoleAreas``, radians) and the sign of its azimuth. With
-IDs (``assign_by_id``) by decoded ID. Detections give raw pixels (u right, v down) of
-the distorted image; ``K`` (3, 3) and ``D`` (5,) plumb_bob undistort them.
+The level frame: x right, y down along gravity, z forward horizontal.
 """
 
 from __future__ import annotations
@@ -21,17 +17,10 @@ __all__ = ["RoleAreas", "assign_by_id", "assign_roles", "pixel_rays_level"]
 
 @dataclass(frozen=True)
 class RoleAreas:
-    """The image areas of thesis 2.6, as angles from the horizon.
+    """The image areas of thesis 2.6 as angles from the horizon, radians.
 
-    Parameters
-    ----------
-    split_angle : float
-        Rays more than this below the horizon are in the target area, radians.
-    above_angle : float
-        Neighbours may appear up to this above the horizon, radians; higher is an error.
-    min_separation : float
-        A neighbour closer than this (angle between the rays) to the target is an error
-        (the thesis's "a neighbour is too close to the target"), radians.
+    Below ``split_angle``: target; up to ``above_angle`` above: a neighbour; a neighbour
+    within ``min_separation`` of the target is an error.
     """
 
     split_angle: float = 0.35
@@ -43,26 +32,10 @@ def pixel_rays_level(
     uv: np.ndarray, K: np.ndarray, D: np.ndarray | None, tilt: float, roll: float = 0.0,
     R_level_cv: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Unit rays of raw pixels in the camera's level frame.
+    """Unit rays (N, 3) of raw pixels (N, 2) in the camera's level frame.
 
-    Parameters
-    ----------
-    uv : np.ndarray, shape (N, 2)
-        Raw pixels.
-    K : np.ndarray, shape (3, 3)
-    D : np.ndarray, shape (5,) or None
-    tilt : float
-        Angle of the optical axis below the horizontal, radians (camera pitch + UAV pitch).
-    roll : float
-        Rotation of the camera about its optical axis, radians, positive right side down.
-    R_level_cv : np.ndarray, shape (3, 3) or None
-        The full rotation from the optical frame to the level frame; replaces ``tilt``
-        and ``roll`` when given (``R_level_cv = Rx(tilt) Rz(roll)`` otherwise).
-
-    Returns
-    -------
-    np.ndarray, shape (N, 3)
-        Unit rays in the level frame (x right, y down along gravity, z forward horizontal).
+    ``tilt``: optical axis below the horizontal, rad; ``roll``: about the optical axis, rad,
+    right side down; ``R_level_cv`` replaces both (otherwise ``Rx(tilt) Rz(roll)``).
     """
     uv = np.asarray(uv, dtype=float).reshape(-1, 1, 2)
     D = np.zeros(5) if D is None else np.asarray(D, dtype=float)
@@ -93,36 +66,9 @@ def assign_roles(
 ) -> tuple[Detection | None, Detection | None, Detection | None, list[str]]:
     """Target, left and right neighbour among non-ID patterns by image area (thesis 2.6).
 
-    The target is expected in the lower part of the image (more than ``split_angle``
-    below the horizon), the left neighbour in the upper left and the right neighbour in
-    the upper right (left / right of the vertical through the optical axis); the areas
-    follow the inclination (``tilt``, ``roll``). A role with more than one candidate is
-    left empty and reported; so is a pattern above the neighbour area or a neighbour
-    closer than ``min_separation`` to the target.
-
-    Parameters
-    ----------
-    detections : list of Detection
-        Uses ``u``, ``v`` (raw pixels).
-    K : np.ndarray, shape (3, 3)
-        Camera matrix.
-    tilt : float
-        Angle of the optical axis below the horizontal, radians.
-    roll : float
-        Camera roll about the optical axis, radians, positive right side down.
-    D : np.ndarray, shape (5,) or None
-        Distortion of the raw pixels (None: none).
-    areas : RoleAreas or None
-    R_level_cv : np.ndarray, shape (3, 3) or None
-        Rotation from the optical frame to the level frame (x right, y down along
-        gravity, z forward horizontal), e.g. from the full attitude and the camera
-        mount; replaces ``tilt`` and ``roll`` when given.
-
-    Returns
-    -------
-    target, left, right : Detection or None
-    errors : list of str
-        One line each; empty when the assignment is clean.
+    Rays are levelled as in ``pixel_rays_level``. A role with several candidates is left
+    empty and reported, as are patterns above the neighbour areas and a neighbour too close
+    to the target. Returns (target, left, right, one-line errors).
     """
     areas = areas if areas is not None else RoleAreas()
     errors: list[str] = []
@@ -163,20 +109,9 @@ def assign_by_id(
     detections: list[Detection], target_id: int | None, left_id: int | None,
     right_id: int | None,
 ) -> tuple[Detection | None, Detection | None, Detection | None, list[str]]:
-    """Target, left and right neighbour by decoded ID.
+    """Target, left and right neighbour by decoded ID (None: role not looked for).
 
-    Parameters
-    ----------
-    detections : list of Detection
-    target_id, left_id, right_id : int or None
-        The IDs of each role (None: that role is not looked for).
-
-    Returns
-    -------
-    target, left, right : Detection or None
-    errors : list of str
-        An ID seen more than once (its role is then left empty), patterns with an ID of
-        no role or with no readable ID.
+    Errors name IDs seen twice (role left empty), IDs of no role and unreadable IDs.
     """
     roles = {"target": target_id, "left": left_id, "right": right_id}
     wanted = {v for v in roles.values() if v is not None}

@@ -1,13 +1,6 @@
 """Random measurement scenes of WhyCon-style patterns and the scoring of detections.
 
-``SceneSpec`` gives the ranges of a scene (apparent size in pixels, view angle in
-radians, grey levels, blur in pixels, noise in grey levels, clutter); ``random_scene``
-draws a ``Scene``: a random camera pose (``p_c`` (3,) in the world, ENU, metres;
-``R_w_cv`` (3, 3), optical frame (z forward, x right, y down) to world), non-overlapping
-fully visible markers and a cluttered background (``clutter_background``, a raw image in
-grey levels). ``render.render_scene`` renders a scene. ``match_truth`` matches a frame's
-detections to the scene's ground truth (``true_pixel``, raw pixels; positions in the
-optical frame, metres) into a ``FrameTruth``.
+Camera pose as in ``camera_model``; truth in raw pixels and optical-frame metres.
 """
 
 from __future__ import annotations
@@ -27,30 +20,13 @@ from .camera_model import (
 from .pattern import Marker
 
 
-# ------------------------------------------------------------ random scenes
 @dataclass(frozen=True)
 class SceneSpec:
-    """Ranges of the random scenes used to measure the detector.
+    """Ranges of the random scenes used to measure the detector (docs/vision.md).
 
-    Parameters
-    ----------
-    size_px : tuple of float
-        Apparent outer diameter of a pattern (f D / distance), pixels; log-uniform.
-    max_view_angle : float
-        Largest angle between a pattern's normal and the ray to the camera, radians.
-    markers : tuple of int
-        Fewest and most patterns per frame.
-    black, white : tuple of float
-        Grey level ranges of the ink and the paper.
-    background : tuple of float
-        Grey level range of the background.
-    blur_sigma, noise_std : tuple of float
-        Ranges of the Gaussian blur (pixels) and noise (grey levels).
-    clutter : int
-        Most random distractor shapes (rectangles, lines, discs, circles, ellipses, rings
-        with a wrong ratio) drawn on the background.
-    wrong_ratios : tuple of tuple of float
-        Inner/outer diameter ranges of the distractor rings (WhyCon's is 0.41).
+    ``size_px``: apparent outer diameter, px, log-uniform; ``max_view_angle``: rad; grey
+    levels for ink, paper and background; blur in px, noise in grey levels; ``clutter``:
+    most distractor shapes; ``wrong_ratios``: inner/outer ranges of the distractor rings.
     """
 
     size_px: tuple[float, float] = (20.0, 200.0)
@@ -67,18 +43,7 @@ class SceneSpec:
 
 @dataclass
 class Scene:
-    """A random scene: camera pose, markers, background, image effects.
-
-    Attributes
-    ----------
-    p_c : np.ndarray, shape (3,)
-    R_w_cv : np.ndarray, shape (3, 3)
-    markers : list of Marker
-    background : np.ndarray, shape (H, W), float32
-    blur_sigma, noise_std : float
-    size_px : np.ndarray, shape (M,)
-        Largest extent of each pattern's outer circle in the raw image, pixels.
-    """
+    """A random scene; ``size_px`` (M,): largest raw extent of each outer circle, px."""
 
     p_c: np.ndarray
     R_w_cv: np.ndarray
@@ -102,22 +67,7 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
 def clutter_background(
     rng: np.random.Generator, width: int, height: int, spec: SceneSpec, n_shapes: int
 ) -> np.ndarray:
-    """A background with a smooth gradient and random distractor shapes.
-
-    Parameters
-    ----------
-    rng : np.random.Generator
-    width, height : int
-        Image size, pixels.
-    spec : SceneSpec
-    n_shapes : int
-        Number of shapes.
-
-    Returns
-    -------
-    np.ndarray, shape (H, W), float32
-        Grey levels.
-    """
+    """A (H, W) float32 grey background: a smooth gradient and ``n_shapes`` distractors."""
     lo, hi = spec.background
     g0, g1 = rng.uniform(lo, hi, 2)
     ang = rng.uniform(0, 2 * np.pi)
@@ -135,16 +85,15 @@ def clutter_background(
         if kind == 0:  # rectangle, filled or outline
             p2 = (c[0] + int(rng.uniform(8, 160)), c[1] + int(rng.uniform(8, 160)))
             cv2.rectangle(img, c, p2, col, -1 if rng.random() < 0.5 else th, cv2.LINE_AA)
-        elif kind == 1:  # line
+        elif kind == 1:
             p2 = (c[0] + int(rng.uniform(-200, 200)), c[1] + int(rng.uniform(-200, 200)))
             cv2.line(img, c, p2, col, th, cv2.LINE_AA)
-        elif kind == 2:  # filled disc
+        elif kind == 2:
             cv2.circle(img, c, r, col, -1, cv2.LINE_AA)
         elif kind == 3:  # plain circle without a ring, on paper
-            # a thin line (inner/outer diameter > 0.7), not a WhyCon ring
             cv2.circle(img, c, int(r * 1.2), light, -1, cv2.LINE_AA)
             cv2.circle(img, c, r, dark, max(1, int(r * rng.uniform(0.02, 0.15))), cv2.LINE_AA)
-        elif kind == 4:  # filled ellipse
+        elif kind == 4:
             cv2.ellipse(img, c, (r, int(r * rng.uniform(0.2, 1.0))), rng.uniform(0, 180),
                         0, 360, col, -1, cv2.LINE_AA)
         else:  # ring with a wrong ratio on paper, possibly squashed
@@ -174,20 +123,7 @@ def random_scene(
 ) -> Scene:
     """A random camera pose with non-overlapping, fully visible patterns.
 
-    Parameters
-    ----------
-    rng : np.random.Generator
-    K, D, width, height
-        The camera.
-    patterns : list of WhyconPattern
-        Drawn from in turn for the markers.
-    spec : SceneSpec or None
-    n_markers : int or None
-        Patterns in the frame (None: random in ``spec.markers``; 0: background only).
-
-    Returns
-    -------
-    Scene
+    ``n_markers`` None: random in ``spec.markers``; 0: background only.
     """
     spec = spec if spec is not None else SceneSpec()
     K, D = check_camera(K, D, width, height)
@@ -218,8 +154,7 @@ def random_scene(
 def _place_marker(rng: np.random.Generator, K: np.ndarray, D: np.ndarray, width: int,
                   height: int, pat, spec: SceneSpec, p_c: np.ndarray, R_w_cv: np.ndarray
                   ) -> tuple[Marker, tuple[float, ...], float] | None:
-    """One random pattern in front of the camera: (marker, its pixel box with a margin,
-    its outer circle's largest extent in pixels); None when it is not fully in view."""
+    """One random pattern in view: (marker, its padded pixel box, outer extent px) or None."""
     f = float(np.sqrt(K[0, 0] * K[1, 1]))
     s = float(np.exp(rng.uniform(np.log(spec.size_px[0]), np.log(spec.size_px[1]))))
     dist = f * pat.outer_diameter / s
@@ -255,26 +190,12 @@ def _place_marker(rng: np.random.Generator, K: np.ndarray, D: np.ndarray, width:
     return m, (lo[0] - 3, lo[1] - 3, hi[0] + 3, hi[1] + 3), size
 
 
-# ------------------------------------------------------- scoring against truth
 @dataclass
 class FrameTruth:
-    """Detections of one frame against its ground truth.
+    """Detections of one frame against its truth, per pattern (M,).
 
-    Attributes
-    ----------
-    size_px : np.ndarray, shape (M,)
-        Largest extent of each pattern's outer circle, pixels.
-    found : np.ndarray, shape (M,), bool
-        A detection lies within ``max(3, 0.25 size)`` px of the true centre pixel.
-    centre_err_px : np.ndarray, shape (M,)
-        Distance of the matched detection's (u, v) from ``true_pixel``, pixels (NaN if
-        not found).
-    range_err : np.ndarray, shape (M,)
-        ``|position - truth| / |truth|`` of the matched detection (optical frame).
-    id_ok : np.ndarray, shape (M,), bool
-        The matched detection's id equals the pattern's id.
-    false_positives : int
-        Detections matched to no pattern.
+    ``found``: a detection within ``max(3, 0.25 size)`` px; ``centre_err_px`` against
+    ``true_pixel`` (NaN if not found); ``range_err``: relative 3-D error.
     """
 
     size_px: np.ndarray
@@ -286,20 +207,7 @@ class FrameTruth:
 
 
 def match_truth(K: np.ndarray, D: np.ndarray | None, scene: Scene, detections: list) -> FrameTruth:
-    """Match detections (objects with ``u``, ``v``, ``position``, ``id``) to a scene's truth.
-
-    Parameters
-    ----------
-    K, D
-        The camera.
-    scene : Scene
-    detections : list
-        Detector output.
-
-    Returns
-    -------
-    FrameTruth
-    """
+    """Match detections (``u``, ``v``, ``position``, ``id``) to a scene's truth."""
     M = len(scene.markers)
     found = np.zeros(M, bool)
     cerr = np.full(M, np.nan)

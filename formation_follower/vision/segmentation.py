@@ -1,9 +1,6 @@
 """Binary-mask steps of the detector: the local (Bernsen) threshold, flood fill, filling.
 
-``local_dark`` marks the dark pixels of a searched region (step 1 of the method in
-``whycon.py``); ``flood`` and ``fill_outline`` take the ring, the pattern it encloses
-and the centre disc out of a re-thresholded candidate box (step 2). All on pixel grids
-of the raw image: (x, y) = (column, row), masks of shape (h, w).
+Pixel grids of the raw image: (x, y) = (column, row), masks of shape (h, w).
 """
 
 from __future__ import annotations
@@ -15,27 +12,14 @@ __all__ = ["fill_outline", "flood", "local_dark"]
 
 
 def local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray:
-    """Pixels darker than the middle of their neighbourhood's grey range (Bernsen); the
-    range is taken on the image smoothed by a 3 x 3 box, so noise alone is flat, and on
-    4 x 4 blocks (max / min pooled) for speed.
+    """Dark pixels of ``img`` (h, w) as 255: below the middle of their neighbourhood's range.
 
-    Parameters
-    ----------
-    img : np.ndarray, shape (h, w), uint8
-    window : int
-        Side of the square neighbourhood, pixels (larger than a ring's width).
-    min_contrast : float
-        Neighbourhoods with a smaller max - min grey range count as flat (not dark).
-
-    Returns
-    -------
-    np.ndarray, shape (h, w), uint8
-        255 where dark, else 0.
+    Bernsen's rule over ``window`` pixels; the range is taken on the 3 x 3 box-smoothed image
+    (so noise alone is flat), pooled over 4 x 4 blocks; a range under ``min_contrast`` is flat.
     """
-    sm = cv2.blur(img, (3, 3))  # the grey range of sensor noise alone stays small
+    sm = cv2.blur(img, (3, 3))
     h, w = img.shape
     f = 4 if window >= 32 and min(h, w) >= 32 else 1
-    # max / min over f x f blocks, then over window / f blocks, back to full size
     k = max(1, int(round(window / f)) | 1)
     kx = cv2.getStructuringElement(cv2.MORPH_RECT, (k, 1))
     ky = cv2.getStructuringElement(cv2.MORPH_RECT, (1, k))
@@ -57,22 +41,7 @@ def local_dark(img: np.ndarray, window: int, min_contrast: float) -> np.ndarray:
 
 
 def flood(mask: np.ndarray, seed: tuple[int, int], connectivity: int) -> np.ndarray:
-    """The connected region of a binary mask that holds ``seed``.
-
-    Parameters
-    ----------
-    mask : np.ndarray, shape (h, w), uint8
-        Binary (0 / nonzero).
-    seed : tuple of int
-        (x, y) pixel.
-    connectivity : int
-        4 or 8.
-
-    Returns
-    -------
-    np.ndarray, shape (h, w), bool
-        The region (empty when the seed is 0 in ``mask``).
-    """
+    """The region (h, w) bool of ``mask`` holding the (x, y) ``seed``; empty when the seed is 0."""
     h, w = mask.shape
     out = np.zeros((h + 2, w + 2), np.uint8)
     if mask[seed[1], seed[0]]:
@@ -83,16 +52,7 @@ def flood(mask: np.ndarray, seed: tuple[int, int], connectivity: int) -> np.ndar
 
 
 def fill_outline(region: np.ndarray) -> np.ndarray:
-    """A region with everything it encloses (its outer contours filled).
-
-    Parameters
-    ----------
-    region : np.ndarray, shape (h, w), bool
-
-    Returns
-    -------
-    np.ndarray, shape (h, w), bool
-    """
+    """A bool region with everything it encloses (its outer contours filled)."""
     contours, _ = cv2.findContours(region.view(np.uint8), cv2.RETR_EXTERNAL,
                                    cv2.CHAIN_APPROX_NONE)
     out = np.zeros(region.shape, np.uint8)

@@ -1,46 +1,8 @@
-"""A WhyCon-style detector of circular patterns: candidate search, tests, windows.
+"""A WhyCon-style detector of circular patterns: candidate search, tests, search windows.
 
-Method (after Krajnik et al.'s WhyCon, thesis 2.6 / 4.4 / 4.5; details in docs/vision.md):
-
-1. Threshold: darker than the middle of the local grey range (Bernsen, 81 px), and the
-   outer contours of dark regions with a hole of a fair size (``cv2.findContours``).
-2. For each candidate, re-threshold its box at the midpoint between the ring's ink
-   and the paper around it (WhyCon's rule); take the ring, the pixels it encloses (the
-   filled pattern) and the bright centre component.
-3. Tests: contrast; the filled region is an ellipse (its area against ``pi a b`` of its
-   second moments, and the pixels off a one-pixel band around that ellipse); the
-   centre disc is an ellipse of the same roundness, concentric within a fraction of the
-   size, and its area over the filled area is the pattern's ``(D_i / D_o)**2``.
-4. The moments of the filled region and of the centre disc are taken in the undistorted
-   normalised image plane (every raw pixel weighted by its undistorted area,
-   ``cv2.undistortPoints`` on the pixel grid, section 4.4), giving the two conics of the
-   projected circles exactly (up to pixelisation).
-5. Pose of the outer circle from its conic (the WhyCon eigen-decomposition: the distance
-   follows from the known outer diameter, two solutions for the plane); the inner
-   circle's centre picks the solution. The centre pixel is the projection of the 3-D
-   centre with ``K`` and ``D`` (not the ellipse's centroid, which is off the projected
-   centre by up to several pixels for a large tilted pattern).
-6. With ``id_bits`` the necklace is sampled on three circles of the sector annulus
-   (projected with the pose), read at the phase that separates the sectors best and
-   turned into the rotation-invariant ID.
-
-Search windows around the last detections are tried first, the full frame when they
-find nothing (and every ``full_frame_period`` calls). All coordinates: pixels (u right,
-v down) of the raw image; 3-D in the optical frame (z forward, x right, y down), metres.
-
-This module holds the detector with its candidate search, verification and search
-windows (``WhyconDetector``); its tunables and the steps it calls live in
-
-- ``detector_config.py``: the tunables ``WhyconConfig``;
-- ``segmentation.py``: the local threshold, flood fill and filling (steps 1-2);
-- ``ellipse.py``: moment ellipses, the shape tests, the undistorted moments and their
-  conic (steps 3-4);
-- ``conic_pose.py``: the circle poses from the conic (step 5);
-- ``marker_id.py``: the necklace reading (step 6);
-- ``detection.py``: the result record ``Detection``;
-- ``roles.py``: the role rules of thesis 2.6 (``assign_roles``, ``assign_by_id``).
-
-The public names of those modules that were defined here are re-exported below.
+After Krajnik et al.'s WhyCon (thesis 2.6, 4.4, 4.5); the steps and the modules that
+hold them are in docs/vision.md. Pixels (u right, v down) of the raw image; 3-D in the
+optical frame, metres.
 """
 
 from __future__ import annotations
@@ -86,24 +48,8 @@ class _RejectError(Exception):
 class WhyconDetector:
     """Detects WhyCon-style patterns in mono8 images of one camera.
 
-    Parameters
-    ----------
-    K : np.ndarray, shape (3, 3)
-        Camera matrix, pixels.
-    D : np.ndarray, shape (5,) or None
-        plumb_bob distortion.
-    width, height : int
-        Image size, pixels.
-    outer_diameter : float
-        Outer diameter of the black ring, metres.
-    inner_diameter : float or None
-        Diameter of the white disc, metres (None: WhyCon's 50/122 of the outer).
-    id_bits : int
-        Sectors of the ID necklace (0: plain patterns, no ID decoding).
-    id_band : tuple of float
-        Sector annulus, fractions of the outer radius (as in ``WhyconPattern``).
-    config : WhyconConfig or None
-        Tunables.
+    ``K`` in pixels, ``D`` plumb_bob; diameters in metres (``inner_diameter`` None: WhyCon's
+    50/122); ``id_bits`` 0: plain patterns; ``id_band`` as in ``WhyconPattern``.
     """
 
     def __init__(
@@ -121,7 +67,6 @@ class WhyconDetector:
     ) -> None:
         self.K, self.D = check_camera(K, D, width, height)
         self.width, self.height = int(width), int(height)
-        # validates the geometry (the id is irrelevant to the detector)
         geo = WhyconPattern(outer_diameter, inner_diameter, id_bits,
                             valid_ids(id_bits)[0] if id_bits else None, id_band)
         self.pattern = geo
@@ -147,20 +92,10 @@ class WhyconDetector:
         self._windows = []
         self._calls = 0
 
-    # ------------------------------------------------------------------ search
     def detect(self, image: np.ndarray) -> list[Detection]:
-        """Detect the patterns in one frame.
+        """The patterns in one raw (H, W) uint8 frame, largest first.
 
-        Parameters
-        ----------
-        image : np.ndarray, shape (H, W), uint8
-            The raw mono8 image.
-
-        Returns
-        -------
-        list of Detection
-            Possibly empty, largest first. The windows around this call's detections
-            are searched first on the next call; the full frame when they hold nothing.
+        The windows around them are searched first on the next call (docs/vision.md, step 8).
         """
         img = np.asarray(image)
         if img.dtype != np.uint8 or img.shape != (self.height, self.width):
@@ -201,7 +136,6 @@ class WhyconDetector:
         if min(sub.shape) < 4:
             return []
         dark = local_dark(sub, cfg.local_window_px, cfg.min_contrast)
-        # two-level hierarchy: outer boundaries of dark regions and their holes
         contours, hier = cv2.findContours(dark, cv2.RETR_CCOMP, cv2.CHAIN_APPROX_SIMPLE)
         if hier is None:
             return []
@@ -234,24 +168,9 @@ class WhyconDetector:
                 out.append(d)
         return _dedupe(out)
 
-    # ------------------------------------------------------------ verification
     def _verify(self, img: np.ndarray, dark_region: np.ndarray, rect: tuple[int, ...],
                 seed: tuple[int, int], origin: tuple[int, int]) -> Detection | None:
-        """Verify one dark region and measure it.
-
-        Parameters
-        ----------
-        img : np.ndarray, shape (H, W), uint8
-            The whole raw image.
-        dark_region : np.ndarray, uint8
-            The dark mask of the searched region.
-        rect : tuple of int
-            (x, y, w, h) of the candidate in the searched region.
-        seed : tuple of int
-            (x, y) of a pixel of the candidate in the searched region.
-        origin : tuple of int
-            (x, y) of the searched region in the image.
-        """
+        """Verify one dark region (``rect``, ``seed`` in the searched region at ``origin``)."""
         ox, oy = origin
         bx, by, bw, bh = rect
         st = (bx + ox, by + oy, bw, bh)
@@ -269,8 +188,7 @@ class WhyconDetector:
     def _candidate_box(self, img: np.ndarray, dark_region: np.ndarray, rect: tuple[int, ...],
                        seed: tuple[int, int], origin: tuple[int, int]
                        ) -> tuple[np.ndarray, int, int, np.ndarray]:
-        """The candidate's box with a margin: its image (roi), where it is in the image
-        (x, y) and the candidate's dark component in it."""
+        """The candidate's padded box: (roi, its x, y in the image, its dark component)."""
         ox, oy = origin
         bx, by, bw, bh = rect
         m = max(3, int(0.15 * max(bw, bh)) + 2)
@@ -283,11 +201,7 @@ class WhyconDetector:
         return roi, rx0, ry0, ring0
 
     def _grey_levels(self, roi: np.ndarray, ring0: np.ndarray) -> tuple[float, float]:
-        """The ink's and the paper's grey level around the ring.
-
-        Away from the blurred edges: the ring's core, the paper 2-3 px outside it, so
-        that the midpoint threshold puts the edges where they are.
-        """
+        """Ink and paper grey levels, off the blurred edges (ring core; paper 2-3 px out)."""
         r8 = ring0.view(np.uint8)
         core = cv2.erode(r8, np.ones((3, 3), np.uint8)).view(bool)
         B = float(np.median(roi[core] if np.count_nonzero(core) >= 8 else roi[ring0]))
@@ -301,9 +215,7 @@ class WhyconDetector:
         return B, Wp
 
     def _outer_ellipse(self, roi: np.ndarray, ring0: np.ndarray, T: float):
-        """Re-threshold at the midpoint ``T``: the ring (the component of the darkest ring
-        pixel), what it encloses (filled), its area, centre and semi-axes (A, mu, a, b)
-        and each pixel's ellipse coordinate, checked for size and shape."""
+        """Re-threshold at ``T``: (ring, filled, (A, mu, a, b), ellipse radius), shape-checked."""
         cfg = self.config
         dark = (roi < T).view(np.uint8)
         flat = np.where(ring0, roi, 255).argmin()
@@ -324,8 +236,7 @@ class WhyconDetector:
 
     def _bright_centre(self, ring: np.ndarray, A: float, mu: np.ndarray, a: float,
                        b: float) -> np.ndarray:
-        """The bright disc inside the ring, checked against the pattern's ellipse (area
-        ``A``, centre ``mu``, semi-axes ``a``, ``b``)."""
+        """The bright disc inside the ring, checked against the pattern's ellipse."""
         cfg = self.config
         ci, cj = int(round(mu[1])), int(round(mu[0]))
         if ring[ci, cj]:
@@ -349,8 +260,7 @@ class WhyconDetector:
         return disc
 
     def _no_stray_brightness(self, rest: np.ndarray, s_out: np.ndarray, A: float) -> None:
-        """``rest``, the bright pixels inside the pattern apart from its centre: the white
-        sectors of an ID necklace, else nothing."""
+        """Reject bright pixels inside besides the disc (bar an ID's white sectors)."""
         if self.pattern.id_bits:
             lo, hi = self.pattern.id_band
             stray = rest & ((s_out < lo - 0.15) | (s_out > hi + 0.15))
@@ -362,8 +272,7 @@ class WhyconDetector:
     def _measure(self, img: np.ndarray, roi: np.ndarray, rx0: int, ry0: int,
                  filled: np.ndarray, disc: np.ndarray, shape: tuple[float, float, float],
                  contrast: float, st) -> Detection | None:
-        """Undistorted moments -> conics -> pose (4.4): the detection of a verified
-        pattern (``shape``: its pixel area and semi-axes)."""
+        """Undistorted moments -> conics -> pose (4.4): the detection of a verified pattern."""
         A, a, b = shape
         sl = (slice(ry0, ry0 + roi.shape[0]), slice(rx0, rx0 + roi.shape[1]))
         g = self.grid
@@ -390,21 +299,7 @@ class WhyconDetector:
 
     def _decode(self, img: np.ndarray, C: np.ndarray, nrm: np.ndarray,
                 contrast: float) -> int | None:
-        """Read the necklace of a pattern (``marker_id.decode_necklace``).
-
-        Parameters
-        ----------
-        img : np.ndarray, shape (H, W), uint8
-        C, nrm : np.ndarray, shape (3,)
-            Centre and normal (towards the camera) in the optical frame.
-        contrast : float
-            Paper minus ink grey level around the pattern.
-
-        Returns
-        -------
-        int or None
-            The canonical ID, None when no valid necklace is read.
-        """
+        """The canonical ID read from the necklace, or None."""
         return decode_necklace(img, self.K, self.D, C, nrm, contrast, self.pattern,
                                self.config.id_samples_per_bit, self.config.id_min_margin,
                                self._valid)
