@@ -20,8 +20,10 @@ from formation_follower.sim.vehicle.uav_model import PointMassUAV
 from formation_follower.sim.world.terrain import FlatTerrain
 
 
-def moving_reference_optimum(w: MPCWeights, p0: float, v0: float, g: float, v_r: float):
-    """One axis: argmin of the cost against r(t) = g + v_r t, by least squares."""
+def moving_reference_optimum(w: MPCWeights, p0: float, v0: float, g: float, v_r: float,
+                             a_r: float):
+    """One axis: argmin of the cost against r(t) = g + v_r t + a_r t^2 / 2 (and the
+    acceleration's against a_r), by least squares."""
     dts, S_p, S_v = impulse_responses(w)
     t = np.cumsum(dts)
     w_p, w_v = w.q_pos * dts, w.q_vel * dts
@@ -29,20 +31,22 @@ def moving_reference_optimum(w: MPCWeights, p0: float, v0: float, g: float, v_r:
     w_v[-1] += w.q_terminal_vel
     J = np.vstack((np.sqrt(w_p)[:, None] * S_p, np.sqrt(w_v)[:, None] * S_v,
                    np.diag(np.sqrt(w.r_acc * dts))))
-    r0 = np.concatenate((np.sqrt(w_p) * (p0 + v0 * t - (g + v_r * t)),
-                         np.sqrt(w_v) * (v0 - v_r), np.zeros(dts.size)))
+    r0 = np.concatenate((np.sqrt(w_p) * (p0 + v0 * t - (g + v_r * t + 0.5 * a_r * t * t)),
+                         np.sqrt(w_v) * (v0 - (v_r + a_r * t)),
+                         -np.sqrt(w.r_acc * dts) * a_r))
     return np.linalg.lstsq(J, -r0, rcond=None)[0]
 
 
-def test_moving_reference_plan_is_the_least_squares_optimum():
+@pytest.mark.parametrize("a_r", [(0.0, 0.0, 0.0), (0.3, -0.6, 0.0)])
+def test_moving_reference_plan_is_the_least_squares_optimum(a_r):
     w = MPCWeights()
     mpc = PointMassMPC(Constraints.named("fast"), w)
     p, v = np.array([1.0, -0.5, 7.0]), np.array([2.0, 0.5, 0.0])
     g, v_r = np.array([1.5, -0.2, 7.0]), np.array([2.5, 0.3, 0.0])
-    A = mpc.solve(p, v, g, v_r)
+    A = mpc.solve(p, v, g, np.array((v_r, a_r)))
     assert not mpc.constrained
     for axis in range(3):
-        want = moving_reference_optimum(w, p[axis], v[axis], g[axis], v_r[axis])
+        want = moving_reference_optimum(w, p[axis], v[axis], g[axis], v_r[axis], a_r[axis])
         np.testing.assert_allclose(A[:, axis], want, atol=1e-9)
     # a fixed goal is not the same plan: the velocity term counts
     assert abs(mpc.solve(p, v, g)[0, 0] - A[0, 0]) > 0.1
@@ -52,7 +56,7 @@ def test_speed_limit_holds_on_the_velocity_not_on_its_error():
     c = Constraints.named("fast")
     mpc = PointMassMPC(c)
     v0 = np.array([7.5, 0.0, 0.0])
-    A = mpc.solve(np.zeros(3), v0, np.zeros(3), np.array([10.0, 0.0, 0.0]))
+    A = mpc.solve(np.zeros(3), v0, np.zeros(3), np.array(((10.0, 0.0, 0.0), (0.0, 0.0, 0.0))))
     assert mpc.constrained
     _, _, S_v = impulse_responses(MPCWeights())
     speeds = np.hypot(*(v0[:2, None] + (S_v @ A[:, :2]).T))
@@ -77,9 +81,9 @@ def test_trajectory_points_then_poses_then_nothing():
             loop.receive(t, (v_r * lead, 0.0, 0.0), 0.0)  # its pose: not taken after it
         if k > 800:
             speeds.append(v[0])
-            goal, _, vel = loop.reference.target(loop.state, t)
+            goal, _, motion = loop.reference.target(loop.state, t)
             errors.append(abs(goal[0] - p[0]))
-            assert vel is not None and vel[0] == v_r
+            assert motion is not None and motion[0, 0] == v_r
     assert np.mean(speeds) == pytest.approx(v_r, abs=1e-3)
     assert max(errors) < 0.13  # within the 0.04 s between references at 3 m/s
     x_pose = float(loop.state.position[0])

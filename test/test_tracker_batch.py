@@ -33,13 +33,14 @@ def _send(rng, kind, t, receivers):
     off = tuple(rng.normal(size=3) * (15.0 if rng.random() < 0.05 else 2.0))
     dpsi = float(rng.normal() * 0.3)
     vel, lead = tuple(rng.normal(size=3) * 3.0), float(rng.uniform(0.0, 1.0))
+    acc = tuple(rng.normal(size=3))
     if kind == "mixed":
         kind = ("pose", "trajectory", "both", "pose first")[int(rng.integers(4))]
     for receive in receivers:
         if kind == "pose first":
             receive(t, off, dpsi)
         if kind != "pose":
-            receive(t, off, dpsi, vel, lead)
+            receive(t, off, dpsi, vel, lead, acc)
         if kind in ("pose", "both"):
             receive(t, off, dpsi)
 

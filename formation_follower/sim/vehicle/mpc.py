@@ -22,11 +22,12 @@ acceleration would come out twenty times too small)::
     J = sum_k dt_k [q_pos (p_{k+1} - g)^2 + q_vel v_{k+1}^2 + r_acc a_k^2]
         + q_terminal (p_n - g)^2 + q_terminal_vel v_n^2
 
-A moving reference (the follower's velocity reference): with a goal velocity ``v_r`` the
-errors are those to the reference ``r(t) = g + v_r t``, ``q_pos (p - r)^2 + q_vel (v -
-v_r)^2``. In the coordinates ``e = p - r``, ``w = v - v_r`` the double integrator is the
-same (``v_r`` is constant), so the unconstrained plan is ``KV [e_0, w_0]``; the speed
-limits stay on ``v = w + v_r``.
+A moving reference (the follower's velocity reference): with a goal velocity ``v_r`` and
+acceleration ``a_r`` the errors are those to the reference ``r(t) = g + v_r t + a_r t^2 /
+2``, ``q_pos (p - r)^2 + q_vel (v - v_r - a_r t)^2``, and ``r_acc`` weighs ``(a - a_r)^2``.
+In the coordinates ``e = p - r``, ``w = v - v_r - a_r t``, ``u = a - a_r`` the double
+integrator is the same, so the unconstrained plan is ``a = a_r + K [e_0, w_0]``; the
+limits stay on ``a`` and ``v``.
 
 Constraints: vertical boxes ``|a_z,k| <= a_z``, ``|v_z,k| <= v_z``; horizontal limits on
 the magnitude of the vector, as the inscribed regular polygon with ``polygon_sides``
@@ -214,6 +215,11 @@ class PointMassMPC:
         self.iterations = 0
 
     @property
+    def step_ends(self) -> np.ndarray:
+        """(n,) the end time of each step of the horizon, s (read only)."""
+        return self._t
+
+    @property
     def tol(self) -> float:
         """Feasibility tolerance of the constraint checks (the QP's)."""
         return self._qp_h.tol
@@ -275,16 +281,17 @@ class PointMassMPC:
         return self._d_z
 
     def solve(self, position: np.ndarray, velocity: np.ndarray, goal: np.ndarray,
-              goal_velocity: np.ndarray | None = None) -> np.ndarray:
+              motion: np.ndarray | None = None) -> np.ndarray:
         """Optimal accelerations of the horizon.
 
         Parameters
         ----------
         position, velocity, goal : numpy.ndarray, shape (3,)
             Current position (m), velocity (m/s) and goal position (m), world frame.
-        goal_velocity : numpy.ndarray, shape (3,), optional
-            The goal's velocity (m/s, world): the reference moves at it over the horizon
-            (a moving reference, see the module docstring); None: a fixed goal.
+        motion : numpy.ndarray, shape (2, 3), optional
+            The goal's velocity (m/s) and acceleration (m/s^2) now, world frame: the
+            reference moves on with them over the horizon (a moving reference, see the
+            module docstring); None: a fixed goal.
 
         Returns
         -------
@@ -294,18 +301,19 @@ class PointMassMPC:
         velocity = np.asarray(velocity, dtype=float)
         E = np.empty((2, 3))
         np.subtract(position, goal, out=E[0], dtype=float)
-        if goal_velocity is None:
+        if motion is None:
             E[1] = velocity
         else:
-            np.subtract(velocity, goal_velocity, out=E[1], dtype=float)
+            np.subtract(velocity, motion[0], out=E[1], dtype=float)
         if not math.isfinite(_add(E, axis=None)):
             raise ValueError(
                 f"MPC input position={position!r}, velocity={velocity!r}, goal={goal!r}, "
-                f"goal velocity={goal_velocity!r}: not finite"
+                f"goal motion={motion!r}: not finite"
             )
         AV = self.KV @ E  # (2n, 3): unconstrained a_0..a_{n-1}, then v_1..v_n
-        if goal_velocity is not None:
-            AV[self.n :] += goal_velocity  # the velocity rows: v_k = w_k + v_ref
+        if motion is not None:  # a = u + a_r, v_k = w_k + v_r + a_r t_k
+            AV[: self.n] += motion[1]
+            AV[self.n :] += motion[0] + np.outer(self._t, motion[1])
         A = AV[: self.n]
         tol = self.tol
         vx, vy, vz = velocity.tolist()

@@ -5,12 +5,13 @@ the reference arrives plus the offset, never the last goal plus the offset (docs
 section 6), held until the next reference; a reference older than the timeout means hover
 where the UAV was when it went stale.
 
-A reference may carry a velocity ``v`` and a lead ``L`` (the follower's
-``reference_trajectory``: one MultiDOFJointTrajectory point, ``time_from_start = L``): the
-offset is where the UAV should be ``L`` seconds after arrival, so the goal moves,
-``r(t) = p_arr + offset + v (t - t_arr - L)``, and the MPC plans relative to ``r`` and
-``v``. The pose of the same stamp (``reference``, the offset alone) is not taken after its
-trajectory point (:func:`newer`); a newer pose without one falls back to the position only.
+A reference may carry a velocity ``v``, an acceleration ``a`` and a lead ``L`` (the
+follower's ``reference_trajectory``: one MultiDOFJointTrajectory point, ``time_from_start =
+L``): it is the state the UAV should have ``L`` seconds after arrival, so the goal moves,
+``r(t) = p_arr + offset + v s + a s^2 / 2`` with ``s = t - t_arr - L``, at ``v + a s``, and
+the MPC plans relative to that motion. The pose of the same stamp (``reference``, the
+offset alone) is not taken after its trajectory point (:func:`newer`); a newer pose
+without one falls back to the position only.
 
 Speed per metre of offset (``speed_per_metre``: the reference re-sent every 0.04 s with
 the same offset d along x, 100 Hz steps, default ``MPCWeights``; steady horizontal speed,
@@ -62,7 +63,9 @@ class Reference:
     velocity : (float, float, float) or None
         The reference's velocity, m/s, world frame; None: the position only.
     lead : float
-        Seconds after arrival at which the offset is meant (with a velocity).
+        Seconds after arrival at which the offset and velocity are meant (with a velocity).
+    acceleration : (float, float, float)
+        The reference's acceleration, m/s^2, world frame (with a velocity).
     """
 
     stamp: float
@@ -70,6 +73,14 @@ class Reference:
     dheading: float
     velocity: Sequence[float] | None = None
     lead: float = 0.0
+    acceleration: Sequence[float] = (0.0, 0.0, 0.0)
+
+
+def moved(goal: np.ndarray, motion: np.ndarray, s: np.ndarray | float) -> np.ndarray:
+    """Where a reference at ``goal`` (m) with ``motion`` (velocity m/s, acceleration m/s^2)
+    is ``s`` seconds later: ``goal + (2 v + a s) s / 2``, elementwise (rows of arrays too)."""
+    v, a = motion[..., 0, :], motion[..., 1, :]
+    return goal + (v + (v + a * s)) * (0.5 * s)
 
 
 def newer(held: Reference | None, new: Reference) -> bool:
@@ -94,8 +105,8 @@ class RelativeReferenceTracker:
         self._goal_heading = 0.0
         self._stamp = -math.inf
         self._hover: tuple[np.ndarray, float] | None = None
-        self._velocity: np.ndarray | None = None  # m/s, world: a moving reference
-        self._t0 = 0.0  # s: when the moving reference is at _goal
+        self._motion: np.ndarray | None = None  # velocity, acceleration: a moving reference
+        self._t0 = 0.0  # s: when the moving reference is at _goal with that velocity
 
     def set_reference(
         self,
@@ -106,6 +117,7 @@ class RelativeReferenceTracker:
         velocity: Sequence[float] | None = None,
         lead: float = 0.0,
         now: float | None = None,
+        acceleration: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> None:
         """Take a relative setpoint stamped ``t``.
 
@@ -124,24 +136,29 @@ class RelativeReferenceTracker:
             part is dropped: the tracker keeps the altitude); None: the position only (a
             pose stamped as the trajectory point taken is ignored).
         lead : float
-            With ``velocity``: the offset is meant ``lead`` seconds after arrival, s.
+            With ``velocity``: offset and velocity are meant ``lead`` seconds after
+            arrival, s.
         now : float, optional
             Arrival time, s (the moving reference's clock); default ``t``.
+        acceleration : sequence of float, shape (3,)
+            With ``velocity``: the reference's acceleration, m/s^2, world frame (its
+            vertical part dropped too).
         """
         offset = vector3("reference offset", offset)
         dheading = finite("reference dheading", dheading)
         t = finite("reference time", t)
-        if velocity is None and t == self._stamp and self._velocity is not None:
+        if velocity is None and t == self._stamp and self._motion is not None:
             return  # the pose of the trajectory point already taken
+        motion = None if velocity is None else np.array(
+            (vector3("reference velocity", velocity),
+             vector3("reference acceleration", acceleration)))
         self._stamp = t
         self._goal = state.position + offset  # 2.2.3 option 3: never last goal + offset
         self._goal_heading = wrap_angle(state.heading + dheading)
         self._hover = None
-        if velocity is None:
-            self._velocity = None
-        else:
-            self._velocity = vector3("reference velocity", velocity)
-            self._velocity[2] = 0.0  # the height is the altitude rule's (thesis 2.5)
+        self._motion = motion
+        if motion is not None:
+            motion[:, 2] = 0.0  # the height is the altitude rule's (thesis 2.5)
             self._t0 = (t if now is None else now) + finite("reference lead", lead)
 
     def is_fresh(self, t: float) -> bool:
@@ -154,17 +171,19 @@ class RelativeReferenceTracker:
         return goal, heading
 
     def target(self, state: UAVState, t: float) -> tuple[np.ndarray, float, np.ndarray | None]:
-        """Goal position (3,) (m, world), heading (rad) and velocity (m/s or None) at ``t`` (s).
+        """Goal position (3,) (m, world), heading (rad) and motion at ``t`` (s): its velocity
+        (m/s) and acceleration (m/s^2) as a (2, 3) array, None for a fixed goal.
 
-        A moving reference is at ``goal + v (t - t0)``. Without a fresh reference this is
-        the position and heading of ``state`` at the first call that found it stale
-        (hover there until the next reference), without a velocity.
+        A moving reference is at ``goal + (v + v(t)) s / 2`` with ``v(t) = v + a s``, ``s = t
+        - t0``. Without a fresh reference this is the position and heading of ``state`` at
+        the first call that found it stale (hover there until the next reference), fixed.
         """
         if self.is_fresh(t):
-            v = self._velocity
-            if v is None:
+            motion = self._motion
+            if motion is None:
                 return self._goal.copy(), self._goal_heading, None
-            return self._goal + v * (t - self._t0), self._goal_heading, v
+            return moved(self._goal, motion, t - self._t0), self._goal_heading, np.array(
+                (motion[0] + motion[1] * (t - self._t0), motion[1]))
         if self._hover is None:
             self._hover = (state.position.copy(), state.heading)
         return self._hover[0].copy(), self._hover[1], None

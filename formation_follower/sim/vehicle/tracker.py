@@ -22,7 +22,7 @@ import numpy as np
 from ...core.checks import finite
 from ...core.geometry import TWO_PI, wrap_angle
 from ..world.terrain import FlatTerrain, Terrain
-from .reference import Reference, RelativeReferenceTracker, newer
+from .reference import Reference, RelativeReferenceTracker, moved, newer
 from .uav_model import (
     PointMassUAV,
     UAVState,
@@ -63,11 +63,12 @@ class TrackerLoop:
         self.state_time: float | None = None
 
     def receive(self, stamp: float, offset: tuple, dheading: float,
-                velocity: tuple | None = None, lead: float = 0.0) -> None:
+                velocity: tuple | None = None, lead: float = 0.0,
+                acceleration: tuple = (0.0, 0.0, 0.0)) -> None:
         """A relative reference arrived (taken at the next tick): offset (m), heading
-        change (rad), optionally the velocity (m/s, world) and lead (s) of a trajectory
-        point (``sim.vehicle.reference``)."""
-        ref = Reference(stamp, offset, dheading, velocity, lead)
+        change (rad), optionally the velocity (m/s, world), lead (s) and acceleration
+        (m/s^2) of a trajectory point (``sim.vehicle.reference``)."""
+        ref = Reference(stamp, offset, dheading, velocity, lead, acceleration)
         if newer(self.pending, ref):
             self.pending = ref
 
@@ -78,16 +79,16 @@ class TrackerLoop:
         dt = t - self.state_time
         s = self.state
         if dt > 0.0:
-            goal, heading, velocity = self.reference.target(s, self.state_time)
+            goal, heading, motion = self.reference.target(s, self.state_time)
             ground = self.terrain.height(float(s.position[0]), float(s.position[1]))
             self.state = self.model.step(s, goal, heading, dt, ground_height=ground,
                                          altitude=self.altitude, plan_dt=self.period,
-                                         goal_velocity=velocity)
+                                         motion=motion)
         self.state_time = t
         ref = self.pending
         if ref is not None:
             self.reference.set_reference(ref.offset, ref.dheading, ref.stamp, self.state,
-                                         ref.velocity, ref.lead, now=t)
+                                         ref.velocity, ref.lead, t, ref.acceleration)
             self.pending = None
         s = self.state
         return s.position, attitude_quaternion(s), s.velocity
@@ -135,7 +136,7 @@ class TrackerBatch:
         self.goal_z = (np.array([float(lp.terrain.z0) + float(lp.altitude)
                                  for lp in self.loops]) if flat else None)
         m = self.mpcs[0]
-        self._KV, self._N = m.KV, m.facets
+        self._KV, self._N, self._t_end = m.KV, m.facets, m.step_ends
         self._limits_h, self._limits_z = m.limits_h, m.limits_z
         self._v_in, self._v_z, self._tol, self._n = m.v_in, m.constraints.v_z, m.tol, m.n
         # math.hypot(vx, vy) <= v_in decided from vx^2 + vy^2 away from the boundary
@@ -157,10 +158,11 @@ class TrackerBatch:
 
     # -- input ---------------------------------------------------------------------
     def receive(self, j: int, stamp: float, offset: tuple, dheading: float,
-                velocity: tuple | None = None, lead: float = 0.0) -> None:
+                velocity: tuple | None = None, lead: float = 0.0,
+                acceleration: tuple = (0.0, 0.0, 0.0)) -> None:
         """A relative reference for loop ``j`` arrived (taken at its next tick; as
         ``TrackerLoop.receive``)."""
-        ref = Reference(stamp, offset, dheading, velocity, lead)
+        ref = Reference(stamp, offset, dheading, velocity, lead, acceleration)
         if newer(self.pending.get(j), ref):
             self.pending[j] = ref
 
@@ -203,7 +205,7 @@ class TrackerBatch:
         """``RelativeReferenceTracker.target`` of the rows ``sel`` at the previous tick ``st``.
 
         Returns the goals with their height replaced on flat ground (a copy), the goal
-        headings and the goal velocities (None when no row's reference moves).
+        headings and the goals' motion (k, 2, 3) (None when no row's reference moves).
         """
         if isinstance(st, float) and self._goal_all and st - self._stamp_min <= self._timeout:
             fresh = None  # every reference fresh (st - stamp is monotone in the stamp)
@@ -224,12 +226,14 @@ class TrackerBatch:
                     self.has_hover[j] = True
             goal = np.where(fresh[:, None], self.G[sel], self.HP[sel])
             goal_h = np.where(fresh, self.GH[sel], self.HH[sel])
-        vel = None
+        motion = None
         if self._any_moving:
             moving = self.moving[sel] if fresh is None else self.moving[sel] & fresh
-            if moving.any():  # r = goal + v (t - t0); zero elsewhere
-                vel = np.where(moving[:, None], self.VR[sel], 0.0)
-                goal += vel * (st - self.T0[sel])[:, None]
+            if moving.any():  # as RelativeReferenceTracker.target; zero elsewhere
+                m0 = np.where(moving[:, None, None], self.M[sel], 0.0)
+                ds = (st - self.T0[sel])[:, None]
+                goal = moved(goal, m0, ds)
+                motion = np.stack((m0[:, 0] + m0[:, 1] * ds, m0[:, 1]), axis=1)
         if self.goal_z is not None:
             goal[:, 2] = self.goal_z[sel]
         else:
@@ -239,21 +243,23 @@ class TrackerBatch:
                 ground = lp.terrain.height(float(P[jl, 0]), float(P[jl, 1]))
                 goal[jl, 2] = finite("ground_height", ground) + finite(
                     "altitude", lp.altitude)
-        return goal, goal_h, vel
+        return goal, goal_h, motion
 
     def _plan(self, sel, P: np.ndarray, V: np.ndarray, goal: np.ndarray,
-              vel: np.ndarray | None) -> np.ndarray:
+              motion: np.ndarray | None) -> np.ndarray:
         """``PointMassMPC.solve`` of every row: the applied accelerations (k, 3)."""
         k = P.shape[0]
         E = np.empty((k, 2, 3))
         np.subtract(P, goal, out=E[:, 0])
-        if vel is None:
+        if motion is None:
             E[:, 1] = V
         else:
-            np.subtract(V, vel, out=E[:, 1])
+            np.subtract(V, motion[:, 0], out=E[:, 1])
         AV = self._KV @ E  # (k, 2n, 3): per row the product of solve
-        if vel is not None:
-            AV[:, self._n :] += vel[:, None, :]  # the velocity rows: v_k = w_k + v_ref
+        if motion is not None:  # as PointMassMPC.solve
+            a_r = motion[:, 1][:, None, :]
+            AV[:, : self._n] += a_r
+            AV[:, self._n :] += motion[:, 0][:, None, :] + self._t_end[None, :, None] * a_r
         self.solves += k
         tol = self._tol
         v2 = np.square(V[:, :2]).sum(axis=1)  # decides math.hypot(vx, vy) <= v_in with a margin
@@ -291,8 +297,8 @@ class TrackerBatch:
     def _step_all(self, st: float, dt: float) -> None:
         """``PointMassUAV.step`` of every loop, all at time ``st``, by the same ``dt``."""
         P, V, H = self.P, self.V, self.H
-        goal, goal_h, vel = self._goals(slice(None), st, P, H)
-        a = self._plan(slice(None), P, V, goal, vel)
+        goal, goal_h, motion = self._goals(slice(None), st, P, H)
+        a = self._plan(slice(None), P, V, goal, motion)
         self.P = P + V * dt + 0.5 * dt * dt * a
         self.V = V + dt * a
         self.A = a
@@ -313,8 +319,8 @@ class TrackerBatch:
     def _step(self, sel, st: np.ndarray, dt: np.ndarray) -> None:
         """``PointMassUAV.step`` of the rows ``sel`` (times ``st``, steps ``dt`` per row)."""
         P, V, H = self.P[sel], self.V[sel], self.H[sel]
-        goal, goal_h, vel = self._goals(sel, st, P, H)
-        a = self._plan(sel, P, V, goal, vel)
+        goal, goal_h, motion = self._goals(sel, st, P, H)
+        a = self._plan(sel, P, V, goal, motion)
         dtc = dt[:, None]
         P_new = P + V * dtc + 0.5 * dtc * dtc * a
         V_new = V + dtc * a
@@ -353,16 +359,17 @@ class TrackerBatch:
             off = np.array([it.offset for it in items], dtype=float)
             dpsi = np.array([float(it.dheading) for it in items])
             stamps = np.array([float(it.stamp) for it in items])
-            vel = np.array([it.velocity for it in items], dtype=float) if moving else off
+            motion = np.array([(it.velocity, it.acceleration) for it in items], dtype=float) \
+                if moving else off.reshape(self.size, 1, 3)
             lead = np.array([float(it.lead) for it in items])
         except (TypeError, ValueError):
             return False
-        if not (off.shape == vel.shape == (self.size, 3)
-                and math.isfinite(off.sum() + dpsi.sum() + stamps.sum() + vel.sum() + lead.sum())):
+        if not (off.shape == motion[:, 0].shape == (self.size, 3) and math.isfinite(
+                off.sum() + dpsi.sum() + stamps.sum() + motion.sum() + lead.sum())):
             return False
         if moving:
-            vel[:, 2] = 0.0  # the height is the altitude rule's
-            self.VR, self.T0 = vel, now + lead
+            motion[:, :, 2] = 0.0  # the height is the altitude rule's
+            self.M, self.T0 = motion, now + lead
         elif (self.moving & (stamps == self.STAMP)).any():
             return False
         self.pending.clear()
@@ -385,17 +392,17 @@ class TrackerBatch:
         stamp = finite("reference time", ref.stamp)
         if ref.velocity is None and stamp == self.STAMP[j] and self.moving[j]:
             return  # the pose of the trajectory point already taken
+        if ref.velocity is not None:
+            self.M[j] = (vector3("reference velocity", ref.velocity),
+                         vector3("reference acceleration", ref.acceleration))
+            self.M[j, :, 2] = 0.0  # the height is the altitude rule's
+            self.T0[j] = now + finite("reference lead", ref.lead)
+        self.moving[j] = ref.velocity is not None
         self.STAMP[j] = stamp
         self.G[j] = self.P[j] + off  # 2.2.3 option 3: never last goal + offset
         self.GH[j] = wrap_angle(float(self.H[j]) + dheading)
         self.has_goal[j] = True
         self.has_hover[j] = False
-        self.moving[j] = ref.velocity is not None
-        if ref.velocity is not None:
-            v = vector3("reference velocity", ref.velocity)
-            v[2] = 0.0
-            self.VR[j] = v
-            self.T0[j] = now + finite("reference lead", ref.lead)
 
     def _load(self) -> None:
         """The arrays of the loops' start states, no reference yet."""
@@ -414,7 +421,7 @@ class TrackerBatch:
         self.HP, self.HH = np.zeros((k, 3)), np.zeros(k)  # hover position, heading
         self.has_hover = np.zeros(k, dtype=bool)
         self.pending: dict[int, Reference] = {}
-        self.VR, self.T0 = np.zeros((k, 3)), np.zeros(k)  # a moving goal's velocity, clock
+        self.M, self.T0 = np.zeros((k, 2, 3)), np.zeros(k)  # a moving goal's motion, clock
         self.moving = np.zeros(k, dtype=bool)
         self._any_moving = False
         self._st_all: float | None = None

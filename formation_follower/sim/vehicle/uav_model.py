@@ -210,7 +210,7 @@ class PointMassUAV:
         ground_height: float = 0.0,
         altitude: float | None = None,
         plan_dt: float | None = None,
-        goal_velocity: np.ndarray | None = None,
+        motion: np.ndarray | None = None,
     ) -> UAVState:
         """Advance ``state`` by ``dt`` towards the goal.
 
@@ -233,9 +233,9 @@ class PointMassUAV:
             The first step of the MPC's plan, s; ``dt`` when None. A real-time loop
             passes its nominal period: the plan stays the same MPC (no rebuild per
             jittered ``dt``) while the integration uses the true ``dt``.
-        goal_velocity : numpy.ndarray, shape (3,), optional
-            The goal's velocity, m/s, world frame (a reference moving over the MPC's
-            horizon); None: a fixed goal.
+        motion : numpy.ndarray, shape (2, 3), optional
+            The goal's velocity (m/s) and acceleration (m/s^2), world frame (a reference
+            moving over the MPC's horizon); None: a fixed goal.
 
         Returns
         -------
@@ -248,7 +248,7 @@ class PointMassUAV:
         if altitude is not None:
             goal[2] = finite("ground_height", ground_height) + finite("altitude", altitude)
         ax, ay, az = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
-            state.position, state.velocity, goal, goal_velocity)[0].tolist()
+            state.position, state.velocity, goal, motion)[0].tolist()
         # in floats, per component the operations (and their order) of the array form
         # p + v * dt + 0.5 * dt * dt * a, v + dt * a (TrackerBatch): the same numbers
         px, py, pz = state.position.tolist()
