@@ -74,5 +74,18 @@
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
     # become the side of the N_live-gon on the ring's circle (core/laws/live_size.py ring_sides)
     liveRingSpacing: true
+    # EXTENSION (not in the thesis; enabled false = as printed): target-motion feed-forward on
+    # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
+    # runs in the frame moving with the target, the setpoint leads by its motion
+    feed_forward:
+      enabled: false  # on with the nodes' estimate and velocity topics
+      lead_time: 1.0
+      accel_time: 0.5
+      max_accel: 4.0
+      shared: true
+      max_age: 1.0
+      accel_std: 2.0
+      jerk_std: 3.0
+      measurement_std: 0.2
     # DATA AGE
     delayThreshold: 0.8

@@ -57,5 +57,18 @@
     ringSpacingGain: 1.0
     ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/laws.md)
     liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/laws.md
+    # EXTENSION (not in the thesis; enabled false = as printed): target-motion feed-forward on
+    # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
+    # runs in the frame moving with the target, the setpoint leads by its motion
+    feed_forward:
+      enabled: false  # on with the nodes' estimate and velocity topics
+      lead_time: 1.0
+      accel_time: 0.5
+      max_accel: 4.0
+      shared: true
+      max_age: 1.0
+      accel_std: 2.0
+      jerk_std: 3.0
+      measurement_std: 0.2
     # DATA AGE
     delayThreshold: 0.8

@@ -19,7 +19,7 @@ from formation_follower.tools.params_cli import main as params_cli
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "parameters.md"
-ROW = re.compile(r"^\| `(\w+)` \| (\w+) \| ", re.M)
+ROW = re.compile(r"^\| `([\w.]+)` \| (\w+) \| ", re.M)
 
 
 def test_the_checked_in_reference_is_not_stale():

@@ -330,16 +330,37 @@ def test_every_spec_is_documented_and_its_default_passes_its_check():
     make_params({})
 
 
+def _leaf_fields(cls, prefix=""):
+    """(dotted name, field, annotation) of every key: a block's fields as block.key."""
+    hints = typing.get_type_hints(cls)
+    for f in dataclasses.fields(cls):
+        if specs.BLOCK_KEY in f.metadata:
+            yield from _leaf_fields(f.metadata[specs.BLOCK_KEY], f"{prefix}{f.name}.")
+        else:
+            yield prefix + f.name, f, hints[f.name]
+
+
 def test_the_fields_are_the_spec_table():
-    # one row per field, in declaration order, typed as annotated, defaults of that type
-    hints = typing.get_type_hints(FollowerParams)
-    assert [f.name for f in dataclasses.fields(FollowerParams)] == [s.name for s in PARAM_SPECS]
-    for f, s in zip(dataclasses.fields(FollowerParams), PARAM_SPECS, strict=True):
-        assert hints[f.name] is s.type and type(s.default) is s.type, s.name
+    # one row per field (a block's as block.key), in declaration order, typed as annotated,
+    # defaults of that type
+    leaves = list(_leaf_fields(FollowerParams))
+    assert [name for name, _, _ in leaves] == [s.name for s in PARAM_SPECS]
+    for (_, f, hint), s in zip(leaves, PARAM_SPECS, strict=True):
+        assert hint is s.type and type(s.default) is s.type, s.name
         assert f.default == s.default, s.name
     assert FollowerParams.__slots__ and not hasattr(make_params({}), "__dict__")
     with pytest.raises(dataclasses.FrozenInstanceError):
         make_params({}).rate = 1.0  # type: ignore[misc]
+
+
+def test_a_block_reads_nested_and_dotted_keys():
+    nested = make_params({"feed_forward": {"enabled": True, "lead_time": 0.5}})
+    dotted = make_params({"feed_forward.enabled": True, "feed_forward.lead_time": 0.5})
+    assert nested == dotted and nested.feed_forward.lead_time == 0.5
+    assert nested.values["feed_forward.enabled"] is True
+    assert nested.replace(**{"feed_forward.lead_time": 2.0}).feed_forward.enabled is True
+    with pytest.raises(ParameterError, match=r"feed_forward.lead_time = -1.0: must be >= 0"):
+        make_params({"feed_forward": {"lead_time": -1.0}})
 
 
 def test_a_field_must_be_declared_with_param():

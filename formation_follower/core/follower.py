@@ -36,21 +36,21 @@ import numpy as np
 
 from .avoidance.avoid import AvoidanceSettings, avoid
 from .avoidance.safety import geofence, keep_separation
-from .camera.ideal_pixel import ideal_pixel
 from .camera.intrinsics import CameraIntrinsics
 from .camera.model import CameraModel
 from .camera.mount import CameraMount
+from .estimation.fusion import FusionLimits
 from .estimation.kalman import ConstantVelocityKF, KalmanSettings
-from .estimation.slope import slope_corrected_target
+from .estimation.shared_target import SharedTarget, SharedTargetSettings, TargetMotion
 from .estimation.target_memory import TargetGate, TargetMemory
 from .follower_io import FollowerInputs, FollowerOutput, FollowerState, NeighbourInput, Vec2, Vec3
 from .geometry import rotate2
+from .laws.feed_forward import lead, relative_velocity, velocity_at, with_lead
 from .laws.intersection import closer_intersection
-from .laws.live_size import RingSize, centre_distance, formation_size, ring_sides
+from .laws.live_size import RingSize, formation_size, ring_sides
 from .laws.ring_spacing import RingSpacing, spacing_move
 from .laws.shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
 from .laws.shaping import ExponentialFilter, clamp_length, deadband, scale
-from .laws.thrust import exact_rule, magnitude, sign_rule
 from .laws.velocity import (
     ThrustHistory,
     agree_velocity,
@@ -68,6 +68,7 @@ from .laws.yaw_rules import (
 )
 from .params.follower_params import FollowerParams
 from .security.members import MemberCheck, MemberSettings
+from .target_stage import TargetStage
 
 
 def default_camera(params: FollowerParams,
@@ -78,13 +79,10 @@ def default_camera(params: FollowerParams,
     return CameraModel(intrinsics or CameraIntrinsics.thesis_default(), mount)
 
 
-# _measure: (m, thrust (heading frame), offset (frame r), world estimate)
-Measured = tuple[float | None, Vec2, Vec2 | None, Vec3 | None]
-_NOT_SEEN: Measured = (None, (0.0, 0.0), None, None)  # no usable target term
 NEIGHBOUR_KF = KalmanSettings(dim=3, accel_std=1.0, meas_std=0.1)  # world frame, metres
 
 
-class FollowerCore:
+class FollowerCore(TargetStage):
     """The control core of one UAV.
 
     Parameters
@@ -115,13 +113,18 @@ class FollowerCore:
         self.ring_size = params.subset(RingSize)
         self.ring_spacing = params.subset(RingSpacing)
         self.target_gate = params.subset(TargetGate)
+        ff = params.feed_forward
+        self.shared_keys = SharedTargetSettings(
+            ff.jerk_std, ff.measurement_std, FusionLimits(
+                ff.max_age, ff.accel_std, params.targetGate, params.maxTargetSpeed),
+            ff.accel_time, ff.max_accel, ff.shared)
 
     # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
         p = self.params
         return FollowerState(history=ThrustHistory(p.tau_a), filt=ExponentialFilter(
             p.expFiltConst), hysteresis=ShapeHysteresis(p.distanceTimeout),
-            target=TargetMemory(self.rejected))
+            target=TargetMemory(self.rejected), shared=SharedTarget(self.rejected))
 
     def reset(self) -> None:
         """Forget every memory (a simulation reset or a backwards time jump)."""
@@ -146,30 +149,6 @@ class FollowerCore:
         """Use new intrinsics (a camera_info that differs from the current one)."""
         self.camera = CameraModel(intrinsics, self.camera.mount)
 
-    def formation_centre_offset(self) -> Vec2:
-        """The formation's centre seen from a UAV on the ring, heading frame, metres.
-
-        The circumradius of the regular N-gon of side ``defaultDistance`` straight ahead
-        (``defaultDistance`` itself for fewer than three UAVs); N = ``self.size``, the
-        live UAVs with ``liveFormationSize`` (then a / 2 for two; core/laws/live_size.py).
-        """
-        p = self.params
-        return centre_distance(self.size, p.defaultDistance, p.liveFormationSize), 0.0
-
-    def ideal_offset(self, h: float) -> Vec2 | None:
-        """The ideal relative target position, heading frame (docs/design.md section 6), metres.
-
-        None when the optical axis never meets the target plane ahead (a camera not
-        tilted down, or the plane less than -cz below the UAV).
-        """
-        if self.params.idealTarget == "formation_centre":
-            return self.formation_centre_offset()
-        try:
-            x, y, _ = self.camera.ideal_point(h)
-        except ValueError:
-            return None
-        return x, y
-
     # -- the step --------------------------------------------------------------
     def step(self, inp: FollowerInputs, dt: float | None = None) -> FollowerOutput:
         """Advance one tick.
@@ -193,14 +172,14 @@ class FollowerCore:
         omega, own = inp.yaw, inp.position
         left = self._neighbour("left", inp.left, own, dt)
         right = self._neighbour("right", inp.right, own, dt)
-
-        # 1. the target measurement: m, the thrust a (heading frame), the offset
+        # 1. the target term m, a (heading frame), the offset; the target's motion (FF)
         h_ground = inp.height if (p.useLASER and inp.height is not None) else p.formationAltitude
-        m, a_h, offset_r, estimate = self._measure(inp, h_ground - p.supposedInitialHeight,
-                                                   left, right)
+        (m, a_h, offset_r, estimate), detected, motion = self._target(
+            inp, h_ground - p.supposedInitialHeight, left, right)
         sees = m is not None
         # 2.-3. thrust and velocity (7)-(13), (32), the candidate point (23)
-        shared, v = self._velocity(a_h, omega, sees, left, right, inp.velocity, dt)
+        shared, v = self._velocity(a_h, omega, detected, left, right, inp.velocity, dt,
+                                   None if motion is None else motion.velocity)
         x_c = candidate_point(v, dt)  # (23)
         # 4. formation: intersection (24), verification (16)-(18)/(34), choice (26)/(49)
         c_l = (left.rel[0], left.rel[1]) if left else None
@@ -214,31 +193,32 @@ class FollowerCore:
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
         if p.ringSpacingGain > 0.0 and sees and estimate is not None:
-            # extension, not in the thesis: spread the ring around the target
-            move = spacing_move((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r,
-                                self.ring_spacing, self.size, n_live)
-            if move is not None:
-                x_r = (x_r[0] + move[0], x_r[1] + move[1])
+            x_r = self._spread(x_r, estimate, own, c_l, c_r, n_live)  # extension
         # 5. shaping: deadband (33), beta (27), exponential filter (31)
         x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))
         # 6. safety, collision avoidance, then the length bound last (a UAV far outside
         # the geofence is sent back at most maxSetpoint per tick)
         x_r = self._safety(x_r, inp, [c for c in (c_l, c_r) if c is not None])
-        x_r, avoided = self._avoid(x_r, inp)
+        x_r, avoided = self._avoid(x_r, inp, motion)
         x_r = clamp_length(x_r, p.maxSetpoint)
+        x_r, ref_v, ref_a = self._lead(x_r, own, motion)  # (FF1)
         # 7. heading
-        dpsi = self._heading(inp.camera_distrusted, omega, own, c_l, c_r, lost=v is None)
-        return FollowerOutput((x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c,
-                              kind, bad, zeta, avoided)
+        tgt = motion.fused.position if motion is not None and not detected else s.target.last
+        dpsi = self._heading(inp.camera_distrusted, omega, own, c_l, c_r, v is None, tgt)
+        return FollowerOutput(
+            (x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad, zeta,
+            avoided, ref_v, 0.0 if ref_v is None else p.feed_forward.lead_time, ref_a,
+            s.shared.own(self.uav) if detected and s.shared.updated else None)
 
     def _velocity(self, a_h: Vec2, omega: float, sees: bool, left: NeighbourInput | None,
                   right: NeighbourInput | None, own_velocity: Vec2 | None,
-                  dt: float) -> tuple[Vec2 | None, Vec2 | None]:
+                  dt: float, v_t: Vec2 | None) -> tuple[Vec2 | None, Vec2 | None]:
         """The candidate velocity v' this UAV shares and the agreed v (world frame, m/s).
 
         Thrust to the world frame (7), its derivative (8)-(9), v' (10)-(11) with the
         anti-windup (32), the agreement with the neighbours' (12)-(13); both None when
-        neither this UAV nor a neighbour sees the target.
+        neither this UAV nor a neighbour sees the target. With the target's velocity
+        ``v_t`` (feed-forward) they are relative to it (FF2).
         """
         p, s = self.params, self.state
         a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
@@ -254,9 +234,19 @@ class FollowerCore:
             s.v_prev = v
         else:
             s.v_prev = own_velocity if own_velocity is not None else (0.0, 0.0)
+            if v_t is not None:
+                s.v_prev = relative_velocity(s.v_prev, v_t)  # (FF2)
         return shared, v
 
     # -- stages ------------------------------------------------------------------
+    def _spread(self, x: Vec2, estimate: Vec3, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
+                n_live: int) -> Vec2:
+        """Extension, not in the thesis: the setpoint ``x`` (metres) with the ring-spacing
+        move that spreads the ring around the target (core/laws/ring_spacing.py)."""
+        move = spacing_move((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r,
+                            self.ring_spacing, self.size, n_live)
+        return x if move is None else (x[0] + move[0], x[1] + move[1])
+
     def _safety(self, x: Vec2, inp: FollowerInputs, neighbours: list[Vec2]) -> Vec2:
         """The safety stage: the geofence box, then the neighbours' safety circles.
 
@@ -266,18 +256,40 @@ class FollowerCore:
         x = geofence(x, (inp.position[0], inp.position[1]), p.geofence_box)
         return keep_separation(x, neighbours, p.safetyDistance)
 
-    def _avoid(self, x: Vec2, inp: FollowerInputs) -> tuple[Vec2, bool]:
+    def _avoid(self, x: Vec2, inp: FollowerInputs,
+               motion: TargetMotion | None) -> tuple[Vec2, bool]:
         """Collision avoidance with every peer heard: the goal kept in the buffered Voronoi
         cell (core/avoidance/avoid.py). A no-op without peers or when off.
 
-        ``x`` is relative to the UAV, world axes, metres; returns it and whether it changed.
+        ``x`` is relative to the UAV, world axes, metres; with the target's ``motion``
+        (feed-forward) in the frame moving with the target (FF3). Returns it and whether
+        it changed.
         """
         p = self.params
         if not (p.collisionAvoidance and inp.peers):
             return x, False
-        speed = None if inp.velocity is None else hypot(inp.velocity[0], inp.velocity[1])
+        vel, frame = inp.velocity, None
+        if motion is not None:
+            frame = (motion.velocity, lead(motion.velocity, motion.accel,
+                                           p.feed_forward.lead_time))
+            vel = None if vel is None else relative_velocity(vel, motion.velocity)
+        speed = None if vel is None else hypot(vel[0], vel[1])
         return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t,
-                     self.avoidance, speed, self.state.held_sides)
+                     self.avoidance, speed, self.state.held_sides, frame)
+
+    def _lead(self, x: Vec2, own: Vec3, motion: TargetMotion | None,
+              ) -> tuple[Vec2, Vec2 | None, Vec2]:
+        """(FF1): the setpoint ``x`` (metres) and the velocity (m/s) and acceleration
+        (m/s^2) that go with it, ``lead_time`` on; the goal kept in the geofence (a fence
+        that binds stops the motion). Without ``motion``: ``x`` alone."""
+        if motion is None:
+            return x, None, (0.0, 0.0)
+        t_l, v_t, a_t = self.params.feed_forward.lead_time, motion.velocity, motion.accel
+        x_ff = with_lead(x, v_t, a_t, t_l)
+        x0, x1, y0, y1 = self.params.geofence_box
+        if not (x0 <= own[0] + x_ff[0] <= x1 and y0 <= own[1] + x_ff[1] <= y1):
+            return geofence(x_ff, (own[0], own[1]), self.params.geofence_box), None, (0.0, 0.0)
+        return x_ff, velocity_at(v_t, a_t, t_l), a_t
 
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:
@@ -297,84 +309,31 @@ class FollowerCore:
         rel = (pos[0] - own[0], pos[1] - own[1], pos[2] - own[2])
         return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
 
-    def _measure(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
-                 right: NeighbourInput | None) -> Measured:
-        """The target term: (m, thrust in the heading frame, offset (r frame), world estimate).
-
-        ``h`` is the height above the target plane, metres.
-        """
-        p, s = self.params, self.state
-        if inp.pixel is None or h <= 0.0:
-            return _NOT_SEEN
-        u, v = inp.pixel
-        cam = self.camera
-        if p.undistortTarget:
-            (u, v), = cam.undistort_pixels(((u, v),))
-            u, v = float(u), float(v)
-        omega = inp.yaw
-        own = inp.position
-        # the pose when the image was taken: the tilt to compensate is that one (2.3.1)
-        img_pos, (roll, pitch, yaw_img) = inp.pixel_pose or (own, (inp.roll, inp.pitch, omega))
-        x_t = cam.reproject(u, v, roll, pitch, h)  # (40)-(45), heading frame
-        if x_t is not None and p.useCorrectedTarget and left is not None and right is not None:
-            l_h = rotate2(left.rel[0], left.rel[1], -yaw_img) + (left.rel[2],)
-            r_h = rotate2(right.rel[0], right.rel[1], -yaw_img) + (right.rel[2],)
-            origin = cam.optical_centre_heading(roll, pitch)  # the ray's start
-            x_t = slope_corrected_target(x_t, l_h, r_h, h, origin=origin) or x_t  # (52)-(56)
-        estimate = None
-        if x_t is not None:
-            rx, ry = rotate2(x_t[0], x_t[1], yaw_img)
-            estimate = (img_pos[0] + rx, img_pos[1] + ry, img_pos[2] + x_t[2])
-            estimate = s.target.accept(estimate, inp.t, self.target_gate)  # gate, filter
-            if estimate is None:
-                return _NOT_SEEN
-            # the target relative to the UAV now, heading frame
-            rx, ry = estimate[0] - own[0], estimate[1] - own[1]
-            x_t = rotate2(rx, ry, -omega) + (estimate[2] - own[2],)
-        if p.law == "original":
-            intr = cam.intrinsics
-            zero = (intr.cx, intr.cy)  # centred error, 2.1.3
-            if p.pixelTarget == "formation_centre":
-                # extension, not in the thesis: zero error at the formation centre's pixel
-                zero = ideal_pixel(cam, h, self.formation_centre_offset()[0],
-                                   not p.undistortTarget) or zero
-            ex, ey = u - zero[0], v - zero[1]
-            m = magnitude(ex, ey, p.sigma_inv)  # (1)
-            return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
-        if x_t is None:
-            return _NOT_SEEN
-        ideal = self.ideal_offset(h)
-        if ideal is None:  # no zero error defined: the target term is not usable
-            return None, (0.0, 0.0), None, estimate
-        ox, oy = x_t[0] - ideal[0], x_t[1] - ideal[1]  # offset from the ideal relative position
-        m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
-        return m, exact_rule(ox, oy, m), rotate2(ox, oy, omega), estimate  # (47)-(48)
-
     def _heading(self, camera_distrusted: bool, omega: float, own: Vec3, c_l: Vec2 | None,
-                 c_r: Vec2 | None, lost: bool) -> float:
+                 c_r: Vec2 | None, lost: bool, tgt: Vec3 | None) -> float:
         """The heading change [rad]: :meth:`_heading_change`; while the own detections are
         distrusted (``core/security``) the last estimate ages, so the UAV faces the ring's
         centre (where the ring keeps the target) when both neighbours are known."""
         psi = yaw_formation_centre(c_l, c_r) if camera_distrusted else None
         if psi is None:
-            return self._heading_change(omega, own, c_l, c_r, lost)
+            return self._heading_change(omega, own, c_l, c_r, lost, tgt)
         p = self.params
         dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
         return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
-                        lost: bool) -> float:
+                        lost: bool, tgt: Vec3 | None) -> float:
         """Heading rule (20)-(22) or an alternative, scaled by gamma (2.2.5).
 
         While neither this UAV nor its neighbours see the target (``lost``), it turns
-        towards the last target estimate it had; with fewer than two neighbours it always
+        towards the target estimate ``tgt`` (world, metres: the last it had, or the
+        shared one); with fewer than two neighbours it always
         does, and so does a formation of at most ``targetYawMaxSize`` UAVs
         (``formationSize``; extension, docs/design.md section 7). With ``yawTargetBand``
         the rule's heading stays within that angle of the target estimate (extension).
         """
-        p, s = self.params, self.state
+        p = self.params
         psi = None
-        tgt = s.target.last
         bearing = None if tgt is None else yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
         by_rule = p.formationSize > p.targetYawMaxSize and not (lost and tgt is not None)
         if c_l is not None and c_r is not None and by_rule:

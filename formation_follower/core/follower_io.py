@@ -11,7 +11,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .avoidance.voronoi import HeldSides, PeerState
+from .estimation.fusion import TargetEstimate
 from .estimation.kalman import ConstantVelocityKF
+from .estimation.shared_target import SharedTarget
 from .estimation.target_memory import TargetMemory
 from .laws.shape_verification import ShapeHysteresis
 from .laws.shaping import ExponentialFilter
@@ -63,6 +65,10 @@ class FollowerInputs:
         Own measured horizontal velocity, world frame, m/s (odometry).
     peers : tuple of PeerState
         The last state heard from each avoided peer (collision avoidance, issue 16).
+    pixel_stamp : float or None
+        The stamp of the image of ``pixel``, seconds (None: ``t``).
+    target_estimates : tuple of TargetEstimate
+        The peers' newest target estimates (``formation/target_estimate``; feed-forward).
     camera_distrusted : bool
         The own detections are not trusted (a stranger publishes on their topic): no
         ``pixel``, and the heading faces the ring's centre instead of an old estimate.
@@ -80,6 +86,8 @@ class FollowerInputs:
     right: NeighbourInput | None = None
     velocity: Vec2 | None = None
     peers: tuple[PeerState, ...] = ()  # issue 16: collision avoidance
+    pixel_stamp: float | None = None
+    target_estimates: tuple[TargetEstimate, ...] = ()
     camera_distrusted: bool = False  # a stranger publishes detections (core/security)
 
 
@@ -103,6 +111,16 @@ class FollowerOutput:
         m of (1)/(46) when the target is seen.
     avoided : bool
         True when collision avoidance changed the setpoint (issue 16).
+    reference_velocity : (float, float) or None
+        The velocity that goes with the setpoint (feed-forward: the target's, m/s, world);
+        None: the setpoint alone.
+    lead : float
+        Seconds after now at which the setpoint and ``reference_velocity`` are meant (the
+        lead of (FF1)).
+    reference_acceleration : (float, float)
+        The acceleration that goes with them, m/s^2, world (feed-forward (FF4)).
+    own_estimate : TargetEstimate or None
+        This UAV's own target estimate to share, when its camera updated it this tick.
     """
 
     setpoint: Vec3
@@ -116,6 +134,10 @@ class FollowerOutput:
     shape_bad: bool = False
     zeta: tuple[float | None, float | None] = (None, None)
     avoided: bool = False  # issue 16
+    reference_velocity: Vec2 | None = None
+    lead: float = 0.0
+    reference_acceleration: Vec2 = (0.0, 0.0)
+    own_estimate: TargetEstimate | None = None
 
 
 @dataclass(slots=True)
@@ -126,6 +148,7 @@ class FollowerState:
     filt: ExponentialFilter
     hysteresis: ShapeHysteresis
     target: TargetMemory
+    shared: SharedTarget  # feed-forward: the shared target estimate
     v_prev: Vec2 = (0.0, 0.0)
     last_t: float | None = None
     neighbour_kf: dict[str, ConstantVelocityKF] = field(default_factory=dict)

@@ -255,11 +255,12 @@ class InputBuffer:
         hgt = hs.value[0] if hs is not None and now - hs.stamp <= limit else None
         left, right = self.neighbours(now)
         # positional: t, position, roll, pitch, yaw, pixel, pixel_pose, height, left, right,
-        # velocity (a keyword call costs more, at every tick)
+        # velocity, peers, pixel_stamp (a keyword call costs more, at every tick)
         return FollowerInputs(
             now, pos, roll, pitch, yaw, det.value if det else None,
             self.pose_at(det.stamp) if det else None, hgt,
-            self._neighbour(left, pos, now), self._neighbour(right, pos, now), vel)
+            self._neighbour(left, pos, now), self._neighbour(right, pos, now), vel, (),
+            det.stamp if det else None)
 
     def pose_at(self, stamp: float) -> tuple[Vec3, Vec3] | None:
         """Own (position, (roll, pitch, yaw)) stamped at or just before ``stamp``, or None."""

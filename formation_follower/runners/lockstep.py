@@ -37,6 +37,7 @@ from ..sim.vehicle.uav_model import PointMassUAV
 from ..sim.world.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.world.faults import DelayLine, MessageLoss, camera_seed, link_seed
 from .peer_states import PeerNetwork
+from .target_estimates import EstimateNetwork
 
 NS = 1_000_000_000
 DETECTION_TIMEOUT = 0.1  # s, as the follower node's default
@@ -67,12 +68,13 @@ class Agent:
 
 class LockstepPort:
     """One follower's transport in the lockstep simulator (a ``FollowerPort``): its input
-    buffer and the peer states heard in, the instant's ``outbox`` out."""
+    buffer, the peer states and target estimates heard in, the instant's ``outbox`` out."""
 
-    def __init__(self, agent: Agent, peer_net: PeerNetwork, recorder: StreamRecorder,
-                 outbox: list) -> None:
+    def __init__(self, agent: Agent, peer_net: PeerNetwork, estimate_net: EstimateNetwork,
+                 recorder: StreamRecorder, outbox: list) -> None:
         self.agent = agent
         self.peer_net = peer_net
+        self.estimate_net = estimate_net
         self.recorder = recorder
         self.outbox = outbox
 
@@ -81,13 +83,17 @@ class LockstepPort:
         inp = a.inputs.assemble(t)
         if inp is not None:
             inp.peers = self.peer_net.states(a.name, t)
+            inp.target_estimates = self.estimate_net.estimates(a.name, t)
         return inp
 
     def publish_outputs(self, stamp: float, out: FollowerOutput) -> None:
         a = self.agent
         if out.avoided:
             self.recorder.add("avoided", a.index, stamp, 1.0)
-        self.outbox.append(("reference", a, stamp, out.setpoint, out.heading_change))
+        self.outbox.append(("reference", a, stamp, out.setpoint, out.heading_change,
+                            out.reference_velocity, out.lead, out.reference_acceleration))
+        if out.own_estimate is not None:
+            self.outbox.append(("shared_estimate", a, out.own_estimate))
         if out.predicted_velocity is not None:
             self.outbox.append(("velocity", a, stamp, out.predicted_velocity))
         if out.target_estimate is not None:
@@ -132,6 +138,7 @@ class LockstepSim:
                 link_loss=MessageLoss(faults.drop_rate, link_seed(w.seed, u.index)),
                 delayed=DelayLine(faults.latency), kill_at=faults.kill_time(u.index), row=row))
         self.peer_net = PeerNetwork(self.agents, faults, w.seed)
+        self.estimate_net = EstimateNetwork(self.agents, faults, w.seed)
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
                          for a in self.agents}
@@ -141,8 +148,8 @@ class LockstepSim:
         self.recorder = StreamRecorder(w.size)
         self.target_pos: tuple | None = None
         self.outbox: list = []  # what the components due at an instant publish
-        self.ports = {a.name: LockstepPort(a, self.peer_net, self.recorder, self.outbox)
-                      for a in self.agents}
+        self.ports = {a.name: LockstepPort(a, self.peer_net, self.estimate_net, self.recorder,
+                                           self.outbox) for a in self.agents}
 
     # -- one instant ------------------------------------------------------------------
     def _camera_tick(self, a: Agent, out: list) -> None:
@@ -204,11 +211,20 @@ class LockstepSim:
             elif kind == "peer":
                 self.peer_net.deliver(a.name, item[2], item[3], item[4], t)
             elif kind == "reference":
-                _, _, stamp, sp, dpsi = item
+                _, _, stamp, sp, dpsi, vel, lead, acc = item
                 rec.add("reference", a.index, stamp, *sp)
-                # the heading change travels as a quaternion (PoseStamped), as in the nodes
-                self.trackers.receive(a.row, stamp, sp,
-                                      yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi)))
+                # the heading change travels as a quaternion (PoseStamped), as in the nodes,
+                # a velocity with its lead as a trajectory point (the lead in nanoseconds)
+                dpsi = yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi))
+                if vel is None:
+                    self.trackers.receive(a.row, stamp, sp, dpsi)
+                else:
+                    lead_ns = int(round(lead * NS))
+                    self.trackers.receive(a.row, stamp, sp, dpsi, (vel[0], vel[1], 0.0),
+                                          lead_ns // NS + (lead_ns % NS) * 1e-9,
+                                          (acc[0], acc[1], 0.0))
+            elif kind == "shared_estimate":
+                self.estimate_net.deliver(a.name, item[2], t)
             elif kind == "velocity":
                 _, _, stamp, v = item
                 rec.add("velocity", a.index, stamp, *v)

@@ -13,7 +13,7 @@ from typing import Any
 import yaml
 
 from ..core.params.files import extract_ros_parameters
-from ..core.params.follower_params import PARAM_SPECS
+from ..core.params.follower_params import PARAM_SPECS, flattened
 from ..core.params.specs import ALGORITHMS, ParamSpec
 from ..paths import config_dir
 
@@ -78,9 +78,10 @@ def spec_table(specs: Iterable[ParamSpec]) -> str:
 
 
 def file_values(path: Path) -> dict[str, Any]:
-    """The keys a parameter file sets (its ``/**`` and ``follower`` sections), as written."""
+    """The keys a parameter file sets (its ``/**`` and ``follower`` sections), as written (a
+    block's as ``block.key``)."""
     doc = yaml.safe_load(path.read_text(encoding="utf-8")) or {}
-    return extract_ros_parameters(doc, "follower")
+    return flattened(extract_ros_parameters(doc, "follower"))
 
 
 def files_table(specs: Sequence[ParamSpec], files: dict[str, dict[str, Any]]) -> str:

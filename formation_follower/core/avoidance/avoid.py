@@ -56,7 +56,8 @@ class AvoidanceSettings:
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
           keys: AvoidanceSettings, speed: float | None = None,
-          sides: HeldSides | None = None) -> tuple[Vec2, bool]:
+          sides: HeldSides | None = None,
+          frame: tuple[Vec2, Vec2] | None = None) -> tuple[Vec2, bool]:
     """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
     Voronoi cell.
 
@@ -78,16 +79,23 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
         Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
     sides : HeldSides, optional
         The side each held peer is passed on, kept between ticks (``voronoi.right_hand``).
+    frame : ((float, float), (float, float)), optional
+        In the frame moving with the target (feed-forward): its velocity v_T (m/s, world)
+        and the lead L added to ``x`` afterwards (m). Peers are predicted relative to it,
+        ``speed`` is relative to it, and a held peer, which does not move with it, bounds
+        ``x + L``: its half-plane ``a . x <= b - a . L`` (FF3).
 
     Returns
     -------
     ((float, float), bool)
         The setpoint kept in the cell (metres, world axes) and whether it changed.
     """
-    predicted = predicted_peers(peers, t, keys)
+    predicted = predicted_peers(peers, t, keys, None if frame is None else frame[0])
     planes = cell_halfplanes(own, own_uav, predicted)
     held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
                  for uav, _, _, share in predicted)
+    if frame is not None and any(h is not None for h in held):
+        planes = lead_shifted(planes, held, frame[1])
     x_h = horizon_segment(x, keys, speed)
     planes, held = binding_candidates(planes, held, x_h)
     if not planes:
@@ -104,15 +112,24 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
 
 
-def predicted_peers(peers: tuple[PeerState, ...], t: float,
-                    keys: AvoidanceSettings) -> list[PredictedPeer]:
+def lead_shifted(planes: list[HalfPlane], held: tuple[int | None, ...],
+                 lead: Vec2) -> list[HalfPlane]:
+    """(FF3): each held peer's half-plane ``a . (x + L) <= b`` as one on ``x``, metres."""
+    lx, ly = lead
+    return [(ax, ay, b - ax * lx - ay * ly) if h is not None else (ax, ay, b)
+            for (ax, ay, b), h in zip(planes, held, strict=True)]
+
+
+def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSettings,
+                    frame: Vec2 | None = None) -> list[PredictedPeer]:
     """Each peer not forgotten, predicted to ``t``, with its radius and share, by index.
 
     A peer heard within ``peerTimeout`` yields too: radius ``collisionRadius / 2 +
     avoidanceMargin`` plus its age's margin, share 1/2. A stale one is held: twice that
     radius (without doubling the age's margin), share 1. A suspect one (implausible
     reports) is the worst case: held where it reports itself, twice the radius plus
-    ``peerMarginMax``, share 1.
+    ``peerMarginMax``, share 1. ``frame``: the velocity (m/s) of the frame the prediction's
+    speed bound is relative to (``voronoi.predict_peer``).
     """
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
     timeout, v_max = keys.peerTimeout, keys.peerMaxSpeed
@@ -127,7 +144,7 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float,
             predicted.append((peer.uav, peer.position, 2.0 * half + cap, 1.0))
             continue
         e = peer_margin(age, timeout, v_max, a_max, cap)
-        q = predict_peer(peer, t, timeout, v_max)
+        q = predict_peer(peer, t, timeout, v_max, frame)
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     return predicted

@@ -134,17 +134,22 @@ def peer_margin(age: float, timeout: float, max_speed: float, max_accel: float,
     return min(grown, cap)
 
 
-def predict_peer(peer: PeerState, t: float, timeout: float, max_speed: float) -> Vec2:
+def predict_peer(peer: PeerState, t: float, timeout: float, max_speed: float,
+                 frame: Vec2 | None = None) -> Vec2:
     """A peer's expected horizontal position at time ``t``, world frame, metres.
 
     Its position moved on by its velocity (scaled down to at most ``max_speed``, m/s)
     for the age of the state while the age is at most ``timeout`` (s); the last known
-    position once it is older.
+    position once it is older. With ``frame`` (the velocity of a moving frame, m/s, world)
+    the bound applies to the velocity relative to that frame, which moves on unbounded.
     """
     age = t - peer.stamp
     (x, y), (vx, vy) = peer.position, peer.velocity
     if not 0.0 < age <= timeout:
         return x, y
+    if frame is not None:
+        x, y = x + age * frame[0], y + age * frame[1]
+        vx, vy = vx - frame[0], vy - frame[1]
     speed = hypot(vx, vy)
     k = age if speed <= max_speed else age * max_speed / speed
     return x + k * vx, y + k * vy

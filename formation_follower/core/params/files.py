@@ -14,7 +14,7 @@ from typing import Any
 
 import yaml
 
-from .follower_params import PARAM_SPECS, FollowerParams, make_params
+from .follower_params import PARAM_SPECS, FollowerParams, flattened, make_params
 from .specs import ParameterError
 
 
@@ -94,7 +94,7 @@ def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = Non
     if doc is None:
         doc = {}
     try:
-        values = extract_ros_parameters(doc, node_name)
+        values = flattened(extract_ros_parameters(doc, node_name))
     except ParameterError as e:
         raise ParameterError(f"{path}: {e}") from None
     found: list[str] = []
@@ -104,7 +104,7 @@ def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = Non
         # no-effect key would warn again) and a resolved algorithm (an override of
         # controlInput alone would contradict it)
         more: list[str] = []
-        params = make_params({**values, **overrides}, where=f"{path} (overrides)",
+        params = make_params({**values, **flattened(overrides)}, where=f"{path} (overrides)",
                              warnings=more)
         seen = {w.removeprefix(f"{path}: ") for w in found}
         found += [w for w in more if w.removeprefix(f"{path} (overrides): ") not in seen]

@@ -15,7 +15,8 @@ from dataclasses import dataclass, fields
 from typing import Any, ClassVar, Protocol, TypeVar, get_type_hints
 
 from .combinations import check_combinations, resolve_law
-from .specs import ALGORITHMS, ParamSpec, ParamValue, param, spec_of
+from .feed_forward import FeedForwardParams
+from .specs import ALGORITHMS, BLOCK_KEY, ParamSpec, ParamValue, block, param, spec_of
 
 
 class KeyGroup(Protocol):
@@ -198,6 +199,8 @@ class FollowerParams:
     avoidanceSideHold: float = param(1.0, "s",
         "the side a held peer is passed on, once chosen, is kept for this long, then chosen "
         "afresh (0 = each tick)", min=0.0, max=100.0, runtime=True)
+    # --- target-motion feed-forward, the shared target estimate (core/laws/feed_forward.py) ---
+    feed_forward: FeedForwardParams = block(FeedForwardParams)
     # --- geofence ---
     geofenceMinX: float = param(-1.0e4, "m", "geofence box, world frame: minimum x")
     geofenceMaxX: float = param(1.0e4, "m", "geofence box, world frame: maximum x")
@@ -286,10 +289,17 @@ class FollowerParams:
         """Height of the UAV above the target plane, metres (formation minus target height)."""
         return self.formationAltitude - self.supposedInitialHeight
 
+    def value(self, name: str) -> ParamValue:
+        """The value of key ``name`` (``block.key`` inside a block)."""
+        obj: Any = self
+        for part in name.split("."):
+            obj = getattr(obj, part)
+        return obj  # type: ignore[no-any-return]
+
     @property
     def values(self) -> dict[str, ParamValue]:
         """Every key (thesis names) and its value, in the order of the spec table."""
-        return {s.name: getattr(self, s.name) for s in PARAM_SPECS}
+        return {s.name: self.value(s.name) for s in PARAM_SPECS}
 
     def replace(self, where: str = "", **changes: object) -> FollowerParams:
         """A new validated object with ``changes`` applied (thesis key names)."""
@@ -304,9 +314,35 @@ class FollowerParams:
         return self.values
 
 
-_HINTS = get_type_hints(FollowerParams)
-PARAM_SPECS: tuple[ParamSpec, ...] = tuple(
-    spec_of(f.name, _HINTS[f.name], f.metadata) for f in fields(FollowerParams))
+def specs_of(cls: type, prefix: str = "") -> tuple[ParamSpec, ...]:
+    """The rows of the fields of ``cls``, a block's as ``<field>.<key>``, in declaration order."""
+    hints = get_type_hints(cls)
+    rows: list[ParamSpec] = []
+    for f in fields(cls):
+        sub = f.metadata.get(BLOCK_KEY)
+        rows.extend(specs_of(sub, f"{prefix}{f.name}.") if sub is not None else
+                    (spec_of(prefix + f.name, hints[f.name], f.metadata),))
+    return tuple(rows)
+
+
+def nested(cls: type, flat: Mapping[str, Any], prefix: str = "") -> Any:
+    """An instance of ``cls`` from the flat mapping of its keys (a block's ``<field>.<key>``)."""
+    return cls(**{f.name: nested(f.metadata[BLOCK_KEY], flat, f"{prefix}{f.name}.")
+                  if BLOCK_KEY in f.metadata else flat[prefix + f.name] for f in fields(cls)})
+
+
+def flattened(values: Mapping[str, object], prefix: str = "") -> dict[str, object]:
+    """``values`` with each nested mapping (a YAML block) as ``<block>.<key>`` keys."""
+    out: dict[str, object] = {}
+    for key, value in values.items():
+        if isinstance(value, Mapping):
+            out.update(flattened(value, f"{prefix}{key}."))
+        else:
+            out[prefix + str(key)] = value
+    return out
+
+
+PARAM_SPECS: tuple[ParamSpec, ...] = specs_of(FollowerParams)
 SPEC_BY_NAME: dict[str, ParamSpec] = {s.name: s for s in PARAM_SPECS}
 RUNTIME_KEYS: tuple[str, ...] = tuple(s.name for s in PARAM_SPECS if s.runtime)
 
@@ -329,7 +365,7 @@ def make_params(values: Mapping[str, object] | None = None, where: str = "",
     ParameterError
         One line naming ``where``, the key, the value and the reason.
     """
-    values = dict(values or {})
+    values = flattened(values or {})
     out: dict[str, Any] = {}
     for key in values:
         if key not in SPEC_BY_NAME and warnings is not None:
@@ -344,4 +380,4 @@ def make_params(values: Mapping[str, object] | None = None, where: str = "",
             out[spec.name] = spec.default
     resolve_law(out, where)
     check_combinations(out, where)
-    return FollowerParams(**out)
+    return nested(FollowerParams, out)  # type: ignore[no-any-return]

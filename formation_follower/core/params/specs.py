@@ -22,6 +22,8 @@ LAW_KEYS: dict[str, tuple[str, str]] = {
     "mixing": ("relativeDifference", "relativeMove"),
 }
 SPEC_KEY = "spec"  # the key of a field's metadata that holds its ParamSpec
+BLOCK_KEY = "block"  # ... and the one that holds a nested block's class
+B = TypeVar("B")
 
 
 class ParameterError(ValueError):
@@ -119,6 +121,12 @@ def param(default: V, unit: str, description: str, *, min: float | None = None,
     row = ParamSpec("", type(default), default, unit, description, min=min, max=max,
                     choices=choices, runtime=runtime, effect=effect, min_open=min_open)
     return field(default=default, metadata={SPEC_KEY: row})
+
+
+def block(cls: type[B]) -> B:
+    """Declare a nested block of parameters: a frozen dataclass of ``param`` fields whose
+    keys are ``<field>.<key>`` (a nested mapping in YAML, as ROS 2 reads it)."""
+    return field(default_factory=cls, metadata={BLOCK_KEY: cls})
 
 
 def spec_of(name: str, annotation: Any, metadata: Any) -> ParamSpec:

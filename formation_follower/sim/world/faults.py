@@ -26,6 +26,9 @@ import numpy as np
 #: the neighbour messages' generator, whose draws stay those of a run without avoidance.
 PEER_SEED_OFFSET = 1 << 20
 
+#: ... and that of the shared target estimates (feed-forward) ``link_seed + this``.
+ESTIMATE_SEED_OFFSET = 1 << 21
+
 #: A held message is due when the clock is within this of its due time [s] (the clocks
 #: count integer nanoseconds).
 DUE_TOLERANCE = 1e-9
@@ -51,6 +54,11 @@ def link_seed(seed: int, index: int) -> int:
 def peer_link_seed(link: int) -> int:
     """Seed of the loss of the peer states a UAV receives, from its :func:`link_seed`."""
     return link + PEER_SEED_OFFSET
+
+
+def estimate_link_seed(link: int) -> int:
+    """Seed of the loss of the target estimates a UAV receives, from its :func:`link_seed`."""
+    return link + ESTIMATE_SEED_OFFSET
 
 
 #: The topics (after ``/uav<i>/``) a scenario's intruder can publish on.

@@ -1,0 +1,84 @@
+"""The peers' target estimates one UAV heard (``formation/target_estimate``), checked on arrival.
+
+Shared by the follower node and the lockstep simulator, so both hand the core the same
+estimates (``core.estimation.fusion`` fuses them). Units: seconds, metres, m/s, world frame.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Sequence
+
+from ..inputs import check_sample
+from .fusion import BAD, TargetEstimate
+
+
+def check_estimate(stamp: float, now: float, last_stamp: float | None, delay_threshold: float,
+                   values: Sequence[float], variances: Sequence[float]) -> str | None:
+    """Why an arriving estimate is unusable (``check_sample`` and positive variances), or None."""
+    why = check_sample(stamp, now, tuple(values) + tuple(variances), last_stamp,
+                       delay_threshold)
+    if why is None and not min(variances) > 0.0:
+        why = f"variance {min(variances)!r} is not positive"
+    return why
+
+
+class EstimateBuffer:
+    """The newest valid estimate of each peer (``formation/target_estimate``).
+
+    Every estimate is checked on arrival (:func:`check_estimate`: finite, a stamp neither
+    from the future nor older than ``delayThreshold``, in order per peer, positive
+    variances); a bad one is dropped and counted as ``target_estimate``.
+
+    Parameters
+    ----------
+    peers : mapping of str to int
+        The peers heard: name (``uav<i>``) to index i.
+    delay_threshold : float
+        delayThreshold, seconds.
+    hold : float
+        Seconds between an estimate's arrival and its use (a simulated latency; 0: none).
+    rejected : Counter, optional
+        Where drops are counted (shared with the input buffer).
+    """
+
+    def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
+                 rejected: Counter[str] | None = None) -> None:
+        self.index = dict(peers)
+        self.delay_threshold = delay_threshold
+        self.hold = hold
+        self.rejected: Counter[str] = Counter() if rejected is None else rejected
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget every estimate (a backwards jump of the clock)."""
+        self.pending: list[tuple[float, str, TargetEstimate]] = []
+        self.latest: dict[str, TargetEstimate] = {}
+        self.last_stamp: dict[str, float] = {}
+
+    def add(self, name: str, stamp: float, now: float, position: Sequence[float],
+            velocity: Sequence[float], position_var: float, velocity_var: float) -> str | None:
+        """An estimate of peer ``name`` arrived at ``now`` (s): stamp (s), position (m),
+        velocity (m/s), variances (m^2, (m/s)^2). None when accepted, else why dropped."""
+        uav = self.index.get(name)
+        why = f"{name!r} is not a peer" if uav is None else check_estimate(
+            stamp, now, self.last_stamp.get(name), self.delay_threshold,
+            (*position, *velocity), (position_var, velocity_var))
+        if why or uav is None:
+            self.rejected[BAD] += 1
+            return why
+        self.last_stamp[name] = stamp
+        e = TargetEstimate(uav, stamp, (position[0], position[1], position[2]),
+                           (velocity[0], velocity[1], velocity[2]), position_var, velocity_var)
+        if self.hold > 0.0:
+            self.pending.append((now + self.hold, name, e))
+        else:
+            self.latest[name] = e
+        return None
+
+    def estimates(self, now: float) -> tuple[TargetEstimate, ...]:
+        """The newest estimate of each peer visible at ``now`` (s), by peer index."""
+        while self.pending and self.pending[0][0] <= now + 1e-12:
+            _, name, e = self.pending.pop(0)
+            self.latest[name] = e
+        return tuple(sorted(self.latest.values(), key=lambda e: e.source))

@@ -1,0 +1,194 @@
+"""The formation's shared target estimate: a UAV's own, fused with its peers' (extension).
+
+Each follower publishes the estimate of its own camera (``formation/target_estimate``:
+position, velocity, their variances and the stamp of its last detection; world frame,
+ENU) and fuses it with the peers' it heard. Each estimate ``i`` is first predicted to the
+common time ``t`` with the constant-velocity model of ``core.estimation.kalman`` (white
+acceleration of standard deviation ``sigma_a``), ``dt = t - stamp_i``::
+
+    p_i(t) = p_i + v_i dt,   P_i(t) = P_i + dt^2 V_i + sigma_a^2 dt^4 / 4,
+    V_i(t) = V_i + sigma_a^2 dt^2                                            (F1)
+
+(``P``, ``V`` the per-axis variances of position and velocity; the message carries no
+cross term, so none is kept), then the estimates are combined per axis with
+inverse-variance weights, the estimates taken as independent (each from its own camera)::
+
+    p = (sum_i p_i / P_i) / (sum_i 1 / P_i),   P = 1 / sum_i 1 / P_i,   the same for v  (F2)
+
+An estimate older than ``max_age`` is stale; one whose position is farther from the
+reference (the own estimate, else the last fused one, predicted) than ``gate +
+sqrt(chi2 (P_ref + P_i))`` or whose speed is above ``max_speed`` is implausible. Both are
+left out and counted once per estimate (``target_estimate_stale``,
+``target_estimate_implausible``). Units: metres, seconds, m/s.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from .kalman import CHI2_999
+
+Vec3 = tuple[float, float, float]
+
+#: counter keys: dropped on arrival, too old at a tick, implausible at a tick
+BAD, STALE, IMPLAUSIBLE = "target_estimate", "target_estimate_stale", "target_estimate_implausible"
+
+
+@dataclass(frozen=True, slots=True)
+class TargetEstimate:
+    """One UAV's estimate of the target.
+
+    Attributes
+    ----------
+    source : int
+        Index i of the ``uav<i>`` whose camera made it.
+    stamp : float
+        Time of the estimate (its last detection), seconds.
+    position : (float, float, float)
+        World frame (ENU), metres.
+    velocity : (float, float, float)
+        World frame, m/s.
+    position_var, velocity_var : float
+        Variance of each component, m^2 and (m/s)^2 (> 0).
+    """
+
+    source: int
+    stamp: float
+    position: Vec3
+    velocity: Vec3
+    position_var: float
+    velocity_var: float
+
+
+def predict(e: TargetEstimate, t: float, accel_std: float) -> TargetEstimate:
+    """``e`` moved on to time ``t`` (s) with its velocity, variances grown (F1).
+
+    ``accel_std`` is the target's white acceleration, m/s^2. A ``t`` before the stamp
+    returns ``e`` unchanged (no prediction backwards).
+    """
+    dt = t - e.stamp
+    if dt <= 0.0:
+        return e
+    q = accel_std * accel_std
+    (px, py, pz), (vx, vy, vz) = e.position, e.velocity
+    return TargetEstimate(
+        e.source, t, (px + vx * dt, py + vy * dt, pz + vz * dt), e.velocity,
+        e.position_var + dt * dt * e.velocity_var + q * dt ** 4 / 4.0,  # (F1)
+        e.velocity_var + q * dt * dt)  # (F1)
+
+
+def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
+    """The inverse-variance combination (F2) of estimates of one time (non-empty).
+
+    The result is stamped with the first one's time and carries ``source``.
+    """
+    wp = [1.0 / e.position_var for e in estimates]
+    wv = [1.0 / e.velocity_var for e in estimates]
+    sp, sv = sum(wp), sum(wv)
+    px, py, pz = (sum(w * e.position[k] for w, e in zip(wp, estimates, strict=True)) / sp
+                  for k in range(3))  # (F2)
+    vx, vy, vz = (sum(w * e.velocity[k] for w, e in zip(wv, estimates, strict=True)) / sv
+                  for k in range(3))  # (F2)
+    return TargetEstimate(source, estimates[0].stamp, (px, py, pz), (vx, vy, vz), 1.0 / sp,
+                          1.0 / sv)  # (F2)
+
+
+@dataclass(frozen=True, slots=True)
+class FusionLimits:
+    """What the fusion takes as usable.
+
+    Attributes
+    ----------
+    max_age : float
+        Older estimates are stale, seconds.
+    accel_std : float
+        The target's white acceleration of (F1), m/s^2.
+    gate : float
+        Position distance always plausible, metres (``targetGate``).
+    max_speed : float
+        Fastest plausible target speed, m/s (``maxTargetSpeed``).
+    """
+
+    max_age: float
+    accel_std: float
+    gate: float
+    max_speed: float
+
+
+class TargetFusion:
+    """One UAV's fusion of its own target estimate with its peers', tick by tick.
+
+    Parameters
+    ----------
+    rejected : Counter
+        Where stale and implausible estimates are counted (once each).
+
+    Attributes
+    ----------
+    fused : TargetEstimate or None
+        The last fused estimate (the gate's reference while the own one is missing).
+    why, kind : str
+        Why the last estimate left out was, and its counter key (empty: none left out
+        at the last tick).
+    """
+
+    def __init__(self, rejected: Counter[str]) -> None:
+        self.rejected = rejected
+        self.fused: TargetEstimate | None = None
+        self.why = ""
+        self.kind = ""  # the counter key of that estimate
+        self._counted: dict[int, float] = {}  # source -> stamp of the last one counted
+
+    def __call__(self, own: TargetEstimate | None, peers: Sequence[TargetEstimate], t: float,
+                 lim: FusionLimits, source: int) -> TargetEstimate | None:
+        """The fused estimate at ``t`` (s), stamped ``t``; None when no estimate is usable.
+
+        ``own`` is this UAV's estimate (None: none), ``peers`` the peers' newest ones,
+        ``source`` this UAV's index (the result's).
+        """
+        self.why = ""
+        fresh = []
+        for e in ((own,) if own is not None else ()) + tuple(peers):
+            if t - e.stamp > lim.max_age:
+                self._leave_out(e, STALE, f"{t - e.stamp:.2f} s old (max {lim.max_age:g} s)")
+            else:
+                fresh.append(predict(e, t, lim.accel_std))
+        last = self.fused
+        if fresh and own is not None and fresh[0].source == own.source:
+            ref = fresh[0]
+        elif last is not None and t - last.stamp <= lim.max_age:
+            ref = predict(last, t, lim.accel_std)
+        else:
+            ref = None
+        usable = []
+        for e in fresh:
+            why = implausible(e, None if e is ref else ref, lim)
+            if why:
+                self._leave_out(e, IMPLAUSIBLE, why)
+            else:
+                usable.append(e)
+        self.fused = combine(usable, source) if usable else None
+        return self.fused
+
+    def _leave_out(self, e: TargetEstimate, key: str, why: str) -> None:
+        self.why, self.kind = f"uav{e.source}'s target estimate: {why}", key
+        if self._counted.get(e.source) != e.stamp:
+            self._counted[e.source] = e.stamp
+            self.rejected[key] += 1
+
+
+def implausible(e: TargetEstimate, ref: TargetEstimate | None, lim: FusionLimits) -> str:
+    """Why ``e`` is not a plausible estimate beside ``ref`` (same time), or ''."""
+    speed = math.hypot(e.velocity[0], e.velocity[1])
+    if speed > lim.max_speed:
+        return f"speed {speed:.1f} m/s above maxTargetSpeed {lim.max_speed:g} m/s"
+    if ref is None:
+        return ""
+    d = math.dist(e.position[:2], ref.position[:2])
+    bound = lim.gate + math.sqrt(CHI2_999[2] * (e.position_var + ref.position_var))
+    if d > bound:
+        return f"{d:.1f} m from the reference estimate (gate {bound:.1f} m)"
+    return ""

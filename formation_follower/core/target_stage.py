@@ -1,0 +1,169 @@
+"""Stage 1 of ``FollowerCore.step``: the target term, from the camera or the shared estimate.
+
+The target measurement of the three laws: pixel error and magnitude (1), sign rule (3)-(6)
+(original); reprojection (40)-(45), optional slope correction (52)-(56), offset from the
+ideal relative position, magnitude (46) and direction (47)-(48) (exact, mixing). With the
+feed-forward (extension, ``core/laws/feed_forward.py``) the detection also feeds the
+UAV's shared estimate, and a UAV that does not see the target computes the term from the
+formation's fused estimate, as if its camera saw the target there.
+
+Frames: inputs in the world frame (ENU), the term in the heading frame (the level body
+frame), the offset of the mixing law in world axes.
+"""
+
+from __future__ import annotations
+
+from .camera.ideal_pixel import ideal_pixel
+from .camera.model import CameraModel
+from .estimation.shared_target import SharedTargetSettings, TargetMotion
+from .estimation.slope import slope_corrected_target
+from .estimation.target_memory import TargetGate
+from .follower_io import FollowerInputs, FollowerState, NeighbourInput, Vec2, Vec3
+from .geometry import quat_from_euler, quat_to_rows, rotate2
+from .laws.live_size import centre_distance
+from .laws.thrust import exact_rule, magnitude, sign_rule
+from .params.follower_params import FollowerParams
+
+# (m, thrust (heading frame), offset (frame r), world estimate)
+Measured = tuple[float | None, Vec2, Vec2 | None, Vec3 | None]
+NOT_SEEN: Measured = (None, (0.0, 0.0), None, None)  # no usable target term
+
+
+class TargetStage:
+    """The target term of ``FollowerCore`` (a base class: the core's attributes below)."""
+
+    params: FollowerParams
+    camera: CameraModel
+    state: FollowerState
+    shared_keys: SharedTargetSettings
+    target_gate: TargetGate
+    uav: int
+    size: int
+
+    def formation_centre_offset(self) -> Vec2:
+        """The formation's centre seen from a UAV on the ring, heading frame, metres.
+
+        The circumradius of the regular N-gon of side ``defaultDistance`` straight ahead
+        (``defaultDistance`` itself for fewer than three UAVs); N = ``self.size``, the
+        live UAVs with ``liveFormationSize`` (then a / 2 for two; core/laws/live_size.py).
+        """
+        p = self.params
+        return centre_distance(self.size, p.defaultDistance, p.liveFormationSize), 0.0
+
+    def ideal_offset(self, h: float) -> Vec2 | None:
+        """The ideal relative target position, heading frame (docs/design.md section 6), metres.
+
+        None when the optical axis never meets the target plane ahead (a camera not
+        tilted down, or the plane less than -cz below the UAV).
+        """
+        if self.params.idealTarget == "formation_centre":
+            return self.formation_centre_offset()
+        try:
+            x, y, _ = self.camera.ideal_point(h)
+        except ValueError:
+            return None
+        return x, y
+
+    def _target(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
+                right: NeighbourInput | None) -> tuple[Measured, bool, TargetMotion | None]:
+        """The target term of this tick (:meth:`_term`), whether the own camera gave it,
+        and the target's motion (feed-forward, else None).
+
+        A detection's estimate is moved on to now with the motion (F1); without one the
+        UAV flies on the shared estimate. ``h`` is the height above the target plane, m.
+        """
+        seen = self._observe(inp, h, left, right)
+        s = self.state
+        motion = None
+        if self.params.feed_forward.enabled:
+            motion = s.shared.motion(inp.target_estimates, inp.t, self.shared_keys, self.uav)
+        if seen is not None:
+            uv, est = seen
+            if motion is not None and est is not None and inp.pixel_stamp is not None:
+                age, (vx, vy) = inp.t - inp.pixel_stamp, motion.velocity
+                est = (est[0] + vx * age, est[1] + vy * age, est[2])  # (F1)
+            term = self._term(inp, h, uv, est)
+            return term, term[0] is not None, motion
+        if motion is None or h <= 0.0:
+            return NOT_SEEN, False, motion
+        world = motion.fused.position
+        return self._term(inp, h, self._pixel_of(inp, world), world), False, motion
+
+    def _observe(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
+                 right: NeighbourInput | None) -> tuple[Vec2, Vec3 | None] | None:
+        """The detected pixel (undistorted with ``undistortTarget``) and its target estimate
+        (world, metres; None when it cannot be reprojected); None when not seen or gated.
+
+        With the feed-forward the estimate also feeds the own shared estimate.
+        """
+        p, s = self.params, self.state
+        if inp.pixel is None or h <= 0.0:
+            return None
+        u, v = inp.pixel
+        cam = self.camera
+        if p.undistortTarget:
+            (u, v), = cam.undistort_pixels(((u, v),))
+            u, v = float(u), float(v)
+        # the pose when the image was taken: the tilt to compensate is that one (2.3.1)
+        img_pos, (roll, pitch, yaw_img) = inp.pixel_pose or (
+            inp.position, (inp.roll, inp.pitch, inp.yaw))
+        x_t = cam.reproject(u, v, roll, pitch, h)  # (40)-(45), heading frame
+        if x_t is not None and p.useCorrectedTarget and left is not None and right is not None:
+            l_h = rotate2(left.rel[0], left.rel[1], -yaw_img) + (left.rel[2],)
+            r_h = rotate2(right.rel[0], right.rel[1], -yaw_img) + (right.rel[2],)
+            origin = cam.optical_centre_heading(roll, pitch)  # the ray's start
+            x_t = slope_corrected_target(x_t, l_h, r_h, h, origin=origin) or x_t  # (52)-(56)
+        if x_t is None:
+            return (u, v), None
+        rx, ry = rotate2(x_t[0], x_t[1], yaw_img)
+        raw = (img_pos[0] + rx, img_pos[1] + ry, img_pos[2] + x_t[2])
+        estimate = s.target.accept(raw, inp.t, self.target_gate)  # gate, filter
+        if estimate is None:
+            return None
+        if p.feed_forward.enabled:
+            stamp = inp.t if inp.pixel_stamp is None else inp.pixel_stamp
+            s.shared.observe(raw, stamp, self.shared_keys)
+        return (u, v), estimate
+
+    def _pixel_of(self, inp: FollowerInputs, world: Vec3) -> Vec2 | None:
+        """The pixel at which the camera would see ``world`` (metres, world frame) now: the
+        original law's input for a target it does not see (None: behind the camera)."""
+        if self.params.law != "original":
+            return None
+        cam = self.camera
+        uv = cam.pinhole_pixel(world, inp.position, quat_to_rows(*quat_from_euler(
+            inp.roll, inp.pitch, inp.yaw)))
+        if uv is not None and not self.params.undistortTarget:
+            uv = cam.distort_point(*uv)
+        return uv
+
+    def _term(self, inp: FollowerInputs, h: float, uv: Vec2 | None,
+              estimate: Vec3 | None) -> Measured:
+        """(m, thrust (heading frame), offset (r frame), estimate) of the pixel ``uv``
+        (original) or of the target at ``estimate`` (metres, world; exact, mixing), ``h``
+        metres above the target plane."""
+        p, cam, omega, own = self.params, self.camera, inp.yaw, inp.position
+        if p.law == "original":
+            if uv is None:
+                return NOT_SEEN
+            intr = cam.intrinsics
+            zero = (intr.cx, intr.cy)  # centred error, 2.1.3
+            if p.pixelTarget == "formation_centre":
+                # extension, not in the thesis: zero error at the formation centre's pixel
+                zero = ideal_pixel(cam, h, self.formation_centre_offset()[0],
+                                   not p.undistortTarget) or zero
+            ex, ey = uv[0] - zero[0], uv[1] - zero[1]
+            m = magnitude(ex, ey, p.sigma_inv)  # (1)
+            return m, sign_rule(ex, ey, m, p.cyaw), None, estimate  # (3)-(6)
+        if estimate is None:
+            return NOT_SEEN
+        # the target relative to the UAV now, heading frame
+        x_t = rotate2(estimate[0] - own[0], estimate[1] - own[1], -omega) + (
+            estimate[2] - own[2],)
+        ideal = self.ideal_offset(h)
+        if ideal is None:  # no zero error defined: the target term is not usable
+            return None, (0.0, 0.0), None, estimate
+        ox, oy = x_t[0] - ideal[0], x_t[1] - ideal[1]  # offset from the ideal relative position
+        m = magnitude(1000.0 * ox, 1000.0 * oy, p.sigma_inv)  # (46), millimetres
+        return m, exact_rule(ox, oy, m), rotate2(ox, oy, omega), estimate  # (47)-(48)
+

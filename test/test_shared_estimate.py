@@ -1,0 +1,143 @@
+"""The formation-shared target estimate (core/estimation/fusion.py, shared_target.py,
+estimate_buffer.py, accel_kalman.py) against hand computations and a second method:
+
+- two estimates of different times, predicted to a common one and fused by inverse
+  variance, as computed by hand; a stale one and an implausible one left out and counted
+  once each;
+- the estimates a peer sends checked on arrival (bad numbers, variances, order, age);
+- the constant-acceleration filter equals a textbook matrix Kalman filter, and its
+  velocity follows a steadily accelerating target without lag.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+
+import numpy as np
+import pytest
+
+from formation_follower.core.estimation.accel_kalman import ConstantAccelerationKF
+from formation_follower.core.estimation.estimate_buffer import EstimateBuffer
+from formation_follower.core.estimation.fusion import (
+    FusionLimits,
+    TargetEstimate,
+    TargetFusion,
+    combine,
+    predict,
+)
+
+LIMITS = FusionLimits(max_age=1.0, accel_std=2.0, gate=1.5, max_speed=12.0)
+
+
+def test_two_estimates_fused_by_hand():
+    # uav2 at t = 10.0: p = (4, 1, 3), v = (2, 0, 0), P = 0.04, V = 0.01
+    # uav3 at t = 9.9:  p = (3.9, 1.2, 3), v = (1.5, 0.5, 0), P = 0.09, V = 0.04
+    a = TargetEstimate(2, 10.0, (4.0, 1.0, 3.0), (2.0, 0.0, 0.0), 0.04, 0.01)
+    b = TargetEstimate(3, 9.9, (3.9, 1.2, 3.0), (1.5, 0.5, 0.0), 0.09, 0.04)
+    fused = TargetFusion(Counter())(a, [b], 10.1, LIMITS, 2)
+    # predicted to 10.1 (F1), q = 4: a dt = 0.1, b dt = 0.2
+    pa, Pa, Va = (4.2, 1.0, 3.0), 0.04 + 0.01 * 0.01 + 4 * 0.1 ** 4 / 4, 0.01 + 4 * 0.01
+    pb, Pb, Vb = (4.2, 1.3, 3.0), 0.09 + 0.04 * 0.04 + 4 * 0.2 ** 4 / 4, 0.04 + 4 * 0.04
+    assert (Pa, Va, Pb, Vb) == pytest.approx((0.0402, 0.05, 0.0932, 0.2))
+    w = (1 / Pa) / (1 / Pa + 1 / Pb)  # (F2): the weight of a's position
+    assert fused.position == pytest.approx(
+        tuple(w * x + (1 - w) * y for x, y in zip(pa, pb, strict=True)))
+    assert fused.position[1] == pytest.approx(1.0 + 0.3 * 0.0402 / (0.0402 + 0.0932))
+    wv = (1 / Va) / (1 / Va + 1 / Vb)
+    assert fused.velocity == pytest.approx((wv * 2.0 + (1 - wv) * 1.5, (1 - wv) * 0.5, 0.0))
+    assert fused.velocity[0] == pytest.approx(2.0 - 0.5 * 0.05 / 0.25)
+    assert fused.position_var == pytest.approx(Pa * Pb / (Pa + Pb))
+    assert fused.velocity_var == pytest.approx(Va * Vb / (Va + Vb))
+    assert fused.stamp == 10.1 and fused.source == 2
+
+
+def test_a_stale_peer_is_ignored_and_counted_once():
+    rejected: Counter[str] = Counter()
+    fuse = TargetFusion(rejected)
+    own = TargetEstimate(1, 5.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.04, 0.01)
+    old = TargetEstimate(2, 3.5, (9.0, 9.0, 0.0), (0.0, 3.0, 0.0), 0.01, 0.01)  # 1.5 s old
+    for t in (5.0, 5.04):
+        fused = fuse(own, [old], t, LIMITS, 1)
+        assert fused.position == pytest.approx(predict(own, t, 2.0).position)
+        assert fused.velocity == own.velocity and fused.position_var == pytest.approx(
+            predict(own, t, 2.0).position_var)
+    assert rejected == Counter({"target_estimate_stale": 1})
+    assert "uav2" in fuse.why and "old" in fuse.why
+
+
+def test_an_implausible_peer_is_left_out():
+    rejected: Counter[str] = Counter()
+    fuse = TargetFusion(rejected)
+    own = TargetEstimate(1, 2.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.04, 0.01)
+    far = TargetEstimate(2, 2.0, (3.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.04, 0.01)  # 3 m off
+    fast = TargetEstimate(3, 2.0, (0.1, 0.0, 0.0), (13.0, 0.0, 0.0), 0.04, 0.01)
+    near = TargetEstimate(4, 2.0, (0.2, 0.0, 0.0), (1.0, 0.0, 0.0), 0.04, 0.01)
+    fused = fuse(own, [far, fast, near], 2.0, LIMITS, 1)
+    # gate: 1.5 + sqrt(13.816 * 0.08) = 2.55 m, so 3 m is out and 0.2 m in
+    assert fused.position == pytest.approx(combine([own, near], 1).position)
+    assert fused.position[0] == pytest.approx(0.1)
+    assert rejected == Counter({"target_estimate_implausible": 2})
+    # without an own estimate the last fused one is the reference
+    assert fuse(None, [far], 2.04, LIMITS, 1) is None
+    assert rejected["target_estimate_implausible"] == 3
+
+
+def test_the_buffer_checks_what_arrives():
+    rejected: Counter[str] = Counter()
+    buf = EstimateBuffer({"uav2": 2}, delay_threshold=0.8, rejected=rejected)
+    ok = ((1.0, 2.0, 3.0), (0.5, 0.0, 0.0), 0.04, 0.01)
+    assert buf.add("uav2", 1.0, 1.01, *ok) is None
+    assert "not a peer" in buf.add("uav7", 1.0, 1.01, *ok)
+    assert "NaN" in buf.add("uav2", 1.1, 1.11, (np.nan, 0.0, 0.0), *ok[1:])
+    assert "not positive" in buf.add("uav2", 1.1, 1.11, ok[0], ok[1], 0.0, 0.01)
+    assert "out of order" in buf.add("uav2", 0.9, 1.11, *ok)
+    assert "older than delayThreshold" in buf.add("uav2", 1.2, 2.5, *ok)
+    assert rejected == Counter({"target_estimate": 5})
+    (e,) = buf.estimates(1.2)
+    assert (e.source, e.stamp, e.position, e.velocity_var) == (2, 1.0, (1.0, 2.0, 3.0), 0.01)
+    held = EstimateBuffer({"uav2": 2}, 0.8, hold=0.1)
+    held.add("uav2", 1.0, 1.0, *ok)
+    assert held.estimates(1.05) == () and len(held.estimates(1.1)) == 1
+
+
+def matrix_kf(q: float, r: float, zs: list[float], dts: list[float]) -> np.ndarray:
+    """The textbook Kalman filter of one axis: x = F x, P = F P F' + Q, then the update."""
+    x = np.array([zs[0], 0.0, 0.0])
+    P = np.diag([r, 100.0, 9.0])
+    H = np.array([[1.0, 0.0, 0.0]])
+    for z, dt in zip(zs[1:], dts, strict=True):
+        F = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+        Q = q * np.array([[dt ** 5 / 20, dt ** 4 / 8, dt ** 3 / 6],
+                          [dt ** 4 / 8, dt ** 3 / 3, dt ** 2 / 2],
+                          [dt ** 3 / 6, dt ** 2 / 2, dt]])
+        x, P = F @ x, F @ P @ F.T + Q
+        K = P @ H.T / (H @ P @ H.T + r)
+        x = x + (K * (z - H @ x)).ravel()
+        P = (np.eye(3) - K @ H) @ P
+    return np.concatenate((x, [P[0, 0], P[1, 1]]))
+
+
+def test_the_constant_acceleration_filter_is_the_textbook_one():
+    rng = np.random.default_rng(3)
+    dts = list(rng.uniform(0.02, 0.05, size=60))
+    t = np.concatenate(([0.0], np.cumsum(dts)))
+    zs = list(0.5 * 1.2 * t * t + rng.normal(scale=0.05, size=t.size))
+    kf = ConstantAccelerationKF(1, jerk_std=3.0, meas_std=0.2)
+    kf.update((zs[0],))
+    for z, dt in zip(zs[1:], dts, strict=True):
+        kf.predict(dt)
+        kf.update((z,))
+    want = matrix_kf(9.0, 0.04, zs, dts)
+    got = (*kf.position, *kf.velocity, *kf.acceleration, kf.position_variance,
+           kf.velocity_variance)
+    np.testing.assert_allclose(got, want, rtol=1e-9, atol=1e-12)
+
+
+def test_its_velocity_does_not_lag_a_ramp():
+    kf = ConstantAccelerationKF(1, jerk_std=3.0, meas_std=0.2)
+    for k in range(200):  # 8 s of a target speeding up at 1 m/s^2, 25 Hz, exact positions
+        t = 0.04 * k
+        kf.predict(0.04 if k else 0.0)
+        kf.update((0.5 * t * t,))
+    assert kf.velocity[0] == pytest.approx(0.04 * 199, abs=1e-3)
+    assert kf.acceleration[0] == pytest.approx(1.0, abs=1e-3)
