@@ -39,6 +39,7 @@ KEYS: dict[str, tuple[str, str | None]] = {
     "visualization_msgs": ("visualization_msgs", None),
     "rosgraph_msgs": ("rosgraph_msgs", None),
     "diagnostic_msgs": ("diagnostic_msgs", None),
+    "trajectory_msgs": ("trajectory_msgs", None),
     "rcl_interfaces": ("rcl_interfaces", None),
     "builtin_interfaces": ("builtin_interfaces", None),
     "std_msgs": ("std_msgs", None),

@@ -7,6 +7,12 @@ Collision avoidance: publishes ``formation/peer_state`` (Odometry: its own
 position and velocity, world frame, stamped as its odometry) at ``peerStateRate`` and
 subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers``;
 ``~/avoided`` (std_msgs/Header, stamped with the tick) each tick whose setpoint it changed.
+With ``feed_forward.enabled``: publishes its own camera's target estimate on
+``formation/target_estimate`` (Odometry, world, stamped with its image, variances on the
+covariance diagonals) and subscribes to every avoided peer's; publishes
+``reference_trajectory`` (trajectory_msgs/MultiDOFJointTrajectory, one point: the
+setpoint with its velocity and acceleration, ``time_from_start`` the lead) beside
+``reference``.
 Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
 ``formation/predicted_velocity`` (TwistStamped, world, only while it sees the
 target), ``~/target_estimate`` (PointStamped, world) and ``~/debug`` (MarkerArray, at
@@ -29,9 +35,11 @@ from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
 from sensor_msgs.msg import CameraInfo, Range
 from std_msgs.msg import Header
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
 from ..core.avoidance.peers import LATE, PeerBuffer
+from ..core.estimation.estimate_buffer import EstimateBuffer
 from ..core.follower import FollowerCore
 from ..core.follower_io import FollowerInputs, FollowerOutput
 from ..core.follower_port import follower_tick
@@ -39,7 +47,7 @@ from ..core.inputs import InputBuffer
 from ..core.laws.formation import peer_names, ring_names
 from ..core.params.follower_params import RUNTIME_KEYS, make_params
 from ..core.params.specs import ParameterError
-from ..sim.world.faults import MessageLoss, peer_link_seed
+from ..sim.world.faults import MessageLoss, estimate_link_seed, peer_link_seed
 from .common import (
     DEFAULT_QOS,
     SENSOR_QOS,
@@ -54,12 +62,15 @@ from .common import (
 )
 from .messages import (
     CameraInfoReader,
+    estimate_msg,
+    estimate_of,
     fill_odometry,
     new,
     point_msg,
     reference_msg,
     stamp_seconds,
     time_msg,
+    trajectory_msg,
     velocity_msg,
 )
 
@@ -124,13 +135,15 @@ class FollowerNode(FFNode):
         return left, right
 
     def _declare_faults(self) -> None:
-        """The simulated loss of the ring members' messages and of the peer states."""
+        """The simulated loss of the ring members' messages, the peer states and the
+        target estimates."""
         drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of neighbour "
                              "messages (tests)", min=0.0, max=1.0))
         seed = int(declare(self, "fault_seed", 0, "seed of the simulated loss", min=0,
                            max=2**31 - 1))
         self.link_loss = MessageLoss(drop, seed)
         self.peer_loss = MessageLoss(drop, peer_link_seed(seed))
+        self.estimate_loss = MessageLoss(drop, estimate_link_seed(seed))
 
     def _connect(self, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
         """The tick's publishers; the own sensors' and the ring members' subscriptions."""
@@ -172,6 +185,31 @@ class FollowerNode(FFNode):
             self.subscribe(Odometry, f"/{name}/formation/peer_state",
                                      lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
         self.peer_timer = self.create_timer(1.0 / p.peerStateRate, self._publish_peer_state)
+        self._init_shared(names, qos_state)
+
+    def _init_shared(self, names: tuple[str, ...], qos_state: QoSProfile) -> None:
+        """Feed-forward: the own target estimate out, the peers' in (ascending index, the
+        order the lockstep simulator delivers); the setpoint's trajectory point out."""
+        p = self.params
+        self.estimates = EstimateBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
+                                        self.fault_latency, rejected=self.inputs.rejected)
+        self.pub_shared = self.pub_traj = None
+        if not p.feed_forward.enabled:
+            return
+        self.pub_shared = self.publisher(Odometry, "formation/target_estimate", qos_state)
+        self.pub_traj = self.publisher(MultiDOFJointTrajectory, "reference_trajectory",
+                                       qos_state)
+        for name in names:
+            self.subscribe(Odometry, f"/{name}/formation/target_estimate",
+                           lambda m, n=name: self._on_target_estimate(n, m), qos_state)
+
+    def _on_target_estimate(self, name: str, msg: Odometry) -> None:
+        if self.estimate_loss.lost() or not self._frame_ok(
+                "target_estimate", msg.header.frame_id, (self.frame_world, "map")):
+            return
+        stamp, pos, vel, pos_var, vel_var = estimate_of(msg)
+        self._drop("target_estimate", self.estimates.add(name, stamp, self.now(), pos, vel,
+                                                         pos_var, vel_var))
 
     def _publish_peer_state(self) -> None:
         own = self.inputs.own
@@ -277,6 +315,7 @@ class FollowerNode(FFNode):
             self.core.reset()
             self.inputs.reset()
             self.peers.reset()
+            self.estimates.reset()
         self._last_now = now
         if self.core.members.news:
             self._report_suspects()
@@ -289,10 +328,12 @@ class FollowerNode(FFNode):
 
     # -- the FollowerPort of the core: messages in, messages out ------------------------
     def inputs_at(self, t: float) -> FollowerInputs | None:
-        """The input buffer's assembly at ``t`` [s] with the peer states heard."""
+        """The input buffer's assembly at ``t`` [s] with the peer states and target
+        estimates heard."""
         inp = self.inputs.assemble(t)
         if inp is not None:
             inp.peers = self.peers.states(t)
+            inp.target_estimates = self.estimates.estimates(t)
             if self.detection_gate.blocked:  # a stranger's detections may be among them
                 inp.camera_distrusted, inp.pixel, inp.pixel_pose = True, None, None
             self.tick_position = inp.position
@@ -301,6 +342,7 @@ class FollowerNode(FFNode):
     def publish_outputs(self, stamp: float, out: FollowerOutput) -> None:
         """The tick's messages, stamped ``stamp`` [s]."""
         self.last_output = out
+        self._publish_shared(stamp, out)
         if out.avoided:
             self.avoided_stamps.append(stamp)
             self.pub_avoided.publish(new(Header, stamp=time_msg(stamp),
@@ -313,6 +355,22 @@ class FollowerNode(FFNode):
             self.pub_est.publish(point_msg(stamp, self.frame_world, out.target_estimate))
         if self.debug_due(stamp) and self.pub_dbg.get_subscription_count():
             self.pub_dbg.publish(self._markers(stamp, self.tick_position, out))
+
+    def _publish_shared(self, now: float, out) -> None:
+        """Feed-forward: the setpoint's trajectory point, the own estimate; the fusion's
+        last estimate left out warned about (counted by the core)."""
+        if self.pub_traj is None:
+            return
+        if out.reference_velocity is not None:
+            self.pub_traj.publish(trajectory_msg(
+                now, self.frame_rel, out.setpoint, out.heading_change, out.reference_velocity,
+                out.reference_acceleration, out.lead))
+        if out.own_estimate is not None:
+            self.pub_shared.publish(estimate_msg(out.own_estimate, self.frame_world,
+                                                 f"{self.uav}/target"))
+        fusion = self.core.state.shared.fusion
+        if fusion.why:
+            self.rejects.warn(fusion.kind, fusion.why, verb="left out")
 
     def _markers(self, now: float, own, out) -> MarkerArray:
         """Setpoint arrow, intersection point and target estimate for RViz / Foxglove."""

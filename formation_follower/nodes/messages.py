@@ -15,10 +15,13 @@ import importlib
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from builtin_interfaces.msg import Time
-from geometry_msgs.msg import PointStamped, PoseStamped, TwistStamped
+from builtin_interfaces.msg import Duration, Time
+from geometry_msgs.msg import PointStamped, PoseStamped, Transform, Twist, TwistStamped
+from nav_msgs.msg import Odometry
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from ..core.camera.intrinsics import CameraIntrinsics
+from ..core.estimation.fusion import TargetEstimate
 from ..core.geometry import quat_from_euler
 
 #: numpy dtypes of the ROS base types whose names are not numpy's
@@ -254,6 +257,62 @@ def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: flo
     p, o = msg.pose.position, msg.pose.orientation
     p.x, p.y, p.z, o.x, o.y, o.z, o.w = reference_pose(setpoint, dheading)
     return msg
+
+
+def trajectory_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float,
+                   velocity: Sequence[float], acceleration: Sequence[float], lead: float):
+    """The setpoint with its motion as one MultiDOFJointTrajectory point (frame ``frame``,
+    world axes): translation = offset [m], rotation = heading change, velocity [m/s] and
+    acceleration [m/s^2] (world), meant ``time_from_start = lead`` [s] after arrival."""
+    x, y, z, qx, qy, qz, qw = reference_pose(setpoint, dheading)
+    tf = new(Transform)
+    tf.translation.x, tf.translation.y, tf.translation.z = x, y, z
+    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = qx, qy, qz, qw
+    vel, acc = new(Twist), new(Twist)
+    vel.linear.x, vel.linear.y = float(velocity[0]), float(velocity[1])
+    acc.linear.x, acc.linear.y = float(acceleration[0]), float(acceleration[1])
+    sec, nanosec = divmod(int(round(lead * 1e9)), 1_000_000_000)
+    point = new(MultiDOFJointTrajectoryPoint, transforms=[tf], velocities=[vel],
+                accelerations=[acc], time_from_start=new(Duration, sec=sec, nanosec=nanosec))
+    msg = new(MultiDOFJointTrajectory, joint_names=["base_link"], points=[point])
+    msg.header.stamp = time_msg(t)
+    msg.header.frame_id = frame
+    return msg
+
+
+def trajectory_point(msg) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...],
+                                   float] | None:
+    """(pose (x, y, z, qx, qy, qz, qw), velocity, acceleration (x, y, z), lead [s]) of the
+    first point of a MultiDOFJointTrajectory; None without a transform and a velocity."""
+    if not msg.points or not msg.points[0].transforms or not msg.points[0].velocities:
+        return None
+    pt = msg.points[0]
+    tr, q, v = pt.transforms[0].translation, pt.transforms[0].rotation, pt.velocities[0].linear
+    a = pt.accelerations[0].linear if pt.accelerations else None
+    lead = pt.time_from_start.sec + pt.time_from_start.nanosec * 1e-9
+    return ((tr.x, tr.y, tr.z, q.x, q.y, q.z, q.w), (v.x, v.y, v.z),
+            (0.0, 0.0, 0.0) if a is None else (a.x, a.y, a.z), lead)
+
+
+def estimate_msg(e: TargetEstimate, frame: str, child: str):
+    """A target estimate as an Odometry (frame ``frame``, stamped with its image): position
+    [m] and velocity [m/s] with their per-axis variances on the covariance diagonals; the
+    orientation is unused (identity)."""
+    msg = fill_odometry(new(Odometry), e.stamp, frame, child, e.position, (0.0, 0.0, 0.0, 1.0),
+                        e.velocity)
+    for k in (0, 7, 14):
+        msg.pose.covariance[k] = e.position_var
+        msg.twist.covariance[k] = e.velocity_var
+    return msg
+
+
+def estimate_of(msg) -> tuple[float, tuple[float, ...], tuple[float, ...], float, float]:
+    """(stamp [s], position [m], velocity [m/s], its variances) of an estimate's Odometry
+    (the largest of each diagonal)."""
+    p, v = msg.pose.pose.position, msg.twist.twist.linear
+    pc, tc = msg.pose.covariance, msg.twist.covariance
+    return (stamp_seconds(msg.header.stamp), (p.x, p.y, p.z), (v.x, v.y, v.z),
+            float(max(pc[0], pc[7], pc[14])), float(max(tc[0], tc[7], tc[14])))
 
 
 def point_msg(t: float, frame: str, p: Sequence[float]):

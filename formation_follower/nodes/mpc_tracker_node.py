@@ -1,6 +1,10 @@
 """``mpc_tracker``: the point-mass stand-in for the MRS MPC tracker, as a node.
 
-Subscribes ``reference`` (PoseStamped, relative setpoint of the follower);
+Subscribes ``reference`` (PoseStamped, relative setpoint of the follower) and
+``reference_trajectory`` (MultiDOFJointTrajectory: its first point is the setpoint with
+the velocity and acceleration that go with it, meant ``time_from_start`` after arrival;
+the tracker then plans relative to that moving reference, ``sim/vehicle/reference.py``);
+a pose newer than the last trajectory point means the position alone;
 publishes ``odometry`` (nav_msgs/Odometry, world frame) at 100 Hz with the tilt a
 multirotor needs for its acceleration (the tilt the exact law compensates). The
 UAV keeps ``formationAltitude`` above the terrain under it (thesis 2.5).
@@ -15,6 +19,7 @@ import yaml
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.geometry import yaw_from_quat
 from ..core.inputs import StreamGuard
@@ -33,7 +38,7 @@ from .common import (
     spin_node,
     uav_index,
 )
-from .messages import fill_odometry, new, stamp_seconds
+from .messages import fill_odometry, new, stamp_seconds, trajectory_point
 
 # the follower parameters the tracker uses too (one FollowerParams, as in the follower)
 TRACKER_KEYS = ("formationAltitude", "supposedInitialHeight", "delayThreshold")
@@ -83,6 +88,8 @@ class MpcTrackerNode(FFNode):
         self.child_frame = f"{self.uav}/fcu"
         self.pub = self.publisher(Odometry, "odometry", qos_odom)
         self.subscribe(PoseStamped, "reference", self._on_reference, qos_ref)
+        self.subscribe(MultiDOFJointTrajectory, "reference_trajectory", self._on_trajectory,
+                       qos_ref)
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
 
@@ -90,15 +97,30 @@ class MpcTrackerNode(FFNode):
         p, q = msg.pose.position, msg.pose.orientation  # position [m, relative]
         pose = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
         stamp = stamp_seconds(msg.header.stamp)
-        why = self.guard("reference", stamp, self.now(), pose)
+        if self._checked("reference", stamp, pose):
+            self.loop.receive(stamp, pose[:3], yaw_from_quat(*pose[3:]))
+
+    def _on_trajectory(self, msg: MultiDOFJointTrajectory) -> None:
+        point = trajectory_point(msg)
+        if point is None:
+            self.rejects("reference_trajectory", "no point with a transform and a velocity")
+            return
+        pose, vel, acc, lead = point
+        stamp = stamp_seconds(msg.header.stamp)
+        if self._checked("reference_trajectory", stamp, pose + vel + acc + (lead,)):
+            self.loop.receive(stamp, pose[:3], yaw_from_quat(*pose[3:7]), vel, lead, acc)
+
+    def _checked(self, kind: str, stamp: float, values: tuple[float, ...]) -> bool:
+        """Whether a reference (pose first: x, y, z, qx, qy, qz, qw) is usable; a drop is
+        counted as ``kind`` and warned about."""
+        why = self.guard(kind, stamp, self.now(), values)
+        qx, qy, qz, qw = values[3:7]
+        if why is None and qx * qx + qy * qy + qz * qz + qw * qw < 1e-6:
+            self.rejects(kind, "zero quaternion")
+            return False
         if why:
-            self.rejects.warn("reference", why)
-            return
-        qx, qy, qz, qw = pose[3:]
-        if qx * qx + qy * qy + qz * qz + qw * qw < 1e-6:
-            self.rejects("reference", "zero quaternion")
-            return
-        self.loop.receive(stamp, pose[:3], yaw_from_quat(qx, qy, qz, qw))
+            self.rejects.warn(kind, why)
+        return why is None
 
     def _tick(self) -> None:
         t = self.now()

@@ -126,15 +126,20 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         subs[f"{ns}/target_detection"] = 2  # follower, recorder
         pubs[f"{ns}/follower/avoided"] = 1  # issue 16: heard by the recorder only
         subs[f"{ns}/follower/avoided"] = 1
-    # issue 16: formation/peer_state, heard by the followers that avoid its UAV
+    # formation/peer_state, heard by the followers that avoid its UAV; with the
+    # feed-forward formation/target_estimate too, and reference_trajectory by the tracker
     for u in world.uavs:
-        pubs[f"/{u.name}/formation/peer_state"] = 1
-        subs.setdefault(f"/{u.name}/formation/peer_state", 0)
-        p = u.params
+        p, ff = u.params, u.params.feed_forward.enabled
+        topics = ("formation/peer_state",) + (("formation/target_estimate",) if ff else ())
+        for topic in topics:
+            pubs[f"/{u.name}/{topic}"] = 1
+            subs.setdefault(f"/{u.name}/{topic}", 0)
+        if ff:
+            pubs[f"/{u.name}/reference_trajectory"] = subs[f"/{u.name}/reference_trajectory"] = 1
         for name in peer_names(p.avoidancePeers, u.index, p.formationSize):
-            if name in watchers:
-                subs[f"/{name}/formation/peer_state"] = subs.get(
-                    f"/{name}/formation/peer_state", 0) + 1
+            for topic in topics:
+                if name in watchers:
+                    subs[f"/{name}/{topic}"] = subs.get(f"/{name}/{topic}", 0) + 1
     return {"publishers": pubs, "subscribers": subs}
 
 
