@@ -101,10 +101,27 @@ def _run(mod, tmp_path, **values) -> list:
     return function(Context(args))
 
 
-def test_the_file_compiles_and_is_installed():
-    compile(LAUNCH_FILE.read_text(encoding="utf-8"), str(LAUNCH_FILE), "exec")
-    assert '("share/" + package_name + "/launch", glob("launch/*.launch.py"))' in \
-        (ROOT / "setup.py").read_text(encoding="utf-8")
+def setup_keywords(monkeypatch) -> dict:
+    """What setup.py passes to ``setuptools.setup``, run in the checkout."""
+    import runpy
+
+    import setuptools
+
+    kw: dict = {}
+    monkeypatch.setattr(setuptools, "setup", lambda **k: kw.update(k))
+    monkeypatch.chdir(ROOT)
+    runpy.run_path(str(ROOT / "setup.py"))
+    return kw
+
+
+def test_the_file_compiles_and_is_installed(monkeypatch):
+    """setup.py's data_files put the launch file, compiling, in share/<package>/launch."""
+    kw = setup_keywords(monkeypatch)
+    installed = {dest: files for dest, files in kw["data_files"]}
+    files = installed[f"share/{kw['name']}/launch"]
+    assert str(LAUNCH_FILE.relative_to(ROOT)) in files, files
+    for f in files:
+        compile((ROOT / f).read_text(encoding="utf-8"), f, "exec")
 
 
 def test_arguments_are_declared_and_their_defaults_exist(launch_file, tmp_path):

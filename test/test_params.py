@@ -223,8 +223,21 @@ def test_keys_without_effect_warn():
     assert len(warnings) == 1 and "samplingTime" in warnings[0] and "no effect" in warnings[0]
 
 
-def test_no_warnings_list_is_fine():
-    make_params({"bogus": 1, "samplingTime": 1.0})  # warnings=None: silently dropped
+def test_no_warnings_list_is_fine(capsys, caplog):
+    """Without a warnings list an unknown key and a key without effect pass silently:
+    the same parameters as with a list (which gets both lines), nothing printed or
+    logged, no Python warning."""
+    import warnings as python_warnings
+
+    values = {"bogus": 1, "samplingTime": 1.0, "alpha": 2.0}
+    found: list[str] = []
+    listed = make_params(values, warnings=found)
+    assert len(found) == 2 and "bogus" in found[0] and "samplingTime" in found[1], found
+    with python_warnings.catch_warnings():
+        python_warnings.simplefilter("error")
+        silent = make_params(values)
+    assert silent == listed and (silent.alpha, silent.samplingTime) == (2.0, 1.0)
+    assert capsys.readouterr() == ("", "") and not caplog.records
 
 
 def test_yaml_11_no_is_false(tmp_path):
