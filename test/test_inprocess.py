@@ -58,14 +58,18 @@ def test_a_kill_matches_lockstep_and_no_message_is_lost():
 
 def test_rendered_images_through_the_detector_match_the_rendered_lockstep():
     """camera.render: the camera publishes images, the detector node finds the target in
-    them; the ros mode gives the rendered lockstep's run bit for bit. (The camera at
-    10 Hz, as in test_vision_loop.py: 45 images, a third of the scenario's 30 Hz.)"""
+    them; the ros mode gives the rendered lockstep's run bit for bit, a blackout
+    included. (The camera at 10 Hz, as in test_vision_loop.py: 45 images, a third of
+    the scenario's 30 Hz.)"""
     from formation_follower.runners.rendered import RenderedLockstepSim
 
-    sets = ["formation.size=3", "duration=1.5", "camera.render=true", "camera.rate=10.0"]
+    sets = ["formation.size=3", "duration=1.5", "camera.render=true", "camera.rate=10.0",
+            "faults.blackout=[[0.6, 0.3]]"]
     _, log = _run(sets)
     ref = RenderedLockstepSim(build_world(load_scenario(SCENARIO, sets))).run()
-    assert log.detected[5:].all()  # the detector sees the target
+    seen = (log.t > 0.2) & (log.t < 0.56) | (log.t > 1.1)
+    dark = (log.t > 0.72) & (log.t < 0.88)  # a detection counts for 0.1 s
+    assert log.detected[seen].all() and not log.detected[dark].any()
     _assert_same(log, ref)
 
 
