@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from formation_follower.sim.scenario.load import load_scenario
 from formation_follower.sim.world.target import make_path
+from formation_follower.sim.world.target_path import WaypointPath
 
 TRACK = Path(__file__).resolve().parents[1] / "config" / "tracks" / "cyclist_loop.csv"
 
@@ -138,3 +140,20 @@ def test_figure8_keeps_the_lemniscate():
     speed = np.linalg.norm(path.velocities(np.arange(30.0, 90.0, 0.01)), axis=1)
     assert speed.max() == pytest.approx(6.0)
     assert speed.min() == pytest.approx(math.sqrt(2.5 / kappa.max()), rel=2e-3)
+
+
+SCENARIOS = Path(__file__).resolve().parents[1] / "config" / "scenarios"
+THESIS = ("fig", "baseline_alone", "reliability_n6")
+
+
+@pytest.mark.parametrize("file", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
+def test_shipped_scenarios_max_accel(file):
+    """The thesis figures keep the instant starts (max_accel: .inf, their numbers
+    unchanged); every other shipped scenario says 2 m/s^2."""
+    sc = load_scenario(file)
+    if file.stem.startswith(THESIS):
+        assert sc.target.path["max_accel"] == math.inf
+        assert isinstance(sc.build_path(), WaypointPath)
+    else:
+        assert sc.target.path["max_accel"] == 2.0
+        assert sc.build_path().max_accel == 2.0

@@ -135,7 +135,9 @@ def test_thesis_scenario_with_rendered_images_keeps_the_target(duration):
     m = compute_metrics(log)
     assert sim.frames > 0
     # the formation moved with the target (not a formation that stayed at the start)
-    assert log.target[-1, 0] >= 0.8 * duration - 0.1 and np.nanmax(log.positions[:, :, 0]) > 10.0
+    # (the target's start at 2 m/s^2 costs it v / 2a = 0.2 s)
+    assert log.target[-1, 0] >= 0.8 * (duration - 0.2) - 0.1
+    assert np.nanmax(log.positions[:, :, 0]) > 10.0
     assert m["target_visible_any"] >= 0.95, m
     assert m["target_estimate_error_rms"] < 0.2, m
     assert m["min_separation"] >= 3.0, m

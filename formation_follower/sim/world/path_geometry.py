@@ -41,6 +41,9 @@ class ArcSpline:
         Signed curvature (1/m, > 0 turns left, 0 a line) and length (m, > 0) of each.
     closed : bool
         True: the curve is a loop, ``s`` is taken modulo :attr:`length`.
+    end : (x, y), optional
+        The open curve's exact end point (a polyline's last vertex), taken from
+        ``s = length`` on instead of the pieces' rounded sum.
 
     Notes
     -----
@@ -52,7 +55,7 @@ class ArcSpline:
     """
 
     def __init__(self, starts: Sequence[Sequence[float]], pieces: Sequence[Sequence[float]],
-                 closed: bool = False) -> None:
+                 closed: bool = False, end: Sequence[float] | None = None) -> None:
         if len(starts) != len(pieces) or not pieces:
             raise ValueError("ArcSpline: one start per piece, at least one piece")
         self.x0 = [float(p[0]) for p in starts]
@@ -66,6 +69,7 @@ class ArcSpline:
         self.s0 = cum
         self.length = cum[-1]
         self.closed = bool(closed)
+        self.end_point = None if end is None or closed else (float(end[0]), float(end[1]))
         self._arrays = tuple(np.asarray(a, dtype=float) for a in
                              (cum[:-1], self.x0, self.y0, self.h0, self.k))
 
@@ -78,6 +82,8 @@ class ArcSpline:
 
     def point(self, s: float) -> tuple[float, float]:
         """The point at arc length ``s`` (metres; clamped to the ends of an open curve)."""
+        if self.end_point is not None and s >= self.length:
+            return self.end_point
         j, u = self._local(s)
         k = self.k[j]
         c = u * _sinc(0.5 * k * u)
@@ -104,7 +110,10 @@ class ArcSpline:
         _, x0, y0, h0, k = self._arrays
         c = u * np.sinc(k[j] * u / (2.0 * np.pi))
         h = h0[j] + 0.5 * k[j] * u
-        return np.stack([x0[j] + c * np.cos(h), y0[j] + c * np.sin(h)], axis=1)
+        out = np.stack([x0[j] + c * np.cos(h), y0[j] + c * np.sin(h)], axis=1)
+        if self.end_point is not None:
+            out[np.asarray(s, dtype=float).reshape(-1) >= self.length] = self.end_point
+        return out
 
     def tangents(self, s: np.ndarray) -> np.ndarray:
         """:meth:`tangent` at each arc length of ``s`` (n,): (n, 2)."""
@@ -117,7 +126,7 @@ class ArcSpline:
         j = min(bisect.bisect_left(self.s0, s) - 1, len(self.k) - 1)
         starts = list(zip(self.x0[:j + 1], self.y0[:j + 1], self.h0[:j + 1], strict=True))
         pieces = list(zip(self.k[:j], self.lengths[:j], strict=True))
-        return ArcSpline(starts, [*pieces, (self.k[j], s - self.s0[j])])
+        return ArcSpline(starts, [*pieces, (self.k[j], s - self.s0[j])])  # its end as computed
 
     def end(self) -> tuple[float, float, float]:
         """The last piece's end point and heading ``(x, y, heading)``."""
@@ -248,7 +257,7 @@ def rounded_polyline(verts: Sequence[tuple[float, float]], speeds: Sequence[floa
     if n - 1 in dwell:
         stops[s] = stops.get(s, 0.0) + dwell[n - 1]
     starts = _chain((verts[0][0], verts[0][1], heads[0]), pieces, corners)
-    return Polyline(ArcSpline(starts, pieces), piece_speed, stops,
+    return Polyline(ArcSpline(starts, pieces, end=verts[-1]), piece_speed, stops,
                     (np.asarray(s_breaks), np.asarray(d_breaks)))
 
 

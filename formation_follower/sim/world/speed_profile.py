@@ -74,11 +74,13 @@ class _Table:
     def freeze(self) -> None:
         self.arrays = tuple(np.asarray(a, dtype=float) for a in
                             (self.t0, self.s0, self.v0, self.acc, self.dur))
+        self.v_end = self.v0[-1] + self.acc[-1] * self.dur[-1] if self.t0 else 0.0
 
     def at(self, t: float) -> tuple[float, float]:
-        """(arc length, speed) at ``t`` seconds from the table's start (clamped)."""
-        if not self.t0:
-            return (self.s, 0.0)
+        """(arc length, speed) at ``t`` seconds from the table's start (clamped; from its
+        end on, exactly where it ends)."""
+        if not self.t0 or t >= self.t:
+            return (self.s, self.v_end)
         j = max(bisect.bisect_right(self.t0, t) - 1, 0)
         tau = min(max(t - self.t0[j], 0.0), self.dur[j])
         v0, acc = self.v0[j], self.acc[j]
@@ -87,11 +89,13 @@ class _Table:
     def at_many(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`at` at each time of ``t`` (n,)."""
         if not self.t0:
-            return np.full(t.shape, self.s), np.zeros(t.shape)
+            return np.full(t.shape, self.s), np.full(t.shape, self.v_end)
         t0, s0, v0, acc, dur = self.arrays
         j = np.maximum(np.searchsorted(t0, t, side="right") - 1, 0)
         tau = np.clip(t - t0[j], 0.0, dur[j])
-        return s0[j] + tau * (v0[j] + 0.5 * acc[j] * tau), v0[j] + acc[j] * tau
+        done = t >= self.t
+        return (np.where(done, self.s, s0[j] + tau * (v0[j] + 0.5 * acc[j] * tau)),
+                np.where(done, self.v_end, v0[j] + acc[j] * tau))
 
 
 class SpeedProfile:
@@ -250,6 +254,8 @@ class ProfiledPath(TargetPath):
 
     def velocity(self, t: float) -> tuple[float, float]:
         s, v = self.profile.at(t)
+        if v == 0.0:
+            return (0.0, 0.0)
         tx, ty = self.spline.tangent(s)
         return (v * tx, v * ty)
 
