@@ -17,6 +17,8 @@ be overridden by parameters.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 import yaml
 from geometry_msgs.msg import PointStamped
@@ -45,8 +47,12 @@ from .common import (
 )
 from .messages import new, point_msg, stamp_seconds, time_msg
 
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+    from rosbags.typesys.stores.ros2_jazzy import nav_msgs__msg__Odometry as OdometryMsg
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
 
-def camera_info_msg(intr: CameraIntrinsics, frame: str, t: float) -> CameraInfo:
+
+def camera_info_msg(intr: CameraIntrinsics, frame: str, t: float) -> CameraInfoMsg:
     """A CameraInfo of the intrinsics (plumb_bob; P = [K | 0], R = I)."""
     msg = new(CameraInfo)
     msg.header.stamp = time_msg(t)
@@ -168,7 +174,7 @@ class CameraSimulatorNode(FFNode):
         self.info.header.stamp = time_msg(self.now())  # the calibration does not change
         self.pub_info.publish(self.info)
 
-    def _checked(self, kind: str, msg: Odometry, stream: str):
+    def _checked(self, kind: str, msg: OdometryMsg, stream: str):
         """(pos, quat, stamp) of a valid odometry, else None (dropped, counted, warned)."""
         p, q = msg.pose.pose.position, msg.pose.pose.orientation  # world frame
         pos, quat = (p.x, p.y, p.z), (q.x, q.y, q.z, q.w)
@@ -183,15 +189,15 @@ class CameraSimulatorNode(FFNode):
             return None
         return pos, quat, stamp
 
-    def _on_own(self, msg: Odometry) -> None:
+    def _on_own(self, msg: OdometryMsg) -> None:
         self.own = self._checked("odometry", msg, "own") or self.own
 
-    def _on_other(self, name: str, msg: Odometry) -> None:
+    def _on_other(self, name: str, msg: OdometryMsg) -> None:
         got = self._checked("neighbour_odometry", msg, name)
         if got is not None:
             self.others[name] = got[0]
 
-    def _on_target(self, msg: Odometry) -> None:
+    def _on_target(self, msg: OdometryMsg) -> None:
         got = self._checked("target_odometry", msg, "target")
         if got is not None:
             self.target = got[0]

@@ -17,6 +17,8 @@ warned about.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 from geometry_msgs.msg import PointStamped, Pose, PoseArray
 from rclpy.qos import QoSProfile
@@ -35,8 +37,12 @@ from .common import (
 )
 from .messages import CameraInfoReader, new, stamp_seconds
 
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__Image as ImageMsg
 
-def image_to_array(msg: Image) -> np.ndarray:
+
+def image_to_array(msg: ImageMsg) -> np.ndarray:
     """A mono8 sensor_msgs/Image as an (H, W) uint8 array (ValueError otherwise)."""
     if msg.encoding not in ("mono8", "8UC1"):
         raise ValueError(f"image encoding {msg.encoding!r}: expected mono8")
@@ -87,14 +93,14 @@ class DetectorNode(FFNode):
         self.subscribe(CameraInfo, "camera_info", self._on_info, qos_sensor)
         self.subscribe(Image, "image_raw", self._on_image, qos_sensor)
 
-    def _on_info(self, msg: CameraInfo) -> None:
+    def _on_info(self, msg: CameraInfoMsg) -> None:
         intr = self.camera_info(msg)
         if intr is None:
             return
         self.pipeline = DetectorPipeline(intr.K, intr.D, intr.width, intr.height,
                                          self.pattern, self.tilt, self.ids)
 
-    def _on_image(self, msg: Image) -> None:
+    def _on_image(self, msg: ImageMsg) -> None:
         why = self.guard("image", stamp_seconds(msg.header.stamp), self.now(), ())
         if why:
             self.rejects.warn("image", why)

@@ -30,6 +30,8 @@ config/mixing.yaml -r __ns:=/uav1``.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from geometry_msgs.msg import Point, PointStamped, PoseStamped, TwistStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import QoSProfile
@@ -73,6 +75,17 @@ from .messages import (
     trajectory_msg,
     velocity_msg,
 )
+
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__PointStamped as PointStampedMsg,
+    )
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__TwistStamped as TwistStampedMsg,
+    )
+    from rosbags.typesys.stores.ros2_jazzy import nav_msgs__msg__Odometry as OdometryMsg
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__Range as RangeMsg
 
 
 class FollowerNode(FFNode):
@@ -220,7 +233,7 @@ class FollowerNode(FFNode):
         self.pub_peer.publish(fill_odometry(new(Odometry), own.stamp, self.frame_world, self.uav,
                                             pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
 
-    def _on_peer_state(self, name: str, msg: Odometry) -> None:
+    def _on_peer_state(self, name: str, msg: OdometryMsg) -> None:
         if self.peer_loss.lost():
             return
         if not self._frame_ok("peer_state", msg.header.frame_id, (self.frame_world, "map")):
@@ -244,7 +257,7 @@ class FollowerNode(FFNode):
         return True
 
     # -- callbacks ------------------------------------------------------------------
-    def _on_odometry(self, msg: Odometry) -> None:
+    def _on_odometry(self, msg: OdometryMsg) -> None:
         if not self._frame_ok("odometry", msg.header.frame_id, (self.frame_world, "map")):
             return
         p, q = msg.pose.pose.position, msg.pose.pose.orientation
@@ -253,23 +266,23 @@ class FollowerNode(FFNode):
             stamp_seconds(msg.header.stamp), self.now(), (p.x, p.y, p.z), (q.x, q.y, q.z, q.w),
             (v.x, v.y, v.z)))
 
-    def _on_detection(self, msg: PointStamped) -> None:
+    def _on_detection(self, msg: PointStampedMsg) -> None:
         # x = u, y = v: raw pixels, origin top-left
         self._drop("detection", self.inputs.add_detection(
             stamp_seconds(msg.header.stamp), self.now(), msg.point.x, msg.point.y))
 
-    def _on_range(self, msg: Range) -> None:
+    def _on_range(self, msg: RangeMsg) -> None:
         self._drop("range", self.inputs.add_height(stamp_seconds(msg.header.stamp),
                                                    self.now(), msg.range))
 
-    def _on_camera_info(self, msg: CameraInfo) -> None:
+    def _on_camera_info(self, msg: CameraInfoMsg) -> None:
         intr = self.camera_info(msg)
         if intr is None:
             return
         self.core.set_camera(intr)
         self.inputs.image_size = (intr.width, intr.height)
 
-    def _on_neighbour_odometry(self, name: str, msg: Odometry) -> None:
+    def _on_neighbour_odometry(self, name: str, msg: OdometryMsg) -> None:
         if self.link_loss.lost() or not self._frame_ok("neighbour_odometry", msg.header.frame_id,
                                               (self.frame_world, "map")):
             return
@@ -277,7 +290,7 @@ class FollowerNode(FFNode):
         self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
             name, stamp_seconds(msg.header.stamp), self.now(), (p.x, p.y, p.z)))
 
-    def _on_neighbour_velocity(self, name: str, msg: TwistStamped) -> None:
+    def _on_neighbour_velocity(self, name: str, msg: TwistStampedMsg) -> None:
         if self.link_loss.lost():
             return
         v = msg.twist.linear  # world frame

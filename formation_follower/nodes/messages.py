@@ -13,6 +13,7 @@ from __future__ import annotations
 import functools
 import importlib
 from collections.abc import Callable, Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
@@ -23,6 +24,21 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 from ..core.camera.intrinsics import CameraIntrinsics
 from ..core.estimation.fusion import TargetEstimate
 from ..core.geometry import quat_from_euler
+
+if TYPE_CHECKING:  # the classes of the messages made here and decoded: rosbags'
+    from rosbags.typesys.stores.ros2_jazzy import builtin_interfaces__msg__Time as TimeMsg
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__PointStamped as PointStampedMsg,
+    )
+    from rosbags.typesys.stores.ros2_jazzy import geometry_msgs__msg__PoseStamped as PoseStampedMsg
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__TwistStamped as TwistStampedMsg,
+    )
+    from rosbags.typesys.stores.ros2_jazzy import nav_msgs__msg__Odometry as OdometryMsg
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
+    from rosbags.typesys.stores.ros2_jazzy import (
+        trajectory_msgs__msg__MultiDOFJointTrajectory as MultiDOFJointTrajectoryMsg,
+    )
 
 #: numpy dtypes of the ROS base types whose names are not numpy's
 _DTYPES = {"byte": "uint8", "char": "uint8", "bool": "bool"}
@@ -213,24 +229,24 @@ def _default(desc, example) -> tuple[object, Callable[[], object] | None]:
     return None, lambda: [item({}) for _ in range(count)]
 
 
-def stamp_seconds(stamp) -> float:
+def stamp_seconds(stamp: TimeMsg) -> float:
     """builtin_interfaces/Time to seconds."""
     return stamp.sec + stamp.nanosec * 1e-9
 
 
-def time_msg(t: float):
+def time_msg(t: float) -> TimeMsg:
     """Seconds to builtin_interfaces/Time (the nearest nanosecond)."""
     return ns_msg(int(round(t * 1e9)))
 
 
-def ns_msg(ns: int):
+def ns_msg(ns: int) -> TimeMsg:
     """Nanoseconds to builtin_interfaces/Time."""
     sec, nanosec = divmod(ns, 1_000_000_000)
     return new(Time, sec=sec, nanosec=nanosec)
 
 
-def fill_odometry(msg, t: float, frame: str, child: str, pos: Sequence[float],
-                  quat: Sequence[float], vel: Sequence[float]):
+def fill_odometry(msg: OdometryMsg, t: float, frame: str, child: str, pos: Sequence[float],
+                  quat: Sequence[float], vel: Sequence[float]) -> OdometryMsg:
     """Write pose and twist (world frame velocity) into an Odometry message."""
     msg.header.stamp = time_msg(t)
     msg.header.frame_id = frame
@@ -249,7 +265,8 @@ def reference_pose(setpoint: Sequence[float], dheading: float) -> tuple[float, .
     return (x, y, z, *quat_from_euler(0.0, 0.0, dheading))
 
 
-def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float):
+def reference_msg(t: float, frame: str, setpoint: Sequence[float],
+                  dheading: float) -> PoseStampedMsg:
     """The relative setpoint as a PoseStamped (position = offset, yaw = heading change)."""
     msg = new(PoseStamped)
     msg.header.stamp = time_msg(t)
@@ -260,7 +277,8 @@ def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: flo
 
 
 def trajectory_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float,
-                   velocity: Sequence[float], acceleration: Sequence[float], lead: float):
+                   velocity: Sequence[float], acceleration: Sequence[float],
+                   lead: float) -> MultiDOFJointTrajectoryMsg:
     """The setpoint with its motion as one MultiDOFJointTrajectory point (frame ``frame``,
     world axes): translation = offset [m], rotation = heading change, velocity [m/s] and
     acceleration [m/s^2] (world), meant ``time_from_start = lead`` [s] after arrival."""
@@ -280,8 +298,9 @@ def trajectory_msg(t: float, frame: str, setpoint: Sequence[float], dheading: fl
     return msg
 
 
-def trajectory_point(msg) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...],
-                                   float] | None:
+def trajectory_point(msg: MultiDOFJointTrajectoryMsg
+                     ) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...],
+                                float] | None:
     """(pose (x, y, z, qx, qy, qz, qw), velocity, acceleration (x, y, z), lead [s]) of the
     first point of a MultiDOFJointTrajectory; None without a transform and a velocity."""
     if not msg.points or not msg.points[0].transforms or not msg.points[0].velocities:
@@ -294,7 +313,7 @@ def trajectory_point(msg) -> tuple[tuple[float, ...], tuple[float, ...], tuple[f
             (0.0, 0.0, 0.0) if a is None else (a.x, a.y, a.z), lead)
 
 
-def estimate_msg(e: TargetEstimate, frame: str, child: str):
+def estimate_msg(e: TargetEstimate, frame: str, child: str) -> OdometryMsg:
     """A target estimate as an Odometry (frame ``frame``, stamped with its image): position
     [m] and velocity [m/s] with their per-axis variances on the covariance diagonals; the
     orientation is unused (identity)."""
@@ -306,7 +325,8 @@ def estimate_msg(e: TargetEstimate, frame: str, child: str):
     return msg
 
 
-def estimate_of(msg) -> tuple[float, tuple[float, ...], tuple[float, ...], float, float]:
+def estimate_of(msg: OdometryMsg
+                ) -> tuple[float, tuple[float, ...], tuple[float, ...], float, float]:
     """(stamp [s], position [m], velocity [m/s], its variances) of an estimate's Odometry
     (the largest of each diagonal)."""
     p, v = msg.pose.pose.position, msg.twist.twist.linear
@@ -315,7 +335,7 @@ def estimate_of(msg) -> tuple[float, tuple[float, ...], tuple[float, ...], float
             float(max(pc[0], pc[7], pc[14])), float(max(tc[0], tc[7], tc[14])))
 
 
-def point_msg(t: float, frame: str, p: Sequence[float]):
+def point_msg(t: float, frame: str, p: Sequence[float]) -> PointStampedMsg:
     """A PointStamped of ``p`` (x, y, z; the unit is the topic's: pixels or metres)."""
     msg = new(PointStamped)
     msg.header.stamp = time_msg(t)
@@ -324,7 +344,7 @@ def point_msg(t: float, frame: str, p: Sequence[float]):
     return msg
 
 
-def velocity_msg(t: float, frame: str, v: Sequence[float]):
+def velocity_msg(t: float, frame: str, v: Sequence[float]) -> TwistStampedMsg:
     """A shared predicted velocity (world frame) as a TwistStamped."""
     msg = new(TwistStamped)
     msg.header.stamp = time_msg(t)
@@ -347,7 +367,7 @@ class CameraInfoReader:
         self.rejects = rejects
         self.key = None
 
-    def __call__(self, msg) -> CameraIntrinsics | None:
+    def __call__(self, msg: CameraInfoMsg) -> CameraIntrinsics | None:
         """The intrinsics of ``msg`` when they are new and valid, else None."""
         key = (msg.width, msg.height, tuple(msg.k), tuple(msg.d))
         if key == self.key:

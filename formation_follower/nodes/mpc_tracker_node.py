@@ -15,6 +15,8 @@ default (reliable, depth 10); both can be overridden by parameters.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import yaml
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
@@ -39,6 +41,11 @@ from .common import (
     uav_index,
 )
 from .messages import fill_odometry, new, stamp_seconds, trajectory_point
+
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__PoseStamped as PoseStampedMsg,
+    )
 
 # the follower parameters the tracker uses too (one FollowerParams, as in the follower)
 TRACKER_KEYS = ("formationAltitude", "supposedInitialHeight", "delayThreshold")
@@ -93,7 +100,7 @@ class MpcTrackerNode(FFNode):
         self.timer = self.create_timer(1.0 / rate, self._tick)
         self.state_time = None
 
-    def _on_reference(self, msg: PoseStamped) -> None:
+    def _on_reference(self, msg: PoseStampedMsg) -> None:
         p, q = msg.pose.position, msg.pose.orientation  # position [m, relative]
         pose = (p.x, p.y, p.z, q.x, q.y, q.z, q.w)
         stamp = stamp_seconds(msg.header.stamp)

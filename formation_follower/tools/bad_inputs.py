@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 import rclpy
 from geometry_msgs.msg import PointStamped, TwistStamped
@@ -19,10 +20,20 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rclpy.time import Time
 from rclpy.time_source import TimeSource
-from sensor_msgs.msg import CameraInfo
 
 from ..core.camera.intrinsics import CameraIntrinsics
 from ..nodes.camera_simulator_node import camera_info_msg
+from ..nodes.messages import new
+
+if TYPE_CHECKING:  # the messages the nodes get from their transport: rosbags'
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__PointStamped as PointStampedMsg,
+    )
+    from rosbags.typesys.stores.ros2_jazzy import (
+        geometry_msgs__msg__TwistStamped as TwistStampedMsg,
+    )
+    from rosbags.typesys.stores.ros2_jazzy import nav_msgs__msg__Odometry as OdometryMsg
+    from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
 
 NOW = 100.0
 
@@ -32,9 +43,10 @@ def _stamp(msg, t: float) -> None:
     msg.header.stamp.nanosec = int(round((t - int(t)) * 1e9)) % 1_000_000_000
 
 
-def odometry(t: float, x: float = 0.0, q=(0.0, 0.0, 0.0, 1.0), frame: str = "world") -> Odometry:
+def odometry(t: float, x: float = 0.0, q=(0.0, 0.0, 0.0, 1.0),
+             frame: str = "world") -> OdometryMsg:
     """An own/neighbour odometry at (x, 0, 7) with quaternion q."""
-    m = Odometry()
+    m = new(Odometry)
     _stamp(m, t)
     m.header.frame_id = frame
     m.pose.pose.position.x, m.pose.pose.position.z = x, 7.0
@@ -43,24 +55,24 @@ def odometry(t: float, x: float = 0.0, q=(0.0, 0.0, 0.0, 1.0), frame: str = "wor
     return m
 
 
-def detection(t: float, u: float = 640.0, v: float = 450.0) -> PointStamped:
+def detection(t: float, u: float = 640.0, v: float = 450.0) -> PointStampedMsg:
     """A target detection at pixel (u, v)."""
-    m = PointStamped()
+    m = new(PointStamped)
     _stamp(m, t)
     m.header.frame_id = "uav1/camera"
     m.point.x, m.point.y = u, v
     return m
 
 
-def velocity(t: float, vx: float = 0.5) -> TwistStamped:
+def velocity(t: float, vx: float = 0.5) -> TwistStampedMsg:
     """A shared predicted velocity."""
-    m = TwistStamped()
+    m = new(TwistStamped)
     _stamp(m, t)
     m.twist.linear.x = vx
     return m
 
 
-def bad_camera_info() -> CameraInfo:
+def bad_camera_info() -> CameraInfoMsg:
     """A camera_info with a zero focal length."""
     m = camera_info_msg(CameraIntrinsics.thesis_default(), "uav1/camera", NOW)
     k = list(m.k)
