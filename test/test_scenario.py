@@ -10,8 +10,9 @@ import yaml
 
 from formation_follower import paths
 from formation_follower.sim.scenario.checks import ScenarioError
-from formation_follower.sim.scenario.load import Scenario, initial_formation, load_scenario
+from formation_follower.sim.scenario.load import Scenario, load_scenario
 from formation_follower.sim.scenario.overrides import apply_sets
+from formation_follower.sim.scenario.world import initial_formation
 from formation_follower.sim.scenario.yaml_io import parse_yaml
 from formation_follower.sim.world.speed_profile import ProfiledPath
 from formation_follower.sim.world.terrain import FlatTerrain, HillTerrain
@@ -295,18 +296,10 @@ def test_parse_yaml_reads_exponent_floats():
 # --------------------------------------------------------------------------- start
 
 
-def _scenario(n, side=6.0, start=(0.0, 0.0)):
-    s = Scenario()
-    s.formation.size = n
-    s.formation.side = side
-    s.target.path = {"type": "waypoints", "points": [list(start)], "speed": 0.0}
-    return s
-
-
 def test_initial_triangle_by_hand():
     # N = 3, a = 6: R = 6 / (2 sin 60 deg) = 2 sqrt(3); uav1 at angle pi, uav2 at 5 pi / 3,
     # uav3 at 7 pi / 3 = pi / 3, around the start (1, 2)
-    poses = initial_formation(_scenario(3, start=(1.0, 2.0)))
+    poses = initial_formation(3, 6.0, (1.0, 2.0))
     r3 = math.sqrt(3.0)
     expected = [
         (1.0 - 2.0 * r3, 2.0, 0.0),
@@ -325,7 +318,7 @@ def test_initial_triangle_by_hand():
 
 
 def test_initial_ring_order_left_neighbour_is_previous():
-    poses = initial_formation(_scenario(5, side=7.0))
+    poses = initial_formation(5, 7.0, (0.0, 0.0))
     for i in range(5):
         x, y, yaw = poses[i]
         xl, yl, _ = poses[i - 1]  # uav i's left neighbour is uav i-1
@@ -337,9 +330,9 @@ def test_initial_ring_order_left_neighbour_is_previous():
 
 
 def test_initial_one_and_two_uavs():
-    (p,) = initial_formation(_scenario(1, side=6.0, start=(3.0, 0.0)))
+    (p,) = initial_formation(1, 6.0, (3.0, 0.0))
     assert p == pytest.approx((-3.0, 0.0, 0.0), abs=1e-12)
-    a, b = initial_formation(_scenario(2, side=6.0))
+    a, b = initial_formation(2, 6.0, (0.0, 0.0))
     assert a == pytest.approx((-3.0, 0.0, 0.0), abs=1e-12)
     assert b[:2] == pytest.approx((3.0, 0.0), abs=1e-12)
     assert abs(b[2]) == pytest.approx(math.pi)

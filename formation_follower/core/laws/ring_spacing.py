@@ -34,7 +34,7 @@ Frames: every input is relative to the UAV, world axes (frame ``r``: origin at t
 ENU axes), metres; the output likewise. Bearings are radians, counter-clockwise from
 east, seen from the target. The ring runs counter-clockwise: the left neighbour
 (uav i-1, on the left when facing the centre) lies clockwise of the UAV, the right one
-(uav i+1) counter-clockwise (``sim.scenario.load.initial_formation``).
+(uav i+1) counter-clockwise (``sim.scenario.world.initial_formation``).
 
 Plain floats (the 25 Hz control path), no numpy, no rclpy.
 """

@@ -37,7 +37,6 @@ defaults), :mod:`~formation_follower.sim.scenario.faults` (the ``faults`` block,
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -66,7 +65,7 @@ from formation_follower.sim.world.faults import FaultSpec
 from formation_follower.sim.world.target_path import TargetPath
 from formation_follower.sim.world.terrain import Terrain
 
-__all__ = ["Scenario", "initial_formation", "load_scenario"]
+__all__ = ["Scenario", "load_scenario"]
 
 
 @dataclass
@@ -228,44 +227,3 @@ def load_scenario(path: str | os.PathLike[str], sets: Iterable[str] = ()) -> Sce
         )
     raw = apply_sets(raw, sets, source=path)
     return Scenario.from_dict(raw, source=path, base_dir=p.resolve().parent)
-
-
-# --------------------------------------------------------------------------- start
-
-
-def initial_formation(scenario: Scenario) -> list[tuple[float, float, float]]:
-    """Start poses of the UAVs: a regular N-gon of side a around the target's start.
-
-    Thesis 2.1.1: the target is in the centre and every UAV faces it. UAVs 1..N sit
-    counter-clockwise, uav i's left neighbour being i-1 (seen facing the centre),
-    uav 1 on the -x side of the target facing +x.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        Uses ``formation.size`` N, ``formation.side`` a and the target path's
-        position at t = 0.
-
-    Returns
-    -------
-    list of (x, y, yaw)
-        Per UAV 1..N: horizontal position, metres, world frame (ENU), and yaw,
-        radians in [-pi, pi), towards the target. The height is the terrain's
-        plus ``formation.altitude``, left to the caller.
-
-    Notes
-    -----
-    UAV i is at angle ``pi + 2 pi (i - 1) / N`` from the target at the circumradius
-    ``R = a / (2 sin(pi / N))``. N = 2 gives the two UAVs at -a/2 and +a/2 on the x
-    axis; N = 1 (no polygon) puts the single UAV at distance a on the -x side.
-    """
-    n = scenario.formation.size
-    a = scenario.formation.side
-    x0, y0 = scenario.build_path().position(0.0)
-    radius = a if n == 1 else a / (2.0 * math.sin(math.pi / n))
-    poses = []
-    for i in range(n):
-        ang = math.pi + 2.0 * math.pi * i / n
-        yaw = (ang + math.pi + math.pi) % (2.0 * math.pi) - math.pi  # facing the centre
-        poses.append((x0 + radius * math.cos(ang), y0 + radius * math.sin(ang), yaw))
-    return poses

@@ -8,6 +8,7 @@ values into per-UAV parameter files.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 
 from ...core.camera.intrinsics import CameraIntrinsics
@@ -20,7 +21,7 @@ from ..world.faults import FaultSpec, camera_seed, link_seed
 from ..world.target import path_text, target_position
 from ..world.target_path import TargetPath
 from ..world.terrain import Terrain
-from .load import Scenario, initial_formation
+from .load import Scenario
 from .sections import CameraSpec
 
 # Rates of the stand-ins (docs/design.md section 2).
@@ -125,20 +126,61 @@ class World:
         return target_position(self.path, self.terrain, self.target_height, t)
 
 
+def initial_formation(size: int, side: float, centre: tuple[float, float]
+                      ) -> list[tuple[float, float, float]]:
+    """Start poses of the UAVs: a regular N-gon of side a around the target's start.
+
+    Thesis 2.1.1: the target is in the centre and every UAV faces it. UAVs 1..N sit
+    counter-clockwise, uav i's left neighbour being i-1 (seen facing the centre),
+    uav 1 on the -x side of the target facing +x.
+
+    Parameters
+    ----------
+    size, side : int, float
+        N and the side a, metres.
+    centre : (float, float)
+        The target's start, metres, world frame (ENU).
+
+    Returns
+    -------
+    list of (x, y, yaw)
+        Per UAV 1..N: horizontal position, metres, world frame (ENU), and yaw,
+        radians in [-pi, pi), towards the target. The height is the terrain's
+        plus ``formation.altitude``, left to the caller.
+
+    Notes
+    -----
+    UAV i is at angle ``pi + 2 pi (i - 1) / N`` from the target at the circumradius
+    ``R = a / (2 sin(pi / N))``. N = 2 gives the two UAVs at -a/2 and +a/2 on the x
+    axis; N = 1 (no polygon) puts the single UAV at distance a on the -x side.
+    """
+    n, a = size, side
+    x0, y0 = centre
+    radius = a if n == 1 else a / (2.0 * math.sin(math.pi / n))
+    poses = []
+    for i in range(n):
+        ang = math.pi + 2.0 * math.pi * i / n
+        yaw = (ang + math.pi + math.pi) % (2.0 * math.pi) - math.pi  # facing the centre
+        poses.append((x0 + radius * math.cos(ang), y0 + radius * math.sin(ang), yaw))
+    return poses
+
+
 def build_world(scenario: Scenario, reach: int = 2,
                 warnings: list[str] | None = None) -> World:
     """Build every model of a scenario (parameters validated here: ParameterError)."""
     terrain = scenario.build_terrain()
+    path = scenario.build_path()
     n = scenario.formation.size
     overrides = {**follower_values(scenario), **scenario.follower.overrides}
     params = load_params_file(scenario.follower.file, overrides, warnings=warnings)
     uavs = []
-    for i, (x, y, yaw) in enumerate(initial_formation(scenario), start=1):
+    starts = initial_formation(n, scenario.formation.side, path.position(0.0))
+    for i, (x, y, yaw) in enumerate(starts, start=1):
         z = terrain.height(x, y) + scenario.formation.altitude
         # a follower told formationSize 1 flies alone (the baseline): no ring members
         left, right = ring_names(i, n, reach) if params.formationSize > 1 else ((), ())
         uavs.append(UAVSetup(i, f"uav{i}", (x, y, z, yaw), params, left, right))
-    return World(terrain=terrain, path=scenario.build_path(), uavs=uavs,
+    return World(terrain=terrain, path=path, uavs=uavs,
                  intrinsics=CameraIntrinsics.thesis_default(),
                  constraints=Constraints.named(scenario.tracker.constraints),
                  duration=scenario.duration, seed=scenario.seed,
