@@ -95,8 +95,8 @@ def test_the_watch_state_says_what_appeared_and_left_and_the_diagnostic_names_it
     assert "1 stranger: /uav1/target_detection <- node /intruder (namespace /, GID g2" in message
     kv = dict(values)
     assert (kv["stranger0.topic"], kv["stranger0.node"], kv["stranger0.namespace"],
-            kv["stranger0.gid"], kv["stranger0.reason"]) == (
-        "/uav1/target_detection", "/intruder", "/", "g2", UNTRUSTED)
+            kv["stranger0.gid"], kv["stranger0.reason"], kv["event"]) == (
+        "/uav1/target_detection", "/intruder", "/", "g2", UNTRUSTED, "intruder")
     appeared, left = state.update("/uav1/target_detection", eps[:1], t, 1.0)
     assert appeared == [] and [s.endpoint.gid for s in left] == ["g2"]
     assert state.status(13)[:2] == (LEVEL_OK, "no strangers on 13 topics")

@@ -215,13 +215,15 @@ class GraphWatchState:
 
         ERROR while any topic of the ``watched`` ones has a stranger; the message names
         the first three (topic, node, namespace, GID), the values every one
-        (``stranger<k>.topic``, ``.node``, ``.namespace``, ``.gid``, ``.qos``, ``.reason``).
+        (``stranger<k>.topic``, ``.node``, ``.namespace``, ``.gid``, ``.qos``, ``.reason``)
+        and ``event: intruder`` (the viewer's marker).
         """
         all_found = [s for t in sorted(self.found) for s in self.found[t]]
         values = [("watched_topics", str(watched)),
                   ("distrusted_topics", ",".join(sorted(self.found)))]
         if not all_found:
             return LEVEL_OK, f"no strangers on {watched} topics", values
+        values.append(("event", "intruder"))
         for k, s in enumerate(all_found):
             e = s.endpoint
             values += [(f"stranger{k}.topic", e.topic), (f"stranger{k}.node", e.fqn),

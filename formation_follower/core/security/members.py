@@ -125,11 +125,11 @@ class MemberCheck:
 
     def status(self, t: float) -> tuple[int, str, list[tuple[str, str]]]:
         """The diagnostic at ``t`` (s): (level, message, key/values ``suspect<k>.name``,
-        ``.reason``); ERROR while a member is suspect."""
+        ``.reason``, ``event: implausible``); ERROR while a member is suspect."""
         names = self.suspects(t)
         if not names:
             return LEVEL_OK, "every member plausible", []
-        values = [kv for k, n in enumerate(names) for kv in (
+        values = [("event", "implausible")] + [kv for k, n in enumerate(names) for kv in (
             (f"suspect{k}.name", n), (f"suspect{k}.reason", self.reasons[n]))]
         return LEVEL_ERROR, "; ".join(f"{n} implausible: {self.reasons[n]}"
                                       for n in names), values
