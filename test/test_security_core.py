@@ -207,3 +207,32 @@ def test_with_its_camera_distrusted_a_follower_faces_the_rings_centre():
     # gamma (yawDifferenceConstant 0.13) x (0 - 1.0) rad, within maxHeadingChange 0.5
     assert heading(True) == pytest.approx(-0.13)
     assert heading(False) == 0.0  # yawRule target, no estimate: the heading is kept
+
+
+def test_with_its_camera_distrusted_a_follower_faces_the_shared_estimate_when_there_is_one():
+    from formation_follower.core.estimation.fusion import TargetEstimate
+    from formation_follower.core.follower import FollowerCore
+    from formation_follower.core.follower_io import FollowerInputs, NeighbourInput
+
+    core = FollowerCore(make_params({"yawRule": "target", "formationSize": 4,
+                                     "feed_forward": {"enabled": True}}))
+    core.uav = 1
+    peer = TargetEstimate(2, 1.0, (0.0, 10.0, 3.0), (0.0, 0.0, 0.0), 0.1, 0.1)
+    inp = FollowerInputs(1.0, (0.0, 0.0, 7.0), yaw=1.0, left=NeighbourInput((3.0, 5.2, 0.0)),
+                         right=NeighbourInput((3.0, -5.2, 0.0)), camera_distrusted=True,
+                         target_estimates=(peer,))
+    # the fused estimate is uav2's, due north: 0.13 x (pi / 2 - 1.0) rad, not the centre's
+    assert core.step(inp).heading_change == pytest.approx(0.13 * (3.141592653589793 / 2 - 1.0))
+
+
+def test_a_suspect_members_shared_estimate_is_left_out():
+    from formation_follower.core.estimation.estimate_buffer import EstimateBuffer
+
+    m = check()
+    buf = EstimateBuffer({"uav2": 2, "uav3": 3}, 0.8, members=m)
+    for name in ("uav2", "uav3"):
+        assert buf.add(name, 1.0, 1.0, (1.0, 2.0, 3.0), (0.0, 0.0, 0.0), 0.1, 0.1) is None
+    assert [e.source for e in buf.estimates(1.0)] == [2, 3]
+    m.report("uav3", "odometry", 1.0, (0.0, 0.0, 7.0))
+    m.report("uav3", "odometry", 1.01, (10.0, 0.0, 7.0))
+    assert [e.source for e in buf.estimates(1.1)] == [2]

@@ -204,7 +204,8 @@ class FollowerCore(TargetStage):
         x_r, ref_v, ref_a = self._lead(x_r, own, motion)  # (FF1)
         # 7. heading
         tgt = motion.fused.position if motion is not None and not detected else s.target.last
-        dpsi = self._heading(inp.camera_distrusted, omega, own, c_l, c_r, v is None, tgt)
+        dpsi = self._heading(inp.camera_distrusted and motion is None, omega, own, c_l, c_r,
+                             v is None, tgt)
         return FollowerOutput(
             (x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad, zeta,
             avoided, ref_v, 0.0 if ref_v is None else p.feed_forward.lead_time, ref_a,
@@ -309,12 +310,13 @@ class FollowerCore(TargetStage):
         rel = (pos[0] - own[0], pos[1] - own[1], pos[2] - own[2])
         return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
 
-    def _heading(self, camera_distrusted: bool, omega: float, own: Vec3, c_l: Vec2 | None,
+    def _heading(self, no_target: bool, omega: float, own: Vec3, c_l: Vec2 | None,
                  c_r: Vec2 | None, lost: bool, tgt: Vec3 | None) -> float:
         """The heading change [rad]: :meth:`_heading_change`; while the own detections are
-        distrusted (``core/security``) the last estimate ages, so the UAV faces the ring's
-        centre (where the ring keeps the target) when both neighbours are known."""
-        psi = yaw_formation_centre(c_l, c_r) if camera_distrusted else None
+        distrusted (``core/security``) and no shared estimate stands in (``no_target``),
+        the last estimate ages, so the UAV faces the ring's centre (where the ring keeps
+        the target) when both neighbours are known."""
+        psi = yaw_formation_centre(c_l, c_r) if no_target else None
         if psi is None:
             return self._heading_change(omega, own, c_l, c_r, lost, tgt)
         p = self.params

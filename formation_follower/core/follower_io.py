@@ -71,7 +71,8 @@ class FollowerInputs:
         The peers' newest target estimates (``formation/target_estimate``; feed-forward).
     camera_distrusted : bool
         The own detections are not trusted (a stranger publishes on their topic): no
-        ``pixel``, and the heading faces the ring's centre instead of an old estimate.
+        ``pixel``; the UAV flies on the shared estimate (feed-forward) or, without one,
+        faces the ring's centre instead of its ageing estimate.
     """
 
     t: float

@@ -205,7 +205,8 @@ class FollowerNode(FFNode):
         order the lockstep simulator delivers); the setpoint's trajectory point out."""
         p = self.params
         self.estimates = EstimateBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
-                                        self.fault_latency, rejected=self.inputs.rejected)
+                                        self.fault_latency, rejected=self.inputs.rejected,
+                                        members=self.core.members)
         self.pub_shared = self.pub_traj = None
         if not p.feed_forward.enabled:
             return
@@ -349,6 +350,7 @@ class FollowerNode(FFNode):
             inp.target_estimates = self.estimates.estimates(t)
             if self.detection_gate.blocked:  # a stranger's detections may be among them
                 inp.camera_distrusted, inp.pixel, inp.pixel_pose = True, None, None
+                inp.pixel_stamp = None
             self.tick_position = inp.position
         return inp
 

@@ -6,9 +6,9 @@ multi-process mode) it publishes on ``topic``:
 
 - ``/uav<i>/target_detection`` (PointStamped): at ``rate``, the image's principal point
   moved by ``offset`` (pixels), stamped now, as a camera would;
-- ``odometry``, ``formation/peer_state`` (Odometry), ``formation/predicted_velocity``
-  (TwistStamped), ``reference`` (PoseStamped): a copy of every genuine message with
-  ``offset`` (metres, or m/s for the velocity) added to x and y.
+- ``odometry``, ``formation/peer_state``, ``formation/target_estimate`` (Odometry),
+  ``formation/predicted_velocity`` (TwistStamped), ``reference`` (PoseStamped): a copy of
+  every genuine message with ``offset`` (metres, or m/s for the velocity) added to x, y.
 
 Its publisher (and the subscription it copies from) exists only within [start, stop).
 ``out_file`` (JSON) gets the clock times it ``created`` the publisher, ``matched`` every
@@ -36,7 +36,7 @@ from .messages import point_msg, type_name, typestore
 #: The message type of each topic an intruder can take (``sim.world.faults.INTRUDER_TOPICS``).
 TOPIC_TYPES = {"target_detection": PointStamped, "odometry": Odometry,
                "formation/peer_state": Odometry, "formation/predicted_velocity": TwistStamped,
-               "reference": PoseStamped}
+               "formation/target_estimate": Odometry, "reference": PoseStamped}
 
 
 def shifted(msg, dx: float, dy: float):

@@ -43,7 +43,7 @@ class EstimateNetwork:
             names = peer_names(p.avoidancePeers, a.index, p.formationSize)
             self.buffers[a.name] = EstimateBuffer(
                 {n: index[n] for n in names if n in index}, p.delayThreshold, faults.latency,
-                rejected=a.core.rejected)
+                rejected=a.core.rejected, members=a.core.members)
             self.loss[a.name] = MessageLoss(faults.drop_rate,
                                             estimate_link_seed(link_seed(seed, a.index)))
         self.receivers = {a.name: [n for n, b in self.buffers.items() if a.name in b.index]

@@ -10,6 +10,7 @@ from collections import Counter
 from collections.abc import Sequence
 
 from ..inputs import check_sample
+from ..security.members import MemberCheck
 from .fusion import BAD, TargetEstimate
 
 
@@ -40,10 +41,14 @@ class EstimateBuffer:
         Seconds between an estimate's arrival and its use (a simulated latency; 0: none).
     rejected : Counter, optional
         Where drops are counted (shared with the input buffer).
+    members : MemberCheck, optional
+        Its suspect members' estimates are left out (``core/security/members.py``).
     """
 
     def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
-                 rejected: Counter[str] | None = None) -> None:
+                 rejected: Counter[str] | None = None,
+                 members: MemberCheck | None = None) -> None:
+        self.members = members
         self.index = dict(peers)
         self.delay_threshold = delay_threshold
         self.hold = hold
@@ -77,8 +82,13 @@ class EstimateBuffer:
         return None
 
     def estimates(self, now: float) -> tuple[TargetEstimate, ...]:
-        """The newest estimate of each peer visible at ``now`` (s), by peer index."""
+        """The newest estimate of each peer visible at ``now`` (s), by peer index; none of
+        a suspect member."""
         while self.pending and self.pending[0][0] <= now + 1e-12:
             _, name, e = self.pending.pop(0)
             self.latest[name] = e
-        return tuple(sorted(self.latest.values(), key=lambda e: e.source))
+        m = self.members
+        if m is None or not m.evidence:
+            return tuple(sorted(self.latest.values(), key=lambda e: e.source))
+        return tuple(sorted((e for n, e in self.latest.items() if not m.suspect(n, now)),
+                            key=lambda e: e.source))

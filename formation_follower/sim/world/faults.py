@@ -63,7 +63,7 @@ def estimate_link_seed(link: int) -> int:
 
 #: The topics (after ``/uav<i>/``) a scenario's intruder can publish on.
 INTRUDER_TOPICS = ("target_detection", "odometry", "formation/peer_state",
-                   "formation/predicted_velocity", "reference")
+                   "formation/predicted_velocity", "formation/target_estimate", "reference")
 
 
 @dataclass(frozen=True)
