@@ -5,6 +5,8 @@ multi-process run.
     python benchmarks/bench_viewer.py rrd [--size 12] [--duration 60] [--repeat 3]
     python benchmarks/bench_viewer.py view [--size 12] [--per-process 2] [--duration 30]
                                           [--repeat 2]
+    valgrind --tool=callgrind --callgrind-out-file=/dev/null \
+        python benchmarks/bench_viewer.py rrd --case plain|rrd|setup --duration 20
 
 ``rrd``: the thesis scenario (``config/scenarios/default.yaml``, ``formation.size=N``) in
 lockstep, plain and with the ``--rrd`` recording (the tick hook, the scene sent in
@@ -20,7 +22,9 @@ without and with the ``viewer`` node beside it (what ``--view`` starts: its own 
 lattice, or missing); the viewer's CPU over the run.
 
 Side by side in one invocation: on a shared machine compare rows of one run of this
-script, not with other days' numbers.
+script, not with other days' numbers. ``--case`` runs one case alone, for an instruction
+count that no other job changes (valgrind's callgrind; ``setup`` is the recording's
+setup and close without a run, to subtract from ``rrd``).
 """
 
 from __future__ import annotations
@@ -67,9 +71,26 @@ def lockstep_once(world, rrd: Path | None) -> dict:
             "bytes": rrd.stat().st_size if rrd is not None else 0}
 
 
+def one_case(args) -> None:
+    """One case alone (for callgrind): ``plain``, ``rrd``, or ``setup`` (the recording
+    opened and closed, no run)."""
+    sc = load_scenario(SCENARIO, [f"formation.size={args.size}", f"duration={args.duration:g}"])
+    rrd = Path(tempfile.mkdtemp(prefix="ff_bench_viewer_")) / "run.rrd"
+    if args.case == "setup":
+        from formation_follower.viewer.session import ViewSession
+        from formation_follower.viewer.track import setup_from_world
+
+        ViewSession(setup_from_world(build_world(sc), "bench"), rrd=rrd).close()
+        return
+    lockstep_once(build_world(sc), rrd if args.case == "rrd" else None)
+
+
 def bench_rrd(args) -> None:
     from formation_follower.viewer.serve import require_rerun
 
+    if args.case:
+        one_case(args)
+        return
     require_rerun()  # imported once, before the timings
     sc = load_scenario(SCENARIO, [f"formation.size={args.size}", f"duration={args.duration:g}"])
     work = Path(tempfile.mkdtemp(prefix="ff_bench_viewer_"))
@@ -166,6 +187,8 @@ def main() -> int:
                     help="simulated seconds (rrd: 60, view: 30)")
     ap.add_argument("--repeat", type=int, default=None, help="runs of each (rrd: 3, view: 2)")
     ap.add_argument("--domain-id", type=int, default=None)
+    ap.add_argument("--case", choices=("plain", "rrd", "setup"), default=None,
+                    help="rrd: run one case alone (for an instruction count)")
     args = ap.parse_args()
     if args.what == "rrd":
         args.duration, args.repeat = args.duration or 60.0, args.repeat or 3

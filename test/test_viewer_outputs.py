@@ -107,6 +107,17 @@ def test_a_ros_run_bag_reads_back_as_its_log(default_ros_run):
     assert run.size == log.size and run.intrinsics is not None
 
 
+def test_formation_view_replays_a_bag_with_its_attitudes(default_ros_run, tmp_path):
+    rc = formation_view.main([str(default_ros_run / "run.mcap"), "--rrd",
+                              str(tmp_path / "bag.rrd")])
+    assert rc == 0
+    log = RunLog.load(default_ros_run / "log.npz")
+    uavs = _table(tmp_path / "bag.rrd", "/world/uavs")
+    assert abs(uavs.num_rows - log.ticks) <= 1
+    frusta = _table(tmp_path / "bag.rrd", "/world/frusta")
+    assert frusta.num_rows > 0
+
+
 def test_without_rerun_the_view_prints_one_line_and_the_run_goes_on(tmp_path):
     fake = tmp_path / "site"
     (fake / "rerun").mkdir(parents=True)
