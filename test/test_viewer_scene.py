@@ -167,6 +167,9 @@ def test_a_diagnostic_error_is_an_event_once_and_clears():
     graph = w.update(10.0, 2, "uav3/follower/graph", "1 stranger: /uav3/odometry <- /spy",
                      {"stranger0.node": "/spy", "watched_topics": "9"})
     assert (graph.kind, graph.uav) == ("intruder", 3) and "/spy" in graph.text
+    liar = w.update(11.0, 2, "uav1/uav1/follower/members", "uav4 implausible",
+                    {"event": "implausible", "member0.name": "uav4"})
+    assert liar.kind == "implausible" and "uav4" in liar.text
 
 
 def test_heading_quats_look_at_the_aim():

@@ -13,7 +13,7 @@ from .track import ALIVE_TIMEOUT, ViewSetup, ViewTrack
 
 #: Every kind of event, in the order of the legend.
 EVENT_KINDS = ("kill", "dropout", "rejoin", "avoidance", "target_lost", "blackout",
-               "intruder", "error", "cleared")
+               "intruder", "implausible", "error", "cleared")
 #: The graph watch's statuses are named ``<hardware id>/<node>/graph``: an ERROR there is
 #: a stranger on a topic the node reads.
 GRAPH_SUFFIX = "/graph"
