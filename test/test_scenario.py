@@ -183,7 +183,7 @@ def test_load_with_sets(pkg_config):
         ("formation.size", "expected dotted.key=value"),
         ("=3", "expected dotted.key=value"),
         ("formation..size=3", "expected dotted.key=value"),
-        ("formations.size=6", "formations.size = 6: unknown top-level key 'formations'"),
+        ("formatoin.size=6", "formatoin.size = 6: unknown top-level key 'formatoin'"),
         ("duration.x=1", "duration = 60.0: is not a mapping"),
         ("formation.size=[1", "formation.size = '[1': value is not valid YAML"),
     ],

@@ -33,6 +33,40 @@ FUTURE_TOLERANCE = 0.05  # s: clock skew accepted on stamps
 MAX_VALUE = 1.0e6  # m, m/s: larger numbers are not a plausible state
 
 
+def check_values(values: tuple[float, ...]) -> str | None:
+    """Why the numbers of a message are unusable (NaN, Inf, beyond MAX_VALUE), or None.
+
+    The part of :func:`check_sample` that does not depend on the receiver: a message
+    heard by several receivers is checked once (the lockstep simulator shares the
+    checked sample).
+    """
+    # sum() propagates NaN and Inf (and a huge sum overflows): one C-level pass
+    if not math.isfinite(sum(values)):
+        if all(math.isfinite(v) for v in values):
+            return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
+        return "NaN or Inf in the message"
+    if values and (max(values) > MAX_VALUE or min(values) < -MAX_VALUE):
+        return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
+    return None
+
+
+def check_stamp(stamp: float, now: float, last_stamp: float | None,
+                delay_threshold: float) -> str | None:
+    """Why a stamp is unusable for this receiver (future, stale, out of order), or None.
+
+    The receiver's part of :func:`check_sample`: seconds, as there.
+    """
+    if not math.isfinite(stamp):
+        return "NaN or Inf in the message"
+    if stamp > now + FUTURE_TOLERANCE:
+        return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"
+    if now - stamp > delay_threshold:
+        return f"stamp {stamp:.3f} s is older than delayThreshold {delay_threshold} s"
+    if last_stamp is not None and stamp < last_stamp:
+        return f"out of order (stamp {stamp:.3f} s < previous {last_stamp:.3f} s)"
+    return None
+
+
 def check_sample(stamp: float, now: float, values: tuple[float, ...], last_stamp: float | None,
                  delay_threshold: float) -> str | None:
     """Why a stamped sample is unusable, or None when it is fine.
@@ -48,20 +82,7 @@ def check_sample(stamp: float, now: float, values: tuple[float, ...], last_stamp
     delay_threshold : float
         delayThreshold, seconds: older samples are stale.
     """
-    # sum() propagates NaN and Inf (and a huge sum overflows): one C-level pass
-    if not math.isfinite(stamp + sum(values)):
-        if all(math.isfinite(v) for v in values) and math.isfinite(stamp):
-            return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
-        return "NaN or Inf in the message"
-    if values and (max(values) > MAX_VALUE or min(values) < -MAX_VALUE):
-        return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
-    if stamp > now + FUTURE_TOLERANCE:
-        return f"stamp {stamp:.3f} s is in the future (now {now:.3f} s)"
-    if now - stamp > delay_threshold:
-        return f"stamp {stamp:.3f} s is older than delayThreshold {delay_threshold} s"
-    if last_stamp is not None and stamp < last_stamp:
-        return f"out of order (stamp {stamp:.3f} s < previous {last_stamp:.3f} s)"
-    return None
+    return check_values(values) or check_stamp(stamp, now, last_stamp, delay_threshold)
 
 
 class StreamGuard:
@@ -161,16 +182,22 @@ class InputBuffer:
         return reason
 
     def add_odometry(self, stamp: float, now: float, pos: Vec3, quat: Quat,
-                     vel: tuple[float, ...]) -> str | None:
+                     vel: tuple[float, ...], checked: bool = False) -> str | None:
         """Own odometry: position (m, world), quaternion (x, y, z, w), velocity (m/s, world).
 
-        Returns None when accepted, else the reason it was dropped.
+        ``checked``: the caller checked the numbers (finite, plausible, a unit quaternion;
+        the lockstep simulator checks every UAV's of a tick at once); the stamp is still
+        checked here. Returns None when accepted, else the reason it was dropped.
         """
-        why = self._check(stamp, now, pos + quat + vel, self.own)
-        if why is None and math.fsum(c * c for c in quat) < 1e-6:
-            why = "zero quaternion"
-        if why:
-            return self._reject("odometry", why)
+        last = self.own
+        if not (checked and stamp <= now + FUTURE_TOLERANCE  # False for NaN
+                and now - stamp <= self.delay_threshold
+                and (last is None or stamp >= last.stamp)):
+            why = self._check(stamp, now, pos + quat + vel, last)
+            if why is None and math.fsum(c * c for c in quat) < 1e-6:
+                why = "zero quaternion"
+            if why:
+                return self._reject("odometry", why)
         # the Euler angles are computed when a tick reads the pose, not per message
         self.own = Sample(stamp, (pos, quat, (vel[0], vel[1])))
         self.poses.append((stamp, pos, quat))
@@ -200,23 +227,45 @@ class InputBuffer:
     def add_neighbour_odometry(self, name: str, stamp: float, now: float, pos: Vec3,
                                ) -> str | None:
         """A ring member's position, world frame, metres."""
-        last = self.odom.get(name)  # check_sample direct: 100 Hz per ring member
-        why = check_sample(stamp, now, pos, None if last is None else last.stamp,
-                           self.delay_threshold)
-        if why:
-            return self._reject("neighbour_odometry", why)
-        self.odom[name] = Sample(stamp, pos)
-        if self.members is not None:
-            self.members.report(name, "odometry", stamp, pos)
-        return None
+        return self.put_neighbour_odometry(name, Sample(stamp, pos), now, check_values(pos))
+
+    def put_neighbour_odometry(self, name: str, sample: Sample[Vec3], now: float,
+                               bad: str | None = None) -> str | None:
+        """A ring member's position sample whose numbers were checked already (``bad``:
+        why they are unusable, from :func:`check_values`; the sample is then dropped).
+
+        Only the receiver's checks run here (stamp versus ``now``, order), so one
+        checked sample can be shared by every receiver (not copied, never changed).
+        """
+        why = self._put_shared("neighbour_odometry", self.odom, name, sample, now, bad)
+        if why is None and self.members is not None:
+            self.members.report(name, "odometry", sample.stamp, sample.value)
+        return why
 
     def add_neighbour_velocity(self, name: str, stamp: float, now: float,
                                v: tuple[float, ...]) -> str | None:
         """A ring member's shared predicted velocity (world frame, m/s)."""
-        why = self._check(stamp, now, v, self.vel.get(name))
-        if why:
-            return self._reject("predicted_velocity", why)
-        self.vel[name] = Sample(stamp, (v[0], v[1]))
+        vel = (v[0], v[1])
+        return self.put_neighbour_velocity(name, Sample(stamp, vel), now, check_values(vel))
+
+    def put_neighbour_velocity(self, name: str, sample: Sample[Vec2], now: float,
+                               bad: str | None = None) -> str | None:
+        """:meth:`add_neighbour_velocity` of a sample ``(vx, vy)`` checked already (as
+        :meth:`put_neighbour_odometry`)."""
+        return self._put_shared("predicted_velocity", self.vel, name, sample, now, bad)
+
+    def _put_shared(self, kind: str, store: dict[str, Sample[T]], name: str,
+                    sample: Sample[T], now: float, bad: str | None) -> str | None:
+        last = store.get(name)  # the comparisons inline: 100 Hz per ring member
+        stamp = sample.stamp
+        if bad is None and not (stamp <= now + FUTURE_TOLERANCE  # False for NaN
+                                and now - stamp <= self.delay_threshold
+                                and (last is None or stamp >= last.stamp)):
+            bad = check_stamp(stamp, now, None if last is None else last.stamp,
+                              self.delay_threshold)
+        if bad:
+            return self._reject(kind, bad)
+        store[name] = sample
         return None
 
     # -- ticks ----------------------------------------------------------------------
@@ -267,6 +316,13 @@ class InputBuffer:
         for t, pos, quat in reversed(self.poses):
             if t <= stamp + 1e-9:
                 return pos, euler_from_quat(*quat)
+        return None
+
+    def position_at(self, stamp: float) -> Vec2 | None:
+        """Own horizontal position (m, world) stamped at or just before ``stamp``, or None."""
+        for t, pos, _ in reversed(self.poses):
+            if t <= stamp + 1e-9:
+                return pos[0], pos[1]
         return None
 
     def _neighbour(self, name: str | None, own: Vec3, now: float) -> NeighbourInput | None:

@@ -40,7 +40,7 @@ from std_msgs.msg import Header
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import Marker, MarkerArray
 
-from ..core.avoidance.peers import LATE, PeerBuffer
+from ..core.avoidance.peers import LATE, PeerBuffer, PeerRange
 from ..core.estimation.estimate_buffer import EstimateBuffer
 from ..core.follower import FollowerCore
 from ..core.follower_io import FollowerInputs, FollowerOutput
@@ -187,9 +187,10 @@ class FollowerNode(FFNode):
             names = peer_names(p.avoidancePeers, index, p.formationSize)
         except ValueError as e:
             raise ParameterError(str(e)) from None
+        scope = names if p.liveFormationSize or p.liveRingSpacing else ()
         self.peers = PeerBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
                                 self.fault_latency, rejected=self.inputs.rejected,
-                                members=self.core.members)
+                                limits=PeerRange.of(p), scope=scope, members=self.core.members)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         # ... also published, for the recorder (the avoided_ticks metric of every ROS mode)
         self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
@@ -235,13 +236,18 @@ class FollowerNode(FFNode):
                                             pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
 
     def _on_peer_state(self, name: str, msg: OdometryMsg) -> None:
-        if self.peer_loss.lost():
+        p = msg.pose.pose.position
+        stamp = stamp_seconds(msg.header.stamp)
+        # out of range first (a deployment's filter drops it before the process), then the
+        # simulated loss of what is heard: the lockstep simulator's order
+        own = self.inputs.position_at(stamp)
+        if not self.peers.hears(name, (p.x, p.y), own) or self.peer_loss.lost():
             return
         if not self._frame_ok("peer_state", msg.header.frame_id, (self.frame_world, "map")):
             return
-        p, v = msg.pose.pose.position, msg.twist.twist.linear
-        self._drop("peer_state", self.peers.add(name, stamp_seconds(msg.header.stamp),
-                                                self.now(), (p.x, p.y), (v.x, v.y)))
+        v = msg.twist.twist.linear
+        self._drop("peer_state", self.peers.add(name, stamp, self.now(), (p.x, p.y),
+                                                (v.x, v.y), own))
         if self.peers.late:  # used all the same (core/avoidance/peers.py), counted
             self.rejects.warn(LATE, f"{name}: {self.peers.late}", verb="used")
 

@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -28,8 +28,9 @@ from ..core.follower import FollowerCore
 from ..core.follower_io import FollowerInputs, FollowerOutput
 from ..core.follower_port import follower_tick
 from ..core.geometry import quat_from_euler, yaw_from_quat
-from ..core.inputs import InputBuffer
+from ..core.inputs import MAX_VALUE, InputBuffer, Sample, check_values
 from ..sim.analysis.metrics import RunLog
+from ..sim.analysis.metrics_airspace import with_groups
 from ..sim.analysis.recording import StreamRecorder
 from ..sim.scenario.world import MPC_RATE, TARGET_RATE, World
 from ..sim.vehicle.tracker import TrackerBatch, TrackerLoop
@@ -64,6 +65,10 @@ class Agent:
     kill_at: float = math.inf
     row: int = 0  # its row in the trackers
     last_odometry: tuple | None = None  # (pos, quat, stamp): the newest odometry it published
+    peers: dict[str, int] = field(default_factory=dict)  # the UAVs it avoids: name -> index
+    peer_scope: tuple[str, ...] = ()  # the peers it keeps at any distance
+    group: int = 0  # its formation: the target its camera films
+    mates: dict[str, int] = field(default_factory=dict)  # the other UAVs of its formation
 
 
 class LockstepPort:
@@ -136,7 +141,8 @@ class LockstepSim:
                                    u.right_ring, (w.intrinsics.width, w.intrinsics.height),
                                    rejected=core.rejected, members=core.members),
                 link_loss=MessageLoss(faults.drop_rate, link_seed(w.seed, u.index)),
-                delayed=DelayLine(faults.latency), kill_at=faults.kill_time(u.index), row=row))
+                delayed=DelayLine(faults.latency), kill_at=faults.kill_time(u.index), row=row,
+                peers=u.peers, peer_scope=u.peer_scope, group=u.group, mates=u.mates))
         self.peer_net = PeerNetwork(self.agents, faults, w.seed)
         self.estimate_net = EstimateNetwork(self.agents, faults, w.seed)
         self.watchers = {a.name: [b for b in self.agents
@@ -146,7 +152,7 @@ class LockstepSim:
         # (sim.tracker explains why it exists)
         self.trackers = TrackerBatch([a.tracker for a in self.agents])
         self.recorder = StreamRecorder(w.size)
-        self.target_pos: tuple | None = None
+        self.target_pos: list[tuple | None] = [None] * max(1, len(w.groups))
         self.outbox: list = []  # what the components due at an instant publish
         self.ports = {a.name: LockstepPort(a, self.peer_net, self.estimate_net, self.recorder,
                                            self.outbox) for a in self.agents}
@@ -154,22 +160,25 @@ class LockstepSim:
     # -- one instant ------------------------------------------------------------------
     def _camera_tick(self, a: Agent, out: list) -> None:
         odo = a.last_odometry
-        if odo is None or self.target_pos is None:
+        target = self.target_pos[a.group]
+        if odo is None or target is None:
             return
         pos, quat, pose_stamp = odo
         # the image is stamped with the pose it was taken from (its exposure time)
         out.append(("range", a, pose_stamp, a.camera.height(pos)))
-        px = self._detect(a, pos, quat, pose_stamp)
+        px = self._detect(a, pos, quat, pose_stamp, target)
         if px is not None:
             out.append(("detection", a, pose_stamp, px))
 
-    def _detect(self, a: Agent, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
-        """The target pixel (u, v) ``a``'s camera reports from this pose, or None.
+    def _detect(self, a: Agent, pos: tuple, quat: tuple, pose_stamp: float,
+                target: tuple) -> tuple | None:
+        """The pixel (u, v) of ``target`` (its formation's) ``a``'s camera reports from this
+        pose, or None.
 
         The simulated camera (projection, noise, loss, outliers, blackouts);
         ``runners.rendered.RenderedLockstepSim`` renders an image and runs the detector instead.
         """
-        return a.camera.detect(pos, quat, self.target_pos, pose_stamp)
+        return a.camera.detect(pos, quat, target, pose_stamp)
 
     def _follower_tick(self, a: Agent, t: float, stamp: float) -> None:
         follower_tick(a.core, self.ports[a.name], t, stamp)
@@ -177,27 +186,41 @@ class LockstepSim:
     def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
         """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered
         (a liar's shifted by its lie for the others, ``faults.liar``)."""
-        odometry = self.trackers.odometry()
+        trackers = self.trackers
+        odometry = trackers.odometry()
         faults = self.world.faults
+        # the numbers of every UAV's odometry checked at once (the quaternions come from
+        # the finite accelerations and headings: unit ones); else one by one
+        checked = bool(np.abs(trackers.P).max() <= MAX_VALUE
+                       and np.abs(trackers.V).max() <= MAX_VALUE
+                       and np.isfinite(trackers.A).all() and np.isfinite(trackers.H).all())
+        lossy = faults.drop_rate > 0.0
+        add = self.recorder.add
         for a in live:
             pos, quat, vel = odometry[a.row]
-            self.recorder.add("odometry", a.index, stamp, *pos)
+            add("odometry", a.index, stamp, *pos)
             a.last_odometry = (pos, quat, stamp)
-            a.inputs.add_odometry(stamp, t, pos, quat, vel)
+            bad = a.inputs.add_odometry(stamp, t, pos, quat, vel, checked)
             lie = faults.lie(a.index, t) if faults.liar else None
             told = pos if lie is None else (pos[0] + lie[0], pos[1] + lie[1], pos[2])
+            # accepted as its own odometry, the position's numbers are fine for every ring
+            # member too: one sample, checked once, shared by them all
+            bad = check_values(told) if bad or lie is not None else None
+            sample = Sample(stamp, told)
             for b in self.watchers[a.name]:
-                if not b.link_loss.lost():
-                    b.inputs.add_neighbour_odometry(a.name, stamp, t, told)
+                if not (lossy and b.link_loss.lost()):
+                    b.inputs.put_neighbour_odometry(a.name, sample, t, bad)
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
         latency = self.world.faults.latency
+        lossy = self.world.faults.drop_rate > 0.0
+        peer_states = []
         for item in out:
             kind, a = item[0], item[1]
-            if kind == "target":
-                self.target_pos = item[3]
-                rec.add_target(item[2], *item[3])
+            if kind == "target":  # ("target", its formation, stamp, position)
+                self.target_pos[a] = item[3]
+                rec.add_target(item[2], *item[3], group=a)
             elif kind == "range":
                 _, _, stamp, h = item
                 a.inputs.add_height(stamp, t, h)
@@ -209,7 +232,7 @@ class LockstepSim:
                     rec.add("detection", a.index, stamp, u, v)
                     a.inputs.add_detection(stamp, t, u, v)
             elif kind == "peer":
-                self.peer_net.deliver(a.name, item[2], item[3], item[4], t)
+                peer_states.append(item)
             elif kind == "reference":
                 _, _, stamp, sp, dpsi, vel, lead, acc = item
                 rec.add("reference", a.index, stamp, *sp)
@@ -228,9 +251,12 @@ class LockstepSim:
             elif kind == "velocity":
                 _, _, stamp, v = item
                 rec.add("velocity", a.index, stamp, *v)
+                sample = Sample(stamp, (v[0], v[1]))
+                bad = check_values(sample.value)
                 for b in self.watchers[a.name]:
-                    if not b.link_loss.lost():
-                        b.inputs.add_neighbour_velocity(a.name, stamp, t, v)
+                    if not (lossy and b.link_loss.lost()):
+                        b.inputs.put_neighbour_velocity(a.name, sample, t, bad)
+        self.peer_net.deliver(peer_states, t)
 
     def _deliver_delayed(self, t: float) -> None:
         for a in self.agents:
@@ -254,7 +280,8 @@ class LockstepSim:
         out = self.outbox
         out.clear()
         if "target" in due:
-            out.append(("target", None, stamp, self.world.target_at(t)))
+            for k in range(len(self.target_pos)):
+                out.append(("target", k, stamp, self.world.target_at(t, k)))
         tracked = "mpc" in due and bool(live)
         if tracked:
             self.trackers.tick(t, rows)
@@ -317,6 +344,7 @@ class LockstepSim:
         for a in self.agents:
             for k, v in a.inputs.rejected.items():
                 rejected[k] = rejected.get(k, 0) + v
-        return self.recorder.to_runlog(
+        log = self.recorder.to_runlog(
             ticks, w.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=rejected, sim_time=w.duration, wall_time=wall_time)
+        return with_groups(log, w)

@@ -2,31 +2,41 @@
 
 The lockstep simulator's stand-in for what the follower node does with peer states: each
 live UAV publishes its newest own odometry (stamp, position, velocity; world frame,
-metres, m/s) at ``peerStateRate``; each UAV that avoids it (``avoidancePeers``) receives
-it into its :class:`~formation_follower.core.avoidance.peers.PeerBuffer`, subject to the
-faults: lost with ``drop_rate`` (one draw per message and receiver, from a generator of
+metres, m/s) at ``peerStateRate``; each UAV that avoids it (``avoidancePeers``) and is
+within its hearing range (``core.avoidance.peers.PeerRange``; found with a uniform grid,
+not by trying every pair) receives it into its
+:class:`~formation_follower.core.avoidance.peers.PeerBuffer`, subject to the faults:
+lost with ``drop_rate`` (one draw per message heard and receiver, from a generator of
 the receiver's own, seeded as the node's: ``sim.world.faults.peer_link_seed``), held for
-``latency`` seconds; a killed UAV publishes nothing more.
+``latency`` seconds; a killed UAV publishes nothing more. One state object, checked
+once, is shared by all its receivers.
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
-from ..core.avoidance.peers import PeerBuffer
+from ..core.avoidance.grid import UniformGrid
+from ..core.avoidance.peers import PeerBuffer, PeerRange
 from ..core.avoidance.voronoi import PeerState
-from ..core.laws.formation import peer_names
+from ..core.inputs import check_values
 from ..sim.world.faults import FaultSpec, MessageLoss, link_seed, peer_link_seed
 
 
+def _first(pair: tuple) -> Any:
+    return pair[0]
+
+
 class PeerNetwork:
-    """Every UAV's peer buffer, its loss generator and the receivers of each UAV's state.
+    """Every UAV's peer buffer, its loss generator and who may hear whom.
 
     Parameters
     ----------
     agents : list of lockstep ``Agent``
-        The simulated UAVs (``name``, ``index``, ``core``, ``inputs``);
-        each core is told its UAV index (the avoidance's tie-break).
+        The simulated UAVs (``name``, ``index``, ``core``, ``inputs``, ``peers``: the
+        names it avoids and their UAV indices); each core is told its UAV index (the
+        avoidance's tie-break).
     faults : FaultSpec
         Their loss (drop_rate) and delay (latency).
     seed : int
@@ -34,40 +44,79 @@ class PeerNetwork:
     """
 
     def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
+        self.agents = agents
         self.faults = faults
-        index = {a.name: a.index for a in agents}
         self.buffers: dict[str, PeerBuffer] = {}
         self.loss: dict[str, MessageLoss] = {}
         for a in agents:
             p = a.core.params
             a.core.uav = a.index
-            names = peer_names(p.avoidancePeers, a.index, p.formationSize)
-            self.buffers[a.name] = PeerBuffer({n: index[n] for n in names if n in index},
-                                              p.delayThreshold, faults.latency,
+            self.buffers[a.name] = PeerBuffer(a.peers, p.delayThreshold, faults.latency,
                                               rejected=a.core.rejected,
+                                              limits=PeerRange.of(p), scope=a.peer_scope,
                                               members=a.core.members)
             self.loss[a.name] = MessageLoss(faults.drop_rate,
                                             peer_link_seed(link_seed(seed, a.index)))
-        self.receivers = {a.name: [b.name for b in agents if a.name in self.buffers[b.name].index]
-                          for a in agents}
+        self.lossy = faults.drop_rate > 0.0
+        hear = max(b.limits.hear for b in self.buffers.values()) if agents else math.inf
+        self.cell = hear if math.isfinite(hear) else math.inf
 
     def publish(self, a: Any, t: float, out: list) -> None:
         """UAV ``a``'s timer: the newest own odometry its input buffer accepted, unless
-        stale, as a ``"peer"`` item ``("peer", a, stamp, (x, y), (vx, vy))`` of ``out``
-        (what the follower node publishes; a liar's position shifted, ``faults.liar``)."""
+        stale, as a ``"peer"`` item ``("peer", a, PeerState, bad)`` of ``out`` (what the
+        follower node publishes; a liar's position shifted, ``faults.liar``; ``bad``: why
+        its numbers are unusable, or None)."""
         own = a.inputs.own
         if own is not None and t - own.stamp <= a.inputs.delay_threshold:
             pos, _, vel = own.value
             lie = self.faults.lie(a.index, t) if self.faults.liar else None
             x, y = (pos[0], pos[1]) if lie is None else (pos[0] + lie[0], pos[1] + lie[1])
-            out.append(("peer", a, own.stamp, (x, y), (vel[0], vel[1])))
+            values = (x, y, vel[0], vel[1])
+            out.append(("peer", a, PeerState(a.index, own.stamp, values[:2], values[2:]),
+                        check_values(values)))
 
-    def deliver(self, sender: str, stamp: float, position: tuple, velocity: tuple,
-                t: float) -> None:
-        """One published state of ``sender`` to each of its receivers, at time ``t``."""
-        for name in self.receivers[sender]:
-            if not self.loss[name].lost():
-                self.buffers[name].add(sender, stamp, t, position, velocity)
+    def deliver(self, items: list[tuple], t: float) -> None:
+        """The ``"peer"`` items published at ``t`` (s), to every receiver in range.
+
+        Each receiver takes its states in publish order (its loss generator's draws).
+        """
+        if not items:
+            return
+        groups: dict[float, UniformGrid[int]] = {}
+        keys: dict[str, int] = {}
+        for k, (_, a, state, _) in enumerate(items):
+            grid = groups.get(state.stamp)
+            if grid is None:
+                grid = groups[state.stamp] = UniformGrid(self.cell)
+            grid.insert(k, *state.position)
+            keys[a.name] = k
+        for b in self.agents:
+            self._receive(b, items, groups, keys, t)
+
+    def _receive(self, b: Any, items: list[tuple], groups: dict[float, UniformGrid[int]],
+                 keys: dict[str, int], t: float) -> None:
+        buf, name = self.buffers[b.name], b.name
+        heard: list[tuple[int, tuple[float, float] | None]] = []
+        for stamp, grid in groups.items():
+            own = b.inputs.position_at(stamp)  # where b was at the states' stamp
+            if own is None:
+                heard.extend((k, None) for cell in grid.cells.values() for k in cell)
+                continue
+            for k in grid.near(*own):
+                if buf.hears(items[k][1].name, items[k][2].position, own):
+                    heard.append((k, own))
+        if buf.scope:  # heard at any distance, the grid's cells or not
+            found = {k for k, _ in heard}
+            heard.extend((k, b.inputs.position_at(items[k][2].stamp))
+                         for k in (keys.get(n) for n in buf.scope)
+                         if k is not None and k not in found)
+        if len(groups) > 1 or len(heard) > 1:
+            heard.sort(key=_first)
+        loss = self.loss[name]
+        for k, own in heard:
+            _, a, state, bad = items[k]
+            if a.name != name and a.name in buf.index and not (self.lossy and loss.lost()):
+                buf.put(a.name, state, t, own, bad)
 
     def states(self, name: str, t: float) -> tuple[PeerState, ...]:
         """What UAV ``name`` has heard of its peers, visible at ``t`` (seconds)."""

@@ -46,14 +46,15 @@ class RenderedLockstepSim(LockstepSim):
             a.core.set_camera(ins if cfg.distort else ins.undistorted())
         self.frames = 0
 
-    def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float) -> tuple | None:
+    def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float,
+                target_pos: tuple) -> tuple | None:
         """The detector's target pixel in the image rendered from this pose, perturbed by
         the camera's noise, loss and outlier model; None when dark or not found."""
         if a.camera.faults.dark(pose_stamp):
             return None
         others = [b.last_odometry[0] for b in self.agents
                   if b is not a and b.last_odometry is not None]
-        image = self.rendered[a.index].frame(pos, quat, self.target_pos, others)
+        image = self.rendered[a.index].frame(pos, quat, target_pos, others)
         roll, pitch, _ = euler_from_quat(*quat)
         _, target, _, _ = self.pipelines[a.index](image, pitch, roll)
         self.frames += 1

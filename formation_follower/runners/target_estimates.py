@@ -2,7 +2,8 @@
 
 The lockstep simulator's stand-in for what the follower node does with the shared target
 estimates (feed-forward): each live UAV whose camera updated its own estimate at a tick
-publishes it; each UAV of ``avoidancePeers`` with ``feed_forward.enabled`` receives it
+publishes it; each UAV of ``avoidancePeers`` of the same formation with
+``feed_forward.enabled`` receives it
 into its :class:`~formation_follower.core.estimation.estimate_buffer.EstimateBuffer`,
 subject to the faults: lost with ``drop_rate`` (one draw per message and receiver, from a
 generator of the receiver's own, seeded as the node's:
@@ -15,7 +16,6 @@ from typing import Any
 
 from ..core.estimation.estimate_buffer import EstimateBuffer
 from ..core.estimation.fusion import TargetEstimate
-from ..core.laws.formation import peer_names
 from ..sim.world.faults import FaultSpec, MessageLoss, estimate_link_seed, link_seed
 
 
@@ -33,17 +33,16 @@ class EstimateNetwork:
     """
 
     def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
-        index = {a.name: a.index for a in agents}
         self.buffers: dict[str, EstimateBuffer] = {}
         self.loss: dict[str, MessageLoss] = {}
         for a in agents:
             p = a.core.params
             if not p.feed_forward.enabled:
                 continue
-            names = peer_names(p.avoidancePeers, a.index, p.formationSize)
+            # the peers it avoids of its own formation: the others film another target
             self.buffers[a.name] = EstimateBuffer(
-                {n: index[n] for n in names if n in index}, p.delayThreshold, faults.latency,
-                rejected=a.core.rejected, members=a.core.members)
+                {n: i for n, i in a.peers.items() if n in a.mates}, p.delayThreshold,
+                faults.latency, rejected=a.core.rejected, members=a.core.members)
             self.loss[a.name] = MessageLoss(faults.drop_rate,
                                             estimate_link_seed(link_seed(seed, a.index)))
         self.receivers = {a.name: [n for n, b in self.buffers.items() if a.name in b.index]

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from ..core.params.specs import ParameterError
-from ..sim.analysis.metrics import compute_metrics
+from ..sim.analysis.metrics_airspace import formation_log, run_metrics
 from ..sim.analysis.metrics_io import write_metrics
 from ..sim.scenario.checks import ScenarioError
 from ..sim.scenario.load import load_scenario
@@ -108,7 +108,18 @@ def run_scenario(scenario, out: Path, mode: str = "lockstep", progress=None,
         info.update(mp_info)
     else:
         raise ValueError(f"--mode {mode!r}: must be one of {', '.join(MODES)}")
-    return compute_metrics(log, constraints=world.constraints), log, info
+    return run_metrics(log, world), log, info
+
+
+def plots(log, world, out: Path, title: str) -> None:
+    """The PNG plots of a run into ``out`` (of several formations: one folder each)."""
+    from ..sim.analysis.plots import write_plots
+
+    if log.groups is None:
+        write_plots(log, out, title=title)
+        return
+    for k, g in enumerate(world.groups):
+        write_plots(formation_log(log, k), out / g.prefix, title=f"{title}, {g.prefix}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -127,8 +138,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)  # validates the follower file and overrides first
+        if len(world.groups) > 1 and args.mode != "lockstep":
+            raise ValueError(f"formations: the {args.mode} mode runs one formation "
+                             "(lockstep runs several)")
         law = world.uavs[0].params.law
-        title = f"{Path(args.scenario).stem} ({law}, N={scenario.formation.size})"
+        title = f"{Path(args.scenario).stem} ({law}, N={world.size})"
         viewer = RunViewer("formation-sim", args, scenario, world, title, args.mode)
     except (ScenarioError, ParameterError, FileNotFoundError, ValueError) as e:
         print(f"formation-sim: {e}", file=sys.stderr)
@@ -157,9 +171,7 @@ def main(argv: list[str] | None = None) -> int:
     write_metrics(out / "metrics.json", metrics,
                   extra={"scenario": scenario.to_dict(), "run": info})
     if not args.no_plots:
-        from ..sim.analysis.plots import write_plots
-
-        write_plots(log, out, title=title)
+        plots(log, world, out, title)
     print(f"formation-sim: {args.mode} run of {scenario.duration:g} s in "
           f"{metrics['wall_time']:.1f} s wall -> {out}/metrics.json")
     keys = ("target_visible_any", "centroid_error_rms", "formation_error_rms", "min_separation")

@@ -193,6 +193,9 @@ def main(argv: list[str] | None = None) -> int:
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)
+        if len(world.groups) > 1:
+            raise ValueError("formations: the multiprocess mode runs one formation "
+                             "(lockstep runs several)")
         title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
                  f"N={world.size}, multiprocess)")
         only = parse_only(args.only, world) if args.only is not None else None

@@ -153,7 +153,8 @@ class LockstepTap:
             est.append(e[-1][1:4] if e and abs(e[-1][0] - t) < 1e-6 else nan3)
             av = streams.get(("avoided", a.index))
             avoided.append(bool(av) and abs(av[-1][0] - t) < 1e-6)
-        target = sim.target_pos if sim.target_pos is not None else nan3
+        first = sim.target_pos[0]  # the first formation's target
+        target = first if first is not None else nan3
         self.builder.add(t, target, pos, quat, alive, px, est, avoided)
         if self.live:
             self._pace(t)

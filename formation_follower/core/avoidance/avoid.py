@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from math import hypot
+from operator import attrgetter
 
 from .voronoi import (
     HalfPlane,
@@ -26,6 +27,8 @@ from .voronoi import (
 # 1/s: the tracker's steady speed per metre of relative setpoint (sim/vehicle/uav_model.py
 # measures 0.997 for the MPC stand-in with every MRS constraint set, up to the speed limit)
 TRACKER_GAIN = 1.0
+
+_BY_UAV = attrgetter("uav")
 
 # (peer index, predicted position (world, metres), radius r_ij (metres), share s)
 PredictedPeer = tuple[int, Vec2, float, float]
@@ -90,13 +93,13 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     ((float, float), bool)
         The setpoint kept in the cell (metres, world axes) and whether it changed.
     """
-    predicted = predicted_peers(peers, t, keys, None if frame is None else frame[0])
-    planes = cell_halfplanes(own, own_uav, predicted)
-    held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
-                 for uav, _, _, share in predicted)
-    if frame is not None and any(h is not None for h in held):
-        planes = lead_shifted(planes, held, frame[1])
     x_h = horizon_segment(x, keys, speed)
+    reach = 2.0 * hypot(x_h[0], x_h[1])
+    near = tuple(s for s in peers if may_bind(s, own, t, keys, reach, frame))
+    planes, held = cell_of(near, own, own_uav, t, keys, frame)
+    if len(near) < len(peers) and any(b < 0.0 for _, _, b in planes):
+        # a conflict: binding_candidates leaves no half-plane out, the far ones neither
+        planes, held = cell_of(peers, own, own_uav, t, keys, frame)
     planes, held = binding_candidates(planes, held, x_h)
     if not planes:
         return x, False
@@ -110,6 +113,40 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
                          held_shift=keys.avoidanceHeldShift, sides=sides, t=t,
                          hold=keys.avoidanceSideHold)
     return out, hypot(out[0] - x[0], out[1] - x[1]) > 1e-12
+
+
+def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
+            keys: AvoidanceSettings, frame: tuple[Vec2, Vec2] | None,
+            ) -> tuple[list[HalfPlane], tuple[int | None, ...]]:
+    """The cell's half-planes of ``peers`` and which are held (``avoid``'s arguments)."""
+    predicted = predicted_peers(peers, t, keys, None if frame is None else frame[0])
+    planes = cell_halfplanes(own, own_uav, predicted)
+    held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
+                 for uav, _, _, share in predicted)
+    if frame is not None and any(h is not None for h in held):
+        planes = lead_shifted(planes, held, frame[1])
+    return planes, held
+
+
+def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reach: float,
+             frame: tuple[Vec2, Vec2] | None = None) -> bool:
+    """False when the peer's half-plane has ``b > reach`` (m) for sure, so that
+    :func:`binding_candidates` would leave it out: a lower bound of ``b`` from its last
+    position, which the prediction moves by at most ``peerMaxSpeed`` (plus the frame's
+    speed) times the age, with the largest margin ``peerMarginMax`` and, for a held peer,
+    the frame's lead (``predicted_peers``' radii and shares, ``lead_shifted``)."""
+    age = t - peer.stamp
+    d = hypot(peer.position[0] - own[0], peer.position[1] - own[1])
+    half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
+    v_frame = lead = 0.0
+    if frame is not None:
+        v_frame, lead = hypot(*frame[0]), hypot(*frame[1])
+    if age <= keys.peerTimeout and not peer.suspect:
+        low = 0.5 * (d - (keys.peerMaxSpeed + v_frame) * max(age, 0.0)) - (
+            half + keys.peerMarginMax)
+    else:
+        low = d - (2.0 * half + keys.peerMarginMax) - lead
+    return not low > reach
 
 
 def lead_shifted(planes: list[HalfPlane], held: tuple[int | None, ...],
@@ -136,7 +173,7 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSetti
     a_max, cap = keys.peerMaxAccel, keys.peerMarginMax
     forget = keys.peerForgetTime
     predicted: list[PredictedPeer] = []
-    for peer in sorted(peers, key=lambda s: s.uav):
+    for peer in sorted(peers, key=_BY_UAV):
         age = t - peer.stamp
         if 0.0 < forget < age:
             continue  # silent for longer than peerForgetTime: no longer avoided
@@ -190,10 +227,15 @@ def horizon_segment(x: Vec2, keys: AvoidanceSettings, speed: float | None = None
     if a_max <= 0.0:  # no braking bound: the whole setpoint
         return x
     now = TRACKER_GAIN * length if speed is None else speed
-    v = min(now + a_max * t_h, keys.peerMaxSpeed)
-    reach = v * t_h + v * v / (2.0 * a_max)
+    reach = stopping_reach(min(now + a_max * t_h, keys.peerMaxSpeed), t_h, a_max)
     if length <= reach:
         return x
     k = reach / length
     return x[0] * k, x[1] * k
 
+
+
+def stopping_reach(v: float, t_h: float, a_max: float) -> float:
+    """The distance covered at ``v`` (m/s) for ``t_h`` seconds, then braking at ``a_max``
+    (m/s^2) to a stop: ``v T + v^2 / (2 a_max)``, metres."""
+    return v * t_h + v * v / (2.0 * a_max)

@@ -184,6 +184,9 @@ class FollowerParams:
         "a peer unheard for longer than this is no longer avoided (its last position dropped "
         "from the cell); 0 = never: a lost UAV stays an obstacle where it was last heard",
         min=0.0, max=1.0e6, runtime=True)
+    peerRangeLimit: bool = param(True, "",
+        "keep only the peers that can bind the cell: within 2 (L + r) + 2 peerMaxSpeed "
+        "peerTimeout at a state's stamp (core/avoidance/peers.py peer_range); false = every peer")
     avoidanceHorizon: float = param(0.25, "s",
         "receding horizon T: only the part of the setpoint the UAV can fly before it could stop, "
         "v T + v^2 / (2 peerMaxAccel) with v = min(own speed + peerMaxAccel T, peerMaxSpeed), is "

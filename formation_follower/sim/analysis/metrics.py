@@ -119,6 +119,10 @@ class RunLog:
         Tick period, seconds (1/25).
     avoided : numpy.ndarray of bool, shape (T, N), optional
         True where collision avoidance changed the UAV's setpoint (default: nowhere).
+    groups : numpy.ndarray of int, shape (N,), optional
+        Several formations: each UAV's (``sim.analysis.metrics_airspace``); then
+        ``targets`` (K, T, 3) holds each formation's target (``target`` the first's) and
+        ``sides`` their a. None: one formation.
     """
 
     t: np.ndarray
@@ -136,6 +140,9 @@ class RunLog:
     wall_time: float = 0.0
     dt: float = 1.0 / CONTROL_RATE
     avoided: np.ndarray | None = None
+    groups: np.ndarray | None = None
+    targets: np.ndarray | None = None
+    sides: list[float] | None = None
 
     def __post_init__(self) -> None:
         self.t = np.asarray(self.t, dtype=float)
@@ -216,9 +223,12 @@ class RunLog:
             "wall_time": float(self.wall_time),
             "dt": float(self.dt),
         }
+        more = {} if self.groups is None else {"groups": self.groups, "targets": self.targets}
+        if self.sides is not None:
+            meta["sides"] = [float(a) for a in self.sides]
         with open(p, "wb") as fh:
             np.savez_compressed(fh, meta=np.array(json.dumps(meta)), avoided=self.avoided,
-                                **{k: getattr(self, k) for k in _ARRAYS})
+                                **{k: getattr(self, k) for k in _ARRAYS}, **more)
         return p
 
     @classmethod
@@ -228,9 +238,10 @@ class RunLog:
             meta = json.loads(str(data["meta"]))
             arrays = {k: data[k] for k in _ARRAYS}
             avoided = data["avoided"] if "avoided" in data.files else None  # older logs
+            more = {k: data[k] for k in ("groups", "targets") if k in data.files}
         return cls(**arrays, side=meta["side"], size=meta["size"], rejected=meta["rejected"],
                    sim_time=meta["sim_time"], wall_time=meta["wall_time"], dt=meta["dt"],
-                   avoided=avoided)
+                   avoided=avoided, sides=meta.get("sides"), **more)
 
 
 def _rms(values: np.ndarray) -> float | None:

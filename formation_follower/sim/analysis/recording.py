@@ -38,6 +38,7 @@ class StreamRecorder:
         self.streams: dict[tuple[str, int], list[tuple]] = defaultdict(list)
         self.blocks: dict[tuple[str, int], list[np.ndarray]] = defaultdict(list)
         self.target: list[tuple] = []
+        self.more_targets: dict[int, list[tuple]] = defaultdict(list)  # formations 1, 2, ..
 
     def add(self, kind: str, uav: int, stamp: float, *values: float) -> None:
         """Record one sample (``uav`` 1..N) of ``kind`` (see KINDS)."""
@@ -62,9 +63,9 @@ class StreamRecorder:
             return np.empty((0, width + 1))
         return parts[0] if len(parts) == 1 else np.concatenate(parts)
 
-    def add_target(self, stamp: float, x: float, y: float, z: float) -> None:
-        """Record one target position (world, metres)."""
-        self.target.append((stamp, x, y, z))
+    def add_target(self, stamp: float, x: float, y: float, z: float, group: int = 0) -> None:
+        """Record one target position (world, metres) of formation ``group``."""
+        (self.target if group == 0 else self.more_targets[group]).append((stamp, x, y, z))
 
     def _array(self, kind: str, uav: int, width: int) -> np.ndarray:
         a = self.rows(kind, uav, width)
@@ -92,11 +93,12 @@ class StreamRecorder:
         log = RunLog.empty(T, N, side=side, dt=dt)
         log.t = np.asarray(ticks, dtype=float)
         eps = 1e-6
-        tgt = np.asarray(self.target, dtype=float).reshape(-1, 4)
-        if len(tgt):
-            tgt = tgt[np.argsort(tgt[:, 0], kind="stable")]
-            k = np.searchsorted(tgt[:, 0], ticks + eps, side="right") - 1
-            log.target = np.where(k[:, None] >= 0, tgt[np.maximum(k, 0), 1:4], np.nan)
+        log.target = _sampled(self.target, ticks, eps, log.target)
+        if self.more_targets:
+            k_max = max(self.more_targets)
+            log.targets = np.stack([log.target] + [
+                _sampled(self.more_targets.get(k, []), ticks, eps, log.target * np.nan)
+                for k in range(1, k_max + 1)])
         for j in range(N):
             odo = self._array("odometry", j + 1, 3)
             if len(odo):
@@ -166,3 +168,13 @@ class StreamRecorder:
                     kind, uav = name.rsplit(".", 1)
                     out.streams[(kind, int(uav))] = [tuple(r) for r in data[name].tolist()]
         return out
+
+
+def _sampled(rows: list[tuple], ticks: np.ndarray, eps: float, empty: np.ndarray) -> np.ndarray:
+    """A target stream (stamp, x, y, z) at the ticks: the newest sample at or before each."""
+    tgt = np.asarray(rows, dtype=float).reshape(-1, 4)
+    if not len(tgt):
+        return empty
+    tgt = tgt[np.argsort(tgt[:, 0], kind="stable")]
+    k = np.searchsorted(tgt[:, 0], ticks + eps, side="right") - 1
+    return np.where(k[:, None] >= 0, tgt[np.maximum(k, 0), 1:4], np.nan)

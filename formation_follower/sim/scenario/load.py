@@ -47,6 +47,7 @@ import numpy as np
 import yaml
 
 from formation_follower.sim.scenario.checks import ScenarioError
+from formation_follower.sim.scenario.formations import FormationEntry
 from formation_follower.sim.scenario.overrides import apply_sets
 from formation_follower.sim.scenario.sections import (
     DEFAULT_DURATION,
@@ -80,6 +81,9 @@ class Scenario:
         Seed of every random draw, >= 0 (see :meth:`rng`).
     formation, target, terrain, follower, camera, tracker, faults
         The sections, see their classes.
+    formations : list of FormationEntry
+        Several formations in one airspace (``sim.scenario.formations``); empty: the one
+        formation of ``formation``, ``target`` and ``follower``.
     source : Path or None
         The file it was loaded from (not part of :meth:`to_dict`).
     """
@@ -93,6 +97,7 @@ class Scenario:
     camera: CameraSpec = field(default_factory=CameraSpec)
     tracker: TrackerSpec = field(default_factory=TrackerSpec)
     faults: FaultSpec = field(default_factory=FaultSpec)
+    formations: list[FormationEntry] = field(default_factory=list)
     source: Path | None = None
 
     @classmethod
@@ -141,7 +146,7 @@ class Scenario:
         ``Scenario.from_dict(s.to_dict())`` gives back an equal scenario (apart from
         :attr:`source`). ``follower.file`` is the absolute path as a string.
         """
-        return {
+        doc = {
             "duration": float(self.duration),
             "seed": int(self.seed),
             "formation": {
@@ -170,6 +175,9 @@ class Scenario:
                 **self._trust_faults(),
             },
         }
+        if self.formations:
+            doc["formations"] = [plain(e.to_dict()) for e in self.formations]
+        return doc
 
     def _trust_faults(self) -> dict[str, Any]:
         """``faults.liar`` and ``faults.intruder``, when there are any (docs/security.md)."""

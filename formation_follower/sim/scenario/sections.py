@@ -47,6 +47,7 @@ SCENARIO_KEYS = (
     "camera",
     "tracker",
     "faults",
+    "formations",
 )
 #: The MRS tracker constraint sets.
 TRACKER_CONSTRAINTS = ("slow", "medium", "fast")

@@ -20,6 +20,7 @@ from typing import Any
 from formation_follower.paths import resolve_config
 from formation_follower.sim.scenario.checks import ScenarioError
 from formation_follower.sim.scenario.faults import FaultChecks
+from formation_follower.sim.scenario.formations import FORMATION_KEYS, FormationChecks
 from formation_follower.sim.scenario.sections import (
     DEFAULT_DURATION,
     DEFAULT_FOLLOWER_FILE,
@@ -61,48 +62,57 @@ class ScenarioValidator(FaultChecks):
         duration = self.number("duration", raw.get("duration", DEFAULT_DURATION), low=0.0,
                                low_open=True)
         seed = self.integer("seed", raw.get("seed", DEFAULT_SEED), low=0)
-        formation = self.formation(raw)
-        target = self.target(raw, seed)
-        if formation.altitude <= target.height:
-            raise self.fail("formation.altitude", formation.altitude,
-                            f"must be above target.height = {format_value(target.height)}")
+        formation = self.formation_keys(self.section(raw, "formation", FORMATION_KEYS))
+        target = self.target_keys(self.section(raw, "target", ("height", "path")), seed,
+                                  formation)
+        follower = self.follower(raw)
+        formations = FormationChecks(self).entries(raw.get("formations"), seed,
+                                                   (formation, target, follower))
+        size = sum(e.formation.size for e in formations) if formations else formation.size
         return dict(
             duration=duration,
             seed=seed,
             formation=formation,
             target=target,
             terrain=self.terrain(raw),
-            follower=self.follower(raw),
+            follower=follower,
             camera=self.camera(raw),
             tracker=self.tracker(raw),
-            faults=self.faults(raw, formation.size, duration),
+            faults=self.faults(raw, size, duration),
+            formations=formations,
             source=Path(self.source) if self.source is not None else None,
         )
 
-    def formation(self, raw: Mapping[str, Any]) -> FormationSpec:
-        """The ``formation`` block."""
-        f = self.section(raw, "formation", ("size", "side", "altitude"))
+    def formation_keys(self, f: Mapping[str, Any], where: str = "formation",
+                       base: FormationSpec | None = None) -> FormationSpec:
+        """The formation's keys of ``f`` (``where``: their dotted prefix) over ``base``."""
+        b = base or FormationSpec()
         return FormationSpec(
-            size=self.integer("formation.size", f.get("size", FormationSpec.size), low=1),
-            side=self.number("formation.side", f.get("side", FormationSpec.side),
-                             low=0.0, low_open=True),
-            altitude=self.number("formation.altitude", f.get("altitude", FormationSpec.altitude),
+            size=self.integer(f"{where}.size", f.get("size", b.size), low=1),
+            side=self.number(f"{where}.side", f.get("side", b.side), low=0.0, low_open=True),
+            altitude=self.number(f"{where}.altitude", f.get("altitude", b.altitude),
                                  low=0.0, low_open=True),
         )
 
-    def target(self, raw: Mapping[str, Any], seed: int) -> TargetSpec:
-        """The ``target`` block; its path must build (a random one with ``seed``)."""
-        tg = self.section(raw, "target", ("height", "path"))
-        height = self.number("target.height", tg.get("height", TargetSpec.height), low=0.0)
+    def target_keys(self, tg: Mapping[str, Any], seed: int, formation: FormationSpec,
+                    where: str = "target", base: TargetSpec | None = None) -> TargetSpec:
+        """The target's keys of ``tg`` over ``base``; its path must build (a random one
+        with ``seed``), below ``formation``'s altitude."""
+        height = self.number(f"{where}.height", tg.get(
+            "height", TargetSpec.height if base is None else base.height), low=0.0)
         path = tg.get("path")
-        given = thesis_path() if path is None else plain(path)
+        given = (thesis_path() if base is None else base.path) if path is None else plain(path)
         path = track_beside(given, self.base_dir)
         try:
             make_path(path, seed)
         except SpecError as err:
-            key = "target.path" if err.key == "path" else f"target.path.{err.key}"
+            key = f"{where}.path" if err.key == "path" else f"{where}.path.{err.key}"
             value = given.get("file") if err.key == "file" else err.value
             raise self.fail(key, value, err.reason) from None
+        if formation.altitude <= height:
+            alt = "formation" if where == "target" else where.removesuffix(".target")
+            raise self.fail(f"{alt}.altitude", formation.altitude,
+                            f"must be above target.height = {format_value(height)}")
         return TargetSpec(height=height, path=path)
 
     def terrain(self, raw: Mapping[str, Any]) -> TerrainSpec:
@@ -118,24 +128,28 @@ class ScenarioValidator(FaultChecks):
 
     def follower(self, raw: Mapping[str, Any]) -> FollowerSpec:
         """The ``follower`` block: the file found, the overrides a mapping of names."""
-        fo = self.section(raw, "follower", ("file", "overrides"))
-        name = fo.get("file", DEFAULT_FOLLOWER_FILE)
+        return self.follower_keys(self.section(raw, "follower", ("file", "overrides")))
+
+    def follower_keys(self, fo: Mapping[str, Any], where: str = "follower",
+                      base: FollowerSpec | None = None) -> FollowerSpec:
+        """The follower's keys of ``fo`` over ``base``: the file found, the overrides."""
+        name = fo.get("file", DEFAULT_FOLLOWER_FILE if base is None else base.file)
         if not isinstance(name, (str, os.PathLike)) or not str(name).strip():
-            raise self.fail("follower.file", name, "must be a file name")
+            raise self.fail(f"{where}.file", name, "must be a file name")
         try:
             file = resolve_config(name, self.base_dir)
         except FileNotFoundError:
-            raise self.fail("follower.file", str(name),
+            raise self.fail(f"{where}.file", str(name),
                             "file not found (looked relative to the scenario's folder "
                             "and the package's config folder)") from None
         overrides = fo.get("overrides")
         if overrides is None:
-            overrides = {}
+            overrides = {} if base is None else base.overrides
         if not isinstance(overrides, Mapping):
-            raise self.fail("follower.overrides", overrides, "must be a mapping of thesis keys")
+            raise self.fail(f"{where}.overrides", overrides, "must be a mapping of thesis keys")
         for key in overrides:
             if not isinstance(key, str):
-                raise self.fail(f"follower.overrides.{key}", overrides[key],
+                raise self.fail(f"{where}.overrides.{key}", overrides[key],
                                 "key must be a string")
         return FollowerSpec(file=file, overrides=plain(overrides))
 

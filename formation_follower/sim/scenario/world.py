@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from ...core.camera.intrinsics import CameraIntrinsics
-from ...core.laws.formation import ring_names
+from ...core.laws.formation import peer_names, ring_names
 from ...core.params.files import load_params_file
 from ...core.params.follower_params import FollowerParams
 from ...core.security.graph import member_nodes
@@ -21,6 +21,7 @@ from ..world.faults import FaultSpec, camera_seed, link_seed
 from ..world.target import path_text, target_position
 from ..world.target_path import TargetPath
 from ..world.terrain import Terrain
+from .formations import FormationEntry
 from .load import Scenario
 from .sections import CameraSpec
 
@@ -37,15 +38,27 @@ class UAVSetup:
     Attributes
     ----------
     index : int
-        i, 1-based (ring order, counter-clockwise).
+        i, 1-based over the world's UAVs (ring order, counter-clockwise, formation by
+        formation).
     name : str
-        ``uav<i>``, its namespace.
+        ``uav<i>`` (i within its formation; ``<prefix>/uav<i>`` in a formation with a
+        prefix), its namespace.
     start : (float, float, float, float)
         x, y, z (metres, world) and yaw (radians) at t = 0.
     params : FollowerParams
         Its validated follower parameters.
     left_ring, right_ring : tuple of str
         Ring members to its left (i-1, i-2, ...) and right, nearest first.
+    peers : dict of str to int
+        The UAVs it avoids: name to index (its formation's of ``avoidancePeers``, and
+        every UAV of the other formations).
+    peer_scope : tuple of str
+        The peers it keeps at any distance (its formation's when it counts N_live).
+    group : int
+        Its formation (``World.groups``).
+    mates : dict of str to int
+        The other UAVs of its formation: name to index (the formation-scoped streams: a
+        formation's own target, its ring).
     """
 
     index: int
@@ -54,6 +67,10 @@ class UAVSetup:
     params: FollowerParams
     left_ring: tuple[str, ...]
     right_ring: tuple[str, ...]
+    peers: dict[str, int] = field(default_factory=dict)
+    peer_scope: tuple[str, ...] = ()
+    group: int = 0
+    mates: dict[str, int] = field(default_factory=dict)
 
 
 def follower_values(scenario: Scenario) -> dict:
@@ -68,6 +85,36 @@ def follower_values(scenario: Scenario) -> dict:
         "formationAltitude": scenario.formation.altitude,
         "supposedInitialHeight": scenario.target.height,
     }
+
+
+@dataclass(frozen=True)
+class FormationGroup:
+    """One formation of the world: its target and ring (``sim.scenario.formations``).
+
+    Attributes
+    ----------
+    prefix : str
+        Namespace prefix of its UAVs ("" for a scenario's one formation).
+    path, path_spec, target_height
+        Its target's horizontal path, the path block, the target's height (metres).
+    side, altitude : float
+        Its a and height above the ground, metres.
+    first, size : int
+        The index (1..N of the world) of its first UAV, and its N.
+    """
+
+    prefix: str
+    path: TargetPath
+    path_spec: dict
+    target_height: float
+    side: float
+    altitude: float
+    first: int
+    size: int
+
+    def name(self, local: str) -> str:
+        """A UAV name of this formation (``uav2`` -> ``<prefix>/uav2``)."""
+        return f"{self.prefix}/{local}" if self.prefix else local
 
 
 @dataclass
@@ -98,6 +145,9 @@ class World:
         The terrain and path blocks the ROS nodes rebuild the models from.
     constraints_name : str
         The trackers' constraint set.
+    groups : list of FormationGroup
+        The formations (one for a scenario without ``formations``); ``path``, ``side``,
+        ``altitude``, ``target_height`` and ``path_spec`` are the first one's.
     """
 
     terrain: Terrain
@@ -115,15 +165,19 @@ class World:
     terrain_spec: dict
     path_spec: dict
     constraints_name: str
+    groups: list[FormationGroup] = field(default_factory=list)
 
     @property
     def size(self) -> int:
         """N."""
         return len(self.uavs)
 
-    def target_at(self, t: float) -> tuple[float, float, float]:
-        """The target's position at time t, world frame, metres."""
-        return target_position(self.path, self.terrain, self.target_height, t)
+    def target_at(self, t: float, group: int = 0) -> tuple[float, float, float]:
+        """The target of formation ``group`` at time t, world frame, metres."""
+        g = self.groups[group] if self.groups else None
+        if g is None:
+            return target_position(self.path, self.terrain, self.target_height, t)
+        return target_position(g.path, self.terrain, g.target_height, t)
 
 
 def initial_formation(size: int, side: float, centre: tuple[float, float]
@@ -166,29 +220,56 @@ def initial_formation(size: int, side: float, centre: tuple[float, float]
 
 
 def build_world(scenario: Scenario, reach: int = 2,
-                warnings: list[str] | None = None) -> World:
+                 warnings: list[str] | None = None) -> World:
     """Build every model of a scenario (parameters validated here: ParameterError)."""
     terrain = scenario.build_terrain()
-    path = scenario.build_path()
-    n = scenario.formation.size
-    overrides = {**follower_values(scenario), **scenario.follower.overrides}
-    params = load_params_file(scenario.follower.file, overrides, warnings=warnings)
-    uavs = []
-    starts = initial_formation(n, scenario.formation.side, path.position(0.0))
-    for i, (x, y, yaw) in enumerate(starts, start=1):
-        z = terrain.height(x, y) + scenario.formation.altitude
-        # a follower told formationSize 1 flies alone (the baseline): no ring members
-        left, right = ring_names(i, n, reach) if params.formationSize > 1 else ((), ())
-        uavs.append(UAVSetup(i, f"uav{i}", (x, y, z, yaw), params, left, right))
-    return World(terrain=terrain, path=path, uavs=uavs,
+    entries = scenario.formations or [FormationEntry("", scenario.formation, scenario.target,
+                                                     scenario.follower)]
+    groups: list[FormationGroup] = []
+    uavs: list[UAVSetup] = []
+    for k, e in enumerate(entries):
+        group = FormationGroup(e.prefix, e.target.build_path(scenario.seed), e.target.path,
+                               e.target.height, e.formation.side, e.formation.altitude,
+                               len(uavs) + 1, e.formation.size)
+        groups.append(group)
+        uavs += _group_uavs(group, k, e, terrain, reach, warnings)
+    everyone = {u.name: u.index for u in uavs}
+    for u in uavs:  # the other formations' UAVs are avoided too
+        u.peers.update({n: i for n, i in everyone.items() if uavs[i - 1].group != u.group})
+    g0 = groups[0]
+    return World(terrain=terrain, path=g0.path, uavs=uavs,
                  intrinsics=CameraIntrinsics.thesis_default(),
                  constraints=Constraints.named(scenario.tracker.constraints),
                  duration=scenario.duration, seed=scenario.seed,
-                 side=scenario.formation.side, altitude=scenario.formation.altitude,
-                 target_height=scenario.target.height, camera=scenario.camera,
+                 side=g0.side, altitude=g0.altitude,
+                 target_height=g0.target_height, camera=scenario.camera,
                  faults=scenario.faults, terrain_spec=scenario.terrain.raw,
-                 path_spec=scenario.target.path,
-                 constraints_name=scenario.tracker.constraints)
+                 path_spec=g0.path_spec,
+                 constraints_name=scenario.tracker.constraints, groups=groups)
+
+
+def _group_uavs(g: FormationGroup, k: int, e: FormationEntry, terrain: Terrain, reach: int,
+                warnings: list[str] | None) -> list[UAVSetup]:
+    """The UAVs of formation ``g`` (the ``k``-th), from its entry ``e``."""
+    n = g.size
+    overrides = {"formationSize": n, "defaultDistance": g.side,
+                 "formationAltitude": g.altitude, "supposedInitialHeight": g.target_height,
+                 **e.follower.overrides}
+    params = load_params_file(e.follower.file, overrides, warnings=warnings)
+    out = []
+    for i, (x, y, yaw) in enumerate(initial_formation(n, g.side, g.path.position(0.0)), start=1):
+        z = terrain.height(x, y) + g.altitude
+        # a follower told formationSize 1 flies alone (the baseline): no ring members
+        left, right = ring_names(i, n, reach) if params.formationSize > 1 else ((), ())
+        own = [name for name in peer_names(params.avoidancePeers, i, params.formationSize)
+               if int(name[3:]) <= n]
+        peers = {g.name(name): g.first + int(name[3:]) - 1 for name in own}
+        scope = tuple(peers) if params.liveFormationSize or params.liveRingSpacing else ()
+        out.append(UAVSetup(g.first + i - 1, g.name(f"uav{i}"), (x, y, z, yaw), params,
+                            tuple(map(g.name, left)), tuple(map(g.name, right)), peers, scope,
+                            group=k, mates={g.name(f"uav{j}"): g.first + j - 1
+                                            for j in range(1, n + 1) if j != i}))
+    return out
 
 
 def yaml_inline(value: object) -> str:
