@@ -102,13 +102,13 @@ def _run(mod, tmp_path, **values) -> list:
 
 
 def setup_keywords(monkeypatch) -> dict:
-    """What setup.py passes to ``setuptools.setup``, run in the checkout."""
+    """What setup.py passes to ``setuptools.setup``, run in the checkout with a stand-in
+    ``setuptools`` that records it."""
     import runpy
 
-    import setuptools
-
     kw: dict = {}
-    monkeypatch.setattr(setuptools, "setup", lambda **k: kw.update(k))
+    fake = _module("setuptools", setup=lambda **k: kw.update(k), find_packages=lambda **k: [])
+    monkeypatch.setitem(sys.modules, "setuptools", fake)
     monkeypatch.chdir(ROOT)
     runpy.run_path(str(ROOT / "setup.py"))
     return kw
