@@ -1,13 +1,4 @@
-"""Settings of the point-mass MPC stand-in: the MRS constraint sets and the MPC weights.
-
-``Constraints`` are the tracker's limits (world frame ENU: horizontal limits on the
-magnitude of the (x, y) vector, vertical ones on z; m/s, m/s^2, rad/s), by name the MRS
-sets ``'slow'``, ``'medium'``, ``'fast'`` of ``CONSTRAINT_SETS`` with the heading rates of
-``HEADING_RATES``. ``MPCWeights`` holds the cost weights, the horizon and its step lengths
-(seconds). Both are frozen dataclasses, validated on construction, and hashable (the MPC
-shares its matrices between problems with equal settings). The model, cost and solver
-that use them are described in ``formation_follower.sim.vehicle.mpc``.
-"""
+"""The MRS constraint sets and the MPC weights (hashable: equal settings share matrices)."""
 
 from __future__ import annotations
 
@@ -32,21 +23,7 @@ HEADING_RATES: dict[str, float] = {"slow": 0.5, "medium": 1.0, "fast": 2.0}
 
 @dataclass(frozen=True)
 class Constraints:
-    """Limits of the tracker.
-
-    Attributes
-    ----------
-    v_h : float
-        Horizontal speed limit, m/s (magnitude of the (x, y) vector).
-    a_h : float
-        Horizontal acceleration limit, m/s^2 (magnitude of the (x, y) vector).
-    v_z : float
-        Vertical speed limit, m/s.
-    a_z : float
-        Vertical acceleration limit, m/s^2.
-    heading_rate : float
-        Heading rate limit, rad/s.
-    """
+    """Limits of the tracker, m/s, m/s^2, rad/s; horizontal ones on the (x, y) magnitude."""
 
     v_h: float
     a_h: float
@@ -71,30 +48,11 @@ class Constraints:
 
 @dataclass(frozen=True)
 class MPCWeights:
-    """Weights and horizon of the MPC.
+    """Weights and horizon of the MPC; only the weights' ratios matter.
 
-    Attributes
-    ----------
-    q_pos : float
-        Weight of the squared position error (m^2), per second of horizon.
-    q_vel : float
-        Weight of the squared velocity ((m/s)^2), per second of horizon.
-    r_acc : float
-        Weight of the squared acceleration ((m/s^2)^2), per second of horizon
-        (> 0: keeps the QP strictly convex). Only the ratios of the weights matter.
-    q_terminal : float
-        Weight of the squared position error at the end of the horizon.
-    q_terminal_vel : float
-        Weight of the squared velocity at the end of the horizon.
-    horizon : int
-        Number of ``dt_step`` steps after the first one (the QP has ``horizon + 1``
-        accelerations per axis).
-    dt_first : float
-        Length of the first step, s (the 100 Hz loop).
-    dt_step : float
-        Length of the other steps, s.
-    polygon_sides : int
-        Sides of the polygon that stands for the horizontal magnitude limits (>= 4).
+    Squared errors (m, m/s, m/s^2) weighted per second of horizon; ``r_acc`` > 0 keeps the
+    QP strictly convex. ``horizon``: ``dt_step`` steps after the first (``dt_first``, s);
+    ``polygon_sides``: of the polygon standing for the horizontal magnitude limits.
     """
 
     q_pos: float = 1.0

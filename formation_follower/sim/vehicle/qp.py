@@ -1,11 +1,6 @@
 """A dense Goldfarb-Idnani dual active-set solver for small strictly convex QPs.
 
-``ActiveSetQP`` solves ``min 0.5 x'Hx + f'x  s.t.  C x <= d`` for a Hessian ``H`` and
-constraint matrix ``C`` fixed at construction and changing ``f`` (given as the
-unconstrained optimum ``-H^-1 f``) and bounds ``d``, warm-started from a guessed active
-set. Units are those of the problem (for ``sim.vehicle.mpc.PointMassMPC``: accelerations in
-m/s^2, bounds in m/s^2 and m/s). Used by ``formation_follower.sim.vehicle.mpc`` (and importable
-from there).
+Units are the problem's (for ``PointMassMPC``: accelerations and their bounds, m/s^2, m/s).
 """
 
 from __future__ import annotations
@@ -20,23 +15,9 @@ __all__ = ["ActiveSetQP"]
 class ActiveSetQP:
     """Strictly convex QP ``min 0.5 x'Hx + f'x  s.t.  C x <= d`` (Goldfarb-Idnani).
 
-    The dual active-set method starts from a dual-feasible point (the unconstrained
-    optimum, or the optimum on a warm-start active set with non-negative multipliers) and
-    adds the most violated constraint (violation scaled by the row's norm in the ``H^-1``
-    metric) until none is violated, dropping constraints whose multipliers would turn
-    negative; the active rows stay linearly independent. ``H`` and ``C`` are fixed at
-    construction; ``H^-1``, ``H^-1 C'`` and ``C H^-1 C'`` are precomputed, and the inverse
-    of the active block of ``C H^-1 C'`` is updated by rank-one formulas in preallocated
-    buffers as constraints enter and leave (so one object solves one problem at a time).
-
-    Parameters
-    ----------
-    H : numpy.ndarray, shape (n, n)
-        Symmetric positive definite Hessian.
-    C : numpy.ndarray, shape (m, n)
-        Constraint matrix (no zero rows).
-    tol : float
-        Feasibility tolerance on ``C x - d`` (units of ``d``).
+    Adds the most violated constraint (scaled by its row's ``H^-1`` norm) until none is;
+    ``H`` and ``C`` are fixed and the active block's inverse is updated rank-one in
+    preallocated buffers, so one object solves one problem at a time.
     """
 
     def __init__(self, H: np.ndarray, C: np.ndarray, tol: float = 1e-9) -> None:
@@ -51,7 +32,7 @@ class ActiveSetQP:
         self.C = C
         self.Hinv = Linv.T @ Linv
         self.G = C @ self.Hinv  # (m, n): row i is H^-1 c_i
-        self.CHC = self.G @ C.T  # (m, m)
+        self.CHC = self.G @ C.T
         diag = np.diag(self.CHC)
         if not (diag > 0).all():
             raise ValueError("ActiveSetQP.C: has a zero row")
@@ -59,21 +40,16 @@ class ActiveSetQP:
         self.tol = tol
         n = H.shape[0]
         self.max_iterations = 10 * (C.shape[0] + n)
-        # Active-set buffers, the first q entries in use (at most n independent rows).
         self._act = np.zeros(n + 1, dtype=np.intp)
         self._lam = np.zeros(n + 1)
-        self._GA = np.zeros((n + 1, n))  # rows G[act]
+        self._GA = np.zeros((n + 1, n))
         self._Minv = np.zeros((n + 1, n + 1))  # inverse of CHC[act][:, act]
         self._cache_key: tuple[int, ...] = ()  # the last active set and its inverse
         self._cache_Minv = np.zeros((0, 0))
-        self._cache_rows: tuple | None = None  # (C[key], key as an index array, G[key])
+        self._cache_rows: tuple | None = None
 
     def copy(self) -> ActiveSetQP:
-        """A solver of the same problem with its own buffers and warm-start cache.
-
-        The precomputed matrices are shared (read only), so a copy costs microseconds
-        where a construction costs milliseconds.
-        """
+        """A solver of the same problem with its own buffers and cache (matrices shared)."""
         qp = object.__new__(ActiveSetQP)
         qp.__dict__.update(self.__dict__)
         n = self.H.shape[0]
@@ -92,7 +68,7 @@ class ActiveSetQP:
         col = Minv[:q, k].copy()
         Minv[:q, :q] -= col[:, None] * col / col[k]  # row and column k become zero
         if k != last:
-            Minv[k, :q] = Minv[last, :q]  # includes Minv[k, last] = Minv[last, last]
+            Minv[k, :q] = Minv[last, :q]
             Minv[:last, k] = Minv[:last, last]
             self._act[k] = self._act[last]
             self._lam[k] = self._lam[last]
@@ -102,27 +78,9 @@ class ActiveSetQP:
     def solve(
         self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...] = ()
     ) -> tuple[np.ndarray, list[int], np.ndarray, int]:
-        """Solve for the bounds ``d`` given the unconstrained optimum ``x_unc = -H^-1 f``.
+        """Solve for the bounds ``d`` (m,) given the unconstrained optimum ``x_unc = -H^-1 f``.
 
-        Parameters
-        ----------
-        x_unc : numpy.ndarray, shape (n,)
-            Unconstrained minimiser ``-H^-1 f``.
-        d : numpy.ndarray, shape (m,)
-            Right-hand side of ``C x <= d``.
-        warm : tuple of int
-            Indices of the constraints guessed active (the previous solution's).
-
-        Returns
-        -------
-        x : numpy.ndarray, shape (n,)
-            Minimiser.
-        active : list of int
-            Active constraints.
-        multipliers : numpy.ndarray, shape (len(active),)
-            Their Lagrange multipliers (>= 0): ``H x + f + C[active]' multipliers = 0``.
-        iterations : int
-            Number of steps after the warm start.
+        Returns (x, active, multipliers >= 0, iterations after the ``warm`` start).
         """
         if warm and warm == self._cache_key:
             cached = self._cached_optimum(x_unc, d, warm)
@@ -148,10 +106,8 @@ class ActiveSetQP:
                         ) -> tuple[np.ndarray, list[int], np.ndarray, int] | None:
         """The optimum when the warm set is the last solution's and still optimal, else None.
 
-        Its multipliers come from the cached inverse; when they are >= 0 and no constraint
-        is violated that is the optimum. The same operations on the same values as the
-        general path (which runs when this check fails), so the result does not depend on
-        the shortcut.
+        The same operations on the same values as the general path, so the result does not
+        depend on the shortcut.
         """
         C = self.C
         rows = self._cache_rows
@@ -170,8 +126,7 @@ class ActiveSetQP:
 
     def _warm_start(self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...]
                     ) -> tuple[np.ndarray, int]:
-        """(x, q): the optimum on the guessed active set, its negative multipliers dropped;
-        ``x_unc`` and 0 without a usable guess."""
+        """(x, q): the optimum on the guessed set, its negative multipliers dropped."""
         C, G, CHC = self.C, self.G, self.CHC
         act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
         x = x_unc
@@ -197,9 +152,10 @@ class ActiveSetQP:
 
     def _activate(self, x: np.ndarray, d: np.ndarray, p: int, q: int,
                   iterations: int) -> tuple[np.ndarray, int, int]:
-        """Move along the dual ray of the violated constraint ``p`` until it is active,
-        dropping the active constraints whose multipliers reach 0 on the way:
-        (x, q, iterations) after."""
+        """Step along the dual ray of violated ``p`` until it is active: (x, q, iterations).
+
+        Active constraints whose multipliers reach 0 on the way are dropped.
+        """
         C, G, CHC = self.C, self.G, self.CHC
         act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
         lam_p = 0.0

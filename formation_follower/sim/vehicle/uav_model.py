@@ -1,14 +1,4 @@
-"""The point-mass UAV that the MPC stand-in drives, its attitude, and the relative reference.
-
-``PointMassUAV.step`` is the lockstep interface (the simulator owns time): it re-solves the
-MPC of ``formation_follower.sim.vehicle.mpc`` for the current state and integrates the first
-acceleration exactly (constant over ``dt``). With ``altitude`` given the vertical goal is
-``ground_height + altitude``: the UAV keeps its height above the terrain under it, the MRS
-behaviour of thesis 2.5. The heading follows its goal the shortest way at the heading rate
-limit.
-
-The relative references that give it goals are in ``sim.vehicle.reference``.
-"""
+"""The point-mass UAV that the MPC stand-in drives (lockstep), and its attitude."""
 
 from __future__ import annotations
 
@@ -40,21 +30,7 @@ def vector3(name: str, value: Sequence[float] | np.ndarray) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class UAVState:
-    """State of the point mass.
-
-    Attributes
-    ----------
-    position : numpy.ndarray, shape (3,)
-        Position, m, ENU world frame.
-    velocity : numpy.ndarray, shape (3,)
-        Velocity, m/s, world frame.
-    acceleration : numpy.ndarray, shape (3,)
-        Acceleration applied during the last step, m/s^2, world frame.
-    heading : float
-        Yaw, rad, in [-pi, pi).
-    time : float
-        Time, s.
-    """
+    """Point-mass state (ENU): m, m/s, last applied m/s^2; ``heading`` rad in [-pi, pi); s."""
 
     position: np.ndarray
     velocity: np.ndarray
@@ -100,23 +76,8 @@ class UAVState:
 def attitude(state: UAVState, g: float = 9.81) -> tuple[float, float, float]:
     """Roll, pitch, yaw (rad, ZYX, FLU body) a multirotor needs for its acceleration.
 
-    The thrust axis (body z) points along ``(a_x, a_y, a_z + g)``; yaw is the heading.
-    With ``R = Rz(yaw) Ry(pitch) Rx(roll)``, the thrust direction in the heading frame is
-    ``[cos(roll) sin(pitch), -sin(roll), cos(roll) cos(pitch)]``, so accelerating forward
-    tilts the nose down (pitch > 0, ``tan(pitch) = a_forward / (a_z + g)``) and
-    accelerating to the left gives roll < 0.
-
-    Parameters
-    ----------
-    state : UAVState
-        Its ``acceleration`` (m/s^2, world) and ``heading`` (rad) are used.
-    g : float
-        Gravity, m/s^2.
-
-    Returns
-    -------
-    tuple of float
-        ``(roll, pitch, yaw)``, rad.
+    The thrust axis points along ``(a_x, a_y, a_z + g)``; yaw is the heading. Accelerating
+    forward pitches the nose down (pitch > 0), to the left gives roll < 0.
     """
     ax, ay, az = state.acceleration.tolist()
     return attitude_of(ax, ay, az, state.heading, g)
@@ -150,20 +111,9 @@ def attitude_quaternion_of(ax: float, ay: float, az: float, heading: float,
 class PointMassUAV:
     """A point mass flown by the MPC stand-in (lockstep: the caller owns time).
 
-    Parameters
-    ----------
-    constraints : Constraints
-        Speed, acceleration and heading rate limits.
-    weights : MPCWeights, optional
-        MPC weights; ``dt_first`` is replaced by each step's ``dt`` (rounded to
-        ``dt_resolution``), so the first predicted step is the integrated one.
-    dt_resolution : float
-        Step lengths are rounded to this (s) to pick a cached MPC (a jittery real-time
-        ``dt`` then reuses a few instead of building one per step). The integration uses
-        the exact ``dt``; the first predicted step differs from it by at most half of
-        this, so the speed can pass ``v_h`` by at most ``a_h * dt_resolution / 2``.
-    cache_size : int
-        Number of MPCs (one per distinct rounded ``dt``) kept.
+    One MPC per step length rounded to ``dt_resolution`` (s) is cached (``cache_size``), so a
+    jittery real-time ``dt`` reuses a few; the integration uses the exact ``dt``, so the
+    speed can pass ``v_h`` by at most ``a_h * dt_resolution / 2``.
     """
 
     def __init__(
@@ -178,13 +128,13 @@ class PointMassUAV:
         self.dt_resolution = positive("dt_resolution", dt_resolution)
         self.cache_size = max(1, int(cache_size))
         self._mpcs: OrderedDict[int, PointMassMPC] = OrderedDict()
-        self._last_key: int | None = None  # the key of the last mpc_for, and its MPC
+        self._last_key: int | None = None
         self._last_mpc: PointMassMPC | None = None
 
     def mpc_for(self, dt: float) -> PointMassMPC:
         """The MPC whose first step is ``dt`` (s), rounded to ``dt_resolution``."""
         key = max(1, round(dt / self.dt_resolution))
-        if key == self._last_key:  # a loop's steady period
+        if key == self._last_key:
             return self._last_mpc
         mpc = self._mpcs.get(key)
         if mpc is None:
@@ -212,35 +162,11 @@ class PointMassUAV:
         plan_dt: float | None = None,
         motion: np.ndarray | None = None,
     ) -> UAVState:
-        """Advance ``state`` by ``dt`` towards the goal.
+        """Advance ``state`` by ``dt`` (s) towards ``goal_xyz`` (m) and ``goal_heading`` (rad).
 
-        Parameters
-        ----------
-        state : UAVState
-            Current state.
-        goal_xyz : sequence of float, shape (3,)
-            Goal position, m, world frame (z ignored when ``altitude`` is given).
-        goal_heading : float
-            Goal yaw, rad.
-        dt : float
-            Step length, s (> 0).
-        ground_height : float
-            Terrain height under the UAV, m.
-        altitude : float or None
-            Height above the terrain to keep, m; the vertical goal is then
-            ``ground_height + altitude`` (thesis 2.5).
-        plan_dt : float or None
-            The first step of the MPC's plan, s; ``dt`` when None. A real-time loop
-            passes its nominal period: the plan stays the same MPC (no rebuild per
-            jittered ``dt``) while the integration uses the true ``dt``.
-        motion : numpy.ndarray, shape (2, 3), optional
-            The goal's velocity (m/s) and acceleration (m/s^2), world frame (a reference
-            moving over the MPC's horizon); None: a fixed goal.
-
-        Returns
-        -------
-        UAVState
-            The state at ``state.time + dt``; its ``acceleration`` is the one applied.
+        ``altitude``: height above ``ground_height`` to keep (m, replaces the goal's z; 2.5);
+        ``plan_dt``: the MPC's first step (s; a real-time loop passes its nominal period);
+        ``motion``: the goal's velocity and acceleration (2, 3), m/s, m/s^2; None: fixed.
         """
         dt = positive("dt", dt)
         goal = vector3("goal_xyz", goal_xyz)
@@ -249,8 +175,7 @@ class PointMassUAV:
             goal[2] = finite("ground_height", ground_height) + finite("altitude", altitude)
         ax, ay, az = self.mpc_for(dt if plan_dt is None else plan_dt).solve(
             state.position, state.velocity, goal, motion)[0].tolist()
-        # in floats, per component the operations (and their order) of the array form
-        # p + v * dt + 0.5 * dt * dt * a, v + dt * a (TrackerBatch): the same numbers
+        # in floats, the operations and order of TrackerBatch's array form: the same numbers
         px, py, pz = state.position.tolist()
         vx, vy, vz = state.velocity.tolist()
         h = 0.5 * dt * dt
