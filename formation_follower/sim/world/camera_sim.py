@@ -1,11 +1,7 @@
-"""The camera simulator of thesis 2.3.2 as a ROS-free model.
+"""The camera simulator of thesis 2.3.2 as a ROS-free model: the detected pixel and the range.
 
-Given the UAV's full pose and the target's position it returns the pixel a
-detector would report (raw image, origin top-left), or None when the target is
-not inside the image or not in front of the camera; and the downward distance
-sensor's reading (height above the terrain under the UAV). Optional pixel noise,
-lens distortion and the detection faults of :mod:`.faults` (losses, outliers, blackouts).
-The node ``camera_simulator`` and the lockstep simulator both call it.
+Pixels of the raw image, origin top-left; None when the target is out of view. Optional
+pixel noise, lens distortion and the detection faults of ``faults``.
 """
 
 from __future__ import annotations
@@ -22,17 +18,7 @@ from .terrain import Terrain
 
 @dataclass(frozen=True)
 class CameraSimConfig:
-    """Options of the simulated camera.
-
-    Attributes
-    ----------
-    noise_px : float
-        Standard deviation of Gaussian pixel noise, pixels.
-    distort : bool
-        Apply the lens distortion D (the follower then needs undistortTarget).
-    range_noise : float
-        Standard deviation of the range sensor's noise, metres.
-    """
+    """Options of the simulated camera: pixel noise (px), lens distortion D, range noise (m)."""
 
     noise_px: float = 0.0
     distort: bool = False
@@ -40,21 +26,7 @@ class CameraSimConfig:
 
 
 class CameraSimulator:
-    """Projects the target into one UAV's camera.
-
-    Parameters
-    ----------
-    camera : CameraModel
-        Intrinsics (K, D, size) and mounting.
-    terrain : Terrain
-        For the range sensor.
-    config : CameraSimConfig
-        Noise and distortion.
-    rng : numpy.random.Generator
-        The only source of randomness.
-    faults : FaultSpec
-        Lost detections, outliers and blackouts.
-    """
+    """Projects the target into one UAV's camera; ``rng`` is the only source of randomness."""
 
     def __init__(self, camera: CameraModel, terrain: Terrain, config: CameraSimConfig,
                  rng: np.random.Generator, faults: FaultSpec | None = None) -> None:
@@ -68,16 +40,8 @@ class CameraSimulator:
                t: float = 0.0) -> tuple[float, float] | None:
         """The detected pixel (u, v) of the target, or None.
 
-        Parameters
-        ----------
-        pos : (float, float, float)
-            UAV position, world frame, metres.
-        quat : (float, float, float, float)
-            UAV attitude quaternion (x, y, z, w), body to world.
-        target : (float, float, float)
-            Target position, world frame, metres.
-        t : float
-            Time, seconds (for the blackout spans).
+        ``pos`` and ``target`` in the world (m), ``quat`` (x, y, z, w) body to world, ``t`` (s)
+        for the blackout spans.
         """
         if self.faults.dark(t):
             return None
@@ -92,12 +56,10 @@ class CameraSimulator:
         cfg = self.config
         ins = self.camera.intrinsics
         if not (cfg.noise_px or self.faults.corrupts_detections or cfg.range_noise):
-            # no randomness configured: the draws below would change nothing (the noise is
-            # zero, no fault fires) and nothing else reads the generator, so skip them
+            # no randomness configured: skipping the draws changes nothing
             u, v = float(u), float(v)
             return (u, v) if 0.0 <= u < ins.width and 0.0 <= v < ins.height else None
-        # draw every random number on every call, so that a fault rate does not shift
-        # the noise sequence of the other draws (runs stay comparable)
+        # every call draws every number, so a fault rate does not shift the other draws
         noise = self.rng.normal(0.0, 1.0, 2) * cfg.noise_px
         faulted, pixel = self.faults.corrupt_detection(self.rng, ins.width, ins.height)
         if faulted:

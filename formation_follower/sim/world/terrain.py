@@ -1,19 +1,7 @@
-"""Terrain models: the ground height under the UAVs and the target.
+"""Terrain models: the ground height ``z = h(x, y)`` under the UAVs and the target.
 
-All coordinates are in the world frame (ENU, metres): ``x`` east, ``y`` north,
-``z`` up. A terrain is a height field ``z = h(x, y)``; the UAVs keep their altitude
-above it (thesis 2.5) and the target rides on it at a constant height.
-
-The scalar methods (``height``, ``gradient``) take and return plain floats: the
-camera simulator and the lockstep loop call them at every tick. ``heights`` is the
-vectorised form for plots and tests.
-
-The scenario's ``terrain:`` block (docs/design.md section 4) is turned into a model by
-:func:`make_terrain`. The parameters of a type may be given as flat keys or nested
-under the type's name; both forms mean the same::
-
-    terrain: {type: plane, slope: [0.1, 0.0]}
-    terrain: {type: plane, plane: {slope: [0.1, 0.0]}}
+World frame ENU, metres. The scalar methods take and return plain floats (called every
+tick); ``heights`` is the vectorised form.
 """
 
 from __future__ import annotations
@@ -36,19 +24,9 @@ __all__ = [
 
 
 class SpecError(ValueError):
-    """A bad value in a model specification (terrain, path).
+    """A bad value in a model specification (terrain, path): ``"<key> = <value>: <reason>"``.
 
-    The message is one line, ``"<key> = <value>: <reason>"``. The scenario loader
-    prefixes the key with its section (``terrain.sigma``) and the file name.
-
-    Parameters
-    ----------
-    key : str
-        Dotted key of the bad value, relative to the specification.
-    value : Any
-        The value as given.
-    reason : str
-        Why it is refused (``"must be > 0"``).
+    The scenario loader prefixes the key with its section and the file name.
     """
 
     def __init__(self, key: str, value: Any, reason: str) -> None:
@@ -59,18 +37,7 @@ class SpecError(ValueError):
 
 
 def format_value(value: Any) -> str:
-    """Format a configuration value for a one-line error message.
-
-    Parameters
-    ----------
-    value : Any
-        A value as read from YAML (numbers, strings, lists, dicts, None).
-
-    Returns
-    -------
-    str
-        A short single-line representation (``repr`` of plain Python values).
-    """
+    """A short one-line form of a YAML value for an error message."""
     if isinstance(value, np.generic):
         value = value.item()
     if isinstance(value, np.ndarray):
@@ -80,15 +47,7 @@ def format_value(value: Any) -> str:
 
 
 def as_float(key: str, value: Any) -> float:
-    """Convert a specification value to a finite float or raise :class:`SpecError`.
-
-    Parameters
-    ----------
-    key : str
-        Key named in the error message.
-    value : Any
-        Value to convert; booleans are refused (YAML ``yes`` is not a number).
-    """
+    """A specification value as a finite float, else ``SpecError`` (booleans are refused)."""
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise SpecError(key, value, "must be a number")
     out = float(value)
@@ -98,15 +57,7 @@ def as_float(key: str, value: Any) -> float:
 
 
 def as_vec2(key: str, value: Any) -> tuple[float, float]:
-    """Convert a specification value to a pair of finite floats or raise :class:`SpecError`.
-
-    Parameters
-    ----------
-    key : str
-        Key named in the error message.
-    value : Any
-        A sequence of two numbers (``[x, y]``).
-    """
+    """A specification value as a pair of finite floats, else ``SpecError``."""
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise SpecError(key, value, "must be a list of two numbers [x, y]")
     if len(value) != 2:
@@ -118,65 +69,30 @@ def as_vec2(key: str, value: Any) -> tuple[float, float]:
 
 
 class Terrain:
-    """Base class of the terrain models: a height field ``z = h(x, y)``.
-
-    Subclasses implement :meth:`height` and :meth:`gradient` with plain floats;
-    :meth:`heights` and :meth:`normal` are derived (subclasses may override
-    ``heights`` with a vectorised form).
-    """
+    """Base of the terrain models; subclasses implement ``height`` and ``gradient``."""
 
     def height(self, x: float, y: float) -> float:
-        """Ground height ``z`` (metres, world frame) at the world position ``(x, y)``
-        (ENU, metres)."""
+        """Ground height z (m) at the world position (x, y) (m)."""
         raise NotImplementedError
 
     def gradient(self, x: float, y: float) -> tuple[float, float]:
-        """Slope ``(dz/dx, dz/dy)`` of the ground (metres per metre) at the world position
-        ``(x, y)`` (ENU, metres)."""
+        """Slope ``(dz/dx, dz/dy)`` (m/m) at the world position (x, y) (m)."""
         raise NotImplementedError
 
     def heights(self, xy: np.ndarray) -> np.ndarray:
-        """Ground heights at many horizontal positions.
-
-        Parameters
-        ----------
-        xy : array_like, shape (n, 2)
-            World positions (ENU), metres.
-
-        Returns
-        -------
-        numpy.ndarray, shape (n,)
-            Ground heights, metres.
-        """
+        """Ground heights (n,) at world positions (n, 2), metres."""
         pts = np.asarray(xy, dtype=float).reshape(-1, 2)
         return np.array([self.height(float(x), float(y)) for x, y in pts], dtype=float)
 
     def normal(self, x: float, y: float) -> np.ndarray:
-        """Upward unit normal of the ground, ``(-dz/dx, -dz/dy, 1) / norm``.
-
-        Parameters
-        ----------
-        x, y : float
-            World position (ENU), metres.
-
-        Returns
-        -------
-        numpy.ndarray, shape (3,)
-            Unit vector in the world frame with a positive z component.
-        """
+        """Upward unit normal (3,) of the ground, ``(-dz/dx, -dz/dy, 1) / norm``."""
         gx, gy = self.gradient(x, y)
         n = math.sqrt(gx * gx + gy * gy + 1.0)
         return np.array([-gx / n, -gy / n, 1.0 / n])
 
 
 class FlatTerrain(Terrain):
-    """Horizontal ground at a constant height.
-
-    Parameters
-    ----------
-    z0 : float, optional
-        Ground height, metres (world frame). Default 0.
-    """
+    """Horizontal ground at height ``z0`` (m)."""
 
     def __init__(self, z0: float = 0.0) -> None:
         self.z0 = as_float("z0", z0)
@@ -196,15 +112,7 @@ class FlatTerrain(Terrain):
 
 
 class PlaneTerrain(Terrain):
-    """A tilted plane ``z = z0 + sx * x + sy * y`` (thesis figure 14: a slanted plane).
-
-    Parameters
-    ----------
-    slope : tuple of float
-        ``(dz/dx, dz/dy)``, metres per metre.
-    z0 : float, optional
-        Height at the world origin, metres. Default 0.
-    """
+    """A tilted plane ``z = z0 + sx * x + sy * y`` (thesis figure 14), slope in m/m."""
 
     def __init__(self, slope: Sequence[float] = (0.0, 0.0), z0: float = 0.0) -> None:
         self.slope = as_vec2("slope", slope)
@@ -225,18 +133,9 @@ class PlaneTerrain(Terrain):
 
 
 class HillTerrain(Terrain):
-    """A Gaussian hill ``z = z0 + h * exp(-r^2 / (2 sigma^2))``, ``r = |(x, y) - center|``.
+    """A Gaussian hill ``z = z0 + h * exp(-r^2 / (2 sigma^2))``, ``r = |(x, y) - center|``, m.
 
-    Parameters
-    ----------
-    height : float
-        Peak height above ``z0``, metres (negative: a hollow).
-    sigma : float
-        Standard deviation of the bump, metres, > 0.
-    center : tuple of float, optional
-        ``(x, y)`` of the peak, metres (world frame). Default the origin.
-    z0 : float, optional
-        Height of the surrounding plain, metres. Default 0.
+    A negative ``height`` is a hollow.
     """
 
     def __init__(
@@ -262,7 +161,6 @@ class HillTerrain(Terrain):
     def gradient(self, x: float, y: float) -> tuple[float, float]:
         dx = x - self.center[0]
         dy = y - self.center[1]
-        # d/dx [h exp(-r^2 k)] = -2 k dx h exp(-r^2 k)
         g = -2.0 * self._k * self.peak * math.exp(-(dx * dx + dy * dy) * self._k)
         return (g * dx, g * dy)
 
@@ -289,36 +187,11 @@ TERRAIN_TYPES: dict[str, tuple[str, ...]] = {
 def spec_params(
     spec: Mapping[str, Any], types: Mapping[str, tuple[str, ...]], what: str
 ) -> tuple[str, dict[str, Any], dict[str, str]]:
-    """Collect the parameters of a typed specification block (terrain, path).
+    """(type, parameters, the key each was given under) of a typed block (terrain, path).
 
-    The parameters may be flat keys next to ``type`` or nested in a block named
-    after the type; a nested value wins over the flat one. Blocks named after other
-    types, and flat keys that only other types take, are ignored, so that
-    ``--set terrain.type=hill`` or ``--set target.path.type=circle`` can switch to a
-    block kept in the file. Any other key is refused (a typo).
-
-    Parameters
-    ----------
-    spec : Mapping
-        The block as read from YAML.
-    types : Mapping
-        Allowed types and the parameter names of each.
-    what : str
-        Name of the block for the error messages (``"terrain"``).
-
-    Returns
-    -------
-    kind : str
-        The type.
-    params : dict
-        Parameter name -> value.
-    keys : dict
-        Parameter name -> the key it was given under (``"plane.slope"``), for messages.
-
-    Raises
-    ------
-    SpecError
-        Missing or unknown type, unknown key, or a nested block that is not a mapping.
+    Parameters come flat next to ``type`` or nested under the type's name (nested wins);
+    blocks and flat keys of other types are ignored, so ``--set terrain.type=hill`` can
+    switch to a block kept in the file; any other key is a ``SpecError``.
     """
     if not isinstance(spec, Mapping):
         raise SpecError(what, spec, "must be a mapping with a 'type' key")
@@ -356,26 +229,9 @@ def spec_params(
 
 
 def make_terrain(spec: Mapping[str, Any] | None) -> Terrain:
-    """Build a terrain model from the scenario's ``terrain:`` block.
+    """The terrain of the scenario's ``terrain:`` block (None: flat at 0).
 
-    Parameters
-    ----------
-    spec : Mapping or None
-        ``{type: flat|plane|hill, ...}``; the parameters either flat
-        (``{type: plane, slope: [0.1, 0]}``) or nested
-        (``{type: hill, hill: {height: 2, sigma: 8, center: [10, 0]}}``).
-        ``flat`` takes ``z0``; ``plane`` takes ``slope`` (required) and ``z0``;
-        ``hill`` takes ``height`` and ``sigma`` (required), ``center`` and ``z0``.
-        None means flat ground at height 0.
-
-    Returns
-    -------
-    Terrain
-
-    Raises
-    ------
-    SpecError
-        One line naming the key (relative to the block), the value and the reason.
+    A bad value raises ``SpecError`` naming the key relative to the block.
     """
     if spec is None:
         return FlatTerrain()
