@@ -1,7 +1,7 @@
 """How evenly the ring surrounds the target: the UAVs' bearings seen from the target.
 
-An even ring of N live UAVs has every gap between consecutive bearings equal to 360 / N
-degrees; a ring folded to one side of the target has one large gap.
+An even ring of N live UAVs has every gap between consecutive bearings 360 / N degrees.
+Positions (T, N, 3) of the UAVs and (T, 3) of the target in the world (ENU), metres.
 """
 
 from __future__ import annotations
@@ -12,20 +12,7 @@ __all__ = ["bearing_gap_max", "bearing_gaps", "bearings"]
 
 
 def bearings(positions: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """Bearing of each UAV seen from the target, degrees in [0, 360).
-
-    Parameters
-    ----------
-    positions : numpy.ndarray, shape (T, N, 3) or (T, N, 2)
-        UAV positions, metres, world frame (ENU).
-    target : numpy.ndarray, shape (T, 3) or (T, 2)
-        Target positions, metres, world frame.
-
-    Returns
-    -------
-    numpy.ndarray, shape (T, N)
-        ``atan2(y_i - y_t, x_i - x_t)`` in degrees, counter-clockwise from east.
-    """
+    """Bearing (T, N) of each UAV seen from the target, degrees counter-clockwise from east."""
     p = np.asarray(positions, dtype=float)
     g = np.asarray(target, dtype=float)
     d = p[:, :, :2] - g[:, None, :2]
@@ -33,21 +20,9 @@ def bearings(positions: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 
 def bearing_gaps(positions: np.ndarray, alive: np.ndarray, target: np.ndarray) -> np.ndarray:
-    """The largest angle between consecutive bearings of the live UAVs, per tick.
+    """The largest gap (T,) between consecutive bearings of the live UAVs, degrees.
 
-    Parameters
-    ----------
-    positions : numpy.ndarray, shape (T, N, 3)
-        UAV positions, metres, world frame.
-    alive : numpy.ndarray of bool, shape (T, N)
-        True while the UAV is live.
-    target : numpy.ndarray, shape (T, 3)
-        Target positions, metres, world frame.
-
-    Returns
-    -------
-    numpy.ndarray, shape (T,)
-        Degrees in [0, 360]; 360 where fewer than two UAVs are live.
+    360 where fewer than two UAVs are live.
     """
     b = bearings(positions, target)
     live = np.asarray(alive, dtype=bool)
@@ -61,21 +36,9 @@ def bearing_gaps(positions: np.ndarray, alive: np.ndarray, target: np.ndarray) -
 
 def bearing_gap_max(t: np.ndarray, positions: np.ndarray, alive: np.ndarray,
                     target: np.ndarray, window: float = 20.0) -> float | None:
-    """Mean over the last ``window`` seconds of the per-tick largest bearing gap, degrees.
+    """Mean over the last ``window`` seconds of the largest bearing gap, degrees.
 
-    Parameters
-    ----------
-    t : numpy.ndarray, shape (T,)
-        Tick times, seconds.
-    positions, alive, target
-        As in :func:`bearing_gaps`.
-    window : float
-        Length of the final span averaged, seconds (20 s: the ring's settled state).
-
-    Returns
-    -------
-    float or None
-        Degrees (an even ring of N has 360 / N); None for a run with no ticks.
+    None for a run with no ticks.
     """
     t = np.asarray(t, dtype=float)
     if t.size == 0:

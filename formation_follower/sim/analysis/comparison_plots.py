@@ -1,9 +1,4 @@
-"""The comparison plot of the results document: metrics against a parameter, one line per law.
-
-:func:`plot_comparison` reads rows such as those of ``metrics.json`` (one per run) and
-stacks one panel per metric sharing the x axis (typically N, the formation size); the
-axis labels carry the units of the metric keys (``_METRIC_UNITS``: fraction, s, px, m).
-"""
+"""The comparison plot: metrics against a parameter (typically N), one line per law."""
 
 from __future__ import annotations
 
@@ -50,8 +45,7 @@ def _number(value: Any) -> float:
 def comparison_series(
     rows: Sequence[Mapping[str, Any]], x_key: str, y_key: str, group_key: str = "law"
 ) -> dict[str, tuple[np.ndarray, np.ndarray]]:
-    """Per group (law): the rows' ``x_key`` values sorted, and ``y_key`` (NaN where
-    missing or None), in order of first appearance of the group."""
+    """Per group, in order of appearance: sorted ``x_key`` values, ``y_key`` (NaN if missing)."""
     groups: dict[str, list[tuple[float, float]]] = {}
     for row in rows:
         g = str(row.get(group_key, ""))
@@ -79,28 +73,10 @@ def plot_comparison(
     title: str,
     group_key: str = "law",
 ) -> Path:
-    """Plot metrics against a parameter with one line per law.
+    """Plot metrics against a parameter with one line per law, into the PNG ``out_path``.
 
-    Parameters
-    ----------
-    rows : sequence of Mapping
-        One per run, e.g. ``{"law": "mixing", "N": 6, "formation_error_rms": 0.8, ...}``.
-        Missing or None values leave a gap in the line.
-    out_path : str or path-like
-        The PNG to write (its folder is created).
-    x_key : str
-        The row key on the x axis (``"N"``).
-    y_keys : str or sequence of str
-        The metric key(s); one panel each, stacked, sharing the x axis.
-    title : str
-        Figure title.
-    group_key : str, optional
-        The row key naming a line (default ``"law"``).
-
-    Returns
-    -------
-    Path
-        The file written.
+    ``rows``: one mapping per run (``{"law": "mixing", "N": 6, ...}``), a missing value
+    leaves a gap; one panel per ``y_keys`` entry, sharing the x axis.
     """
     keys = [y_keys] if isinstance(y_keys, str) else list(y_keys)
     if not keys:
@@ -115,8 +91,7 @@ def plot_comparison(
         series = comparison_series(rows, x_key, key, group_key)
         for n, (g, (x, y)) in enumerate(series.items()):
             xs_all.extend(x.tolist())
-            # NaN (missing) values leave a gap; hollow markers and distinct dashes keep
-            # coinciding laws visible.
+            # hollow markers and distinct dashes keep coinciding laws visible
             ax.plot(x, y, marker=markers[n % len(markers)], markerfacecolor="none",
                     markersize=7 + 1.5 * (n % 3), linestyle=line_style(n), linewidth=1.4,
                     label=g, gid=g)

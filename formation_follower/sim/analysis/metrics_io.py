@@ -1,6 +1,4 @@
-"""Writing metrics: ``metrics.json`` (strict JSON) from the metrics of
-:func:`formation_follower.sim.analysis.metrics.compute_metrics` and extra entries.
-"""
+"""Writing ``metrics.json`` (strict JSON): the metrics of ``compute_metrics`` and extra entries."""
 
 from __future__ import annotations
 
@@ -17,13 +15,7 @@ __all__ = ["json_safe", "write_metrics"]
 
 
 def json_safe(value: Any) -> Any:
-    """Convert to plain JSON values: numpy -> Python, NaN/inf -> None, tuples/arrays -> lists.
-
-    Parameters
-    ----------
-    value : Any
-        Nested mappings, sequences, numbers, strings, paths.
-    """
+    """Plain JSON values: numpy -> Python, NaN/inf -> None, tuples/arrays -> lists, paths -> str."""
     if isinstance(value, Mapping):
         return {str(k): json_safe(v) for k, v in value.items()}
     if isinstance(value, np.ndarray):
@@ -44,28 +36,9 @@ def write_metrics(
     metrics: Mapping[str, Any],
     extra: Mapping[str, Any] | None = None,
 ) -> Path:
-    """Write ``metrics.json``: the metrics, then the extra top-level entries.
+    """Write ``metrics.json`` (indented, no NaN): the metrics, then ``extra`` top-level entries.
 
-    Parameters
-    ----------
-    path : str or path-like
-        Output file (its folder is created).
-    metrics : Mapping
-        As returned by :func:`compute_metrics`.
-    extra : Mapping, optional
-        More top-level entries (``{"scenario": scenario.to_dict(), "mode": "lockstep",
-        "last_20s": compute_metrics(log, window=(40, 60))}``); must not reuse a
-        metric key.
-
-    Returns
-    -------
-    Path
-        The file written (strict JSON: no NaN, indented, UTF-8).
-
-    Raises
-    ------
-    ValueError
-        An ``extra`` key is also a metric key.
+    An ``extra`` key that is also a metric key is a ``ValueError``; returns the path.
     """
     doc = dict(json_safe(metrics))
     for key, value in (extra or {}).items():

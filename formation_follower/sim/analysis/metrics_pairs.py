@@ -1,8 +1,6 @@
 """Metrics over pairs of live UAVs: the ring's side error, the separation and collisions.
 
-Used by :func:`formation_follower.sim.analysis.metrics.compute_metrics`. Positions are in the
-world frame (ENU), metres; distances are 3-D; a pair counts at a tick only while both
-UAVs are live.
+Positions (T, N, 3) in the world (ENU), metres; distances 3-D; ``alive`` (T, N) bool.
 """
 
 from __future__ import annotations
@@ -14,19 +12,9 @@ __all__ = ["avoided_ticks", "radius_entries", "ring_side_errors", "separation"]
 
 def ring_side_errors(positions: np.ndarray, alive: np.ndarray, side: float,
                      ) -> list[np.ndarray]:
-    """``| |p_i - p_j| - a |`` of the ring neighbours of each tick, metres.
+    """``| |p_i - p_j| - a |`` (m) of the ring neighbours at each tick with two live UAVs.
 
-    Neighbours are consecutive live UAVs in ring order (the survivors' ring closes when
-    UAVs are lost); two live UAVs make one pair; a tick with fewer gives nothing.
-
-    Parameters
-    ----------
-    positions : numpy.ndarray, shape (T, N, 3)
-        UAV positions, metres, world frame.
-    alive : numpy.ndarray of bool, shape (T, N)
-        True while the UAV is live.
-    side : float
-        The ideal side a, metres.
+    Neighbours are consecutive live UAVs in ring order (the survivors' ring closes).
     """
     out: list[np.ndarray] = []
     for k in range(alive.shape[0]):
@@ -49,20 +37,7 @@ def _pair_distances(positions: np.ndarray, alive: np.ndarray) -> tuple[np.ndarra
 
 
 def separation(positions: np.ndarray, alive: np.ndarray) -> float | None:
-    """The smallest distance between two live UAVs over every tick, metres.
-
-    Parameters
-    ----------
-    positions : numpy.ndarray, shape (T, N, 3)
-        UAV positions, metres, world frame.
-    alive : numpy.ndarray of bool, shape (T, N)
-        True while the UAV is live.
-
-    Returns
-    -------
-    float or None
-        None when no tick has two live UAVs.
-    """
+    """The smallest distance between two live UAVs over every tick, m; None without a pair."""
     d, both = _pair_distances(positions, alive)
     if not both.any():
         return None
@@ -70,12 +45,7 @@ def separation(positions: np.ndarray, alive: np.ndarray) -> float | None:
 
 
 def radius_entries(positions: np.ndarray, alive: np.ndarray, radius: float) -> int:
-    """How many times a pair of live UAVs came within ``radius`` (metres) of each other.
-
-    Each pair counts one entry per tick at which it is closer than ``radius`` while it
-    was not at the tick before (or either UAV was not live then, or it is the first
-    tick): a pair that stays close counts once.
-    """
+    """How many times a pair of live UAVs came within ``radius`` (m): staying close counts once."""
     d, both = _pair_distances(positions, alive)
     inside = both & (d < radius)
     before = np.zeros_like(inside)
@@ -84,20 +54,7 @@ def radius_entries(positions: np.ndarray, alive: np.ndarray, radius: float) -> i
 
 
 def avoided_ticks(avoided: np.ndarray, alive: np.ndarray) -> float | None:
-    """Fraction of ticks at which collision avoidance changed the setpoint of a live UAV.
-
-    Parameters
-    ----------
-    avoided : numpy.ndarray of bool, shape (T, N)
-        True where that UAV's avoidance changed its setpoint.
-    alive : numpy.ndarray of bool, shape (T, N)
-        True while the UAV is live.
-
-    Returns
-    -------
-    float or None
-        In [0, 1]; None without ticks.
-    """
+    """Fraction of ticks at which avoidance changed a live UAV's setpoint; None without ticks."""
     T = avoided.shape[0]
     if T == 0:
         return None

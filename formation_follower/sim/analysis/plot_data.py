@@ -1,7 +1,6 @@
-"""The quantities the run plots draw, computed from a RunLog (pure numpy, no matplotlib).
+"""The quantities the run plots draw, from a RunLog (numpy only).
 
-Positions in the world frame (ENU), metres, one row per tick of the log; a UAV that is
-not live (``alive`` false) is NaN from its kill on. Times in seconds (``RunLog.t``).
+World frame (ENU), metres, one row per tick; a UAV is NaN while not live.
 """
 
 from __future__ import annotations
@@ -19,14 +18,11 @@ def live_positions(log: RunLog) -> np.ndarray:
 
 
 def formation_centre(log: RunLog) -> np.ndarray:
-    """Centroid of the live UAVs at each tick, shape (T, 3), metres, world frame.
-
-    The mean over the live UAVs whose position is finite; NaN at ticks without one.
-    """
+    """Centroid (T, 3) of the live UAVs with finite positions; NaN at ticks without one."""
     pos = live_positions(log)
-    ok = np.isfinite(pos).all(axis=2)  # (T, N)
-    count = ok.sum(axis=1)  # (T,)
-    total = np.where(ok[..., None], pos, 0.0).sum(axis=1)  # (T, 3)
+    ok = np.isfinite(pos).all(axis=2)
+    count = ok.sum(axis=1)
+    total = np.where(ok[..., None], pos, 0.0).sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         centre = total / count[:, None]
     centre[count == 0] = np.nan
@@ -34,18 +30,10 @@ def formation_centre(log: RunLog) -> np.ndarray:
 
 
 def neighbour_distances(log: RunLog) -> dict[tuple[int, int], np.ndarray]:
-    """The distance of each pair of ring neighbours among the live UAVs, over time.
+    """3-D distance (m) of each pair of ring neighbours among the live UAVs, over time.
 
-    At each tick the live UAVs, in ring order, make the pairs ``(l0, l1), (l1, l2),
-    ..., (l_{m-1}, l0)`` (the survivors' ring closes when UAVs are lost); two live UAVs
-    make one pair, fewer make none. This is the pairing of ``formation_error_rms``.
-
-    Returns
-    -------
-    dict of (i, j) to numpy.ndarray, shape (T,)
-        Keyed by the 0-based UAV indices of the pair (``i`` first in ring order, so the
-        closing pair is ``(last, first)``), in order of first appearance; the 3-D
-        distance in metres where the two are neighbours, NaN elsewhere.
+    Pairs as in ``formation_error_rms``, keyed (i, j) by 0-based index in ring order, in
+    order of first appearance; each (T,) is NaN where the two are not neighbours.
     """
     T = log.ticks
     out: dict[tuple[int, int], np.ndarray] = {}

@@ -1,9 +1,4 @@
-"""Shared figure helpers of the plots: Agg figures, UAV colours, line styles, axes.
-
-Only the object-oriented matplotlib API is used (:class:`matplotlib.figure.Figure` with
-an Agg canvas): no pyplot, no global figure state, no display. Figure sizes in inches
-at ``DPI`` dots per inch; time axes in seconds.
-"""
+"""Shared figure helpers of the plots: Agg figures (no pyplot), UAV colours, line styles, axes."""
 
 from __future__ import annotations
 

@@ -1,32 +1,7 @@
-"""Plots of a run (docs/design.md section 5): what ``formation-sim`` writes beside metrics.json.
+"""Plots of a run, beside metrics.json: trajectories (thesis figures 11, 13a), uav1's setpoints
+(13b), neighbour distances (36d), pixel error and detection, bearings around the target.
 
-:func:`write_plots` draws a :class:`~formation_follower.sim.analysis.metrics.RunLog` into four
-PNG files:
-
-- ``trajectories.png``: the target's path, the formation centre's path (centroid of
-  the live UAVs) and every UAV's path in the world x-y plane, with start / end / kill
-  markers (thesis figures 11 and 13a);
-- ``setpoints.png``: uav1's relative setpoint x and y over time (thesis figure 13b);
-- ``neighbour_distances.png``: the distance of each pair of ring neighbours among the
-  live UAVs over time, with the ideal side a dashed (thesis figure 36d);
-- ``pixel_error.png``: each UAV's pixel error norm over time (gaps where it does not
-  detect the target) and the fraction of live UAVs detecting it;
-- ``bearings.png``: each live UAV's bearing seen from the target over time (an even
-  ring: N evenly spaced lines; a folded ring: lines bunched on one side), the ticks at
-  which collision avoidance changed a setpoint marked (issue 16).
-
-:func:`plot_comparison` plots metrics against a parameter (typically N) with one line
-per law, for the results document.
-
-Only the object-oriented matplotlib API is used (:class:`matplotlib.figure.Figure`
-with an Agg canvas): no pyplot, no global figure state, no display. A killed UAV
-(``alive`` false) is drawn as NaN (a gap) from its kill on; every plot copes with
-all-NaN data and with N = 1.
-
-The data of the figures (``live_positions``, ``formation_centre``,
-``neighbour_distances``) are in ``plot_data.py``, the shared figure helpers in
-``plot_style.py`` and :func:`plot_comparison` in ``comparison_plots.py``; this module
-re-exports their public names.
+A killed UAV is a gap from its kill on; every plot copes with all-NaN data and N = 1.
 """
 
 from __future__ import annotations
@@ -78,9 +53,6 @@ __all__ = [
 PLOT_NAMES = ("trajectories", "setpoints", "neighbour_distances", "pixel_error", "bearings")
 
 
-# ----------------------------------------------------------------------------- figures
-
-
 def _trajectories(log: RunLog, title: str) -> Figure:
     pos = live_positions(log)
     centre = formation_centre(log)
@@ -92,7 +64,6 @@ def _trajectories(log: RunLog, title: str) -> Figure:
         ratio = float(np.clip(h / w, 0.3, 1.0))
     else:
         ratio = 0.75
-    # Size the figure to the data (equal aspect), legend below: axes ~7.9 in wide.
     n_entries = 2 + (log.size if log.size <= 8 else 1) + 3
     legend_rows = math.ceil(n_entries / 5)
     fig = new_figure((9.0, 7.9 * ratio + 1.1 + 0.28 * legend_rows), title,
@@ -202,8 +173,7 @@ def _neighbours(log: RunLog, title: str) -> Figure:
         ax.set_ylabel("distance [m]")
         return fig
     dists = neighbour_distances(log)
-    # One colour per pair, in order of appearance (the ring's pairs, then those that
-    # close the ring after a loss).
+    # one colour per pair: the ring's pairs, then those that close it after a loss
     colours = uav_colours(len(dists))
     for q, ((i, j), d) in enumerate(dists.items()):
         ax.plot(log.t, d, color=colours[q], linestyle=line_style(q), linewidth=1.3,
@@ -223,7 +193,7 @@ def _pixel_error(log: RunLog, title: str) -> Figure:
     ax, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=(2.2, 1.0))
     colours = uav_colours(log.size)
     seen = log.detected & log.alive
-    norm = np.where(seen, np.linalg.norm(log.pixel_error, axis=2), np.nan)  # (T, N)
+    norm = np.where(seen, np.linalg.norm(log.pixel_error, axis=2), np.nan)
     for i in range(log.size):
         ax.plot(log.t, norm[:, i], color=colours[i], linestyle=line_style(i), linewidth=1.0,
                 label=f"uav{i + 1}",
@@ -257,7 +227,7 @@ def _bearings(log: RunLog, title: str) -> Figure:
     ax = fig.add_subplot()
     time_axis(ax, log)
     colours = uav_colours(log.size)
-    b = np.where(log.alive, bearings(log.positions, log.target), np.nan)  # (T, N) degrees
+    b = np.where(log.alive, bearings(log.positions, log.target), np.nan)
     for i in range(log.size):
         # a gap where the bearing wraps from 360 to 0, not a vertical line across
         wrap = np.concatenate(([False], np.abs(np.diff(b[:, i])) > 180.0))
@@ -279,13 +249,10 @@ def _bearings(log: RunLog, title: str) -> Figure:
 
 
 def build_figures(log: RunLog, title: str = "") -> dict[str, Figure]:
-    """The figures of :func:`write_plots`, not saved, keyed by :data:`PLOT_NAMES`.
+    """The figures of ``write_plots``, not saved, keyed by ``PLOT_NAMES``.
 
-    Each line carries a ``gid``: ``"target"``, ``"centroid"``, ``"uav<i>"`` (1-based;
-    the UAV paths of ``trajectories`` and the error norms of ``pixel_error``),
-    ``"setpoint x"`` / ``"setpoint y"``, ``"uav<i>-uav<j>"`` and ``"ideal"`` (neighbour
-    distances), ``"fraction detecting"``, ``"start"`` / ``"end"`` / ``"killed"`` (markers),
-    ``"uav<i>"`` and ``"avoided uav<i>"`` (bearings, and the ticks avoidance acted).
+    Line gids: ``target``, ``centroid``, ``uav<i>`` (1-based), ``setpoint x|y``, ``uav<i>-uav<j>``,
+    ``ideal``, ``fraction detecting``, ``start``, ``end``, ``killed``, ``avoided uav<i>``.
     """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN reductions
@@ -299,22 +266,7 @@ def build_figures(log: RunLog, title: str = "") -> dict[str, Figure]:
 
 
 def write_plots(log: RunLog, out_dir: str | os.PathLike[str], title: str = "") -> dict[str, Path]:
-    """Write the plots of a run as PNG files.
-
-    Parameters
-    ----------
-    log : RunLog
-        The run.
-    out_dir : str or path-like
-        Output folder (created).
-    title : str, optional
-        Names the run (scenario, law, N) in every figure's title.
-
-    Returns
-    -------
-    dict of str to Path
-        ``{name: out_dir / f"{name}.png"}`` for each name of :data:`PLOT_NAMES`.
-    """
+    """Write ``out_dir/<name>.png`` for each of ``PLOT_NAMES``; ``title`` names the run."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths: dict[str, Path] = {}

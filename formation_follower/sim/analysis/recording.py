@@ -1,16 +1,10 @@
 """Stamped message streams of a run, and the one way they become a ``RunLog``.
 
-Every mode records the same streams (the lockstep simulator directly, the ROS modes
-through the recorder node): per UAV its odometry, detections, references and target
-estimates, and the target's odometry. :meth:`StreamRecorder.to_runlog` samples them
-at the control ticks, so the metrics of every mode come from one computation:
-
-- position at tick t: the newest odometry stamped <= t;
-- alive at t: an odometry stamped within ``alive_timeout`` before t;
-- detected at t: a detection stamped in (t - detection_timeout, t) (what the follower
-  could use at that tick; one stamped exactly t is not yet delivered);
-- setpoint and estimate at t: the reference and estimate stamped t;
-- avoided at t: an ``avoided`` sample stamped t (collision avoidance changed the setpoint).
+Every mode records the same streams; ``to_runlog`` samples them at each control tick t,
+so every mode's metrics come from one computation: position = the newest odometry stamped
+<= t; alive = one within ``alive_timeout``; detected = one stamped in
+(t - ``detection_timeout``, t) (one stamped t is not yet delivered); setpoint, estimate
+and avoided = the samples stamped t.
 """
 
 from __future__ import annotations
@@ -25,13 +19,7 @@ KINDS = ("odometry", "detection", "reference", "estimate", "velocity", "avoided"
 
 
 class StreamRecorder:
-    """Stamped samples per (kind, UAV index); the target under index 0.
-
-    Parameters
-    ----------
-    size : int
-        N, UAVs 1..N.
-    """
+    """Stamped samples per (kind, UAV index 1..N); the target under index 0."""
 
     def __init__(self, size: int) -> None:
         self.size = size
@@ -45,16 +33,11 @@ class StreamRecorder:
         self.streams[(kind, uav)].append((stamp, *values))
 
     def add_block(self, kind: str, uav: int, rows: np.ndarray) -> None:
-        """Record many samples at once: ``rows`` (M, 1 + values), stamp first.
-
-        Kept as the array (the recorder node hands its streams over so); read
-        together with the samples of :meth:`add` wherever a stream is read.
-        """
+        """Record many samples at once: ``rows`` (M, 1 + values), stamp first."""
         self.blocks[(kind, uav)].append(np.asarray(rows, dtype=float))
 
     def rows(self, kind: str, uav: int, width: int) -> np.ndarray:
-        """Every sample of a stream as one array (M, 1 + width): the blocks, then the samples
-        of :meth:`add` (unsorted; ``to_runlog`` sorts by stamp)."""
+        """Every sample of a stream as one (M, 1 + width) array, unsorted."""
         parts = list(self.blocks.get((kind, uav), ()))
         rows = self.streams.get((kind, uav))
         if rows:
@@ -77,16 +60,9 @@ class StreamRecorder:
                   detection_timeout: float = 0.1, alive_timeout: float = 0.5,
                   rejected: dict | None = None, sim_time: float = 0.0,
                   wall_time: float = 0.0) -> RunLog:
-        """Sample every stream at the control ticks.
+        """Sample every stream at the control ``ticks`` (s).
 
-        Parameters
-        ----------
-        ticks : numpy.ndarray, shape (T,)
-            The control tick times, seconds.
-        side : float
-            a, metres.
-        principal_point : (float, float)
-            c_x, c_y of the camera, pixels (for the centred pixel error).
+        ``side``: a, m; ``principal_point``: c_x, c_y, px (for the centred pixel error).
         """
         T, N = len(ticks), self.size
         dt = float(ticks[1] - ticks[0]) if T > 1 else 0.04
@@ -125,7 +101,7 @@ class StreamRecorder:
                     ok = (k >= 0) & (np.abs(ticks - a[np.maximum(k, 0), 0]) <= eps)
                     getattr(log, field)[:, j] = np.where(ok[:, None],
                                                          a[np.maximum(k, 0), 1:1 + width], np.nan)
-            av = self._array("avoided", j + 1, 1)  # issue 16: avoidance changed the setpoint
+            av = self._array("avoided", j + 1, 1)
             if len(av):
                 k = np.searchsorted(av[:, 0], ticks + eps, side="right") - 1
                 log.avoided[:, j] = (k >= 0) & (np.abs(ticks - av[np.maximum(k, 0), 0]) <= eps)
