@@ -1,19 +1,5 @@
-"""Intersection rule (15)/(24): where a UAV belongs between its two ring neighbours.
-
-Thesis equations (15) and (24) and section 2.2.7, with the fall-backs (docs/design.md):
-the exact intersections of two circles, the single-neighbour point (2.2.7),
-and ``closer_intersection``, which picks the desired position and names the case
-(``INTERSECTION``, ``DISJOINT``, ``SINGLE``, ``NONE``).
-
-Every 2-D point is an ``(x, y)`` tuple of floats in metres, all in one common frame:
-either the world frame (ENU) or a UAV's relative frame ``r`` (origin at the UAV, world
-axes). Ring order as in ``core.laws.formation``: on the counter-clockwise ring the left
-neighbour L of UAV i is i-1, the right one R is i+1.
-
-These functions run on the 25 Hz control path: plain floats and tuples, no numpy, and
-no argument checks: the caller passes finite numbers and positive distances (the
-follower's inputs are checked by ``core.inputs``, its distances by ``core.params.follower_params``).
-"""
+"""The intersection rule (15)/(24) and its fall-backs: where a UAV belongs between its two
+ring neighbours. Points (x, y) metres in one common frame; no checks (the 25 Hz path)."""
 
 from __future__ import annotations
 
@@ -27,8 +13,7 @@ DISJOINT = "disjoint"
 SINGLE = "single"
 NONE = "none"
 
-# Tangency tolerance on h^2 (h: half the chord), in units of r_s (d + r_b + r_s), the
-# size of its rounding error: below it the two points differ only by rounding noise.
+# Tangency tolerance on h^2 in units of its rounding error r_s (d + r_b + r_s).
 TANGENT_REL = 4.0 * 2.220446049250313e-16
 
 __all__ = [
@@ -45,25 +30,8 @@ __all__ = [
 def circle_intersections(
     c1: Sequence[float], r1: float, c2: Sequence[float], r2: float
 ) -> tuple[Point, ...]:
-    """Intersection points of two circles (exact geometry).
-
-    Parameters
-    ----------
-    c1, c2 : (float, float)
-        Centres, metres, in one common frame.
-    r1, r2 : float
-        Radii, metres, >= 0 (finite).
-
-    Returns
-    -------
-    tuple of (x, y)
-        Two points, ordered: first the one on the right of the direction
-        c1 -> c2, then the one on its left (for the neighbours L -> R of a UAV
-        on a counter-clockwise ring the first is on the UAV's, outer, side).
-        One point when the circles are tangent (within rounding), none when they
-        do not meet, one lies inside the other, or they are concentric
-        (including identical circles).
-    """
+    """The points where two circles meet: two (first the one right of c1 -> c2, the outer
+    side of a ccw ring), one when tangent within rounding, none (also when concentric)."""
     x1, y1 = c1
     x2, y2 = c2
     dx = x2 - x1
@@ -73,13 +41,13 @@ def circle_intersections(
         return ()
     ux = dx / d
     uy = dy / d
-    # Work from the centre of the smaller circle (s) towards the other (b): the half
-    # chord h then has an absolute error of a few eps * (d + r_b), not eps * r_b^2 / h.
+    # from the smaller circle (s) towards the other (b): h's error is then a few
+    # eps * (d + r_b), not eps * r_b^2 / h
     if r1 <= r2:
         sx, sy, r_s, r_b, ex, ey = x1, y1, r1, r2, ux, uy
     else:
         sx, sy, r_s, r_b, ex, ey = x2, y2, r2, r1, -ux, -uy
-    # distance from c_s to the chord along c_s -> c_b: a = (d^2 + r_s^2 - r_b^2) / (2 d)
+    # a = (d^2 + r_s^2 - r_b^2) / (2 d), from c_s to the chord
     a = (d * d + (r_s - r_b) * (r_s + r_b)) / (2.0 * d)
     h2 = (r_s - a) * (r_s + a)  # half chord squared, r_s^2 - a^2
     tol = TANGENT_REL * r_s * (d + r_b + r_s)
@@ -90,30 +58,12 @@ def circle_intersections(
     if h2 <= tol:
         return ((bx, by),)
     h = math.sqrt(h2)
-    # right of c1 -> c2 is u rotated by -90 deg: (uy, -ux)
     return ((bx + h * uy, by - h * ux), (bx - h * uy, by + h * ux))
 
 
 def single_neighbour_point(c: Sequence[float], d: float, own: Sequence[float]) -> Point | None:
-    """Ideal position with one known neighbour (2.2.7).
-
-    The point at the initial distance ``d`` from the neighbour ``c`` on the line
-    from the neighbour to the UAV's own position ``own``.
-
-    Parameters
-    ----------
-    c : (float, float)
-        The neighbour's position, metres.
-    d : float
-        The initial distance to that neighbour, metres, > 0.
-    own : (float, float)
-        The UAV's own position, metres, same frame.
-
-    Returns
-    -------
-    (x, y) or None
-        The point, metres; ``None`` when ``own`` coincides with ``c`` (no direction).
-    """
+    """The place with one known neighbour (2.2.7): ``d`` from ``c`` on the line from it to
+    ``own``; None when the two coincide."""
     cx, cy = c
     ox, oy = own
     ex = ox - cx
@@ -132,44 +82,13 @@ def closer_intersection(
     d_R: float,
     own: Sequence[float] | None = None,
 ) -> tuple[Point | None, str]:
-    """Intersection rule (15)/(24) with its fall-backs: the desired position and its case.
+    """The intersection rule (15)/(24) with its fall-backs: (place or None, case).
 
-    Cases, named by the returned string:
-
-    - ``'intersection'``: the circles Gamma(c_L, d_L) and Gamma(c_R, d_R) meet;
-      of the two intersections the one closer to ``candidate`` (a tie goes to
-      the one on the right of c_L -> c_R, the side of a UAV on a correct ring);
-      a tangency gives its one point.
-    - ``'disjoint'``: they do not meet (too far apart, or one inside the other):
-      the point on the segment c_L -> c_R split in proportion to the radii,
-      ``c_L + (c_R - c_L) d_L / (d_L + d_R)``.
-    - ``'single'``: only one neighbour is known (the other passed as ``None``),
-      or both centres coincide (a ring of two, see `ring_neighbours`): the point
-      at that neighbour's initial distance on the line from it to the UAV
-      (`single_neighbour_point`; for coincident centres the distance is the mean
-      of ``d_L`` and ``d_R``).
-    - ``'none'``: no neighbour known, or the single-neighbour direction is
-      undefined (the UAV on the neighbour): ``(None, 'none')``, hold position.
-
-    Parameters
-    ----------
-    candidate : (float, float) or None
-        The UAV's candidate point x_g^c of (14)/(23), metres; with (28) its
-        current position. Needed only when both neighbours are known.
-    c_L, c_R : (float, float) or None
-        Positions of the left / right neighbour (current ones, (28)), metres,
-        same frame as ``candidate``; ``None`` when unknown.
-    d_L, d_R : float
-        Initial distances d_L,init / d_R,init, metres, > 0 (unused for a missing neighbour).
-    own : (float, float), optional
-        The UAV's position, for the single-neighbour direction. Defaults to
-        ``candidate`` (with (28) the two coincide).
-
-    Returns
-    -------
-    (point or None, str)
-        The desired position (metres, same frame) or ``None``, and the case.
-    """
+    ``'intersection'``: of the circles' points the one closer to the candidate x_g^c (a tie:
+    the outer one); ``'disjoint'``: the point splitting c_L -> c_R in proportion to the
+    radii; ``'single'``: one neighbour known, or both at one place (a ring of two, mean
+    distance): :func:`single_neighbour_point` from ``own`` (default: the candidate);
+    ``'none'``: hold position."""
     if c_L is not None and c_R is not None:
         if tuple(c_L) == tuple(c_R):
             return _one_neighbour(c_L, 0.5 * (d_L + d_R), own, candidate)

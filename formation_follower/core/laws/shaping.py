@@ -1,8 +1,5 @@
 """Output shaping: beta (27), exponential filter (31), deadband (33), mixing (49)-(51).
-
-Setpoints are horizontal (x, y) tuples in metres, relative to the UAV, world axes
-(the thesis's superscript r).
-"""
+Setpoints: (x, y) metres relative to the UAV, world axes."""
 
 from __future__ import annotations
 
@@ -17,23 +14,14 @@ def scale(x: Vec2, beta: float) -> Vec2:
 
 
 def deadband(x: Vec2, m: float | None, m_max: float) -> Vec2:
-    """(33): the zero setpoint while the magnitude m is below noDoZone.
-
-    ``m`` is None when the target is not seen: no deadband then.
-    """
+    """(33): zero while the magnitude m is below noDoZone (no deadband when m is None)."""
     if m is not None and abs(m) < m_max:
         return 0.0, 0.0
     return x
 
 
 class ExponentialFilter:
-    """(31) y[k] = q x[k] + (1 - q) y[k-1], starting from zero.
-
-    Parameters
-    ----------
-    q : float
-        expFiltConst in (0, 1]; 1 passes the input through.
-    """
+    """(31) y[k] = q x[k] + (1 - q) y[k-1] from zero; q = expFiltConst in (0, 1]."""
 
     def __init__(self, q: float) -> None:
         if not 0.0 < q <= 1.0:
@@ -53,19 +41,8 @@ class ExponentialFilter:
 
 
 def mix(x_t: Vec2 | None, p: Vec2 | None, w: float, beta: float) -> Vec2:
-    """The mixing law (49) with the fall-backs (51).
-
-    Parameters
-    ----------
-    x_t : (float, float) or None
-        Target offset from its ideal relative position, metres (x_t^c of (49)).
-    p : (float, float) or None
-        The closer intersection relative to the UAV, metres (p^c of (49)).
-    w : float
-        formationShapeWeight in [-1, 1]; 1 follows the target only, -1 the formation only.
-    beta : float
-        beta, the gain of (49) (also applied to the remaining point of (51)).
-    """
+    """The mixing law (49) of the target offset x_t and the closer intersection p (metres,
+    None: missing) with formationShapeWeight w in [-1, 1], and the fall-backs (51)."""
     if x_t is not None and p is not None:
         # (49) x_g = beta ((1 + w) x_t + (1 - w) p) / 2
         return (beta * 0.5 * ((1.0 + w) * x_t[0] + (1.0 - w) * p[0]),

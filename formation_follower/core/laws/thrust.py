@@ -1,8 +1,5 @@
-"""Individual error processing: magnitude and thrust direction (thesis 2.1.3, 2.3.4).
-
-The thrust ``a`` is a 2-D vector of length ``m`` in [0, 1] in the heading frame
-(x forward, y left; docs/architecture.md). Plain floats: these run every tick.
-"""
+"""The thrust of one UAV from its error: magnitude (1)/(46), direction (3)-(6), (47)-(48).
+``a`` has length m in [0, 1), heading frame (x forward, y left); plain floats."""
 
 from __future__ import annotations
 
@@ -10,22 +7,8 @@ import math
 
 
 def magnitude(e1: float, e2: float, sigma_inv: tuple[float, float, float, float]) -> float:
-    """The magnitude mapping M of (1) / (46).
-
-    Parameters
-    ----------
-    e1, e2 : float
-        The error vector. Original law: the centred pixel error (horizontal, vertical),
-        pixels. Exact law: the target's offset (forward, left) in the heading frame,
-        millimetres (docs/design.md section 6).
-    sigma_inv : tuple of 4 floats
-        Sigma_m^-1 as (i11, i12, i21, i22), in 1/px^2 or 1/mm^2.
-
-    Returns
-    -------
-    float
-        m in [0, 1).
-    """
+    """m in [0, 1) of (1)/(46) for the error (pixels; the exact law: millimetres, forward and
+    left) and Sigma_m^-1 as (i11, i12, i21, i22) in 1/px^2 or 1/mm^2."""
     i11, i12, i21, i22 = sigma_inv
     d2 = i11 * e1 * e1 + (i12 + i21) * e1 * e2 + i22 * e2 * e2
     # (1) m = 1 - exp(-1/2 x^T Sigma_m^-1 x)
@@ -37,27 +20,9 @@ def _sgn(x: float) -> float:
 
 
 def sign_rule(ex: float, ey: float, m: float, cyaw: float = 0.0) -> tuple[float, float]:
-    """Thrust direction of the original law, (3)-(4), or (5)-(6) for a camera yawed by ``cyaw``.
-
-    docs/design.md section 6: the UAV moves so that the target goes towards the principal
-    point: target above it (ey < 0, image v points down) -> forward; right of it
-    (ex > 0) -> to the right (body y points left).
-
-    Parameters
-    ----------
-    ex, ey : float
-        Centred pixel error ``(u - c_x, v - c_y)``, pixels.
-    m : float
-        Magnitude of (1).
-    cyaw : float
-        Camera yaw in the body frame, radians; 0 gives (3)-(4).
-
-    Returns
-    -------
-    (a_x, a_y) : tuple of float
-        Thrust in the heading frame (forward, left), each in {-m, 0, m}.
-    """
-    # the error as a (forward, left) vector in the camera's horizontal frame
+    """Thrust (forward, left), each in {-m, 0, m}, of the original law (3)-(4), or (5)-(6)
+    for a camera yawed by ``cyaw`` radians; (ex, ey) the centred pixel error, pixels."""
+    # target above the principal point (v points down): forward; right of it: right
     f, lft = -ey, -ex
     if cyaw != 0.0:
         c, s = math.cos(cyaw), math.sin(cyaw)
@@ -71,21 +36,7 @@ def sign_rule(ex: float, ey: float, m: float, cyaw: float = 0.0) -> tuple[float,
 
 
 def exact_rule(x_t: float, y_t: float, m: float) -> tuple[float, float]:
-    """Thrust direction of the exact law, (47)-(48): along the target's offset.
-
-    Parameters
-    ----------
-    x_t, y_t : float
-        Offset of the target from its ideal relative position, heading frame, metres
-        (any unit; only the direction is used).
-    m : float
-        Magnitude of (46).
-
-    Returns
-    -------
-    (a_x, a_y) : tuple of float
-        ``m * (cos nu, sin nu)``, heading frame.
-    """
+    """Thrust m (cos nu, sin nu) of the exact law, along the offset (x_t, y_t)."""
     r = math.hypot(x_t, y_t)
     if r == 0.0:
         return 0.0, 0.0
