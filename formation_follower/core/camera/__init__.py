@@ -1,4 +1,2 @@
 """The camera: intrinsics, mount, projection and reprojection (35)-(45), distortion.
-
-Imports only from ``core``.
-"""
+Imports only from ``core``."""

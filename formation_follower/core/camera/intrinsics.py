@@ -1,11 +1,5 @@
-"""Intrinsics of a calibrated camera: image size, camera matrix K and plumb_bob distortion D.
-
-Thesis 4.4, the calibration (57)-(58): ``CameraIntrinsics`` holds the image size
-(pixels), ``K = [[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`` (pixels) and ``D = (k1, k2, p1,
-p2, k3)`` (dimensionless), validated and read-only, built from the thesis camera or from
-the fields of a sensor_msgs/CameraInfo. Pixels ``(u, v)`` are raw-image pixels, origin
-top-left, u right, v down. Used by ``core.camera.model.CameraModel``.
-"""
+"""The intrinsics of a calibrated camera (4.4): image size, K (57) and plumb_bob D (58),
+validated and read-only, from the thesis camera or a sensor_msgs/CameraInfo."""
 
 from __future__ import annotations
 
@@ -48,19 +42,7 @@ def _check_intrinsics(width: int, height: int, K: FloatArray, D: FloatArray, wha
 
 @dataclass(frozen=True)
 class CameraIntrinsics:
-    """Image size, camera matrix and plumb_bob distortion of a calibrated camera.
-
-    Attributes
-    ----------
-    width, height : int
-        Image size, pixels.
-    K : numpy.ndarray, shape (3, 3)
-        Camera matrix ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]``, pixels (thesis (57)).
-    D : numpy.ndarray, shape (5,)
-        plumb_bob distortion ``(k1, k2, p1, p2, k3)``, dimensionless (thesis (58)).
-
-    Instances are immutable (read-only arrays) and compare by value.
-    """
+    """Image size and K (3, 3) in pixels, D = (k1, k2, p1, p2, k3); compares by value."""
 
     width: int
     height: int
@@ -131,24 +113,8 @@ class CameraIntrinsics:
     def from_camera_info(
         cls, width: int, height: int, k9: Sequence[float], d: Sequence[float]
     ) -> CameraIntrinsics:
-        """Build from the fields of a sensor_msgs/CameraInfo.
-
-        Parameters
-        ----------
-        width, height : int
-            ``CameraInfo.width``, ``CameraInfo.height``, pixels, > 0.
-        k9 : sequence of 9 float
-            ``CameraInfo.k``, the row-major camera matrix, pixels.
-        d : sequence of 0..8 float
-            ``CameraInfo.d``. Shorter than 5: padded with zeros (an empty ``d`` means no
-            distortion). Longer (the rational model's k4, k5, k6): accepted only when the
-            extra coefficients are zero, since the model here is plumb_bob.
-
-        Raises
-        ------
-        ValueError
-            One line starting with ``camera_info:`` naming the bad field and value.
-        """
+        """From the fields of a sensor_msgs/CameraInfo: ``d`` shorter than 5 is padded with
+        zeros; longer (k4..k6 of the rational model) must be zero beyond plumb_bob's five."""
         what = "camera_info"
         k = np.asarray(k9, dtype=float).ravel()
         if k.shape != (9,):
@@ -169,7 +135,7 @@ class CameraIntrinsics:
         return cls(int(width), int(height), K, D)
 
     def with_distortion(self, D: Sequence[float]) -> CameraIntrinsics:
-        """The same camera with distortion ``D`` (5,) ``(k1, k2, p1, p2, k3)``."""
+        """The same camera with distortion ``D`` (5,)."""
         return CameraIntrinsics(self.width, self.height, self.K, np.asarray(D, dtype=float))
 
     def undistorted(self) -> CameraIntrinsics:

@@ -1,10 +1,5 @@
-"""The camera's pose on the UAV body (36) and the optical-frame rotation (37).
-
-Frames (docs/architecture.md): body ``b`` FLU; camera ``c`` FLU-like, fixed to the body
-by the mount ``(t_bc, R_bc)`` of (36) (``CameraMount``: metres and ZYX Euler angles in
-radians); optical ``cv`` (z along the optical axis, x right, y down), ``R_c_cv = R_C_CV``
-of (37). Used by ``core.camera.model.CameraModel``.
-"""
+"""The camera's pose on the body (36) and the optical-frame rotation (37); frames as in
+docs/architecture.md."""
 
 from __future__ import annotations
 
@@ -17,23 +12,15 @@ from ..geometry import FloatArray, euler_to_matrix, frozen_floats
 
 __all__ = ["R_C_CV", "CameraMount"]
 
-# (37) R_zCV @ R_xCV: optical-frame vectors (z forward, x right, y down) -> camera FLU frame.
+# (37) R_zCV @ R_xCV: optical frame (z forward, x right, y down) -> camera FLU frame
 R_C_CV = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])
 R_C_CV.setflags(write=False)
 
 
 @dataclass(frozen=True)
 class CameraMount:
-    """Pose of the camera on the UAV body (thesis (36); Table 4 cx, cy, cz, croll...).
-
-    Attributes
-    ----------
-    t : numpy.ndarray, shape (3,)
-        ``t_bc = (cx, cy, cz)``: camera origin in the body (FLU) frame, metres.
-    roll, pitch, yaw : float
-        ``croll, cpitch, cyaw``: ZYX Euler angles of the camera frame in the body frame,
-        radians. A positive pitch tilts the optical axis down.
-    """
+    """The camera on the body (36): ``t`` = (cx, cy, cz) in the body frame, metres, and
+    the ZYX angles croll, cpitch, cyaw, radians (a positive pitch looks down)."""
 
     t: FloatArray
     roll: float = 0.0
