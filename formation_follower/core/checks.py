@@ -1,8 +1,5 @@
-"""Argument checks shared by the core and the models: one home for each rule.
-
-Each returns the value as a float, or raises ``ValueError`` with one line that
-names the argument, its value and the rule it broke.
-"""
+"""Argument checks shared by the core and the models: each returns the value as a float or
+raises ``ValueError`` with one line naming the argument, its value and the rule."""
 
 from __future__ import annotations
 

@@ -1,12 +1,5 @@
-"""Rotations, quaternions and angles.
-
-Conventions (docs/architecture.md): ENU world, FLU body, ``R_ab`` maps frame b
-to frame a, Euler angles are ZYX (``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)``),
-quaternions are ``(x, y, z, w)`` as in geometry_msgs.
-
-The scalar helpers (``rotate2``, ``wrap_angle``, ``yaw_from_quat``) use plain
-floats: they sit on the 25 Hz control path.
-"""
+"""Rotations, quaternions and angles: ENU world, FLU body, ``R_ab`` maps b to a, ZYX Euler
+angles, quaternions (x, y, z, w) as geometry_msgs; the scalar helpers in plain floats."""
 
 from __future__ import annotations
 
@@ -18,33 +11,19 @@ import numpy.typing as npt
 TWO_PI = 2.0 * math.pi
 FloatArray = npt.NDArray[np.float64]
 BoolArray = npt.NDArray[np.bool_]
-# A 2-D point (x, y), metres, and a 2-D pose (x, y, yaw), metres and radians about z,
-# in one common frame (the world frame or a UAV's relative frame r).
+# (x, y) metres and (x, y, yaw) metres and radians, in one common frame
 Point = tuple[float, float]
 Pose2 = tuple[float, float, float]
 
 
 def wrap_angle(angle: float) -> float:
-    """Wrap an angle to [-pi, pi).
-
-    Parameters
-    ----------
-    angle : float
-        Angle, radians.
-    """
+    """The angle in radians wrapped to [-pi, pi)."""
     return (angle + math.pi) % TWO_PI - math.pi
 
 
 def rotate2(x: float, y: float, angle: float) -> tuple[float, float]:
-    """Rotate a 2-D vector counter-clockwise by ``angle`` (thesis (7), (25), (50)).
-
-    Parameters
-    ----------
-    x, y : float
-        Components of the vector (any unit).
-    angle : float
-        Rotation angle, radians; the yaw omega maps heading-frame vectors to world axes.
-    """
+    """(x, y) turned ccw by ``angle`` radians: by the yaw, heading frame to world axes (7),
+    (25), (50)."""
     c = math.cos(angle)
     s = math.sin(angle)
     # (7) [a_x^W, a_y^W] = [[cos w, -sin w], [sin w, cos w]] [a_x, a_y]
@@ -90,10 +69,7 @@ def matrix_to_euler(R: FloatArray) -> tuple[float, float, float]:
 
 
 def quat_to_matrix(x: float, y: float, z: float, w: float) -> FloatArray:
-    """Unit quaternion (x, y, z, w) to a rotation matrix (3, 3).
-
-    The quaternion is normalised first; a zero quaternion raises ``ValueError``.
-    """
+    """The rotation matrix (3, 3) of a quaternion (x, y, z, w), normalised first."""
     n = math.sqrt(x * x + y * y + z * z + w * w)
     if not n > 1e-9 or not math.isfinite(n):
         raise ValueError(f"quaternion ({x}, {y}, {z}, {w}): zero or not finite")

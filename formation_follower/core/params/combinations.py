@@ -1,8 +1,5 @@
-"""The checks of a parameter set as a whole: the law keys of Table 4, Sigma_m, the geofence,
-the avoided peers and the heights.
-
-Both take the resolved mapping of every key (thesis names) that becomes ``FollowerParams``.
-"""
+"""The checks of a parameter set as a whole (the resolved mapping of every key): the law
+keys of Table 4, Sigma_m, the geofence, the avoided peers, the heights."""
 
 from __future__ import annotations
 

@@ -1,9 +1,5 @@
-"""Reading the follower's parameters from a file: the ROS 2 form or the thesis's flat form.
-
-``load_params_file`` reads a YAML file (``{node: {ros__parameters: {...}}}`` or a flat
-mapping of thesis keys, figures 33-35), applies overrides and validates the result into
-a ``params.FollowerParams``; ``format_params`` prints every resolved key with its unit.
-"""
+"""Reading the follower's parameters from a YAML file, the ROS 2 form or the thesis's flat
+form (figures 33-35), and printing them with their units."""
 
 from __future__ import annotations
 
@@ -18,9 +14,8 @@ from .follower_params import PARAM_SPECS, FollowerParams, flattened, make_params
 from .specs import ParameterError
 
 
-# ---------------------------------------------------------------------- files
 def _yaml_error_line(path: Path, text: str, err: yaml.YAMLError) -> str:
-    """One line for a YAML syntax error, naming the key and the raw value of that line."""
+    """One line for a YAML syntax error, naming the key and raw value of that line."""
     mark = getattr(err, "problem_mark", None)
     if mark is None:
         return f"{path}: not valid YAML ({err})"
@@ -34,12 +29,8 @@ def _yaml_error_line(path: Path, text: str, err: yaml.YAMLError) -> str:
 
 
 def extract_ros_parameters(doc: Any, node_name: str | None = None) -> dict[str, Any]:
-    """The parameter mapping of a ROS 2 parameter file, or of a flat thesis-style file.
-
-    ROS 2 form: ``{<node or /** or /ns/node>: {ros__parameters: {...}}}``; every
-    section whose name matches (``/**``, the node name, any namespace ending in
-    it) is merged in file order. Flat form: the mapping itself.
-    """
+    """The parameters of a file: the ``ros__parameters`` of every section matching
+    ``node_name`` (or ``/**``, any namespace), merged in file order; or the flat mapping."""
     if not isinstance(doc, dict):
         raise ParameterError("parameter file: top level must be a mapping")
     sections = [(k, v) for k, v in doc.items()
@@ -61,25 +52,8 @@ def extract_ros_parameters(doc: Any, node_name: str | None = None) -> dict[str, 
 def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = None,
                      warnings: list[str] | None = None,
                      node_name: str | None = "follower") -> FollowerParams:
-    """Read and validate a parameter file (ROS 2 form or the thesis's flat form).
-
-    Parameters
-    ----------
-    path : str or Path
-        The YAML file.
-    overrides : mapping, optional
-        Values (thesis key names) applied over the file's.
-    warnings : list, optional
-        Receives the unknown-key and no-effect lines.
-    node_name : str, optional
-        Which ROS 2 section to read besides ``/**``.
-
-    Raises
-    ------
-    ParameterError
-        A missing file, a YAML syntax error (naming the key and its raw value), or a
-        bad value (naming the key, the value and the reason); always one line.
-    """
+    """Read and validate a parameter file with ``overrides`` over its values; ``warnings``
+    receives the unknown-key and no-effect lines. ParameterError: one line."""
     path = Path(path)
     try:
         text = path.read_text(encoding="utf-8")
@@ -100,9 +74,8 @@ def load_params_file(path: str | Path, overrides: Mapping[str, Any] | None = Non
     found: list[str] = []
     params = make_params(values, where=str(path), warnings=found)
     if overrides:
-        # over the file's own values, not the resolved ones: those hold every key (each
-        # no-effect key would warn again) and a resolved algorithm (an override of
-        # controlInput alone would contradict it)
+        # over the file's own values: the resolved ones would warn each no-effect key
+        # again and hold an algorithm that an override of controlInput contradicts
         more: list[str] = []
         params = make_params({**values, **flattened(overrides)}, where=f"{path} (overrides)",
                              warnings=more)

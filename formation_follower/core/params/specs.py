@@ -1,9 +1,5 @@
-"""What one follower parameter is: its row (``ParamSpec``), its check, its declaration.
-
-Each key of ``FollowerParams`` is declared once, as a field whose default is ``param(...)``:
-the field gives the name and the type, ``param`` the default, unit, range and meaning.
-``follower_params.PARAM_SPECS`` collects those rows in declaration order.
-"""
+"""One follower parameter: its row (``ParamSpec``), its check, its declaration ``param``
+(``follower_params.PARAM_SPECS`` collects the rows in declaration order)."""
 
 from __future__ import annotations
 
@@ -47,13 +43,7 @@ class ParamSpec:
     min_open: bool = False  # True: the minimum itself is not allowed
 
     def check(self, value: object, where: str = "") -> ParamValue:
-        """Coerce ``value`` to this parameter's type and check its range.
-
-        Raises
-        ------
-        ParameterError
-            Naming ``where``, the key, the value and the reason.
-        """
+        """``value`` as this parameter's type, in range; else ParameterError naming ``where``."""
         prefix = f"{where}: " if where else ""
         bad = f"{prefix}{self.name} = {value!r}"
         v = coerce(self.type, value)
@@ -112,12 +102,8 @@ def coerce(t: type, value: object) -> ParamValue | None:
 def param(default: V, unit: str, description: str, *, min: float | None = None,
           max: float | None = None, choices: tuple[str, ...] | None = None,
           runtime: bool = False, effect: bool = True, min_open: bool = False) -> V:
-    """Declare one ``FollowerParams`` field: its default, unit, range and meaning.
-
-    The field's name and annotation complete the row (``spec_of``). ``runtime``: may change
-    while the node runs; ``effect`` False: accepted, no effect here; ``min_open``: the
-    minimum itself is not allowed.
-    """
+    """Declare one ``FollowerParams`` field: default, unit, range, meaning (the flags as in
+    ``ParamSpec``); its name and annotation complete the row (``spec_of``)."""
     row = ParamSpec("", type(default), default, unit, description, min=min, max=max,
                     choices=choices, runtime=runtime, effect=effect, min_open=min_open)
     return field(default=default, metadata={SPEC_KEY: row})
@@ -130,13 +116,7 @@ def block(cls: type[B]) -> B:
 
 
 def spec_of(name: str, annotation: Any, metadata: Any) -> ParamSpec:
-    """The full row of a field declared with ``param``: name and type from the field.
-
-    Raises
-    ------
-    TypeError
-        A field not declared with ``param`` or not typed bool, int, float or str.
-    """
+    """The full row of a field declared with ``param`` (TypeError for any other field)."""
     row = metadata.get(SPEC_KEY) if metadata else None
     if not isinstance(row, ParamSpec):
         raise TypeError(f"FollowerParams.{name}: declare it with param(default, unit, doc)")
