@@ -1,32 +1,5 @@
-"""Target-motion feed-forward (extension, not in the thesis): the setpoint leads the target.
-
-The laws of the thesis chase the target's position: a relative setpoint capped at
-``maxSetpoint`` and a velocity-integrating term (10)-(13) that has to wind up to the
-target's speed. With the formation's shared target velocity ``v_T``
-(``core.estimation.fusion``) the law runs in the frame moving with the target, and the
-motion of that frame is added to its output::
-
-    x_sp = clamp(x_rel, maxSetpoint) + v_T T_L + a_T T_L^2 / 2                   (FF1)
-
-``x_rel`` is the law's relative setpoint after collision avoidance and ``T_L`` the
-tracker's response time (``feed_forward.lead_time``): a position-only tracker flies about
-1 m/s per metre of offset (``sim.vehicle.reference``), so it needs ``v_T`` times 1 s of
-lead to move at ``v_T``. ``v_T`` and ``a_T`` are the target's velocity and
-acceleration from the formation's shared estimate (``core.estimation.shared_target``,
-(FF4)); on a circle ``a_T`` is the centripetal acceleration that a velocity alone misses.
-The velocity-integrating terms work on velocities relative to the target: where
-(10)-(13) fall back on the UAV's own velocity, it is ::
-
-    v[k-1] = v_own - v_T                                                          (FF2)
-
-and collision avoidance predicts the peers and bounds the own speed relative to the
-moving frame (``core.avoidance.voronoi.avoid``, (FF3)), so a lead never looks like a
-conflict. The tracker gets the motion with the setpoint (``reference_trajectory``: the
-state at ``T_L``, velocity ``v_T + a_T T_L`` and acceleration ``a_T``), which it plans
-relative to; ``maxSetpoint`` bounds the relative part only.
-
-Vectors are horizontal (x, y) tuples, world axes: metres and m/s.
-"""
+"""Target-motion feed-forward (an extension): the setpoint leads the target by its motion
+(FF1), velocities relative to it (FF2); docs/laws.md. (x, y) world axes, metres and m/s."""
 
 from __future__ import annotations
 
