@@ -83,7 +83,6 @@ def closer_intersection(
     own: Sequence[float] | None = None,
 ) -> tuple[Point | None, str]:
     """The intersection rule (15)/(24) with its fall-backs: (place or None, case).
-
     ``'intersection'``: of the circles' points the one closer to the candidate x_g^c (a tie:
     the outer one); ``'disjoint'``: the point splitting c_L -> c_R in proportion to the
     radii; ``'single'``: one neighbour known, or both at one place (a ring of two, mean
