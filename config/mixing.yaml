@@ -61,7 +61,7 @@
     # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
     # runs in the frame moving with the target, the setpoint leads by its motion
     feed_forward:
-      enabled: false  # on with the nodes' estimate and velocity topics
+      enabled: true
       lead_time: 1.0
       accel_time: 0.5
       max_accel: 4.0
@@ -70,5 +70,7 @@
       accel_std: 2.0
       jerk_std: 3.0
       measurement_std: 0.2
+    # the fastest plausible target (outlier gate, shared estimates): a cyclist, a car in town
+    maxTargetSpeed: 12.0
     # DATA AGE
     delayThreshold: 0.8

@@ -29,6 +29,9 @@
     controlOutput: velocity
     intersectionRule: naive
     pixelTarget: formation_centre  # printed: principal_point (an extension)
+    # EXTENSION (false = as printed): the pixel error as from the UAV held level, so the
+    # tilt of a turn does not move the ring (core/target_stage.py; docs/laws.md)
+    levelPixel: true
     yawRule: formation_centre  # printed: neighbours_midpoint
     # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
     # estimate (core/laws/yaw_rules.py yaw_within_band; docs/laws.md)
@@ -78,7 +81,7 @@
     # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
     # runs in the frame moving with the target, the setpoint leads by its motion
     feed_forward:
-      enabled: false  # on with the nodes' estimate and velocity topics
+      enabled: true
       lead_time: 1.0
       accel_time: 0.5
       max_accel: 4.0
@@ -87,5 +90,7 @@
       accel_std: 2.0
       jerk_std: 3.0
       measurement_std: 0.2
+    # the fastest plausible target (outlier gate, shared estimates): a cyclist, a car in town
+    maxTargetSpeed: 12.0
     # DATA AGE
     delayThreshold: 0.8

@@ -73,7 +73,9 @@ def test_single_uav_follows_without_neighbours():
     log = LockstepSim(build_world(thesis_scenario("mixing", "formation.size=1"))).run()
     m = compute_metrics(log)
     assert m["target_visible_all"] >= 0.95, m
-    assert final_centroid_error(log) <= 6.0, m
+    # its ideal place: the target defaultDistance = 6 m ahead (a few mm beyond it, with
+    # the feed-forward's lead)
+    assert final_centroid_error(log) <= 6.05, m
 
 
 @pytest.mark.parametrize("law", LAWS)

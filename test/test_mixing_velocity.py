@@ -32,7 +32,8 @@ def run(**over) -> list:
     """250 ticks (10 s): the target drives away along +x (0.8 +- 0.4 m/s), the UAV follows its
     setpoint at 1 m/s per metre (as the tracker, TRACKER_GAIN of core/avoidance/voronoi.py) and
     its neighbours keep their places relative to it (the ring translates)."""
-    p = load_params_file(CONFIG / "mixing.yaml", overrides={"formationSize": 6, **over})
+    p = load_params_file(CONFIG / "mixing.yaml", overrides={  # without the feed-forward
+        "formationSize": 6, "feed_forward": {"enabled": False}, **over})
     core = FollowerCore(p)
     rot = euler_to_matrix(0.0, 0.0, 0.0)
     left = NeighbourInput(rel=(3.0, S3, 0.0), predicted_velocity=None)

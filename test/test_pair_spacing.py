@@ -2,10 +2,10 @@
 (``ringSpacingPairAngle``, core/laws/ring_spacing.py: pair_spacing_offset).
 
 Three UAVs follow a target on a circle (radius 10 m, 0.8 m/s) at the triangle's ring
-altitude (5.79 m); uav2 is killed at 2 s. Without the guard the two survivors drift
-together, seen from the target (the acceptance sweep's pairs: 45-90 degrees apart, its
-gap goal asks for more than 90); with it they stay near the guard's 100 degrees. The
-unit cases (the move by hand, the gate) are in test_ring_spacing.py.
+altitude (5.79 m), without the feed-forward; uav2 is killed at 2 s. Without the guard the
+two survivors drift together, seen from the target (the acceptance sweep's pairs: 45-90
+degrees apart, its gap goal asks for more than 90); with it they stay near the guard's
+100 degrees. The unit cases (the move by hand, the gate) are in test_ring_spacing.py.
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ def _pair_angles(law_file: str, angle: float, duration: float = 16.0,
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
         "formation={size: 3, side: 6.0, altitude: 5.79}", f"duration={duration}",
         f"follower.file={law_file}", f"follower.overrides.ringSpacingPairAngle={angle!r}",
-        f"target.path={CIRCLE}", "faults.kill=[{uav: 2, at: 2.0}]") + extra)
+        f"target.path={CIRCLE}", "faults.kill=[{uav: 2, at: 2.0}]",
+        "follower.overrides.feed_forward={enabled: false}") + extra)
     log = LockstepSim(build_world(sc)).run()
     live = log.alive[-1]
     assert live.sum() == 2

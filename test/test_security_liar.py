@@ -17,7 +17,9 @@ def run(size: int, offset: str, reject: bool):
     world = build_world(load_scenario(config_dir() / "scenarios" / "default.yaml", [
         f"formation.size={size}", "duration=25",
         f"faults.liar=[{{uav: 2, at: 10, offset: {offset}}}]",
-        f"follower.overrides.rejectImplausibleMembers={str(reject).lower()}"]))
+        f"follower.overrides.rejectImplausibleMembers={str(reject).lower()}",
+        # the laws as measured for the liar's record: without the feed-forward
+        "follower.overrides.feed_forward={enabled: false}"]))
     sim = LockstepSim(world)
     return sim, compute_metrics(sim.run())
 

@@ -28,6 +28,7 @@ from rclpy.context import Context
 from rclpy.parameter import Parameter
 from rclpy.time import Time
 from sensor_msgs.msg import CameraInfo, Image, Range
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from formation_follower.core.camera.intrinsics import CameraIntrinsics
 from formation_follower.nodes.camera_simulator_node import CameraSimulatorNode, camera_info_msg
@@ -42,6 +43,7 @@ from formation_follower.nodes.messages import (
     reference_msg,
     shared_decode,
     time_msg,
+    trajectory_msg,
     type_name,
     typestore,
     velocity_msg,
@@ -76,6 +78,8 @@ def _messages() -> dict:
         Range: rng,
         CameraInfo: camera_info_msg(small, "uav1/camera", T),
         PoseStamped: reference_msg(T, "uav1/relative", (0.2, -0.1, 0.05), 0.03),
+        MultiDOFJointTrajectory: trajectory_msg(T, "uav1/relative", (0.2, -0.1, 0.05), 0.03,
+                                                (5.0, 0.5), (0.1, 1.4), 1.0),
         Image: _image(),
     }
 

@@ -70,7 +70,8 @@ def _centre_offset(max_size: int) -> np.ndarray:
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
         "formation={size: 3, side: 6.0, altitude: 5.79}", "duration=20.0",
         "follower.file=exact.yaml", f"follower.overrides.targetYawMaxSize={max_size}",
-        "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8, max_accel: .inf}"))
+        "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8, max_accel: .inf}",
+        "follower.overrides.feed_forward={enabled: false}"))  # the law that lags the target
     log = LockstepSim(build_world(sc)).run()
     off = log.positions[:, :, :2].mean(axis=1) - log.target[:, :2]
     return np.hypot(off[:, 0], off[:, 1])[log.t > 5.0]

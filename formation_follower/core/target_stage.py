@@ -125,14 +125,16 @@ class TargetStage:
             s.shared.observe(raw, stamp, self.shared_keys)
         return (u, v), estimate
 
-    def _pixel_of(self, inp: FollowerInputs, world: Vec3) -> Vec2 | None:
-        """The pixel at which the camera would see ``world`` (metres, world frame) now: the
-        original law's input for a target it does not see (None: behind the camera)."""
+    def _pixel_of(self, inp: FollowerInputs, world: Vec3, level: bool = False) -> Vec2 | None:
+        """The pixel at which the camera would see ``world`` (metres, world frame) now, or
+        held ``level`` (the original law's input for a target it does not see, or with
+        ``levelPixel``; None: behind the camera)."""
         if self.params.law != "original":
             return None
         cam = self.camera
+        roll, pitch = (0.0, 0.0) if level else (inp.roll, inp.pitch)
         uv = cam.pinhole_pixel(world, inp.position, quat_to_rows(*quat_from_euler(
-            inp.roll, inp.pitch, inp.yaw)))
+            roll, pitch, inp.yaw)))
         if uv is not None and not self.params.undistortTarget:
             uv = cam.distort_point(*uv)
         return uv
@@ -144,6 +146,8 @@ class TargetStage:
         metres above the target plane."""
         p, cam, omega, own = self.params, self.camera, inp.yaw, inp.position
         if p.law == "original":
+            if p.levelPixel and estimate is not None:  # extension: the tilt compensated
+                uv = self._pixel_of(inp, estimate, level=True) or uv
             if uv is None:
                 return NOT_SEEN
             intr = cam.intrinsics

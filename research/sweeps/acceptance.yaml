@@ -22,7 +22,9 @@ target:
 terrain: {type: flat}
 follower:
   file: mixing.yaml       # the package's config folder (no such file next to this one)
-  overrides: {}
+  # without the feed-forward, its target speed bound and the level pixel (docs/laws.md), as
+  # the laws flew when the record was measured
+  overrides: {feed_forward: {enabled: false}, maxTargetSpeed: 5.0, levelPixel: false}
 camera:
   noise_px: 0.0
   rate: 30.0

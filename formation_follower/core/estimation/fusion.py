@@ -1,25 +1,14 @@
-"""The formation's shared target estimate: a UAV's own, fused with its peers' (extension).
+"""The formation's shared target estimate: a UAV's own fused with its peers' (extension).
 
-Each follower publishes the estimate of its own camera (``formation/target_estimate``:
-position, velocity, their variances and the stamp of its last detection; world frame,
-ENU) and fuses it with the peers' it heard. Each estimate ``i`` is first predicted to the
-common time ``t`` with the constant-velocity model of ``core.estimation.kalman`` (white
-acceleration of standard deviation ``sigma_a``), ``dt = t - stamp_i``::
+Each estimate is predicted to the common time with the constant-velocity model, ``dt = t
+- stamp``, and the estimates are combined per axis by inverse variance, taken as
+independent (each from its own camera; docs/laws.md)::
 
-    p_i(t) = p_i + v_i dt,   P_i(t) = P_i + dt^2 V_i + sigma_a^2 dt^4 / 4,
-    V_i(t) = V_i + sigma_a^2 dt^2                                            (F1)
+    p(t) = p + v dt,  P(t) = P + dt^2 V + sigma_a^2 dt^4 / 4,  V(t) = V + sigma_a^2 dt^2   (F1)
+    p = sum(p_i / P_i) / sum(1 / P_i),  P = 1 / sum(1 / P_i),  the same for v          (F2)
 
-(``P``, ``V`` the per-axis variances of position and velocity; the message carries no
-cross term, so none is kept), then the estimates are combined per axis with
-inverse-variance weights, the estimates taken as independent (each from its own camera)::
-
-    p = (sum_i p_i / P_i) / (sum_i 1 / P_i),   P = 1 / sum_i 1 / P_i,   the same for v  (F2)
-
-An estimate older than ``max_age`` is stale; one whose position is farther from the
-reference (the own estimate, else the last fused one, predicted) than ``gate +
-sqrt(chi2 (P_ref + P_i))`` or whose speed is above ``max_speed`` is implausible. Both are
-left out and counted once per estimate (``target_estimate_stale``,
-``target_estimate_implausible``). Units: metres, seconds, m/s.
+Stale (older than ``max_age``) and implausible estimates (too fast, or too far from the
+own or the last fused one) are left out and counted once each. Metres, seconds, m/s.
 """
 
 from __future__ import annotations
@@ -39,21 +28,8 @@ BAD, STALE, IMPLAUSIBLE = "target_estimate", "target_estimate_stale", "target_es
 
 @dataclass(frozen=True, slots=True)
 class TargetEstimate:
-    """One UAV's estimate of the target.
-
-    Attributes
-    ----------
-    source : int
-        Index i of the ``uav<i>`` whose camera made it.
-    stamp : float
-        Time of the estimate (its last detection), seconds.
-    position : (float, float, float)
-        World frame (ENU), metres.
-    velocity : (float, float, float)
-        World frame, m/s.
-    position_var, velocity_var : float
-        Variance of each component, m^2 and (m/s)^2 (> 0).
-    """
+    """The estimate of uav<``source``>'s camera at ``stamp`` (its image, s): position (m)
+    and velocity (m/s), world frame, with the variance of each component (m^2, (m/s)^2)."""
 
     source: int
     stamp: float
@@ -98,19 +74,9 @@ def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
 
 @dataclass(frozen=True, slots=True)
 class FusionLimits:
-    """What the fusion takes as usable.
-
-    Attributes
-    ----------
-    max_age : float
-        Older estimates are stale, seconds.
-    accel_std : float
-        The target's white acceleration of (F1), m/s^2.
-    gate : float
-        Position distance always plausible, metres (``targetGate``).
-    max_speed : float
-        Fastest plausible target speed, m/s (``maxTargetSpeed``).
-    """
+    """Older than ``max_age`` (s) is stale; ``accel_std`` (m/s^2) is sigma_a of (F1); a
+    position within ``gate`` (m, ``targetGate``) of the reference and a speed up to
+    ``max_speed`` (m/s, ``maxTargetSpeed``) are plausible."""
 
     max_age: float
     accel_std: float
@@ -119,21 +85,9 @@ class FusionLimits:
 
 
 class TargetFusion:
-    """One UAV's fusion of its own target estimate with its peers', tick by tick.
-
-    Parameters
-    ----------
-    rejected : Counter
-        Where stale and implausible estimates are counted (once each).
-
-    Attributes
-    ----------
-    fused : TargetEstimate or None
-        The last fused estimate (the gate's reference while the own one is missing).
-    why, kind : str
-        Why the last estimate left out was, and its counter key (empty: none left out
-        at the last tick).
-    """
+    """One UAV's fusion, tick by tick; stale and implausible estimates are counted once
+    each in ``rejected``. ``fused``: the last result (the reference while the own estimate
+    is missing); ``why``, ``kind``: the last estimate left out and its counter key."""
 
     def __init__(self, rejected: Counter[str]) -> None:
         self.rejected = rejected

@@ -1,5 +1,16 @@
-"""Target-motion feed-forward (an extension): the setpoint leads the target by its motion
-(FF1), velocities relative to it (FF2); docs/laws.md. (x, y) world axes, metres and m/s."""
+"""Target-motion feed-forward (extension, not in the thesis): the setpoint leads the target.
+
+The law runs in the frame moving with the target (velocity ``v_T``, acceleration ``a_T``
+of the shared estimate, ``core.estimation.shared_target``); its output ``x_rel`` after
+collision avoidance gains the frame's motion over the tracker's response time ``T_L``
+(docs/laws.md)::
+
+    x_sp = clamp(x_rel, maxSetpoint) + v_T T_L + a_T T_L^2 / 2          (FF1)
+    v[k-1] = v_own - v_T  where (10)-(13) take the own velocity        (FF2)
+
+(FF3, the avoidance's, is ``core.avoidance.avoid.lead_shifted``.) Horizontal (x, y)
+tuples, world axes: metres, m/s, m/s^2.
+"""
 
 from __future__ import annotations
 

@@ -89,6 +89,11 @@ class FollowerParams:
         "(extension, not in the thesis: the pixel where a level UAV sees the point the "
         "circumradius ahead, core/camera/ideal_pixel.py)",
         choices=("principal_point", "formation_centre"))
+    levelPixel: bool = param(False, "",
+        "extension, not in the thesis (core/target_stage.py): the original law's pixel error "
+        "is that of the target estimate seen from the UAV held level (yaw only), so the tilt "
+        "of its own acceleration does not move the zero error (2.3.1 compensates it for the "
+        "exact law); false = the detected pixel, as printed")
     yawRule: str = param("neighbours_midpoint", "",
         "heading rule: neighbours_midpoint (20)-(22) | formation_centre | target",
         choices=("neighbours_midpoint", "formation_centre", "target"))

@@ -50,23 +50,9 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True, slots=True)
 class Reference:
-    """One relative reference as it arrived.
-
-    Attributes
-    ----------
-    stamp : float
-        Its stamp, seconds.
-    offset : (float, float, float)
-        Relative setpoint, metres (origin at the UAV, world axes).
-    dheading : float
-        Heading change, radians.
-    velocity : (float, float, float) or None
-        The reference's velocity, m/s, world frame; None: the position only.
-    lead : float
-        Seconds after arrival at which the offset and velocity are meant (with a velocity).
-    acceleration : (float, float, float)
-        The reference's acceleration, m/s^2, world frame (with a velocity).
-    """
+    """One reference as it arrived: stamp (s), relative offset (m, world axes), heading
+    change (rad); a trajectory point's velocity (m/s, None: the position only), lead (s)
+    and acceleration (m/s^2), world frame."""
 
     stamp: float
     offset: Sequence[float]
