@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import os
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -134,3 +135,38 @@ def test_a_subscriber_in_another_participant_does_not_change_the_run():
         stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in got
                   if frame in m.child_frame_id]
         assert stamps and stamps == sorted(set(stamps)), (frame, stamps[:5])
+
+
+def test_two_formations_match_lockstep_with_their_prefixed_names():
+    """``formations:`` in the ros mode: each formation's target node and topic
+    (``/b/target/odometry``), its UAVs under ``/a/uav<i>`` and ``/b/uav<i>``, rings within a
+    formation and avoidance across them; the run is lockstep's bit for bit, per-formation
+    targets included, and b/uav3's setpoint is moved by a UAV of formation a."""
+    import copy
+
+    import yaml
+
+    from formation_follower.runners.inprocess import InProcessRun
+    from formation_follower.sim.scenario.load import Scenario
+
+    doc = yaml.safe_load((Path(__file__).parent / "data" / "formations_2x3.yaml").read_text())
+    doc = copy.deepcopy(doc) | {"duration": 2.0}
+    for f, y in zip(doc["formations"], (4.0, -4.0), strict=True):  # 8 m apart: they meet
+        f["target"]["path"]["points"] = [[0.0, y], [40.0, y]]
+    world = build_world(Scenario.from_dict(doc))
+    run = InProcessRun(world, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    try:
+        log = run.run()
+        topics = {p.topic_name for n in run.nodes for p in n.publishers}
+        b3 = next(n for n in run.followers if n.get_namespace() == "/b/uav3")
+        heard = set(b3.peers.index)
+    finally:
+        run.close()
+    ref = LockstepSim(build_world(Scenario.from_dict(doc))).run()
+    _assert_same(log, ref)
+    np.testing.assert_array_equal(log.targets, ref.targets)
+    np.testing.assert_array_equal(log.avoided, ref.avoided)
+    assert {"/a/target/odometry", "/b/target/odometry", "/b/uav3/reference"} <= topics
+    assert heard == {"a/uav1", "a/uav2", "a/uav3", "b/uav1", "b/uav2"}
+    assert log.avoided[:, 5].any() and not log.avoided[:, 3:5].any()
+    assert run.received == run.expected

@@ -1,6 +1,7 @@
 """``camera_simulator``: the target as pixels in this UAV's camera (thesis 2.3.2).
 
-Subscribes its own ``odometry`` (full attitude) and ``/target/odometry``; publishes
+Subscribes its own ``odometry`` (full attitude) and its formation's target's odometry
+(``target_topic``, default ``/target/odometry``); publishes
 ``target_detection`` (PointStamped: x = u, y = v, raw pixels, origin top-left; only
 while the target is inside the image and in front of the camera), ``camera_info``
 and ``range`` (height above the terrain under the UAV, the downward distance
@@ -124,7 +125,9 @@ class CameraSimulatorNode(FFNode):
         self.range_frame = f"{self.uav}/range"
         self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)  # built once
         self.subscribe(Odometry, "odometry", self._on_own, qos_sensor)
-        self.subscribe(Odometry, "/target/odometry", self._on_target, qos_sensor)
+        self.subscribe(Odometry, declare(self, "target_topic", "/target/odometry", "the "
+                                         "odometry topic of the target this camera films"),
+                       self._on_target, qos_sensor)
         self.info_due = RateLimit(float(declare(
             self, "camera_info_rate", rate if self.render else 1.0, "the most camera_info "
             "a second, each with a frame [Hz]", min=0.01, max=1000.0)))

@@ -104,7 +104,8 @@ class FollowerNode(FFNode):
         values = declare_core_parameters(self)
         self.params = make_params(values, where=f"{self.get_fully_qualified_name()} parameters")
         ns_index = uav_index(self.get_namespace())
-        self.uav = declare(self, "uav_name", f"uav{ns_index}", "this UAV's name (namespace)")
+        self.uav = declare(self, "uav_name", self.get_namespace().strip("/") or f"uav{ns_index}",
+                           "this UAV's name (namespace)")
         left, right = self._declare_ring(ns_index)
         det_timeout = declare(self, "detection_timeout", 0.1, "a detection older than this "
                               "counts as not seen [s]", min=0.0, max=10.0)
@@ -177,18 +178,40 @@ class FollowerNode(FFNode):
                            lambda m, n=name: self._on_neighbour_velocity(n, m), qos_state)
 
     # -- collision avoidance -------------------------------------------------------
+    def _declare_peers(self, index: int) -> dict[str, int]:
+        """The UAVs it avoids, name -> id (the avoidance's tie-break): ``avoided_peers`` and
+        ``avoided_peer_ids``, by default its formation's of ``avoidancePeers``."""
+        p = self.params
+        self.core.uav = int(declare(self, "uav_id", index, "this UAV's id in the airspace "
+                                    "(default: the namespace's i)", min=1, max=1_000_000))
+        names = [n for n in declare(self, "avoided_peers", [""], "the UAVs it avoids, "
+                                    "by name (default: avoidancePeers of its formation)") if n]
+        ids = [int(i) for i in declare(self, "avoided_peer_ids", [0], "their ids, in the "
+                                       "order of avoided_peers") if names]
+        if names:
+            if len(ids) != len(names):
+                raise ParameterError(f"avoided_peer_ids {ids}: {len(ids)} ids for "
+                                     f"{len(names)} avoided_peers")
+            return dict(zip(names, ids, strict=True))
+        prefix = self.uav.rpartition("/")[0]
+        try:
+            own = peer_names(p.avoidancePeers, index, p.formationSize)
+        except ValueError as e:
+            raise ParameterError(str(e)) from None
+        first = self.core.uav - index  # the ids of its formation: first + i
+        return {f"{prefix}/{n}" if prefix else n: first + int(n[3:]) for n in own}
+
     def _init_peers(self, index: int, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
         """Own peer state out at ``peerStateRate``, every avoided peer's in."""
         p = self.params
-        self.core.uav = index
         self.fault_latency = float(declare(self, "fault_latency", 0.0, "simulated delay of "
                                            "the peer states [s] (tests)", min=0.0, max=10.0))
-        try:
-            names = peer_names(p.avoidancePeers, index, p.formationSize)
-        except ValueError as e:
-            raise ParameterError(str(e)) from None
-        scope = names if p.liveFormationSize or p.liveRingSpacing else ()
-        self.peers = PeerBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
+        peers = self._declare_peers(index)
+        names = tuple(sorted(peers, key=peers.__getitem__))
+        formation = self.uav.rpartition("/")[0]
+        self.mates = tuple(n for n in names if n.rpartition("/")[0] == formation)
+        scope = self.mates if p.liveFormationSize or p.liveRingSpacing else ()
+        self.peers = PeerBuffer(peers, p.delayThreshold,
                                 self.fault_latency, rejected=self.inputs.rejected,
                                 limits=PeerRange.of(p), scope=scope, members=self.core.members)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
@@ -199,13 +222,15 @@ class FollowerNode(FFNode):
             self.subscribe(Odometry, f"/{name}/formation/peer_state",
                                      lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
         self.peer_timer = self.create_timer(1.0 / p.peerStateRate, self._publish_peer_state)
-        self._init_shared(names, qos_state)
+        self._init_shared({n: peers[n] for n in self.mates}, qos_state)
 
-    def _init_shared(self, names: tuple[str, ...], qos_state: QoSProfile) -> None:
-        """Feed-forward: the own target estimate out, the peers' in (ascending index, the
-        order the lockstep simulator delivers); the setpoint's trajectory point out."""
+    def _init_shared(self, mates: dict[str, int], qos_state: QoSProfile) -> None:
+        """Feed-forward: the own target estimate out, the avoided peers' of its formation in
+        (ascending id, the order the lockstep simulator delivers); the setpoint's trajectory
+        point out."""
         p = self.params
-        self.estimates = EstimateBuffer({n: int(n[3:]) for n in names}, p.delayThreshold,
+        names = tuple(mates)
+        self.estimates = EstimateBuffer(mates, p.delayThreshold,
                                         self.fault_latency, rejected=self.inputs.rejected,
                                         members=self.core.members)
         self.pub_shared = self.pub_traj = None

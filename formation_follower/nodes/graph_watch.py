@@ -60,10 +60,14 @@ class TopicGate:
 
 
 def default_trusted(node: Node) -> list[str]:
-    """The members of a formation of the node's ``formationSize``, else every member name
-    under a ``/uav<digits>`` namespace and the root nodes."""
+    """The members of a formation of the node's ``formationSize`` (under its namespace's
+    formation prefix: ``/b/uav1`` -> ``/b/uav<i>/..``, ``/b/target``), else every member
+    name under a ``/uav<digits>`` namespace and the root nodes."""
     if node.has_parameter("formationSize"):
-        return list(member_nodes(int(node.get_parameter("formationSize").value)))
+        prefix = node.get_namespace().strip("/").rpartition("/")[0]
+        names = [f"{prefix}/uav{i}" if prefix else f"uav{i}"
+                 for i in range(1, int(node.get_parameter("formationSize").value) + 1)]
+        return list(member_nodes(names, prefixes=(prefix,)))
     return [f"/uav[0-9]*/{n}" for n in UAV_NODES] + [f"/{n}" for n in ROOT_NODES]
 
 

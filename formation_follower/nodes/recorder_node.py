@@ -1,9 +1,11 @@
 """``recorder``: records a formation run to a rosbag2 MCAP bag and to the metric streams.
 
-Subscribes, for uav1..uavN, ``odometry``, ``target_detection``, ``reference``,
+Subscribes, for uav1..uavN (or the UAVs of ``uav_names``, ``b/uav1``, ..: UAV i is the
+i-th), ``odometry``, ``target_detection``, ``reference``,
 ``formation/predicted_velocity``, ``follower/target_estimate``, ``follower/avoided``
 (the ticks collision avoidance changed the setpoint), ``range`` and ``camera_info``,
-plus ``/target/odometry`` and ``/diagnostics`` (the followers' reject counts). Every
+plus ``/target/odometry`` (or each formation's of ``target_topics``) and
+``/diagnostics`` (the followers' reject counts). Every
 message goes into the bag (written with ``rosbags``, no rosbag2_py needed); the stamped
 values also go into a :class:`~formation_follower.sim.analysis.recording.StreamRecorder`, from
 which the metrics of every mode are computed the same way.
@@ -143,6 +145,12 @@ class RecorderNode(FFNode):
         super().__init__("recorder", **kwargs)
         self.size = int(declare(self, "formationSize", 3 if size is None else size,
                                 "N, the UAVs to record", min=1, max=1000))
+        names = [n for n in declare(self, "uav_names", [""], "the UAVs to record, by name "
+                                    "(default: uav1 .. uav<formationSize>)") if n]
+        self.names = names or [f"uav{i}" for i in range(1, self.size + 1)]
+        self.size = len(self.names)
+        targets = [t for t in declare(self, "target_topics", ["/target/odometry"], "each "
+                                      "formation's target odometry, in formation order") if t]
         out = declare(self, "out_dir", out_dir or "", "folder of the bag; empty: no bag")
         self.streams = StreamRecorder(self.size)
         self.rejected: dict[str, dict[str, int]] = {}
@@ -150,14 +158,15 @@ class RecorderNode(FFNode):
         self.alerts: list[dict] = []  # its changes: t (node clock, s), name, level, ...
         self.bag = BagWriter(Path(out)) if out else None
         self.typestore = typestore()  # reads the streams' bytes
-        for i in range(1, self.size + 1):
+        for i, name in enumerate(self.names, start=1):
             for suffix, (cls, typename, kind) in UAV_TOPICS.items():
-                topic = f"/uav{i}/{suffix}"
+                topic = f"/{name}/{suffix}"
                 self.create_subscription(
                     cls, topic, lambda m, t=topic, n=typename, k=kind, j=i:
                     self._on(t, n, k, j, m), RECORDER_QOS, raw=True)
-        self.create_subscription(Odometry, "/target/odometry", self._on_target, RECORDER_QOS,
-                                 raw=True)
+        for k, topic in enumerate(targets or ["/target/odometry"]):
+            self.create_subscription(Odometry, topic, lambda m, t=topic, g=k:
+                                     self._on_target(t, g, m), RECORDER_QOS, raw=True)
         self.create_subscription(DiagnosticArray, "/diagnostics", self._on_diag, RECORDER_QOS,
                                  raw=True)
         self.start_graph_watch("recorder")
@@ -172,12 +181,12 @@ class RecorderNode(FFNode):
             stamp, values = stream_sample(kind, self.typestore.deserialize_cdr(raw, typename))
             self.streams.add(kind, uav, stamp, *values)
 
-    def _on_target(self, raw: bytes) -> None:
+    def _on_target(self, topic: str, group: int, raw: bytes) -> None:
         typename = "nav_msgs/msg/Odometry"
         if self.bag is not None:
-            self.bag.write("/target/odometry", typename, raw, self._t_ns())
+            self.bag.write(topic, typename, raw, self._t_ns())
         stamp, values = stream_sample("odometry", self.typestore.deserialize_cdr(raw, typename))
-        self.streams.add_target(stamp, *values)
+        self.streams.add_target(stamp, *values, group=group)
 
     def _on_diag(self, raw: bytes) -> None:
         typename = "diagnostic_msgs/msg/DiagnosticArray"

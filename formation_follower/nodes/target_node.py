@@ -1,6 +1,7 @@
 """``target``: the followed object moving along a scenario path over the terrain.
 
-Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame) at ``rate``, with the
+Publishes ``/target/odometry`` (nav_msgs/Odometry, world frame; ``topic``: e.g.
+``/b/target/odometry`` for formation ``b`` of an airspace) at ``rate``, with the
 system-default QoS (REP 2003: reliable, depth 10; overridable by parameters).
 """
 
@@ -35,7 +36,9 @@ class TargetNode(FFNode):
         self.start_time = float(declare(self, "start_time", 0.0, "clock time of the path's "
                                         "t = 0 (wall seconds in the multi-process mode); "
                                         "the target waits at its start before it [s]"))
-        self.pub = self.publisher(Odometry, "/target/odometry", qos)
+        topic = declare(self, "topic", "/target/odometry", "the odometry topic")
+        self.pub = self.publisher(Odometry, topic, qos)
+        self.child_frame = topic.strip("/").removesuffix("/odometry") or "target"
         self.timer = self.create_timer(1.0 / rate, self._tick)
 
     def _tick(self) -> None:
@@ -44,7 +47,7 @@ class TargetNode(FFNode):
         pos = target_position(self.path, self.terrain, self.height, t)
         vel = (target_velocity(self.path, self.terrain, t) if now >= self.start_time
                else (0.0, 0.0, 0.0))
-        self.pub.publish(fill_odometry(new(Odometry), now, self.frame, "target", pos,
+        self.pub.publish(fill_odometry(new(Odometry), now, self.frame, self.child_frame, pos,
                                        (0.0, 0.0, 0.0, 1.0), vel))
 
 

@@ -13,7 +13,9 @@ Several UAVs in one process (fewer processes, one DDS participant for all of the
     uav_stack --uavs 1,2,3 --params-dir out/params --ros-args ...
 
 creates, for each i, the three nodes in namespace ``/uav<i>`` with the parameters of
-``DIR/uav<i>.yaml`` (the ``ros__parameters`` of its ``/**`` section). Do not remap
+``DIR/uav<i>.yaml`` (the ``ros__parameters`` of its ``/**`` section); UAVs of an
+airspace's formations by name (``--uavs b/uav1,b/uav2``: ``/b/uav1``, ``DIR/b/uav1.yaml``).
+Do not remap
 ``__ns`` then: a global namespace remap would put every UAV in the same namespace.
 
 ``--no-qos-events`` leaves out the QoS event handlers (the incompatible-QoS warnings;
@@ -30,6 +32,7 @@ parameter (or a missing parameter file) is one line on stderr and exit status 2.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from pathlib import Path
 
@@ -82,25 +85,34 @@ def read_parameter_file(path: Path) -> dict:
     return values
 
 
-def parse_uavs(text: str) -> list[int]:
-    """``"1,2,3"`` -> [1, 2, 3] (also ranges: ``"1-4,7"``)."""
-    out: list[int] = []
+_NAME = re.compile(r"([a-z][a-z0-9_]*/)?uav[1-9][0-9]*")
+
+
+def parse_uavs(text: str) -> list[str]:
+    """``"1,2,3"`` -> [uav1, uav2, uav3] (also ranges: ``"1-4,7"``; names: ``b/uav1``)."""
+    out: list[str] = []
     for part in (p.strip() for p in text.split(",")):
         if not part:
+            continue
+        if _NAME.fullmatch(part):
+            out.append(part)
             continue
         lo, sep, hi = part.partition("-")
         try:
             ids = range(int(lo), int(hi) + 1) if sep else [int(lo)]
         except ValueError:
-            raise ValueError(f"--uavs {text!r}: expected indices like 1,2,3 or 1-3") from None
-        out += list(ids)
-    if not out or min(out) < 1 or len(set(out)) != len(out):
-        raise ValueError(f"--uavs {text!r}: expected distinct indices >= 1")
+            raise ValueError(f"--uavs {text!r}: expected indices like 1,2,3 or 1-3, or "
+                             "names like b/uav1") from None
+        if min(ids, default=0) < 1:
+            raise ValueError(f"--uavs {text!r}: expected indices >= 1")
+        out += [f"uav{i}" for i in ids]
+    if not out or len(set(out)) != len(out):
+        raise ValueError(f"--uavs {text!r}: expected distinct UAVs")
     return out
 
 
-def build_nodes(uavs: list[int] | None, params_dir: Path | None, **kwargs) -> list[Node]:
-    """One stack from the global ``--ros-args``, or one per UAV index from ``params_dir``;
+def build_nodes(uavs: list[str] | None, params_dir: Path | None, **kwargs) -> list[Node]:
+    """One stack from the global ``--ros-args``, or one per UAV name from ``params_dir``;
     ``kwargs`` go to every node."""
     if not uavs:
         return make_stack(**kwargs)
@@ -108,9 +120,9 @@ def build_nodes(uavs: list[int] | None, params_dir: Path | None, **kwargs) -> li
         raise ValueError("--uavs needs --params-dir DIR (holding uav<i>.yaml)")
     nodes: list[Node] = []
     try:
-        for i in uavs:
-            values = read_parameter_file(params_dir / f"uav{i}.yaml")
-            nodes += make_stack(namespace=f"/uav{i}", parameter_overrides=[
+        for name in uavs:
+            values = read_parameter_file(params_dir / f"{name}.yaml")
+            nodes += make_stack(namespace=f"/{name}", parameter_overrides=[
                 Parameter(k, value=v) for k, v in values.items()], **kwargs)
     except BaseException:
         for n in nodes:

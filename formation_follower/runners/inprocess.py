@@ -40,7 +40,7 @@ from rclpy.time import Time
 from rosgraph_msgs.msg import Clock
 
 from ..nodes.camera_simulator_node import CameraSimulatorNode
-from ..nodes.common import DEFAULT_QOS, uav_index
+from ..nodes.common import DEFAULT_QOS
 from ..nodes.detector_node import DetectorNode
 from ..nodes.follower_node import FollowerNode
 from ..nodes.messages import typestore
@@ -48,6 +48,7 @@ from ..nodes.mpc_tracker_node import MpcTrackerNode
 from ..nodes.recorder_node import UAV_TOPICS, BagWriter, stream_sample
 from ..nodes.target_node import TargetNode
 from ..sim.analysis.metrics import RunLog
+from ..sim.analysis.metrics_airspace import with_groups
 from ..sim.analysis.recording import StreamRecorder
 from ..sim.scenario.world import MPC_RATE, TARGET_RATE, World, node_parameters, target_parameters
 from .lockstep import DETECTION_TIMEOUT, NS, period_ns
@@ -64,18 +65,19 @@ def overrides(values: dict) -> list[Parameter]:
         Parameter(k, value=v) for k, v in values.items()]
 
 
-def recorded_stream(topic: str) -> tuple[str, str | None, int] | None:
-    """(rosbags type name, stream kind, UAV index) of a topic the run records, else None.
+def recorded_streams(world: World) -> dict[str, tuple[str, str | None, int]]:
+    """(rosbags type name, stream kind, index) of every topic the run records.
 
-    ``/target/odometry`` is the kind ``"target"`` of UAV 0; ``/uav<i>/<suffix>`` of
-    :data:`~.recorder_node.UAV_TOPICS` its stream kind (None: bag only).
+    Each formation's target odometry is the kind ``"target"`` of its formation's index;
+    ``/<uav name>/<suffix>`` of :data:`~.recorder_node.UAV_TOPICS` the UAV's stream kind
+    (None: bag only).
     """
-    if topic == "/target/odometry":
-        return "nav_msgs/msg/Odometry", "target", 0
-    ns, _, suffix = topic.strip("/").partition("/")
-    if ns.startswith("uav") and suffix in UAV_TOPICS:
-        return UAV_TOPICS[suffix][1], UAV_TOPICS[suffix][2], uav_index(ns)
-    return None
+    out = {g.target_topic: ("nav_msgs/msg/Odometry", "target", k)
+           for k, g in enumerate(world.groups)}
+    for u in world.uavs:
+        for suffix, (_, typename, kind) in UAV_TOPICS.items():
+            out[f"/{u.name}/{suffix}"] = (typename, kind, u.index)
+    return out
 
 
 class InProcessRun:
@@ -97,8 +99,9 @@ class InProcessRun:
         self.context = Context()
         rclpy.init(context=self.context, domain_id=domain_id)
         kw = {"context": self.context, "qos_events": False, "start_parameter_services": False}
-        self.nodes: list = [TargetNode(parameter_overrides=overrides(target_parameters(world)),
-                                       **kw)]
+        self.nodes: list = [TargetNode(namespace=g.namespace, parameter_overrides=overrides(
+            target_parameters(world, k)), **kw) for k, g in enumerate(world.groups)]
+        self.recorded = recorded_streams(world)
         self.followers: list[FollowerNode] = []
         self.by_index: dict[int, list] = {}
         for u in world.uavs:
@@ -150,7 +153,7 @@ class InProcessRun:
                 _callback(msg)
             sub.callback = taken
         for pub in node.publishers:
-            stream = recorded_stream(pub.topic_name)
+            stream = self.recorded.get(pub.topic_name)
 
             def publish(msg, _publish=pub.publish, _pub=pub, _topic=pub.topic_name,
                         _stream=stream) -> None:
@@ -165,7 +168,7 @@ class InProcessRun:
 
     def _record(self, topic: str, typename: str, kind: str | None, uav: int, data) -> None:
         """One publication (the CDR bytes of ``FFNode.publisher``) into the bag and the
-        metric streams."""
+        metric streams (``uav``: a target's formation index)."""
         if self.bag is not None:
             self.bag.write(topic, typename, data, self.t_ns)
         if kind is None:
@@ -173,7 +176,7 @@ class InProcessRun:
         msg = typestore().deserialize_cdr(data, typename)
         if kind == "target":
             stamp, values = stream_sample("odometry", msg)
-            self.streams.add_target(stamp, *values)
+            self.streams.add_target(stamp, *values, group=uav)
         else:
             stamp, values = stream_sample(kind, msg)
             self.streams.add(kind, uav, stamp, *values)
@@ -282,10 +285,10 @@ class InProcessRun:
         rejected: Counter[str] = Counter()
         for n in self.all_nodes:  # the killed ones' counts too
             rejected.update(getattr(n, "rejected", {}))
-        return self.streams.to_runlog(
+        return with_groups(self.streams.to_runlog(
             ticks, w.side, (w.intrinsics.cx, w.intrinsics.cy), DETECTION_TIMEOUT,
             rejected=dict(rejected), sim_time=w.duration,
-            wall_time=time.perf_counter() - wall0)
+            wall_time=time.perf_counter() - wall0), w)
 
     def close(self) -> Path | None:
         """Finish the bag, destroy the nodes, shut the context down."""

@@ -16,9 +16,8 @@ from pathlib import Path
 
 import yaml
 
-from ..core.laws.formation import peer_names
 from ..sim.scenario.load import Scenario
-from ..sim.scenario.world import World, node_parameters, target_parameters
+from ..sim.scenario.world import World, node_parameters, target_parameters, trusted_members
 
 
 def uav_parameters(world: World, index: int) -> dict:
@@ -46,13 +45,27 @@ def write_ros_parameters(path: Path, values: dict) -> Path:
     return path
 
 
+def recorder_parameters(world: World) -> dict:
+    """The recorder's parameters: the UAVs by name, each formation's target topic, the
+    launch's nodes trusted."""
+    return {"formationSize": world.size, "uav_names": [u.name for u in world.uavs],
+            "target_topics": [g.target_topic for g in world.groups],
+            "trustedPublishers": trusted_members(world)}
+
+
 def write_parameter_files(world: World, folder: Path, start_time: float) -> dict[str, Path]:
-    """``folder/uav<i>.yaml`` for every UAV and ``folder/target.yaml``; {name: path}."""
+    """``folder/<uav name>.yaml`` for every UAV (``uav1.yaml``, ``b/uav1.yaml``),
+    ``folder/<prefix>/target.yaml`` for each formation's target (``target.yaml``) and
+    ``folder/recorder.yaml``; {name (``b/uav1``, ``b/target``, ``recorder``): path}."""
     files = {u.name: write_ros_parameters(folder / f"{u.name}.yaml",
                                           uav_parameters(world, u.index))
              for u in world.uavs}
-    target = dict(target_parameters(world), start_time=float(start_time))
-    files["target"] = write_ros_parameters(folder / "target.yaml", target)
+    for k, g in enumerate(world.groups):
+        target = dict(target_parameters(world, k), start_time=float(start_time))
+        files[g.name("target")] = write_ros_parameters(folder / f"{g.name('target')}.yaml",
+                                                       target)
+    files["recorder"] = write_ros_parameters(folder / "recorder.yaml",
+                                             recorder_parameters(world))
     return files
 
 
@@ -73,14 +86,19 @@ def process_groups(world: World, per_process: int = 1,
 
 
 def parse_only(text: str, world: World) -> set[str]:
-    """The processes of ``--only``: ``"uav1,uav2"``, ranges ``"uav3-6"``, ``"target"``,
+    """The processes of ``--only``: ``"uav1,uav2"``, ranges ``"uav3-6"`` (the i-th UAVs
+    of the airspace), UAV names (``"b/uav2"``), ``"target"`` (every formation's),
     ``"recorder"`` -> the set of names (``uav<i>`` per UAV, whatever its process)."""
     names: set[str] = set()
+    by_name = {u.name: u.index for u in world.uavs}
     for part in (p.strip() for p in text.split(",")):
         if not part:
             continue
         if part in ("target", "recorder"):
             names.add(part)
+            continue
+        if "/" in part and part in by_name:
+            names.add(f"uav{by_name[part]}")
             continue
         lo, sep, hi = part.removeprefix("uav").partition("-")
         try:
@@ -113,8 +131,8 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         for name in set(u.left_ring) | set(u.right_ring):
             if name in watchers and name != u.name:
                 watchers[name] += 1
-    pubs: dict[str, int] = {"/target/odometry": 1}
-    subs: dict[str, int] = {"/target/odometry": world.size + 1}  # the cameras + recorder
+    pubs: dict[str, int] = {g.target_topic: 1 for g in world.groups}
+    subs: dict[str, int] = {g.target_topic: g.size + 1 for g in world.groups}  # + recorder
     for u in world.uavs:
         ns, w = f"/{u.name}", watchers[u.name]
         for suffix in ("odometry", "target_detection", "reference",
@@ -124,22 +142,22 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         subs[f"{ns}/formation/predicted_velocity"] = 1 + w
         subs[f"{ns}/reference"] = 2  # tracker, recorder
         subs[f"{ns}/target_detection"] = 2  # follower, recorder
-        pubs[f"{ns}/follower/avoided"] = 1  # issue 16: heard by the recorder only
+        pubs[f"{ns}/follower/avoided"] = 1  # heard by the recorder only
         subs[f"{ns}/follower/avoided"] = 1
     # formation/peer_state, heard by the followers that avoid its UAV; with the
-    # feed-forward formation/target_estimate too, and reference_trajectory by the tracker
+    # feed-forward formation/target_estimate too (by those of its formation), and
+    # reference_trajectory by the tracker
     for u in world.uavs:
-        p, ff = u.params, u.params.feed_forward.enabled
+        ff = u.params.feed_forward.enabled
         topics = ("formation/peer_state",) + (("formation/target_estimate",) if ff else ())
         for topic in topics:
             pubs[f"/{u.name}/{topic}"] = 1
             subs.setdefault(f"/{u.name}/{topic}", 0)
         if ff:
             pubs[f"/{u.name}/reference_trajectory"] = subs[f"/{u.name}/reference_trajectory"] = 1
-        for name in peer_names(p.avoidancePeers, u.index, p.formationSize):
-            for topic in topics:
-                if name in watchers:
-                    subs[f"/{name}/{topic}"] = subs.get(f"/{name}/{topic}", 0) + 1
+        for name in u.peers:
+            for topic in topics[:1] + tuple(t for t in topics[1:] if name in u.mates):
+                subs[f"/{name}/{topic}"] = subs.get(f"/{name}/{topic}", 0) + 1
     return {"publishers": pubs, "subscribers": subs}
 
 
@@ -164,8 +182,9 @@ def node_plan(world: World, folder: Path, start_time: float, *, record: bool = F
     """The nodes ``formation-launch`` starts, one process each, for a ROS 2 launch file.
 
     Writes the same parameter files (:func:`write_parameter_files`, into ``folder``) and
-    starts per UAV ``i`` in ``/uav<i>`` the executables of :data:`UAV_EXECUTABLES` (plus
-    ``detector`` when the scenario renders images), the ``target``, with ``record`` the
+    starts per UAV in its namespace (``/uav<i>``, ``/b/uav<i>``) the executables of
+    :data:`UAV_EXECUTABLES` (plus ``detector`` when the scenario renders images), each
+    formation's ``target`` (in ``/<prefix>``), with ``record`` the
     ``recorder`` (its bag in ``folder``) and with ``view`` the ``viewer`` (its web viewer on
     ``view_port``, 0: 9090 when free; its scene from ``scenario``, written to
     ``folder/scenario.yaml``).
@@ -177,10 +196,12 @@ def node_plan(world: World, folder: Path, start_time: float, *, record: bool = F
     per_uav = UAV_EXECUTABLES + (("detector",) if world.camera.render else ())
     plan = [NodeLaunch(exe, f"/{u.name}", (files[u.name],), common)
             for u in world.uavs for exe in per_uav]
-    plan.append(NodeLaunch("target", "", (files["target"],), common))
+    plan += [NodeLaunch("target", g.namespace if g.prefix else "", (files[g.name("target")],),
+                        common) for g in world.groups]
     if record:
-        plan.append(NodeLaunch("recorder", "", (), dict(common, formationSize=world.size,
-                                                       out_dir=str(folder))))
+        plan.append(NodeLaunch("recorder", "", (files["recorder"],),
+                               dict(common, formationSize=world.size,
+                                    out_dir=str(folder))))
     if view:
         scene = ""
         if scenario is not None:

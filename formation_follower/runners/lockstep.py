@@ -135,7 +135,7 @@ class LockstepSim:
             self.agents.append(Agent(
                 index=u.index, name=u.name,
                 tracker=TrackerLoop(PointMassUAV(w.constraints), u.start, w.terrain,
-                                    w.altitude, REFERENCE_TIMEOUT),
+                                    w.groups[u.group].altitude, REFERENCE_TIMEOUT),
                 camera=cam, core=core,
                 inputs=InputBuffer(u.params.delayThreshold, DETECTION_TIMEOUT, u.left_ring,
                                    u.right_ring, (w.intrinsics.width, w.intrinsics.height),

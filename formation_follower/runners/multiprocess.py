@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..sim.analysis.metrics import RunLog
+from ..sim.analysis.metrics_airspace import with_groups
 from ..sim.analysis.recording import StreamRecorder
 from ..sim.scenario.world import World
 from .control_ticks import snap_to_ticks, tick_summary, tick_timing
@@ -29,7 +30,7 @@ from .launch_plan import discovery_expectations, only_uavs, process_groups, writ
 from .lockstep import DETECTION_TIMEOUT
 from .processes import Child, ProcessSet, child_env, proc_cpu_seconds
 from .recorder_child import ALERTS_FILE, REJECTED_FILE, STREAMS_FILE
-from .sros2_policy import RECORDER_ENCLAVE, TARGET_ENCLAVE, group_enclave
+from .sros2_policy import RECORDER_ENCLAVE, group_enclave, target_enclave
 
 PROG = "formation-launch"
 #: The recorder child: ``RecorderNode`` plus the discovery check and the stream file.
@@ -50,20 +51,22 @@ class LaunchError(RuntimeError):
 
 
 def spawn_uav_groups(procs: ProcessSet, groups: list[list[int]], files: dict[str, Path],
-                     params_dir: Path, qos_events: bool, detector: bool) -> dict[int, Child]:
+                     params_dir: Path, qos_events: bool, world: World) -> dict[int, Child]:
     """One ``uav_stack`` process per group of UAV indices; {UAV index: its child}."""
     by_uav: dict[int, Child] = {}
+    detector = world.camera.render
     for g in groups:
         stack = [sys.executable, "-m", "formation_follower.nodes.uav_stack"] + (
             [] if qos_events else ["--no-qos-events"]) + (["--detector"] if detector else [])
+        uavs = [world.uavs[i - 1].name for i in g]
         if len(g) == 1:
-            name = f"uav{g[0]}"
-            argv = stack + ["--ros-args", "--params-file", str(files[name]),
-                            "-r", f"__ns:=/{name}"]
+            name = uavs[0].replace("/", ".")
+            argv = stack + ["--ros-args", "--params-file", str(files[uavs[0]]),
+                            "-r", f"__ns:=/{uavs[0]}"]
         else:
             name = f"uav{g[0]}-{g[-1]}" if g == list(range(g[0], g[-1] + 1)) else \
                 "uav" + "_".join(map(str, g))
-            argv = stack + ["--uavs", ",".join(map(str, g)), "--params-dir", str(params_dir),
+            argv = stack + ["--uavs", ",".join(uavs), "--params-dir", str(params_dir),
                             "--ros-args"]
         argv += ["--enclave", group_enclave(g)]  # the SROS2 policy's (sros2_policy.py)
         child = procs.spawn(name, argv, g)
@@ -153,13 +156,14 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
         info["only"] = sorted(only)
     info["recorder_nice"] = recorder_nice
     with ProcessSet(out / "logs", env, stop_timeout) as procs:
-        recorder = _spawn_recorder(procs, out, world.size, qos_events, recorder_nice)
-        by_uav = spawn_uav_groups(procs, groups, files, out / "params", qos_events,
-                                  world.camera.render)
+        recorder = _spawn_recorder(procs, out, files["recorder"], qos_events, recorder_nice)
+        by_uav = spawn_uav_groups(procs, groups, files, out / "params", qos_events, world)
         if only is None or "target" in only:
-            procs.spawn("target", [sys.executable, "-c", TARGET_CODE, "--ros-args",
-                                   "--enclave", TARGET_ENCLAVE,
-                                   "--params-file", str(files["target"])])
+            for g in world.groups:
+                procs.spawn(g.name("target").replace("/", "."), [
+                    sys.executable, "-c", TARGET_CODE, "--ros-args",
+                    "--enclave", target_enclave(g.prefix), "-r", f"__ns:={g.namespace}",
+                    "--params-file", str(files[g.name("target")])])
         spawn_intruders(procs, world, start_time, out)
         _await_discovery(procs, recorder, out / READY_FILE, wall0, discovery_timeout,
                         start_time, info)
@@ -175,13 +179,14 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
     return _collect_results(world, out, procs, recorder, start_time, stop_time, wall0, info)
 
 
-def _spawn_recorder(procs: ProcessSet, out: Path, size: int, qos_events: bool,
+def _spawn_recorder(procs: ProcessSet, out: Path, params: Path, qos_events: bool,
                    nice: int) -> Child:
-    """The recorder child: the discovery check, the bag and the streams in ``out``."""
+    """The recorder child (its parameter file ``params``): the discovery check, the bag
+    and the streams in ``out``."""
     return procs.spawn("recorder", (["nice", "-n", str(nice)] if nice else []) + [
         sys.executable, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
         "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
-        "--ros-args", "--enclave", RECORDER_ENCLAVE, "-p", f"formationSize:={size}",
+        "--ros-args", "--enclave", RECORDER_ENCLAVE, "--params-file", str(params),
         "-p", f"out_dir:={out}"])
 
 
@@ -278,7 +283,7 @@ def _collect_results(world: World, out: Path, procs: ProcessSet, recorder: Child
     log = streams.to_runlog(ticks, world.side, (world.intrinsics.cx, world.intrinsics.cy),
                             DETECTION_TIMEOUT, rejected=rejected.get("total", {}),
                             sim_time=duration, wall_time=info["wall_time"])
-    return log, info
+    return with_groups(log, world), info
 
 
 def run_members(world: World, out_dir, only: Collection[str], *,
@@ -315,8 +320,7 @@ def run_members(world: World, out_dir, only: Collection[str], *,
         old = {sig: signal.signal(sig, lambda signum, frame: stop.append(signum))
                for sig in (signal.SIGINT, signal.SIGTERM)}
         try:
-            spawn_uav_groups(procs, groups, files, params, qos_events,
-                             world.camera.render)
+            spawn_uav_groups(procs, groups, files, params, qos_events, world)
             start = time.time()
             for c in procs.children:
                 c.cpu_at_start = proc_cpu_seconds(c.pid)

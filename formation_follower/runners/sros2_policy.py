@@ -1,8 +1,9 @@
 """SROS2 access control for a deployment: the policy of the processes ``formation-launch``
 starts (``formation-launch SCENARIO --sros2-policy FILE``; docs/security.md).
 
-One enclave per process: ``/formation/uav<i>`` per ``uav_stack`` of one UAV,
-``/formation/uavs_<i>_<j>...`` for several UAVs in one process, ``/formation/target``
+One enclave per process: ``/formation/uav<i>`` per ``uav_stack`` of one UAV (i over the
+airspace's UAVs), ``/formation/uavs_<i>_<j>...`` for several UAVs in one process,
+``/formation/target`` (``/formation/<prefix>/target`` per formation of an airspace)
 and ``/formation/recorder``. In each, one profile per node with exactly the topics it
 publishes and subscribes and the services it offers (the parameter services and
 ``~/get_type_description`` every rclpy node creates; ``/rosout`` and
@@ -24,12 +25,16 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..sim.scenario.world import World, target_parameters
-from .launch_plan import process_groups, write_parameter_files
+from .launch_plan import process_groups, recorder_parameters, write_parameter_files
 
 ENCLAVE_ROOT = "/formation"
 POLICY_VERSION = "0.2.0"
-TARGET_ENCLAVE = f"{ENCLAVE_ROOT}/target"
 RECORDER_ENCLAVE = f"{ENCLAVE_ROOT}/recorder"
+
+
+def target_enclave(prefix: str = "") -> str:
+    """The enclave of the target process of formation ``prefix`` (``/formation/b/target``)."""
+    return f"{ENCLAVE_ROOT}/{prefix}/target" if prefix else f"{ENCLAVE_ROOT}/target"
 
 
 def group_enclave(group: Sequence[int]) -> str:
@@ -75,10 +80,14 @@ def process_nodes(world: World, per_process: int, params_dir: Path, context
     kw = {"context": context, "qos_events": False}
     out: dict[str, list] = {}
     for g in process_groups(world, per_process):
-        out[group_enclave(g)] = build_nodes(g, params_dir, detector=world.camera.render, **kw)
-    target = [Parameter(k, value=v) for k, v in target_parameters(world).items()]
-    out[TARGET_ENCLAVE] = [TargetNode(parameter_overrides=target, **kw)]
-    out[RECORDER_ENCLAVE] = [RecorderNode(size=world.size, **kw)]
+        out[group_enclave(g)] = build_nodes([world.uavs[i - 1].name for i in g], params_dir,
+                                            detector=world.camera.render, **kw)
+    for k, f in enumerate(world.groups):
+        target = [Parameter(n, value=v) for n, v in target_parameters(world, k).items()]
+        out[target_enclave(f.prefix)] = [TargetNode(namespace=f.namespace,
+                                                    parameter_overrides=target, **kw)]
+    recorder = [Parameter(n, value=v) for n, v in recorder_parameters(world).items()]
+    out[RECORDER_ENCLAVE] = [RecorderNode(parameter_overrides=recorder, **kw)]
     return out
 
 

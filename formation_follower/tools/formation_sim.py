@@ -138,9 +138,6 @@ def main(argv: list[str] | None = None) -> int:
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)  # validates the follower file and overrides first
-        if len(world.groups) > 1 and args.mode != "lockstep":
-            raise ValueError(f"formations: the {args.mode} mode runs one formation "
-                             "(lockstep runs several)")
         law = world.uavs[0].params.law
         title = f"{Path(args.scenario).stem} ({law}, N={world.size})"
         viewer = RunViewer("formation-sim", args, scenario, world, title, args.mode)

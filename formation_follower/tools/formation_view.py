@@ -195,6 +195,8 @@ class RunViewer:
         """After the run: the recording and the video; then, with ``--view``, serve until
         Ctrl-C."""
         try:
+            if not (self.rrd or self.video or self.view):
+                return
             track = self._track(out, log)
             if self.rrd and self.session is None:
                 from ..viewer.session import ViewSession

@@ -60,11 +60,12 @@ from ..core.params.specs import ParameterError
 from ..runners.launch_plan import parse_only
 from ..runners.multiprocess import PROG, LaunchError, run_members, run_multiprocess
 from ..runners.processes import DEFAULT_EXECUTOR
-from ..sim.analysis.metrics import compute_metrics
+from ..sim.analysis.metrics_airspace import run_metrics
 from ..sim.analysis.metrics_io import write_metrics
 from ..sim.scenario.checks import ScenarioError
 from ..sim.scenario.load import Scenario, load_scenario
 from ..sim.scenario.world import World, build_world
+from .formation_sim import plots
 from .formation_view import RunViewer, add_view_arguments
 
 SUMMARY_KEYS = ("target_visible_any", "centroid_error_rms", "formation_error_rms",
@@ -167,14 +168,12 @@ def launch(args: argparse.Namespace, scenario: Scenario, world: World,
         raise
     if sys.stderr.isatty():
         print(file=sys.stderr)
-    metrics = compute_metrics(log, constraints=world.constraints)
+    metrics = run_metrics(log, world)
     log.save(out / "log.npz")
     write_metrics(out / "metrics.json", metrics,
                   extra={"scenario": scenario.to_dict(), "run": info})
     if not args.no_plots:
-        from ..sim.analysis.plots import write_plots
-
-        write_plots(log, out, title=title)
+        plots(log, world, out, title)
     print(f"{PROG}: {world.duration:g} s run in {info['wall_time']:.1f} s wall, "
           f"{len(info['processes'])} processes -> {out}/metrics.json")
     print_processes(info["processes"])
@@ -193,9 +192,6 @@ def main(argv: list[str] | None = None) -> int:
     try:
         scenario = load_scenario(args.scenario, args.sets)
         world = build_world(scenario)
-        if len(world.groups) > 1:
-            raise ValueError("formations: the multiprocess mode runs one formation "
-                             "(lockstep runs several)")
         title = (f"{Path(args.scenario).stem} ({world.uavs[0].params.law}, "
                  f"N={world.size}, multiprocess)")
         only = parse_only(args.only, world) if args.only is not None else None

@@ -38,13 +38,16 @@ def fully_qualified(namespace: str, node: str) -> str:
     return f"{namespace.rstrip('/')}/{node}"
 
 
-def member_nodes(size: int, detector: bool = True) -> tuple[str, ...]:
-    """The fully qualified names of the nodes a formation of ``size`` UAVs runs: per
-    UAV those of :data:`UAV_NODES` (the detector only with ``detector``), then
-    :data:`ROOT_NODES`."""
+def member_nodes(size: int | Sequence[str], detector: bool = True,
+                 prefixes: Sequence[str] = ("",)) -> tuple[str, ...]:
+    """The fully qualified names of the nodes a formation of ``size`` UAVs runs (or the
+    UAVs named, ``b/uav2``): per UAV those of :data:`UAV_NODES` (the detector only with
+    ``detector``), then the target of each formation prefix (``/b/target``) and the
+    recorder."""
     per_uav = UAV_NODES if detector else tuple(n for n in UAV_NODES if n != "detector")
-    return tuple(f"/uav{i}/{n}" for i in range(1, size + 1) for n in per_uav) + tuple(
-        f"/{n}" for n in ROOT_NODES)
+    names = [f"uav{i}" for i in range(1, size + 1)] if isinstance(size, int) else size
+    return tuple(f"/{u}/{n}" for u in names for n in per_uav) + tuple(
+        fully_qualified(f"/{p}" if p else "", "target") for p in prefixes) + ("/recorder",)
 
 
 def format_gid(gid: Sequence[int]) -> str:

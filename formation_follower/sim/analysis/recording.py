@@ -120,12 +120,16 @@ class StreamRecorder:
                 moved[:, 0] += offset
                 out.blocks[key].append(moved)
         out.target = [(r[0] + offset, *r[1:]) for r in self.target]
+        for k, rows in self.more_targets.items():
+            out.more_targets[k] = [(r[0] + offset, *r[1:]) for r in rows]
         return out
 
     def save(self, path) -> None:
         """Write the streams to a ``.npz`` file (no pickles); see :meth:`load`."""
         arrays = {"size": np.array(self.size), "target": np.asarray(self.target,
                                                                     dtype=float).reshape(-1, 4)}
+        for k, rows in self.more_targets.items():
+            arrays[f"target{k}"] = np.asarray(rows, dtype=float).reshape(-1, 4)
         for kind, uav in dict.fromkeys([*self.streams, *self.blocks]):
             a = self.rows(kind, uav, 0)
             if len(a):
@@ -140,7 +144,9 @@ class StreamRecorder:
             out = cls(int(data["size"]))
             out.target = [tuple(r) for r in data["target"].tolist()]
             for name in data.files:
-                if "." in name:
+                if name.startswith("target") and name[6:].isdigit():
+                    out.more_targets[int(name[6:])] = [tuple(r) for r in data[name].tolist()]
+                elif "." in name:
                     kind, uav = name.rsplit(".", 1)
                     out.streams[(kind, int(uav))] = [tuple(r) for r in data[name].tolist()]
         return out

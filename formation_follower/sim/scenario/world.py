@@ -116,6 +116,16 @@ class FormationGroup:
         """A UAV name of this formation (``uav2`` -> ``<prefix>/uav2``)."""
         return f"{self.prefix}/{local}" if self.prefix else local
 
+    @property
+    def namespace(self) -> str:
+        """The namespace of its target node: ``/<prefix>``, ``/`` without a prefix."""
+        return f"/{self.prefix}"
+
+    @property
+    def target_topic(self) -> str:
+        """Its target's odometry topic: ``/<prefix>/target/odometry`` (``/target/odometry``)."""
+        return f"/{self.name('target')}/odometry"
+
 
 @dataclass
 class World:
@@ -284,9 +294,12 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
     u = w.uavs[index - 1]
     terrain = yaml_inline(w.terrain_spec)
     mount = {k: u.params.values[k] for k in ("cx", "cy", "cz", "croll", "cpitch", "cyaw")}
+    g = w.groups[u.group]
     follower = dict(u.params.values)
-    follower.update(uav_name=u.name, left_neighbours=list(u.left_ring) or [""],
+    follower.update(uav_name=u.name, uav_id=index, left_neighbours=list(u.left_ring) or [""],
                     right_neighbours=list(u.right_ring) or [""],
+                    avoided_peers=list(u.peers) or [""],
+                    avoided_peer_ids=list(u.peers.values()) or [0],
                     fault_drop_rate=float(w.faults.drop_rate),
                     fault_seed=link_seed(w.seed, index), fault_latency=float(w.faults.latency))
     camera = dict(mount, uav_name=u.name, camera_rate=float(w.camera.rate),
@@ -294,23 +307,30 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
                   outlier_rate=float(w.faults.outlier_rate), latency=float(w.faults.latency),
                   seed=camera_seed(w.seed, index), terrain=terrain,
                   blackout=yaml_inline([list(b) for b in w.faults.blackout]),
-                  render=bool(w.camera.render),
-                  neighbour_names=[f"uav{j}" for j in range(1, w.size + 1)
-                                   if j != index] or [""])
+                  render=bool(w.camera.render), target_topic=g.target_topic,
+                  neighbour_names=[v.name for v in w.uavs if v.index != index] or [""])
     detector = {"uav_name": u.name, "cpitch": mount["cpitch"], "outer_diameter": 0.4}
     tracker = dict(uav_name=u.name, initial_pose=[float(c) for c in u.start],
-                   constraints=w.constraints_name, formationAltitude=float(w.altitude),
+                   constraints=w.constraints_name, formationAltitude=float(g.altitude),
                    supposedInitialHeight=u.params.supposedInitialHeight, terrain=terrain)
     nodes = {"follower": follower, "camera_simulator": camera, "mpc_tracker": tracker,
              "detector": detector}
-    trusted = list(member_nodes(w.size, detector=bool(w.camera.render)))
+    trusted = trusted_members(w)
     for values in nodes.values():  # the graph watch's: the launch's own nodes only
         values["trustedPublishers"] = trusted
     return nodes
 
 
-def target_parameters(world: World) -> dict:
-    """ROS parameters of the target node."""
-    return {"path": path_text(world.path_spec, world.seed),
+def trusted_members(world: World) -> list[str]:
+    """Every node the launch starts (``trustedPublishers`` of the graph watch): the UAVs'
+    under their names, each formation's target, the recorder."""
+    return list(member_nodes([u.name for u in world.uavs], detector=bool(world.camera.render),
+                             prefixes=[g.prefix for g in world.groups]))
+
+
+def target_parameters(world: World, group: int = 0) -> dict:
+    """ROS parameters of the target node of formation ``group`` (in its ``namespace``)."""
+    g = world.groups[group]
+    return {"path": path_text(g.path_spec, world.seed),
             "terrain": yaml_inline(world.terrain_spec),
-            "height": float(world.target_height), "rate": TARGET_RATE}
+            "height": float(g.target_height), "rate": TARGET_RATE, "topic": g.target_topic}
