@@ -1,7 +1,5 @@
-"""The camera simulator of thesis 2.3.2 as a ROS-free model: the detected pixel and the range.
-
-Pixels of the raw image, origin top-left; None when the target is out of view. Optional
-pixel noise, lens distortion and the detection faults of ``faults``.
+"""The thesis' camera simulator without ROS: the detected pixel (raw image, origin top-left;
+None out of view) with optional noise, distortion and faults, and the range.
 """
 
 from __future__ import annotations
@@ -38,11 +36,7 @@ class CameraSimulator:
 
     def detect(self, pos: tuple, quat: tuple, target: tuple,
                t: float = 0.0) -> tuple[float, float] | None:
-        """The detected pixel (u, v) of the target, or None.
-
-        ``pos`` and ``target`` in the world (m), ``quat`` (x, y, z, w) body to world, ``t`` (s)
-        for the blackout spans.
-        """
+        """The target's pixel (u, v) or None; ``pos``, ``target`` m ENU, ``quat`` body->world."""
         if self.faults.dark(t):
             return None
         uv = self.camera.project_point(target, pos, quat_to_rows(*quat),
@@ -59,7 +53,6 @@ class CameraSimulator:
             # no randomness configured: skipping the draws changes nothing
             u, v = float(u), float(v)
             return (u, v) if 0.0 <= u < ins.width and 0.0 <= v < ins.height else None
-        # every call draws every number, so a fault rate does not shift the other draws
         noise = self.rng.normal(0.0, 1.0, 2) * cfg.noise_px
         faulted, pixel = self.faults.corrupt_detection(self.rng, ins.width, ins.height)
         if faulted:

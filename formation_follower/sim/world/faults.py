@@ -1,15 +1,7 @@
-"""The injected faults of a run and every decision taken on them.
+"""The injected faults of a run and every decision on them, one model for runners and nodes.
 
-One model for every runner and node: :class:`FaultSpec` (the scenario's ``faults``
-block) answers whether the camera is dark at ``t``, when a UAV dies and how long a
-message is held; :class:`MessageLoss` whether one received message is lost;
-:meth:`FaultSpec.corrupt_detection` whether a detection is lost or replaced by an
-outlier; :class:`DelayLine` holds the delayed messages. The generators are seeded here
-from the scenario's seed (:func:`camera_seed`, :func:`link_seed`, ...), so the lockstep
-simulator and the ROS nodes draw the same numbers in the same order.
-
-Units: seconds (latency, blackout start and duration, kill time), fractions in [0, 1]
-(drop and outlier rates), pixels; UAVs are numbered 1..N.
+Seeds derive from the scenario's seed here, so lockstep and ROS nodes draw alike.
+Seconds, fractions in [0, 1], pixels; UAVs 1..N.
 """
 
 from __future__ import annotations
@@ -22,15 +14,12 @@ from typing import Generic, TypeVar
 
 import numpy as np
 
-#: The peer states' loss generator of uav<i> is seeded ``link_seed + this``: apart from
-#: the neighbour messages' generator, whose draws stay those of a run without avoidance.
+#: Peer-state loss seed offset: keeps the neighbour messages' draws those of a run
+#: without avoidance.
 PEER_SEED_OFFSET = 1 << 20
-
-#: ... and that of the shared target estimates (feed-forward) ``link_seed + this``.
+#: Target-estimate (feed-forward) loss seed offset.
 ESTIMATE_SEED_OFFSET = 1 << 21
-
-#: A held message is due when the clock is within this of its due time [s] (the clocks
-#: count integer nanoseconds).
+#: A held message is due within this of its due time [s] (clocks count integer ns).
 DUE_TOLERANCE = 1e-9
 
 T = TypeVar("T")
@@ -68,8 +57,7 @@ INTRUDER_TOPICS = ("target_detection", "odometry", "formation/peer_state",
 
 @dataclass(frozen=True)
 class LieSpec:
-    """A member that lies about its position: UAV ``uav`` reports itself ``offset`` (x, y,
-    metres, world frame) from where it is, from ``at`` until ``until`` seconds."""
+    """UAV ``uav`` reports itself ``offset`` (x, y m, ENU) off from ``at`` to ``until`` s."""
 
     uav: int
     at: float
@@ -79,9 +67,8 @@ class LieSpec:
 
 @dataclass(frozen=True)
 class IntruderSpec:
-    """A foreign node (not a member) publishing on ``topic`` from ``at`` until ``until``
-    seconds: plausible messages, ``offset`` from the truth (pixels for detections, metres
-    or m/s for the rest; ``nodes/intruder_node.py``). ``node``: its fully qualified name."""
+    """A foreign node publishing on ``topic`` from ``at`` to ``until`` s, ``offset`` off the
+    truth (pixels for detections, else m or m/s); ``node``: its fully qualified name."""
 
     topic: str
     at: float
@@ -92,25 +79,10 @@ class IntruderSpec:
 
 @dataclass(frozen=True)
 class FaultSpec:
-    """Injected faults.
+    """Injected faults (the scenario's ``faults`` block).
 
-    Attributes
-    ----------
-    drop_rate : float
-        Fraction of detection and neighbour messages lost, in [0, 1].
-    latency : float
-        Delay added to every detection and peer state, seconds, >= 0.
-    outlier_rate : float
-        Fraction of detections replaced by a random pixel, in [0, 1].
-    kill : list of (int, float)
-        ``(uav, at)``: UAV ``uav`` (1..N) stops publishing at time ``at`` seconds.
-    blackout : list of (float, float)
-        ``(start, duration)``: no camera sees the target from ``start`` for
-        ``duration`` seconds.
-    liar : list of LieSpec
-        Members that report a false position (simulated by the lockstep runners).
-    intruder : list of IntruderSpec
-        Foreign publishers (need DDS: started by the multi-process runner).
+    ``latency`` s (detections and peer states); ``kill`` ``(uav, at s)``; ``blackout``
+    ``(start, duration)`` s; ``liar`` lockstep only; ``intruder`` multi-process only.
     """
 
     drop_rate: float = 0.0
@@ -122,8 +94,7 @@ class FaultSpec:
     intruder: list[IntruderSpec] = field(default_factory=list)
 
     def lie(self, uav: int, t: float) -> tuple[float, float] | None:
-        """The offset (x, y, metres) UAV ``uav`` adds to the position it reports at ``t``
-        [s], or None while it tells the truth."""
+        """The (x, y) m offset UAV ``uav`` reports at ``t`` s; None while truthful."""
         for s in self.liar:
             if s.uav == uav and s.at <= t < s.until:
                 return s.offset
@@ -152,8 +123,7 @@ class FaultSpec:
 
     def corrupt_detection(self, rng: np.random.Generator, width: int, height: int
                           ) -> tuple[bool, tuple[float, float] | None]:
-        """The fault of one detection: ``(True, None)`` lost, ``(True, pixel)`` an outlier
-        (uniform over the ``width`` x ``height`` image), ``(False, None)`` none.
+        """``(True, None)`` lost, ``(True, pixel)`` an outlier, ``(False, None)`` none.
 
         Draws four numbers every call, so a fault rate does not shift the other draws.
         """
@@ -167,15 +137,7 @@ class FaultSpec:
 
 
 class MessageLoss:
-    """The simulated loss of one receiver's messages: one draw per message.
-
-    Parameters
-    ----------
-    rate : float
-        Fraction lost, in [0, 1]; 0 draws nothing.
-    seed : int
-        Seed of its own generator (:func:`link_seed`, :func:`peer_link_seed`).
-    """
+    """One receiver's message loss: one draw per message (none at ``rate`` 0)."""
 
     def __init__(self, rate: float, seed: int) -> None:
         self.rate = rate

@@ -1,12 +1,5 @@
-"""Plane curves made of straight pieces and circular arcs, parametrised by arc length.
-
-The acceleration-limited target paths (:mod:`formation_follower.sim.world.speed_profile`)
-run along an :class:`ArcSpline`: its curvature is constant on each piece, so the speed
-profile can bound the total acceleration exactly. Two builders:
-:func:`rounded_polyline` (waypoint corners rounded with tangent arcs) and
-:func:`biarc_spline` (a smooth curve through sampled points and tangents).
-
-Units: metres, radians; positions in the world frame (ENU, x east, y north).
+"""Plane curves of lines and circular arcs by arc length: constant curvature per piece lets
+the speed profile bound the total acceleration exactly. Metres, radians, ENU.
 """
 
 from __future__ import annotations
@@ -33,25 +26,10 @@ def _sinc(x: float) -> float:
 class ArcSpline:
     """A curve of pieces of constant curvature (lines and arcs), by arc length ``s``.
 
-    Parameters
-    ----------
-    starts : sequence of (x, y, heading)
-        Where each piece starts, metres, and its heading there, radians from +x.
-    pieces : sequence of (curvature, length)
-        Signed curvature (1/m, > 0 turns left, 0 a line) and length (m, > 0) of each.
-    closed : bool
-        True: the curve is a loop, ``s`` is taken modulo :attr:`length`.
-    end : (x, y), optional
-        The open curve's exact end point (a polyline's last vertex), taken from
-        ``s = length`` on instead of the pieces' rounded sum.
-
-    Notes
-    -----
-    On a piece starting at ``p0`` with heading ``h0`` and curvature ``k`` the point at
-    ``u`` metres along it is ``p0 + c (cos(h0 + k u/2), sin(h0 + k u/2))``, with the
-    chord ``c = 2 sin(k u / 2) / k`` (``u`` on a line). Consecutive pieces need not
-    share a heading: a change of heading where pieces meet is a corner, which a
-    speed profile passes at rest.
+    ``starts`` (x, y m, heading rad from +x); ``pieces`` (signed curvature 1/m, > 0 left;
+    length m); ``closed``: ``s`` modulo :attr:`length`; ``end``: an open curve's exact end
+    point. A point ``u`` along a piece is ``p0 + c (cos(h0 + k u/2), sin(h0 + k u/2))``,
+    chord ``c = 2 sin(k u/2) / k``. A heading jump between pieces is a corner passed at rest.
     """
 
     def __init__(self, starts: Sequence[Sequence[float]], pieces: Sequence[Sequence[float]],
@@ -155,20 +133,11 @@ def _chain(start: tuple[float, float, float], pieces: list[tuple[float, float]],
 
 @dataclass
 class Polyline:
-    """A rounded polyline: the curve and what the speed profile needs along it.
+    """A rounded polyline and what the speed profile needs along it.
 
-    Attributes
-    ----------
-    spline : ArcSpline
-        The curve.
-    speeds : list of float
-        Nominal speed of each piece, m/s (an arc: the slower of its two segments).
-    stops : dict of float to float
-        Arc length (m) of each place the target must be at rest -> seconds it waits
-        there (0: a sharp corner it turns at standing still).
-    breaks : (numpy.ndarray, numpy.ndarray)
-        Arc length along the curve and distance along the polyline at the ends of the
-        straight pieces, metres (``numpy.interp`` maps one to the other).
+    ``speeds`` m/s per piece (an arc: the slower segment); ``stops`` arc length m -> wait
+    s (0: a sharp corner); ``breaks`` arc length and polyline distance at the straights'
+    ends, m (``numpy.interp`` maps one to the other).
     """
 
     spline: ArcSpline
@@ -179,8 +148,7 @@ class Polyline:
 
 def _corners(lens: list[float], heads: list[float], radius: Sequence[float],
              dwell: dict[int, float]) -> tuple[list[float], dict, set[int]]:
-    """Per vertex: the tangent length of its arc, the arc (curvature, length), and the
-    vertices left sharp (turned at rest)."""
+    """Per vertex: the arc's tangent length, the arc (curvature, length), the sharp ones."""
     n = len(lens) + 1
     keep = {0, n - 1, *dwell}
     room = [lens[j] if {j, j + 1} & keep else 0.5 * lens[j] for j in range(n - 1)]
@@ -203,29 +171,10 @@ def _corners(lens: list[float], heads: list[float], radius: Sequence[float],
 
 def rounded_polyline(verts: Sequence[tuple[float, float]], speeds: Sequence[float],
                      radius: Sequence[float], dwell: dict[int, float]) -> Polyline:
-    """Round the corners of a polyline with tangent arcs.
+    """Round a polyline's corners (metres) with tangent arcs; ``dwell``: vertex -> wait s.
 
-    Parameters
-    ----------
-    verts : sequence of (x, y)
-        At least two vertices, no two consecutive ones equal, metres.
-    speeds : sequence of float
-        Nominal speed of each segment (``len(verts) - 1``), m/s.
-    radius : sequence of float
-        Largest corner radius wanted at each vertex, metres (the ends are ignored).
-    dwell : dict of int to float
-        Vertex index -> seconds the target waits there; such a vertex is not rounded.
-
-    Returns
-    -------
-    Polyline
-
-    Notes
-    -----
-    A corner turning by ``theta`` gets the radius ``r = min(radius, T / tan(theta/2))``,
-    ``T`` the room on both sides: half a segment, all of it next to an end or a stop.
-    Where ``r`` would be under :data:`MIN_CORNER_RADIUS` (a reversal) the corner stays
-    sharp and the target stops there.
+    A turn by ``theta`` gets ``r = min(radius, T / tan(theta/2))``, ``T`` half a segment
+    (all of it next to an end or stop); under :data:`MIN_CORNER_RADIUS` it stays sharp.
     """
     n = len(verts)
     seg = [(verts[j + 1][0] - verts[j][0], verts[j + 1][1] - verts[j][1]) for j in range(n - 1)]
@@ -272,22 +221,10 @@ def _arc_to(x: float, y: float, h: float, bx: float, by: float) -> tuple[float, 
 
 
 def biarc_spline(points: np.ndarray, tangents: np.ndarray, closed: bool) -> ArcSpline:
-    """A G1 curve through ``points`` with the unit ``tangents`` there: two arcs each.
+    """A G1 curve through ``points`` (n, 2) m with unit ``tangents`` (n, 2): two arcs each.
 
-    Parameters
-    ----------
-    points : numpy.ndarray, shape (n, 2)
-        The points, metres; for a closed curve the first is not repeated at the end.
-    tangents : numpy.ndarray, shape (n, 2)
-        Unit tangents at the points.
-    closed : bool
-        True: the last point joins the first.
-
-    Notes
-    -----
-    The equal-leg biarc: the legs ``d`` from each end along its tangent solve
-    ``|v - d (t0 + t1)| = 2 d`` (``v`` the chord); the arcs meet halfway between the
-    legs' ends.
+    Equal-leg biarc: legs ``d`` solve ``|v - d (t0 + t1)| = 2 d`` (``v`` the chord); the
+    arcs meet halfway between the legs' ends. Closed: the first point is not repeated.
     """
     pts = np.asarray(points, dtype=float)
     tan = np.asarray(tangents, dtype=float)

@@ -1,19 +1,6 @@
-"""The acceleration-limited forms of the target paths (``target.path.max_accel`` finite).
-
-Each builds the path's curve (:mod:`.path_geometry`) and runs it at its
-:class:`~.speed_profile.SpeedProfile`: the target starts from rest, brakes for its
-stops and its turns, and its total acceleration never exceeds ``max_accel``.
-
-- waypoints: the corners rounded with arcs of radius ``corner_radius`` (default
-  ``speed^2 / max_accel``, the radius taken at full speed), smaller where the segments
-  are short; a pause stops the target at the place the instant-start path is at the
-  pause's start, for its duration (its times shift by the braking and starting); a
-  reversal, or a corner where it pauses, is turned at rest.
-- circle: the same circle; the speed is at most ``sqrt(max_accel radius)``.
-- figure8: the lemniscate through :data:`FIGURE8_SAMPLES` points with their tangents,
-  joined by biarcs (within about a millimetre of the curve).
-
-Units: metres, seconds, m/s, m/s^2; world frame (ENU).
+"""The acceleration-limited target paths (finite ``max_accel``): the curve run at its
+:class:`~.speed_profile.SpeedProfile`. A pause stops the target where the instant-start
+path is when it begins. Metres, seconds, ENU.
 """
 
 from __future__ import annotations
@@ -65,7 +52,7 @@ def _with_stops(path: WaypointPath) -> tuple[list[tuple[float, float]], dict[int
 def profiled_waypoints(points: Sequence[Sequence[float]], speed: float,
                        pauses: Sequence[Sequence[float]] = (), max_accel: float = 2.0,
                        corner_radius: float | None = None) -> TargetPath:
-    """Waypoints with rounded corners at an acceleration-limited speed (module doc)."""
+    """Waypoints, corners rounded (default radius ``speed^2 / max_accel``), limited speed."""
     instant = WaypointPath(points, speed, pauses)
     if len(instant.vertices) < 2 or instant.speed == 0.0:
         return instant  # it never moves
@@ -91,7 +78,7 @@ def profiled_circle(center: Sequence[float], radius: float, speed: float,
 
 def profiled_figure8(center: Sequence[float], size: float, speed: float,
                      max_accel: float) -> TargetPath:
-    """The figure eight of :class:`Figure8Path`, acceleration-limited."""
+    """:class:`Figure8Path` by biarcs through :data:`FIGURE8_SAMPLES` points, limited."""
     instant = Figure8Path(center, size, speed)
     if instant.speed == 0.0:
         return instant

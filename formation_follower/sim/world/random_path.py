@@ -1,15 +1,6 @@
-"""A seeded random target path: a subject roaming a bounded area (``target.path.type:
-random``).
+"""A seeded random target path roaming the box ``center +- area / 2`` (``type: random``).
 
-Waypoints drawn uniformly in the box ``center +- area / 2``, each kept only if the
-corner it makes can be rounded with a radius of at least ``min_radius`` (turns up to
-:data:`MAX_TURN`); the corners are rounded (radius drawn in ``[min_radius, 3
-min_radius]``, smaller only where the legs are short) and each leg gets a speed drawn in
-``[min_speed, speed]``. The rounded path lies in the convex hull of the waypoints, so
-inside the box. It starts at ``center``, runs ``length`` metres and stops there; the
-speed profile is the acceleration-limited one of the other paths.
-
-Units: metres, m/s, m/s^2; world frame (ENU).
+Rounded corners lie in the waypoints' convex hull, so inside the box. Metres, m/s, ENU.
 """
 
 from __future__ import annotations
@@ -72,31 +63,10 @@ def _waypoints(rng: np.random.Generator, center: tuple[float, float], area: tupl
 def random_path(speed: float, max_accel: float, seed: int, center: Sequence[float] = (0, 0),
                 area: Sequence[float] = (100.0, 100.0), min_radius: float = 10.0,
                 min_speed: float | None = None, length: float = 3000.0) -> ProfiledPath:
-    """A random path (module doc).
+    """A random path from ``center``, ``length`` metres, legs at speeds in [min_speed, speed].
 
-    Parameters
-    ----------
-    speed : float
-        Top speed, m/s, > 0.
-    max_accel : float
-        Bound of the total acceleration, m/s^2, finite, > 0.
-    seed : int
-        Seed of the generator, >= 0.
-    center : (x, y), optional
-        Start and centre of the box, metres.
-    area : (width, height), optional
-        Size of the box along x and y, metres, each >= 4 ``min_radius``.
-    min_radius : float, optional
-        Tightest radius of a turn, metres, > 0.
-    min_speed : float, optional
-        Slowest leg speed, m/s, in (0, speed]; default ``speed`` (every leg alike).
-    length : float, optional
-        Length of the path, metres, > 0; the target stops at its end.
-
-    Raises
-    ------
-    SpecError
-        One line naming the parameter and the reason.
+    ``max_accel`` m/s^2 (finite); ``area`` (width, height) m, each >= 4 ``min_radius``;
+    ``min_speed`` defaults to ``speed``. Raises SpecError naming the parameter.
     """
     cx, cy = as_vec2("center", center)
     box = as_vec2("area", area)

@@ -1,19 +1,6 @@
-"""Acceleration-limited motion along an :class:`~.path_geometry.ArcSpline`.
-
-:class:`SpeedProfile` is the fastest speed profile along the curve that keeps under
-each piece's nominal speed, starts and ends at rest (an open curve), stops where told,
-and whose total acceleration, tangential and centripetal, never exceeds ``max_accel``::
-
-    sqrt(a_t^2 + (v^2 kappa)^2) <= max_accel
-
-The curve is cut into cells (a whole straight piece, or at most :data:`CELL` metres of
-an arc); ``v^2`` is linear in the arc length on each cell of an arc (a constant
-``a_t``), and a straight piece accelerates at ``max_accel``, cruises and brakes at
-``max_accel`` (a trapezoid). A backward and a forward pass give each cell's end
-speeds. A closed curve (a loop) runs its periodic profile after the first lap's start.
-:class:`ProfiledPath` is the target path that follows it.
-
-Units: metres, seconds, m/s, m/s^2; world frame (ENU).
+"""The fastest speed profile along an :class:`~.path_geometry.ArcSpline` with
+``sqrt(a_t^2 + (v^2 kappa)^2) <= max_accel``: cells (a straight, or <= :data:`CELL` m of
+an arc, constant ``a_t``), a backward and a forward pass. Metres, seconds, ENU.
 """
 
 from __future__ import annotations
@@ -34,15 +21,13 @@ CELL = 0.25
 
 
 def _reach(u: float, h: float, k: float, a: float) -> float:
-    """Largest ``v^2`` at the far end of a cell (length ``h``, curvature ``k``) from ``v^2 =
-    u``: the root of ``((v^2 - u) / 2h)^2 + (v^2 k)^2 = a^2`` (0 where none)."""
+    """Largest far-end ``v^2`` from ``u``: root of ``((v^2 - u) / 2h)^2 + (v^2 k)^2 = a^2``."""
     q = a * a - k * k * u * u + 4.0 * h * h * k * k * a * a
     return (u + 2.0 * h * math.sqrt(max(q, 0.0))) / (1.0 + 4.0 * h * h * k * k)
 
 
 class _Table:
-    """Pieces of constant acceleration laid out in time: start time, arc length, speed,
-    acceleration and duration of each."""
+    """Pieces of constant acceleration laid out in time."""
 
     def __init__(self) -> None:
         self.t0: list[float] = []
@@ -77,8 +62,7 @@ class _Table:
         self.v_end = self.v0[-1] + self.acc[-1] * self.dur[-1] if self.t0 else 0.0
 
     def at(self, t: float) -> tuple[float, float]:
-        """(arc length, speed) at ``t`` seconds from the table's start (clamped; from its
-        end on, exactly where it ends)."""
+        """(arc length, speed) at ``t`` s from the table's start, clamped."""
         if not self.t0 or t >= self.t:
             return (self.s, self.v_end)
         j = max(bisect.bisect_right(self.t0, t) - 1, 0)
@@ -99,18 +83,10 @@ class _Table:
 
 
 class SpeedProfile:
-    """The acceleration-limited speed along a curve, as a function of time.
+    """The acceleration-limited speed along a curve over time.
 
-    Parameters
-    ----------
-    spline : ArcSpline
-        The curve (``closed``: a loop the target runs for ever).
-    speeds : sequence of float
-        Nominal (top) speed on each piece of the spline, m/s, >= 0.
-    max_accel : float
-        Bound of the total horizontal acceleration, m/s^2, > 0.
-    stops : dict of float to float, optional
-        Arc length (m, a piece boundary) -> seconds at rest there.
+    ``speeds`` top speed per piece, m/s; ``max_accel`` m/s^2; ``stops`` arc length m (a
+    piece boundary) -> seconds at rest. A loop runs its periodic profile after the start.
     """
 
     def __init__(self, spline: ArcSpline, speeds: Sequence[float], max_accel: float,
@@ -233,15 +209,7 @@ class SpeedProfile:
 
 
 class ProfiledPath(TargetPath):
-    """A target path: an :class:`ArcSpline` run at its :class:`SpeedProfile`.
-
-    Parameters
-    ----------
-    profile : SpeedProfile
-        The speed along the curve.
-    description : str
-        What the path is (its ``repr``).
-    """
+    """A target path: an :class:`ArcSpline` run at its :class:`SpeedProfile`."""
 
     def __init__(self, profile: SpeedProfile, description: str) -> None:
         self.profile = profile

@@ -1,8 +1,5 @@
-"""The followed target in a scenario: its path built from the ``target.path`` block
-(:func:`make_path`) and its 3-D position and velocity riding on the terrain.
-
-Units: metres, m/s, seconds; world frame (ENU). The path classes are in
-:mod:`formation_follower.sim.world.target_path`.
+"""The target: its path from the ``target.path`` block, its 3-D position and velocity on
+the terrain. Metres, m/s, seconds; ENU.
 """
 
 from __future__ import annotations
@@ -59,13 +56,7 @@ _ACCEL_RULE = "must be a number > 0 (m/s^2), or .inf for the thesis' instant sta
 
 
 def path_max_accel(value: Any) -> float:
-    """``target.path.max_accel`` as a float: > 0, or ``inf`` (instant starts and turns).
-
-    Raises
-    ------
-    SpecError
-        Not a number, or not > 0.
-    """
+    """``target.path.max_accel`` as a float > 0 (m/s^2), or ``inf``; else SpecError."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise SpecError("max_accel", value, _ACCEL_RULE)
     out = float(value)
@@ -115,33 +106,12 @@ def _build(kind: str, params: dict[str, Any], seed: int) -> TargetPath:
 
 
 def make_path(spec: Mapping[str, Any], seed: int = 0) -> TargetPath:
-    """Build a target path from the scenario's ``target.path`` block.
+    """Build a target path from the ``target.path`` block (keys: :data:`PATH_TYPES`).
 
-    Parameters
-    ----------
-    spec : Mapping
-        ``{type: waypoints, points: [[x, y], ...], speed: v, pauses: [[start, duration]],
-        corner_radius: r}``, ``{type: circle, center: [x, y], radius: r, speed: v}`` or
-        ``{type: figure8, center: [x, y], size: s, speed: v}``, each with ``max_accel``
-        (m/s^2, default :data:`DEFAULT_MAX_ACCEL`; ``.inf``: the thesis' instant starts,
-        constant speed, sharp corners); the parameters may
-        also be nested under the type's name (``{type: circle, circle: {...}}``; a
-        nested value wins over a flat one, flat keys of other types are ignored).
-        ``center`` defaults to the origin, ``pauses`` to none. ``{type: random, speed:
-        v, min_speed, min_radius, area: [w, h], center, length, seed}``
-        (:mod:`.random_path`) and ``{type: file, file: PATH}`` (:mod:`.track_file`).
-    seed : int, optional
-        Seed of a random path that gives none (the scenario's ``seed``).
-
-    Returns
-    -------
-    TargetPath
-        :mod:`.target_path` with an infinite ``max_accel``, else :mod:`.profiled_paths`.
-
-    Raises
-    ------
-    SpecError
-        One line naming the key (relative to the block), the value and the reason.
+    Parameters may be nested under the type's name (``{type: circle, circle: {...}}``; a
+    nested value wins). ``seed`` seeds a random path that gives none. An infinite
+    ``max_accel`` gives a :mod:`.target_path` class, else a :mod:`.profiled_paths` one.
+    Raises SpecError naming the key relative to the block.
     """
     kind, params, keys = spec_params(spec, PATH_TYPES, "path")
     for name in _REQUIRED[kind]:
@@ -175,47 +145,13 @@ def path_text(spec: Mapping[str, Any], seed: int = 0) -> str:
 def target_position(
     path: TargetPath, terrain: Terrain, height: float, t: float
 ) -> tuple[float, float, float]:
-    """3-D position of the target: on its path, ``height`` above the ground.
-
-    Parameters
-    ----------
-    path : TargetPath
-        The horizontal path.
-    terrain : Terrain
-        The ground.
-    height : float
-        Height of the target above the ground, metres.
-    t : float
-        Simulated time, seconds.
-
-    Returns
-    -------
-    tuple of float
-        ``(x, y, terrain.height(x, y) + height + dz)``, metres, world frame (ENU);
-        ``dz`` the path's :meth:`~.target_path.TargetPath.lift` (a track's rise).
-    """
+    """``(x, y, ground + height + lift)`` at time ``t`` s, metres, ENU."""
     x, y = path.position(t)
     return (x, y, terrain.height(x, y) + height + path.lift(t)[0])
 
 
 def target_velocity(path: TargetPath, terrain: Terrain, t: float) -> tuple[float, float, float]:
-    """3-D velocity of the target riding on the terrain at a constant height.
-
-    Parameters
-    ----------
-    path : TargetPath
-        The horizontal path.
-    terrain : Terrain
-        The ground.
-    t : float
-        Simulated time, seconds.
-
-    Returns
-    -------
-    tuple of float
-        ``(vx, vy, vz)``, m/s, world frame, with ``vz = dz/dx vx + dz/dy vy`` plus the
-        rate of the path's lift.
-    """
+    """``(vx, vy, vz)`` m/s, ENU; ``vz = dz/dx vx + dz/dy vy`` plus the lift's rate."""
     x, y = path.position(t)
     vx, vy = path.velocity(t)
     gx, gy = terrain.gradient(x, y)

@@ -1,18 +1,6 @@
-"""Horizontal paths of the followed target.
-
-A path gives the target's horizontal position ``(x, y)`` (world frame, ENU, metres)
-and velocity ``(vx, vy)`` (m/s) as functions of the simulated time ``t`` (seconds,
-``t = 0`` at the start of the run). The height comes from the terrain:
-:func:`target_position` puts the target ``height`` metres above the ground under it.
-``speed`` is always the horizontal speed.
-
-The thesis test trajectory (section 3: about 0.8 m/s, 40 s out, a 10 s pause at the
-turning point, 60 s in all) is::
-
-    WaypointPath([(0, 0), (32, 0), (0, 0)], speed=0.8, pauses=[(40.0, 10.0)])
-
-The scalar methods use plain floats and tuples (they run at every tick); the
-``positions`` / ``velocities`` forms are vectorised over an array of times.
+"""The target's horizontal paths at constant speed: ``(x, y)`` m and ``(vx, vy)`` m/s, ENU,
+of simulated time ``t`` s. The thesis' test trajectory (about 0.8 m/s, 40 s out, a 10 s
+pause, 60 s in all) is ``WaypointPath([(0, 0), (32, 0), (0, 0)], 0.8, [(40.0, 10.0)])``.
 """
 
 from __future__ import annotations
@@ -40,33 +28,27 @@ class TargetPath:
     """Base class of the target paths: horizontal position and velocity over time."""
 
     def position(self, t: float) -> tuple[float, float]:
-        """The target's horizontal position ``(x, y)`` (metres, world frame ENU) at
-        simulated time ``t`` (seconds)."""
+        """``(x, y)`` m, ENU, at time ``t`` s."""
         raise NotImplementedError
 
     def velocity(self, t: float) -> tuple[float, float]:
-        """The target's horizontal velocity ``(vx, vy)`` (m/s, world frame ENU) at
-        simulated time ``t`` (seconds)."""
+        """``(vx, vy)`` m/s, ENU, at time ``t`` s."""
         raise NotImplementedError
 
     def lift(self, t: float) -> tuple[float, float]:
-        """Height of the target above its ``target.height`` and its rate, ``(dz, vz)``
-        (metres, m/s) at time ``t``: zero but for a recorded track with ``z``."""
+        """``(dz, vz)`` m, m/s above ``target.height``: zero but for a track with ``z``."""
         return (0.0, 0.0)
 
     def positions(self, t: np.ndarray) -> np.ndarray:
-        """:meth:`position` at each of the simulated times ``t`` (n,), seconds: (n, 2),
-        metres, world frame."""
+        """:meth:`position` at each time of ``t`` (n,): (n, 2) m."""
         return _each_time(self.position, t)
 
     def velocities(self, t: np.ndarray) -> np.ndarray:
-        """:meth:`velocity` at each of the simulated times ``t`` (n,), seconds: (n, 2),
-        m/s, world frame."""
+        """:meth:`velocity` at each time of ``t`` (n,): (n, 2) m/s."""
         return _each_time(self.velocity, t)
 
 
 def _each_time(of_time: Callable[[float], tuple[float, float]], t: np.ndarray) -> np.ndarray:
-    """``of_time`` at each time of ``t`` (seconds), as rows of an (n, 2) array."""
     ts = np.asarray(t, dtype=float).reshape(-1)
     return np.array([of_time(float(v)) for v in ts], dtype=float).reshape(-1, 2)
 
@@ -84,26 +66,10 @@ def spec_number(rule: Callable[[str, object], float], key: str, value: Any) -> f
 
 
 class WaypointPath(TargetPath):
-    """Constant speed along a polyline, with timed pauses; stays at the last point.
+    """Constant ``speed`` (m/s) along waypoints (m), with pauses ``(start, duration)`` s.
 
-    Parameters
-    ----------
-    points : sequence of (x, y)
-        Waypoints, metres, world frame; at least one. The target starts at the first.
-    speed : float
-        Horizontal speed along the polyline while moving, m/s, >= 0.
-    pauses : sequence of (start, duration), optional
-        Pauses in time: at ``start`` seconds the target stops where it is for
-        ``duration`` seconds, then continues. Overlapping pauses are merged.
-
-    Notes
-    -----
-    The distance travelled at time ``t`` is ``speed * (t - paused(t))`` where
-    ``paused(t)`` is the time spent in pauses before ``t``; it is capped at the
-    length of the polyline (the target stays at the last waypoint) and ``t < 0``
-    counts as 0. The velocity is right-continuous: zero on ``[start, start +
-    duration)``, the direction of the segment ahead at a waypoint, zero once the
-    last waypoint is reached.
+    Distance ``speed (t - paused(t))``, capped at the end; overlapping pauses merge. The
+    velocity is right-continuous (the segment ahead at a waypoint).
     """
 
     def __init__(
@@ -130,7 +96,6 @@ class WaypointPath(TargetPath):
                 raise SpecError(f"pauses[{i}]", p, "start and duration must be >= 0")
             raw_pauses.append((start, duration))
         self.pauses: tuple[tuple[float, float], ...] = tuple(raw_pauses)
-        # Merged pause intervals [start, end).
         merged: list[list[float]] = []
         for start, duration in sorted(raw_pauses):
             end = start + duration
@@ -139,7 +104,6 @@ class WaypointPath(TargetPath):
             elif duration > 0.0:
                 merged.append([start, end])
         self._pauses = [(s, e) for s, e in merged]
-        # Polyline without repeated consecutive points, cumulative lengths.
         verts = [pts[0]]
         for p in pts[1:]:
             if p != verts[-1]:
@@ -223,21 +187,7 @@ class WaypointPath(TargetPath):
 
 
 class CirclePath(TargetPath):
-    """Counter-clockwise circle at constant speed, starting at ``center + (radius, 0)``.
-
-    Parameters
-    ----------
-    center : (x, y)
-        Centre of the circle, metres, world frame.
-    radius : float
-        Radius, metres, > 0.
-    speed : float
-        Horizontal speed, m/s, >= 0.
-
-    Notes
-    -----
-    ``p(t) = center + radius (cos wt, sin wt)`` with ``w = speed / radius`` rad/s.
-    """
+    """``center + radius (cos wt, sin wt)`` m, ``w = speed / radius``: counter-clockwise."""
 
     def __init__(self, center: Sequence[float], radius: float, speed: float) -> None:
         self.center = as_vec2("center", center)
@@ -270,27 +220,10 @@ class CirclePath(TargetPath):
 
 
 class Figure8Path(TargetPath):
-    """A figure eight (the lemniscate of Gerono) traversed at constant speed.
+    """A lemniscate of Gerono ``center + a (sin phi, sin phi cos phi)`` at constant speed.
 
-    Parameters
-    ----------
-    center : (x, y)
-        Crossing point of the eight, metres, world frame. The target starts there.
-    size : float
-        Half-length ``a`` of the eight, metres, > 0: the curve spans
-        ``[cx - a, cx + a]`` in x and ``[cy - a/2, cy + a/2]`` in y.
-    speed : float
-        Horizontal speed along the curve, m/s, >= 0.
-
-    Notes
-    -----
-    The curve is ``(x, y) = center + a (sin phi, sin(phi) cos(phi))``; it starts at
-    the centre heading towards ``(+1, +1) / sqrt(2)``, runs the right lobe
-    counter-clockwise, then the left lobe clockwise. ``phi`` follows the arc length
-    ``s = speed * t`` (modulo the length of the curve, about 6.10 a) through a
-    table of 4096 samples with linear interpolation, so the speed equals ``speed``
-    to about 1e-5 relative; the velocity is ``speed`` times the exact unit tangent.
-    The tangent ``a (cos phi, cos 2 phi)`` never vanishes, so the curve is regular.
+    Starts at the crossing ``center``; ``size`` a (m) is the half-length. ``phi`` follows
+    the arc length through a 4096-sample table (speed exact to about 1e-5 relative).
     """
 
     _SAMPLES = 4096
@@ -301,7 +234,7 @@ class Figure8Path(TargetPath):
         self.speed = spec_number(nonneg, "speed", speed)
         phi = np.linspace(0.0, 2.0 * math.pi, self._SAMPLES + 1)
         rate = self.size * np.hypot(np.cos(phi), np.cos(2.0 * phi))  # |dp/dphi|, m/rad
-        # Arc length by Simpson's rule on each interval (midpoint evaluated exactly).
+        # arc length by Simpson's rule per interval
         mid = 0.5 * (phi[:-1] + phi[1:])
         rate_mid = self.size * np.hypot(np.cos(mid), np.cos(2.0 * mid))
         ds = (phi[1:] - phi[:-1]) * (rate[:-1] + 4.0 * rate_mid + rate[1:]) / 6.0

@@ -1,21 +1,6 @@
-"""A recorded track as the target's path (``target.path: {type: file, file: PATH}``).
-
-The file is CSV: a header line ``t,x,y`` or ``t,x,y,z``, then one sample a line:
-seconds (increasing, any rate; the first sample is the path's ``t = 0``) and metres in
-the world frame (ENU; ``formation-track`` converts a GPX file). Blank lines and lines
-starting with ``#`` are skipped. ``z``, if given, lifts the target above
-``target.height`` by its rise since the first sample (the ground itself stays the
-scenario's terrain). A file is refused, before anything runs, with one line naming it,
-the line and the reason (:class:`TrackError`); a step between samples faster than
-:data:`MAX_TRACK_SPEED` is refused as no vehicle here could follow it.
-
-With ``max_accel: .inf`` the samples are joined by straight lines at their own times;
-with a finite one the samples are a polyline with rounded corners, each segment's
-recorded speed its top speed, a sample repeated in place a stop for that long, and the
-speed profile of the other paths (the target lags the record by its braking and
-starting).
-
-Units: seconds, metres, m/s; world frame (ENU).
+"""A recorded CSV track (``t,x,y[,z]``, s and m ENU; ``#`` lines skipped) as the target's
+path; ``z`` is a rise above ``target.height`` since the first sample. With a finite
+``max_accel`` the target lags the record by its braking and starting.
 """
 
 from __future__ import annotations
@@ -33,7 +18,7 @@ from .target_path import TargetPath
 
 __all__ = ["MAX_TRACK_SPEED", "Track", "TrackError", "TrackPath", "read_track", "track_path"]
 
-#: Fastest step between two samples, m/s: the fast constraint set's horizontal speed.
+#: Fastest step between two samples, m/s (the fast constraint set's: no UAV follows more).
 MAX_TRACK_SPEED = max(v for v, *_ in CONSTRAINT_SETS.values())
 _COLUMNS = (("t", "x", "y"), ("t", "x", "y", "z"))
 
@@ -43,8 +28,7 @@ class TrackError(ValueError):
 
 
 class Track:
-    """The samples of a track file: times ``t`` (n,) from 0, seconds; ``xy`` (n, 2) and
-    ``z`` (n,) or None, metres."""
+    """Samples: ``t`` (n,) s from 0; ``xy`` (n, 2) and ``z`` (n,) or None, metres."""
 
     def __init__(self, t: np.ndarray, xy: np.ndarray, z: np.ndarray | None) -> None:
         self.t, self.xy, self.z = t, xy, z
@@ -73,15 +57,7 @@ def _rows(path: str) -> list[tuple[int, list[str]]]:
 
 
 def read_track(path: str | os.PathLike[str]) -> Track:
-    """Read and check a track file (module doc).
-
-    Raises
-    ------
-    TrackError
-        Missing file, no header, a field that is not a number, a wrong number of fields,
-        times that do not increase, fewer than two samples, a step faster than
-        :data:`MAX_TRACK_SPEED`.
-    """
+    """Read and check a track file; TrackError names the file, line and reason."""
     name = os.fspath(path)
     rows = _rows(name)
     if not rows:
@@ -126,8 +102,7 @@ def _is_number(text: str) -> bool:
 
 
 class TrackPath(TargetPath):
-    """The samples joined by straight lines at their own times (``max_accel: .inf``);
-    before the first sample at it, after the last one there at rest."""
+    """The samples joined by straight lines at their own times (``max_accel: .inf``)."""
 
     def __init__(self, track: Track, name: str) -> None:
         self.track, self.name = track, name
@@ -167,8 +142,7 @@ class TrackPath(TargetPath):
 
 
 class ProfiledTrack(ProfiledPath):
-    """A track run acceleration-limited (module doc); ``z`` follows the distance along
-    the samples."""
+    """A track run acceleration-limited; ``z`` follows the distance along the samples."""
 
     def __init__(self, profile: SpeedProfile, description: str, track: Track,
                  breaks: tuple[np.ndarray, np.ndarray], distance: np.ndarray) -> None:
@@ -188,8 +162,7 @@ class ProfiledTrack(ProfiledPath):
 
 
 def track_path(file: str, max_accel: float) -> TargetPath:
-    """The path of a track file (module doc); ``file`` relative to the working folder
-    unless absolute (the scenario loader makes it absolute)."""
+    """The path of a track file (relative to the working folder unless absolute)."""
     track = read_track(file)
     if math.isinf(max_accel):
         return TrackPath(track, file)
