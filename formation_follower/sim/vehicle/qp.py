@@ -78,10 +78,7 @@ class ActiveSetQP:
     def solve(
         self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...] = ()
     ) -> tuple[np.ndarray, list[int], np.ndarray, int]:
-        """Solve for the bounds ``d`` (m,) given the unconstrained optimum ``x_unc = -H^-1 f``.
-
-        Returns (x, active, multipliers >= 0, iterations after the ``warm`` start).
-        """
+        """(x, active, multipliers, iterations) for bounds ``d`` (m,), ``x_unc = -H^-1 f``."""
         if warm and warm == self._cache_key:
             cached = self._cached_optimum(x_unc, d, warm)
             if cached is not None:
@@ -104,11 +101,8 @@ class ActiveSetQP:
 
     def _cached_optimum(self, x_unc: np.ndarray, d: np.ndarray, warm: tuple[int, ...]
                         ) -> tuple[np.ndarray, list[int], np.ndarray, int] | None:
-        """The optimum when the warm set is the last solution's and still optimal, else None.
-
-        The same operations on the same values as the general path, so the result does not
-        depend on the shortcut.
-        """
+        """The optimum if the warm set is the last one and still optimal, else None (the
+        general path's operations, so the result does not depend on the shortcut)."""
         C = self.C
         rows = self._cache_rows
         if rows is None:
@@ -152,10 +146,7 @@ class ActiveSetQP:
 
     def _activate(self, x: np.ndarray, d: np.ndarray, p: int, q: int,
                   iterations: int) -> tuple[np.ndarray, int, int]:
-        """Step along the dual ray of violated ``p`` until it is active: (x, q, iterations).
-
-        Active constraints whose multipliers reach 0 on the way are dropped.
-        """
+        """Step along violated ``p``'s dual ray until active, dropping multipliers that hit 0."""
         C, G, CHC = self.C, self.G, self.CHC
         act, lam, GA, Minv = self._act, self._lam, self._GA, self._Minv
         lam_p = 0.0

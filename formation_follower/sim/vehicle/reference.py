@@ -1,35 +1,10 @@
-"""The tracker's goals from the follower's relative references (thesis 2.2.3, option 3).
+"""The tracker's goals from the follower's relative references (the thesis' option 3).
 
-``RelativeReferenceTracker`` turns a relative setpoint into a goal: the UAV's position when
-the reference arrives plus the offset, never the last goal plus the offset (docs/design.md
-section 6), held until the next reference; a reference older than the timeout means hover
-where the UAV was when it went stale.
-
-A reference may carry a velocity ``v``, an acceleration ``a`` and a lead ``L`` (the
-follower's ``reference_trajectory``: one MultiDOFJointTrajectory point, ``time_from_start =
-L``): it is the state the UAV should have ``L`` seconds after arrival, so the goal moves,
-``r(t) = p_arr + offset + v s + a s^2 / 2`` with ``s = t - t_arr - L``, at ``v + a s``, and
-the MPC plans relative to that motion. The pose of the same stamp (``reference``, the
-offset alone) is not taken after its trajectory point (:func:`newer`); a newer pose
-without one falls back to the position only.
-
-Speed per metre of offset (``speed_per_metre``: the reference re-sent every 0.04 s with
-the same offset d along x, 100 Hz steps, default ``MPCWeights``; steady horizontal speed,
-m/s, measured)::
-
-    d (m)      0.1     0.5     1.0     2.0
-    slow      0.100   0.498   0.997   1.000
-    medium    0.100   0.498   0.997   1.993
-    fast      0.100   0.498   0.997   1.993
-
-So the UAV flies at 0.997 m/s per metre of offset (the thesis's beta of (27) scales
-exactly this) until the speed limit bends it: medium gives 2.90 m/s at 3 m, 3.51 at 4 m
-and 4.0 from 6 m on; fast 7.01 m/s at 8 m; slow reaches its 1 m/s at 1.1 m. The value
-follows from the first row of the unconstrained gain, ``a_0 = k_e (p - g) + k_v v``:
-``v / d = k_e / (k_v + 0.015 k_e)`` for four 0.01 s steps per reference (the test
-derives it independently). The stand-in has no dead zone: unlike the thesis's remark
-after (26), tiny setpoints do move it, proportionally. A position-only tracker thus lags
-a point moving at ``v`` by about ``v`` times 1 s: the lead a follower adds for it.
+The goal is the UAV's position on arrival plus the offset, never the last goal plus it
+(25 Hz offsets would integrate); stale: hover. A trajectory point (velocity ``v``,
+acceleration ``a``, lead ``L``) moves the goal, ``r = p_arr + offset + v s + a s^2/2``,
+``s = t - t_arr - L``. About 0.997 m/s per metre of offset (:func:`speed_per_metre`), no
+dead zone unlike the thesis' remark after (26): a position-only tracker lags ``v`` x 1 s.
 """
 
 from __future__ import annotations
@@ -50,9 +25,8 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True, slots=True)
 class Reference:
-    """One reference as it arrived: stamp (s), relative offset (m, world axes), heading
-    change (rad); a trajectory point's velocity (m/s, None: the position only), lead (s)
-    and acceleration (m/s^2), world frame."""
+    """A reference as it arrived: stamp s, offset m (world axes), heading change rad; a
+    trajectory point's velocity m/s (None: position only), lead s, acceleration m/s^2."""
 
     stamp: float
     offset: Sequence[float]
@@ -63,27 +37,19 @@ class Reference:
 
 
 def moved(goal: np.ndarray, motion: np.ndarray, s: np.ndarray | float) -> np.ndarray:
-    """Where a reference at ``goal`` (m) with ``motion`` (velocity m/s, acceleration m/s^2)
-    is ``s`` seconds later: ``goal + (2 v + a s) s / 2``, elementwise (rows of arrays too)."""
+    """``goal + (2 v + a s) s / 2``: a moving reference ``s`` s later (rows too)."""
     v, a = motion[..., 0, :], motion[..., 1, :]
     return goal + (v + (v + a * s)) * (0.5 * s)
 
 
 def newer(held: Reference | None, new: Reference) -> bool:
-    """Whether ``new`` replaces ``held``: a later stamp, or the same stamp and a velocity
-    (or neither has one). The pose of a trajectory point already taken is not."""
+    """Whether ``new`` replaces ``held`` (a trajectory point's own pose never does)."""
     return held is None or new.stamp > held.stamp or (
         new.stamp == held.stamp and (new.velocity is not None or held.velocity is None))
 
 
 class RelativeReferenceTracker:
-    """Goals from relative setpoints (thesis 2.2.3, option 3; docs/design.md section 6).
-
-    Parameters
-    ----------
-    timeout : float
-        A reference older than this (s) is stale: the UAV hovers.
-    """
+    """Goals from relative setpoints; a reference older than ``timeout`` s: hover."""
 
     def __init__(self, timeout: float = 0.5) -> None:
         self.timeout = positive("timeout", timeout)
@@ -105,30 +71,11 @@ class RelativeReferenceTracker:
         now: float | None = None,
         acceleration: Sequence[float] = (0.0, 0.0, 0.0),
     ) -> None:
-        """Take a relative setpoint stamped ``t``.
+        """Take a relative setpoint stamped ``t`` s (the timeout counts from it).
 
-        Parameters
-        ----------
-        offset : sequence of float, shape (3,)
-            ``(dx, dy, dz)``, m, relative frame (origin at the UAV, world axes).
-        dheading : float
-            Heading change, rad.
-        t : float
-            Its stamp, s (the timeout counts from it).
-        state : UAVState
-            The UAV's state at arrival: the goal is its position plus ``offset``.
-        velocity : sequence of float, shape (3,), optional
-            The reference's velocity, m/s, world frame (a trajectory point; its vertical
-            part is dropped: the tracker keeps the altitude); None: the position only (a
-            pose stamped as the trajectory point taken is ignored).
-        lead : float
-            With ``velocity``: offset and velocity are meant ``lead`` seconds after
-            arrival, s.
-        now : float, optional
-            Arrival time, s (the moving reference's clock); default ``t``.
-        acceleration : sequence of float, shape (3,)
-            With ``velocity``: the reference's acceleration, m/s^2, world frame (its
-            vertical part dropped too).
+        ``offset`` (3,) m, world axes from the UAV; ``velocity``/``acceleration`` m/s,
+        m/s^2 of a trajectory point (vertical parts dropped), meant ``lead`` s after
+        arrival ``now`` (default ``t``).
         """
         offset = vector3("reference offset", offset)
         dheading = finite("reference dheading", dheading)
@@ -139,12 +86,12 @@ class RelativeReferenceTracker:
             (vector3("reference velocity", velocity),
              vector3("reference acceleration", acceleration)))
         self._stamp = t
-        self._goal = state.position + offset  # 2.2.3 option 3: never last goal + offset
+        self._goal = state.position + offset  # never last goal + offset
         self._goal_heading = wrap_angle(state.heading + dheading)
         self._hover = None
         self._motion = motion
         if motion is not None:
-            motion[:, 2] = 0.0  # the height is the altitude rule's (thesis 2.5)
+            motion[:, 2] = 0.0  # the height is the altitude rule's
             self._t0 = (t if now is None else now) + finite("reference lead", lead)
 
     def is_fresh(self, t: float) -> bool:
@@ -152,18 +99,12 @@ class RelativeReferenceTracker:
         return self._goal is not None and t - self._stamp <= self.timeout
 
     def goal(self, state: UAVState, t: float) -> tuple[np.ndarray, float]:
-        """Goal position (3,) (m, world) and heading (rad) at time ``t`` (s) (:meth:`target`)."""
+        """Goal position (3,) m and heading rad at ``t`` s (:meth:`target`)."""
         goal, heading, _ = self.target(state, t)
         return goal, heading
 
     def target(self, state: UAVState, t: float) -> tuple[np.ndarray, float, np.ndarray | None]:
-        """Goal position (3,) (m, world), heading (rad) and motion at ``t`` (s): its velocity
-        (m/s) and acceleration (m/s^2) as a (2, 3) array, None for a fixed goal.
-
-        A moving reference is at ``goal + (v + v(t)) s / 2`` with ``v(t) = v + a s``, ``s = t
-        - t0``. Without a fresh reference this is the position and heading of ``state`` at
-        the first call that found it stale (hover there until the next reference), fixed.
-        """
+        """Goal (3,) m, heading rad, motion (2, 3) or None at ``t`` s; stale: hover."""
         if self.is_fresh(t):
             motion = self._motion
             if motion is None:
@@ -184,30 +125,7 @@ def speed_per_metre(
     average: float = 2.0,
     weights: MPCWeights | None = None,
 ) -> dict[float, float]:
-    """Steady horizontal speed under a constant relative offset re-sent every ``period``.
-
-    Parameters
-    ----------
-    constraints : Constraints
-        Tracker limits.
-    offsets : sequence of float
-        Offsets d along +x, m.
-    period : float
-        Reference period, s (25 Hz follower: 0.04).
-    dt : float
-        Simulation step, s.
-    duration : float
-        Simulated time per offset, s.
-    average : float
-        The speed is averaged over the last ``average`` seconds.
-    weights : MPCWeights, optional
-        MPC weights.
-
-    Returns
-    -------
-    dict of float to float
-        Offset d (m) -> steady speed (m/s).
-    """
+    """Offset d (m, along +x, re-sent every ``period`` s) -> steady speed, m/s."""
     steps = round(duration / dt)
     every = max(1, round(period / dt))
     last = round(average / dt)

@@ -1,16 +1,7 @@
-"""One UAV's tracker loop (the ``mpc_tracker`` node's tick), ROS-free.
+"""The tracker loop (the ``mpc_tracker`` node's tick) and its batch for lockstep, ROS-free.
 
-At each tick the point mass is integrated from the previous tick to now under the
-goal of the previous tick, then the newest relative reference (thesis 2.2.3, option
-3) becomes the goal, "its position now plus the offset". The node ticks a
-``TrackerLoop``; the lockstep simulator ticks all of its UAVs as one ``TrackerBatch``,
-which does the same operations on arrays and gives bitwise the same states
-(test/test_tracker_batch.py), so the two modes integrate the same way.
-
-Why the batch exists: it is the one fast twin kept in the simulator. Ticking one
-``TrackerLoop`` per UAV instead costs the lockstep run of the 60 s thesis scenario at
-N = 12 more than the 1.5x a twin must save to stay (measured with
-``benchmarks/bench_lockstep.py``; docs/results.md, section 9).
+A tick integrates under the previous goal, then takes the newest reference. The batch is
+the simulator's one kept fast twin: bitwise the loop's states (test/test_tracker_batch.py).
 """
 
 from __future__ import annotations
@@ -33,22 +24,10 @@ from .uav_model import (
 
 
 class TrackerLoop:
-    """The point mass, its MPC and the relative reference of one UAV.
+    """One UAV's point mass, MPC and reference; ``start`` x, y, z m and yaw rad, ENU.
 
-    Parameters
-    ----------
-    model : PointMassUAV
-        The MPC-driven point mass (constraints).
-    start : (float, float, float, float)
-        x, y, z (metres, world) and yaw (radians) at the start.
-    terrain : Terrain
-        The ground under the UAV (it keeps ``altitude`` above it).
-    altitude : float
-        Height kept above the terrain, metres.
-    timeout : float
-        A reference older than this means hover, seconds.
-    period : float
-        The loop's nominal period, seconds: the MPC plans with it, whatever the jitter.
+    ``altitude`` m above ``terrain``; ``timeout`` s; ``period`` s the MPC plans with,
+    whatever the jitter.
     """
 
     def __init__(self, model: PointMassUAV, start, terrain: Terrain, altitude: float,
@@ -65,15 +44,13 @@ class TrackerLoop:
     def receive(self, stamp: float, offset: tuple, dheading: float,
                 velocity: tuple | None = None, lead: float = 0.0,
                 acceleration: tuple = (0.0, 0.0, 0.0)) -> None:
-        """A relative reference arrived (taken at the next tick): offset (m), heading
-        change (rad), optionally the velocity (m/s, world), lead (s) and acceleration
-        (m/s^2) of a trajectory point (``sim.vehicle.reference``)."""
+        """A reference arrived (taken at the next tick); arguments as :class:`Reference`."""
         ref = Reference(stamp, offset, dheading, velocity, lead, acceleration)
         if newer(self.pending, ref):
             self.pending = ref
 
     def tick(self, t: float) -> tuple[np.ndarray, tuple, np.ndarray]:
-        """Advance to time ``t`` (seconds); return position, quaternion and velocity (world)."""
+        """Advance to ``t`` s; return position, quaternion and velocity, ENU."""
         if self.state_time is None or t < self.state_time:
             self.state_time = t  # first tick, or the clock jumped back: restart time here
         dt = t - self.state_time
@@ -95,27 +72,11 @@ class TrackerLoop:
 
 
 class TrackerBatch:
-    """Several ``TrackerLoop``s ticked together: the lockstep simulator's 100 Hz step.
+    """``TrackerLoop``s ticked as one numpy pass per tick (a row each), same operations.
 
-    The states live in arrays (one row per loop) and the MPC of every loop of a tick is
-    one numpy pass: the unconstrained plans are one stacked matrix product, the
-    fast-path check is vectorised, and only the UAVs whose plan violates a constraint
-    run the active-set QP, on their own loop's MPC (so its warm start is kept). Every
-    operation is the one ``TrackerLoop.tick`` does, elementwise or per stacked item, so
-    the states are bitwise those of ticking each loop on its own (checked by
-    test/test_tracker_batch.py); the ROS tracker node ticks a ``TrackerLoop`` and gets
-    the same numbers.
-
-    The loops must share constraints, weights and period (as the lockstep's do) and
-    not have ticked yet: the batch starts from their states and owns the states from
-    then on (the loops' ``state`` stays the start). ``PointMassMPC.constrained`` /
-    ``iterations`` are only updated for the UAVs that needed the QP; :attr:`constrained`
-    counts those solves.
-
-    Parameters
-    ----------
-    loops : sequence of TrackerLoop
-        The loops, in row order.
+    Only rows whose unconstrained plan fails a check run the QP, on their own MPC (its
+    warm start kept). The loops share constraints, weights and period and have not ticked;
+    the batch owns their states from then on.
     """
 
     def __init__(self, loops) -> None:
@@ -131,7 +92,6 @@ class TrackerBatch:
         self.constrained = 0  # QP solves run (UAVs whose unconstrained plan failed a check)
         self.solves = 0
         self._load()
-        # the goal's height: ground + altitude, a constant on flat ground
         flat = all(isinstance(lp.terrain, FlatTerrain) for lp in self.loops)
         self.goal_z = (np.array([float(lp.terrain.z0) + float(lp.altitude)
                                  for lp in self.loops]) if flat else None)
@@ -145,7 +105,6 @@ class TrackerBatch:
         self._heading_rate = self.loops[0].model.constraints.heading_rate
 
     def _uniform(self) -> bool:
-        """Whether every loop plans with the same MPC matrices, limits and period."""
         m0, lp0 = self.mpcs[0], self.loops[0]
         for lp, m in zip(self.loops, self.mpcs, strict=True):
             if (lp.period != lp0.period or lp.model.constraints != lp0.model.constraints
@@ -156,23 +115,17 @@ class TrackerBatch:
                 return False
         return True
 
-    # -- input ---------------------------------------------------------------------
     def receive(self, j: int, stamp: float, offset: tuple, dheading: float,
                 velocity: tuple | None = None, lead: float = 0.0,
                 acceleration: tuple = (0.0, 0.0, 0.0)) -> None:
-        """A relative reference for loop ``j`` arrived (taken at its next tick; as
-        ``TrackerLoop.receive``)."""
+        """``TrackerLoop.receive`` for loop ``j``."""
         ref = Reference(stamp, offset, dheading, velocity, lead, acceleration)
         if newer(self.pending.get(j), ref):
             self.pending[j] = ref
 
-    # -- the tick -----------------------------------------------------------------
     def tick(self, t: float, rows: list[int] | None = None) -> None:
-        """Advance loops ``rows`` (all by default; ascending) to time ``t`` (seconds).
-
-        The arrays ``P``, ``V``, ``A``, ``H``, ``T`` are replaced by new ones (earlier
-        arrays stay valid snapshots of the previous tick).
-        """
+        """Advance loops ``rows`` (default all; ascending) to ``t`` s; ``P``, ``V``, ``A``,
+        ``H``, ``T`` are replaced (older arrays stay valid snapshots)."""
         if rows is not None and len(rows) == self.size:
             rows = None
         st = self._st_all if rows is None else None
@@ -202,11 +155,7 @@ class TrackerBatch:
             self._apply_pending(rows, t)
 
     def _goals(self, sel, st, P, H) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
-        """``RelativeReferenceTracker.target`` of the rows ``sel`` at the previous tick ``st``.
-
-        Returns the goals with their height replaced on flat ground (a copy), the goal
-        headings and the goals' motion (k, 2, 3) (None when no row's reference moves).
-        """
+        """``RelativeReferenceTracker.target`` of rows ``sel`` at ``st`` (motion None: fixed)."""
         if isinstance(st, float) and self._goal_all and st - self._stamp_min <= self._timeout:
             fresh = None  # every reference fresh (st - stamp is monotone in the stamp)
         else:
@@ -295,7 +244,6 @@ class TrackerBatch:
         return AV[:, 0, :].copy()
 
     def _step_all(self, st: float, dt: float) -> None:
-        """``PointMassUAV.step`` of every loop, all at time ``st``, by the same ``dt``."""
         P, V, H = self.P, self.V, self.H
         goal, goal_h, motion = self._goals(slice(None), st, P, H)
         a = self._plan(slice(None), P, V, goal, motion)
@@ -317,7 +265,6 @@ class TrackerBatch:
         self.T = self.T + dt
 
     def _step(self, sel, st: np.ndarray, dt: np.ndarray) -> None:
-        """``PointMassUAV.step`` of the rows ``sel`` (times ``st``, steps ``dt`` per row)."""
         P, V, H = self.P[sel], self.V[sel], self.H[sel]
         goal, goal_h, motion = self._goals(sel, st, P, H)
         a = self._plan(sel, P, V, goal, motion)
@@ -337,8 +284,6 @@ class TrackerBatch:
                 P_new, V_new, a, H_new, T_new)
 
     def _apply_pending(self, rows: list[int] | None, now: float) -> None:
-        """``RelativeReferenceTracker.set_reference`` of the ticked loops with a reference,
-        arrived at ``now`` (s)."""
         pending = self.pending
         if not (rows is None and len(pending) == self.size and self._apply_all(now)):
             for j in [j for j in (range(self.size) if rows is None else rows) if j in pending]:
@@ -348,9 +293,7 @@ class TrackerBatch:
         self._any_moving = bool(self.moving.any())
 
     def _apply_all(self, now: float) -> bool:
-        """:meth:`_set_reference` of every loop in array operations; False (nothing done)
-        when something is to refuse, the kinds are mixed or a pose follows its trajectory
-        point: then one by one."""
+        """:meth:`_set_reference` of every loop at once; False (nothing done): one by one."""
         items = [self.pending[j] for j in range(self.size)]
         moving = items[0].velocity is not None
         if any((it.velocity is not None) != moving for it in items):
@@ -374,7 +317,7 @@ class TrackerBatch:
             return False
         self.pending.clear()
         self.moving[:] = moving
-        self.G = self.P + off  # 2.2.3 option 3: never last goal + offset
+        self.G = self.P + off  # never last goal + offset
         gh = self.H + dpsi
         gh += math.pi
         gh %= TWO_PI
@@ -399,13 +342,12 @@ class TrackerBatch:
             self.T0[j] = now + finite("reference lead", ref.lead)
         self.moving[j] = ref.velocity is not None
         self.STAMP[j] = stamp
-        self.G[j] = self.P[j] + off  # 2.2.3 option 3: never last goal + offset
+        self.G[j] = self.P[j] + off  # never last goal + offset
         self.GH[j] = wrap_angle(float(self.H[j]) + dheading)
         self.has_goal[j] = True
         self.has_hover[j] = False
 
     def _load(self) -> None:
-        """The arrays of the loops' start states, no reference yet."""
         states = [lp.state for lp in self.loops]
         k = self.size
         self.P = np.array([s.position for s in states], dtype=float).reshape(k, 3)
@@ -430,10 +372,8 @@ class TrackerBatch:
         self._timeout = float(self.timeout[0]) if bool((self.timeout == self.timeout[0]).all()) \
             else -math.inf  # differing timeouts: the per-row check
 
-    # -- output ------------------------------------------------------------------
     def odometry(self) -> list[tuple[tuple, tuple, tuple]]:
-        """Every loop's position, attitude quaternion and velocity (world), as ``tick`` returns
-        them, in row order."""
+        """Every loop's ``TrackerLoop.tick`` result, in row order."""
         return [(tuple(p), attitude_quaternion_of(ax, ay, az, h), tuple(v))
                 for p, v, (ax, ay, az), h in zip(self.P.tolist(), self.V.tolist(),
                                                  self.A.tolist(), self.H.tolist(), strict=True)]

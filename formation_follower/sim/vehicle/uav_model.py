@@ -164,7 +164,7 @@ class PointMassUAV:
     ) -> UAVState:
         """Advance ``state`` by ``dt`` (s) towards ``goal_xyz`` (m) and ``goal_heading`` (rad).
 
-        ``altitude``: height above ``ground_height`` to keep (m, replaces the goal's z; 2.5);
+        ``altitude``: height above ``ground_height`` to keep (m, replaces the goal's z);
         ``plan_dt``: the MPC's first step (s; a real-time loop passes its nominal period);
         ``motion``: the goal's velocity and acceleration (2, 3), m/s, m/s^2; None: fixed.
         """
