@@ -1,14 +1,4 @@
-"""The scenario's one-line error and the typed key checks that raise it.
-
-:class:`ScenarioError` is raised for every scenario that cannot run; its message is
-one line naming the file, the dotted key, the value and the reason::
-
-    scenario config/x.yaml: formation.size = 0: must be >= 1
-
-:class:`KeyChecks` holds the checks shared by the section readers (a section is a
-mapping of known keys, a number within bounds, an integer within bounds); the
-bounds are in the key's own units (metres, seconds, m/s, Hz, pixels, a fraction).
-"""
+"""The scenario's one-line error and the typed key checks (bounds in the key's units)."""
 
 from __future__ import annotations
 
@@ -25,19 +15,7 @@ __all__ = ["KeyChecks", "ScenarioError"]
 
 
 class ScenarioError(ValueError):
-    """A scenario that cannot run; the message is one line.
-
-    Parameters
-    ----------
-    message : str
-        The full one-line message (``"scenario x.yaml: formation.size = 0: must be >= 1"``).
-    key : str, optional
-        Dotted scenario key at fault (``"formation.size"``).
-    value : Any, optional
-        The offending value.
-    reason : str, optional
-        Why it is refused.
-    """
+    """A scenario that cannot run: ``scenario x.yaml: formation.size = 0: must be >= 1``."""
 
     def __init__(self, message: str, key: str | None = None, value: Any = None,
                  reason: str | None = None) -> None:

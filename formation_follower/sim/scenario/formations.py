@@ -1,20 +1,5 @@
-"""Several formations in one airspace: the scenario's ``formations:`` list.
-
-Each entry is one formation with its own target, law file and size, under a namespace
-prefix (its UAVs are ``/<prefix>/uav1`` ..)::
-
-    formations:
-      - {prefix: a, size: 6, target: {path: {type: waypoints, points: [[-30, 0], [30, 0]]}},
-         follower: {file: mixing.yaml}}
-      - {prefix: b, size: 6, side: 5.0, altitude: 8.0, target: {height: 2.0, path: ...}}
-
-An entry's missing keys take the scenario's top-level ``formation``, ``target`` and
-``follower`` values; the rest (duration, seed, terrain, camera, tracker, faults) is the
-airspace's. The UAVs are numbered 1..N over the formations in order (``faults.kill``'s
-``uav``, the seeds, the log's columns); every UAV avoids the UAVs of the other formations
-as well as its own (``avoidancePeers`` chooses among its own only).
-
-Units: metres, seconds, m/s.
+"""Several formations in one airspace (the ``formations:`` list, docs/running.md): each with
+its own prefix, target, law file and size; missing keys take the top-level sections.
 """
 
 from __future__ import annotations
@@ -36,15 +21,7 @@ _PREFIX = re.compile(r"[a-z][a-z0-9_]*")  # one ROS name token
 
 @dataclass
 class FormationEntry:
-    """One formation of the airspace.
-
-    Attributes
-    ----------
-    prefix : str
-        Namespace prefix, one ROS name token; its UAVs are ``<prefix>/uav<i>``.
-    formation, target, follower
-        Its sections (:class:`FormationSpec`, :class:`TargetSpec`, :class:`FollowerSpec`).
-    """
+    """One formation of the airspace; its UAVs are ``<prefix>/uav<i>``."""
 
     prefix: str
     formation: FormationSpec
@@ -62,21 +39,14 @@ class FormationEntry:
 
 
 class FormationChecks:
-    """Reads ``formations:`` with the section readers of a scenario validator.
-
-    Parameters
-    ----------
-    checks : ScenarioValidator
-        Its ``formation``, ``target``, ``follower`` readers and ``fail``.
-    """
+    """Reads ``formations:`` with a ``ScenarioValidator``'s section readers."""
 
     def __init__(self, checks: Any) -> None:
         self.checks = checks
 
     def entries(self, value: Any, seed: int,
                 defaults: tuple[FormationSpec, TargetSpec, FollowerSpec]) -> list[FormationEntry]:
-        """The validated list (empty when ``value`` is None); ``defaults``: the scenario's
-        top-level sections, each entry's defaults; ``seed`` builds a random path."""
+        """The validated list (empty for None); ``defaults``: the top-level sections."""
         c: KeyChecks = self.checks
         if value is None:
             return []

@@ -1,38 +1,7 @@
-"""The scenario file of docs/design.md section 4: loading, defaults, ``--set``, validation.
+"""Loading a scenario file (the format: docs/running.md): read, ``--set``, validate.
 
-A scenario is a YAML file read by ``formation-sim``::
-
-    duration: 60.0
-    seed: 0
-    formation: {size: 3, side: 6.0, altitude: 7.0}
-    target:
-      height: 3.0
-      path: {type: waypoints, points: [[0, 0], [32, 0], [0, 0]], speed: 0.8,
-             pauses: [[40.0, 10.0]]}
-    terrain: {type: flat}
-    follower: {file: mixing.yaml, overrides: {alpha: 1.5}}
-    camera: {noise_px: 0.0, rate: 30.0, render: false}
-    tracker: {constraints: medium}
-    faults: {drop_rate: 0.0, latency: 0.0, outlier_rate: 0.0, kill: [{uav: 2, at: 30.0}]}
-
-Every key is optional; a missing key takes the value above (the thesis test run,
-section 3: about 0.8 m/s, 40 s out, a 10 s pause at the turn, 60 s in all; the
-follower file defaults to ``mixing.yaml`` without overrides). A wrong scenario is
-refused before anything runs with a :class:`ScenarioError` whose message is one line
-naming the file, the dotted key, the value and the reason::
-
-    scenario config/x.yaml: formation.size = 0: must be >= 1
-
-Units: metres, seconds, m/s, Hz, pixels; positions in the world frame (ENU).
-
-The file's parts live in small modules:
-:mod:`~formation_follower.sim.scenario.sections` (the section dataclasses and
-defaults), :mod:`~formation_follower.sim.scenario.faults` (the ``faults`` block, read into
-:class:`~formation_follower.sim.world.faults.FaultSpec`),
-:mod:`~formation_follower.sim.scenario.checks` (:class:`ScenarioError` and the typed key checks),
-:mod:`~formation_follower.sim.scenario.validation` (raw mapping -> :class:`Scenario`),
-:mod:`~formation_follower.sim.scenario.overrides` (``--set``) and
-:mod:`~formation_follower.sim.scenario.yaml_io` (YAML parsing).
+A wrong scenario is refused before anything runs, in one line naming the file, the
+dotted key, the value and the reason (``scenario x.yaml: formation.size = 0: must be >= 1``).
 """
 
 from __future__ import annotations
@@ -71,21 +40,9 @@ __all__ = ["Scenario", "load_scenario"]
 
 @dataclass
 class Scenario:
-    """A validated scenario (docs/design.md section 4).
+    """A validated scenario: ``duration`` simulated s, ``seed`` of every draw, the sections.
 
-    Attributes
-    ----------
-    duration : float
-        Simulated seconds, > 0.
-    seed : int
-        Seed of every random draw, >= 0 (see :meth:`rng`).
-    formation, target, terrain, follower, camera, tracker, faults
-        The sections, see their classes.
-    formations : list of FormationEntry
-        Several formations in one airspace (``sim.scenario.formations``); empty: the one
-        formation of ``formation``, ``target`` and ``follower``.
-    source : Path or None
-        The file it was loaded from (not part of :meth:`to_dict`).
+    ``formations`` empty: the one formation of ``formation``, ``target``, ``follower``.
     """
 
     duration: float = DEFAULT_DURATION
@@ -107,23 +64,8 @@ class Scenario:
         source: str | os.PathLike[str] | None = None,
         base_dir: str | os.PathLike[str] | None = None,
     ) -> Scenario:
-        """Validate a scenario mapping (as read from YAML) and fill in the defaults.
-
-        Parameters
-        ----------
-        raw : Mapping or None
-            The scenario's keys (None: all defaults).
-        source : str or path-like, optional
-            Name of the file, for the messages and :attr:`source`.
-        base_dir : str or path-like, optional
-            Folder the follower file is searched in first; default the folder of
-            ``source``.
-
-        Raises
-        ------
-        ScenarioError
-            One line naming the key, the value and the reason.
-        """
+        """Validate a mapping (None: all defaults) and fill in the defaults; ``base_dir``
+        (default ``source``'s folder) is searched first for the follower file."""
         if base_dir is None and source is not None:
             base_dir = Path(source).parent
         return cls(**ScenarioValidator(source, base_dir).sections(raw))
@@ -133,7 +75,7 @@ class Scenario:
         return self.terrain.build()
 
     def build_path(self) -> TargetPath:
-        """The target's horizontal path model (a random one seeded by :attr:`seed`)."""
+        """The target's path model (a random one seeded by :attr:`seed`)."""
         return self.target.build_path(self.seed)
 
     def rng(self) -> np.random.Generator:
@@ -141,11 +83,7 @@ class Scenario:
         return np.random.default_rng(self.seed)
 
     def to_dict(self) -> dict[str, Any]:
-        """The scenario as a JSON- and YAML-safe mapping with every key filled in.
-
-        ``Scenario.from_dict(s.to_dict())`` gives back an equal scenario (apart from
-        :attr:`source`). ``follower.file`` is the absolute path as a string.
-        """
+        """A JSON- and YAML-safe mapping of every key; ``from_dict`` gives it back."""
         doc = {
             "duration": float(self.duration),
             "seed": int(self.seed),
@@ -180,7 +118,7 @@ class Scenario:
         return doc
 
     def _trust_faults(self) -> dict[str, Any]:
-        """``faults.liar`` and ``faults.intruder``, when there are any (docs/security.md)."""
+        """``faults.liar`` and ``faults.intruder``, when there are any."""
         out: dict[str, Any] = {}
         if self.faults.liar:
             out["liar"] = [{"uav": s.uav, "at": s.at, "until": s.until,
@@ -192,28 +130,8 @@ class Scenario:
         return out
 
 
-# --------------------------------------------------------------------------- loading
-
-
 def load_scenario(path: str | os.PathLike[str], sets: Iterable[str] = ()) -> Scenario:
-    """Read, amend (``--set``) and validate a scenario file.
-
-    Parameters
-    ----------
-    path : str or path-like
-        The YAML file. The follower file is searched relative to its folder first.
-    sets : iterable of str
-        ``dotted.key=value`` assignments applied before validation, see :func:`apply_sets`.
-
-    Returns
-    -------
-    Scenario
-
-    Raises
-    ------
-    ScenarioError
-        The file is missing or not YAML, or any key is wrong (one line).
-    """
+    """Read, amend with ``dotted.key=value`` ``sets`` and validate a scenario file."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")

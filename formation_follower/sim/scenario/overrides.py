@@ -1,13 +1,4 @@
-"""The ``--set dotted.key=value`` overrides of a scenario file.
-
-:func:`apply_sets` applies assignments such as ``formation.size=6`` or
-``follower.overrides.alpha=1.25`` to the raw scenario mapping before validation.
-The value is parsed as YAML (:func:`~formation_follower.sim.scenario.yaml_io.parse_yaml`);
-the dotted key walks (and creates) nested mappings. Errors are one-line
-:class:`~formation_follower.sim.scenario.checks.ScenarioError` s naming the key.
-
-Units and frames are those of the key that is set (see docs/design.md section 4).
-"""
+"""The ``--set dotted.key=value`` overrides of a scenario file (units: the key's)."""
 
 from __future__ import annotations
 
@@ -30,30 +21,10 @@ def apply_sets(
     sets: Iterable[str] = (),
     source: str | os.PathLike[str] | None = None,
 ) -> dict[str, Any]:
-    """Apply ``--set dotted.key=value`` assignments to a raw scenario mapping.
+    """A copy of ``raw`` with the assignments applied in order (``formation.size=6``).
 
-    Parameters
-    ----------
-    raw : Mapping or None
-        The scenario as read from YAML; not modified.
-    sets : iterable of str
-        Assignments ``"formation.size=6"``, ``"follower.overrides.alpha=1.25"``. The
-        value is parsed as YAML (``true``, ``[1, 2]``, ``{uav: 2, at: 30}``, ``1e-3``);
-        missing intermediate mappings are created; a whole block can be replaced
-        (``target.path={type: circle, radius: 10, speed: 1}``).
-    source : str or path-like, optional
-        Scenario file name for the messages.
-
-    Returns
-    -------
-    dict
-        A new mapping with the assignments applied, in order.
-
-    Raises
-    ------
-    ScenarioError
-        No ``=``, an empty key part, an unknown top-level key, a value that is not
-        YAML, or a path through a value that is not a mapping.
+    Values are YAML (``[1, 2]``, ``{uav: 2, at: 30}``); missing mappings are created, a
+    whole block can be replaced. ScenarioError names the key.
     """
     out: dict[str, Any] = copy.deepcopy(dict(raw)) if raw else {}
     where = f"scenario {source}" if source is not None else "scenario"

@@ -1,13 +1,5 @@
-"""Validation of a raw scenario mapping (as read from YAML) into the scenario's sections.
-
-:class:`ScenarioValidator` checks every key of docs/design.md section 4 and fills in the defaults:
-it returns the validated sections, the keyword arguments of
-:class:`~formation_follower.sim.scenario.load.Scenario` (built by
-:meth:`Scenario.from_dict <formation_follower.sim.scenario.load.Scenario.from_dict>`); a
-wrong key raises a one-line :class:`~formation_follower.sim.scenario.checks.ScenarioError`
-naming the file, the dotted key, the value and the reason.
-
-Units: metres, seconds, m/s, Hz, pixels; positions in the world frame (ENU).
+"""Validation of a raw scenario mapping into its sections (the ``Scenario`` keyword
+arguments), defaults filled in. Metres, seconds, Hz, pixels; ENU.
 """
 
 from __future__ import annotations

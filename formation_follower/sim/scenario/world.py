@@ -1,8 +1,5 @@
 """What a scenario builds, for every mode: the UAVs' parameters and start poses, the
-terrain, the target path, the camera and the tracker settings.
-
-The lockstep simulator uses these objects directly; the ROS modes write the same
-values into per-UAV parameter files.
+models and settings (lockstep uses them directly, the ROS modes as parameter files).
 """
 
 from __future__ import annotations
@@ -25,7 +22,6 @@ from .formations import FormationEntry
 from .load import Scenario
 from .sections import CameraSpec
 
-# Rates of the stand-ins (docs/design.md section 2).
 MPC_RATE = 100.0  # Hz, the tracker loop and its odometry
 TARGET_RATE = 50.0  # Hz, /target/odometry
 CAMERA_INFO_PERIOD = 1.0  # s
@@ -33,32 +29,11 @@ CAMERA_INFO_PERIOD = 1.0  # s
 
 @dataclass(frozen=True)
 class UAVSetup:
-    """One UAV of the scenario.
+    """One UAV: ``index`` 1-based over the world (ring order), ``name`` its namespace.
 
-    Attributes
-    ----------
-    index : int
-        i, 1-based over the world's UAVs (ring order, counter-clockwise, formation by
-        formation).
-    name : str
-        ``uav<i>`` (i within its formation; ``<prefix>/uav<i>`` in a formation with a
-        prefix), its namespace.
-    start : (float, float, float, float)
-        x, y, z (metres, world) and yaw (radians) at t = 0.
-    params : FollowerParams
-        Its validated follower parameters.
-    left_ring, right_ring : tuple of str
-        Ring members to its left (i-1, i-2, ...) and right, nearest first.
-    peers : dict of str to int
-        The UAVs it avoids: name to index (its formation's of ``avoidancePeers``, and
-        every UAV of the other formations).
-    peer_scope : tuple of str
-        The peers it keeps at any distance (its formation's when it counts N_live).
-    group : int
-        Its formation (``World.groups``).
-    mates : dict of str to int
-        The other UAVs of its formation: name to index (the formation-scoped streams: a
-        formation's own target, its ring).
+    ``start`` x, y, z m and yaw rad, ENU; ring members nearest first; ``peers`` the UAVs it
+    avoids (name -> index, other formations' too); ``peer_scope`` those kept at any
+    distance; ``mates`` its own formation's others.
     """
 
     index: int
@@ -74,11 +49,7 @@ class UAVSetup:
 
 
 def follower_values(scenario: Scenario) -> dict:
-    """Follower parameter overrides a scenario implies (thesis keys), before its own overrides.
-
-    The formation of the scenario is the truth of the world: size, side, altitude and
-    the target's height replace what the parameter file says.
-    """
+    """The thesis keys the scenario's formation and target override (before its own)."""
     return {
         "formationSize": scenario.formation.size,
         "defaultDistance": scenario.formation.side,
@@ -89,19 +60,8 @@ def follower_values(scenario: Scenario) -> dict:
 
 @dataclass(frozen=True)
 class FormationGroup:
-    """One formation of the world: its target and ring (``sim.scenario.formations``).
-
-    Attributes
-    ----------
-    prefix : str
-        Namespace prefix of its UAVs ("" for a scenario's one formation).
-    path, path_spec, target_height
-        Its target's horizontal path, the path block, the target's height (metres).
-    side, altitude : float
-        Its a and height above the ground, metres.
-    first, size : int
-        The index (1..N of the world) of its first UAV, and its N.
-    """
+    """One formation: namespace ``prefix`` ("" alone), target, a and altitude (m), the
+    world index of its ``first`` UAV and its ``size``."""
 
     prefix: str
     path: TargetPath
@@ -129,35 +89,10 @@ class FormationGroup:
 
 @dataclass
 class World:
-    """The built scenario: the models and the few settings a run needs.
+    """The built scenario: the models and the settings a run needs (metres, seconds).
 
-    Attributes
-    ----------
-    terrain, path : Terrain, TargetPath
-        The ground and the target's horizontal path.
-    uavs : list of UAVSetup
-        The UAVs, uav1 first.
-    intrinsics : CameraIntrinsics
-        The cameras' calibration.
-    constraints : Constraints
-        The trackers' limits.
-    duration : float
-        Simulated seconds.
-    seed : int
-        Seed of every generator (see ``sim.world.faults``).
-    side, altitude, target_height : float
-        The formation's side a, its height above the ground and the target's, metres.
-    camera : CameraSpec
-        Detection noise, rate and whether images are rendered.
-    faults : FaultSpec
-        The injected faults.
-    terrain_spec, path_spec : dict
-        The terrain and path blocks the ROS nodes rebuild the models from.
-    constraints_name : str
-        The trackers' constraint set.
-    groups : list of FormationGroup
-        The formations (one for a scenario without ``formations``); ``path``, ``side``,
-        ``altitude``, ``target_height`` and ``path_spec`` are the first one's.
+    ``path``, ``side``, ``altitude``, ``target_height``, ``path_spec`` are the first
+    group's; ``*_spec`` the blocks the ROS nodes rebuild the models from.
     """
 
     terrain: Terrain
@@ -183,7 +118,7 @@ class World:
         return len(self.uavs)
 
     def target_at(self, t: float, group: int = 0) -> tuple[float, float, float]:
-        """The target of formation ``group`` at time t, world frame, metres."""
+        """The target of formation ``group`` at ``t`` s, m, ENU."""
         g = self.groups[group] if self.groups else None
         if g is None:
             return target_position(self.path, self.terrain, self.target_height, t)
@@ -192,31 +127,10 @@ class World:
 
 def initial_formation(size: int, side: float, centre: tuple[float, float]
                       ) -> list[tuple[float, float, float]]:
-    """Start poses of the UAVs: a regular N-gon of side a around the target's start.
+    """(x, y m, yaw rad) of UAVs 1..N on a regular N-gon of side a m about ``centre``, ENU.
 
-    Thesis 2.1.1: the target is in the centre and every UAV faces it. UAVs 1..N sit
-    counter-clockwise, uav i's left neighbour being i-1 (seen facing the centre),
-    uav 1 on the -x side of the target facing +x.
-
-    Parameters
-    ----------
-    size, side : int, float
-        N and the side a, metres.
-    centre : (float, float)
-        The target's start, metres, world frame (ENU).
-
-    Returns
-    -------
-    list of (x, y, yaw)
-        Per UAV 1..N: horizontal position, metres, world frame (ENU), and yaw,
-        radians in [-pi, pi), towards the target. The height is the terrain's
-        plus ``formation.altitude``, left to the caller.
-
-    Notes
-    -----
-    UAV i is at angle ``pi + 2 pi (i - 1) / N`` from the target at the circumradius
-    ``R = a / (2 sin(pi / N))``. N = 2 gives the two UAVs at -a/2 and +a/2 on the x
-    axis; N = 1 (no polygon) puts the single UAV at distance a on the -x side.
+    Counter-clockwise, facing the centre; uav i at angle ``pi + 2 pi (i - 1) / N``, radius
+    ``a / (2 sin(pi / N))`` (N = 1: a on the -x side). The height is the caller's.
     """
     n, a = size, side
     x0, y0 = centre
@@ -288,8 +202,7 @@ def yaml_inline(value: object) -> str:
 
 
 def node_parameters(world: World, index: int) -> dict[str, dict]:
-    """ROS parameters of uav<index>'s nodes, by node name (for files or overrides); each
-    trusts the nodes the launch starts (``trustedPublishers``)."""
+    """ROS parameters of uav<index>'s nodes, by node name."""
     w = world
     u = w.uavs[index - 1]
     terrain = yaml_inline(w.terrain_spec)
@@ -322,8 +235,7 @@ def node_parameters(world: World, index: int) -> dict[str, dict]:
 
 
 def trusted_members(world: World) -> list[str]:
-    """Every node the launch starts (``trustedPublishers`` of the graph watch): the UAVs'
-    under their names, each formation's target, the recorder."""
+    """Every node the launch starts (the graph watch's ``trustedPublishers``)."""
     return list(member_nodes([u.name for u in world.uavs], detector=bool(world.camera.render),
                              prefixes=[g.prefix for g in world.groups]))
 

@@ -1,13 +1,4 @@
-"""YAML side of the scenario file: safe parsing and conversion back to plain data.
-
-:func:`parse_yaml` reads scenario files and ``--set`` values with a safe loader that
-takes ``1e-3`` as a float (YAML 1.2, not 1.1). :func:`plain` turns section values
-(tuples, numpy scalars and arrays, paths) into plain JSON- and YAML-safe Python
-containers and scalars, as stored in a :class:`~formation_follower.sim.scenario.load.Scenario`
-and written by its ``to_dict``.
-
-No units or frames here: values pass through unchanged.
-"""
+"""The scenario file's YAML: safe parsing (``1e-3`` a float, as in YAML 1.2) and plain data."""
 
 from __future__ import annotations
 
@@ -42,18 +33,7 @@ _Loader.add_implicit_resolver(
 
 
 def parse_yaml(text: str) -> Any:
-    """Parse YAML text safely; ``1e-3`` is a float (as in YAML 1.2).
-
-    Parameters
-    ----------
-    text : str
-        YAML document.
-
-    Raises
-    ------
-    yaml.YAMLError
-        The text is not valid YAML.
-    """
+    """Parse YAML text safely (yaml.YAMLError when invalid)."""
     return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
 
 
