@@ -1,13 +1,5 @@
-"""Run logs and the metrics of docs/design.md section 5, shared by every simulation mode.
-
-Every mode (lockstep, ros, multiprocess) fills one :class:`RunLog` sampled at the
-25 Hz control ticks and calls :func:`compute_metrics`;
-:func:`~formation_follower.sim.analysis.metrics_io.write_metrics` writes ``metrics.json``.
-Positions are in the world frame (ENU, metres), times in seconds.
-
-A UAV is *live* at a tick while ``alive`` is true (a killed UAV, ``faults.kill``,
-stops publishing). Every metric looks at live UAVs only. Undefined values (no
-detection at all, fewer than two live UAVs, ...) are ``None`` in the output.
+"""Run logs and their metrics (docs/running.md), shared by every mode: 25 Hz ticks, ENU
+metres, seconds. Every metric looks at live UAVs only; undefined values are None.
 """
 
 from __future__ import annotations
@@ -39,10 +31,10 @@ __all__ = [
 #: Control tick rate of the followers, Hz.
 CONTROL_RATE = 25.0
 
-#: The smallest distance two UAVs should keep, metres (issue 16; collisionRadius).
+#: The smallest distance two UAVs should keep, metres (collisionRadius).
 COLLISION_RADIUS = 2.0
 
-#: The keys of ``metrics.json`` (docs/design.md section 5), in order.
+#: The keys of ``metrics.json``, in order.
 METRIC_KEYS = (
     "target_visible_any",
     "target_visible_all",
@@ -82,47 +74,12 @@ _ARRAYS = (
 
 @dataclass
 class RunLog:
-    """What a run records at each control tick (T ticks, N UAVs).
+    """What a run records at each control tick (T ticks, N UAVs; m, s, ENU).
 
-    Attributes
-    ----------
-    t : numpy.ndarray, shape (T,)
-        Simulated time of each tick, seconds.
-    positions : numpy.ndarray, shape (T, N, 3)
-        True UAV positions, metres, world frame.
-    alive : numpy.ndarray of bool, shape (T, N)
-        True while the UAV is live (not killed).
-    detected : numpy.ndarray of bool, shape (T, N)
-        True where the UAV's follower had a target detection at that tick.
-    pixel_error : numpy.ndarray, shape (T, N, 2)
-        Centred pixel error ``(u - cx, v - cy)`` of the detection, pixels; NaN where
-        not detected.
-    target : numpy.ndarray, shape (T, 3)
-        True target position, metres, world frame.
-    target_estimate : numpy.ndarray, shape (T, N, 3)
-        The follower's reprojected target position, metres, world frame; NaN where
-        it has none (the original law).
-    setpoint : numpy.ndarray, shape (T, N, 3)
-        The relative setpoint sent (frame ``uav<i>/relative``), metres; NaN where
-        none was sent.
-    side : float
-        Ideal neighbour distance a, metres.
-    size : int
-        Formation size N.
-    rejected : dict of str to int
-        Input messages dropped as invalid, by kind.
-    sim_time : float
-        Simulated duration of the run, seconds.
-    wall_time : float
-        Wall-clock duration of the run, seconds.
-    dt : float
-        Tick period, seconds (1/25).
-    avoided : numpy.ndarray of bool, shape (T, N), optional
-        True where collision avoidance changed the UAV's setpoint (default: nowhere).
-    groups : numpy.ndarray of int, shape (N,), optional
-        Several formations: each UAV's (``sim.analysis.metrics_airspace``); then
-        ``targets`` (K, T, 3) holds each formation's target (``target`` the first's) and
-        ``sides`` their a. None: one formation.
+    ``positions``, ``target_estimate``, ``setpoint`` (T, N, 3), the setpoint in
+    ``uav<i>/relative``; ``pixel_error`` (T, N, 2) centred px; ``target`` (T, 3); NaN where
+    none. ``alive``, ``detected``, ``avoided`` (T, N). ``groups`` (N,) with several
+    formations: then ``targets`` (K, T, 3) and ``sides`` their a.
     """
 
     t: np.ndarray
@@ -182,19 +139,7 @@ class RunLog:
 
     @classmethod
     def empty(cls, T: int, N: int, side: float = 6.0, dt: float = 1.0 / CONTROL_RATE) -> RunLog:
-        """A log to fill in: ``t = k dt``, every UAV alive, nothing detected, the rest NaN.
-
-        Parameters
-        ----------
-        T : int
-            Number of ticks.
-        N : int
-            Number of UAVs.
-        side : float, optional
-            Ideal neighbour distance a, metres.
-        dt : float, optional
-            Tick period, seconds.
-        """
+        """A log to fill in: ``t = k dt`` s, every UAV alive, nothing detected, the rest NaN."""
         nan = np.nan
         return cls(
             t=np.arange(T, dtype=float) * dt,
@@ -263,63 +208,12 @@ def _longest_run(mask: np.ndarray) -> int:
 def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
                     radius: float = COLLISION_RADIUS,
                     constraints: Constraints | None = None) -> dict[str, Any]:
-    """The metrics of docs/design.md section 5 from a run log.
+    """The :data:`METRIC_KEYS` of a run log (docs/running.md), JSON-safe.
 
-    Parameters
-    ----------
-    log : RunLog
-        The run, sampled at the control ticks.
-    window : (t0, t1), optional
-        Only the ticks with ``t0 <= t <= t1`` (seconds) count (for instance
-        ``formation_error_rms`` over the last 20 s). ``sim_time``, ``wall_time``,
-        ``realtime_factor`` and ``rejected`` stay those of the whole run.
-    radius : float, optional
-        The collision radius of ``radius_entries``, metres.
-    constraints : Constraints, optional
-        The tracker's constraint set (``v_h``, ``a_h``) of ``v_lim``; None: ``v_lim``
-        and ``v_lim_fraction`` are None.
-
-    Returns
-    -------
-    dict
-        Exactly the keys of :data:`METRIC_KEYS`, JSON-safe (floats, ints, None):
-
-        - ``target_visible_any``: fraction of ticks where at least one live UAV
-          detects the target; ``target_visible_all``: where every live UAV does (a
-          tick without live UAVs counts as not visible for both).
-        - ``lost_time_max``: longest run of consecutive ticks without a live UAV
-          detecting, times ``log.dt``, seconds.
-        - ``pixel_error_rms``: RMS of the norm of the centred pixel error over every
-          detection of a live UAV, pixels.
-        - ``centroid_error_rms``, ``centroid_error_max``: horizontal distance between
-          the centroid of the live UAVs and the target, metres.
-        - ``formation_error_rms``: RMS over ticks and neighbour pairs of
-          ``| |p_i - p_j| - a |`` (3-D distance), metres. Neighbours are consecutive
-          live UAVs in ring order (the survivors' ring closes when UAVs are lost; the
-          ideal stays the side a); two live UAVs make one pair; 0.0 when no tick has
-          two live UAVs (N = 1).
-        - ``min_separation``: smallest 3-D distance between two live UAVs (every pair,
-          not only neighbours), metres (None with fewer than two).
-        - ``radius_entries``: times a pair of live UAVs came closer than ``radius``.
-        - ``bearing_gap_max``: mean over the last 20 s (of the selection) of the largest
-          angle between consecutive bearings of the live UAVs seen from the target,
-          degrees (an even ring of N has 360 / N; ``sim.analysis.bearings``).
-        - ``avoided_ticks``: fraction of ticks at which collision avoidance changed a
-          live UAV's setpoint.
-        - ``target_estimate_error_rms``: RMS of the 3-D distance between a live UAV's
-          target estimate and the true target, metres (None without estimates).
-        - ``setpoint_jerk_rms``: RMS of the norm of ``s[k+1] - 2 s[k] + s[k-1]`` of
-          each UAV's setpoint where it exists (finite, live) on three consecutive
-          ticks, metres.
-        - ``target_speed_max``, ``target_speed_mean``: the target's horizontal speed,
-          m/s; ``rho_min``: the tightest radius of curvature of its path where it
-          moves fast, metres (None: straight); ``v_lim`` = min(v_h, sqrt(a_h rho_min)) of
-          ``constraints``, m/s; ``v_lim_fraction`` = top speed / ``v_lim``
-          (``sim.analysis.metrics_speed``).
-        - ``rejected``, ``sim_time``, ``wall_time`` (seconds) and
-          ``realtime_factor`` = sim_time / wall_time (None when wall_time <= 0).
-
-        Ratios and RMS values are None when no tick is selected.
+    ``window`` (t0, t1) s selects ticks (``rejected`` and the times stay the whole run's);
+    ``radius`` m of ``radius_entries``; ``constraints`` give ``v_lim`` (None: no v_lim).
+    Ring neighbours are consecutive live UAVs (the survivors' ring closes, the ideal stays
+    a); a tick without live UAVs is not visible; with no tick selected ratios are None.
     """
     sel = np.ones(log.ticks, dtype=bool)
     if window is not None:
@@ -332,7 +226,6 @@ def compute_metrics(log: RunLog, window: tuple[float, float] | None = None,
     out: dict[str, Any] = {}
     out.update(_visibility(log, sel, alive))
     out.update(_centroid_errors(pos, alive, target))
-    # Ring neighbours among the live UAVs; every pair's separation (sim.metrics_pairs).
     form_err = ring_side_errors(pos, alive, log.side)
     if T == 0:
         out["formation_error_rms"] = None

@@ -1,13 +1,5 @@
-"""Metrics of several formations in one airspace (``formations:`` of a scenario).
-
-Each formation is measured as a run of its own (:func:`formation_log`: its UAVs, its
-target, its side; :func:`~formation_follower.sim.analysis.metrics.compute_metrics`), and
-the airspace as a whole: every pair of UAVs (``min_separation``, ``radius_entries``), the
-pairs of different formations (``min_separation_across``), and of each other key the
-worst formation's value (the smallest visibility, the largest error). A log of one
-formation is measured as before.
-
-Units: metres, seconds, degrees as in ``compute_metrics``.
+"""Metrics of several formations in one airspace: each formation as a run of its own, the
+pairs over the whole airspace, of each other key the worst formation's value.
 """
 
 from __future__ import annotations

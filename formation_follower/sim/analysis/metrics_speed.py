@@ -1,12 +1,8 @@
-"""How fast the target went and how fast a vehicle could follow its path.
+"""How fast the target went and how fast a vehicle could follow its path (m, s, ENU).
 
-Used by :func:`formation_follower.sim.analysis.metrics.compute_metrics`, from the target's
-logged horizontal positions (world frame ENU, metres). Over the three ticks ``k - m, k,
-k + m`` (``m`` ticks = :data:`HALF_WINDOW` s): the speed is the arc length through them
-over their time span, the radius of curvature that of the circle through them (exact on
-a circle and a line, whatever the sample times). ``rho_min`` counts only the ticks
-moving at half the top speed or more (and :data:`MOVING_SPEED`): a stop and turn in
-place, or a crawl round a recorded track's kinks, is no turn a follower flies fast.
+Speed and radius from the circle through ticks ``k - m, k, k + m`` (exact on a circle and
+a line). ``rho_min`` counts only fast ticks: a turn in place or a crawl round a track's
+kinks is no turn a follower flies fast.
 """
 
 from __future__ import annotations
@@ -26,25 +22,14 @@ _STRAIGHT = 1e-9
 
 
 def speed_limit(v_max: float, a_max: float, rho_min: float | None) -> float:
-    """``min(v_max, sqrt(a_max rho_min))``, m/s; ``v_max`` when the path has no turn.
-
-    Parameters
-    ----------
-    v_max : float
-        The vehicle's horizontal speed limit, m/s.
-    a_max : float
-        The vehicle's horizontal acceleration limit, m/s^2.
-    rho_min : float or None
-        The path's tightest radius of curvature, metres (None: straight).
-    """
+    """``min(v_max, sqrt(a_max rho_min))``, m/s, m/s^2, m; ``v_max`` when straight (None)."""
     if rho_min is None or not math.isfinite(rho_min):
         return float(v_max)
     return min(float(v_max), math.sqrt(a_max * rho_min))
 
 
 def _circumradius(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Radius of the circle through the 2-D points a, b, c (rows; inf if collinear) and
-    the arc length from a through b to c along it (the polyline's when collinear), metres."""
+    """Radius of the circle through rows a, b, c (inf if collinear) and the arc a-b-c, m."""
     u, w = b - a, c - b
     ab, bc = np.linalg.norm(u, axis=1), np.linalg.norm(w, axis=1)
     ca = np.linalg.norm(c - a, axis=1)
@@ -57,23 +42,8 @@ def _circumradius(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> tuple[np.ndarr
 
 
 def speed_metrics(t: np.ndarray, target: np.ndarray) -> dict[str, float | None]:
-    """Top and mean horizontal speed and the tightest radius of the path flown.
-
-    Parameters
-    ----------
-    t : numpy.ndarray, shape (T,)
-        Tick times, seconds.
-    target : numpy.ndarray, shape (T, 3)
-        The target's true position at each tick, metres, world frame; rows with a
-        non-finite value are left out.
-
-    Returns
-    -------
-    dict
-        ``target_speed_max`` and ``target_speed_mean`` (distance travelled over the time
-        between the first and the last sample), m/s; ``rho_min``, metres (None: no
-        turn taken fast, a straight path). None where there are too few samples.
-    """
+    """``target_speed_max``, ``target_speed_mean`` m/s and ``rho_min`` m (None: straight)
+    from times ``t`` (T,) s and the target (T, 3) m; non-finite rows are left out."""
     ok = np.isfinite(target).all(axis=1) & np.isfinite(t)
     ts, xy = np.asarray(t, dtype=float)[ok], np.asarray(target, dtype=float)[ok, :2]
     out: dict[str, float | None] = dict.fromkeys(
