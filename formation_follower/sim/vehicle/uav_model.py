@@ -74,11 +74,8 @@ class UAVState:
 
 
 def attitude(state: UAVState, g: float = 9.81) -> tuple[float, float, float]:
-    """Roll, pitch, yaw (rad, ZYX, FLU body) a multirotor needs for its acceleration.
-
-    The thrust axis points along ``(a_x, a_y, a_z + g)``; yaw is the heading. Accelerating
-    forward pitches the nose down (pitch > 0), to the left gives roll < 0.
-    """
+    """Roll, pitch, yaw (rad, ZYX, FLU body) putting thrust along ``(a_x, a_y, a_z + g)``:
+    forward pitches the nose down (pitch > 0), left gives roll < 0."""
     ax, ay, az = state.acceleration.tolist()
     return attitude_of(ax, ay, az, state.heading, g)
 
@@ -109,11 +106,10 @@ def attitude_quaternion_of(ax: float, ay: float, az: float, heading: float,
 
 
 class PointMassUAV:
-    """A point mass flown by the MPC stand-in (lockstep: the caller owns time).
+    """A point mass flown by the MPC stand-in (the caller owns time).
 
-    One MPC per step length rounded to ``dt_resolution`` (s) is cached (``cache_size``), so a
-    jittery real-time ``dt`` reuses a few; the integration uses the exact ``dt``, so the
-    speed can pass ``v_h`` by at most ``a_h * dt_resolution / 2``.
+    One MPC per ``dt`` rounded to ``dt_resolution`` s is cached, so a jittery ``dt`` reuses
+    a few; integrating the exact ``dt`` passes ``v_h`` by at most ``a_h dt_resolution / 2``.
     """
 
     def __init__(
