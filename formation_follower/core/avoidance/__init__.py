@@ -1,4 +1,1 @@
-"""Collision avoidance: the peers heard, buffered Voronoi cells, the safety stage.
-
-Imports only from ``core``.
-"""
+"""Collision avoidance: the peers heard, buffered Voronoi cells, the safety stage."""

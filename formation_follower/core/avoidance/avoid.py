@@ -1,10 +1,5 @@
-"""One tick of collision avoidance: the peers predicted, the horizon's segment kept in the cell.
-
-The geometry (the buffered Voronoi cell, its projection, the right-hand rule, the peers'
-prediction and margins) is in ``voronoi``; ``avoid`` applies it to one setpoint with the
-keys of ``AvoidanceSettings``. Frames and units: ENU world frame, horizontal plane only;
-metres, seconds, m/s. Plain floats (this runs every tick of every UAV).
-"""
+"""One tick of collision avoidance: the peers predicted, the horizon's segment kept in
+the cell. ENU world frame, horizontal plane; metres, seconds, m/s."""
 
 from __future__ import annotations
 
@@ -24,8 +19,7 @@ from .voronoi import (
     right_hand,
 )
 
-# 1/s: the tracker's steady speed per metre of relative setpoint (sim/vehicle/uav_model.py
-# measures 0.997 for the MPC stand-in with every MRS constraint set, up to the speed limit)
+# 1/s: the tracker's steady speed per metre of setpoint (0.997 for the MPC stand-in)
 TRACKER_GAIN = 1.0
 
 _BY_UAV = attrgetter("uav")
@@ -36,13 +30,8 @@ PredictedPeer = tuple[int, Vec2, float, float]
 
 @dataclass(frozen=True, slots=True)
 class AvoidanceSettings:
-    """The follower parameters collision avoidance uses (their thesis-style key names).
-
-    Units: metres (collisionRadius, avoidanceMargin, peerMarginMax), seconds
-    (peerTimeout, peerForgetTime, avoidanceHorizon, avoidanceSideHold), m/s
-    (peerMaxSpeed), m/s^2 (peerMaxAccel), fractions of the cut (the two shifts); their
-    meaning: ``FollowerParams``. Build it with ``FollowerParams.subset(AvoidanceSettings)``.
-    """
+    """The follower parameters avoidance uses (units: ``FollowerParams``); build it with
+    ``FollowerParams.subset(AvoidanceSettings)``."""
 
     collisionRadius: float
     avoidanceMargin: float
@@ -61,44 +50,14 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
           keys: AvoidanceSettings, speed: float | None = None,
           sides: HeldSides | None = None,
           frame: tuple[Vec2, Vec2] | None = None) -> tuple[Vec2, bool]:
-    """Keep the horizon's segment of the relative setpoint ``x`` inside the UAV's buffered
-    Voronoi cell.
-
-    Parameters
-    ----------
-    x : (float, float)
-        Relative setpoint, metres, world axes (origin at the UAV).
-    own : (float, float)
-        Own horizontal position, world frame, metres.
-    own_uav : int
-        Own index i of ``uav<i>``.
-    peers : tuple of PeerState
-        The last state heard from each peer.
-    t : float
-        Now, seconds (the peers are predicted to it).
-    keys : AvoidanceSettings
-        Radius, margins, prediction bounds, horizon and shifts.
-    speed : float, optional
-        Own horizontal speed, m/s (the horizon's segment, :func:`horizon_segment`).
-    sides : HeldSides, optional
-        The side each held peer is passed on, kept between ticks (``voronoi.right_hand``).
-    frame : ((float, float), (float, float)), optional
-        In the frame moving with the target (feed-forward): its velocity v_T (m/s, world)
-        and the lead L added to ``x`` afterwards (m). Peers are predicted relative to it,
-        ``speed`` is relative to it, and a held peer, which does not move with it, bounds
-        ``x + L``: its half-plane ``a . x <= b - a . L`` (FF3).
-
-    Returns
-    -------
-    ((float, float), bool)
-        The setpoint kept in the cell (metres, world axes) and whether it changed.
-    """
+    """Keep the horizon's segment of the relative setpoint ``x`` (m, world axes) in the
+    buffered Voronoi cell; returns the setpoint and whether it changed. ``own`` (m, world),
+    ``t`` (s), ``speed`` (m/s); ``frame``: the target frame's velocity (m/s) and lead (m)."""
     x_h = horizon_segment(x, keys, speed)
     reach = 2.0 * hypot(x_h[0], x_h[1])
     near = tuple(s for s in peers if may_bind(s, own, t, keys, reach, frame))
     planes, held = cell_of(near, own, own_uav, t, keys, frame)
     if len(near) < len(peers) and any(b < 0.0 for _, _, b in planes):
-        # a conflict: binding_candidates leaves no half-plane out, the far ones neither
         planes, held = cell_of(peers, own, own_uav, t, keys, frame)
     planes, held = binding_candidates(planes, held, x_h)
     if not planes:
@@ -130,11 +89,8 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
 
 def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reach: float,
              frame: tuple[Vec2, Vec2] | None = None) -> bool:
-    """False when the peer's half-plane has ``b > reach`` (m) for sure, so that
-    :func:`binding_candidates` would leave it out: a lower bound of ``b`` from its last
-    position, which the prediction moves by at most ``peerMaxSpeed`` (plus the frame's
-    speed) times the age, with the largest margin ``peerMarginMax`` and, for a held peer,
-    the frame's lead (``predicted_peers``' radii and shares, ``lead_shifted``)."""
+    """False when the peer's half-plane surely has ``b > reach`` (m), a bound from its last
+    position and the largest prediction step and margin."""
     age = t - peer.stamp
     d = hypot(peer.position[0] - own[0], peer.position[1] - own[1])
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
@@ -159,15 +115,8 @@ def lead_shifted(planes: list[HalfPlane], held: tuple[int | None, ...],
 
 def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSettings,
                     frame: Vec2 | None = None) -> list[PredictedPeer]:
-    """Each peer not forgotten, predicted to ``t``, with its radius and share, by index.
-
-    A peer heard within ``peerTimeout`` yields too: radius ``collisionRadius / 2 +
-    avoidanceMargin`` plus its age's margin, share 1/2. A stale one is held: twice that
-    radius (without doubling the age's margin), share 1. A suspect one (implausible
-    reports) is the worst case: held where it reports itself, twice the radius plus
-    ``peerMarginMax``, share 1. ``frame``: the velocity (m/s) of the frame the prediction's
-    speed bound is relative to (``voronoi.predict_peer``).
-    """
+    """Each peer not forgotten, predicted to ``t``, with its radius (m) and share, by index:
+    live share 1/2; held (stale) and suspect ones twice the radius, share 1."""
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
     timeout, v_max = keys.peerTimeout, keys.peerMaxSpeed
     a_max, cap = keys.peerMaxAccel, keys.peerMarginMax
@@ -189,12 +138,8 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSetti
 
 def binding_candidates(planes: list[HalfPlane], held: tuple[int | None, ...],
                        x_h: Vec2) -> tuple[list[HalfPlane], tuple[int | None, ...]]:
-    """The half-planes (and their held flags) that can bind the projection of ``x_h``.
-
-    With the own position in the cell the projection lies within ``|x_h|`` of ``x_h``, so
-    a half-plane with ``b > 2 |x_h|`` never binds and is left out (the result is the
-    same); otherwise every half-plane is kept.
-    """
+    """The half-planes (and held flags) that can bind the projection of ``x_h``: with the
+    own position in the cell, one with ``b > 2 |x_h|`` never does."""
     if not all(b >= 0.0 for _, _, b in planes):
         return planes, held
     reach = 2.0 * hypot(x_h[0], x_h[1])
@@ -203,8 +148,7 @@ def binding_candidates(planes: list[HalfPlane], held: tuple[int | None, ...],
 
 
 def push_away(planes: list[HalfPlane]) -> Vec2:
-    """An empty cell (peers too close on several sides): step away from each peer that
-    is within its radius by the missing length (the sum of ``b_k a_k`` over ``b_k < 0``)."""
+    """An empty cell: step away from each peer within its radius by the missing length."""
     x = y = 0.0
     for ax, ay, b in planes:
         if b < 0.0:
@@ -213,15 +157,8 @@ def push_away(planes: list[HalfPlane]) -> Vec2:
 
 
 def horizon_segment(x: Vec2, keys: AvoidanceSettings, speed: float | None = None) -> Vec2:
-    """The part of the relative setpoint ``x`` the UAV can fly before it can stop.
-
-    ``speed`` is the UAV's own horizontal speed (m/s; None: unknown, then the speed the
-    setpoint commands, ``TRACKER_GAIN * |x|``). Within the reaction time ``T =
-    avoidanceHorizon`` (s) it can reach ``v = min(speed + peerMaxAccel * T,
-    peerMaxSpeed)`` and then needs ``v^2 / (2 * peerMaxAccel)`` to brake: it covers at most
-    ``L = v * T + v^2 / (2 * peerMaxAccel)`` metres. Returns ``x * min(1, L / |x|)``
-    (metres, world axes): the same object when ``|x| <= L`` (``avoid`` tests identity).
-    """
+    """``x * min(1, L / |x|)`` (m): the part of ``x`` flown before the UAV can stop; the same
+    object when ``|x| <= L`` (``avoid`` tests identity). ``speed``: own, m/s (None: commanded)."""
     length = hypot(x[0], x[1])
     t_h, a_max = keys.avoidanceHorizon, keys.peerMaxAccel
     if a_max <= 0.0:  # no braking bound: the whole setpoint
@@ -234,8 +171,6 @@ def horizon_segment(x: Vec2, keys: AvoidanceSettings, speed: float | None = None
     return x[0] * k, x[1] * k
 
 
-
 def stopping_reach(v: float, t_h: float, a_max: float) -> float:
-    """The distance covered at ``v`` (m/s) for ``t_h`` seconds, then braking at ``a_max``
-    (m/s^2) to a stop: ``v T + v^2 / (2 a_max)``, metres."""
+    """``v T + v^2 / (2 a_max)`` (m): ``t_h`` s at ``v`` (m/s), then braking at ``a_max``."""
     return v * t_h + v * v / (2.0 * a_max)

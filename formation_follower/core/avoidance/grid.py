@@ -1,9 +1,5 @@
-"""A uniform grid of points in the horizontal plane: who is near whom, not all against all.
-
-Points are put in square cells of side ``cell`` (metres, world frame); the points within
-``cell`` of a place are among those of the 3 x 3 cells around it. Building it is O(n),
-a query O(points in those cells). Plain Python: a few hundred points a tick.
-"""
+"""A uniform grid of points in the horizontal plane: who is near whom, not all against
+all. Square cells of side ``cell`` (m, world frame); a query reads the 3 x 3 around it."""
 
 from __future__ import annotations
 
@@ -15,13 +11,7 @@ K = TypeVar("K", bound=Hashable)
 
 
 class UniformGrid(Generic[K]):
-    """Keys by the cell of their position.
-
-    Parameters
-    ----------
-    cell : float
-        The side of a cell, metres, > 0: the largest radius :meth:`near` answers for.
-    """
+    """Keys by the cell of their position; ``cell`` (m): the largest radius :meth:`near` answers."""
 
     def __init__(self, cell: float) -> None:
         if not cell > 0.0:

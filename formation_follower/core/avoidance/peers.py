@@ -1,29 +1,5 @@
-"""The peer states one UAV heard (``formation/peer_state``), checked on arrival.
-
-Shared by the follower node and the lockstep simulator, so both hand the core the
-same peers: every state is validated on arrival (finite, plausible, a stamp not from
-the future, in order per peer); a bad one is dropped and counted as ``peer_state``.
-A state older than ``delayThreshold`` on arrival is *late*, not bad: for avoidance it
-is still the best knowledge of that peer when it is newer than the one held (the
-margin grows with its age, ``core.avoidance.voronoi.peer_margin``), so it is used, and counted
-as ``peer_state_late`` (the other inputs drop such a sample: a control law must not
-act on old data, an obstacle must not be forgotten for it). States are never aged
-out here: a peer unheard for long stays an obstacle where it was last heard.
-
-Range (docs/avoidance.md): a peer farther than :func:`peer_range` cannot bind the cell
-before a newer state of it arrives, so only the near ones are kept. Distances are taken
-at the state's stamp (the receiver's own position then, :class:`PeerRange`): a state
-from within ``keep`` is kept; from the band between ``keep`` and ``hear`` it *forgets*
-that peer (it is alive and away: no obstacle left where it was last near); from beyond
-``hear`` it is not heard at all (a deployment drops it before it reaches the process).
-The peers of ``scope`` (the own formation when its live size is counted) are kept at
-any distance.
-
-``hold`` simulates a late delivery (the scenario's ``faults.latency``): a state
-becomes visible ``hold`` seconds after it arrived.
-
-Units: seconds; positions in metres and velocities in m/s, world frame (ENU).
-"""
+"""The peer states one UAV heard (``formation/peer_state``), checked on arrival; shared by the
+node and the lockstep simulator. Seconds; metres and m/s in the world frame (ENU)."""
 
 from __future__ import annotations
 
@@ -39,25 +15,13 @@ from ..security.members import MemberCheck
 from .avoid import stopping_reach
 from .voronoi import PeerState
 
-#: The counter key of the late states used (older than delayThreshold on arrival).
 LATE = "peer_state_late"
 _BY_UAV = attrgetter("uav")
 
 
 def peer_range(p: Any) -> float:
-    """R, metres: a peer farther than this at a state's stamp cannot bind the cell.
-
-    A live peer's half-plane binds only within ``b = d / 2 - r <= |x_h|`` (the projection
-    onto a cell that holds the UAV is no longer than the horizon segment x_h), and
-    ``|x_h| <= L``, the stopping reach at ``peerMaxSpeed`` (``voronoi.horizon_segment``);
-    ``r <= collisionRadius / 2 + avoidanceMargin + peerMarginMax``. A state is used for
-    at most ``peerTimeout`` (then held where it was, closer by no more than the UAV's
-    own motion), during which both UAVs close at most ``2 peerMaxSpeed peerTimeout``::
-
-        R = 2 (L + r_max) + 2 v_max peerTimeout
-
-    (a held peer's plane ``d - 2 r`` needs less). ``p`` is a FollowerParams.
-    """
+    """R (m) of FollowerParams ``p``: a peer farther at a state's stamp cannot bind the
+    cell, ``R = 2 (L + r_max) + 2 v_max peerTimeout`` (docs/avoidance.md)."""
     v, a_max = p.peerMaxSpeed, p.peerMaxAccel
     reach = stopping_reach(v, p.avoidanceHorizon, a_max) if a_max > 0.0 else math.inf
     r_max = 0.5 * p.collisionRadius + p.avoidanceMargin + p.peerMarginMax
@@ -66,24 +30,15 @@ def peer_range(p: Any) -> float:
 
 @dataclass(frozen=True, slots=True)
 class PeerRange:
-    """Which peer states a UAV takes, by distance at the state's stamp (metres).
-
-    Attributes
-    ----------
-    keep : float
-        R of :func:`peer_range`: a state from within it is kept.
-    hear : float
-        ``keep`` plus a band two messages of closing speed wide (``4 peerMaxSpeed /
-        peerStateRate``): a peer that leaves is heard once in the band (and forgotten)
-        unless two states in a row are lost; from beyond, nothing is heard.
-    """
+    """Which peer states a UAV takes, by distance (m) at the state's stamp: kept within
+    ``keep``, forgotten in the band up to ``hear``, not heard beyond."""
 
     keep: float = math.inf
-    hear: float = math.inf
+    hear: float = math.inf  # keep + two messages of closing speed
 
     @classmethod
     def of(cls, p: Any) -> PeerRange:
-        """The range of FollowerParams ``p`` (inf and inf when ``peerRangeLimit`` is off)."""
+        """The range of FollowerParams ``p`` (infinite when ``peerRangeLimit`` is off)."""
         if not p.peerRangeLimit:
             return cls()
         keep = peer_range(p)
@@ -96,32 +51,8 @@ def distance(a: tuple[float, float], b: tuple[float, float]) -> float:
 
 
 class PeerBuffer:
-    """The newest valid state of each peer within range.
-
-    Parameters
-    ----------
-    peers : mapping of str to int
-        The peers to keep: name to UAV index (the avoidance's tie-break).
-    delay_threshold : float
-        delayThreshold, seconds: a state older than this on arrival is late (used when
-        newer than the one held, counted as ``peer_state_late``, :attr:`late` says why).
-    hold : float
-        Seconds between a state's arrival and its use (a simulated latency; 0: none).
-    rejected : Counter, optional
-        Where drops (``peer_state``) and late states (``peer_state_late``) are counted
-        (shared with the input buffer).
-    limits : PeerRange, optional
-        The range (none by default).
-    scope : iterable of str
-        Peers kept at any distance.
-    members : MemberCheck, optional
-        Told every accepted position; its suspects' states are marked ``suspect``.
-
-    Attributes
-    ----------
-    late : str or None
-        Set by each :meth:`add`: why the state just accepted is late, else None.
-    """
+    """The newest valid state of each peer (name -> UAV index) within range; ``hold`` (s) is
+    a simulated latency, ``scope`` the peers kept at any distance."""
 
     def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
                  rejected: Counter[str] | None = None, limits: PeerRange | None = None,
@@ -145,21 +76,15 @@ class PeerBuffer:
 
     def hears(self, name: str, position: tuple[float, float],
               own: tuple[float, float] | None) -> bool:
-        """Whether a state of ``name`` at ``position`` reaches the buffer: from within
-        ``hear`` of ``own`` (the receiver at the state's stamp; None: unknown, heard; so is
-        a NaN position, for the checks to count)."""
+        """Whether a state reaches the buffer: from within ``hear`` of ``own`` (the receiver
+        at the stamp; None: heard; so is a NaN position, for the checks to count)."""
         return (own is None or name in self.scope
                 or not distance(position, own) > self.limits.hear)
 
     def add(self, name: str, stamp: float, now: float, position: tuple[float, float],
             velocity: tuple[float, float], own: tuple[float, float] | None = None,
             ) -> str | None:
-        """A peer state arrived at ``now``: its stamp (s), position (m), velocity (m/s);
-        ``own``: the receiver's position at ``stamp`` (see :meth:`hears`).
-
-        Returns None when accepted (on time, or late: then :attr:`late` says so), else
-        the reason it was dropped (also when ``name`` is no peer of this UAV).
-        """
+        """A peer state (s, m, m/s) arrived at ``now``; None when accepted, else why dropped."""
         uav = self.index.get(name)
         if uav is None:
             self.late = None
@@ -170,11 +95,10 @@ class PeerBuffer:
 
     def put(self, name: str, state: PeerState, now: float,
             own: tuple[float, float] | None = None, bad: str | None = None) -> str | None:
-        """:meth:`add` of a state built and checked already (``bad``: why its numbers are
-        unusable, from ``check_values``): one state shared by all its receivers."""
+        """:meth:`add` of a state built and checked already (``bad``: from ``check_values``)."""
         self.late = None
         stamp = state.stamp
-        # every check but the age: a late state newer than the held one is kept
+        # every check but the age: an obstacle must not be forgotten for being late
         why = bad or check_stamp(stamp, now, self.stamps.get(name), math.inf)
         if why:
             self.rejected["peer_state"] += 1
@@ -205,8 +129,7 @@ class PeerBuffer:
             self._states = None
 
     def states(self, now: float) -> tuple[PeerState, ...]:
-        """The newest state of each peer visible at ``now`` (seconds), by peer index; a
-        suspect member's marked ``suspect``."""
+        """The newest state of each peer visible at ``now`` (s), by peer index."""
         for name, queue in self.pending.items():
             while queue and queue[0][0] <= now + 1e-12:
                 self._store(name, queue.popleft()[1])

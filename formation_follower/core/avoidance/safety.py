@@ -1,9 +1,5 @@
 """Safety limits on the relative setpoint: neighbour separation and a geofence box.
-
-Setpoints and positions are horizontal (x, y) in metres; the setpoint and the
-neighbours are relative to the UAV with world axes, the geofence is in the world frame.
-Plain floats: these run every tick.
-"""
+Horizontal, metres; setpoint and neighbours relative to the UAV with world axes."""
 
 from __future__ import annotations
 
@@ -13,24 +9,8 @@ Vec2 = tuple[float, float]
 
 
 def keep_separation(x: Vec2, neighbours: list[Vec2], d_safe: float) -> Vec2:
-    """Shorten the setpoint ``x`` so that its goal stays ``d_safe`` from every neighbour.
-
-    Parameters
-    ----------
-    x : (float, float)
-        Relative setpoint, metres.
-    neighbours : list of (float, float)
-        Neighbour positions relative to the UAV, metres.
-    d_safe : float
-        Minimum separation, metres (0 disables the guard).
-
-    Returns
-    -------
-    (float, float)
-        ``s * x`` with the largest s in [0, 1] whose goal keeps the distance; when the UAV
-        is already closer than ``d_safe`` to a neighbour, a step straight away from it,
-        of the missing length.
-    """
+    """``s x`` with the largest s in [0, 1] whose goal stays ``d_safe`` (m; 0: off) from every
+    neighbour; a step away by the missing length when the UAV is already closer."""
     if d_safe <= 0.0:
         return x
     s = 1.0

@@ -1,46 +1,5 @@
-"""Collision avoidance between every pair of UAVs: buffered Voronoi cells.
-
-Each UAV keeps its goal (own position + relative setpoint) inside its *buffered
-Voronoi cell* (Zhou, Wang, Bandyopadhyay, Schwager, RA-L 2017; the Crazyflie
-firmware's avoidance): for every peer ``j`` with predicted position ``q_j`` the
-half-plane
-
-    (g - (p_i + q_j) / 2) . n_ij <= -r_ij,     n_ij = (q_j - p_i) / |q_j - p_i|,
-
-``r_ij = collisionRadius / 2 + avoidanceMargin + e_j(age)``. In the UAV's relative
-frame (origin at ``p_i``, world axes) this reads ``x . n_ij <= d_ij / 2 - r_ij``. Two
-UAVs that both keep their goals in their cells stay ``2 r`` apart along the line of
-centres (the cells are disjoint); each UAV yields only half the radius, so the rule
-is symmetric and needs no priorities. The goal is replaced by its exact Euclidean
-projection onto the intersection of the half-planes (:func:`project_halfplanes`), then
-shifted along the binding boundary to the right (the *right-hand rule*): two UAVs
-sent head-on both turn right and pass; the tie-break needs no communication and is
-deterministic (a peer at exactly the own position: the lower UAV index goes west). A
-held (stale) peer is gone round on the goal's side instead, at the speed the setpoint
-asks, the side kept for a dwell time (:func:`right_hand`, :class:`HeldSides`).
-
-Receding horizon (as Zhou et al. constrain the MPC trajectory over its horizon, not a
-far goal): only the segment of the setpoint the UAV flies before it can stop
-(:func:`horizon_segment`) is kept in the cell; a setpoint whose segment is inside is
-left unchanged, else it becomes the segment's projection. The cell is convex and holds
-the own position, and it is recomputed every tick, so the stopping point stays in it.
-
-Peers are what the UAV heard: each peer's last :class:`PeerState` (position and
-velocity, stamped), predicted to the current time with its velocity (bounded by
-``peerMaxSpeed``) while younger than ``peerTimeout``, with a margin ``e_j`` for the
-prediction error (``peerMaxAccel / 2 * age^2``); an older one is kept clear of at its
-last known position with a margin growing with the age (``peerMaxSpeed * age``); both
-capped at ``peerMarginMax``. A peer never heard again (a killed UAV) stays an obstacle
-where it was last heard, unless ``peerForgetTime`` > 0: a peer silent for longer than that
-is left out (as the MRS tracker ignores a trajectory older than its timeout). A stale
-peer may not be yielding (it may be dead, or deaf), so the UAV takes the whole distance
-itself: ``x . n_ij <= d_ij - (2 r_ij + e_j)`` with ``r_ij`` without the margin (the
-half-plane tangent to the disc kept clear around the peer's last position), instead of
-the reciprocal half ``d_ij / 2 - r_ij``.
-
-Frames and units: ENU world frame, horizontal plane only; metres, seconds, m/s.
-Plain floats (this runs every tick of every UAV); no rclpy.
-"""
+"""Buffered Voronoi cells (Zhou et al., RA-L 2017), their projection, the right-hand rule,
+the peers' prediction. ENU world frame, horizontal plane; m, s, m/s (docs/avoidance.md)."""
 
 from __future__ import annotations
 
@@ -55,51 +14,24 @@ FEASIBLE_TOL = 1e-9  # m: a point this far outside a half-plane still counts as 
 
 @dataclass(frozen=True, slots=True)
 class PeerState:
-    """The last state one peer shared (``formation/peer_state``).
+    """One peer's last ``formation/peer_state``: s; horizontal m and m/s, world frame."""
 
-    Attributes
-    ----------
-    uav : int
-        The peer's index i of ``uav<i>`` (the deterministic tie-break).
-    stamp : float
-        Time of the state (its odometry's stamp), seconds.
-    position : (float, float)
-        Horizontal position, world frame (ENU), metres.
-    velocity : (float, float)
-        Horizontal velocity, world frame, m/s.
-    suspect : bool
-        Its reports are implausible (``core.security.members``): avoided as a worst case.
-    """
-
-    uav: int
+    uav: int  # i of uav<i>: the tie-break
     stamp: float
     position: Vec2
     velocity: Vec2
-    suspect: bool = False
+    suspect: bool = False  # implausible reports: avoided as a worst case
 
 
 @dataclass(slots=True)
 class HeldSides:
-    """The side each held peer is passed on, kept for a while once chosen (a dwell time).
+    """The side each held peer is passed on, kept for ``avoidanceSideHold`` once chosen, so
+    that a goal swinging about the line to the peer does not pin the UAV against its disc."""
 
-    The side of a held peer (the goal's) is otherwise decided afresh each tick: with the
-    goal almost straight behind the peer's disc, a setpoint that swings by a few degrees
-    flips it from tick to tick and the UAV stays pinned against the disc
-    (docs/avoidance.md). A side, once chosen, is kept for ``hold`` seconds
-    (``avoidanceSideHold``) and then chosen afresh: long enough to get round the disc,
-    short enough not to go on round it once the goal has moved to the other side.
-
-    Attributes
-    ----------
-    sides : dict of int to (int, float)
-        Peer index -> (side: +1 right, -1 left; the time it was chosen, seconds).
-    """
-
-    sides: dict[int, tuple[int, float]] = field(default_factory=dict)
+    sides: dict[int, tuple[int, float]] = field(default_factory=dict)  # uav -> (+1 right, t)
 
     def keep(self, uav: int, t: float, proposed: int, hold: float) -> int:
-        """The side to pass peer ``uav`` on at time ``t`` (s): the one chosen within the
-        last ``hold`` seconds, else ``proposed`` (+1 right, -1 left), chosen now."""
+        """The side chosen within the last ``hold`` s, else ``proposed``, chosen at ``t``."""
         kept = self.sides.get(uav)
         if kept is not None and 0.0 <= t - kept[1] <= hold:
             return kept[0]
@@ -109,26 +41,7 @@ class HeldSides:
 
 def peer_margin(age: float, timeout: float, max_speed: float, max_accel: float,
                 cap: float) -> float:
-    """The margin added to a peer's radius for the age of its state, metres.
-
-    Parameters
-    ----------
-    age : float
-        Time since the state's stamp, seconds (negative ages count as 0).
-    timeout : float
-        peerTimeout, seconds: up to it the peer is predicted with its velocity (the
-        margin covers an acceleration of at most ``max_accel``), after it the peer is
-        held at its last position (the margin covers a speed of at most ``max_speed``).
-    max_speed, max_accel : float
-        Bounds on a peer's speed (m/s) and acceleration (m/s^2).
-    cap : float
-        The largest margin, metres.
-
-    Returns
-    -------
-    float
-        Non-decreasing in ``age``: the held disc contains every predicted one.
-    """
+    """Margin (m) for a state's age (s); non-decreasing: a held disc holds each predicted one."""
     age = max(0.0, age)
     grown = 0.5 * max_accel * age * age if age <= timeout else max_speed * age
     return min(grown, cap)
@@ -136,13 +49,8 @@ def peer_margin(age: float, timeout: float, max_speed: float, max_accel: float,
 
 def predict_peer(peer: PeerState, t: float, timeout: float, max_speed: float,
                  frame: Vec2 | None = None) -> Vec2:
-    """A peer's expected horizontal position at time ``t``, world frame, metres.
-
-    Its position moved on by its velocity (scaled down to at most ``max_speed``, m/s)
-    for the age of the state while the age is at most ``timeout`` (s); the last known
-    position once it is older. With ``frame`` (the velocity of a moving frame, m/s, world)
-    the bound applies to the velocity relative to that frame, which moves on unbounded.
-    """
+    """A peer's expected horizontal position at ``t`` (world, m); held once older than
+    ``timeout``. With ``frame`` (m/s) the speed bound applies relative to that frame."""
     age = t - peer.stamp
     (x, y), (vx, vy) = peer.position, peer.velocity
     if not 0.0 < age <= timeout:
@@ -157,26 +65,8 @@ def predict_peer(peer: PeerState, t: float, timeout: float, max_speed: float,
 
 def cell_halfplanes(own: Vec2, own_uav: int, peers: list[tuple[int, Vec2, float, float]],
                     ) -> list[HalfPlane]:
-    """The buffered Voronoi cell of the UAV as half-planes in its relative frame.
-
-    Parameters
-    ----------
-    own : (float, float)
-        Own horizontal position, world frame, metres.
-    own_uav : int
-        Own index (the tie-break of a peer at exactly the own position).
-    peers : list of (int, (float, float), float, float)
-        (index, predicted position (world, metres), radius r_ij (metres), share s) per
-        peer: s = 1/2 for a peer that yields too (the buffered bisector), 1 for one that
-        may not (the UAV keeps the whole distance ``r_ij``).
-
-    Returns
-    -------
-    list of (a_x, a_y, b)
-        ``a . x <= b`` for the relative goal x (metres, world axes): ``a = n_ij`` and
-        ``b = s d_ij - r_ij`` (negative when the peer is within ``r_ij / s``: the cell
-        then lies away from it).
-    """
+    """The UAV's buffered Voronoi cell, ``a . x <= b`` on the relative goal (m, world axes):
+    ``a = n_ij``, ``b = s d_ij - r_ij``; share s = 1/2 for a yielding peer, 1 for a held one."""
     out = []
     for uav, (qx, qy), r, share in peers:
         dx, dy = qx - own[0], qy - own[1]
@@ -197,28 +87,8 @@ def _feasible(x: float, y: float, planes: list[HalfPlane]) -> bool:
 
 
 def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
-    """The point of the intersection of half-planes nearest to ``g`` (exact, 2-D).
-
-    The minimiser of ``|x - g|`` over ``{x : a_k . x <= b_k}`` is ``g`` itself, the
-    projection of ``g`` onto one boundary line, or a vertex where two lines cross: the
-    candidates are taken nearest first (ties by x, then y) and the first that lies in
-    the intersection is the answer. The projection onto the most violated line comes
-    first when it lies inside: no point of the intersection is nearer.
-    O(m^2 log m) to list and sort, O(m) per candidate checked, for m half-planes; m is
-    the number of peers near enough to matter (see :func:`avoid`).
-
-    Parameters
-    ----------
-    g : (float, float)
-        The point, metres.
-    planes : list of (a_x, a_y, b)
-        Unit normals and offsets, ``a . x <= b``.
-
-    Returns
-    -------
-    (float, float) or None
-        The projection; None when the intersection is empty.
-    """
+    """The point of the half-planes' intersection nearest to ``g`` (exact, 2-D; metres);
+    None when it is empty. Candidates: ``g``, its projection onto each line, each vertex."""
     gx, gy = g
     if _feasible(gx, gy, planes):
         return g
@@ -227,8 +97,7 @@ def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
         s = ax * gx + ay * gy - b
         if s > 0.0:
             candidates.append((s, gx - s * ax, gy - s * ay))
-    # every point of the intersection is at least the largest violation away from g: the
-    # projection onto the most violated line is the answer when it is inside (most often)
+    # no point of the intersection is nearer than the largest violation
     deepest = max(candidates)
     if _feasible(deepest[1], deepest[2], planes):
         return deepest[1], deepest[2]
@@ -253,25 +122,9 @@ def project_halfplanes(g: Vec2, planes: list[HalfPlane]) -> Vec2 | None:
 def right_hand(g: Vec2, x: Vec2, planes: list[HalfPlane], shift: float,
                held: tuple[int | None, ...] = (), *, held_shift: float | None = None,
                sides: HeldSides | None = None, t: float = 0.0, hold: float = 0.0) -> Vec2:
-    """The right-hand rule: slide the projected goal ``x`` to the right along its boundary.
-
-    The binding half-plane is the one ``g`` violates most (the earliest on a tie); the
-    slide is ``shift * |g - x|`` (metres) along ``(a_y, -a_x)``, the boundary's direction
-    to the right of a UAV facing that peer; the slid point is projected onto the cell
-    again, so it stays inside. Deterministic: the same inputs give the same side.
-
-    ``held[k]`` is the peer's index where plane k belongs to a *held* peer (stale: kept
-    clear of at its last position, not yielding), None for a live one. Going right breaks
-    the symmetry of two UAVs that both yield; a held peer does not move, so there is none
-    to break, and the slide goes to the side of ``g`` instead (the shorter way round;
-    right when ``g`` is straight behind it), by ``held_shift * |g - x|`` (None: ``shift``):
-    a disc that does not move is gone round at the speed the setpoint asks. With the
-    slide always to the right, a UAV whose goal passes a lost UAV's last position on the
-    left stayed pinned against its disc (docs/avoidance.md). ``sides`` (optional) keeps
-    the side chosen for a held peer for ``hold`` seconds (:class:`HeldSides`, ``t`` the
-    time in seconds), so that a goal swinging about the line to the peer does not flip
-    it every tick.
-    """
+    """Slide the projected goal ``x`` by ``shift * |g - x|`` (m) to the right along the
+    boundary ``g`` violates most, then project again. ``held[k]``: the peer index of a held
+    plane (None: live); a held peer is passed on the goal's side by ``held_shift``."""
     gx, gy = g
     worst, w_ax, w_ay, w_held = 0.0, 0.0, 0.0, None
     for k, (ax, ay, b) in enumerate(planes):
