@@ -1,4 +1,2 @@
-"""Estimating the target: the Kalman filter, the jump gate, slope correction (52)-(56).
-
-Imports only from ``core``.
-"""
+"""Estimating the target: the Kalman filters, the jump gate, slope correction, the shared
+estimate."""

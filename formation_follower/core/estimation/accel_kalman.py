@@ -1,17 +1,5 @@
-"""Constant-acceleration Kalman filter: the target's own estimate of the feed-forward.
-
-State per axis: position p, velocity v, acceleration a, in the frame of the measurements
-(the world frame, metres, m/s, m/s^2). Model (Bar-Shalom's white-noise jerk model)::
-
-    p[k+1] = p + v dt + a dt^2 / 2,   v[k+1] = v + a dt,   a[k+1] = a + w,
-    z[k]   = p[k] + n,
-
-with a continuous white jerk of spectral density ``jerk_std^2`` (m^2/s^5) and ``n ~ N(0,
-meas_std^2)``. Unlike the constant-velocity model of ``kalman.ConstantVelocityKF`` its
-velocity does not lag a steadily accelerating target (a ramp in speed, a circle), which
-the feed-forward would otherwise fly behind. Every noise is isotropic and the axes are
-decoupled: one symmetric 3 x 3 covariance block, shared by the axes, held as six floats.
-"""
+"""Constant-acceleration Kalman filter (white jerk), the feed-forward's own estimate: its velocity
+does not lag a steadily accelerating target. One 3 x 3 covariance block shared by the axes."""
 
 from __future__ import annotations
 
@@ -22,20 +10,7 @@ from ..checks import positive
 
 
 class ConstantAccelerationKF:
-    """Constant-acceleration Kalman filter, isotropic noises, ``dim`` axes.
-
-    Parameters
-    ----------
-    dim : int
-        Number of position components (>= 1).
-    jerk_std : float
-        Square root of the white jerk's spectral density, m/s^2.5 (> 0).
-    meas_std : float
-        Standard deviation of a position measurement, metres (> 0).
-    init_vel_std, init_acc_std : float
-        Standard deviations of the velocity and acceleration after the first measurement
-        (prior mean 0), m/s and m/s^2.
-    """
+    """Constant-acceleration filter; stds in m/s^2.5 (jerk), m, m/s, m/s^2 (prior mean 0)."""
 
     __slots__ = ("dim", "q", "r", "init", "x", "P", "initialised")
 
@@ -88,8 +63,7 @@ class ConstantAccelerationKF:
         fpp = pp + dt * pv + h * pa + dt * fpv + h * fpa
         fvv = vv + dt * va + dt * fva
         q = self.q
-        # Q of the continuous white jerk: q [[dt^5/20, dt^4/8, dt^3/6], [., dt^3/3, dt^2/2],
-        # [., ., dt]]
+        # Q of the white jerk: q [[dt^5/20, dt^4/8, dt^3/6], [., dt^3/3, dt^2/2], [., ., dt]]
         self.P = (fpp + q * dt ** 5 / 20.0, fpv + dt * fpa + q * dt ** 4 / 8.0,
                   fpa + q * dt ** 3 / 6.0, fvv + q * dt ** 3 / 3.0, fva + q * dt * dt / 2.0,
                   aa + q * dt)

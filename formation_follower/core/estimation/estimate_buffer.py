@@ -1,8 +1,5 @@
-"""The peers' target estimates one UAV heard (``formation/target_estimate``), checked on arrival.
-
-Shared by the follower node and the lockstep simulator, so both hand the core the same
-estimates (``core.estimation.fusion`` fuses them). Units: seconds, metres, m/s, world frame.
-"""
+"""The peers' target estimates one UAV heard (``formation/target_estimate``), checked on
+arrival; shared by the node and the lockstep simulator. Seconds, metres, m/s, world frame."""
 
 from __future__ import annotations
 
@@ -25,25 +22,7 @@ def check_estimate(stamp: float, now: float, last_stamp: float | None, delay_thr
 
 
 class EstimateBuffer:
-    """The newest valid estimate of each peer (``formation/target_estimate``).
-
-    Every estimate is checked on arrival (:func:`check_estimate`: finite, a stamp neither
-    from the future nor older than ``delayThreshold``, in order per peer, positive
-    variances); a bad one is dropped and counted as ``target_estimate``.
-
-    Parameters
-    ----------
-    peers : mapping of str to int
-        The peers heard: name (``uav<i>``) to index i.
-    delay_threshold : float
-        delayThreshold, seconds.
-    hold : float
-        Seconds between an estimate's arrival and its use (a simulated latency; 0: none).
-    rejected : Counter, optional
-        Where drops are counted (shared with the input buffer).
-    members : MemberCheck, optional
-        Its suspect members' estimates are left out (``core/security/members.py``).
-    """
+    """The newest valid estimate of each peer (name -> index); ``hold`` (s): a simulated latency."""
 
     def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
                  rejected: Counter[str] | None = None,
@@ -63,8 +42,7 @@ class EstimateBuffer:
 
     def add(self, name: str, stamp: float, now: float, position: Sequence[float],
             velocity: Sequence[float], position_var: float, velocity_var: float) -> str | None:
-        """An estimate of peer ``name`` arrived at ``now`` (s): stamp (s), position (m),
-        velocity (m/s), variances (m^2, (m/s)^2). None when accepted, else why dropped."""
+        """An estimate (s, m, m/s, m^2, (m/s)^2) arrived at ``now``; None, else why dropped."""
         uav = self.index.get(name)
         why = f"{name!r} is not a peer" if uav is None else check_estimate(
             stamp, now, self.last_stamp.get(name), self.delay_threshold,
@@ -82,8 +60,7 @@ class EstimateBuffer:
         return None
 
     def estimates(self, now: float) -> tuple[TargetEstimate, ...]:
-        """The newest estimate of each peer visible at ``now`` (s), by peer index; none of
-        a suspect member."""
+        """The newest estimate of each peer visible at ``now`` (s), by peer index."""
         while self.pending and self.pending[0][0] <= now + 1e-12:
             _, name, e = self.pending.pop(0)
             self.latest[name] = e

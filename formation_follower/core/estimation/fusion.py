@@ -1,15 +1,5 @@
-"""The formation's shared target estimate: a UAV's own fused with its peers' (extension).
-
-Each estimate is predicted to the common time with the constant-velocity model, ``dt = t
-- stamp``, and the estimates are combined per axis by inverse variance, taken as
-independent (each from its own camera; docs/laws.md)::
-
-    p(t) = p + v dt,  P(t) = P + dt^2 V + sigma_a^2 dt^4 / 4,  V(t) = V + sigma_a^2 dt^2   (F1)
-    p = sum(p_i / P_i) / sum(1 / P_i),  P = 1 / sum(1 / P_i),  the same for v          (F2)
-
-Stale (older than ``max_age``) and implausible estimates (too fast, or too far from the
-own or the last fused one) are left out and counted once each. Metres, seconds, m/s.
-"""
+"""The formation's shared target estimate: a UAV's own fused with its peers' (F1)-(F2),
+taken as independent (each from its own camera; docs/laws.md). Metres, seconds, m/s."""
 
 from __future__ import annotations
 
@@ -22,14 +12,13 @@ from .kalman import CHI2_999
 
 Vec3 = tuple[float, float, float]
 
-#: counter keys: dropped on arrival, too old at a tick, implausible at a tick
+# counter keys: dropped on arrival, too old at a tick, implausible at a tick
 BAD, STALE, IMPLAUSIBLE = "target_estimate", "target_estimate_stale", "target_estimate_implausible"
 
 
 @dataclass(frozen=True, slots=True)
 class TargetEstimate:
-    """The estimate of uav<``source``>'s camera at ``stamp`` (its image, s): position (m)
-    and velocity (m/s), world frame, with the variance of each component (m^2, (m/s)^2)."""
+    """uav<``source``>'s estimate at ``stamp`` (s): m, m/s (world), variances per component."""
 
     source: int
     stamp: float
@@ -40,11 +29,7 @@ class TargetEstimate:
 
 
 def predict(e: TargetEstimate, t: float, accel_std: float) -> TargetEstimate:
-    """``e`` moved on to time ``t`` (s) with its velocity, variances grown (F1).
-
-    ``accel_std`` is the target's white acceleration, m/s^2. A ``t`` before the stamp
-    returns ``e`` unchanged (no prediction backwards).
-    """
+    """``e`` moved on to ``t`` (s), variances grown with ``accel_std`` (m/s^2) (F1); never back."""
     dt = t - e.stamp
     if dt <= 0.0:
         return e
@@ -57,10 +42,7 @@ def predict(e: TargetEstimate, t: float, accel_std: float) -> TargetEstimate:
 
 
 def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
-    """The inverse-variance combination (F2) of estimates of one time (non-empty).
-
-    The result is stamped with the first one's time and carries ``source``.
-    """
+    """The inverse-variance combination (F2) of estimates of one time, stamped as the first."""
     wp = [1.0 / e.position_var for e in estimates]
     wv = [1.0 / e.velocity_var for e in estimates]
     sp, sv = sum(wp), sum(wv)
@@ -74,9 +56,8 @@ def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
 
 @dataclass(frozen=True, slots=True)
 class FusionLimits:
-    """Older than ``max_age`` (s) is stale; ``accel_std`` (m/s^2) is sigma_a of (F1); a
-    position within ``gate`` (m, ``targetGate``) of the reference and a speed up to
-    ``max_speed`` (m/s, ``maxTargetSpeed``) are plausible."""
+    """Stale after ``max_age`` (s); sigma_a (m/s^2) of (F1); plausible within ``gate`` (m) of
+    the reference and up to ``max_speed`` (m/s)."""
 
     max_age: float
     accel_std: float
@@ -85,24 +66,18 @@ class FusionLimits:
 
 
 class TargetFusion:
-    """One UAV's fusion, tick by tick; stale and implausible estimates are counted once
-    each in ``rejected``. ``fused``: the last result (the reference while the own estimate
-    is missing); ``why``, ``kind``: the last estimate left out and its counter key."""
+    """One UAV's fusion, tick by tick; each estimate left out is counted once."""
 
     def __init__(self, rejected: Counter[str]) -> None:
         self.rejected = rejected
-        self.fused: TargetEstimate | None = None
+        self.fused: TargetEstimate | None = None  # the reference while the own one is missing
         self.why = ""
         self.kind = ""  # the counter key of that estimate
         self._counted: dict[int, float] = {}  # source -> stamp of the last one counted
 
     def __call__(self, own: TargetEstimate | None, peers: Sequence[TargetEstimate], t: float,
                  lim: FusionLimits, source: int) -> TargetEstimate | None:
-        """The fused estimate at ``t`` (s), stamped ``t``; None when no estimate is usable.
-
-        ``own`` is this UAV's estimate (None: none), ``peers`` the peers' newest ones,
-        ``source`` this UAV's index (the result's).
-        """
+        """The fused estimate at ``t`` (s), stamped ``t``; None when no estimate is usable."""
         self.why = ""
         fresh = []
         for e in ((own,) if own is not None else ()) + tuple(peers):

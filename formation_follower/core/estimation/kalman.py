@@ -1,23 +1,5 @@
-"""Constant-velocity Kalman filter with an innovation gate.
-
-Used to smooth and predict the target (and neighbour) positions (Table 4 keys
-useTargetKalman / useNeighboursKalman; the thesis leaves the filter undescribed)
-and to gate outlier detections (docs/design.md).
-
-State: position p and velocity v, ``dim`` components each, in whatever frame the
-measurements are given (normally the world frame, metres and m/s). Model::
-
-    p[k+1] = p[k] + v[k] dt + a dt^2 / 2,   v[k+1] = v[k] + a dt,
-    z[k]   = p[k] + w,
-
-with a piecewise-constant white acceleration a ~ N(0, accel_std^2 I) per step
-(Bar-Shalom's discrete white-noise acceleration model) and w ~ N(0, meas_std^2 I).
-
-Every noise is isotropic and the axes are decoupled, so the 2*dim x 2*dim
-covariance is ``P2 kron I_dim`` with one 2 x 2 block ``P2 = [[Ppp, Ppv], [Ppv, Pvv]]``
-shared by all axes. The filter keeps that block as three floats: exact, and no
-numpy on the 25 Hz path.
-"""
+"""Constant-velocity Kalman filter with an innovation gate (Bar-Shalom's white-noise
+acceleration); decoupled axes share one 2 x 2 covariance block, kept as three floats."""
 
 from __future__ import annotations
 
@@ -38,29 +20,13 @@ CHI2_999 = {1: 10.828, 2: 13.816, 3: 16.266}
 
 @dataclass(frozen=True, slots=True)
 class KalmanSettings:
-    """The settings of a ``ConstantVelocityKF``, validated.
-
-    Attributes
-    ----------
-    dim : int
-        Number of position components (2 or 3 usually), >= 1.
-    accel_std : float
-        Standard deviation of the piecewise-constant white acceleration, m/s^2, >= 0.
-    meas_std : float
-        Default standard deviation of a position measurement, metres, > 0.
-    init_pos_std : float or None
-        Standard deviation of the position after the first measurement initialises
-        it, metres, > 0; ``None``: that measurement's std.
-    init_vel_std : float
-        Standard deviation of the initial velocity (prior mean 0), m/s, > 0.
-        A large value is a diffuse prior.
-    """
+    """The settings of a ``ConstantVelocityKF``, validated; standard deviations."""
 
     dim: int = 3
-    accel_std: float = 1.0
-    meas_std: float = 0.1
-    init_pos_std: float | None = None
-    init_vel_std: float = 10.0
+    accel_std: float = 1.0  # m/s^2, the white acceleration
+    meas_std: float = 0.1  # m
+    init_pos_std: float | None = None  # m; None: the first measurement's
+    init_vel_std: float = 10.0  # m/s, prior mean 0
 
     def __post_init__(self) -> None:
         dim = self.dim
@@ -78,19 +44,7 @@ class KalmanSettings:
 
 
 class ConstantVelocityKF:
-    """Constant-velocity Kalman filter, isotropic noises, ``dim`` axes.
-
-    Parameters
-    ----------
-    settings : KalmanSettings
-        Dimension and noises.
-
-    Notes
-    -----
-    The first `update` initialises the filter: p = z, v = 0, P = diag(init_pos_std^2,
-    init_vel_std^2), uncorrelated (the exact posterior of a diffuse position prior).
-    `predict` before that does nothing.
-    """
+    """Constant-velocity filter; the first `update` sets p = z, v = 0 (diffuse prior)."""
 
     __slots__ = ("settings", "dim", "_p", "_v", "_Ppp", "_Ppv", "_Pvv", "initialised")
 
@@ -99,10 +53,8 @@ class ConstantVelocityKF:
         self.dim = settings.dim
         self.reset()
 
-    # ------------------------------------------------------------------ state
-
     def reset(self) -> None:
-        """Forget everything: uninitialised, the next `update` initialises."""
+        """Forget everything: the next `update` initialises."""
         self._p = [0.0] * self.dim
         self._v = [0.0] * self.dim
         self._Ppp = 0.0
@@ -127,7 +79,7 @@ class ConstantVelocityKF:
 
     @property
     def covariance(self) -> FloatArray:
-        """Full covariance (2 dim, 2 dim) of [p, v], m^2, m^2/s, m^2/s^2 (diagnostics; numpy)."""
+        """Full covariance (2 dim, 2 dim) of [p, v] (diagnostics)."""
         return np.kron(np.array([[self._Ppp, self._Ppv], [self._Ppv, self._Pvv]]), np.eye(self.dim))
 
     def predicted_position(self, dt: float) -> tuple[float, ...]:
@@ -135,16 +87,8 @@ class ConstantVelocityKF:
         dt = nonneg("Kalman prediction dt", dt)
         return tuple(p + v * dt for p, v in zip(self._p, self._v, strict=True))
 
-    # ------------------------------------------------------------------ filter
-
     def predict(self, dt: float) -> None:
-        """Propagate the state by ``dt`` seconds (no-op before initialisation).
-
-        Parameters
-        ----------
-        dt : float
-            Time step, seconds, >= 0.
-        """
+        """Propagate the state by ``dt`` >= 0 seconds (no-op before initialisation)."""
         dt = nonneg("Kalman predict dt", dt)
         if not self.initialised or dt == 0.0:
             return
@@ -172,21 +116,7 @@ class ConstantVelocityKF:
         return s * s
 
     def nis(self, z: Sequence[float], meas_std: float | None = None) -> float:
-        """Normalised innovation squared of ``z`` against the prediction, without updating.
-
-        Parameters
-        ----------
-        z : sequence of float
-            Measured position, ``dim`` components, metres.
-        meas_std : float, optional
-            Std of this measurement, metres; default ``meas_std`` of the filter.
-
-        Returns
-        -------
-        float
-            nu^T S^-1 nu (chi-square with ``dim`` dof under the model); 0.0
-            before initialisation.
-        """
+        """NIS ``nu^T S^-1 nu`` of ``z`` (m) without updating; 0.0 before initialisation."""
         nu = self._innovation(z)
         r = self._meas_var(meas_std)
         if not self.initialised:
@@ -195,36 +125,12 @@ class ConstantVelocityKF:
         return sum(n * n for n in nu) / S
 
     def gate(self, z: Sequence[float], threshold: float, meas_std: float | None = None) -> bool:
-        """Innovation gate: True when NIS(z) <= ``threshold`` (always True before initialisation).
-
-        Parameters
-        ----------
-        z : sequence of float
-            Measured position, metres.
-        threshold : float
-            Chi-square threshold, > 0 (e.g. ``CHI2_999[3]`` = 16.266: 99.9 % for 3 dof).
-        meas_std : float, optional
-            Std of this measurement, metres.
-        """
+        """True when NIS(z) <= ``threshold`` (chi-square, e.g. ``CHI2_999[3]``)."""
         threshold = positive("Kalman gate threshold", threshold)
         return self.nis(z, meas_std) <= threshold
 
     def update(self, z: Sequence[float], meas_std: float | None = None) -> float:
-        """Correct the state with a position measurement (the first one initialises).
-
-        Parameters
-        ----------
-        z : sequence of float
-            Measured position, ``dim`` components, metres.
-        meas_std : float, optional
-            Std of this measurement, metres; default ``meas_std`` of the filter.
-
-        Returns
-        -------
-        float
-            NIS of the measurement before the correction; 0.0 for the
-            initialising update.
-        """
+        """Correct with a position ``z`` (m; std ``meas_std``, m); returns its NIS (0.0 first)."""
         nu = self._innovation(z)
         r = self._meas_var(meas_std)
         if not self.initialised:

@@ -1,15 +1,5 @@
-"""One UAV's view of the target's motion for the feed-forward (extension, not in the thesis).
-
-Its own camera's estimates feed a constant-acceleration filter (``accel_kalman``), whose
-position and velocity the UAV shares (``formation/target_estimate``) and fuses with its
-peers' (``fusion``, (F1)-(F2)); the target's acceleration is the fused velocity's
-derivative, low-passed with the time constant ``tau``::
-
-    a_T[k] = a_T[k-1] + min(1, dt / tau) ((v_T[k] - v_T[k-1]) / dt - a_T[k-1])     (FF4)
-
-bounded to ``max_accel``: every UAV derives it from the same fused velocity, so the
-formation agrees on it too. Units: world frame (ENU), metres, seconds, m/s, m/s^2.
-"""
+"""One UAV's view of the target's motion for the feed-forward: the own filter fused with the
+peers' (F1)-(F2), the acceleration (FF4) (docs/laws.md). World frame (ENU), metres, seconds."""
 
 from __future__ import annotations
 
@@ -27,32 +17,19 @@ Vec3 = tuple[float, float, float]
 
 @dataclass(frozen=True, slots=True)
 class SharedTargetSettings:
-    """What the shared estimate uses (the ``feed_forward`` block and the target gate).
+    """What the shared estimate uses (the ``feed_forward`` block and the target gate)."""
 
-    Attributes
-    ----------
-    jerk_std, measurement_std : float
-        The own filter's noises, m/s^2.5 and metres.
-    limits : FusionLimits
-        Stale and implausible estimates, the prediction (F1).
-    accel_time, max_accel : float
-        tau of (FF4), seconds (0: no acceleration), and its bound, m/s^2.
-    shared : bool
-        Fuse the peers' estimates (else the own alone).
-    """
-
-    jerk_std: float
-    measurement_std: float
+    jerk_std: float  # m/s^2.5
+    measurement_std: float  # m
     limits: FusionLimits
-    accel_time: float
-    max_accel: float
-    shared: bool
+    accel_time: float  # tau of (FF4), s (0: no acceleration)
+    max_accel: float  # m/s^2
+    shared: bool  # fuse the peers' estimates (else the own alone)
 
 
 @dataclass(frozen=True, slots=True)
 class TargetMotion:
-    """The target's motion at one tick: the fused estimate, its horizontal velocity ``v_T``
-    (m/s) and acceleration ``a_T`` (m/s^2), world frame."""
+    """The motion at one tick: the fused estimate, horizontal ``v_T`` (m/s), ``a_T`` (m/s^2)."""
 
     fused: TargetEstimate
     velocity: Vec2
@@ -60,24 +37,13 @@ class TargetMotion:
 
 
 class SharedTarget:
-    """The own filter, the fusion and the acceleration of one UAV, tick by tick.
-
-    Parameters
-    ----------
-    rejected : Counter
-        Where the fusion counts the stale and implausible estimates.
-
-    Attributes
-    ----------
-    updated : bool
-        Whether the last :meth:`observe` was a new image (the own estimate to share).
-    """
+    """The own filter, the fusion and the acceleration of one UAV, tick by tick."""
 
     def __init__(self, rejected: Counter[str]) -> None:
         self.fusion = TargetFusion(rejected)
         self.kf: ConstantAccelerationKF | None = None
         self.stamp: float | None = None
-        self.updated = False
+        self.updated = False  # the last image was new: the own estimate to share
         self.v: Vec2 | None = None  # (FF4): the last fused velocity, m/s, and its time, s
         self.t = 0.0
         self.a: Vec2 = (0.0, 0.0)
@@ -97,8 +63,7 @@ class SharedTarget:
         kf.update(estimate)
 
     def own(self, source: int) -> TargetEstimate | None:
-        """The own filter's estimate (uav<``source``>'s camera), stamped with its last
-        image; None before the first."""
+        """The own filter's estimate, stamped with its last image; None before the first."""
         kf, t = self.kf, self.stamp
         if kf is None or t is None:
             return None
@@ -108,8 +73,7 @@ class SharedTarget:
 
     def motion(self, peers: Sequence[TargetEstimate], t: float, keys: SharedTargetSettings,
                source: int) -> TargetMotion | None:
-        """The target's motion at ``t`` (s): the own estimate (when fresh) fused with the
-        ``peers``' (F1)-(F2), and ``a_T`` (FF4); None when no estimate is usable."""
+        """The target's motion at ``t`` (s), (F1)-(F2) and (FF4); None when nothing is usable."""
         own = self.own(source)
         if own is not None and t - own.stamp > keys.limits.max_age:
             own = None

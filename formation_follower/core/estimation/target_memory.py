@@ -1,11 +1,5 @@
-"""What a follower remembers of the target: the jump gate, the Kalman filter, the last estimate.
-
-Thesis 2.3 and docs/design.md: a single bad pixel must not become a bad setpoint,
-so an estimate implausibly far from the last accepted one is rejected (at most
-``maxOutlierRun`` times in a row); with ``useTargetKalman`` the accepted estimates are
-smoothed by a constant-velocity Kalman filter. Positions are world frame (ENU), metres;
-times are seconds.
-"""
+"""What a follower remembers of the target: the jump gate (a single bad pixel must not become
+a setpoint), the optional Kalman filter, the last estimate. World frame (ENU), metres, s."""
 
 from __future__ import annotations
 
@@ -21,11 +15,7 @@ TARGET_KF = KalmanSettings(dim=3, accel_std=1.0, meas_std=0.2)  # world frame, m
 
 @dataclass(frozen=True, slots=True)
 class TargetGate:
-    """The follower parameters the target memory uses (their thesis-style key names).
-
-    ``targetGate`` metres, ``maxTargetSpeed`` m/s, ``maxOutlierRun`` samples; meaning:
-    ``FollowerParams``. Build it with ``FollowerParams.subset(TargetGate)``.
-    """
+    """The follower parameters the target memory uses; ``FollowerParams.subset(TargetGate)``."""
 
     targetGate: float
     maxTargetSpeed: float
@@ -34,18 +24,7 @@ class TargetGate:
 
 
 class TargetMemory:
-    """The target estimates of one UAV over time.
-
-    Parameters
-    ----------
-    rejected : Counter
-        Counts the gated estimates under ``'outlier'``.
-
-    Attributes
-    ----------
-    last : (float, float, float) or None
-        The last accepted (and filtered) estimate, world frame, metres.
-    """
+    """The target estimates of one UAV over time; gated ones are counted as ``'outlier'``."""
 
     __slots__ = ("rejected", "last", "last_t", "outlier_run", "kf", "kf_t")
 
@@ -67,11 +46,8 @@ class TargetMemory:
         return estimate
 
     def _is_outlier(self, estimate: Vec3, t: float, p: TargetGate) -> bool:
-        """The jump gate: farther than targetGate + maxTargetSpeed (t - t_last) from the last.
-
-        After ``maxOutlierRun`` rejections in a row the estimate is taken: the target did
-        move (or the last one was the wrong one).
-        """
+        """Farther than targetGate + maxTargetSpeed (t - t_last) from the last; taken after
+        ``maxOutlierRun`` in a row (the target did move, or the last was wrong)."""
         last, t_last = self.last, self.last_t
         if last is not None and t_last is not None and self.outlier_run < p.maxOutlierRun:
             radius = p.targetGate + p.maxTargetSpeed * max(0.0, t - t_last)
@@ -84,7 +60,7 @@ class TargetMemory:
         return False
 
     def _filter(self, z: Vec3, t: float) -> Vec3:
-        """The estimate smoothed by the constant-velocity Kalman filter, metres."""
+        """The estimate smoothed by the constant-velocity filter, metres."""
         kf = self.kf
         if kf is None:
             kf = self.kf = ConstantVelocityKF(TARGET_KF)
