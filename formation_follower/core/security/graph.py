@@ -1,17 +1,6 @@
 """Who may publish on the topics a node reads: the graph watch's decision, without rclpy.
-
-A node lists the publishers of each topic it subscribes (:class:`Endpoint`: node name,
-namespace, GID, QoS) every ``graphWatchPeriod``; :func:`strangers` picks those a
-:class:`TrustList` does not name, and every publisher of a trusted name that appears more
-than once on one topic (an impostor using a member's name: a member node has one
-publisher per topic). :class:`GraphWatchState` keeps the strangers per topic, says what
-changed and gives the diagnostic (:meth:`GraphWatchState.status`).
-
-A publisher whose node the graph does not know yet (``_NODE_NAME_UNKNOWN_``: DDS
-discovered the endpoint before the participant's node list arrived, for a moment during
-discovery) is a stranger only once it stays unknown for :data:`UNIDENTIFIED_GRACE`
-seconds (a DDS writer of no ROS node).
-"""
+Strangers are the untrusted publishers, duplicates of a trusted name (an impostor) and, after
+:data:`UNIDENTIFIED_GRACE`, endpoints no ROS node owns (docs/security.md)."""
 
 from __future__ import annotations
 
@@ -20,17 +9,12 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from fnmatch import fnmatchcase
 
-#: The nodes of one UAV in its namespace ``/uav<i>`` (the launch plan's executables).
 UAV_NODES = ("mpc_tracker", "camera_simulator", "follower", "detector")
-#: The formation's nodes in the root namespace.
 ROOT_NODES = ("target", "recorder")
-#: ``diagnostic_msgs/DiagnosticStatus`` levels.
 LEVEL_OK, LEVEL_ERROR = 0, 2
 UNTRUSTED, DUPLICATE, UNIDENTIFIED = "untrusted", "duplicate name", "no ROS node owns it"
-#: What the graph shows for an endpoint whose node is not known (yet).
 UNKNOWN_NODE = "_NODE_NAME_UNKNOWN_"
-#: Seconds an endpoint may stay without a node before it is a stranger.
-UNIDENTIFIED_GRACE = 3.0
+UNIDENTIFIED_GRACE = 3.0  # s without a node (during discovery) before a stranger
 
 
 def fully_qualified(namespace: str, node: str) -> str:
@@ -40,10 +24,8 @@ def fully_qualified(namespace: str, node: str) -> str:
 
 def member_nodes(size: int | Sequence[str], detector: bool = True,
                  prefixes: Sequence[str] = ("",)) -> tuple[str, ...]:
-    """The fully qualified names of the nodes a formation of ``size`` UAVs runs (or the
-    UAVs named, ``b/uav2``): per UAV those of :data:`UAV_NODES` (the detector only with
-    ``detector``), then the target of each formation prefix (``/b/target``) and the
-    recorder."""
+    """The fully qualified names of the nodes a formation of ``size`` UAVs (or the UAVs
+    named, ``b/uav2``) runs, the target per formation prefix and the recorder."""
     per_uav = UAV_NODES if detector else tuple(n for n in UAV_NODES if n != "detector")
     names = [f"uav{i}" for i in range(1, size + 1)] if isinstance(size, int) else size
     return tuple(f"/{u}/{n}" for u in names for n in per_uav) + tuple(
@@ -58,19 +40,7 @@ def format_gid(gid: Sequence[int]) -> str:
 
 @dataclass(frozen=True, slots=True)
 class Endpoint:
-    """One publisher of a topic, as the ROS graph shows it.
-
-    Attributes
-    ----------
-    topic : str
-        The topic's fully qualified name.
-    node, namespace : str
-        The publishing node's name and namespace.
-    gid : str
-        Its endpoint GID (:func:`format_gid`).
-    qos : str
-        Its QoS, for the diagnostic (e.g. ``reliable, volatile, depth 10``).
-    """
+    """One publisher of a topic, as the ROS graph shows it (GID: :func:`format_gid`)."""
 
     topic: str
     node: str
@@ -95,17 +65,8 @@ class Endpoint:
 
 
 class TrustList:
-    """The nodes trusted to publish (``trustedPublishers``).
-
-    Each entry is a fully qualified node name (``/uav1/follower``), a namespace ending in
-    ``/`` (``/uav1/``: every node directly in it) or a pattern of either with ``*``, ``?``
-    or ``[...]`` (``/uav*/follower``); empty entries are ignored.
-
-    Raises
-    ------
-    ValueError
-        An entry that does not start with ``/``.
-    """
+    """The nodes trusted to publish (``trustedPublishers``): ``/uav1/follower``, a namespace
+    ``/uav1/`` (every node directly in it) or a pattern of either (``/uav*/follower``)."""
 
     def __init__(self, entries: Iterable[str]) -> None:
         self.names: set[str] = set()
@@ -128,8 +89,7 @@ class TrustList:
         return len(self.names) + len(self.namespaces) + len(self.patterns)
 
     def clean(self, nodes: Iterable[tuple[str, str]]) -> bool:
-        """Whether every (namespace, name) of one topic's publishers is trusted and none
-        appears twice (then :func:`strangers` finds none)."""
+        """Whether every (namespace, name) of one topic's publishers is trusted, none twice."""
         seen: set[str] = set()
         for namespace, node in nodes:
             fqn = fully_qualified(namespace, node)
@@ -159,10 +119,8 @@ class Stranger:
 
 
 def strangers(endpoints: Iterable[Endpoint], trust: TrustList) -> tuple[Stranger, ...]:
-    """The publishers of one topic that ``trust`` does not name, and every publisher whose
-    trusted name appears more than once among them (which of the two is the impostor
-    cannot be told), in the order given; unidentified ones are left to
-    :meth:`GraphWatchState.update`."""
+    """The identified publishers of one topic that ``trust`` does not name, and every one
+    whose trusted name appears twice (which is the impostor cannot be told)."""
     eps = [e for e in endpoints if e.identified]
     count = Counter(e.fqn for e in eps)
     out = []
@@ -183,8 +141,7 @@ class GraphWatchState:
 
     def update(self, topic: str, endpoints: Sequence[Endpoint], trust: TrustList,
                now: float) -> tuple[list[Stranger], list[Stranger]]:
-        """Record the strangers now among ``topic``'s publishers (at ``now``, seconds, for
-        the unidentified ones' grace); return (appeared, left), by GID."""
+        """Record ``topic``'s strangers at ``now`` (s); return (appeared, left), by GID."""
         seen = self.unknown.setdefault(topic, {})
         for g in set(seen) - {e.gid for e in endpoints if not e.identified}:
             del seen[g]
@@ -214,13 +171,8 @@ class GraphWatchState:
         return frozenset(self.found)
 
     def status(self, watched: int) -> tuple[int, str, list[tuple[str, str]]]:
-        """The diagnostic: (level, message, key/value pairs).
-
-        ERROR while any topic of the ``watched`` ones has a stranger; the message names
-        the first three (topic, node, namespace, GID), the values every one
-        (``stranger<k>.topic``, ``.node``, ``.namespace``, ``.gid``, ``.qos``, ``.reason``)
-        and ``event: intruder`` (the viewer's marker).
-        """
+        """The diagnostic (level, message, key/values): ERROR while a topic has a stranger;
+        the message names the first three, the values every one (docs/security.md)."""
         all_found = [s for t in sorted(self.found) for s in self.found[t]]
         values = [("watched_topics", str(watched)),
                   ("distrusted_topics", ",".join(sorted(self.found)))]

@@ -1,19 +1,6 @@
-"""Is what a member says about itself plausible? The check of the positions a UAV hears.
-
-Every position a member reports of itself (its odometry to the ring members that follow
-it, its peer state to those that avoid it) is checked on arrival, per stream: it is
-implausible when it moved farther since the stream's previous report than any member can
-fly, ``|p_k - p_(k-1)| > memberMaxSpeed (t_k - t_(k-1)) + memberJumpTolerance``. An
-independent observation of the member (:meth:`MemberCheck.observe`: its pattern seen by
-a camera, a range to it) that disagrees with its report by more than the observation's
-tolerance is implausible as well.
-
-A member with implausible evidence is *suspect* for ``memberQuarantine`` seconds after
-the last evidence (0: for the rest of the run): the input buffer never follows it as a
-ring neighbour, the peer buffer marks its state ``suspect``, and collision avoidance
-keeps clear of it as a worst case (``core.avoidance.avoid.predicted_peers``). Units:
-seconds, metres, m/s, world frame (ENU).
-"""
+"""Is what a member says about itself plausible? Its reported positions, per stream, against
+``memberMaxSpeed`` and independent observations; a suspect is avoided as a worst case and
+never followed (docs/security.md). Seconds, metres, m/s, world frame (ENU)."""
 
 from __future__ import annotations
 
@@ -23,16 +10,12 @@ from dataclasses import dataclass
 
 from .graph import LEVEL_ERROR, LEVEL_OK
 
-#: The counter key of the implausible reports.
 IMPLAUSIBLE = "member_implausible"
 
 
 @dataclass(frozen=True, slots=True)
 class MemberSettings:
-    """The follower parameters of the check (meaning and units: ``FollowerParams``).
-
-    Build it with ``FollowerParams.subset(MemberSettings)``.
-    """
+    """The follower parameters of the check; ``FollowerParams.subset(MemberSettings)``."""
 
     rejectImplausibleMembers: bool
     memberMaxSpeed: float
@@ -41,27 +24,12 @@ class MemberSettings:
 
 
 class MemberCheck:
-    """The evidence against each member, from its reports and independent observations.
-
-    Parameters
-    ----------
-    keys : MemberSettings
-        The limits.
-    rejected : Counter, optional
-        Where implausible reports are counted (:data:`IMPLAUSIBLE`).
-
-    Attributes
-    ----------
-    news : list of str
-        One line per member that became suspect, for the caller to log and clear.
-    reasons : dict of str to str
-        The last evidence against each suspect member.
-    """
+    """The evidence against each member, from its reports and independent observations."""
 
     def __init__(self, keys: MemberSettings, rejected: Counter[str] | None = None) -> None:
         self.keys = keys
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
-        self.news: list[str] = []
+        self.news: list[str] = []  # a line per new suspect, for the caller to log and clear
         self.reset()
 
     def reset(self) -> None:
@@ -88,9 +56,8 @@ class MemberCheck:
 
     def observe(self, name: str, stamp: float, position: tuple[float, ...],
                 tolerance: float) -> None:
-        """An independent observation of member ``name`` at ``position`` (metres, world,
-        stamp s, within ``tolerance`` m): evidence when its newest report, moved on by
-        what memberMaxSpeed allows in the time between, is farther."""
+        """An independent observation (m, world; s; ``tolerance`` m): evidence when the newest
+        report, moved on by memberMaxSpeed, is farther."""
         reports = [v for (n, _), v in self.last.items() if n == name]
         if not reports:
             return
@@ -124,8 +91,7 @@ class MemberCheck:
         return sorted(n for n in self.evidence if self.suspect(n, t))
 
     def status(self, t: float) -> tuple[int, str, list[tuple[str, str]]]:
-        """The diagnostic at ``t`` (s): (level, message, key/values ``suspect<k>.name``,
-        ``.reason``, ``event: implausible``); ERROR while a member is suspect."""
+        """The diagnostic (level, message, key/values) at ``t`` (s); ERROR while one is suspect."""
         names = self.suspects(t)
         if not names:
             return LEVEL_OK, "every member plausible", []
