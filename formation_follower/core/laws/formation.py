@@ -1,6 +1,5 @@
 """The regular polygon (2.1.1), the ring's neighbours (2.1.2) and the UAVs' names.
-Points (x, y) metres in one common frame, headings radians; 0-based indices; ring order
-as in docs/architecture.md. Plain floats: the 25 Hz control path."""
+Points (x, y) metres, headings radians; 0-based indices; ring order: docs/architecture.md."""
 
 from __future__ import annotations
 
@@ -39,8 +38,7 @@ def regular_polygon(
     n: int, side: float, centre: Sequence[float] = (0.0, 0.0), phase: float = 0.0
 ) -> list[Pose2]:
     """The initial formation of 2.1.1: (x, y, yaw) of UAVs 1..n ccw on the n-gon of ``side``
-    around ``centre``, each facing it; UAV 1 at yaw ``phase`` (0: behind a target moving
-    along +x). One UAV stands ``side`` behind the centre, two ``side`` apart across it."""
+    around ``centre``, each facing it; UAV 1 at yaw ``phase`` (0: behind a target along +x)."""
     _count(n, 1)
     a = positive("polygon side", side)
     cx, cy = point("polygon centre", centre)
@@ -76,8 +74,7 @@ def ring_neighbours(i: int, alive: Sequence[bool]) -> tuple[int | None, int | No
 
 
 def ring_names(index: int, size: int, reach: int = 2) -> tuple[tuple[str, ...], tuple[str, ...]]:
-    """Names of the ``reach`` ring members left (i-1, ...) and right (i+1, ...) of
-    ``uav<index>`` (1-based): the next ones take over a lost neighbour."""
+    """Names of the ``reach`` ring members left and right of ``uav<index>`` (1-based)."""
     if size < 2:
         return (), ()
     reach = min(reach, size - 1)

@@ -1,5 +1,5 @@
 """The intersection rule (15)/(24) and its fall-backs: where a UAV belongs between its two
-ring neighbours. Points (x, y) metres in one common frame; no checks (the 25 Hz path)."""
+ring neighbours. Points (x, y) metres in one common frame."""
 
 from __future__ import annotations
 
@@ -41,8 +41,7 @@ def circle_intersections(
         return ()
     ux = dx / d
     uy = dy / d
-    # from the smaller circle (s) towards the other (b): h's error is then a few
-    # eps * (d + r_b), not eps * r_b^2 / h
+    # from the smaller circle (s): h's error is then a few eps (d + r_b), not eps r_b^2 / h
     if r1 <= r2:
         sx, sy, r_s, r_b, ex, ey = x1, y1, r1, r2, ux, uy
     else:
@@ -82,12 +81,8 @@ def closer_intersection(
     d_R: float,
     own: Sequence[float] | None = None,
 ) -> tuple[Point | None, str]:
-    """The intersection rule (15)/(24) with its fall-backs: (place or None, case).
-    ``'intersection'``: of the circles' points the one closer to the candidate x_g^c (a tie:
-    the outer one); ``'disjoint'``: the point splitting c_L -> c_R in proportion to the
-    radii; ``'single'``: one neighbour known, or both at one place (a ring of two, mean
-    distance): :func:`single_neighbour_point` from ``own`` (default: the candidate);
-    ``'none'``: hold position."""
+    """The intersection rule (15)/(24) with its fall-backs (docs/laws.md): (place or None,
+    case); ``'single'`` measures from ``own`` (default: the candidate)."""
     if c_L is not None and c_R is not None:
         if tuple(c_L) == tuple(c_R):
             return _one_neighbour(c_L, 0.5 * (d_L + d_R), own, candidate)

@@ -1,5 +1,5 @@
-"""The live formation size N_live and the ring's sides after a loss (the extensions
-``liveFormationSize``, ``liveRingSpacing``). Seconds, metres; plain ints and floats."""
+"""The live formation size N_live and the ring's sides after a loss (``liveFormationSize``,
+``liveRingSpacing``). Seconds, metres."""
 
 from __future__ import annotations
 
@@ -28,8 +28,7 @@ class RingSize:
 
 def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
               timeout: float) -> int:
-    """N_live in [1, size]: ``size`` less the peers of uav1..uav<size> (not ``own``) whose
-    newest state (``PeerBuffer.states``) is older than ``timeout`` seconds at ``now``."""
+    """N_live in [1, size]: ``size`` less the peers whose newest state is ``timeout`` s old."""
     lost = sum(1 for s in peers
                if s.uav != own and 1 <= s.uav <= size and now - s.stamp > timeout)
     return max(1, size - lost)
@@ -43,8 +42,7 @@ def formation_size(params: RingSize, own: int, peers: Iterable[PeerState], now: 
 
 
 def centre_distance(n: int, side: float, live: bool) -> float:
-    """Distance from a ring UAV to the formation centre, metres: the circumradius of ``n``
-    UAVs ``side`` apart for n >= 3 (and n = 2 when ``live``), else ``side``."""
+    """Distance (m) to the formation centre: the circumradius for n >= 3 (n = 2 if ``live``)."""
     if n >= 3 or (live and n == 2):
         return circumradius(n, side)
     return side

@@ -1,6 +1,5 @@
 """Ring spacing (an extension): the move that evens the ring's gaps, the pair guard.
-Points relative to the UAV, world axes, metres; bearings ccw from east, seen from the target.
-"""
+Relative to the UAV, world axes, metres; bearings ccw from east, seen from the target."""
 
 from __future__ import annotations
 
@@ -16,8 +15,7 @@ __all__ = ["RingSpacing", "midway_bearing", "pair_spacing_offset", "ring_spacing
 
 
 def midway_bearing(left: float, right: float) -> float:
-    """The middle of the ccw arc from ``left`` to ``right``, radians in [-pi, pi); equal
-    bearings span the whole circle."""
+    """The middle of the ccw arc from ``left`` to ``right`` (rad; equal: the whole circle)."""
     arc = (right - left) % TWO_PI
     if arc == 0.0:
         arc = TWO_PI
@@ -44,9 +42,8 @@ def _move_to_bearing(ux: float, uy: float, rho: float, theta: float, gain: float
 
 
 def pair_spacing_offset(target: Vec2, c: Vec2, gain: float, angle: float) -> Vec2:
-    """The move of a ring of two: while the pair is less than ``angle`` (radians) apart seen
-    from the target, ``gain`` times the move to ``angle`` from the neighbour's bearing on the
-    UAV's side (ccw on a tie), at its own distance; else (0, 0)."""
+    """The move of a ring of two: while the pair is less than ``angle`` (rad) apart, ``gain``
+    times the move to ``angle`` from the neighbour on the UAV's side; else (0, 0)."""
     gx, gy = target
     ux, uy = -gx, -gy
     rho = hypot(ux, uy)
@@ -72,10 +69,8 @@ class RingSpacing:
 
 def spacing_move(target: Vec2, c_l: Vec2 | None, c_r: Vec2 | None, p: RingSpacing, size: int,
                  n_live: int) -> Vec2 | None:
-    """The term of this tick, or None. Both neighbours known: :func:`ring_spacing_offset`
-    once ``size`` (N, or N_live with liveFormationSize) reaches ``ringSpacingMinSize``. One
-    known in a ring of two (N = 3, or ``n_live`` = 2): :func:`pair_spacing_offset`, whatever
-    the gate; one in a larger ring is a hole: None."""
+    """The term of this tick, or None: both neighbours once ``size`` reaches
+    ``ringSpacingMinSize``; one in a ring of two: the pair guard; one in a larger ring: None."""
     if c_l is not None and c_r is not None:
         if size < p.ringSpacingMinSize:
             return None

@@ -1,5 +1,5 @@
 """Shape verification (16)-(19), (29)-(30), (34), its hysteresis (2.2.5) and the goal
-(19)/(26). Points (x, y) metres in one common frame, seconds; no checks (the 25 Hz path)."""
+(19)/(26). Points (x, y) metres in one common frame, seconds."""
 
 from __future__ import annotations
 
@@ -32,8 +32,7 @@ def shape_errors(
     d_L: float,
     d_R: float,
 ) -> tuple[float | None, float | None]:
-    """zeta_L, zeta_R of (16)-(17)/(29)-(30), metres (positive: too far; None: the
-    neighbour is unknown), for the candidate or, with (28), current position x_i."""
+    """zeta_L, zeta_R of (16)-(17)/(29)-(30), m (positive: too far; None: neighbour unknown)."""
     xi, yi = x_i
     zeta_L = zeta_R = None
     if x_L is not None:
@@ -46,8 +45,7 @@ def shape_errors(
 def shape_is_bad(
     zeta_L: float | None, zeta_R: float | None, epsilon: float, rule: str = RULE_ORIGINAL
 ) -> bool:
-    """True when the shape is bad: ``'original'`` (18), only too-far neighbours count, or
-    ``'naive'`` (34) (intersectionRule); a None error is ignored; epsilon in metres."""
+    """Whether the shape is bad, ``'original'`` (18: too far only) or ``'naive'`` (34); eps m."""
     eps = epsilon
     if rule == RULE_ORIGINAL:
         # (18) good = zeta_L < eps and zeta_R < eps
@@ -63,8 +61,7 @@ def shape_is_bad(
 
 
 class ShapeHysteresis:
-    """Follow the intersection while the shape is bad and ``timeout`` seconds
-    (distanceTimeout) after (2.2.5)."""
+    """Follow the intersection while the shape is bad and ``timeout`` s after (2.2.5)."""
 
     __slots__ = ("timeout", "_t_bad", "_t_last")
 
@@ -77,8 +74,7 @@ class ShapeHysteresis:
         self._t_last: float | None = None
 
     def update(self, bad: bool, t: float) -> bool:
-        """Record one tick at ``t`` seconds (non-decreasing; ``reset`` after a clock jump
-        back) and return whether to follow the intersection."""
+        """Record a tick at ``t`` s (non-decreasing); whether to follow the intersection."""
         if self._t_last is not None and t < self._t_last:
             raise ValueError(
                 f"hysteresis time t {t!r}: earlier than the last tick {self._t_last!r}; reset()"
@@ -97,9 +93,8 @@ class ShapeHysteresis:
 
 def formation_goal(law: str, v: Vec2 | None, x_c: Vec2, p_c: Vec2 | None, follow_p: bool,
                    offset: Vec2 | None, w: float) -> tuple[Vec2, str]:
-    """The relative goal x^r before shaping and its mode: the choice (19)/(26) between the
-    candidate x_c and the intersection p_c, or the mixing of ``offset`` and p_c (49).
-    Metres, relative to the UAV; v the agreed velocity, m/s (None: nobody sees the target)."""
+    """The relative goal x^r (m) and its mode: (19)/(26) between x_c and p_c, or the mixing
+    (49) of ``offset`` and p_c; ``v`` (m/s) None when nobody sees the target."""
     if law == "mixing":
         x_r = mix(offset, p_c, w, 1.0)  # (49)-(51); beta is applied by the shaping stage
         return x_r, ("mixing" if (offset is not None or p_c is not None) else "hold")

@@ -1,5 +1,4 @@
-"""Output shaping: beta (27), exponential filter (31), deadband (33), mixing (49)-(51).
-Setpoints: (x, y) metres relative to the UAV, world axes."""
+"""Output shaping: beta (27), filter (31), deadband (33), mixing (49)-(51); metres, world axes."""
 
 from __future__ import annotations
 
@@ -41,8 +40,7 @@ class ExponentialFilter:
 
 
 def mix(x_t: Vec2 | None, p: Vec2 | None, w: float, beta: float) -> Vec2:
-    """The mixing law (49) of the target offset x_t and the closer intersection p (metres,
-    None: missing) with formationShapeWeight w in [-1, 1], and the fall-backs (51)."""
+    """The mixing law (49) of x_t and p (m; None: missing), w in [-1, 1], fall-backs (51)."""
     if x_t is not None and p is not None:
         # (49) x_g = beta ((1 + w) x_t + (1 - w) p) / 2
         return (beta * 0.5 * ((1.0 + w) * x_t[0] + (1.0 - w) * p[0]),

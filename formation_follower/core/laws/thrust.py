@@ -1,5 +1,5 @@
-"""The thrust of one UAV from its error: magnitude (1)/(46), direction (3)-(6), (47)-(48).
-``a`` has length m in [0, 1), heading frame (x forward, y left); plain floats."""
+"""The thrust of one UAV from its error: magnitude (1)/(46), direction (3)-(6), (47)-(48);
+``a`` of length m in [0, 1), heading frame (x forward, y left)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ import math
 
 
 def magnitude(e1: float, e2: float, sigma_inv: tuple[float, float, float, float]) -> float:
-    """m in [0, 1) of (1)/(46) for the error (pixels; the exact law: millimetres, forward and
-    left) and Sigma_m^-1 as (i11, i12, i21, i22) in 1/px^2 or 1/mm^2."""
+    """m in [0, 1) of (1)/(46) for the error (px; the exact law: mm) and Sigma_m^-1 (i11..i22)."""
     i11, i12, i21, i22 = sigma_inv
     d2 = i11 * e1 * e1 + (i12 + i21) * e1 * e2 + i22 * e2 * e2
     # (1) m = 1 - exp(-1/2 x^T Sigma_m^-1 x)
@@ -20,8 +19,8 @@ def _sgn(x: float) -> float:
 
 
 def sign_rule(ex: float, ey: float, m: float, cyaw: float = 0.0) -> tuple[float, float]:
-    """Thrust (forward, left), each in {-m, 0, m}, of the original law (3)-(4), or (5)-(6)
-    for a camera yawed by ``cyaw`` radians; (ex, ey) the centred pixel error, pixels."""
+    """Thrust (forward, left) in {-m, 0, m} of (3)-(4) from the centred pixel error (px), or
+    (5)-(6) for a camera yawed by ``cyaw`` (rad)."""
     # target above the principal point (v points down): forward; right of it: right
     f, lft = -ey, -ex
     if cyaw != 0.0:

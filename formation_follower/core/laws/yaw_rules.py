@@ -1,6 +1,5 @@
 """Yaw rules: the printed rule (20)-(22), its alternatives, the damped heading change.
-Points (x, y) metres relative to the UAV (frame ``r``, or ``h`` as printed); headings
-radians in the frame of the inputs. Plain floats, no checks: the 25 Hz control path."""
+Points (x, y) metres relative to the UAV; headings radians in the frame of the inputs."""
 
 from __future__ import annotations
 
@@ -21,8 +20,7 @@ __all__ = [
 def yaw_neighbours_midpoint(
     rel_L: Sequence[float] | None, rel_R: Sequence[float] | None
 ) -> float | None:
-    """The printed rule (20)-(22): the heading towards the neighbours' midpoint; None when a
-    neighbour is missing or the midpoint is at the UAV."""
+    """The printed rule (20)-(22): the heading towards the neighbours' midpoint, or None."""
     if rel_L is None or rel_R is None:
         return None
     lx, ly = rel_L
@@ -61,13 +59,11 @@ def yaw_to_point(rel_p: Sequence[float] | None) -> float | None:
 
 
 def yaw_within_band(psi: float, bearing: float, band: float) -> float:
-    """``bearing + clip(wrap(psi - bearing), -band, band)``: the heading kept within ``band``
-    (radians) of the bearing to the target (``yawTargetBand``, an extension)."""
+    """The heading kept within ``band`` (rad) of the bearing to the target (``yawTargetBand``)."""
     d = wrap_angle(psi - bearing)
     return bearing + max(-band, min(band, d))
 
 
 def heading_change(psi_desired: float, omega: float, gamma: float) -> float:
-    """gamma wrap(psi - omega), radians: the damped heading change of 2.2.5 handed to the
-    MPC (gamma = yawDifferenceConstant; omega the current yaw, same frame as psi)."""
+    """gamma wrap(psi - omega), rad: the damped heading change of 2.2.5 (omega: current yaw)."""
     return gamma * wrap_angle(psi_desired - omega)
