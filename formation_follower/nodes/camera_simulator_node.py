@@ -1,19 +1,9 @@
 """``camera_simulator``: the target as pixels in this UAV's camera (thesis 2.3.2).
 
-Subscribes its own ``odometry`` (full attitude) and its formation's target's odometry
-(``target_topic``, default ``/target/odometry``); publishes
-``target_detection`` (PointStamped: x = u, y = v, raw pixels, origin top-left; only
-while the target is inside the image and in front of the camera), ``camera_info``
-and ``range`` (height above the terrain under the UAV, the downward distance
-sensor). Optional noise, lens distortion and the scenario's detection faults.
-
-``camera_info`` comes once at the start, then with the first frame of each
-``1 / camera_info_rate`` (default: every frame when rendering images, as a camera driver
-publishes it; 1 Hz with detections only: the calibration does not change).
-
-QoS (REP 2003): everything is published with the system default (reliable, depth 10),
-the odometry streams are subscribed with the sensor-data profile (best effort); each can
-be overridden by parameters.
+From its own odometry and its target's (``target_topic``): ``target_detection`` (x = u,
+y = v, raw pixels; only while the target is in view), ``camera_info`` and ``range`` (height
+above the terrain). ``camera_info`` at ``camera_info_rate``: every frame when rendering, as a
+driver does, else 1 Hz (the calibration does not change). Odometry subscribed best effort.
 """
 
 from __future__ import annotations
@@ -48,7 +38,7 @@ from .common import (
 )
 from .messages import new, point_msg, stamp_seconds, time_msg
 
-if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags'
     from rosbags.typesys.stores.ros2_jazzy import nav_msgs__msg__Odometry as OdometryMsg
     from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
 
@@ -70,13 +60,8 @@ def camera_info_msg(intr: CameraIntrinsics, frame: str, t: float) -> CameraInfoM
 
 
 class CameraSimulatorNode(FFNode):
-    """Projects the target with the core camera model at the camera rate.
-
-    Parameters
-    ----------
-    qos, qos_sensor : QoSProfile
-        QoS of the publications and of the odometry subscriptions.
-    """
+    """Projects the target with the core camera model at the camera rate (``qos``: the
+    publications, ``qos_sensor``: the odometry)."""
 
     def __init__(self, qos: QoSProfile = DEFAULT_QOS, qos_sensor: QoSProfile = SENSOR_QOS,
                  **kwargs) -> None:

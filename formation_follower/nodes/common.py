@@ -1,8 +1,5 @@
 """Shared pieces of the rclpy adapters: the node base with the two message seams, QoS,
-parameters, rejects, the spin loop.
-
-No algorithm lives here; the messages themselves are built and read in ``messages``.
-"""
+parameters, rejects, the spin loop. No algorithm lives here."""
 
 from __future__ import annotations
 
@@ -39,34 +36,17 @@ from .graph_watch import PARAMETERS as GRAPH_WATCH_KEYS
 from .graph_watch import UNTRUSTED_TOPIC, GraphWatch, Status, TopicGate
 from .messages import SerializedPublisher, decoder, new, ns_msg
 
-#: QoS of every publisher and of the subscriptions to commands and shared state (REP 2003:
-#: the system default, reliable and volatile, keep last 10): a plain
-#: ``create_subscription(T, topic, cb, 10)`` receives every topic the package publishes.
+#: Publishers, commands and shared state (REP 2003: reliable, volatile, keep last 10).
 DEFAULT_QOS = QoSProfile(depth=10)
-#: QoS of the subscriptions to sensor-like streams (REP 2003: ``qos_profile_sensor_data``,
-#: best effort, keep last 5): the newest sample matters, a lost one does not. Best effort
-#: subscribes to reliable and best-effort publishers alike.
+#: Sensor-like streams (REP 2003: best effort, keep last 5): the newest sample matters.
 SENSOR_QOS = qos_profile_sensor_data
 
 
 class FFNode(Node):
-    """Base of the package's nodes.
+    """Base of the package's nodes; every publisher and subscription accepts QoS overrides.
 
-    Parameters
-    ----------
-    node_name : str
-        The node's name.
-    qos_events : bool
-        False: no QoS event handlers (incompatible-QoS warnings) on publishers and
-        subscriptions. The in-process simulation turns them off: each handler is a
-        waitable that every executor wait has to rebuild.
-
-    Notes
-    -----
-    Every publisher and subscription the node creates accepts QoS overrides from
-    parameters (``QoSOverridingOptions.with_default_policies()``: history, depth,
-    reliability, durability), e.g. ``--ros-args -p
-    qos_overrides./uav1/odometry.publisher.reliability:=best_effort``.
+    ``qos_events=False``: no QoS event handlers (the in-process simulation: each handler is
+    a waitable every executor wait rebuilds).
     """
 
     def __init__(self, node_name: str, *, qos_events: bool = True, **kwargs) -> None:
@@ -88,27 +68,21 @@ class FFNode(Node):
     def now_ns(self) -> int:
         """The node's clock (ROS time: simulated when ``use_sim_time``), nanoseconds.
 
-        Without simulated time ROS time is the system clock (rcl falls back to it), read
-        as ``time.time_ns()``: 0.2 us against 10 us for ``get_clock().now()``, which builds
-        an rclpy ``Time``, once per message (docs/design.md section 2).
+        Without simulated time the system clock, read directly: cheaper than building an
+        rclpy ``Time`` once per message.
         """
         if self._simulated_time:
             return self.get_clock().now().nanoseconds
         return time.time_ns()
 
     def _follow_use_sim_time(self, params) -> None:
-        """After a parameter change: is the clock simulated now (rclpy's TimeSource switches
-        it with ``use_sim_time``, before this runs)?"""
+        """After a ``use_sim_time`` change (rclpy's TimeSource has switched the clock)."""
         if any(p.name == "use_sim_time" for p in params):
             self._simulated_time = self.get_clock().ros_time_is_active
 
     def start_diagnostics(self, hardware_id: str, period: float = 1.0) -> None:
-        """Publish ``self.rejected`` on ``/diagnostics`` every ``period`` seconds, and start
-        the graph watch (:meth:`start_graph_watch`), whose status goes along.
-
-        The status is named ``<hardware_id>/<node name>/rejected``; the recorder sums
-        these into the ``rejected`` of metrics.json.
-        """
+        """Publish ``self.rejected`` (and the graph watch's status) on ``/diagnostics`` every
+        ``period`` seconds, as ``<hardware_id>/<node name>/rejected``."""
         self.start_graph_watch(hardware_id)
         name = f"{hardware_id}/{self.get_name()}/rejected"
 
@@ -128,16 +102,15 @@ class FFNode(Node):
         return []
 
     def start_graph_watch(self, hardware_id: str) -> None:
-        """Watch the publishers of the topics this node reads (``nodes/graph_watch.py``);
-        a change of its status goes on ``/diagnostics`` at once."""
+        """Watch the publishers of the topics this node reads; a status change goes out at once."""
         if self._diag_pub is None:
             self._diag_pub = self.publisher(DiagnosticArray, "/diagnostics", DEFAULT_QOS)
         self.graph_watch = GraphWatch(self, hardware_id, self._gates,
                                       lambda st: self.send_statuses([st]))
 
     def send_statuses(self, statuses: list[Status]) -> None:
-        """One DiagnosticArray on ``/diagnostics``: (name, hardware id, level, message,
-        key/values) per status."""
+        """One DiagnosticArray on ``/diagnostics``: (name, hardware id, level, message, values)
+        per status."""
         arr = new(DiagnosticArray, status=[
             new(DiagnosticStatus, name=n, hardware_id=hw, level=level, message=msg,
                 values=[new(KeyValue, key=k, value=v) for k, v in values])
@@ -146,8 +119,7 @@ class FFNode(Node):
         self._diag_pub.publish(arr)
 
     def _options(self, kwargs: dict, events) -> dict:
-        """``kwargs`` with QoS overrides from parameters and, without ``qos_events``, no
-        event handlers (``events``: the publisher's or the subscription's callbacks)."""
+        """``kwargs`` with QoS overrides and, without ``qos_events``, no event handlers."""
         if self._qos_overrides:
             kwargs.setdefault("qos_overriding_options",
                               QoSOverridingOptions.with_default_policies())
@@ -165,29 +137,11 @@ class FFNode(Node):
     def subscribe(self, msg_type, topic: str, callback: Callable, qos: QoSProfile, **kwargs):
         """Subscribe ``callback`` to ``topic``; it takes each message decoded by rosbags.
 
-        The subscription is rclpy's (``create_subscription``, with the QoS overrides and
-        event handlers above) with ``raw=True``: DDS hands over the serialized bytes, and
-        :func:`decoder` turns them into a message object of ``rosbags`` (the same field
-        names as rclpy's; fixed-size arrays such as CameraInfo ``k`` and ``uint8[]`` data
-        are numpy arrays, ``header.stamp`` has ``sec`` and ``nanosec``). Every
-        subscription of the package's nodes goes through here. A sample that reaches
-        several subscriptions of the process is decoded once (``messages.shared_decode``):
-        their callbacks get the same object and must not modify it.
-
-        Why: rclpy's deserialization (``rclpy.serialization.deserialize_message``, what a
-        plain subscription runs) builds the message with the generated ``__init__`` of
-        every nested message. Measured on the 2-core machine: nav_msgs/Odometry 147 us per
-        message with rclpy, 44 us with rosbags' ``deserialize_cdr`` (PoseStamped 65,
-        TwistStamped 61, CameraInfo 60, PointStamped 40, Range 36 us with rclpy). A
-        multiprocess run of N = 12 takes about 7,300 Odometry messages a second (each
-        UAV's 100 Hz odometry to its follower, its camera simulator and two neighbours'
-        followers, every peer_state to every other follower, the target's odometry to
-        every camera): with rclpy about one core of the two, and the followers' 25 Hz
-        ticks came late. docs/design.md section 2 has the figures.
-
-        Not an override of ``create_subscription``: rclpy calls that itself (the
-        ``/clock`` subscription of ``use_sim_time``) with callbacks that need rclpy's
-        message classes.
+        Serialized (``raw=True``) and decoded by :func:`decoder`, skipping rclpy's per-field
+        conversion (docs/architecture.md, the transport seam). A sample that reaches several
+        subscriptions is decoded once: the callbacks share it and must not modify it. Not an
+        override of ``create_subscription``: rclpy's own ``/clock`` subscription needs
+        rclpy's message classes.
         """
         on_raw, gate = decoder(msg_type, callback), TopicGate()
 
@@ -203,27 +157,13 @@ class FFNode(Node):
 
     def publisher(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> SerializedPublisher:
         """A publisher of ``msg_type`` on ``topic`` whose ``publish`` takes a rosbags message
-        (``messages.new``, or one a subscription decoded) and sends it serialized.
-
-        The publisher is rclpy's (``create_publisher``, with the QoS overrides and event
-        handlers above); rosbags serializes each message to CDR and rclpy's public
-        ``Publisher.publish`` sends the ``bytes`` as they are (``publish_raw``).
-        Subscribers see an ordinary ``msg_type`` topic. Every publisher of the package's
-        nodes goes through here.
-
-        Why: rclpy's ``publish(msg)`` converts the message through the generated
-        ``__init__`` and getters of every nested message before DDS serializes it. Measured
-        on the 2-core machine (docs/design.md section 2): nav_msgs/Odometry built and
-        published without a subscriber, 134 us with rclpy's message, 52 us built as a
-        rosbags message, serialized by rosbags, published as bytes.
-        """
+        and sends it serialized to CDR by rosbags (rclpy's per-field conversion skipped)."""
         return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
                                    msg_type)
 
 
 class RateLimit:
-    """Lets through the first call in each ``1 / rate`` slot of the clock (none at rate
-    0): for streams nobody needs at every tick (``~/debug``, ``camera_info``)."""
+    """Lets through the first call in each ``1 / rate`` slot of the clock (none at rate 0)."""
 
     def __init__(self, rate: float) -> None:
         self.rate = rate
@@ -248,8 +188,7 @@ def finite(*values: float) -> bool:
 def descriptor(spec: ParamSpec, read_only: bool = False) -> ParameterDescriptor:
     """A ParameterDescriptor with description, unit and range from a ParamSpec.
 
-    Dynamic typing is on so that a thesis file's ``c11: 80000`` (an integer) is
-    accepted for a double; the project's own validation then checks it.
+    Dynamic typing: a thesis file's integer ``c11: 80000`` is accepted for a double.
     """
     unit = f" [{spec.unit}]" if spec.unit else ""
     choices = f" ({' | '.join(c for c in spec.choices if c)})" if spec.choices else ""
@@ -294,15 +233,8 @@ def uav_index(namespace: str, default: int = 1) -> int:
 
 
 class Rejects:
-    """Counts dropped inputs per kind and warns at most once a second per kind.
-
-    Parameters
-    ----------
-    node : Node
-        For the logger and the clock of the throttling.
-    counts : Counter, optional
-        The counter to add to (shared with an input buffer); a new one by default.
-    """
+    """Counts dropped inputs per kind (into ``counts``, else the node's ``rejected``) and
+    warns at most once a second per kind."""
 
     def __init__(self, node: Node, counts: Counter | None = None) -> None:
         self.node = node
@@ -316,8 +248,7 @@ class Rejects:
         self.warn(kind, why)
 
     def warn(self, kind: str, why: str, verb: str = "dropped") -> None:
-        """Warn about a drop (or, ``verb``, another event) already counted; at most once a
-        second (wall time) per kind."""
+        """Warn about an event already counted; at most once a second (wall time) per kind."""
         now = time.monotonic()
         if now - self._last.get(kind, -1e9) >= 1.0:
             self._last[kind] = now
@@ -327,13 +258,9 @@ class Rejects:
 
 def runtime_parameter_callback(apply: Callable[[dict], str | None],
                                allowed: Sequence[str]):
-    """A set-parameters callback: ``allowed`` keys go to ``apply``; the rest are refused.
-
-    ``use_sim_time`` and the QoS overrides (``qos_overrides.*``, declared read-only when
-    a publisher or subscription is created) are left to rclpy, the graph watch's keys to
-    its own callback.
-    ``apply(changes)`` returns None on success or the reason of a refusal.
-    """
+    """A set-parameters callback: ``allowed`` keys go to ``apply`` (None on success, else the
+    reason), the rest are refused; ``use_sim_time``, ``qos_overrides.*`` and the graph
+    watch's keys are left to their owners."""
 
     def callback(params) -> SetParametersResult:
         changes = {p.name: p.value for p in params if p.name != "use_sim_time"
@@ -352,16 +279,13 @@ def runtime_parameter_callback(apply: Callable[[dict], str | None],
     return callback
 
 
-#: Environment variable choosing the executor of :func:`run_nodes`: ``single`` (default,
-#: rclpy's SingleThreadedExecutor) or ``events`` (rclpy.experimental.EventsExecutor, C++,
-#: event driven: no wait set rebuilt per wake-up, a fraction of the CPU per message;
-#: the multi-process launcher uses it for its children).
+#: The executor of :func:`run_nodes`: ``single`` (default) or ``events`` (rclpy's C++
+#: EventsExecutor: no wait set rebuilt per wake-up; the multi-process children use it).
 EXECUTOR_ENV = "FF_EXECUTOR"
 
 
 def make_executor(kind: str | None = None):
-    """The executor of :func:`run_nodes`: ``kind`` or ``$FF_EXECUTOR``, ``single`` or
-    ``events``."""
+    """The executor of :func:`run_nodes`: ``kind`` or ``$FF_EXECUTOR``."""
     kind = (kind or os.environ.get(EXECUTOR_ENV) or "single").lower()
     if kind == "single":
         return SingleThreadedExecutor()
@@ -374,21 +298,13 @@ def make_executor(kind: str | None = None):
 
 def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
               on_exit: Callable[[list[Node]], None] | None = None) -> int:
-    """Create nodes with ``make()`` and spin them on one executor (:func:`make_executor`:
-    a SingleThreadedExecutor unless ``$FF_EXECUTOR`` says ``events``) until SIGINT or
-    SIGTERM; then ``on_exit(nodes)``, destroy them, shut rclpy down.
+    """Create nodes with ``make()`` and spin them on one executor until SIGINT or SIGTERM;
+    then ``on_exit(nodes)``, destroy them, shut rclpy down. Returns 0, or 2 after a bad
+    parameter (one line on stderr).
 
-    rclpy's own signal handlers are not installed: they shut the context down from
-    another thread, and a timer callback publishing at that moment fails ("publisher's
-    context is invalid", exit status 1); and a KeyboardInterrupt raised by Python's
-    handler inside rclpy's message conversion comes out as a RuntimeError. Here the
-    signal only sets a flag, checked every 0.2 s between spins, and the shutdown runs in
-    order. Each spin is ``spin_until_future_complete`` of a future that is never done,
-    with a 0.2 s timeout, not ``spin_once``: that returns to Python after every callback,
-    which costs the EventsExecutor about 35 us more CPU per callback (a uav_stack process
-    of 2 UAVs runs about 2,000 a second; docs/design.md section 2).
-
-    Returns the exit status: 0, or 2 after a bad parameter (one line on stderr).
+    Not rclpy's signal handlers: they shut the context down from another thread, under a
+    publishing timer. The signal sets a flag, checked between 0.2 s spins of a future
+    never done (not ``spin_once``, which returns to Python after every callback).
     """
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop: list[int] = []

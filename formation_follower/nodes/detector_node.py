@@ -1,18 +1,8 @@
 """``detector``: WhyCon-style marker detection on ``image_raw`` (thesis 2.6, 4.4, 4.5).
 
-Subscribes ``image_raw`` (sensor_msgs/Image, mono8) and ``camera_info``; publishes,
-for every frame (an empty result too):
-
-- ``whycon/markers`` (geometry_msgs/PoseArray, optical frame of the image: every
-  pattern found, position from the ellipse and the known diameter; empty when none);
-- ``target_detection`` (geometry_msgs/PointStamped: x = u, y = v of the target's
-  centre in the raw image, stamped with the image) when the target is found;
-- ``neighbours/left``, ``neighbours/right`` (geometry_msgs/PointStamped, optical
-  frame, metres) when found.
-
-Roles: by ID when ``target_id`` >= 0 (ID patterns, ``id_bits`` > 0); otherwise the
-image-area rule of 2.6 (target low, neighbours upper left / right), whose conflicts are
-warned about.
+Per frame: ``whycon/markers`` (PoseArray, optical frame, possibly empty), and when found
+``target_detection`` (x = u, y = v, raw pixels) and ``neighbours/left``, ``/right`` (optical
+frame, m). Roles by ID when ``target_id`` >= 0, else by the image-area rule of 2.6.
 """
 
 from __future__ import annotations
@@ -37,7 +27,7 @@ from .common import (
 )
 from .messages import CameraInfoReader, new, stamp_seconds
 
-if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags'
     from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__CameraInfo as CameraInfoMsg
     from rosbags.typesys.stores.ros2_jazzy import sensor_msgs__msg__Image as ImageMsg
 
@@ -55,14 +45,8 @@ def image_to_array(msg: ImageMsg) -> np.ndarray:
 
 
 class DetectorNode(FFNode):
-    """Runs the detector on every image once camera_info has arrived.
-
-    Parameters
-    ----------
-    qos, qos_sensor : QoSProfile
-        QoS of the publications (REP 2003: system default) and of the image and
-        camera_info subscriptions (sensor data).
-    """
+    """Runs the detector on every image once camera_info has arrived (``qos``: the
+    publications, ``qos_sensor``: image and camera_info)."""
 
     def __init__(self, qos: QoSProfile = DEFAULT_QOS, qos_sensor: QoSProfile = SENSOR_QOS,
                  **kwargs) -> None:

@@ -1,31 +1,8 @@
 """``follower``: one UAV's controller node, a thin adapter over ``core.follower``.
 
-Subscribes (namespace ``/uav<i>``): ``odometry``, ``target_detection``,
-``camera_info``, ``range``, and for the ring members on each side
-``/<name>/odometry`` and ``/<name>/formation/predicted_velocity``.
-Collision avoidance: publishes ``formation/peer_state`` (Odometry: its own
-position and velocity, world frame, stamped as its odometry) at ``peerStateRate`` and
-subscribes to ``/<peer>/formation/peer_state`` of every peer of ``avoidancePeers``;
-``~/avoided`` (std_msgs/Header, stamped with the tick) each tick whose setpoint it changed.
-With ``feed_forward.enabled``: publishes its own camera's target estimate on
-``formation/target_estimate`` (Odometry, world, stamped with its image, variances on the
-covariance diagonals) and subscribes to every avoided peer's; publishes
-``reference_trajectory`` (trajectory_msgs/MultiDOFJointTrajectory, one point: the
-setpoint with its velocity and acceleration, ``time_from_start`` the lead) beside
-``reference``.
-Publishes: ``reference`` (PoseStamped, frame ``uav<i>/relative``),
-``formation/predicted_velocity`` (TwistStamped, world, only while it sees the
-target), ``~/target_estimate`` (PointStamped, world) and ``~/debug`` (MarkerArray, at
-most ``debug_rate`` a second and only while it has subscribers).
-
-QoS (REP 2003): the sensor-like streams (own and neighbours' odometry, the peers'
-peer_state, detections, camera_info, range) are subscribed with the sensor-data profile
-(best effort), the neighbours' predicted velocities and every publication with the system
-default (reliable, depth 10); each can be overridden by parameters
-(``qos_overrides.<topic>...``).
-
-Run: ``ros2 run formation_follower follower --ros-args --params-file
-config/mixing.yaml -r __ns:=/uav1``.
+Topics and QoS: docs/nodes.md. Sensor-like streams (odometry, peer states, detections,
+camera_info, range) are subscribed best effort, shared state and publications reliable.
+Run: ``follower --ros-args --params-file config/mixing.yaml -r __ns:=/uav1``.
 """
 
 from __future__ import annotations
@@ -76,7 +53,7 @@ from .messages import (
     velocity_msg,
 )
 
-if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags'
     from rosbags.typesys.stores.ros2_jazzy import (
         geometry_msgs__msg__PointStamped as PointStampedMsg,
     )
@@ -89,14 +66,8 @@ if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
 
 
 class FollowerNode(FFNode):
-    """The follower of one UAV (docs/design.md section 2).
-
-    Parameters
-    ----------
-    qos_sensor, qos_state : QoSProfile
-        QoS of the subscriptions to sensor streams and of the publications and the
-        subscriptions to shared state.
-    """
+    """The follower of one UAV; ``qos_sensor`` for sensor streams, ``qos_state`` for the
+    publications and shared state."""
 
     def __init__(self, qos_sensor: QoSProfile = SENSOR_QOS, qos_state: QoSProfile = DEFAULT_QOS,
                  **kwargs) -> None:
@@ -149,8 +120,7 @@ class FollowerNode(FFNode):
         return left, right
 
     def _declare_faults(self) -> None:
-        """The simulated loss of the ring members' messages, the peer states and the
-        target estimates."""
+        """The simulated loss of ring members' messages, peer states and target estimates."""
         drop = float(declare(self, "fault_drop_rate", 0.0, "simulated loss of neighbour "
                              "messages (tests)", min=0.0, max=1.0))
         seed = int(declare(self, "fault_seed", 0, "seed of the simulated loss", min=0,
@@ -215,7 +185,6 @@ class FollowerNode(FFNode):
                                 self.fault_latency, rejected=self.inputs.rejected,
                                 limits=PeerRange.of(p), scope=scope, members=self.core.members)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
-        # ... also published, for the recorder (the avoided_ticks metric of every ROS mode)
         self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
         self.pub_peer = self.publisher(Odometry, "formation/peer_state", qos_state)
         for name in names:  # ascending index: the order the lockstep simulator delivers
@@ -225,9 +194,8 @@ class FollowerNode(FFNode):
         self._init_shared({n: peers[n] for n in self.mates}, qos_state)
 
     def _init_shared(self, mates: dict[str, int], qos_state: QoSProfile) -> None:
-        """Feed-forward: the own target estimate out, the avoided peers' of its formation in
-        (ascending id, the order the lockstep simulator delivers); the setpoint's trajectory
-        point out."""
+        """Feed-forward: own target estimate and trajectory point out, the formation's avoided
+        peers' estimates in (ascending id, the lockstep simulator's order)."""
         p = self.params
         names = tuple(mates)
         self.estimates = EstimateBuffer(mates, p.delayThreshold,
@@ -403,8 +371,7 @@ class FollowerNode(FFNode):
             self.pub_dbg.publish(self._markers(stamp, self.tick_position, out))
 
     def _publish_shared(self, now: float, out) -> None:
-        """Feed-forward: the setpoint's trajectory point, the own estimate; the fusion's
-        last estimate left out warned about (counted by the core)."""
+        """Feed-forward: the setpoint's trajectory point and the own estimate out."""
         if self.pub_traj is None:
             return
         if out.reference_velocity is not None:

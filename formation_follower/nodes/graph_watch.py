@@ -1,21 +1,8 @@
-"""The graph watch every node runs: who publishes on the topics it reads.
+"""The graph watch every node runs: who publishes on the topics it reads (docs/security.md).
 
-Every ``graphWatchPeriod`` seconds (steady clock: the graph changes in real time, also
-under simulated time) the node lists the publishers of each topic it subscribes
-(``Node.get_publishers_info_by_topic``: name, namespace, GID, QoS) and the core
-(``core/security/graph.py``) picks the strangers: a publisher that ``trustedPublishers``
-does not name, or a trusted name that appears twice on one topic. A stranger that
-appears is logged as an error and the node's ``<hardware_id>/<node>/graph`` status on
-``/diagnostics`` turns ERROR at once, naming the topic, the node, its namespace and its
-GID (the values ``stranger<k>.topic``, ``.node``, ``.namespace``, ``.gid``, ``.qos``,
-``.reason``); it is OK again when the last one has left. With ``rejectForeignInputs`` the
-node stops taking messages from a topic while a stranger is on it (:class:`TopicGate`,
-counted as ``untrusted_topic``). ``/clock`` and ``/parameter_events`` are not watched.
-
-Parameters (run-time changeable): ``trustedPublishers`` (string array; default: the
-members of a formation of ``formationSize`` UAVs when the node has that parameter, else
-every ``/uav<digits>/`` member name), ``graphWatchPeriod`` (s, 0: off),
-``rejectForeignInputs`` (bool, default true).
+Every ``graphWatchPeriod`` seconds (steady clock: the graph changes in real time, also under
+simulated time) the node lists each read topic's publishers and ``core/security/graph.py``
+picks the strangers; the ``<hardware_id>/<node>/graph`` status turns ERROR at once.
 """
 
 from __future__ import annotations
@@ -61,8 +48,7 @@ class TopicGate:
 
 def default_trusted(node: Node) -> list[str]:
     """The members of a formation of the node's ``formationSize`` (under its namespace's
-    formation prefix: ``/b/uav1`` -> ``/b/uav<i>/..``, ``/b/target``), else every member
-    name under a ``/uav<digits>`` namespace and the root nodes."""
+    prefix: ``/b/uav1`` -> ``/b/uav<i>/..``), else every ``/uav<digits>`` member and root node."""
     if node.has_parameter("formationSize"):
         prefix = node.get_namespace().strip("/").rpartition("/")[0]
         names = [f"{prefix}/uav{i}" if prefix else f"uav{i}"
@@ -85,19 +71,8 @@ def _descriptor(text: str, low: float | None = None, high: float | None = None
 
 
 class GraphWatch:
-    """The graph watch of ``node`` (see the module docstring).
-
-    Parameters
-    ----------
-    node : Node
-        The watching node.
-    hardware_id : str
-        The diagnostic's hardware id (the UAV's name).
-    gates : mapping of str to TopicGate
-        The node's subscriptions' gates by topic (closed while distrusted).
-    publish : callable
-        Sends one status at once (``FFNode`` puts it on ``/diagnostics``).
-    """
+    """The graph watch of ``node``: closes the ``gates`` (by topic) of distrusted topics and
+    sends each status change through ``publish`` at once."""
 
     def __init__(self, node: Node, hardware_id: str, gates: Mapping[str, TopicGate],
                  publish: Callable[[Status], None]) -> None:
@@ -160,7 +135,7 @@ class GraphWatch:
 
     def check(self, changed: bool = False) -> None:
         """Look at every watched topic's publishers; log, gate and publish what changed
-        (``changed``: the parameters did, gate and publish in any case)."""
+        (``changed``: the parameters did, so in any case)."""
         topics = self.topics()
         appeared: list[Stranger] = []
         left = self.state.forget(topics)

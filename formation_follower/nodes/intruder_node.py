@@ -1,22 +1,10 @@
 """``intruder``: a foreign node publishing plausible messages on one of the formation's
-topics (the scenario fault ``faults.intruder``; not a member, it runs no graph watch).
+topics (the scenario fault ``faults.intruder``; it runs no graph watch).
 
-From ``start`` to ``stop`` (clock time, seconds: wall-clock seconds since the epoch in the
-multi-process mode) it publishes on ``topic``:
-
-- ``/uav<i>/target_detection`` (PointStamped): at ``rate``, the image's principal point
-  moved by ``offset`` (pixels), stamped now, as a camera would;
-- ``odometry``, ``formation/peer_state``, ``formation/target_estimate`` (Odometry),
-  ``formation/predicted_velocity`` (TwistStamped), ``reference`` (PoseStamped): a copy of
-  every genuine message with ``offset`` (metres, or m/s for the velocity) added to x, y.
-
-Its publisher (and the subscription it copies from) exists only within [start, stop).
-``out_file`` (JSON) gets the clock times it ``created`` the publisher, ``matched`` every
-subscription the graph shows on the topic (the moment it is discoverable: the watch's
-delay is measured from here), and ``destroyed`` it.
-
-Run: ``python -m formation_follower.nodes.intruder_node --ros-args -r __node:=intruder
--p topic:=/uav1/target_detection -p start:=... -p stop:=...``.
+Within [``start``, ``stop``) (clock time [s]; epoch seconds in the multi-process mode) on a
+``target_detection`` topic: the principal point moved by ``offset`` [px] at ``rate``; on the
+others: each genuine message copied with ``offset`` [m, m/s] added to x, y. ``out_file``
+(JSON): when it ``created``, ``matched`` (the watch's delay starts here), ``destroyed``.
 """
 
 from __future__ import annotations

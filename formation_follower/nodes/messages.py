@@ -1,12 +1,6 @@
-"""The nodes' messages: rosbags' typestore, the decoder, encoder and publisher of the two seams
-(``FFNode.subscribe``, ``FFNode.publisher``), and the builders of what the nodes publish.
-
-No algorithm lives here: floats and tuples become messages, and back (camera_info becomes
-CameraIntrinsics in :class:`CameraInfoReader`). Every message object the nodes handle is
-one of ``rosbags`` (made by :func:`new`, or decoded): the same field names as rclpy's;
-fixed-size and numeric variable-size arrays are numpy arrays, sequences of messages lists
-(docs/design.md section 2).
-"""
+"""The nodes' messages: rosbags' typestore, the decoder, encoder and publisher of the two
+seams, and the builders of what the nodes publish. Every message is a rosbags one: rclpy's
+field names, numeric arrays as numpy arrays, sequences of messages as lists."""
 
 from __future__ import annotations
 
@@ -25,7 +19,7 @@ from ..core.camera.intrinsics import CameraIntrinsics
 from ..core.estimation.fusion import TargetEstimate
 from ..core.geometry import quat_from_euler
 
-if TYPE_CHECKING:  # the classes of the messages made here and decoded: rosbags'
+if TYPE_CHECKING:
     from rosbags.typesys.stores.ros2_jazzy import builtin_interfaces__msg__Time as TimeMsg
     from rosbags.typesys.stores.ros2_jazzy import (
         geometry_msgs__msg__PointStamped as PointStampedMsg,
@@ -46,34 +40,27 @@ _DTYPES = {"byte": "uint8", "char": "uint8", "bool": "bool"}
 
 @functools.cache
 def typestore():
-    """The process's rosbags typestore of the ROS 2 Jazzy messages, made on first use
-    (importing it takes about half a second of CPU)."""
+    """The process's rosbags typestore of the ROS 2 Jazzy messages, made on first use (a
+    slow import)."""
     from rosbags.typesys import Stores, get_typestore
 
     return get_typestore(Stores.ROS2_JAZZY)
 
 
 def type_name(msg_type) -> str:
-    """The ROS name of an rclpy message class: ``nav_msgs/msg/Odometry`` of
-    ``nav_msgs.msg.Odometry``."""
+    """The ROS name of an rclpy message class (``nav_msgs/msg/Odometry``)."""
     return f"{msg_type.__module__.partition('.')[0]}/msg/{msg_type.__name__}"
 
 
-#: Decoded messages kept per type for :func:`decoder` (the newest samples; a sample's
-#: copies reach the process's subscriptions one after the other) ...
+#: Decoded messages kept per type (a sample's copies reach the subscriptions in a row) ...
 DECODED_KEPT = 32
-#: ... and only serialized messages up to this size (not images) [bytes].
+#: ... of serialized messages up to this size (not images) [bytes].
 DECODED_MAX_BYTES = 4096
 
 
 def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
-    """A callback of serialized ``msg_type`` messages: each is decoded with rosbags'
-    :func:`typestore`, then passed to ``callback`` (see ``FFNode.subscribe``).
-
-    One sample reaching several subscriptions of the process is decoded once (see
-    :func:`shared_decode`): the callbacks get the same message object, and must not
-    modify it.
-    """
+    """A callback of serialized ``msg_type`` messages: each decoded (:func:`shared_decode`:
+    callbacks share the object and must not modify it), then passed to ``callback``."""
     decode = shared_decode(type_name(msg_type))
 
     def on_raw(data: bytes) -> None:
@@ -84,15 +71,11 @@ def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
 
 @functools.cache
 def shared_decode(name: str) -> Callable[[bytes], object]:
-    """The process's decoder of the rosbags type ``name``: serialized bytes to a message,
-    the same object for the same bytes while they are among the :data:`DECODED_KEPT`
-    newest (up to :data:`DECODED_MAX_BYTES` each).
+    """The process's decoder of the rosbags type ``name``: the same object for the same
+    bytes while they are among the :data:`DECODED_KEPT` newest.
 
-    Why: in a ``uav_stack`` process one UAV's odometry goes to its follower, its camera
-    simulator and the followers of the neighbours hosted with it, the target's odometry
-    to every camera, a peer state to every follower; DDS hands each subscription its own
-    copy of the bytes. Decoding a nav_msgs/Odometry takes about 36 us, looking it up here
-    under 1 us (docs/results.md section 9.3).
+    Why: DDS hands each subscription of a process its own copy of a sample (one odometry
+    reaches a follower, a camera and the neighbours' followers); a lookup beats a decode.
     """
     store = typestore()
     store.get_msgdef(name)  # generates the type's decoder now, not at the first message
@@ -113,8 +96,7 @@ def shared_decode(name: str) -> Callable[[bytes], object]:
 
 
 def encoder(msg_type) -> Callable[[object], bytes]:
-    """The serializer of ``msg_type`` messages made by :func:`new`: a message to its CDR
-    bytes, as rclpy serializes it (see ``FFNode.publisher``)."""
+    """The serializer of ``msg_type`` messages: a rosbags message to its CDR bytes."""
     store, name = typestore(), type_name(msg_type)
     store.get_msgdef(name)  # generates the type's encoder now
     serialize = store.serialize_cdr
@@ -126,15 +108,8 @@ def encoder(msg_type) -> Callable[[object], bytes]:
 
 
 class SerializedPublisher:
-    """An rclpy publisher that sends rosbags messages as CDR bytes (``FFNode.publisher``).
-
-    Parameters
-    ----------
-    publisher : rclpy.publisher.Publisher
-        The rclpy publisher of the topic (``publisher.publish`` takes bytes).
-    msg_type : type
-        Its rclpy message class; :func:`encoder` of it serializes.
-    """
+    """An rclpy publisher (of the rclpy class ``msg_type``) that sends rosbags messages as
+    CDR bytes."""
 
     def __init__(self, publisher, msg_type) -> None:
         self.publisher = publisher
@@ -156,8 +131,7 @@ def new(msg_type, **fields):
     return _class_maker(msg_type)(fields)
 
 
-# by class, so that new() (every stamp) skips type_name; _maker's cache, by name, serves
-# the nested types of _default
+# by class, so that new() skips type_name; _maker's cache by name serves nested types
 @functools.cache
 def _class_maker(msg_type) -> Callable[[dict], object]:
     return _maker(type_name(msg_type))
@@ -167,10 +141,8 @@ def _class_maker(msg_type) -> Callable[[dict], object]:
 def _maker(name: str) -> Callable[[dict], object]:
     """Makes messages of the rosbags type ``name`` from the fields given (see :func:`new`).
 
-    The defaults are worked out once per type: a constant for each base field, a factory
-    for each field that needs a fresh object (a nested message, an array, a list). What a
-    message costs is then the dataclasses' own ``__init__`` (nav_msgs/Odometry: about 8 us,
-    where one closure per field took 40 us; the nodes build one or more per publication).
+    Defaults worked out once per type: a constant per base field, a factory per field that
+    needs a fresh object, so a message costs little more than the dataclass ``__init__``.
     """
     msgdef = typestore().get_msgdef(name)
     pkg, _, cls_name = name.split("/")
@@ -207,9 +179,8 @@ def _maker(name: str) -> Callable[[dict], object]:
 
 
 def _default(desc, example) -> tuple[object, Callable[[], object] | None]:
-    """A field's default from its rosbags description and its value in rclpy's default
-    message (``example``): (the value, None) for a base type, else (None, the maker of a
-    new value)."""
+    """A field's default from its rosbags description and rclpy's default ``example``:
+    (value, None) for a base type, else (None, a factory)."""
     from rosbags.interfaces import Nodetype
 
     kind, rest = desc
@@ -354,14 +325,8 @@ def velocity_msg(t: float, frame: str, v: Sequence[float]) -> TwistStampedMsg:
 
 
 class CameraInfoReader:
-    """Turns camera_info messages into CameraIntrinsics, once per distinct calibration.
-
-    Parameters
-    ----------
-    rejects : common.Rejects
-        Counts and warns about an unusable camera_info (e.g. a zero focal length):
-        ``rejects(kind, why)``.
-    """
+    """Turns camera_info messages into CameraIntrinsics, once per distinct calibration; an
+    unusable one goes to ``rejects(kind, why)``."""
 
     def __init__(self, rejects: Callable[[str, str], None]) -> None:
         self.rejects = rejects

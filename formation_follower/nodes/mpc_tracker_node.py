@@ -1,16 +1,9 @@
 """``mpc_tracker``: the point-mass stand-in for the MRS MPC tracker, as a node.
 
-Subscribes ``reference`` (PoseStamped, relative setpoint of the follower) and
-``reference_trajectory`` (MultiDOFJointTrajectory: its first point is the setpoint with
-the velocity and acceleration that go with it, meant ``time_from_start`` after arrival;
-the tracker then plans relative to that moving reference, ``sim/vehicle/reference.py``);
-a pose newer than the last trajectory point means the position alone;
-publishes ``odometry`` (nav_msgs/Odometry, world frame) at 100 Hz with the tilt a
-multirotor needs for its acceleration (the tilt the exact law compensates). The
-UAV keeps ``formationAltitude`` above the terrain under it (thesis 2.5).
-
-QoS (REP 2003): the odometry is published and the reference subscribed with the system
-default (reliable, depth 10); both can be overridden by parameters.
+Follows ``reference`` (relative setpoint) or ``reference_trajectory`` (its first point: the
+setpoint with velocity and acceleration, planned as a moving reference; a newer pose means the
+position alone); publishes ``odometry`` (world) at 100 Hz with the tilt its acceleration needs
+(what the exact law compensates), ``formationAltitude`` above the terrain (thesis 2.5).
 """
 
 from __future__ import annotations

@@ -1,28 +1,9 @@
 """``recorder``: records a formation run to a rosbag2 MCAP bag and to the metric streams.
 
-Subscribes, for uav1..uavN (or the UAVs of ``uav_names``, ``b/uav1``, ..: UAV i is the
-i-th), ``odometry``, ``target_detection``, ``reference``,
-``formation/predicted_velocity``, ``follower/target_estimate``, ``follower/avoided``
-(the ticks collision avoidance changed the setpoint), ``range`` and ``camera_info``,
-plus ``/target/odometry`` (or each formation's of ``target_topics``) and
-``/diagnostics`` (the followers' reject counts). Every
-message goes into the bag (written with ``rosbags``, no rosbag2_py needed); the stamped
-values also go into a :class:`~formation_follower.sim.analysis.recording.StreamRecorder`, from
-which the metrics of every mode are computed the same way.
-
-Every topic is subscribed serialized (``raw=True``): the bytes DDS delivers go into the
-bag as they are, and the values are read from them with the process's ``rosbags``
-typestore (``messages.typestore``, as every other node of the package decodes its
-messages; :func:`stream_sample` reads a message object of rclpy or of rosbags alike;
-the ``ros`` mode's in-process recording uses it too).
-
-QoS: reliable, keep last 100 (what ``ros2 bag record`` picks for reliable publishers:
-every message is wanted, and every publisher of the package is reliable); overridable
-by parameters like every subscription of the package.
-
-The bag is a rosbag2 folder ``<out>/run/`` (``run.mcap`` + ``metadata.yaml``,
-readable by ``rosbags`` and ``ros2 bag``) and ``<out>/run.mcap``, a hard link to the
-same file, for Foxglove and PlotJuggler.
+Every UAV topic of ``UAV_TOPICS``, the targets' odometry and ``/diagnostics`` go into the bag
+as the serialized bytes DDS delivers; the stamped values also go into a ``StreamRecorder``,
+from which every mode computes its metrics. The bag: ``<out>/run/`` and a hard link
+``<out>/run.mcap`` (for Foxglove and PlotJuggler).
 """
 
 from __future__ import annotations
@@ -45,7 +26,7 @@ from ..sim.analysis.recording import StreamRecorder
 from .common import FFNode, declare, run_nodes
 from .messages import stamp_seconds, typestore
 
-#: The recorder's subscriptions: reliable and deep, as a bag recorder subscribes.
+#: Reliable and deep, as ``ros2 bag record`` subscribes: every message is wanted.
 RECORDER_QOS = QoSProfile(depth=100)
 
 #: The statuses whose level changes are kept (``alerts``): the graph watch's, the members'.
@@ -58,7 +39,7 @@ UAV_TOPICS = {
     "formation/predicted_velocity": (TwistStamped, "geometry_msgs/msg/TwistStamped",
                                      "velocity"),
     "follower/target_estimate": (PointStamped, "geometry_msgs/msg/PointStamped", "estimate"),
-    "follower/avoided": (Header, "std_msgs/msg/Header", "avoided"),  # issue 16
+    "follower/avoided": (Header, "std_msgs/msg/Header", "avoided"),
     "range": (Range, "sensor_msgs/msg/Range", None),
     "follower/debug": (MarkerArray, "visualization_msgs/msg/MarkerArray", None),
     "camera_info": (CameraInfo, "sensor_msgs/msg/CameraInfo", None),
@@ -68,10 +49,8 @@ UAV_TOPICS = {
 def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
     """(stamp [s], the values a stream keeps) of a message (rclpy's or rosbags').
 
-    ``odometry``: pose.position [m, world]; ``detection``: point (u, v, 0) [px];
-    ``estimate``: point [m, world]; ``reference``: pose.position [m, relative];
-    ``velocity``: twist.linear x, y [m/s, world]; ``avoided`` (a Header): (1.0,).
-    KeyError for another kind.
+    ``odometry``, ``estimate``: position [m, world]; ``detection``: (u, v, 0) [px];
+    ``reference``: [m, relative]; ``velocity``: x, y [m/s, world]; ``avoided``: (1.0,).
     """
     if kind == "avoided":
         return stamp_seconds(msg.stamp), (1.0,)
@@ -91,13 +70,7 @@ def stream_sample(kind: str, msg) -> tuple[float, tuple[float, ...]]:
 
 
 class BagWriter:
-    """A rosbag2 MCAP bag written with ``rosbags`` from rclpy messages.
-
-    Parameters
-    ----------
-    out_dir : Path
-        The run's folder; the bag goes to ``out_dir/run/`` and ``out_dir/run.mcap``.
-    """
+    """A rosbag2 MCAP bag written with ``rosbags`` to ``out_dir/run/`` and ``out_dir/run.mcap``."""
 
     def __init__(self, out_dir: Path) -> None:
         from rosbags.rosbag2 import StoragePlugin, Writer
@@ -114,8 +87,7 @@ class BagWriter:
         self.count = 0
 
     def write(self, topic: str, msgtype: str, msg, t_ns: int) -> None:
-        """Append one message (receive time ``t_ns``, nanoseconds): an rclpy message or
-        its serialized bytes."""
+        """Append one message (rclpy's or serialized bytes) received at ``t_ns`` [ns]."""
         conn = self.connections.get(topic)
         if conn is None:
             conn = self.connections[topic] = self.writer.add_connection(

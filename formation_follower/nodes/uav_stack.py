@@ -1,32 +1,9 @@
-"""``uav_stack``: one UAV's ``follower``, ``camera_simulator`` and ``mpc_tracker`` in one
-process, on one executor (or several UAVs' stacks, see ``--uavs``).
+"""``uav_stack``: the follower, camera_simulator and mpc_tracker of one or more UAVs in one process.
 
-One UAV (what the multi-process launcher starts per UAV)::
-
-    uav_stack --ros-args --params-file out/params/uav1.yaml -r __ns:=/uav1
-
-The three nodes get the same ``--ros-args``: the ``/**`` section of the parameter
-file applies to all three (each takes the keys it declares), the namespace remap too.
-
-Several UAVs in one process (fewer processes, one DDS participant for all of them)::
-
-    uav_stack --uavs 1,2,3 --params-dir out/params --ros-args ...
-
-creates, for each i, the three nodes in namespace ``/uav<i>`` with the parameters of
-``DIR/uav<i>.yaml`` (the ``ros__parameters`` of its ``/**`` section); UAVs of an
-airspace's formations by name (``--uavs b/uav1,b/uav2``: ``/b/uav1``, ``DIR/b/uav1.yaml``).
-Do not remap
-``__ns`` then: a global namespace remap would put every UAV in the same namespace.
-
-``--no-qos-events`` leaves out the QoS event handlers (the incompatible-QoS warnings;
-each handler is a waitable that every executor wait rebuilds): less CPU per message.
-
-``FF_EXECUTOR=events`` (what the multi-process launcher sets for its children) spins
-the nodes on rclpy's C++ EventsExecutor instead of the SingleThreadedExecutor: less CPU
-per UAV process (measured in ``docs/results.md`` section 10).
-
-Runs until Ctrl-C, SIGINT or SIGTERM, then destroys the nodes and exits 0. A bad
-parameter (or a missing parameter file) is one line on stderr and exit status 2.
+One UAV: ``uav_stack --ros-args --params-file out/params/uav1.yaml -r __ns:=/uav1`` (the
+three nodes share the ``--ros-args``). Several: ``uav_stack --uavs 1,2,3 --params-dir DIR``
+(or names, ``b/uav1``), each in ``/uav<i>`` with ``DIR/uav<i>.yaml``; no ``__ns`` remap
+then, it would put every UAV in one namespace. A bad parameter: one line, exit status 2.
 """
 
 from __future__ import annotations
