@@ -1,9 +1,5 @@
-"""The followers' control ticks in a real-time run: stamps snapped to the tick lattice
-``k / rate`` and the late-tick statistics (:func:`tick_timing`, :func:`tick_summary`).
-
-Times are seconds (scenario time, relative to the run's start), rates Hz; the
-lateness figures of :func:`tick_timing` are milliseconds (``*_ms``).
-"""
+"""The followers' control ticks in a real-time run: stamps snapped to the lattice ``k / rate``
+and the late-tick statistics. Times in scenario seconds, rates Hz, ``*_ms`` milliseconds."""
 
 from __future__ import annotations
 
@@ -14,12 +10,8 @@ from ..sim.analysis.recording import StreamRecorder
 
 def snap_to_ticks(streams: StreamRecorder, rate: float,
                   kinds=("reference", "estimate", "avoided")) -> StreamRecorder:
-    """Move the stamps of the per-tick streams to the nearest control tick ``k / rate``.
-
-    Each follower's timer has its own phase in wall-clock time; the RunLog takes the
-    setpoint "stamped at the tick", so each follower tick is assigned to the nearest
-    scenario tick (a tick more than half a period late lands on the next one).
-    """
+    """Move the stamps of the per-tick streams to the nearest control tick ``k / rate``
+    (each timer has its own wall-clock phase; the RunLog wants setpoints at the ticks)."""
     for (kind, uav), rows in streams.streams.items():
         if kind in kinds:
             streams.streams[(kind, uav)] = [(round(r[0] * rate) / rate, *r[1:]) for r in rows]
@@ -33,13 +25,9 @@ LATE_TICK_S = 0.005
 def tick_phase(stamps: np.ndarray, period: float) -> float:
     """The phase of a periodic timer from the times its callbacks ran.
 
-    An rcl timer is due at ``phase + k * period`` for ever (a late call does not move
-    the next due time; a call more than a period late skips the missed ones), and a
-    callback never runs before its due time. The phase is taken as the stamp residue
-    (stamp modulo the period) that, taken as the due phase, gives the smallest mean
-    lateness: the start of the bunch of on-time ticks, not moved by a few late ones.
-    The constant part of the callback latency (the on-time ticks' fraction of a
-    millisecond) is thereby not counted.
+    An rcl timer is due at ``phase + k * period`` for ever and never runs early; the phase
+    is the stamp residue that gives the smallest mean lateness (the start of the on-time
+    bunch, not moved by a few late ticks; the constant callback latency is not counted).
     """
     r = np.mod(np.asarray(stamps, dtype=float), period)
     if len(r) == 0:
@@ -53,21 +41,12 @@ def tick_phase(stamps: np.ndarray, period: float) -> float:
 
 def tick_timing(streams: StreamRecorder, rate: float, start: float, end: float,
                 late_s: float = LATE_TICK_S) -> dict:
-    """Per UAV: how late the follower's 25 Hz ticks ran after their due times.
+    """Per UAV: how late the follower's ticks (its recorded references) ran after their due
+    times ``phase + k / rate`` (:func:`tick_phase`) in [start, end].
 
-    The ticks are the follower's references as the recorder got them, each stamped
-    with the node clock read at the start of the tick callback. The timer's due times
-    ``phase + k / rate`` come from :func:`tick_phase`; a tick's lateness is its stamp
-    minus the due time of its period slot. The due slots are those with a due time in
-    [start, end]; a slot without a reference (a tick skipped because the timer ran
-    more than a period late, a tick without fresh odometry, or a reference the
-    recorder lost) counts as late as well.
-
-    Keys per UAV: ``due`` (slots), ``ticks`` (slots with a reference), ``missed``,
-    ``late`` (ticks more than ``late_s`` after their due time, plus the missed slots),
-    ``late_fraction`` (late / due), ``lateness_p50_ms``, ``lateness_p99_ms``,
-    ``lateness_max_ms`` (of the ticks that ran), ``max_gap_s`` (longest time between
-    two ticks) and ``jitter_rms_ms`` (RMS of the tick intervals minus the period).
+    A due slot without a reference counts as late. Keys: ``due``, ``ticks``, ``missed``,
+    ``late`` (over ``late_s``, plus missed), ``late_fraction``, ``lateness_p50_ms``,
+    ``_p99_ms``, ``_max_ms``, ``max_gap_s``, ``jitter_rms_ms`` (intervals minus the period).
     """
     out = {}
     period = 1.0 / rate
@@ -114,8 +93,7 @@ def tick_timing(streams: StreamRecorder, rate: float, start: float, end: float,
 
 
 def tick_summary(timing: dict) -> dict:
-    """All UAVs together: due slots, late ticks, the late fraction, the worst UAV's
-    fraction and the p99 and max lateness over every tick."""
+    """All UAVs together: due, late, late fractions (also the worst UAV's), p99 and max."""
     due = sum(v["due"] for v in timing.values())
     late = sum(v["late"] for v in timing.values())
     fr = [v["late_fraction"] for v in timing.values() if v["late_fraction"] is not None]

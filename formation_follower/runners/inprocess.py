@@ -1,27 +1,14 @@
 """The ``ros`` mode: every real node of a scenario in one process, on one executor,
 driven by a simulated clock.
 
-The clock is advanced to each timer instant of the schedule (the lockstep simulator's,
-see ``runners.lockstep``) and the executor is spun until nothing is ready and every message
-published at the instant has been taken: rounds of
-``SingleThreadedExecutor.wait_for_ready_callbacks(timeout_sec=0)`` (what ``spin_once``
-runs), each round the timers and subscriptions ready at its wait, node by node. All
-timers due at an instant are ready in the first round, before any message they publish
-is taken, so the run follows the lockstep simulator's semantics and reproduces its
-trajectories.
-
-Only public rclpy API: the nodes' clocks are moved with
-``ROSClock.set_ros_time_override`` (the nodes run with ``use_sim_time``; their own
-``/clock`` subscriptions, which would only set the same time again, are destroyed), and
-``/clock`` is published each control tick for tools that listen to it.
-
-DDS delivers messages on its own schedule, so an empty round does not prove that
-nothing is in flight: every publisher is wrapped to count what it sends to the run's
-subscriptions (``expected``) and every subscription callback to count what is taken
-(``received``); a drain ends only when both agree. A message lost on the way (a queue
-too short for what one instant publishes) makes the drain fail loudly instead of
-making the run depend on timing. The same wrappers record the run: every stamped
-stream into the bag and the metric streams, as the recorder node would.
+The clock steps to each timer instant of the lockstep schedule (``set_ros_time_override``;
+``/clock`` is published per control tick for listeners) and the executor runs rounds of
+``wait_for_ready_callbacks(timeout_sec=0)`` until nothing is ready: every timer due at an
+instant runs before any message it publishes is taken, as in lockstep. An empty round does
+not prove nothing is in flight (DDS delivers on its own threads), so publishers and
+callbacks are wrapped to count sent and taken messages; a drain ends when both agree, and a
+lost message fails loudly instead of making the run depend on timing. The same wrappers
+record the bag and the metric streams.
 """
 
 from __future__ import annotations
@@ -55,23 +42,15 @@ from .lockstep import DETECTION_TIMEOUT, NS, period_ns
 
 
 def overrides(values: dict) -> list[Parameter]:
-    """rclpy parameter overrides from a plain dict, with ``use_sim_time`` on.
-
-    Simulated time must be active before a node creates its timers (timers created on
-    the system clock fire one clock step late after the switch), so it is a parameter
-    override, applied in the node's constructor.
-    """
+    """rclpy parameter overrides from a plain dict, with ``use_sim_time`` on (an override: a
+    timer made before simulated time is active fires a step late)."""
     return [Parameter("use_sim_time", value=True)] + [
         Parameter(k, value=v) for k, v in values.items()]
 
 
 def recorded_streams(world: World) -> dict[str, tuple[str, str | None, int]]:
-    """(rosbags type name, stream kind, index) of every topic the run records.
-
-    Each formation's target odometry is the kind ``"target"`` of its formation's index;
-    ``/<uav name>/<suffix>`` of :data:`~.recorder_node.UAV_TOPICS` the UAV's stream kind
-    (None: bag only).
-    """
+    """(rosbags type name, stream kind, index) of every topic the run records: a target's
+    odometry is ``"target"`` of its formation's index; kind None: bag only."""
     out = {g.target_topic: ("nav_msgs/msg/Odometry", "target", k)
            for k, g in enumerate(world.groups)}
     for u in world.uavs:
@@ -81,17 +60,8 @@ def recorded_streams(world: World) -> dict[str, tuple[str, str | None, int]]:
 
 
 class InProcessRun:
-    """All nodes of a scenario in one process.
-
-    Parameters
-    ----------
-    world : World
-        The built scenario.
-    out_dir : Path, optional
-        Where the bag goes (``run.mcap``); None: no bag.
-    domain_id : int, optional
-        ROS_DOMAIN_ID of the private context.
-    """
+    """All nodes of a scenario in one process, on a private context of ``domain_id``; the
+    bag into ``out_dir`` (None: no bag)."""
 
     def __init__(self, world: World, out_dir: Path | None = None,
                  domain_id: int | None = None) -> None:
@@ -167,8 +137,7 @@ class InProcessRun:
             pub.publish = publish
 
     def _record(self, topic: str, typename: str, kind: str | None, uav: int, data) -> None:
-        """One publication (the CDR bytes of ``FFNode.publisher``) into the bag and the
-        metric streams (``uav``: a target's formation index)."""
+        """One publication (CDR bytes) into the bag and the metric streams."""
         if self.bag is not None:
             self.bag.write(topic, typename, data, self.t_ns)
         if kind is None:
@@ -182,9 +151,8 @@ class InProcessRun:
             self.streams.add(kind, uav, stamp, *values)
 
     def _await_matching(self, timeout: float = 30.0) -> None:
-        """Wait until every publisher is matched with each of the run's subscriptions on
-        its topic (DDS matches on its own threads: a message published before would not
-        arrive). RuntimeError after ``timeout`` seconds, naming a topic."""
+        """Wait until every publisher matches the run's subscriptions on its topic (a message
+        published before would be lost); RuntimeError after ``timeout`` seconds."""
         deadline = time.monotonic() + timeout
         while True:
             missing = [(p.topic_name, p.get_subscription_count(), self.readers[p.topic_name])
@@ -200,8 +168,7 @@ class InProcessRun:
 
     # -- the drain ---------------------------------------------------------------------
     def _round(self) -> int:
-        """One round of the executor (one wait, then every callback it found ready, in
-        ``spin_once`` order); how many callbacks ran."""
+        """One wait, then every callback it found ready; how many ran."""
         ran = 0
         try:
             while True:
@@ -213,11 +180,8 @@ class InProcessRun:
             return ran
 
     def drain(self, patience: float = 5.0) -> int:
-        """Run rounds until one finds nothing ready and every counted message was taken.
-
-        Returns how many callbacks ran. Raises RuntimeError when messages stay missing
-        for ``patience`` seconds (a lost message: the run would depend on timing).
-        """
+        """Run rounds until one finds nothing ready and every counted message was taken; how
+        many callbacks ran. RuntimeError when messages stay missing ``patience`` seconds."""
         ran = 0
         deadline = None
         while True:

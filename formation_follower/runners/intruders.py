@@ -1,12 +1,6 @@
 """The foreign publishers of ``faults.intruder`` in the multi-process run, and what the run
-learns about them.
-
-:func:`spawn_intruders` starts one ``nodes/intruder_node.py`` process per entry with the
-launch (its node publishes only within [at, until) of scenario time); :func:`read_intruders`
-reads back when each created its publisher, was discoverable (matched every subscription
-on its topic) and left; :func:`read_alerts` the changes of the graph and members statuses
-the recorder heard. Times are scenario seconds (t = 0 at the start time).
-"""
+learns about them (when each appeared, was discoverable and left; the alerts the recorder
+heard). Times are scenario seconds (t = 0 at the start time)."""
 
 from __future__ import annotations
 
@@ -27,8 +21,8 @@ def intruder_file(out: Path, k: int) -> Path:
 
 
 def spawn_intruders(procs: ProcessSet, world: World, start_time: float, out: Path) -> None:
-    """One process ``intruder<k>`` per ``faults.intruder`` entry, on the wall clock
-    (``start_time``: the scenario's t = 0, seconds since the epoch)."""
+    """One process ``intruder<k>`` per ``faults.intruder`` entry (``start_time``: t = 0 in
+    epoch seconds)."""
     for k, s in enumerate(world.faults.intruder, start=1):
         intruder_file(out, k).unlink(missing_ok=True)
         ns, _, name = s.node.rpartition("/")
@@ -42,9 +36,8 @@ def spawn_intruders(procs: ProcessSet, world: World, start_time: float, out: Pat
 
 
 def read_intruders(world: World, start_time: float, out: Path) -> list[dict]:
-    """Per ``faults.intruder`` entry: its topic, node, ``at`` and ``until``, and the
-    times it ``created`` its publisher, ``matched`` its topic's subscriptions and
-    ``destroyed`` it (scenario seconds; missing when it did not get there)."""
+    """Per ``faults.intruder`` entry: topic, node, ``at``, ``until`` and the times it
+    ``created``, ``matched`` and ``destroyed`` its publisher (missing: not reached)."""
     rows = []
     for k, s in enumerate(world.faults.intruder, start=1):
         row: dict = {"topic": s.topic, "node": s.node, "at": s.at, "until": s.until}
@@ -58,8 +51,7 @@ def read_intruders(world: World, start_time: float, out: Path) -> list[dict]:
 
 
 def read_alerts(start_time: float, out: Path) -> list[dict]:
-    """The level changes of the graph and members statuses the recorder heard (``t`` in
-    scenario seconds), in the order heard."""
+    """The level changes of the graph and members statuses the recorder heard, in order."""
     path = out / ALERTS_FILE
     if not path.exists():
         return []

@@ -1,12 +1,6 @@
-"""What a multi-process launch starts, before anything runs: the ROS 2 parameter files,
-the UAVs per ``uav_stack`` process, the ``--only`` selection, what discovery must see,
-and the nodes of ``launch/formation.launch.py`` (:func:`node_plan`).
-
-Pure functions of the built :class:`~formation_follower.sim.scenario.world.World` (plus the
-files they write); no process is started here. Times are wall-clock seconds since the
-epoch (``start_time`` of the target's parameters); counts are publishers / subscriptions
-per topic.
-"""
+"""What a multi-process launch starts, before anything runs: the parameter files, the UAVs
+per process, the ``--only`` selection, what discovery must see, the nodes of
+``launch/formation.launch.py``. ``start_time``: wall-clock epoch seconds."""
 
 from __future__ import annotations
 
@@ -21,11 +15,7 @@ from ..sim.scenario.world import World, node_parameters, target_parameters, trus
 
 
 def uav_parameters(world: World, index: int) -> dict:
-    """The parameters of uav<index>'s three nodes merged into one mapping.
-
-    The nodes' keys do not collide except for shared facts (``uav_name``, the camera
-    mount, ``formationAltitude``, ``terrain``), which must then be equal.
-    """
+    """The parameters of uav<index>'s three nodes in one mapping (shared keys must agree)."""
     merged: dict = {}
     for node, values in node_parameters(world, index).items():
         for k, v in values.items():
@@ -46,17 +36,15 @@ def write_ros_parameters(path: Path, values: dict) -> Path:
 
 
 def recorder_parameters(world: World) -> dict:
-    """The recorder's parameters: the UAVs by name, each formation's target topic, the
-    launch's nodes trusted."""
+    """The recorder's parameters: UAV names, target topics, the trusted nodes."""
     return {"formationSize": world.size, "uav_names": [u.name for u in world.uavs],
             "target_topics": [g.target_topic for g in world.groups],
             "trustedPublishers": trusted_members(world)}
 
 
 def write_parameter_files(world: World, folder: Path, start_time: float) -> dict[str, Path]:
-    """``folder/<uav name>.yaml`` for every UAV (``uav1.yaml``, ``b/uav1.yaml``),
-    ``folder/<prefix>/target.yaml`` for each formation's target (``target.yaml``) and
-    ``folder/recorder.yaml``; {name (``b/uav1``, ``b/target``, ``recorder``): path}."""
+    """``folder/<name>.yaml`` per UAV, target (``b/target.yaml``) and the recorder;
+    {name: path}."""
     files = {u.name: write_ros_parameters(folder / f"{u.name}.yaml",
                                           uav_parameters(world, u.index))
              for u in world.uavs}
@@ -71,10 +59,8 @@ def write_parameter_files(world: World, folder: Path, start_time: float) -> dict
 
 def process_groups(world: World, per_process: int = 1,
                    uavs: Collection[int] | None = None) -> list[list[int]]:
-    """UAV indices per ``uav_stack`` process: a UAV that ``faults.kill`` names runs
-    alone (its SIGKILL must not take others with it), the rest ``per_process`` at a time.
-    ``uavs``: only these indices (default: every UAV of the world).
-    """
+    """UAV indices (of ``uavs``, default all) per ``uav_stack`` process, ``per_process`` at a
+    time; one that ``faults.kill`` names runs alone (its SIGKILL must not take others)."""
     if per_process < 1:
         raise ValueError(f"uavs_per_process = {per_process}: must be >= 1")
     killed = world.faults.killed()
@@ -86,9 +72,8 @@ def process_groups(world: World, per_process: int = 1,
 
 
 def parse_only(text: str, world: World) -> set[str]:
-    """The processes of ``--only``: ``"uav1,uav2"``, ranges ``"uav3-6"`` (the i-th UAVs
-    of the airspace), UAV names (``"b/uav2"``), ``"target"`` (every formation's),
-    ``"recorder"`` -> the set of names (``uav<i>`` per UAV, whatever its process)."""
+    """The processes of ``--only`` (``uav1,uav3-6``, ``b/uav2``, ``target``, ``recorder``) as
+    names, ``uav<i>`` per UAV."""
     names: set[str] = set()
     by_name = {u.name: u.index for u in world.uavs}
     for part in (p.strip() for p in text.split(",")):
@@ -144,9 +129,8 @@ def discovery_expectations(world: World) -> dict[str, dict[str, int]]:
         subs[f"{ns}/target_detection"] = 2  # follower, recorder
         pubs[f"{ns}/follower/avoided"] = 1  # heard by the recorder only
         subs[f"{ns}/follower/avoided"] = 1
-    # formation/peer_state, heard by the followers that avoid its UAV; with the
-    # feed-forward formation/target_estimate too (by those of its formation), and
-    # reference_trajectory by the tracker
+    # peer_state to the followers avoiding it; feed-forward: target_estimate to those of
+    # its formation, reference_trajectory to the tracker
     for u in world.uavs:
         ff = u.params.feed_forward.enabled
         topics = ("formation/peer_state",) + (("formation/target_estimate",) if ff else ())
@@ -181,15 +165,10 @@ def node_plan(world: World, folder: Path, start_time: float, *, record: bool = F
               scenario: Scenario | None = None) -> list[NodeLaunch]:
     """The nodes ``formation-launch`` starts, one process each, for a ROS 2 launch file.
 
-    Writes the same parameter files (:func:`write_parameter_files`, into ``folder``) and
-    starts per UAV in its namespace (``/uav<i>``, ``/b/uav<i>``) the executables of
-    :data:`UAV_EXECUTABLES` (plus ``detector`` when the scenario renders images), each
-    formation's ``target`` (in ``/<prefix>``), with ``record`` the
-    ``recorder`` (its bag in ``folder``) and with ``view`` the ``viewer`` (its web viewer on
-    ``view_port``, 0: 9090 when free; its scene from ``scenario``, written to
-    ``folder/scenario.yaml``).
-    ``start_time``: the target's path start on the nodes' clock [s] (wall-clock seconds
-    since the epoch, or simulated seconds with ``use_sim_time``).
+    Per UAV :data:`UAV_EXECUTABLES` (and ``detector`` when rendering), each target, with
+    ``record`` the recorder, with ``view`` the viewer (``view_port`` 0: 9090 when free; the
+    scene written to ``folder/scenario.yaml``); the parameter files into ``folder``.
+    ``start_time``: the path start on the nodes' clock [s] (simulated with ``use_sim_time``).
     """
     files = write_parameter_files(world, Path(folder), start_time)
     common = {"use_sim_time": bool(use_sim_time)}

@@ -1,17 +1,10 @@
 """The lockstep simulator: the very core, MPC, camera, target and terrain objects the
 nodes wrap, stepped in one loop without DDS. The simulator owns time.
 
-Schedule (the same as the nodes' timers, in integer nanoseconds): the target and
-every tracker at 100 Hz, every camera at ``camera.rate``, every follower at its
-``rate``; each timer fires first one period after t = 0. At an instant, every
-component that is due reads only what was delivered before that instant, then all
-their outputs are delivered: exactly what one SingleThreadedExecutor does when the
-clock is advanced to the instant and drained (all timers ready at once run before
-the messages they publish are taken). So the ROS mode, driven the same way,
-reproduces these trajectories.
-
-The trackers of a tick are one ``TrackerBatch`` (every UAV's MPC in one numpy pass,
-bitwise the states of one ``TrackerLoop`` per UAV, as the tracker nodes tick).
+The nodes' timers in integer nanoseconds, each first one period after t = 0. At an instant
+every due component reads only what was delivered before it, then all outputs are
+delivered: what one SingleThreadedExecutor does when the clock steps and is drained, so
+the ``ros`` mode reproduces these trajectories.
 """
 
 from __future__ import annotations
@@ -106,18 +99,8 @@ class LockstepPort:
 
 
 class LockstepSim:
-    """Run a scenario without DDS.
-
-    Every message is delivered as the nodes receive it: odometry at 100 Hz to the UAV's
-    own input buffer and to each ring member watching it, detections, ranges and shared
-    velocities through the buffer's checks. The simulated loss of neighbour messages
-    draws one random number per message in the nodes' order.
-
-    Parameters
-    ----------
-    world : World
-        The built scenario.
-    """
+    """Run a scenario without DDS, every message delivered as the nodes receive it (the
+    loss draws one number per message in the nodes' order)."""
 
     def __init__(self, world: World) -> None:
         self.world = w = world
@@ -129,8 +112,7 @@ class LockstepSim:
             # the same seeds as the ROS nodes get (world.node_parameters)
             cam = CameraSimulator(CameraModel(w.intrinsics, core.camera.mount), w.terrain, cfg,
                                   np.random.default_rng(camera_seed(w.seed, u.index)), faults)
-            # the calibration the camera node's camera_info carries: without the lens
-            # distortion when the simulated pixels are not distorted
+            # the camera_info calibration: undistorted when the simulated pixels are
             core.set_camera(w.intrinsics if cfg.distort else w.intrinsics.undistorted())
             self.agents.append(Agent(
                 index=u.index, name=u.name,
@@ -148,8 +130,7 @@ class LockstepSim:
         self.watchers = {a.name: [b for b in self.agents
                                   if a.name in b.inputs.left_ring + b.inputs.right_ring]
                          for a in self.agents}
-        # the one seam of the trackers: every UAV's tracker of a tick in one numpy pass
-        # (sim.tracker explains why it exists)
+        # every UAV's MPC of a tick in one numpy pass, bitwise one TrackerLoop each
         self.trackers = TrackerBatch([a.tracker for a in self.agents])
         self.recorder = StreamRecorder(w.size)
         self.target_pos: list[tuple | None] = [None] * max(1, len(w.groups))
@@ -172,25 +153,19 @@ class LockstepSim:
 
     def _detect(self, a: Agent, pos: tuple, quat: tuple, pose_stamp: float,
                 target: tuple) -> tuple | None:
-        """The pixel (u, v) of ``target`` (its formation's) ``a``'s camera reports from this
-        pose, or None.
-
-        The simulated camera (projection, noise, loss, outliers, blackouts);
-        ``runners.rendered.RenderedLockstepSim`` renders an image and runs the detector instead.
-        """
+        """The pixel (u, v) of ``target`` that ``a``'s simulated camera reports from this pose,
+        or None (``RenderedLockstepSim`` renders and detects instead)."""
         return a.camera.detect(pos, quat, target, pose_stamp)
 
     def _follower_tick(self, a: Agent, t: float, stamp: float) -> None:
         follower_tick(a.core, self.ports[a.name], t, stamp)
 
     def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
-        """The odometry the live UAVs' trackers publish at ``t``: recorded and delivered
-        (a liar's shifted by its lie for the others, ``faults.liar``)."""
+        """The live trackers' odometry at ``t``, recorded and delivered (a liar's shifted)."""
         trackers = self.trackers
         odometry = trackers.odometry()
         faults = self.world.faults
-        # the numbers of every UAV's odometry checked at once (the quaternions come from
-        # the finite accelerations and headings: unit ones); else one by one
+        # every UAV's numbers checked at once (finite A and H give unit quaternions)
         checked = bool(np.abs(trackers.P).max() <= MAX_VALUE
                        and np.abs(trackers.V).max() <= MAX_VALUE
                        and np.isfinite(trackers.A).all() and np.isfinite(trackers.H).all())
@@ -203,8 +178,7 @@ class LockstepSim:
             bad = a.inputs.add_odometry(stamp, t, pos, quat, vel, checked)
             lie = faults.lie(a.index, t) if faults.liar else None
             told = pos if lie is None else (pos[0] + lie[0], pos[1] + lie[1], pos[2])
-            # accepted as its own odometry, the position's numbers are fine for every ring
-            # member too: one sample, checked once, shared by them all
+            # fine as its own odometry: fine for every ring member (one shared sample)
             bad = check_values(told) if bad or lie is not None else None
             sample = Sample(stamp, told)
             for b in self.watchers[a.name]:
@@ -236,8 +210,7 @@ class LockstepSim:
             elif kind == "reference":
                 _, _, stamp, sp, dpsi, vel, lead, acc = item
                 rec.add("reference", a.index, stamp, *sp)
-                # the heading change travels as a quaternion (PoseStamped), as in the nodes,
-                # a velocity with its lead as a trajectory point (the lead in nanoseconds)
+                # as in the nodes: the heading change as a quaternion, the lead in ns
                 dpsi = yaw_from_quat(*quat_from_euler(0.0, 0.0, dpsi))
                 if vel is None:
                     self.trackers.receive(a.row, stamp, sp, dpsi)
@@ -303,10 +276,7 @@ class LockstepSim:
     def run(self, progress: Callable[[float], None] | None = None,
             on_tick: Callable[[float, LockstepSim], None] | None = None) -> RunLog:
         """Simulate the whole scenario; return the log sampled at the control ticks.
-
-        ``on_tick(t, sim)`` is called after each follower tick at ``t`` (s) has been
-        delivered (a viewer reads the state there; it must not change it).
-        """
+        ``on_tick(t, sim)`` after each delivered follower tick at ``t`` [s] (read only)."""
         wall0 = time.perf_counter()
         end = int(round(self.world.duration * NS))
         periods = self._periods()

@@ -1,12 +1,7 @@
-"""The multi-process run: :func:`run_multiprocess` (one OS process per UAV, real time, the
-metrics from the recorder's streams) and :func:`run_members` (join a run started
-elsewhere with some UAV processes); ``formation-launch`` (``launch.py``) is its command
-line.
-
-The command lines of the children (:data:`RECORDER_CODE`, :data:`TARGET_CODE`,
-:func:`spawn_uav_groups`) and the launcher's files in the output folder are here too.
-Times are seconds: wall clock (:func:`time.time`) for the start time and the timeouts,
-scenario time (t = 0 at the start time) for ``faults.kill`` and the RunLog.
+"""The multi-process run (``formation-launch``): :func:`run_multiprocess` (one OS process per
+UAV, real time, metrics from the recorder's streams) and :func:`run_members` (join a run
+started elsewhere). Seconds: wall clock for the start and timeouts, scenario time (t = 0 at
+the start) for ``faults.kill`` and the RunLog.
 """
 
 from __future__ import annotations
@@ -36,9 +31,7 @@ PROG = "formation-launch"
 #: The recorder child: ``RecorderNode`` plus the discovery check and the stream file.
 RECORDER_CODE = ("import sys; from formation_follower.runners.recorder_child import recorder_main; "
                  "sys.exit(recorder_main(sys.argv))")
-#: The target child: ``TargetNode`` spun by ``uav_stack.run_nodes`` (an ordered shutdown on
-#: SIGINT; ``spin_node`` of ``nodes/common.py`` lets rclpy's signal handler invalidate the
-#: context under a publishing timer callback, which can end the process with status 1).
+#: The target child: ``TargetNode`` spun by ``run_nodes`` (an ordered shutdown on SIGINT).
 TARGET_CODE = ("import sys; from formation_follower.nodes.uav_stack import run_nodes; "
                "from formation_follower.nodes.target_node import TargetNode; "
                "sys.exit(run_nodes(lambda: [TargetNode()], sys.argv, 'target'))")
@@ -68,7 +61,7 @@ def spawn_uav_groups(procs: ProcessSet, groups: list[list[int]], files: dict[str
                 "uav" + "_".join(map(str, g))
             argv = stack + ["--uavs", ",".join(uavs), "--params-dir", str(params_dir),
                             "--ros-args"]
-        argv += ["--enclave", group_enclave(g)]  # the SROS2 policy's (sros2_policy.py)
+        argv += ["--enclave", group_enclave(g)]  # the SROS2 policy's
         child = procs.spawn(name, argv, g)
         by_uav.update({i: child for i in g})
     return by_uav
@@ -85,57 +78,23 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
 
     Parameters
     ----------
-    world : World
-        The built scenario.
-    out_dir : path-like
-        Output folder: ``params/``, ``logs/``, ``run/`` + ``run.mcap`` (the bag),
-        ``streams.npz``, ``rejected.json``.
-    domain_id : int, optional
-        ROS_DOMAIN_ID of the children (default: the environment's, else 1 + pid % 100).
-    progress : callable, optional
-        Called about once a second with the scenario time.
-    uavs_per_process : int
-        UAVs per ``uav_stack`` process (1: one process per UAV).
-    extra_time : float
-        Seconds the processes keep running after ``duration`` (so the last tick's
-        messages reach the recorder).
-    startup_lead : float, optional
-        Seconds from the launch to the scenario's t = 0 (default 4 s + 0.3 s per
-        process). Discovery must be complete before it; when it is not, the start is
-        late by that much (``info["discovery_late_s"]``, a warning on stderr).
-    discovery_timeout : float
-        Seconds to wait for discovery before giving up (LaunchError).
-    stop_timeout : float
-        Seconds a child gets after SIGINT before SIGTERM.
-    qos_events : bool
-        False (default): the nodes run without QoS event handlers (``--no-qos-events``),
-        which saves CPU per executor wait; every QoS of the package is fixed, so our own
-        nodes cannot mismatch.
-    only : set of str, optional
-        Start only these processes (:func:`parse_only`: ``uav<i>``, ``target``; the
-        recorder always runs here). The others must be started elsewhere on the same
-        DDS domain, e.g. by :func:`run_members` on another host: discovery waits for
-        every UAV's topics as usual. A ``faults.kill`` of a UAV not started here is
-        ignored (``info["kill_skipped"]``).
-    executor : str, optional
-        The children's executor, ``events`` or ``single`` (default: ``$FF_EXECUTOR``,
-        else :data:`DEFAULT_EXECUTOR`); see ``nodes/common.py`` make_executor.
-    recorder_nice : int
-        Niceness of the recorder process (``nice -n``; 0: as the others). The recorder
-        is the largest single process and no part of the control loops; a positive
-        value lets the UAV processes go first when the cores are busy.
+    out_dir : ``params/``, ``logs/``, the bag (``run/``, ``run.mcap``), ``streams.npz``, ...
+    domain_id : the children's ROS_DOMAIN_ID (default: the environment's, else 1 + pid % 100)
+    progress : called each second of the run with the scenario time [s]
+    extra_time : seconds run after ``duration``, so the last tick's messages are recorded
+    startup_lead : seconds from launch to t = 0 (default 4 + 0.3 per process); a later
+        discovery delays the start (``info["discovery_late_s"]``, warned)
+    discovery_timeout, stop_timeout : seconds before LaunchError; after SIGINT, to SIGTERM
+    qos_events : False: no QoS event handlers (less CPU; the package's QoS cannot mismatch)
+    only : start only these processes (``uav<i>``, ``target``; the recorder always), the
+        rest elsewhere on the domain (:func:`run_members`); a kill of a UAV not here is
+        skipped (``info["kill_skipped"]``)
+    executor : ``events`` or ``single`` (default ``$FF_EXECUTOR``, else ``DEFAULT_EXECUTOR``)
+    recorder_nice : ``nice -n`` of the recorder, no part of the control loops
 
-    Returns
-    -------
-    (RunLog, dict)
-        The log sampled at ``start_time + k / rate`` (times relative to the start) and
-        the info: ``processes`` ({name: exit code, CPU seconds and percent, peak RSS,
-        ...}), ``exit_codes``, ``died_early``, ``killed``, ``tick_timing``, ...
-
-    Raises
-    ------
-    LaunchError
-        A child died before the start, discovery timed out, or the recorder died.
+    Returns the RunLog at ``k / rate`` and the info (``processes``, ``exit_codes``,
+    ``died_early``, ``killed``, ``tick_timing``, ...). LaunchError: a child died before the
+    start, discovery timed out or the recorder died.
     """
     wall0 = time.time()
     out = Path(out_dir).resolve()
@@ -181,8 +140,7 @@ def run_multiprocess(world: World, out_dir, *, domain_id: int | None = None,
 
 def _spawn_recorder(procs: ProcessSet, out: Path, params: Path, qos_events: bool,
                    nice: int) -> Child:
-    """The recorder child (its parameter file ``params``): the discovery check, the bag
-    and the streams in ``out``."""
+    """The recorder child: the discovery check, the bag and the streams in ``out``."""
     return procs.spawn("recorder", (["nice", "-n", str(nice)] if nice else []) + [
         sys.executable, "-c", RECORDER_CODE, "--expect", str(out / EXPECT_FILE),
         "--ready", str(out / READY_FILE)] + ([] if qos_events else ["--no-qos-events"]) + [
@@ -192,8 +150,8 @@ def _spawn_recorder(procs: ProcessSet, out: Path, params: Path, qos_events: bool
 
 def _await_discovery(procs: ProcessSet, recorder: Child, ready_file: Path, wall0: float,
                     timeout: float, start_time: float, info: dict) -> None:
-    """Wait until the recorder writes ``ready_file`` (it saw every publisher and
-    subscription); the discovery time and lateness go into ``info`` [s]."""
+    """Wait until the recorder writes ``ready_file`` (it saw every endpoint); the discovery
+    time and lateness [s] go into ``info``."""
     while not ready_file.exists():
         dead = procs.poll()
         if dead:
@@ -225,8 +183,8 @@ def _await_start(procs: ProcessSet, start_time: float) -> None:
 def _fly(procs: ProcessSet, recorder: Child, by_uav: dict[int, Child], world: World,
         start_time: float, end: float, progress: Callable[[float], None] | None,
         info: dict) -> None:
-    """Run until wall clock ``end``: kill the UAVs of ``faults.kill`` on time (those
-    started here), warn about children that died, report progress."""
+    """Run until wall clock ``end``: kill the UAVs of ``faults.kill`` (started here) on time,
+    warn about children that died, report progress."""
     kills = [(at, u) for at, u in world.faults.kill_schedule() if u in by_uav]
     skipped = [u for u, _ in world.faults.kill if u not in by_uav]
     if skipped:
@@ -259,8 +217,7 @@ def _fly(procs: ProcessSet, recorder: Child, by_uav: dict[int, Child], world: Wo
 def _collect_results(world: World, out: Path, procs: ProcessSet, recorder: Child,
                     start_time: float, stop_time: float, wall0: float,
                     info: dict) -> tuple[RunLog, dict]:
-    """The RunLog from the recorder's streams (snapped to the control ticks) and the
-    info: exit codes, per-process figures, tick timing, the bag."""
+    """The RunLog from the recorder's streams (snapped to the ticks) and the info."""
     info["exit_codes"] = {c.name: c.returncode for c in procs.children}
     info["died_early"] = [c.name for c in procs.children if c.died_early]
     for c in procs.children:
@@ -290,17 +247,12 @@ def run_members(world: World, out_dir, only: Collection[str], *,
                 domain_id: int | None = None, uavs_per_process: int = 1,
                 timeout: float | None = None, stop_timeout: float = 10.0,
                 qos_events: bool = False, executor: str | None = None) -> dict:
-    """Join a run started elsewhere: start only the UAV processes of ``only`` and keep
-    them running until SIGINT or SIGTERM (or ``timeout`` seconds, or until they all
-    exit), then stop them.
+    """Join a run started elsewhere: run only the UAV processes of ``only`` until SIGINT or
+    SIGTERM (or ``timeout`` s, or they all exit).
 
-    The other processes, the recorder among them, run under :func:`run_multiprocess`
-    with the complementary ``only`` on the same DDS domain, typically on another host;
-    that launcher chooses the start time and computes the metrics. Here the UAV
-    processes only need their parameter files (the same scenario gives the same ones).
-
-    Returns the info dict (``processes`` with CPU and memory over the processes' lives,
-    ``exit_codes``, ``died_early``), also written to ``out_dir/member.json``.
+    The rest, the recorder among them, run under :func:`run_multiprocess` with the
+    complementary ``only`` on the same domain; that launcher picks the start and computes
+    the metrics. Returns the info (also ``out_dir/member.json``).
     """
     extra = sorted(set(only) - {f"uav{u.index}" for u in world.uavs})
     if extra:

@@ -1,15 +1,8 @@
 """``formation/peer_state`` in the lockstep simulator: who hears whom, and how.
 
-The lockstep simulator's stand-in for what the follower node does with peer states: each
-live UAV publishes its newest own odometry (stamp, position, velocity; world frame,
-metres, m/s) at ``peerStateRate``; each UAV that avoids it (``avoidancePeers``) and is
-within its hearing range (``core.avoidance.peers.PeerRange``; found with a uniform grid,
-not by trying every pair) receives it into its
-:class:`~formation_follower.core.avoidance.peers.PeerBuffer`, subject to the faults:
-lost with ``drop_rate`` (one draw per message heard and receiver, from a generator of
-the receiver's own, seeded as the node's: ``sim.world.faults.peer_link_seed``), held for
-``latency`` seconds; a killed UAV publishes nothing more. One state object, checked
-once, is shared by all its receivers.
+Each live UAV's newest odometry (world, m, m/s) at ``peerStateRate`` goes to each UAV that
+avoids it within hearing range (a uniform grid, not every pair), lost with ``drop_rate`` (a
+draw per message and receiver, seeded as the node's) and held ``latency`` seconds.
 """
 
 from __future__ import annotations
@@ -29,19 +22,8 @@ def _first(pair: tuple) -> Any:
 
 
 class PeerNetwork:
-    """Every UAV's peer buffer, its loss generator and who may hear whom.
-
-    Parameters
-    ----------
-    agents : list of lockstep ``Agent``
-        The simulated UAVs (``name``, ``index``, ``core``, ``inputs``, ``peers``: the
-        names it avoids and their UAV indices); each core is told its UAV index (the
-        avoidance's tie-break).
-    faults : FaultSpec
-        Their loss (drop_rate) and delay (latency).
-    seed : int
-        The scenario's seed.
-    """
+    """Every UAV's peer buffer, its loss generator and who may hear whom (``agents``: the
+    lockstep ``Agent`` objects; each core is told its UAV index, the tie-break)."""
 
     def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
         self.agents = agents
@@ -62,10 +44,8 @@ class PeerNetwork:
         self.cell = hear if math.isfinite(hear) else math.inf
 
     def publish(self, a: Any, t: float, out: list) -> None:
-        """UAV ``a``'s timer: the newest own odometry its input buffer accepted, unless
-        stale, as a ``"peer"`` item ``("peer", a, PeerState, bad)`` of ``out`` (what the
-        follower node publishes; a liar's position shifted, ``faults.liar``; ``bad``: why
-        its numbers are unusable, or None)."""
+        """UAV ``a``'s timer: its newest fresh odometry as ``("peer", a, PeerState, bad)`` into
+        ``out`` (a liar's position shifted; ``bad``: why unusable, or None)."""
         own = a.inputs.own
         if own is not None and t - own.stamp <= a.inputs.delay_threshold:
             pos, _, vel = own.value
@@ -76,10 +56,8 @@ class PeerNetwork:
                         check_values(values)))
 
     def deliver(self, items: list[tuple], t: float) -> None:
-        """The ``"peer"`` items published at ``t`` (s), to every receiver in range.
-
-        Each receiver takes its states in publish order (its loss generator's draws).
-        """
+        """The ``"peer"`` items published at ``t`` (s), to every receiver in range, in
+        publish order (its loss generator's draws)."""
         if not items:
             return
         groups: dict[float, UniformGrid[int]] = {}

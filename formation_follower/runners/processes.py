@@ -1,11 +1,5 @@
-"""The launcher's child processes: start, watch, measure and stop them.
-
-:class:`Child` (one process: exit status, rusage, log tail, CPU and memory summary),
-:class:`ProcessSet` (the children as a context manager that never leaves one behind),
-:func:`child_env` (the children's environment: DDS domain, import path, executor) and
-:func:`proc_cpu_seconds`. Times are seconds (wall clock from :func:`time.time`, CPU
-from ``/proc`` or rusage); memory is MB.
-"""
+"""The launcher's child processes: start, watch, measure and stop them. Times are seconds
+(wall clock, CPU from ``/proc`` or rusage), memory MB."""
 
 from __future__ import annotations
 
@@ -120,8 +114,8 @@ class Child:
         return f"{self.name} (pid {self.pid}) {how}; {self.log}:\n{self.tail()}"
 
     def summary(self, start_time: float, stop_time: float) -> dict:
-        """Exit code, CPU and memory figures for the info dict; ``run_*`` cover the run
-        window from ``start_time`` to ``stop_time`` (wall clock) or to its end."""
+        """Exit code, CPU and memory figures; ``run_*`` cover ``start_time`` to ``stop_time``
+        (wall clock) or its end."""
         ru = self.rusage
         cpu = (ru.ru_utime + ru.ru_stime) if ru is not None else None
         life = (self.ended or time.time()) - self.started
@@ -147,13 +141,8 @@ class Child:
 
 
 class ProcessSet:
-    """The launcher's children; a context manager that never leaves one behind.
-
-    On leaving the ``with`` block every running child gets SIGINT, then SIGTERM and
-    SIGKILL after ``stop_timeout`` / 3 s. While inside, SIGTERM of the launcher becomes
-    ``SystemExit`` (so the block is left the same way) and an ``atexit`` hook kills what
-    is left.
-    """
+    """The launcher's children; a context manager that never leaves one behind (on exit
+    SIGINT, SIGTERM, SIGKILL; inside, the launcher's SIGTERM becomes ``SystemExit``)."""
 
     def __init__(self, log_dir: Path, env: dict[str, str], stop_timeout: float = 10.0) -> None:
         self.log_dir = Path(log_dir)
@@ -233,15 +222,13 @@ class ProcessSet:
                 self._old_sigterm = None
 
 
-#: The executor the children spin their nodes on (``nodes/common.py`` make_executor;
-#: ``$FF_EXECUTOR`` of the launcher's environment wins).
+#: The children's executor (``$FF_EXECUTOR`` of the launcher's environment wins).
 DEFAULT_EXECUTOR = "events"
 
 
 def child_env(domain_id: int | None, log_dir: Path, executor: str | None = None
               ) -> tuple[dict[str, str], int]:
-    """The children's environment (domain, localhost discovery, import path, logs, the
-    executor: ``executor``, else ``$FF_EXECUTOR``, else :data:`DEFAULT_EXECUTOR`)."""
+    """The children's environment: domain, localhost discovery, import path, logs, executor."""
     env = dict(os.environ)
     env["FF_EXECUTOR"] = executor or env.get("FF_EXECUTOR") or DEFAULT_EXECUTOR
     if domain_id is None:

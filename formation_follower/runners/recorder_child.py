@@ -1,12 +1,5 @@
-"""The recorder child process of the multi-process launch (:func:`recorder_main`).
-
-:class:`~formation_follower.nodes.recorder_node.RecorderNode` until SIGINT, plus the
-discovery check (writes the wall-clock time, seconds since the epoch, to the ready file
-once the graph holds the expected publishers and subscriptions) and, on exit, the
-recorded streams (:data:`STREAMS_FILE`), reject counts (:data:`REJECTED_FILE`) and the
-changes of the graph and members statuses (:data:`ALERTS_FILE`) in the
-recorder's ``out_dir``, which the launcher reads back.
-"""
+"""The recorder child process of the multi-process launch: the recorder node, the discovery
+check, and on exit the files the launcher reads back from its ``out_dir``."""
 
 from __future__ import annotations
 
@@ -33,13 +26,9 @@ def _missing(node, expect: dict) -> list[str]:
 
 
 def recorder_main(args: list[str] | None = None) -> int:
-    """The recorder process: :class:`RecorderNode` until SIGINT, then the bag is finished
-    and the streams saved to ``<out_dir>/streams.npz`` and the reject counts to
-    ``<out_dir>/rejected.json``.
-
-    ``--expect FILE`` (JSON of :func:`discovery_expectations`) and ``--ready FILE``: once
-    the graph holds what FILE expects, the wall-clock time is written to the ready file.
-    """
+    """The recorder process: :class:`RecorderNode` until SIGINT, then the bag, streams,
+    rejects and alerts saved. Once the graph holds what ``--expect`` names, the wall-clock
+    time [epoch s] goes to ``--ready``."""
     from rclpy.utilities import remove_ros_args
 
     from ..nodes.recorder_node import RecorderNode

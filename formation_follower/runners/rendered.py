@@ -1,7 +1,4 @@
-"""The lockstep simulator with vision in the loop: rendered images through the detector.
-
-``formation-sim`` takes this path for a scenario with ``camera: {render: true}``.
-"""
+"""The lockstep simulator with vision in the loop (``camera: {render: true}``)."""
 
 from __future__ import annotations
 
@@ -15,19 +12,8 @@ from .lockstep import LockstepSim
 
 
 class RenderedLockstepSim(LockstepSim):
-    """The lockstep simulator with rendered images and the detector in the camera loop.
-
-    Every camera tick renders the UAV's image (1280 x 720, K and D of the thesis) with the
-    target's pattern, runs the detector, and the target's pixel (raw image) goes to the
-    follower as a detection, with the scenario's faults on top.
-
-    Parameters
-    ----------
-    world : World
-        The built scenario.
-    config : RenderConfig, optional
-        Patterns, noise, blur, distortion.
-    """
+    """The lockstep simulator with rendered images and the detector in the camera loop:
+    the detected target pixel (raw image) goes to the follower, faults on top."""
 
     def __init__(self, world: World, config: RenderConfig | None = None) -> None:
         super().__init__(world)
@@ -48,8 +34,8 @@ class RenderedLockstepSim(LockstepSim):
 
     def _detect(self, a, pos: tuple, quat: tuple, pose_stamp: float,
                 target_pos: tuple) -> tuple | None:
-        """The detector's target pixel in the image rendered from this pose, perturbed by
-        the camera's noise, loss and outlier model; None when dark or not found."""
+        """The detected target pixel of the image rendered from this pose, perturbed; None
+        when dark or not found."""
         if a.camera.faults.dark(pose_stamp):
             return None
         others = [b.last_odometry[0] for b in self.agents

@@ -1,18 +1,10 @@
 """SROS2 access control for a deployment: the policy of the processes ``formation-launch``
 starts (``formation-launch SCENARIO --sros2-policy FILE``; docs/security.md).
 
-One enclave per process: ``/formation/uav<i>`` per ``uav_stack`` of one UAV (i over the
-airspace's UAVs), ``/formation/uavs_<i>_<j>...`` for several UAVs in one process,
-``/formation/target`` (``/formation/<prefix>/target`` per formation of an airspace)
-and ``/formation/recorder``. In each, one profile per node with exactly the topics it
-publishes and subscribes and the services it offers (the parameter services and
-``~/get_type_description`` every rclpy node creates; ``/rosout`` and
-``/parameter_events`` among the topics), as the ROS graph shows them: the nodes are built
-here as the processes build them (the same parameter files), in a context of this
-process with discovery off, and the graph API is asked
-(``get_publisher_names_and_types_by_node``, ``get_subscriber_...``, ``get_service_...``,
-``get_client_...``). The file is sros2's policy format (schema version 0.2.0), the input
-of ``ros2 security create_permission``; names are fully qualified.
+One enclave per process (``/formation/uav<i>``, ``/formation/uavs_<i>_<j>``, the targets,
+``/formation/recorder``), in each one profile per node with exactly its topics and services
+as the graph shows them: the nodes are built here from the same parameter files, discovery
+off, and the graph API asked. sros2's policy format 0.2.0, fully qualified names.
 """
 
 from __future__ import annotations

@@ -1,13 +1,8 @@
 """``formation/target_estimate`` in the lockstep simulator: who hears whose estimate, and how.
 
-The lockstep simulator's stand-in for what the follower node does with the shared target
-estimates (feed-forward): each live UAV whose camera updated its own estimate at a tick
-publishes it; each UAV of ``avoidancePeers`` of the same formation with
-``feed_forward.enabled`` receives it
-into its :class:`~formation_follower.core.estimation.estimate_buffer.EstimateBuffer`,
-subject to the faults: lost with ``drop_rate`` (one draw per message and receiver, from a
-generator of the receiver's own, seeded as the node's:
-``sim.world.faults.estimate_link_seed``), held for ``latency`` seconds.
+A fresh own estimate goes to each feed-forward UAV of the sender's formation that avoids it,
+lost with ``drop_rate`` (a draw per message and receiver, seeded as the node's) and held
+``latency`` seconds.
 """
 
 from __future__ import annotations
@@ -20,17 +15,8 @@ from ..sim.world.faults import FaultSpec, MessageLoss, estimate_link_seed, link_
 
 
 class EstimateNetwork:
-    """Every feed-forward UAV's estimate buffer, its loss generator and who hears whom.
-
-    Parameters
-    ----------
-    agents : list of lockstep ``Agent``
-        The simulated UAVs (``name``, ``index``, ``core``).
-    faults : FaultSpec
-        Their loss (drop_rate) and delay (latency).
-    seed : int
-        The scenario's seed.
-    """
+    """Every feed-forward UAV's estimate buffer, its loss generator and who hears whom
+    (``agents``: the lockstep ``Agent`` objects)."""
 
     def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
         self.buffers: dict[str, EstimateBuffer] = {}
