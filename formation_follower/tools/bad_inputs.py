@@ -1,9 +1,8 @@
-"""Feed each kind of bad input to the nodes and report what they did.
+"""Feed each kind of bad input to the nodes and report what they did (for
+``benchmarks/bench_bad_inputs.py`` and the tests).
 
-Used by ``benchmarks/bench_bad_inputs.py`` (the table in docs/results.md) and by the tests.
-For each kind, ``count`` times: good messages, a control tick, one bad message, a tick;
-the row says how many were dropped (counted per kind), whether the node kept
-publishing finite setpoints, and whether anything raised.
+Per kind, ``count`` times: good messages, a tick, one bad message, a tick; the row: how many
+were dropped, whether the setpoints stayed finite, whether anything raised.
 """
 
 from __future__ import annotations

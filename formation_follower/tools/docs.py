@@ -1,9 +1,5 @@
-"""Keep generated tables in the docs up to date: named blocks between markers.
-
-A block ``<!-- section: NAME -->`` ... ``<!-- /section: NAME -->`` of a markdown file is
-replaced by new text (appended, with a heading, when the file has no such block yet).
-The benchmark and research scripts use it to put their tables into docs/research/.
-"""
+"""Keep generated tables in the docs up to date: the named blocks between
+``<!-- section: NAME -->`` and ``<!-- /section: NAME -->`` (appended when missing)."""
 
 from __future__ import annotations
 

@@ -1,13 +1,8 @@
-"""``formation-sim SCENARIO.yaml --out DIR [--mode lockstep|ros|multiprocess] [--set k=v]...
-[--view [--port P]] [--rrd FILE] [--video FILE.mp4]``
+"""``formation-sim``: run a scenario (lockstep, ros or multiprocess) and write its metrics.
 
-Runs a scenario (docs/design.md sections 4-5) and writes ``DIR/metrics.json``, the plots
-(``trajectories.png``, ``setpoints.png``, ``neighbour_distances.png``,
-``pixel_error.png``), ``DIR/log.npz`` (the sampled run) and, in the ROS modes,
-``DIR/run.mcap`` (a rosbag2 MCAP bag; ``DIR/run/`` is the same bag as a rosbag2
-folder). A wrong scenario or parameter file is refused before anything runs,
-with one line naming the key and the reason (exit status 2). ``--view``, ``--rrd`` and
-``--video`` watch the run (Rerun in a browser, a recording, an MP4: docs/viewer.md).
+Writes ``DIR/metrics.json``, the plots, ``DIR/log.npz`` and in the ROS modes the bag
+(``DIR/run.mcap``). A wrong scenario is refused before anything runs, one line naming the
+key (exit status 2). ``--view``, ``--rrd``, ``--video``: docs/viewer.md.
 """
 
 from __future__ import annotations

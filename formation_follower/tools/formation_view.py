@@ -1,15 +1,8 @@
-"""``formation-view RUN_DIR|BAG.mcap [--port P] [--rrd FILE] [--video FILE.mp4]``
+"""``formation-view``: replay a run folder or a bag in the Rerun web viewer (or to .rrd, MP4).
 
-Replays a finished run in the Rerun web viewer (served on 127.0.0.1 until Ctrl-C): a
-run folder of ``formation-sim`` / ``formation-launch`` (its ``log.npz``, the scene from
-its ``metrics.json``; a log keeps no attitudes, so each camera is drawn level, looking
-at the target) or a recorded bag (``run.mcap`` of the ROS modes, or any bag of the
-formation's topics: attitudes from the odometry, events from ``/diagnostics``).
-``--rrd`` writes the recording instead of serving it (with ``--view`` too), ``--video``
-renders an MP4.
-
-Also the viewing parts of ``formation-sim`` and ``formation-launch`` (``--view``,
-``--rrd``, ``--video``): :class:`RunViewer`. docs/viewer.md.
+A run folder's ``log.npz`` keeps no attitudes (cameras drawn level); a bag gives them and
+the ``/diagnostics`` events. Also :class:`RunViewer`, the ``--view``, ``--rrd``, ``--video``
+of ``formation-sim`` and ``formation-launch`` (docs/viewer.md).
 """
 
 from __future__ import annotations
@@ -79,22 +72,8 @@ def wait_for_interrupt(prog: str, url: str) -> None:
 
 
 class ViewerProcess:
-    """A ``viewer`` node in its own process on the run's domain (``nice -n 10``: it is
-    no part of the control loops), for the ROS modes.
-
-    Parameters
-    ----------
-    scenario : Scenario
-        The run's (written to ``folder/scenario.yaml``: the node's scene).
-    folder : Path
-        Where its files and log go.
-    domain_id : int
-        The run's ROS_DOMAIN_ID.
-    port : int, optional
-        The web viewer's port.
-    use_sim_time : bool
-        Follow ``/clock`` (the ``ros`` mode).
-    """
+    """A ``viewer`` node in its own process on the run's domain (``nice -n 10``: no part of
+    the control loops), for the ROS modes; its scene and log in ``folder``."""
 
     def __init__(self, scenario: Scenario, folder: Path, domain_id: int,
                  port: int | None = None, use_sim_time: bool = False) -> None:

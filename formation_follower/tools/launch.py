@@ -1,52 +1,12 @@
 """``formation-launch SCENARIO --out DIR``: the real nodes, one OS process per UAV, real time.
 
-``formation-launch SCENARIO --out DIR [--set k=v]... [--domain-id N] [--uavs-per-process K]
-[--only LIST [--member-timeout S]] [--view [--port P]] [--rrd FILE] [--video FILE.mp4]``
 
-``formation-launch SCENARIO --sros2-policy FILE [--uavs-per-process K]`` writes the SROS2
-policy of the processes it would start (``runners.sros2_policy``; docs/security.md).
-
-The multi-process mode (``formation-sim --mode multiprocess`` calls
-:func:`~formation_follower.runners.multiprocess.run_multiprocess` too). It
-
-1. writes ``DIR/params/uav<i>.yaml`` (ROS 2 form, ``/**: ros__parameters:``, the keys of
-   the UAV's follower, camera simulator and tracker merged) and ``DIR/params/target.yaml``;
-2. starts one ``uav_stack`` process per UAV (``--ros-args --params-file
-   DIR/params/uav<i>.yaml -r __ns:=/uav<i>``; or K UAVs per process with
-   ``--uavs-per-process K``), one target (``TargetNode``) and one recorder (the
-   ``recorder_node``'s ``RecorderNode`` wrapped by ``runners.recorder_child``, which also
-   saves the metric streams on exit), each in its own session (process group), with
-   its output in ``DIR/logs/<name>.log``;
-3. waits until the recorder sees every process's publishers and subscriptions
-   (discovery), then until the scenario's start time. Everything runs in wall-clock
-   time (``use_sim_time`` false): the scenario's t = 0 is a wall-clock start time
-   chosen at launch and given to the target node (``start_time``; the target waits at
-   its start before it). The other nodes need no start time: their stamps are
-   wall-clock and the metrics subtract the start time;
-4. runs for ``duration`` seconds (``faults.kill``: SIGKILL of that UAV's process at its
-   time), then sends SIGINT to every process and waits (then SIGTERM, then SIGKILL);
-5. builds the :class:`~formation_follower.sim.analysis.metrics.RunLog` from the recorder's
-   streams sampled at the ticks ``start_time + k / rate``, and writes
-   ``DIR/metrics.json``, ``DIR/log.npz``, the plots and (the recorder) ``DIR/run.mcap``.
-
-One run over several hosts (``scripts/netns_sim.sh``): ``--only LIST`` starts only
-some processes (``uav<i>``, ``uav<i>-<j>``, ``target``, ``recorder``). The launcher
-that starts the recorder runs the scenario as above and waits in its discovery step
-for the UAVs started elsewhere; a launcher whose list has no recorder *joins*: it
-starts its UAV processes and keeps them running until SIGINT / SIGTERM
-(``runners.multiprocess.run_members``). Start the joining launchers first.
-
-Late ticks (``info["tick_timing"]``, ``runners.control_ticks.tick_timing``): a follower tick whose
-reference is stamped more than 5 ms after its due time on the timer's 25 Hz lattice,
-or a due tick without a reference.
-
-``--view`` starts the ``viewer`` node beside them (``nice -n 10``, subscribing with the
-sensor-data profile; docs/viewer.md); ``--rrd`` and ``--video`` are made from the bag.
-
-A process that dies early is reported with its exit status and the tail of its log.
-No process outlives the launcher: each child runs in its own process group, which is
-signalled on the normal end, on an exception, on Ctrl-C / SIGTERM of the launcher and at
-interpreter exit; a child also gets SIGTERM when the launcher dies (PR_SET_PDEATHSIG).
+Writes the parameter files, starts one ``uav_stack`` per UAV (or K), the targets and the
+recorder, waits for discovery and the wall-clock start time (t = 0, given to the target
+node), runs ``duration`` s, stops every process and writes what ``formation-sim`` writes
+plus the bag and the late ticks. ``--only LIST``: some processes here, the rest elsewhere
+on the domain (without the recorder it joins; start those first). ``--sros2-policy FILE``:
+the policy, nothing run. No child outlives the launcher. Docs: docs/running.md.
 """
 
 from __future__ import annotations
@@ -138,8 +98,7 @@ def join(args: argparse.Namespace, world: World, only: set[str]) -> int:
 
 def launch(args: argparse.Namespace, scenario: Scenario, world: World,
            only: set[str] | None, viewer: RunViewer, title: str) -> int:
-    """The whole run (with the recorder): metrics, log, plots, the viewer's outputs and a
-    summary."""
+    """The whole run (with the recorder): metrics, log, plots, viewer outputs, a summary."""
     out = Path(args.out)
 
     def progress(t: float) -> None:

@@ -1,25 +1,9 @@
-"""``formation-sweep SCENARIO --out DIR --grid KEY=V1,V2,... [--grid ...] [--seeds 0-4] ...``
+"""``formation-sweep``: a parameter study, the cross product of grids over seeds, run on Dask.
 
-A parameter study: the cross product of the grids (dotted scenario keys as ``--set``
-takes them, e.g. ``formation.size=3,6,9``, ``follower.file=original.yaml,exact.yaml``,
-``follower.overrides.alpha=1.0,1.5``, ``faults.drop_rate=0,0.1``), each combination
-for each seed, run as independent Dask tasks on a local cluster of ``--workers``
-processes or on the cluster at ``--scheduler tcp://HOST:PORT``.
-
-Writes ``DIR/runs.csv``, ``DIR/runs.parquet``, ``DIR/summary.md`` and ``DIR/*.png``
-(see :mod:`formation_follower.tools.sweep_report`) and one record per finished run in
-``DIR/runs/`` (rerunning the same command skips them). A bad grid is refused before
-anything runs, in one line naming the key and the value (exit status 2); exit status
-1 when a run failed (its row says why), 130 when interrupted.
-
-Arguments can also come from a file: ``formation-sweep SCENARIO --out DIR @FILE`` reads
-one argument per line of FILE (``--grid=KEY=V1,V2,...``, ``--seeds=0-2``, ...; blank
-lines and lines starting with ``#`` are skipped), e.g. the acceptance sweep of
-``config/sweeps/``.
-
-Python API: :func:`~formation_follower.tools.sweep_grid.expand` (the runs),
-:func:`~formation_follower.tools.sweep_engine.run_sweep` (run them) and
-:func:`sweep` (both, and the files).
+Grid keys are dotted scenario keys as ``--set`` takes them (``formation.size=3,6,9``);
+``@FILE`` reads one argument per line. Writes ``runs.csv``, ``runs.parquet``,
+``summary.md``, plots and a record per finished run (a rerun skips them). Exit status 2: a
+bad grid (nothing ran), 1: a run failed, 130: interrupted. Docs: docs/running.md.
 """
 
 from __future__ import annotations
@@ -58,40 +42,10 @@ def sweep(scenario: str | Path, out_dir: str | Path, grid: Sequence[str],
           progress: bool = True) -> tuple[pd.DataFrame, SweepStats]:
     """Run a sweep and write its files (the ``formation-sweep`` command as a function).
 
-    Parameters
-    ----------
-    scenario : str or Path
-        The scenario YAML.
-    out_dir : str or Path
-        The output folder.
-    grid : sequence of str
-        ``KEY=V1,V2,...`` items.
-    seeds : sequence of int, optional
-        Seeds (default: the scenario's).
-    sets : sequence of str
-        ``--set`` items applied before the grid.
-    workers, scheduler
-        See :func:`~formation_follower.tools.sweep_engine.run_sweep`.
-    mode : str
-        ``lockstep`` or ``ros``.
-    keep_runs : bool
-        Keep each run's folder (metrics.json, log.npz, plots) in ``DIR/runs/KEY/``.
-    plots : bool
-        Write the ``DIR/<metric>.png`` plots.
-    extras : callable, optional
-        More columns per run (``extras(scenario, log) -> dict``).
-    progress : bool
-        Progress bar on a terminal.
-
-    Returns
-    -------
-    (pandas.DataFrame, SweepStats)
-        The run table (as in ``runs.csv``) and what was run.
-
-    Raises
-    ------
-    GridError
-        A grid that cannot run (nothing has run then).
+    ``grid``: ``KEY=V1,V2,...`` items; ``seeds`` default the scenario's; ``sets`` apply
+    before the grid; ``keep_runs`` keeps each run's folder in ``DIR/runs/KEY/``; ``extras``:
+    more columns per run (``extras(scenario, log) -> dict``). Returns the run table (as
+    ``runs.csv``) and the stats. GridError: a grid that cannot run (nothing ran).
     """
     grids = parse_grid(grid)
     salt = getattr(extras, "__qualname__", "") if extras is not None else ""

@@ -1,17 +1,9 @@
 """The engine of ``formation-sweep``: runs as Dask tasks, records, resume, progress.
 
-Each run is one independent Dask task (:func:`run_task`, importable by every worker).
-With no scheduler address :func:`run_sweep` starts a ``LocalCluster`` of worker
-processes (one thread each) and closes it at the end; with ``tcp://HOST:PORT`` it
-submits to that cluster. A task is retried once (``retries=1``; a worker that dies
-while running it counts the same way, ``distributed.scheduler.allowed-failures`` = 1
-on the local cluster), then the run is recorded as failed with its error.
-
-A finished run is written by the client as ``DIR/runs/KEY.json`` (atomically: a
-temporary file renamed) as soon as it completes; a rerun of the same sweep skips
-every run that has such a record, so a killed sweep continues where it stopped.
-Failed runs are not recorded: a rerun tries them again. The numbers of a run depend
-on its scenario only (the seed is in it), not on the worker or the engine.
+One Dask task per run, on a ``LocalCluster`` (one thread per worker) or a scheduler; retried
+once (a dying worker counts the same), then recorded as failed. A finished run is written
+atomically to ``DIR/runs/KEY.json`` at once, so a killed sweep resumes; failed runs are
+not recorded. A run's numbers depend on its scenario only, not on worker or engine.
 """
 
 from __future__ import annotations
@@ -41,8 +33,8 @@ DOMAIN_COUNT = 102
 
 
 def domain_for(index: int) -> int:
-    """ROS_DOMAIN_ID of the ``index``-th submitted run: ``$ROS_DOMAIN_ID + index`` modulo
-    102, so that runs running at the same time (fewer than 102) never share a domain."""
+    """ROS_DOMAIN_ID of the ``index``-th run: ``$ROS_DOMAIN_ID + index`` modulo 102, so runs
+    at the same time never share a domain."""
     return (int(os.environ.get("ROS_DOMAIN_ID", "1") or 1) + index) % DOMAIN_COUNT
 
 
@@ -53,26 +45,11 @@ def record_path(out_dir: str | Path, key: str) -> Path:
 
 def run_task(spec: RunSpec, out_dir: str, extras: Extras | None = None,
              domain_id: int | None = None) -> dict[str, Any]:
-    """Run one sweep run (in a worker) and return its record.
+    """Run one sweep run (in a worker) and return its record: ``key``, ``status``,
+    ``metrics``, ``extras``, ``run_wall``, ``run_cpu`` [s], ``worker``.
 
-    Parameters
-    ----------
-    spec : RunSpec
-        The run.
-    out_dir : str
-        The sweep's folder; the run's own folder ``out_dir/runs/KEY/`` is written only
-        when ``spec.keep`` (the workers must then share that file system).
-    extras : callable, optional
-        ``extras(scenario, log)`` -> more columns (JSON values).
-    domain_id : int, optional
-        ROS_DOMAIN_ID of a ros-mode run.
-
-    Returns
-    -------
-    dict
-        ``key``, ``status`` (``ok``), ``metrics`` (as ``compute_metrics`` returns),
-        ``extras``, ``run_wall`` and ``run_cpu`` (seconds of this task) and ``worker``
-        (the Dask worker's name, ``local`` outside Dask).
+    With ``spec.keep`` the run's folder ``out_dir/runs/KEY/`` is written (the workers must
+    share that file system); ``domain_id``: a ros-mode run's ROS_DOMAIN_ID.
     """
     t0, c0 = time.perf_counter(), time.process_time()
     scenario = Scenario.from_dict(spec.scenario)
@@ -117,18 +94,8 @@ class SweepStats:
 
 
 class SweepProgress(Progress):
-    """``[####....] 12/96 runs, 0 failed, eta 40 s`` on a terminal; nothing in a pipe.
-
-    Parameters
-    ----------
-    total : int
-        Runs of the sweep (those recorded before included).
-    skipped : int
-        Runs recorded before (they count as done; the time left is estimated from
-        the others).
-    stream : file, optional
-        Where to draw (stderr).
-    """
+    """``[####....] 12/96 runs, 0 failed, eta 40 s`` on a terminal; nothing in a pipe. The
+    ``skipped`` runs (recorded before) count as done, the eta comes from the others."""
 
     def __init__(self, total: int, skipped: int = 0, stream=None) -> None:
         super().__init__(max(total - skipped, 0), stream, min_wall=0.0)
@@ -217,31 +184,11 @@ def _run_dask(todo: Sequence[RunSpec], out_dir: Path, extras: Extras | None,
 def run_sweep(specs: Sequence[RunSpec], out_dir: str | Path, workers: int | None = None,
               scheduler: str | None = None, extras: Extras | None = None,
               progress: bool = True) -> tuple[list[dict], SweepStats]:
-    """Run every spec not recorded yet; return one record per spec, in order, and stats.
+    """Run every spec not recorded yet (one per key); return one record per spec, in order,
+    and the stats.
 
-    Parameters
-    ----------
-    specs : sequence of RunSpec
-        The runs (as :func:`~formation_follower.tools.sweep_grid.expand` gives); specs
-        with the same key run once.
-    out_dir : str or Path
-        The sweep's folder (records in ``out_dir/runs/``).
-    workers : int, optional
-        Worker processes of the local cluster (default: the cores); 0 runs everything
-        in this process without Dask (debugging, profiling).
-    scheduler : str, optional
-        ``tcp://HOST:PORT`` of a running Dask scheduler (then ``workers`` is ignored).
-    extras : callable, optional
-        More columns per run, see :func:`run_task`; the function must be importable
-        (or picklable) by the workers.
-    progress : bool
-        Draw the progress bar (on a terminal only).
-
-    Returns
-    -------
-    (list of dict, SweepStats)
-        Records: ``key``, ``status`` (``ok`` / ``failed``), ``error`` (failed),
-        ``metrics``, ``extras``, ``run_wall``, ``run_cpu``.
+    ``workers``: local worker processes (default: the cores; 0: in this process, no Dask);
+    ``scheduler``: ``tcp://HOST:PORT`` instead; ``extras`` must be importable by the workers.
     """
     t0 = time.perf_counter()
     out = Path(out_dir)

@@ -1,15 +1,8 @@
 """The runs of a ``formation-sweep``: grid parsing, validation against the scenario, run keys.
 
-A grid is a list of ``KEY=V1,V2,...`` items (dotted scenario keys as ``--set`` takes
-them, values parsed as YAML; commas inside ``[...]`` or ``{...}`` do not split). The
-sweep is the cross product of the grids, each combination for each seed. Every
-combination is loaded as a scenario before anything runs (:func:`expand`); a bad grid
-is refused with one :class:`GridError` line naming the key and the value.
-
-Each run is keyed by :func:`run_key`, a hash of its resolved scenario (canonical JSON,
-the follower parameters as resolved rather than the file they came from) and its mode:
-two spellings of the same run share a key, so a finished run is found again on a
-rerun. Units are those of the scenario keys (docs/design.md section 4).
+Values are YAML (commas inside ``[...]``, ``{...}`` do not split); every combination is
+loaded before anything runs. A run's key hashes its resolved scenario (the follower
+parameters as resolved, not their file) and mode: two spellings of one run share a key.
 """
 
 from __future__ import annotations
@@ -42,29 +35,9 @@ class GridError(ValueError):
 
 @dataclass(frozen=True)
 class RunSpec:
-    """One run of a sweep, as sent to a worker.
-
-    Attributes
-    ----------
-    name : str
-        Stem of the scenario file (plot titles, the ``scenario`` column).
-    scenario : dict
-        The resolved scenario, ``Scenario.to_dict()`` (``follower.file`` absolute).
-    grid : tuple of (str, Any)
-        The grid keys and this run's values (parsed YAML), in grid order.
-    seed : int
-        The scenario's seed of this run.
-    key : str
-        :func:`run_key` of the run.
-    law : str
-        The follower law of the resolved parameters.
-    size : int
-        Formation size N.
-    mode : str
-        ``lockstep`` or ``ros``.
-    keep : bool
-        Keep the run's own folder (metrics.json, log.npz, plots) in ``DIR/runs/KEY/``.
-    """
+    """One run of a sweep, as sent to a worker: ``name`` the scenario file's stem,
+    ``scenario`` the resolved ``Scenario.to_dict()``, ``grid`` the (key, parsed value) pairs in
+    grid order, ``keep`` keeps its folder in ``DIR/runs/KEY/``."""
 
     name: str
     scenario: dict
@@ -95,13 +68,8 @@ def split_values(text: str) -> list[str]:
 
 
 def parse_grid(items: Sequence[str]) -> list[tuple[str, list[str]]]:
-    """Parse ``--grid KEY=V1,V2,...`` items into (key, value texts), in order.
-
-    Raises
-    ------
-    GridError
-        No ``=``, an empty key, a repeated key, no values or an empty value.
-    """
+    """Parse ``--grid KEY=V1,V2,...`` items into (key, value texts), in order (GridError:
+    no ``=``, an empty or repeated key, an empty value)."""
     out: list[tuple[str, list[str]]] = []
     for item in items:
         key, sep, text = str(item).partition("=")
@@ -119,12 +87,7 @@ def parse_grid(items: Sequence[str]) -> list[tuple[str, list[str]]]:
 
 def parse_seeds(text: str | None) -> list[int] | None:
     """``"0-4"`` -> [0, 1, 2, 3, 4]; ``"0,3,7"``, ``"5"``; None -> None (the file's seed).
-
-    Raises
-    ------
-    GridError
-        Not integers, a reversed range, a negative seed or a repeated one.
-    """
+    GridError: not integers, a reversed range, a negative or repeated seed."""
     if text is None:
         return None
     seeds: list[int] = []
@@ -145,9 +108,8 @@ def parse_seeds(text: str | None) -> list[int] | None:
 
 
 def run_key(doc: dict, mode: str, salt: str = "") -> str:
-    """Hash of a resolved scenario mapping and a mode: 20 hex digits of SHA-256 of the
-    canonical JSON (sorted keys, no spaces); ``salt`` names what else shapes a record
-    (extra columns)."""
+    """20 hex digits of SHA-256 of the canonical JSON of a resolved scenario and mode;
+    ``salt`` names what else shapes a record (extra columns)."""
     text = json.dumps({"scenario": doc, "mode": mode, "salt": salt}, sort_keys=True,
                       separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:20]
@@ -168,32 +130,9 @@ def expand(scenario_path: str | Path, grids: Sequence[tuple[str, list[str]]],
            mode: str = "lockstep", keep_runs: bool = False, salt: str = "") -> list[RunSpec]:
     """Every run of a sweep, each combination validated by loading its scenario.
 
-    Parameters
-    ----------
-    scenario_path : str or Path
-        The scenario YAML.
-    grids : sequence of (key, value texts)
-        As :func:`parse_grid` returns; the product is taken in order (last key fastest).
-    seeds : sequence of int, optional
-        One run per seed per combination (default: the scenario's own seed).
-    sets : sequence of str
-        ``--set`` items applied before the grid values.
-    mode : str
-        ``lockstep`` or ``ros``.
-    keep_runs : bool
-        Mark every run to keep its own folder.
-    salt : str
-        Goes into :func:`run_key` (the name of an extra-columns function).
-
-    Returns
-    -------
-    list of RunSpec
-        In order: combinations, then seeds.
-
-    Raises
-    ------
-    GridError
-        One line naming the key and the value (or the file) that cannot run.
+    ``grids`` as :func:`parse_grid` returns (last key fastest); one run per seed per
+    combination (default: the scenario's seed); ``sets`` apply before the grid; ``salt``
+    goes into :func:`run_key`. GridError: one line naming the key and value that cannot run.
     """
     if mode not in SWEEP_MODES:
         raise GridError(f"--mode {mode}: must be one of {', '.join(SWEEP_MODES)}")
@@ -235,8 +174,8 @@ def expand(scenario_path: str | Path, grids: Sequence[tuple[str, list[str]]],
 
 
 def _follower(scenario: Scenario, cache: dict[str, Any]) -> tuple[str, dict]:
-    """The law and the resolved follower parameters; the world is built once per distinct
-    follower file, overrides and formation (the part of a scenario they depend on)."""
+    """The law and the resolved follower parameters, built once per distinct follower file,
+    overrides and formation."""
     fp = json.dumps([str(scenario.follower.file), scenario.follower.overrides,
                      follower_values(scenario)], sort_keys=True, default=str)
     if fp not in cache:

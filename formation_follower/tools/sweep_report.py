@@ -1,16 +1,9 @@
 """The outputs of ``formation-sweep``: the run table, ``summary.md`` and the plots.
 
-- ``DIR/runs.csv`` and ``DIR/runs.parquet``: one row per run: the scenario, every grid
-  key (its dotted name as the column), the seed, the law, the run key, the status and
-  error, every ``metrics.json`` key (``rejected`` flattened to ``rejected.<reason>``),
-  the extra columns, the task's wall and CPU seconds and the worker that ran it.
-- ``DIR/summary.md``: one table per metric, a row per combination of the grid values
-  (keys that only follow the law left out), a column per law; each cell the mean over
-  the seeds and, with more than one seed, the min-max.
-- ``DIR/<metric>.png``: the metric (mean over seeds) against the first grid key, one
-  line per value of the second (per law with a single grid key).
-
-Units are those of the metrics (docs/design.md section 5): metres, pixels, seconds.
+``runs.csv``/``.parquet``: a row per run (grid keys by dotted name, seed, law, key, status,
+every metric, ``rejected.<reason>``, extras, wall/CPU s, worker). ``summary.md``: a table per
+metric, a row per grid combination, a column per law, the mean (and min-max) over seeds.
+``<metric>.png``: the mean against the first grid key. Units the metrics' (m, px, s).
 """
 
 from __future__ import annotations
