@@ -27,23 +27,8 @@ def projected_target(camera: CameraModel, pos, quat, target) -> tuple[float, flo
 
 def camera_view(camera: CameraModel, pixel, truth, scale: float = 0.25,
                 background: np.ndarray | None = None, label: str = "") -> np.ndarray:
-    """The drawn image (round(H scale), round(W scale), 3).
-
-    Parameters
-    ----------
-    camera : CameraModel
-        Gives the image size and principal point.
-    pixel : (u, v) or None
-        The detection in use (NaN or None: none).
-    truth : (u, v) or None
-        The true target's projection (:func:`projected_target`).
-    scale : float
-        Output size over the camera's.
-    background : numpy.ndarray, optional
-        A mono8 (H, W) frame to draw on (the rendered image).
-    label : str
-        Written in the top-left corner.
-    """
+    """The drawn image (round(H scale), round(W scale), 3): the detection ``pixel`` and the
+    true projection ``truth`` [raw px, None: none] on ``background`` (a mono8 frame) or blank."""
     import cv2
 
     ins = camera.intrinsics
@@ -71,8 +56,7 @@ def camera_view(camera: CameraModel, pixel, truth, scale: float = 0.25,
 
 @functools.cache
 def blank(w: int, h: int, colour: tuple[int, int, int]) -> np.ndarray:
-    """A (h, w, 3) image of one colour, made once (copy it: filling one per frame costs
-    more than copying)."""
+    """A (h, w, 3) image of one colour, made once (copy it: cheaper than filling per frame)."""
     img = np.empty((h, w, 3), np.uint8)
     img[:] = colour
     img.flags.writeable = False
@@ -80,11 +64,8 @@ def blank(w: int, h: int, colour: tuple[int, int, int]) -> np.ndarray:
 
 
 class RenderedViews:
-    """The rendered frames of ``camera.render`` scenarios, drawn again for the viewer.
-
-    Each UAV gets its own renderer and noise generator (seeded from ``seed``): the
-    simulator's generators are never touched, so watching does not change the run.
-    """
+    """The rendered frames of ``camera.render`` scenarios, drawn again for the viewer with
+    generators of their own: watching does not change the run."""
 
     def __init__(self, cameras, seed: int = 0) -> None:
         from ..vision.pipeline import RenderConfig, RenderedCamera

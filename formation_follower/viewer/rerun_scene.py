@@ -1,21 +1,10 @@
 """The scene in Rerun, logged in columns (one ``send_columns`` per entity and chunk of
-ticks: a row-by-row ``log`` costs 0.1-0.5 ms a call, too slow for N = 12 at 25 Hz).
+ticks: a row-by-row ``log`` per tick is too slow for a large formation).
 
-Entities (timeline ``sim``, seconds of the run; world frame ENU, metres; the frusta,
-the ring and the gaps every ``geometry_period`` s):
-
-- ``world/ground`` (mesh), ``world/target/path`` (static), ``world/target``,
-  ``world/uavs`` (labelled), ``world/trails``, ``world/frusta`` (each camera's field of
-  view down to its footprint on the ground), ``world/estimates`` (each follower's target
-  estimate, in its UAV's colour), ``world/ring/ideal`` (the circle of radius R_N about
-  the target), ``world/ring/live`` (the live UAVs in ring order), ``world/gaps/spokes``
-  and ``world/gaps/largest`` (the largest bearing gap, labelled), ``world/avoiding``
-  (UAVs whose setpoint collision avoidance changed), ``world/events``;
-- ``cameras/<uav>/image`` (the drawn camera image: the true target's projection and
-  the detection), ``cameras/<uav>/detection`` (every tick; image pixels scaled by
-  ``image_scale``);
-- ``plots/separation``, ``plots/gap``, ``plots/visibility``, ``plots/speed``,
-  ``plots/events/<kind>``; ``events`` (the text log).
+Timeline ``sim`` [s], ENU metres. Entities: ``world/`` ground, target/path, target, uavs,
+trails, frusta, estimates, ring/ideal, ring/live, gaps/spokes, gaps/largest, avoiding,
+events; ``cameras/<uav>/image``, ``/detection``; ``plots/`` separation, gap, visibility,
+speed, events/<kind>; ``events`` (the text log).
 """
 
 from __future__ import annotations
@@ -62,17 +51,8 @@ def uav_colours(n: int) -> np.ndarray:
 
 
 class RerunScene:
-    """Logs a :class:`ViewSetup` and chunks of a :class:`ViewTrack` to a recording.
-
-    Parameters
-    ----------
-    rec : rerun.RecordingStream
-        Where to log.
-    setup : ViewSetup
-        The scene.
-    image_scale : float
-        Camera images and their points at this fraction of the camera's size.
-    """
+    """Logs a :class:`ViewSetup` and chunks of a :class:`ViewTrack` to the recording ``rec``
+    (camera images at ``image_scale`` of the camera's size)."""
 
     def __init__(self, rec, setup: ViewSetup, image_scale: float = 0.25,
                   geometry_period: float = 0.2) -> None:
@@ -158,11 +138,8 @@ class RerunScene:
 
     def send_strips(self, path: str, t, strips: list[list[np.ndarray]], colours, labels=None,
                     radius: float = 0.03) -> None:
-        """Per tick a list of line strips (``strips[k]``), ``colours`` per strip, flat.
-
-        The strips are padded to one length by repeating their last point (nothing
-        drawn): Rerun converts an (S, L, 3) array in one pass, a list strip by strip.
-        """
+        """Per tick a list of line strips (``strips[k]``), ``colours`` per strip, flat; padded
+        to one length with their last point (Rerun converts an array in one pass)."""
         rr = self.rr
         flat = [s for tick in strips for s in tick]
         if flat:

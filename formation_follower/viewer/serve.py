@@ -1,9 +1,5 @@
-"""Rerun, where the viewer needs it: the one import, the recording's sinks (a relay the
-web viewer reads, a ``.rrd`` file) and the web viewer served on 127.0.0.1.
-
-Rerun is the ``view`` extra (``pip install .[view]``): :func:`require_rerun` raises
-:class:`ViewerUnavailableError` with the line saying how to install it.
-"""
+"""Rerun, where the viewer needs it: the one import, the recording's sinks (a relay, a
+``.rrd`` file) and the web viewer served on 127.0.0.1."""
 
 from __future__ import annotations
 
@@ -58,20 +54,8 @@ def open_recording(title: str, *, serve: bool = False, port: int | None = None,
                    rrd: str | Path | None = None, blueprint=None):
     """A Rerun recording stream with its sinks; returns ``(stream, Served or None)``.
 
-    Parameters
-    ----------
-    title : str
-        The recording's name.
-    serve : bool
-        Host a relay (it keeps everything logged, so a browser that connects late sees
-        the whole run) and the web viewer, both on 127.0.0.1.
-    port : int, optional
-        The web viewer's port (default :data:`DEFAULT_PORT` when free, else any free one;
-        a port in use is refused by Rerun with a RuntimeError).
-    rrd : path, optional
-        Also write the recording to this file.
-    blueprint : rerun.blueprint.Blueprint, optional
-        The layout.
+    ``serve``: a relay (it keeps everything, so a late browser sees the whole run) and the
+    web viewer on ``port`` (default :data:`DEFAULT_PORT` when free); ``rrd``: also this file.
     """
     rr = require_rerun()
     rec = rr.RecordingStream("formation_follower")

@@ -1,6 +1,5 @@
-"""One viewing of a run: the recording (served to the browser, written to a ``.rrd``
-file, or both), its scene, and the stream that feeds it; what ``formation-sim --view /
---rrd``, ``formation-view`` and the viewer node share."""
+"""One viewing of a run: the recording (served, a ``.rrd``, or both), its scene and the
+stream that feeds it."""
 
 from __future__ import annotations
 
@@ -20,10 +19,9 @@ REPLAY_CHUNK = 500
 
 
 class ViewSession:
-    """A recording of one run of ``setup``: served (``serve``, on ``port``; ``served``
-    says where) and/or written to ``rrd``; a camera image every ``image_period`` s (the
-    rendered frames of ``camera.render`` seeded by ``seed``); the ground over ``extent``
-    (x0, x1, y0, y1) m, by default the target's path with a margin."""
+    """A recording of one run of ``setup``, served and/or written to ``rrd``; a camera image
+    every ``image_period`` s; the ground over ``extent`` (x0, x1, y0, y1) m (default: the
+    target's path with a margin)."""
 
     def __init__(self, setup: ViewSetup, *, serve: bool = False, port: int | None = None,
                  rrd: str | Path | None = None, image_period: float = 1.0, seed: int = 0,

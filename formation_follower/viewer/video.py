@@ -1,10 +1,5 @@
-"""An MP4 of a run for people who share results: the top view of the formation (the
-target's path, each UAV with its trail and its camera's footprint, the ring, the target
-estimates, avoidance and events) beside one UAV's camera image and the run's numbers.
-
-Frames are drawn with OpenCV and written with ``cv2.VideoWriter`` (codec ``mp4v``, from
-opencv-python-headless); no Rerun, no display. World frame ENU, metres.
-"""
+"""An MP4 of a run: the formation's top view beside one UAV's camera image and the run's
+numbers, drawn and written (``mp4v``) with OpenCV; no Rerun, no display. ENU, metres."""
 
 from __future__ import annotations
 
@@ -23,8 +18,7 @@ TOP = 720  # the top view is TOP x TOP, on the left
 GROUND = (38, 58, 40)
 PANEL = (24, 24, 24)
 TRAIL = 15.0  # s
-#: The footprints drawn end this far from the camera, m (a camera near the horizon sees
-#: much farther).
+#: Footprints are cut this far from the camera, m (near the horizon one sees much farther).
 FOOTPRINT_RANGE = 25.0
 
 
@@ -50,15 +44,8 @@ def _bgr(rgb) -> tuple[int, int, int]:
 
 
 class VideoRenderer:
-    """Draws the frames of one track; the top view follows the target.
-
-    Parameters
-    ----------
-    track, setup
-        The run.
-    camera_uav : int
-        Whose camera is shown (1-based).
-    """
+    """Draws the frames of one track (the camera of ``camera_uav``, 1-based); the top view
+    follows the target."""
 
     def __init__(self, track: ViewTrack, setup: ViewSetup, camera_uav: int = 1) -> None:
         if not 1 <= camera_uav <= setup.size:
@@ -179,22 +166,8 @@ def _num(x: float, unit: str, digits: int = 2) -> str:
 
 def write_video(path: str | Path, track: ViewTrack, setup: ViewSetup, camera_uav: int = 1,
                 fps: float = 25.0, every: int = 1) -> int:
-    """Write the MP4; returns the number of frames.
-
-    Parameters
-    ----------
-    path : path
-        The ``.mp4`` file.
-    track, setup
-        The run.
-    camera_uav : int
-        Whose camera is shown (1-based).
-    fps : float
-        Frames per second of the video.
-    every : int
-        One frame every ``every`` ticks: with 25 Hz ticks and 25 fps, 1 plays the run in
-        real time, 2 twice as fast.
-    """
+    """Write the MP4 (``camera_uav`` 1-based; a frame every ``every`` ticks: at 25 Hz and
+    25 fps, 1 plays in real time, 2 twice as fast); returns the number of frames."""
     import cv2
 
     if track.ticks == 0:
