@@ -35,7 +35,7 @@ from .common import (
 )
 from .messages import fill_odometry, new, stamp_seconds, trajectory_point
 
-if TYPE_CHECKING:  # the messages the nodes handle are rosbags' (messages.py)
+if TYPE_CHECKING:  # the messages the nodes handle are rosbags'
     from rosbags.typesys.stores.ros2_jazzy import (
         geometry_msgs__msg__PoseStamped as PoseStampedMsg,
     )
