@@ -1,5 +1,4 @@
-"""Argument checks shared by the core and the models: each returns the value as a float or
-raises ``ValueError`` with one line naming the argument, its value and the rule."""
+"""Argument checks: each returns the value as a float or raises a one-line ``ValueError``."""
 
 from __future__ import annotations
 

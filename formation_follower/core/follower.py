@@ -1,31 +1,5 @@
-"""One UAV's control step: the three laws of the thesis behind one deterministic ``step``.
-
-``FollowerCore(params).step(inputs, dt) -> FollowerOutput`` runs, for one UAV
-and one tick (25 Hz):
-
-1. the target measurement: pixel error and magnitude (1), sign rule (3)-(6)
-   (original); reprojection (40)-(45), optional slope correction (52)-(56),
-   offset from the ideal relative position, magnitude (46) and direction
-   (47)-(48) (exact, mixing);
-2. thrust to the world frame (7), derivative (8)-(9), candidate velocity
-   (10)-(11) with the anti-windup (32);
-3. velocity agreement (12)-(13) and the candidate point (14)/(23);
-4. the intersection rule (15)/(24) with its fall-backs, shape verification
-   (16)-(18)/(34) with the hysteresis of 2.2.5, the choice (19)/(26)
-   (original, exact) or the mixing (49)-(51);
-5. deadband (33), beta (27), exponential filter (31);
-6. the safety stage (``_safety``: geofence, neighbour separation), collision avoidance
-   with every peer (``_avoid``, issue 16), then the length bound;
-7. the heading rule (20)-(22) (or an alternative) scaled by gamma.
-
-Each stage calls the one function that computes its equations (velocity, thrust,
-intersection, shape_verification, shaping, safety, avoidance, yaw_rules): the step reads in the
-order of the thesis and holds no arithmetic of its own.
-
-Frames: inputs in the world frame (ENU); the setpoint is relative to the UAV
-with world axes (frame ``uav<i>/relative``); the heading frame is the level
-body frame (docs/architecture.md).
-"""
+"""One UAV's control step: the three laws of the thesis behind one deterministic ``step``
+(docs/laws.md, "One tick"). World frame (ENU); the setpoint relative, world axes."""
 
 from __future__ import annotations
 
@@ -83,17 +57,7 @@ NEIGHBOUR_KF = KalmanSettings(dim=3, accel_std=1.0, meas_std=0.1)  # world frame
 
 
 class FollowerCore(TargetStage):
-    """The control core of one UAV.
-
-    Parameters
-    ----------
-    params : FollowerParams
-        Validated parameters (thesis keys).
-    camera : CameraModel, optional
-        The camera (intrinsics from camera_info); the thesis camera by default.
-    rejected : Counter, optional
-        Where the outlier gate counts its rejections (shared with the input buffer).
-    """
+    """The control core of one UAV; ``rejected`` is shared with the input buffer."""
 
     def __init__(self, params: FollowerParams, camera: CameraModel | None = None,
                  rejected: Counter[str] | None = None) -> None:
@@ -101,7 +65,6 @@ class FollowerCore(TargetStage):
         self._take_groups(params)
         self.camera = camera or default_camera(params)
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
-        # what the members report of themselves: the input and peer buffers tell it
         self.members = MemberCheck(params.subset(MemberSettings), self.rejected)
         self.state = self._fresh_state()
         self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance
@@ -119,7 +82,6 @@ class FollowerCore(TargetStage):
                 ff.max_age, ff.accel_std, params.targetGate, params.maxTargetSpeed),
             ff.accel_time, ff.max_accel, ff.shared)
 
-    # -- configuration ------------------------------------------------------
     def _fresh_state(self) -> FollowerState:
         p = self.params
         return FollowerState(history=ThrustHistory(p.tau_a), filt=ExponentialFilter(
@@ -149,17 +111,8 @@ class FollowerCore(TargetStage):
         """Use new intrinsics (a camera_info that differs from the current one)."""
         self.camera = CameraModel(intrinsics, self.camera.mount)
 
-    # -- the step --------------------------------------------------------------
     def step(self, inp: FollowerInputs, dt: float | None = None) -> FollowerOutput:
-        """Advance one tick.
-
-        Parameters
-        ----------
-        inp : FollowerInputs
-            This tick's fresh inputs (finite numbers: the input buffer checks them).
-        dt : float, optional
-            Delta_k, seconds; defaults to 1 / rate.
-        """
+        """Advance one tick of Delta_k = ``dt`` seconds (default 1 / rate)."""
         p, s = self.params, self.state
         dt = p.dt if dt is None else dt
         if s.last_t is not None and inp.t < s.last_t:
@@ -167,7 +120,7 @@ class FollowerCore(TargetStage):
             s = self.state
         s.last_t = inp.t
         s.ticks += 1
-        n_live = formation_size(self.ring_size, self.uav, inp.peers, inp.t)  # N or N_live
+        n_live = formation_size(self.ring_size, self.uav, inp.peers, inp.t)
         self.size = n_live if p.liveFormationSize else p.formationSize
         omega, own = inp.yaw, inp.position
         left = self._neighbour("left", inp.left, own, dt)
@@ -196,13 +149,11 @@ class FollowerCore(TargetStage):
             x_r = self._spread(x_r, estimate, own, c_l, c_r, n_live)  # extension
         # 5. shaping: deadband (33), beta (27), exponential filter (31)
         x_r = s.filt(scale(deadband(x_r, m, p.noDoZone), p.beta))
-        # 6. safety, collision avoidance, then the length bound last (a UAV far outside
-        # the geofence is sent back at most maxSetpoint per tick)
+        # 6. safety, avoidance, the length bound last (a UAV far outside the fence returns slowly)
         x_r = self._safety(x_r, inp, [c for c in (c_l, c_r) if c is not None])
         x_r, avoided = self._avoid(x_r, inp, motion)
         x_r = clamp_length(x_r, p.maxSetpoint)
         x_r, ref_v, ref_a = self._lead(x_r, own, motion)  # (FF1)
-        # 7. heading
         tgt = motion.fused.position if motion is not None and not detected else s.target.last
         dpsi = self._heading(inp.camera_distrusted and motion is None, omega, own, c_l, c_r,
                              v is None, tgt)
@@ -214,13 +165,7 @@ class FollowerCore(TargetStage):
     def _velocity(self, a_h: Vec2, omega: float, sees: bool, left: NeighbourInput | None,
                   right: NeighbourInput | None, own_velocity: Vec2 | None,
                   dt: float, v_t: Vec2 | None) -> tuple[Vec2 | None, Vec2 | None]:
-        """The candidate velocity v' this UAV shares and the agreed v (world frame, m/s).
-
-        Thrust to the world frame (7), its derivative (8)-(9), v' (10)-(11) with the
-        anti-windup (32), the agreement with the neighbours' (12)-(13); both None when
-        neither this UAV nor a neighbour sees the target. With the target's velocity
-        ``v_t`` (feed-forward) they are relative to it (FF2).
-        """
+        """The v' this UAV shares and the agreed v (world, m/s; relative to ``v_t``, (FF2))."""
         p, s = self.params, self.state
         a_w = rotate2(a_h[0], a_h[1], omega)  # (7)
         a_dot = s.history.push(a_w[0], a_w[1])  # (8)-(9)
@@ -239,33 +184,22 @@ class FollowerCore(TargetStage):
                 s.v_prev = relative_velocity(s.v_prev, v_t)  # (FF2)
         return shared, v
 
-    # -- stages ------------------------------------------------------------------
     def _spread(self, x: Vec2, estimate: Vec3, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
                 n_live: int) -> Vec2:
-        """Extension, not in the thesis: the setpoint ``x`` (metres) with the ring-spacing
-        move that spreads the ring around the target (core/laws/ring_spacing.py)."""
+        """The setpoint ``x`` (m) with the ring-spacing move (an extension)."""
         move = spacing_move((estimate[0] - own[0], estimate[1] - own[1]), c_l, c_r,
                             self.ring_spacing, self.size, n_live)
         return x if move is None else (x[0] + move[0], x[1] + move[1])
 
     def _safety(self, x: Vec2, inp: FollowerInputs, neighbours: list[Vec2]) -> Vec2:
-        """The safety stage: the geofence box, then the neighbours' safety circles.
-
-        ``x`` and ``neighbours`` are relative to the UAV, world axes, metres.
-        """
+        """The geofence, then the neighbours' safety circles (relative, world axes, m)."""
         p = self.params
         x = geofence(x, (inp.position[0], inp.position[1]), p.geofence_box)
         return keep_separation(x, neighbours, p.safetyDistance)
 
     def _avoid(self, x: Vec2, inp: FollowerInputs,
                motion: TargetMotion | None) -> tuple[Vec2, bool]:
-        """Collision avoidance with every peer heard: the goal kept in the buffered Voronoi
-        cell (core/avoidance/avoid.py). A no-op without peers or when off.
-
-        ``x`` is relative to the UAV, world axes, metres; with the target's ``motion``
-        (feed-forward) in the frame moving with the target (FF3). Returns it and whether
-        it changed.
-        """
+        """Collision avoidance of ``x`` (m; with ``motion`` in the target's frame, (FF3))."""
         p = self.params
         if not (p.collisionAvoidance and inp.peers):
             return x, False
@@ -280,9 +214,7 @@ class FollowerCore(TargetStage):
 
     def _lead(self, x: Vec2, own: Vec3, motion: TargetMotion | None,
               ) -> tuple[Vec2, Vec2 | None, Vec2]:
-        """(FF1): the setpoint ``x`` (metres) and the velocity (m/s) and acceleration
-        (m/s^2) that go with it, ``lead_time`` on; the goal kept in the geofence (a fence
-        that binds stops the motion). Without ``motion``: ``x`` alone."""
+        """(FF1): the setpoint (m), its velocity (m/s), acceleration (m/s^2); a fence stops it."""
         if motion is None:
             return x, None, (0.0, 0.0)
         t_l, v_t, a_t = self.params.feed_forward.lead_time, motion.velocity, motion.accel
@@ -312,10 +244,7 @@ class FollowerCore(TargetStage):
 
     def _heading(self, no_target: bool, omega: float, own: Vec3, c_l: Vec2 | None,
                  c_r: Vec2 | None, lost: bool, tgt: Vec3 | None) -> float:
-        """The heading change [rad]: :meth:`_heading_change`; while the own detections are
-        distrusted (``core/security``) and no shared estimate stands in (``no_target``),
-        the last estimate ages, so the UAV faces the ring's centre (where the ring keeps
-        the target) when both neighbours are known."""
+        """The heading change (rad); ``no_target``: face the ring's centre, not an old estimate."""
         psi = yaw_formation_centre(c_l, c_r) if no_target else None
         if psi is None:
             return self._heading_change(omega, own, c_l, c_r, lost, tgt)
@@ -325,15 +254,7 @@ class FollowerCore(TargetStage):
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
                         lost: bool, tgt: Vec3 | None) -> float:
-        """Heading rule (20)-(22) or an alternative, scaled by gamma (2.2.5).
-
-        While neither this UAV nor its neighbours see the target (``lost``), it turns
-        towards the target estimate ``tgt`` (world, metres: the last it had, or the
-        shared one); with fewer than two neighbours it always
-        does, and so does a formation of at most ``targetYawMaxSize`` UAVs
-        (``formationSize``; extension, docs/design.md section 7). With ``yawTargetBand``
-        the rule's heading stays within that angle of the target estimate (extension).
-        """
+        """Heading rule (20)-(22) or an alternative, else towards ``tgt`` (m); gamma (2.2.5)."""
         p = self.params
         psi = None
         bearing = None if tgt is None else yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))

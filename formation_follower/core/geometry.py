@@ -22,8 +22,7 @@ def wrap_angle(angle: float) -> float:
 
 
 def rotate2(x: float, y: float, angle: float) -> tuple[float, float]:
-    """(x, y) turned ccw by ``angle`` radians: by the yaw, heading frame to world axes (7),
-    (25), (50)."""
+    """(x, y) turned ccw by ``angle`` rad: the yaw, heading frame to world axes (7), (25), (50)."""
     c = math.cos(angle)
     s = math.sin(angle)
     # (7) [a_x^W, a_y^W] = [[cos w, -sin w], [sin w, cos w]] [a_x, a_y]

@@ -1,18 +1,5 @@
-"""The follower's input buffer: the newest valid sample of every stream, checked and aged.
-
-Shared by the ROS node and the lockstep simulator, so both see the same inputs:
-every sample is validated on arrival (finite numbers, a stamp neither from the
-future nor older than ``delayThreshold``, in order, a usable quaternion, a
-pixel inside the image); a bad one is dropped and counted by kind. At each
-control tick :meth:`InputBuffer.assemble` builds the
-:class:`~formation_follower.core.follower_io.FollowerInputs` from what is fresh.
-
-Neighbours: the buffer knows the ring order of the UAVs around this one
-(``left`` = the nearest live UAV before it, ``right`` the nearest live after it).
-When a neighbour stops publishing for ``delayThreshold`` it is skipped and the
-next one in the ring takes its place: the ring closes (docs/design.md, issue
-"reliability").
-"""
+"""The follower's input buffer, shared by the ROS node and the lockstep simulator: the newest
+valid sample of every stream, checked on arrival, aged at each tick; the ring closes over gaps."""
 
 from __future__ import annotations
 
@@ -34,13 +21,8 @@ MAX_VALUE = 1.0e6  # m, m/s: larger numbers are not a plausible state
 
 
 def check_values(values: tuple[float, ...]) -> str | None:
-    """Why the numbers of a message are unusable (NaN, Inf, beyond MAX_VALUE), or None.
-
-    The part of :func:`check_sample` that does not depend on the receiver: a message
-    heard by several receivers is checked once (the lockstep simulator shares the
-    checked sample).
-    """
-    # sum() propagates NaN and Inf (and a huge sum overflows): one C-level pass
+    """Why the numbers are unusable (NaN, Inf, beyond MAX_VALUE), or None; receiver-free."""
+    # sum() propagates NaN and Inf (and a huge sum overflows): one pass
     if not math.isfinite(sum(values)):
         if all(math.isfinite(v) for v in values):
             return f"a value beyond {MAX_VALUE:g} (not a plausible position or velocity)"
@@ -52,10 +34,7 @@ def check_values(values: tuple[float, ...]) -> str | None:
 
 def check_stamp(stamp: float, now: float, last_stamp: float | None,
                 delay_threshold: float) -> str | None:
-    """Why a stamp is unusable for this receiver (future, stale, out of order), or None.
-
-    The receiver's part of :func:`check_sample`: seconds, as there.
-    """
+    """Why a stamp (s) is unusable for this receiver (future, stale, out of order), or None."""
     if not math.isfinite(stamp):
         return "NaN or Inf in the message"
     if stamp > now + FUTURE_TOLERANCE:
@@ -69,32 +48,12 @@ def check_stamp(stamp: float, now: float, last_stamp: float | None,
 
 def check_sample(stamp: float, now: float, values: tuple[float, ...], last_stamp: float | None,
                  delay_threshold: float) -> str | None:
-    """Why a stamped sample is unusable, or None when it is fine.
-
-    Parameters
-    ----------
-    stamp, now : float
-        The sample's stamp and the receiver's clock, seconds.
-    values : tuple of float
-        Every number of the message.
-    last_stamp : float or None
-        The stamp of the previous sample of the same stream (out-of-order check).
-    delay_threshold : float
-        delayThreshold, seconds: older samples are stale.
-    """
+    """Why a stamped sample (s; every number of the message) is unusable, or None."""
     return check_values(values) or check_stamp(stamp, now, last_stamp, delay_threshold)
 
 
 class StreamGuard:
-    """The checks of :func:`check_sample` for any node's input streams, with counts.
-
-    Parameters
-    ----------
-    delay_threshold : float
-        Older samples are stale, seconds.
-    rejected : Counter, optional
-        Where drops are counted by kind.
-    """
+    """The checks of :func:`check_sample` for any node's input streams, drops counted by kind."""
 
     def __init__(self, delay_threshold: float, rejected: Counter[str] | None = None) -> None:
         self.delay_threshold = delay_threshold
@@ -126,23 +85,7 @@ class Sample(Generic[T]):
 
 
 class InputBuffer:
-    """Newest valid samples of one UAV's input streams.
-
-    Parameters
-    ----------
-    delay_threshold : float
-        delayThreshold, seconds: older data is ignored.
-    detection_timeout : float
-        A detection older than this counts as "not seen", seconds (a few frames).
-    left_ring, right_ring : sequence of str
-        Names of the UAVs to this UAV's left (nearest first) and right.
-    image_size : (int, int)
-        Width and height of the image, pixels (detections outside are refused).
-    rejected : Counter, optional
-        The counter of dropped inputs by kind (shared with the core's outlier gate).
-    members : MemberCheck, optional
-        Told every accepted neighbour position; its suspects are never neighbours.
-    """
+    """Newest valid samples of one UAV's input streams (s; ``image_size`` px; nearest first)."""
 
     def __init__(self, delay_threshold: float, detection_timeout: float = 0.1,
                  left_ring: tuple[str, ...] = (), right_ring: tuple[str, ...] = (),
@@ -169,7 +112,6 @@ class InputBuffer:
         self.odom: dict[str, Sample[Vec3]] = {}
         self.vel: dict[str, Sample[Vec2]] = {}
 
-    # -- arrival ------------------------------------------------------------------
     def _check(self, stamp: float, now: float, values: tuple[float, ...],
                last: Sample[T] | None) -> str | None:
         """``check_sample`` against the stream's newest sample ``last``."""
@@ -183,12 +125,8 @@ class InputBuffer:
 
     def add_odometry(self, stamp: float, now: float, pos: Vec3, quat: Quat,
                      vel: tuple[float, ...], checked: bool = False) -> str | None:
-        """Own odometry: position (m, world), quaternion (x, y, z, w), velocity (m/s, world).
-
-        ``checked``: the caller checked the numbers (finite, plausible, a unit quaternion;
-        the lockstep simulator checks every UAV's of a tick at once); the stamp is still
-        checked here. Returns None when accepted, else the reason it was dropped.
-        """
+        """Own odometry (m, (x, y, z, w), m/s; world; ``checked``: the numbers were checked
+        already); None when accepted, else why dropped."""
         last = self.own
         if not (checked and stamp <= now + FUTURE_TOLERANCE  # False for NaN
                 and now - stamp <= self.delay_threshold
@@ -198,7 +136,6 @@ class InputBuffer:
                 why = "zero quaternion"
             if why:
                 return self._reject("odometry", why)
-        # the Euler angles are computed when a tick reads the pose, not per message
         self.own = Sample(stamp, (pos, quat, (vel[0], vel[1])))
         self.poses.append((stamp, pos, quat))
         return None
@@ -231,12 +168,8 @@ class InputBuffer:
 
     def put_neighbour_odometry(self, name: str, sample: Sample[Vec3], now: float,
                                bad: str | None = None) -> str | None:
-        """A ring member's position sample whose numbers were checked already (``bad``:
-        why they are unusable, from :func:`check_values`; the sample is then dropped).
-
-        Only the receiver's checks run here (stamp versus ``now``, order), so one
-        checked sample can be shared by every receiver (not copied, never changed).
-        """
+        """A ring member's position sample checked already (``bad``: from :func:`check_values`);
+        only the receiver's checks run, so every receiver shares one sample, never changed."""
         why = self._put_shared("neighbour_odometry", self.odom, name, sample, now, bad)
         if why is None and self.members is not None:
             self.members.report(name, "odometry", sample.stamp, sample.value)
@@ -250,13 +183,12 @@ class InputBuffer:
 
     def put_neighbour_velocity(self, name: str, sample: Sample[Vec2], now: float,
                                bad: str | None = None) -> str | None:
-        """:meth:`add_neighbour_velocity` of a sample ``(vx, vy)`` checked already (as
-        :meth:`put_neighbour_odometry`)."""
+        """:meth:`add_neighbour_velocity` of a sample checked already."""
         return self._put_shared("predicted_velocity", self.vel, name, sample, now, bad)
 
     def _put_shared(self, kind: str, store: dict[str, Sample[T]], name: str,
                     sample: Sample[T], now: float, bad: str | None) -> str | None:
-        last = store.get(name)  # the comparisons inline: 100 Hz per ring member
+        last = store.get(name)  # the comparisons inline: per message of every ring member
         stamp = sample.stamp
         if bad is None and not (stamp <= now + FUTURE_TOLERANCE  # False for NaN
                                 and now - stamp <= self.delay_threshold
@@ -268,7 +200,6 @@ class InputBuffer:
         store[name] = sample
         return None
 
-    # -- ticks ----------------------------------------------------------------------
     def fresh(self, s: Sample[T] | None, now: float, max_age: float | None = None) -> bool:
         """Is the sample there and younger than ``max_age`` (delayThreshold by default)?"""
         return s is not None and now - s.stamp <= (
@@ -303,8 +234,8 @@ class InputBuffer:
         hs = self.height
         hgt = hs.value[0] if hs is not None and now - hs.stamp <= limit else None
         left, right = self.neighbours(now)
-        # positional: t, position, roll, pitch, yaw, pixel, pixel_pose, height, left, right,
-        # velocity, peers, pixel_stamp (a keyword call costs more, at every tick)
+        # positional (cheaper, every tick): t, position, roll, pitch, yaw, pixel, pixel_pose,
+        # height, left, right, velocity, peers, pixel_stamp
         return FollowerInputs(
             now, pos, roll, pitch, yaw, det.value if det else None,
             self.pose_at(det.stamp) if det else None, hgt,

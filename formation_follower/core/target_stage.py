@@ -1,15 +1,5 @@
-"""Stage 1 of ``FollowerCore.step``: the target term, from the camera or the shared estimate.
-
-The target measurement of the three laws: pixel error and magnitude (1), sign rule (3)-(6)
-(original); reprojection (40)-(45), optional slope correction (52)-(56), offset from the
-ideal relative position, magnitude (46) and direction (47)-(48) (exact, mixing). With the
-feed-forward (extension, ``core/laws/feed_forward.py``) the detection also feeds the
-UAV's shared estimate, and a UAV that does not see the target computes the term from the
-formation's fused estimate, as if its camera saw the target there.
-
-Frames: inputs in the world frame (ENU), the term in the heading frame (the level body
-frame), the offset of the mixing law in world axes.
-"""
+"""Stage 1 of ``FollowerCore.step``: the target term, from the camera or the fused estimate (as
+if the camera saw it). World frame in, heading frame out; the mixing offset in world axes."""
 
 from __future__ import annotations
 
@@ -26,7 +16,7 @@ from .params.follower_params import FollowerParams
 
 # (m, thrust (heading frame), offset (frame r), world estimate)
 Measured = tuple[float | None, Vec2, Vec2 | None, Vec3 | None]
-NOT_SEEN: Measured = (None, (0.0, 0.0), None, None)  # no usable target term
+NOT_SEEN: Measured = (None, (0.0, 0.0), None, None)
 
 
 class TargetStage:
@@ -41,21 +31,12 @@ class TargetStage:
     size: int
 
     def formation_centre_offset(self) -> Vec2:
-        """The formation's centre seen from a UAV on the ring, heading frame, metres.
-
-        The circumradius of the regular N-gon of side ``defaultDistance`` straight ahead
-        (``defaultDistance`` itself for fewer than three UAVs); N = ``self.size``, the
-        live UAVs with ``liveFormationSize`` (then a / 2 for two; core/laws/live_size.py).
-        """
+        """The formation's centre seen from a ring UAV (the circumradius ahead), heading frame."""
         p = self.params
         return centre_distance(self.size, p.defaultDistance, p.liveFormationSize), 0.0
 
     def ideal_offset(self, h: float) -> Vec2 | None:
-        """The ideal relative target position, heading frame (docs/design.md section 6), metres.
-
-        None when the optical axis never meets the target plane ahead (a camera not
-        tilted down, or the plane less than -cz below the UAV).
-        """
+        """The ideal relative target position (heading frame, m); None: the axis misses it."""
         if self.params.idealTarget == "formation_centre":
             return self.formation_centre_offset()
         try:
@@ -66,12 +47,7 @@ class TargetStage:
 
     def _target(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
                 right: NeighbourInput | None) -> tuple[Measured, bool, TargetMotion | None]:
-        """The target term of this tick (:meth:`_term`), whether the own camera gave it,
-        and the target's motion (feed-forward, else None).
-
-        A detection's estimate is moved on to now with the motion (F1); without one the
-        UAV flies on the shared estimate. ``h`` is the height above the target plane, m.
-        """
+        """The term, whether the own camera gave it, the motion; ``h``: m above the target plane."""
         seen = self._observe(inp, h, left, right)
         s = self.state
         motion = None
@@ -91,11 +67,7 @@ class TargetStage:
 
     def _observe(self, inp: FollowerInputs, h: float, left: NeighbourInput | None,
                  right: NeighbourInput | None) -> tuple[Vec2, Vec3 | None] | None:
-        """The detected pixel (undistorted with ``undistortTarget``) and its target estimate
-        (world, metres; None when it cannot be reprojected); None when not seen or gated.
-
-        With the feed-forward the estimate also feeds the own shared estimate.
-        """
+        """The detected pixel and its target estimate (world, m); None when not seen or gated."""
         p, s = self.params, self.state
         if inp.pixel is None or h <= 0.0:
             return None
@@ -111,7 +83,7 @@ class TargetStage:
         if x_t is not None and p.useCorrectedTarget and left is not None and right is not None:
             l_h = rotate2(left.rel[0], left.rel[1], -yaw_img) + (left.rel[2],)
             r_h = rotate2(right.rel[0], right.rel[1], -yaw_img) + (right.rel[2],)
-            origin = cam.optical_centre_heading(roll, pitch)  # the ray's start
+            origin = cam.optical_centre_heading(roll, pitch)
             x_t = slope_corrected_target(x_t, l_h, r_h, h, origin=origin) or x_t  # (52)-(56)
         if x_t is None:
             return (u, v), None
@@ -126,9 +98,7 @@ class TargetStage:
         return (u, v), estimate
 
     def _pixel_of(self, inp: FollowerInputs, world: Vec3, level: bool = False) -> Vec2 | None:
-        """The pixel at which the camera would see ``world`` (metres, world frame) now, or
-        held ``level`` (the original law's input for a target it does not see, or with
-        ``levelPixel``; None: behind the camera)."""
+        """The pixel of ``world`` (m) now, or held ``level``; None: behind, or not original."""
         if self.params.law != "original":
             return None
         cam = self.camera
@@ -141,9 +111,7 @@ class TargetStage:
 
     def _term(self, inp: FollowerInputs, h: float, uv: Vec2 | None,
               estimate: Vec3 | None) -> Measured:
-        """(m, thrust (heading frame), offset (r frame), estimate) of the pixel ``uv``
-        (original) or of the target at ``estimate`` (metres, world; exact, mixing), ``h``
-        metres above the target plane."""
+        """``Measured`` of the pixel ``uv`` (original) or the target at ``estimate`` (m, world)."""
         p, cam, omega, own = self.params, self.camera, inp.yaw, inp.position
         if p.law == "original":
             if p.levelPixel and estimate is not None:  # extension: the tilt compensated
@@ -153,7 +121,7 @@ class TargetStage:
             intr = cam.intrinsics
             zero = (intr.cx, intr.cy)  # centred error, 2.1.3
             if p.pixelTarget == "formation_centre":
-                # extension, not in the thesis: zero error at the formation centre's pixel
+                # extension: zero error at the formation centre's pixel
                 zero = ideal_pixel(cam, h, self.formation_centre_offset()[0],
                                    not p.undistortTarget) or zero
             ex, ey = uv[0] - zero[0], uv[1] - zero[1]
