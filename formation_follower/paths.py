@@ -1,9 +1,5 @@
-"""Where the package's files are: the package folder and its ``config`` folder.
-
-The configuration files (``config/*.yaml``, ``config/scenarios/*.yaml``) are installed
-to ``share/formation_follower/config`` by ``colcon build`` and ``pip install`` (see
-``setup.py``) and live in the top-level ``config/`` of a source checkout.
-"""
+"""Where the package's files are: the package folder and its ``config`` folder (installed to
+``share/formation_follower/config``; the top-level ``config/`` of a source checkout)."""
 
 from __future__ import annotations
 
@@ -22,16 +18,8 @@ def package_root() -> Path:
 
 
 def config_dirs() -> list[Path]:
-    """The candidate ``config`` folders, in search order (existing or not).
-
-    Returns
-    -------
-    list of Path
-        1. ``<prefix>/share/formation_follower/config`` for every prefix of
-           ``AMENT_PREFIX_PATH`` (when set), in its order;
-        2. ``sys.prefix/share/formation_follower/config`` (a pip install);
-        3. ``config/`` next to the package folder (a source checkout).
-    """
+    """The candidate ``config`` folders in search order (existing or not): each
+    ``AMENT_PREFIX_PATH`` prefix's share, ``sys.prefix``'s (pip), the source checkout's."""
     dirs: list[Path] = []
     for prefix in os.environ.get("AMENT_PREFIX_PATH", "").split(os.pathsep):
         if prefix:
@@ -42,13 +30,7 @@ def config_dirs() -> list[Path]:
 
 
 def config_dir() -> Path:
-    """The package's ``config`` folder: the first existing one of :func:`config_dirs`.
-
-    Raises
-    ------
-    FileNotFoundError
-        None of the candidates exists (one line listing them).
-    """
+    """The first existing folder of :func:`config_dirs`; FileNotFoundError listing them."""
     dirs = config_dirs()
     for d in dirs:
         if d.is_dir():
@@ -61,29 +43,8 @@ def config_dir() -> Path:
 def resolve_config(
     name: str | os.PathLike[str], base_dir: str | os.PathLike[str] | None = None
 ) -> Path:
-    """Find a configuration file by name.
-
-    Parameters
-    ----------
-    name : str or path-like
-        File name; absolute, or relative (``mixing.yaml``, ``config/mixing.yaml``,
-        ``scenarios/default.yaml``). ``~`` is expanded.
-    base_dir : str or path-like, optional
-        Folder searched first (the scenario file's folder).
-
-    Returns
-    -------
-    Path
-        The absolute path of the first existing candidate, in this order:
-        ``base_dir/name``; ``config_dir()/name``; ``config_dir().parent/name`` (the
-        package's share folder or the checkout's top level, so that
-        ``config/mixing.yaml`` is found too).
-
-    Raises
-    ------
-    FileNotFoundError
-        No candidate exists (one line naming the file and the places searched).
-    """
+    """A configuration file (``mixing.yaml``, ``config/mixing.yaml``, ``scenarios/x.yaml``):
+    the first of ``base_dir/name``, ``config_dir()/name``, ``config_dir().parent/name``."""
     path = Path(name).expanduser()
     if path.is_absolute():
         if path.is_file():
