@@ -149,11 +149,13 @@ THESIS = ("fig", "baseline_alone", "reliability_n6")
 @pytest.mark.parametrize("file", sorted(SCENARIOS.glob("*.yaml")), ids=lambda p: p.stem)
 def test_shipped_scenarios_max_accel(file):
     """The thesis figures keep the instant starts (max_accel: .inf, their numbers
-    unchanged); every other shipped scenario says 2 m/s^2."""
+    unchanged); every other shipped scenario says 2 m/s^2, for each formation's target."""
     sc = load_scenario(file)
     if file.stem.startswith(THESIS):
         assert sc.target.path["max_accel"] == math.inf
         assert isinstance(sc.build_path(), WaypointPath)
-    else:
+        return
+    if not sc.formations:
         assert sc.target.path["max_accel"] == 2.0
-        assert sc.build_path().max_accel == 2.0
+    for target in [entry.target for entry in sc.formations] or [sc.target]:
+        assert target.build_path().max_accel == 2.0
