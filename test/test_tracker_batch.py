@@ -147,6 +147,23 @@ def test_lockstep_run_equals_one_tracker_loop_per_uav():
         def odometry(self):
             return self.odo
 
+        # the state arrays the lockstep checks the odometry's numbers on, as the batch's
+        @property
+        def P(self):
+            return np.array([lp.state.position for lp in self.loops])
+
+        @property
+        def V(self):
+            return np.array([lp.state.velocity for lp in self.loops])
+
+        @property
+        def A(self):
+            return np.array([lp.state.acceleration for lp in self.loops])
+
+        @property
+        def H(self):
+            return np.array([lp.state.heading for lp in self.loops])
+
     sc = load_scenario(SCENARIO, ["formation.size=4", "duration=6", "faults.drop_rate=0.1",
                                   "faults.kill=[{uav: 2, at: 3.0}]"])
     batched = LockstepSim(build_world(sc)).run()

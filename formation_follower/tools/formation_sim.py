@@ -120,7 +120,7 @@ def plots(log, world, out: Path, title: str) -> None:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-sim``."""
     ap = argparse.ArgumentParser(prog="formation-sim", description=__doc__.splitlines()[0])
-    ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
+    ap.add_argument("scenario", help="scenario YAML (docs/running.md)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--mode", default="lockstep", choices=MODES)
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",

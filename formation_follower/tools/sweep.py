@@ -73,7 +73,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of ``formation-sweep``."""
     ap = _Parser(prog="formation-sweep", description=__doc__.splitlines()[0],
                  fromfile_prefix_chars="@")
-    ap.add_argument("scenario", help="scenario YAML (docs/design.md section 4)")
+    ap.add_argument("scenario", help="scenario YAML (docs/running.md)")
     ap.add_argument("--out", required=True, help="output folder")
     ap.add_argument("--grid", action="append", default=[], metavar="KEY=V1,V2,...",
                     help="dotted scenario key and its values (repeatable: cross product)")
