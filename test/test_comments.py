@@ -31,7 +31,8 @@ def comment_lines(source: str) -> set[int]:
 
 
 def test_comment_lines_counted_by_hand():
-    source = '"""Module.\n\nMore."""\n\nx = 1  # why\n\n\ndef f():\n    """One."""\n    return "not a docstring"\n'
+    source = ('"""Module.\n\nMore."""\n\nx = 1  # why\n\n\ndef f():\n    """One."""\n'
+              '    return "not a docstring"\n')
     assert comment_lines(source) == {1, 2, 3, 5, 9}
 
 
@@ -45,8 +46,8 @@ def test_docstrings_and_comments_under_a_fifth_of_the_lines():
 
 
 def test_no_issue_numbers_or_section_tags_in_the_package():
-    found = [f"{p.relative_to(PACKAGE.parent)}:{n}: {m.group(0)}"
-             for p in SOURCES for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
+    found = [f"{p.relative_to(PACKAGE.parent)}:{n}: {m.group(0)}" for p in SOURCES
+             for n, line in enumerate(p.read_text(encoding="utf-8").splitlines(), 1)
              for m in TAG.finditer(line)]
     assert not found, "\n".join(found[:20])
     assert [m.group(0) for m in TAG.finditer(
