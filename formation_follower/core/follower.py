@@ -142,7 +142,7 @@ class FollowerCore(TargetStage):
         own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
         zeta = shape_errors(own_ref, c_l, c_r, d_l, d_r)
         bad = shape_is_bad(zeta[0], zeta[1], p.distanceThreshold, p.intersectionRule)
-        follow_p = s.hysteresis.update(bad, inp.t)  # 2.2.5
+        follow_p = s.hysteresis.update(bad, inp.t)  # distanceTimeout
         x_r, mode = formation_goal(p.law, v, x_c, p_c, follow_p, offset_r if sees else None,
                                    p.formationShapeWeight)
         if p.ringSpacingGain > 0.0 and sees and estimate is not None:
@@ -254,7 +254,7 @@ class FollowerCore(TargetStage):
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
                         lost: bool, tgt: Vec3 | None) -> float:
-        """Heading rule (20)-(22) or an alternative, else towards ``tgt`` (m); gamma (2.2.5)."""
+        """Heading rule (20)-(22) or an alternative, else towards ``tgt`` (m); damped by gamma."""
         p = self.params
         psi = None
         bearing = None if tgt is None else yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))

@@ -76,7 +76,7 @@ class TargetStage:
         if p.undistortTarget:
             (u, v), = cam.undistort_pixels(((u, v),))
             u, v = float(u), float(v)
-        # the pose when the image was taken: the tilt to compensate is that one (2.3.1)
+        # the pose when the image was taken: the tilt to compensate is that one
         img_pos, (roll, pitch, yaw_img) = inp.pixel_pose or (
             inp.position, (inp.roll, inp.pitch, inp.yaw))
         x_t = cam.reproject(u, v, roll, pitch, h)  # (40)-(45), heading frame
@@ -119,7 +119,7 @@ class TargetStage:
             if uv is None:
                 return NOT_SEEN
             intr = cam.intrinsics
-            zero = (intr.cx, intr.cy)  # centred error, 2.1.3
+            zero = (intr.cx, intr.cy)  # centred error of (1), (3)-(4)
             if p.pixelTarget == "formation_centre":
                 # extension: zero error at the formation centre's pixel
                 zero = ideal_pixel(cam, h, self.formation_centre_offset()[0],

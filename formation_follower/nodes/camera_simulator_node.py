@@ -1,4 +1,4 @@
-"""``camera_simulator``: the target as pixels in this UAV's camera (thesis 2.3.2).
+"""``camera_simulator``: the target as pixels in this UAV's camera (thesis (35)-(39)).
 
 From its own odometry and its target's (``target_topic``): ``target_detection`` (x = u,
 y = v, raw pixels; only while the target is in view), ``camera_info`` and ``range`` (height

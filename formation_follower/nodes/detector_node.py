@@ -1,8 +1,8 @@
-"""``detector``: WhyCon-style marker detection on ``image_raw`` (thesis 2.6, 4.4, 4.5).
+"""``detector``: WhyCon-style marker detection on ``image_raw`` (the thesis' WhyCon detector).
 
 Per frame: ``whycon/markers`` (PoseArray, optical frame, possibly empty), and when found
 ``target_detection`` (x = u, y = v, raw pixels) and ``neighbours/left``, ``/right`` (optical
-frame, m). Roles by ID when ``target_id`` >= 0, else by the image-area rule of 2.6.
+frame, m). Roles by ID when ``target_id`` >= 0, else by the thesis' role rules (image areas).
 """
 
 from __future__ import annotations

@@ -3,7 +3,7 @@
 Follows ``reference`` (relative setpoint) or ``reference_trajectory`` (its first point: the
 setpoint with velocity and acceleration, planned as a moving reference; a newer pose means the
 position alone); publishes ``odometry`` (world) at 100 Hz with the tilt its acceleration needs
-(what the exact law compensates), ``formationAltitude`` above the terrain (thesis 2.5).
+(what the exact law compensates), ``formationAltitude`` above the terrain (as (52)-(56) assume).
 """
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""WhyCon-style patterns: a renderer with ground truth and a detector (thesis 2.6, 4.4, 4.5).
+"""WhyCon-style patterns: a renderer with ground truth and a detector (thesis figures 16, 18).
 
 No rclpy here; the ``detector`` node wraps ``WhyconDetector``. See docs/vision.md.
 """

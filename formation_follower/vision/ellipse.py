@@ -1,4 +1,4 @@
-"""Moment ellipses of pixel regions and the conic of a region's moments (thesis 4.4).
+"""Moment ellipses of pixel regions and the conic of a region's moments (K (57), D (58)).
 
 Masks in pixels, (x, y) = (column, row); a uniform ellipse with semi-axes a, b has
 covariance eigenvalues a**2 / 4, b**2 / 4.

@@ -1,6 +1,6 @@
 """WhyCon-style circular patterns: geometry, the ID necklace and a placed marker.
 
-A black ring around a white disc on a white sheet (thesis 4.5, figure 16); the optional
+A black ring around a white disc on a white sheet (thesis figure 16); the optional
 ID necklace of figure 18 sits inside the ring (docs/vision.md, The pattern).
 """
 

@@ -61,7 +61,7 @@ class DetectorPipeline:
     """Frame -> detections -> (target, left, right) of one camera.
 
     ``tilt``: optical axis below the horizontal of the level UAV, rad; ``ids``: (target,
-    left, right) IDs, or None for the image-area rule of thesis 2.6.
+    left, right) IDs, or None for the thesis' role rules (image areas).
     """
 
     def __init__(self, K, D, width: int, height: int, pattern: WhyconPattern, tilt: float,

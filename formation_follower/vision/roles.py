@@ -1,4 +1,4 @@
-"""The role rules of thesis 2.6: target, left and right neighbour among detections.
+"""The thesis' role rules: target, left and right neighbour among detections.
 
 The level frame: x right, y down along gravity, z forward horizontal.
 """
@@ -17,7 +17,7 @@ __all__ = ["RoleAreas", "assign_by_id", "assign_roles", "pixel_rays_level"]
 
 @dataclass(frozen=True)
 class RoleAreas:
-    """The image areas of thesis 2.6 as angles from the horizon, radians.
+    """The image areas of the thesis' role rules as angles from the horizon, radians.
 
     Below ``split_angle``: target; up to ``above_angle`` above: a neighbour; a neighbour
     within ``min_separation`` of the target is an error.
@@ -64,7 +64,7 @@ def assign_roles(
     areas: RoleAreas | None = None,
     R_level_cv: np.ndarray | None = None,
 ) -> tuple[Detection | None, Detection | None, Detection | None, list[str]]:
-    """Target, left and right neighbour among non-ID patterns by image area (thesis 2.6).
+    """Target, left and right neighbour among non-ID patterns by the thesis' role rules.
 
     Rays are levelled as in ``pixel_rays_level``. A role with several candidates is left
     empty and reported, as are patterns above the neighbour areas and a neighbour too close

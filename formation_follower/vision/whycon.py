@@ -1,6 +1,6 @@
 """A WhyCon-style detector of circular patterns: candidate search, tests, search windows.
 
-After Krajnik et al.'s WhyCon (thesis 2.6, 4.4, 4.5); the steps and the modules that
+After Krajnik et al.'s WhyCon (the thesis' WhyCon detector); the steps and the modules that
 hold them are in docs/vision.md. Pixels (u right, v down) of the raw image; 3-D in the
 optical frame, metres.
 """
@@ -272,7 +272,7 @@ class WhyconDetector:
     def _measure(self, img: np.ndarray, roi: np.ndarray, rx0: int, ry0: int,
                  filled: np.ndarray, disc: np.ndarray, shape: tuple[float, float, float],
                  contrast: float, st) -> Detection | None:
-        """Undistorted moments -> conics -> pose (4.4): the detection of a verified pattern."""
+        """Undistorted moments -> conics -> pose (K (57), D (58)) of a verified pattern."""
         A, a, b = shape
         sl = (slice(ry0, ry0 + roi.shape[0]), slice(rx0, rx0 + roi.shape[1]))
         g = self.grid

@@ -1,4 +1,4 @@
-"""The plumb_bob lens distortion D of (58) about the pinhole K (4.4): forward as
+"""The plumb_bob lens distortion D of (58) about the pinhole K of (57): forward as
 cv2.projectPoints, inverse by cv2.undistortPoints; a base of ``CameraModel``. Pixels
 (u, v), origin top-left; cv2 is imported only when undistorting."""
 

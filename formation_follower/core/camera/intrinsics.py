@@ -1,4 +1,4 @@
-"""The intrinsics of a calibrated camera (4.4): image size, K (57) and plumb_bob D (58),
+"""The intrinsics of a calibrated camera: image size, K (57) and plumb_bob D (58),
 validated and read-only, from the thesis camera or a sensor_msgs/CameraInfo."""
 
 from __future__ import annotations
@@ -98,7 +98,7 @@ class CameraIntrinsics:
 
     @classmethod
     def thesis_default(cls) -> CameraIntrinsics:
-        """The calibrated Mobius camera of thesis 4.4: 1280 x 720, K of (57), D of (58)."""
+        """The calibrated Mobius camera of the thesis: 1280 x 720, K of (57), D of (58)."""
         K = np.array(
             [
                 [652.245476, 0.0, 632.510830],  # (57)

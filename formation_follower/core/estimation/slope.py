@@ -1,4 +1,4 @@
-"""Slope correction (thesis 2.5, (52)-(56)): the viewing line meets the target plane, parallel to
+"""Slope correction (52)-(56), thesis figure 8: the viewing line meets the target plane, parallel to
 the formation plane, ``h`` below this UAV. Heading frame centred at this UAV (z up), metres."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""The regular polygon (2.1.1), the ring's neighbours (2.1.2) and the UAVs' names.
+"""The formation polygon (thesis figure 1), the ring's neighbours and the UAVs' names.
 Points (x, y) metres, headings radians; 0-based indices; ring order: docs/architecture.md."""
 
 from __future__ import annotations
@@ -37,7 +37,7 @@ def polygon_side(n: int, radius: float) -> float:
 def regular_polygon(
     n: int, side: float, centre: Sequence[float] = (0.0, 0.0), phase: float = 0.0
 ) -> list[Pose2]:
-    """The initial formation of 2.1.1: (x, y, yaw) of UAVs 1..n ccw on the n-gon of ``side``
+    """Thesis figure 1's formation: (x, y, yaw) of UAVs 1..n ccw on the n-gon of ``side``
     around ``centre``, each facing it; UAV 1 at yaw ``phase`` (0: behind a target along +x)."""
     _count(n, 1)
     a = positive("polygon side", side)
@@ -54,7 +54,7 @@ def regular_polygon(
 
 
 def ring_neighbours(i: int, alive: Sequence[bool]) -> tuple[int | None, int | None]:
-    """The nearest live UAVs among i-1, i-2, ... and i+1, i+2, ... (2.1.2, cyclic): the ring
+    """The nearest live UAVs among i-1, i-2, ... and i+1, i+2, ... (cyclic): the ring
     closes over a lost UAV. One other live UAV j gives (j, j); none, (None, None)."""
     n = len(alive)
     if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < n:

@@ -61,8 +61,8 @@ def circle_intersections(
 
 
 def single_neighbour_point(c: Sequence[float], d: float, own: Sequence[float]) -> Point | None:
-    """The place with one known neighbour (2.2.7): ``d`` from ``c`` on the line from it to
-    ``own``; None when the two coincide."""
+    """The place with one known neighbour, as in the thesis: ``d`` from ``c`` on the line from
+    it to ``own``; None when the two coincide."""
     cx, cy = c
     ox, oy = own
     ex = ox - cx

@@ -1,4 +1,4 @@
-"""Shape verification (16)-(19), (29)-(30), (34), its hysteresis (2.2.5) and the goal
+"""Shape verification (16)-(19), (29)-(30), (34), its hysteresis (distanceTimeout) and the goal
 (19)/(26). Points (x, y) metres in one common frame, seconds."""
 
 from __future__ import annotations
@@ -61,7 +61,7 @@ def shape_is_bad(
 
 
 class ShapeHysteresis:
-    """Follow the intersection while the shape is bad and ``timeout`` s after (2.2.5)."""
+    """Follow the intersection while the shape is bad and ``timeout`` s after (distanceTimeout)."""
 
     __slots__ = ("timeout", "_t_bad", "_t_last")
 
@@ -102,4 +102,4 @@ def formation_goal(law: str, v: Vec2 | None, x_c: Vec2, p_c: Vec2 | None, follow
         return x_c, "target"  # (19)/(26), first case (no point: the target)
     if p_c is not None:
         return p_c, "intersection"  # (19)/(26), second case
-    return (0.0, 0.0), "hold"  # 2.2.7: stay in place
+    return (0.0, 0.0), "hold"  # no target velocity, no point: stay in place, as the thesis does

@@ -1,4 +1,4 @@
-"""Individual velocity setting and velocity agreement (2.1.4, 2.1.5, 2.2.5); world frame, m/s."""
+"""Velocity setting (8)-(11), (32), agreement (12)-(13), candidate point (14)/(23); world, m/s."""
 
 from __future__ import annotations
 

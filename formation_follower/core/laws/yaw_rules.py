@@ -65,5 +65,5 @@ def yaw_within_band(psi: float, bearing: float, band: float) -> float:
 
 
 def heading_change(psi_desired: float, omega: float, gamma: float) -> float:
-    """gamma wrap(psi - omega), rad: the damped heading change of 2.2.5 (omega: current yaw)."""
+    """gamma wrap(psi - omega), rad: the damped heading change (omega: current yaw)."""
     return gamma * wrap_angle(psi_desired - omega)

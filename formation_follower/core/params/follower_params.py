@@ -75,25 +75,25 @@ class FollowerParams:
     useNeighboursKalman: bool = param(False, "",
         "smooth and predict the neighbours with Kalman filters")
     usePositionPrediction: bool = param(False, "",
-        "use predicted positions in (14)-(17) instead of the current ones (2.2.4 omits the "
-        "prediction)")
+        "use predicted positions in (14)-(17) instead of the current ones ((28)-(30) "
+        "omit the prediction)")
     useCorrectedTarget: bool = param(False, "", "refine the target on a slanted plane (52)-(56)")
-    undistortTarget: bool = param(False, "", "undistort the detected pixel (section 4.4)")
+    undistortTarget: bool = param(False, "", "undistort the detected pixel (K (57), D (58))")
     useLASER: bool = param(True, "", "use the downward distance sensor (range) as the height")
     idealTarget: str = param("optical_axis", "",
         "zero error of the exact and mixing laws: optical_axis (where the optical axis meets "
         "the target plane) | formation_centre (the circumradius ahead)",
         choices=("optical_axis", "formation_centre"))
     pixelTarget: str = param("principal_point", "",
-        "zero error of the original law: principal_point (as printed, 2.1.3) | formation_centre "
-        "(extension, not in the thesis: the pixel where a level UAV sees the point the "
-        "circumradius ahead, core/camera/ideal_pixel.py)",
+        "zero error of the original law: principal_point (as printed, (1), (3)-(4)) | "
+        "formation_centre (extension, not in the thesis: the pixel where a level UAV sees the "
+        "point the circumradius ahead, core/camera/ideal_pixel.py)",
         choices=("principal_point", "formation_centre"))
     levelPixel: bool = param(False, "",
         "extension, not in the thesis (core/target_stage.py): the original law's pixel error "
         "is that of the target estimate seen from the UAV held level (yaw only), so the tilt "
-        "of its own acceleration does not move the zero error (2.3.1 compensates it for the "
-        "exact law); false = the detected pixel, as printed")
+        "of its own acceleration does not move the zero error (the exact law's (40)-(45) "
+        "compensate it); false = the detected pixel, as printed")
     yawRule: str = param("neighbours_midpoint", "",
         "heading rule: neighbours_midpoint (20)-(22) | formation_centre | target",
         choices=("neighbours_midpoint", "formation_centre", "target"))
@@ -120,14 +120,14 @@ class FollowerParams:
         "extension, not in the thesis (core/laws/velocity.py relaxed_velocity): where (10)-(11) "
         "hold v (a_dot <= 0) it relaxes towards alpha a at this rate; 0 = as printed",
         min=0.0, max=1000.0, runtime=True)
-    # --- additional parameters (2.2.5) ---
+    # --- additional algorithm parameters (Table 4) ---
     noDoZone: float = param(0.0, "",
         "deadband on the magnitude m of (33)", min=0.0, max=1.0, runtime=True)
     formationShapeWeight: float = param(0.5, "", "w of (49)", min=-1.0, max=1.0, runtime=True)
     yawDifferenceConstant: float = param(0.13, "",
         "gamma, heading change scale", min=0.0, max=1.0, runtime=True)
     distanceTimeout: float = param(0.3, "s",
-        "hysteresis of the shape verification (2.2.5)", min=0.0)
+        "hysteresis of the shape verification (18)/(34)", min=0.0)
     maxVelocity: float = param(100.0, "m/s",
         "v_max, anti-windup of (32)", min=0.0, min_open=True, runtime=True)
     beta: float = param(1.0, "", "beta of (27)/(49)", min=0.0, max=100.0, runtime=True)
