@@ -1,4 +1,4 @@
-# The exact law (thesis 2.3), safe defaults for N = 3..12: the target
+# The exact law (thesis (35)-(48)), safe defaults for N = 3..12: the target
 # reprojected to metres, tilt compensated, velocity output, alpha 1.5, beta 1.0 as in
 # figure 13, with the heading perpendicular to the neighbours' chord and the ideal target
 # the formation centre (the printed (20)-(22) and optical-axis ideal fold the ring for

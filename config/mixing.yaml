@@ -1,4 +1,4 @@
-# The mixing law (thesis 2.4), safe defaults for N = 3..12: a weighted mean of
+# The mixing law (thesis (49)-(51)), safe defaults for N = 3..12: a weighted mean of
 # the target and formation setpoints, w = 0.0, beta = 1.5 as in figure 37, with the heading
 # towards the target estimate, the ideal target the formation centre and the ring-spacing
 # extension (core/laws/ring_spacing.py), and the agreed velocity bounded (maxVelocity 4 m/s:

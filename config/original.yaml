@@ -1,4 +1,4 @@
-# The original law (thesis 2.1-2.2), safe defaults for N = 3..12: pixel error,
+# The original law (thesis (1)-(34)), safe defaults for N = 3..12: pixel error,
 # sign rule, velocity output, the constants of figure 34 (but alpha 3.0, below) with the
 # text's a = 6 m and camera offset (36); the heading perpendicular to the neighbours'
 # chord and the pixel error measured from the pixel of the formation centre

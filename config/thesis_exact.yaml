@@ -1,7 +1,7 @@
 # The thesis's exact law as printed (parameter values of today's shipped file, unchanged):
 # the figure scenarios of config/scenarios/ use this file, so their numbers stay those of
 # docs/research/results.md. The safe defaults for N = 3..12 are in config/exact.yaml.
-# The exact law (thesis 2.3): the target reprojected to metres, tilt compensated,
+# The exact law (thesis (35)-(48)): the target reprojected to metres, tilt compensated,
 # velocity output. alpha 1.5, beta 1.0 as in figure 13.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:

@@ -1,7 +1,7 @@
 # The thesis's mixing law as printed (parameter values of today's shipped file, unchanged):
 # the figure scenarios of config/scenarios/ use this file, so their numbers stay those of
 # docs/research/results.md. The safe defaults for N = 3..12 are in config/mixing.yaml.
-# The mixing law (thesis 2.4): a weighted mean of the target and formation setpoints.
+# The mixing law (thesis (49)-(51)): a weighted mean of the target and formation setpoints.
 # w = 0.0, beta = 1.5 as in figure 37.
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:

@@ -1,7 +1,7 @@
 # The thesis's original law as printed (parameter values of today's shipped file, unchanged):
 # the figure scenarios of config/scenarios/ use this file, so their numbers stay those of
 # docs/research/results.md. The safe defaults for N = 3..12 are in config/original.yaml.
-# The original law (thesis 2.1-2.2): pixel error, sign rule, velocity output.
+# The original law (thesis (1)-(34)): pixel error, sign rule, velocity output.
 # Constants of figure 34 with the text's a = 6 m and camera offset (36).
 # ROS 2 parameter file: ros2 run formation_follower follower --ros-args --params-file
 /**:

@@ -69,7 +69,7 @@ def test_lockstep_is_deterministic():
 
 
 def test_single_uav_follows_without_neighbours():
-    """Formation size 1 (thesis section 5.1): pure target following."""
+    """Formation size 1 (the thesis' single-UAV runs): pure target following."""
     log = LockstepSim(build_world(thesis_scenario("mixing", "formation.size=1"))).run()
     m = compute_metrics(log)
     assert m["target_visible_all"] >= 0.95, m
