@@ -69,7 +69,7 @@ def test_regular_polygon_triangle_by_hand():
     expected = [(-r, 0.0, 0.0), (r / 2, -3.0, 2 * math.pi / 3), (r / 2, 3.0, -2 * math.pi / 3)]
     for got, exp in zip(poses, expected, strict=True):
         assert got == pytest.approx(exp, abs=TOL)
-    # the ring's order: uav2's left neighbour is uav1: from uav2 facing the centre, uav1 is to its left
+    # uav2's left neighbour is uav1: from uav2 facing the centre, uav1 is to its left
     x2, y2, yaw2 = poses[1]
     _, left_y = rotate2(poses[0][0] - x2, poses[0][1] - y2, -yaw2)
     assert left_y == pytest.approx(3.0, abs=TOL)  # a sin(30 deg): the base angle is 60 deg
