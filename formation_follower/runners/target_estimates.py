@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..core.estimation.estimate_buffer import EstimateBuffer
+from ..core.estimation.estimate_buffer import EstimateBuffer, check_estimate_values
 from ..core.estimation.fusion import TargetEstimate
 from ..sim.world.faults import FaultSpec, MessageLoss, estimate_link_seed, link_seed
 
@@ -36,10 +36,11 @@ class EstimateNetwork:
 
     def deliver(self, sender: str, e: TargetEstimate, t: float) -> None:
         """One published estimate of ``sender`` to each of its receivers, at time ``t`` (s)."""
+        # the numbers checked once, the one estimate shared by every receiver
+        bad = check_estimate_values((*e.position, *e.velocity), (e.position_var, e.velocity_var))
         for name in self.receivers[sender]:
             if not self.loss[name].lost():
-                self.buffers[name].add(sender, e.stamp, t, e.position, e.velocity,
-                                       e.position_var, e.velocity_var)
+                self.buffers[name].put(sender, e, t, bad)
 
     def estimates(self, name: str, t: float) -> tuple[TargetEstimate, ...]:
         """What UAV ``name`` has heard of its peers' estimates, visible at ``t`` (s)."""

@@ -6,16 +6,14 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 
-from ..inputs import check_sample
+from ..inputs import check_stamp, check_values
 from ..security.members import MemberCheck
 from .fusion import BAD, TargetEstimate
 
 
-def check_estimate(stamp: float, now: float, last_stamp: float | None, delay_threshold: float,
-                   values: Sequence[float], variances: Sequence[float]) -> str | None:
-    """Why an arriving estimate is unusable (``check_sample`` and positive variances), or None."""
-    why = check_sample(stamp, now, tuple(values) + tuple(variances), last_stamp,
-                       delay_threshold)
+def check_estimate_values(values: Sequence[float], variances: Sequence[float]) -> str | None:
+    """Why an estimate's numbers are unusable (``check_values``, positive variances), or None."""
+    why = check_values(tuple(values) + tuple(variances))
     if why is None and not min(variances) > 0.0:
         why = f"variance {min(variances)!r} is not positive"
     return why
@@ -43,16 +41,22 @@ class EstimateBuffer:
     def add(self, name: str, stamp: float, now: float, position: Sequence[float],
             velocity: Sequence[float], position_var: float, velocity_var: float) -> str | None:
         """An estimate (s, m, m/s, m^2, (m/s)^2) arrived at ``now``; None, else why dropped."""
+        bad = check_estimate_values((*position, *velocity), (position_var, velocity_var))
+        e = TargetEstimate(self.index.get(name, -1), stamp,
+                           (position[0], position[1], position[2]),
+                           (velocity[0], velocity[1], velocity[2]), position_var, velocity_var)
+        return self.put(name, e, now, bad)
+
+    def put(self, name: str, e: TargetEstimate, now: float, bad: str | None) -> str | None:
+        """:meth:`add` of an estimate whose numbers :func:`check_estimate_values` checked
+        (``bad``), ``e.source`` the index of ``name``: one shared by every receiver."""
         uav = self.index.get(name)
-        why = f"{name!r} is not a peer" if uav is None else check_estimate(
-            stamp, now, self.last_stamp.get(name), self.delay_threshold,
-            (*position, *velocity), (position_var, velocity_var))
-        if why or uav is None:
+        why = f"{name!r} is not a peer" if uav is None else bad or check_stamp(
+            e.stamp, now, self.last_stamp.get(name), self.delay_threshold)
+        if why:
             self.rejected[BAD] += 1
             return why
-        self.last_stamp[name] = stamp
-        e = TargetEstimate(uav, stamp, (position[0], position[1], position[2]),
-                           (velocity[0], velocity[1], velocity[2]), position_var, velocity_var)
+        self.last_stamp[name] = e.stamp
         if self.hold > 0.0:
             self.pending.append((now + self.hold, name, e))
         else:

@@ -7,6 +7,7 @@ import math
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .kalman import CHI2_999
 
@@ -16,8 +17,7 @@ Vec3 = tuple[float, float, float]
 BAD, STALE, IMPLAUSIBLE = "target_estimate", "target_estimate_stale", "target_estimate_implausible"
 
 
-@dataclass(frozen=True, slots=True)
-class TargetEstimate:
+class TargetEstimate(NamedTuple):
     """uav<``source``>'s estimate at ``stamp`` (s): m, m/s (world), variances per component."""
 
     source: int
@@ -46,9 +46,10 @@ def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
     wp = [1.0 / e.position_var for e in estimates]
     wv = [1.0 / e.velocity_var for e in estimates]
     sp, sv = sum(wp), sum(wv)
-    px, py, pz = (sum(w * e.position[k] for w, e in zip(wp, estimates, strict=True)) / sp
+    ps, vs = [e.position for e in estimates], [e.velocity for e in estimates]
+    px, py, pz = (sum([w * p[k] for w, p in zip(wp, ps, strict=True)]) / sp
                   for k in range(3))  # (F2)
-    vx, vy, vz = (sum(w * e.velocity[k] for w, e in zip(wv, estimates, strict=True)) / sv
+    vx, vy, vz = (sum([w * v[k] for w, v in zip(wv, vs, strict=True)]) / sv
                   for k in range(3))  # (F2)
     return TargetEstimate(source, estimates[0].stamp, (px, py, pz), (vx, vy, vz), 1.0 / sp,
                           1.0 / sv)  # (F2)
