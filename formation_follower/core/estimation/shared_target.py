@@ -44,6 +44,7 @@ class SharedTarget:
         self.kf: ConstantAccelerationKF | None = None
         self.stamp: float | None = None
         self.updated = False  # the last image was new: the own estimate to share
+        self._own: TargetEstimate | None = None  # own()'s, until the filter changes
         self.v: Vec2 | None = None  # (FF4): the last fused velocity, m/s, and its time, s
         self.t = 0.0
         self.a: Vec2 = (0.0, 0.0)
@@ -57,6 +58,7 @@ class SharedTarget:
         self.updated = self.stamp is None or stamp > self.stamp
         if not self.updated:
             return  # that image was taken already
+        self._own = None
         if self.stamp is not None:
             kf.predict(stamp - self.stamp)
         self.stamp = stamp
@@ -64,12 +66,14 @@ class SharedTarget:
 
     def own(self, source: int) -> TargetEstimate | None:
         """The own filter's estimate, stamped with its last image; None before the first."""
-        kf, t = self.kf, self.stamp
+        kf, t, e = self.kf, self.stamp, self._own
         if kf is None or t is None:
             return None
-        p, v = kf.position, kf.velocity
-        return TargetEstimate(source, t, (p[0], p[1], p[2]), (v[0], v[1], v[2]),
-                              kf.position_variance, kf.velocity_variance)
+        if e is None or e.source != source:
+            p, v = kf.position, kf.velocity
+            e = self._own = TargetEstimate(source, t, (p[0], p[1], p[2]), (v[0], v[1], v[2]),
+                                           kf.position_variance, kf.velocity_variance)
+        return e
 
     def motion(self, peers: Sequence[TargetEstimate], t: float, keys: SharedTargetSettings,
                source: int) -> TargetMotion | None:
