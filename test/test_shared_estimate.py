@@ -100,6 +100,25 @@ def test_the_buffer_checks_what_arrives():
     assert held.estimates(1.05) == () and len(held.estimates(1.1)) == 1
 
 
+
+def test_one_shared_estimate_is_checked_per_receiver_only_for_its_stamp():
+    """put: the numbers' verdict given once (check_estimate_values), the stamp and order
+    checked against each receiver's own last one, the one object kept by each."""
+    from formation_follower.core.estimation.estimate_buffer import check_estimate_values
+
+    first, second = EstimateBuffer({"uav2": 2}, 0.8), EstimateBuffer({"uav2": 2}, 0.8)
+    e = TargetEstimate(2, 1.0, (1.0, 2.0, 3.0), (0.5, 0.0, 0.0), 0.04, 0.01)
+    assert check_estimate_values((*e.position, *e.velocity), (0.04, 0.01)) is None
+    assert second.add("uav2", 1.05, 1.06, e.position, e.velocity, 0.04, 0.01) is None
+    assert first.put("uav2", e, 1.01, None) is None
+    assert "out of order" in second.put("uav2", e, 1.01, None)  # its last is 1.05 s
+    assert first.estimates(1.01)[0] is e and second.estimates(1.06)[0].stamp == 1.05
+    bad = check_estimate_values((np.inf, 0.0, 0.0, 0.0, 0.0, 0.0), (0.04, 0.01))
+    later = TargetEstimate(2, 1.1, (np.inf, 0.0, 0.0), (0.0, 0.0, 0.0), 0.04, 0.01)
+    assert "NaN or Inf" in bad and first.put("uav2", later, 1.11, bad) == bad
+    assert first.rejected == Counter({"target_estimate": 1})
+    assert "not positive" in check_estimate_values((0.0,) * 6, (0.04, -1.0))
+
 def matrix_kf(q: float, r: float, zs: list[float], dts: list[float]) -> np.ndarray:
     """The textbook Kalman filter of one axis: x = F x, P = F P F' + Q, then the update."""
     x = np.array([zs[0], 0.0, 0.0])

@@ -7,6 +7,7 @@ import math
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
+from operator import mul
 from typing import NamedTuple
 
 from .kalman import CHI2_999
@@ -46,11 +47,11 @@ def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
     wp = [1.0 / e.position_var for e in estimates]
     wv = [1.0 / e.velocity_var for e in estimates]
     sp, sv = sum(wp), sum(wv)
-    ps, vs = [e.position for e in estimates], [e.velocity for e in estimates]
-    px, py, pz = (sum([w * p[k] for w, p in zip(wp, ps, strict=True)]) / sp
-                  for k in range(3))  # (F2)
-    vx, vy, vz = (sum([w * v[k] for w, v in zip(wv, vs, strict=True)]) / sv
-                  for k in range(3))  # (F2)
+    # per axis, every estimate's component times its weight
+    px, py, pz = (sum(map(mul, wp, c)) / sp
+                  for c in zip(*[e.position for e in estimates], strict=True))  # (F2)
+    vx, vy, vz = (sum(map(mul, wv, c)) / sv
+                  for c in zip(*[e.velocity for e in estimates], strict=True))  # (F2)
     return TargetEstimate(source, estimates[0].stamp, (px, py, pz), (vx, vy, vz), 1.0 / sp,
                           1.0 / sv)  # (F2)
 
