@@ -308,3 +308,18 @@ def test_avoidance_peers_is_validated_with_the_parameters():
     assert make_params({"avoidancePeers": "uav2, 3"}).avoidancePeers == "uav2, 3"
     with pytest.raises(ParameterError, match="avoidancePeers entry 'drone2'"):
         make_params({"avoidancePeers": "drone2"}, where="f.yaml")
+
+
+def test_a_peer_of_another_formation_keeps_out_of_the_whole_motion():
+    """(FF3) Own UAV at the origin, a still peer 4 m east seen just now; the target's frame
+    moves east, lead L = (5, 0) m. A mate moves with the frame: the relative setpoint 0 is
+    in the cell (a . x = 0 <= b = d / 2 - collisionRadius / 2 = 1). A UAV of another
+    formation does not: the whole motion must stay on the own side, a . (x + L) <= b."""
+    peer = PeerState(2, 10.0, (4.0, 0.0), (0.0, 0.0))
+    frame = ((5.0, 0.0), (5.0, 0.0))
+    args = ((0.0, 0.0), (0.0, 0.0), 1, (peer,), 10.0, P, 0.0, None, frame)
+    x, changed = avoid(*args, carried=frozenset({2}))
+    assert (x, changed) == ((0.0, 0.0), False)
+    x, changed = avoid(*args, carried=frozenset())
+    assert changed and x[0] + 5.0 <= 1.0 + 1e-9, x
+    assert avoid(*args) == ((0.0, 0.0), False)  # no formation given: every peer a mate

@@ -68,6 +68,7 @@ class FollowerCore(TargetStage):
         self.members = MemberCheck(params.subset(MemberSettings), self.rejected)
         self.state = self._fresh_state()
         self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance
+        self.mates: frozenset[int] | None = None  # its formation's peers (None: every peer)
         self.size = params.formationSize  # N of the size terms: N_live (core/laws/live_size.py)
 
     def _take_groups(self, params: FollowerParams) -> None:
@@ -210,7 +211,7 @@ class FollowerCore(TargetStage):
             vel = None if vel is None else relative_velocity(vel, motion.velocity)
         speed = None if vel is None else hypot(vel[0], vel[1])
         return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t,
-                     self.avoidance, speed, self.state.held_sides, frame)
+                     self.avoidance, speed, self.state.held_sides, frame, self.mates)
 
     def _lead(self, x: Vec2, own: Vec3, motion: TargetMotion | None,
               ) -> tuple[Vec2, Vec2 | None, Vec2]:

@@ -180,6 +180,7 @@ class FollowerNode(FFNode):
         names = tuple(sorted(peers, key=peers.__getitem__))
         formation = self.uav.rpartition("/")[0]
         self.mates = tuple(n for n in names if n.rpartition("/")[0] == formation)
+        self.core.mates = frozenset(peers[n] for n in self.mates)
         scope = self.mates if p.liveFormationSize or p.liveRingSpacing else ()
         self.peers = PeerBuffer(peers, p.delayThreshold,
                                 self.fault_latency, rejected=self.inputs.rejected,

@@ -33,6 +33,7 @@ class PeerNetwork:
         for a in agents:
             p = a.core.params
             a.core.uav = a.index
+            a.core.mates = frozenset(a.mates.values())
             self.buffers[a.name] = PeerBuffer(a.peers, p.delayThreshold, faults.latency,
                                               rejected=a.core.rejected,
                                               limits=PeerRange.of(p), scope=a.peer_scope,

@@ -49,16 +49,18 @@ class AvoidanceSettings:
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
           keys: AvoidanceSettings, speed: float | None = None,
           sides: HeldSides | None = None,
-          frame: tuple[Vec2, Vec2] | None = None) -> tuple[Vec2, bool]:
+          frame: tuple[Vec2, Vec2] | None = None,
+          carried: frozenset[int] | None = None) -> tuple[Vec2, bool]:
     """Keep the horizon's segment of the relative setpoint ``x`` (m, world axes) in the
     buffered Voronoi cell; returns the setpoint and whether it changed. ``own`` (m, world),
-    ``t`` (s), ``speed`` (m/s); ``frame``: the target frame's velocity (m/s) and lead (m)."""
+    ``t`` (s), ``speed`` (m/s); ``frame``: the target frame's velocity (m/s) and lead (m);
+    ``carried``: the peers that move with that frame, the formation's own (None: all)."""
     x_h = horizon_segment(x, keys, speed)
     reach = 2.0 * hypot(x_h[0], x_h[1])
-    near = tuple(s for s in peers if may_bind(s, own, t, keys, reach, frame))
-    planes, held = cell_of(near, own, own_uav, t, keys, frame)
+    near = tuple(s for s in peers if may_bind(s, own, t, keys, reach, frame, carried))
+    planes, held = cell_of(near, own, own_uav, t, keys, frame, carried)
     if len(near) < len(peers) and any(b < 0.0 for _, _, b in planes):
-        planes, held = cell_of(peers, own, own_uav, t, keys, frame)
+        planes, held = cell_of(peers, own, own_uav, t, keys, frame, carried)
     planes, held = binding_candidates(planes, held, x_h)
     if not planes:
         return x, False
@@ -76,19 +78,26 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
 
 def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
             keys: AvoidanceSettings, frame: tuple[Vec2, Vec2] | None,
+            carried: frozenset[int] | None = None,
             ) -> tuple[list[HalfPlane], tuple[int | None, ...]]:
     """The cell's half-planes of ``peers`` and which are held (``avoid``'s arguments)."""
-    predicted = predicted_peers(peers, t, keys, None if frame is None else frame[0])
+    predicted = predicted_peers(peers, t, keys, None if frame is None else frame[0], carried)
     planes = cell_halfplanes(own, own_uav, predicted)
     held = tuple(uav if share == 1.0 else None  # stale: held, not yielding
                  for uav, _, _, share in predicted)
-    if frame is not None and any(h is not None for h in held):
-        planes = lead_shifted(planes, held, frame[1])
+    if frame is not None:
+        # a held peer, and one of another formation, does not move with this frame: the
+        # UAV's whole motion, lead included, must keep out of its side (FF3)
+        shifted = tuple(h is not None or (carried is not None and uav not in carried)
+                        for (uav, _, _, _), h in zip(predicted, held, strict=True))
+        if any(shifted):
+            planes = lead_shifted(planes, shifted, frame[1])
     return planes, held
 
 
 def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reach: float,
-             frame: tuple[Vec2, Vec2] | None = None) -> bool:
+             frame: tuple[Vec2, Vec2] | None = None,
+             carried: frozenset[int] | None = None) -> bool:
     """False when the peer's half-plane surely has ``b > reach`` (m), a bound from its last
     position and the largest prediction step and margin."""
     age = t - peer.stamp
@@ -98,6 +107,9 @@ def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reac
     if frame is not None:
         v_frame, lead = hypot(*frame[0]), hypot(*frame[1])
     if age <= keys.peerTimeout and not peer.suspect:
+        if carried is not None and peer.uav not in carried:  # world frame, lead-shifted
+            return not 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
+                half + keys.peerMarginMax) - lead > reach
         low = 0.5 * (d - (keys.peerMaxSpeed + v_frame) * max(age, 0.0)) - (
             half + keys.peerMarginMax)
     else:
@@ -105,16 +117,17 @@ def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reac
     return not low > reach
 
 
-def lead_shifted(planes: list[HalfPlane], held: tuple[int | None, ...],
+def lead_shifted(planes: list[HalfPlane], shifted: tuple[bool, ...],
                  lead: Vec2) -> list[HalfPlane]:
-    """(FF3): each held peer's half-plane ``a . (x + L) <= b`` as one on ``x``, metres."""
+    """(FF3): each ``shifted`` peer's half-plane ``a . (x + L) <= b`` as one on ``x``, metres."""
     lx, ly = lead
-    return [(ax, ay, b - ax * lx - ay * ly) if h is not None else (ax, ay, b)
-            for (ax, ay, b), h in zip(planes, held, strict=True)]
+    return [(ax, ay, b - ax * lx - ay * ly) if k else (ax, ay, b)
+            for (ax, ay, b), k in zip(planes, shifted, strict=True)]
 
 
 def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSettings,
-                    frame: Vec2 | None = None) -> list[PredictedPeer]:
+                    frame: Vec2 | None = None,
+                    carried: frozenset[int] | None = None) -> list[PredictedPeer]:
     """Each peer not forgotten, predicted to ``t``, with its radius (m) and share, by index:
     live share 1/2; held (stale) and suspect ones twice the radius, share 1."""
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
@@ -130,7 +143,8 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSetti
             predicted.append((peer.uav, peer.position, 2.0 * half + cap, 1.0))
             continue
         e = peer_margin(age, timeout, v_max, a_max, cap)
-        q = predict_peer(peer, t, timeout, v_max, frame)
+        q = predict_peer(peer, t, timeout, v_max,
+                         frame if carried is None or peer.uav in carried else None)
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     return predicted
