@@ -97,3 +97,34 @@ def test_two_formations_film_their_own_targets_and_are_measured_apart():
                                           for f in m["formations"].values())
     assert m["min_separation"] == compute_metrics(log)["min_separation"] <= (
         m["min_separation_across"])
+
+
+#: Two rings of three whose targets meet head-on at 4 m/s, 1 m apart (the shipped mixing
+#: file: the feed-forward on, each ring leading by its own target's motion).
+HEAD_ON = {
+    "duration": 24.0,
+    "formation": {"size": 3, "side": 6.0, "altitude": 7.0},
+    "tracker": {"constraints": "fast"},
+    "formations": [
+        {"prefix": "a", "target": {"path": {"type": "waypoints", "speed": 4.0,
+                                            "points": [[-40.0, 0.0], [40.0, 0.0]]}}},
+        {"prefix": "b", "target": {"path": {"type": "waypoints", "speed": 4.0,
+                                            "points": [[40.0, 1.0], [-40.0, 1.0]]}}},
+    ],
+}
+
+
+def test_fast_formations_meeting_head_on_keep_apart():
+    """Each follower's avoidance takes the other formation's UAVs as not moving with its
+    own target's frame (FF3 on the whole motion): measured 2.55 m at the closest. Told
+    that every peer is a mate (``core.mates`` None, the frame shared by all), the same
+    run comes to 0.99 m: the crossing is a real test of the rule."""
+    closest = {}
+    for mates_known in (True, False):
+        sim = LockstepSim(build_world(Scenario.from_dict(HEAD_ON)))
+        if not mates_known:
+            for a in sim.agents:
+                a.core.mates = None
+        closest[mates_known] = across_separation(sim.run())
+    assert closest[True] >= 2.0, closest
+    assert closest[False] < 2.0, closest
