@@ -64,9 +64,14 @@ def test_the_viewer_node_records_the_topics_and_an_intruder_error(tmp_path):
             infos = node.get_subscriptions_info_by_topic("/uav1/odometry")
             assert [i.qos_profile.reliability for i in infos] == [ReliabilityPolicy.BEST_EFFORT]
             t1 = time.monotonic()
-            while time.monotonic() - t1 < 3.0:
+            while (elapsed := time.monotonic() - t1) < 3.0:
                 for i, pub in pubs.items():
-                    pub.publish(_odometry(node, POSITIONS[i], yaw=0.5 * i))
+                    if i == 2 and 1.0 < elapsed < 1.4:
+                        # uav2's newest is no number for several of the node's ticks (it
+                        # decodes the newest message at each): dropped and counted, it goes on
+                        pub.publish(_odometry(node, (math.nan, 0.0, 7.0)))
+                    else:
+                        pub.publish(_odometry(node, POSITIONS[i], yaw=0.5 * i))
                 target.publish(_odometry(node, TARGET))
                 d = PointStamped()
                 d.header.stamp = node.get_clock().now().to_msg()
@@ -81,9 +86,6 @@ def test_the_viewer_node_records_the_topics_and_an_intruder_error(tmp_path):
                         values=[KeyValue(key="event", value="intruder"),
                                 KeyValue(key="node", value="/spy")])]
                     diag.publish(arr)
-                    bad = _odometry(node, (math.nan, 0.0, 7.0))
-                    pubs[2].publish(bad)  # dropped and counted, the node goes on
-                    pubs[2].publish(_odometry(node, POSITIONS[2], yaw=1.0))
                 ex.spin_once(timeout_sec=0.02)
     finally:
         proc.send_signal(signal.SIGINT)
