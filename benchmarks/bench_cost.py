@@ -20,6 +20,8 @@ Usage::
         [--scenario FILE] [--plot FILE.png] [--json FILE]
     python benchmarks/bench_cost.py --multiprocess 3 --duration 20 [--repeat 2]
 
+``--tree-scenario NAME`` runs each tree's ``config/scenarios/NAME`` instead of
+``default.yaml`` (a thesis figure, the same file in both trees).
 ``--ref`` is a commit of this repository (unpacked with ``git archive`` into a temporary
 folder); ``--ref-root`` a checkout. ``--scenario`` runs one scenario file of this tree
 (e.g. ``config/scenarios/airspace_8x12.yaml``) instead of the sizes, this tree only.
@@ -120,15 +122,16 @@ def cost_key(how: str) -> str:
 
 
 def measure(trees: dict[str, Path], sizes: list[int], duration: float, repeat: int,
-            how: str) -> list[dict]:
-    """The lowest cost of each tree and N over ``repeat`` turns."""
+            how: str, scenario: str = "default.yaml") -> list[dict]:
+    """The lowest cost of each tree and N over ``repeat`` turns, each tree running its own
+    ``config/scenarios/<scenario>``."""
     key = cost_key(how)
     best: dict[tuple[str, int], dict] = {}
     for rep in range(repeat):
         for n in sizes:
             for name, root in trees.items():
                 before = load()
-                got = run_child(root, root / "config" / "scenarios" / "default.yaml",
+                got = run_child(root, root / "config" / "scenarios" / scenario,
                                 [f"formation.size={n}", f"duration={duration}"], how)
                 print(f"  rep {rep + 1} N={n:3d} {name:5s} {key} {got[key]:.4g}  "
                       f"({load_text(before)})", flush=True)
@@ -200,6 +203,9 @@ def main(argv: list[str] | None = None) -> int:
     how.add_argument("--calls", action="store_true", help="count Python calls (cProfile)")
     how.add_argument("--callgrind", action="store_true", help="count instructions (valgrind)")
     ap.add_argument("--scenario", type=Path, help="one scenario of this tree instead")
+    ap.add_argument("--tree-scenario", default="default.yaml", metavar="NAME",
+                    help="the file of each tree's config/scenarios the sizes run "
+                         "(default.yaml; e.g. fig37_mixing.yaml, the same in both trees)")
     ap.add_argument("--multiprocess", type=int, metavar="N",
                     help="CPU per UAV process of formation-launch runs of N UAVs instead")
     ap.add_argument("--domain-id", type=int, default=17, help="for --multiprocess")
@@ -241,7 +247,7 @@ def main(argv: list[str] | None = None) -> int:
                             for n in names]))
             write_json(args.json, got)
             return 0
-        rows = measure(trees, sizes, args.duration, args.repeat, mode)
+        rows = measure(trees, sizes, args.duration, args.repeat, mode, args.tree_scenario)
         names = list(trees)
         print(table(rows, names, mode, args.duration))
         print(f"({load_text(load())} after)")

@@ -147,22 +147,14 @@ def test_lockstep_run_equals_one_tracker_loop_per_uav():
         def odometry(self):
             return self.odo
 
+        def _stacked(self, field):
+            return np.array([getattr(lp.state, field) for lp in self.loops])
+
         # the state arrays the lockstep checks the odometry's numbers on, as the batch's
-        @property
-        def P(self):
-            return np.array([lp.state.position for lp in self.loops])
-
-        @property
-        def V(self):
-            return np.array([lp.state.velocity for lp in self.loops])
-
-        @property
-        def A(self):
-            return np.array([lp.state.acceleration for lp in self.loops])
-
-        @property
-        def H(self):
-            return np.array([lp.state.heading for lp in self.loops])
+        P = property(lambda self: self._stacked("position"))
+        V = property(lambda self: self._stacked("velocity"))
+        A = property(lambda self: self._stacked("acceleration"))
+        H = property(lambda self: self._stacked("heading"))
 
     sc = load_scenario(SCENARIO, ["formation.size=4", "duration=6", "faults.drop_rate=0.1",
                                   "faults.kill=[{uav: 2, at: 3.0}]"])

@@ -10,12 +10,12 @@ import sys
 import time
 
 import numpy as np
-import rerun as rr
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import PointStamped
 from nav_msgs.msg import Odometry
 from rclpy.qos import ReliabilityPolicy
 from ros_probe import probe_node
+from viewer_fixtures import rrd_table
 
 from formation_follower.core.geometry import quat_from_euler
 from formation_follower.paths import config_dir
@@ -33,13 +33,6 @@ def _odometry(node, pos, yaw=0.0):
     q = m.pose.pose.orientation
     q.x, q.y, q.z, q.w = quat_from_euler(0.0, 0.0, yaw)
     return m
-
-
-def _table(rrd, entity):
-    with rr.server.Server(datasets={"run": [str(rrd)]}) as server:
-        client = server.client()  # kept: the reader needs the client and dataset alive
-        dataset = client.get_dataset("run")
-        return dataset.filter_contents([entity]).reader(index="sim").to_arrow_table()
 
 
 def test_the_viewer_node_records_the_topics_and_an_intruder_error(tmp_path):
@@ -94,17 +87,17 @@ def test_the_viewer_node_records_the_topics_and_an_intruder_error(tmp_path):
     assert proc.returncode == 0, out
     assert "Traceback" not in out, out
     assert url_file.read_text().startswith("http://127.0.0.1:")
-    uavs = _table(rrd, "/world/uavs")
+    uavs = rrd_table(rrd, "/world/uavs")
     last = uavs.column("/world/uavs:Points3D:positions").to_pylist()
     labels = uavs.column("/world/uavs:Points3D:labels").to_pylist()
     full = [(lab, pos) for lab, pos in zip(labels, last, strict=True) if lab == ["uav1", "uav2"]]
     assert full, "no row with both UAVs"
     for _, pos in full[-5:]:
         assert np.allclose(pos, [POSITIONS[1], POSITIONS[2]], atol=1e-5)
-    target_rows = _table(rrd, "/world/target").column(
+    target_rows = rrd_table(rrd, "/world/target").column(
         "/world/target:Points3D:positions").to_pylist()
     assert np.allclose(target_rows[-1][0], TARGET, atol=1e-5)
-    texts = _table(rrd, "/events").column("/events:TextLog:text").to_pylist()
+    texts = rrd_table(rrd, "/events").column("/events:TextLog:text").to_pylist()
     intruder = [t for t in texts if t and "foreign publisher" in t[0]]
     assert len(intruder) == 1 and "/spy" in intruder[0][0], texts
     assert "dropped odometry" in out, out

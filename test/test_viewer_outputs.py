@@ -9,7 +9,7 @@ import sys
 import cv2
 import numpy as np
 import pytest
-import rerun as rr
+from viewer_fixtures import rrd_table
 
 from formation_follower.paths import config_dir
 from formation_follower.sim.analysis.metrics import RunLog
@@ -33,24 +33,17 @@ def watched_run(tmp_path_factory):
     return out
 
 
-def _table(rrd, entity):
-    with rr.server.Server(datasets={"run": [str(rrd)]}) as server:
-        client = server.client()  # kept: the reader needs the client and dataset alive
-        dataset = client.get_dataset("run")
-        return dataset.filter_contents([entity]).reader(index="sim").to_arrow_table()
-
-
 def test_the_recording_has_the_target_and_every_uav_at_every_tick(watched_run):
     log = RunLog.load(watched_run / "log.npz")
     ticks_ns = np.round(log.t * 1e9).astype(np.int64)
-    target = _table(watched_run / "run.rrd", "/world/target")
+    target = rrd_table(watched_run / "run.rrd", "/world/target")
     t = target.column("sim").cast("int64").to_numpy()
     assert np.array_equal(np.sort(t), ticks_ns), "the target's rows are not the run's ticks"
     order = np.argsort(t)
     got = np.array([p[0] for p in target.column("/world/target:Points3D:positions")
                     .to_pylist()])[order]
     assert np.allclose(got, log.target, atol=1e-4)
-    uavs = _table(watched_run / "run.rrd", "/world/uavs")
+    uavs = rrd_table(watched_run / "run.rrd", "/world/uavs")
     t = uavs.column("sim").cast("int64").to_numpy()
     assert np.array_equal(np.sort(t), ticks_ns)
     order = np.argsort(t)
@@ -87,7 +80,7 @@ def test_formation_view_writes_a_recording_of_a_run_folder(watched_run, tmp_path
     rc = formation_view.main([str(watched_run), "--rrd", str(tmp_path / "replay.rrd")])
     assert rc == 0
     log = RunLog.load(watched_run / "log.npz")
-    uavs = _table(tmp_path / "replay.rrd", "/world/uavs")
+    uavs = rrd_table(tmp_path / "replay.rrd", "/world/uavs")
     assert uavs.num_rows == log.ticks
     assert formation_view.main([str(tmp_path / "missing")]) == 2
 
@@ -112,9 +105,9 @@ def test_formation_view_replays_a_bag_with_its_attitudes(default_ros_run, tmp_pa
                               str(tmp_path / "bag.rrd")])
     assert rc == 0
     log = RunLog.load(default_ros_run / "log.npz")
-    uavs = _table(tmp_path / "bag.rrd", "/world/uavs")
+    uavs = rrd_table(tmp_path / "bag.rrd", "/world/uavs")
     assert abs(uavs.num_rows - log.ticks) <= 1
-    frusta = _table(tmp_path / "bag.rrd", "/world/frusta")
+    frusta = rrd_table(tmp_path / "bag.rrd", "/world/frusta")
     assert frusta.num_rows > 0
 
 

@@ -88,7 +88,7 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
     if frame is not None:
         # a held peer, and one of another formation, does not move with this frame: the
         # UAV's whole motion, lead included, must keep out of its side (FF3)
-        shifted = tuple(h is not None or (carried is not None and uav not in carried)
+        shifted = tuple(h is not None or not moves_with_frame(uav, carried)
                         for (uav, _, _, _), h in zip(predicted, held, strict=True))
         if any(shifted):
             planes = lead_shifted(planes, shifted, frame[1])
@@ -107,14 +107,21 @@ def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reac
     if frame is not None:
         v_frame, lead = hypot(*frame[0]), hypot(*frame[1])
     if age <= keys.peerTimeout and not peer.suspect:
-        if carried is not None and peer.uav not in carried:  # world frame, lead-shifted
-            return not 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
-                half + keys.peerMarginMax) - lead > reach
-        low = 0.5 * (d - (keys.peerMaxSpeed + v_frame) * max(age, 0.0)) - (
-            half + keys.peerMarginMax)
+        if moves_with_frame(peer.uav, carried):
+            low = 0.5 * (d - (keys.peerMaxSpeed + v_frame) * max(age, 0.0)) - (
+                half + keys.peerMarginMax)
+        else:  # predicted in the world frame, its plane lead-shifted
+            low = 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
+                half + keys.peerMarginMax) - lead
     else:
         low = d - (2.0 * half + keys.peerMarginMax) - lead
     return not low > reach
+
+
+def moves_with_frame(uav: int, carried: frozenset[int] | None) -> bool:
+    """Whether peer ``uav`` moves with the own target's frame: one of ``carried``, the
+    formation's UAVs (None: every peer)."""
+    return carried is None or uav in carried
 
 
 def lead_shifted(planes: list[HalfPlane], shifted: tuple[bool, ...],
@@ -144,7 +151,7 @@ def predicted_peers(peers: tuple[PeerState, ...], t: float, keys: AvoidanceSetti
             continue
         e = peer_margin(age, timeout, v_max, a_max, cap)
         q = predict_peer(peer, t, timeout, v_max,
-                         frame if carried is None or peer.uav in carried else None)
+                         frame if moves_with_frame(peer.uav, carried) else None)
         predicted.append((peer.uav, q, half + e, 0.5) if age <= timeout else
                          (peer.uav, q, 2.0 * half + e, 1.0))
     return predicted
