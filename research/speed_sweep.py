@@ -134,27 +134,34 @@ def speed_table(df: pd.DataFrame, cset: str, path: str) -> str:
     return "\n".join(lines)
 
 
+def passes_up_to(sub: pd.DataFrame) -> str:
+    """The highest speed up to which every run of ``sub`` passed, its fraction of the
+    paths' v_lim (the smallest of the paths) and the first run that missed."""
+    best, first = 0.0, ""
+    for s in sorted(sub["speed"].unique()):
+        at = sub[sub["speed"] == s]
+        if not at["ok"].all():
+            first = f", first miss {at[~at['ok']].iloc[0]['path']} {s:g} m/s"
+            break
+        best = s
+    if not best:
+        return f"none{first}"
+    frac = sub[sub["speed"] == best]["v_lim_fraction"].max()
+    return f"{best:g} m/s ({frac:.0%}){first}"
+
+
 def envelope_table(df: pd.DataFrame) -> str:
-    """Per law, N and set: the highest speed up to which every run of every path passed,
-    with its fraction of the path's v_lim (the smallest of the paths)."""
-    lines = ["| law | N | set | every path passes up to | of v_lim | first miss |",
-             "| --- | --- | --- | --- | --- | --- |"]
+    """Per law, N and set, without and with the kill: where every path passes."""
+    lines = ["| law | N | set | no kill: every path passes up to | with a kill |",
+             "| --- | --- | --- | --- | --- |"]
     for law in LAWS:
         for n in sorted(df["N"].unique()):
             for cset in SPEEDS:
                 sub = df[(df["law"] == law) & (df["N"] == n) & (df["set"] == cset)]
                 if sub.empty:
                     continue
-                best, first = 0.0, "-"
-                for s in sorted(sub["speed"].unique()):
-                    at = sub[sub["speed"] == s]
-                    if not at["ok"].all():
-                        bad = at[~at["ok"]].iloc[0]
-                        first = f"{bad['path']} {s:g} m/s"
-                        break
-                    best = s
-                frac = (sub[sub["speed"] == best]["v_lim_fraction"].max() if best else 0.0)
-                lines.append(f"| {law} | {n} | {cset} | {best:g} m/s | {frac:.0%} | {first} |")
+                cells = [passes_up_to(sub[sub["killed"] == k]) for k in (False, True)]
+                lines.append(f"| {law} | {n} | {cset} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

@@ -100,3 +100,20 @@ def test_no_issue_numbers_or_section_tags_in_the_reference():
         found = tag.findall(doc.read_text(encoding="utf-8"))
         assert not found, f"{doc.name}: {found}"
     assert tag.findall("issue 16, section 12, section 4.4") == ["issue 16", "section 12"]
+
+
+def pasted_errors(text: str) -> list[str]:
+    """Lines of a command's failure pasted into a page: a traceback or an exception line."""
+    error = re.compile(r"Traceback \(most recent call last\)|^\s*File \"[^\"]+\", line \d+|"
+                       r"^\w+(?:Error|Exception): .+$", re.M)
+    return [m.group(0) for m in error.finditer(text)]
+
+
+def test_no_pasted_error_output_in_any_page():
+    assert pasted_errors("ok Traceback (most recent call last):\n  File \"a.py\", line 2, in f\n"
+                         "ModuleNotFoundError: No module named 'x'\nan Error: in prose\n") == [
+        "Traceback (most recent call last)", "  File \"a.py\", line 2",
+        "ModuleNotFoundError: No module named 'x'"]
+    for doc in ALL_DOCS:
+        found = pasted_errors(doc.read_text(encoding="utf-8"))
+        assert not found, f"{doc.relative_to(ROOT)}: {found}"
