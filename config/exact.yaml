@@ -74,6 +74,9 @@
     # EXTENSION (not in the thesis; false = as printed): after a loss the neighbour distances
     # become the side of the N_live-gon on the ring's circle (core/laws/live_size.py ring_sides)
     liveRingSpacing: true
+    # EXTENSION (false = as printed): after a loss the intersection is taken on the circle of N
+    # about the target estimate: the survivors re-form along the ring, not across it
+    liveRingRadius: true
     # EXTENSION (not in the thesis; enabled false = as printed): target-motion feed-forward on
     # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
     # runs in the frame moving with the target, the setpoint leads by its motion

@@ -21,7 +21,7 @@ from .follower_io import FollowerInputs, FollowerOutput, FollowerState, Neighbou
 from .geometry import rotate2
 from .laws.feed_forward import lead, relative_velocity, velocity_at, with_lead
 from .laws.intersection import closer_intersection
-from .laws.live_size import RingSize, formation_size, ring_sides
+from .laws.live_size import RingSize, formation_size, on_ring, ring_radius, ring_sides
 from .laws.ring_spacing import RingSpacing, spacing_move
 from .laws.shape_verification import ShapeHysteresis, formation_goal, shape_errors, shape_is_bad
 from .laws.shaping import ExponentialFilter, clamp_length, deadband, scale
@@ -140,6 +140,9 @@ class FollowerCore(TargetStage):
         c_r = (right.rel[0], right.rel[1]) if right else None
         d_l, d_r = ring_sides(self.ring_size, n_live)  # d_L, d_R (liveRingSpacing)
         p_c, kind = closer_intersection(x_c, c_l, d_l, c_r, d_r, own=(0.0, 0.0))
+        r_ring = ring_radius(self.ring_size, n_live)  # liveRingRadius
+        if r_ring is not None and p_c is not None and estimate is not None:
+            p_c = on_ring(p_c, (estimate[0] - own[0], estimate[1] - own[1]), r_ring)
         own_ref = x_c if p.usePositionPrediction else (0.0, 0.0)  # (28)-(30)
         zeta = shape_errors(own_ref, c_l, c_r, d_l, d_r)
         bad = shape_is_bad(zeta[0], zeta[1], p.distanceThreshold, p.intersectionRule)
@@ -155,7 +158,10 @@ class FollowerCore(TargetStage):
         x_r, avoided = self._avoid(x_r, inp, motion)
         x_r = clamp_length(x_r, p.maxSetpoint)
         x_r, ref_v, ref_a = self._lead(x_r, own, motion)  # (FF1)
-        tgt = motion.fused.position if motion is not None and not detected else s.target.last
+        if detected:  # the estimate moved on to now (F1): the image's target is behind it
+            tgt = s.target.last if estimate is None else estimate
+        else:
+            tgt = s.target.last if motion is None else motion.fused.position
         dpsi = self._heading(inp.camera_distrusted and motion is None, omega, own, c_l, c_r,
                              v is None, tgt)
         return FollowerOutput(

@@ -181,7 +181,7 @@ class FollowerNode(FFNode):
         formation = self.uav.rpartition("/")[0]
         self.mates = tuple(n for n in names if n.rpartition("/")[0] == formation)
         self.core.mates = frozenset(peers[n] for n in self.mates)
-        scope = self.mates if p.liveFormationSize or p.liveRingSpacing else ()
+        scope = self.mates if p.liveFormationSize or p.liveRingSpacing or p.liveRingRadius else ()
         self.peers = PeerBuffer(peers, p.delayThreshold,
                                 self.fault_latency, rejected=self.inputs.rejected,
                                 limits=PeerRange.of(p), scope=scope, members=self.core.members)

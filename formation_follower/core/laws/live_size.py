@@ -1,5 +1,5 @@
-"""The live formation size N_live and the ring's sides after a loss (``liveFormationSize``,
-``liveRingSpacing``). Seconds, metres."""
+"""The live formation size N_live and the ring's sides and radius after a loss
+(``liveFormationSize``, ``liveRingSpacing``, ``liveRingRadius``). Seconds, metres."""
 
 from __future__ import annotations
 
@@ -10,7 +10,10 @@ from dataclasses import dataclass
 from ..avoidance.voronoi import PeerState
 from .formation import circumradius
 
-__all__ = ["RingSize", "centre_distance", "formation_size", "live_size", "ring_sides"]
+Vec2 = tuple[float, float]
+
+__all__ = ["RingSize", "centre_distance", "formation_size", "live_size", "on_ring", "ring_radius",
+           "ring_sides"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -23,6 +26,7 @@ class RingSize:
     rightDistance: float
     liveFormationSize: bool
     liveRingSpacing: bool
+    liveRingRadius: bool
     delayThreshold: float
 
 
@@ -36,7 +40,7 @@ def live_size(size: int, own: int, peers: Iterable[PeerState], now: float,
 
 def formation_size(params: RingSize, own: int, peers: Iterable[PeerState], now: float) -> int:
     """N_live when ``liveFormationSize`` or ``liveRingSpacing`` needs it, else N."""
-    if not (params.liveFormationSize or params.liveRingSpacing):
+    if not (params.liveFormationSize or params.liveRingSpacing or params.liveRingRadius):
         return params.formationSize
     return live_size(params.formationSize, own, peers, now, params.delayThreshold)
 
@@ -57,3 +61,23 @@ def ring_sides(params: RingSize, n_live: int) -> tuple[float, float]:
                 params.rightDistance or params.defaultDistance)
     side = 2.0 * circumradius(n, params.defaultDistance) * math.sin(math.pi / n_live)
     return side, side
+
+
+def ring_radius(params: RingSize, n_live: int) -> float | None:
+    """R_N (m), the radius the survivors of a loss re-form on with ``liveRingRadius``, N >= 3
+    and 2 <= N_live < N; else None."""
+    n = params.formationSize
+    if not params.liveRingRadius or n < 3 or not 2 <= n_live < n:
+        return None
+    return circumradius(n, params.defaultDistance)
+
+
+def on_ring(point: Vec2, target: Vec2, radius: float) -> Vec2:
+    """``point`` moved along the ray from ``target`` onto the circle of ``radius`` about it
+    (relative, m); ``point`` itself when it is at the target."""
+    dx, dy = point[0] - target[0], point[1] - target[1]
+    d = math.hypot(dx, dy)
+    if d == 0.0:
+        return point
+    k = radius / d
+    return target[0] + k * dx, target[1] + k * dy

@@ -157,6 +157,10 @@ class FollowerParams:
         "extension (core/laws/live_size.py): after a loss the neighbour distances of (15)-(19) "
         "become the side of the N_live-gon on the circle of N (the ring spreads evenly at its "
         "radius) instead of d_L, d_R", runtime=True)
+    liveRingRadius: bool = param(False, "",
+        "extension (core/laws/live_size.py): after a loss the intersection of (15)-(19) is moved "
+        "along the ray from the target estimate onto the circle of N (radius a / (2 sin(pi / "
+        "N))), so the survivors re-form along the ring, not across it", runtime=True)
     safetyDistance: float = param(2.0, "m",
         "d_safe: a setpoint is shortened so that its goal stays this far from each neighbour; 0 "
         "disables", min=0.0, max=1000.0, runtime=True)

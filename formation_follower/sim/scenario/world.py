@@ -188,7 +188,8 @@ def _group_uavs(g: FormationGroup, k: int, e: FormationEntry, terrain: Terrain, 
         own = [name for name in peer_names(params.avoidancePeers, i, params.formationSize)
                if int(name[3:]) <= n]
         peers = {g.name(name): g.first + int(name[3:]) - 1 for name in own}
-        scope = tuple(peers) if params.liveFormationSize or params.liveRingSpacing else ()
+        scope = (tuple(peers) if params.liveFormationSize or params.liveRingSpacing
+                 or params.liveRingRadius else ())
         out.append(UAVSetup(g.first + i - 1, g.name(f"uav{i}"), (x, y, z, yaw), params,
                             tuple(map(g.name, left)), tuple(map(g.name, right)), peers, scope,
                             group=k, mates={g.name(f"uav{j}"): g.first + j - 1
