@@ -58,31 +58,45 @@ def path_value(path: str, v: float) -> str:
     return f"{{type: random, speed: {v}, area: [80.0, 80.0], max_accel: 2.0}}"
 
 
-def args_text(cset: str, kill: bool) -> str:
-    """One argument file of the sweep."""
-    sizes = ",".join(f"{{size: {n}, side: 6.0, altitude: {h}}}" for n, h in SIZES.items())
-    paths = ",".join(path_value(p, float(v)) for p in PATHS for v in SPEEDS[cset])
+def args_text(cset: str, kill: bool, sizes_of: tuple[int, ...] = tuple(SIZES),
+              laws: tuple[str, ...] = LAWS, speeds: tuple[int, ...] | None = None) -> str:
+    """One argument file of the sweep (by default the whole grid of ``cset``)."""
+    sizes = ",".join(f"{{size: {n}, side: 6.0, altitude: {SIZES[n]}}}" for n in sizes_of)
+    paths = ",".join(path_value(p, float(v)) for p in PATHS
+                     for v in (SPEEDS[cset] if speeds is None else speeds))
     kill_value = KILL if kill else "[]"
     faults = f"{{drop_rate: 0.05, latency: 0.03, outlier_rate: 0.0, kill: {kill_value}}}"
     return "\n".join([
         f"# The speed sweep, the {cset} set, {'seed 2, uav2 killed' if kill else 'seeds 0-1'}"
         " (research/speed_sweep.py writes this file; docs/research/speed_sweep.md).",
         f"--grid=formation={sizes}",
-        "--grid=follower.file=original.yaml,exact.yaml,mixing.yaml",
+        "--grid=follower.file=" + ",".join(f"{law}.yaml" for law in laws),
         f"--grid=tracker={{constraints: {cset}}}",
         f"--grid=faults={faults}",
         f"--grid=target.path={paths}",
         f"--seeds={'2' if kill else '0-1'}", ""])
 
 
+# The faults subset (docs/research/speed.md, "Faults at speed"): the laws and sizes that
+# missed with faults, the fast set from 4 m/s, the medium set with the kill
+FAULTS_SUBSET = {"speed_faults_fast": ("fast", False, (4, 5, 6)),
+                 "speed_faults_fast_kill": ("fast", True, (4, 5, 6)),
+                 "speed_faults_medium_kill": ("medium", True, (1, 2, 3))}
+
+
 def write_args() -> list[Path]:
-    """research/sweeps/speed_{fast,medium}{,_kill}.args."""
+    """research/sweeps/speed_{fast,medium}{,_kill}.args and the faults subset's."""
     out = []
     for cset in SPEEDS:
         for kill in (False, True):
             p = SWEEPS / f"speed_{cset}{'_kill' if kill else ''}.args"
             p.write_text(args_text(cset, kill), encoding="utf-8")
             out.append(p)
+    for name, (cset, kill, speeds) in FAULTS_SUBSET.items():
+        p = SWEEPS / f"{name}.args"
+        p.write_text(args_text(cset, kill, (3, 6), ("original", "exact"), speeds),
+                     encoding="utf-8")
+        out.append(p)
     return out
 
 

@@ -160,13 +160,15 @@ def test_a_slot_straight_behind_a_lost_uavs_last_position_is_reached_round_it():
     # it for 43 ticks (target_visible_any 0.971, _all 0.769); gone round at the commanded
     # speed on a side kept for 1 s (the defaults): 1.0 and 0.993 (docs/research/avoidance.md;
     # either half alone 0.82 and 0.99). Without exact.yaml's heading band, which alone
-    # also keeps the target in a camera there (test/test_yaw_band.py): this is the held
-    # peer's test.
+    # also keeps the target in a camera there (test/test_yaw_band.py), and without its
+    # liveRingRadius, which re-forms the ring along its circle, away from the disc (0.98
+    # with the old defaults): this is the held peer's test.
     sets = ("formation={size: 5, side: 6.0, altitude: 7.17}", "follower.file=exact.yaml",
             "target.path={type: figure8, center: [0.0, 0.0], size: 15.0, speed: 0.8, "
             "max_accel: .inf}",
             "faults={drop_rate: 0.05, latency: 0.03, outlier_rate: 0.01, "
-            "kill: [{uav: 2, at: 30.0}]}", "seed=0", "follower.overrides.yawTargetBand=0.0")
+            "kill: [{uav: 2, at: 30.0}]}", "seed=0", "follower.overrides.yawTargetBand=0.0",
+            "follower.overrides.liveRingRadius=false")
     before = ("follower.overrides.avoidanceHeldShift=0.2",
               "follower.overrides.avoidanceSideHold=0.0")
     old = compute_metrics(LockstepSim(build_world(load_scenario(

@@ -153,13 +153,14 @@ def test_ring_spacing_gate_uses_the_live_size():
 
 
 # --------------------------------------------------------------------------- closed loop
-def _ring_after_a_kill(n: int, law_file: str, override: str, duration: float):
+def _ring_after_a_kill(n: int, law_file: str, override: str, duration: float,
+                       *more: str):
     """The ``law_file`` ring of ``n`` around a standing target, uav2 killed at 2 s, with
-    ``follower.overrides.<override>``: the survivors' final positions relative to the
-    target in bearing order (m, world frame), and their largest bearing gap (deg)."""
+    ``follower.overrides.<override>`` (and each of ``more``): the survivors' final positions
+    relative to the target in bearing order (m, world frame), their largest bearing gap (deg)."""
     sc = load_scenario(CONFIG / "scenarios" / "default.yaml", (
         f"formation.size={n}", f"duration={duration}", f"follower.file={law_file}",
-        f"follower.overrides.{override}",
+        *(f"follower.overrides.{o}" for o in (override, *more)),
         "target.path={type: waypoints, points: [[0.0, 0.0], [0.001, 0.0]], speed: 0.0001}",
         "faults.kill=[{uav: 2, at: 2.0}]"))
     log = LockstepSim(build_world(sc)).run()
@@ -263,10 +264,12 @@ def test_ring_spacing_after_a_loss_is_on_in_exact_and_original_only():
 
 
 def _exact_survivors(spacing: bool):
-    """exact.yaml's ring of six, 30 s, ``liveRingSpacing`` = ``spacing``: the survivors'
-    distances from the target and from their ring neighbours (m), the largest gap (deg)."""
+    """exact.yaml's ring of six, 30 s, ``liveRingSpacing`` = ``spacing`` (without
+    ``liveRingRadius``, which alone keeps the five on the circle): the survivors' distances
+    from the target and from their ring neighbours (m), the largest gap (deg)."""
     ring, gap = _ring_after_a_kill(6, "exact.yaml",
-                                   f"liveRingSpacing={str(spacing).lower()}", 30.0)
+                                   f"liveRingSpacing={str(spacing).lower()}", 30.0,
+                                   "liveRingRadius=false")
     sides = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
     return np.hypot(ring[:, 0], ring[:, 1]), sides, gap
 
