@@ -78,10 +78,10 @@ def args_text(cset: str, kill: bool, sizes_of: tuple[int, ...] = tuple(SIZES),
 
 
 # The faults subset (docs/research/speed.md, "Faults at speed"): the laws and sizes that
-# missed with faults, the fast set from 4 m/s, the medium set with the kill
-FAULTS_SUBSET = {"speed_faults_fast": ("fast", False, (4, 5, 6)),
-                 "speed_faults_fast_kill": ("fast", True, (4, 5, 6)),
-                 "speed_faults_medium_kill": ("medium", True, (1, 2, 3))}
+# missed with faults, at 50 % and 75 % of v_lim (the kill: the speeds of its first misses)
+FAULTS_SUBSET = {"speed_faults_fast": ("fast", False, (4, 6)),
+                 "speed_faults_fast_kill": ("fast", True, (3, 6)),
+                 "speed_faults_medium_kill": ("medium", True, (1, 3))}
 
 
 def write_args() -> list[Path]:
