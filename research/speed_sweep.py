@@ -79,9 +79,9 @@ def args_text(cset: str, kill: bool, sizes_of: tuple[int, ...] = tuple(SIZES),
 
 # The faults subset (docs/research/speed.md, "Faults at speed"): the laws and sizes that
 # missed with faults, at 50 % and 75 % of v_lim (the kill: the speeds of its first misses)
-FAULTS_SUBSET = {"speed_faults_fast": ("fast", False, (4, 6)),
-                 "speed_faults_fast_kill": ("fast", True, (3, 6)),
-                 "speed_faults_medium_kill": ("medium", True, (1, 3))}
+FAULTS_SUBSET = {"speed_faults_fast": ("fast", False, (3, 6), (4, 6)),
+                 "speed_faults_fast_kill": ("fast", True, (6,), (3, 6)),
+                 "speed_faults_medium_kill": ("medium", True, (6,), (1, 3))}
 
 
 def write_args() -> list[Path]:
@@ -92,9 +92,9 @@ def write_args() -> list[Path]:
             p = SWEEPS / f"speed_{cset}{'_kill' if kill else ''}.args"
             p.write_text(args_text(cset, kill), encoding="utf-8")
             out.append(p)
-    for name, (cset, kill, speeds) in FAULTS_SUBSET.items():
+    for name, (cset, kill, sizes, speeds) in FAULTS_SUBSET.items():
         p = SWEEPS / f"{name}.args"
-        p.write_text(args_text(cset, kill, (3, 6), ("original", "exact"), speeds),
+        p.write_text(args_text(cset, kill, sizes, ("original", "exact"), speeds),
                      encoding="utf-8")
         out.append(p)
     return out
@@ -137,13 +137,7 @@ def speed_table(df: pd.DataFrame, cset: str, path: str) -> str:
             cells = [law, str(n)]
             for s in speeds:
                 runs = sub[(sub["law"] == law) & (sub["N"] == n) & (sub["speed"] == s)]
-                if runs.empty:
-                    cells.append("")
-                    continue
-                miss = "".join(c for c, k in (("s", "sep_ok"), ("g", "gap_ok"), ("v", "vis_ok"))
-                               if not runs[k].all())
-                cell = f"{runs['target_visible_all'].mean():.2f}"
-                cells.append(f"**{cell} {miss}**" if miss else cell)
+                cells.append(cell_text(runs))
             lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -239,13 +233,51 @@ def report(tables: list[Path]) -> str:
     return "\n".join(parts)
 
 
+def cell_text(runs: pd.DataFrame) -> str:
+    """The mean target_visible_all of ``runs`` and the goals any missed (bold when one did)."""
+    if runs.empty:
+        return ""
+    miss = "".join(c for c, k in (("s", "sep_ok"), ("g", "gap_ok"), ("v", "vis_ok"))
+                   if not runs[k].all())
+    cell = f"{runs['target_visible_all'].mean():.2f}"
+    return f"**{cell} {miss}**" if miss else cell
+
+
+def compare_table(before: pd.DataFrame, after: pd.DataFrame) -> str:
+    """Every cell of ``after`` (law, N, set, kill, path, speed) beside the same in ``before``:
+    mean target_visible_all over the seeds and the goals missed, then the pass count."""
+    keys = ["law", "N", "set", "killed", "path", "speed"]
+    lines = ["| law | N | set | kill | path | m/s | before | after |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
+    counts = [0, 0, 0]
+    for key, runs in after.groupby(keys, sort=True):
+        law, n, cset, killed, path, speed = key
+        old = before
+        for k, v in zip(keys, key, strict=True):
+            old = old[old[k] == v]
+        counts[0] += 1
+        counts[1] += bool(not old.empty and old["ok"].all())
+        counts[2] += bool(runs["ok"].all())
+        lines.append(f"| {law} | {n} | {cset} | {'yes' if killed else 'no'} | {path} | "
+                     f"{speed:g} | {cell_text(old)} | {cell_text(runs)} |")
+    lines.append(f"\nCells passing (every seed): before {counts[1]} of {counts[0]}, "
+                 f"after {counts[2]} of {counts[0]}.")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="cmd", required=True)
     sub.add_parser("args", help="write research/sweeps/speed_*.args")
     rep = sub.add_parser("report", help="write docs/research/speed_sweep.md and its plot")
     rep.add_argument("tables", nargs="+", type=Path, help="the sweeps' runs.csv")
+    cmp = sub.add_parser("compare", help="print the cells of AFTER beside BEFORE's (markdown)")
+    cmp.add_argument("--before", nargs="+", type=Path, required=True, help="runs.csv")
+    cmp.add_argument("--after", nargs="+", type=Path, required=True, help="runs.csv")
     a = ap.parse_args(argv)
+    if a.cmd == "compare":
+        print(compare_table(load(a.before), load(a.after)))
+        return 0
     if a.cmd == "args":
         for p in write_args():
             print(p.relative_to(ROOT))
