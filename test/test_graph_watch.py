@@ -24,6 +24,7 @@ from formation_follower.core.security.graph import (
     format_gid,
 )
 from formation_follower.nodes.follower_node import FollowerNode
+from formation_follower.nodes.graph_watch import FULL_LOOK
 
 TOPIC = "/uav1/target_detection"
 TIMEOUT = 30.0  # s: a generous bound on a busy machine (the watch looks every 0.1 s here)
@@ -132,3 +133,28 @@ def test_the_watch_parameters_are_declared_with_descriptors_and_change_at_run_ti
     assert follower._gates[TOPIC].blocked and stranger is not None
     assert follower.set_parameters([Parameter("graphWatchPeriod", value=0.0)])[0].successful
     assert follower.graph_watch.timer is None and not follower._gates[TOPIC].blocked
+
+
+def test_a_stranger_taking_a_members_place_between_two_looks_is_found_at_a_full_look(ros):
+    ctx, add, spin_until, follower = ros
+    watch = follower.graph_watch
+    assert follower.set_parameters([Parameter("graphWatchPeriod", value=0.0)])[0].successful
+    member = add(Node("camera_simulator", namespace="/uav1", context=ctx))
+    mpub = member.create_publisher(PointStamped, TOPIC, 10)
+
+    def publishers():
+        return sorted(i.node_name for i in follower.get_publishers_info_by_topic(TOPIC))
+
+    spin_until(lambda: publishers() == ["camera_simulator"], "the member in the graph")
+    watch.check(changed=True)  # a full look: every topic listed, one publisher here
+    assert watch.counts[TOPIC] == 1 and graph_status(follower)[0] == LEVEL_OK
+    member.destroy_publisher(mpub)
+    add(Node("evil", context=ctx)).create_publisher(PointStamped, TOPIC, 10)
+    spin_until(lambda: publishers() == ["evil"], "the stranger in the member's place")
+    looks = 0
+    while graph_status(follower)[0] == LEVEL_OK:
+        watch.check()  # the same count: listed at the next full look only
+        looks += 1
+        assert looks <= FULL_LOOK
+    assert (watch.looks - 1) % FULL_LOOK == 0  # found by the full look, not before
+    assert graph_status(follower)[2]["stranger0.node"] == "/evil"

@@ -1,7 +1,8 @@
 """The graph watch every node runs: who publishes on the topics it reads (docs/security.md).
 
 Every ``graphWatchPeriod`` seconds (steady clock: the graph changes in real time, also under
-simulated time) the node lists each read topic's publishers and ``core/security/graph.py``
+simulated time) the node counts each read topic's publishers and lists those of a topic whose
+count changed (every topic at each :data:`FULL_LOOK`-th look); ``core/security/graph.py``
 picks the strangers; the ``<hardware_id>/<node>/graph`` status turns ERROR at once.
 """
 
@@ -33,6 +34,9 @@ NOT_WATCHED = frozenset({"/clock", "/parameter_events"})
 #: The counter key of messages dropped from a distrusted topic.
 UNTRUSTED_TOPIC = "untrusted_topic"
 DEFAULT_PERIOD = 0.5  # s
+#: Every this many looks every topic's publishers are listed, not only where the count
+#: changed: a stranger that took the place of a publisher gone between two looks.
+FULL_LOOK = 10
 
 Status = tuple[str, str, int, str, list[tuple[str, str]]]  # name, hardware id, level, msg, kv
 
@@ -88,6 +92,8 @@ class GraphWatch:
             "drop the messages of a topic while a stranger publishes on it")).value)
         self.trust = TrustList(trusted)
         self.state = GraphWatchState()
+        self.counts: dict[str, int] = {}  # publishers per topic at its last listing
+        self.looks = 0
         self.clock = Clock(clock_type=ClockType.STEADY_TIME)
         self.timer = None
         self._set_period(float(period))
@@ -135,12 +141,19 @@ class GraphWatch:
 
     def check(self, changed: bool = False) -> None:
         """Look at every watched topic's publishers; log, gate and publish what changed
-        (``changed``: the parameters did, so in any case)."""
+        (``changed``: the parameters did, so in any case, and every topic is listed)."""
         topics = self.topics()
         appeared: list[Stranger] = []
         left = self.state.forget(topics)
+        full = changed or self.looks % FULL_LOOK == 0
+        self.looks += 1
+        state, counts = self.state, self.counts
         for topic in topics:
+            if not full and topic not in state.found and not state.unknown.get(topic) and (
+                    self.node.count_publishers(topic) == counts.get(topic)):
+                continue  # as clean as at its last listing, and as many publishers
             infos = self.node.get_publishers_info_by_topic(topic)
+            counts[topic] = len(infos)
             pairs = [(i.node_namespace, i.node_name) for i in infos]
             if topic not in self.state.found and self.trust.clean(pairs) and (
                     not self.state.unknown.get(topic)):
