@@ -147,12 +147,15 @@ def test_no_callback_changes_the_shared_message(stack):
     for n in stack:
         assert not any(n.rejected.values()), (n.get_name(), dict(n.rejected))
     assert follower.inputs.own is not None and follower.peers.states(T)
-    assert camera.own is not None and camera.target is not None and "uav2" in camera.others
+    # the camera keeps its own and the target's newest odometry, read at its frame
+    assert camera.own_feed.data is not None and camera.target_feed.data is not None
+    assert "uav2" in camera.others
     assert detector.pipeline is not None and tracker.loop.pending is not None
     for n in stack:  # ... then every timer ran once on what they kept ...
         for timer in n.timers:
             timer.callback()
     assert follower.last_output is not None
+    assert camera.own is not None and camera.target is not None
     # ... and the messages are as decoded
     for t, raw in data.items():
         name = type_name(t)

@@ -142,3 +142,39 @@ def test_now_is_the_nodes_ros_time_with_and_without_use_sim_time():
     finally:
         node.destroy_node()
         rclpy.shutdown(context=ctx)
+
+
+def test_a_newest_subscription_decodes_only_the_last_message_when_taken(monkeypatch):
+    """FFNode.subscribe_newest: of three messages come since the last take, the third is
+    decoded (once) and handed out; a second take finds none."""
+    from formation_follower.nodes.messages import shared_decode, typestore
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    node = FFNode("newest_test", context=ctx, start_parameter_services=False)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    try:
+        calls = []
+        store = typestore()
+        real = store.deserialize_cdr
+        shared_decode.cache_clear()
+        monkeypatch.setattr(store, "deserialize_cdr",
+                            lambda data, name: calls.append(name) or real(data, name))
+        feed = node.subscribe_newest(Odometry, "/newest/odometry", DEFAULT_QOS)
+        pub = node.publisher(Odometry, "/newest/odometry", DEFAULT_QOS)
+        _spin_until(ex, lambda: pub.get_subscription_count() == 1)
+        for k in range(3):
+            pub.publish(fill_odometry(new(Odometry), 1.0 + k, "world", "u", (k, 0.0, 0.0),
+                                      (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0)))
+        _spin_until(ex, lambda: feed.data is not None and (
+            real(feed.data, "nav_msgs/msg/Odometry").header.stamp.sec == 3))
+        msg = feed.take()
+        assert msg.header.stamp.sec == 3 and msg.pose.pose.position.x == 2.0
+        assert calls == ["nav_msgs/msg/Odometry"]  # the first two never decoded
+        assert feed.take() is None
+    finally:
+        shared_decode.cache_clear()
+        ex.shutdown()
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)

@@ -36,7 +36,7 @@ from .common import (
     spin_node,
     uav_index,
 )
-from .messages import new, point_msg, stamp_seconds, time_msg
+from .messages import new, point_msg, set_stamp, stamp_seconds, time_msg
 
 if TYPE_CHECKING:  # the messages the nodes handle are rosbags'
     from rosbags.typesys.stores.ros2_jazzy import nav_msgs__msg__Odometry as OdometryMsg
@@ -104,15 +104,12 @@ class CameraSimulatorNode(FFNode):
                                                "this is dropped [s]", min=0.001, max=60.0)),
                                  self.rejected)
         self.start_diagnostics(self.uav)
-        self.pub_det = self.publisher(PointStamped, "target_detection", qos)
-        self.pub_info = self.publisher(CameraInfo, "camera_info", qos)
-        self.pub_range = self.publisher(Range, "range", qos)
-        self.range_frame = f"{self.uav}/range"
-        self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)  # built once
-        self.subscribe(Odometry, "odometry", self._on_own, qos_sensor)
-        self.subscribe(Odometry, declare(self, "target_topic", "/target/odometry", "the "
-                                         "odometry topic of the target this camera films"),
-                       self._on_target, qos_sensor)
+        self._start_publishing(qos)
+        # the odometry comes faster than the frames: only the newest is read
+        self.own_feed = self.subscribe_newest(Odometry, "odometry", qos_sensor)
+        self.target_feed = self.subscribe_newest(Odometry, declare(
+            self, "target_topic", "/target/odometry", "the odometry topic of the target this "
+            "camera films"), qos_sensor)
         self.info_due = RateLimit(float(declare(
             self, "camera_info_rate", rate if self.render else 1.0, "the most camera_info "
             "a second, each with a frame [Hz]", min=0.01, max=1000.0)))
@@ -120,6 +117,17 @@ class CameraSimulatorNode(FFNode):
         if self.faults.latency > 0.0:
             self.flush_timer = self.create_timer(0.01, self._flush)
         self._publish_info()
+
+    def _start_publishing(self, qos: QoSProfile) -> None:
+        """The publishers and their messages, refilled at each frame."""
+        self.pub_det = self.publisher(PointStamped, "target_detection", qos)
+        self.pub_info = self.publisher(CameraInfo, "camera_info", qos)
+        self.pub_range = self.publisher(Range, "range", qos)
+        self.range_msg = new(Range, radiation_type=Range.INFRARED, field_of_view=0.05,
+                             min_range=0.1, max_range=100.0)  # [rad, m]
+        self.range_msg.header.frame_id = f"{self.uav}/range"
+        self.det_msg = new(PointStamped)
+        self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)
 
     def _declare_mount(self) -> CameraMount:
         """The camera's mounting on the body, (36)."""
@@ -159,7 +167,7 @@ class CameraSimulatorNode(FFNode):
                 "detections (YAML)")) or ()])
 
     def _publish_info(self) -> None:
-        self.info.header.stamp = time_msg(self.now())  # the calibration does not change
+        set_stamp(self.info.header.stamp, self.now())  # the calibration does not change
         self.pub_info.publish(self.info)
 
     def _checked(self, kind: str, msg: OdometryMsg, stream: str):
@@ -193,6 +201,11 @@ class CameraSimulatorNode(FFNode):
     def _tick(self) -> None:
         if self.info_due(self.now()):
             self._publish_info()
+        own, target = self.own_feed.take(), self.target_feed.take()
+        if own is not None:
+            self._on_own(own)
+        if target is not None:
+            self._on_target(target)
         if self.own is None or self.target is None:
             return
         # the image is stamped with the pose it was taken from (its exposure time)
@@ -212,14 +225,14 @@ class CameraSimulatorNode(FFNode):
             self._publish(t, px)
 
     def _publish_range(self, stamp: float, height: float) -> None:
-        msg = new(Range, radiation_type=Range.INFRARED, field_of_view=0.05, min_range=0.1,
-                  max_range=100.0, range=height)  # [rad, m]
-        msg.header.stamp = time_msg(stamp)
-        msg.header.frame_id = self.range_frame
+        msg = self.range_msg
+        msg.range = height
+        set_stamp(msg.header.stamp, stamp)
         self.pub_range.publish(msg)
 
     def _publish(self, stamp: float, px) -> None:
-        self.pub_det.publish(point_msg(stamp, self.frame, (px[0], px[1], 0.0)))  # u, v [px]
+        self.pub_det.publish(point_msg(stamp, self.frame, (px[0], px[1], 0.0),  # u, v [px]
+                                       into=self.det_msg))
 
     def _publish_image(self, stamp: float, img: np.ndarray) -> None:
         msg = new(Image)

@@ -34,7 +34,7 @@ from ..core.params.follower_params import PARAM_SPECS
 from ..core.params.specs import ParamSpec
 from .graph_watch import PARAMETERS as GRAPH_WATCH_KEYS
 from .graph_watch import UNTRUSTED_TOPIC, GraphWatch, Status, TopicGate
-from .messages import SerializedPublisher, decoder, new, ns_msg
+from .messages import SerializedPublisher, new, ns_msg, shared_decode, type_name
 
 #: Publishers, commands and shared state (REP 2003: reliable, volatile, keep last 10).
 DEFAULT_QOS = QoSProfile(depth=10)
@@ -137,29 +137,60 @@ class FFNode(Node):
     def subscribe(self, msg_type, topic: str, callback: Callable, qos: QoSProfile, **kwargs):
         """Subscribe ``callback`` to ``topic``; it takes each message decoded by rosbags.
 
-        Serialized (``raw=True``) and decoded by :func:`decoder`, skipping rclpy's per-field
-        conversion (docs/architecture.md, the transport seam). A sample that reaches several
-        subscriptions is decoded once: the callbacks share it and must not modify it. Not an
-        override of ``create_subscription``: rclpy's own ``/clock`` subscription needs
+        Serialized (``raw=True``) and decoded by :func:`shared_decode`, skipping rclpy's
+        per-field conversion (docs/architecture.md, the transport seam). A sample that reaches
+        several subscriptions is decoded once: the callbacks share it and must not modify it.
+        Not an override of ``create_subscription``: rclpy's own ``/clock`` subscription needs
         rclpy's message classes.
         """
-        on_raw, gate = decoder(msg_type, callback), TopicGate()
+        decode, gate = shared_decode(type_name(msg_type)), TopicGate()
 
         def gated(data: bytes) -> None:
             if gate.blocked:  # a stranger publishes on the topic (graph_watch.py)
                 self.rejected[UNTRUSTED_TOPIC] += 1
             else:
-                on_raw(data)
+                callback(decode(data))
 
         sub = self.create_subscription(msg_type, topic, gated, qos, raw=True, **kwargs)
         self._gates[sub.topic_name] = gate
         return sub
+
+    def subscribe_newest(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> Newest:
+        """Keep the newest serialized message of ``topic``, decoded only when taken
+        (:meth:`Newest.take`): for a stream read at a slower timer than it arrives."""
+        newest, gate = Newest(shared_decode(type_name(msg_type))), TopicGate()
+
+        def keep(data: bytes) -> None:
+            if gate.blocked:
+                self.rejected[UNTRUSTED_TOPIC] += 1
+            else:
+                newest.data = data
+
+        sub = self.create_subscription(msg_type, topic, keep, qos, raw=True, **kwargs)
+        self._gates[sub.topic_name] = gate
+        return newest
 
     def publisher(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> SerializedPublisher:
         """A publisher of ``msg_type`` on ``topic`` whose ``publish`` takes a rosbags message
         and sends it serialized to CDR by rosbags (rclpy's per-field conversion skipped)."""
         return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
                                    msg_type)
+
+
+class Newest:
+    """The newest serialized message of a subscription (:meth:`FFNode.subscribe_newest`)."""
+
+    __slots__ = ("data", "decode")
+
+    def __init__(self, decode: Callable[[bytes], object]) -> None:
+        self.data: bytes | None = None
+        self.decode = decode
+
+    def take(self):
+        """The message come since the last take, decoded (shared: not to be modified), or
+        None."""
+        data, self.data = self.data, None
+        return None if data is None else self.decode(data)
 
 
 class RateLimit:
@@ -296,11 +327,26 @@ def make_executor(kind: str | None = None):
     raise ValueError(f"{EXECUTOR_ENV}={kind!r}: expected single or events")
 
 
+def align_timers(nodes: Sequence[Node]) -> None:
+    """Restart the nodes' timers at one instant, so that their ticks coincide (periods that
+    divide one another: 100, 25 and 10 Hz).
+
+    Why: a wake-up of the executor costs more than the callbacks it runs; timers that fire
+    together share one. Other processes keep their own phases, so the machine's processes
+    do not all wake at once. Not under simulated time (the clock steps the timers).
+    """
+    if any(n.get_clock().ros_time_is_active for n in nodes):
+        return
+    for n in nodes:
+        for timer in n.timers:
+            timer.reset()
+
+
 def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
               on_exit: Callable[[list[Node]], None] | None = None) -> int:
     """Create nodes with ``make()`` and spin them on one executor until SIGINT or SIGTERM;
     then ``on_exit(nodes)``, destroy them, shut rclpy down. Returns 0, or 2 after a bad
-    parameter (one line on stderr).
+    parameter (one line on stderr). The timers are aligned first (:func:`align_timers`).
 
     Not rclpy's signal handlers: they shut the context down from another thread, under a
     publishing timer. The signal sets a flag, checked between 0.2 s spins of a future
@@ -316,6 +362,7 @@ def run_nodes(make: Callable[[], list[Node]], args: list[str], prog: str,
     try:
         executor = make_executor()
         nodes = make()
+        align_timers(nodes)
         for n in nodes:
             executor.add_node(n)
         while not stop:  # spins 0.2 s (a future never done), then looks at the flag

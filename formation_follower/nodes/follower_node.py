@@ -135,6 +135,8 @@ class FollowerNode(FFNode):
         self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
         self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
         self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
+        # the tick's messages, refilled and sent each tick (serialized at once)
+        self.msgs = {cls: new(cls) for cls in (PoseStamped, TwistStamped, PointStamped)}
         # camera_info first: it comes with a frame, before the frame's detection
         self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
         self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
@@ -188,6 +190,7 @@ class FollowerNode(FFNode):
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
         self.pub_peer = self.publisher(Odometry, "formation/peer_state", qos_state)
+        self.peer_msg = new(Odometry)
         for name in names:  # ascending index: the order the lockstep simulator delivers
             self.subscribe(Odometry, f"/{name}/formation/peer_state",
                                      lambda m, n=name: self._on_peer_state(n, m), qos_sensor)
@@ -208,6 +211,9 @@ class FollowerNode(FFNode):
         self.pub_shared = self.publisher(Odometry, "formation/target_estimate", qos_state)
         self.pub_traj = self.publisher(MultiDOFJointTrajectory, "reference_trajectory",
                                        qos_state)
+        self.traj_msg = trajectory_msg(0.0, self.frame_rel, (0.0, 0.0, 0.0), 0.0, (0.0, 0.0),
+                                       (0.0, 0.0), 0.0)
+        self.shared_msg = new(Odometry)
         for name in names:
             self.subscribe(Odometry, f"/{name}/formation/target_estimate",
                            lambda m, n=name: self._on_target_estimate(n, m), qos_state)
@@ -226,7 +232,7 @@ class FollowerNode(FFNode):
         if own is None or now - own.stamp > self.inputs.delay_threshold:
             return
         pos, _, (vx, vy) = own.value
-        self.pub_peer.publish(fill_odometry(new(Odometry), own.stamp, self.frame_world, self.uav,
+        self.pub_peer.publish(fill_odometry(self.peer_msg, own.stamp, self.frame_world, self.uav,
                                             pos, (0.0, 0.0, 0.0, 1.0), (vx, vy, 0.0)))
 
     def _on_peer_state(self, name: str, msg: OdometryMsg) -> None:
@@ -362,12 +368,15 @@ class FollowerNode(FFNode):
             self.avoided_stamps.append(stamp)
             self.pub_avoided.publish(new(Header, stamp=time_msg(stamp),
                                          frame_id=self.frame_rel))
+        msgs = self.msgs
         self.pub_ref.publish(reference_msg(stamp, self.frame_rel, out.setpoint,
-                                           out.heading_change))
+                                           out.heading_change, into=msgs[PoseStamped]))
         if out.predicted_velocity is not None:
-            self.pub_vel.publish(velocity_msg(stamp, self.frame_world, out.predicted_velocity))
+            self.pub_vel.publish(velocity_msg(stamp, self.frame_world, out.predicted_velocity,
+                                              into=msgs[TwistStamped]))
         if out.target_estimate is not None:
-            self.pub_est.publish(point_msg(stamp, self.frame_world, out.target_estimate))
+            self.pub_est.publish(point_msg(stamp, self.frame_world, out.target_estimate,
+                                           into=msgs[PointStamped]))
         if self.debug_due(stamp) and self.pub_dbg.get_subscription_count():
             self.pub_dbg.publish(self._markers(stamp, self.tick_position, out))
 
@@ -378,10 +387,10 @@ class FollowerNode(FFNode):
         if out.reference_velocity is not None:
             self.pub_traj.publish(trajectory_msg(
                 now, self.frame_rel, out.setpoint, out.heading_change, out.reference_velocity,
-                out.reference_acceleration, out.lead))
+                out.reference_acceleration, out.lead, into=self.traj_msg))
         if out.own_estimate is not None:
             self.pub_shared.publish(estimate_msg(out.own_estimate, self.frame_world,
-                                                 f"{self.uav}/target"))
+                                                 f"{self.uav}/target", into=self.shared_msg))
         fusion = self.core.state.shared.fusion
         if fusion.why:
             self.rejects.warn(fusion.kind, fusion.why, verb="left out")

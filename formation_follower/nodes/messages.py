@@ -10,7 +10,7 @@ from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
-from builtin_interfaces.msg import Duration, Time
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PointStamped, PoseStamped, Transform, Twist, TwistStamped
 from nav_msgs.msg import Odometry
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
@@ -216,10 +216,15 @@ def ns_msg(ns: int) -> TimeMsg:
     return new(Time, sec=sec, nanosec=nanosec)
 
 
+def set_stamp(stamp: TimeMsg, t: float) -> None:
+    """Write ``t`` seconds (the nearest nanosecond) into a builtin_interfaces/Time."""
+    stamp.sec, stamp.nanosec = divmod(int(round(t * 1e9)), 1_000_000_000)
+
+
 def fill_odometry(msg: OdometryMsg, t: float, frame: str, child: str, pos: Sequence[float],
                   quat: Sequence[float], vel: Sequence[float]) -> OdometryMsg:
     """Write pose and twist (world frame velocity) into an Odometry message."""
-    msg.header.stamp = time_msg(t)
+    set_stamp(msg.header.stamp, t)
     msg.header.frame_id = frame
     msg.child_frame_id = child
     pp, qq, vv = msg.pose.pose.position, msg.pose.pose.orientation, msg.twist.twist.linear
@@ -236,11 +241,12 @@ def reference_pose(setpoint: Sequence[float], dheading: float) -> tuple[float, .
     return (x, y, z, *quat_from_euler(0.0, 0.0, dheading))
 
 
-def reference_msg(t: float, frame: str, setpoint: Sequence[float],
-                  dheading: float) -> PoseStampedMsg:
-    """The relative setpoint as a PoseStamped (position = offset, yaw = heading change)."""
-    msg = new(PoseStamped)
-    msg.header.stamp = time_msg(t)
+def reference_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float,
+                  into: PoseStampedMsg | None = None) -> PoseStampedMsg:
+    """The relative setpoint as a PoseStamped (position = offset, yaw = heading change),
+    written into ``into`` when given (a publisher's message, reused)."""
+    msg = new(PoseStamped) if into is None else into
+    set_stamp(msg.header.stamp, t)
     msg.header.frame_id = frame
     p, o = msg.pose.position, msg.pose.orientation
     p.x, p.y, p.z, o.x, o.y, o.z, o.w = reference_pose(setpoint, dheading)
@@ -248,25 +254,27 @@ def reference_msg(t: float, frame: str, setpoint: Sequence[float],
 
 
 def trajectory_msg(t: float, frame: str, setpoint: Sequence[float], dheading: float,
-                   velocity: Sequence[float], acceleration: Sequence[float],
-                   lead: float) -> MultiDOFJointTrajectoryMsg:
+                   velocity: Sequence[float], acceleration: Sequence[float], lead: float,
+                   into: MultiDOFJointTrajectoryMsg | None = None
+                   ) -> MultiDOFJointTrajectoryMsg:
     """The setpoint with its motion as one MultiDOFJointTrajectory point (frame ``frame``,
     world axes): translation = offset [m], rotation = heading change, velocity [m/s] and
-    acceleration [m/s^2] (world), meant ``time_from_start = lead`` [s] after arrival."""
-    x, y, z, qx, qy, qz, qw = reference_pose(setpoint, dheading)
-    tf = new(Transform)
-    tf.translation.x, tf.translation.y, tf.translation.z = x, y, z
-    tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = qx, qy, qz, qw
-    vel, acc = new(Twist), new(Twist)
-    vel.linear.x, vel.linear.y = float(velocity[0]), float(velocity[1])
-    acc.linear.x, acc.linear.y = float(acceleration[0]), float(acceleration[1])
-    sec, nanosec = divmod(int(round(lead * 1e9)), 1_000_000_000)
-    point = new(MultiDOFJointTrajectoryPoint, transforms=[tf], velocities=[vel],
-                accelerations=[acc], time_from_start=new(Duration, sec=sec, nanosec=nanosec))
-    msg = new(MultiDOFJointTrajectory, joint_names=["base_link"], points=[point])
-    msg.header.stamp = time_msg(t)
-    msg.header.frame_id = frame
-    return msg
+    acceleration [m/s^2] (world), meant ``time_from_start = lead`` [s] after arrival;
+    written into ``into`` (one of these, reused) when given."""
+    if into is None:
+        point = new(MultiDOFJointTrajectoryPoint, transforms=[new(Transform)],
+                    velocities=[new(Twist)], accelerations=[new(Twist)])
+        into = new(MultiDOFJointTrajectory, joint_names=["base_link"], points=[point])
+    pt = into.points[0]
+    tf, vel, acc = pt.transforms[0], pt.velocities[0].linear, pt.accelerations[0].linear
+    p, q = tf.translation, tf.rotation
+    p.x, p.y, p.z, q.x, q.y, q.z, q.w = reference_pose(setpoint, dheading)
+    vel.x, vel.y = float(velocity[0]), float(velocity[1])
+    acc.x, acc.y = float(acceleration[0]), float(acceleration[1])
+    set_stamp(pt.time_from_start, lead)  # a Duration: the same two fields
+    set_stamp(into.header.stamp, t)
+    into.header.frame_id = frame
+    return into
 
 
 def trajectory_point(msg: MultiDOFJointTrajectoryMsg
@@ -284,12 +292,13 @@ def trajectory_point(msg: MultiDOFJointTrajectoryMsg
             (0.0, 0.0, 0.0) if a is None else (a.x, a.y, a.z), lead)
 
 
-def estimate_msg(e: TargetEstimate, frame: str, child: str) -> OdometryMsg:
+def estimate_msg(e: TargetEstimate, frame: str, child: str,
+                 into: OdometryMsg | None = None) -> OdometryMsg:
     """A target estimate as an Odometry (frame ``frame``, stamped with its image): position
     [m] and velocity [m/s] with their per-axis variances on the covariance diagonals; the
-    orientation is unused (identity)."""
-    msg = fill_odometry(new(Odometry), e.stamp, frame, child, e.position, (0.0, 0.0, 0.0, 1.0),
-                        e.velocity)
+    orientation is unused (identity). Written into ``into`` (one of these) when given."""
+    msg = fill_odometry(new(Odometry) if into is None else into, e.stamp, frame, child,
+                        e.position, (0.0, 0.0, 0.0, 1.0), e.velocity)
     for k in (0, 7, 14):
         msg.pose.covariance[k] = e.position_var
         msg.twist.covariance[k] = e.velocity_var
@@ -306,19 +315,23 @@ def estimate_of(msg: OdometryMsg
             float(max(pc[0], pc[7], pc[14])), float(max(tc[0], tc[7], tc[14])))
 
 
-def point_msg(t: float, frame: str, p: Sequence[float]) -> PointStampedMsg:
-    """A PointStamped of ``p`` (x, y, z; the unit is the topic's: pixels or metres)."""
-    msg = new(PointStamped)
-    msg.header.stamp = time_msg(t)
+def point_msg(t: float, frame: str, p: Sequence[float],
+              into: PointStampedMsg | None = None) -> PointStampedMsg:
+    """A PointStamped of ``p`` (x, y, z; the unit is the topic's: pixels or metres), written
+    into ``into`` when given."""
+    msg = new(PointStamped) if into is None else into
+    set_stamp(msg.header.stamp, t)
     msg.header.frame_id = frame
     msg.point.x, msg.point.y, msg.point.z = (float(c) for c in p)
     return msg
 
 
-def velocity_msg(t: float, frame: str, v: Sequence[float]) -> TwistStampedMsg:
-    """A shared predicted velocity (world frame) as a TwistStamped."""
-    msg = new(TwistStamped)
-    msg.header.stamp = time_msg(t)
+def velocity_msg(t: float, frame: str, v: Sequence[float],
+                 into: TwistStampedMsg | None = None) -> TwistStampedMsg:
+    """A shared predicted velocity (world frame) as a TwistStamped, written into ``into``
+    when given."""
+    msg = new(TwistStamped) if into is None else into
+    set_stamp(msg.header.stamp, t)
     msg.header.frame_id = frame
     msg.twist.linear.x, msg.twist.linear.y = float(v[0]), float(v[1])
     return msg

@@ -87,6 +87,7 @@ class MpcTrackerNode(FFNode):
         self.start_diagnostics(self.uav)
         self.child_frame = f"{self.uav}/fcu"
         self.pub = self.publisher(Odometry, "odometry", qos_odom)
+        self.odom = new(Odometry)  # refilled and sent at every tick
         self.subscribe(PoseStamped, "reference", self._on_reference, qos_ref)
         self.subscribe(MultiDOFJointTrajectory, "reference_trajectory", self._on_trajectory,
                        qos_ref)
@@ -125,7 +126,7 @@ class MpcTrackerNode(FFNode):
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        self.pub.publish(fill_odometry(new(Odometry), t, self.frame, self.child_frame, pos, quat,
+        self.pub.publish(fill_odometry(self.odom, t, self.frame, self.child_frame, pos, quat,
                                        vel))
 
 
