@@ -175,6 +175,13 @@ class InputBuffer:
             self.members.report(name, "odometry", sample.stamp, sample.value)
         return why
 
+    def take_neighbour_odometry(self, name: str, sample: Sample[Vec3]) -> None:
+        """:meth:`put_neighbour_odometry` of a sample that this buffer's stamp checks and its
+        member check's step test passed already (a simulator handing on the newest of a run)."""
+        self.odom[name] = sample
+        if self.members is not None:
+            self.members.remember(name, "odometry", sample.stamp, sample.value)
+
     def add_neighbour_velocity(self, name: str, stamp: float, now: float,
                                v: tuple[float, ...]) -> str | None:
         """A ring member's shared predicted velocity (world frame, m/s)."""

@@ -31,6 +31,7 @@ from ..sim.vehicle.uav_model import PointMassUAV
 from ..sim.world.camera_sim import CameraSimConfig, CameraSimulator
 from ..sim.world.faults import DelayLine, MessageLoss, camera_seed, link_seed
 from .peer_states import PeerNetwork
+from .ring_odometry import OdometryNetwork
 from .target_estimates import EstimateNetwork
 
 NS = 1_000_000_000
@@ -68,9 +69,10 @@ class LockstepPort:
     """One follower's transport in the lockstep simulator (a ``FollowerPort``): its input
     buffer, the peer states and target estimates heard in, the instant's ``outbox`` out."""
 
-    def __init__(self, agent: Agent, peer_net: PeerNetwork, estimate_net: EstimateNetwork,
-                 recorder: StreamRecorder, outbox: list) -> None:
+    def __init__(self, agent: Agent, odometry_net: OdometryNetwork, peer_net: PeerNetwork,
+                 estimate_net: EstimateNetwork, recorder: StreamRecorder, outbox: list) -> None:
         self.agent = agent
+        self.odometry_net = odometry_net
         self.peer_net = peer_net
         self.estimate_net = estimate_net
         self.recorder = recorder
@@ -78,6 +80,7 @@ class LockstepPort:
 
     def inputs_at(self, t: float) -> FollowerInputs | None:
         a = self.agent
+        self.odometry_net.sync(a)
         inp = a.inputs.assemble(t)
         if inp is not None:
             inp.peers = self.peer_net.states(a.name, t)
@@ -127,16 +130,16 @@ class LockstepSim:
                 peers=u.peers, peer_scope=u.peer_scope, group=u.group, mates=u.mates))
         self.peer_net = PeerNetwork(self.agents, faults, w.seed)
         self.estimate_net = EstimateNetwork(self.agents, faults, w.seed)
-        self.watchers = {a.name: [b for b in self.agents
-                                  if a.name in b.inputs.left_ring + b.inputs.right_ring]
-                         for a in self.agents}
+        self.odometry_net = OdometryNetwork(self.agents, faults.drop_rate > 0.0)
+        self.watchers = self.odometry_net.watchers
         # every UAV's MPC of a tick in one numpy pass, bitwise one TrackerLoop each
         self.trackers = TrackerBatch([a.tracker for a in self.agents])
         self.recorder = StreamRecorder(w.size)
         self.target_pos: list[tuple | None] = [None] * max(1, len(w.groups))
         self.outbox: list = []  # what the components due at an instant publish
-        self.ports = {a.name: LockstepPort(a, self.peer_net, self.estimate_net, self.recorder,
-                                           self.outbox) for a in self.agents}
+        self.ports = {a.name: LockstepPort(a, self.odometry_net, self.peer_net,
+                                           self.estimate_net, self.recorder, self.outbox)
+                      for a in self.agents}
 
     # -- one instant ------------------------------------------------------------------
     def _camera_tick(self, a: Agent, out: list) -> None:
@@ -169,8 +172,8 @@ class LockstepSim:
         checked = bool(np.abs(trackers.P).max() <= MAX_VALUE
                        and np.abs(trackers.V).max() <= MAX_VALUE
                        and np.isfinite(trackers.A).all() and np.isfinite(trackers.H).all())
-        lossy = faults.drop_rate > 0.0
         add = self.recorder.add
+        deliver = self.odometry_net.deliver
         for a in live:
             pos, quat, vel = odometry[a.row]
             add("odometry", a.index, stamp, *pos)
@@ -180,10 +183,7 @@ class LockstepSim:
             told = pos if lie is None else (pos[0] + lie[0], pos[1] + lie[1], pos[2])
             # fine as its own odometry: fine for every ring member (one shared sample)
             bad = check_values(told) if bad or lie is not None else None
-            sample = Sample(stamp, told)
-            for b in self.watchers[a.name]:
-                if not (lossy and b.link_loss.lost()):
-                    b.inputs.put_neighbour_odometry(a.name, sample, t, bad)
+            deliver(a.name, Sample(stamp, told), t, bad)
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder

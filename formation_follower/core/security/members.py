@@ -44,15 +44,28 @@ class MemberCheck:
         key = (name, stream)
         prev = self.last.get(key)
         self.last[key] = (stamp, position)
-        if prev is None:
-            return
+        if prev is not None:
+            why = self.implausible_step(prev, stamp, position)
+            if why is not None:
+                self._evidence(name, stamp, f"its {stream} {why}")
+
+    def remember(self, name: str, stream: str, stamp: float,
+                 position: tuple[float, ...]) -> None:
+        """:meth:`report` of a report whose step from the newest one :meth:`implausible_step`
+        found plausible already (a simulator handing on a run of them)."""
+        self.last[(name, stream)] = (stamp, position)
+
+    def implausible_step(self, prev: tuple[float, tuple[float, ...]], stamp: float,
+                         position: tuple[float, ...]) -> str | None:
+        """Why a move from the report ``prev`` (stamp, position) to this one is too far for
+        memberMaxSpeed, or None."""
         dt = max(0.0, stamp - prev[0])
         moved = math.dist(position, prev[1])
         bound = self.keys.memberMaxSpeed * dt + self.keys.memberJumpTolerance
-        if moved > bound:
-            self._evidence(name, stamp, f"its {stream} jumped {moved:.2f} m in {dt:.3f} s "
-                           f"(at most {bound:.2f} m at memberMaxSpeed "
-                           f"{self.keys.memberMaxSpeed:g} m/s)")
+        if not moved > bound:
+            return None
+        return (f"jumped {moved:.2f} m in {dt:.3f} s (at most {bound:.2f} m at memberMaxSpeed "
+                f"{self.keys.memberMaxSpeed:g} m/s)")
 
     def observe(self, name: str, stamp: float, position: tuple[float, ...],
                 tolerance: float) -> None:
