@@ -176,13 +176,19 @@ class TrackerBatch:
             goal = np.where(fresh[:, None], self.G[sel], self.HP[sel])
             goal_h = np.where(fresh, self.GH[sel], self.HH[sel])
         motion = None
-        if self._any_moving:
-            moving = self.moving[sel] if fresh is None else self.moving[sel] & fresh
-            if moving.any():  # as RelativeReferenceTracker.target; zero elsewhere
-                m0 = np.where(moving[:, None, None], self.M[sel], 0.0)
+        if self._any_moving:  # as RelativeReferenceTracker.target; zero where fixed
+            m0 = self.M[sel] if fresh is None and self._all_moving else None
+            if m0 is None:
+                moving = self.moving[sel] if fresh is None else self.moving[sel] & fresh
+                if moving.any():
+                    m0 = np.where(moving[:, None, None], self.M[sel], 0.0)
+            if m0 is not None:
                 ds = (st - self.T0[sel])[:, None]
                 goal = moved(goal, m0, ds)
-                motion = np.stack((m0[:, 0] + m0[:, 1] * ds, m0[:, 1]), axis=1)
+                motion = np.empty_like(m0)  # (velocity + acceleration ds, acceleration)
+                np.multiply(m0[:, 1], ds, out=motion[:, 0])
+                motion[:, 0] += m0[:, 0]
+                motion[:, 1] = m0[:, 1]
         if self.goal_z is not None:
             goal[:, 2] = self.goal_z[sel]
         else:
@@ -211,7 +217,8 @@ class TrackerBatch:
             AV[:, self._n :] += motion[:, 0][:, None, :] + self._t_end[None, :, None] * a_r
         self.solves += k
         tol = self._tol
-        v2 = np.square(V[:, :2]).sum(axis=1)  # decides math.hypot(vx, vy) <= v_in with a margin
+        v2 = np.square(V[:, 0])  # vx^2 + vy^2 decides math.hypot(vx, vy) <= v_in with a margin
+        v2 += np.square(V[:, 1])
         facets = self._N @ AV[:, :, :2].transpose(0, 2, 1)  # (k, M, 2n), as solve's product
         facets -= self._limits_h
         vz = np.abs(V[:, 2])
@@ -291,6 +298,7 @@ class TrackerBatch:
         self._goal_all = bool(self.has_goal.all())
         self._stamp_min = float(self.STAMP.min())
         self._any_moving = bool(self.moving.any())
+        self._all_moving = bool(self.moving.all())
 
     def _apply_all(self, now: float) -> bool:
         """:meth:`_set_reference` of every loop at once; False (nothing done): one by one."""
@@ -365,7 +373,7 @@ class TrackerBatch:
         self.pending: dict[int, Reference] = {}
         self.M, self.T0 = np.zeros((k, 2, 3)), np.zeros(k)  # a moving goal's motion, clock
         self.moving = np.zeros(k, dtype=bool)
-        self._any_moving = False
+        self._any_moving = self._all_moving = False
         self._st_all: float | None = None
         self._goal_all = False
         self._stamp_min = -math.inf
