@@ -57,7 +57,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     ``carried``: the peers that move with that frame, the formation's own (None: all)."""
     x_h = horizon_segment(x, keys, speed)
     reach = 2.0 * hypot(x_h[0], x_h[1])
-    near = tuple(s for s in peers if may_bind(s, own, t, keys, reach, frame, carried))
+    near = binding_peers(peers, own, t, keys, reach, frame, carried)
     planes, held = cell_of(near, own, own_uav, t, keys, frame, carried)
     if len(near) < len(peers) and any(b < 0.0 for _, _, b in planes):
         planes, held = cell_of(peers, own, own_uav, t, keys, frame, carried)
@@ -95,27 +95,32 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
     return planes, held
 
 
-def may_bind(peer: PeerState, own: Vec2, t: float, keys: AvoidanceSettings, reach: float,
-             frame: tuple[Vec2, Vec2] | None = None,
-             carried: frozenset[int] | None = None) -> bool:
-    """False when the peer's half-plane surely has ``b > reach`` (m), a bound from its last
-    position and the largest prediction step and margin."""
-    age = t - peer.stamp
-    d = hypot(peer.position[0] - own[0], peer.position[1] - own[1])
+def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
+                  keys: AvoidanceSettings, reach: float,
+                  frame: tuple[Vec2, Vec2] | None = None,
+                  carried: frozenset[int] | None = None) -> tuple[PeerState, ...]:
+    """The peers whose half-plane may have ``b <= reach`` (m): the others surely not, by a
+    bound from their last position and the largest prediction step and margin."""
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
     v_frame = lead = 0.0
     if frame is not None:
         v_frame, lead = hypot(*frame[0]), hypot(*frame[1])
-    if age <= keys.peerTimeout and not peer.suspect:
-        if moves_with_frame(peer.uav, carried):
-            low = 0.5 * (d - (keys.peerMaxSpeed + v_frame) * max(age, 0.0)) - (
-                half + keys.peerMarginMax)
-        else:  # predicted in the world frame, its plane lead-shifted
-            low = 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
-                half + keys.peerMarginMax) - lead
-    else:
-        low = d - (2.0 * half + keys.peerMarginMax) - lead
-    return not low > reach
+    near = []
+    for peer in peers:
+        age = t - peer.stamp
+        d = hypot(peer.position[0] - own[0], peer.position[1] - own[1])
+        if age <= keys.peerTimeout and not peer.suspect:
+            if moves_with_frame(peer.uav, carried):
+                low = 0.5 * (d - (keys.peerMaxSpeed + v_frame) * max(age, 0.0)) - (
+                    half + keys.peerMarginMax)
+            else:  # predicted in the world frame, its plane lead-shifted
+                low = 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
+                    half + keys.peerMarginMax) - lead
+        else:
+            low = d - (2.0 * half + keys.peerMarginMax) - lead
+        if not low > reach:
+            near.append(peer)
+    return tuple(near)
 
 
 def moves_with_frame(uav: int, carried: frozenset[int] | None) -> bool:
