@@ -20,6 +20,7 @@ from formation_follower.core.estimation.accel_kalman import ConstantAcceleration
 from formation_follower.core.estimation.estimate_buffer import EstimateBuffer
 from formation_follower.core.estimation.fusion import (
     FusionLimits,
+    Predictions,
     TargetEstimate,
     TargetFusion,
     combine,
@@ -80,6 +81,39 @@ def test_an_implausible_peer_is_left_out():
     # without an own estimate the last fused one is the reference
     assert fuse(None, [far], 2.04, LIMITS, 1) is None
     assert rejected["target_estimate_implausible"] == 3
+
+
+def test_fusions_sharing_predictions_fuse_as_alone():
+    """Three UAVs hearing the same objects, one shared Predictions: each fused estimate the one
+    a fusion of its own makes, each heard estimate predicted once; a new object (a new stamp
+    of a source) made anew, an equal one of another source never taken for it."""
+    own = [TargetEstimate(i, 4.98 + 0.01 * i, (0.1 * i, 0.0, 0.0), (1.0, 0.2 * i, 0.0), 0.04,
+                          0.01) for i in range(3)]
+    fast = TargetEstimate(7, 4.99, (0.0, 0.0, 0.0), (13.0, 0.0, 0.0), 0.04, 0.01)
+    shared, made = Predictions(), []
+    for t in (5.0, 5.04):
+        for i in range(3):
+            peers = [e for e in own if e.source != i] + [fast]
+            alone = TargetFusion(Counter())(own[i], peers, t, LIMITS, i)
+            fused = TargetFusion(Counter())(own[i], peers, t, LIMITS, i, shared)
+            assert fused == alone and fused.stamp == t
+            made.append(dict(shared.made))
+        # every fusion at t found the one prediction of each source made by the first
+        assert all(m[s][1] is made[-1][s][1] for m in made[-2:] for s in m)
+        assert shared.made[7][1] == (predict(fast, t, 2.0), shared.made[7][1][1])
+        assert "speed 13.0 m/s" in shared.made[7][1][1] and shared.made[0][1][1] == ""
+    newer = own[0]._replace(stamp=5.03)
+    (p, _), = shared([newer], 5.04, LIMITS)
+    assert p == predict(newer, 5.04, 2.0) and shared.made[0][0] is newer
+
+
+def test_the_buffer_keeps_peers_in_index_order():
+    buf = EstimateBuffer({"uav5": 5, "uav2": 2, "uav9": 9}, 0.8)
+    ok = ((1.0, 2.0, 3.0), (0.5, 0.0, 0.0), 0.04, 0.01)
+    for name, stamp in (("uav9", 1.0), ("uav5", 1.01), ("uav9", 1.02), ("uav2", 1.03)):
+        assert buf.add(name, stamp, 1.05, *ok) is None
+    assert [(e.source, e.stamp) for e in buf.estimates(1.05)] == [(2, 1.03), (5, 1.01),
+                                                                   (9, 1.02)]
 
 
 def test_the_buffer_checks_what_arrives():

@@ -13,7 +13,7 @@ from .avoidance.safety import geofence, keep_separation
 from .camera.intrinsics import CameraIntrinsics
 from .camera.model import CameraModel
 from .camera.mount import CameraMount
-from .estimation.fusion import FusionLimits
+from .estimation.fusion import FusionLimits, Predictions
 from .estimation.kalman import ConstantVelocityKF, KalmanSettings
 from .estimation.shared_target import SharedTarget, SharedTargetSettings, TargetMotion
 from .estimation.target_memory import TargetGate, TargetMemory
@@ -67,6 +67,7 @@ class FollowerCore(TargetStage):
         self.rejected: Counter[str] = Counter() if rejected is None else rejected
         self.members = MemberCheck(params.subset(MemberSettings), self.rejected)
         self.state = self._fresh_state()
+        self.predictions = Predictions()
         self.uav = 0  # its index i of uav<i>: the tie-break of collision avoidance
         self.mates: frozenset[int] | None = None  # its formation's peers (None: every peer)
         self.size = params.formationSize  # N of the size terms: N_live (core/laws/live_size.py)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from .camera.ideal_pixel import ideal_pixel
 from .camera.model import CameraModel
+from .estimation.fusion import Predictions
 from .estimation.shared_target import SharedTargetSettings, TargetMotion
 from .estimation.slope import slope_corrected_target
 from .estimation.target_memory import TargetGate
@@ -26,6 +27,7 @@ class TargetStage:
     camera: CameraModel
     state: FollowerState
     shared_keys: SharedTargetSettings
+    predictions: Predictions  # of the peers' estimates: shared by a lockstep formation
     target_gate: TargetGate
     uav: int
     size: int
@@ -52,7 +54,8 @@ class TargetStage:
         s = self.state
         motion = None
         if self.params.feed_forward.enabled:
-            motion = s.shared.motion(inp.target_estimates, inp.t, self.shared_keys, self.uav)
+            motion = s.shared.motion(inp.target_estimates, inp.t, self.shared_keys, self.uav,
+                                     self.predictions)
         if seen is not None:
             uv, est = seen
             if motion is not None and est is not None and inp.pixel_stamp is not None:

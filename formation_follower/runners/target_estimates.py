@@ -10,7 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 from ..core.estimation.estimate_buffer import EstimateBuffer, check_estimate_values
-from ..core.estimation.fusion import TargetEstimate
+from ..core.estimation.fusion import Predictions, TargetEstimate
 from ..sim.world.faults import FaultSpec, MessageLoss, estimate_link_seed, link_seed
 
 
@@ -21,26 +21,31 @@ class EstimateNetwork:
     def __init__(self, agents: list[Any], faults: FaultSpec, seed: int) -> None:
         self.buffers: dict[str, EstimateBuffer] = {}
         self.loss: dict[str, MessageLoss] = {}
+        predictions: dict[int, Predictions] = {}
         for a in agents:
             p = a.core.params
             if not p.feed_forward.enabled:
                 continue
+            # a formation's UAVs tick together and hear the same estimate objects
+            a.core.predictions = predictions.setdefault(a.group, Predictions())
             # the peers it avoids of its own formation: the others film another target
             self.buffers[a.name] = EstimateBuffer(
                 {n: i for n, i in a.peers.items() if n in a.mates}, p.delayThreshold,
                 faults.latency, rejected=a.core.rejected, members=a.core.members)
             self.loss[a.name] = MessageLoss(faults.drop_rate,
                                             estimate_link_seed(link_seed(seed, a.index)))
-        self.receivers = {a.name: [n for n, b in self.buffers.items() if a.name in b.index]
-                          for a in agents}
+        self.lossy = faults.drop_rate > 0.0
+        self.receivers = {a.name: [(self.buffers[n], self.loss[n]) for n, b in self.buffers.items()
+                                   if a.name in b.index] for a in agents}
 
     def deliver(self, sender: str, e: TargetEstimate, t: float) -> None:
         """One published estimate of ``sender`` to each of its receivers, at time ``t`` (s)."""
         # the numbers checked once, the one estimate shared by every receiver
         bad = check_estimate_values((*e.position, *e.velocity), (e.position_var, e.velocity_var))
-        for name in self.receivers[sender]:
-            if not self.loss[name].lost():
-                self.buffers[name].put(sender, e, t, bad)
+        lossy = self.lossy  # no loss: no draws (MessageLoss draws none at rate 0)
+        for buffer, loss in self.receivers[sender]:
+            if not (lossy and loss.lost()):
+                buffer.put(sender, e, t, bad)
 
     def estimates(self, name: str, t: float) -> tuple[TargetEstimate, ...]:
         """What UAV ``name`` has heard of its peers' estimates, visible at ``t`` (s)."""

@@ -35,7 +35,7 @@ class EstimateBuffer:
     def reset(self) -> None:
         """Forget every estimate (a backwards jump of the clock)."""
         self.pending: list[tuple[float, str, TargetEstimate]] = []
-        self.latest: dict[str, TargetEstimate] = {}
+        self.latest: dict[str, TargetEstimate] = {}  # in peer index order
         self.last_stamp: dict[str, float] = {}
 
     def add(self, name: str, stamp: float, now: float, position: Sequence[float],
@@ -59,17 +59,26 @@ class EstimateBuffer:
         self.last_stamp[name] = e.stamp
         if self.hold > 0.0:
             self.pending.append((now + self.hold, name, e))
-        else:
+        elif name in self.latest:
             self.latest[name] = e
+        else:
+            self._keep(name, e)
         return None
+
+    def _keep(self, name: str, e: TargetEstimate) -> None:
+        latest = self.latest
+        first = name not in latest
+        latest[name] = e
+        if first:  # a new peer: its place in index order (sorted is stable on equal ones)
+            index = self.index
+            self.latest = dict(sorted(latest.items(), key=lambda item: index[item[0]]))
 
     def estimates(self, now: float) -> tuple[TargetEstimate, ...]:
         """The newest estimate of each peer visible at ``now`` (s), by peer index."""
         while self.pending and self.pending[0][0] <= now + 1e-12:
             _, name, e = self.pending.pop(0)
-            self.latest[name] = e
+            self._keep(name, e)
         m = self.members
         if m is None or not m.evidence:
-            return tuple(sorted(self.latest.values(), key=lambda e: e.source))
-        return tuple(sorted((e for n, e in self.latest.items() if not m.suspect(n, now)),
-                            key=lambda e: e.source))
+            return tuple(self.latest.values())
+        return tuple(e for n, e in self.latest.items() if not m.suspect(n, now))

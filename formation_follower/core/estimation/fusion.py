@@ -7,7 +7,6 @@ import math
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
-from operator import mul
 from typing import NamedTuple
 
 from .kalman import CHI2_999
@@ -44,16 +43,13 @@ def predict(e: TargetEstimate, t: float, accel_std: float) -> TargetEstimate:
 
 def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
     """The inverse-variance combination (F2) of estimates of one time, stamped as the first."""
-    wp = [1.0 / e.position_var for e in estimates]
-    wv = [1.0 / e.velocity_var for e in estimates]
-    sp, sv = sum(wp), sum(wv)
-    # per axis, every estimate's component times its weight
-    px, py, pz = (sum(map(mul, wp, c)) / sp
-                  for c in zip(*[e.position for e in estimates], strict=True))  # (F2)
-    vx, vy, vz = (sum(map(mul, wv, c)) / sv
-                  for c in zip(*[e.velocity for e in estimates], strict=True))  # (F2)
-    return TargetEstimate(source, estimates[0].stamp, (px, py, pz), (vx, vy, vz), 1.0 / sp,
-                          1.0 / sv)  # (F2)
+    sp = sv = px = py = pz = vx = vy = vz = 0.0
+    for _, _, (x, y, z), (u, v, w), position_var, velocity_var in estimates:
+        wp, wv = 1.0 / position_var, 1.0 / velocity_var
+        sp, px, py, pz = sp + wp, px + wp * x, py + wp * y, pz + wp * z  # (F2)
+        sv, vx, vy, vz = sv + wv, vx + wv * u, vy + wv * v, vz + wv * w  # (F2)
+    return TargetEstimate(source, estimates[0].stamp, (px / sp, py / sp, pz / sp),
+                          (vx / sv, vy / sv, vz / sv), 1.0 / sp, 1.0 / sv)  # (F2)
 
 
 @dataclass(frozen=True, slots=True)
@@ -67,6 +63,33 @@ class FusionLimits:
     max_speed: float
 
 
+class Predictions:
+    """Estimates moved on to one time (:func:`predict`) with :func:`too_fast`'s verdict, made
+    once for every fusion at that time: a lockstep formation ticks together and hears the
+    same estimate objects."""
+
+    def __init__(self) -> None:
+        self.t, self.limits = math.nan, FusionLimits(math.nan, math.nan, math.nan, math.nan)
+        # source -> (the estimate heard, (it predicted, why too fast))
+        self.made: dict[int, tuple[TargetEstimate, tuple[TargetEstimate, str]]] = {}
+
+    def __call__(self, estimates: Sequence[TargetEstimate], t: float,
+                 lim: FusionLimits) -> list[tuple[TargetEstimate, str]]:
+        """Each of ``estimates`` predicted to ``t`` (s), and why it is too fast (or '')."""
+        if t != self.t or lim != self.limits:
+            self.t, self.limits = t, lim
+            self.made.clear()
+        made, out = self.made, []
+        for e in estimates:
+            hit = made.get(e.source)
+            # the very object made from: an equal one may differ in the sign of a zero
+            if hit is None or hit[0] is not e:
+                p = predict(e, t, lim.accel_std)
+                hit = made[e.source] = e, (p, too_fast(p, lim))
+            out.append(hit[1])
+        return out
+
+
 class TargetFusion:
     """One UAV's fusion, tick by tick; each estimate left out is counted once."""
 
@@ -76,27 +99,31 @@ class TargetFusion:
         self.why = ""
         self.kind = ""  # the counter key of that estimate
         self._counted: dict[int, float] = {}  # source -> stamp of the last one counted
+        self.predictions = Predictions()
 
     def __call__(self, own: TargetEstimate | None, peers: Sequence[TargetEstimate], t: float,
-                 lim: FusionLimits, source: int) -> TargetEstimate | None:
-        """The fused estimate at ``t`` (s), stamped ``t``; None when no estimate is usable."""
+                 lim: FusionLimits, source: int,
+                 predictions: Predictions | None = None) -> TargetEstimate | None:
+        """The fused estimate at ``t`` (s), stamped ``t``; None when no estimate is usable.
+        ``predictions``: shared with the fusions of other UAVs hearing the same estimates."""
         self.why = ""
-        fresh = []
-        for e in ((own,) if own is not None else ()) + tuple(peers):
+        kept = []
+        for e in (own, *peers) if own is not None else peers:
             if t - e.stamp > lim.max_age:
                 self._leave_out(e, STALE, f"{t - e.stamp:.2f} s old (max {lim.max_age:g} s)")
             else:
-                fresh.append(predict(e, t, lim.accel_std))
+                kept.append(e)
+        fresh = (predictions or self.predictions)(kept, t, lim)
         last = self.fused
-        if fresh and own is not None and fresh[0].source == own.source:
-            ref = fresh[0]
+        if fresh and own is not None and fresh[0][0].source == own.source:
+            ref = fresh[0][0]
         elif last is not None and t - last.stamp <= lim.max_age:
             ref = predict(last, t, lim.accel_std)
         else:
             ref = None
         usable = []
-        for e in fresh:
-            why = implausible(e, None if e is ref else ref, lim)
+        for e, fast in fresh:
+            why = fast or ("" if ref is None or e is ref else off_reference(e, ref, lim))
             if why:
                 self._leave_out(e, IMPLAUSIBLE, why)
             else:
@@ -111,14 +138,17 @@ class TargetFusion:
             self.rejected[key] += 1
 
 
-def implausible(e: TargetEstimate, ref: TargetEstimate | None, lim: FusionLimits) -> str:
-    """Why ``e`` is not a plausible estimate beside ``ref`` (same time), or ''."""
+def too_fast(e: TargetEstimate, lim: FusionLimits) -> str:
+    """Why ``e``'s horizontal speed is not plausible, or ''."""
     speed = math.hypot(e.velocity[0], e.velocity[1])
     if speed > lim.max_speed:
         return f"speed {speed:.1f} m/s above maxTargetSpeed {lim.max_speed:g} m/s"
-    if ref is None:
-        return ""
-    d = math.dist(e.position[:2], ref.position[:2])
+    return ""
+
+
+def off_reference(e: TargetEstimate, ref: TargetEstimate, lim: FusionLimits) -> str:
+    """Why ``e`` is not plausible beside the reference ``ref`` (same time), or ''."""
+    d = math.hypot(e.position[0] - ref.position[0], e.position[1] - ref.position[1])
     bound = lim.gate + math.sqrt(CHI2_999[2] * (e.position_var + ref.position_var))
     if d > bound:
         return f"{d:.1f} m from the reference estimate (gate {bound:.1f} m)"

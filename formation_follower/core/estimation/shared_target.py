@@ -9,7 +9,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from .accel_kalman import ConstantAccelerationKF
-from .fusion import FusionLimits, TargetEstimate, TargetFusion
+from .fusion import FusionLimits, Predictions, TargetEstimate, TargetFusion
 
 Vec2 = tuple[float, float]
 Vec3 = tuple[float, float, float]
@@ -76,12 +76,13 @@ class SharedTarget:
         return e
 
     def motion(self, peers: Sequence[TargetEstimate], t: float, keys: SharedTargetSettings,
-               source: int) -> TargetMotion | None:
-        """The target's motion at ``t`` (s), (F1)-(F2) and (FF4); None when nothing is usable."""
+               source: int, predictions: Predictions | None = None) -> TargetMotion | None:
+        """The target's motion at ``t`` (s), (F1)-(F2) and (FF4); None when nothing is usable
+        (``predictions``: see :class:`TargetFusion`)."""
         own = self.own(source)
         if own is not None and t - own.stamp > keys.limits.max_age:
             own = None
-        fused = self.fusion(own, peers if keys.shared else (), t, keys.limits, source)
+        fused = self.fusion(own, peers if keys.shared else (), t, keys.limits, source, predictions)
         if fused is None:
             self.v, self.a = None, (0.0, 0.0)
             return None
