@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from operator import itemgetter
 
 from ..checks import positive
 
@@ -28,17 +29,17 @@ class ConstantAccelerationKF:
     @property
     def position(self) -> tuple[float, ...]:
         """Estimated position, metres."""
-        return tuple(s[0] for s in self.x)
+        return tuple(map(itemgetter(0), self.x))
 
     @property
     def velocity(self) -> tuple[float, ...]:
         """Estimated velocity, m/s."""
-        return tuple(s[1] for s in self.x)
+        return tuple(map(itemgetter(1), self.x))
 
     @property
     def acceleration(self) -> tuple[float, ...]:
         """Estimated acceleration, m/s^2."""
-        return tuple(s[2] for s in self.x)
+        return tuple(map(itemgetter(2), self.x))
 
     @property
     def position_variance(self) -> float:
@@ -70,7 +71,7 @@ class ConstantAccelerationKF:
 
     def update(self, z: Sequence[float]) -> None:
         """Correct with a position measurement ``z`` (metres); the first one initialises."""
-        if len(z) != self.dim or not all(math.isfinite(c) for c in z):
+        if len(z) != self.dim or not all(map(math.isfinite, z)):
             raise ValueError(f"Kalman measurement {tuple(z)!r}: expected {self.dim} finite "
                              "numbers")
         if not self.initialised:
