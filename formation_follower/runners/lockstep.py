@@ -135,6 +135,7 @@ class LockstepSim:
         # every UAV's MPC of a tick in one numpy pass, bitwise one TrackerLoop each
         self.trackers = TrackerBatch([a.tracker for a in self.agents])
         self.recorder = StreamRecorder(w.size)
+        self.indices = tuple(a.index for a in self.agents)  # the UAV of each tracker row
         self.target_pos: list[tuple | None] = [None] * max(1, len(w.groups))
         self.outbox: list = []  # what the components due at an instant publish
         self.ports = {a.name: LockstepPort(a, self.odometry_net, self.peer_net,
@@ -163,8 +164,10 @@ class LockstepSim:
     def _follower_tick(self, a: Agent, t: float, stamp: float) -> None:
         follower_tick(a.core, self.ports[a.name], t, stamp)
 
-    def _deliver_odometry(self, stamp: float, t: float, live: list[Agent]) -> None:
-        """The live trackers' odometry at ``t``, recorded and delivered (a liar's shifted)."""
+    def _deliver_odometry(self, stamp: float, t: float, live: list[Agent],
+                          rows: list[int] | None) -> None:
+        """The live trackers' odometry at ``t``, recorded and delivered (a liar's shifted);
+        ``rows``: the live trackers' rows (None: every tracker)."""
         trackers = self.trackers
         odometry = trackers.odometry()
         faults = self.world.faults
@@ -172,18 +175,24 @@ class LockstepSim:
         checked = bool(np.abs(trackers.P).max() <= MAX_VALUE
                        and np.abs(trackers.V).max() <= MAX_VALUE
                        and np.isfinite(trackers.A).all() and np.isfinite(trackers.H).all())
-        add = self.recorder.add
+        if rows is None:  # P is replaced at each tick: this one stays as recorded
+            self.recorder.add_frame("odometry", self.indices, stamp, trackers.P)
+        else:
+            self.recorder.add_frame("odometry", tuple(a.index for a in live), stamp,
+                                    trackers.P[rows])
         deliver = self.odometry_net.deliver
+        liar = faults.liar
         for a in live:
             pos, quat, vel = odometry[a.row]
-            add("odometry", a.index, stamp, *pos)
             a.last_odometry = (pos, quat, stamp)
             bad = a.inputs.add_odometry(stamp, t, pos, quat, vel, checked)
-            lie = faults.lie(a.index, t) if faults.liar else None
-            told = pos if lie is None else (pos[0] + lie[0], pos[1] + lie[1], pos[2])
-            # fine as its own odometry: fine for every ring member (one shared sample)
-            bad = check_values(told) if bad or lie is not None else None
-            deliver(a.name, Sample(stamp, told), t, bad)
+            lie = faults.lie(a.index, t) if liar else None
+            if lie is None:
+                # fine as its own odometry: fine for every ring member (one shared sample)
+                deliver(a.name, Sample(stamp, pos), t, check_values(pos) if bad else None)
+            else:
+                told = (pos[0] + lie[0], pos[1] + lie[1], pos[2])
+                deliver(a.name, Sample(stamp, told), t, check_values(told))
 
     def _deliver(self, t: float, out: list) -> None:
         rec = self.recorder
@@ -268,7 +277,7 @@ class LockstepSim:
             for a in live:
                 self.peer_net.publish(a, t, out)
         if tracked:
-            self._deliver_odometry(stamp, t, live)
+            self._deliver_odometry(stamp, t, live, rows)
         self._deliver(t, out)
         if self.world.faults.latency > 0.0 and "mpc" in due:
             self._deliver_delayed(t)  # the camera node flushes at 100 Hz

@@ -25,6 +25,9 @@ class StreamRecorder:
         self.size = size
         self.streams: dict[tuple[str, int], list[tuple]] = defaultdict(list)
         self.blocks: dict[tuple[str, int], list[np.ndarray]] = defaultdict(list)
+        # per kind: (stamp, UAV indices, values (k, width)) of add_frame, not split up yet
+        self.frames: dict[str, list[tuple[float, tuple[int, ...], np.ndarray]]] = \
+            defaultdict(list)
         self.target: list[tuple] = []
         self.more_targets: dict[int, list[tuple]] = defaultdict(list)  # formations 1, 2, ..
 
@@ -36,8 +39,31 @@ class StreamRecorder:
         """Record many samples at once: ``rows`` (M, 1 + values), stamp first."""
         self.blocks[(kind, uav)].append(np.asarray(rows, dtype=float))
 
+    def add_frame(self, kind: str, uavs: tuple[int, ...], stamp: float,
+                  values: np.ndarray) -> None:
+        """Record one sample of each UAV of ``uavs`` at ``stamp``: row k of ``values``
+        (len(uavs), width) is UAV ``uavs[k]``'s; the array must not change afterwards."""
+        self.frames[kind].append((stamp, uavs, values))
+
+    def _split_frames(self) -> None:
+        """The frames as blocks, one per UAV and run of frames of the same UAVs."""
+        for kind, frames in self.frames.items():
+            start = 0
+            for end in range(1, len(frames) + 1):
+                if end < len(frames) and frames[end][1] == frames[start][1]:
+                    continue
+                run = frames[start:end]
+                stamps = np.array([f[0] for f in run], dtype=float)
+                values = np.stack([f[2] for f in run])  # (frames, UAVs, width)
+                for k, uav in enumerate(run[0][1]):
+                    self.blocks[(kind, uav)].append(np.column_stack((stamps, values[:, k])))
+                start = end
+        self.frames.clear()
+
     def rows(self, kind: str, uav: int, width: int) -> np.ndarray:
         """Every sample of a stream as one (M, 1 + width) array, unsorted."""
+        if self.frames:
+            self._split_frames()
         parts = list(self.blocks.get((kind, uav), ()))
         rows = self.streams.get((kind, uav))
         if rows:
@@ -112,6 +138,7 @@ class StreamRecorder:
     def shifted(self, offset: float) -> StreamRecorder:
         """A copy with every stamp moved by ``offset`` seconds (``stamp + offset``)."""
         out = StreamRecorder(self.size)
+        self._split_frames()
         for key, rows in self.streams.items():
             out.streams[key] = [(r[0] + offset, *r[1:]) for r in rows]
         for key, blocks in self.blocks.items():
@@ -130,6 +157,7 @@ class StreamRecorder:
                                                                     dtype=float).reshape(-1, 4)}
         for k, rows in self.more_targets.items():
             arrays[f"target{k}"] = np.asarray(rows, dtype=float).reshape(-1, 4)
+        self._split_frames()
         for kind, uav in dict.fromkeys([*self.streams, *self.blocks]):
             a = self.rows(kind, uav, 0)
             if len(a):
