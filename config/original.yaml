@@ -36,6 +36,13 @@
     # EXTENSION (0 = as printed): the rule's heading kept within 40 degrees of the target
     # estimate (core/laws/yaw_rules.py yaw_within_band; docs/laws.md)
     yawTargetBand: 0.6981
+    # EXTENSION (not in the thesis; 0 = as printed): the triangle heads towards the target
+    # while it or the target moves, blended in with the speed up to targetYawSpeed, and by
+    # the rule above at rest (docs/laws.md): a triangle facing its centre overshoots a
+    # stop and trails a start by more than its inradius (1.7 m) and the target runs out
+    # under one camera; heading to a still target leaves it 1.6 m off the centre
+    targetYawMaxSize: 3
+    targetYawSpeed: 3.0
     useTargetKalman: false
     useNeighboursKalman: false
     usePositionPrediction: false

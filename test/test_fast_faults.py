@@ -4,6 +4,8 @@ speed"); the base scenario is the speed sweep's (research/sweeps/speed.yaml):
 - the exact law's triangle on the 25 m circle at 6 m/s with 30 ms of detection latency keeps
   the target in every camera: its heading follows the target estimate moved on to now,
   not the image's;
+- the original law's triangle on the square with its stops keeps the target in every
+  camera: it heads to the target while it or the target moves (``targetYawSpeed``);
 - a ring of six that loses a UAV re-forms on its circle (``liveRingRadius``) and keeps the
   target in every camera; without it the neighbours of the empty place cut inwards.
 """
@@ -45,6 +47,25 @@ def test_the_exact_triangle_keeps_a_6_m_s_circle_with_30_ms_latency():
     late = log.t >= 5.0
     centre = log.positions[late, :, :2].mean(axis=1) - log.target[late, :2]
     assert np.hypot(centre[:, 0], centre[:, 1]).max() < 1.5
+
+
+def test_the_original_triangle_keeps_a_target_that_stops_and_starts():
+    # the square with three 3 s stops at 4 m/s, the sweep's faults (seed 0): the triangle
+    # facing its centre overshoots each stop and trails each start by more than its
+    # inradius and loses the target under one camera (0.898); heading to the target while
+    # it or the target moves (targetYawSpeed) keeps it
+    def visible(*sets: str) -> float:
+        log = LockstepSim(build_world(load_scenario(SWEEP, (
+            "formation={size: 3, side: 6.0, altitude: 5.79}", "follower.file=original.yaml",
+            "tracker.constraints=fast", "target.path={type: waypoints, points: [[0.0, 0.0], "
+            "[30.0, 0.0], [30.0, 30.0], [0.0, 30.0], [0.0, 0.0]], speed: 4.0, pauses: "
+            "[[7.5, 3.0], [18.0, 3.0], [28.5, 3.0]], max_accel: 2.0}") + sets))).run()
+        m = compute_metrics(log)
+        assert m["min_separation"] >= 2.0, m
+        return float(m["target_visible_all"])
+
+    assert visible() >= 0.95
+    assert visible("follower.overrides.targetYawMaxSize=0") < 0.9
 
 
 def _six_lose_one(ring_radius_on: bool):

@@ -33,13 +33,13 @@ GAMMA = 0.5
 TARGET = (6.0, 2.0, H_TGT)
 
 
-def _turn(size: int, max_size: int, peers=(), **over) -> float:
+def _turn(size: int, max_size: int, peers=(), vel=None, **over) -> float:
     p = load_params_file(CONFIG / "thesis_exact.yaml", overrides={
         "formationSize": size, "targetYawMaxSize": max_size, "yawRule": "formation_centre",
         "yawDifferenceConstant": GAMMA, **over})
     core = FollowerCore(p)
     core.uav = 1
-    inp = inputs(t=10.0, pixel=pixel_of(core, TARGET), nb=ideal_neighbours())
+    inp = inputs(t=10.0, pixel=pixel_of(core, TARGET), nb=ideal_neighbours(), vel=vel)
     inp.peers = list(peers)
     return core.step(inp).heading_change
 
@@ -53,6 +53,19 @@ def _turn(size: int, max_size: int, peers=(), **over) -> float:
 ])
 def test_a_ring_up_to_the_bound_turns_to_the_target(size, max_size, expected):
     assert _turn(size, max_size) == pytest.approx(expected, abs=1e-6)
+
+
+@pytest.mark.parametrize(("vel", "w"), [
+    (None, 0.0),  # no speed known (no odometry, no feed-forward): the rule
+    ((0.0, 0.0), 0.0),  # at rest: the rule
+    ((1.2, -1.6), 2.0 / 3.0),  # 2 m/s of targetYawSpeed 3: two thirds of the way
+    ((3.0, 4.0), 1.0),  # 5 m/s, beyond it: the bearing
+])
+def test_the_turn_to_the_target_is_blended_in_with_speed(vel, w):
+    # the rule asks for psi = 0, the target's bearing is atan2(2, 6): psi = w atan2(2, 6)
+    turn = _turn(3, 3, vel=vel, targetYawSpeed=3.0)
+    assert turn == pytest.approx(GAMMA * w * math.atan2(TARGET[1], TARGET[0]), abs=1e-6)
+    assert _turn(4, 3, vel=vel, targetYawSpeed=3.0) == pytest.approx(0.0, abs=1e-6)
 
 
 def test_the_bound_is_on_formation_size_not_the_live_count():

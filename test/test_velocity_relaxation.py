@@ -96,7 +96,7 @@ def test_constant_thrust_holds_the_printed_velocity_and_relaxes_the_extension():
     assert ext[0] < 2.6  # 20 m/s down to 2.60
 
 
-def _stop_run(rate: float) -> tuple[float, float]:
+def _stop_run(rate: float, *sets: str) -> tuple[float, float]:
     """N = 3, original.yaml with figure 35's alpha (1.5; the file's 3.0 moves the numbers),
     the target 8 m east at 0.8 m/s, then still (from t = 10 s); 24 s. Returns the ring
     centre's mean distance from the target over t >= 14 s and how far the centre moved in
@@ -105,7 +105,7 @@ def _stop_run(rate: float) -> tuple[float, float]:
         "formation={size: 3, side: 6.0, altitude: 5.79}", "follower.file=original.yaml",
         "target.path={type: waypoints, points: [[0.0, 0.0], [8.0, 0.0]], speed: 0.8}",
         "duration=24", "follower.overrides.alpha=1.5",
-        f"follower.overrides.velocityRelaxation={rate}"])
+        f"follower.overrides.velocityRelaxation={rate}", *sets])
     log = LockstepSim(build_world(sc)).run()
     centre = log.positions[:, :, :2].mean(axis=1)
     late = log.t >= 14.0
@@ -122,6 +122,14 @@ def test_target_that_stops_the_printed_law_drifts_the_extension_closes():
     err_x, path_x = _stop_run(1.0)
     assert err_p > 1.2 and path_p > 2.0, (err_p, path_p)
     assert err_x < 0.6 and path_x < 1.0, (err_x, path_x)
+
+
+def test_a_triangle_at_rest_faces_its_centre_not_the_target():
+    # original.yaml heads its triangle to the target only while it or the target moves
+    # (targetYawSpeed): heading to a still target at any speed leaves the centre 1.60 m
+    # off it, since the law's pixel target is the centre's pixel seen facing the centre
+    err, _ = _stop_run(1.0, "follower.overrides.targetYawSpeed=0.0")
+    assert err > 1.2, err
 
 
 def test_shipped_files():

@@ -35,9 +35,11 @@ from .laws.velocity import (
 )
 from .laws.yaw_rules import (
     heading_change,
+    target_yaw_weight,
     yaw_formation_centre,
     yaw_neighbours_midpoint,
     yaw_to_point,
+    yaw_towards,
     yaw_within_band,
 )
 from .params.follower_params import FollowerParams
@@ -164,7 +166,7 @@ class FollowerCore(TargetStage):
         else:
             tgt = s.target.last if motion is None else motion.fused.position
         dpsi = self._heading(inp.camera_distrusted and motion is None, omega, own, c_l, c_r,
-                             v is None, tgt)
+                             v is None, tgt, self._motion_speed(inp.velocity, motion))
         return FollowerOutput(
             (x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad, zeta,
             avoided, ref_v, 0.0 if ref_v is None else p.feed_forward.lead_time, ref_a,
@@ -232,6 +234,14 @@ class FollowerCore(TargetStage):
             return geofence(x_ff, (own[0], own[1]), self.params.geofence_box), None, (0.0, 0.0)
         return x_ff, velocity_at(v_t, a_t, t_l), a_t
 
+    @staticmethod
+    def _motion_speed(own_velocity: Vec2 | None, motion: TargetMotion | None) -> float:
+        """The faster of the UAV's ground speed and the fused target's (m/s; 0 unknown)."""
+        speed = 0.0 if own_velocity is None else hypot(own_velocity[0], own_velocity[1])
+        if motion is not None:
+            speed = max(speed, hypot(motion.velocity[0], motion.velocity[1]))
+        return speed
+
     def _neighbour(self, side: str, nb: NeighbourInput | None, own: Vec3,
                    dt: float) -> NeighbourInput | None:
         """Optionally smooth (and predict) a neighbour with its Kalman filter."""
@@ -251,22 +261,25 @@ class FollowerCore(TargetStage):
         return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
 
     def _heading(self, no_target: bool, omega: float, own: Vec3, c_l: Vec2 | None,
-                 c_r: Vec2 | None, lost: bool, tgt: Vec3 | None) -> float:
+                 c_r: Vec2 | None, lost: bool, tgt: Vec3 | None, speed: float) -> float:
         """The heading change (rad); ``no_target``: face the ring's centre, not an old estimate."""
         psi = yaw_formation_centre(c_l, c_r) if no_target else None
         if psi is None:
-            return self._heading_change(omega, own, c_l, c_r, lost, tgt)
+            return self._heading_change(omega, own, c_l, c_r, lost, tgt, speed)
         p = self.params
         dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
         return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
-                        lost: bool, tgt: Vec3 | None) -> float:
+                        lost: bool, tgt: Vec3 | None, speed: float) -> float:
         """Heading rule (20)-(22) or an alternative, else towards ``tgt`` (m); damped by gamma."""
         p = self.params
         psi = None
         bearing = None if tgt is None else yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
-        by_rule = p.formationSize > p.targetYawMaxSize and not (lost and tgt is not None)
+        w = 0.0
+        if p.formationSize <= p.targetYawMaxSize:
+            w = target_yaw_weight(speed, p.targetYawSpeed)
+        by_rule = w < 1.0 and not (lost and tgt is not None)
         if c_l is not None and c_r is not None and by_rule:
             if p.yawRule == "neighbours_midpoint":
                 psi = yaw_neighbours_midpoint(c_l, c_r)  # (20)-(22)
@@ -274,6 +287,8 @@ class FollowerCore(TargetStage):
                 psi = yaw_formation_centre(c_l, c_r)
             if psi is not None and bearing is not None and p.yawTargetBand > 0.0:
                 psi = yaw_within_band(psi, bearing, p.yawTargetBand)  # extension
+            if psi is not None and bearing is not None and w > 0.0:
+                psi = yaw_towards(psi, bearing, w)  # extension
         if psi is None:
             psi = bearing
         if psi is None:

@@ -10,9 +10,11 @@ from formation_follower.core.geometry import wrap_angle
 
 __all__ = [
     "heading_change",
+    "target_yaw_weight",
     "yaw_formation_centre",
     "yaw_neighbours_midpoint",
     "yaw_to_point",
+    "yaw_towards",
     "yaw_within_band",
 ]
 
@@ -62,6 +64,19 @@ def yaw_within_band(psi: float, bearing: float, band: float) -> float:
     """The heading kept within ``band`` (rad) of the bearing to the target (``yawTargetBand``)."""
     d = wrap_angle(psi - bearing)
     return bearing + max(-band, min(band, d))
+
+
+def target_yaw_weight(speed: float, full_speed: float) -> float:
+    """The weight of the bearing to the target in a small formation's heading: ``speed /
+    full_speed`` (m/s) up to 1; 1 whatever the speed for ``full_speed`` 0."""
+    if full_speed <= 0.0:
+        return 1.0
+    return min(1.0, speed / full_speed)
+
+
+def yaw_towards(psi: float, bearing: float, w: float) -> float:
+    """The heading ``psi`` turned the fraction ``w`` of the way to ``bearing`` (rad)."""
+    return psi + w * wrap_angle(bearing - psi)
 
 
 def heading_change(psi_desired: float, omega: float, gamma: float) -> float:

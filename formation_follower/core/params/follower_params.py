@@ -101,6 +101,11 @@ class FollowerParams:
         "extension, not in the thesis (core/follower.py): a formation of at most this many UAVs "
         "(formationSize) heads towards its target estimate whatever yawRule; 0 = never (a UAV "
         "with one neighbour always does)", min=0, max=1000, runtime=True)
+    targetYawSpeed: float = param(0.0, "m/s",
+        "extension, not in the thesis (core/laws/yaw_rules.py target_yaw_weight): the heading of "
+        "targetYawMaxSize is blended in with speed, the faster of the UAV's and the fused "
+        "target's: the rule's heading at rest, the bearing to the target from this speed on; "
+        "0 = the bearing at any speed", min=0.0, max=100.0, runtime=True)
     yawTargetBand: float = param(0.0, "rad",
         "extension, not in the thesis (core/laws/yaw_rules.py yaw_within_band): the heading of "
         "yawRule neighbours_midpoint or formation_centre is kept within this angle of the "
