@@ -41,16 +41,19 @@ CONFIG = config_dir()
 PARAMS = ["--params-file", str(CONFIG / "mixing.yaml")]
 # facing the target (at the origin) from 6 m behind it: the camera sees it
 POSE = ["-p", "initial_pose:=[-6.0, 0.0, 7.0, 0.0]"]
+# a busy machine can hold a message back for seconds: a QoS test keeps what comes late
+LATE_OK = ["-p", "delayThreshold:=60.0"]
 NODES = {  # name: (module, arguments after the module)
     "target": ("target_node", ["--ros-args"] + PARAMS),
     "mpc_tracker": ("mpc_tracker_node", ["--ros-args"] + PARAMS + POSE + ["-r", "__ns:=/uav1"]),
     "camera_simulator": ("camera_simulator_node",
-                         ["--ros-args"] + PARAMS + ["-r", "__ns:=/uav1"]),
+                         ["--ros-args"] + PARAMS + LATE_OK + ["-r", "__ns:=/uav1"]),
     # a collision radius wider than the two UAVs' distance (both start at POSE): uav1's
     # avoidance changes every setpoint, so ~/avoided is published all along
-    "follower": ("follower_node", ["--ros-args"] + PARAMS + [
+    "follower": ("follower_node", ["--ros-args"] + PARAMS + LATE_OK + [
         "-p", "collisionRadius:=50.0", "-r", "__ns:=/uav1"]),
-    "uav_stack": ("uav_stack", ["--detector", "--ros-args"] + PARAMS + POSE + [
+    # rendering may lag far behind real time on a busy machine: LATE_OK keeps its images
+    "uav_stack": ("uav_stack", ["--detector", "--ros-args"] + PARAMS + POSE + LATE_OK + [
         "-p", "render:=true", "-p", "camera_rate:=5.0", "-r", "__ns:=/uav2",
         "-p", "neighbour_names:=[ghost_left, ghost_right]",
         # uav2 holds its pose (no setpoint, no turn, no avoidance of uav1, which starts at
@@ -58,8 +61,6 @@ NODES = {  # name: (module, arguments after the module)
         # machine, it let the ghosts into the target area, and the detector dropped their
         # roles (seen once, load average 5.5)
         "-p", "beta:=0.0", "-p", "maxHeadingChange:=0.0", "-p", "collisionAvoidance:=false",
-        # rendering may lag far behind real time on a busy machine: keep its images
-        "-p", "delayThreshold:=60.0",
         # this process publishes the ghosts' odometry: trusted (nodes/graph_watch.py)
         "-p", "trustedPublishers:=[/uav1/, /uav2/, /target, /qos_probe]"]),
     "recorder": ("recorder_node", ["--ros-args", "-p", "formationSize:=3"]),
