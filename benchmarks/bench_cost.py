@@ -26,7 +26,8 @@ Usage::
 folder); ``--ref-root`` a checkout. ``--scenario`` runs one scenario file of this tree
 (e.g. ``config/scenarios/airspace_8x12.yaml``) instead of the sizes, this tree only.
 ``--multiprocess N`` runs ``formation-launch`` of each tree (N UAVs, one process each, in
-real time) and compares their CPU per UAV process (percent of a core over the run).
+real time) and compares their CPU per UAV process (percent of a core over the run): every
+run with its load, each turn's ratio, the lowest of each tree and the turns' median ratio.
 """
 
 from __future__ import annotations
@@ -34,6 +35,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -115,6 +117,39 @@ def multiprocess_cpu(root: Path, n: int, duration: float, domain: int, out: Path
     procs = json.loads(doc.read_text())["run"]["processes"]
     cpu = [p["run_cpu_percent"] for name, p in procs.items() if name.startswith("uav")]
     return sum(cpu) / len(cpu)
+
+
+def measure_multiprocess(trees: dict[str, Path], n: int, duration: float, repeat: int,
+                         domain: int, tmp: Path) -> dict:
+    """CPU per UAV process of each tree over ``repeat`` turns; prints every run with the
+    load before and after it, each turn's ratio of the first tree to the last (the two ran
+    minutes apart: a shared machine's load falls on both alike only within a turn), and
+    the lowest of each tree with the median of the turns' ratios."""
+    names = list(trees)
+    got: dict[str, list[float]] = {name: [] for name in names}
+    loads: dict[str, list[list[float]]] = {name: [] for name in names}
+    pairs: list[float] = []
+    for rep in range(repeat):
+        for name, root in trees.items():
+            before = load()
+            got[name].append(multiprocess_cpu(root, n, duration, domain,
+                                              tmp / f"mp_{name}_{rep}"))
+            after = load()
+            loads[name].append([before["load1"], after["load1"]])
+            print(f"  rep {rep + 1} {name}: {got[name][-1]:.1f} % per UAV process "
+                  f"({load_text(before, after)})", flush=True)
+        if len(names) == 2:
+            pairs.append(got[names[0]][-1] / got[names[1]][-1])
+            print(f"  rep {rep + 1} {names[0]} / {names[1]}: {pairs[-1]:.2f}", flush=True)
+    best = {name: min(v) for name, v in got.items()}
+    print(md_table(["tree", "lowest CPU per UAV process, %", "ratio"],
+                   [[name, fmt(best[name], 1), fmt(best[name] / best[names[-1]])]
+                    for name in names]))
+    if pairs:
+        print(f"pairs {', '.join(f'{r:.2f}' for r in pairs)}; median "
+              f"{statistics.median(pairs):.2f}, lowest-of ratio "
+              f"{best[names[0]] / best[names[1]]:.2f}")
+    return {"cpu_percent": got, "load1": loads, "pair_ratios": pairs}
 
 
 def cost_key(how: str) -> str:
@@ -231,20 +266,8 @@ def main(argv: list[str] | None = None) -> int:
         elif args.ref:
             trees[args.ref] = unpack(args.ref, Path(tmp))
         if args.multiprocess is not None:
-            got: dict[str, list[float]] = {name: [] for name in trees}
-            for rep in range(args.repeat):
-                for name, root in trees.items():
-                    before = load()
-                    got[name].append(multiprocess_cpu(root, args.multiprocess, args.duration,
-                                                      args.domain_id,
-                                                      Path(tmp) / f"mp_{name}_{rep}"))
-                    print(f"  rep {rep + 1} {name}: {got[name][-1]:.1f} % per UAV process "
-                          f"({load_text(before)})", flush=True)
-            best = {name: min(v) for name, v in got.items()}
-            names = list(trees)
-            print(md_table(["tree", "CPU per UAV process, %", "ratio"],
-                           [[n, fmt(best[n], 1), fmt(best[n] / best[names[-1]])]
-                            for n in names]))
+            got = measure_multiprocess(trees, args.multiprocess, args.duration, args.repeat,
+                                       args.domain_id, Path(tmp))
             write_json(args.json, got)
             return 0
         rows = measure(trees, sizes, args.duration, args.repeat, mode, args.tree_scenario)
