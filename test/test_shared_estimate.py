@@ -24,6 +24,8 @@ from formation_follower.core.estimation.fusion import (
     TargetEstimate,
     TargetFusion,
     combine,
+    information,
+    off_reference,
     predict,
 )
 
@@ -83,6 +85,16 @@ def test_an_implausible_peer_is_left_out():
     assert rejected["target_estimate_implausible"] == 3
 
 
+def test_the_reference_gate_grows_with_the_variances():
+    ref = TargetEstimate(1, 2.0, (0.0, 0.0, 0.0), (1.0, 0.0, 0.0), 0.04, 0.01)
+    # gate 1.5 m + sqrt(13.816 * (0.04 + P)): 2.55 m at P = 0.04, 5.29 m at P = 1
+    for d, var, out in ((1.4, 0.04, False), (2.5, 0.04, False), (2.6, 0.04, True),
+                        (5.2, 1.0, False), (5.3, 1.0, True)):
+        e = TargetEstimate(2, 2.0, (0.6 * d, -0.8 * d, 9.0), (1.0, 0.0, 0.0), var, 0.01)
+        assert bool(off_reference(e, ref, LIMITS)) is out
+        assert bool(off_reference(ref, e, LIMITS)) is out
+
+
 def test_fusions_sharing_predictions_fuse_as_alone():
     """Three UAVs hearing the same objects, one shared Predictions: each fused estimate the one
     a fusion of its own makes, each heard estimate predicted once; a new object (a new stamp
@@ -100,10 +112,11 @@ def test_fusions_sharing_predictions_fuse_as_alone():
             made.append(dict(shared.made))
         # every fusion at t found the one prediction of each source made by the first
         assert all(m[s][1] is made[-1][s][1] for m in made[-2:] for s in m)
-        assert shared.made[7][1] == (predict(fast, t, 2.0), shared.made[7][1][1])
+        p7 = predict(fast, t, 2.0)
+        assert shared.made[7][1] == (p7, shared.made[7][1][1], information(p7))
         assert "speed 13.0 m/s" in shared.made[7][1][1] and shared.made[0][1][1] == ""
     newer = own[0]._replace(stamp=5.03)
-    (p, _), = shared([newer], 5.04, LIMITS)
+    (p, _, _), = shared([newer], 5.04, LIMITS)
     assert p == predict(newer, 5.04, 2.0) and shared.made[0][0] is newer
 
 

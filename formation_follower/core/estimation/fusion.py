@@ -41,15 +41,38 @@ def predict(e: TargetEstimate, t: float, accel_std: float) -> TargetEstimate:
         e.velocity_var + q * dt * dt)  # (F1)
 
 
+# An estimate in the information form of (F2): its stamp (s), 1 / P (1/m^2), the position
+# over P (1/m), 1 / V (s^2/m^2), the velocity over V (s/m)
+Information = tuple[float, float, float, float, float, float, float, float, float]
+
+
+def information(e: TargetEstimate) -> Information:
+    """``e`` in the information form of (F2): the inverse variances, the means weighted by them."""
+    wp, wv = 1.0 / e.position_var, 1.0 / e.velocity_var
+    (x, y, z), (u, v, w) = e.position, e.velocity
+    return e.stamp, wp, wp * x, wp * y, wp * z, wv, wv * u, wv * v, wv * w  # (F2)
+
+
+def combine_information(infos: Sequence[Information], source: int) -> TargetEstimate:
+    """The inverse-variance combination (F2) of estimates of one time in information form
+    (:func:`information`), summed in their order, stamped as the first."""
+    sp = px = py = pz = sv = vx = vy = vz = 0.0
+    for _, wp, wx, wy, wz, wv, wu, wvv, ww in infos:  # (F2), one sum at a time
+        sp += wp
+        px += wx
+        py += wy
+        pz += wz
+        sv += wv
+        vx += wu
+        vy += wvv
+        vz += ww
+    return TargetEstimate(source, infos[0][0], (px / sp, py / sp, pz / sp),
+                          (vx / sv, vy / sv, vz / sv), 1.0 / sp, 1.0 / sv)  # (F2)
+
+
 def combine(estimates: Sequence[TargetEstimate], source: int) -> TargetEstimate:
     """The inverse-variance combination (F2) of estimates of one time, stamped as the first."""
-    sp = sv = px = py = pz = vx = vy = vz = 0.0
-    for _, _, (x, y, z), (u, v, w), position_var, velocity_var in estimates:
-        wp, wv = 1.0 / position_var, 1.0 / velocity_var
-        sp, px, py, pz = sp + wp, px + wp * x, py + wp * y, pz + wp * z  # (F2)
-        sv, vx, vy, vz = sv + wv, vx + wv * u, vy + wv * v, vz + wv * w  # (F2)
-    return TargetEstimate(source, estimates[0].stamp, (px / sp, py / sp, pz / sp),
-                          (vx / sv, vy / sv, vz / sv), 1.0 / sp, 1.0 / sv)  # (F2)
+    return combine_information([information(e) for e in estimates], source)
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,20 +86,26 @@ class FusionLimits:
     max_speed: float
 
 
+# an estimate predicted to the time of a fusion, why it is too fast (or ''), its information
+Predicted = tuple[TargetEstimate, str, Information]
+
+
 class Predictions:
-    """Estimates moved on to one time (:func:`predict`) with :func:`too_fast`'s verdict, made
-    once for every fusion at that time: a lockstep formation ticks together and hears the
-    same estimate objects."""
+    """Estimates moved on to one time (:func:`predict`) with :func:`too_fast`'s verdict and
+    their :func:`information`, made once for every fusion at that time: a lockstep formation
+    ticks together and hears the same estimate objects."""
 
     def __init__(self) -> None:
         self.t, self.limits = math.nan, FusionLimits(math.nan, math.nan, math.nan, math.nan)
-        # source -> (the estimate heard, (it predicted, why too fast))
-        self.made: dict[int, tuple[TargetEstimate, tuple[TargetEstimate, str]]] = {}
+        # source -> (the estimate heard, (it predicted, why too fast, its information))
+        self.made: dict[int, tuple[TargetEstimate, Predicted]] = {}
 
     def __call__(self, estimates: Sequence[TargetEstimate], t: float,
-                 lim: FusionLimits) -> list[tuple[TargetEstimate, str]]:
-        """Each of ``estimates`` predicted to ``t`` (s), and why it is too fast (or '')."""
-        if t != self.t or lim != self.limits:
+                 lim: FusionLimits) -> list[Predicted]:
+        """Each of ``estimates`` predicted to ``t`` (s), why it is too fast (or ''), and its
+        information form."""
+        # the fusions of one formation hold one limits object each, equal ones
+        if t != self.t or (lim is not self.limits and lim != self.limits):
             self.t, self.limits = t, lim
             self.made.clear()
         made, out = self.made, []
@@ -85,7 +114,7 @@ class Predictions:
             # the very object made from: an equal one may differ in the sign of a zero
             if hit is None or hit[0] is not e:
                 p = predict(e, t, lim.accel_std)
-                hit = made[e.source] = e, (p, too_fast(p, lim))
+                hit = made[e.source] = e, (p, too_fast(p, lim), information(p))
             out.append(hit[1])
         return out
 
@@ -122,13 +151,13 @@ class TargetFusion:
         else:
             ref = None
         usable = []
-        for e, fast in fresh:
+        for e, fast, info in fresh:
             why = fast or ("" if ref is None or e is ref else off_reference(e, ref, lim))
             if why:
                 self._leave_out(e, IMPLAUSIBLE, why)
             else:
-                usable.append(e)
-        self.fused = combine(usable, source) if usable else None
+                usable.append(info)
+        self.fused = combine_information(usable, source) if usable else None
         return self.fused
 
     def _leave_out(self, e: TargetEstimate, key: str, why: str) -> None:
@@ -149,6 +178,8 @@ def too_fast(e: TargetEstimate, lim: FusionLimits) -> str:
 def off_reference(e: TargetEstimate, ref: TargetEstimate, lim: FusionLimits) -> str:
     """Why ``e`` is not plausible beside the reference ``ref`` (same time), or ''."""
     d = math.hypot(e.position[0] - ref.position[0], e.position[1] - ref.position[1])
+    if d <= lim.gate:  # within the gate whatever the variances
+        return ""
     bound = lim.gate + math.sqrt(CHI2_999[2] * (e.position_var + ref.position_var))
     if d > bound:
         return f"{d:.1f} m from the reference estimate (gate {bound:.1f} m)"
