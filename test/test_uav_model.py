@@ -21,6 +21,7 @@ from formation_follower.sim.vehicle.mpc import PointMassMPC
 from formation_follower.sim.vehicle.mpc_settings import Constraints, MPCWeights
 from formation_follower.sim.vehicle.reference import RelativeReferenceTracker, speed_per_metre
 from formation_follower.sim.vehicle.uav_model import (
+    LazyQuaternion,
     PointMassUAV,
     UAVState,
     attitude,
@@ -169,6 +170,26 @@ def test_quaternion_body_z_along_thrust(acc, heading):
     fwd = R[:2, 0]  # body x projected on the ground points along the heading
     diff = math.atan2(fwd[1], fwd[0]) - heading
     assert abs((diff + math.pi) % (2 * math.pi) - math.pi) < 1e-9
+
+
+def test_lazy_quaternion_reads_as_the_attitude_quaternion():
+    """Unpacked, indexed, compared and converted, the lazy quaternion is the tuple of
+    ``attitude_quaternion`` (the body z axis along the thrust: checked above), bit for bit;
+    an impossible attitude raises when read, not when made."""
+    s = UAVState(np.zeros(3), np.zeros(3), np.array([1.5, -0.5, 0.3]), 0.7)
+    want = attitude_quaternion(s)
+    q = LazyQuaternion(1.5, -0.5, 0.3, 0.7)
+    x, y, z, w = q
+    assert (x, y, z, w) == want and q == want and want == q and q == LazyQuaternion(
+        1.5, -0.5, 0.3, 0.7)
+    assert len(q) == 4 and q[3] == want[3] and q[1:3] == want[1:3] and tuple(q) == want
+    assert (1.0,) + q + (2.0,) == (1.0, *want, 2.0) and q + () == want
+    assert q != LazyQuaternion(1.5, -0.5, 0.3, 0.8)
+    np.testing.assert_array_equal(np.asarray([q, q], dtype=float), [want, want])
+    assert math.sqrt(sum(c * c for c in q)) == pytest.approx(1.0, abs=1e-12)
+    down = LazyQuaternion(0.0, 0.0, -2 * G, 0.0)  # thrust cannot point down
+    with pytest.raises(ValueError, match="thrust cannot point down"):
+        down.value()
 
 
 # ---------------------------------------------------------------- relative reference

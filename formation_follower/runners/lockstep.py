@@ -185,7 +185,9 @@ class LockstepSim:
         for a in live:
             pos, quat, vel = odometry[a.row]
             a.last_odometry = (pos, quat, stamp)
-            bad = a.inputs.add_odometry(stamp, t, pos, quat, vel, checked)
+            # unchecked numbers are checked by the buffer, with the quaternion's
+            bad = a.inputs.add_odometry(stamp, t, pos, quat if checked else quat.value(), vel,
+                                        checked)
             lie = faults.lie(a.index, t) if liar else None
             if lie is None:
                 # fine as its own odometry: fine for every ring member (one shared sample)

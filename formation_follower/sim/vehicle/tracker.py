@@ -15,10 +15,10 @@ from ...core.geometry import TWO_PI, wrap_angle
 from ..world.terrain import FlatTerrain, Terrain
 from .reference import Reference, RelativeReferenceTracker, moved, newer
 from .uav_model import (
+    LazyQuaternion,
     PointMassUAV,
     UAVState,
     attitude_quaternion,
-    attitude_quaternion_of,
     vector3,
 )
 
@@ -380,8 +380,11 @@ class TrackerBatch:
         self._timeout = float(self.timeout[0]) if bool((self.timeout == self.timeout[0]).all()) \
             else -math.inf  # differing timeouts: the per-row check
 
-    def odometry(self) -> list[tuple[tuple, tuple, tuple]]:
-        """Every loop's ``TrackerLoop.tick`` result, in row order."""
-        return [(tuple(p), attitude_quaternion_of(ax, ay, az, h), tuple(v))
-                for p, v, (ax, ay, az), h in zip(self.P.tolist(), self.V.tolist(),
-                                                 self.A.tolist(), self.H.tolist(), strict=True)]
+    def odometry(self) -> list[tuple[tuple, LazyQuaternion, tuple]]:
+        """Every loop's ``TrackerLoop.tick`` result, in row order (each quaternion computed
+        when read)."""
+        (x, y, z), (vx, vy, vz) = self.P.T.tolist(), self.V.T.tolist()  # columns: no row lists
+        ax, ay, az = self.A.T.tolist()
+        return list(zip(zip(x, y, z, strict=True),
+                        map(LazyQuaternion, ax, ay, az, self.H.tolist()),
+                        zip(vx, vy, vz, strict=True), strict=True))

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections import OrderedDict
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -103,6 +103,49 @@ def attitude_quaternion_of(ax: float, ay: float, az: float, heading: float,
                            g: float = 9.81) -> tuple[float, float, float, float]:
     """``attitude_quaternion`` from plain floats (see ``attitude_of``)."""
     return quat_from_euler(*attitude_of(ax, ay, az, heading, g))
+
+
+class LazyQuaternion(Sequence[float]):
+    """``attitude_quaternion_of(ax, ay, az, heading)`` (x, y, z, w), computed when first
+    read: most of a simulated UAV's odometry samples are superseded before anybody reads
+    their attitude. It reads as that 4-tuple (unpacking, indexing, ``==``, ``+`` a tuple)."""
+
+    __slots__ = ("_ax", "_ay", "_az", "_heading", "_quat")
+
+    def __init__(self, ax: float, ay: float, az: float, heading: float) -> None:
+        # plain floats: no container for the garbage collector to track per sample
+        self._ax, self._ay, self._az, self._heading = ax, ay, az, heading  # m/s^2, rad
+        self._quat: tuple[float, float, float, float] | None = None
+
+    def value(self) -> tuple[float, float, float, float]:
+        """The quaternion as a tuple (``ValueError`` as ``attitude_of``)."""
+        q = self._quat
+        if q is None:
+            q = self._quat = attitude_quaternion_of(self._ax, self._ay, self._az, self._heading)
+        return q
+
+    def __iter__(self) -> Iterator[float]:
+        return iter(self.value())
+
+    def __len__(self) -> int:
+        return 4
+
+    def __getitem__(self, i):  # type: ignore[override]  # an int or a slice, as a tuple's
+        return self.value()[i]
+
+    def __add__(self, other: tuple) -> tuple:
+        return self.value() + other
+
+    def __radd__(self, other: tuple) -> tuple:
+        return other + self.value()
+
+    def __eq__(self, other: object) -> bool:
+        return self.value() == (other.value() if isinstance(other, LazyQuaternion) else other)
+
+    __hash__ = None  # type: ignore[assignment]  # compares as a tuple, not hashed as one
+
+    def __repr__(self) -> str:
+        return f"LazyQuaternion{self.value()!r}"
 
 
 class PointMassUAV:
