@@ -36,6 +36,8 @@ from formation_follower.nodes.detector_node import DetectorNode
 from formation_follower.nodes.follower_node import FollowerNode
 from formation_follower.nodes.messages import (
     DECODED_MAX_BYTES,
+    SerializedPublisher,
+    decodes_exactly,
     encoder,
     fill_odometry,
     new,
@@ -163,3 +165,69 @@ def test_no_callback_changes_the_shared_message(stack):
         assert shared is shared_decode(name)(bytes(bytearray(raw)))  # still the kept one
         _assert_same(shared, typestore().deserialize_cdr(raw, name), name)
         assert encoder(t)(shared) == raw, name
+
+
+def test_what_a_sharing_publisher_keeps_is_what_its_bytes_decode_to(stack, monkeypatch):
+    """The tracker's odometry and the follower's reference are kept for the subscriptions
+    of their process as published (``shares``): handed out for an equal copy of the bytes
+    sent without a decode, each equals, type for type and bit for bit, an independent
+    decoding of them. So do a trajectory point and a detection built from numpy values
+    (the follower's, whose publisher is off without the feed-forward, and the camera's)."""
+    follower = stack[2]
+    sent: dict[str, list[bytes]] = defaultdict(list)
+    for n in stack:
+        for pub in n.publishers:
+            pub.publish = lambda data, _topic=pub.topic_name: sent[_topic].append(data)
+    msgs = _messages()
+    for s in (s for n in stack for s in n.subscriptions):
+        if s.msg_type in (Odometry, CameraInfo):  # own and the target's pose, calibration
+            s.callback(bytes(bytearray(encoder(s.msg_type)(msgs[s.msg_type]))))
+    shared = {"/uav1/odometry": Odometry, "/uav1/reference": PoseStamped}
+    decoded: list[str] = []
+    for t in shared.values():
+        decoder = shared_decode(type_name(t))
+        monkeypatch.setattr(decoder, "deserialize",
+                            lambda data, name, _real=decoder.deserialize: (
+                                decoded.append(name) or _real(data, name)))
+    for n in stack:
+        for timer in n.timers:
+            timer.callback()
+    for topic, t in shared.items():
+        assert sent[topic], f"{topic}: nothing published"
+        name = type_name(t)
+        for data in sent[topic]:
+            kept = shared_decode(name)(bytes(bytearray(data)))
+            _assert_same(kept, typestore().deserialize_cdr(data, name), topic)
+    assert decoded == []  # every one of them kept as published
+    assert follower.pub_traj is None
+    built = {MultiDOFJointTrajectory: trajectory_msg(
+        T, "uav1/relative", np.array([0.2, -0.1, 0.05]), np.float64(0.03),
+        np.array([5.0, 0.5]), np.array([0.1, 1.4]), np.float64(1.0)),
+        PointStamped: point_msg(T, "uav1/camera", (np.float64(30.5), np.float64(20.25), 0.0))}
+    for t, msg in built.items():
+        _assert_same(msg, typestore().deserialize_cdr(encoder(t)(msg), type_name(t)),
+                     type_name(t))
+
+
+def test_a_type_with_float32_fields_cannot_be_shared():
+    """Range (float32 fields, stored rounded) decodes to other values than a message built
+    with float fields holds: its publisher cannot share; Odometry, CameraInfo can."""
+
+    class Sent:
+        topic_name = "/t"
+
+        def publish(self, data) -> None:
+            pass
+
+    assert not decodes_exactly("sensor_msgs/msg/Range")
+    assert decodes_exactly("nav_msgs/msg/Odometry") and decodes_exactly(
+        "sensor_msgs/msg/CameraInfo")
+    with pytest.raises(ValueError, match="float32"):
+        SerializedPublisher(Sent(), Range, shares=True)
+    rng = _messages()[Range]
+    data = encoder(Range)(rng)
+    assert typestore().deserialize_cdr(data, "sensor_msgs/msg/Range").range != rng.range
+    pub = SerializedPublisher(Sent(), Odometry, shares=True)
+    odom = _messages()[Odometry]
+    pub.publish(odom)
+    assert shared_decode("nav_msgs/msg/Odometry")(encoder(Odometry)(odom)) is odom

@@ -119,14 +119,14 @@ class CameraSimulatorNode(FFNode):
         self._publish_info()
 
     def _start_publishing(self, qos: QoSProfile) -> None:
-        """The publishers and their messages, refilled at each frame."""
-        self.pub_det = self.publisher(PointStamped, "target_detection", qos)
+        """The publishers and the range's message, refilled at each frame (a detection is
+        a new message, which the follower of this process reads as published)."""
+        self.pub_det = self.publisher(PointStamped, "target_detection", qos, shares=True)
         self.pub_info = self.publisher(CameraInfo, "camera_info", qos)
         self.pub_range = self.publisher(Range, "range", qos)
         self.range_msg = new(Range, radiation_type=Range.INFRARED, field_of_view=0.05,
                              min_range=0.1, max_range=100.0)  # [rad, m]
         self.range_msg.header.frame_id = f"{self.uav}/range"
-        self.det_msg = new(PointStamped)
         self.info = camera_info_msg(self.intrinsics, self.frame, 0.0)
 
     def _declare_mount(self) -> CameraMount:
@@ -231,8 +231,7 @@ class CameraSimulatorNode(FFNode):
         self.pub_range.publish(msg)
 
     def _publish(self, stamp: float, px) -> None:
-        self.pub_det.publish(point_msg(stamp, self.frame, (px[0], px[1], 0.0),  # u, v [px]
-                                       into=self.det_msg))
+        self.pub_det.publish(point_msg(stamp, self.frame, (px[0], px[1], 0.0)))  # u, v [px]
 
     def _publish_image(self, stamp: float, img: np.ndarray) -> None:
         msg = new(Image)

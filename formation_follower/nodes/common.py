@@ -170,11 +170,14 @@ class FFNode(Node):
         self._gates[sub.topic_name] = gate
         return newest
 
-    def publisher(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> SerializedPublisher:
+    def publisher(self, msg_type, topic: str, qos: QoSProfile, shares: bool = False,
+                  **kwargs) -> SerializedPublisher:
         """A publisher of ``msg_type`` on ``topic`` whose ``publish`` takes a rosbags message
-        and sends it serialized to CDR by rosbags (rclpy's per-field conversion skipped)."""
+        and sends it serialized to CDR by rosbags (rclpy's per-field conversion skipped);
+        ``shares``: a new message each time, handed as it is to this process's
+        subscriptions (:class:`SerializedPublisher`)."""
         return SerializedPublisher(self.create_publisher(msg_type, topic, qos, **kwargs),
-                                   msg_type)
+                                   msg_type, shares)
 
 
 class Newest:

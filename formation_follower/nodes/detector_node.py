@@ -71,7 +71,8 @@ class DetectorNode(FFNode):
         self.start_diagnostics(declare(self, "uav_name", self.get_namespace().strip("/") or
                                        "uav1", "this UAV's name"))
         self.pub_markers = self.publisher(PoseArray, "whycon/markers", qos)
-        self.pub_target = self.publisher(PointStamped, "target_detection", qos)
+        # a new message per frame, which the follower of this process reads as it is
+        self.pub_target = self.publisher(PointStamped, "target_detection", qos, shares=True)
         self.pub_left = self.publisher(PointStamped, "neighbours/left", qos)
         self.pub_right = self.publisher(PointStamped, "neighbours/right", qos)
         self.subscribe(CameraInfo, "camera_info", self._on_info, qos_sensor)

@@ -131,12 +131,13 @@ class FollowerNode(FFNode):
 
     def _connect(self, qos_sensor: QoSProfile, qos_state: QoSProfile) -> None:
         """The tick's publishers; the own sensors' and the ring members' subscriptions."""
-        self.pub_ref = self.publisher(PoseStamped, "reference", qos_state)
+        # the tracker of this process reads the references as published (shares: a new
+        # message each tick); the other messages of the tick are refilled
+        self.pub_ref = self.publisher(PoseStamped, "reference", qos_state, shares=True)
         self.pub_vel = self.publisher(TwistStamped, "formation/predicted_velocity", qos_state)
         self.pub_est = self.publisher(PointStamped, "~/target_estimate", qos_state)
         self.pub_dbg = self.publisher(MarkerArray, "~/debug", qos_state)
-        # the tick's messages, refilled and sent each tick (serialized at once)
-        self.msgs = {cls: new(cls) for cls in (PoseStamped, TwistStamped, PointStamped)}
+        self.msgs = {cls: new(cls) for cls in (TwistStamped, PointStamped)}
         # camera_info first: it comes with a frame, before the frame's detection
         self.subscribe(CameraInfo, "camera_info", self._on_camera_info, qos_sensor)
         self.subscribe(Odometry, "odometry", self._on_odometry, qos_sensor)
@@ -210,9 +211,7 @@ class FollowerNode(FFNode):
             return
         self.pub_shared = self.publisher(Odometry, "formation/target_estimate", qos_state)
         self.pub_traj = self.publisher(MultiDOFJointTrajectory, "reference_trajectory",
-                                       qos_state)
-        self.traj_msg = trajectory_msg(0.0, self.frame_rel, (0.0, 0.0, 0.0), 0.0, (0.0, 0.0),
-                                       (0.0, 0.0), 0.0)
+                                       qos_state, shares=True)
         self.shared_msg = new(Odometry)
         for name in names:
             self.subscribe(Odometry, f"/{name}/formation/target_estimate",
@@ -370,7 +369,7 @@ class FollowerNode(FFNode):
                                          frame_id=self.frame_rel))
         msgs = self.msgs
         self.pub_ref.publish(reference_msg(stamp, self.frame_rel, out.setpoint,
-                                           out.heading_change, into=msgs[PoseStamped]))
+                                           out.heading_change))
         if out.predicted_velocity is not None:
             self.pub_vel.publish(velocity_msg(stamp, self.frame_world, out.predicted_velocity,
                                               into=msgs[TwistStamped]))
@@ -387,7 +386,7 @@ class FollowerNode(FFNode):
         if out.reference_velocity is not None:
             self.pub_traj.publish(trajectory_msg(
                 now, self.frame_rel, out.setpoint, out.heading_change, out.reference_velocity,
-                out.reference_acceleration, out.lead, into=self.traj_msg))
+                out.reference_acceleration, out.lead))
         if out.own_estimate is not None:
             self.pub_shared.publish(estimate_msg(out.own_estimate, self.frame_world,
                                                  f"{self.uav}/target", into=self.shared_msg))

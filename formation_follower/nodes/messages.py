@@ -70,29 +70,60 @@ def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
 
 
 @functools.cache
-def shared_decode(name: str) -> Callable[[bytes], object]:
-    """The process's decoder of the rosbags type ``name``: the same object for the same
-    bytes while they are among the :data:`DECODED_KEPT` newest.
+def shared_decode(name: str) -> SharedDecoder:
+    """The process's decoder of the rosbags type ``name`` (:class:`SharedDecoder`)."""
+    return SharedDecoder(name)
+
+
+class SharedDecoder:
+    """Decodes CDR bytes of one rosbags type: the same object for the same bytes while they
+    are among the :data:`DECODED_KEPT` newest, decoded here or kept by a publisher of this
+    process (:meth:`keep`).
 
     Why: DDS hands each subscription of a process its own copy of a sample (one odometry
     reaches a follower, a camera and the neighbours' followers); a lookup beats a decode.
     """
-    store = typestore()
-    store.get_msgdef(name)  # generates the type's decoder now, not at the first message
-    deserialize = store.deserialize_cdr
-    kept: dict[bytes, object] = {}
 
-    def decode(data: bytes):
-        msg = kept.get(data)
+    __slots__ = ("deserialize", "kept", "name")
+
+    def __init__(self, name: str) -> None:
+        store = typestore()
+        store.get_msgdef(name)  # generates the type's decoder now, not at the first message
+        self.name, self.deserialize = name, store.deserialize_cdr
+        self.kept: dict[bytes, object] = {}
+
+    def __call__(self, data: bytes):
+        """The message of ``data`` (shared: not to be modified)."""
+        msg = self.kept.get(data)
         if msg is None:
-            msg = deserialize(data, name)
-            if len(data) <= DECODED_MAX_BYTES:
-                kept[data] = msg
-                if len(kept) > DECODED_KEPT:
-                    del kept[next(iter(kept))]  # the oldest
+            msg = self.deserialize(data, self.name)
+            self.keep(data, msg)
         return msg
 
-    return decode
+    def keep(self, data: bytes, msg) -> None:
+        """Hand out ``msg`` for ``data`` from now on (messages up to
+        :data:`DECODED_MAX_BYTES`; the oldest let go past :data:`DECODED_KEPT`)."""
+        if len(data) <= DECODED_MAX_BYTES:
+            kept = self.kept
+            kept[data] = msg
+            if len(kept) > DECODED_KEPT:
+                del kept[next(iter(kept))]
+
+
+def decodes_exactly(name: str) -> bool:
+    """Whether every message of the rosbags type ``name`` decodes from its CDR bytes to
+    the values it was encoded from: no float32 field (stored rounded)."""
+    from rosbags.interfaces import Nodetype
+
+    def exact(desc) -> bool:
+        kind, rest = desc
+        if kind == Nodetype.NAME:
+            return decodes_exactly(rest)
+        if kind == Nodetype.BASE:
+            return rest[0] != "float32"
+        return exact(rest[0])  # an array or a sequence: of its element type
+
+    return all(exact(desc) for _, desc in typestore().get_msgdef(name).fields)
 
 
 def encoder(msg_type) -> Callable[[object], bytes]:
@@ -109,16 +140,33 @@ def encoder(msg_type) -> Callable[[object], bytes]:
 
 class SerializedPublisher:
     """An rclpy publisher (of the rclpy class ``msg_type``) that sends rosbags messages as
-    CDR bytes."""
+    CDR bytes.
 
-    def __init__(self, publisher, msg_type) -> None:
+    ``shares``: each message published is also what this process's subscriptions of the
+    topic decode from its bytes (:meth:`SharedDecoder.keep`): a node that publishes and one
+    that subscribes in the same process skip a decode. The caller then hands a new message
+    to every ``publish`` and leaves it unchanged (its readers hold it), and the type must
+    decode exactly (:func:`decodes_exactly`).
+    """
+
+    def __init__(self, publisher, msg_type, shares: bool = False) -> None:
         self.publisher = publisher
         self.topic_name = publisher.topic_name
         self.encode = encoder(msg_type)
+        self.shared: SharedDecoder | None = None
+        if shares:
+            name = type_name(msg_type)
+            if not decodes_exactly(name):
+                raise ValueError(f"{name}: a float32 field decodes rounded, its messages "
+                                 "cannot stand for their bytes")
+            self.shared = shared_decode(name)
 
     def publish(self, msg) -> None:
         """Serialize the rosbags message ``msg`` and publish the bytes."""
-        self.publisher.publish(self.encode(msg))
+        data = self.encode(msg)
+        if self.shared is not None:
+            self.shared.keep(data, msg)
+        self.publisher.publish(data)
 
     def get_subscription_count(self) -> int:
         """The subscriptions matched (as rclpy's ``Publisher.get_subscription_count``)."""

@@ -86,8 +86,9 @@ class MpcTrackerNode(FFNode):
         self.guard = StreamGuard(self.params.delayThreshold, self.rejected)
         self.start_diagnostics(self.uav)
         self.child_frame = f"{self.uav}/fcu"
-        self.pub = self.publisher(Odometry, "odometry", qos_odom)
-        self.odom = new(Odometry)  # refilled and sent at every tick
+        # a new message each tick, which the follower and camera of this process read as
+        # it is, not decoded
+        self.pub = self.publisher(Odometry, "odometry", qos_odom, shares=True)
         self.subscribe(PoseStamped, "reference", self._on_reference, qos_ref)
         self.subscribe(MultiDOFJointTrajectory, "reference_trajectory", self._on_trajectory,
                        qos_ref)
@@ -126,8 +127,8 @@ class MpcTrackerNode(FFNode):
     def _tick(self) -> None:
         t = self.now()
         pos, quat, vel = self.loop.tick(t)
-        self.pub.publish(fill_odometry(self.odom, t, self.frame, self.child_frame, pos, quat,
-                                       vel))
+        self.pub.publish(fill_odometry(new(Odometry), t, self.frame, self.child_frame, pos,
+                                       quat, vel))
 
 
 def main(args: list[str] | None = None) -> int:

@@ -30,7 +30,7 @@ from ..nodes.camera_simulator_node import CameraSimulatorNode
 from ..nodes.common import DEFAULT_QOS
 from ..nodes.detector_node import DetectorNode
 from ..nodes.follower_node import FollowerNode
-from ..nodes.messages import typestore
+from ..nodes.messages import shared_decode
 from ..nodes.mpc_tracker_node import MpcTrackerNode
 from ..nodes.recorder_node import UAV_TOPICS, BagWriter, stream_sample
 from ..nodes.target_node import TargetNode
@@ -142,7 +142,7 @@ class InProcessRun:
             self.bag.write(topic, typename, data, self.t_ns)
         if kind is None:
             return
-        msg = typestore().deserialize_cdr(data, typename)
+        msg = shared_decode(typename)(data)  # as the subscriptions of the run decode it
         if kind == "target":
             stamp, values = stream_sample("odometry", msg)
             self.streams.add_target(stamp, *values, group=uav)
