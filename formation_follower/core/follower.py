@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from collections import Counter
+from functools import lru_cache
 from math import hypot
 
 import numpy as np
@@ -42,6 +43,7 @@ from .laws.yaw_rules import (
     yaw_towards,
     yaw_within_band,
 )
+from .params.feed_forward import FeedForwardParams
 from .params.follower_params import FollowerParams
 from .security.members import MemberCheck, MemberSettings
 from .target_stage import TargetStage
@@ -56,6 +58,14 @@ def default_camera(params: FollowerParams,
 
 
 NEIGHBOUR_KF = KalmanSettings(dim=3, accel_std=1.0, meas_std=0.1)  # world frame, metres
+
+
+@lru_cache(maxsize=16)
+def shared_keys(ff: FeedForwardParams, gate: float, max_speed: float) -> SharedTargetSettings:
+    """The shared estimate's settings: one object for equal parameters (the fusions of a
+    formation that share their predictions compare their limits by identity first)."""
+    return SharedTargetSettings(ff.jerk_std, ff.measurement_std, FusionLimits(
+        ff.max_age, ff.accel_std, gate, max_speed), ff.accel_time, ff.max_accel, ff.shared)
 
 
 class FollowerCore(TargetStage):
@@ -80,11 +90,8 @@ class FollowerCore(TargetStage):
         self.ring_size = params.subset(RingSize)
         self.ring_spacing = params.subset(RingSpacing)
         self.target_gate = params.subset(TargetGate)
-        ff = params.feed_forward
-        self.shared_keys = SharedTargetSettings(
-            ff.jerk_std, ff.measurement_std, FusionLimits(
-                ff.max_age, ff.accel_std, params.targetGate, params.maxTargetSpeed),
-            ff.accel_time, ff.max_accel, ff.shared)
+        self.shared_keys = shared_keys(params.feed_forward, params.targetGate,
+                                       params.maxTargetSpeed)
 
     def _fresh_state(self) -> FollowerState:
         p = self.params

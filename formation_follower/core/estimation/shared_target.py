@@ -7,6 +7,7 @@ import math
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from .accel_kalman import ConstantAccelerationKF
 from .fusion import FusionLimits, Predictions, TargetEstimate, TargetFusion
@@ -27,8 +28,7 @@ class SharedTargetSettings:
     shared: bool  # fuse the peers' estimates (else the own alone)
 
 
-@dataclass(frozen=True, slots=True)
-class TargetMotion:
+class TargetMotion(NamedTuple):
     """The motion at one tick: the fused estimate, horizontal ``v_T`` (m/s), ``a_T`` (m/s^2)."""
 
     fused: TargetEstimate

@@ -59,13 +59,16 @@ class MemberCheck:
                          position: tuple[float, ...]) -> str | None:
         """Why a move from the report ``prev`` (stamp, position) to this one is too far for
         memberMaxSpeed, or None."""
-        dt = max(0.0, stamp - prev[0])
+        dt = stamp - prev[0]
+        if not dt > 0.0:  # back in time (or NaN): no move allowed but the tolerance
+            dt = 0.0
+        keys = self.keys
         moved = math.dist(position, prev[1])
-        bound = self.keys.memberMaxSpeed * dt + self.keys.memberJumpTolerance
+        bound = keys.memberMaxSpeed * dt + keys.memberJumpTolerance
         if not moved > bound:
             return None
         return (f"jumped {moved:.2f} m in {dt:.3f} s (at most {bound:.2f} m at memberMaxSpeed "
-                f"{self.keys.memberMaxSpeed:g} m/s)")
+                f"{keys.memberMaxSpeed:g} m/s)")
 
     def observe(self, name: str, stamp: float, position: tuple[float, ...],
                 tolerance: float) -> None:
