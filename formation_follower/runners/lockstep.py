@@ -9,9 +9,11 @@ the ``ros`` mode reproduces these trajectories.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -39,9 +41,28 @@ DETECTION_TIMEOUT = 0.1  # s, as the follower node's default
 REFERENCE_TIMEOUT = 0.5  # s, the tracker hovers on older references
 
 
+YOUNG_COLLECTION = 10_000  # net allocations between two collections of the young generation
+
+
 def period_ns(rate: float) -> int:
     """A timer period in integer nanoseconds, as rclpy computes it."""
     return int(round(NS / rate))
+
+
+@contextmanager
+def fewer_collections(young: int = YOUNG_COLLECTION) -> Iterator[None]:
+    """The garbage collector's young generation collected after ``young`` net allocations
+    (Python's default: 700) while the block runs, then as before. Every UAV's input buffer
+    holds each tick's odometry for about a second: collected every few ticks, each of
+    those objects is traversed once or twice before it is freed, which cost the run more
+    than anything it collects (a run makes few reference cycles)."""
+    old = gc.get_threshold()
+    if old[0] > 0:  # 0: automatic collection is off, left so
+        gc.set_threshold(max(young, old[0]), *old[1:])
+    try:
+        yield
+    finally:
+        gc.set_threshold(*old)
 
 
 @dataclass(eq=False)
@@ -291,6 +312,14 @@ class LockstepSim:
         wall0 = time.perf_counter()
         end = int(round(self.world.duration * NS))
         periods = self._periods()
+        with fewer_collections():
+            self._advance(end, periods, progress, on_tick)
+        return self._runlog(end, periods["follower"], time.perf_counter() - wall0)
+
+    def _advance(self, end: int, periods: dict[str, int],
+                 progress: Callable[[float], None] | None,
+                 on_tick: Callable[[float, LockstepSim], None] | None) -> None:
+        """Every instant up to ``end`` [ns], the timers' ``periods`` [ns] apart (see run)."""
         nxt = dict(periods)
         last_report = 0.0
         kill_times = sorted({a.kill_at for a in self.agents if a.kill_at < math.inf})
@@ -315,7 +344,6 @@ class LockstepSim:
             if progress is not None and t - last_report >= 1.0:
                 last_report = t
                 progress(t)
-        return self._runlog(end, periods["follower"], time.perf_counter() - wall0)
 
     def _runlog(self, end: int, p_ctl: int, wall_time: float) -> RunLog:
         """The recorded streams sampled at the control ticks up to ``end`` [ns]."""
