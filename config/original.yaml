@@ -87,6 +87,10 @@
     # EXTENSION (false = as printed): after a loss the intersection is taken on the circle of N
     # about the target estimate: the survivors re-form along the ring, not across it
     liveRingRadius: true
+    # EXTENSION (not in the thesis; 0 = stop before it): a held peer's disc, fixed in the
+    # world, is swept through the target's frame over this time and passed to the side
+    # (core/avoidance/avoid.py swept_plane; docs/avoidance.md)
+    heldSweepTime: 1.0
     # EXTENSION (not in the thesis; enabled false = as printed): target-motion feed-forward on
     # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
     # runs in the frame moving with the target, the setpoint leads by its motion

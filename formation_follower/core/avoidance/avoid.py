@@ -44,6 +44,7 @@ class AvoidanceSettings:
     avoidanceRightShift: float
     avoidanceHeldShift: float
     avoidanceSideHold: float
+    heldSweepTime: float = 0.0
 
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
@@ -87,12 +88,38 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
                  for uav, _, _, share in predicted)
     if frame is not None:
         # a held peer, and one of another formation, does not move with this frame: the
-        # UAV's whole motion, lead included, must keep out of its side (FF3)
-        shifted = tuple(h is not None or not moves_with_frame(uav, carried)
+        # UAV's whole motion, lead included, must keep out of its side (FF3); with
+        # heldSweepTime a held one is swept through the frame and the UAV keeps off the sweep
+        t_s = keys.heldSweepTime
+        shifted = tuple((h is not None and t_s <= 0.0) or not moves_with_frame(uav, carried)
                         for (uav, _, _, _), h in zip(predicted, held, strict=True))
         if any(shifted):
             planes = lead_shifted(planes, shifted, frame[1])
+        if t_s > 0.0 and any(h is not None for h in held):
+            sweep = (frame[0][0] * t_s, frame[0][1] * t_s)
+            planes = [swept_plane(own, q, r, sweep) if h is not None else plane
+                      for (_, q, r, _), h, plane in zip(predicted, held, planes, strict=True)]
     return planes, held
+
+
+def swept_plane(own: Vec2, q: Vec2, r: float, sweep: Vec2) -> HalfPlane:
+    """(FF3) The half-plane ``a . x <= |c| - r`` (m, world axes) against a disc of radius
+    ``r`` fixed at ``q`` in the world, which the frame's motion ``S = v_T heldSweepTime``
+    sweeps from ``q`` to ``q - S``: ``c`` (relative to ``own``) is the point of that
+    segment nearest to the UAV, ``a`` its direction. The own position is in it whenever
+    the UAV is outside the swept disc, so the length bound cannot undo it."""
+    dx, dy = q[0] - own[0], q[1] - own[1]
+    lx, ly = sweep
+    ll = lx * lx + ly * ly
+    s = 0.0 if ll <= 0.0 else min(1.0, max(0.0, (dx * lx + dy * ly) / ll))
+    cx, cy = dx - s * lx, dy - s * ly
+    d = hypot(cx, cy)
+    if d <= 1e-9:  # the sweep passes over the UAV: keep out of the disc's own side
+        d0 = hypot(dx, dy)
+        if d0 <= 1e-9:
+            return (1.0, 0.0, -r)
+        return (dx / d0, dy / d0, -r)
+    return (cx / d, cy / d, d - r)
 
 
 def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
@@ -102,9 +129,10 @@ def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
     """The peers whose half-plane may have ``b <= reach`` (m): the others surely not, by a
     bound from their last position and the largest prediction step and margin."""
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
-    v_frame = lead = 0.0
+    v_frame = lead = held_lead = 0.0
     if frame is not None:
         v_frame, lead = hypot(*frame[0]), hypot(*frame[1])
+        held_lead = max(lead, v_frame * keys.heldSweepTime)
     near = []
     for peer in peers:
         age = t - peer.stamp
@@ -117,7 +145,7 @@ def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
                 low = 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
                     half + keys.peerMarginMax) - lead
         else:
-            low = d - (2.0 * half + keys.peerMarginMax) - lead
+            low = d - (2.0 * half + keys.peerMarginMax) - held_lead
         if not low > reach:
             near.append(peer)
     return tuple(near)

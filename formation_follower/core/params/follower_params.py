@@ -216,6 +216,12 @@ class FollowerParams:
     avoidanceSideHold: float = param(1.0, "s",
         "the side a held peer is passed on, once chosen, is kept for this long, then chosen "
         "afresh (0 = each tick)", min=0.0, max=100.0, runtime=True)
+    heldSweepTime: float = param(0.0, "s",
+        "with feed-forward, a held peer's disc, fixed in the world, is swept through the "
+        "target's frame by -v_T times this, and the UAV keeps clear of the sweep (it passes the "
+        "disc to the side, core/avoidance/avoid.py swept_plane); 0 = the whole motion, lead "
+        "included, kept out of the disc's side (the UAV stops before it)",
+        min=0.0, max=100.0, runtime=True)
     # --- target-motion feed-forward, the shared target estimate (core/laws/feed_forward.py) ---
     feed_forward: FeedForwardParams = block(FeedForwardParams)
     # --- geofence ---
