@@ -63,18 +63,21 @@ class PeerNetwork:
             return
         groups: dict[float, UniformGrid[int]] = {}
         keys: dict[str, int] = {}
+        senders: list[tuple[str, tuple[float, float]]] = []  # item k's sender and position
         for k, (_, a, state, _) in enumerate(items):
             grid = groups.get(state.stamp)
             if grid is None:
                 grid = groups[state.stamp] = UniformGrid(self.cell)
             grid.insert(k, *state.position)
             keys[a.name] = k
+            senders.append((a.name, state.position))
         for b in self.agents:
-            self._receive(b, items, groups, keys, t)
+            self._receive(b, items, senders, groups, keys, t)
 
-    def _receive(self, b: Any, items: list[tuple], groups: dict[float, UniformGrid[int]],
-                 keys: dict[str, int], t: float) -> None:
+    def _receive(self, b: Any, items: list[tuple], senders: list[tuple[str, tuple[float, float]]],
+                 groups: dict[float, UniformGrid[int]], keys: dict[str, int], t: float) -> None:
         buf, name = self.buffers[b.name], b.name
+        hears, index = buf.hears, buf.index
         heard: list[tuple[int, tuple[float, float] | None]] = []
         for stamp, grid in groups.items():
             own = b.inputs.position_at(stamp)  # where b was at the states' stamp
@@ -82,7 +85,9 @@ class PeerNetwork:
                 heard.extend((k, None) for cell in grid.cells.values() for k in cell)
                 continue
             for k in grid.near(*own):
-                if buf.hears(items[k][1].name, items[k][2].position, own):
+                # its own state and those of UAVs it does not avoid are never put (below)
+                sender, position = senders[k]
+                if sender != name and sender in index and hears(sender, position, own):
                     heard.append((k, own))
         if buf.scope:  # heard at any distance, the grid's cells or not
             found = {k for k, _ in heard}
