@@ -95,6 +95,28 @@ def test_the_reference_gate_grows_with_the_variances():
         assert bool(off_reference(ref, e, LIMITS)) is out
 
 
+def test_estimates_all_within_the_gate_of_each_other_are_all_fused():
+    """The box of a tick's estimates within the gate (1.5 m): none off the reference, found
+    once; one more outside it (but within gate + root of the variances) tested pair by pair."""
+    shared = Predictions()
+    # a 1 m x 1.1 m box (diagonal 1.487 m)
+    near = [TargetEstimate(i, 5.0, (1.0 * (i % 2), 1.1 * (i // 2), 0.1 * i), (1.0, 0.0, 0.0),
+                           0.04 * (i + 1), 0.01) for i in range(4)]
+    fused = TargetFusion(Counter())(near[0], near[1:], 5.0, LIMITS, 0, shared)
+    assert shared.close() and fused.position == pytest.approx(combine(near, 0).position)
+    assert fused.position[1] == pytest.approx(1.1 * (1 / 0.12 + 1 / 0.16) / (
+        1 / 0.04 + 1 / 0.08 + 1 / 0.12 + 1 / 0.16))
+    wide = TargetEstimate(4, 5.0, (2.0, 1.1, 0.0), (1.0, 0.0, 0.0), 0.04, 0.01)  # 2.28 m from 0
+    rejected: Counter[str] = Counter()
+    fused = TargetFusion(rejected)(near[0], [*near[1:], wide], 5.0, LIMITS, 0, shared)
+    assert not shared.close() and rejected == Counter()  # within 1.5 + sqrt(13.816 * 0.08)
+    assert fused.position == pytest.approx(combine([*near, wide], 0).position)
+    far = wide._replace(position=(2.4, 1.1, 0.0))  # 2.64 m from uav0's estimate
+    fused = TargetFusion(rejected)(near[0], [*near[1:], far], 5.0, LIMITS, 0, shared)
+    assert rejected == Counter({"target_estimate_implausible": 1})
+    assert fused.position == pytest.approx(combine(near, 0).position)
+
+
 def test_fusions_sharing_predictions_fuse_as_alone():
     """Three UAVs hearing the same objects, one shared Predictions: each fused estimate the one
     a fusion of its own makes, each heard estimate predicted once; a new object (a new stamp
@@ -116,7 +138,8 @@ def test_fusions_sharing_predictions_fuse_as_alone():
         assert shared.made[7][1] == (p7, shared.made[7][1][1], information(p7))
         assert "speed 13.0 m/s" in shared.made[7][1][1] and shared.made[0][1][1] == ""
     newer = own[0]._replace(stamp=5.03)
-    (p, _, _), = shared([newer], 5.04, LIMITS)
+    ((p, _, _),), stale = shared([newer, newer._replace(source=9, stamp=4.0)], 5.04, LIMITS)
+    assert stale[0].source == 9 and 9 not in shared.made  # 1.04 s old
     assert p == predict(newer, 5.04, 2.0) and shared.made[0][0] is newer
 
 

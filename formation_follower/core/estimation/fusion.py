@@ -93,30 +93,49 @@ Predicted = tuple[TargetEstimate, str, Information]
 class Predictions:
     """Estimates moved on to one time (:func:`predict`) with :func:`too_fast`'s verdict and
     their :func:`information`, made once for every fusion at that time: a lockstep formation
-    ticks together and hears the same estimate objects."""
+    ticks together and hears the same estimate objects. Whether they all lie within the gate
+    of each other (:meth:`close`) is also found once."""
 
     def __init__(self) -> None:
         self.t, self.limits = math.nan, FusionLimits(math.nan, math.nan, math.nan, math.nan)
         # source -> (the estimate heard, (it predicted, why too fast, its information))
         self.made: dict[int, tuple[TargetEstimate, Predicted]] = {}
+        self._close: bool | None = None  # close()'s answer for what is made (None: not known)
 
     def __call__(self, estimates: Sequence[TargetEstimate], t: float,
-                 lim: FusionLimits) -> list[Predicted]:
+                 lim: FusionLimits) -> tuple[list[Predicted], list[TargetEstimate]]:
         """Each of ``estimates`` predicted to ``t`` (s), why it is too fast (or ''), and its
-        information form."""
+        information form; apart, those older than ``lim.max_age`` (stale: not predicted)."""
         # the fusions of one formation hold one limits object each, equal ones
         if t != self.t or (lim is not self.limits and lim != self.limits):
             self.t, self.limits = t, lim
             self.made.clear()
-        made, out = self.made, []
+            self._close = None
+        made, out, stale, max_age = self.made, [], [], lim.max_age
         for e in estimates:
+            if t - e.stamp > max_age:
+                stale.append(e)
+                continue
             hit = made.get(e.source)
             # the very object made from: an equal one may differ in the sign of a zero
             if hit is None or hit[0] is not e:
                 p = predict(e, t, lim.accel_std)
                 hit = made[e.source] = e, (p, too_fast(p, lim), information(p))
+                self._close = None
             out.append(hit[1])
-        return out
+        return out, stale
+
+    def close(self) -> bool:
+        """Whether every two estimates made for this time are within the gate of each other
+        (horizontally): then :func:`off_reference` finds none off, whichever is the reference."""
+        if self._close is None:
+            xs = [p.position[0] for _, (p, _, _) in self.made.values()]
+            ys = [p.position[1] for _, (p, _, _) in self.made.values()]
+            # the box's diagonal bounds each pair's distance; the margin covers hypot's rounding
+            # (a NaN, left out of min and max, is off no reference either)
+            self._close = bool(xs) and math.hypot(max(xs) - min(xs), max(ys) - min(ys)) <= (
+                self.limits.gate * (1.0 - 1e-9))
+        return self._close
 
 
 class TargetFusion:
@@ -136,23 +155,23 @@ class TargetFusion:
         """The fused estimate at ``t`` (s), stamped ``t``; None when no estimate is usable.
         ``predictions``: shared with the fusions of other UAVs hearing the same estimates."""
         self.why = ""
-        kept = []
-        for e in (own, *peers) if own is not None else peers:
-            if t - e.stamp > lim.max_age:
-                self._leave_out(e, STALE, f"{t - e.stamp:.2f} s old (max {lim.max_age:g} s)")
-            else:
-                kept.append(e)
-        fresh = (predictions or self.predictions)(kept, t, lim)
+        preds = predictions or self.predictions
+        fresh, stale = preds((own, *peers) if own is not None else peers, t, lim)
+        for e in stale:
+            self._leave_out(e, STALE, f"{t - e.stamp:.2f} s old (max {lim.max_age:g} s)")
         last = self.fused
+        gated = True  # whether any may be off the reference
         if fresh and own is not None and fresh[0][0].source == own.source:
             ref = fresh[0][0]
+            gated = not preds.close()  # the reference one of them
         elif last is not None and t - last.stamp <= lim.max_age:
             ref = predict(last, t, lim.accel_std)
         else:
             ref = None
         usable = []
         for e, fast, info in fresh:
-            why = fast or ("" if ref is None or e is ref else off_reference(e, ref, lim))
+            why = fast or ("" if ref is None or e is ref or not gated
+                           else off_reference(e, ref, lim))
             if why:
                 self._leave_out(e, IMPLAUSIBLE, why)
             else:
