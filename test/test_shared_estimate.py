@@ -135,12 +135,12 @@ def test_fusions_sharing_predictions_fuse_as_alone():
         # every fusion at t found the one prediction of each source made by the first
         assert all(m[s][1] is made[-1][s][1] for m in made[-2:] for s in m)
         p7 = predict(fast, t, 2.0)
-        assert shared.made[7][1] == (p7, shared.made[7][1][1], information(p7))
-        assert "speed 13.0 m/s" in shared.made[7][1][1] and shared.made[0][1][1] == ""
+        assert shared.made[7, 4.99][1] == (p7, shared.made[7, 4.99][1][1], information(p7))
+        assert "speed 13.0 m/s" in shared.made[7, 4.99][1][1] and shared.made[0, 4.98][1][1] == ""
     newer = own[0]._replace(stamp=5.03)
     ((p, _, _),), stale = shared([newer, newer._replace(source=9, stamp=4.0)], 5.04, LIMITS)
-    assert stale[0].source == 9 and 9 not in shared.made  # 1.04 s old
-    assert p == predict(newer, 5.04, 2.0) and shared.made[0][0] is newer
+    assert stale[0].source == 9 and (9, 4.0) not in shared.made  # 1.04 s old
+    assert p == predict(newer, 5.04, 2.0) and shared.made[0, 5.03][0] is newer
 
 
 def test_the_buffer_keeps_peers_in_index_order():

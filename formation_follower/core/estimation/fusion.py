@@ -88,19 +88,21 @@ class FusionLimits:
 
 # an estimate predicted to the time of a fusion, why it is too fast (or ''), its information
 Predicted = tuple[TargetEstimate, str, Information]
+EMPTY_BOX = (math.inf, -math.inf, math.inf, -math.inf)  # x min, x max, y min, y max (m)
 
 
 class Predictions:
     """Estimates moved on to one time (:func:`predict`) with :func:`too_fast`'s verdict and
     their :func:`information`, made once for every fusion at that time: a lockstep formation
-    ticks together and hears the same estimate objects. Whether they all lie within the gate
-    of each other (:meth:`close`) is also found once."""
+    ticks together and hears the same estimate objects (its peers a UAV's last published one,
+    the UAV its newer own: both kept). Whether they all lie within the gate of each other
+    (:meth:`close`) follows from the box around all made at that time."""
 
     def __init__(self) -> None:
         self.t, self.limits = math.nan, FusionLimits(math.nan, math.nan, math.nan, math.nan)
-        # source -> (the estimate heard, (it predicted, why too fast, its information))
-        self.made: dict[int, tuple[TargetEstimate, Predicted]] = {}
-        self._close: bool | None = None  # close()'s answer for what is made (None: not known)
+        # (source, stamp) -> (the estimate heard, (it predicted, why too fast, its information))
+        self.made: dict[tuple[int, float], tuple[TargetEstimate, Predicted]] = {}
+        self._box = EMPTY_BOX
 
     def __call__(self, estimates: Sequence[TargetEstimate], t: float,
                  lim: FusionLimits) -> tuple[list[Predicted], list[TargetEstimate]]:
@@ -110,32 +112,33 @@ class Predictions:
         if t != self.t or (lim is not self.limits and lim != self.limits):
             self.t, self.limits = t, lim
             self.made.clear()
-            self._close = None
+            self._box = EMPTY_BOX
         made, out, stale, max_age = self.made, [], [], lim.max_age
         for e in estimates:
             if t - e.stamp > max_age:
                 stale.append(e)
                 continue
-            hit = made.get(e.source)
+            key = e.source, e.stamp
+            hit = made.get(key)
             # the very object made from: an equal one may differ in the sign of a zero
             if hit is None or hit[0] is not e:
                 p = predict(e, t, lim.accel_std)
-                hit = made[e.source] = e, (p, too_fast(p, lim), information(p))
-                self._close = None
+                hit = made[key] = e, (p, too_fast(p, lim), information(p))
+                x, y = p.position[0], p.position[1]
+                x0, x1, y0, y1 = self._box  # a NaN compares False: left out
+                self._box = (x if x < x0 else x0, x if x > x1 else x1,
+                             y if y < y0 else y0, y if y > y1 else y1)
             out.append(hit[1])
         return out, stale
 
     def close(self) -> bool:
         """Whether every two estimates made for this time are within the gate of each other
         (horizontally): then :func:`off_reference` finds none off, whichever is the reference."""
-        if self._close is None:
-            xs = [p.position[0] for _, (p, _, _) in self.made.values()]
-            ys = [p.position[1] for _, (p, _, _) in self.made.values()]
-            # the box's diagonal bounds each pair's distance; the margin covers hypot's rounding
-            # (a NaN, left out of min and max, is off no reference either)
-            self._close = bool(xs) and math.hypot(max(xs) - min(xs), max(ys) - min(ys)) <= (
-                self.limits.gate * (1.0 - 1e-9))
-        return self._close
+        x0, x1, y0, y1 = self._box
+        # the box's diagonal bounds each pair's distance (the box of all made at this time,
+        # replaced ones too); the margin covers hypot's rounding; a NaN, left out of the box,
+        # is off no reference either
+        return math.hypot(x1 - x0, y1 - y0) <= self.limits.gate * (1.0 - 1e-9)
 
 
 class TargetFusion:
