@@ -282,3 +282,27 @@ def test_avoided_survives_save_and_load(tmp_path):
     log.avoided[2, 1] = True
     back = RunLog.load(log.save(tmp_path / "log.npz"))
     assert back.avoided.tolist() == log.avoided.tolist()
+
+
+def test_separation_and_entries_against_a_loop_over_pairs():
+    """Seven UAVs, some dead, one position missing: each pair's distance by hand."""
+    from formation_follower.sim.analysis.metrics_pairs import radius_entries, separation
+
+    rng = np.random.default_rng(3)
+    pos = rng.uniform(-3.0, 3.0, size=(40, 7, 3))
+    pos[5, 4] = np.nan
+    alive = rng.random((40, 7)) > 0.15
+    nearest, entries = math.inf, 0
+    for a in range(7):
+        for b in range(a + 1, 7):
+            was_inside = False
+            for t in range(40):
+                dist = math.dist(pos[t, a], pos[t, b])
+                live = alive[t, a] and alive[t, b] and math.isfinite(dist)
+                if live:
+                    nearest = min(nearest, dist)
+                inside = live and dist < 1.5
+                entries += inside and not was_inside
+                was_inside = inside
+    assert separation(pos, alive) == pytest.approx(nearest, abs=1e-12)
+    assert radius_entries(pos, alive, 1.5) == entries

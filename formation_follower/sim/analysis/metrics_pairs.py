@@ -29,10 +29,23 @@ def ring_side_errors(positions: np.ndarray, alive: np.ndarray, side: float,
 
 
 def _pair_distances(positions: np.ndarray, alive: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Distances (T, P) of every pair i < j and whether both are live (T, P)."""
-    i, j = np.triu_indices(positions.shape[1], 1)
-    d = np.linalg.norm(positions[:, i] - positions[:, j], axis=2)
-    both = alive[:, i] & alive[:, j] & np.isfinite(d)
+    """Distances (T, P) of every pair i < j, m, and whether both are live (T, P); the pairs
+    in ``np.triu_indices`` order.
+
+    Each UAV's pairs with the UAVs after it are formed from slices, not through the pair
+    indices, which would build the (T, P, 3) differences of the whole run at once (0.7 GB
+    for 96 UAVs in a minute).
+    """
+    T, n = alive.shape
+    d = np.empty((T, n * (n - 1) // 2))
+    both = np.empty(d.shape, dtype=bool)
+    col = 0
+    for a in range(n - 1):
+        pairs = slice(col, col + n - 1 - a)
+        d[:, pairs] = np.linalg.norm(positions[:, a + 1:] - positions[:, a:a + 1], axis=2)
+        both[:, pairs] = alive[:, a + 1:] & alive[:, a:a + 1]
+        col = pairs.stop
+    both &= np.isfinite(d)
     return d, both
 
 
