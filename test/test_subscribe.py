@@ -77,7 +77,7 @@ def test_one_sample_is_decoded_once_for_every_subscription_of_the_process(monkey
     """Two subscriptions handed the same bytes (DDS gives each its own copy) get one message
     object, decoded once; other bytes a new one; large messages (images) are not kept."""
     from formation_follower.nodes import messages
-    from formation_follower.nodes.messages import decoder, encoder, shared_decode, typestore
+    from formation_follower.nodes.messages import encoder, shared_decode, typestore
 
     calls = []
     store = typestore()
@@ -91,7 +91,12 @@ def test_one_sample_is_decoded_once_for_every_subscription_of_the_process(monkey
     monkeypatch.setattr(store, "deserialize_cdr", counted)
     try:
         got: list = []
-        follower, camera = decoder(Odometry, got.append), decoder(Odometry, got.append)
+
+        def subscription():  # as FFNode.subscribe hands each decoded message on
+            decode = shared_decode(type_name(Odometry))
+            return lambda data: got.append(decode(data))
+
+        follower, camera = subscription(), subscription()
         data = encoder(Odometry)(fill_odometry(new(Odometry), 1.5, "world", "uav1/fcu",
                                                (1.0, 2.0, 3.0), (0.0, 0.0, 0.0, 1.0),
                                                (0.5, 0.0, 0.0)))
@@ -113,7 +118,7 @@ def test_one_sample_is_decoded_once_for_every_subscription_of_the_process(monkey
         assert calls == ["nav_msgs/msg/Odometry"] and got[-1] is not got[0]
         monkeypatch.setattr(messages, "DECODED_MAX_BYTES", 100)
         shared_decode.cache_clear()
-        big, small = decoder(Odometry, got.append), decoder(Odometry, got.append)
+        big, small = subscription(), subscription()
         calls.clear()
         big(data)
         small(data)

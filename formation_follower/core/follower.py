@@ -173,7 +173,7 @@ class FollowerCore(TargetStage):
         else:
             tgt = s.target.last if motion is None else motion.fused.position
         dpsi = self._heading(inp.camera_distrusted and motion is None, omega, own, c_l, c_r,
-                             v is None, tgt, self._motion_speed(inp.velocity, motion))
+                             v is None, tgt, inp.velocity, motion)
         return FollowerOutput(
             (x_r[0], x_r[1], 0.0), dpsi, shared, estimate, mode, m, p_c, kind, bad, zeta,
             avoided, ref_v, 0.0 if ref_v is None else p.feed_forward.lead_time, ref_a,
@@ -268,24 +268,27 @@ class FollowerCore(TargetStage):
         return NeighbourInput(rel=rel, predicted_velocity=nb.predicted_velocity)
 
     def _heading(self, no_target: bool, omega: float, own: Vec3, c_l: Vec2 | None,
-                 c_r: Vec2 | None, lost: bool, tgt: Vec3 | None, speed: float) -> float:
+                 c_r: Vec2 | None, lost: bool, tgt: Vec3 | None, own_velocity: Vec2 | None,
+                 motion: TargetMotion | None) -> float:
         """The heading change (rad); ``no_target``: face the ring's centre, not an old estimate."""
         psi = yaw_formation_centre(c_l, c_r) if no_target else None
         if psi is None:
-            return self._heading_change(omega, own, c_l, c_r, lost, tgt, speed)
+            return self._heading_change(omega, own, c_l, c_r, lost, tgt, own_velocity, motion)
         p = self.params
         dpsi = heading_change(psi, omega, p.yawDifferenceConstant)
         return max(-p.maxHeadingChange, min(p.maxHeadingChange, dpsi))
 
     def _heading_change(self, omega: float, own: Vec3, c_l: Vec2 | None, c_r: Vec2 | None,
-                        lost: bool, tgt: Vec3 | None, speed: float) -> float:
-        """Heading rule (20)-(22) or an alternative, else towards ``tgt`` (m); damped by gamma."""
+                        lost: bool, tgt: Vec3 | None, own_velocity: Vec2 | None,
+                        motion: TargetMotion | None) -> float:
+        """Heading rule (20)-(22) or an alternative, else towards ``tgt`` (m); damped by gamma;
+        a small formation's blended towards ``tgt`` with its speed or the target's."""
         p = self.params
         psi = None
         bearing = None if tgt is None else yaw_to_point((tgt[0] - own[0], tgt[1] - own[1]))
         w = 0.0
         if p.formationSize <= p.targetYawMaxSize:
-            w = target_yaw_weight(speed, p.targetYawSpeed)
+            w = target_yaw_weight(self._motion_speed(own_velocity, motion), p.targetYawSpeed)
         by_rule = w < 1.0 and not (lost and tgt is not None)
         if c_l is not None and c_r is not None and by_rule:
             if p.yawRule == "neighbours_midpoint":

@@ -32,16 +32,10 @@ class TargetStage:
     uav: int
     size: int
 
-    # (N, side, live) -> the centre's offset: kept while the size and the parameters stay
-    _centre: tuple[tuple[int, float, bool], Vec2] = ((0, 0.0, False), (0.0, 0.0))
-
     def formation_centre_offset(self) -> Vec2:
         """The formation's centre seen from a ring UAV (the circumradius ahead), heading frame."""
         p = self.params
-        key = (self.size, p.defaultDistance, p.liveFormationSize)
-        if key != self._centre[0]:
-            self._centre = key, (centre_distance(*key), 0.0)
-        return self._centre[1]
+        return centre_distance(self.size, p.defaultDistance, p.liveFormationSize), 0.0
 
     def ideal_offset(self, h: float) -> Vec2 | None:
         """The ideal relative target position (heading frame, m); None: the axis misses it."""

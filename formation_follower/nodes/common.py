@@ -143,32 +143,32 @@ class FFNode(Node):
         Not an override of ``create_subscription``: rclpy's own ``/clock`` subscription needs
         rclpy's message classes.
         """
-        decode, gate = shared_decode(type_name(msg_type)), TopicGate()
-
-        def gated(data: bytes) -> None:
-            if gate.blocked:  # a stranger publishes on the topic (graph_watch.py)
-                self.rejected[UNTRUSTED_TOPIC] += 1
-            else:
-                callback(decode(data))
-
-        sub = self.create_subscription(msg_type, topic, gated, qos, raw=True, **kwargs)
-        self._gates[sub.topic_name] = gate
-        return sub
+        decode = shared_decode(type_name(msg_type))
+        return self._subscribe_gated(msg_type, topic, lambda data: callback(decode(data)), qos,
+                                     **kwargs)
 
     def subscribe_newest(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> Newest:
         """Keep the newest serialized message of ``topic``, decoded only when taken
         (:meth:`Newest.take`): for a stream read at a slower timer than it arrives."""
-        newest, gate = Newest(shared_decode(type_name(msg_type))), TopicGate()
+        newest = Newest(shared_decode(type_name(msg_type)))
+        self._subscribe_gated(msg_type, topic, newest.keep, qos, **kwargs)
+        return newest
 
-        def keep(data: bytes) -> None:
+    def _subscribe_gated(self, msg_type, topic: str, on_data: Callable[[bytes], None],
+                         qos: QoSProfile, **kwargs):
+        """A serialized subscription whose bytes reach ``on_data`` while its topic's gate is
+        open (a stranger publishing on it closes the gate: graph_watch.py)."""
+        gate = TopicGate()
+
+        def gated(data: bytes) -> None:
             if gate.blocked:
                 self.rejected[UNTRUSTED_TOPIC] += 1
             else:
-                newest.data = data
+                on_data(data)
 
-        sub = self.create_subscription(msg_type, topic, keep, qos, raw=True, **kwargs)
+        sub = self.create_subscription(msg_type, topic, gated, qos, raw=True, **kwargs)
         self._gates[sub.topic_name] = gate
-        return newest
+        return sub
 
     def publisher(self, msg_type, topic: str, qos: QoSProfile, shares: bool = False,
                   **kwargs) -> SerializedPublisher:
@@ -188,6 +188,10 @@ class Newest:
     def __init__(self, decode: Callable[[bytes], object]) -> None:
         self.data: bytes | None = None
         self.decode = decode
+
+    def keep(self, data: bytes) -> None:
+        """The subscription's callback: ``data`` is the newest."""
+        self.data = data
 
     def take(self):
         """The message come since the last take, decoded (shared: not to be modified), or

@@ -58,17 +58,6 @@ DECODED_KEPT = 32
 DECODED_MAX_BYTES = 4096
 
 
-def decoder(msg_type, callback: Callable) -> Callable[[bytes], None]:
-    """A callback of serialized ``msg_type`` messages: each decoded (:func:`shared_decode`:
-    callbacks share the object and must not modify it), then passed to ``callback``."""
-    decode = shared_decode(type_name(msg_type))
-
-    def on_raw(data: bytes) -> None:
-        callback(decode(data))
-
-    return on_raw
-
-
 @functools.cache
 def shared_decode(name: str) -> SharedDecoder:
     """The process's decoder of the rosbags type ``name`` (:class:`SharedDecoder`)."""

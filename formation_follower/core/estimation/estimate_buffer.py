@@ -6,7 +6,7 @@ from __future__ import annotations
 from collections import Counter
 from collections.abc import Sequence
 
-from ..inputs import FUTURE_TOLERANCE, check_stamp, check_values
+from ..inputs import check_stamp, check_values
 from ..security.members import MemberCheck
 from .fusion import BAD, TargetEstimate
 
@@ -50,21 +50,15 @@ class EstimateBuffer:
     def put(self, name: str, e: TargetEstimate, now: float, bad: str | None) -> str | None:
         """:meth:`add` of an estimate whose numbers :func:`check_estimate_values` checked
         (``bad``), ``e.source`` the index of ``name``: one shared by every receiver."""
-        last, stamp = self.last_stamp.get(name), e.stamp
-        # the comparisons inline (per message and receiver); check_stamp says why not
-        if not (bad is None and stamp <= now + FUTURE_TOLERANCE  # False for NaN
-                and now - stamp <= self.delay_threshold
-                and (last is None or stamp >= last) and name in self.index):
-            why = f"{name!r} is not a peer" if name not in self.index else bad or check_stamp(
-                stamp, now, last, self.delay_threshold)
-            if why:
-                self.rejected[BAD] += 1
-                return why
-        self.last_stamp[name] = stamp
+        uav = self.index.get(name)
+        why = f"{name!r} is not a peer" if uav is None else bad or check_stamp(
+            e.stamp, now, self.last_stamp.get(name), self.delay_threshold)
+        if why:
+            self.rejected[BAD] += 1
+            return why
+        self.last_stamp[name] = e.stamp
         if self.hold > 0.0:
             self.pending.append((now + self.hold, name, e))
-        elif name in self.latest:
-            self.latest[name] = e
         else:
             self._keep(name, e)
         return None
