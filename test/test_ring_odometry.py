@@ -4,8 +4,8 @@ way), number for number: with a liar's jumps, a kill and a watcher that rejects 
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
+from lockstep_fixtures import assert_same_runs
 
 from formation_follower.paths import config_dir
 from formation_follower.runners.lockstep import LockstepSim
@@ -50,10 +50,7 @@ def _state(sim: LockstepSim) -> list:
 @pytest.mark.parametrize("drop_rate", [0.0, 0.2])
 def test_handed_on_when_read_is_delivered_when_sent(drop_rate):
     lazy, eager = _sim(False, drop_rate), _sim(True, drop_rate)
-    logs = lazy.run(), eager.run()
-    for name, value in vars(logs[0]).items():
-        if isinstance(value, np.ndarray):
-            assert np.array_equal(value, getattr(logs[1], name), equal_nan=True), name
+    assert_same_runs(lazy, eager)
     assert _state(lazy) == _state(eager)
     rejected = [a.inputs.rejected for a in lazy.agents]
     assert rejected[2]["neighbour_odometry"] > 0  # the watcher that rejects some did

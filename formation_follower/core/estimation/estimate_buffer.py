@@ -56,12 +56,17 @@ class EstimateBuffer:
         if why:
             self.rejected[BAD] += 1
             return why
+        self.take(name, e, now)
+        return None
+
+    def take(self, name: str, e: TargetEstimate, now: float) -> None:
+        """:meth:`put` of an estimate of peer ``name`` that passed this buffer's checks already
+        (a simulator checking it once for every receiver that took the same ones before)."""
         self.last_stamp[name] = e.stamp
         if self.hold > 0.0:
             self.pending.append((now + self.hold, name, e))
         else:
             self._keep(name, e)
-        return None
 
     def _keep(self, name: str, e: TargetEstimate) -> None:
         latest = self.latest
