@@ -35,6 +35,32 @@ def probe_node(name: str) -> Iterator[tuple]:
         rclpy.shutdown(context=ctx)
 
 
+@contextmanager
+def follower_at(now: float, overrides: list) -> Iterator:
+    """Yield a ``/uav1`` FollowerNode (parameter ``overrides``) whose simulated clock stands
+    at ``now`` seconds, on its own context; destroyed after."""
+    from rclpy.parameter import Parameter
+    from rclpy.time import Time
+    from rclpy.time_source import TimeSource
+
+    from formation_follower.nodes.follower_node import FollowerNode
+
+    ctx = Context()
+    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    node = FollowerNode(context=ctx, namespace="/uav1", parameter_overrides=[
+        Parameter("use_sim_time", value=True), *overrides])
+    ts = TimeSource()
+    ts.attach_clock(node.get_clock())
+    ts.ros_time_is_active = True
+    node.get_clock().set_ros_time_override(Time(seconds=now,
+                                                clock_type=node.get_clock().clock_type))
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.shutdown(context=ctx)
+
+
 def run_until_message(cmd: list[str], env: dict, ex, got: list, wait_s: float) -> tuple:
     """Start ``cmd``, spin ``ex`` until ``got`` holds a message (or ``wait_s`` seconds, or the
     process ends), then stop it with SIGINT; return ``(process, output)``. A process still

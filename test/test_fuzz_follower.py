@@ -6,21 +6,15 @@ control ticks in between. The node must drop what is bad and keep publishing.
 """
 
 import math
-import os
 
 import pytest
-import rclpy
 from geometry_msgs.msg import PointStamped, TwistStamped
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from nav_msgs.msg import Odometry
-from rclpy.context import Context
 from rclpy.parameter import Parameter
-from rclpy.time import Time
-from rclpy.time_source import TimeSource
+from ros_probe import follower_at
 from sensor_msgs.msg import CameraInfo, Range
-
-from formation_follower.nodes.follower_node import FollowerNode
 
 NOW = 100.0
 anyfloat = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
@@ -82,17 +76,8 @@ message = st.tuples(st.sampled_from(sorted(BUILD)), st.sampled_from(["uav2", "ua
 
 @pytest.fixture(scope="module")
 def node():
-    ctx = Context()
-    rclpy.init(context=ctx, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
-    n = FollowerNode(context=ctx, namespace="/uav1", parameter_overrides=[
-        Parameter("use_sim_time", value=True), Parameter("algorithm", value="mixing")])
-    ts = TimeSource()
-    ts.attach_clock(n.get_clock())
-    ts.ros_time_is_active = True
-    n.get_clock().set_ros_time_override(Time(seconds=NOW, clock_type=n.get_clock().clock_type))
-    yield n
-    n.destroy_node()
-    rclpy.shutdown(context=ctx)
+    with follower_at(NOW, [Parameter("algorithm", value="mixing")]) as n:
+        yield n
 
 
 @settings(max_examples=2_000, deadline=None, derandomize=True, database=None,

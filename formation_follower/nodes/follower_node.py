@@ -144,9 +144,13 @@ class FollowerNode(FFNode):
         det = self.subscribe(PointStamped, "target_detection", self._on_detection, qos_sensor)
         self.detection_gate = self._gates[det.topic_name]
         self.subscribe(Range, "range", self._on_range, qos_sensor)
+        # a ring member's odometry comes at its tracker's rate, faster than the ticks, and
+        # only the newest is used: decoded and checked at the tick (the lockstep simulator
+        # hands on the newest of a run as well)
+        self.neighbour_feeds = {}
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
-            self.subscribe(Odometry, f"/{name}/odometry",
-                           lambda m, n=name: self._on_neighbour_odometry(n, m), qos_sensor)
+            self.neighbour_feeds[name] = self.subscribe_newest(Odometry, f"/{name}/odometry",
+                                                               qos_sensor)
             self.subscribe(TwistStamped, f"/{name}/formation/predicted_velocity",
                            lambda m, n=name: self._on_neighbour_velocity(n, m), qos_state)
 
@@ -336,6 +340,10 @@ class FollowerNode(FFNode):
             self.peers.reset()
             self.estimates.reset()
         self._last_now = now
+        for name, feed in self.neighbour_feeds.items():
+            msg = feed.take()
+            if msg is not None:
+                self._on_neighbour_odometry(name, msg)
         if self.core.members.news:
             self._report_suspects()
         if follower_tick(self.core, self, now, now) is None:
