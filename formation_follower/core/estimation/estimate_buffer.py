@@ -63,8 +63,11 @@ class EstimateBuffer:
         """:meth:`put` of an estimate of peer ``name`` that passed this buffer's checks already
         (a simulator checking it once for every receiver that took the same ones before)."""
         self.last_stamp[name] = e.stamp
+        latest = self.latest
         if self.hold > 0.0:
             self.pending.append((now + self.hold, name, e))
+        elif name in latest:  # a peer heard before keeps its place
+            latest[name] = e
         else:
             self._keep(name, e)
 
