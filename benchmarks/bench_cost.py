@@ -27,7 +27,8 @@ folder); ``--ref-root`` a checkout. ``--scenario`` runs one scenario file of thi
 (e.g. ``config/scenarios/airspace_8x12.yaml``) instead of the sizes, this tree only.
 ``--multiprocess N`` runs ``formation-launch`` of each tree (N UAVs, one process each, in
 real time) and compares their CPU per UAV process (percent of a core over the run): every
-run with its load, each turn's ratio, the lowest of each tree and the turns' median ratio.
+run with its load, each turn's ratio, the lowest of each tree and the turns' median ratio;
+``--ref-root`` may be given several times then (``ref1``, ``ref2``, ... in that order).
 """
 
 from __future__ import annotations
@@ -123,12 +124,13 @@ def measure_multiprocess(trees: dict[str, Path], n: int, duration: float, repeat
                          domain: int, tmp: Path) -> dict:
     """CPU per UAV process of each tree over ``repeat`` turns; prints every run with the
     load before and after it, each turn's ratio of the first tree to the last (the two ran
-    minutes apart: a shared machine's load falls on both alike only within a turn), and
-    the lowest of each tree with the median of the turns' ratios."""
+    minutes apart: a shared machine's load falls on both alike only within a turn; with
+    several reference trees, the first to each of the others), and the lowest of each tree
+    with the median of the turns' ratios."""
     names = list(trees)
     got: dict[str, list[float]] = {name: [] for name in names}
     loads: dict[str, list[list[float]]] = {name: [] for name in names}
-    pairs: list[float] = []
+    pairs: dict[str, list[float]] = {ref: [] for ref in names[1:]}
     for rep in range(repeat):
         for name, root in trees.items():
             before = load()
@@ -138,17 +140,17 @@ def measure_multiprocess(trees: dict[str, Path], n: int, duration: float, repeat
             loads[name].append([before["load1"], after["load1"]])
             print(f"  rep {rep + 1} {name}: {got[name][-1]:.1f} % per UAV process "
                   f"({load_text(before, after)})", flush=True)
-        if len(names) == 2:
-            pairs.append(got[names[0]][-1] / got[names[1]][-1])
-            print(f"  rep {rep + 1} {names[0]} / {names[1]}: {pairs[-1]:.2f}", flush=True)
+        for ref, ratios in pairs.items():
+            ratios.append(got[names[0]][-1] / got[ref][-1])
+            print(f"  rep {rep + 1} {names[0]} / {ref}: {ratios[-1]:.2f}", flush=True)
     best = {name: min(v) for name, v in got.items()}
     print(md_table(["tree", "lowest CPU per UAV process, %", "ratio"],
                    [[name, fmt(best[name], 1), fmt(best[name] / best[names[-1]])]
                     for name in names]))
-    if pairs:
-        print(f"pairs {', '.join(f'{r:.2f}' for r in pairs)}; median "
-              f"{statistics.median(pairs):.2f}, lowest-of ratio "
-              f"{best[names[0]] / best[names[1]]:.2f}")
+    for ref, ratios in pairs.items():
+        print(f"{names[0]} / {ref}: pairs {', '.join(f'{r:.2f}' for r in ratios)}; median "
+              f"{statistics.median(ratios):.2f}, lowest-of ratio "
+              f"{best[names[0]] / best[ref]:.2f}")
     return {"cpu_percent": got, "load1": loads, "pair_ratios": pairs}
 
 
@@ -233,7 +235,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--duration", type=float, default=60.0)
     ap.add_argument("--ref", default="18138e5", help="commit to compare with ('' for none)")
-    ap.add_argument("--ref-root", type=Path, help="a checkout to compare with instead")
+    ap.add_argument("--ref-root", type=Path, action="append",
+                    help="a checkout to compare with instead (with --multiprocess "
+                         "repeatable: every tree takes its turn)")
     how = ap.add_mutually_exclusive_group()
     how.add_argument("--calls", action="store_true", help="count Python calls (cProfile)")
     how.add_argument("--callgrind", action="store_true", help="count instructions (valgrind)")
@@ -261,8 +265,11 @@ def main(argv: list[str] | None = None) -> int:
     sizes = [int(s) for s in args.sizes.split(",")]
     with tempfile.TemporaryDirectory(prefix="bench_cost_") as tmp:
         trees = {"this": ROOT}
-        if args.ref_root is not None:
-            trees["ref"] = args.ref_root.resolve()
+        if args.ref_root and len(args.ref_root) > 1 and args.multiprocess is None:
+            ap.error("several --ref-root only with --multiprocess")
+        if args.ref_root:
+            for k, root in enumerate(args.ref_root):
+                trees[f"ref{k + 1}" if len(args.ref_root) > 1 else "ref"] = root.resolve()
         elif args.ref:
             trees[args.ref] = unpack(args.ref, Path(tmp))
         if args.multiprocess is not None:
