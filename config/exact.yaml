@@ -81,6 +81,10 @@
     # world, is swept through the target's frame over this time and passed to the side
     # (core/avoidance/avoid.py swept_plane; docs/avoidance.md)
     heldSweepTime: 1.0
+    # EXTENSION (not in the thesis; 0 = off): a UAV that can no longer stop short of a held
+    # disc at its closing speed, braking at this (m/s^2), has its goal set back and slid round
+    # it (core/avoidance/avoid.py braking_plane; docs/avoidance.md)
+    heldBrakeAccel: 2.0
     # EXTENSION (not in the thesis; enabled false = as printed): target-motion feed-forward on
     # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
     # runs in the frame moving with the target, the setpoint leads by its motion

@@ -227,7 +227,8 @@ class FollowerCore(TargetStage):
             vel = None if vel is None else relative_velocity(vel, motion.velocity)
         speed = None if vel is None else hypot(vel[0], vel[1])
         return avoid(x, (inp.position[0], inp.position[1]), self.uav, inp.peers, inp.t,
-                     self.avoidance, speed, self.state.held_sides, frame, self.mates)
+                     self.avoidance, speed, self.state.held_sides, frame, self.mates,
+                     inp.velocity)
 
     def _lead(self, x: Vec2, own: Vec3, motion: TargetMotion | None,
               ) -> tuple[Vec2, Vec2 | None, Vec2]:

@@ -45,23 +45,26 @@ class AvoidanceSettings:
     avoidanceHeldShift: float
     avoidanceSideHold: float
     heldSweepTime: float = 0.0
+    heldBrakeAccel: float = 0.0
 
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
           keys: AvoidanceSettings, speed: float | None = None,
           sides: HeldSides | None = None,
           frame: tuple[Vec2, Vec2] | None = None,
-          carried: frozenset[int] | None = None) -> tuple[Vec2, bool]:
+          carried: frozenset[int] | None = None,
+          velocity: Vec2 | None = None) -> tuple[Vec2, bool]:
     """Keep the horizon's segment of the relative setpoint ``x`` (m, world axes) in the
     buffered Voronoi cell; returns the setpoint and whether it changed. ``own`` (m, world),
     ``t`` (s), ``speed`` (m/s); ``frame``: the target frame's velocity (m/s) and lead (m);
-    ``carried``: the peers that move with that frame, the formation's own (None: all)."""
+    ``carried``: the peers that move with that frame, the formation's own (None: all);
+    ``velocity``: the UAV's own (m/s, world), for the braking planes of held peers."""
     x_h = horizon_segment(x, keys, speed)
     reach = 2.0 * hypot(x_h[0], x_h[1])
-    near = binding_peers(peers, own, t, keys, reach, frame, carried)
-    planes, held = cell_of(near, own, own_uav, t, keys, frame, carried)
+    near = binding_peers(peers, own, t, keys, reach, frame, carried, velocity)
+    planes, held = cell_of(near, own, own_uav, t, keys, frame, carried, velocity)
     if len(near) < len(peers) and any(b < 0.0 for _, _, b in planes):
-        planes, held = cell_of(peers, own, own_uav, t, keys, frame, carried)
+        planes, held = cell_of(peers, own, own_uav, t, keys, frame, carried, velocity)
     planes, held = binding_candidates(planes, held, x_h)
     if not planes:
         return x, False
@@ -79,7 +82,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
 
 def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
             keys: AvoidanceSettings, frame: tuple[Vec2, Vec2] | None,
-            carried: frozenset[int] | None = None,
+            carried: frozenset[int] | None = None, velocity: Vec2 | None = None,
             ) -> tuple[list[HalfPlane], tuple[int | None, ...]]:
     """The cell's half-planes of ``peers`` and which are held (``avoid``'s arguments)."""
     predicted = predicted_peers(peers, t, keys, None if frame is None else frame[0], carried)
@@ -99,7 +102,35 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
             sweep = (frame[0][0] * t_s, frame[0][1] * t_s)
             planes = [swept_plane(own, q, r, sweep) if h is not None else plane
                       for (_, q, r, _), h, plane in zip(predicted, held, planes, strict=True)]
+    if keys.heldBrakeAccel > 0.0 and velocity is not None:
+        # (H1): a held peer the UAV can no longer stop short of at its closing speed
+        brakes = [(plane, h) for (_, q, r, _), h in zip(predicted, held, strict=True)
+                  if h is not None
+                  and (plane := braking_plane(own, q, r, velocity, keys)) is not None]
+        if brakes:
+            planes = planes + [plane for plane, _ in brakes]
+            held = held + tuple(h for _, h in brakes)
     return planes, held
+
+
+def braking_plane(own: Vec2, q: Vec2, r: float, velocity: Vec2,
+                  keys: AvoidanceSettings) -> HalfPlane | None:
+    """(H1) The half-plane ``n . x <= d - r - g(v_c)`` (m, world axes) against a held disc
+    of radius ``r`` at ``q`` when the UAV cannot stop before it, ``d - r < g(v_c)``; None
+    otherwise. ``n``: the direction from ``own`` to ``q``, ``d`` its distance,
+    ``v_c = max(0, v . n)`` the UAV's closing speed (``velocity``, m/s, world) and
+    ``g = v_c T + v_c^2 / (2 heldBrakeAccel)`` the ground it covers before it has stopped,
+    ``T = avoidanceHorizon`` (the tracker's lag). The plane excludes the own position: the
+    goal is set back by the missing length (the UAV brakes) and slid round the disc as any
+    held plane (it side-steps), whatever the lead and the velocity reference carry it to."""
+    dx, dy = q[0] - own[0], q[1] - own[1]
+    d = hypot(dx, dy)
+    if d <= 1e-9:
+        return None  # on the disc's centre: the held plane itself pushes the UAV off
+    nx, ny = dx / d, dy / d
+    v_c = max(0.0, velocity[0] * nx + velocity[1] * ny)
+    b = d - r - stopping_reach(v_c, keys.avoidanceHorizon, keys.heldBrakeAccel)  # (H1)
+    return (nx, ny, b) if b < 0.0 else None
 
 
 def swept_plane(own: Vec2, q: Vec2, r: float, sweep: Vec2) -> HalfPlane:
@@ -125,7 +156,8 @@ def swept_plane(own: Vec2, q: Vec2, r: float, sweep: Vec2) -> HalfPlane:
 def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
                   keys: AvoidanceSettings, reach: float,
                   frame: tuple[Vec2, Vec2] | None = None,
-                  carried: frozenset[int] | None = None) -> tuple[PeerState, ...]:
+                  carried: frozenset[int] | None = None,
+                  velocity: Vec2 | None = None) -> tuple[PeerState, ...]:
     """The peers whose half-plane may have ``b <= reach`` (m): the others surely not, by a
     bound from their last position and the largest prediction step and margin."""
     half = 0.5 * keys.collisionRadius + keys.avoidanceMargin
@@ -133,6 +165,9 @@ def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
     if frame is not None:
         v_frame, lead = hypot(*frame[0]), hypot(*frame[1])
         held_lead = max(lead, v_frame * keys.heldSweepTime)
+    if keys.heldBrakeAccel > 0.0 and velocity is not None:  # (H1): g at the whole speed
+        held_lead = max(held_lead, stopping_reach(
+            hypot(velocity[0], velocity[1]), keys.avoidanceHorizon, keys.heldBrakeAccel))
     near = []
     for peer in peers:
         age = t - peer.stamp

@@ -222,6 +222,11 @@ class FollowerParams:
         "disc to the side, core/avoidance/avoid.py swept_plane); 0 = the whole motion, lead "
         "included, kept out of the disc's side (the UAV stops before it)",
         min=0.0, max=100.0, runtime=True)
+    heldBrakeAccel: float = param(0.0, "m/s^2",
+        "a_b of (H1): a UAV that cannot stop short of a held peer's disc at its closing speed "
+        "v_c, braking at this, d - r < v_c avoidanceHorizon + v_c^2 / (2 a_b), has its goal set "
+        "back by the missing length and slid round the disc (core/avoidance/avoid.py "
+        "braking_plane); 0 = off", min=0.0, max=100.0, runtime=True)
     # --- target-motion feed-forward, the shared target estimate (core/laws/feed_forward.py) ---
     feed_forward: FeedForwardParams = block(FeedForwardParams)
     # --- geofence ---
