@@ -147,11 +147,19 @@ class FFNode(Node):
         return self._subscribe_gated(msg_type, topic, lambda data: callback(decode(data)), qos,
                                      **kwargs)
 
-    def subscribe_newest(self, msg_type, topic: str, qos: QoSProfile, **kwargs) -> Newest:
+    def subscribe_newest(self, msg_type, topic: str, qos: QoSProfile,
+                         lost: Callable[[], bool] | None = None, **kwargs) -> Newest:
         """Keep the newest serialized message of ``topic``, decoded only when taken
-        (:meth:`Newest.take`): for a stream read at a slower timer than it arrives."""
+        (:meth:`Newest.take`): for a stream read at a slower timer than it arrives.
+        ``lost``: a simulated loss, drawn for each message as it arrives (True: not kept)."""
         newest = Newest(shared_decode(type_name(msg_type)))
-        self._subscribe_gated(msg_type, topic, newest.keep, qos, **kwargs)
+
+        def keep_unless_lost(data: bytes) -> None:
+            if not lost():
+                newest.keep(data)
+
+        self._subscribe_gated(msg_type, topic, newest.keep if lost is None else
+                              keep_unless_lost, qos, **kwargs)
         return newest
 
     def _subscribe_gated(self, msg_type, topic: str, on_data: Callable[[bytes], None],

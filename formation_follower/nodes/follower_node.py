@@ -146,11 +146,12 @@ class FollowerNode(FFNode):
         self.subscribe(Range, "range", self._on_range, qos_sensor)
         # a ring member's odometry comes at its tracker's rate, faster than the ticks, and
         # only the newest is used: decoded and checked at the tick (the lockstep simulator
-        # hands on the newest of a run as well)
+        # hands on the newest of a run as well); the simulated loss drawn per message
+        lost = self.link_loss.lost if self.link_loss.rate > 0.0 else None
         self.neighbour_feeds = {}
         for name in dict.fromkeys(self.inputs.left_ring + self.inputs.right_ring):
             self.neighbour_feeds[name] = self.subscribe_newest(Odometry, f"/{name}/odometry",
-                                                               qos_sensor)
+                                                               qos_sensor, lost=lost)
             self.subscribe(TwistStamped, f"/{name}/formation/predicted_velocity",
                            lambda m, n=name: self._on_neighbour_velocity(n, m), qos_state)
 
@@ -293,8 +294,9 @@ class FollowerNode(FFNode):
         self.inputs.image_size = (intr.width, intr.height)
 
     def _on_neighbour_odometry(self, name: str, msg: OdometryMsg) -> None:
-        if self.link_loss.lost() or not self._frame_ok("neighbour_odometry", msg.header.frame_id,
-                                              (self.frame_world, "map")):
+        """A ring member's newest odometry, taken at the tick (its loss drawn on arrival)."""
+        if not self._frame_ok("neighbour_odometry", msg.header.frame_id,
+                              (self.frame_world, "map")):
             return
         p = msg.pose.pose.position  # world frame
         self._drop("neighbour_odometry", self.inputs.add_neighbour_odometry(
