@@ -125,14 +125,18 @@ def measure_multiprocess(trees: dict[str, Path], n: int, duration: float, repeat
     """CPU per UAV process of each tree over ``repeat`` turns; prints every run with the
     load before and after it, each turn's ratio of the first tree to the last (the two ran
     minutes apart: a shared machine's load falls on both alike only within a turn; with
-    several reference trees, the first to each of the others), and the lowest of each tree
-    with the median of the turns' ratios."""
+    several reference trees, the first to each of the others; each turn starts with the
+    next tree), and the lowest of each tree with the median of the turns' ratios."""
     names = list(trees)
     got: dict[str, list[float]] = {name: [] for name in names}
     loads: dict[str, list[list[float]]] = {name: [] for name in names}
     pairs: dict[str, list[float]] = {ref: [] for ref in names[1:]}
     for rep in range(repeat):
-        for name, root in trees.items():
+        # each turn starts with the next tree: a load that rises or falls over a turn
+        # does not always fall on the same one
+        turn = names[rep % len(names):] + names[:rep % len(names)]
+        for name in turn:
+            root = trees[name]
             before = load()
             got[name].append(multiprocess_cpu(root, n, duration, domain,
                                               tmp / f"mp_{name}_{rep}"))
