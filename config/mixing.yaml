@@ -57,6 +57,18 @@
     ringSpacingGain: 1.0
     ringSpacingPairAngle: 1.7453292519943295  # 100 degrees: a ring of two (docs/laws.md)
     liveFormationSize: false  # extension (core/laws/live_size.py), off: docs/laws.md
+    # EXTENSION (not in the thesis; 0 = stop before it): a held peer's disc, fixed in the
+    # world, is swept through the target's frame over this time and passed to the side
+    # (core/avoidance/avoid.py swept_plane; docs/avoidance.md)
+    heldSweepTime: 1.0
+    # EXTENSION (not in the thesis; 0 = off): a UAV that can no longer stop short of a held
+    # disc at its closing speed, braking at this (m/s^2), has its goal set back and slid round
+    # it (core/avoidance/avoid.py braking_plane; docs/avoidance.md)
+    heldBrakeAccel: 3.0
+    # EXTENSION (not in the thesis; 0 = off): two live UAVs that, both braking at this (m/s^2),
+    # can no longer stop 2 r apart at their closing speed each set their goal back by half the
+    # missing length (core/avoidance/avoid.py live_braking_plane; docs/avoidance.md)
+    liveBrakeAccel: 0.5
     # EXTENSION (not in the thesis; enabled false = as printed): target-motion feed-forward on
     # the formation-shared target estimate (core/laws/feed_forward.py, docs/laws.md): the law
     # runs in the frame moving with the target, the setpoint leads by its motion

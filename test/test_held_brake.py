@@ -92,6 +92,6 @@ def test_a_ring_at_6_m_s_keeps_2_m_from_the_lost_uavs_last_position():
 
 
 def test_the_brake_is_on_in_exact_and_original_only():
-    for name, a in (("exact", 2.0), ("original", 2.0), ("mixing", 0.0)):
+    for name, a in (("exact", 2.0), ("original", 2.0), ("mixing", 3.0)):
         assert load_params_file(CONFIG / f"{name}.yaml").heldBrakeAccel == a, name
         assert load_params_file(CONFIG / f"thesis_{name}.yaml").heldBrakeAccel == 0.0, name

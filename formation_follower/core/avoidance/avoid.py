@@ -46,6 +46,7 @@ class AvoidanceSettings:
     avoidanceSideHold: float
     heldSweepTime: float = 0.0
     heldBrakeAccel: float = 0.0
+    liveBrakeAccel: float = 0.0
 
 
 def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: float,
@@ -58,7 +59,7 @@ def avoid(x: Vec2, own: Vec2, own_uav: int, peers: tuple[PeerState, ...], t: flo
     buffered Voronoi cell; returns the setpoint and whether it changed. ``own`` (m, world),
     ``t`` (s), ``speed`` (m/s); ``frame``: the target frame's velocity (m/s) and lead (m);
     ``carried``: the peers that move with that frame, the formation's own (None: all);
-    ``velocity``: the UAV's own (m/s, world), for the braking planes of held peers."""
+    ``velocity``: the UAV's own (m/s, world), for the braking planes (H1)-(H2)."""
     x_h = horizon_segment(x, keys, speed)
     reach = 2.0 * hypot(x_h[0], x_h[1])
     near = binding_peers(peers, own, t, keys, reach, frame, carried, velocity)
@@ -102,6 +103,13 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
             sweep = (frame[0][0] * t_s, frame[0][1] * t_s)
             planes = [swept_plane(own, q, r, sweep) if h is not None else plane
                       for (_, q, r, _), h, plane in zip(predicted, held, planes, strict=True)]
+    if keys.liveBrakeAccel > 0.0 and velocity is not None:
+        # (H2): a live peer the pair can no longer stop short of at their closing speed;
+        # with feed-forward another formation's is kept off with the whole lead (FF3)
+        v_peer = {peer.uav: peer.velocity for peer in peers}
+        planes = [live_braking_plane(plane, velocity, v_peer[uav], keys)
+                  if h is None and (frame is None or moves_with_frame(uav, carried)) else plane
+                  for (uav, _, _, _), h, plane in zip(predicted, held, planes, strict=True)]
     if keys.heldBrakeAccel > 0.0 and velocity is not None:
         # (H1): a held peer the UAV can no longer stop short of at its closing speed
         brakes = [(plane, h) for (_, q, r, _), h in zip(predicted, held, strict=True)
@@ -111,6 +119,23 @@ def cell_of(peers: tuple[PeerState, ...], own: Vec2, own_uav: int, t: float,
             planes = planes + [plane for plane, _ in brakes]
             held = held + tuple(h for _, h in brakes)
     return planes, held
+
+
+def live_braking_plane(plane: HalfPlane, velocity: Vec2, peer_velocity: Vec2,
+                       keys: AvoidanceSettings) -> HalfPlane:
+    """(H2) A live peer's half-plane ``n . x <= b`` (m, world axes; ``b = d / 2 - r`` of the
+    cell) as ``n . x <= b - g_rel / 2`` when the pair
+    cannot stop 2 r apart, ``b < g_rel / 2``; unchanged otherwise. ``v_c = max(0, (v - v_j)
+    . n)`` is the pair's closing speed (``velocity``, ``peer_velocity``: m/s, world: the
+    target's frame carries both alike), ``g_rel = v_c T + v_c^2 / (4 liveBrakeAccel)`` the
+    ground they close before both, braking at ``liveBrakeAccel``, have stopped relative to
+    each other, ``T = avoidanceHorizon``; each UAV brakes for its half, as it yields half
+    of the cell. The plane then excludes the own position: the goal is set back (the UAV
+    brakes) and slid to the right as the cell's planes are, whichever of the two moves."""
+    nx, ny, b = plane
+    v_c = max(0.0, (velocity[0] - peer_velocity[0]) * nx + (velocity[1] - peer_velocity[1]) * ny)
+    half_g = 0.5 * stopping_reach(v_c, keys.avoidanceHorizon, 2.0 * keys.liveBrakeAccel)
+    return (nx, ny, b - half_g) if b < half_g else plane  # (H2)
 
 
 def braking_plane(own: Vec2, q: Vec2, r: float, velocity: Vec2,
@@ -179,6 +204,10 @@ def binding_peers(peers: tuple[PeerState, ...], own: Vec2, t: float,
             else:  # predicted in the world frame, its plane lead-shifted
                 low = 0.5 * (d - keys.peerMaxSpeed * max(age, 0.0)) - (
                     half + keys.peerMarginMax) - lead
+            if keys.liveBrakeAccel > 0.0 and velocity is not None:  # (H2): v_c <= |v - v_j|
+                low -= 0.5 * stopping_reach(
+                    hypot(velocity[0] - peer.velocity[0], velocity[1] - peer.velocity[1]),
+                    keys.avoidanceHorizon, 2.0 * keys.liveBrakeAccel)
         else:
             low = d - (2.0 * half + keys.peerMarginMax) - held_lead
         if not low > reach:

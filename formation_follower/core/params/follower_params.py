@@ -227,6 +227,11 @@ class FollowerParams:
         "v_c, braking at this, d - r < v_c avoidanceHorizon + v_c^2 / (2 a_b), has its goal set "
         "back by the missing length and slid round the disc (core/avoidance/avoid.py "
         "braking_plane); 0 = off", min=0.0, max=100.0, runtime=True)
+    liveBrakeAccel: float = param(
+        0.0, "m/s^2", "a_b of (H2): two live UAVs closing at v_c that, both braking at this, "
+        "cannot stop 2 r apart, d - 2 r < v_c avoidanceHorizon + v_c^2 / (4 a_b), each set "
+        "their goal back by half the missing length (core/avoidance/avoid.py "
+        "live_braking_plane); 0 = off", min=0.0, max=100.0, runtime=True)
     # --- target-motion feed-forward, the shared target estimate (core/laws/feed_forward.py) ---
     feed_forward: FeedForwardParams = block(FeedForwardParams)
     # --- geofence ---
