@@ -192,7 +192,8 @@ class FollowerNode(FFNode):
         scope = self.mates if p.liveFormationSize or p.liveRingSpacing or p.liveRingRadius else ()
         self.peers = PeerBuffer(peers, p.delayThreshold,
                                 self.fault_latency, rejected=self.inputs.rejected,
-                                limits=PeerRange.of(p), scope=scope, members=self.core.members)
+                                limits=PeerRange.of(p), scope=scope, members=self.core.members,
+                                silence=p.peerTimeout)
         self.avoided_stamps: list[float] = []  # ticks whose setpoint avoidance changed
         self.pub_avoided = self.publisher(Header, "~/avoided", qos_state)
         self.pub_peer = self.publisher(Odometry, "formation/peer_state", qos_state)
@@ -245,11 +246,14 @@ class FollowerNode(FFNode):
         # out of range first (a deployment's filter drops it before the process), then the
         # simulated loss of what is heard: the lockstep simulator's order
         own = self.inputs.position_at(stamp)
-        if not self.peers.hears(name, (p.x, p.y), own) or self.peer_loss.lost():
+        v = msg.twist.twist.linear
+        if not self.peers.hears(name, (p.x, p.y), own):
+            self.peers.park(name, stamp, (p.x, p.y), (v.x, v.y))  # kept if it falls silent
+            return
+        if self.peer_loss.lost():
             return
         if not self._frame_ok("peer_state", msg.header.frame_id, (self.frame_world, "map")):
             return
-        v = msg.twist.twist.linear
         self._drop("peer_state", self.peers.add(name, stamp, self.now(), (p.x, p.y),
                                                 (v.x, v.y), own))
         if self.peers.late:  # used all the same (core/avoidance/peers.py), counted

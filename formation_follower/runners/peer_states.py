@@ -37,12 +37,17 @@ class PeerNetwork:
             self.buffers[a.name] = PeerBuffer(a.peers, p.delayThreshold, faults.latency,
                                               rejected=a.core.rejected,
                                               limits=PeerRange.of(p), scope=a.peer_scope,
-                                              members=a.core.members)
+                                              members=a.core.members,
+                                              silence=p.peerTimeout)
             self.loss[a.name] = MessageLoss(faults.drop_rate,
                                             peer_link_seed(link_seed(seed, a.index)))
         self.lossy = faults.drop_rate > 0.0
         hear = max(b.limits.hear for b in self.buffers.values()) if agents else math.inf
         self.cell = hear if math.isfinite(hear) else math.inf
+        # each sender's newest good state, until it falls silent: then it is parked with
+        # every receiver (the node parks what it hears out of range as it comes)
+        self.last: dict[str, PeerState] = {}
+        self.silence = min((b.silence for b in self.buffers.values()), default=math.inf)
 
     def publish(self, a: Any, t: float, out: list) -> None:
         """UAV ``a``'s timer: its newest fresh odometry as ``("peer", a, PeerState, bad)`` into
@@ -59,6 +64,8 @@ class PeerNetwork:
     def deliver(self, items: list[tuple], t: float) -> None:
         """The ``"peer"`` items published at ``t`` (s), to every receiver in range, in
         publish order (its loss generator's draws)."""
+        if math.isfinite(self.cell):
+            self._park_silent(items, t)
         if not items:
             return
         groups: dict[float, UniformGrid[int]] = {}
@@ -73,6 +80,18 @@ class PeerNetwork:
             senders.append((a.name, state.position))
         for b in self.agents:
             self._receive(b, items, senders, groups, keys, t)
+
+    def _park_silent(self, items: list[tuple], t: float) -> None:
+        """Note each sender's newest good state; one silent for longer than ``silence`` (s)
+        at ``t`` is parked with every receiver (out of range, it heard nothing of it)."""
+        last = self.last
+        for _, a, state, bad in items:
+            if bad is None:
+                last[a.name] = state
+        for name in [n for n, st in last.items() if t - st.stamp > self.silence]:
+            state = last.pop(name)
+            for buf in self.buffers.values():
+                buf.park(name, state.stamp, state.position, state.velocity)
 
     def _receive(self, b: Any, items: list[tuple], senders: list[tuple[str, tuple[float, float]]],
                  groups: dict[float, UniformGrid[int]], keys: dict[str, int], t: float) -> None:

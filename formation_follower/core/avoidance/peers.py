@@ -52,12 +52,18 @@ def distance(a: tuple[float, float], b: tuple[float, float]) -> float:
 
 class PeerBuffer:
     """The newest valid state of each peer (name -> UAV index) within range; ``hold`` (s) is
-    a simulated latency, ``scope`` the peers kept at any distance."""
+    a simulated latency, ``scope`` the peers kept at any distance.
+
+    A peer heard only out of range is parked: its newest state set aside, unused. Silent
+    for longer than ``silence`` (s), it is kept at any distance (a UAV lost far away must
+    not be flown into when the formation comes round to where it was)."""
 
     def __init__(self, peers: dict[str, int], delay_threshold: float, hold: float = 0.0,
                  rejected: Counter[str] | None = None, limits: PeerRange | None = None,
-                 scope: Iterable[str] = (), members: MemberCheck | None = None) -> None:
+                 scope: Iterable[str] = (), members: MemberCheck | None = None,
+                 silence: float = math.inf) -> None:
         self.members = members
+        self.silence = silence
         self.index = dict(peers)
         self.delay_threshold = delay_threshold
         self.hold = hold
@@ -72,6 +78,7 @@ class PeerBuffer:
         self.pending: dict[str, deque[tuple[float, PeerState | None]]] = {}
         self.latest: dict[str, PeerState] = {}
         self.stamps: dict[str, float] = {}  # the newest stamp accepted of each peer
+        self.parked: dict[str, PeerState] = {}  # heard out of range only, newest
         self._states: tuple[PeerState, ...] | None = ()
 
     def hears(self, name: str, position: tuple[float, float],
@@ -114,11 +121,36 @@ class PeerBuffer:
         if own is not None and name not in self.scope and (
                 distance(state.position, own) > self.limits.keep):
             kept = None  # heard in the band: alive and away, forgotten
+            self.parked[name] = state
+        else:
+            self.parked.pop(name, None)
         if self.hold > 0.0:
             self.pending.setdefault(name, deque()).append((now + self.hold, kept))
         else:
             self._store(name, kept)
         return None
+
+    def park(self, name: str, stamp: float, position: tuple[float, float],
+             velocity: tuple[float, float]) -> None:
+        """Set aside a state of peer ``name`` (s, m, m/s) heard out of range (not within
+        ``hear``): unused unless the peer falls silent (see the class). A peer not avoided,
+        bad numbers and a state older than the one set aside are ignored."""
+        uav = self.index.get(name)
+        if uav is None or check_values((*position, *velocity)):
+            return
+        held = self.parked.get(name)
+        if held is None or stamp > held.stamp:
+            self.parked[name] = PeerState(uav, stamp, (position[0], position[1]),
+                                          (velocity[0], velocity[1]))
+
+    def _wake_silent(self, now: float) -> None:
+        """Keep each parked peer silent for longer than ``silence`` (s) at ``now``."""
+        for name, state in list(self.parked.items()):
+            if now - state.stamp > self.silence:
+                del self.parked[name]
+                if state.stamp >= self.stamps.get(name, -math.inf):
+                    self.stamps[name] = state.stamp
+                    self._store(name, state)
 
     def _store(self, name: str, state: PeerState | None) -> None:
         if state is None:
@@ -133,6 +165,8 @@ class PeerBuffer:
         for name, queue in self.pending.items():
             while queue and queue[0][0] <= now + 1e-12:
                 self._store(name, queue.popleft()[1])
+        if self.parked:
+            self._wake_silent(now)
         m = self.members
         if m is not None and m.evidence:
             return tuple(sorted((replace(s, suspect=True) if m.suspect(n, now) else s
