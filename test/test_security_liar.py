@@ -13,13 +13,13 @@ from formation_follower.sim.scenario.world import build_world
 CASES = [(3, "[-10, 0]"), (4, "[0, 10]")]  # N, the liar's offset (m, world frame)
 
 
-def run(size: int, offset: str, reject: bool):
+def run(size: int, offset: str, reject: bool, *sets: str):
     world = build_world(load_scenario(config_dir() / "scenarios" / "default.yaml", [
         f"formation.size={size}", "duration=25",
         f"faults.liar=[{{uav: 2, at: 10, offset: {offset}}}]",
         f"follower.overrides.rejectImplausibleMembers={str(reject).lower()}",
         # the laws as measured for the liar's record: without the feed-forward
-        "follower.overrides.feed_forward={enabled: false}"]))
+        "follower.overrides.feed_forward={enabled: false}", *sets]))
     sim = LockstepSim(world)
     return sim, compute_metrics(sim.run())
 
@@ -35,7 +35,9 @@ def test_a_member_lying_by_10_m_causes_no_collision(size, offset):
 
 @pytest.mark.parametrize(("size", "offset"), CASES)
 def test_followed_and_avoided_where_it_says_it_is_the_liar_collides(size, offset):
-    sim, m = run(size, offset, reject=False)
+    # the live peers' braking (liveBrakeAccel) alone keeps it 2.0-2.3 m off here: without
+    # it the believed lie collides
+    sim, m = run(size, offset, False, "follower.overrides.liveBrakeAccel=0.0")
     assert m["min_separation"] < sim.agents[0].core.params.collisionRadius
     assert m["rejected"]["member_implausible"] > 0  # seen, counted, not acted on
 
