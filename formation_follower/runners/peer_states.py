@@ -83,7 +83,8 @@ class PeerNetwork:
 
     def _park_silent(self, items: list[tuple], t: float) -> None:
         """Note each sender's newest good state; one silent for longer than ``silence`` (s)
-        at ``t`` is parked with every receiver (out of range, it heard nothing of it)."""
+        at ``t`` is parked with each receiver that holds nothing of it (out of range, it
+        heard the sender in the band or not at all; the node parks those as they come)."""
         last = self.last
         for _, a, state, bad in items:
             if bad is None:
@@ -91,7 +92,8 @@ class PeerNetwork:
         for name in [n for n, st in last.items() if t - st.stamp > self.silence]:
             state = last.pop(name)
             for buf in self.buffers.values():
-                buf.park(name, state.stamp, state.position, state.velocity)
+                if name not in buf.latest:
+                    buf.park(name, state.stamp, state.position, state.velocity)
 
     def _receive(self, b: Any, items: list[tuple], senders: list[tuple[str, tuple[float, float]]],
                  groups: dict[float, UniformGrid[int]], keys: dict[str, int], t: float) -> None:
